@@ -1,0 +1,233 @@
+"""The resistive model, written once: disk resistance tensors and the 6x6 grand resistance system.
+
+Every backend uses these functions: the analytic solver calls the compiled kernels in bulk, the MuJoCo
+fluid models take their coefficients and forces from here, and the tests rebuild the paper's closed forms
+on top of them.
+
+Conventions (shared/DESIGN.md section 1): body frame x1 along the body link, x2 along the flanges,
+x3 normal to the I-frame; disk n at r_n = (l_n, b_n, 0); disk angle th_n is a right-handed rotation
+about +x2 with th_n = 0 putting the disk in the I-frame plane (normal along x3).
+A *twist* is (V, W): velocity of the reference point and angular velocity, translation first.
+A *wrench* is (F, tau): force and torque, force first.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .swimmer import FRONT_SIGN, SIDE_SIGN, Swimmer
+
+# Happel & Brenner (1965) eq. 5-4.29 and the rotation tensor quoted in the paper, section III:
+# a thin disk of radius a has translation resistance (32/3) mu a edgewise, 16 mu a broadside,
+# and the isotropic rotation resistance (32/3) mu a^3.
+EDGEWISE = 32.0 / 3.0
+BROADSIDE = 16.0
+ROTATION = 32.0 / 3.0
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+
+
+@_jit
+def disk_principal_resistance(a, mu):
+    """Resistances along the disk's own axes (i1, i2, i3): translation (edge, edge, broadside), rotation.
+
+    Returns (6,): mu a (32/3, 32/3, 16) followed by mu (32/3) a^3 three times (paper eq. K and G).
+    """
+    out = np.empty(6)
+    out[0] = mu * EDGEWISE * a
+    out[1] = mu * EDGEWISE * a
+    out[2] = mu * BROADSIDE * a
+    rot = mu * ROTATION * a * a * a
+    out[3] = rot
+    out[4] = rot
+    out[5] = rot
+    return out
+
+
+@_jit
+def disk_resistance_block(a, mu, theta, out):
+    """Fill ``out`` (6, 6) with the body-frame resistance of a disk turned by theta about +x2.
+
+    Translation block K_n = (8a/3) [[5 - cos 2th, 0, sin 2th], [0, 4, 0], [sin 2th, 0, 5 + cos 2th]] mu
+    (the paper's printed K_n): the disk normal is i3 = (sin th, 0, cos th), K = k_e I + (k_b - k_e) i3 i3.
+    Rotation block G = (32/3) mu a^3 I. A disk about its own centre has no translation-rotation coupling.
+    """
+    edge = mu * EDGEWISE * a
+    extra = mu * BROADSIDE * a - edge
+    rot = mu * ROTATION * a * a * a
+    n1 = math.sin(theta)
+    n3 = math.cos(theta)
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = 0.0
+    out[0, 0] = edge + extra * n1 * n1
+    out[0, 2] = extra * n1 * n3
+    out[2, 0] = extra * n1 * n3
+    out[1, 1] = edge
+    out[2, 2] = edge + extra * n3 * n3
+    out[3, 3] = rot
+    out[4, 4] = rot
+    out[5, 5] = rot
+
+
+@_jit
+def accumulate_disk(A, f, r, R, u, work):
+    """Add one disk's share to the grand resistance system A xi = f.
+
+    The disk centre r (body components) moves with v = V + W x r + u[:3] and turns with w = W + u[3:]:
+    its twist is J xi + u with J = [[I, -[r]x], [0, I]]. With its wrench -R (J xi + u), force and torque
+    balance about the reference point give A += J^T R J and f -= J^T R u (paper eqs. force-balance,
+    torque-balance; Appendix A's C_ab and f_a are this sum for four disks). work: scratch (7, 6).
+    """
+    # RJ = R J: J's columns are e_k for k < 3, and (e_k x r ; e_k) for k >= 3 (W x r = -[r]x W).
+    RJ = work[:6]
+    Ru = work[6]
+    for i in range(6):
+        RJ[i, 0] = R[i, 0]
+        RJ[i, 1] = R[i, 1]
+        RJ[i, 2] = R[i, 2]
+        RJ[i, 3] = R[i, 3] - R[i, 1] * r[2] + R[i, 2] * r[1]
+        RJ[i, 4] = R[i, 4] + R[i, 0] * r[2] - R[i, 2] * r[0]
+        RJ[i, 5] = R[i, 5] - R[i, 0] * r[1] + R[i, 1] * r[0]
+        acc = 0.0
+        for j in range(6):
+            acc += R[i, j] * u[j]
+        Ru[i] = acc
+    # J^T RJ: rows 0..2 are RJ's force rows; rows 3..5 are r x (force rows) + torque rows.
+    for j in range(6):
+        A[0, j] += RJ[0, j]
+        A[1, j] += RJ[1, j]
+        A[2, j] += RJ[2, j]
+        A[3, j] += r[1] * RJ[2, j] - r[2] * RJ[1, j] + RJ[3, j]
+        A[4, j] += r[2] * RJ[0, j] - r[0] * RJ[2, j] + RJ[4, j]
+        A[5, j] += r[0] * RJ[1, j] - r[1] * RJ[0, j] + RJ[5, j]
+    f[0] -= Ru[0]
+    f[1] -= Ru[1]
+    f[2] -= Ru[2]
+    f[3] -= r[1] * Ru[2] - r[2] * Ru[1] + Ru[3]
+    f[4] -= r[2] * Ru[0] - r[0] * Ru[2] + Ru[4]
+    f[5] -= r[0] * Ru[1] - r[1] * Ru[0] + Ru[5]
+
+
+@_jit
+def solve_spd6(A, f, out):
+    """Solve the 6x6 symmetric positive-definite system A x = f by Cholesky (A is overwritten)."""
+    n = 6
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= A[j, k] * A[j, k]
+        if d <= 0.0:
+            raise ValueError("grand resistance matrix is not positive definite")
+        d = math.sqrt(d)
+        A[j, j] = d
+        for i in range(j + 1, n):
+            acc = A[i, j]
+            for k in range(j):
+                acc -= A[i, k] * A[j, k]
+            A[i, j] = acc / d
+    for i in range(n):
+        acc = f[i]
+        for k in range(i):
+            acc -= A[i, k] * out[k]
+        out[i] = acc / A[i, i]
+    for i in range(n - 1, -1, -1):
+        acc = out[i]
+        for k in range(i + 1, n):
+            acc -= A[k, i] * out[k]
+        out[i] = acc / A[i, i]
+
+
+@_jit
+def quadroar_system(a, mu, b, l, shape, rates, A, f, work):
+    """Fill A (6, 6) and f (6,) for the Quadroar at shape (s, th_1..th_4) with rates (s', th_1'..th_4').
+
+    work: scratch (15, 6) from `workspace()`.
+    """
+    R = work[:6]
+    r = work[6, :3]
+    u = work[7]
+    for i in range(6):
+        f[i] = 0.0
+        u[i] = 0.0
+        for j in range(6):
+            A[i, j] = 0.0
+    r[2] = 0.0
+    for n in range(4):
+        disk_resistance_block(a, mu, shape[1 + n], R)
+        r[0] = FRONT_SIGN[n] * (l + shape[0])
+        r[1] = SIDE_SIGN[n] * b
+        u[0] = FRONT_SIGN[n] * rates[0]
+        u[4] = rates[1 + n]
+        accumulate_disk(A, f, r, R, u, work[8:])
+
+
+@_jit
+def workspace():
+    """Scratch space for quadroar_system, so the hot loop allocates nothing."""
+    return np.empty((15, 6))
+
+
+@_jit
+def quadroar_twists(a, mu, b, l, shapes, rates, out):
+    """Body twists (V, W) for many shape states: shapes, rates (M, 5) -> out (M, 6), body components."""
+    A = np.empty((6, 6))
+    f = np.empty(6)
+    work = workspace()
+    for m in range(shapes.shape[0]):
+        quadroar_system(a, mu, b, l, shapes[m], rates[m], A, f, work)
+        solve_spd6(A, f, out[m])
+
+
+def disk_tensors(swimmer: Swimmer, theta: float) -> np.ndarray:
+    """The 6x6 body-frame resistance block of one disk at angle theta (numpy convenience)."""
+    out = np.empty((6, 6))
+    disk_resistance_block(swimmer.a, swimmer.mu, float(theta), out)
+    return out
+
+
+def grand_resistance(swimmer: Swimmer, shape, rates=None) -> tuple[np.ndarray, np.ndarray]:
+    """(A, f) of the 6x6 system A (V, W) = f at one shape state (body components)."""
+    shape = np.ascontiguousarray(shape, dtype=float).reshape(5)
+    rates = np.zeros(5) if rates is None else np.ascontiguousarray(rates, dtype=float).reshape(5)
+    A = np.empty((6, 6))
+    f = np.empty(6)
+    quadroar_system(swimmer.a, swimmer.mu, swimmer.b, swimmer.l, shape, rates, A, f, workspace())
+    return A, f
+
+
+def body_twist(swimmer: Swimmer, shape, rates) -> np.ndarray:
+    """Body twist (V, W) for shape states (..., 5) and their rates (..., 5); returns (..., 6)."""
+    shape = np.asarray(shape, dtype=float)
+    rates = np.asarray(rates, dtype=float)
+    lead = np.broadcast_shapes(shape.shape[:-1], rates.shape[:-1])
+    s2 = np.ascontiguousarray(np.broadcast_to(shape, lead + (5,)).reshape(-1, 5))
+    r2 = np.ascontiguousarray(np.broadcast_to(rates, lead + (5,)).reshape(-1, 5))
+    out = np.empty((s2.shape[0], 6))
+    quadroar_twists(swimmer.a, swimmer.mu, swimmer.b, swimmer.l, s2, r2, out)
+    return out.reshape(lead + (6,))
+
+
+def disk_twists(swimmer: Swimmer, shape, rates, twist) -> np.ndarray:
+    """Each disk's twist (v_n, w_n) in body components, (4, 6), for a body twist (V, W)."""
+    shape = np.asarray(shape, dtype=float)
+    rates = np.asarray(rates, dtype=float)
+    twist = np.asarray(twist, dtype=float)
+    r = swimmer.disk_positions(shape[0])
+    out = np.empty((4, 6))
+    out[:, :3] = twist[:3] + np.cross(twist[3:], r)
+    out[:, 0] += FRONT_SIGN * rates[0]
+    out[:, 3:] = twist[3:]
+    out[:, 4] += rates[1:]
+    return out
+
+
+def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
+    """Power dissipated in the fluid, sum over disks of (v_n, w_n) . R_n (v_n, w_n); never negative."""
+    total = 0.0
+    for n, xi in enumerate(disk_twists(swimmer, shape, rates, twist)):
+        total += xi @ disk_tensors(swimmer, shape[1 + n]) @ xi
+    return float(total)

@@ -1,0 +1,109 @@
+"""The Quadroar's physical parameters: geometry, fluid viscosity and stroke limits, validated once."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+
+class ParameterError(ValueError):
+    """A parameter the model cannot mean; ``key`` names it as a scenario would (``geometry.a``)."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(f"{key}: {message}")
+        self.key = key
+        self.message = message
+
+
+# Disk n sits at (l_n, b_n, 0) in the body frame: front disks n=1,2 at +(l+s), left disks n=1,3 at +b.
+FRONT_SIGN = np.array([1.0, 1.0, -1.0, -1.0])
+SIDE_SIGN = np.array([1.0, -1.0, 1.0, -1.0])
+DISK_NAMES = ("D1", "D2", "D3", "D4")
+
+
+def _positive(key: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(key, f"expected a number, got {type(value).__name__} {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise ParameterError(key, f"expected a positive finite number, got {value!r}")
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class Swimmer:
+    """Geometry and fluid of one Quadroar (paper section II).
+
+    a: disk radius; b: distance from the body-link axis to each disk centre along x2;
+    l: half length of the body link at s = 0 (disk centres at x1 = +-(l + s));
+    mu: dynamic viscosity; stroke_min/stroke_max: the range the linear actuator may reach.
+    The defaults are the paper's model b/a = l/a = 5 in a fluid of unit viscosity.
+    """
+
+    a: float = 1.0
+    b: float = 5.0
+    l: float = 5.0
+    mu: float = 1.0
+    stroke_min: float | None = None
+    stroke_max: float | None = None
+
+    def __post_init__(self):
+        for key in ("a", "b", "l", "mu"):
+            object.__setattr__(self, key, _positive(f"geometry.{key}" if key != "mu" else "fluid.mu",
+                                                    getattr(self, key)))
+        if self.a >= self.b:
+            raise ParameterError(
+                "geometry.a",
+                f"disk radius a = {self.a:g} must be smaller than b = {self.b:g}, "
+                "or the two disks of a flange overlap each other and the body link",
+            )
+        if self.a >= self.l:
+            raise ParameterError(
+                "geometry.a",
+                f"disk radius a = {self.a:g} must be smaller than l = {self.l:g}, "
+                "or the front and rear disks touch at s = 0",
+            )
+        smin = -0.5 * (self.l - self.a) if self.stroke_min is None else self.stroke_min
+        smax = self.l if self.stroke_max is None else self.stroke_max
+        for key, value in (("geometry.stroke_min", smin), ("geometry.stroke_max", smax)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ParameterError(key, f"expected a finite number, got {value!r}")
+        smin, smax = float(smin), float(smax)
+        if not smin <= 0.0 <= smax:
+            raise ParameterError(
+                "geometry.stroke_min",
+                f"the stroke range [{smin:g}, {smax:g}] must contain s = 0, the parked body link",
+            )
+        if self.l + smin <= self.a:
+            raise ParameterError(
+                "geometry.stroke_min",
+                f"a contraction to s = {smin:g} makes l + s = {self.l + smin:g} <= a = {self.a:g}: "
+                f"the front and rear disks would touch; use stroke_min > {self.a - self.l:g}",
+            )
+        object.__setattr__(self, "stroke_min", smin)
+        object.__setattr__(self, "stroke_max", smax)
+
+    def check_stroke(self, key: str, s_low: float, s_high: float) -> None:
+        """Raise ParameterError if a program drives s outside [stroke_min, stroke_max]."""
+        tol = 1e-12 * max(1.0, self.l)
+        if s_low < self.stroke_min - tol or s_high > self.stroke_max + tol:
+            raise ParameterError(
+                key,
+                f"the program drives s over [{s_low:g}, {s_high:g}], outside the stroke limits "
+                f"[{self.stroke_min:g}, {self.stroke_max:g}] (set geometry.stroke_min/stroke_max)",
+            )
+
+    def disk_positions(self, s: float | np.ndarray) -> np.ndarray:
+        """Disk centres r_n = (l_n, b_n, 0) in body components, shape (..., 4, 3)."""
+        s = np.asarray(s, dtype=float)
+        r = np.zeros(s.shape + (4, 3))
+        r[..., 0] = FRONT_SIGN * (self.l + s[..., None])
+        r[..., 1] = SIDE_SIGN * self.b
+        return r
+
+    @property
+    def length_scale(self) -> float:
+        """The swimmer's size, l + b, used to make position errors relative."""
+        return self.l + self.b
