@@ -22,7 +22,7 @@ from .trajectory import Trajectory
 
 #: Default steps per actuation period: 6e-8 relative position error on the paper's Fig. 8 orbit.
 DEFAULT_STEPS_PER_PERIOD = 16
-#: Steps composed per chunk, to keep node arrays small (~ 10 MB) however long the run.
+#: About this many steps are composed per chunk (node arrays of ~ 10 MB).
 _CHUNK = 1 << 15
 
 
@@ -75,21 +75,25 @@ def integrate(
     knots = np.union1d(t, breaks)
     is_sample = np.isin(knots, t)
     max_step = program.period / settings.steps_per_period
-    starts, h, record = _step_grid(knots, max_step)
 
     pos_knots = np.empty((knots.size, 3))
     quat_knots = np.empty((knots.size, 4))
     pos_knots[0], quat_knots[0] = x0, q0
     nodes = lie.MAGNUS_NODES
     x, q = x0, q0
-    for lo in range(0, h.size, _CHUNK):
-        hi = min(lo + _CHUNK, h.size)
-        tn = starts[lo:hi, None] + h[lo:hi, None] * nodes
+    # Chunks of knot intervals keep the step and node arrays small however long the run.
+    steps_per_knot = math.ceil((knots[-1] - knots[0]) / max(1, knots.size - 1) / max_step)
+    per_chunk = max(1, _CHUNK // max(1, steps_per_knot))
+    for lo in range(0, knots.size - 1, per_chunk):
+        hi = min(lo + per_chunk, knots.size - 1)
+        starts, h, record = _step_grid(knots[lo:hi + 1], max_step)
+        record[record >= 0] += lo
+        tn = starts[:, None] + h[:, None] * nodes
         shape, rates = program.shape(tn)
         twists = resistance.body_twist(swimmer, shape, rates)
-        x, q = lie.compose_magnus(x, q, h[lo:hi], twists, record[lo:hi], pos_knots, quat_knots)
+        x, q = lie.compose_magnus(x, q, h, twists, record, pos_knots, quat_knots)
         if progress is not None:
-            progress(hi / h.size)
+            progress(hi / (knots.size - 1))
     shape, _ = program.shape(t)
     return Trajectory(t=t, position=pos_knots[is_sample], quaternion=quat_knots[is_sample], shape=shape)
 

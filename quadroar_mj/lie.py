@@ -205,5 +205,5 @@ def quat_multiply(p, q) -> np.ndarray:
 
 def rotation_angle(p, q) -> np.ndarray:
     """Angle of the rotation between unit quaternions p and q (sign-independent), radians."""
-    d = np.abs(np.sum(np.asarray(p, float) * np.asarray(q, float), axis=-1))
-    return 2.0 * np.arccos(np.clip(d, 0.0, 1.0))
+    d = quat_multiply(quat_conj(p), q)
+    return 2.0 * np.arctan2(np.linalg.norm(d[..., 1:], axis=-1), np.abs(d[..., 0]))

@@ -1,0 +1,196 @@
+"""The command line and scenario files: the npz/CSV contract, and one-line errors with exit status 2."""
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from quadroar_mj import cli, scenario
+from quadroar_mj.trajectory import CSV_COLUMNS, Trajectory
+
+ROOT = Path(__file__).resolve().parent.parent
+BASE = {
+    "geometry": {"a": 1.0, "b": 5.0, "l": 5.0},
+    "fluid": {"mu": 1.0},
+    "initial": {"position": [0, 0, 0], "quaternion": [1, 0, 0, 0]},
+    "program": {"kind": "continuous", "omega": 1.0, "s0": 1.0, "nu": [0.5, 0.5, -0.5, -0.5],
+                "theta0": [0, 0, 0, 0]},
+    "duration": {"periods": 3},
+    "output": {"samples_per_period": 10},
+}
+
+
+def write(tmp_path, data, name="s.yaml"):
+    path = tmp_path / name
+    path.write_text(data if isinstance(data, str) else yaml.safe_dump(data))
+    return path
+
+
+def variant(path, value):
+    data = yaml.safe_load(yaml.safe_dump(BASE))
+    node = data
+    keys = path.split(".")
+    for k in keys[:-1]:
+        node = node.setdefault(k, {})
+    if value is DELETE:
+        del node[keys[-1]]
+    else:
+        node[keys[-1]] = value
+    return data
+
+
+DELETE = object()
+
+
+def run_cli(args, capsys):
+    code = cli.main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_run_writes_the_npz_contract(tmp_path, capsys):
+    path = write(tmp_path, BASE)
+    out = tmp_path / "traj.npz"
+    code, _, err = run_cli(["run", path, "--backend", "analytic", "--out", out], capsys)
+    assert code == 0, err
+    with np.load(out) as z:
+        assert z["t"].shape == (31,)
+        assert z["position"].shape == (31, 3)
+        assert z["quaternion"].shape == (31, 4)
+        assert z["shape"].shape == (31, 5)
+        np.testing.assert_allclose(np.linalg.norm(z["quaternion"], axis=1), 1, atol=1e-14)
+        np.testing.assert_allclose(z["shape"][:, 0], 0.5 * (1 - np.cos(z["t"])), atol=1e-14)
+        assert "metadata" in z.files
+    traj = Trajectory.load(out)
+    assert traj.position[-1, 2] == pytest.approx(-3 * 0.3173653060065984, rel=1e-9)
+
+
+def test_run_writes_csv(tmp_path, capsys):
+    path = write(tmp_path, BASE)
+    out = tmp_path / "traj.csv"
+    assert run_cli(["run", path, "--out", out, "-q"], capsys)[0] == 0
+    lines = out.read_text().splitlines()
+    assert lines[0] == ",".join(CSV_COLUMNS)
+    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    npz = tmp_path / "traj.npz"
+    run_cli(["run", path, "--out", npz, "-q"], capsys)
+    traj = Trajectory.load(npz)
+    np.testing.assert_array_equal(table[:, 1:4], traj.position)
+    np.testing.assert_array_equal(table[:, 4:8], traj.quaternion)
+
+
+def test_rpy_initial_pose(tmp_path):
+    scn = scenario.from_dict(variant("initial", {"rpy": [0.1, -0.4, 2.0]}))
+    np.testing.assert_allclose(np.linalg.norm(scn.quaternion), 1)
+    from quadroar_mj import lie
+    np.testing.assert_allclose(lie.quat_to_rpy(scn.quaternion), [0.1, -0.4, 2.0], atol=1e-14)
+
+
+BAD = [
+    ("program.omega", -1, "program.omega"),
+    ("program.omega", "fast", "program.omega"),
+    ("program.nu", [0.5, 0.5, 0.5], "program.nu"),
+    ("program.kind", "wiggle", "program.kind"),
+    ("program.colour", 3, "program.colour"),
+    ("geometry.a", 0, "geometry.a"),
+    ("geometry.a", 6.0, "geometry.a"),
+    ("geometry.l", True, "geometry.l"),
+    ("geometry.stroke_min", -4.5, "geometry.stroke_min"),
+    ("program.s0", 50.0, "program.s0"),
+    ("fluid.mu", -2, "fluid.mu"),
+    ("fluid.model", "honey", "fluid.model"),
+    ("duration", DELETE, "duration"),
+    ("duration.time", 3.0, "duration"),
+    ("duration.periods", 0, "duration.periods"),
+    ("output.samples_per_period", 2.5, "output.samples_per_period"),
+    ("initial.quaternion", [1, 1, 0, 0], "initial.quaternion"),
+    ("initial.rpy", [0, 0, 0], "initial.rpy"),
+    ("initial.position", [0, 0], "initial.position"),
+    ("extras", 1, "extras"),
+    ("analytic.steps_per_period", 0, "analytic.steps_per_period"),
+]
+
+
+@pytest.mark.parametrize("path, value, key", BAD)
+def test_bad_scenarios_exit_2_naming_the_key(tmp_path, capsys, path, value, key):
+    scn = write(tmp_path, variant(path, value))
+    out = tmp_path / "traj.npz"
+    code, stdout, err = run_cli(["run", scn, "--out", out], capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert f"{key}:" in lines[0] and str(scn) in lines[0]
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == [scn]
+
+
+@pytest.mark.parametrize("text, what", [
+    ("geometry: [1, 2\n", "not valid YAML"),
+    ("- 1\n- 2\n", "expected a mapping"),
+    ("", "program"),
+])
+def test_malformed_files(tmp_path, capsys, text, what):
+    scn = write(tmp_path, text)
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
+    assert code == 2 and what in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o.npz").exists()
+
+
+def test_unreadable_file_and_bad_output(tmp_path, capsys):
+    code, _, err = run_cli(["run", tmp_path / "missing.yaml", "--out", tmp_path / "o.npz"], capsys)
+    assert code == 2 and "missing.yaml" in err and "cannot read" in err
+    scn = write(tmp_path, BASE)
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "nowhere" / "o.npz"], capsys)
+    assert code == 2 and "does not exist" in err and len(err.strip().splitlines()) == 1
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.txt"], capsys)
+    assert code == 2 and ".npz or .csv" in err
+    code, _, err = run_cli(["run", scn, "--backend", "magic", "--out", tmp_path / "o.npz"], capsys)
+    assert code == 2 and "--backend" in err and len(err.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
+def test_subprocess_error_has_no_traceback(tmp_path):
+    scn = write(tmp_path, variant("geometry.b", -5))
+    proc = subprocess.run([sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "geometry.b" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_ctrl_c_leaves_no_output(tmp_path):
+    long = variant("duration.periods", 1_000_000)
+    long["output"]["samples_per_period"] = 1
+    scn = write(tmp_path, long)
+    out = tmp_path / "o.npz"
+    proc = subprocess.Popen([sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
+def test_gallery_scenarios_validate():
+    files = sorted((ROOT / "scenarios").glob("*.yaml"))
+    assert files
+    for path in files:
+        scn = scenario.load(path)
+        assert scn.sample_times()[-1] > 0
+
+
+def test_demo(tmp_path, capsys):
+    code, out, err = run_cli(["demo", "--out", tmp_path / "demo", "-q"], capsys)
+    assert code == 0, err
+    assert "k = 2 step per period: -0.317365306007" in out
+    for name in ("fig4_k2.npz", "fig4_k2.csv", "fig5a.npz", "summary.json"):
+        assert (tmp_path / "demo" / name).is_file()
