@@ -34,7 +34,7 @@ def _progress(quiet: bool, desc: str):
         return None, lambda: None
     from tqdm import tqdm
 
-    bar = tqdm(total=1000, desc=desc, unit="‰", leave=False, file=sys.stderr, mininterval=0.5,
+    bar = tqdm(total=1000, desc=desc, unit="‰", leave=False, file=sys.stderr, mininterval=0.5, disable=None,
                bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}")
 
     def update(fraction):
@@ -46,14 +46,16 @@ def _progress(quiet: bool, desc: str):
 def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True) -> Trajectory:
     """Run a validated scenario in one backend."""
     t = scn.sample_times()
+    if backend == "mujoco":
+        from . import mujoco_backend
+
+        settings = mujoco_backend.settings_from(scn)  # validate before any progress is shown
     update, close = _progress(quiet, f"{backend} {Path(scn.source).name if scn.source else ''}".strip())
     try:
         if backend == "analytic":
             return analytic.integrate(scn.swimmer, scn.program, t, position=scn.position,
                                       quaternion=scn.quaternion, settings=scn.analytic, progress=update)
-        from . import mujoco_backend
-
-        return mujoco_backend.simulate(scn, t, progress=update, log=None if quiet else _log)
+        return mujoco_backend.simulate(scn, t, settings=settings, progress=update, log=None if quiet else _log)
     finally:
         close()
 

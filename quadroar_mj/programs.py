@@ -56,3 +56,49 @@ class Continuous:
 
     def stroke_range(self, t0, t1):
         return (min(0.0, self.s0), max(0.0, self.s0))
+
+
+@dataclasses.dataclass(frozen=True)
+class PiecewiseLinear:
+    """Shape moving at constant rates between knots: the building block of pulsed signals (section III).
+
+    times (K,) increasing, shapes (K, 5) = (s, th_1..th_4) at those times; held before the first and
+    after the last knot. period: the time unit of `duration: {periods: ...}` and of the MuJoCo step
+    (default: the whole span).
+    """
+
+    times: tuple[float, ...]
+    shapes: tuple[tuple[float, ...], ...]
+    unit: float | None = None
+
+    def __post_init__(self):
+        t = np.asarray(self.times, dtype=float)
+        q = np.asarray(self.shapes, dtype=float)
+        if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
+            raise ValueError("knot times must be at least two, strictly increasing")
+        if q.shape != (t.size, 5):
+            raise ValueError(f"shapes must be ({t.size}, 5), got {q.shape}")
+
+    @property
+    def period(self) -> float:
+        return self.unit if self.unit is not None else self.times[-1] - self.times[0]
+
+    def shape(self, t):
+        t = np.asarray(t, dtype=float)
+        knots = np.asarray(self.times)
+        q = np.asarray(self.shapes)
+        slopes = np.diff(q, axis=0) / np.diff(knots)[:, None]
+        idx = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, knots.size - 2)
+        inside = (t >= knots[0]) & (t < knots[-1])
+        tc = np.clip(t, knots[0], knots[-1])
+        shape = q[idx] + slopes[idx] * (tc - knots[idx])[..., None]
+        rates = np.where(inside[..., None], slopes[idx], 0.0)
+        return shape, rates
+
+    def breakpoints(self, t0, t1):
+        knots = np.asarray(self.times)
+        return knots[(knots > t0) & (knots < t1)]
+
+    def stroke_range(self, t0, t1):
+        s = np.asarray(self.shapes)[:, 0]
+        return (float(s.min()), float(s.max()))

@@ -48,29 +48,45 @@ def disk_principal_resistance(a, mu):
 
 
 @_jit
-def disk_resistance_block(a, mu, theta, out):
-    """Fill ``out`` (6, 6) with the body-frame resistance of a disk turned by theta about +x2.
+def disk_resistance(a, mu, n1, n2, n3, out):
+    """Fill ``out`` (6, 6) with the resistance of a disk of radius a and unit normal n about its centre.
 
-    Translation block K_n = (8a/3) [[5 - cos 2th, 0, sin 2th], [0, 4, 0], [sin 2th, 0, 5 + cos 2th]] mu
-    (the paper's printed K_n): the disk normal is i3 = (sin th, 0, cos th), K = k_e I + (k_b - k_e) i3 i3.
-    Rotation block G = (32/3) mu a^3 I. A disk about its own centre has no translation-rotation coupling.
+    Translation K = k_e I + (k_b - k_e) n n (edgewise k_e, broadside k_b), rotation G = k_r I; a disk
+    about its own centre has no translation-rotation coupling. Components are those of n (body or world).
+    With n = i3 = (sin th, 0, cos th), a disk turned by th about +x2, K is the paper's printed
+    K_n = (8a/3) mu [[5 - cos 2th, 0, sin 2th], [0, 4, 0], [sin 2th, 0, 5 + cos 2th]].
     """
     edge = mu * EDGEWISE * a
     extra = mu * BROADSIDE * a - edge
     rot = mu * ROTATION * a * a * a
-    n1 = math.sin(theta)
-    n3 = math.cos(theta)
     for i in range(6):
         for j in range(6):
             out[i, j] = 0.0
     out[0, 0] = edge + extra * n1 * n1
+    out[0, 1] = extra * n1 * n2
     out[0, 2] = extra * n1 * n3
-    out[2, 0] = extra * n1 * n3
-    out[1, 1] = edge
+    out[1, 0] = extra * n2 * n1
+    out[1, 1] = edge + extra * n2 * n2
+    out[1, 2] = extra * n2 * n3
+    out[2, 0] = extra * n3 * n1
+    out[2, 1] = extra * n3 * n2
     out[2, 2] = edge + extra * n3 * n3
     out[3, 3] = rot
     out[4, 4] = rot
     out[5, 5] = rot
+
+
+@_jit
+def disk_resistance_block(a, mu, theta, out):
+    """Body-frame resistance (6, 6) of a Quadroar disk turned by theta about +x2 (normal (sin, 0, cos))."""
+    disk_resistance(a, mu, math.sin(theta), 0.0, math.cos(theta), out)
+
+
+@_jit
+def disk_resistance_many(radii, mu, normals, out):
+    """Resistances (N, 6, 6) of N disks with radii (N,) and unit normals (N, 3)."""
+    for n in range(radii.shape[0]):
+        disk_resistance(radii[n], mu, normals[n, 0], normals[n, 1], normals[n, 2], out[n])
 
 
 @_jit

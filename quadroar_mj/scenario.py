@@ -80,6 +80,14 @@ class _Section:
             raise ScenarioError(self._key(key), f"expected an integer >= {minimum}, got {value!r}")
         return value
 
+    def boolean(self, key: str, default=_MISSING) -> bool:
+        value = self.data.get(key, default)
+        if value is _MISSING:
+            raise ScenarioError(self._key(key), "missing; expected true or false")
+        if not isinstance(value, bool):
+            raise ScenarioError(self._key(key), f"expected true or false, got {value!r}")
+        return value
+
     def vector(self, key: str, length: int, default=_MISSING) -> np.ndarray:
         value = self.data.get(key, default)
         if value is _MISSING:
@@ -94,6 +102,8 @@ class _Section:
         value = self.data.get(key, default)
         if value is _MISSING:
             raise ScenarioError(self._key(key), f"missing; expected one of {', '.join(options)}")
+        if value is None and default is None:
+            return None
         if value not in options:
             raise ScenarioError(self._key(key), f"expected one of {', '.join(options)}, got {value!r}")
         return value
@@ -139,7 +149,8 @@ PROGRAM_KINDS: dict[str, tuple[tuple[str, ...], Callable[[_Section], Program]]] 
 #: Backend sections: name -> allowed keys; the backend reads its own section.
 BACKEND_KEYS: dict[str, tuple[str, ...]] = {
     "analytic": ("steps_per_period",),
-    "mujoco": ("steps_per_period", "disk_mass", "frame_mass", "thickness", "drag", "servo_bandwidth"),
+    "mujoco": ("steps_per_period", "disk_mass", "frame_mass", "thickness", "servo_damping", "drag", "inertia",
+               "extrapolate"),
 }
 
 

@@ -1,0 +1,103 @@
+<!--
+  The Quadroar (Jalali, Alam & Mousavi): an I-shaped frame whose body link is a linear actuator, and four
+  disks that turn about the flange axes. This is the paper's model, a = 1, b = l = 5, in its own file;
+  scenes (scene.xml, ...) include it. Other geometries are made from this file by quadroar_mj.model
+  (MjSpec edits by name), never by copies.
+
+  Body frame: x1 along the body link, x2 along the flanges, x3 normal to the I-frame. Disk n sits at
+  (+-(l + s), +-b, 0): D1 (+, +), D2 (+, -), D3 (-, +), D4 (-, -). Each disk turns about +x2 by th_n;
+  th_n = 0 puts it in the I-frame plane (normal along x3). Both slides read +s: the front flange moves by
+  +s, the rear one by -s, so the frame centre stays put.
+
+  The fluid is not in this file: quadroar_mj.fluid attaches it (free-space drag as velocity-bias
+  actuators on the disk-centre sites D1..D4, whose size is the disk radius). The masses are tiny on
+  purpose: the swimmer lives in the inertia-negligible (Stokes) regime.
+-->
+<mujoco model="quadroar">
+  <compiler angle="radian" autolimits="true"/>
+
+  <option timestep="0.1963495408" integrator="implicitfast" gravity="0 0 0" density="0" viscosity="0"/>
+
+  <default>
+    <default class="quadroar">
+      <geom contype="0" conaffinity="0" group="2"/>
+      <site group="4"/>
+      <general ctrllimited="false" forcelimited="false"/>
+      <default class="frame">
+        <geom type="capsule" size="0.12" mass="0.00025" rgba="0.55 0.57 0.6 1"/>
+      </default>
+      <default class="slide">
+        <joint type="slide" axis="1 0 0" range="-2 5"/>
+      </default>
+      <default class="disk">
+        <joint type="hinge" axis="0 1 0" limited="false"/>
+        <geom type="cylinder" size="1 0.05" mass="0.001"/>
+        <site type="sphere" size="1"/>
+      </default>
+      <default class="disk_marker">
+        <geom type="box" size="0.45 0.06 0.052" mass="0" rgba="1 1 1 1"/>
+      </default>
+      <default class="servo">
+        <general gainprm="100" biastype="affine" biasprm="0 -100 -1000"/>
+      </default>
+    </default>
+  </default>
+
+  <worldbody>
+    <body name="frame" childclass="quadroar">
+      <freejoint name="root"/>
+      <site name="frame_centre" size="0.1"/>
+      <camera name="track" mode="trackcom" pos="20 -28 16" xyaxes="0.81 0.58 0 -0.3 0.42 0.86" fovy="45"/>
+      <geom name="body_link" class="frame" fromto="-2.5 0 0 2.5 0 0"/>
+      <body name="front_flange" pos="5 0 0">
+        <joint name="body_slide_front" class="slide"/>
+        <geom name="front_link" class="frame" fromto="-2.5 0 0 0 0 0" size="0.09"/>
+        <geom name="front_flange" class="frame" fromto="0 -4 0 0 4 0"/>
+        <body name="D1" pos="0 5 0">
+          <joint name="D1_hinge" class="disk"/>
+          <geom name="D1" class="disk" rgba="0.85 0.2 0.2 1"/>
+          <geom name="D1_marker" class="disk_marker" pos="0.5 0 0"/>
+          <site name="D1" class="disk"/>
+        </body>
+        <body name="D2" pos="0 -5 0">
+          <joint name="D2_hinge" class="disk"/>
+          <geom name="D2" class="disk" rgba="0.2 0.7 0.25 1"/>
+          <geom name="D2_marker" class="disk_marker" pos="0.5 0 0"/>
+          <site name="D2" class="disk"/>
+        </body>
+      </body>
+      <body name="rear_flange" pos="-5 0 0">
+        <joint name="body_slide_rear" class="slide" axis="-1 0 0"/>
+        <geom name="rear_link" class="frame" fromto="0 0 0 2.5 0 0" size="0.09"/>
+        <geom name="rear_flange" class="frame" fromto="0 -4 0 0 4 0"/>
+        <body name="D3" pos="0 5 0">
+          <joint name="D3_hinge" class="disk"/>
+          <geom name="D3" class="disk" rgba="0.2 0.4 0.9 1"/>
+          <geom name="D3_marker" class="disk_marker" pos="0.5 0 0"/>
+          <site name="D3" class="disk"/>
+        </body>
+        <body name="D4" pos="0 -5 0">
+          <joint name="D4_hinge" class="disk"/>
+          <geom name="D4" class="disk" rgba="0.95 0.6 0.1 1"/>
+          <geom name="D4_marker" class="disk_marker" pos="0.5 0 0"/>
+          <site name="D4" class="disk"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <!-- Shape servos: force = kp (q_ref - q) + kv (q_ref' - q') with ctrl = q_ref + (kv / kp) q_ref'.
+       The kv part is damping, integrated implicitly; quadroar_mj.model sets kp, kv for each run. -->
+  <actuator>
+    <general name="body_slide_front" class="servo" joint="body_slide_front"/>
+    <general name="body_slide_rear" class="servo" joint="body_slide_rear"/>
+    <general name="D1" class="servo" joint="D1_hinge"/>
+    <general name="D2" class="servo" joint="D2_hinge"/>
+    <general name="D3" class="servo" joint="D3_hinge"/>
+    <general name="D4" class="servo" joint="D4_hinge"/>
+  </actuator>
+
+  <keyframe>
+    <key name="home" qpos="0 0 0 1 0 0 0 0 0 0 0 0 0"/>
+  </keyframe>
+</mujoco>

@@ -1,0 +1,80 @@
+"""Fluid models: what the fluid does to all the disks at once, independent of any backend.
+
+A fluid model maps the disks' configuration (centres, orientations, radii, in world components) to a
+resistance R; the fluid's wrench on the disks is -R times their twists (Stokes flow is linear in the
+velocities). A model sees every disk together, so models that couple the disks to each other
+(hydrodynamic interactions) or to walls fit the same slot:
+
+- ``coupled = False``: R is block diagonal and ``resistance`` returns the blocks (N, 6, 6);
+  ``coupled = True``: ``resistance`` returns the full (6N, 6N) matrix, disk n in rows 6n..6n+5.
+- ``pose_dependent = True`` when R depends on where the swimmer is (walls): the analytic solver, which
+  needs the twist to depend on the shape only, refuses such a model rather than ignore it.
+- ``principal_resistance(radius)`` is offered by models that are, per disk, constant and diagonal in the
+  disk's own axes (free space): MuJoCo then applies them as implicit velocity-bias actuators (fast path).
+
+Twists are (v, w) about each disk centre, wrenches (F, tau), translation first.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import numpy as np
+
+from . import resistance
+
+
+class FluidModel(abc.ABC):
+    """The interface every drag model implements (see the module docstring)."""
+
+    name: str = "fluid"
+    coupled: bool = False
+    pose_dependent: bool = False
+
+    @abc.abstractmethod
+    def resistance(self, centres: np.ndarray, frames: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """R for N disks: centres (N, 3), frames (N, 3, 3) with columns (i1, i2, i3) (i3 the disk
+        normal), radii (N,). Returns (N, 6, 6) blocks, or (6N, 6N) when ``coupled``."""
+
+    def wrenches(self, centres, frames, radii, twists: np.ndarray) -> np.ndarray:
+        """The fluid's wrenches (N, 6) on disks moving with twists (N, 6): -R twist."""
+        R = self.resistance(centres, frames, radii)
+        twists = np.asarray(twists, dtype=float)
+        if self.coupled:
+            return -(R @ twists.reshape(-1)).reshape(-1, 6)
+        return -np.einsum("nij,nj->ni", R, twists)
+
+    def principal_resistance(self, radius: float) -> np.ndarray | None:
+        """(6,) resistances along the disk's own axes, if the model is that simple; else None."""
+        return None
+
+
+class FreeSpace(FluidModel):
+    """Isolated disks in unbounded fluid: Happel & Brenner 5-4.29, the paper's K_n and G (no interactions)."""
+
+    name = "free_space"
+
+    def __init__(self, mu: float = 1.0):
+        if not mu > 0:
+            raise ValueError(f"viscosity must be positive, got {mu!r}")
+        self.mu = float(mu)
+
+    def resistance(self, centres, frames, radii):
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        normals = np.ascontiguousarray(np.asarray(frames, dtype=float)[:, :, 2])
+        out = np.empty((radii.size, 6, 6))
+        resistance.disk_resistance_many(radii, self.mu, normals, out)
+        return out
+
+    def principal_resistance(self, radius):
+        return resistance.disk_principal_resistance(float(radius), self.mu)
+
+    def __repr__(self):
+        return f"FreeSpace(mu={self.mu!r})"
+
+
+def make(name: str, *, mu: float) -> FluidModel:
+    """The fluid model a scenario's ``fluid.model`` names."""
+    if name == "free_space":
+        return FreeSpace(mu)
+    raise ValueError(f"unknown fluid model {name!r}")

@@ -1,0 +1,230 @@
+"""Fluid models in MuJoCo: the disks found by name; drag as a Python mjcb_passive callback (the readable
+reference, any fluid model), as a native C callback (the fast path), or as implicit velocity-bias
+actuators (any inertia; what the viewer file uses).
+
+Disks are the sites whose names match ``DISK_SITES`` (D1, D2, ...), at the disk centres with the site
+frame along the disk's axes (z = normal) and the site size equal to the disk radius; any model that
+follows this convention, with any number of disks, gets drag unchanged.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import re
+import threading
+
+import mujoco
+import numpy as np
+
+from . import native
+from .fluid import FluidModel
+
+DISK_SITES = r"^D\d+$"
+#: Order of the per-disk drag actuators: forces along the site axes x, y, z, then torques about them.
+DRAG_AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
+
+
+@dataclasses.dataclass(frozen=True)
+class Disks:
+    """The disks of a compiled model: site ids, their bodies and radii."""
+
+    names: tuple[str, ...]
+    site_ids: np.ndarray
+    body_ids: np.ndarray
+    radii: np.ndarray
+
+
+def find_disks(model: mujoco.MjModel, pattern: str = DISK_SITES) -> Disks:
+    """Disk-centre sites of ``model`` whose names match ``pattern``; raises if there are none."""
+    regex = re.compile(pattern)
+    ids = [i for i in range(model.nsite) if regex.match(model.site(i).name)]
+    if not ids:
+        raise ValueError(f"the model has no disk sites named like {pattern!r}; add a site at each disk "
+                         "centre, its frame along the disk axes (z normal) and its size the disk radius")
+    ids = np.array(ids)
+    return Disks(tuple(model.site(i).name for i in ids), ids, model.site_bodyid[ids].copy(),
+                 model.site_size[ids, 0].copy())
+
+
+def disk_state(model: mujoco.MjModel, data: mujoco.MjData, disks: Disks):
+    """(centres (N, 3), frames (N, 3, 3), twists (N, 6)) in world components; twists are (v, w)."""
+    centres = data.site_xpos[disks.site_ids].copy()
+    frames = data.site_xmat[disks.site_ids].reshape(-1, 3, 3).copy()
+    twists = np.empty((disks.site_ids.size, 6))
+    res = np.empty(6)
+    for n, sid in enumerate(disks.site_ids):
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, int(sid), res, 0)
+        twists[n, :3] = res[3:]  # MuJoCo orders (rotation, translation)
+        twists[n, 3:] = res[:3]
+    return centres, frames, twists
+
+
+def apply_wrenches(model, data, disks: Disks, centres, wrenches, target: np.ndarray) -> None:
+    """Add world wrenches (N, 6), each acting at its disk centre, to the generalised force ``target``."""
+    for n in range(disks.site_ids.size):
+        mujoco.mj_applyFT(model, data, wrenches[n, :3], wrenches[n, 3:], centres[n],
+                          int(disks.body_ids[n]), target)
+
+
+def attach_actuators(spec: mujoco.MjSpec, fluid: FluidModel, pattern: str = DISK_SITES) -> list[str]:
+    """Add the fluid as velocity-bias actuators on every disk site of ``spec``; returns their names.
+
+    For each disk, six `general` actuators with a site transmission along the disk's own axes, gain 0
+    and bias -c * velocity, c from ``fluid.principal_resistance(radius)``: exactly -R (v, w) for a fluid
+    that is diagonal in the disk axes, and differentiated by the implicitfast integrator, so it stays
+    stable in the inertia-negligible regime at any step.
+    """
+    regex = re.compile(pattern)
+    names = []
+    sites = [s for s in spec.sites if regex.match(s.name)]
+    if not sites:
+        raise ValueError(f"the model has no disk sites named like {pattern!r}")
+    for site in sites:
+        coeffs = fluid.principal_resistance(site.size[0])
+        if coeffs is None:
+            raise ValueError(f"fluid model {fluid.name!r} is not diagonal in the disk axes; "
+                             "use the mjcb_passive callback (PassiveDrag) for it")
+        for k, axis in enumerate(DRAG_AXES):
+            act = spec.add_actuator(name=f"{site.name}_drag_{axis}", trntype=mujoco.mjtTrn.mjTRN_SITE,
+                                    target=site.name)
+            gear = np.zeros(6)
+            gear[k] = 1.0
+            act.gear = gear
+            act.gainprm[:] = 0.0
+            act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+            act.biasprm[:3] = [0.0, 0.0, -float(coeffs[k])]
+            act.group = 5
+            names.append(act.name)
+    return names
+
+
+# MuJoCo callbacks are process-global: one manager decides what is installed, so that each model gets
+# its own drag and models nobody registered still reach the callback that was installed before.
+_lock = threading.Lock()
+_python: dict[int, PassiveDrag] = {}
+_native: dict[int, NativeDrag] = {}
+_previous = None
+_installed = False
+
+
+def _call_previous(model, data):
+    if isinstance(_previous, ctypes._CFuncPtr):
+        _previous(ctypes.c_void_p(model._address), ctypes.c_void_p(data._address))
+    elif _previous is not None:
+        _previous(model, data)
+
+
+def _dispatch(model, data):
+    key = model._address
+    entry = _python.get(key)
+    if entry is not None:
+        entry.apply(model, data)
+    elif key in _native:
+        native.library().qm_passive(key, data._address)
+    else:
+        _call_previous(model, data)
+
+
+def _reinstall():
+    """Install what the registrations need (called with _lock held)."""
+    global _previous, _installed
+    if not _python and not _native:
+        if _installed:
+            mujoco.set_mjcb_passive(_previous)
+            _previous, _installed = None, False
+        return
+    if not _installed:
+        _previous, _installed = mujoco.get_mjcb_passive(), True
+    if not _python and (_previous is None or isinstance(_previous, ctypes._CFuncPtr)):
+        lib = native.library()
+        lib.qm_set_previous(ctypes.cast(_previous, ctypes.c_void_p) if _previous is not None else None)
+        mujoco.set_mjcb_passive(lib.qm_passive)
+    else:
+        mujoco.set_mjcb_passive(_dispatch)
+
+
+class _Registration:
+    """Install on enter, remove on exit; subclasses say where they register."""
+
+    _table: dict
+
+    def __enter__(self):
+        with _lock:
+            key = self.model._address
+            if key in _python or key in _native:
+                raise RuntimeError("this model already has a drag callback installed")
+            self._register()
+            self._table[key] = self
+            _reinstall()
+        return self
+
+    def __exit__(self, *exc):
+        with _lock:
+            if self._table.pop(self.model._address, None) is not None:
+                self._unregister()
+            _reinstall()
+        return False
+
+    def _register(self):
+        pass
+
+    def _unregister(self):
+        pass
+
+
+class PassiveDrag(_Registration):
+    """The fluid as a Python mjcb_passive callback: the readable reference, for any fluid model.
+
+    Each step it reads every disk's centre, frame and twist, asks the fluid model for all wrenches at
+    once, and adds them to qfrc_passive. Use it as a context manager; it drags only ``model`` (other
+    models in the process are passed to whatever callback was installed before) and restores the
+    previous callback when the last drag callback exits. The force is explicit: the model needs
+    inertia matched to the drag (model.Regime(inertia="matched")) or a tiny step to be stable.
+    Don't compile models inside the block: MuJoCo raises while a Python callback is installed.
+    """
+
+    _table = _python
+
+    def __init__(self, model: mujoco.MjModel, fluid: FluidModel, pattern: str = DISK_SITES):
+        self.model, self.fluid = model, fluid
+        self.disks = find_disks(model, pattern)
+
+    def apply(self, model, data):
+        centres, frames, twists = disk_state(model, data, self.disks)
+        wrenches = self.fluid.wrenches(centres, frames, self.disks.radii, twists)
+        apply_wrenches(model, data, self.disks, centres, wrenches, data.qfrc_passive)
+
+
+class NativeDrag(_Registration):
+    """The fluid as the native (C) mjcb_passive callback of native/drag.c: the fast explicit path.
+
+    For fluid models that are diagonal in each disk's axes (``principal_resistance``, free space).
+    Same contract as PassiveDrag: per model, restores what was there before; works inside
+    mujoco.rollout, whose threads call it without the GIL.
+    """
+
+    _table = _native
+
+    def __init__(self, model: mujoco.MjModel, fluid: FluidModel, pattern: str = DISK_SITES):
+        self.model, self.fluid = model, fluid
+        self.disks = find_disks(model, pattern)
+        coefs = [fluid.principal_resistance(r) for r in self.disks.radii]
+        if any(c is None for c in coefs):
+            raise ValueError(f"fluid model {fluid.name!r} is not diagonal in the disk axes; "
+                             "use the Python callback (PassiveDrag) for it")
+        self.coefs = np.ascontiguousarray(coefs, dtype=np.float64)
+        self.sites = np.ascontiguousarray(self.disks.site_ids, dtype=np.int32)
+
+    def _register(self):
+        lib = native.library()
+        if self.sites.size > lib.qm_max_disks():
+            raise ValueError(f"the native drag handles at most {lib.qm_max_disks()} disks per model")
+        code = lib.qm_register(self.model._address, self.sites.size,
+                               self.sites.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+                               self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+        if code != 0:
+            raise RuntimeError("the native drag registry is full")
+
+    def _unregister(self):
+        native.library().qm_unregister(self.model._address)

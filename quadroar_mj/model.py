@@ -1,0 +1,311 @@
+"""The MJCF model for any Swimmer, made from models/quadroar.xml by MjSpec edits by name, and its regime.
+
+The regime is what makes MuJoCo's inertial dynamics stand in for the paper's inertia-free Stokes balance.
+Two inertia models, one per kind of drag path:
+
+- "light" (implicit actuator drag): tiny masses, so that the Stokes number St = slowest inertial
+  relaxation time / actuation period is << 1; drag and servo damping are integrated implicitly
+  (implicitfast), stable at any step.
+- "matched" (explicit callbacks, native or Python): each disk's mass and inertia are its drag
+  coefficients times the step dt (mass eps (k_edge + k_broad) / 2, inertia eps k_rot, eps = dt), the
+  frame almost massless. Every velocity mode then relaxes by a factor |1 - lambda dt| <= 0.2 per step:
+  the explicit step is stable and is, to that factor, the quasi-static (inertia-free) Euler step. St is
+  about dt / T here: the inertial lag *is* the first-order step error, not a separate physical effect.
+
+In both, the servo stiffness is kp = kv / (2 dt) so that the one explicit servo force stays stable
+(dt < 2 kv / kp) at any step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import warnings
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from . import mjfluid
+from .fluid import FluidModel
+from .swimmer import DISK_NAMES, Swimmer
+
+MODEL_DIR = Path(__file__).resolve().parent.parent / "models"
+SWIMMER_XML = MODEL_DIR / "quadroar.xml"
+SCENE_XML = MODEL_DIR / "scene.xml"
+
+SLIDES = ("body_slide_front", "body_slide_rear")
+HINGES = tuple(f"{d}_hinge" for d in DISK_NAMES)
+#: Servo actuators in the order of the shape (s, s, th_1..th_4): both slides read +s.
+SERVOS = SLIDES + DISK_NAMES
+FRAME_GEOMS = ("body_link", "front_link", "rear_link", "front_flange", "rear_flange")
+
+ST_WARN = 1e-3
+ST_ERROR = 0.1
+
+
+class RegimeWarning(UserWarning):
+    """The MuJoCo run leaves the inertia-negligible regime, or its step is too coarse to be accurate."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Regime:
+    """MuJoCo numerical settings (scenario section ``mujoco``).
+
+    steps_per_period: time steps per body-link period (the error is first order in the step);
+    disk_mass, frame_mass: masses with "light" inertia (the frame's is shared by its five links);
+    thickness: disk thickness as a fraction of the radius (visual and inertia only; the drag is that of a
+    thin disk); servo_damping: servo kv in units of the drag it works against (tracking error ~ 1/that);
+    inertia: "light" or "matched" (module docstring);
+    extrapolate: run at dt and dt/2 and combine (Richardson): second order instead of first. For smooth
+    motion only; turn it off when contacts make the motion non-smooth.
+    """
+
+    steps_per_period: int = 32
+    disk_mass: float = 1e-3
+    frame_mass: float = 1e-3
+    thickness: float = 0.1
+    servo_damping: float = 1e3
+    inertia: str | None = None  # "light" or "matched"; default: matched for explicit drag paths
+    extrapolate: bool = True
+
+    def __post_init__(self):
+        if self.inertia not in (None, "light", "matched"):
+            raise ValueError(f"inertia must be 'light' or 'matched', got {self.inertia!r}")
+        if not isinstance(self.steps_per_period, int) or self.steps_per_period < 4:
+            raise ValueError(f"steps_per_period must be an integer >= 4, got {self.steps_per_period!r}")
+        for key in ("disk_mass", "frame_mass", "thickness", "servo_damping"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{key} must be a positive number, got {value!r}")
+
+
+def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
+    a, b, l = sw.a, sw.b, sw.l
+    half = 0.5 * regime.thickness * a
+    spec.body("front_flange").pos = [l, 0, 0]
+    spec.body("rear_flange").pos = [-l, 0, 0]
+    spec.geom("body_link").fromto = [-0.5 * l, 0, 0, 0.5 * l, 0, 0]
+    spec.geom("front_link").fromto = [-0.5 * l, 0, 0, 0, 0, 0]
+    spec.geom("rear_link").fromto = [0, 0, 0, 0.5 * l, 0, 0]
+    for name in ("front_flange", "rear_flange"):
+        spec.geom(name).fromto = [0, -(b - a), 0, 0, b - a, 0]
+    for name in FRAME_GEOMS:
+        geom = spec.geom(name)
+        geom.size[0] = 0.025 * (l + b) * (0.75 if name.endswith("_link") and name != "body_link" else 1.0)
+        geom.mass = regime.frame_mass / len(FRAME_GEOMS)
+    for n, name in enumerate(DISK_NAMES):
+        spec.body(name).pos = [0, b if n in (0, 2) else -b, 0]
+        disk = spec.geom(name)
+        disk.size[:2] = [a, half]
+        disk.mass = regime.disk_mass
+        marker = spec.geom(f"{name}_marker")
+        marker.size[:] = [0.45 * a, 0.06 * a, half * 1.04]
+        marker.pos = [0.5 * a, 0, 0]
+        spec.site(name).size[0] = a
+    for name in SLIDES:
+        spec.joint(name).range = [sw.stroke_min, sw.stroke_max]
+
+
+def _set_servos(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: float) -> dict:
+    """kv = servo_damping x the drag each joint works against, kp = kv / (2 dt)."""
+    from .resistance import disk_principal_resistance
+
+    k = disk_principal_resistance(sw.a, sw.mu)
+    slide_drag = 2.0 * k[2]  # two disks pushed broadside: the largest translational drag
+    hinge_drag = k[3]
+    gains = {}
+    for name in SERVOS:
+        kv = regime.servo_damping * (slide_drag if name in SLIDES else hinge_drag)
+        kp = kv / (2.0 * timestep)
+        act = spec.actuator(name)
+        act.gainprm[0] = kp
+        act.biasprm[:3] = [0.0, -kp, -kv]
+        gains[name] = (kp, kv)
+    return gains
+
+
+@dataclasses.dataclass(frozen=True)
+class Built:
+    """A compiled swimmer: the model, what drives it, and the regime numbers."""
+
+    model: mujoco.MjModel
+    spec: mujoco.MjSpec
+    servo_ids: np.ndarray  # actuator ids in servo order (front slide, rear slide, th_1..th_4)
+    shape_qpos: np.ndarray  # qpos addresses of those joints
+    servo_tau: np.ndarray  # kv / kp per servo: ctrl = q_ref + tau q_ref'
+    drag_actuators: tuple[str, ...]
+    timestep: float
+    drag: str  # "native", "callback", "actuators" or "none"
+    inertia: str  # "light" or "matched"
+
+
+DRAG_PATHS = ("native", "callback", "actuators", "none")
+#: Matched inertia: eps = MATCH * dt (see the module docstring).
+MATCH = 1.0
+
+
+def _match_inertia(spec: mujoco.MjSpec, fluid: FluidModel, timestep: float) -> None:
+    """Give each disk body mass and inertia proportional to its drag; everything else almost none."""
+    eps = MATCH * timestep
+    disk_bodies = {}
+    for site in spec.sites:
+        if re.match(mjfluid.DISK_SITES, site.name):
+            k = fluid.principal_resistance(site.size[0])
+            if k is None:
+                raise ValueError(f"matched inertia needs a fluid diagonal in the disk axes; {fluid.name!r} is not")
+            disk_bodies[site.parent.name] = (site, k)
+    lightest = min(eps * 0.5 * (k[0] + k[2]) for _, k in disk_bodies.values())
+    for geom in spec.geoms:
+        geom.mass = 0.0
+    for body in spec.bodies:
+        if body.name == "world" or body is spec.worldbody:
+            continue
+        body.explicitinertial = True
+        body.iquat = [1, 0, 0, 0]
+        if body.name in disk_bodies:
+            site, k = disk_bodies[body.name]
+            body.mass = eps * 0.5 * (k[0] + k[2])
+            body.inertia = [eps * k[3]] * 3
+            body.ipos = site.pos
+        else:
+            body.mass = 1e-3 * lightest
+            body.inertia = [1e-3 * lightest * 1e-2] * 3
+            body.ipos = [0, 0, 0]
+
+
+def build(sw: Swimmer, fluid: FluidModel | None, *, timestep: float, regime: Regime = Regime(),
+          drag: str = "native", scene: bool = False) -> Built:
+    """Compile the swimmer for ``sw`` with the fluid attached.
+
+    drag: "native" (fast path: the C callback of mjfluid.NativeDrag, matched inertia), "callback" (the
+    Python reference mjfluid.PassiveDrag, matched inertia), "actuators" (the fluid's principal
+    resistances as implicit actuators inside the model, light inertia) or "none".
+    scene: compile scene.xml (lights, cameras, tank) around the swimmer instead of the swimmer alone.
+    """
+    if drag not in DRAG_PATHS:
+        raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
+    inertia = regime.inertia or ("light" if drag in ("actuators", "none") else "matched")
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML if scene else SWIMMER_XML))
+    _set_geometry(spec, sw, regime)
+    spec.option.timestep = timestep
+    gains = _set_servos(spec, sw, regime, timestep)
+    if inertia == "matched":
+        _match_inertia(spec, fluid, timestep)
+    names: list[str] = []
+    if drag == "actuators" and fluid is not None:
+        names = mjfluid.attach_actuators(spec, fluid)
+    previous = mujoco.get_mjcb_passive()
+    mujoco.set_mjcb_passive(None)  # MuJoCo cannot compile while a Python callback is installed
+    try:
+        model = spec.compile()
+    finally:
+        mujoco.set_mjcb_passive(previous)
+    servo_ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in SERVOS])
+    shape_qpos = np.array([model.jnt_qposadr[model.joint(n).id] for n in SLIDES + HINGES])
+    tau = np.array([gains[n][1] / gains[n][0] for n in SERVOS])
+    return Built(model, spec, servo_ids, shape_qpos, tau, tuple(names), timestep, drag, inertia)
+
+
+def drag_callback(built: Built, fluid: FluidModel):
+    """The context manager that applies the fluid for ``built``'s drag path (None if in the model)."""
+    if built.drag == "native":
+        return mjfluid.NativeDrag(built.model, fluid)
+    if built.drag == "callback":
+        return mjfluid.PassiveDrag(built.model, fluid)
+    return None
+
+
+def drag_matrix(model: mujoco.MjModel, data: mujoco.MjData, fluid: FluidModel) -> np.ndarray:
+    """The fluid's damping in joint space, C = sum_n J_n^T R_n J_n (nv, nv), at data's configuration."""
+    disks = mjfluid.find_disks(model)
+    centres, frames, _ = mjfluid.disk_state(model, data, disks)
+    R = fluid.resistance(centres, frames, disks.radii)
+    J = np.zeros((6 * disks.site_ids.size, model.nv))
+    for n, sid in enumerate(disks.site_ids):
+        mujoco.mj_jacSite(model, data, J[6 * n:6 * n + 3], J[6 * n + 3:6 * n + 6], int(sid))
+    if not fluid.coupled:
+        R = _block_diag(R)
+    return J.T @ R @ J
+
+
+def _block_diag(blocks: np.ndarray) -> np.ndarray:
+    n = blocks.shape[0]
+    out = np.zeros((6 * n, 6 * n))
+    for i in range(n):
+        out[6 * i:6 * i + 6, 6 * i:6 * i + 6] = blocks[i]
+    return out
+
+
+def servo_damping_matrix(model: mujoco.MjModel) -> np.ndarray:
+    """Velocity damping (nv, nv) of the joint-transmission actuators (the shape servos' kv)."""
+    D = np.zeros((model.nv, model.nv))
+    for i in range(model.nu):
+        if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT:
+            dof = model.jnt_dofadr[model.actuator_trnid[i, 0]]
+            D[dof, dof] -= model.actuator_biasprm[i, 2] * model.actuator_gear[i, 0] ** 2
+    return D
+
+
+def stokes_number(model: mujoco.MjModel, fluid: FluidModel, period: float, qpos=None) -> float:
+    """Slowest inertial relaxation time over the period: max eig(C^-1 M) / T at qpos (default home).
+
+    C is the fluid's damping plus the servos' (the frame's own links feel no drag: its motion relative
+    to the flanges is damped by the slide servos).
+    """
+    data = mujoco.MjData(model)
+    if qpos is not None:
+        data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    C = drag_matrix(model, data, fluid) + servo_damping_matrix(model)
+    relax = np.linalg.eigvals(np.linalg.solve(C, M)).real.max()
+    return float(relax / period)
+
+
+def check_regime(st: float, *, steps_per_period: int, max_disk_turn: float, inertia: str = "light") -> list[str]:
+    """Warnings (as text) for a run's regime; raises ValueError where the assumption breaks outright.
+
+    With matched inertia St ~ dt / T by construction (its lag is the step error), so only the step is
+    checked.
+    """
+    notes = []
+    if inertia == "matched":
+        st = 0.0
+    if st > ST_ERROR:
+        raise ValueError(f"Stokes number {st:.3g} > {ST_ERROR:g}: inertia is not negligible; "
+                         "lower mujoco.disk_mass / mujoco.frame_mass")
+    if st > ST_WARN:
+        notes.append(f"Stokes number {st:.3g} > {ST_WARN:g}: inertial lag will show at the "
+                     f"{100 * st:.2g} % level; lower mujoco.disk_mass / mujoco.frame_mass")
+    if steps_per_period < 16:
+        notes.append(f"{steps_per_period} steps per period: expect errors of several % against the "
+                     "analytic solver (first order in the step); use mujoco.steps_per_period >= 32")
+    if max_disk_turn > 0.5:
+        notes.append(f"the disks turn by up to {max_disk_turn:.2f} rad per step; raise "
+                     "mujoco.steps_per_period so that they turn by less than 0.5 rad")
+    for note in notes:
+        warnings.warn(note, RegimeWarning, stacklevel=3)
+    return notes
+
+
+VIEWER_XML = MODEL_DIR / "quadroar_free_space.xml"
+
+
+def viewer_xml(sw: Swimmer = Swimmer(), *, period: float = 2 * math.pi, regime: Regime = Regime()) -> str:
+    """The scene with the free-space drag attached as actuators, as one MJCF file for any MuJoCo tool."""
+    from .fluid import FreeSpace
+
+    built = build(sw, FreeSpace(sw.mu), timestep=period / regime.steps_per_period, regime=regime, scene=True,
+                  drag="actuators")
+    header = ("<!-- Generated by `python -m quadroar_mj.model` from scene.xml and quadroar.xml, with the "
+              "free-space drag as velocity-bias actuators. Do not edit: edit the sources and regenerate. "
+              "Open it with: python -m mujoco.viewer --mjcf models/quadroar_free_space.xml -->\n")
+    return header + built.spec.to_xml()
+
+
+if __name__ == "__main__":
+    VIEWER_XML.write_text(viewer_xml())
+    print(f"wrote {VIEWER_XML}")

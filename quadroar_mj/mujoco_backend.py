@@ -1,0 +1,257 @@
+"""The MuJoCo backend: the swimmer as MJCF, shape servos following the program, the fluid every step.
+
+Drag paths (model.build): "native" (default, the fast path: the C mjcb_passive callback with matched
+inertia, stepped by mujoco.rollout in chunks), "actuators" (implicit velocity-bias actuators, light
+inertia, also rollout), and "callback" (the Python reference mjfluid.PassiveDrag, stepped by mj_step
+from Python; it takes any fluid model, coupled ones included).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from . import fluid as fluids
+from . import mjfluid, model
+from .programs import Program
+from .scenario import Scenario, ScenarioError
+from .swimmer import Swimmer
+from .trajectory import Trajectory
+
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+#: Shape component each servo follows: both slides read +s, then th_1..th_4.
+SERVO_SHAPE = [0, 0, 1, 2, 3, 4]
+#: Steps per rollout call: bounds the state buffer (~ 20 MB) however long the run.
+_CHUNK_STEPS = 1 << 16
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """A prepared MuJoCo run: the compiled swimmer, its fluid and its regime numbers."""
+
+    built: model.Built
+    fluid: fluids.FluidModel
+    regime: model.Regime
+    period: float
+    substeps: int  # MuJoCo steps per output sample
+    refine: int  # 2 for the fine run of a Richardson pair
+    stokes: float
+    notes: tuple[str, ...]
+
+    @property
+    def period_steps(self) -> float:
+        return round(self.period / self.built.model.opt.timestep, 3)
+
+    def summary(self) -> str:
+        m = self.built.model
+        if self.built.inertia == "matched":
+            regime = (f"inertia matched to the drag: Stokes number {self.stokes:.2g} ~ dt/T, the explicit "
+                      "step is the quasi-static Euler step")
+        else:
+            regime = f"Stokes number {self.stokes:.2g} (inertia-negligible below {model.ST_WARN:g})"
+        return (f"mujoco: {self.built.drag} drag on {len(mjfluid.find_disks(m).names)} disks, "
+                f"dt = {m.opt.timestep:.4g} ({self.period_steps} steps/period), {regime}")
+
+
+def regime_from(scn: Scenario) -> model.Regime:
+    sec = scn.backend_settings.get("mujoco")
+    if sec is None:
+        return model.Regime()
+    defaults = model.Regime()
+    return model.Regime(  # every key checked by the scenario reader: a bad value names its key
+        steps_per_period=sec.integer("steps_per_period", defaults.steps_per_period, minimum=4),
+        inertia=sec.choice("inertia", ("light", "matched"), None),
+        disk_mass=sec.number("disk_mass", defaults.disk_mass, positive=True),
+        frame_mass=sec.number("frame_mass", defaults.frame_mass, positive=True),
+        thickness=sec.number("thickness", defaults.thickness, positive=True),
+        extrapolate=sec.boolean("extrapolate", defaults.extrapolate),
+        servo_damping=sec.number("servo_damping", defaults.servo_damping, positive=True),
+    )
+
+
+def prepare(sw: Swimmer, program: Program, t: np.ndarray, *, regime: model.Regime = model.Regime(),
+            fluid: fluids.FluidModel | None = None, drag: str = "native", refine: int = 1) -> Run:
+    """Compile the swimmer with a timestep that divides the sample interval, and check the regime.
+
+    The step is the largest that divides the sample interval and is at most period / steps_per_period,
+    then divided by ``refine`` (2 for the fine run of the Richardson pair: exactly half the step).
+    """
+    fluid = fluid or fluids.FreeSpace(sw.mu)
+    gap = float(np.min(np.diff(t))) if t.size > 1 else program.period
+    substeps = refine * max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
+    dt = gap / substeps
+    built = model.build(sw, fluid, timestep=dt, regime=regime, drag=drag)
+    stokes = model.stokes_number(built.model, fluid, program.period)
+    _, rates = program.shape(t[:1])
+    turn = float(np.abs(rates[0, 1:]).max()) * dt
+    notes = model.check_regime(stokes, steps_per_period=round(program.period / dt), max_disk_turn=turn,
+                               inertia=built.inertia)
+    return Run(built, fluid, regime, program.period, substeps, refine, stokes, tuple(notes))
+
+
+def _controls(run: Run, program: Program, t0: float, nstep: int, dt: float) -> np.ndarray:
+    """Servo controls for steps k = 0..nstep-1 from t0: q_ref(t_k) + tau (q_ref(t_k+1) - q_ref(t_k)) / dt.
+
+    With kp = kv / (2 dt), this puts each joint on q_ref(t_k+1) at the end of its step (quasi-statically),
+    and halves any tracking error per step.
+    """
+    tk = t0 + dt * np.arange(nstep + 1)
+    shape, _ = program.shape(tk)
+    q = shape[:, SERVO_SHAPE]
+    ctrl = np.zeros((nstep, run.built.model.nu))
+    ctrl[:, run.built.servo_ids] = q[:-1] + run.built.servo_tau * np.diff(q, axis=0) / dt
+    return ctrl
+
+
+def _initial_state(built: model.Built, program: Program, t0: float, position, quaternion) -> np.ndarray:
+    m = built.model
+    d = mujoco.MjData(m)
+    shape, _ = program.shape(np.array([t0]))
+    d.qpos[:3] = position
+    d.qpos[3:7] = quaternion
+    d.qpos[built.shape_qpos] = shape[0, SERVO_SHAPE]
+    d.time = t0
+    state = np.empty(mujoco.mj_stateSize(m, _STATE))
+    mujoco.mj_getState(m, d, state, _STATE)
+    return state
+
+
+def _qpos(m: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
+    return states[..., 1:1 + m.nq]
+
+
+def run_trajectory(run: Run, program: Program, t: np.ndarray, *, position=(0, 0, 0),
+                   quaternion=(1, 0, 0, 0), progress: Callable[[float], None] | None = None) -> Trajectory:
+    """Step the prepared model through the sample times t and return the sampled trajectory."""
+    m = run.built.model
+    dt = m.opt.timestep
+    n_samples = t.size
+    qpos = np.empty((n_samples, m.nq))
+    state = _initial_state(run.built, program, t[0], position, quaternion)
+    qpos[0] = _qpos(m, state)
+    data = mujoco.MjData(m)
+    samples_per_chunk = max(1, _CHUNK_STEPS // run.substeps)
+    callback = model.drag_callback(run.built, run.fluid)
+    # Chunks of samples with one step size each: the sample grid is uniform but for, possibly, a
+    # shorter last interval (a duration off the grid), which gets its own, smaller step.
+    gaps = np.diff(t)
+    chunks = []
+    for i in range(1, n_samples, samples_per_chunk):
+        j = min(n_samples, i + samples_per_chunk)
+        if j - i > 1 and not np.isclose(gaps[j - 2], gaps[i - 1], rtol=1e-9, atol=0):
+            chunks += [(i, j - 1), (j - 1, j)]
+        else:
+            chunks.append((i, j))
+    for i, j in chunks:
+        # steps per sample in this chunk: refine x those of the unrefined step, so a Richardson pair
+        # always has exactly halved steps
+        sub = run.refine * max(1, math.ceil(gaps[i - 1] / (dt * run.refine) - 1e-9))
+        m.opt.timestep = gaps[i - 1] / sub
+        ctrl = _controls(run, program, t[i - 1], sub * (j - i), m.opt.timestep)
+        if run.built.drag == "callback":
+            states = _step_python(m, data, state, ctrl, callback)
+        elif callback is None:
+            states = rollout.rollout(m, data, state, ctrl)[0][0]
+        else:
+            with callback:
+                states = rollout.rollout(m, data, state, ctrl)[0][0]
+        qpos[i:j] = _qpos(m, states[sub - 1::sub])
+        state = states[-1]
+        if progress is not None:
+            progress(j / n_samples)
+    m.opt.timestep = dt
+    joints = qpos[:, run.built.shape_qpos]
+    shape = np.empty((n_samples, 5))
+    shape[:, 0] = 0.5 * (joints[:, 0] + joints[:, 1])
+    shape[:, 1:] = joints[:, 2:]
+    reference, _ = program.shape(t)
+    tracking = np.abs(joints - reference[:, SERVO_SHAPE])
+    quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    extra = {"tracking_error": tracking, "stokes_number": np.array(run.stokes),
+             "timestep": np.array(dt)}
+    return Trajectory(t=t, position=qpos[:, :3].copy(), quaternion=quat, shape=shape, extra=extra)
+
+
+def richardson(coarse: Trajectory, fine: Trajectory) -> Trajectory:
+    """Combine runs at dt and dt/2 of a first-order method: 2 fine - coarse, second order in dt.
+
+    Quaternions are combined in the same hemisphere and renormalised. extra["step_error"] holds
+    |fine - coarse| per sample, the estimated position error of the fine run.
+    """
+    qc = coarse.quaternion * np.sign(np.sum(coarse.quaternion * fine.quaternion, axis=1))[:, None]
+    q = 2.0 * fine.quaternion - qc
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    extra = dict(fine.extra)
+    extra["step_error"] = np.linalg.norm(fine.position - coarse.position, axis=1)
+    return Trajectory(t=fine.t, position=2.0 * fine.position - coarse.position, quaternion=q,
+                      shape=fine.shape, extra=extra)
+
+
+def integrate(sw: Swimmer, program: Program, t: np.ndarray, *, regime: model.Regime = model.Regime(),
+              fluid: fluids.FluidModel | None = None, drag: str = "native", position=(0, 0, 0),
+              quaternion=(1, 0, 0, 0), progress: Callable[[float], None] | None = None,
+              log: Callable[[str], None] | None = None) -> Trajectory:
+    """Simulate in MuJoCo over the sample times t; with regime.extrapolate, at dt and dt/2 combined."""
+    refines = [1, 2] if regime.extrapolate else [1]
+    # The dt/2 run costs twice the dt run: weight the progress accordingly.
+    weights = [1.0] if len(refines) == 1 else [1.0 / 3.0, 2.0 / 3.0]
+    trajs = []
+    for refine, offset, weight in zip(refines, np.cumsum([0.0] + weights), weights):
+        run = prepare(sw, program, t, regime=regime, fluid=fluid, drag=drag, refine=refine)
+        if log is not None:
+            log(run.summary())
+        part = None if progress is None else (lambda f, o=offset, w=weight: progress(o + w * f))
+        trajs.append(run_trajectory(run, program, t, position=position, quaternion=quaternion, progress=part))
+    return trajs[0] if len(trajs) == 1 else richardson(*trajs)
+
+
+def _step_python(m, data, state, ctrl, callback) -> np.ndarray:
+    mujoco.mj_setState(m, data, state, _STATE)
+    out = np.empty((ctrl.shape[0], state.size))
+    with callback:
+        for k in range(ctrl.shape[0]):
+            data.ctrl[:] = ctrl[k]
+            mujoco.mj_step(m, data)
+            mujoco.mj_getState(m, data, out[k], _STATE)
+    return out
+
+
+def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
+    """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key."""
+    sec = scn.backend_settings.get("mujoco")
+    drag = sec.choice("drag", DRAGS, "native") if sec is not None else "native"
+    return regime_from(scn), drag
+
+
+#: Drag paths a scenario may ask for (mujoco.drag).
+DRAGS = ("native", "actuators", "callback")
+
+
+def simulate(scn: Scenario, t: np.ndarray, *, settings: tuple[model.Regime, str] | None = None,
+             progress=None, log=None) -> Trajectory:
+    """Run a scenario in MuJoCo over the sample times t (the `quadroar run --backend mujoco` path).
+
+    settings: (Regime, drag path) from settings_from(scn), parsed again if not given.
+    """
+    regime, drag = settings or settings_from(scn)
+    try:
+        fluid = fluids.make("free_space", mu=scn.swimmer.mu)
+        traj = integrate(scn.swimmer, scn.program, t, regime=regime, fluid=fluid, drag=drag,
+                         position=scn.position, quaternion=scn.quaternion, progress=progress, log=log)
+    except ValueError as err:
+        if isinstance(err, ScenarioError):
+            raise
+        raise ScenarioError("mujoco", str(err), scn.source) from None
+    if log is not None:
+        worst = traj.extra["tracking_error"].max(axis=0)
+        log(f"mujoco: shape tracking error max |s - s_ref| = {worst[:2].max():.2e}, "
+            f"max |th - th_ref| = {worst[2:].max():.2e} rad")
+        if "step_error" in traj.extra:
+            log(f"mujoco: extrapolated from dt and dt/2; their difference (the dt/2 run's error) is at most "
+                f"{traj.extra['step_error'].max():.3g} in position")
+    return traj
