@@ -47,11 +47,11 @@
     <body name="frame" childclass="quadroar">
       <freejoint name="root"/>
       <site name="frame_centre" size="0.1"/>
-      <camera name="track" mode="trackcom" pos="20 -28 16" xyaxes="0.81 0.58 0 -0.3 0.42 0.86" fovy="45"/>
-      <geom name="body_link" class="frame" fromto="-2.5 0 0 2.5 0 0"/>
+      <camera name="track" mode="trackcom" pos="12 -17 10" xyaxes="0.82 0.57 0 -0.29 0.42 0.86" fovy="45"/>
+      <geom name="body_link" class="frame" fromto="-1.25 0 0 1.25 0 0" size="0.2"/>
       <body name="front_flange" pos="5 0 0">
         <joint name="body_slide_front" class="slide"/>
-        <geom name="front_link" class="frame" fromto="-2.5 0 0 0 0 0" size="0.09"/>
+        <site name="front_flange" size="0.1"/>
         <geom name="front_flange" class="frame" fromto="0 -4 0 0 4 0"/>
         <body name="D1" pos="0 5 0">
           <joint name="D1_hinge" class="disk"/>
@@ -68,7 +68,7 @@
       </body>
       <body name="rear_flange" pos="-5 0 0">
         <joint name="body_slide_rear" class="slide" axis="-1 0 0"/>
-        <geom name="rear_link" class="frame" fromto="0 0 0 2.5 0 0" size="0.09"/>
+        <site name="rear_flange" size="0.1"/>
         <geom name="rear_flange" class="frame" fromto="0 -4 0 0 4 0"/>
         <body name="D3" pos="0 5 0">
           <joint name="D3_hinge" class="disk"/>
@@ -85,6 +85,15 @@
       </body>
     </body>
   </worldbody>
+
+  <!-- The telescopic body link, drawn between the flanges at any stroke (visual only: no stiffness,
+       damping or limits, so it adds no force). -->
+  <tendon>
+    <spatial name="body_link" width="0.1" rgba="0.7 0.72 0.75 1">
+      <site site="front_flange"/>
+      <site site="rear_flange"/>
+    </spatial>
+  </tendon>
 
   <!-- Shape servos: force = kp (q_ref - q) + kv (q_ref' - q') with ctrl = q_ref + (kv / kp) q_ref'.
        The kv part is damping, integrated implicitly; quadroar_mj.model sets kp, kv for each run. -->

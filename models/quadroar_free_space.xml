@@ -54,13 +54,13 @@
     <light name="fill" pos="30 30 20" dir="-0.639602 -0.639602 -0.426401" diffuse="0.25 0.25 0.3" type="directional"/>
     <body name="frame" childclass="quadroar">
       <joint name="root" type="free"/>
-      <geom name="body_link" class="frame" size="0.25 2.5" quat="0.707107 0 -0.707107 0" mass="0.0002"/>
+      <geom name="body_link" class="frame" size="0.24 1.25" quat="0.707107 0 -0.707107 0" mass="0.000333333"/>
       <site name="frame_centre" size="0.1"/>
-      <camera name="track" quat="0.82856 0.469058 0.150618 0.266058" pos="20 -28 16" mode="trackcom"/>
+      <camera name="track" quat="0.829237 0.472144 0.147979 0.259899" pos="12 -17 10" mode="trackcom"/>
       <body name="front_flange" pos="5 0 0">
         <joint name="body_slide_front" class="slide"/>
-        <geom name="front_link" class="frame" size="0.1875 1.25" pos="-1.25 0 0" quat="0.707107 0 -0.707107 0" mass="0.0002"/>
-        <geom name="front_flange" class="frame" size="0.25 4" quat="0.707107 0.707107 0 0" mass="0.0002"/>
+        <geom name="front_flange" class="frame" size="0.144 4" quat="0.707107 0.707107 0 0" mass="0.000333333"/>
+        <site name="front_flange" size="0.1"/>
         <body name="D1" pos="0 5 0">
           <joint name="D1_hinge" class="disk"/>
           <geom name="D1" class="disk" rgba="0.85 0.2 0.2 1" mass="0.001"/>
@@ -76,8 +76,8 @@
       </body>
       <body name="rear_flange" pos="-5 0 0">
         <joint name="body_slide_rear" class="slide" axis="-1 0 0"/>
-        <geom name="rear_link" class="frame" size="0.1875 1.25" pos="1.25 0 0" quat="0.707107 0 -0.707107 0" mass="0.0002"/>
-        <geom name="rear_flange" class="frame" size="0.25 4" quat="0.707107 0.707107 0 0" mass="0.0002"/>
+        <geom name="rear_flange" class="frame" size="0.144 4" quat="0.707107 0.707107 0 0" mass="0.000333333"/>
+        <site name="rear_flange" size="0.1"/>
         <body name="D3" pos="0 5 0">
           <joint name="D3_hinge" class="disk"/>
           <geom name="D3" class="disk" rgba="0.2 0.4 0.9 1" mass="0.001"/>
@@ -93,6 +93,13 @@
       </body>
     </body>
   </worldbody>
+
+  <tendon>
+    <spatial name="body_link" width="0.12" rgba="0.7 0.72 0.75 1" springlength="10">
+      <site site="front_flange"/>
+      <site site="rear_flange"/>
+    </spatial>
+  </tendon>
 
   <actuator>
     <general name="body_slide_front" class="servo" joint="body_slide_front" gainprm="81487.3" biasprm="0 -81487.3 -32000"/>

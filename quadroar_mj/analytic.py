@@ -86,7 +86,7 @@ def integrate(
     per_chunk = max(1, _CHUNK // max(1, steps_per_knot))
     for lo in range(0, knots.size - 1, per_chunk):
         hi = min(lo + per_chunk, knots.size - 1)
-        starts, h, record = _step_grid(knots[lo:hi + 1], max_step)
+        starts, h, record = _step_grid(knots[lo : hi + 1], max_step)
         record[record >= 0] += lo
         tn = starts[:, None] + h[:, None] * nodes
         shape, rates = program.shape(tn)
@@ -122,12 +122,12 @@ def integrate_batch(
     results: list[Trajectory | None] = [None] * len(programs)
 
     def run(i):
-        return i, integrate(swimmers[i], programs[i], t, position=position, quaternion=quaternion,
-                            settings=settings)
+        return i, integrate(swimmers[i], programs[i], t, position=position, quaternion=quaternion, settings=settings)
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
-        for done, future in enumerate(concurrent.futures.as_completed(
-                [pool.submit(run, i) for i in range(len(programs))]), start=1):
+        for done, future in enumerate(
+            concurrent.futures.as_completed([pool.submit(run, i) for i in range(len(programs))]), start=1
+        ):
             i, traj = future.result()
             results[i] = traj
             if progress is not None:
@@ -135,8 +135,9 @@ def integrate_batch(
     return results
 
 
-def sample_times(program: Program, *, periods: float | None = None, time: float | None = None,
-                 samples_per_period: int = 20) -> np.ndarray:
+def sample_times(
+    program: Program, *, periods: float | None = None, time: float | None = None, samples_per_period: int = 20
+) -> np.ndarray:
     """Sample times from 0 over a duration given in body-link periods or in time units."""
     if (periods is None) == (time is None):
         raise ValueError("give exactly one of periods or time")

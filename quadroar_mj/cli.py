@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, analytic, scenario
-from .trajectory import Trajectory, save
+from .trajectory import Trajectory, atomic_output, save
 
 EXIT_USAGE = 2
 BACKENDS = ("analytic", "mujoco")
@@ -34,8 +34,16 @@ def _progress(quiet: bool, desc: str):
         return None, lambda: None
     from tqdm import tqdm
 
-    bar = tqdm(total=1000, desc=desc, unit="‰", leave=False, file=sys.stderr, mininterval=0.5, disable=None,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}")
+    bar = tqdm(
+        total=1000,
+        desc=desc,
+        unit="‰",
+        leave=False,
+        file=sys.stderr,
+        mininterval=0.5,
+        disable=None,
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
+    )
 
     def update(fraction):
         bar.update(int(round(1000 * fraction)) - bar.n)
@@ -53,8 +61,15 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True) -> Tra
     update, close = _progress(quiet, f"{backend} {Path(scn.source).name if scn.source else ''}".strip())
     try:
         if backend == "analytic":
-            return analytic.integrate(scn.swimmer, scn.program, t, position=scn.position,
-                                      quaternion=scn.quaternion, settings=scn.analytic, progress=update)
+            return analytic.integrate(
+                scn.swimmer,
+                scn.program,
+                t,
+                position=scn.position,
+                quaternion=scn.quaternion,
+                settings=scn.analytic,
+                progress=update,
+            )
         return mujoco_backend.simulate(scn, t, settings=settings, progress=update, log=None if quiet else _log)
     finally:
         close()
@@ -76,9 +91,13 @@ def _check_output(path: str) -> Path:
 
 
 def _metadata(scn: scenario.Scenario, backend: str, elapsed: float) -> dict:
-    return {"quadroar_mj": __version__, "backend": backend, "scenario": scn.source,
-            "wall_time_s": elapsed, "swimmer": {k: getattr(scn.swimmer, k) for k in
-                                                ("a", "b", "l", "mu", "stroke_min", "stroke_max")}}
+    return {
+        "quadroar_mj": __version__,
+        "backend": backend,
+        "scenario": scn.source,
+        "wall_time_s": elapsed,
+        "swimmer": {k: getattr(scn.swimmer, k) for k in ("a", "b", "l", "mu", "stroke_min", "stroke_max")},
+    }
 
 
 def cmd_run(args) -> int:
@@ -90,9 +109,11 @@ def cmd_run(args) -> int:
     save(traj, out, metadata=_metadata(scn, args.backend, elapsed))
     if not args.quiet:
         x = traj.position[-1]
-        _log(f"{args.backend}: {traj.t.size} samples over t = {traj.t[-1]:.6g} "
-             f"({traj.t[-1] / scn.program.period:.6g} periods) in {elapsed:.2f} s; "
-             f"final X_c = ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}); wrote {out}")
+        _log(
+            f"{args.backend}: {traj.t.size} samples over t = {traj.t[-1]:.6g} "
+            f"({traj.t[-1] / scn.program.period:.6g} periods) in {elapsed:.2f} s; "
+            f"final X_c = ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}); wrote {out}"
+        )
     return 0
 
 
@@ -101,6 +122,24 @@ DEMO_SCENARIOS = ("fig4_k2.yaml", "fig5a.yaml")
 
 def _scenario_dir() -> Path:
     return Path(__file__).resolve().parent.parent / "scenarios"
+
+
+def _plot_projection(traj: Trajectory, path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.plot(traj.position[:, 0], traj.position[:, 2], lw=0.6)
+    ax.set_xlabel("$X_1$")
+    ax.set_ylabel("$X_3$")
+    ax.set_aspect("equal")
+    ax.set_title(title)
+    fig.tight_layout()
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
 
 
 def cmd_demo(args) -> int:
@@ -115,30 +154,46 @@ def cmd_demo(args) -> int:
         if not path.is_file():
             raise UsageError(f"demo scenario {path} is missing: run the demo from a checkout of the repository")
         scn = scenario.load(path)
-        start = time.perf_counter()
-        traj = simulate(scn, "analytic", quiet=args.quiet)
-        elapsed = time.perf_counter() - start
-        stem = outdir / path.stem
-        save(traj, stem.with_suffix(".npz"), metadata=_metadata(scn, "analytic", elapsed))
-        save(traj, stem.with_suffix(".csv"))
-        summary[name] = {"periods": float(traj.t[-1] / scn.program.period), "wall_time_s": elapsed,
-                         "final_position": traj.position[-1].tolist()}
-        print(f"{name}: {summary[name]['periods']:g} periods in {elapsed:.2f} s, "
-              f"final X_c = {np.array2string(traj.position[-1], precision=5)} -> {stem}.npz, {stem}.csv")
-        if name == "fig4_k2.yaml":
-            T = scn.program.period
-            step = np.interp([T, 2 * T], traj.t, traj.position[:, 2])
-            exact = (5.0 - 2.0 * math.sqrt(6.0)) * math.pi * scn.program.s0
-            print(f"  k = 2 step per period: {step[1] - step[0]:.12f} (paper: -(5 - 2 sqrt 6) pi s0 = {-exact:.12f})")
-    with open(outdir / "summary.json", "w") as fh:
-        json.dump(summary, fh, indent=2)
+        backends = ("analytic", "mujoco") if name == "fig4_k2.yaml" else ("analytic",)
+        for backend in backends:
+            start = time.perf_counter()
+            traj = simulate(scn, backend, quiet=args.quiet)
+            elapsed = time.perf_counter() - start
+            stem = outdir / f"{path.stem}_{backend}"
+            save(traj, stem.with_suffix(".npz"), metadata=_metadata(scn, backend, elapsed))
+            save(traj, stem.with_suffix(".csv"))
+            periods = float(traj.t[-1] / scn.program.period)
+            summary[f"{name}:{backend}"] = {
+                "periods": periods,
+                "wall_time_s": elapsed,
+                "final_position": traj.position[-1].tolist(),
+            }
+            print(
+                f"{name} [{backend}]: {periods:g} periods in {elapsed:.2f} s, final X_c = "
+                f"{np.array2string(traj.position[-1], precision=5)} -> {stem}.npz, .csv"
+            )
+            if name == "fig4_k2.yaml":
+                T = scn.program.period
+                step = np.interp([T, 2 * T], traj.t, traj.position[:, 2])
+                exact = (5.0 - 2.0 * math.sqrt(6.0)) * math.pi * scn.program.s0
+                summary[f"{name}:{backend}"]["step_per_period"] = step[1] - step[0]
+                print(
+                    f"  k = 2 step per period: {step[1] - step[0]:.12f} (paper: -(5 - 2 sqrt 6) pi s0 = {-exact:.12f})"
+                )
+            if name == "fig5a.yaml":
+                _plot_projection(traj, outdir / "fig5a.png", "Fig. 5(a): eps = 0.007, 2010 periods")
+                print(f"  wrote {outdir / 'fig5a.png'}")
+    with atomic_output(outdir / "summary.json") as tmp:
+        tmp.write_text(json.dumps(summary, indent=2))
     print(f"wrote {outdir / 'summary.json'}")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="quadroar", description="The Quadroar low-Reynolds-number swimmer: "
-                                                 "analytic resistive model and MuJoCo simulation.")
+    parser = _Parser(
+        prog="quadroar",
+        description="The Quadroar low-Reynolds-number swimmer: analytic resistive model and MuJoCo simulation.",
+    )
     parser.add_argument("--version", action="version", version=f"quadroar-mj {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 

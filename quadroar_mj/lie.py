@@ -95,7 +95,8 @@ MAGNUS_NODES = np.array([0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0
 def magnus6(h, x1, x2, x3, out, work):
     """Sixth-order Magnus increment for dg/dt = g xi(t) from xi at the three Gauss nodes of a step h.
 
-    work: scratch (10, 6). Blanes, Casas & Ros (2000), in the right-multiplied form (odd numbers of brackets change sign):
+    work: scratch (10, 6). Blanes, Casas & Ros (2000), in the right-multiplied form (odd numbers of
+    brackets change sign):
     a1 = h x2, a2 = sqrt(15) h (x3 - x1) / 3, a3 = 10 h (x3 - 2 x2 + x1) / 3,
     Omega = a1 + a3/12 + [a1,a2]/12 - [a2,a3]/240 + [a1,[a1,a3]]/360 - [a2,[a1,a2]]/240
             - [a1,[a1,[a1,a2]]]/720.
@@ -115,8 +116,9 @@ def magnus6(h, x1, x2, x3, out, work):
     _bracket(a1, b12, b112)
     _bracket(a1, b112, b1112)
     for i in range(6):
-        out[i] = (a1[i] + a3[i] / 12.0 + b12[i] / 12.0 - b23[i] / 240.0 + b113[i] / 360.0
-                  - b212[i] / 240.0 - b1112[i] / 720.0)
+        out[i] = (
+            a1[i] + a3[i] / 12.0 + b12[i] / 12.0 - b23[i] / 240.0 + b113[i] / 360.0 - b212[i] / 240.0 - b1112[i] / 720.0
+        )
 
 
 @_jit
@@ -156,23 +158,29 @@ def quat_to_matrix(q) -> np.ndarray:
     """Rotation matrix Q (..., 3, 3), body to world, of unit quaternions q (..., 4)."""
     q = np.asarray(q, dtype=float)
     w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
 
 
 def rpy_to_quat(rpy) -> np.ndarray:
     """Unit quaternion of roll-pitch-yaw (phi, theta, psi), paper Appendix B (R = R_x1 R_x2 R_x3)."""
     phi, theta, psi = (0.5 * np.asarray(v, dtype=float) for v in np.moveaxis(np.asarray(rpy, float), -1, 0))
     cf, sf, ct, st, cp, sp = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta), np.cos(psi), np.sin(psi)
-    return np.stack([
-        cf * ct * cp + sf * st * sp,
-        -cf * st * sp + sf * ct * cp,
-        cf * st * cp + sf * ct * sp,
-        cf * ct * sp - sf * st * cp,
-    ], -1)
+    return np.stack(
+        [
+            cf * ct * cp + sf * st * sp,
+            -cf * st * sp + sf * ct * cp,
+            cf * st * cp + sf * ct * sp,
+            cf * ct * sp - sf * st * cp,
+        ],
+        -1,
+    )
 
 
 def quat_to_rpy(q) -> np.ndarray:
@@ -195,12 +203,15 @@ def quat_multiply(p, q) -> np.ndarray:
     p, q = np.broadcast_arrays(np.asarray(p, float), np.asarray(q, float))
     w1, x1, y1, z1 = np.moveaxis(p, -1, 0)
     w2, x2, y2, z2 = np.moveaxis(q, -1, 0)
-    return np.stack([
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    ], -1)
+    return np.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        -1,
+    )
 
 
 def rotation_angle(p, q) -> np.ndarray:

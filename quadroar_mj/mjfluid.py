@@ -40,11 +40,14 @@ def find_disks(model: mujoco.MjModel, pattern: str = DISK_SITES) -> Disks:
     regex = re.compile(pattern)
     ids = [i for i in range(model.nsite) if regex.match(model.site(i).name)]
     if not ids:
-        raise ValueError(f"the model has no disk sites named like {pattern!r}; add a site at each disk "
-                         "centre, its frame along the disk axes (z normal) and its size the disk radius")
+        raise ValueError(
+            f"the model has no disk sites named like {pattern!r}; add a site at each disk "
+            "centre, its frame along the disk axes (z normal) and its size the disk radius"
+        )
     ids = np.array(ids)
-    return Disks(tuple(model.site(i).name for i in ids), ids, model.site_bodyid[ids].copy(),
-                 model.site_size[ids, 0].copy())
+    return Disks(
+        tuple(model.site(i).name for i in ids), ids, model.site_bodyid[ids].copy(), model.site_size[ids, 0].copy()
+    )
 
 
 def disk_state(model: mujoco.MjModel, data: mujoco.MjData, disks: Disks):
@@ -63,8 +66,7 @@ def disk_state(model: mujoco.MjModel, data: mujoco.MjData, disks: Disks):
 def apply_wrenches(model, data, disks: Disks, centres, wrenches, target: np.ndarray) -> None:
     """Add world wrenches (N, 6), each acting at its disk centre, to the generalised force ``target``."""
     for n in range(disks.site_ids.size):
-        mujoco.mj_applyFT(model, data, wrenches[n, :3], wrenches[n, 3:], centres[n],
-                          int(disks.body_ids[n]), target)
+        mujoco.mj_applyFT(model, data, wrenches[n, :3], wrenches[n, 3:], centres[n], int(disks.body_ids[n]), target)
 
 
 def attach_actuators(spec: mujoco.MjSpec, fluid: FluidModel, pattern: str = DISK_SITES) -> list[str]:
@@ -83,11 +85,12 @@ def attach_actuators(spec: mujoco.MjSpec, fluid: FluidModel, pattern: str = DISK
     for site in sites:
         coeffs = fluid.principal_resistance(site.size[0])
         if coeffs is None:
-            raise ValueError(f"fluid model {fluid.name!r} is not diagonal in the disk axes; "
-                             "use the mjcb_passive callback (PassiveDrag) for it")
+            raise ValueError(
+                f"fluid model {fluid.name!r} is not diagonal in the disk axes; "
+                "use the mjcb_passive callback (PassiveDrag) for it"
+            )
         for k, axis in enumerate(DRAG_AXES):
-            act = spec.add_actuator(name=f"{site.name}_drag_{axis}", trntype=mujoco.mjtTrn.mjTRN_SITE,
-                                    target=site.name)
+            act = spec.add_actuator(name=f"{site.name}_drag_{axis}", trntype=mujoco.mjtTrn.mjTRN_SITE, target=site.name)
             gear = np.zeros(6)
             gear[k] = 1.0
             act.gear = gear
@@ -211,8 +214,10 @@ class NativeDrag(_Registration):
         self.disks = find_disks(model, pattern)
         coefs = [fluid.principal_resistance(r) for r in self.disks.radii]
         if any(c is None for c in coefs):
-            raise ValueError(f"fluid model {fluid.name!r} is not diagonal in the disk axes; "
-                             "use the Python callback (PassiveDrag) for it")
+            raise ValueError(
+                f"fluid model {fluid.name!r} is not diagonal in the disk axes; "
+                "use the Python callback (PassiveDrag) for it"
+            )
         self.coefs = np.ascontiguousarray(coefs, dtype=np.float64)
         self.sites = np.ascontiguousarray(self.disks.site_ids, dtype=np.int32)
 
@@ -220,9 +225,12 @@ class NativeDrag(_Registration):
         lib = native.library()
         if self.sites.size > lib.qm_max_disks():
             raise ValueError(f"the native drag handles at most {lib.qm_max_disks()} disks per model")
-        code = lib.qm_register(self.model._address, self.sites.size,
-                               self.sites.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
-                               self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double)))
+        code = lib.qm_register(
+            self.model._address,
+            self.sites.size,
+            self.sites.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
+            self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+        )
         if code != 0:
             raise RuntimeError("the native drag registry is full")
 

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
 import warnings
 from pathlib import Path
 
@@ -39,7 +38,7 @@ SLIDES = ("body_slide_front", "body_slide_rear")
 HINGES = tuple(f"{d}_hinge" for d in DISK_NAMES)
 #: Servo actuators in the order of the shape (s, s, th_1..th_4): both slides read +s.
 SERVOS = SLIDES + DISK_NAMES
-FRAME_GEOMS = ("body_link", "front_link", "rear_link", "front_flange", "rear_flange")
+FRAME_GEOMS = ("body_link", "front_flange", "rear_flange")
 
 ST_WARN = 1e-3
 ST_ERROR = 0.1
@@ -86,14 +85,14 @@ def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
     half = 0.5 * regime.thickness * a
     spec.body("front_flange").pos = [l, 0, 0]
     spec.body("rear_flange").pos = [-l, 0, 0]
-    spec.geom("body_link").fromto = [-0.5 * l, 0, 0, 0.5 * l, 0, 0]
-    spec.geom("front_link").fromto = [-0.5 * l, 0, 0, 0, 0, 0]
-    spec.geom("rear_link").fromto = [0, 0, 0, 0.5 * l, 0, 0]
+    spec.geom("body_link").fromto = [-0.25 * l, 0, 0, 0.25 * l, 0, 0]
     for name in ("front_flange", "rear_flange"):
         spec.geom(name).fromto = [0, -(b - a), 0, 0, b - a, 0]
+    width = 0.012 * (l + b)
+    spec.tendon("body_link").width = width
     for name in FRAME_GEOMS:
         geom = spec.geom(name)
-        geom.size[0] = 0.025 * (l + b) * (0.75 if name.endswith("_link") and name != "body_link" else 1.0)
+        geom.size[0] = width * (2.0 if name == "body_link" else 1.2)
         geom.mass = regime.frame_mass / len(FRAME_GEOMS)
     for n, name in enumerate(DISK_NAMES):
         spec.body(name).pos = [0, b if n in (0, 2) else -b, 0]
@@ -146,43 +145,89 @@ DRAG_PATHS = ("native", "callback", "actuators", "none")
 MATCH = 1.0
 
 
-def _match_inertia(spec: mujoco.MjSpec, fluid: FluidModel, timestep: float) -> None:
-    """Give each disk body mass and inertia proportional to its drag; everything else almost none."""
+def _compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
+    previous = mujoco.get_mjcb_passive()
+    mujoco.set_mjcb_passive(None)  # MuJoCo cannot compile while a Python callback is installed
+    try:
+        return spec.compile()
+    finally:
+        mujoco.set_mjcb_passive(previous)
+
+
+def _match_inertia(spec: mujoco.MjSpec, fluid: FluidModel, timestep: float, initial=None) -> None:
+    """Give each disk body mass and inertia proportional to its drag; everything else almost none.
+
+    The drag is the fluid's resistance at the initial pose (position, quaternion, shape (5,); default
+    home), in each disk's own axes: mass = eps x the mean of the extreme translational resistances,
+    inertia = eps x that of the rotational ones, so that lambda dt stays within [1/1.2, 1.2] for the
+    free-space disk (edgewise/broadside = 2/3). A pose-dependent fluid stays stable while its resistance
+    stays below about 1.6 times the one it was matched to.
+    """
     eps = MATCH * timestep
-    disk_bodies = {}
-    for site in spec.sites:
-        if re.match(mjfluid.DISK_SITES, site.name):
-            k = fluid.principal_resistance(site.size[0])
-            if k is None:
-                raise ValueError(f"matched inertia needs a fluid diagonal in the disk axes; {fluid.name!r} is not")
-            disk_bodies[site.parent.name] = (site, k)
-    lightest = min(eps * 0.5 * (k[0] + k[2]) for _, k in disk_bodies.values())
+    model = _compile(spec)
+    data = mujoco.MjData(model)
+    if initial is not None:
+        set_pose(model, data, *initial)
+    mujoco.mj_forward(model, data)
+    disks = mjfluid.find_disks(model)
+    centres, frames, _ = mjfluid.disk_state(model, data, disks)
+    R = fluid.resistance(centres, frames, disks.radii)
+    blocks = [R[6 * n : 6 * n + 6, 6 * n : 6 * n + 6] for n in range(len(disks.names))] if fluid.coupled else R
+    matched = {}
+    for n, name in enumerate(disks.names):
+        local = np.kron(np.eye(2), frames[n]).T @ blocks[n] @ np.kron(np.eye(2), frames[n])
+        lt = np.linalg.eigvalsh(0.5 * (local[:3, :3] + local[:3, :3].T))
+        lr = np.linalg.eigvalsh(0.5 * (local[3:, 3:] + local[3:, 3:].T))
+        body = model.body(model.site_bodyid[disks.site_ids[n]]).name
+        matched[body] = (spec.site(name).pos, eps * 0.5 * (lt[0] + lt[-1]), eps * 0.5 * (lr[0] + lr[-1]))
+    lightest = min(m for _, m, _ in matched.values())
     for geom in spec.geoms:
         geom.mass = 0.0
     for body in spec.bodies:
-        if body.name == "world" or body is spec.worldbody:
+        if body is spec.worldbody:
             continue
         body.explicitinertial = True
         body.iquat = [1, 0, 0, 0]
-        if body.name in disk_bodies:
-            site, k = disk_bodies[body.name]
-            body.mass = eps * 0.5 * (k[0] + k[2])
-            body.inertia = [eps * k[3]] * 3
-            body.ipos = site.pos
+        if body.name in matched:
+            pos, mass, inertia = matched[body.name]
+            body.mass, body.inertia, body.ipos = mass, [inertia] * 3, pos
         else:
-            body.mass = 1e-3 * lightest
-            body.inertia = [1e-3 * lightest * 1e-2] * 3
-            body.ipos = [0, 0, 0]
+            body.mass, body.inertia, body.ipos = 1e-3 * lightest, [1e-5 * lightest] * 3, [0, 0, 0]
 
 
-def build(sw: Swimmer, fluid: FluidModel | None, *, timestep: float, regime: Regime = Regime(),
-          drag: str = "native", scene: bool = False) -> Built:
+def shape_qpos(model: mujoco.MjModel) -> np.ndarray:
+    """qpos addresses of the shape joints: front slide, rear slide, D1..D4 hinges."""
+    return np.array([model.jnt_qposadr[model.joint(n).id] for n in SLIDES + HINGES])
+
+
+#: Shape component each servo follows: both slides read +s, then th_1..th_4.
+SERVO_SHAPE = [0, 0, 1, 2, 3, 4]
+
+
+def set_pose(model: mujoco.MjModel, data: mujoco.MjData, position, quaternion, shape) -> None:
+    """Put the swimmer at a pose (X_c, body-to-world quaternion) and shape (s, th_1..th_4)."""
+    data.qpos[:3] = position
+    data.qpos[3:7] = quaternion
+    data.qpos[shape_qpos(model)] = np.asarray(shape, dtype=float)[SERVO_SHAPE]
+
+
+def build(
+    sw: Swimmer,
+    fluid: FluidModel | None,
+    *,
+    timestep: float,
+    regime: Regime = Regime(),
+    drag: str = "native",
+    scene: bool = False,
+    initial=None,
+) -> Built:
     """Compile the swimmer for ``sw`` with the fluid attached.
 
     drag: "native" (fast path: the C callback of mjfluid.NativeDrag, matched inertia), "callback" (the
     Python reference mjfluid.PassiveDrag, matched inertia), "actuators" (the fluid's principal
     resistances as implicit actuators inside the model, light inertia) or "none".
     scene: compile scene.xml (lights, cameras, tank) around the swimmer instead of the swimmer alone.
+    initial: (position, quaternion, shape) where matched inertia is matched (default: home).
     """
     if drag not in DRAG_PATHS:
         raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
@@ -192,20 +237,14 @@ def build(sw: Swimmer, fluid: FluidModel | None, *, timestep: float, regime: Reg
     spec.option.timestep = timestep
     gains = _set_servos(spec, sw, regime, timestep)
     if inertia == "matched":
-        _match_inertia(spec, fluid, timestep)
+        _match_inertia(spec, fluid, timestep, initial)
     names: list[str] = []
     if drag == "actuators" and fluid is not None:
         names = mjfluid.attach_actuators(spec, fluid)
-    previous = mujoco.get_mjcb_passive()
-    mujoco.set_mjcb_passive(None)  # MuJoCo cannot compile while a Python callback is installed
-    try:
-        model = spec.compile()
-    finally:
-        mujoco.set_mjcb_passive(previous)
+    model = _compile(spec)
     servo_ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in SERVOS])
-    shape_qpos = np.array([model.jnt_qposadr[model.joint(n).id] for n in SLIDES + HINGES])
     tau = np.array([gains[n][1] / gains[n][0] for n in SERVOS])
-    return Built(model, spec, servo_ids, shape_qpos, tau, tuple(names), timestep, drag, inertia)
+    return Built(model, spec, servo_ids, shape_qpos(model), tau, tuple(names), timestep, drag, inertia)
 
 
 def drag_callback(built: Built, fluid: FluidModel):
@@ -224,7 +263,7 @@ def drag_matrix(model: mujoco.MjModel, data: mujoco.MjData, fluid: FluidModel) -
     R = fluid.resistance(centres, frames, disks.radii)
     J = np.zeros((6 * disks.site_ids.size, model.nv))
     for n, sid in enumerate(disks.site_ids):
-        mujoco.mj_jacSite(model, data, J[6 * n:6 * n + 3], J[6 * n + 3:6 * n + 6], int(sid))
+        mujoco.mj_jacSite(model, data, J[6 * n : 6 * n + 3], J[6 * n + 3 : 6 * n + 6], int(sid))
     if not fluid.coupled:
         R = _block_diag(R)
     return J.T @ R @ J
@@ -234,7 +273,7 @@ def _block_diag(blocks: np.ndarray) -> np.ndarray:
     n = blocks.shape[0]
     out = np.zeros((6 * n, 6 * n))
     for i in range(n):
-        out[6 * i:6 * i + 6, 6 * i:6 * i + 6] = blocks[i]
+        out[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = blocks[i]
     return out
 
 
@@ -275,17 +314,25 @@ def check_regime(st: float, *, steps_per_period: int, max_disk_turn: float, iner
     if inertia == "matched":
         st = 0.0
     if st > ST_ERROR:
-        raise ValueError(f"Stokes number {st:.3g} > {ST_ERROR:g}: inertia is not negligible; "
-                         "lower mujoco.disk_mass / mujoco.frame_mass")
+        raise ValueError(
+            f"Stokes number {st:.3g} > {ST_ERROR:g}: inertia is not negligible; "
+            "lower mujoco.disk_mass / mujoco.frame_mass"
+        )
     if st > ST_WARN:
-        notes.append(f"Stokes number {st:.3g} > {ST_WARN:g}: inertial lag will show at the "
-                     f"{100 * st:.2g} % level; lower mujoco.disk_mass / mujoco.frame_mass")
+        notes.append(
+            f"Stokes number {st:.3g} > {ST_WARN:g}: inertial lag will show at the "
+            f"{100 * st:.2g} % level; lower mujoco.disk_mass / mujoco.frame_mass"
+        )
     if steps_per_period < 16:
-        notes.append(f"{steps_per_period} steps per period: expect errors of several % against the "
-                     "analytic solver (first order in the step); use mujoco.steps_per_period >= 32")
+        notes.append(
+            f"{steps_per_period} steps per period: expect errors of several % against the "
+            "analytic solver (first order in the step); use mujoco.steps_per_period >= 32"
+        )
     if max_disk_turn > 0.5:
-        notes.append(f"the disks turn by up to {max_disk_turn:.2f} rad per step; raise "
-                     "mujoco.steps_per_period so that they turn by less than 0.5 rad")
+        notes.append(
+            f"the disks turn by up to {max_disk_turn:.2f} rad per step; raise "
+            "mujoco.steps_per_period so that they turn by less than 0.5 rad"
+        )
     for note in notes:
         warnings.warn(note, RegimeWarning, stacklevel=3)
     return notes
@@ -298,11 +345,14 @@ def viewer_xml(sw: Swimmer = Swimmer(), *, period: float = 2 * math.pi, regime: 
     """The scene with the free-space drag attached as actuators, as one MJCF file for any MuJoCo tool."""
     from .fluid import FreeSpace
 
-    built = build(sw, FreeSpace(sw.mu), timestep=period / regime.steps_per_period, regime=regime, scene=True,
-                  drag="actuators")
-    header = ("<!-- Generated by `python -m quadroar_mj.model` from scene.xml and quadroar.xml, with the "
-              "free-space drag as velocity-bias actuators. Do not edit: edit the sources and regenerate. "
-              "Open it with: python -m mujoco.viewer --mjcf models/quadroar_free_space.xml -->\n")
+    built = build(
+        sw, FreeSpace(sw.mu), timestep=period / regime.steps_per_period, regime=regime, scene=True, drag="actuators"
+    )
+    header = (
+        "<!-- Generated by `python -m quadroar_mj.model` from scene.xml and quadroar.xml, with the "
+        "free-space drag as velocity-bias actuators. Do not edit: edit the sources and regenerate. "
+        "Open it with: python -m mujoco.viewer --mjcf models/quadroar_free_space.xml -->\n"
+    )
     return header + built.spec.to_xml()
 
 

@@ -24,8 +24,7 @@ from .swimmer import Swimmer
 from .trajectory import Trajectory
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-#: Shape component each servo follows: both slides read +s, then th_1..th_4.
-SERVO_SHAPE = [0, 0, 1, 2, 3, 4]
+SERVO_SHAPE = model.SERVO_SHAPE
 #: Steps per rollout call: bounds the state buffer (~ 20 MB) however long the run.
 _CHUNK_STEPS = 1 << 16
 
@@ -50,12 +49,16 @@ class Run:
     def summary(self) -> str:
         m = self.built.model
         if self.built.inertia == "matched":
-            regime = (f"inertia matched to the drag: Stokes number {self.stokes:.2g} ~ dt/T, the explicit "
-                      "step is the quasi-static Euler step")
+            regime = (
+                f"inertia matched to the drag: Stokes number {self.stokes:.2g} ~ dt/T, the explicit "
+                "step is the quasi-static Euler step"
+            )
         else:
             regime = f"Stokes number {self.stokes:.2g} (inertia-negligible below {model.ST_WARN:g})"
-        return (f"mujoco: {self.built.drag} drag on {len(mjfluid.find_disks(m).names)} disks, "
-                f"dt = {m.opt.timestep:.4g} ({self.period_steps} steps/period), {regime}")
+        return (
+            f"mujoco: {self.built.drag} drag on {len(mjfluid.find_disks(m).names)} disks, "
+            f"dt = {m.opt.timestep:.4g} ({self.period_steps} steps/period), {regime}"
+        )
 
 
 def regime_from(scn: Scenario) -> model.Regime:
@@ -74,8 +77,18 @@ def regime_from(scn: Scenario) -> model.Regime:
     )
 
 
-def prepare(sw: Swimmer, program: Program, t: np.ndarray, *, regime: model.Regime = model.Regime(),
-            fluid: fluids.FluidModel | None = None, drag: str = "native", refine: int = 1) -> Run:
+def prepare(
+    sw: Swimmer,
+    program: Program,
+    t: np.ndarray,
+    *,
+    regime: model.Regime = model.Regime(),
+    fluid: fluids.FluidModel | None = None,
+    drag: str = "native",
+    refine: int = 1,
+    position=(0, 0, 0),
+    quaternion=(1, 0, 0, 0),
+) -> Run:
     """Compile the swimmer with a timestep that divides the sample interval, and check the regime.
 
     The step is the largest that divides the sample interval and is at most period / steps_per_period,
@@ -85,12 +98,14 @@ def prepare(sw: Swimmer, program: Program, t: np.ndarray, *, regime: model.Regim
     gap = float(np.min(np.diff(t))) if t.size > 1 else program.period
     substeps = refine * max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
     dt = gap / substeps
-    built = model.build(sw, fluid, timestep=dt, regime=regime, drag=drag)
+    shape0, _ = program.shape(t[:1])
+    built = model.build(sw, fluid, timestep=dt, regime=regime, drag=drag, initial=(position, quaternion, shape0[0]))
     stokes = model.stokes_number(built.model, fluid, program.period)
     _, rates = program.shape(t[:1])
     turn = float(np.abs(rates[0, 1:]).max()) * dt
-    notes = model.check_regime(stokes, steps_per_period=round(program.period / dt), max_disk_turn=turn,
-                               inertia=built.inertia)
+    notes = model.check_regime(
+        stokes, steps_per_period=round(program.period / dt), max_disk_turn=turn, inertia=built.inertia
+    )
     return Run(built, fluid, regime, program.period, substeps, refine, stokes, tuple(notes))
 
 
@@ -112,9 +127,7 @@ def _initial_state(built: model.Built, program: Program, t0: float, position, qu
     m = built.model
     d = mujoco.MjData(m)
     shape, _ = program.shape(np.array([t0]))
-    d.qpos[:3] = position
-    d.qpos[3:7] = quaternion
-    d.qpos[built.shape_qpos] = shape[0, SERVO_SHAPE]
+    model.set_pose(m, d, position, quaternion, shape[0])
     d.time = t0
     state = np.empty(mujoco.mj_stateSize(m, _STATE))
     mujoco.mj_getState(m, d, state, _STATE)
@@ -122,11 +135,18 @@ def _initial_state(built: model.Built, program: Program, t0: float, position, qu
 
 
 def _qpos(m: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
-    return states[..., 1:1 + m.nq]
+    return states[..., 1 : 1 + m.nq]
 
 
-def run_trajectory(run: Run, program: Program, t: np.ndarray, *, position=(0, 0, 0),
-                   quaternion=(1, 0, 0, 0), progress: Callable[[float], None] | None = None) -> Trajectory:
+def run_trajectory(
+    run: Run,
+    program: Program,
+    t: np.ndarray,
+    *,
+    position=(0, 0, 0),
+    quaternion=(1, 0, 0, 0),
+    progress: Callable[[float], None] | None = None,
+) -> Trajectory:
     """Step the prepared model through the sample times t and return the sampled trajectory."""
     m = run.built.model
     dt = m.opt.timestep
@@ -160,7 +180,7 @@ def run_trajectory(run: Run, program: Program, t: np.ndarray, *, position=(0, 0,
         else:
             with callback:
                 states = rollout.rollout(m, data, state, ctrl)[0][0]
-        qpos[i:j] = _qpos(m, states[sub - 1::sub])
+        qpos[i:j] = _qpos(m, states[sub - 1 :: sub])
         state = states[-1]
         if progress is not None:
             progress(j / n_samples)
@@ -172,8 +192,7 @@ def run_trajectory(run: Run, program: Program, t: np.ndarray, *, position=(0, 0,
     reference, _ = program.shape(t)
     tracking = np.abs(joints - reference[:, SERVO_SHAPE])
     quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
-    extra = {"tracking_error": tracking, "stokes_number": np.array(run.stokes),
-             "timestep": np.array(dt)}
+    extra = {"tracking_error": tracking, "stokes_number": np.array(run.stokes), "timestep": np.array(dt)}
     return Trajectory(t=t, position=qpos[:, :3].copy(), quaternion=quat, shape=shape, extra=extra)
 
 
@@ -188,21 +207,41 @@ def richardson(coarse: Trajectory, fine: Trajectory) -> Trajectory:
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     extra = dict(fine.extra)
     extra["step_error"] = np.linalg.norm(fine.position - coarse.position, axis=1)
-    return Trajectory(t=fine.t, position=2.0 * fine.position - coarse.position, quaternion=q,
-                      shape=fine.shape, extra=extra)
+    return Trajectory(
+        t=fine.t, position=2.0 * fine.position - coarse.position, quaternion=q, shape=fine.shape, extra=extra
+    )
 
 
-def integrate(sw: Swimmer, program: Program, t: np.ndarray, *, regime: model.Regime = model.Regime(),
-              fluid: fluids.FluidModel | None = None, drag: str = "native", position=(0, 0, 0),
-              quaternion=(1, 0, 0, 0), progress: Callable[[float], None] | None = None,
-              log: Callable[[str], None] | None = None) -> Trajectory:
+def integrate(
+    sw: Swimmer,
+    program: Program,
+    t: np.ndarray,
+    *,
+    regime: model.Regime = model.Regime(),
+    fluid: fluids.FluidModel | None = None,
+    drag: str = "native",
+    position=(0, 0, 0),
+    quaternion=(1, 0, 0, 0),
+    progress: Callable[[float], None] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> Trajectory:
     """Simulate in MuJoCo over the sample times t; with regime.extrapolate, at dt and dt/2 combined."""
     refines = [1, 2] if regime.extrapolate else [1]
     # The dt/2 run costs twice the dt run: weight the progress accordingly.
     weights = [1.0] if len(refines) == 1 else [1.0 / 3.0, 2.0 / 3.0]
     trajs = []
-    for refine, offset, weight in zip(refines, np.cumsum([0.0] + weights), weights):
-        run = prepare(sw, program, t, regime=regime, fluid=fluid, drag=drag, refine=refine)
+    for refine, offset, weight in zip(refines, np.cumsum([0.0] + weights), weights, strict=False):
+        run = prepare(
+            sw,
+            program,
+            t,
+            regime=regime,
+            fluid=fluid,
+            drag=drag,
+            refine=refine,
+            position=position,
+            quaternion=quaternion,
+        )
         if log is not None:
             log(run.summary())
         part = None if progress is None else (lambda f, o=offset, w=weight: progress(o + w * f))
@@ -232,8 +271,9 @@ def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
 DRAGS = ("native", "actuators", "callback")
 
 
-def simulate(scn: Scenario, t: np.ndarray, *, settings: tuple[model.Regime, str] | None = None,
-             progress=None, log=None) -> Trajectory:
+def simulate(
+    scn: Scenario, t: np.ndarray, *, settings: tuple[model.Regime, str] | None = None, progress=None, log=None
+) -> Trajectory:
     """Run a scenario in MuJoCo over the sample times t (the `quadroar run --backend mujoco` path).
 
     settings: (Regime, drag path) from settings_from(scn), parsed again if not given.
@@ -241,17 +281,31 @@ def simulate(scn: Scenario, t: np.ndarray, *, settings: tuple[model.Regime, str]
     regime, drag = settings or settings_from(scn)
     try:
         fluid = fluids.make("free_space", mu=scn.swimmer.mu)
-        traj = integrate(scn.swimmer, scn.program, t, regime=regime, fluid=fluid, drag=drag,
-                         position=scn.position, quaternion=scn.quaternion, progress=progress, log=log)
+        traj = integrate(
+            scn.swimmer,
+            scn.program,
+            t,
+            regime=regime,
+            fluid=fluid,
+            drag=drag,
+            position=scn.position,
+            quaternion=scn.quaternion,
+            progress=progress,
+            log=log,
+        )
     except ValueError as err:
         if isinstance(err, ScenarioError):
             raise
         raise ScenarioError("mujoco", str(err), scn.source) from None
     if log is not None:
         worst = traj.extra["tracking_error"].max(axis=0)
-        log(f"mujoco: shape tracking error max |s - s_ref| = {worst[:2].max():.2e}, "
-            f"max |th - th_ref| = {worst[2:].max():.2e} rad")
+        log(
+            f"mujoco: shape tracking error max |s - s_ref| = {worst[:2].max():.2e}, "
+            f"max |th - th_ref| = {worst[2:].max():.2e} rad"
+        )
         if "step_error" in traj.extra:
-            log(f"mujoco: extrapolated from dt and dt/2; their difference (the dt/2 run's error) is at most "
-                f"{traj.extra['step_error'].max():.3g} in position")
+            log(
+                f"mujoco: extrapolated from dt and dt/2; their difference (the dt/2 run's error) is at most "
+                f"{traj.extra['step_error'].max():.3g} in position"
+            )
     return traj

@@ -40,8 +40,9 @@ class _Section:
         if data is None:
             data = {}
         if not isinstance(data, Mapping):
-            raise ScenarioError(path, f"expected a mapping with keys {', '.join(allowed)}; "
-                                      f"got {type(data).__name__} {data!r}")
+            raise ScenarioError(
+                path, f"expected a mapping with keys {', '.join(allowed)}; got {type(data).__name__} {data!r}"
+            )
         self.data, self.path = data, path
         for key in data:
             if key not in allowed:
@@ -92,8 +93,11 @@ class _Section:
         value = self.data.get(key, default)
         if value is _MISSING:
             raise ScenarioError(self._key(key), f"missing; expected a list of {length} numbers")
-        ok = isinstance(value, (list, tuple)) and len(value) == length and all(
-            not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) for v in value)
+        ok = (
+            isinstance(value, (list, tuple))
+            and len(value) == length
+            and all(not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) for v in value)
+        )
         if not ok:
             raise ScenarioError(self._key(key), f"expected a list of {length} finite numbers, got {value!r}")
         return np.array(value, dtype=float)
@@ -125,8 +129,12 @@ class Scenario:
     source: str | None = None
 
     def sample_times(self) -> np.ndarray:
-        return analytic.sample_times(self.program, periods=self.duration_periods, time=self.duration_time,
-                                     samples_per_period=self.samples_per_period)
+        return analytic.sample_times(
+            self.program,
+            periods=self.duration_periods,
+            time=self.duration_time,
+            samples_per_period=self.samples_per_period,
+        )
 
 
 TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "analytic", "mujoco")
@@ -149,8 +157,16 @@ PROGRAM_KINDS: dict[str, tuple[tuple[str, ...], Callable[[_Section], Program]]] 
 #: Backend sections: name -> allowed keys; the backend reads its own section.
 BACKEND_KEYS: dict[str, tuple[str, ...]] = {
     "analytic": ("steps_per_period",),
-    "mujoco": ("steps_per_period", "disk_mass", "frame_mass", "thickness", "servo_damping", "drag", "inertia",
-               "extrapolate"),
+    "mujoco": (
+        "steps_per_period",
+        "disk_mass",
+        "frame_mass",
+        "thickness",
+        "servo_damping",
+        "drag",
+        "inertia",
+        "extrapolate",
+    ),
 }
 
 
@@ -172,8 +188,12 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     fluid = root.section("fluid", ("mu", "model"))
     fluid.choice("model", ("free_space",), "free_space")
     swimmer = Swimmer(
-        a=geo.number("a", 1.0), b=geo.number("b", 5.0), l=geo.number("l", 5.0), mu=fluid.number("mu", 1.0),
-        stroke_min=geo.number("stroke_min", None), stroke_max=geo.number("stroke_max", None),
+        a=geo.number("a", 1.0),
+        b=geo.number("b", 5.0),
+        l=geo.number("l", 5.0),
+        mu=fluid.number("mu", 1.0),
+        stroke_min=geo.number("stroke_min", None),
+        stroke_max=geo.number("stroke_max", None),
     )
 
     init = root.section("initial", ("position", "quaternion", "rpy"))
@@ -191,10 +211,10 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
 
     prog_raw = root.data.get("program")
     if not isinstance(prog_raw, Mapping):
-        raise ScenarioError("program", f"missing or not a mapping; expected program.kind, one of "
-                                       f"{', '.join(PROGRAM_KINDS)}")
-    kind = _Section({"kind": prog_raw.get("kind", _MISSING)}, "program", ("kind",)).choice(
-        "kind", tuple(PROGRAM_KINDS))
+        raise ScenarioError(
+            "program", f"missing or not a mapping; expected program.kind, one of {', '.join(PROGRAM_KINDS)}"
+        )
+    kind = _Section({"kind": prog_raw.get("kind", _MISSING)}, "program", ("kind",)).choice("kind", tuple(PROGRAM_KINDS))
     allowed, parse = PROGRAM_KINDS[kind]
     program = parse(_Section(prog_raw, "program", allowed))
 
@@ -214,15 +234,13 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         raise ScenarioError(err.key, err.message) from None
 
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
-    settings = analytic.Settings(steps_per_period=ana.integer("steps_per_period",
-                                                              analytic.DEFAULT_STEPS_PER_PERIOD))
+    settings = analytic.Settings(steps_per_period=ana.integer("steps_per_period", analytic.DEFAULT_STEPS_PER_PERIOD))
     backend_settings = {}
     for name in BACKEND_KEYS:
         if name != "analytic":
             sec = root.section(name, BACKEND_KEYS[name])
             backend_settings[name] = sec
-    return Scenario(swimmer, program, position, quaternion, periods, time, samples, settings,
-                    backend_settings, source)
+    return Scenario(swimmer, program, position, quaternion, periods, time, samples, settings, backend_settings, source)
 
 
 def load(path: str | os.PathLike) -> Scenario:

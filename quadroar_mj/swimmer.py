@@ -51,8 +51,9 @@ class Swimmer:
 
     def __post_init__(self):
         for key in ("a", "b", "l", "mu"):
-            object.__setattr__(self, key, _positive(f"geometry.{key}" if key != "mu" else "fluid.mu",
-                                                    getattr(self, key)))
+            object.__setattr__(
+                self, key, _positive(f"geometry.{key}" if key != "mu" else "fluid.mu", getattr(self, key))
+            )
         if self.a >= self.b:
             raise ParameterError(
                 "geometry.a",

@@ -33,8 +33,14 @@ class Trajectory:
         return lie.quat_to_rpy(self.quaternion)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"t": self.t, "position": self.position, "quaternion": self.quaternion,
-                "shape": self.shape, "rpy": self.rpy, **self.extra}
+        return {
+            "t": self.t,
+            "position": self.position,
+            "quaternion": self.quaternion,
+            "shape": self.shape,
+            "rpy": self.rpy,
+            **self.extra,
+        }
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Trajectory:

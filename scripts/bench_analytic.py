@@ -24,11 +24,11 @@ def dop853(sw, prog, t, rtol):
         shape, rates = prog.shape(np.array([tt]))
         xi = resistance.body_twist(sw, shape, rates)[0]
         q = y[3:] / np.linalg.norm(y[3:])
-        return np.concatenate([lie.quat_to_matrix(q) @ xi[:3],
-                               0.5 * lie.quat_multiply(q, np.concatenate([[0.0], xi[3:]]))])
+        return np.concatenate(
+            [lie.quat_to_matrix(q) @ xi[:3], 0.5 * lie.quat_multiply(q, np.concatenate([[0.0], xi[3:]]))]
+        )
 
-    sol = solve_ivp(rhs, (t[0], t[-1]), [0, 0, 0, 1, 0, 0, 0], method="DOP853", t_eval=t, rtol=rtol,
-                    atol=rtol * 1e-2)
+    sol = solve_ivp(rhs, (t[0], t[-1]), [0, 0, 0, 1, 0, 0, 0], method="DOP853", t_eval=t, rtol=rtol, atol=rtol * 1e-2)
     return sol.y[:3].T, sol.nfev
 
 
@@ -72,10 +72,12 @@ def main():
     dop_scaled = wall_dop * args.periods / args.baseline_periods
 
     rows = [
-        ("Fig. 8 orbit", f"{args.periods:g} periods, {t.size} samples, "
-                         f"{analytic.DEFAULT_STEPS_PER_PERIOD} steps/period"),
+        (
+            "Fig. 8 orbit",
+            f"{args.periods:g} periods, {t.size} samples, {analytic.DEFAULT_STEPS_PER_PERIOD} steps/period",
+        ),
         ("first call (JIT load/compile)", f"{warmup:.3f} s"),
-        ("analytic wall time (best of {})".format(args.repeat), f"{wall:.3f} s  (target <= 1 s)"),
+        (f"analytic wall time (best of {args.repeat})", f"{wall:.3f} s  (target <= 1 s)"),
         ("position error / orbit size", f"{err:.2e}  (orbit size {size:.1f}; target <= 1e-6)"),
         ("attitude error", f"{att:.2e} rad"),
         (f"short window: {args.baseline_periods:g} periods", ""),

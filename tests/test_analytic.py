@@ -49,8 +49,9 @@ def test_k2_closed_form_X3_of_t():
     wt = omega * t
     tan = np.tan(wt / 2)
     unwrap = np.pi * np.floor((wt / 2 + np.pi / 2) / np.pi)  # arctan branch: continuous in t
-    closed = -(5 * s0 * wt / 2 - s0 * tan / (1 + tan**2)
-               - 2 * s0 * math.sqrt(6) * (np.arctan(math.sqrt(6) / 3 * tan) + unwrap))
+    closed = -(
+        5 * s0 * wt / 2 - s0 * tan / (1 + tan**2) - 2 * s0 * math.sqrt(6) * (np.arctan(math.sqrt(6) / 3 * tan) + unwrap)
+    )
     np.testing.assert_allclose(traj.position[1:, 2], closed, atol=1e-10 * s0)
 
 
@@ -106,8 +107,9 @@ def test_scallop_theorem(c):
     coeffs = np.array(c).reshape(5, 3)
     coeffs[1:] *= 4  # disk angles sweep a few radians, s stays within +-1.5
     prog = Reciprocal(coeffs)
-    traj = analytic.integrate(PAPER, prog, np.array([0, 0.37, 0.5, 1.0]) * prog.period,
-                              settings=analytic.Settings(steps_per_period=256))
+    traj = analytic.integrate(
+        PAPER, prog, np.array([0, 0.37, 0.5, 1.0]) * prog.period, settings=analytic.Settings(steps_per_period=256)
+    )
     assert np.abs(traj.position[-1]).max() < 1e-10 * (1 + np.abs(traj.position).max())
     assert lie.rotation_angle(traj.quaternion[-1], [1, 0, 0, 0]) < 1e-9
 
@@ -191,8 +193,7 @@ def scipy_reference(sw, prog, t, rtol=1e-12):
         dq = 0.5 * lie.quat_multiply(q, np.concatenate([[0], xi[3:]]))
         return np.concatenate([dx, dq])
 
-    sol = solve_ivp(rhs, (t[0], t[-1]), [0, 0, 0, 1, 0, 0, 0], method="DOP853", t_eval=t,
-                    rtol=rtol, atol=rtol)
+    sol = solve_ivp(rhs, (t[0], t[-1]), [0, 0, 0, 1, 0, 0, 0], method="DOP853", t_eval=t, rtol=rtol, atol=rtol)
     return sol.y[:3].T, sol.y[3:].T
 
 
@@ -212,8 +213,7 @@ def test_sixth_order_convergence():
     errs = []
     ref = analytic.integrate(PAPER, prog, t, settings=analytic.Settings(256)).position[-1]
     for n in (6, 12):
-        errs.append(np.abs(analytic.integrate(PAPER, prog, t, settings=analytic.Settings(n)).position[-1]
-                           - ref).max())
+        errs.append(np.abs(analytic.integrate(PAPER, prog, t, settings=analytic.Settings(n)).position[-1] - ref).max())
     assert errs[0] / errs[1] > 40  # 2^6 = 64 for a sixth-order method
 
 
@@ -230,7 +230,7 @@ def test_batch_equals_single_runs():
     done = []
     batch = analytic.integrate_batch(PAPER, progs, t, workers=2, progress=done.append)
     assert sorted(done) == list(range(1, 7))
-    for prog, traj in zip(progs, batch):
+    for prog, traj in zip(progs, batch, strict=True):
         single = analytic.integrate(PAPER, prog, t)
         np.testing.assert_array_equal(traj.position, single.position)
         np.testing.assert_array_equal(traj.quaternion, single.quaternion)

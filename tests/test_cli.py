@@ -1,10 +1,9 @@
 """The command line and scenario files: the npz/CSV contract, and one-line errors with exit status 2."""
 
-import os
+import json
 import signal
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
@@ -20,8 +19,7 @@ BASE = {
     "geometry": {"a": 1.0, "b": 5.0, "l": 5.0},
     "fluid": {"mu": 1.0},
     "initial": {"position": [0, 0, 0], "quaternion": [1, 0, 0, 0]},
-    "program": {"kind": "continuous", "omega": 1.0, "s0": 1.0, "nu": [0.5, 0.5, -0.5, -0.5],
-                "theta0": [0, 0, 0, 0]},
+    "program": {"kind": "continuous", "omega": 1.0, "s0": 1.0, "nu": [0.5, 0.5, -0.5, -0.5], "theta0": [0, 0, 0, 0]},
     "duration": {"periods": 3},
     "output": {"samples_per_period": 10},
 }
@@ -90,6 +88,7 @@ def test_rpy_initial_pose(tmp_path):
     scn = scenario.from_dict(variant("initial", {"rpy": [0.1, -0.4, 2.0]}))
     np.testing.assert_allclose(np.linalg.norm(scn.quaternion), 1)
     from quadroar_mj import lie
+
     np.testing.assert_allclose(lie.quat_to_rpy(scn.quaternion), [0.1, -0.4, 2.0], atol=1e-14)
 
 
@@ -131,11 +130,14 @@ def test_bad_scenarios_exit_2_naming_the_key(tmp_path, capsys, path, value, key)
     assert list(tmp_path.iterdir()) == [scn]
 
 
-@pytest.mark.parametrize("text, what", [
-    ("geometry: [1, 2\n", "not valid YAML"),
-    ("- 1\n- 2\n", "expected a mapping"),
-    ("", "program"),
-])
+@pytest.mark.parametrize(
+    "text, what",
+    [
+        ("geometry: [1, 2\n", "not valid YAML"),
+        ("- 1\n- 2\n", "expected a mapping"),
+        ("", "program"),
+    ],
+)
 def test_malformed_files(tmp_path, capsys, text, what):
     scn = write(tmp_path, text)
     code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
@@ -158,8 +160,12 @@ def test_unreadable_file_and_bad_output(tmp_path, capsys):
 
 def test_subprocess_error_has_no_traceback(tmp_path):
     scn = write(tmp_path, variant("geometry.b", -5))
-    proc = subprocess.run([sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "geometry.b" in proc.stderr
     assert "Traceback" not in proc.stderr
@@ -170,8 +176,12 @@ def test_ctrl_c_leaves_no_output(tmp_path):
     long["output"]["samples_per_period"] = 1
     scn = write(tmp_path, long)
     out = tmp_path / "o.npz"
-    proc = subprocess.Popen([sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(4.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
@@ -192,5 +202,16 @@ def test_demo(tmp_path, capsys):
     code, out, err = run_cli(["demo", "--out", tmp_path / "demo", "-q"], capsys)
     assert code == 0, err
     assert "k = 2 step per period: -0.317365306007" in out
-    for name in ("fig4_k2.npz", "fig4_k2.csv", "fig5a.npz", "summary.json"):
+    for name in (
+        "fig4_k2_analytic.npz",
+        "fig4_k2_analytic.csv",
+        "fig4_k2_mujoco.npz",
+        "fig5a_analytic.npz",
+        "fig5a.png",
+        "summary.json",
+    ):
         assert (tmp_path / "demo" / name).is_file()
+    summary = json.loads((tmp_path / "demo" / "summary.json").read_text())
+    exact = -(5 - 2 * np.sqrt(6)) * np.pi
+    assert summary["fig4_k2.yaml:analytic"]["step_per_period"] == pytest.approx(exact, rel=1e-10)
+    assert summary["fig4_k2.yaml:mujoco"]["step_per_period"] == pytest.approx(exact, rel=5e-3)

@@ -2,6 +2,9 @@
 with the analytic solver (closed forms to 0.5 %, the paper's orbits to 1 % of their size)."""
 
 import math
+import os
+import subprocess
+import sys
 import warnings
 from pathlib import Path
 
@@ -37,8 +40,9 @@ def test_every_model_file_compiles_and_steps_without_warnings(path):
 
 
 def test_viewer_file_is_generated_from_the_sources():
-    assert (ROOT / "models" / "quadroar_free_space.xml").read_text() == model.viewer_xml(), \
+    assert (ROOT / "models" / "quadroar_free_space.xml").read_text() == model.viewer_xml(), (
         "models/quadroar_free_space.xml is stale: run python -m quadroar_mj.model"
+    )
 
 
 def test_viewer_file_has_the_drag():
@@ -95,8 +99,9 @@ def test_callback_and_actuators_give_the_same_forces():
             mujoco.mj_forward(fast.model, d_fast)
             mujoco.mj_forward(ref.model, d_ref)
             moment = np.zeros((fast.model.nu, fast.model.nv))
-            mujoco.mju_sparse2dense(moment, d_fast.actuator_moment, d_fast.moment_rownnz,
-                                    d_fast.moment_rowadr, d_fast.moment_colind)
+            mujoco.mju_sparse2dense(
+                moment, d_fast.actuator_moment, d_fast.moment_rownnz, d_fast.moment_rowadr, d_fast.moment_colind
+            )
             qfrc_drag = moment[drag_ids].T @ d_fast.actuator_force[drag_ids]
             scale = np.abs(d_ref.qfrc_passive).max()
             worst = max(worst, np.abs(qfrc_drag - d_ref.qfrc_passive).max() / scale)
@@ -156,7 +161,7 @@ def test_native_and_python_drag_side_by_side():
         d.qvel[2] = 1.0
     assert mujoco.get_mjcb_passive() is None
     with mjfluid.NativeDrag(models[0], fluid), mjfluid.PassiveDrag(models[1], fluid):
-        for m, d in zip(models, datas):
+        for m, d in zip(models, datas, strict=True):
             mujoco.mj_forward(m, d)
     assert mujoco.get_mjcb_passive() is None
     assert datas[0].qfrc_passive[2] == pytest.approx(-64.0, rel=1e-12)
@@ -190,16 +195,18 @@ def test_other_disks_are_found_by_name():
 
 
 def test_missing_disks_is_a_clear_error():
-    m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><body><freejoint/><geom size='1'/></body>"
-                                       "</worldbody></mujoco>")
+    m = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><freejoint/><geom size='1'/></body></worldbody></mujoco>"
+    )
     with pytest.raises(ValueError, match="no disk sites"):
         mjfluid.find_disks(m)
 
 
 def stroke(shape0, rate, duration):
     shape0 = np.asarray(shape0, float)
-    return PiecewiseLinear((0.0, duration), (tuple(shape0), tuple(shape0 + np.asarray(rate) * duration)),
-                           unit=2 * math.pi)
+    return PiecewiseLinear(
+        (0.0, duration), (tuple(shape0), tuple(shape0 + np.asarray(rate) * duration)), unit=2 * math.pi
+    )
 
 
 def run_both(program, t, drag="native", **regime):
@@ -211,12 +218,19 @@ def run_both(program, t, drag="native", **regime):
 CLOSED = {
     # name: (shape at start, rates, component of the result, closed form of the change over the stroke)
     "direct": ([0, 0, 0, math.pi / 2, -math.pi / 2], [1, 0, 0, 0, 0], "x1", lambda: 2.0 / 5),
-    "transverse": ([0, -0.6, -0.6, 0.6, 0.6], [1, 0, 0, 0, 0], "x3",
-                   lambda: 2.0 * math.sin(1.2) / (5 + math.cos(1.2))),
-    "yaw": ([0, -math.pi / 2, 0, 0, math.pi / 2], [1, 0, 0, 0, 0], "psi",
-            lambda: 2.5 / math.sqrt(129) * (math.atan(14 / math.sqrt(129)) - math.atan(10 / math.sqrt(129)))),
-    "roll": ([0, -0.6, 0.6, 0.6, -0.6], [1, 0, 0, 0, 0], "phi",
-             lambda: 2.0 * 5 * math.sin(1.2) / (4 + 25 * (5 + math.cos(1.2)))),
+    "transverse": ([0, -0.6, -0.6, 0.6, 0.6], [1, 0, 0, 0, 0], "x3", lambda: 2.0 * math.sin(1.2) / (5 + math.cos(1.2))),
+    "yaw": (
+        [0, -math.pi / 2, 0, 0, math.pi / 2],
+        [1, 0, 0, 0, 0],
+        "psi",
+        lambda: 2.5 / math.sqrt(129) * (math.atan(14 / math.sqrt(129)) - math.atan(10 / math.sqrt(129))),
+    ),
+    "roll": (
+        [0, -0.6, 0.6, 0.6, -0.6],
+        [1, 0, 0, 0, 0],
+        "phi",
+        lambda: 2.0 * 5 * math.sin(1.2) / (4 + 25 * (5 + math.cos(1.2))),
+    ),
     "pitch": ([0, 0, 0, 0, 0], [0, 1, 1, 1, 1], "theta", None),
 }
 
@@ -271,8 +285,9 @@ def test_k2_step_in_mujoco(drag):
 
 
 @pytest.mark.parametrize("drag", ["native", "actuators"])
-@pytest.mark.parametrize("nu", [(0.5, 0.5, -1 / 2.007, -1 / 2.007), (0.5, 1 / 2.002, -0.5, -1 / 1.998)],
-                         ids=["fig5a", "fig8"])
+@pytest.mark.parametrize(
+    "nu", [(0.5, 0.5, -1 / 2.007, -1 / 2.007), (0.5, 1 / 2.002, -0.5, -1 / 1.998)], ids=["fig5a", "fig8"]
+)
 def test_paper_orbits_over_50_periods(nu, drag):
     s0 = 2 * PAPER.l / 3 if nu[0] == nu[1] else PAPER.l / 2
     prog = Continuous(omega=1.0, s0=s0, nu=nu)
@@ -348,10 +363,8 @@ def test_stokes_number_scales_with_mass():
     t = np.arange(2) * prog.period
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", model.RegimeWarning)
-        st1 = mb.prepare(PAPER, prog, t, regime=model.Regime(disk_mass=1e-3, frame_mass=1e-3),
-                         drag="actuators").stokes
-        st10 = mb.prepare(PAPER, prog, t, regime=model.Regime(disk_mass=1e-2, frame_mass=1e-2),
-                          drag="actuators").stokes
+        st1 = mb.prepare(PAPER, prog, t, regime=model.Regime(disk_mass=1e-3, frame_mass=1e-3), drag="actuators").stokes
+        st10 = mb.prepare(PAPER, prog, t, regime=model.Regime(disk_mass=1e-2, frame_mass=1e-2), drag="actuators").stokes
     assert st10 / st1 == pytest.approx(10, rel=1e-6)
 
 
@@ -376,3 +389,13 @@ def test_cli_mujoco_bad_setting(tmp_path, capsys):
     _, err = capsys.readouterr()
     assert code == 2 and "mujoco.disk_mass" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o.npz").exists()
+
+
+def test_native_callback_builds_from_source(tmp_path):
+    """A fresh cache builds drag.c with the system compiler against the mujoco wheel's headers."""
+    env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path))
+    code = "from quadroar_mj import native; print(native.library()._name)"
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    built = Path(proc.stdout.strip())
+    assert built.parent == tmp_path / "quadroar_mj" and built.is_file()

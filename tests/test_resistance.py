@@ -10,8 +10,12 @@ from hypothesis import strategies as st
 from quadroar_mj import resistance
 from quadroar_mj.swimmer import FRONT_SIGN, ParameterError, Swimmer
 
-GEOMETRIES = [Swimmer(), Swimmer(a=0.5, b=3.0, l=7.0), Swimmer(a=2.0, b=4.5, l=3.0, mu=2.5),
-              Swimmer(a=0.1, b=10.0, l=1.0, mu=0.01)]
+GEOMETRIES = [
+    Swimmer(),
+    Swimmer(a=0.5, b=3.0, l=7.0),
+    Swimmer(a=2.0, b=4.5, l=3.0, mu=2.5),
+    Swimmer(a=0.1, b=10.0, l=1.0, mu=0.01),
+]
 ANGLES = np.linspace(-1.4, 1.4, 7)
 
 
@@ -139,7 +143,10 @@ def test_no_side_slip():
 
 swimmers = st.builds(
     lambda a, bf, lf, mu: Swimmer(a=a, b=a * bf, l=a * lf, mu=mu),
-    st.floats(0.05, 5.0), st.floats(1.05, 20.0), st.floats(1.05, 20.0), st.floats(1e-3, 1e3),
+    st.floats(0.05, 5.0),
+    st.floats(1.05, 20.0),
+    st.floats(1.05, 20.0),
+    st.floats(1e-3, 1e3),
 )
 angles = st.lists(st.floats(-math.pi, math.pi), min_size=4, max_size=4)
 
@@ -155,8 +162,7 @@ def test_grand_resistance_symmetric_positive_definite(sw, frac, th):
 
 
 @settings(max_examples=200, deadline=None)
-@given(sw=swimmers, frac=st.floats(0.0, 1.0), th=angles,
-       rates=st.lists(st.floats(-10, 10), min_size=5, max_size=5))
+@given(sw=swimmers, frac=st.floats(0.0, 1.0), th=angles, rates=st.lists(st.floats(-10, 10), min_size=5, max_size=5))
 def test_dissipation_nonnegative_and_balance(sw, frac, th, rates):
     s = sw.stroke_min + frac * (sw.stroke_max - sw.stroke_min)
     shape, rates = np.array([s, *th]), np.array(rates)
@@ -171,15 +177,22 @@ def test_dissipation_nonnegative_and_balance(sw, frac, th, rates):
         total[:3] += w[:3]
         total[3:] += w[3:] + np.cross(r[n], w[:3])
     scale = max(power, 1e-300) ** 0.5 * (sw.mu * sw.a * (sw.l + sw.b + sw.stroke_max)) ** 0.5 + 1e-300
-    assert np.abs(total).max() <= 1e-10 * max(scale, np.abs(rates).max() * sw.mu * sw.a * sw.l ** 2)
+    assert np.abs(total).max() <= 1e-10 * max(scale, np.abs(rates).max() * sw.mu * sw.a * sw.l**2)
 
 
 @pytest.mark.parametrize(
     "kwargs, key",
-    [({"a": 0}, "geometry.a"), ({"a": -1}, "geometry.a"), ({"mu": 0}, "fluid.mu"),
-     ({"b": float("nan")}, "geometry.b"), ({"a": 5.0, "b": 5.0}, "geometry.a"),
-     ({"a": 2.0, "l": 1.5}, "geometry.a"), ({"stroke_min": -4.5}, "geometry.stroke_min"),
-     ({"stroke_min": 0.5}, "geometry.stroke_min"), ({"l": "5"}, "geometry.l")],
+    [
+        ({"a": 0}, "geometry.a"),
+        ({"a": -1}, "geometry.a"),
+        ({"mu": 0}, "fluid.mu"),
+        ({"b": float("nan")}, "geometry.b"),
+        ({"a": 5.0, "b": 5.0}, "geometry.a"),
+        ({"a": 2.0, "l": 1.5}, "geometry.a"),
+        ({"stroke_min": -4.5}, "geometry.stroke_min"),
+        ({"stroke_min": 0.5}, "geometry.stroke_min"),
+        ({"l": "5"}, "geometry.l"),
+    ],
 )
 def test_impossible_geometry_rejected(kwargs, key):
     with pytest.raises(ParameterError) as err:

@@ -27,8 +27,10 @@ def _mujoco_paths() -> tuple[Path, Path]:
     include = root / "include"
     libs = sorted(root.glob("libmujoco.so*")) + sorted(root.glob("libmujoco*.dylib"))
     if not (include / "mujoco" / "mujoco.h").is_file() or not libs:
-        raise NativeBuildError(f"the mujoco package at {root} has no C headers or library; "
-                               "use the actuator drag path (mujoco.drag: actuators)")
+        raise NativeBuildError(
+            f"the mujoco package at {root} has no C headers or library; "
+            "use the actuator drag path (mujoco.drag: actuators)"
+        )
     return include, libs[0]
 
 
@@ -46,21 +48,37 @@ def library() -> ctypes.CDLL:
     if not target.is_file():
         cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
         if cc is None:
-            raise NativeBuildError("no C compiler (cc/gcc) found to build the native drag callback; "
-                                   "install gcc, or use mujoco.drag: actuators")
+            raise NativeBuildError(
+                "no C compiler (cc/gcc) found to build the native drag callback; "
+                "install gcc, or use mujoco.drag: actuators"
+            )
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
         os.close(fd)
-        cmd = [cc, "-O2", "-shared", "-fPIC", str(SOURCE), f"-I{include}", str(libmujoco),
-               f"-Wl,-rpath,{libmujoco.parent}", "-o", tmp]
+        cmd = [
+            cc,
+            "-O2",
+            "-shared",
+            "-fPIC",
+            str(SOURCE),
+            f"-I{include}",
+            str(libmujoco),
+            f"-Wl,-rpath,{libmujoco.parent}",
+            "-o",
+            tmp,
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             os.unlink(tmp)
             raise NativeBuildError(f"building the native drag callback failed:\n{' '.join(cmd)}\n{proc.stderr}")
         os.replace(tmp, target)
     lib = ctypes.CDLL(str(target))
-    lib.qm_register.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.POINTER(ctypes.c_int),
-                                ctypes.POINTER(ctypes.c_double)]
+    lib.qm_register.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_int,
+        ctypes.POINTER(ctypes.c_int),
+        ctypes.POINTER(ctypes.c_double),
+    ]
     lib.qm_register.restype = ctypes.c_int
     lib.qm_unregister.argtypes = [ctypes.c_void_p]
     lib.qm_unregister.restype = ctypes.c_int

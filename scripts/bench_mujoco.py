@@ -1,0 +1,135 @@
+"""Benchmark the MuJoCo backend: steps/s bare and with each drag path, periods/s, error vs the analytic solver.
+
+Run: python scripts/bench_mujoco.py [--steps 100000] [--periods 200] [--full]
+Everything is measured in this one process, against the bare model (same swimmer, shape servos, no drag)
+stepped the same way. --full also runs the 15000-period Fig. 8 orbit end to end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import time
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from quadroar_mj import analytic, lie, model
+from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.fluid import FreeSpace
+from quadroar_mj.programs import Continuous
+from quadroar_mj.swimmer import Swimmer
+
+STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def best(repeat, fn, *args, **kwargs):
+    """The shortest wall time of fn(*args, **kwargs) over `repeat` calls."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn(*args, **kwargs)
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def loop_steps(m, d, state, ctrl, n):
+    mujoco.mj_setState(m, d, state, STATE)
+    for k in range(n):
+        d.ctrl[:] = ctrl[k]
+        mujoco.mj_step(m, d)
+
+
+def step_rates(sw, fluid, nstep, repeat):
+    """Steps per second of each drag path, by a Python mj_step loop and by mujoco.rollout."""
+    dt = 2 * math.pi / model.Regime().steps_per_period
+    rows = {}
+    for drag in ("none", "native", "actuators", "callback"):
+        built = model.build(sw, fluid, timestep=dt, drag=drag)
+        m = built.model
+        d = mujoco.MjData(m)
+        ctrl = np.zeros((nstep, m.nu))
+        ctrl[:, built.servo_ids] = 0.3 * np.sin(np.arange(nstep) * dt)[:, None]
+        state = np.empty(mujoco.mj_stateSize(m, STATE))
+        mujoco.mj_getState(m, d, state, STATE)
+        callback = model.drag_callback(built, fluid)
+        n_loop = nstep if drag != "callback" else max(1000, nstep // 20)
+        with callback if callback is not None else contextlib.nullcontext():
+            t_loop = best(repeat, loop_steps, m, d, state, ctrl, n_loop)
+            # rollout runs without the GIL: the Python callback cannot be stepped by it
+            t_roll = best(repeat, rollout.rollout, m, d, state, ctrl) if drag != "callback" else float("nan")
+        rows[drag] = (n_loop / t_loop, nstep / t_roll)
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=100_000, help="steps per speed measurement")
+    ap.add_argument("--periods", type=float, default=200, help="periods of the Fig. 8 orbit to time")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--full", action="store_true", help="also run the full 15000-period Fig. 8 orbit")
+    args = ap.parse_args()
+
+    sw = Swimmer()
+    fluid = FreeSpace(sw.mu)
+    rates = step_rates(sw, fluid, args.steps, args.repeat)
+    bare_loop, bare_roll = rates["none"]
+    print("steps per second (one thread)          mj_step loop     rollout   vs bare (rollout)")
+    names = {
+        "none": "bare (servos, no drag)",
+        "native": "native C callback (fast path)",
+        "actuators": "implicit drag actuators",
+        "callback": "Python mjcb_passive (reference)",
+    }
+    for drag, (loop, roll) in rates.items():
+        ratio = roll / bare_roll if np.isfinite(roll) else loop / bare_loop
+        print(f"  {names[drag]:<36} {loop:>10.0f} {roll:>11.0f}   {100 * ratio:5.0f} %")
+
+    eps = 0.002
+    fig8 = Continuous(omega=1.0, s0=sw.l / 2, nu=(0.5, 1 / (2 + eps), -0.5, -1 / (2 - eps)))
+    fig5a = Continuous(omega=1.0, s0=2 * sw.l / 3, nu=(0.5, 0.5, -1 / 2.007, -1 / 2.007))
+    k2 = Continuous(omega=1.0, s0=1.0, nu=(0.5, 0.5, -0.5, -0.5))
+    print("\nagreement with the analytic solver (50 periods, 4 samples/period; error / orbit size)")
+    print("  drag        steps/period  extrapolate   Fig. 5(a)   Fig. 8      k=2 step    periods/s")
+    for drag in ("native", "actuators"):
+        for spp, extra in ((32, False), (32, True), (64, True)):
+            regime = model.Regime(steps_per_period=spp, extrapolate=extra)
+            errs = []
+            for prog in (fig5a, fig8):
+                t = analytic.sample_times(prog, periods=50, samples_per_period=4)
+                an = analytic.integrate(sw, prog, t)
+                mj = mb.integrate(sw, prog, t, regime=regime, drag=drag)
+                errs.append(np.abs(mj.position - an.position).max() / np.ptp(an.position, axis=0).max())
+            t = np.arange(4) * k2.period
+            mj = mb.integrate(sw, k2, t, regime=regime, drag=drag)
+            step = (mj.position[3, 2] - mj.position[1, 2]) / 2
+            exact = -(5 - 2 * math.sqrt(6)) * math.pi * k2.s0
+            tp = analytic.sample_times(fig8, periods=args.periods, samples_per_period=4)
+            wall = best(1, mb.integrate, sw, fig8, tp, regime=regime, drag=drag)
+            print(
+                f"  {drag:<11} {spp:>12}  {str(extra):>11}   {errs[0]:.2e}    {errs[1]:.2e}    "
+                f"{abs(step / exact - 1):.2e}    {args.periods / wall:8.0f}"
+            )
+
+    default = model.Regime()
+    tp = analytic.sample_times(fig8, periods=args.periods, samples_per_period=4)
+    wall = best(args.repeat, mb.integrate, sw, fig8, tp, regime=default)
+    print(
+        f"\ndefault (native, {default.steps_per_period} steps/period, extrapolated): "
+        f"{args.periods / wall:.0f} periods/s -> Fig. 8 (15000 periods) in ~{15000 * wall / args.periods:.1f} s"
+    )
+    if args.full:
+        t = analytic.sample_times(fig8, periods=15000, samples_per_period=4)
+        start = time.perf_counter()
+        mj = mb.integrate(sw, fig8, t, regime=default)
+        wall = time.perf_counter() - start
+        an = analytic.integrate(sw, fig8, t)
+        err = np.abs(mj.position - an.position).max() / np.ptp(an.position, axis=0).max()
+        att = lie.rotation_angle(mj.quaternion, an.quaternion).max()
+        print(f"full Fig. 8 orbit: {wall:.1f} s, position error {err:.2e} of the orbit size, attitude {att:.2e} rad")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,61 @@
+"""Make the README's pictures: a rendered frame of the swimmer and the paper's Fig. 8 orbit.
+
+Run: MUJOCO_GL=egl python scripts/readme_figures.py  (writes docs/swimmer.png and docs/fig8_orbit.png)
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import mediapy  # noqa: E402
+import mujoco  # noqa: E402
+
+from quadroar_mj import analytic, model  # noqa: E402
+from quadroar_mj.programs import Continuous  # noqa: E402
+from quadroar_mj.swimmer import Swimmer  # noqa: E402
+
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+
+
+def frame():
+    sw = Swimmer()
+    built = model.build(sw, None, timestep=0.05, drag="none", scene=True)
+    m = built.model
+    d = mujoco.MjData(m)
+    d.qpos[3:7] = [math.cos(0.3), 0, 0, math.sin(0.3)]
+    d.qpos[built.shape_qpos] = [1.5, 1.5, -0.6, -0.6, 0.6, 0.6]  # a transverse-stroke configuration
+    mujoco.mj_forward(m, d)
+    with mujoco.Renderer(m, 480, 800) as renderer:
+        renderer.update_scene(d, camera="track")
+        mediapy.write_image(DOCS / "swimmer.png", renderer.render())
+
+
+def orbit():
+    sw = Swimmer()
+    eps = 0.002
+    prog = Continuous(omega=1.0, s0=sw.l / 2, nu=(0.5, 1 / (2 + eps), -0.5, -1 / (2 - eps)))
+    traj = analytic.integrate(sw, prog, analytic.sample_times(prog, periods=15000, samples_per_period=4))
+    x = traj.position
+    fig = plt.figure(figsize=(11, 3.8))
+    ax = fig.add_subplot(1, 3, 1, projection="3d")
+    ax.plot(x[:, 0], x[:, 1], x[:, 2], lw=0.3)
+    ax.set_xlabel("$X_1$"), ax.set_ylabel("$X_2$"), ax.set_zlabel("$X_3$")
+    for k, (i, j) in enumerate(((0, 2), (1, 2)), start=2):
+        a = fig.add_subplot(1, 3, k)
+        a.plot(x[:, i], x[:, j], lw=0.3)
+        a.set_xlabel(f"$X_{i + 1}$"), a.set_ylabel(f"$X_{j + 1}$"), a.set_aspect("equal")
+    fig.suptitle("Fig. 8: s0 = l/2, eps = 0.002, 15000 periods (analytic solver, 0.4 s)")
+    fig.tight_layout()
+    fig.savefig(DOCS / "fig8_orbit.png", dpi=110)
+
+
+if __name__ == "__main__":
+    DOCS.mkdir(exist_ok=True)
+    frame()
+    orbit()
+    print(f"wrote {DOCS / 'swimmer.png'} and {DOCS / 'fig8_orbit.png'}")
