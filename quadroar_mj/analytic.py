@@ -138,13 +138,17 @@ def integrate_batch(
 def sample_times(
     program: Program, *, periods: float | None = None, time: float | None = None, samples_per_period: int = 20
 ) -> np.ndarray:
-    """Sample times from 0 over a duration given in body-link periods or in time units."""
+    """Sample times from 0 over a duration given in body-link periods or in time units.
+
+    A regular grid of samples_per_period per period, plus every breakpoint of the program (phase
+    boundaries) and the end; of two points closer than 1e-9 of the grid step, the later is kept.
+    """
     if (periods is None) == (time is None):
         raise ValueError("give exactly one of periods or time")
     duration = periods * program.period if periods is not None else time
     dt = program.period / samples_per_period
     n = int(math.floor(duration / dt + 1e-9))
     t = np.arange(n + 1) * dt
-    if duration - t[-1] > 1e-9 * dt:
-        t = np.append(t, duration)
-    return t
+    extra = np.append(program.breakpoints(0.0, duration), duration)
+    t = np.union1d(t, extra[extra <= duration])
+    return t[np.concatenate([np.diff(t) > 1e-9 * dt, [True]])]  # of two close points, keep the later

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -61,7 +62,7 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True) -> Tra
     update, close = _progress(quiet, f"{backend} {Path(scn.source).name if scn.source else ''}".strip())
     try:
         if backend == "analytic":
-            return analytic.integrate(
+            traj = analytic.integrate(
                 scn.swimmer,
                 scn.program,
                 t,
@@ -70,9 +71,32 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True) -> Tra
                 settings=scn.analytic,
                 progress=update,
             )
-        return mujoco_backend.simulate(scn, t, settings=settings, progress=update, log=None if quiet else _log)
+        else:
+            traj = mujoco_backend.simulate(scn, t, settings=settings, progress=update, log=None if quiet else _log)
     finally:
         close()
+    return _with_phases(traj, scn, backend, quiet)
+
+
+def _with_phases(traj: Trajectory, scn: scenario.Scenario, backend: str, quiet: bool) -> Trajectory:
+    """Add a pulsed program's phase index per sample and its waypoint errors (reported on stderr)."""
+    from . import maneuvers
+
+    if not isinstance(scn.program, maneuvers.ManeuverProgram):
+        return traj
+    extra = dict(traj.extra, phase=maneuvers.phase_index(scn.program, traj.t))
+    report = maneuvers.waypoint_errors(scn.program, traj.t, traj.position)
+    extra.update(report)
+    if report and not quiet:
+        for k, (target, err, tol) in enumerate(
+            zip(report["waypoints"], report["waypoint_error"], report["waypoint_tolerance"], strict=True)
+        ):
+            verdict = "reached" if err <= tol else "MISSED"
+            _log(
+                f"{backend}: waypoint {k + 1} {np.array2string(target, precision=4)}: error {err:.3g} "
+                f"(tolerance {tol:g}) {verdict}"
+            )
+    return dataclasses.replace(traj, extra=extra)
 
 
 def _log(message: str) -> None:

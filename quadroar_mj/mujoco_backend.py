@@ -37,7 +37,7 @@ class Run:
     fluid: fluids.FluidModel
     regime: model.Regime
     period: float
-    substeps: int  # MuJoCo steps per output sample
+    coarse_dt: float  # the step of the unrefined run
     refine: int  # 2 for the fine run of a Richardson pair
     stokes: float
     notes: tuple[str, ...]
@@ -89,24 +89,31 @@ def prepare(
     position=(0, 0, 0),
     quaternion=(1, 0, 0, 0),
 ) -> Run:
-    """Compile the swimmer with a timestep that divides the sample interval, and check the regime.
+    """Compile the swimmer with a timestep that divides the typical sample interval, and check the regime.
 
-    The step is the largest that divides the sample interval and is at most period / steps_per_period,
-    then divided by ``refine`` (2 for the fine run of the Richardson pair: exactly half the step).
+    The coarse step is the largest that divides the median sample interval and is at most
+    period / steps_per_period; the model's step is that divided by ``refine`` (2 for the fine run of a
+    Richardson pair: exactly half the step). Shorter intervals (phase boundaries) get smaller steps.
     """
     fluid = fluid or fluids.FreeSpace(sw.mu)
-    gap = float(np.min(np.diff(t))) if t.size > 1 else program.period
-    substeps = refine * max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
-    dt = gap / substeps
-    shape0, _ = program.shape(t[:1])
+    gap = float(np.median(np.diff(t))) if t.size > 1 else program.period
+    coarse = gap / max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
+    dt = coarse / refine
+    shape0, rates0 = program.shape(t[:1])
     built = model.build(sw, fluid, timestep=dt, regime=regime, drag=drag, initial=(position, quaternion, shape0[0]))
     stokes = model.stokes_number(built.model, fluid, program.period)
-    _, rates = program.shape(t[:1])
-    turn = float(np.abs(rates[0, 1:]).max()) * dt
+    _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
+    turn = float(np.abs(rates[..., 1:]).max()) * dt
     notes = model.check_regime(
         stokes, steps_per_period=round(program.period / dt), max_disk_turn=turn, inertia=built.inertia
     )
-    return Run(built, fluid, regime, program.period, substeps, refine, stokes, tuple(notes))
+    return Run(built, fluid, regime, program.period, coarse, refine, stokes, tuple(notes))
+
+
+def substeps(run: Run, t: np.ndarray) -> np.ndarray:
+    """MuJoCo steps in each sample interval: refine x those of the coarse step, so that the two runs of a
+    Richardson pair always have exactly halved steps."""
+    return run.refine * np.maximum(1, np.ceil(np.diff(t) / run.coarse_dt - 1e-9).astype(np.int64))
 
 
 def _controls(run: Run, program: Program, t0: float, nstep: int, dt: float) -> np.ndarray:
@@ -155,24 +162,18 @@ def run_trajectory(
     state = _initial_state(run.built, program, t[0], position, quaternion)
     qpos[0] = _qpos(m, state)
     data = mujoco.MjData(m)
-    samples_per_chunk = max(1, _CHUNK_STEPS // run.substeps)
     callback = model.drag_callback(run.built, run.fluid)
-    # Chunks of samples with one step size each: the sample grid is uniform but for, possibly, a
-    # shorter last interval (a duration off the grid), which gets its own, smaller step.
-    gaps = np.diff(t)
-    chunks = []
-    for i in range(1, n_samples, samples_per_chunk):
-        j = min(n_samples, i + samples_per_chunk)
-        if j - i > 1 and not np.isclose(gaps[j - 2], gaps[i - 1], rtol=1e-9, atol=0):
-            chunks += [(i, j - 1), (j - 1, j)]
-        else:
-            chunks.append((i, j))
-    for i, j in chunks:
-        # steps per sample in this chunk: refine x those of the unrefined step, so a Richardson pair
-        # always has exactly halved steps
-        sub = run.refine * max(1, math.ceil(gaps[i - 1] / (dt * run.refine) - 1e-9))
-        m.opt.timestep = gaps[i - 1] / sub
-        ctrl = _controls(run, program, t[i - 1], sub * (j - i), m.opt.timestep)
+    subs = substeps(run, t)
+    dts = np.diff(t) / subs
+    i = 0
+    while i < n_samples - 1:
+        # a chunk: consecutive intervals with the same step, at most _CHUNK_STEPS steps
+        j, nstep = i + 1, int(subs[i])
+        while j < n_samples - 1 and abs(dts[j] - dts[i]) <= 1e-12 * dts[i] and nstep + subs[j] <= _CHUNK_STEPS:
+            nstep += int(subs[j])
+            j += 1
+        m.opt.timestep = dts[i]
+        ctrl = _controls(run, program, t[i], nstep, dts[i])
         if run.built.drag == "callback":
             states = _step_python(m, data, state, ctrl, callback)
         elif callback is None:
@@ -180,10 +181,11 @@ def run_trajectory(
         else:
             with callback:
                 states = rollout.rollout(m, data, state, ctrl)[0][0]
-        qpos[i:j] = _qpos(m, states[sub - 1 :: sub])
+        qpos[i + 1 : j + 1] = _qpos(m, states[np.cumsum(subs[i:j]) - 1])
         state = states[-1]
+        i = j
         if progress is not None:
-            progress(j / n_samples)
+            progress(i / (n_samples - 1))
     m.opt.timestep = dt
     joints = qpos[:, run.built.shape_qpos]
     shape = np.empty((n_samples, 5))

@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 
 from . import analytic, lie
-from .programs import Continuous, Program
+from .programs import Continuous, PiecewiseLinear, Program
 from .swimmer import ParameterError, Swimmer
 
 
@@ -140,18 +140,121 @@ class Scenario:
 TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "analytic", "mujoco")
 
 
-def _continuous(sec: _Section) -> Program:
-    return Continuous(
-        omega=sec.number("omega", positive=True),
-        s0=sec.number("s0"),
-        nu=tuple(sec.vector("nu", 4)),
-        theta0=tuple(sec.vector("theta0", 4, [0.0, 0.0, 0.0, 0.0])),
+def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
+    omega = sec.number("omega", positive=True)
+    if sec.has("nu") == sec.has("k"):
+        raise ScenarioError(
+            "program.nu",
+            "give either program.nu (four disk rates) or program.k "
+            "(nu = omega/k (1, 1, -1, -1) + dnu), not both or neither",
+        )
+    if sec.has("k"):
+        k = sec.number("k", positive=True)
+        nu = omega / k * np.array([1.0, 1.0, -1.0, -1.0]) + sec.vector("dnu", 4, [0.0, 0.0, 0.0, 0.0])
+    else:
+        if sec.has("dnu"):
+            raise ScenarioError("program.dnu", "goes with program.k, not with program.nu")
+        nu = sec.vector("nu", 4)
+    program = Continuous(
+        omega=omega, s0=sec.number("s0"), nu=tuple(nu), theta0=tuple(sec.vector("theta0", 4, [0.0, 0.0, 0.0, 0.0]))
     )
+    _check_stroke(swimmer, "program.s0", *program.stroke_range(0.0, math.inf))
+    return program
 
 
-#: Program kinds: name -> (allowed keys, parser). Later kinds register here.
-PROGRAM_KINDS: dict[str, tuple[tuple[str, ...], Callable[[_Section], Program]]] = {
-    "continuous": (("kind", "omega", "s0", "nu", "theta0"), _continuous),
+def _check_stroke(swimmer: Swimmer, key: str, lo: float, hi: float) -> None:
+    try:
+        swimmer.check_stroke(key, lo, hi)
+    except ParameterError as err:
+        raise ScenarioError(err.key, err.message) from None
+
+
+MANEUVER_KEYS = {
+    "direct": ("maneuver", "cycles", "stroke", "reverse"),
+    "transverse": ("maneuver", "cycles", "stroke", "theta0", "reverse"),
+    "yaw": ("maneuver", "cycles", "stroke", "reverse"),
+    "roll": ("maneuver", "cycles", "stroke", "theta0", "reverse"),
+    "pitch": ("maneuver", "revolutions"),
+}
+WAYPOINT_KEYS = ("waypoints", "tolerance", "heading", "stroke")
+
+
+def _maneuvers(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
+    from . import maneuvers
+
+    nu_s = sec.number("nu_s", positive=True)
+    nu_disk = sec.number("nu_disk", positive=True)
+    raw = sec.data.get("steps")
+    if not isinstance(raw, list) or not raw:
+        raise ScenarioError(
+            "program.steps",
+            "expected a non-empty list of steps, each a mapping with "
+            f"maneuver: {', '.join(MANEUVER_KEYS)}, or waypoints: [[x, y, z], ...]",
+        )
+    steps = []
+    for i, item in enumerate(raw):
+        path = f"program.steps[{i}]"
+        if not isinstance(item, Mapping) or ("maneuver" in item) == ("waypoints" in item):
+            raise ScenarioError(
+                path,
+                "expected a mapping with either maneuver: (one of "
+                f"{', '.join(MANEUVER_KEYS)}) or waypoints: [[x, y, z], ...]",
+            )
+        if "waypoints" in item:
+            step_sec = _Section(item, path, WAYPOINT_KEYS)
+            points = item["waypoints"]
+            if not isinstance(points, list) or not points:
+                raise ScenarioError(f"{path}.waypoints", f"expected a non-empty list of [x, y, z], got {points!r}")
+            wp = _Section(
+                {f"[{k}]": p for k, p in enumerate(points)},
+                f"{path}.waypoints",
+                tuple(f"[{k}]" for k in range(len(points))),
+            )
+            step = {
+                "waypoints": [wp.vector(f"[{k}]", 3).tolist() for k in range(len(points))],
+                "tolerance": step_sec.number("tolerance", 0.5, positive=True),
+            }
+            if step_sec.has("heading"):
+                heading = step_sec.vector("heading", 3)
+                if np.linalg.norm(heading) == 0:
+                    raise ScenarioError(f"{path}.heading", "expected a non-zero direction [x, y, z]")
+                step["heading"] = heading.tolist()
+            if step_sec.has("stroke"):
+                step["stroke"] = step_sec.number("stroke", positive=True)
+                _check_stroke(swimmer, f"{path}.stroke", 0.0, step["stroke"])
+        else:
+            name = _Section({"maneuver": item["maneuver"]}, path, ("maneuver",)).choice(
+                "maneuver", tuple(MANEUVER_KEYS)
+            )
+            step_sec = _Section(item, path, MANEUVER_KEYS[name])
+            step = {"maneuver": name}
+            if name == "pitch":
+                rev = step_sec.number("revolutions")
+                if rev == 0 or abs(8 * rev - round(8 * rev)) > 1e-9:
+                    raise ScenarioError(
+                        f"{path}.revolutions",
+                        "expected a non-zero multiple of 1/8 (the disks "
+                        f"must end on the paper's configurations), got {rev!r}",
+                    )
+                step["revolutions"] = rev
+            else:
+                step["cycles"] = step_sec.integer("cycles", 1)
+                step["stroke"] = step_sec.number("stroke", positive=True)
+                _check_stroke(swimmer, f"{path}.stroke", 0.0, step["stroke"])
+                step["reverse"] = step_sec.boolean("reverse", False)
+                if name in ("transverse", "roll") and step_sec.has("theta0"):
+                    step["theta0"] = step_sec.number("theta0")
+        steps.append(step)
+    try:
+        return maneuvers.build(swimmer, steps, nu_s=nu_s, nu_disk=nu_disk, position=position, quaternion=quaternion)
+    except ValueError as err:
+        raise ScenarioError("program.steps", str(err)) from None
+
+
+#: Program kinds: name -> (allowed keys, parser(section, swimmer, position, quaternion)).
+PROGRAM_KINDS: dict[str, tuple[tuple[str, ...], Callable[..., Program]]] = {
+    "continuous": (("kind", "omega", "s0", "nu", "k", "dnu", "theta0"), _continuous),
+    "maneuvers": (("kind", "nu_s", "nu_disk", "steps"), _maneuvers),
 }
 
 #: Backend sections: name -> allowed keys; the backend reads its own section.
@@ -216,22 +319,18 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         )
     kind = _Section({"kind": prog_raw.get("kind", _MISSING)}, "program", ("kind",)).choice("kind", tuple(PROGRAM_KINDS))
     allowed, parse = PROGRAM_KINDS[kind]
-    program = parse(_Section(prog_raw, "program", allowed))
+    program = parse(_Section(prog_raw, "program", allowed), swimmer, position, quaternion)
 
-    dur = root.section("duration", ("periods", "time"), required=True)
-    if dur.has("periods") == dur.has("time"):
+    # A pulsed program lasts as long as its steps take; a duration, if given, cuts or pads it.
+    natural_end = program.times[-1] if isinstance(program, PiecewiseLinear) else None
+    dur = root.section("duration", ("periods", "time"), required=natural_end is None)
+    given = [key for key in ("periods", "time") if dur.has(key)]
+    if len(given) > 1 or (not given and natural_end is None):
         raise ScenarioError("duration", "expected exactly one of duration.periods or duration.time")
     periods = dur.number("periods", None, positive=True)
-    time = dur.number("time", None, positive=True)
+    time = dur.number("time", None, positive=True) if given else float(natural_end)
     out = root.section("output", ("samples_per_period",))
     samples = out.integer("samples_per_period", 20)
-
-    t_end = periods * program.period if periods is not None else time
-    lo, hi = program.stroke_range(0.0, t_end)
-    try:
-        swimmer.check_stroke("program.s0", lo, hi)
-    except ParameterError as err:
-        raise ScenarioError(err.key, err.message) from None
 
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
     settings = analytic.Settings(steps_per_period=ana.integer("steps_per_period", analytic.DEFAULT_STEPS_PER_PERIOD))

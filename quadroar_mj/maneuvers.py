@@ -1,0 +1,438 @@
+"""Pulsed control signals (paper section III): S and D signals, the maneuvers built from them, and a
+path planner that turns the swimmer and strokes it through 3D waypoints.
+
+Signals. A body-link pulse S = (s_i, nu_s, s_f) moves s from s_i to s_f at rate nu_s; a disk table
+D = (th_i; nu; th_f) moves each disk from th_i to th_f at rate nu_n; S- and D- swap the end states and
+flip the rates. A maneuver cycle is the 4-tuple S+ -> D+ -> S- -> D-: the body link strokes at disk
+configuration A, the disks turn to configuration B, the body link returns at B, the disks turn back.
+
+Re-orientations. The disk angles are tracked continuously, never modulo pi. A D signal goes to the
+target configuration modulo pi (K_n depends on 2 th only, shared/DESIGN.md inconsistency 5), choosing
+for each disk the turning direction so that the disk rates sum to zero: with s' = 0 the only forcing is
+then G sum(th_n') e2 = 0, and the re-orientation makes no rigid-body motion at all.
+
+The planner uses the analytic solver's own twist (resistance.body_twist) to know what each stroke does,
+so it has no closed forms of its own and works for any geometry.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import analytic, lie, resistance
+from .programs import PiecewiseLinear
+from .swimmer import ParameterError, Swimmer
+
+HALF_PI = 0.5 * math.pi
+#: Gauss-Legendre rule for the integral of a twist over a stroke (the integrands are smooth).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
+
+
+def transverse_optimum() -> float:
+    """th0 of the fastest transverse stroke: cos 2 th0 = -1/5 (paper eq. e:vc3)."""
+    return 0.5 * math.acos(-0.2)
+
+
+def roll_optimum(sw: Swimmer) -> float:
+    """th0 of the fastest roll: cos 2 th0 = -2 b^2 / (8 a^2 + 10 b^2)."""
+    return 0.5 * math.acos(-2 * sw.b**2 / (8 * sw.a**2 + 10 * sw.b**2))
+
+
+def configurations(name: str, theta0: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Disk configurations (A, B) of a maneuver: the body link expands at A and contracts at B.
+
+    direct: D0 and D1 of the paper; transverse: D0 and D3; yaw and roll: Appendix A's D_yaw, D_roll.
+    """
+    if name == "direct":
+        return np.array([0, 0, HALF_PI, -HALF_PI]), np.array([HALF_PI, HALF_PI, 0, 0])
+    if name == "transverse":
+        return np.array([-theta0, -theta0, theta0, theta0]), np.array([theta0, theta0, -theta0, -theta0])
+    if name == "yaw":
+        return np.array([-HALF_PI, 0, 0, HALF_PI]), np.array([0, HALF_PI, -HALF_PI, 0])
+    if name == "roll":
+        return np.array([-theta0, theta0, theta0, -theta0]), np.array([theta0, -theta0, -theta0, theta0])
+    raise ValueError(f"unknown maneuver {name!r}")
+
+
+#: What each stroked maneuver moves: twist component (V1, V2, V3, W1, W2, W3) it drives.
+AXIS = {"direct": 0, "transverse": 2, "roll": 3, "yaw": 5}
+MANEUVERS = ("direct", "transverse", "yaw", "roll", "pitch")
+
+
+@dataclasses.dataclass(frozen=True)
+class BodySignal:
+    """S = (s_i, nu_s, s_f): the body link from s_i to s_f at speed |nu_s| (paper section III)."""
+
+    s_i: float
+    nu_s: float
+    s_f: float
+
+    def __post_init__(self):
+        if self.nu_s == 0 or (self.s_f - self.s_i) * self.nu_s < 0:
+            raise ValueError(f"nu_s = {self.nu_s} does not move s from {self.s_i} to {self.s_f}")
+
+    @property
+    def duration(self) -> float:
+        return abs(self.s_f - self.s_i) / abs(self.nu_s)
+
+    def flipped(self) -> BodySignal:
+        """S-: end states swapped, rate flipped."""
+        return BodySignal(self.s_f, -self.nu_s, self.s_i)
+
+
+@dataclasses.dataclass(frozen=True)
+class DiskSignal:
+    """D = (th_i; nu; th_f): each disk from th_i to th_f at rate nu_n, all finishing together."""
+
+    theta_i: tuple[float, float, float, float]
+    nu: tuple[float, float, float, float]
+    theta_f: tuple[float, float, float, float]
+
+    @property
+    def duration(self) -> float:
+        delta = np.subtract(self.theta_f, self.theta_i)
+        moving = np.abs(delta) > 0
+        return float(np.max(np.abs(delta[moving]) / np.abs(np.asarray(self.nu)[moving]), initial=0.0))
+
+    def flipped(self) -> DiskSignal:
+        """D-: first and third rows swapped, rates flipped."""
+        return DiskSignal(self.theta_f, tuple(-np.asarray(self.nu)), self.theta_i)
+
+
+def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modulo: float = math.pi) -> DiskSignal:
+    """The D signal from disk angles theta to target (modulo pi) with rates summing to zero.
+
+    Among the end angles target_n + k_n pi (k_n in -2..2) whose changes sum to zero, the one with the
+    smallest largest change; raises ValueError if none sums to zero (a configuration off the paper's
+    invariant sum th_n = 0 modulo pi). The rates are the changes over the common duration.
+    """
+    theta = np.asarray(theta, dtype=float)
+    base = np.asarray(target, dtype=float) - theta
+    best = None
+    for ks in itertools.product(range(-2, 3), repeat=4):
+        delta = base + modulo * np.asarray(ks)
+        if abs(delta.sum()) > 1e-9:
+            continue
+        key = (np.abs(delta).max(), np.abs(delta).sum())
+        if best is None or key < best[0]:
+            best = (key, delta)
+    if best is None:
+        raise ValueError(
+            f"the disks cannot turn from {np.round(theta, 6)} to {np.round(target, 6)} (mod pi) "
+            "with rates summing to zero: the sum of the disk angles must stay a multiple of pi"
+        )
+    delta = best[1]
+    duration = np.abs(delta).max() / nu_disk
+    rates = delta / duration if duration > 0 else np.zeros(4)
+    return DiskSignal(tuple(theta), tuple(rates), tuple(theta + delta))
+
+
+@dataclasses.dataclass(frozen=True)
+class Phase:
+    """One signal of a program: [t0, t1], the shape at both ends, and what it is."""
+
+    t0: float
+    t1: float
+    shape0: tuple[float, ...]
+    shape1: tuple[float, ...]
+    kind: str  # "S+", "S-", "D+", "D-", "park", "pitch"
+    label: str  # the maneuver, e.g. "yaw" or "waypoint 2: roll"
+    step: int  # index of the scenario step it belongs to
+
+
+@dataclasses.dataclass(frozen=True)
+class Waypoint:
+    """A target of the path planner, the time it is planned to be reached, and the planned pose there."""
+
+    target: tuple[float, float, float]
+    time: float
+    planned: tuple[float, float, float]
+    tolerance: float
+
+
+@dataclasses.dataclass(frozen=True)
+class ManeuverProgram(PiecewiseLinear):
+    """A pulsed program: the piecewise-linear shape of its phases, with their labels and waypoints."""
+
+    phases: tuple[Phase, ...] = ()
+    waypoints: tuple[Waypoint, ...] = ()
+
+    def phase_at(self, t: float) -> Phase | None:
+        """The phase running at time t (None before the first and after the last)."""
+        for phase in self.phases:
+            if phase.t0 <= t < phase.t1:
+                return phase
+        return None
+
+
+class Planner:
+    """Builds a ManeuverProgram phase by phase, tracking the planned pose with the analytic solver.
+
+    nu_s: body-link speed during strokes; nu_disk: disk angular speed during re-orientations and pitch.
+    The swimmer starts parked: s = 0, all disk angles 0 (sum 0, the paper's invariant).
+    """
+
+    def __init__(
+        self,
+        swimmer: Swimmer,
+        *,
+        nu_s: float,
+        nu_disk: float,
+        position=(0, 0, 0),
+        quaternion=(1, 0, 0, 0),
+        stroke_max: float | None = None,
+    ):
+        if not nu_s > 0 or not nu_disk > 0:
+            raise ValueError("nu_s and nu_disk must be positive")
+        self.sw, self.nu_s, self.nu_disk = swimmer, float(nu_s), float(nu_disk)
+        self.t = 0.0
+        self.shape = np.zeros(5)
+        self.position = np.asarray(position, dtype=float).copy()
+        self.quaternion = np.asarray(quaternion, dtype=float) / np.linalg.norm(quaternion)
+        self.phases: list[Phase] = []
+        self.waypoints: list[Waypoint] = []
+        self.step = 0
+        self.stroke_max = stroke_max if stroke_max is not None else min(swimmer.stroke_max, swimmer.l)
+        self._strokes: list[float] = []
+
+    # --- signals -----------------------------------------------------------------------------------
+    def _append(self, duration: float, shape1: np.ndarray, kind: str, label: str) -> None:
+        if duration <= 1e-12 * max(1.0, self.t):  # nothing to do (the shape is there to rounding)
+            return
+        phase = Phase(self.t, self.t + duration, tuple(self.shape), tuple(shape1), kind, label, self.step)
+        traj = _integrate_phase(self.sw, phase, self.position, self.quaternion)
+        self.position, self.quaternion = traj
+        self.phases.append(phase)
+        self.t += duration
+        self.shape = np.asarray(shape1, dtype=float).copy()
+
+    def body(self, signal: BodySignal, kind: str, label: str) -> None:
+        if abs(self.shape[0] - signal.s_i) > 1e-12:
+            raise ValueError(f"the body link is at s = {self.shape[0]}, the signal starts at {signal.s_i}")
+        shape1 = self.shape.copy()
+        shape1[0] = signal.s_f
+        self._strokes.append(abs(signal.s_f - signal.s_i))
+        self._append(signal.duration, shape1, kind, label)
+
+    def disks(self, signal: DiskSignal, kind: str, label: str) -> None:
+        shape1 = self.shape.copy()
+        shape1[1:] = signal.theta_f
+        self._append(signal.duration, shape1, kind, label)
+
+    def reorient(self, target, kind: str, label: str) -> None:
+        self.disks(reorientation(self.shape[1:], target, self.nu_disk), kind, label)
+
+    # --- maneuvers ---------------------------------------------------------------------------------
+    def cycle(
+        self, name: str, stroke: float, *, theta0: float | None = None, reverse: bool = False, label: str | None = None
+    ) -> None:
+        """One 4-tuple S+ -> D+ -> S- -> D- of a stroked maneuver, parking the disks at A first."""
+        label = label or name
+        A, B = configurations(name, theta0)
+        if reverse:
+            A, B = B, A
+        self.reorient(A, "park", label)
+        up = BodySignal(0.0, self.nu_s, stroke)
+        self.body(up, "S+", label)
+        self.reorient(B, "D+", label)
+        self.body(up.flipped(), "S-", label)
+        self.reorient(A, "D-", label)
+
+    def pitch(self, revolutions: float, *, label: str = "pitch") -> None:
+        """Turn all disks together by `revolutions` turns (s' = 0): a pure rotation about x2."""
+        if abs(8 * revolutions - round(8 * revolutions)) > 1e-9:
+            raise ValueError(
+                f"pitch revolutions must be a multiple of 1/8, got {revolutions}: the disks turn "
+                "by 8 pi x revolutions in all, which must stay a multiple of pi"
+            )
+        theta = self.shape[1:]
+        # Equal angles reachable with rates summing to zero: (sum th + m pi) / 4; take the nearest.
+        candidates = [
+            reorientation(theta, np.full(4, (theta.sum() + m * math.pi) / 4), self.nu_disk) for m in range(-4, 5)
+        ]
+        self.disks(min(candidates, key=lambda sig: sig.duration), "park", label)
+        delta = 2 * math.pi * revolutions
+        shape1 = self.shape.copy()
+        shape1[1:] += delta
+        self._append(abs(delta) / self.nu_disk, shape1, "pitch", label)
+
+    # --- planning ----------------------------------------------------------------------------------
+    def stroke_effect(self, name: str, stroke: float, *, theta0=None, reverse=False) -> float:
+        """What one cycle of a stroked maneuver does along its axis (AXIS[name]), from the twist kernel."""
+        A, B = configurations(name, theta0)
+        if reverse:
+            A, B = B, A
+        # While s runs over [0, stroke] at rate +-nu_s the twist is nu_s xi(config, s, +-1), so the change
+        # is the integral over s of xi(config, s, +-1): the same for any nu_s.
+        axis = AXIS[name]
+        s = 0.5 * stroke * (_GL_X + 1.0)
+        total = 0.0
+        for config, rate in ((A, 1.0), (B, -1.0)):
+            shapes = np.column_stack([s, np.tile(config, (s.size, 1))])
+            rates = np.zeros((s.size, 5))
+            rates[:, 0] = rate
+            twist = resistance.body_twist(self.sw, shapes, rates)
+            total += 0.5 * stroke * float(_GL_W @ twist[:, axis])
+        return total
+
+    def _strokes_for(self, name: str, amount: float, *, theta0=None) -> list[tuple[float, bool]]:
+        """Cycles (stroke, reverse) that move `amount` along the maneuver's axis: full strokes, then one
+        shorter one found by bisection on the (monotone) effect of a stroke."""
+        reverse = amount < 0
+        amount = abs(amount)
+        full = abs(self.stroke_effect(name, self.stroke_max, theta0=theta0, reverse=reverse))
+        n_full = int(amount // full)
+        rest = amount - n_full * full
+        cycles = [(self.stroke_max, reverse)] * n_full
+        if rest > 1e-12 * max(1.0, full):
+            lo, hi = 0.0, self.stroke_max
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if abs(self.stroke_effect(name, mid, theta0=theta0, reverse=reverse)) < rest:
+                    lo = mid
+                else:
+                    hi = mid
+            cycles.append((0.5 * (lo + hi), reverse))
+        return cycles
+
+    def rotate(self, name: str, angle: float, label: str) -> None:
+        """Turn by `angle` about the maneuver's body axis (roll: x1, yaw: x3)."""
+        theta0 = roll_optimum(self.sw) if name == "roll" else None
+        for stroke, reverse in self._strokes_for(name, angle, theta0=theta0):
+            self.cycle(name, stroke, theta0=theta0, reverse=reverse, label=label)
+
+    def advance(self, distance: float, label: str) -> None:
+        """Swim `distance` along body x1 by direct strokes."""
+        for stroke, reverse in self._strokes_for("direct", distance):
+            self.cycle("direct", stroke, reverse=reverse, label=label)
+
+    def point(self, direction: np.ndarray, label: str) -> None:
+        """Turn so that body x1 points along `direction` (world): roll it into the x1-x2 plane, then yaw."""
+        d = lie.quat_to_matrix(self.quaternion).T @ direction  # body components
+        if math.hypot(d[1], d[2]) > 1e-12 * np.linalg.norm(d):
+            phi = math.atan2(d[2], d[1])  # rolling by phi brings d into the x1-x2 plane
+            if abs(phi) > HALF_PI:
+                phi -= math.copysign(math.pi, phi)
+            self.rotate("roll", phi, f"{label}: roll")
+            d = lie.quat_to_matrix(self.quaternion).T @ direction
+        psi = math.atan2(d[1], d[0])
+        if abs(psi) > 1e-12:
+            self.rotate("yaw", psi, f"{label}: yaw")
+
+    def go_to(self, target, *, tolerance: float, heading=None, label: str) -> None:
+        """Turn towards target, stroke to it, optionally turn to a final heading; records a Waypoint."""
+        target = np.asarray(target, dtype=float)
+        offset = target - self.position
+        distance = float(np.linalg.norm(offset))
+        if distance > tolerance * 1e-6:
+            self.point(offset / distance, label)
+            forward = lie.quat_to_matrix(self.quaternion)[:, 0]
+            self.advance(float(forward @ (target - self.position)), f"{label}: direct")
+        if heading is not None:
+            self.point(np.asarray(heading, dtype=float) / np.linalg.norm(heading), f"{label}: heading")
+        self.waypoints.append(Waypoint(tuple(target), self.t, tuple(self.position), tolerance))
+
+    def program(self) -> ManeuverProgram:
+        if not self.phases:
+            raise ValueError("the program has no phases")
+        times = [self.phases[0].t0] + [p.t1 for p in self.phases]
+        shapes = [self.phases[0].shape0] + [p.shape1 for p in self.phases]
+        stroke = max(self._strokes, default=1.0)
+        return ManeuverProgram(
+            tuple(times),
+            tuple(map(tuple, shapes)),
+            unit=2 * stroke / self.nu_s,
+            phases=tuple(self.phases),
+            waypoints=tuple(self.waypoints),
+        )
+
+
+def waypoint_errors(program: ManeuverProgram, t: np.ndarray, position: np.ndarray) -> dict[str, np.ndarray]:
+    """Where a trajectory (t, position) was at each waypoint's planned time, and how far off it was."""
+    if not program.waypoints:
+        return {}
+    times = np.array([w.time for w in program.waypoints])
+    targets = np.array([w.target for w in program.waypoints])
+    reached = np.column_stack([np.interp(times, t, position[:, k]) for k in range(3)])
+    return {
+        "waypoints": targets,
+        "waypoint_times": times,
+        "waypoint_reached": reached,
+        "waypoint_error": np.linalg.norm(reached - targets, axis=1),
+        "waypoint_tolerance": np.array([w.tolerance for w in program.waypoints]),
+    }
+
+
+def phase_index(program: ManeuverProgram, t: np.ndarray) -> np.ndarray:
+    """Index into program.phases of the phase running at each time (-1 outside all phases)."""
+    starts = np.array([p.t0 for p in program.phases])
+    ends = np.array([p.t1 for p in program.phases])
+    idx = np.searchsorted(starts, t, side="right") - 1
+    inside = (idx >= 0) & (t < ends[np.clip(idx, 0, None)] + 1e-12)
+    return np.where(inside, idx, -1)
+
+
+def _integrate_phase(sw: Swimmer, phase: Phase, position, quaternion):
+    prog = PiecewiseLinear((phase.t0, phase.t1), (phase.shape0, phase.shape1))
+    traj = analytic.integrate(
+        sw,
+        prog,
+        np.array([phase.t0, phase.t1]),
+        position=position,
+        quaternion=quaternion,
+        settings=analytic.Settings(steps_per_period=64),
+    )
+    return traj.position[-1], traj.quaternion[-1]
+
+
+def build(
+    sw: Swimmer, steps: Sequence[dict], *, nu_s: float, nu_disk: float, position=(0, 0, 0), quaternion=(1, 0, 0, 0)
+) -> ManeuverProgram:
+    """A ManeuverProgram from validated scenario steps (scenario.py checks the keys).
+
+    Each step: {maneuver: direct|transverse|yaw|roll, cycles, stroke[, theta0][, reverse]},
+    {maneuver: pitch, revolutions}, or {waypoints: [[x, y, z], ...], tolerance[, heading, stroke]}.
+    """
+    planner = Planner(sw, nu_s=nu_s, nu_disk=nu_disk, position=position, quaternion=quaternion)
+    for i, step in enumerate(steps):
+        planner.step = i
+        if "waypoints" in step:
+            if "stroke" in step:
+                planner.stroke_max = step["stroke"]
+            for k, target in enumerate(step["waypoints"]):
+                last = k == len(step["waypoints"]) - 1
+                planner.go_to(
+                    target,
+                    tolerance=step["tolerance"],
+                    heading=step.get("heading") if last else None,
+                    label=f"waypoint {k + 1}",
+                )
+        elif step["maneuver"] == "pitch":
+            planner.pitch(step["revolutions"])
+        else:
+            name = step["maneuver"]
+            theta0 = step.get("theta0")
+            if theta0 is None and name in ("transverse", "roll"):
+                theta0 = transverse_optimum() if name == "transverse" else roll_optimum(sw)
+            for _ in range(step["cycles"]):
+                planner.cycle(name, step["stroke"], theta0=theta0, reverse=step.get("reverse", False))
+    return planner.program()
+
+
+__all__ = [
+    "BodySignal",
+    "DiskSignal",
+    "ManeuverProgram",
+    "ParameterError",
+    "Phase",
+    "Planner",
+    "Waypoint",
+    "build",
+    "configurations",
+    "reorientation",
+]

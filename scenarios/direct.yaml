@@ -1,0 +1,11 @@
+# Direct strokes along x1 (paper Fig. 2(a)): 2 stroke / 5 per cycle, no rotation.
+geometry: {a: 1.0, b: 5.0, l: 5.0}
+fluid: {mu: 1.0}
+initial: {position: [0, 0, 0], quaternion: [1, 0, 0, 0]}
+program:
+  kind: maneuvers
+  nu_s: 1.0            # body-link speed during strokes
+  nu_disk: 1.0         # disk angular speed during re-orientations
+  steps:
+    - {maneuver: direct, cycles: 3, stroke: 2.0}
+output: {samples_per_period: 8}
