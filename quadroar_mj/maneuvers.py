@@ -108,8 +108,9 @@ def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modu
     """The D signal from disk angles theta to target (modulo pi) with rates summing to zero.
 
     Among the end angles target_n + k_n pi (k_n in -2..2) whose changes sum to zero, the one with the
-    smallest largest change; raises ValueError if none sums to zero (a configuration off the paper's
-    invariant sum th_n = 0 modulo pi). The rates are the changes over the common duration.
+    smallest largest change (ties: the front disks turning positive, as in the paper's tables). Raises
+    ValueError if none sums to zero (a configuration off the paper's invariant sum th_n = 0 modulo pi).
+    The rates are the changes over the common duration.
     """
     theta = np.asarray(theta, dtype=float)
     base = np.asarray(target, dtype=float) - theta
@@ -118,7 +119,8 @@ def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modu
         delta = base + modulo * np.asarray(ks)
         if abs(delta.sum()) > 1e-9:
             continue
-        key = (np.abs(delta).max(), np.abs(delta).sum())
+        # shortest turn first; on a tie, the paper's tables' direction (front disks turning positive)
+        key = (round(np.abs(delta).max(), 12), round(np.abs(delta).sum(), 12), -(delta[0] + delta[1]))
         if best is None or key < best[0]:
             best = (key, delta)
     if best is None:
