@@ -47,7 +47,7 @@
   </asset>
 
   <worldbody>
-    <geom name="tank_bottom" size="80 80 0.1" pos="0 0 -40" type="plane" contype="0" conaffinity="0" group="1" material="tank"/>
+    <geom name="tank_bottom" size="80 80 8" pos="0 0 -40" type="plane" contype="0" conaffinity="0" group="1" material="tank"/>
     <camera name="overview" quat="0.840565 0.458526 0.138134 0.253225" pos="30 -45 30"/>
     <camera name="side" quat="0.707107 0.707107 0 0" pos="0 -60 0" fovy="40"/>
     <light name="key" pos="0 -30 40" dir="0 0.6 -0.8" diffuse="0.6 0.6 0.6" type="directional"/>

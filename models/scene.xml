@@ -22,8 +22,9 @@
   <worldbody>
     <light name="key" pos="0 -30 40" dir="0 0.6 -0.8" directional="true" diffuse="0.6 0.6 0.6"/>
     <light name="fill" pos="30 30 20" dir="-0.6 -0.6 -0.4" directional="true" diffuse="0.25 0.25 0.3"/>
-    <!-- The tank's bottom, far below the swimmer and without collision: a visual reference only. -->
-    <geom name="tank_bottom" type="plane" size="80 80 0.1" pos="0 0 -40" material="tank" contype="0"
+    <!-- The tank's bottom, far below the swimmer and without collision: a visual reference only. The third
+         size is the grid spacing the renderer draws the plane with: a fine one costs 3x the frame rate. -->
+    <geom name="tank_bottom" type="plane" size="80 80 8" pos="0 0 -40" material="tank" contype="0"
           conaffinity="0" group="1"/>
     <camera name="overview" pos="30 -45 30" xyaxes="0.83 0.55 0 -0.3 0.45 0.84" fovy="45"/>
     <camera name="side" pos="0 -60 0" xyaxes="1 0 0 0 0 1" fovy="40"/>

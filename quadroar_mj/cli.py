@@ -24,6 +24,10 @@ class UsageError(Exception):
     """A command-line or scenario error: printed as one line on stderr, exit status 2."""
 
 
+class CommandError(Exception):
+    """A run that failed for a reason outside the user's input (a video encoder, a GL driver): exit 1."""
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         raise UsageError(f"{message} (see '{self.prog} --help')")
@@ -52,9 +56,9 @@ def _progress(quiet: bool, desc: str):
     return update, bar.close
 
 
-def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True) -> Trajectory:
-    """Run a validated scenario in one backend."""
-    t = scn.sample_times()
+def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.ndarray | None = None) -> Trajectory:
+    """Run a validated scenario in one backend (at its sample times, or at t)."""
+    t = scn.sample_times() if t is None else t
     if backend == "mujoco":
         from . import mujoco_backend
 
@@ -213,6 +217,179 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def _check_file(option: str, path: str, suffixes: tuple[str, ...]) -> Path:
+    out = Path(path)
+    if out.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {path}: expected a file name ending in {' or '.join(suffixes)}")
+    if not out.parent.is_dir():
+        raise UsageError(f"{option} {path}: the folder {str(out.parent)!r} does not exist; create it first")
+    return out
+
+
+def _check_folder(option: str, path: str) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{option} {path}: exists and is not a folder")
+    if not out.parent.is_dir():
+        raise UsageError(f"{option} {path}: the folder {str(out.parent)!r} does not exist; create it first")
+    out.mkdir(exist_ok=True)
+    return out
+
+
+def _positive(option: str, value: float) -> float:
+    if not value > 0:
+        raise UsageError(f"{option}: expected a positive number, got {value!r}")
+    return value
+
+
+def cmd_render(args) -> int:
+    from . import render
+
+    out = _check_file("-o", args.out, (".mp4", ".gif"))
+    fps = _positive("--fps", args.fps)
+    speed = _positive("--speed", args.speed)
+    scn = scenario.load(args.scenario)
+    try:
+        render.choose_gl(log=None if args.quiet else _log)
+    except render.RenderError as err:
+        raise UsageError(str(err)) from None
+    period = scn.program.period
+    end = scn.sample_times()[-1]
+    frame_dt = speed * period / fps
+    t = np.arange(int(np.floor(end / frame_dt + 1e-9)) + 1) * frame_dt
+    if args.max_frames:
+        t = t[: args.max_frames]
+    if t.size < 2:
+        raise UsageError(f"--speed {speed}: the run lasts {end / period:.3g} periods, less than one frame")
+    traj = simulate(scn, args.backend, quiet=args.quiet, t=t)
+    labels = None
+    from . import maneuvers
+
+    if isinstance(scn.program, maneuvers.ManeuverProgram):
+        program = scn.program
+
+        def labels(time):
+            phase = program.phase_at(time)
+            return f"{phase.label} ({phase.kind})" if phase else "parked"
+    else:
+        nu = np.array2string(np.asarray(scn.program.nu), precision=4, separator=", ")
+
+        def labels(time):
+            return f"continuous: s0 = {scn.program.s0:.3g}, nu = {nu}"
+
+    preset = render.PRESETS[args.preset]
+    replay = render.Replay(scn.swimmer, traj, preset=preset, camera=args.camera, labels=labels, period=period)
+    update, close = _progress(args.quiet, f"render {out.name}")
+    start = time.perf_counter()
+    try:
+        with atomic_output(out) as tmp:
+            count = render.write_video(
+                tmp,
+                replay.frames(),
+                shape=(preset.height, preset.width),
+                fps=fps,
+                progress=None if update is None else (lambda n: update(n / t.size)),
+            )
+    except render.RenderError as err:
+        raise CommandError(str(err)) from None
+    finally:
+        close()
+        replay.close()
+    elapsed = time.perf_counter() - start
+    if not args.quiet:
+        _log(
+            f"render: {count} frames ({preset.width}x{preset.height}, {args.preset}) in {elapsed:.1f} s "
+            f"({count / elapsed:.0f} frames/s) -> {out}"
+        )
+    return 0
+
+
+def cmd_plot(args) -> int:
+    from . import plots
+
+    out = _check_file("-o", args.out, (".png", ".svg", ".pdf"))
+    scn = scenario.load(args.scenario)
+    traj = simulate(scn, args.backend, quiet=args.quiet)
+    title = f"{Path(args.scenario).stem} ({args.backend}, {traj.t[-1] / scn.program.period:.4g} periods)"
+    plots.save_figure(plots.projections(traj, title), out.with_suffix(""), formats=(out.suffix[1:],))
+    if not args.quiet:
+        _log(f"plot: wrote {out}")
+    return 0
+
+
+def cmd_figures(args) -> int:
+    from . import plots
+
+    outdir = _check_folder("OUTDIR", args.outdir)
+    folder = _scenario_dir()
+
+    def run(path):
+        if not path.is_file():
+            raise UsageError(f"figure scenario {path} is missing: run from a checkout of the repository")
+        scn = scenario.load(path)
+        return scn, simulate(scn, "analytic", quiet=True)
+
+    total = sum(len(v) for v in plots.PAPER_FIGURES.values())
+    update, close = _progress(args.quiet, "figures")
+    try:
+        written = plots.paper_figures(
+            folder, outdir, run=run, progress=None if update is None else (lambda n: update(n / total))
+        )
+    finally:
+        close()
+    for path in written:
+        print(path)
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from . import lie, mujoco_backend, plots
+
+    outdir = _check_folder("-o", args.out)
+    scn = scenario.load(args.scenario)
+    settings = mujoco_backend.settings_from(scn)
+    an = simulate(scn, "analytic", quiet=args.quiet)
+    mj = simulate(scn, "mujoco", quiet=args.quiet)
+    size = max(np.ptp(an.position, axis=0).max(), scn.swimmer.a)
+    stroke = min(scn.swimmer.l, scn.swimmer.stroke_max) / 2
+    regime, drag = settings
+    closed = plots.closed_form_rates(scn.swimmer, stroke)
+    analytic_rates = plots.measured_rates(
+        scn.swimmer, stroke, lambda prog, t: analytic.integrate(scn.swimmer, prog, t, settings=scn.analytic)
+    )
+    mujoco_rates = plots.measured_rates(
+        scn.swimmer, stroke, lambda prog, t: mujoco_backend.integrate(scn.swimmer, prog, t, regime=regime, drag=drag)
+    )
+    cmp = plots.Comparison(
+        t_periods=an.t / scn.program.period,
+        position_error=np.linalg.norm(mj.position - an.position, axis=1) / size,
+        attitude_error=lie.rotation_angle(mj.quaternion, an.quaternion),
+        rates={k: (closed[k], analytic_rates[k], mujoco_rates[k]) for k in closed},
+    )
+    name = Path(args.scenario).stem
+    plots.save_figure(plots.compare_plot(cmp, f"{name}: MuJoCo ({drag}) vs analytic"), outdir / f"{name}_compare")
+    table = {
+        "scenario": str(args.scenario),
+        "orbit_size": float(size),
+        "max_position_error_over_size": float(cmp.position_error.max()),
+        "max_attitude_error_rad": float(cmp.attitude_error.max()),
+        "rates": {k: {"closed_form": v[0], "analytic": v[1], "mujoco": v[2]} for k, v in cmp.rates.items()},
+        "stroke_for_rates": stroke,
+    }
+    with atomic_output(outdir / f"{name}_compare.json") as tmp:
+        tmp.write_text(json.dumps(table, indent=2))
+    width = max(map(len, cmp.rates))
+    print(f"{'rate':<{width}}  {'closed form':>14} {'analytic':>14} {'mujoco':>14} {'mujoco err':>11}")
+    for key, (c, a, m) in cmp.rates.items():
+        print(f"{key:<{width}}  {c:14.9f} {a:14.9f} {m:14.9f} {abs(m / c - 1):10.2e}")
+    print(
+        f"max |X_mj - X_an| / orbit size {table['max_position_error_over_size']:.3e}, "
+        f"max attitude error {table['max_attitude_error_rad']:.3e} rad; "
+        f"wrote {outdir / (name + '_compare')}.png/.svg/.json"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="quadroar",
@@ -227,6 +404,46 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", required=True, help="output file, .npz (all arrays) or .csv")
     run.add_argument("--quiet", "-q", action="store_true", help="no progress bar or summary")
     run.set_defaults(func=cmd_run)
+
+    ren = sub.add_parser("render", help="render a scenario to a video (.mp4 or .gif), offscreen")
+    ren.add_argument("scenario")
+    ren.add_argument("-o", "--out", required=True, help="output video, .mp4 or .gif")
+    ren.add_argument("--backend", choices=BACKENDS, default="mujoco", help="default: mujoco")
+    ren.add_argument(
+        "--camera",
+        choices=("track", "fixed"),
+        default="track",
+        help="track: follows the swimmer; fixed: frames the whole path (default: track)",
+    )
+    ren.add_argument(
+        "--preset",
+        choices=("fast", "pretty"),
+        default="fast",
+        help="fast: 640x480, no shadows/reflections/multisampling; pretty: 1280x720 (default: fast)",
+    )
+    ren.add_argument("--fps", type=float, default=30.0, help="video frame rate (default 30)")
+    ren.add_argument("--speed", type=float, default=1.0, help="body-link periods per video second (default 1)")
+    ren.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (default: all)")
+    ren.add_argument("--quiet", "-q", action="store_true")
+    ren.set_defaults(func=cmd_render)
+
+    plot = sub.add_parser("plot", help="plot a scenario's trajectory: 3D view and projections")
+    plot.add_argument("scenario")
+    plot.add_argument("-o", "--out", default="trajectory.png", help=".png, .svg or .pdf (default trajectory.png)")
+    plot.add_argument("--backend", choices=BACKENDS, default="analytic")
+    plot.add_argument("--quiet", "-q", action="store_true")
+    plot.set_defaults(func=cmd_plot)
+
+    figs = sub.add_parser("figures", help="regenerate the paper's Figs. 4-8 (PNG and SVG)")
+    figs.add_argument("outdir")
+    figs.add_argument("--quiet", "-q", action="store_true")
+    figs.set_defaults(func=cmd_figures)
+
+    comp = sub.add_parser("compare", help="run both backends; plot their difference; table of closed-form rates")
+    comp.add_argument("scenario")
+    comp.add_argument("-o", "--out", default="compare", help="output folder (default: compare)")
+    comp.add_argument("--quiet", "-q", action="store_true")
+    comp.set_defaults(func=cmd_compare)
 
     demo = sub.add_parser("demo", help="run the gallery's demo scenarios and write their outputs")
     demo.add_argument("--out", default="quadroar-demo", help="output folder (default: quadroar-demo)")
@@ -243,6 +460,9 @@ def main(argv: list[str] | None = None) -> int:
     except (UsageError, scenario.ScenarioError) as err:
         print(f"quadroar: error: {err}", file=sys.stderr)
         return EXIT_USAGE
+    except CommandError as err:
+        print(f"quadroar: error: {err}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("quadroar: interrupted; no output written", file=sys.stderr)
         return 130

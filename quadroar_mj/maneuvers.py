@@ -355,18 +355,20 @@ class Planner:
 
 
 def waypoint_errors(program: ManeuverProgram, t: np.ndarray, position: np.ndarray) -> dict[str, np.ndarray]:
-    """Where a trajectory (t, position) was at each waypoint's planned time, and how far off it was."""
-    if not program.waypoints:
+    """Where a trajectory (t, position) was at each waypoint's planned time, and how far off it was
+    (waypoints planned after the trajectory's end are left out)."""
+    within = [w for w in program.waypoints if w.time <= t[-1] * (1 + 1e-12)]
+    if not within:
         return {}
-    times = np.array([w.time for w in program.waypoints])
-    targets = np.array([w.target for w in program.waypoints])
+    times = np.array([w.time for w in within])
+    targets = np.array([w.target for w in within])
     reached = np.column_stack([np.interp(times, t, position[:, k]) for k in range(3)])
     return {
         "waypoints": targets,
         "waypoint_times": times,
         "waypoint_reached": reached,
         "waypoint_error": np.linalg.norm(reached - targets, axis=1),
-        "waypoint_tolerance": np.array([w.tolerance for w in program.waypoints]),
+        "waypoint_tolerance": np.array([w.tolerance for w in within]),
     }
 
 

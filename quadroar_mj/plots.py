@@ -1,0 +1,179 @@
+"""Figures: trajectory projections like the paper's, the paper's Figs. 4-8, and backend comparisons.
+
+Also the paper's closed-form rates (section III), as printed there, for the comparison table: they are
+the paper's results to check against, not a second model (the backends use resistance.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from .swimmer import Swimmer
+from .trajectory import Trajectory, atomic_output
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, stem: Path, formats=("png", "svg")) -> list[Path]:
+    paths = []
+    for fmt in formats:
+        path = stem.with_suffix(f".{fmt}")
+        with atomic_output(path) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=120)
+        paths.append(path)
+    _pyplot().close(fig)
+    return paths
+
+
+def projections(traj: Trajectory, title: str = ""):
+    """3D view and the (X1, X3), (X2, X3), (X1, X2) projections of a trajectory."""
+    plt = _pyplot()
+    x = traj.position
+    fig = plt.figure(figsize=(13, 3.6))
+    ax = fig.add_subplot(1, 4, 1, projection="3d")
+    ax.plot(x[:, 0], x[:, 1], x[:, 2], lw=0.4)
+    ax.set_xlabel("$X_1$"), ax.set_ylabel("$X_2$"), ax.set_zlabel("$X_3$")
+    for k, (i, j) in enumerate(((0, 2), (1, 2), (0, 1)), start=2):
+        a = fig.add_subplot(1, 4, k)
+        a.plot(x[:, i], x[:, j], lw=0.5)
+        a.plot(x[:1, i], x[:1, j], "ko", ms=3)
+        a.set_xlabel(f"$X_{i + 1}$"), a.set_ylabel(f"$X_{j + 1}$")
+        a.set_aspect("equal", adjustable="datalim")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+# --- the paper's figures -------------------------------------------------------------------------
+PAPER_FIGURES = {
+    "fig4": ("fig4_k1", "fig4_k2", "fig4_k3", "fig4_k4"),
+    "fig5": ("fig5a", "fig5b", "fig5c"),
+    "fig6": ("fig6a", "fig6b", "fig6c"),
+    "fig7": ("fig7",),
+    "fig8": ("fig8",),
+}
+
+
+def paper_figures(scenario_dir: Path, outdir: Path, *, run: Callable, progress: Callable[[int], None] | None = None):
+    """Regenerate Figs. 4-8 from the gallery's scenario files (the paper's parameters and times).
+
+    run(path) -> (Scenario, Trajectory). Returns the files written.
+    """
+    plt = _pyplot()
+    written = []
+    done = 0
+    for fig_name, stems in PAPER_FIGURES.items():
+        results = []
+        for stem in stems:
+            results.append(run(scenario_dir / f"{stem}.yaml"))
+            done += 1
+            if progress is not None:
+                progress(done)
+        if fig_name == "fig4":
+            fig, ax = plt.subplots(figsize=(6, 4))
+            for (scn, traj), style, k in zip(results, ("--", "-", ":", "-."), range(1, 5), strict=True):
+                ax.plot(traj.t / scn.program.period, traj.position[:, 2] / scn.program.s0, style, label=f"k = {k}")
+            ax.set_xlabel("$t / T_s$"), ax.set_ylabel("$X_3 / s_0$"), ax.legend()
+            ax.set_title("Fig. 4: transverse travel, $s_0 = l/5$")
+        elif fig_name == "fig8":
+            scn, traj = results[0]
+            fig = projections(traj, "Fig. 8: 3D quasi-periodic orbit, eps = 0.002, 15000 $T_s$")
+        else:
+            fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4.2), squeeze=False)
+            for ax, (scn, traj), stem in zip(axes[0], results, stems, strict=True):
+                ax.plot(traj.position[:, 0], traj.position[:, 2], lw=0.4)
+                ax.set_aspect("equal", adjustable="datalim")
+                ax.set_xlabel("$X_1$"), ax.set_ylabel("$X_3$")
+                periods = traj.t[-1] / scn.program.period
+                ax.set_title(f"{stem}: {periods:.0f} $T_s$")
+            fig.suptitle(
+                {
+                    "fig5": "Fig. 5: retrograde propulsion, $s_0 = 2l/3$",
+                    "fig6": "Fig. 6: eps = 0.005, $s_0/l$ = 1/2, 1/4, 1/10",
+                    "fig7": "Fig. 7: a single cardioid turn",
+                }[fig_name]
+            )
+            fig.tight_layout()
+        written += save_figure(fig, outdir / fig_name)
+    return written
+
+
+# --- closed forms and comparison --------------------------------------------------------------------
+def closed_form_rates(sw: Swimmer, stroke: float) -> dict[str, float]:
+    """The paper's section III results, per unit body-link travel (pitch: per unit disk angle), averaged
+    over a stroke 0 -> stroke (yaw) or a disk half-turn (pitch), at the fastest th0 (transverse, roll)."""
+    a, b, l = sw.a, sw.b, sw.l
+    th_t = 0.5 * math.acos(-0.2)
+    th_r = 0.5 * math.acos(-2 * b**2 / (8 * a**2 + 10 * b**2))
+    c = math.sqrt(5 * b**2 + 4 * a**2)
+    A, B = 4 * a**2 + 5 * l**2, l**2
+    return {
+        "direct V1 / nu_s": 1 / 5,
+        "transverse V3 / nu_s": math.sin(2 * th_t) / (5 + math.cos(2 * th_t)),
+        "yaw W3 / nu_s": b / (2 * c) * (math.atan(2 * (l + stroke) / c) - math.atan(2 * l / c)) / stroke,
+        "roll W1 / nu_s": b * math.sin(2 * th_r) / (4 * a**2 + b**2 * (5 + math.cos(2 * th_r))),
+        "pitch W2 / nu_1": -4 * a**2 / math.sqrt(A**2 - B**2),
+    }
+
+
+def measured_rates(sw: Swimmer, stroke: float, integrate: Callable) -> dict[str, float]:
+    """The same rates measured in a backend: integrate(program, t) -> Trajectory over one S+ stroke (or a
+    pitch half-turn) of each maneuver, divided by the travel."""
+    from . import maneuvers
+
+    out = {}
+    plan = {
+        "direct": (0, None),
+        "transverse": (2, maneuvers.transverse_optimum()),
+        "yaw": (5, None),
+        "roll": (3, maneuvers.roll_optimum(sw)),
+    }
+    for (name, (axis, theta0)), key in zip(plan.items(), list(closed_form_rates(sw, stroke))[:4], strict=True):
+        config, _ = maneuvers.configurations(name, theta0)
+        prog = maneuvers.PiecewiseLinear((0.0, stroke), ((0.0, *config), (stroke, *config)), unit=2 * stroke)
+        traj = integrate(prog, np.linspace(0.0, stroke, 9))
+        if axis < 3:
+            value = traj.position[-1, axis] - traj.position[0, axis]
+        else:
+            q = traj.quaternion[-1]
+            value = 2 * math.atan2(q[axis - 2], q[0])
+        out[key] = value / stroke
+    prog = maneuvers.PiecewiseLinear((0.0, math.pi), ((0.0,) * 5, (0.0,) + (math.pi,) * 4), unit=math.pi)
+    q = integrate(prog, np.linspace(0.0, math.pi, 9)).quaternion[-1]
+    out["pitch W2 / nu_1"] = 2 * math.atan2(q[2], q[0]) / math.pi
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Comparison:
+    """Both backends on one scenario: errors over time and the closed-form rate table."""
+
+    t_periods: np.ndarray
+    position_error: np.ndarray  # |X_mujoco - X_analytic| / orbit size
+    attitude_error: np.ndarray  # rotation angle between the attitudes, rad
+    rates: dict[str, tuple[float, float, float]]  # name -> (closed form, analytic, mujoco)
+
+
+def compare_plot(cmp: Comparison, title: str):
+    plt = _pyplot()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax1.plot(cmp.t_periods, cmp.position_error)
+    ax1.set_ylabel("|X_mj - X_an| / orbit size")
+    ax2.plot(cmp.t_periods, cmp.attitude_error)
+    ax2.set_ylabel("attitude error (rad)")
+    ax2.set_xlabel("$t / T_s$")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig

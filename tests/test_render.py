@@ -1,0 +1,181 @@
+"""Videos, plots, the paper's figures and the backend comparison: what users look at."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from quadroar_mj import analytic, cli, lie, plots, render, scenario
+from quadroar_mj import mujoco_backend as mb
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def short_scenario(tmp_path, name="tour.yaml", **changes):
+    data = yaml.safe_load((ROOT / "scenarios" / name).read_text())
+    data.update(changes)
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.fixture(scope="module")
+def tour_traj():
+    scn = scenario.load(ROOT / "scenarios" / "tour.yaml")
+    t = np.linspace(0.0, 60.0, 13)
+    return scn, analytic.integrate(scn.swimmer, scn.program, t)
+
+
+def disk_pixels(frame, rgb, tol=60):
+    return np.argwhere(np.abs(frame.astype(int) - np.array(rgb)).sum(axis=2) < tol)
+
+
+def test_frames_are_not_blank_and_the_swimmer_moves(tour_traj):
+    scn, traj = tour_traj
+    replay = render.Replay(scn.swimmer, traj, camera="fixed", period=scn.program.period)
+    try:
+        first, later = replay.frame(0), replay.frame(12)
+    finally:
+        replay.close()
+    assert first.shape == (480, 640, 3) and first.dtype == np.uint8
+    assert first.std() > 10  # not a blank image
+    red = replay.legend[0][1]  # disk D1's colour
+    a, b = disk_pixels(first, red), disk_pixels(later, red)
+    assert len(a) > 5 and len(b) > 5
+    assert np.linalg.norm(a.mean(axis=0) - b.mean(axis=0)) > 3  # D1 moved on screen
+    assert np.abs(first.astype(int) - later.astype(int)).mean() > 0.5
+
+
+def test_trail_is_drawn_and_bounded(tour_traj):
+    scn, traj = tour_traj
+    replay = render.Replay(scn.swimmer, traj, camera="track", period=scn.program.period)
+    try:
+        replay.frame(12)
+        n_with = replay.renderer.scene.ngeom
+        replay.frame(0)
+        n_without = replay.renderer.scene.ngeom
+    finally:
+        replay.close()
+    assert 0 < n_with - n_without <= render.TRAIL_SEGMENTS
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_render_command_writes_a_video_that_decodes(tmp_path, capsys, suffix):
+    scn = short_scenario(tmp_path)
+    out = tmp_path / f"tour{suffix}"
+    code = cli.main(
+        [
+            "render",
+            str(scn),
+            "-o",
+            str(out),
+            "--backend",
+            "analytic",
+            "--fps",
+            "10",
+            "--speed",
+            "4",
+            "--max-frames",
+            "24",
+            "-q",
+        ]
+    )
+    assert code == 0, capsys.readouterr().err
+    n, size = render.count_frames(out)
+    assert n == 24 and size == (640, 480)
+    assert [p.name for p in tmp_path.iterdir() if ".part" in p.name] == []
+
+
+def test_render_frames_come_from_the_physics_at_the_frame_rate(tmp_path, capsys):
+    """The frame count is duration / (speed x period / fps) + 1, whatever the physics step."""
+    data = yaml.safe_load((ROOT / "scenarios" / "fig4_k2.yaml").read_text())
+    data["duration"] = {"periods": 2}
+    path = tmp_path / "k2.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "k2.mp4"
+    assert cli.main(["render", str(path), "-o", str(out), "--fps", "12", "--speed", "0.5", "-q"]) == 0
+    assert render.count_frames(out)[0] == 2 * 12 * 2 + 1
+
+
+def test_render_rejects_bad_arguments(tmp_path, capsys):
+    scn = short_scenario(tmp_path)
+    for args, what in (
+        (["-o", str(tmp_path / "v.avi")], ".mp4 or .gif"),
+        (["-o", str(tmp_path / "no" / "v.mp4")], "does not exist"),
+        (["-o", str(tmp_path / "v.mp4"), "--fps", "0"], "--fps"),
+        (["-o", str(tmp_path / "v.mp4"), "--camera", "drone"], "--camera"),
+    ):
+        code = cli.main(["render", str(scn), *args])
+        err = capsys.readouterr().err
+        assert code == 2 and what in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "v.mp4").exists()
+
+
+def test_gl_backend_probe(tmp_path):
+    """choose_gl picks a working backend, and says what to install when none works."""
+    code = (
+        "import os; os.environ.pop('MUJOCO_GL', None); from quadroar_mj import render; print(render.choose_gl());"
+        "render.GL_BACKENDS = ('nonexistent',); os.environ.pop('MUJOCO_GL');\n"
+        "try:\n    render.choose_gl()\nexcept render.RenderError as e:\n    print('ERR', e)"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    first, second = proc.stdout.strip().splitlines()[:2]
+    assert first in render.GL_BACKENDS
+    assert second.startswith("ERR no offscreen OpenGL backend works") and "libosmesa6" in second
+
+
+def test_plot_command(tmp_path, capsys):
+    scn = short_scenario(tmp_path, "fig4_k2.yaml")
+    out = tmp_path / "k2.png"
+    assert cli.main(["plot", str(scn), "-o", str(out), "-q"]) == 0
+    assert out.stat().st_size > 10_000
+
+
+def test_figures_command_writes_every_figure(tmp_path, capsys):
+    outdir = tmp_path / "figs"
+    assert cli.main(["figures", str(outdir), "-q"]) == 0
+    for name in plots.PAPER_FIGURES:
+        for fmt in ("png", "svg"):
+            path = outdir / f"{name}.{fmt}"
+            assert path.is_file() and path.stat().st_size > 5_000, path
+
+
+def test_compare_table_holds_both_backends_numbers(tmp_path, capsys):
+    data = yaml.safe_load((ROOT / "scenarios" / "fig8.yaml").read_text())
+    data["duration"] = {"periods": 5}
+    path = tmp_path / "f8.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "cmp"
+    assert cli.main(["compare", str(path), "-o", str(out), "-q"]) == 0
+    printed = capsys.readouterr().out
+    table = json.loads((out / "f8_compare.json").read_text())
+    assert (out / "f8_compare.png").is_file() and (out / "f8_compare.svg").is_file()
+    scn = scenario.load(path)
+    stroke = table["stroke_for_rates"]
+    closed = plots.closed_form_rates(scn.swimmer, stroke)
+    ana = plots.measured_rates(scn.swimmer, stroke, lambda p, t: analytic.integrate(scn.swimmer, p, t))
+    mj = plots.measured_rates(scn.swimmer, stroke, lambda p, t: mb.integrate(scn.swimmer, p, t))
+    for key, row in table["rates"].items():
+        assert row["closed_form"] == pytest.approx(closed[key], rel=1e-12)
+        assert row["analytic"] == pytest.approx(ana[key], rel=1e-12)
+        assert row["mujoco"] == pytest.approx(mj[key], rel=1e-12)
+        assert row["analytic"] == pytest.approx(row["closed_form"], rel=1e-8)
+        assert row["mujoco"] == pytest.approx(row["closed_form"], rel=5e-3)
+        assert key in printed
+    t = scn.sample_times()
+    a = analytic.integrate(scn.swimmer, scn.program, t)
+    m = mb.integrate(scn.swimmer, scn.program, t)
+    size = np.ptp(a.position, axis=0).max()
+    assert table["max_position_error_over_size"] == pytest.approx(
+        np.linalg.norm(m.position - a.position, axis=1).max() / size, rel=1e-9
+    )
+    assert table["max_attitude_error_rad"] == pytest.approx(
+        lie.rotation_angle(m.quaternion, a.quaternion).max(), rel=1e-9
+    )
