@@ -7,7 +7,9 @@ import dataclasses
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -33,10 +35,30 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
+class _Interrupt:
+    """Ctrl-C, deferred to a safe point: a KeyboardInterrupt raised while a compiled kernel returns (numba,
+    mujoco) would surface as a SystemError. The first Ctrl-C sets a flag that the next progress update
+    (every chunk of work) turns into KeyboardInterrupt; a second one interrupts at once."""
+
+    requested = False
+
+    @classmethod
+    def handler(cls, signum, frame):
+        if cls.requested:
+            raise KeyboardInterrupt
+        cls.requested = True
+
+    @classmethod
+    def check(cls):
+        if cls.requested:
+            raise KeyboardInterrupt
+
+
 def _progress(quiet: bool, desc: str):
-    """A tqdm bar over [0, 1] fed with fractions done, or a no-op when quiet."""
+    """A tqdm bar over [0, 1] fed with fractions done (or nothing when quiet); either way each update is a
+    point where a pending Ctrl-C stops the run."""
     if quiet:
-        return None, lambda: None
+        return (lambda fraction: _Interrupt.check()), lambda: None
     from tqdm import tqdm
 
     bar = tqdm(
@@ -51,6 +73,7 @@ def _progress(quiet: bool, desc: str):
     )
 
     def update(fraction):
+        _Interrupt.check()
         bar.update(int(round(1000 * fraction)) - bar.n)
 
     return update, bar.close
@@ -134,6 +157,7 @@ def cmd_run(args) -> int:
     start = time.perf_counter()
     traj = simulate(scn, args.backend, quiet=args.quiet)
     elapsed = time.perf_counter() - start
+    _Interrupt.check()  # a Ctrl-C during the last chunk: write nothing
     save(traj, out, metadata=_metadata(scn, args.backend, elapsed))
     if not args.quiet:
         x = traj.position[-1]
@@ -188,6 +212,7 @@ def cmd_demo(args) -> int:
             traj = simulate(scn, backend, quiet=args.quiet)
             elapsed = time.perf_counter() - start
             stem = outdir / f"{path.stem}_{backend}"
+            _Interrupt.check()
             save(traj, stem.with_suffix(".npz"), metadata=_metadata(scn, backend, elapsed))
             save(traj, stem.with_suffix(".csv"))
             periods = float(traj.t[-1] / scn.program.period)
@@ -454,6 +479,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    _Interrupt.requested = False
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, _Interrupt.handler)
     try:
         args = parser.parse_args(argv)
         return args.func(args)
@@ -466,9 +495,17 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("quadroar: interrupted; no output written", file=sys.stderr)
         return 130
+    except SystemError as err:  # a second Ctrl-C inside a compiled kernel
+        if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
+            print("quadroar: interrupted; no output written", file=sys.stderr)
+            return 130
+        raise
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    finally:
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, previous)
 
 
 if __name__ == "__main__":

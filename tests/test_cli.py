@@ -171,7 +171,8 @@ def test_subprocess_error_has_no_traceback(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
-def test_ctrl_c_leaves_no_output(tmp_path):
+@pytest.mark.parametrize("delay", [0.5, 4.0], ids=["while importing", "while computing"])
+def test_ctrl_c_leaves_no_output(tmp_path, delay):
     long = variant("duration.periods", 1_000_000)
     long["output"]["samples_per_period"] = 1
     scn = write(tmp_path, long)
@@ -182,7 +183,7 @@ def test_ctrl_c_leaves_no_output(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(4.0)
+    time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
