@@ -60,6 +60,9 @@ def atomic_output(path: str | os.PathLike):
     # the temporary name keeps the suffix: encoders (ffmpeg, matplotlib) pick the format from it
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.part-", suffix=path.suffix, dir=path.parent)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; the output gets the usual permissions
     try:
         yield Path(tmp)
         os.replace(tmp, path)

@@ -1,6 +1,7 @@
 """The command line and scenario files: the npz/CSV contract, and one-line errors with exit status 2."""
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -216,3 +217,12 @@ def test_demo(tmp_path, capsys):
     exact = -(5 - 2 * np.sqrt(6)) * np.pi
     assert summary["fig4_k2.yaml:analytic"]["step_per_period"] == pytest.approx(exact, rel=1e-10)
     assert summary["fig4_k2.yaml:mujoco"]["step_per_period"] == pytest.approx(exact, rel=5e-3)
+
+
+def test_outputs_get_the_usual_permissions(tmp_path, capsys):
+    path = write(tmp_path, BASE)
+    out = tmp_path / "traj.npz"
+    assert run_cli(["run", path, "--out", out, "-q"], capsys)[0] == 0
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask
