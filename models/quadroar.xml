@@ -34,6 +34,12 @@
         <geom type="cylinder" size="1 0.05" mass="0.001"/>
         <site type="sphere" size="1"/>
       </default>
+      <!-- Collision geometry (group 3, massless): collides only with geoms of conaffinity 2, the walls of
+           scene_wall.xml and friends, never with itself. -->
+      <default class="collision">
+        <geom group="3" contype="2" conaffinity="0" mass="0" rgba="0.5 0.5 0.5 0.3" margin="0.1" condim="3"
+              friction="0.2"/>
+      </default>
       <default class="disk_marker">
         <geom type="box" size="0.45 0.06 0.052" mass="0" rgba="1 1 1 1"/>
       </default>
@@ -49,20 +55,24 @@
       <site name="frame_centre" size="0.1"/>
       <camera name="track" mode="trackcom" pos="12 -17 10" xyaxes="0.82 0.57 0 -0.29 0.42 0.86" fovy="45"/>
       <geom name="body_link" class="frame" fromto="-1.25 0 0 1.25 0 0" size="0.2"/>
+      <geom name="body_link_collision" class="collision" type="capsule" fromto="-1.25 0 0 1.25 0 0" size="0.2"/>
       <body name="front_flange" pos="5 0 0">
         <joint name="body_slide_front" class="slide"/>
         <site name="front_flange" size="0.1"/>
         <geom name="front_flange" class="frame" fromto="0 -4 0 0 4 0"/>
+        <geom name="front_flange_collision" class="collision" type="capsule" fromto="0 -4 0 0 4 0" size="0.12"/>
         <body name="D1" pos="0 5 0">
           <joint name="D1_hinge" class="disk"/>
           <geom name="D1" class="disk" rgba="0.85 0.2 0.2 1"/>
           <geom name="D1_marker" class="disk_marker" pos="0.5 0 0"/>
+          <geom name="D1_collision" class="collision" type="cylinder" size="1 0.05"/>
           <site name="D1" class="disk"/>
         </body>
         <body name="D2" pos="0 -5 0">
           <joint name="D2_hinge" class="disk"/>
           <geom name="D2" class="disk" rgba="0.2 0.7 0.25 1"/>
           <geom name="D2_marker" class="disk_marker" pos="0.5 0 0"/>
+          <geom name="D2_collision" class="collision" type="cylinder" size="1 0.05"/>
           <site name="D2" class="disk"/>
         </body>
       </body>
@@ -70,16 +80,19 @@
         <joint name="body_slide_rear" class="slide" axis="-1 0 0"/>
         <site name="rear_flange" size="0.1"/>
         <geom name="rear_flange" class="frame" fromto="0 -4 0 0 4 0"/>
+        <geom name="rear_flange_collision" class="collision" type="capsule" fromto="0 -4 0 0 4 0" size="0.12"/>
         <body name="D3" pos="0 5 0">
           <joint name="D3_hinge" class="disk"/>
           <geom name="D3" class="disk" rgba="0.2 0.4 0.9 1"/>
           <geom name="D3_marker" class="disk_marker" pos="0.5 0 0"/>
+          <geom name="D3_collision" class="collision" type="cylinder" size="1 0.05"/>
           <site name="D3" class="disk"/>
         </body>
         <body name="D4" pos="0 -5 0">
           <joint name="D4_hinge" class="disk"/>
           <geom name="D4" class="disk" rgba="0.95 0.6 0.1 1"/>
           <geom name="D4_marker" class="disk_marker" pos="0.5 0 0"/>
+          <geom name="D4_collision" class="collision" type="cylinder" size="1 0.05"/>
           <site name="D4" class="disk"/>
         </body>
       </body>

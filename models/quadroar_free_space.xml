@@ -31,6 +31,9 @@
         <geom size="1 0.05 0" type="cylinder"/>
         <site size="1 0.005 0.005"/>
       </default>
+      <default class="collision">
+        <geom contype="2" group="3" friction="0.2" margin="0.1" rgba="0.5 0.5 0.5 0.3"/>
+      </default>
       <default class="disk_marker">
         <geom size="0.45 0.06 0.052" type="box" rgba="1 1 1 1"/>
       </default>
@@ -55,39 +58,46 @@
     <body name="frame" childclass="quadroar">
       <joint name="root" type="free"/>
       <geom name="body_link" class="frame" size="0.24 1.25" quat="0.707107 0 -0.707107 0" mass="0.000333333"/>
+      <geom name="body_link_collision" class="collision" size="0.24 1.25" quat="0.707107 0 -0.707107 0" type="capsule" mass="0"/>
       <site name="frame_centre" size="0.1"/>
       <camera name="track" quat="0.829237 0.472144 0.147979 0.259899" pos="12 -17 10" mode="trackcom"/>
       <body name="front_flange" pos="5 0 0">
         <joint name="body_slide_front" class="slide"/>
         <geom name="front_flange" class="frame" size="0.144 4" quat="0.707107 0.707107 0 0" mass="0.000333333"/>
+        <geom name="front_flange_collision" class="collision" size="0.144 4" quat="0.707107 0.707107 0 0" type="capsule" mass="0"/>
         <site name="front_flange" size="0.1"/>
         <body name="D1" pos="0 5 0">
           <joint name="D1_hinge" class="disk"/>
           <geom name="D1" class="disk" rgba="0.85 0.2 0.2 1" mass="0.001"/>
           <geom name="D1_marker" class="disk_marker" pos="0.5 0 0" mass="0"/>
+          <geom name="D1_collision" class="collision" size="1 0.05" type="cylinder" mass="0"/>
           <site name="D1" class="disk"/>
         </body>
         <body name="D2" pos="0 -5 0">
           <joint name="D2_hinge" class="disk"/>
           <geom name="D2" class="disk" rgba="0.2 0.7 0.25 1" mass="0.001"/>
           <geom name="D2_marker" class="disk_marker" pos="0.5 0 0" mass="0"/>
+          <geom name="D2_collision" class="collision" size="1 0.05" type="cylinder" mass="0"/>
           <site name="D2" class="disk"/>
         </body>
       </body>
       <body name="rear_flange" pos="-5 0 0">
         <joint name="body_slide_rear" class="slide" axis="-1 0 0"/>
         <geom name="rear_flange" class="frame" size="0.144 4" quat="0.707107 0.707107 0 0" mass="0.000333333"/>
+        <geom name="rear_flange_collision" class="collision" size="0.144 4" quat="0.707107 0.707107 0 0" type="capsule" mass="0"/>
         <site name="rear_flange" size="0.1"/>
         <body name="D3" pos="0 5 0">
           <joint name="D3_hinge" class="disk"/>
           <geom name="D3" class="disk" rgba="0.2 0.4 0.9 1" mass="0.001"/>
           <geom name="D3_marker" class="disk_marker" pos="0.5 0 0" mass="0"/>
+          <geom name="D3_collision" class="collision" size="1 0.05" type="cylinder" mass="0"/>
           <site name="D3" class="disk"/>
         </body>
         <body name="D4" pos="0 -5 0">
           <joint name="D4_hinge" class="disk"/>
           <geom name="D4" class="disk" rgba="0.95 0.6 0.1 1" mass="0.001"/>
           <geom name="D4_marker" class="disk_marker" pos="0.5 0 0" mass="0"/>
+          <geom name="D4_collision" class="collision" size="1 0.05" type="cylinder" mass="0"/>
           <site name="D4" class="disk"/>
         </body>
       </body>

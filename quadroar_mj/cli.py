@@ -82,6 +82,12 @@ def _progress(quiet: bool, desc: str):
 def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.ndarray | None = None) -> Trajectory:
     """Run a validated scenario in one backend (at its sample times, or at t)."""
     t = scn.sample_times() if t is None else t
+    if backend == "analytic" and (scn.has_walls or scn.fluid_model != "free_space"):
+        raise UsageError(
+            f"{scn.source}: scene {scn.scene!r} with fluid {scn.fluid_model!r}: the analytic solver is "
+            "the paper's model in unbounded fluid (its twist depends on the shape only) and has no "
+            "walls; run it with --backend mujoco"
+        )
     if backend == "mujoco":
         from . import mujoco_backend
 
@@ -303,7 +309,9 @@ def cmd_render(args) -> int:
             return f"continuous: s0 = {scn.program.s0:.3g}, nu = {nu}"
 
     preset = render.PRESETS[args.preset]
-    replay = render.Replay(scn.swimmer, traj, preset=preset, camera=args.camera, labels=labels, period=period)
+    replay = render.Replay(
+        scn.swimmer, traj, preset=preset, camera=args.camera, labels=labels, period=period, scene=scn.scene
+    )
     update, close = _progress(args.quiet, f"render {out.name}")
     start = time.perf_counter()
     try:

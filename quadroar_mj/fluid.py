@@ -73,8 +73,46 @@ class FreeSpace(FluidModel):
         return f"FreeSpace(mu={self.mu!r})"
 
 
-def make(name: str, *, mu: float) -> FluidModel:
-    """The fluid model a scenario's ``fluid.model`` names."""
+class PlaneWalls(FluidModel):
+    """Disks near plane walls: free-space drag plus the wall corrections of walls.py (pose dependent).
+
+    walls: rows (n1, n2, n3, offset), the plane n.x = offset with the fluid on the side n.x > offset.
+    """
+
+    name = "walls"
+    pose_dependent = True
+
+    def __init__(self, mu: float, walls):
+        from . import walls as _walls
+
+        self.free = FreeSpace(mu)
+        self.mu = self.free.mu
+        self.walls = _walls.normalise_walls(walls)
+        self._kernel = _walls.disk_resistance_walls_many
+
+    def resistance(self, centres, frames, radii):
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        out = np.empty((radii.size, 6, 6))
+        self._kernel(
+            radii,
+            self.mu,
+            np.ascontiguousarray(frames, dtype=float),
+            np.ascontiguousarray(centres, dtype=float),
+            self.walls,
+            out,
+        )
+        return out
+
+    def __repr__(self):
+        return f"PlaneWalls(mu={self.mu!r}, walls={self.walls.tolist()!r})"
+
+
+def make(name: str, *, mu: float, walls=None) -> FluidModel:
+    """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, for "walls")."""
     if name == "free_space":
         return FreeSpace(mu)
+    if name == "walls":
+        if walls is None or len(walls) == 0:
+            raise ValueError("fluid.model walls needs a scene with walls (scene: wall, tank or corner)")
+        return PlaneWalls(mu, walls)
     raise ValueError(f"unknown fluid model {name!r}")

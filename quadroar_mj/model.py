@@ -33,6 +33,8 @@ from .swimmer import DISK_NAMES, Swimmer
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models"
 SWIMMER_XML = MODEL_DIR / "quadroar.xml"
 SCENE_XML = MODEL_DIR / "scene.xml"
+#: Scenes: name -> file. "free" is the tank without walls; the others add plane walls (geoms wall*).
+SCENES = {"free": "scene.xml", "wall": "scene_wall.xml", "tank": "scene_tank.xml", "corner": "scene_corner.xml"}
 
 SLIDES = ("body_slide_front", "body_slide_rear")
 HINGES = tuple(f"{d}_hinge" for d in DISK_NAMES)
@@ -94,11 +96,17 @@ def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
         geom = spec.geom(name)
         geom.size[0] = width * (2.0 if name == "body_link" else 1.2)
         geom.mass = regime.frame_mass / len(FRAME_GEOMS)
+        collision = spec.geom(f"{name}_collision")
+        collision.fromto, collision.size[0] = geom.fromto, geom.size[0]
+        collision.margin = 0.1 * a
     for n, name in enumerate(DISK_NAMES):
         spec.body(name).pos = [0, b if n in (0, 2) else -b, 0]
         disk = spec.geom(name)
         disk.size[:2] = [a, half]
         disk.mass = regime.disk_mass
+        collision = spec.geom(f"{name}_collision")
+        collision.size[:2] = [a, half]
+        collision.margin = 0.1 * a
         marker = spec.geom(f"{name}_marker")
         marker.size[:] = [0.45 * a, 0.06 * a, half * 1.04]
         marker.pos = [0.5 * a, 0, 0]
@@ -143,6 +151,9 @@ class Built:
 DRAG_PATHS = ("native", "callback", "actuators", "none")
 #: Matched inertia: eps = MATCH * dt (see the module docstring).
 MATCH = 1.0
+#: Matched inertia: mass of each frame body, as a share of the lightest disk's. The frame feels no drag;
+#: a nearly massless body in contact with a wall makes the contact solver blow up, so it gets some.
+FRAME_SHARE = 0.05
 
 
 def _compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
@@ -154,6 +165,30 @@ def _compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
         mujoco.set_mjcb_passive(previous)
 
 
+def matched_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> tuple[np.ndarray, np.ndarray]:
+    """Per disk, (mass, inertia) matched to the fluid's resistance at data's pose (see _match_inertia)."""
+    eps = MATCH * timestep
+    centres, frames, _ = mjfluid.disk_state(model, data, disks)
+    R = fluid.resistance(centres, frames, disks.radii)
+    masses, inertias = np.empty(len(disks.names)), np.empty(len(disks.names))
+    for n in range(len(disks.names)):
+        block = R[6 * n : 6 * n + 6, 6 * n : 6 * n + 6] if fluid.coupled else R[n]
+        local = np.kron(np.eye(2), frames[n]).T @ block @ np.kron(np.eye(2), frames[n])
+        lt = np.linalg.eigvalsh(0.5 * (local[:3, :3] + local[:3, :3].T))
+        lr = np.linalg.eigvalsh(0.5 * (local[3:, 3:] + local[3:, 3:].T))
+        masses[n], inertias[n] = eps * 0.5 * (lt[0] + lt[-1]), eps * 0.5 * (lr[0] + lr[-1])
+    return masses, inertias
+
+
+def rematch_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> None:
+    """Re-match the disk bodies' mass and inertia to the resistance at the current pose (for fluids that
+    depend on the pose, such as walls: the explicit step then stays stable as the resistance grows)."""
+    masses, inertias = matched_inertia(model, data, fluid, timestep, disks)
+    bodies = model.site_bodyid[disks.site_ids]
+    model.body_mass[bodies] = masses
+    model.body_inertia[bodies] = inertias[:, None]
+
+
 def _match_inertia(spec: mujoco.MjSpec, fluid: FluidModel, timestep: float, initial=None) -> None:
     """Give each disk body mass and inertia proportional to its drag; everything else almost none.
 
@@ -161,26 +196,21 @@ def _match_inertia(spec: mujoco.MjSpec, fluid: FluidModel, timestep: float, init
     home), in each disk's own axes: mass = eps x the mean of the extreme translational resistances,
     inertia = eps x that of the rotational ones, so that lambda dt stays within [1/1.2, 1.2] for the
     free-space disk (edgewise/broadside = 2/3). A pose-dependent fluid stays stable while its resistance
-    stays below about 1.6 times the one it was matched to.
+    stays below about 1.6 times the one it was matched to, or if rematch_inertia follows it.
     """
-    eps = MATCH * timestep
     model = _compile(spec)
     data = mujoco.MjData(model)
     if initial is not None:
         set_pose(model, data, *initial)
     mujoco.mj_forward(model, data)
     disks = mjfluid.find_disks(model)
-    centres, frames, _ = mjfluid.disk_state(model, data, disks)
-    R = fluid.resistance(centres, frames, disks.radii)
-    blocks = [R[6 * n : 6 * n + 6, 6 * n : 6 * n + 6] for n in range(len(disks.names))] if fluid.coupled else R
+    masses, inertias = matched_inertia(model, data, fluid, timestep, disks)
     matched = {}
     for n, name in enumerate(disks.names):
-        local = np.kron(np.eye(2), frames[n]).T @ blocks[n] @ np.kron(np.eye(2), frames[n])
-        lt = np.linalg.eigvalsh(0.5 * (local[:3, :3] + local[:3, :3].T))
-        lr = np.linalg.eigvalsh(0.5 * (local[3:, 3:] + local[3:, 3:].T))
         body = model.body(model.site_bodyid[disks.site_ids[n]]).name
-        matched[body] = (spec.site(name).pos, eps * 0.5 * (lt[0] + lt[-1]), eps * 0.5 * (lr[0] + lr[-1]))
+        matched[body] = (spec.site(name).pos, masses[n], inertias[n])
     lightest = min(m for _, m, _ in matched.values())
+    a2 = float(np.min(disks.radii)) ** 2
     for geom in spec.geoms:
         geom.mass = 0.0
     for body in spec.bodies:
@@ -192,7 +222,7 @@ def _match_inertia(spec: mujoco.MjSpec, fluid: FluidModel, timestep: float, init
             pos, mass, inertia = matched[body.name]
             body.mass, body.inertia, body.ipos = mass, [inertia] * 3, pos
         else:
-            body.mass, body.inertia, body.ipos = 1e-3 * lightest, [1e-5 * lightest] * 3, [0, 0, 0]
+            body.mass, body.inertia, body.ipos = FRAME_SHARE * lightest, [FRAME_SHARE * lightest * a2] * 3, [0, 0, 0]
 
 
 def shape_qpos(model: mujoco.MjModel) -> np.ndarray:
@@ -218,7 +248,7 @@ def build(
     timestep: float,
     regime: Regime = Regime(),
     drag: str = "native",
-    scene: bool = False,
+    scene: str | None = None,
     initial=None,
 ) -> Built:
     """Compile the swimmer for ``sw`` with the fluid attached.
@@ -226,13 +256,16 @@ def build(
     drag: "native" (fast path: the C callback of mjfluid.NativeDrag, matched inertia), "callback" (the
     Python reference mjfluid.PassiveDrag, matched inertia), "actuators" (the fluid's principal
     resistances as implicit actuators inside the model, light inertia) or "none".
-    scene: compile scene.xml (lights, cameras, tank) around the swimmer instead of the swimmer alone.
+    scene: a name of SCENES (lights, cameras, tank, and walls) to compile around the swimmer; None: the
+    swimmer alone.
     initial: (position, quaternion, shape) where matched inertia is matched (default: home).
     """
     if drag not in DRAG_PATHS:
         raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
     inertia = regime.inertia or ("light" if drag in ("actuators", "none") else "matched")
-    spec = mujoco.MjSpec.from_file(str(SCENE_XML if scene else SWIMMER_XML))
+    if scene is not None and scene not in SCENES:
+        raise ValueError(f"scene must be one of {', '.join(SCENES)}, got {scene!r}")
+    spec = mujoco.MjSpec.from_file(str(MODEL_DIR / SCENES[scene] if scene else SWIMMER_XML))
     _set_geometry(spec, sw, regime)
     spec.option.timestep = timestep
     gains = _set_servos(spec, sw, regime, timestep)
@@ -254,6 +287,19 @@ def drag_callback(built: Built, fluid: FluidModel):
     if built.drag == "callback":
         return mjfluid.PassiveDrag(built.model, fluid)
     return None
+
+
+def walls_of(model: mujoco.MjModel) -> np.ndarray:
+    """The plane walls of a compiled scene: rows (n, offset) of the plane geoms named wall*, n their z
+    axis (pointing into the fluid)."""
+    rows = []
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    for i in range(model.ngeom):
+        if model.geom(i).name.startswith("wall") and model.geom_type[i] == mujoco.mjtGeom.mjGEOM_PLANE:
+            n = data.geom_xmat[i].reshape(3, 3)[:, 2]
+            rows.append([*n, float(n @ data.geom_xpos[i])])
+    return np.array(rows).reshape(-1, 4)
 
 
 def drag_matrix(model: mujoco.MjModel, data: mujoco.MjData, fluid: FluidModel) -> np.ndarray:
@@ -346,7 +392,7 @@ def viewer_xml(sw: Swimmer = Swimmer(), *, period: float = 2 * math.pi, regime: 
     from .fluid import FreeSpace
 
     built = build(
-        sw, FreeSpace(sw.mu), timestep=period / regime.steps_per_period, regime=regime, scene=True, drag="actuators"
+        sw, FreeSpace(sw.mu), timestep=period / regime.steps_per_period, regime=regime, scene="free", drag="actuators"
     )
     header = (
         "<!-- Generated by `python -m quadroar_mj.model` from scene.xml and quadroar.xml, with the "

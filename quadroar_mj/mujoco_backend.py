@@ -88,6 +88,7 @@ def prepare(
     refine: int = 1,
     position=(0, 0, 0),
     quaternion=(1, 0, 0, 0),
+    scene: str | None = None,
 ) -> Run:
     """Compile the swimmer with a timestep that divides the typical sample interval, and check the regime.
 
@@ -100,7 +101,9 @@ def prepare(
     coarse = gap / max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
     dt = coarse / refine
     shape0, rates0 = program.shape(t[:1])
-    built = model.build(sw, fluid, timestep=dt, regime=regime, drag=drag, initial=(position, quaternion, shape0[0]))
+    built = model.build(
+        sw, fluid, timestep=dt, regime=regime, drag=drag, initial=(position, quaternion, shape0[0]), scene=scene
+    )
     stokes = model.stokes_number(built.model, fluid, program.period)
     _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
     turn = float(np.abs(rates[..., 1:]).max()) * dt
@@ -175,7 +178,7 @@ def run_trajectory(
         m.opt.timestep = dts[i]
         ctrl = _controls(run, program, t[i], nstep, dts[i])
         if run.built.drag == "callback":
-            states = _step_python(m, data, state, ctrl, callback)
+            states = _step_python(m, data, state, ctrl, callback, rematch=run)
         elif callback is None:
             states = rollout.rollout(m, data, state, ctrl)[0][0]
         else:
@@ -226,8 +229,12 @@ def integrate(
     quaternion=(1, 0, 0, 0),
     progress: Callable[[float], None] | None = None,
     log: Callable[[str], None] | None = None,
+    scene: str | None = None,
 ) -> Trajectory:
-    """Simulate in MuJoCo over the sample times t; with regime.extrapolate, at dt and dt/2 combined."""
+    """Simulate in MuJoCo over the sample times t; with regime.extrapolate, at dt and dt/2 combined.
+
+    scene: None (the swimmer alone, in free space) or a model.SCENES name with walls.
+    """
     refines = [1, 2] if regime.extrapolate else [1]
     # The dt/2 run costs twice the dt run: weight the progress accordingly.
     weights = [1.0] if len(refines) == 1 else [1.0 / 3.0, 2.0 / 3.0]
@@ -243,6 +250,7 @@ def integrate(
             refine=refine,
             position=position,
             quaternion=quaternion,
+            scene=scene,
         )
         if log is not None:
             log(run.summary())
@@ -251,11 +259,19 @@ def integrate(
     return trajs[0] if len(trajs) == 1 else richardson(*trajs)
 
 
-def _step_python(m, data, state, ctrl, callback) -> np.ndarray:
+def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> np.ndarray:
+    """mj_step from Python under the callback; for a pose-dependent fluid with matched inertia, the disk
+    inertia follows the resistance every step (rematch)."""
     mujoco.mj_setState(m, data, state, _STATE)
     out = np.empty((ctrl.shape[0], state.size))
+    follow = rematch is not None and rematch.fluid.pose_dependent and rematch.built.inertia == "matched"
+    disks = mjfluid.find_disks(m) if follow else None
     with callback:
         for k in range(ctrl.shape[0]):
+            if follow:
+                mujoco.mj_kinematics(m, data)
+                mujoco.mj_comPos(m, data)
+                model.rematch_inertia(m, data, rematch.fluid, rematch.built.timestep, disks)
             data.ctrl[:] = ctrl[k]
             mujoco.mj_step(m, data)
             mujoco.mj_getState(m, data, out[k], _STATE)
@@ -263,10 +279,22 @@ def _step_python(m, data, state, ctrl, callback) -> np.ndarray:
 
 
 def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
-    """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key."""
+    """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key.
+
+    Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth); with
+    near-wall hydrodynamics, the Python callback (the native one knows free space only).
+    """
     sec = scn.backend_settings.get("mujoco")
-    drag = sec.choice("drag", DRAGS, "native") if sec is not None else "native"
-    return regime_from(scn), drag
+    default_drag = "callback" if scn.fluid_model == "walls" else "native"
+    drag = sec.choice("drag", DRAGS, default_drag) if sec is not None else default_drag
+    if scn.fluid_model == "walls" and drag != "callback":
+        raise ScenarioError(
+            "mujoco.drag", f"fluid.model walls runs on the Python callback only, not {drag!r}", scn.source
+        )
+    regime = regime_from(scn)
+    if scn.has_walls and not (sec is not None and sec.has("extrapolate")):
+        regime = dataclasses.replace(regime, extrapolate=False)
+    return regime, drag
 
 
 #: Drag paths a scenario may ask for (mujoco.drag).
@@ -282,7 +310,13 @@ def simulate(
     """
     regime, drag = settings or settings_from(scn)
     try:
-        fluid = fluids.make("free_space", mu=scn.swimmer.mu)
+        scene = None if scn.scene == "free" else scn.scene
+        walls = (
+            model.walls_of(model.build(scn.swimmer, None, timestep=0.01, drag="none", scene=scene).model)
+            if scene
+            else None
+        )
+        fluid = fluids.make(scn.fluid_model, mu=scn.swimmer.mu, walls=walls)
         traj = integrate(
             scn.swimmer,
             scn.program,
@@ -294,6 +328,7 @@ def simulate(
             quaternion=scn.quaternion,
             progress=progress,
             log=log,
+            scene=scene,
         )
     except ValueError as err:
         if isinstance(err, ScenarioError):

@@ -131,13 +131,14 @@ class Replay:
         trail_frames: int = 120,
         labels: Callable[[float], str] | None = None,
         period: float = 1.0,
+        scene: str = "free",
     ):
         import mujoco
 
         from . import model
 
         self.mujoco = mujoco
-        built = model.build(swimmer, None, timestep=0.01, drag="none", scene=True)
+        built = model.build(swimmer, None, timestep=0.01, drag="none", scene=scene)
         m = built.model
         m.vis.quality.offsamples = preset.samples
         m.vis.global_.offwidth = max(m.vis.global_.offwidth, preset.width)

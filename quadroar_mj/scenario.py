@@ -127,6 +127,12 @@ class Scenario:
     analytic: analytic.Settings
     backend_settings: Mapping[str, Any]
     source: str | None = None
+    scene: str = "free"
+    fluid_model: str = "free_space"
+
+    @property
+    def has_walls(self) -> bool:
+        return self.scene != "free"
 
     def sample_times(self) -> np.ndarray:
         return analytic.sample_times(
@@ -137,7 +143,10 @@ class Scenario:
         )
 
 
-TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "analytic", "mujoco")
+TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "scene", "analytic", "mujoco")
+#: Scenes (models/): free space, or plane walls the swimmer can touch; see model.SCENES.
+SCENE_NAMES = ("free", "wall", "tank", "corner")
+FLUID_MODELS = ("free_space", "walls")
 
 
 def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
@@ -289,7 +298,10 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     root = _Section(data, "", TOP_KEYS)
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
     fluid = root.section("fluid", ("mu", "model"))
-    fluid.choice("model", ("free_space",), "free_space")
+    fluid_model = fluid.choice("model", FLUID_MODELS, "free_space")
+    scene = _Section({"scene": root.data.get("scene", "free")}, "", ("scene",)).choice("scene", SCENE_NAMES)
+    if fluid_model == "walls" and scene == "free":
+        raise ScenarioError("fluid.model", "walls needs a scene with walls: scene: wall, tank or corner")
     swimmer = Swimmer(
         a=geo.number("a", 1.0),
         b=geo.number("b", 5.0),
@@ -339,7 +351,20 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         if name != "analytic":
             sec = root.section(name, BACKEND_KEYS[name])
             backend_settings[name] = sec
-    return Scenario(swimmer, program, position, quaternion, periods, time, samples, settings, backend_settings, source)
+    return Scenario(
+        swimmer,
+        program,
+        position,
+        quaternion,
+        periods,
+        time,
+        samples,
+        settings,
+        backend_settings,
+        source,
+        scene,
+        fluid_model,
+    )
 
 
 def load(path: str | os.PathLike) -> Scenario:

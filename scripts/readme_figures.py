@@ -24,7 +24,7 @@ DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 def frame():
     sw = Swimmer()
-    built = model.build(sw, None, timestep=0.05, drag="none", scene=True)
+    built = model.build(sw, None, timestep=0.05, drag="none", scene="free")
     m = built.model
     d = mujoco.MjData(m)
     d.qpos[3:7] = [math.cos(0.3), 0, 0, math.sin(0.3)]

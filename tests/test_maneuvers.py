@@ -285,9 +285,14 @@ def test_every_gallery_file_runs_in_both_backends(path, tmp_path, capsys):
     for backend in ("analytic", "mujoco"):
         out = tmp_path / f"{backend}.npz"
         code = cli.main(["run", str(short), "--backend", backend, "--out", str(out), "-q"])
-        assert code == 0, capsys.readouterr().err
+        err = capsys.readouterr().err
+        if backend == "analytic" and scn.has_walls:  # no walls in the paper's model: refused, clearly
+            assert code == 2 and "--backend mujoco" in err and not out.exists()
+            continue
+        assert code == 0, err
         with np.load(out) as z:
             assert np.isfinite(z["position"]).all() and np.isfinite(z["quaternion"]).all()
             results[backend] = z["position"].copy()
-    size = max(np.ptp(results["analytic"], axis=0).max(), PAPER.a)
-    assert np.abs(results["mujoco"] - results["analytic"]).max() < 0.02 * size
+    if "analytic" in results:
+        size = max(np.ptp(results["analytic"], axis=0).max(), PAPER.a)
+        assert np.abs(results["mujoco"] - results["analytic"]).max() < 0.02 * size
