@@ -22,17 +22,22 @@ def test_ci_runs_the_readme_test_command_word_for_word():
 
 
 def test_fluid_extension_example_runs():
-    block = next(b for b in re.findall(r"```python\n(.*?)```", README, re.S) if "class WallDamped" in b)
+    block = next(b for b in re.findall(r"```python\n(.*?)```", README, re.S) if "class Stratified" in b)
     namespace = {}
     exec(block, namespace)
-    fluid = namespace["WallDamped"](1.0)
-    assert fluid.pose_dependent
     sw = Swimmer()
     prog = Continuous(omega=1.0, s0=1.0, nu=(0.5, 0.5, -0.5, -0.5))
     t = np.arange(3) * prog.period
-    far = mb.integrate(sw, prog, t, fluid=fluid, drag="callback", position=(0, 0, 200.0))
-    ref = analytic.integrate(sw, prog, t, position=(0, 0, 200.0))
-    # 200 radii from the wall the correction is 0.5 %: close to free space, but not equal to it.
-    assert np.abs(far.position - ref.position).max() < 0.02
-    assert np.abs(far.position - ref.position).max() > 1e-6
-    assert lie.rotation_angle(far.quaternion, ref.quaternion).max() < 1e-3
+    ref = analytic.integrate(sw, prog, t)
+    # A uniform viscosity does not change the motion (Stokes flow is rate-independent) ...
+    uniform = mb.integrate(sw, prog, t, fluid=namespace["Stratified"](1.0, 1e9), drag="callback")
+    np.testing.assert_allclose(uniform.position, ref.position, atol=0.005)
+    # ... but a gradient across it (front and rear disks at different depths after a quarter pitch) does.
+    fluid = namespace["Stratified"](1.0, 3.0)
+    assert fluid.pose_dependent
+    rolled = (np.cos(np.pi / 4), 0.0, np.sin(np.pi / 4), 0.0)
+    graded = mb.integrate(sw, prog, t, fluid=fluid, drag="callback", quaternion=rolled)
+    plain = analytic.integrate(sw, prog, t, quaternion=rolled)
+    assert np.isfinite(graded.position).all()
+    assert np.abs(graded.position - plain.position).max() > 0.01
+    assert lie.rotation_angle(graded.quaternion, plain.quaternion).max() > 1e-3

@@ -144,3 +144,30 @@ def test_wall_run_has_no_mujoco_warnings():
     ctrl = mb._controls(run, scn.program, 0.0, int(mb.substeps(run, t).sum()), run.built.timestep)
     mb._step_python(m, data, state, ctrl, model.drag_callback(run.built, fluid), rematch=run)
     assert not any(w.number for w in data.warning), [w.number for w in data.warning]
+
+
+WALL_SCENARIOS = ["wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner"]
+
+
+@pytest.mark.parametrize("name", WALL_SCENARIOS)
+def test_wall_scenarios_render(name, tmp_path, capsys):
+    out = tmp_path / f"{name}.mp4"
+    code = cli.main(
+        [
+            "render",
+            str(ROOT / "scenarios" / f"{name}.yaml"),
+            "-o",
+            str(out),
+            "--camera",
+            "fixed",
+            "--speed",
+            "4",
+            "--max-frames",
+            "8",
+            "-q",
+        ]
+    )
+    assert code == 0, capsys.readouterr().err
+    from quadroar_mj import render
+
+    assert render.count_frames(out) == (8, (640, 480))
