@@ -48,6 +48,11 @@ class FluidModel(abc.ABC):
         """(6,) resistances along the disk's own axes, if the model is that simple; else None."""
         return None
 
+    def native_kernel(self):
+        """(cfunc address, params (float64 array)) of a compiled per-disk resistance, for the native
+        callback's general path (native/drag.c: qm_resistance_fn), or None."""
+        return None
+
 
 class FreeSpace(FluidModel):
     """Isolated disks in unbounded fluid: Happel & Brenner 5-4.29, the paper's K_n and G (no interactions)."""
@@ -102,6 +107,11 @@ class PlaneWalls(FluidModel):
             out,
         )
         return out
+
+    def native_kernel(self):
+        from . import walls as _walls
+
+        return _walls.resistance_cfunc.address, np.ascontiguousarray(self.walls.ravel())
 
     def __repr__(self):
         return f"PlaneWalls(mu={self.mu!r}, walls={self.walls.tolist()!r})"

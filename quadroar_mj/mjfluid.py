@@ -202,37 +202,60 @@ class PassiveDrag(_Registration):
 class NativeDrag(_Registration):
     """The fluid as the native (C) mjcb_passive callback of native/drag.c: the fast explicit path.
 
-    For fluid models that are diagonal in each disk's axes (``principal_resistance``, free space).
-    Same contract as PassiveDrag: per model, restores what was there before; works inside
-    mujoco.rollout, whose threads call it without the GIL.
+    For fluid models that are diagonal in each disk's axes (``principal_resistance``, free space), or
+    that offer a compiled per-disk resistance (``native_kernel``, walls). rematch_dt: re-match the disk
+    bodies' inertia to the resistance every step, for that step (pose-dependent fluids with matched
+    inertia; the model is written into). Same contract as PassiveDrag: per model, restores what was
+    there before; works inside mujoco.rollout, whose threads call it without the GIL.
     """
 
     _table = _native
 
-    def __init__(self, model: mujoco.MjModel, fluid: FluidModel, pattern: str = DISK_SITES):
+    def __init__(
+        self, model: mujoco.MjModel, fluid: FluidModel, pattern: str = DISK_SITES, rematch_dt: float | None = None
+    ):
         self.model, self.fluid = model, fluid
         self.disks = find_disks(model, pattern)
+        self.sites = np.ascontiguousarray(self.disks.site_ids, dtype=np.int32)
+        self.rematch_dt = rematch_dt
         coefs = [fluid.principal_resistance(r) for r in self.disks.radii]
-        if any(c is None for c in coefs):
+        self.kernel = None if all(c is not None for c in coefs) else fluid.native_kernel()
+        if self.kernel is None and any(c is None for c in coefs):
             raise ValueError(
-                f"fluid model {fluid.name!r} is not diagonal in the disk axes; "
+                f"fluid model {fluid.name!r} has neither principal resistances nor a native kernel; "
                 "use the Python callback (PassiveDrag) for it"
             )
-        self.coefs = np.ascontiguousarray(coefs, dtype=np.float64)
-        self.sites = np.ascontiguousarray(self.disks.site_ids, dtype=np.int32)
+        self.coefs = np.ascontiguousarray(coefs if self.kernel is None else np.zeros((len(coefs), 6)), dtype=float)
 
     def _register(self):
         lib = native.library()
         if self.sites.size > lib.qm_max_disks():
             raise ValueError(f"the native drag handles at most {lib.qm_max_disks()} disks per model")
-        code = lib.qm_register(
-            self.model._address,
-            self.sites.size,
-            self.sites.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
-            self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
-        )
+        sites = self.sites.ctypes.data_as(ctypes.POINTER(ctypes.c_int))
+        if self.kernel is None:
+            code = lib.qm_register(
+                self.model._address, self.sites.size, sites, self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+            )
+        else:
+            from . import walls
+
+            address, params = self.kernel
+            self._params = np.ascontiguousarray(params, dtype=float)
+            self._radii = np.ascontiguousarray(self.disks.radii, dtype=float)
+            code = lib.qm_register_general(
+                self.model._address,
+                self.sites.size,
+                sites,
+                self._radii.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                self.fluid.mu,
+                address,
+                self._params.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                self._params.size,
+                walls.matched_cfunc.address if self.rematch_dt else None,
+                self.rematch_dt or 0.0,
+            )
         if code != 0:
-            raise RuntimeError("the native drag registry is full")
+            raise RuntimeError("the native drag registry is full, or the fluid's parameters do not fit")
 
     def _unregister(self):
         native.library().qm_unregister(self.model._address)

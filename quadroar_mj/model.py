@@ -167,16 +167,14 @@ def _compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
 
 def matched_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> tuple[np.ndarray, np.ndarray]:
     """Per disk, (mass, inertia) matched to the fluid's resistance at data's pose (see _match_inertia)."""
-    eps = MATCH * timestep
+    from .walls import matched_mass
+
     centres, frames, _ = mjfluid.disk_state(model, data, disks)
     R = fluid.resistance(centres, frames, disks.radii)
     masses, inertias = np.empty(len(disks.names)), np.empty(len(disks.names))
     for n in range(len(disks.names)):
         block = R[6 * n : 6 * n + 6, 6 * n : 6 * n + 6] if fluid.coupled else R[n]
-        local = np.kron(np.eye(2), frames[n]).T @ block @ np.kron(np.eye(2), frames[n])
-        lt = np.linalg.eigvalsh(0.5 * (local[:3, :3] + local[:3, :3].T))
-        lr = np.linalg.eigvalsh(0.5 * (local[3:, 3:] + local[3:, 3:].T))
-        masses[n], inertias[n] = eps * 0.5 * (lt[0] + lt[-1]), eps * 0.5 * (lr[0] + lr[-1])
+        masses[n], inertias[n] = matched_mass(np.ascontiguousarray(block), MATCH * timestep)
     return masses, inertias
 
 
@@ -281,9 +279,14 @@ def build(
 
 
 def drag_callback(built: Built, fluid: FluidModel):
-    """The context manager that applies the fluid for ``built``'s drag path (None if in the model)."""
+    """The context manager that applies the fluid for ``built``'s drag path (None if in the model).
+
+    With matched inertia and a pose-dependent fluid, the native callback re-matches the inertia every
+    step (the Python path does it in mujoco_backend._step_python).
+    """
     if built.drag == "native":
-        return mjfluid.NativeDrag(built.model, fluid)
+        follow = fluid.pose_dependent and built.inertia == "matched"
+        return mjfluid.NativeDrag(built.model, fluid, rematch_dt=built.timestep if follow else None)
     if built.drag == "callback":
         return mjfluid.PassiveDrag(built.model, fluid)
     return None

@@ -260,36 +260,36 @@ def integrate(
 
 
 def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> np.ndarray:
-    """mj_step from Python under the callback; for a pose-dependent fluid with matched inertia, the disk
-    inertia follows the resistance every step (rematch)."""
+    """mj_step from Python under the callback. For a pose-dependent fluid with matched inertia the disk
+    inertia follows the resistance: after each step, from that step's kinematics, for the next one (as
+    the native callback does from inside the step)."""
     mujoco.mj_setState(m, data, state, _STATE)
     out = np.empty((ctrl.shape[0], state.size))
     follow = rematch is not None and rematch.fluid.pose_dependent and rematch.built.inertia == "matched"
     disks = mjfluid.find_disks(m) if follow else None
     with callback:
         for k in range(ctrl.shape[0]):
-            if follow:
-                mujoco.mj_kinematics(m, data)
-                mujoco.mj_comPos(m, data)
-                model.rematch_inertia(m, data, rematch.fluid, rematch.built.timestep, disks)
             data.ctrl[:] = ctrl[k]
             mujoco.mj_step(m, data)
             mujoco.mj_getState(m, data, out[k], _STATE)
+            if follow:
+                model.rematch_inertia(m, data, rematch.fluid, rematch.built.timestep, disks)
     return out
 
 
 def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
     """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key.
 
-    Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth); with
-    near-wall hydrodynamics, the Python callback (the native one knows free space only).
+    Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth).
     """
     sec = scn.backend_settings.get("mujoco")
-    default_drag = "callback" if scn.fluid_model == "walls" else "native"
-    drag = sec.choice("drag", DRAGS, default_drag) if sec is not None else default_drag
-    if scn.fluid_model == "walls" and drag != "callback":
+    drag = sec.choice("drag", DRAGS, "native") if sec is not None else "native"
+    if scn.fluid_model == "walls" and drag == "actuators":
         raise ScenarioError(
-            "mujoco.drag", f"fluid.model walls runs on the Python callback only, not {drag!r}", scn.source
+            "mujoco.drag",
+            "fluid.model walls runs on the native or the Python callback, not on the actuators "
+            "(their coefficients are constant)",
+            scn.source,
         )
     regime = regime_from(scn)
     if scn.has_walls and not (sec is not None and sec.has("extrapolate")):

@@ -298,8 +298,9 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     root = _Section(data, "", TOP_KEYS)
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
     fluid = root.section("fluid", ("mu", "model"))
-    fluid_model = fluid.choice("model", FLUID_MODELS, "free_space")
     scene = _Section({"scene": root.data.get("scene", "free")}, "", ("scene",)).choice("scene", SCENE_NAMES)
+    # near walls the physical default is the wall hydrodynamics (contact alone is not robust yet)
+    fluid_model = fluid.choice("model", FLUID_MODELS, "free_space" if scene == "free" else "walls")
     if fluid_model == "walls" and scene == "free":
         raise ScenarioError("fluid.model", "walls needs a scene with walls: scene: wall, tank or corner")
     swimmer = Swimmer(

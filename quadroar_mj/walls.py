@@ -31,7 +31,7 @@ import numpy as np
 
 from .resistance import disk_resistance
 
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 #: Smallest gap the hydrodynamic model sees, in disk radii (lam_perp there is about 21).
 GAP_FLOOR = 0.05
@@ -51,36 +51,36 @@ def wall_factors(a, gap):
 
 
 @_jit
-def rim_gap(a, normal3, centre, wall):
-    """Distance from the plane wall (n, offset: n.x = offset, fluid on n.x > offset) to the disk's
-    nearest point: the centre's height minus the disk's extent along n, a sqrt(1 - (n.i3)^2)."""
-    h = wall[0] * centre[0] + wall[1] * centre[1] + wall[2] * centre[2] - wall[3]
-    c = wall[0] * normal3[0] + wall[1] * normal3[1] + wall[2] * normal3[2]
-    return h - a * math.sqrt(max(0.0, 1.0 - c * c))
-
-
-@_jit
 def disk_resistance_walls(a, mu, frame, centre, walls, out):
     """Fill out (6, 6) with a disk's resistance near plane walls (N, 4), world components.
 
-    frame: (3, 3), columns the disk axes (i1, i2, i3) in world components; centre: (3,).
+    frame: (3, 3), columns the disk axes (i1, i2, i3) in world components; centre: (3,). Written without
+    temporaries: the native callback calls it for every disk and step.
     """
-    i3 = np.empty(3)
-    for k in range(3):
-        i3[k] = frame[k, 2]
-    disk_resistance(a, mu, i3[0], i3[1], i3[2], out)
+    i30, i31, i32 = frame[0, 2], frame[1, 2], frame[2, 2]
+    disk_resistance(a, mu, i30, i31, i32, out)
     g = out[3, 3]
-    K = out[:3, :3].copy()
+    k00, k01, k02 = out[0, 0], out[0, 1], out[0, 2]
+    k11, k12, k22 = out[1, 1], out[1, 2], out[2, 2]
     for w in range(walls.shape[0]):
-        n = walls[w, :3]
-        lam_par, lam_perp, lam_rot_par, lam_rot_perp = wall_factors(a, rim_gap(a, i3, centre, walls[w]))
-        Kn = K @ n
-        knn = n @ Kn
-        # P K P = K - n (Kn)^T - (Kn) n^T + knn n n^T
+        n0, n1, n2 = walls[w, 0], walls[w, 1], walls[w, 2]
+        # the rim gap: the centre's height minus the disk's extent along n, a sqrt(1 - (n.i3)^2)
+        h = n0 * centre[0] + n1 * centre[1] + n2 * centre[2] - walls[w, 3]
+        c = n0 * i30 + n1 * i31 + n2 * i32
+        gap = h - a * math.sqrt(max(0.0, 1.0 - c * c))
+        lam_par, lam_perp, lam_rot_par, lam_rot_perp = wall_factors(a, gap)
+        # Kn = K n, knn = n.K.n; P K P = K - n (Kn)^T - (Kn) n^T + knn n n^T
+        m0 = k00 * n0 + k01 * n1 + k02 * n2
+        m1 = k01 * n0 + k11 * n1 + k12 * n2
+        m2 = k02 * n0 + k12 * n1 + k22 * n2
+        knn = n0 * m0 + n1 * m1 + n2 * m2
+        nv = (n0, n1, n2)
+        mv = (m0, m1, m2)
+        kv = ((k00, k01, k02), (k01, k11, k12), (k02, k12, k22))
         for i in range(3):
             for j in range(3):
-                nn = n[i] * n[j]
-                pkp = K[i, j] - n[i] * Kn[j] - Kn[i] * n[j] + knn * nn
+                nn = nv[i] * nv[j]
+                pkp = kv[i][j] - nv[i] * mv[j] - mv[i] * nv[j] + knn * nn
                 out[i, j] += (lam_perp - 1.0) * knn * nn + (lam_par - 1.0) * pkp
                 p = (1.0 if i == j else 0.0) - nn
                 out[3 + i, 3 + j] += (lam_rot_perp - 1.0) * g * nn + (lam_rot_par - 1.0) * g * p
@@ -101,3 +101,70 @@ def normalise_walls(walls) -> np.ndarray:
     if np.any(norms == 0):
         raise ValueError("a wall's normal is zero")
     return walls / norms[:, None]
+
+
+@_jit
+def sym3_extremes(A):
+    """Smallest and largest eigenvalue of the symmetric 3x3 matrix A (closed form, Smith 1961)."""
+    p1 = A[0, 1] * A[0, 1] + A[0, 2] * A[0, 2] + A[1, 2] * A[1, 2]
+    q = (A[0, 0] + A[1, 1] + A[2, 2]) / 3.0
+    if p1 <= 1e-30 * (q * q + 1e-300):
+        d0, d1, d2 = A[0, 0], A[1, 1], A[2, 2]
+        return min(d0, d1, d2), max(d0, d1, d2)
+    p2 = (A[0, 0] - q) ** 2 + (A[1, 1] - q) ** 2 + (A[2, 2] - q) ** 2 + 2.0 * p1
+    p = math.sqrt(p2 / 6.0)
+    b00, b11, b22 = (A[0, 0] - q) / p, (A[1, 1] - q) / p, (A[2, 2] - q) / p
+    b01, b02, b12 = A[0, 1] / p, A[0, 2] / p, A[1, 2] / p
+    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
+    r = min(1.0, max(-1.0, r))
+    phi = math.acos(r) / 3.0
+    largest = q + 2.0 * p * math.cos(phi)
+    smallest = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    return smallest, largest
+
+
+@_jit
+def matched_mass(R, dt):
+    """(mass, inertia) matching a disk's 6x6 resistance R: dt x the mean of the extreme eigenvalues of
+    its translational and of its rotational block (model.py, "matched" inertia)."""
+    lo, hi = sym3_extremes(R[:3, :3])
+    rlo, rhi = sym3_extremes(R[3:, 3:])
+    return dt * 0.5 * (lo + hi), dt * 0.5 * (rlo + rhi)
+
+
+# Native entry points, called by native/drag.c for every disk and step (no GIL, no Python).
+_RESISTANCE_SIG = numba.types.void(
+    numba.types.float64,
+    numba.types.float64,
+    numba.types.CPointer(numba.types.float64),
+    numba.types.CPointer(numba.types.float64),
+    numba.types.CPointer(numba.types.float64),
+    numba.types.int32,
+    numba.types.CPointer(numba.types.float64),
+)
+_MATCHED_SIG = numba.types.void(
+    numba.types.CPointer(numba.types.float64), numba.types.float64, numba.types.CPointer(numba.types.float64)
+)
+
+
+@numba.cfunc(_RESISTANCE_SIG, nopython=True, cache=True)
+def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
+    """out (36, row major) = disk_resistance_walls for a disk at xpos with site matrix xmat (row major,
+    columns the disk axes); params: the walls, (nparams / 4, 4)."""
+    disk_resistance_walls(
+        a,
+        mu,
+        numba.carray(xmat, (3, 3)),
+        numba.carray(xpos, (3,)),
+        numba.carray(params, (nparams // 4, 4)),
+        numba.carray(out, (6, 6)),
+    )
+
+
+@numba.cfunc(_MATCHED_SIG, nopython=True, cache=True)
+def matched_cfunc(R, dt, out):
+    """out[0], out[1] = matched_mass of the 6x6 (row major) resistance R."""
+    mass, inertia = matched_mass(numba.carray(R, (6, 6)), dt)
+    o = numba.carray(out, (2,))
+    o[0] = mass
+    o[1] = inertia

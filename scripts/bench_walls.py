@@ -21,7 +21,10 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--periods", type=float, default=50)
     args = ap.parse_args()
-    print(f"{'scenario':<12} {'walls (s)':>10} {'free space (s)':>15} {'ratio':>7}")
+    print(
+        f"{'scenario':<12} {'walls (s)':>10} {'free space (s)':>15} {'speed':>6}   "
+        f"{'free, same steps (s)':>20} {'speed':>6}"
+    )
     for name in NAMES:
         scn = scenario.load(ROOT / "scenarios" / f"{name}.yaml")
         t = analytic.sample_times(scn.program, periods=args.periods, samples_per_period=scn.samples_per_period)
@@ -30,9 +33,13 @@ def main():
         wall = time.perf_counter() - start
         free = dataclasses.replace(scn, scene="free", fluid_model="free_space")
         start = time.perf_counter()
-        mb.simulate(free, t)
+        mb.simulate(free, t)  # its defaults: Richardson extrapolation (two runs)
         free_time = time.perf_counter() - start
-        print(f"{name:<12} {wall:10.2f} {free_time:15.2f} {free_time / wall:6.0%}")
+        regime, drag = mb.settings_from(scn)  # the wall run's own settings: no extrapolation
+        start = time.perf_counter()
+        mb.simulate(free, t, settings=(regime, drag))
+        same = time.perf_counter() - start
+        print(f"{name:<12} {wall:10.2f} {free_time:15.2f} {free_time / wall:6.0%}   {same:20.2f} {same / wall:6.0%}")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadroar_mj import analytic, cli, lie, model, scenario, walls
+from quadroar_mj import analytic, cli, lie, mjfluid, model, scenario, walls
 from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.fluid import FreeSpace, PlaneWalls
 from quadroar_mj.swimmer import Swimmer
@@ -100,7 +100,7 @@ def geom_clearance(m, d, swimmer_geoms, wall_geoms):
 def test_pushing_head_on_into_a_wall_for_100_periods():
     scn = scenario.load(ROOT / "scenarios" / "wall_headon.yaml")
     regime, drag = mb.settings_from(scn)
-    assert drag == "callback" and not regime.extrapolate
+    assert drag == "native" and not regime.extrapolate
     t = analytic.sample_times(scn.program, periods=100, samples_per_period=4)
     traj = mb.simulate(scn, t, settings=(regime, drag))
     assert np.isfinite(traj.position).all() and np.isfinite(traj.quaternion).all()
@@ -119,6 +119,36 @@ def test_pushing_head_on_into_a_wall_for_100_periods():
         clearance.append(geom_clearance(m, d, mine, wall))
     assert min(clearance) > -0.01 * scn.swimmer.a
     assert min(clearance) < 0.5 * scn.swimmer.a  # it did get there
+
+
+def test_native_and_python_wall_drag_agree():
+    scn = scenario.load(ROOT / "scenarios" / "wall_45.yaml")
+    regime, _ = mb.settings_from(scn)
+    t = analytic.sample_times(scn.program, periods=30, samples_per_period=4)
+    native = mb.simulate(scn, t, settings=(regime, "native"))
+    python = mb.simulate(scn, t, settings=(regime, "callback"))
+    assert np.abs(native.position[:, 0]).max() > 13  # it reaches the wall
+    np.testing.assert_allclose(native.position, python.position, atol=1e-8)
+    assert lie.rotation_angle(native.quaternion, python.quaternion).max() < 1e-8
+
+
+def test_native_wall_forces_equal_the_python_ones():
+    fluid = PlaneWalls(0.8, [[-1.0, 0.0, 0.0, -15.0], [0.0, 0.0, 1.0, -10.0]])
+    built = model.build(Swimmer(), fluid, timestep=0.05, drag="native", scene="corner")
+    m = built.model
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        qvel = rng.normal(size=m.nv)
+        forces = []
+        for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
+            d = mujoco.MjData(m)
+            model.set_pose(m, d, [11.0, 0.3, -7.0], [1, 0, 0, 0], [0.5, 0.3, -0.4, 1.2, -1.1])
+            d.qvel[:] = qvel
+            with drag(m, fluid):
+                mujoco.mj_forward(m, d)
+            forces.append(d.qfrc_passive.copy())
+        scale = np.abs(forces[1]).max()
+        assert scale > 0 and np.abs(forces[0] - forces[1]).max() < 1e-10 * scale
 
 
 def test_wall_run_has_no_mujoco_warnings():

@@ -87,6 +87,19 @@ def library() -> ctypes.CDLL:
     lib.qm_passive.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     lib.qm_passive.restype = None
     lib.qm_max_disks.restype = ctypes.c_int
+    lib.qm_register_general.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_int,
+        ctypes.POINTER(ctypes.c_int),
+        ctypes.POINTER(ctypes.c_double),
+        ctypes.c_double,
+        ctypes.c_void_p,
+        ctypes.POINTER(ctypes.c_double),
+        ctypes.c_int,
+        ctypes.c_void_p,
+        ctypes.c_double,
+    ]
+    lib.qm_register_general.restype = ctypes.c_int
     return lib
 
 

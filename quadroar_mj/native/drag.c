@@ -1,12 +1,18 @@
-/* Free-space disk drag as a native mjcb_passive callback (the fast explicit path of quadroar_mj).
+/* Disk drag as a native mjcb_passive callback (the fast explicit path of quadroar_mj).
 
-   For every registered model and each of its disk sites: the site's twist in the site frame (axes
-   i1, i2, i3 of the disk, i3 the normal) from mj_objectVelocity, the wrench -c_k * velocity_k along
-   those axes (c = the fluid's principal resistances, Happel & Brenner 5-4.29, computed in Python by
-   quadroar_mj.resistance), rotated to world components and applied at the disk centre. Models that
-   are not registered are handed to the callback that was installed before, if it was a native one.
-   Registration happens from Python under a lock; stepping only reads the registry, so rollout
-   threads may call this concurrently. */
+   Two kinds of registered model:
+   - diagonal (free space): for each disk site, its twist in the site frame (axes i1, i2, i3 of the
+     disk, i3 the normal) from mj_objectVelocity, the wrench -c_k * velocity_k along those axes (c = the
+     fluid's principal resistances, computed in Python by quadroar_mj.resistance), rotated to world
+     components and applied at the disk centre;
+   - general (pose dependent, e.g. walls): a resistance function (a numba cfunc compiled from the same
+     kernel the Python fluid model uses) gives each disk's 6x6 world resistance R; the wrench is
+     -R (v, w). With rematch set, a second function gives the disk body's matched mass and inertia for
+     that R, written into the model for the next step, so that the explicit step stays stable as R
+     grows (model.py, "matched" inertia).
+   Models that are not registered are handed to the callback that was installed before, if it was a
+   native one. Registration happens from Python under a lock; stepping reads the registry only (and a
+   rematching model writes its own bodies' inertia), so rollout threads may step different models. */
 
 #include <string.h>
 #include <mujoco/mujoco.h>
@@ -14,11 +20,24 @@
 #define QM_MAX_MODELS 256
 #define QM_MAX_DISKS 64
 
+#define QM_MAX_PARAMS 256
+
+typedef void (*qm_resistance_fn)(double a, double mu, const double* xmat, const double* xpos,
+                                 const double* params, int nparams, double* out);
+typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
+
 typedef struct {
   const mjModel* model;
   int ndisk;
   int site[QM_MAX_DISKS];
   double coef[QM_MAX_DISKS][6];
+  /* general path */
+  qm_resistance_fn resistance;
+  qm_matched_fn matched;
+  double radius[QM_MAX_DISKS];
+  double mu, dt;
+  double params[QM_MAX_PARAMS];
+  int nparams;
 } qm_entry;
 
 static qm_entry qm_registry[QM_MAX_MODELS];
@@ -39,6 +58,8 @@ int qm_register(const mjModel* m, int n, const int* sites, const double* coefs) 
     slot = qm_count;
   }
   qm_entry* e = &qm_registry[slot];
+  e->resistance = NULL;
+  e->matched = NULL;
   e->ndisk = n;
   for (int k = 0; k < n; k++) {
     e->site[k] = sites[k];
@@ -47,6 +68,55 @@ int qm_register(const mjModel* m, int n, const int* sites, const double* coefs) 
   e->model = m;
   if (slot == qm_count) qm_count++;
   return 0;
+}
+
+/* Register model m on the general path: sites (n,), radii (n,), viscosity, the resistance function and
+   its params; matched (may be NULL) re-matches the disk inertia every step for the step dt. */
+int qm_register_general(const mjModel* m, int n, const int* sites, const double* radii, double mu,
+                        qm_resistance_fn resistance, const double* params, int nparams,
+                        qm_matched_fn matched, double dt) {
+  double zeros[6 * QM_MAX_DISKS] = {0};
+  if (nparams < 0 || nparams > QM_MAX_PARAMS || !resistance) return -1;
+  if (qm_register(m, n, sites, zeros) != 0) return -1;
+  for (int i = 0; i < qm_count; i++) {
+    qm_entry* e = &qm_registry[i];
+    if (e->model != m) continue;
+    for (int k = 0; k < n; k++) e->radius[k] = radii[k];
+    e->mu = mu;
+    e->dt = dt;
+    memcpy(e->params, params, nparams * sizeof(double));
+    e->nparams = nparams;
+    e->matched = matched;
+    e->resistance = resistance;
+  }
+  return 0;
+}
+
+static void qm_general(const qm_entry* e, const mjModel* m, mjData* d) {
+  for (int k = 0; k < e->ndisk; k++) {
+    int id = e->site[k];
+    mjtNum vel[6], twist[6], R[36], wrench[6];
+    mj_objectVelocity(m, d, mjOBJ_SITE, id, vel, 0); /* world: (angular, linear) */
+    for (int j = 0; j < 3; j++) {
+      twist[j] = vel[3 + j];
+      twist[3 + j] = vel[j];
+    }
+    e->resistance(e->radius[k], e->mu, d->site_xmat + 9 * id, d->site_xpos + 3 * id, e->params, e->nparams, R);
+    for (int i = 0; i < 6; i++) {
+      double acc = 0;
+      for (int j = 0; j < 6; j++) acc += R[6 * i + j] * twist[j];
+      wrench[i] = -acc;
+    }
+    int body = m->site_bodyid[id];
+    mj_applyFT(m, d, wrench, wrench + 3, d->site_xpos + 3 * id, body, d->qfrc_passive);
+    if (e->matched) {
+      double mi[2];
+      e->matched(R, e->dt, mi);
+      mjModel* mm = (mjModel*)m; /* the registered model's own disk bodies, for the next step */
+      mm->body_mass[body] = mi[0];
+      mm->body_inertia[3 * body] = mm->body_inertia[3 * body + 1] = mm->body_inertia[3 * body + 2] = mi[1];
+    }
+  }
 }
 
 /* Remove model m; returns how many models stay registered. */
@@ -73,6 +143,10 @@ void qm_passive(const mjModel* m, mjData* d) {
   }
   if (!e) {
     if (qm_previous) qm_previous(m, d);
+    return;
+  }
+  if (e->resistance) {
+    qm_general(e, m, d);
     return;
   }
   for (int k = 0; k < e->ndisk; k++) {
