@@ -17,7 +17,7 @@ import numpy as np
 from mujoco import rollout
 
 from . import fluid as fluids
-from . import mjfluid, model
+from . import mjfluid, model, native
 from .programs import Program
 from .scenario import Scenario, ScenarioError
 from .swimmer import Swimmer
@@ -301,6 +301,14 @@ def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
 DRAGS = ("native", "actuators", "callback")
 
 
+def scenario_fluid(scn: Scenario) -> fluids.FluidModel:
+    """The fluid model of a scenario, with the walls of its scene (read from the scene file)."""
+    walls = None
+    if scn.has_walls:
+        walls = model.walls_of(model.build(scn.swimmer, None, timestep=0.01, drag="none", scene=scn.scene).model)
+    return fluids.make(scn.fluid_model, mu=scn.swimmer.mu, walls=walls)
+
+
 def simulate(
     scn: Scenario, t: np.ndarray, *, settings: tuple[model.Regime, str] | None = None, progress=None, log=None
 ) -> Trajectory:
@@ -311,12 +319,7 @@ def simulate(
     regime, drag = settings or settings_from(scn)
     try:
         scene = None if scn.scene == "free" else scn.scene
-        walls = (
-            model.walls_of(model.build(scn.swimmer, None, timestep=0.01, drag="none", scene=scene).model)
-            if scene
-            else None
-        )
-        fluid = fluids.make(scn.fluid_model, mu=scn.swimmer.mu, walls=walls)
+        fluid = scenario_fluid(scn)
         traj = integrate(
             scn.swimmer,
             scn.program,
@@ -334,6 +337,10 @@ def simulate(
         if isinstance(err, ScenarioError):
             raise
         raise ScenarioError("mujoco", str(err), scn.source) from None
+    except native.NativeBuildError as err:
+        raise ScenarioError(
+            "mujoco.drag", f"{str(err).splitlines()[0]} (or set mujoco.drag: callback)", scn.source
+        ) from None
     if log is not None:
         worst = traj.extra["tracking_error"].max(axis=0)
         log(

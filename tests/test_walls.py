@@ -155,8 +155,8 @@ def test_wall_run_has_no_mujoco_warnings():
     scn = scenario.load(ROOT / "scenarios" / "wall_headon.yaml")
     regime, drag = mb.settings_from(scn)
     t = analytic.sample_times(scn.program, periods=100, samples_per_period=1)
-    walls_rows = model.walls_of(model.build(scn.swimmer, None, timestep=0.05, drag="none", scene="wall").model)
-    fluid = PlaneWalls(scn.swimmer.mu, walls_rows)
+    fluid = mb.scenario_fluid(scn)
+    assert isinstance(fluid, PlaneWalls) and fluid.walls.shape == (1, 4)
     run = mb.prepare(
         scn.swimmer,
         scn.program,
