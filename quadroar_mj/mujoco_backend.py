@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable
 
 import mujoco
@@ -317,6 +318,13 @@ def simulate(
     settings: (Regime, drag path) from settings_from(scn), parsed again if not given.
     """
     regime, drag = settings or settings_from(scn)
+    if scn.has_walls and scn.fluid_model == "free_space":
+        warnings.warn(
+            "contact without the near-wall hydrodynamics (fluid.model: free_space in a wall scene) is not "
+            "robust yet: a disk pressed against a wall can be launched at a phase change; use fluid.model: walls",
+            model.RegimeWarning,
+            stacklevel=2,
+        )
     try:
         scene = None if scn.scene == "free" else scn.scene
         fluid = scenario_fluid(scn)

@@ -201,3 +201,17 @@ def test_wall_scenarios_render(name, tmp_path, capsys):
     from quadroar_mj import render
 
     assert render.count_frames(out) == (8, (640, 480))
+
+
+def test_contact_without_wall_hydrodynamics_warns(tmp_path):
+    data = (
+        (ROOT / "scenarios" / "wall_headon.yaml")
+        .read_text()
+        .replace("fluid: {model: walls}", "fluid: {model: free_space}")
+    )
+    path = tmp_path / "contact_only.yaml"
+    path.write_text(data)
+    scn = scenario.load(path)
+    t = analytic.sample_times(scn.program, periods=1, samples_per_period=4)
+    with pytest.warns(model.RegimeWarning, match="not robust"):
+        mb.simulate(scn, t)
