@@ -26,7 +26,7 @@ import numpy as np
 
 from . import analytic, lie, resistance
 from .programs import PiecewiseLinear
-from .swimmer import ParameterError, Swimmer
+from .swimmer import Swimmer
 
 HALF_PI = 0.5 * math.pi
 #: Gauss-Legendre rule for the integral of a twist over a stroke (the integrands are smooth).
@@ -432,11 +432,12 @@ __all__ = [
     "BodySignal",
     "DiskSignal",
     "ManeuverProgram",
-    "ParameterError",
     "Phase",
     "Planner",
     "Waypoint",
     "build",
     "configurations",
+    "phase_index",
     "reorientation",
+    "waypoint_errors",
 ]
