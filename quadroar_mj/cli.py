@@ -55,8 +55,8 @@ class _Interrupt:
 
 
 def _progress(quiet: bool, desc: str):
-    """A tqdm bar over [0, 1] fed with fractions done (or nothing when quiet); either way each update is a
-    point where a pending Ctrl-C stops the run."""
+    """(update, close): a tqdm bar over [0, 1] fed with fractions done (no bar when quiet); either way each
+    update is a point where a pending Ctrl-C stops the run."""
     if quiet:
         return (lambda fraction: _Interrupt.check()), lambda: None
     from tqdm import tqdm
@@ -136,17 +136,6 @@ def _log(message: str) -> None:
     print(message, file=sys.stderr)
 
 
-def _check_output(path: str) -> Path:
-    out = Path(path)
-    if out.suffix.lower() not in (".npz", ".csv"):
-        raise UsageError(f"--out {path}: expected a file name ending in .npz or .csv")
-    if not out.parent.is_dir():
-        raise UsageError(f"--out {path}: the folder {str(out.parent)!r} does not exist; create it first")
-    if out.is_dir():
-        raise UsageError(f"--out {path}: is a folder; expected a file name ending in .npz or .csv")
-    return out
-
-
 def _metadata(scn: scenario.Scenario, backend: str, elapsed: float) -> dict:
     return {
         "quadroar_mj": __version__,
@@ -159,7 +148,7 @@ def _metadata(scn: scenario.Scenario, backend: str, elapsed: float) -> dict:
 
 def cmd_run(args) -> int:
     scn = scenario.load(args.scenario)
-    out = _check_output(args.out)
+    out = _check_file("--out", args.out, (".npz", ".csv"))
     start = time.perf_counter()
     traj = simulate(scn, args.backend, quiet=args.quiet)
     elapsed = time.perf_counter() - start
@@ -201,10 +190,7 @@ def _plot_projection(traj: Trajectory, path: Path, title: str) -> None:
 
 
 def cmd_demo(args) -> int:
-    outdir = Path(args.out)
-    if not outdir.parent.is_dir():
-        raise UsageError(f"--out {args.out}: the folder {str(outdir.parent)!r} does not exist")
-    outdir.mkdir(exist_ok=True)
+    outdir = _check_folder("--out", args.out)
     folder = _scenario_dir()
     summary = {}
     for name in DEMO_SCENARIOS:
@@ -254,6 +240,8 @@ def _check_file(option: str, path: str, suffixes: tuple[str, ...]) -> Path:
         raise UsageError(f"{option} {path}: expected a file name ending in {' or '.join(suffixes)}")
     if not out.parent.is_dir():
         raise UsageError(f"{option} {path}: the folder {str(out.parent)!r} does not exist; create it first")
+    if out.is_dir():
+        raise UsageError(f"{option} {path}: is a folder; expected a file name ending in {' or '.join(suffixes)}")
     return out
 
 
@@ -321,7 +309,7 @@ def cmd_render(args) -> int:
                 replay.frames(),
                 shape=(preset.height, preset.width),
                 fps=fps,
-                progress=None if update is None else (lambda n: update(n / t.size)),
+                progress=lambda n: update(n / t.size),
             )
     except render.RenderError as err:
         raise CommandError(str(err)) from None
@@ -365,9 +353,7 @@ def cmd_figures(args) -> int:
     total = sum(len(v) for v in plots.PAPER_FIGURES.values())
     update, close = _progress(args.quiet, "figures")
     try:
-        written = plots.paper_figures(
-            folder, outdir, run=run, progress=None if update is None else (lambda n: update(n / total))
-        )
+        written = plots.paper_figures(folder, outdir, run=run, progress=lambda n: update(n / total))
     finally:
         close()
     for path in written:

@@ -360,14 +360,13 @@ def check_regime(st: float, *, steps_per_period: int, max_disk_turn: float, iner
     checked.
     """
     notes = []
-    if inertia == "matched":
-        st = 0.0
-    if st > ST_ERROR:
+    light = inertia != "matched"
+    if light and st > ST_ERROR:
         raise ValueError(
             f"Stokes number {st:.3g} > {ST_ERROR:g}: inertia is not negligible; "
             "lower mujoco.disk_mass / mujoco.frame_mass"
         )
-    if st > ST_WARN:
+    if light and st > ST_WARN:
         notes.append(
             f"Stokes number {st:.3g} > {ST_WARN:g}: inertial lag will show at the "
             f"{100 * st:.2g} % level; lower mujoco.disk_mass / mujoco.frame_mass"

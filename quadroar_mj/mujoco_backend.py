@@ -101,7 +101,7 @@ def prepare(
     gap = float(np.median(np.diff(t))) if t.size > 1 else program.period
     coarse = gap / max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
     dt = coarse / refine
-    shape0, rates0 = program.shape(t[:1])
+    shape0, _ = program.shape(t[:1])
     built = model.build(
         sw, fluid, timestep=dt, regime=regime, drag=drag, initial=(position, quaternion, shape0[0]), scene=scene
     )

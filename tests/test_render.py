@@ -93,10 +93,7 @@ def test_render_command_writes_a_video_that_decodes(tmp_path, capsys, suffix):
 
 def test_render_frames_come_from_the_physics_at_the_frame_rate(tmp_path, capsys):
     """The frame count is duration / (speed x period / fps) + 1, whatever the physics step."""
-    data = yaml.safe_load((ROOT / "scenarios" / "fig4_k2.yaml").read_text())
-    data["duration"] = {"periods": 2}
-    path = tmp_path / "k2.yaml"
-    path.write_text(yaml.safe_dump(data))
+    path = short_scenario(tmp_path, "fig4_k2.yaml", duration={"periods": 2})
     out = tmp_path / "k2.mp4"
     assert cli.main(["render", str(path), "-o", str(out), "--fps", "12", "--speed", "0.5", "-q"]) == 0
     assert render.count_frames(out)[0] == 2 * 12 * 2 + 1
@@ -148,15 +145,12 @@ def test_figures_command_writes_every_figure(tmp_path, capsys):
 
 
 def test_compare_table_holds_both_backends_numbers(tmp_path, capsys):
-    data = yaml.safe_load((ROOT / "scenarios" / "fig8.yaml").read_text())
-    data["duration"] = {"periods": 5}
-    path = tmp_path / "f8.yaml"
-    path.write_text(yaml.safe_dump(data))
+    path = short_scenario(tmp_path, "fig8.yaml", duration={"periods": 5})
     out = tmp_path / "cmp"
     assert cli.main(["compare", str(path), "-o", str(out), "-q"]) == 0
     printed = capsys.readouterr().out
-    table = json.loads((out / "f8_compare.json").read_text())
-    assert (out / "f8_compare.png").is_file() and (out / "f8_compare.svg").is_file()
+    table = json.loads((out / "fig8_compare.json").read_text())
+    assert (out / "fig8_compare.png").is_file() and (out / "fig8_compare.svg").is_file()
     scn = scenario.load(path)
     stroke = table["stroke_for_rates"]
     closed = plots.closed_form_rates(scn.swimmer, stroke)
