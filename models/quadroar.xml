@@ -35,10 +35,10 @@
         <site type="sphere" size="1"/>
       </default>
       <!-- Collision geometry (group 3, massless): collides only with geoms of conaffinity 2, the walls of
-           scene_wall.xml and friends, never with itself. -->
+           walls.xml, never with itself. Its margin is the contact skin (quadroar_mj.model sets it from
+           mujoco.contact_margin); the walls' contact parameters take precedence. -->
       <default class="collision">
-        <geom group="3" contype="2" conaffinity="0" mass="0" rgba="0.5 0.5 0.5 0.3" margin="0.1" condim="3"
-              friction="0.2"/>
+        <geom group="3" contype="2" conaffinity="0" mass="0" rgba="0.5 0.5 0.5 0.3" margin="0.25" condim="1"/>
       </default>
       <default class="disk_marker">
         <geom type="box" size="0.45 0.06 0.052" mass="0" rgba="1 1 1 1"/>
@@ -109,7 +109,9 @@
   </tendon>
 
   <!-- Shape servos: force = kp (q_ref - q) + kv (q_ref' - q') with ctrl = q_ref + (kv / kp) q_ref'.
-       The kv part is damping, integrated implicitly; quadroar_mj.model sets kp, kv for each run. -->
+       The kv part is damping: integrated implicitly (implicitfast) with light inertia, and with matched
+       inertia explicitly on a joint armature kv dt (see quadroar_mj.model). quadroar_mj.model sets kp, kv
+       for each run. -->
   <actuator>
     <general name="body_slide_front" class="servo" joint="body_slide_front"/>
     <general name="body_slide_rear" class="servo" joint="body_slide_rear"/>

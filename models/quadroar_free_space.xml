@@ -32,7 +32,7 @@
         <site size="1 0.005 0.005"/>
       </default>
       <default class="collision">
-        <geom contype="2" group="3" friction="0.2" margin="0.1" rgba="0.5 0.5 0.5 0.3"/>
+        <geom contype="2" condim="1" group="3" margin="0.25" rgba="0.5 0.5 0.5 0.3"/>
       </default>
       <default class="disk_marker">
         <geom size="0.45 0.06 0.052" type="box" rgba="1 1 1 1"/>

@@ -14,11 +14,19 @@ Two inertia models, one per kind of drag path:
 
 In both, the servo stiffness is kp = kv / (2 dt) so that the one explicit servo force stays stable
 (dt < 2 kv / kp) at any step.
+
+With matched inertia the step is explicit Euler and each servo joint carries an armature kv dt
+(set_timestep). That is the very matrix M + dt kv that implicitfast would factor for the servo damping,
+so free motion is unchanged, but MuJoCo's constraint solver sees it too. With implicitfast it does not:
+it takes the joint's own tiny mass, so for a disk pressed against a wall it computes a contact force of
+order kv dv (the servo's demand at a phase change) where the step then needs one ~1e3 times smaller, and
+the swimmer is launched. With the armature the contact force is the one the step applies.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import warnings
 from pathlib import Path
@@ -61,6 +69,9 @@ class Regime:
     inertia: "light" or "matched" (module docstring);
     extrapolate: run at dt and dt/2 and combine (Richardson): second order instead of first. For smooth
     motion only; turn it off when contacts make the motion non-smooth.
+    contact_margin: the contact skin of the swimmer's collision geoms, in disk radii (_set_contacts):
+    a wall pushes back within it, so the swimmer rests about this far from a wall. It must exceed the
+    distance a disk rim travels in one step, or a rim can pass the skin in one step and penetrate.
     """
 
     steps_per_period: int = 32
@@ -70,13 +81,14 @@ class Regime:
     servo_damping: float = 1e3
     inertia: str | None = None  # "light" or "matched"; default: matched for explicit drag paths
     extrapolate: bool = True
+    contact_margin: float = 0.25
 
     def __post_init__(self):
         if self.inertia not in (None, "light", "matched"):
             raise ValueError(f"inertia must be 'light' or 'matched', got {self.inertia!r}")
         if not isinstance(self.steps_per_period, int) or self.steps_per_period < 4:
             raise ValueError(f"steps_per_period must be an integer >= 4, got {self.steps_per_period!r}")
-        for key in ("disk_mass", "frame_mass", "thickness", "servo_damping"):
+        for key in ("disk_mass", "frame_mass", "thickness", "servo_damping", "contact_margin"):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{key} must be a positive number, got {value!r}")
@@ -98,7 +110,6 @@ def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
         geom.mass = regime.frame_mass / len(FRAME_GEOMS)
         collision = spec.geom(f"{name}_collision")
         collision.fromto, collision.size[0] = geom.fromto, geom.size[0]
-        collision.margin = 0.1 * a
     for n, name in enumerate(DISK_NAMES):
         spec.body(name).pos = [0, b if n in (0, 2) else -b, 0]
         disk = spec.geom(name)
@@ -106,13 +117,34 @@ def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
         disk.mass = regime.disk_mass
         collision = spec.geom(f"{name}_collision")
         collision.size[:2] = [a, half]
-        collision.margin = 0.1 * a
         marker = spec.geom(f"{name}_marker")
         marker.size[:] = [0.45 * a, 0.06 * a, half * 1.04]
         marker.pos = [0.5 * a, 0, 0]
         spec.site(name).size[0] = a
     for name in SLIDES:
         spec.joint(name).range = [sw.stroke_min, sw.stroke_max]
+
+
+def _set_contacts(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: float) -> None:
+    """Contacts for an overdamped swimmer against the walls (plane geoms wall*, class "wall" of
+    models/walls.xml, frictionless: a lubricated contact carries normal load only).
+
+    - margin: the swimmer's collision geoms get regime.contact_margin x a. MuJoCo's contact acts as
+      soon as a geom is within it, so a rim moving less than the margin per step is stopped before it
+      touches (no interpenetration), and the swimmer rests about one margin from the wall.
+    - solimp: the impedance ramps from 0.3 at the edge of the skin to 0.999 (nearly hard) over 0.8 of
+      it. A contact that starts soft does not switch on and off from one step to the next (no jitter).
+    - solref: time constant at least 2 nominal steps, critically damped (no bounce). MuJoCo clamps it to
+      2 steps of the step in use; a short step at a phase boundary would otherwise make it stiffer
+      than the matched inertia can follow, and throw the swimmer off the wall.
+    """
+    margin = regime.contact_margin * sw.a
+    for geom in spec.geoms:
+        if geom.name.endswith("_collision"):
+            geom.margin = margin
+        elif geom.name.startswith("wall"):
+            geom.solimp[:3] = [0.3, 0.999, 0.8 * margin]
+            geom.solref[0] = max(geom.solref[0], 2.0 * timestep)
 
 
 def _set_servos(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: float) -> dict:
@@ -138,7 +170,7 @@ class Built:
     """A compiled swimmer: the model, what drives it, and the regime numbers."""
 
     model: mujoco.MjModel
-    spec: mujoco.MjSpec
+    spec: mujoco.MjSpec  # what it was compiled from (matched masses are set on the model only)
     servo_ids: np.ndarray  # actuator ids in servo order (front slide, rear slide, th_1..th_4)
     shape_qpos: np.ndarray  # qpos addresses of those joints
     servo_tau: np.ndarray  # kv / kp per servo: ctrl = q_ref + tau q_ref'
@@ -187,28 +219,10 @@ def rematch_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> N
     model.body_inertia[bodies] = inertias[:, None]
 
 
-def _match_inertia(spec: mujoco.MjSpec, fluid: FluidModel, timestep: float, initial=None) -> None:
-    """Give each disk body mass and inertia proportional to its drag; everything else almost none.
-
-    The drag is the fluid's resistance at the initial pose (position, quaternion, shape (5,); default
-    home), in each disk's own axes: mass = eps x the mean of the extreme translational resistances,
-    inertia = eps x that of the rotational ones, so that lambda dt stays within [1/1.2, 1.2] for the
-    free-space disk (edgewise/broadside = 2/3). A pose-dependent fluid stays stable while its resistance
-    stays below about 1.6 times the one it was matched to, or if rematch_inertia follows it.
-    """
-    model = _compile(spec)
-    data = mujoco.MjData(model)
-    if initial is not None:
-        set_pose(model, data, *initial)
-    mujoco.mj_forward(model, data)
-    disks = mjfluid.find_disks(model)
-    masses, inertias = matched_inertia(model, data, fluid, timestep, disks)
-    matched = {}
-    for n, name in enumerate(disks.names):
-        body = model.body(model.site_bodyid[disks.site_ids[n]]).name
-        matched[body] = (spec.site(name).pos, masses[n], inertias[n])
-    lightest = min(m for _, m, _ in matched.values())
-    a2 = float(np.min(disks.radii)) ** 2
+def _explicit_inertia(spec: mujoco.MjSpec) -> None:
+    """Before a matched-inertia compile: massless geoms, and every body an explicit inertial (centred on
+    its disk site, if it has one) that _match_inertia fills in on the compiled model."""
+    disk_sites = {site.parent.name: site.pos for site in spec.sites if site.name in DISK_NAMES}
     for geom in spec.geoms:
         geom.mass = 0.0
     for body in spec.bodies:
@@ -216,11 +230,34 @@ def _match_inertia(spec: mujoco.MjSpec, fluid: FluidModel, timestep: float, init
             continue
         body.explicitinertial = True
         body.iquat = [1, 0, 0, 0]
-        if body.name in matched:
-            pos, mass, inertia = matched[body.name]
-            body.mass, body.inertia, body.ipos = mass, [inertia] * 3, pos
-        else:
-            body.mass, body.inertia, body.ipos = FRAME_SHARE * lightest, [FRAME_SHARE * lightest * a2] * 3, [0, 0, 0]
+        body.mass, body.inertia = 1.0, [1.0] * 3
+        body.ipos = disk_sites.get(body.name, [0, 0, 0])
+
+
+def _match_inertia(model: mujoco.MjModel, fluid: FluidModel, timestep: float, initial=None) -> None:
+    """Give each disk body mass and inertia proportional to its drag; everything else almost none.
+
+    The drag is the fluid's resistance at the initial pose (position, quaternion, shape (5,); default
+    home), in each disk's own axes: mass = eps x the mean of the extreme translational resistances,
+    inertia = eps x that of the rotational ones, so that lambda dt stays within [1/1.2, 1.2] for the
+    free-space disk (edgewise/broadside = 2/3). A pose-dependent fluid stays stable while its resistance
+    stays below about 1.6 times the one it was matched to, or if rematch_inertia follows it.
+    Set on the compiled model (then mj_setConst), so that building costs one compile.
+    """
+    data = mujoco.MjData(model)
+    if initial is not None:
+        set_pose(model, data, *initial)
+    mujoco.mj_kinematics(model, data)
+    disks = mjfluid.find_disks(model)
+    masses, inertias = matched_inertia(model, data, fluid, timestep, disks)
+    lightest = float(masses.min())
+    a2 = float(np.min(disks.radii)) ** 2
+    model.body_mass[1:] = FRAME_SHARE * lightest
+    model.body_inertia[1:] = FRAME_SHARE * lightest * a2
+    bodies = model.site_bodyid[disks.site_ids]
+    model.body_mass[bodies] = masses
+    model.body_inertia[bodies] = inertias[:, None]
+    mujoco.mj_setConst(model, mujoco.MjData(model))
 
 
 def shape_qpos(model: mujoco.MjModel) -> np.ndarray:
@@ -266,16 +303,34 @@ def build(
     spec = mujoco.MjSpec.from_file(str(MODEL_DIR / SCENES[scene] if scene else SWIMMER_XML))
     _set_geometry(spec, sw, regime)
     spec.option.timestep = timestep
+    _set_contacts(spec, sw, regime, timestep)
     gains = _set_servos(spec, sw, regime, timestep)
     if inertia == "matched":
-        _match_inertia(spec, fluid, timestep, initial)
+        _explicit_inertia(spec)
     names: list[str] = []
     if drag == "actuators" and fluid is not None:
         names = mjfluid.attach_actuators(spec, fluid)
+    if inertia == "matched":
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     model = _compile(spec)
+    if inertia == "matched":
+        _match_inertia(model, fluid, timestep, initial)
     servo_ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in SERVOS])
     tau = np.array([gains[n][1] / gains[n][0] for n in SERVOS])
-    return Built(model, spec, servo_ids, shape_qpos(model), tau, tuple(names), timestep, drag, inertia)
+    built = Built(model, spec, servo_ids, shape_qpos(model), tau, tuple(names), timestep, drag, inertia)
+    set_timestep(built, timestep)
+    return built
+
+
+def set_timestep(built: Built, dt: float) -> None:
+    """Step the model with dt; with matched inertia, the servo joints' armature follows (kv dt, see the
+    module docstring)."""
+    m = built.model
+    m.opt.timestep = dt
+    if built.inertia == "matched":
+        ids = built.servo_ids
+        dofs = m.jnt_dofadr[m.actuator_trnid[ids, 0]]
+        m.dof_armature[dofs] = -m.actuator_biasprm[ids, 2] * m.actuator_gear[ids, 0] ** 2 * dt
 
 
 def drag_callback(built: Built, fluid: FluidModel):
@@ -290,6 +345,16 @@ def drag_callback(built: Built, fluid: FluidModel):
     if built.drag == "callback":
         return mjfluid.PassiveDrag(built.model, fluid)
     return None
+
+
+@functools.cache
+def scene_walls(scene: str) -> np.ndarray:
+    """walls_of a scene (a SCENES name), compiled once per process: the walls do not depend on the
+    swimmer. Read-only."""
+    spec = mujoco.MjSpec.from_file(str(MODEL_DIR / SCENES[scene]))
+    walls = walls_of(_compile(spec))
+    walls.flags.writeable = False
+    return walls
 
 
 def walls_of(model: mujoco.MjModel) -> np.ndarray:
@@ -353,11 +418,18 @@ def stokes_number(model: mujoco.MjModel, fluid: FluidModel, period: float, qpos=
     return float(relax / period)
 
 
-def check_regime(st: float, *, steps_per_period: int, max_disk_turn: float, inertia: str = "light") -> list[str]:
+def check_regime(
+    st: float,
+    *,
+    steps_per_period: int,
+    max_disk_turn: float,
+    inertia: str = "light",
+    contact: tuple[float, float] | None = None,
+) -> list[str]:
     """Warnings (as text) for a run's regime; raises ValueError where the assumption breaks outright.
 
     With matched inertia St ~ dt / T by construction (its lag is the step error), so only the step is
-    checked.
+    checked. contact: in a scene with walls, (farthest a rim point moves per step, contact margin).
     """
     notes = []
     light = inertia != "matched"
@@ -380,6 +452,12 @@ def check_regime(st: float, *, steps_per_period: int, max_disk_turn: float, iner
         notes.append(
             f"the disks turn by up to {max_disk_turn:.2f} rad per step; raise "
             "mujoco.steps_per_period so that they turn by less than 0.5 rad"
+        )
+    if contact is not None and contact[0] > contact[1]:
+        notes.append(
+            f"a disk rim moves up to {contact[0]:.3g} per step, more than the contact margin "
+            f"{contact[1]:.3g}: it can pass through the contact skin in one step and penetrate a wall; "
+            "raise mujoco.steps_per_period or mujoco.contact_margin"
         )
     for note in notes:
         warnings.warn(note, RegimeWarning, stacklevel=3)

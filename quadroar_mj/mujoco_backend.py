@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import warnings
 from collections.abc import Callable
 
 import mujoco
@@ -75,6 +74,7 @@ def regime_from(scn: Scenario) -> model.Regime:
         thickness=sec.number("thickness", defaults.thickness, positive=True),
         extrapolate=sec.boolean("extrapolate", defaults.extrapolate),
         servo_damping=sec.number("servo_damping", defaults.servo_damping, positive=True),
+        contact_margin=sec.number("contact_margin", defaults.contact_margin, positive=True),
     )
 
 
@@ -108,8 +108,14 @@ def prepare(
     stokes = model.stokes_number(built.model, fluid, program.period)
     _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
     turn = float(np.abs(rates[..., 1:]).max()) * dt
+    # the farthest a rim point moves in one step relative to the frame centre: flange plus rim speed
+    travel = float(np.max(np.abs(rates[..., 0]) + sw.a * np.abs(rates[..., 1:]).max(axis=-1))) * dt
     notes = model.check_regime(
-        stokes, steps_per_period=round(program.period / dt), max_disk_turn=turn, inertia=built.inertia
+        stokes,
+        steps_per_period=round(program.period / dt),
+        max_disk_turn=turn,
+        inertia=built.inertia,
+        contact=(travel, regime.contact_margin * sw.a) if scene not in (None, "free") else None,
     )
     return Run(built, fluid, regime, program.period, coarse, refine, stokes, tuple(notes))
 
@@ -169,6 +175,7 @@ def run_trajectory(
     callback = model.drag_callback(run.built, run.fluid)
     subs = substeps(run, t)
     dts = np.diff(t) / subs
+    contacts = _ContactLog(m, n_samples)
     i = 0
     while i < n_samples - 1:
         # a chunk: consecutive intervals with the same step, at most _CHUNK_STEPS steps
@@ -176,21 +183,22 @@ def run_trajectory(
         while j < n_samples - 1 and abs(dts[j] - dts[i]) <= 1e-12 * dts[i] and nstep + subs[j] <= _CHUNK_STEPS:
             nstep += int(subs[j])
             j += 1
-        m.opt.timestep = dts[i]
+        model.set_timestep(run.built, dts[i])
         ctrl = _controls(run, program, t[i], nstep, dts[i])
         if run.built.drag == "callback":
-            states = _step_python(m, data, state, ctrl, callback, rematch=run)
+            states, sensors = _step_python(m, data, state, ctrl, callback, rematch=run)
         elif callback is None:
-            states = rollout.rollout(m, data, state, ctrl)[0][0]
+            states, sensors = (x[0] for x in rollout.rollout(m, data, state, ctrl))
         else:
             with callback:
-                states = rollout.rollout(m, data, state, ctrl)[0][0]
+                states, sensors = (x[0] for x in rollout.rollout(m, data, state, ctrl))
         qpos[i + 1 : j + 1] = _qpos(m, states[np.cumsum(subs[i:j]) - 1])
+        contacts.record(i, sensors, subs[i:j])
         state = states[-1]
         i = j
         if progress is not None:
             progress(i / (n_samples - 1))
-    m.opt.timestep = dt
+    model.set_timestep(run.built, dt)
     joints = qpos[:, run.built.shape_qpos]
     shape = np.empty((n_samples, 5))
     shape[:, 0] = 0.5 * (joints[:, 0] + joints[:, 1])
@@ -199,6 +207,7 @@ def run_trajectory(
     tracking = np.abs(joints - reference[:, SERVO_SHAPE])
     quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
     extra = {"tracking_error": tracking, "stokes_number": np.array(run.stokes), "timestep": np.array(dt)}
+    extra.update(contacts.arrays())
     return Trajectory(t=t, position=qpos[:, :3].copy(), quaternion=quat, shape=shape, extra=extra)
 
 
@@ -260,12 +269,47 @@ def integrate(
     return trajs[0] if len(trajs) == 1 else richardson(*trajs)
 
 
-def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> np.ndarray:
-    """mj_step from Python under the callback. For a pose-dependent fluid with matched inertia the disk
-    inertia follows the resistance: after each step, from that step's kinematics, for the next one (as
-    the native callback does from inside the step)."""
+class _ContactLog:
+    """Per sample, the wall contact sensors of models/walls.xml (if the scene has them), reduced over the
+    steps since the previous sample: wall_gap, the smallest signed distance between the swimmer and a
+    wall (negative: penetration; inf: no contact within the margin), and contact_force, the largest
+    normal contact force. Sensors are evaluated at the start of each step; sample 0 holds the first
+    step's values."""
+
+    def __init__(self, m: mujoco.MjModel, n_samples: int):
+        names = ("wall_gap", "wall_force")
+        ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, n) for n in names]
+        self.adr = None if min(ids) < 0 else [int(m.sensor_adr[i]) for i in ids]
+        self.gap = np.full(n_samples, np.inf)
+        self.force = np.zeros(n_samples)
+
+    def record(self, first: int, sensors: np.ndarray, steps: np.ndarray) -> None:
+        """Sensor rows of the steps of samples first+1.. (steps: how many steps each interval took)."""
+        if self.adr is None:
+            return
+        g, f = self.adr
+        gap = np.where(sensors[:, g] > 0, sensors[:, g + 1], np.inf)
+        force = np.where(sensors[:, f] > 0, sensors[:, f + 1], 0.0)
+        starts = np.concatenate([[0], np.cumsum(steps)[:-1]])
+        n = steps.size
+        self.gap[first + 1 : first + 1 + n] = np.minimum.reduceat(gap, starts)
+        self.force[first + 1 : first + 1 + n] = np.maximum.reduceat(force, starts)
+        if first == 0:
+            self.gap[0], self.force[0] = gap[0], force[0]
+
+    def arrays(self) -> dict:
+        return {} if self.adr is None else {"wall_gap": self.gap, "contact_force": self.force}
+
+
+def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """mj_step from Python under the callback: (states, sensordata) per step, as rollout returns them.
+
+    For a pose-dependent fluid with matched inertia the disk inertia follows the resistance: after each
+    step, from that step's kinematics, for the next one (as the native callback does from inside the
+    step)."""
     mujoco.mj_setState(m, data, state, _STATE)
     out = np.empty((ctrl.shape[0], state.size))
+    sensors = np.empty((ctrl.shape[0], m.nsensordata))
     follow = rematch is not None and rematch.fluid.pose_dependent and rematch.built.inertia == "matched"
     disks = mjfluid.find_disks(m) if follow else None
     with callback:
@@ -273,9 +317,10 @@ def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> 
             data.ctrl[:] = ctrl[k]
             mujoco.mj_step(m, data)
             mujoco.mj_getState(m, data, out[k], _STATE)
+            sensors[k] = data.sensordata
             if follow:
                 model.rematch_inertia(m, data, rematch.fluid, rematch.built.timestep, disks)
-    return out
+    return out, sensors
 
 
 def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
@@ -285,11 +330,12 @@ def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
     """
     sec = scn.backend_settings.get("mujoco")
     drag = sec.choice("drag", DRAGS, "native") if sec is not None else "native"
-    if scn.fluid_model == "walls" and drag == "actuators":
+    if scn.has_walls and drag == "actuators":
         raise ScenarioError(
             "mujoco.drag",
-            "fluid.model walls runs on the native or the Python callback, not on the actuators "
-            "(their coefficients are constant)",
+            "a scene with walls runs on the native or the Python callback drag, not on the actuators: "
+            "their implicit drag is invisible to MuJoCo's contact solver, which then launches the swimmer "
+            "off a wall (and with fluid.model walls their coefficients would be constant)",
             scn.source,
         )
     regime = regime_from(scn)
@@ -306,7 +352,7 @@ def scenario_fluid(scn: Scenario) -> fluids.FluidModel:
     """The fluid model of a scenario, with the walls of its scene (read from the scene file)."""
     walls = None
     if scn.has_walls:
-        walls = model.walls_of(model.build(scn.swimmer, None, timestep=0.01, drag="none", scene=scn.scene).model)
+        walls = model.scene_walls(scn.scene)
     return fluids.make(scn.fluid_model, mu=scn.swimmer.mu, walls=walls)
 
 
@@ -318,13 +364,6 @@ def simulate(
     settings: (Regime, drag path) from settings_from(scn), parsed again if not given.
     """
     regime, drag = settings or settings_from(scn)
-    if scn.has_walls and scn.fluid_model == "free_space":
-        warnings.warn(
-            "contact without the near-wall hydrodynamics (fluid.model: free_space in a wall scene) is not "
-            "robust yet: a disk pressed against a wall can be launched at a phase change; use fluid.model: walls",
-            model.RegimeWarning,
-            stacklevel=2,
-        )
     try:
         scene = None if scn.scene == "free" else scn.scene
         fluid = scenario_fluid(scn)
@@ -355,6 +394,15 @@ def simulate(
             f"mujoco: shape tracking error max |s - s_ref| = {worst[:2].max():.2e}, "
             f"max |th - th_ref| = {worst[2:].max():.2e} rad"
         )
+        if "wall_gap" in traj.extra:
+            gap = float(traj.extra["wall_gap"].min())
+            log(
+                "mujoco: walls: no contact"
+                if math.isinf(gap)
+                else f"mujoco: walls: closest approach {gap / scn.swimmer.a:.3g} a "
+                f"({'PENETRATION' if gap < 0 else 'clear'}; contact skin {regime.contact_margin:g} a), "
+                f"largest contact force {traj.extra['contact_force'].max():.3g}"
+            )
         if "step_error" in traj.extra:
             log(
                 f"mujoco: extrapolated from dt and dt/2; their difference (the dt/2 run's error) is at most "

@@ -278,6 +278,7 @@ BACKEND_KEYS: dict[str, tuple[str, ...]] = {
         "drag",
         "inertia",
         "extrapolate",
+        "contact_margin",
     ),
 }
 
