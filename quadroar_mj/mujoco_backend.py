@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable
 
 import mujoco
@@ -208,6 +209,7 @@ def run_trajectory(
     quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
     extra = {"tracking_error": tracking, "stokes_number": np.array(run.stokes), "timestep": np.array(dt)}
     extra.update(contacts.arrays())
+    extra["mujoco_warnings"] = _warnings(data)
     return Trajectory(t=t, position=qpos[:, :3].copy(), quaternion=quat, shape=shape, extra=extra)
 
 
@@ -267,6 +269,16 @@ def integrate(
         part = None if progress is None else (lambda f, o=offset, w=weight: progress(o + w * f))
         trajs.append(run_trajectory(run, program, t, position=position, quaternion=quaternion, progress=part))
     return trajs[0] if len(trajs) == 1 else richardson(*trajs)
+
+
+def _warnings(data: mujoco.MjData) -> np.ndarray:
+    """MuJoCo's warning counters after a run (one per mjtWarning); warns if any is set."""
+    counts = np.array([w.number for w in data.warning], dtype=np.int64)
+    if counts.any():
+        what = ", ".join(f"{mujoco.mjtWarning(i).name} x{n}" for i, n in enumerate(counts) if n)
+        message = f"MuJoCo warned during the run ({what}): the run is not to be trusted"
+        warnings.warn(message, model.RegimeWarning, stacklevel=3)
+    return counts
 
 
 class _ContactLog:

@@ -2,11 +2,13 @@
 refusal, and the swimmer pushing into a wall in MuJoCo (symmetry, no penetration, no instability)."""
 
 import math
+import warnings
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -203,15 +205,118 @@ def test_wall_scenarios_render(name, tmp_path, capsys):
     assert render.count_frames(out) == (8, (640, 480))
 
 
-def test_contact_without_wall_hydrodynamics_warns(tmp_path):
-    data = (
-        (ROOT / "scenarios" / "wall_headon.yaml")
-        .read_text()
-        .replace("fluid: {model: walls}", "fluid: {model: free_space}")
-    )
-    path = tmp_path / "contact_only.yaml"
-    path.write_text(data)
-    scn = scenario.load(path)
+def contact_run(name, fluid, *, periods=None, steps_per_period=None, drag=None):
+    """A gallery wall scenario with the given fluid model, sampled at every MuJoCo step."""
+    data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
+    data["fluid"] = {"model": fluid}
+    section = data.setdefault("mujoco", {})
+    if steps_per_period:
+        section["steps_per_period"] = steps_per_period
+    if drag:
+        section["drag"] = drag
+    data["output"] = {"samples_per_period": section.get("steps_per_period", 32)}
+    if periods:
+        data["duration"] = {"periods": periods}
+    scn = scenario.from_dict(data, source=f"{name} ({fluid})")
+    t = scn.sample_times()
+    return scn, t, mb.simulate(scn, t)
+
+
+def zigzag(position):
+    """Per step, how much the centre zig-zags: sqrt(-D_k . D_k+1) for successive second differences D
+    of opposite sign (0 otherwise). A kink (a sudden change of speed) gives one large D, and no zig-zag;
+    contact chatter, switching on and off from step to step, gives a string of them."""
+    D = position[2:] - 2 * position[1:-1] + position[:-2]
+    return np.sqrt(np.maximum(0.0, -np.sum(D[1:] * D[:-1], axis=1)))
+
+
+#: (scenario, fluid, periods: None for the whole program). The rosette's lobes first reach the wall
+#: after 36 periods with the wall hydrodynamics, after 348 without.
+CONTACT_CASES = [
+    (name, fluid, None) for name in ("wall_headon", "wall_45", "corner") for fluid in ("walls", "free_space")
+] + [("wall_orbit", "walls", 60), ("wall_orbit", "free_space", 400)]
+
+
+@pytest.mark.parametrize(("name", "fluid", "periods"), CONTACT_CASES)
+def test_contact_holds_without_bounce_jitter_or_penetration(name, fluid, periods):
+    """With and without the near-wall hydrodynamics: the swimmer meets the wall, never goes deeper than
+    1 % of a into it (checked at every step, by the contact sensors), is never thrown off it faster than
+    its own shape moves (no bounce), and does not chatter (no jitter); MuJoCo raises no warning."""
+    scn, t, traj = contact_run(name, fluid, periods=periods)
+    a = scn.swimmer.a
+    assert np.isfinite(traj.position).all() and np.isfinite(traj.quaternion).all()
+    assert not traj.extra["mujoco_warnings"].any()
+    gap = traj.extra["wall_gap"]
+    assert gap.min() > -0.01 * a  # no penetration
+    assert gap.min() < 0.25 * a and traj.extra["contact_force"].max() > 0  # it did meet the wall
+    # no bounce: the centre is never faster than twice the fastest point of the shape relative to it
+    _, rates = scn.program.shape(0.5 * (t[1:] + t[:-1]))
+    shape_speed = np.max(np.abs(rates[:, 0]) + a * np.abs(rates[:, 1:]).max(axis=1))
+    speed = np.linalg.norm(np.diff(traj.position, axis=0), axis=1) / np.diff(t)
+    assert speed.max() < 2.0 * shape_speed
+    # no jitter: hard frictional contact chattered here at 0.13 a (99th percentile); now under 0.06 a
+    assert np.percentile(zigzag(traj.position), 99) < 0.1 * a
+
+
+@pytest.mark.parametrize("fluid", ["walls", "free_space"])
+@pytest.mark.parametrize("name", ["wall_headon", "wall_45"])
+def test_contact_converges_as_the_step_shrinks(name, fluid):
+    """The contact is resolved, not an artefact of the step: halving it moves the path by less than a
+    tenth of a radius over the whole run (a swimmer launched off the wall, as when the constraint solver
+    did not see the servo damping, was off by 100 radii)."""
+    _, t, coarse = contact_run(name, fluid, steps_per_period=32)
+    fine = mb.simulate(scenario.from_dict({**_scenario_dict(name, fluid), "mujoco": {"steps_per_period": 64}}), t)
+    assert np.abs(fine.position - coarse.position).max() < 0.1
+    assert np.abs(fine.position[:, 0]).max() > 13  # both reached the wall
+
+
+def _scenario_dict(name, fluid):
+    data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
+    data["fluid"] = {"model": fluid}
+    return data
+
+
+def test_actuator_drag_is_refused_in_wall_scenes(tmp_path, capsys):
+    data = _scenario_dict("wall_headon", "free_space")
+    data["mujoco"] = {"drag": "actuators"}
+    path = tmp_path / "actuators.yaml"
+    path.write_text(yaml.safe_dump(data))
+    code = cli.main(["run", str(path), "--backend", "mujoco", "--out", str(tmp_path / "o.npz")])
+    err = capsys.readouterr().err
+    assert code == 2 and "mujoco.drag" in err and "contact solver" in err
+    assert not (tmp_path / "o.npz").exists()
+
+
+def test_a_step_longer_than_the_contact_skin_warns():
+    data = _scenario_dict("wall_headon", "walls")
+    data["mujoco"] = {"steps_per_period": 32, "contact_margin": 0.1}
+    scn = scenario.from_dict(data)
     t = analytic.sample_times(scn.program, periods=1, samples_per_period=4)
-    with pytest.warns(model.RegimeWarning, match="not robust"):
+    with pytest.warns(model.RegimeWarning, match="contact margin"):
         mb.simulate(scn, t)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", model.RegimeWarning)
+        mb.simulate(scenario.load(ROOT / "scenarios" / "wall_headon.yaml"), t)  # the gallery's skin is enough
+
+
+def test_contact_diagnostics_reach_the_npz_and_the_log(tmp_path, capsys):
+    out = tmp_path / "headon.npz"
+    code = cli.main(["run", str(ROOT / "scenarios" / "wall_headon.yaml"), "--backend", "mujoco", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    with np.load(out) as z:
+        assert z["wall_gap"].shape == z["t"].shape == z["contact_force"].shape
+        assert np.isinf(z["wall_gap"][0]) and 0 < z["wall_gap"].min() < 0.25
+        assert z["contact_force"].max() > 0 and not z["mujoco_warnings"].any()
+    assert "closest approach" in err and "PENETRATION" not in err
+
+
+def test_mujoco_warnings_are_reported(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its warnings to MUJOCO_LOG.TXT in the working directory
+    scn = scenario.load(ROOT / "scenarios" / "direct.yaml")
+    t = analytic.sample_times(scn.program, periods=1, samples_per_period=4)
+    run = mb.prepare(scn.swimmer, scn.program, t)
+    run.built.model.body_mass[:] = 1e-300  # no inertia at all: the explicit step blows up
+    with pytest.warns(model.RegimeWarning, match="MuJoCo warned"):
+        traj = mb.run_trajectory(run, scn.program, t)
+    assert traj.extra["mujoco_warnings"].any()
