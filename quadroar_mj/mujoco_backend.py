@@ -8,6 +8,7 @@ from Python; it takes any fluid model, coupled ones included).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import warnings
@@ -127,17 +128,21 @@ def substeps(run: Run, t: np.ndarray) -> np.ndarray:
     return run.refine * np.maximum(1, np.ceil(np.diff(t) / run.coarse_dt - 1e-9).astype(np.int64))
 
 
-def _controls(run: Run, program: Program, t0: float, nstep: int, dt: float) -> np.ndarray:
-    """Servo controls for steps k = 0..nstep-1 from t0: q_ref(t_k) + tau (q_ref(t_k+1) - q_ref(t_k)) / dt.
+def _controls(run: Run, program: Program, t: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """Servo controls for every step of the sample intervals t[0]..t[-1], the n-th cut into steps[n]
+    equal steps: q_ref(t_k) + tau (q_ref(t_k+1) - q_ref(t_k)) / dt_k.
 
     With kp = kv / (2 dt), this puts each joint on q_ref(t_k+1) at the end of its step (quasi-statically),
     and halves any tracking error per step.
     """
-    tk = t0 + dt * np.arange(nstep + 1)
+    dt = np.repeat(np.diff(t) / steps, steps)
+    first = np.repeat(t[:-1], steps)
+    index = np.arange(dt.size) - np.repeat(np.cumsum(steps) - steps, steps)
+    tk = np.append(first + index * dt, t[-1])
     shape, _ = program.shape(tk)
     q = shape[:, SERVO_SHAPE]
-    ctrl = np.zeros((nstep, run.built.model.nu))
-    ctrl[:, run.built.servo_ids] = q[:-1] + run.built.servo_tau * np.diff(q, axis=0) / dt
+    ctrl = np.zeros((dt.size, run.built.model.nu))
+    ctrl[:, run.built.servo_ids] = q[:-1] + run.built.servo_tau * np.diff(q, axis=0) / dt[:, None]
     return ctrl
 
 
@@ -177,28 +182,48 @@ def run_trajectory(
     subs = substeps(run, t)
     dts = np.diff(t) / subs
     contacts = _ContactLog(m, n_samples)
-    i = 0
-    while i < n_samples - 1:
-        # a chunk: consecutive intervals with the same step, at most _CHUNK_STEPS steps
-        j, nstep = i + 1, int(subs[i])
-        while j < n_samples - 1 and abs(dts[j] - dts[i]) <= 1e-12 * dts[i] and nstep + subs[j] <= _CHUNK_STEPS:
-            nstep += int(subs[j])
-            j += 1
-        model.set_timestep(run.built, dts[i])
-        ctrl = _controls(run, program, t[i], nstep, dts[i])
-        if run.built.drag == "callback":
-            states, sensors = _step_python(m, data, state, ctrl, callback, rematch=run)
-        elif callback is None:
-            states, sensors = (x[0] for x in rollout.rollout(m, data, state, ctrl))
-        else:
-            with callback:
-                states, sensors = (x[0] for x in rollout.rollout(m, data, state, ctrl))
-        qpos[i + 1 : j + 1] = _qpos(m, states[np.cumsum(subs[i:j]) - 1])
-        contacts.record(i, sensors, subs[i:j])
-        state = states[-1]
-        i = j
-        if progress is not None:
-            progress(i / (n_samples - 1))
+    python = run.built.drag == "callback"
+    nstate = state.size
+    with contextlib.nullcontext() if python or callback is None else callback:
+        i = 0
+        while i < n_samples - 1:
+            # a block: consecutive intervals of at most _CHUNK_STEPS steps in all, their controls at once
+            b = i + 1
+            while b < n_samples - 1 and subs[i : b + 1].sum() <= _CHUNK_STEPS:
+                b += 1
+            ctrl = _controls(run, program, t[i : b + 1], subs[i:b])
+            states = np.empty((1, ctrl.shape[0], nstate))
+            sensors = np.empty((1, ctrl.shape[0], m.nsensordata))
+            k = 0  # step offset in the block
+            while i < b:
+                # a run of the block: consecutive intervals with the same step, one rollout call
+                j = i + 1
+                while j < b and abs(dts[j] - dts[i]) <= 1e-12 * dts[i]:
+                    j += 1
+                n = int(subs[i:j].sum())
+                model.set_timestep(run.built, dts[i])
+                if python:
+                    states[0, k : k + n], sensors[0, k : k + n] = _step_python(
+                        m, data, state, ctrl[k : k + n], callback, rematch=run
+                    )
+                else:
+                    rollout.rollout(
+                        [m],
+                        [data],
+                        state[None],
+                        ctrl[None, k : k + n],
+                        nstep=n,
+                        state=states[:, k : k + n],
+                        sensordata=sensors[:, k : k + n],
+                        skip_checks=True,
+                    )
+                qpos[i + 1 : j + 1] = _qpos(m, states[0, k + np.cumsum(subs[i:j]) - 1])
+                contacts.record(i, sensors[0, k : k + n], subs[i:j])
+                state = states[0, k + n - 1].copy()
+                k += n
+                i = j
+                if progress is not None:
+                    progress(i / (n_samples - 1))
     model.set_timestep(run.built, dt)
     joints = qpos[:, run.built.shape_qpos]
     shape = np.empty((n_samples, 5))

@@ -154,28 +154,15 @@ def test_native_wall_forces_equal_the_python_ones():
 
 
 def test_wall_run_has_no_mujoco_warnings():
+    """100 periods pushing into the wall on the Python reference path (the native one is checked by
+    the contact tests): no MuJoCo warning, and the walls are those of the scene file."""
     scn = scenario.load(ROOT / "scenarios" / "wall_headon.yaml")
-    regime, drag = mb.settings_from(scn)
-    t = analytic.sample_times(scn.program, periods=100, samples_per_period=1)
+    regime, _ = mb.settings_from(scn)
     fluid = mb.scenario_fluid(scn)
     assert isinstance(fluid, PlaneWalls) and fluid.walls.shape == (1, 4)
-    run = mb.prepare(
-        scn.swimmer,
-        scn.program,
-        t,
-        regime=regime,
-        fluid=fluid,
-        drag=drag,
-        position=scn.position,
-        quaternion=scn.quaternion,
-        scene="wall",
-    )
-    m = run.built.model
-    data = mujoco.MjData(m)
-    state = mb._initial_state(run.built, scn.program, 0.0, scn.position, scn.quaternion)
-    ctrl = mb._controls(run, scn.program, 0.0, int(mb.substeps(run, t).sum()), run.built.timestep)
-    mb._step_python(m, data, state, ctrl, model.drag_callback(run.built, fluid), rematch=run)
-    assert not any(w.number for w in data.warning), [w.number for w in data.warning]
+    t = analytic.sample_times(scn.program, periods=100, samples_per_period=1)
+    traj = mb.simulate(scn, t, settings=(regime, "callback"))
+    assert traj.extra["contact_force"].max() > 0 and not traj.extra["mujoco_warnings"].any()
 
 
 WALL_SCENARIOS = ["wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner"]
