@@ -15,7 +15,7 @@ from quadroar_mj import analytic, scenario
 from quadroar_mj import mujoco_backend as mb
 
 ROOT = Path(__file__).resolve().parent.parent
-NAMES = ("wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner")
+NAMES = ("wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner", "tank")
 
 
 def main():

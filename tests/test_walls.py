@@ -165,7 +165,7 @@ def test_wall_run_has_no_mujoco_warnings():
     assert traj.extra["contact_force"].max() > 0 and not traj.extra["mujoco_warnings"].any()
 
 
-WALL_SCENARIOS = ["wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner"]
+WALL_SCENARIOS = ["wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner", "tank"]
 
 
 @pytest.mark.parametrize("name", WALL_SCENARIOS)
@@ -220,7 +220,7 @@ def zigzag(position):
 #: (scenario, fluid, periods: None for the whole program). The rosette's lobes first reach the wall
 #: after 36 periods with the wall hydrodynamics, after 348 without.
 CONTACT_CASES = [
-    (name, fluid, None) for name in ("wall_headon", "wall_45", "corner") for fluid in ("walls", "free_space")
+    (name, fluid, None) for name in ("wall_headon", "wall_45", "corner", "tank") for fluid in ("walls", "free_space")
 ] + [("wall_orbit", "walls", 60), ("wall_orbit", "free_space", 400)]
 
 
