@@ -3,6 +3,12 @@
 The twist (V, W) depends on the shape and its rates only (resistance.py), never on the pose, so it is
 evaluated for all integration nodes at once. The pose then follows from dg/dt = g xi(t) by a sixth-order
 Magnus integrator on SE(3) (unit quaternion + position, never Euler angles), one exponential per step.
+
+A fluid model whose resistance depends on where the disks are (walls) makes the twist depend on the pose:
+integrate(fluid=...) then solves the same 6x6 system (resistance.quadroar_system_blocks) with the fluid's
+resistance at the current pose, in every stage of a classical Runge-Kutta step (4th order; the quaternion
+is renormalised every step). There is no contact: a run stops with ContactError where a disk would reach
+a boundary (FluidModel.clearance).
 """
 
 from __future__ import annotations
@@ -16,6 +22,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import lie, resistance
+from .fluid import FluidModel
 from .programs import Program
 from .swimmer import Swimmer
 from .trajectory import Trajectory
@@ -50,6 +57,17 @@ def _step_grid(knots: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarr
     return starts, h, record
 
 
+class ContactError(ValueError):
+    """A disk reaches a boundary of the fluid, and the analytic solver has no contact."""
+
+    def __init__(self, time: float, period: float):
+        self.time = time
+        super().__init__(
+            f"a disk reaches a wall at t = {time:.6g} ({time / period:.4g} periods): the analytic solver has "
+            "no contact; end the run before that, or run the MuJoCo backend"
+        )
+
+
 def integrate(
     swimmer: Swimmer,
     program: Program,
@@ -59,11 +77,15 @@ def integrate(
     quaternion=(1.0, 0.0, 0.0, 0.0),
     settings: Settings = Settings(),
     progress: Callable[[float], None] | None = None,
+    fluid: FluidModel | None = None,
 ) -> Trajectory:
     """Integrate the swimmer's pose over the sample times t (increasing, t[0] is the initial pose).
 
     position/quaternion: the pose at t[0] (world components; scalar-first unit quaternion, body to world).
     progress, if given, is called with the fraction done after each chunk.
+    fluid: None for the paper's free-space model (the Magnus path); any other block-diagonal FluidModel,
+    pose dependent or not, is solved at the current pose (the Runge-Kutta path); raises ContactError where
+    a disk would cross a boundary of the fluid.
     """
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 1 or np.any(np.diff(t) <= 0):
@@ -75,6 +97,12 @@ def integrate(
     knots = np.union1d(t, breaks)
     is_sample = np.isin(knots, t)
     max_step = program.period / settings.steps_per_period
+    if fluid is not None:
+        if fluid.coupled:
+            raise ValueError(f"the analytic solver takes block-diagonal fluid models; {fluid.name!r} is coupled")
+        position, quat = _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x0, q0, progress)
+        shape, _ = program.shape(t)
+        return Trajectory(t=t, position=position[is_sample], quaternion=quat[is_sample], shape=shape)
 
     pos_knots = np.empty((knots.size, 3))
     quat_knots = np.empty((knots.size, 4))
@@ -96,6 +124,76 @@ def integrate(
             progress(hi / (knots.size - 1))
     shape, _ = program.shape(t)
     return Trajectory(t=t, position=pos_knots[is_sample], quaternion=quat_knots[is_sample], shape=shape)
+
+
+class _PoseTwist:
+    """The body twist at a pose: the fluid's resistance at the disks' world poses, turned into body
+    components, in the one 6x6 system of resistance.py."""
+
+    def __init__(self, swimmer: Swimmer, fluid: FluidModel):
+        self.swimmer, self.fluid = swimmer, fluid
+        self.radii = np.full(4, swimmer.a)
+        self.T = np.zeros((6, 6))
+        self.twist = np.empty(6)
+
+    def disks(self, x, q, shape):
+        """World centres (4, 3) and frames (4, 3, 3) of the disks at pose (x, q) and shape."""
+        Q = lie.quat_to_matrix(q)
+        centres = x + self.swimmer.disk_positions(shape[0]) @ Q.T
+        return Q, centres, Q @ resistance.disk_frames(shape[1:])
+
+    def __call__(self, x, q, shape, rates):
+        """(dx/dt, dq/dt) at pose (x, q) with the shape state (shape, rates)."""
+        Q, centres, frames = self.disks(x, q, shape)
+        T = self.T
+        T[:3, :3] = T[3:, 3:] = Q
+        blocks = T.T @ self.fluid.resistance(centres, frames, self.radii) @ T  # body components
+        resistance.twist_from_blocks(
+            self.swimmer.b, self.swimmer.l, shape, rates, np.ascontiguousarray(blocks), self.twist
+        )
+        V, W = self.twist[:3], self.twist[3:]
+        return Q @ V, 0.5 * lie.quat_multiply(q, np.concatenate([[0.0], W]))
+
+
+_RK_NODES = np.array([0.0, 0.5, 1.0 - 1e-10])
+
+
+def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress):
+    """Classical Runge-Kutta on (position, quaternion) through the knots; poses at the knots."""
+    rate = _PoseTwist(swimmer, fluid)
+    starts, h, record = _step_grid(knots, max_step)
+    pos = np.empty((knots.size, 3))
+    quat = np.empty((knots.size, 4))
+    pos[0], quat[0] = x, q
+    report = max(1, h.size // 100)
+    for lo in range(0, h.size, _CHUNK):
+        hi = min(lo + _CHUNK, h.size)
+        # the stages' times; the last one just before the step's end, which can be a phase boundary
+        # where the rates jump (programs are right-continuous)
+        shapes, rates = program.shape(starts[lo:hi, None] + h[lo:hi, None] * _RK_NODES)
+        for k in range(lo, hi):
+            sh, rt, dt = shapes[k - lo], rates[k - lo], h[k]
+            _check_clearance(rate, fluid, x, q, sh[0], starts[k], program.period)
+            k1 = rate(x, q, sh[0], rt[0])
+            k2 = rate(x + 0.5 * dt * k1[0], q + 0.5 * dt * k1[1], sh[1], rt[1])
+            k3 = rate(x + 0.5 * dt * k2[0], q + 0.5 * dt * k2[1], sh[1], rt[1])
+            k4 = rate(x + dt * k3[0], q + dt * k3[1], sh[2], rt[2])
+            x = x + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+            q = q + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+            q = q / np.linalg.norm(q)
+            if record[k] >= 0:
+                pos[record[k]], quat[record[k]] = x, q
+            if progress is not None and (k + 1) % report == 0:
+                progress((k + 1) / h.size)
+        _check_clearance(rate, fluid, x, q, shapes[hi - 1 - lo, 2], starts[hi - 1] + h[hi - 1], program.period)
+    return pos, quat
+
+
+def _check_clearance(rate, fluid, x, q, shape, time, period):
+    _, centres, frames = rate.disks(x, q, shape)
+    gaps = fluid.clearance(centres, frames, rate.radii)
+    if gaps is not None and gaps.min() < 0:
+        raise ContactError(time, period)
 
 
 def integrate_batch(

@@ -83,12 +83,11 @@ def _progress(quiet: bool, desc: str):
 def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.ndarray | None = None) -> Trajectory:
     """Run a validated scenario in one backend (at its sample times, or at t)."""
     t = scn.sample_times() if t is None else t
-    if backend == "analytic" and (scn.has_walls or scn.fluid_model != "free_space"):
-        raise UsageError(
-            f"{scn.source}: scene {scn.scene!r} with fluid {scn.fluid_model!r}: the analytic solver is "
-            "the paper's model in unbounded fluid (its twist depends on the shape only) and has no "
-            "walls; run it with --backend mujoco"
-        )
+    fluid = None  # the analytic solver's own free-space model
+    if backend == "analytic" and scn.has_walls:
+        from . import mujoco_backend
+
+        fluid = mujoco_backend.scenario_fluid(scn)  # the scene's walls: the solver stops where they are
     if backend == "mujoco":
         from . import mujoco_backend
 
@@ -104,9 +103,12 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.
                 quaternion=scn.quaternion,
                 settings=scn.analytic,
                 progress=update,
+                fluid=fluid,
             )
         else:
             traj = mujoco_backend.simulate(scn, t, settings=settings, progress=update, log=None if quiet else _log)
+    except analytic.ContactError as err:
+        raise CommandError(f"{scn.source}: {err} (--backend mujoco)") from None
     finally:
         close()
     return _with_phases(traj, scn, backend, quiet)

@@ -7,8 +7,11 @@ velocities). A model sees every disk together, so models that couple the disks t
 
 - ``coupled = False``: R is block diagonal and ``resistance`` returns the blocks (N, 6, 6);
   ``coupled = True``: ``resistance`` returns the full (6N, 6N) matrix, disk n in rows 6n..6n+5.
-- ``pose_dependent = True`` when R depends on where the swimmer is (walls): the analytic solver, which
-  needs the twist to depend on the shape only, refuses such a model rather than ignore it.
+- ``pose_dependent = True`` when R depends on where the swimmer is (walls): the analytic solver then
+  solves the 6x6 system at the current pose at every stage of a Runge-Kutta step
+  (analytic.integrate(fluid=...)) instead of composing pose-free twists.
+- ``clearance`` (models with boundaries): each disk's distance to them, where solvers without contact
+  (the analytic one) stop.
 - ``principal_resistance(radius)`` is offered by models that are, per disk, constant and diagonal in the
   disk's own axes (free space): MuJoCo then applies them as implicit velocity-bias actuators (fast path).
 
@@ -44,6 +47,11 @@ class FluidModel(abc.ABC):
             return -(R @ twists.reshape(-1)).reshape(-1, 6)
         return -np.einsum("nij,nj->ni", R, twists)
 
+    def clearance(self, centres, frames, radii) -> np.ndarray | None:
+        """(N,) distance from each disk's rim to the nearest boundary, negative if it crosses one;
+        None for a fluid without boundaries. Solvers without contact stop where it reaches zero."""
+        return None
+
     def principal_resistance(self, radius: float) -> np.ndarray | None:
         """(6,) resistances along the disk's own axes, if the model is that simple; else None."""
         return None
@@ -59,10 +67,34 @@ class FreeSpace(FluidModel):
 
     name = "free_space"
 
-    def __init__(self, mu: float = 1.0):
+    def __init__(self, mu: float = 1.0, walls=None):
+        """walls: optional plane walls (rows n1, n2, n3, offset) that bound the fluid without changing
+        the drag: they only give the disks a clearance (free-space drag in a scene with walls)."""
         if not mu > 0:
             raise ValueError(f"viscosity must be positive, got {mu!r}")
         self.mu = float(mu)
+        if walls is not None and len(walls):
+            from .walls import normalise_walls
+
+            self.walls = normalise_walls(walls)
+        else:
+            self.walls = None
+
+    def clearance(self, centres, frames, radii):
+        if self.walls is None:
+            return None
+        from . import walls as _walls
+
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        out = np.empty(radii.size)
+        _walls.rim_gaps_many(
+            radii,
+            np.ascontiguousarray(frames, dtype=float),
+            np.ascontiguousarray(centres, dtype=float),
+            self.walls,
+            out,
+        )
+        return out
 
     def resistance(self, centres, frames, radii):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
@@ -75,7 +107,8 @@ class FreeSpace(FluidModel):
         return resistance.disk_principal_resistance(float(radius), self.mu)
 
     def __repr__(self):
-        return f"FreeSpace(mu={self.mu!r})"
+        walls = "" if self.walls is None else f", walls={self.walls.tolist()!r}"
+        return f"FreeSpace(mu={self.mu!r}{walls})"
 
 
 class PlaneWalls(FluidModel):
@@ -90,7 +123,7 @@ class PlaneWalls(FluidModel):
     def __init__(self, mu: float, walls):
         from . import walls as _walls
 
-        self.free = FreeSpace(mu)
+        self.free = FreeSpace(mu, walls)
         self.mu = self.free.mu
         self.walls = _walls.normalise_walls(walls)
         self._kernel = _walls.disk_resistance_walls_many
@@ -108,6 +141,9 @@ class PlaneWalls(FluidModel):
         )
         return out
 
+    def clearance(self, centres, frames, radii):
+        return self.free.clearance(centres, frames, radii)
+
     def native_kernel(self):
         from . import walls as _walls
 
@@ -120,7 +156,7 @@ class PlaneWalls(FluidModel):
 def make(name: str, *, mu: float, walls=None) -> FluidModel:
     """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, for "walls")."""
     if name == "free_space":
-        return FreeSpace(mu)
+        return FreeSpace(mu, walls)
     if name == "walls":
         if walls is None or len(walls) == 0:
             raise ValueError("fluid.model walls needs a scene with walls (scene: wall, tank or corner)")

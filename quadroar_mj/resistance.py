@@ -158,6 +158,27 @@ def solve_spd6(A, f, out):
 
 
 @_jit
+def _clear_system(A, f, u, r):
+    for i in range(6):
+        f[i] = 0.0
+        u[i] = 0.0
+        for j in range(6):
+            A[i, j] = 0.0
+    r[2] = 0.0
+
+
+@_jit
+def _disk_kinematics(n, b, l, shape, rates, r, u):
+    """Disk n's centre r (body components) and its twist u relative to the frame, from the shape and its
+    rates: the slide moves it along x1 by s, its hinge turns it about x2 (r[2] and u's other entries stay
+    zero)."""
+    r[0] = FRONT_SIGN[n] * (l + shape[0])
+    r[1] = SIDE_SIGN[n] * b
+    u[0] = FRONT_SIGN[n] * rates[0]
+    u[4] = rates[1 + n]
+
+
+@_jit
 def quadroar_system(a, mu, b, l, shape, rates, A, f, work):
     """Fill A (6, 6) and f (6,) for the Quadroar at shape (s, th_1..th_4) with rates (s', th_1'..th_4').
 
@@ -166,19 +187,32 @@ def quadroar_system(a, mu, b, l, shape, rates, A, f, work):
     R = work[:6]
     r = work[6, :3]
     u = work[7]
-    for i in range(6):
-        f[i] = 0.0
-        u[i] = 0.0
-        for j in range(6):
-            A[i, j] = 0.0
-    r[2] = 0.0
+    _clear_system(A, f, u, r)
     for n in range(4):
         disk_resistance_block(a, mu, shape[1 + n], R)
-        r[0] = FRONT_SIGN[n] * (l + shape[0])
-        r[1] = SIDE_SIGN[n] * b
-        u[0] = FRONT_SIGN[n] * rates[0]
-        u[4] = rates[1 + n]
+        _disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R, u, work[8:])
+
+
+@_jit
+def quadroar_system_blocks(b, l, shape, rates, R, A, f, work):
+    """quadroar_system with the four disks' resistance blocks R (4, 6, 6, body components) given: for
+    fluids whose resistance depends on more than the shape (walls)."""
+    r = work[6, :3]
+    u = work[7]
+    _clear_system(A, f, u, r)
+    for n in range(4):
+        _disk_kinematics(n, b, l, shape, rates, r, u)
+        accumulate_disk(A, f, r, R[n], u, work[8:])
+
+
+@_jit
+def twist_from_blocks(b, l, shape, rates, R, out):
+    """Body twist (V, W) (6,) at one shape state, with the disks' resistance blocks R (4, 6, 6) given."""
+    A = np.empty((6, 6))
+    f = np.empty(6)
+    quadroar_system_blocks(b, l, shape, rates, R, A, f, workspace())
+    solve_spd6(A, f, out)
 
 
 @_jit
@@ -196,6 +230,18 @@ def quadroar_twists(a, mu, b, l, shapes, rates, out):
     for m in range(shapes.shape[0]):
         quadroar_system(a, mu, b, l, shapes[m], rates[m], A, f, work)
         solve_spd6(A, f, out[m])
+
+
+def disk_frames(theta) -> np.ndarray:
+    """Disk axes (i1, i2, i3) as the columns of (..., 3, 3), body components: the rotation by theta
+    about +x2, so that i3 = (sin th, 0, cos th) is the normal of disk_resistance_block."""
+    theta = np.asarray(theta, dtype=float)
+    c, s = np.cos(theta), np.sin(theta)
+    out = np.zeros(theta.shape + (3, 3))
+    out[..., 0, 0], out[..., 0, 2] = c, s
+    out[..., 1, 1] = 1.0
+    out[..., 2, 0], out[..., 2, 2] = -s, c
+    return out
 
 
 def disk_tensors(swimmer: Swimmer, theta: float) -> np.ndarray:

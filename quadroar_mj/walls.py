@@ -51,6 +51,26 @@ def wall_factors(a, gap):
 
 
 @_jit
+def rim_gap(a, frame, centre, wall):
+    """The gap between a plane wall (n, offset) and a disk's nearest rim point: the centre's height
+    above the wall minus the disk's extent along n, a sqrt(1 - (n.i3)^2); negative if the disk crosses
+    it. frame: (3, 3), columns the disk axes; centre: (3,)."""
+    n0, n1, n2 = wall[0], wall[1], wall[2]
+    h = n0 * centre[0] + n1 * centre[1] + n2 * centre[2] - wall[3]
+    c = n0 * frame[0, 2] + n1 * frame[1, 2] + n2 * frame[2, 2]
+    return h - a * math.sqrt(max(0.0, 1.0 - c * c))
+
+
+@_jit
+def rim_gaps_many(radii, frames, centres, walls, out):
+    """out (N,): each disk's smallest rim_gap over the walls (N, 4)."""
+    for n in range(radii.shape[0]):
+        out[n] = math.inf
+        for w in range(walls.shape[0]):
+            out[n] = min(out[n], rim_gap(radii[n], frames[n], centres[n], walls[w]))
+
+
+@_jit
 def disk_resistance_walls(a, mu, frame, centre, walls, out):
     """Fill out (6, 6) with a disk's resistance near plane walls (N, 4), world components.
 
@@ -64,10 +84,7 @@ def disk_resistance_walls(a, mu, frame, centre, walls, out):
     k11, k12, k22 = out[1, 1], out[1, 2], out[2, 2]
     for w in range(walls.shape[0]):
         n0, n1, n2 = walls[w, 0], walls[w, 1], walls[w, 2]
-        # the rim gap: the centre's height minus the disk's extent along n, a sqrt(1 - (n.i3)^2)
-        h = n0 * centre[0] + n1 * centre[1] + n2 * centre[2] - walls[w, 3]
-        c = n0 * i30 + n1 * i31 + n2 * i32
-        gap = h - a * math.sqrt(max(0.0, 1.0 - c * c))
+        gap = rim_gap(a, frame, centre, walls[w])
         lam_par, lam_perp, lam_rot_par, lam_rot_perp = wall_factors(a, gap)
         # Kn = K n, knn = n.K.n; P K P = K - n (Kn)^T - (Kn) n^T + knn n n^T
         m0 = k00 * n0 + k01 * n1 + k02 * n2

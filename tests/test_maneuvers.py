@@ -272,13 +272,16 @@ GALLERY = sorted((ROOT / "scenarios").glob("*.yaml"))
 def test_every_gallery_file_runs_in_both_backends(path, tmp_path, capsys):
     data = yaml.safe_load(path.read_text())
     scn = scenario.from_dict(data, str(path))
-    # short runs: two body-link periods of a continuous program, the first few phases of a pulsed one
+    # short runs, before any wall is reached (the analytic solver has no contact): two body-link periods
+    # of a continuous program, the first few phases of a pulsed one
     if data["program"]["kind"] == "continuous":
         data["duration"] = {"periods": 2}
     else:
         data["duration"] = {
             "time": float(min(scn.program.times[-1], scn.program.phases[min(6, len(scn.program.phases) - 1)].t1))
         }
+    if scn.has_walls:  # no contact in so short a run: smooth motion, extrapolated as in free space
+        data["mujoco"] = {**data.get("mujoco", {}), "extrapolate": True}
     short = tmp_path / path.name
     short.write_text(yaml.safe_dump(data))
     results = {}
@@ -286,9 +289,6 @@ def test_every_gallery_file_runs_in_both_backends(path, tmp_path, capsys):
         out = tmp_path / f"{backend}.npz"
         code = cli.main(["run", str(short), "--backend", backend, "--out", str(out), "-q"])
         err = capsys.readouterr().err
-        if backend == "analytic" and scn.has_walls:  # no walls in the paper's model: refused, clearly
-            assert code == 2 and "--backend mujoco" in err and not out.exists()
-            continue
         assert code == 0, err
         with np.load(out) as z:
             assert np.isfinite(z["position"]).all() and np.isfinite(z["quaternion"]).all()

@@ -1,6 +1,7 @@
 """Walls: the near-wall hydrodynamic model (far-field limit, monotone growth), the analytic backend's
 refusal, and the swimmer pushing into a wall in MuJoCo (symmetry, no penetration, no instability)."""
 
+import dataclasses
 import math
 import warnings
 from pathlib import Path
@@ -77,11 +78,116 @@ def test_several_walls_add_their_corrections():
     np.testing.assert_allclose(two - free, 2 * (one - free), rtol=1e-12, atol=1e-12)
 
 
-def test_analytic_backend_refuses_walls(tmp_path, capsys):
-    code = cli.main(["run", str(ROOT / "scenarios" / "wall_headon.yaml"), "--out", str(tmp_path / "o.npz")])
+def analytic_run(name, periods=None, fluid=None, steps_per_period=16):
+    data = _scenario_dict(name, fluid) if fluid else yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
+    if periods:
+        data["duration"] = {"periods": periods}
+    scn = scenario.from_dict(data)
+    t = scn.sample_times()
+    kw = {"position": scn.position, "quaternion": scn.quaternion, "settings": analytic.Settings(steps_per_period)}
+    return scn, t, analytic.integrate(scn.swimmer, scn.program, t, fluid=mb.scenario_fluid(scn), **kw), kw
+
+
+@pytest.mark.parametrize("name", ["direct", "transverse", "yaw", "fig5a"])
+def test_analytic_pose_dependent_path_equals_the_magnus_path_in_free_space(name):
+    """The Runge-Kutta path (any fluid model, solved at the current pose) on free space reproduces the
+    Magnus path, to the Runge-Kutta method's error at 32 steps per period."""
+    scn = scenario.load(ROOT / "scenarios" / f"{name}.yaml")
+    t = analytic.sample_times(scn.program, periods=10, samples_per_period=8)
+    kw = {"position": scn.position, "quaternion": scn.quaternion}
+    magnus = analytic.integrate(scn.swimmer, scn.program, t, **kw)
+    rk = analytic.integrate(
+        scn.swimmer, scn.program, t, fluid=FreeSpace(scn.swimmer.mu), settings=analytic.Settings(32), **kw
+    )
+    tol = 1e-8 if name != "fig5a" else 1e-6
+    assert np.abs(rk.position - magnus.position).max() < tol * scn.swimmer.length_scale
+    assert lie.rotation_angle(rk.quaternion, magnus.quaternion).max() < tol
+
+
+def test_analytic_far_walls_are_free_space():
+    scn = scenario.load(ROOT / "scenarios" / "fig5a.yaml")
+    t = analytic.sample_times(scn.program, periods=5, samples_per_period=8)
+    free = analytic.integrate(scn.swimmer, scn.program, t, fluid=FreeSpace(scn.swimmer.mu))
+    far = analytic.integrate(scn.swimmer, scn.program, t, fluid=PlaneWalls(scn.swimmer.mu, [[0, 0, 1, -1e7]]))
+    assert np.abs(far.position - free.position).max() < 1e-6 * scn.swimmer.length_scale
+
+
+def test_analytic_head_on_approach_slows_down_and_stays_symmetric():
+    scn, t, walls_run, kw = analytic_run("wall_headon", periods=16)
+    free = analytic.integrate(scn.swimmer, scn.program, t, **kw)
+    assert np.abs(walls_run.position[:, 1:]).max() < 1e-12  # no sideways drift
+    assert lie.rotation_angle(walls_run.quaternion, scn.quaternion).max() < 1e-12  # no rotation
+    slowdown = free.position[-1, 0] - walls_run.position[-1, 0]
+    assert slowdown > 1.0  # the wall's drag holds it back by radii
+
+
+@pytest.mark.parametrize(("name", "periods"), [("wall_headon", 16), ("wall_45", 14)])
+def test_mujoco_near_wall_hydrodynamics_agree_with_the_analytic_solver(name, periods):
+    """Before the contact skin is reached, MuJoCo's wall drag (native callback, inertia re-matched every
+    step) reproduces the analytic solver's near-wall motion: the wall's effect on the path (1.9 and 0.9
+    radii here) to within 2 %, and the path to 0.04 (the step error of the free-space run is similar)."""
+    scn, t, an, kw = analytic_run(name, periods=periods)
+    an_free = analytic.integrate(scn.swimmer, scn.program, t, **kw)
+    regime, drag = mb.settings_from(scn)
+    regime = dataclasses.replace(regime, extrapolate=True)  # no contact yet: smooth motion
+    mj = mb.simulate(scn, t, settings=(regime, drag))
+    mj_free = mb.simulate(dataclasses.replace(scn, scene="free", fluid_model="free_space"), t, settings=(regime, drag))
+    assert np.isinf(mj.extra["wall_gap"]).all()  # no contact: hydrodynamics only
+    effect = np.abs(an.position - an_free.position).max()
+    assert effect > 0.5
+    assert np.abs((mj.position - mj_free.position) - (an.position - an_free.position)).max() < 0.02 * effect
+    assert np.abs(mj.position - an.position).max() < 0.04
+
+
+def test_mujoco_wall_drag_converges_to_the_analytic_one_sliding_along_a_wall():
+    """Sliding along the wall the wall's effect is small (0.08): MuJoCo's error on it shrinks with the
+    step, first order without extrapolation and below 10 % of it at 64 steps per period extrapolated."""
+    scn, t, an, kw = analytic_run("wall_slide")
+    an_free = analytic.integrate(scn.swimmer, scn.program, t, **kw)
+    free_scn = dataclasses.replace(scn, scene="free", fluid_model="free_space")
+    errors = []
+    for steps, extrapolate in ((32, False), (64, False), (64, True)):
+        regime = dataclasses.replace(mb.settings_from(scn)[0], steps_per_period=steps, extrapolate=extrapolate)
+        mj = mb.simulate(scn, t, settings=(regime, "native"))
+        mj_free = mb.simulate(free_scn, t, settings=(regime, "native"))
+        assert np.isinf(mj.extra["wall_gap"]).all()
+        errors.append(np.abs((mj.position - mj_free.position) - (an.position - an_free.position)).max())
+    effect = np.abs(an.position - an_free.position).max()
+    assert errors[1] < 0.6 * errors[0] and errors[2] < 0.15 * effect, (errors, effect)
+
+
+@pytest.mark.parametrize("fluid", ["walls", "free_space"])
+def test_analytic_backend_stops_where_a_disk_reaches_a_wall(fluid, tmp_path, capsys):
+    """No contact in the analytic solver: it never runs through a wall, with or without the wall
+    hydrodynamics; the CLI says when, and writes nothing."""
+    with pytest.raises(analytic.ContactError) as info:
+        analytic_run("wall_headon", fluid=fluid)
+    period = 2 * math.pi
+    assert 14 * period < info.value.time < 25 * period
+    path = tmp_path / "headon.yaml"
+    path.write_text(yaml.safe_dump(_scenario_dict("wall_headon", fluid)))
+    code = cli.main(["run", str(path), "--out", str(tmp_path / "o.npz")])
     err = capsys.readouterr().err
-    assert code == 2 and "--backend mujoco" in err and "walls" in err and len(err.strip().splitlines()) == 1
+    assert code == 1 and "reaches a wall" in err and "--backend mujoco" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o.npz").exists()
+
+
+def test_clearance_is_the_rim_gap():
+    fluid = PlaneWalls(1.0, [[0, 0, 1, 0.0]])  # the floor z = 0
+    centres = np.array([[0, 0, 3.0], [0, 0, 3.0], [5, 5, 0.5]])
+    broadside, edge_on = np.eye(3), frame_from([math.pi / 2, 0, 0])  # normal along z / in the floor's plane
+    gaps = fluid.clearance(centres, np.array([broadside, edge_on, edge_on]), np.array([1.0, 1.0, 1.0]))
+    np.testing.assert_allclose(gaps, [3.0, 2.0, -0.5], atol=1e-12)
+    assert FreeSpace(1.0).clearance(centres, np.array([broadside] * 3), np.ones(3)) is None
+
+
+def test_coupled_fluids_are_refused_by_the_analytic_solver():
+    class Coupled(FreeSpace):
+        coupled = True
+
+    scn = scenario.load(ROOT / "scenarios" / "direct.yaml")
+    with pytest.raises(ValueError, match="coupled"):
+        analytic.integrate(scn.swimmer, scn.program, np.array([0.0, 1.0]), fluid=Coupled(1.0))
 
 
 def test_walls_are_read_from_the_scene():
