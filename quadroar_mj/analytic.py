@@ -19,6 +19,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 
+import numba
 import numpy as np
 
 from . import lie, resistance
@@ -126,33 +127,77 @@ def integrate(
     return Trajectory(t=t, position=pos_knots[is_sample], quaternion=quat_knots[is_sample], shape=shape)
 
 
+_njit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@_njit
+def _disk_poses(x, q, b, l, shape, Q, centres, frames):
+    """The disks' world centres (4, 3) and frames (4, 3, 3) at pose (x, q) and shape; Q (3, 3) = the
+    attitude's matrix."""
+    e = np.zeros(3)
+    col = np.empty(3)
+    for j in range(3):
+        e[:] = 0.0
+        e[j] = 1.0
+        lie.quat_rotate(q, e, col)
+        Q[:, j] = col
+    r, u, zero = np.zeros(3), np.zeros(6), np.zeros(5)
+    body = np.empty((3, 3))
+    for n in range(4):
+        resistance._disk_kinematics(n, b, l, shape, zero, r, u)
+        resistance.disk_frame(shape[1 + n], body)
+        for i in range(3):
+            centres[n, i] = x[i] + Q[i, 0] * r[0] + Q[i, 1] * r[1] + Q[i, 2] * r[2]
+            for j in range(3):
+                frames[n, i, j] = Q[i, 0] * body[0, j] + Q[i, 1] * body[1, j] + Q[i, 2] * body[2, j]
+
+
+@_njit
+def _pose_rates(q, Q, blocks, b, l, shape, rates, dx, dq):
+    """(dX/dt, dq/dt) from the disks' world resistance blocks (4, 6, 6): turned into body components,
+    solved in the one 6x6 system, the twist moved back to the world."""
+    body = np.zeros((4, 6, 6))  # Q^T B Q for each 3x3 block B (loops: numba's @ would need SciPy)
+    for n in range(4):
+        for bi in range(0, 6, 3):
+            for bj in range(0, 6, 3):
+                for i in range(3):
+                    for j in range(3):
+                        acc = 0.0
+                        for k in range(3):
+                            for m in range(3):
+                                acc += Q[k, i] * blocks[n, bi + k, bj + m] * Q[m, j]
+                        body[n, bi + i, bj + j] = acc
+    twist = np.empty(6)
+    resistance.twist_from_blocks(b, l, shape, rates, body, twist)
+    lie.quat_rotate(q, twist[:3], dx)
+    w = np.zeros(4)
+    w[1:] = twist[3:]
+    lie.quat_mul(q, w, dq)
+    dq *= 0.5
+
+
 class _PoseTwist:
-    """The body twist at a pose: the fluid's resistance at the disks' world poses, turned into body
-    components, in the one 6x6 system of resistance.py."""
+    """The pose's rate of change in a fluid model: the fluid's resistance at the disks' world poses, in
+    the one 6x6 system of resistance.py."""
 
     def __init__(self, swimmer: Swimmer, fluid: FluidModel):
         self.swimmer, self.fluid = swimmer, fluid
         self.radii = np.full(4, swimmer.a)
-        self.T = np.zeros((6, 6))
-        self.twist = np.empty(6)
+        self.Q, self.centres, self.frames = np.empty((3, 3)), np.empty((4, 3)), np.empty((4, 3, 3))
 
     def disks(self, x, q, shape):
-        """World centres (4, 3) and frames (4, 3, 3) of the disks at pose (x, q) and shape."""
-        Q = lie.quat_to_matrix(q)
-        centres = x + self.swimmer.disk_positions(shape[0]) @ Q.T
-        return Q, centres, Q @ resistance.disk_frames(shape[1:])
+        """World centres (4, 3) and frames (4, 3, 3) of the disks at pose (x, q) and shape (overwritten
+        by the next call)."""
+        _disk_poses(x, q, self.swimmer.b, self.swimmer.l, shape, self.Q, self.centres, self.frames)
+        return self.centres, self.frames
 
     def __call__(self, x, q, shape, rates):
-        """(dx/dt, dq/dt) at pose (x, q) with the shape state (shape, rates)."""
-        Q, centres, frames = self.disks(x, q, shape)
-        T = self.T
-        T[:3, :3] = T[3:, 3:] = Q
-        blocks = T.T @ self.fluid.resistance(centres, frames, self.radii) @ T  # body components
-        resistance.twist_from_blocks(
-            self.swimmer.b, self.swimmer.l, shape, rates, np.ascontiguousarray(blocks), self.twist
-        )
-        V, W = self.twist[:3], self.twist[3:]
-        return Q @ V, 0.5 * lie.quat_multiply(q, np.concatenate([[0.0], W]))
+        """(dX/dt, dq/dt) at pose (x, q) with the shape state (shape, rates)."""
+        centres, frames = self.disks(x, q, shape)
+        blocks = np.ascontiguousarray(self.fluid.resistance(centres, frames, self.radii))
+        dx, dq = np.empty(3), np.empty(4)
+        _pose_rates(q, self.Q, blocks, self.swimmer.b, self.swimmer.l, shape, rates, dx, dq)
+        return dx, dq
 
 
 _RK_NODES = np.array([0.0, 0.5, 1.0 - 1e-10])
@@ -190,7 +235,7 @@ def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress
 
 
 def _check_clearance(rate, fluid, x, q, shape, time, period):
-    _, centres, frames = rate.disks(x, q, shape)
+    centres, frames = rate.disks(x, q, shape)
     gaps = fluid.clearance(centres, frames, rate.radii)
     if gaps is not None and gaps.min() < 0:
         raise ContactError(time, period)

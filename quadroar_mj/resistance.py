@@ -232,16 +232,14 @@ def quadroar_twists(a, mu, b, l, shapes, rates, out):
         solve_spd6(A, f, out[m])
 
 
-def disk_frames(theta) -> np.ndarray:
-    """Disk axes (i1, i2, i3) as the columns of (..., 3, 3), body components: the rotation by theta
+@_jit
+def disk_frame(theta, out):
+    """Fill out (3, 3) with a disk's axes (i1, i2, i3) as columns, body components: the rotation by theta
     about +x2, so that i3 = (sin th, 0, cos th) is the normal of disk_resistance_block."""
-    theta = np.asarray(theta, dtype=float)
-    c, s = np.cos(theta), np.sin(theta)
-    out = np.zeros(theta.shape + (3, 3))
-    out[..., 0, 0], out[..., 0, 2] = c, s
-    out[..., 1, 1] = 1.0
-    out[..., 2, 0], out[..., 2, 2] = -s, c
-    return out
+    c, s = math.cos(theta), math.sin(theta)
+    out[0, 0], out[0, 1], out[0, 2] = c, 0.0, s
+    out[1, 0], out[1, 1], out[1, 2] = 0.0, 1.0, 0.0
+    out[2, 0], out[2, 1], out[2, 2] = -s, 0.0, c
 
 
 def disk_tensors(swimmer: Swimmer, theta: float) -> np.ndarray:
