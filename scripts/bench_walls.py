@@ -41,6 +41,27 @@ def main():
         same = seconds(free, t, settings=mb.settings_from(scn))  # the wall run's settings: no extrapolation
         print(f"{name:<12} {wall:10.3f} {free_time:15.3f} {free_time / wall:6.0%}   {same:20.3f} {same / wall:6.0%}")
 
+    # The analytic solver near a wall (wall_slide never touches it): the pose-dependent Runge-Kutta path
+    # against the free-space Magnus path and against MuJoCo, same program and samples.
+    scn = scenario.load(ROOT / "scenarios" / "wall_slide.yaml")
+    t = scn.sample_times()
+    kw = {"position": scn.position, "quaternion": scn.quaternion}
+    fluid = mb.scenario_fluid(scn)
+
+    def analytic_seconds(**extra):
+        analytic.integrate(scn.swimmer, scn.program, t, **kw, **extra)
+        return min(
+            timeit.repeat(
+                lambda: analytic.integrate(scn.swimmer, scn.program, t, **kw, **extra), number=1, repeat=args.repeat
+            )
+        )
+
+    near, free_magnus, mujoco = analytic_seconds(fluid=fluid), analytic_seconds(), seconds(scn, t)
+    print(
+        f"\nanalytic, wall_slide ({t[-1] / scn.program.period:.0f} periods): with the walls {near:.3f} s, "
+        f"free space (Magnus) {free_magnus:.3f} s, MuJoCo with the walls {mujoco:.3f} s"
+    )
+
 
 if __name__ == "__main__":
     main()
