@@ -1,6 +1,8 @@
-"""Make the README's pictures: a rendered frame of the swimmer and the paper's Fig. 8 orbit.
+"""Make the README's pictures: a rendered frame of the swimmer, one of it pressed into a corner, and the
+paper's Fig. 8 orbit.
 
-Run: MUJOCO_GL=egl python scripts/readme_figures.py  (writes docs/swimmer.png and docs/fig8_orbit.png)
+Run: MUJOCO_GL=egl python scripts/readme_figures.py  (writes docs/swimmer.png, docs/corner.png and
+docs/fig8_orbit.png)
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mediapy  # noqa: E402
 import mujoco  # noqa: E402
 
-from quadroar_mj import analytic, model  # noqa: E402
+from quadroar_mj import analytic, model, render, scenario  # noqa: E402
+from quadroar_mj import mujoco_backend as mb  # noqa: E402
 from quadroar_mj.programs import Continuous  # noqa: E402
 from quadroar_mj.swimmer import Swimmer  # noqa: E402
 
@@ -33,6 +36,29 @@ def frame():
     with mujoco.Renderer(m, 480, 800) as renderer:
         renderer.update_scene(d, camera="track")
         mediapy.write_image(DOCS / "swimmer.png", renderer.render())
+
+
+def corner():
+    """The corner scenario in MuJoCo (wall hydrodynamics and contact), at its largest contact force."""
+    scn = scenario.load(DOCS.parent / "scenarios" / "corner.yaml")
+    traj = mb.simulate(scn, scn.sample_times())
+    i = int(traj.extra["contact_force"].argmax())
+    replay = render.Replay(
+        scn.swimmer,
+        traj,
+        camera="fixed",
+        scene=scn.scene,
+        period=scn.program.period,
+        trail_frames=len(traj.t),
+        preset=render.PRESETS["pretty"],
+    )
+    # from above the fluid, looking into the corner the walls X1 = 14 and X3 = -10 make
+    replay.camera.lookat[:] = traj.position[i]
+    replay.camera.distance, replay.camera.azimuth, replay.camera.elevation = 24.0, 150.0, -35.0
+    try:
+        mediapy.write_image(DOCS / "corner.png", replay.frame(i))
+    finally:
+        replay.close()
 
 
 def orbit():
@@ -57,5 +83,6 @@ def orbit():
 if __name__ == "__main__":
     DOCS.mkdir(exist_ok=True)
     frame()
+    corner()
     orbit()
-    print(f"wrote {DOCS / 'swimmer.png'} and {DOCS / 'fig8_orbit.png'}")
+    print(f"wrote {DOCS / 'swimmer.png'}, {DOCS / 'corner.png'} and {DOCS / 'fig8_orbit.png'}")
