@@ -84,9 +84,9 @@ def integrate(
 
     position/quaternion: the pose at t[0] (world components; scalar-first unit quaternion, body to world).
     progress, if given, is called with the fraction done after each chunk.
-    fluid: None for the paper's free-space model (the Magnus path); any other block-diagonal FluidModel,
-    pose dependent or not, is solved at the current pose (the Runge-Kutta path); raises ContactError where
-    a disk would cross a boundary of the fluid.
+    fluid: None for the paper's free-space model (the Magnus path); any other FluidModel (pose dependent
+    or not, coupled or not) is solved at the current pose (the Runge-Kutta path); raises ContactError
+    where a disk would cross a boundary of the fluid.
     """
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 1 or np.any(np.diff(t) <= 0):
@@ -99,8 +99,6 @@ def integrate(
     is_sample = np.isin(knots, t)
     max_step = program.period / settings.steps_per_period
     if fluid is not None:
-        if fluid.coupled:
-            raise ValueError(f"the analytic solver takes block-diagonal fluid models; {fluid.name!r} is coupled")
         position, quat = _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x0, q0, progress)
         shape, _ = program.shape(t)
         return Trajectory(t=t, position=position[is_sample], quaternion=quat[is_sample], shape=shape)
@@ -153,27 +151,50 @@ def _disk_poses(x, q, b, l, shape, Q, centres, frames):
 
 
 @_njit
-def _pose_rates(q, Q, blocks, b, l, shape, rates, dx, dq):
-    """(dX/dt, dq/dt) from the disks' world resistance blocks (4, 6, 6): turned into body components,
-    solved in the one 6x6 system, the twist moved back to the world."""
-    body = np.zeros((4, 6, 6))  # Q^T B Q for each 3x3 block B (loops: numba's @ would need SciPy)
-    for n in range(4):
-        for bi in range(0, 6, 3):
-            for bj in range(0, 6, 3):
-                for i in range(3):
-                    for j in range(3):
-                        acc = 0.0
-                        for k in range(3):
-                            for m in range(3):
-                                acc += Q[k, i] * blocks[n, bi + k, bj + m] * Q[m, j]
-                        body[n, bi + i, bj + j] = acc
-    twist = np.empty(6)
-    resistance.twist_from_blocks(b, l, shape, rates, body, twist)
+def _to_body(Q, R, out):
+    """out = T^T R T for T = diag(Q, Q, ...): a resistance (6k, 6k) from world into body components, one
+    3x3 block at a time (loops: numba's @ would need SciPy)."""
+    for bi in range(0, R.shape[0], 3):
+        for bj in range(0, R.shape[1], 3):
+            for i in range(3):
+                for j in range(3):
+                    acc = 0.0
+                    for k in range(3):
+                        for m in range(3):
+                            acc += Q[k, i] * R[bi + k, bj + m] * Q[m, j]
+                    out[bi + i, bj + j] = acc
+
+
+@_njit
+def _world_rates(q, twist, dx, dq):
+    """(dX/dt, dq/dt) of a body twist (V, W) at attitude q."""
     lie.quat_rotate(q, twist[:3], dx)
     w = np.zeros(4)
     w[1:] = twist[3:]
     lie.quat_mul(q, w, dq)
     dq *= 0.5
+
+
+@_njit
+def _pose_rates(q, Q, blocks, b, l, shape, rates, dx, dq):
+    """(dX/dt, dq/dt) from the disks' world resistance blocks (4, 6, 6): turned into body components,
+    solved in the one 6x6 system, the twist moved back to the world."""
+    body = np.empty((4, 6, 6))
+    for n in range(4):
+        _to_body(Q, blocks[n], body[n])
+    twist = np.empty(6)
+    resistance.twist_from_blocks(b, l, shape, rates, body, twist)
+    _world_rates(q, twist, dx, dq)
+
+
+@_njit
+def _pose_rates_coupled(q, Q, R, b, l, shape, rates, dx, dq):
+    """_pose_rates for a coupled fluid: R (24, 24) in world components."""
+    body = np.empty((24, 24))
+    _to_body(Q, R, body)
+    twist = np.empty(6)
+    resistance.twist_from_coupled(b, l, shape, rates, body, twist)
+    _world_rates(q, twist, dx, dq)
 
 
 class _PoseTwist:
@@ -194,9 +215,10 @@ class _PoseTwist:
     def __call__(self, x, q, shape, rates):
         """(dX/dt, dq/dt) at pose (x, q) with the shape state (shape, rates)."""
         centres, frames = self.disks(x, q, shape)
-        blocks = np.ascontiguousarray(self.fluid.resistance(centres, frames, self.radii))
+        R = np.ascontiguousarray(self.fluid.resistance(centres, frames, self.radii))
         dx, dq = np.empty(3), np.empty(4)
-        _pose_rates(q, self.Q, blocks, self.swimmer.b, self.swimmer.l, shape, rates, dx, dq)
+        kernel = _pose_rates_coupled if self.fluid.coupled else _pose_rates
+        kernel(q, self.Q, R, self.swimmer.b, self.swimmer.l, shape, rates, dx, dq)
         return dx, dq
 
 

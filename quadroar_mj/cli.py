@@ -84,10 +84,10 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.
     """Run a validated scenario in one backend (at its sample times, or at t)."""
     t = scn.sample_times() if t is None else t
     fluid = None  # the analytic solver's own free-space model
-    if backend == "analytic" and scn.has_walls:
+    if backend == "analytic" and (scn.has_walls or scn.fluid_model != "free_space"):
         from . import mujoco_backend
 
-        fluid = mujoco_backend.scenario_fluid(scn)  # the scene's walls: the solver stops where they are
+        fluid = mujoco_backend.scenario_fluid(scn)  # with the scene's walls: the solver stops at them
     if backend == "mujoco":
         from . import mujoco_backend
 

@@ -153,6 +153,54 @@ class PlaneWalls(FluidModel):
         return f"PlaneWalls(mu={self.mu!r}, walls={self.walls.tolist()!r})"
 
 
+class Oseen(FluidModel):
+    """Disks in unbounded fluid that feel each other's flow: hydrodynamic interactions to leading order.
+
+    Each disk is a point force for the others (the first reflection): the grand mobility M has the
+    disks' own mobilities on its diagonal (the inverse of their free-space K and G) and, between the
+    translations of disks m != n, the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|), d = X_m - X_n
+    (Happel & Brenner 1965, sec. 2-10; Kim & Karrila 1991, ch. 2 and 8; the level at which Najafi &
+    Golestanian 2004 treat the three-sphere swimmer). R = M^-1, symmetric positive definite.
+
+    Range of validity: well separated disks, a << |d|; the error is second order in a/|d| (the
+    rotlet and stresslet terms, translation-rotation and rotation-rotation coupling between disks,
+    and the disks' finite size in the others' flow are left out). Far apart it tends to free space.
+    The Quadroar's shape alone fixes R's body components, so the twist still depends on the shape only.
+    """
+
+    name = "oseen"
+    coupled = True
+
+    def __init__(self, mu: float = 1.0):
+        self.free = FreeSpace(mu)
+        self.mu = self.free.mu
+
+    def resistance(self, centres, frames, radii):
+        centres = np.asarray(centres, dtype=float)
+        own = np.linalg.inv(self.free.resistance(centres, frames, radii))  # (N, 6, 6) self mobilities
+        n = own.shape[0]
+        d = centres[:, None, :] - centres[None, :, :]  # (N, N, 3): d[m, k] = X_m - X_k
+        r = np.linalg.norm(d, axis=-1)
+        np.fill_diagonal(r, 1.0)  # no self term from the Oseen tensor
+        oseen = (np.eye(3) + d[..., :, None] * d[..., None, :] / (r**2)[..., None, None]) / (
+            8 * np.pi * self.mu * r[..., None, None]
+        )
+        oseen[np.arange(n), np.arange(n)] = 0.0
+        M = np.zeros((n, 6, n, 6))
+        M[:, :3, :, :3] = oseen.transpose(0, 2, 1, 3)
+        M[np.arange(n), :, np.arange(n), :] = own
+        M = M.reshape(6 * n, 6 * n)
+        try:
+            np.linalg.cholesky(M)
+        except np.linalg.LinAlgError:
+            raise ValueError("disks too close for the Oseen interactions: their mobility is not positive") from None
+        R = np.linalg.inv(M)
+        return 0.5 * (R + R.T)
+
+    def __repr__(self):
+        return f"Oseen(mu={self.mu!r})"
+
+
 def make(name: str, *, mu: float, walls=None) -> FluidModel:
     """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, for "walls")."""
     if name == "free_space":
@@ -161,4 +209,8 @@ def make(name: str, *, mu: float, walls=None) -> FluidModel:
         if walls is None or len(walls) == 0:
             raise ValueError("fluid.model walls needs a scene with walls (scene: wall, tank or corner)")
         return PlaneWalls(mu, walls)
+    if name == "oseen":
+        if walls is not None and len(walls):
+            raise ValueError("fluid.model oseen is for unbounded fluid: use scene free")
+        return Oseen(mu)
     raise ValueError(f"unknown fluid model {name!r}")

@@ -363,10 +363,19 @@ def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> 
 def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
     """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key.
 
-    Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth).
+    Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth); and the
+    fluid: a coupled one (oseen) runs on the Python callback.
     """
     sec = scn.backend_settings.get("mujoco")
-    drag = sec.choice("drag", DRAGS, "native") if sec is not None else "native"
+    coupled = scn.fluid_model == "oseen"  # couples the disks: only the Python callback takes it
+    default = "callback" if coupled else "native"
+    drag = sec.choice("drag", DRAGS, default) if sec is not None else default
+    if coupled and drag != "callback":
+        raise ScenarioError(
+            "mujoco.drag",
+            "fluid.model oseen couples the disks, which only the Python callback applies: mujoco.drag: callback",
+            scn.source,
+        )
     if scn.has_walls and drag == "actuators":
         raise ScenarioError(
             "mujoco.drag",

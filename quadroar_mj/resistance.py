@@ -90,42 +90,50 @@ def disk_resistance_many(radii, mu, normals, out):
 
 
 @_jit
-def accumulate_disk(A, f, r, R, u, work):
-    """Add one disk's share to the grand resistance system A xi = f.
+def accumulate_pair(A, f, rm, rn, R, u, work):
+    """Add the share of the resistance block R = R_mn (the wrench on disk m per twist of disk n) to the
+    grand resistance system A xi = f.
 
-    The disk centre r (body components) moves with v = V + W x r + u[:3] and turns with w = W + u[3:]:
-    its twist is J xi + u with J = [[I, -[r]x], [0, I]]. With its wrench -R (J xi + u), force and torque
-    balance about the reference point give A += J^T R J and f -= J^T R u (paper eqs. force-balance,
-    torque-balance; Appendix A's C_ab and f_a are this sum for four disks). work: scratch (7, 6).
+    Disk n's centre rn (body components) moves with v = V + W x rn + u[:3] and turns with w = W + u[3:]:
+    its twist is J_n xi + u with J_n = [[I, -[rn]x], [0, I]]. With the wrench -R_mn (J_n xi + u) on disk
+    m, force and torque balance about the reference point give A += J_m^T R_mn J_n and
+    f -= J_m^T R_mn u. work: scratch (7, 6).
     """
-    # RJ = R J: J's columns are e_k for k < 3, and (e_k x r ; e_k) for k >= 3 (W x r = -[r]x W).
+    # RJ = R J_n: J_n's columns are e_k for k < 3, and (e_k x rn ; e_k) for k >= 3 (W x rn = -[rn]x W).
     RJ = work[:6]
     Ru = work[6]
     for i in range(6):
         RJ[i, 0] = R[i, 0]
         RJ[i, 1] = R[i, 1]
         RJ[i, 2] = R[i, 2]
-        RJ[i, 3] = R[i, 3] - R[i, 1] * r[2] + R[i, 2] * r[1]
-        RJ[i, 4] = R[i, 4] + R[i, 0] * r[2] - R[i, 2] * r[0]
-        RJ[i, 5] = R[i, 5] - R[i, 0] * r[1] + R[i, 1] * r[0]
+        RJ[i, 3] = R[i, 3] - R[i, 1] * rn[2] + R[i, 2] * rn[1]
+        RJ[i, 4] = R[i, 4] + R[i, 0] * rn[2] - R[i, 2] * rn[0]
+        RJ[i, 5] = R[i, 5] - R[i, 0] * rn[1] + R[i, 1] * rn[0]
         acc = 0.0
         for j in range(6):
             acc += R[i, j] * u[j]
         Ru[i] = acc
-    # J^T RJ: rows 0..2 are RJ's force rows; rows 3..5 are r x (force rows) + torque rows.
+    # J_m^T RJ: rows 0..2 are RJ's force rows; rows 3..5 are rm x (force rows) + torque rows.
     for j in range(6):
         A[0, j] += RJ[0, j]
         A[1, j] += RJ[1, j]
         A[2, j] += RJ[2, j]
-        A[3, j] += r[1] * RJ[2, j] - r[2] * RJ[1, j] + RJ[3, j]
-        A[4, j] += r[2] * RJ[0, j] - r[0] * RJ[2, j] + RJ[4, j]
-        A[5, j] += r[0] * RJ[1, j] - r[1] * RJ[0, j] + RJ[5, j]
+        A[3, j] += rm[1] * RJ[2, j] - rm[2] * RJ[1, j] + RJ[3, j]
+        A[4, j] += rm[2] * RJ[0, j] - rm[0] * RJ[2, j] + RJ[4, j]
+        A[5, j] += rm[0] * RJ[1, j] - rm[1] * RJ[0, j] + RJ[5, j]
     f[0] -= Ru[0]
     f[1] -= Ru[1]
     f[2] -= Ru[2]
-    f[3] -= r[1] * Ru[2] - r[2] * Ru[1] + Ru[3]
-    f[4] -= r[2] * Ru[0] - r[0] * Ru[2] + Ru[4]
-    f[5] -= r[0] * Ru[1] - r[1] * Ru[0] + Ru[5]
+    f[3] -= rm[1] * Ru[2] - rm[2] * Ru[1] + Ru[3]
+    f[4] -= rm[2] * Ru[0] - rm[0] * Ru[2] + Ru[4]
+    f[5] -= rm[0] * Ru[1] - rm[1] * Ru[0] + Ru[5]
+
+
+@_jit
+def accumulate_disk(A, f, r, R, u, work):
+    """One disk's own share, J^T R J and -J^T R u (paper eqs. force-balance, torque-balance; Appendix A's
+    C_ab and f_a are this sum for four disks): accumulate_pair with m = n."""
+    accumulate_pair(A, f, r, r, R, u, work)
 
 
 @_jit
@@ -207,11 +215,38 @@ def quadroar_system_blocks(b, l, shape, rates, R, A, f, work):
 
 
 @_jit
+def quadroar_system_coupled(b, l, shape, rates, R, A, f, work):
+    """quadroar_system for a fluid that couples the disks: R (24, 24, body components) is the full
+    resistance, the wrench on disk m per twist of disk n in rows 6m.., columns 6n.. (hydrodynamic
+    interactions)."""
+    rm = work[6, :3]
+    rn = np.zeros(3)
+    u = work[7]
+    un = np.zeros(6)
+    zero = np.zeros(5)
+    _clear_system(A, f, u, rm)
+    for m in range(4):
+        _disk_kinematics(m, b, l, shape, zero, rm, u)
+        for n in range(4):
+            _disk_kinematics(n, b, l, shape, rates, rn, un)
+            accumulate_pair(A, f, rm, rn, R[6 * m : 6 * m + 6, 6 * n : 6 * n + 6], un, work[8:])
+
+
+@_jit
 def twist_from_blocks(b, l, shape, rates, R, out):
     """Body twist (V, W) (6,) at one shape state, with the disks' resistance blocks R (4, 6, 6) given."""
     A = np.empty((6, 6))
     f = np.empty(6)
     quadroar_system_blocks(b, l, shape, rates, R, A, f, workspace())
+    solve_spd6(A, f, out)
+
+
+@_jit
+def twist_from_coupled(b, l, shape, rates, R, out):
+    """Body twist (V, W) (6,) at one shape state, with the full coupled resistance R (24, 24) given."""
+    A = np.empty((6, 6))
+    f = np.empty(6)
+    quadroar_system_coupled(b, l, shape, rates, R, A, f, workspace())
     solve_spd6(A, f, out)
 
 

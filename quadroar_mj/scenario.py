@@ -146,7 +146,8 @@ class Scenario:
 TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "scene", "analytic", "mujoco")
 #: Scenes (models/): free space, or plane walls the swimmer can touch; see model.SCENES.
 SCENE_NAMES = ("free", "wall", "tank", "corner")
-FLUID_MODELS = ("free_space", "walls")
+#: fluid.model: the paper's isolated disks, the near-wall hydrodynamics, or disks that interact (fluid.py).
+FLUID_MODELS = ("free_space", "walls", "oseen")
 
 
 def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
@@ -300,10 +301,12 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
     fluid = root.section("fluid", ("mu", "model"))
     scene = _Section({"scene": root.data.get("scene", "free")}, "", ("scene",)).choice("scene", SCENE_NAMES)
-    # near walls the physical default is the wall hydrodynamics (contact alone is not robust yet)
+    # near walls the physical default is the wall hydrodynamics
     fluid_model = fluid.choice("model", FLUID_MODELS, "free_space" if scene == "free" else "walls")
     if fluid_model == "walls" and scene == "free":
         raise ScenarioError("fluid.model", "walls needs a scene with walls: scene: wall, tank or corner")
+    if fluid_model == "oseen" and scene != "free":
+        raise ScenarioError("fluid.model", "oseen is for unbounded fluid: scene: free (or fluid.model: walls)")
     swimmer = Swimmer(
         a=geo.number("a", 1.0),
         b=geo.number("b", 5.0),

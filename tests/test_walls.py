@@ -181,15 +181,6 @@ def test_clearance_is_the_rim_gap():
     assert FreeSpace(1.0).clearance(centres, np.array([broadside] * 3), np.ones(3)) is None
 
 
-def test_coupled_fluids_are_refused_by_the_analytic_solver():
-    class Coupled(FreeSpace):
-        coupled = True
-
-    scn = scenario.load(ROOT / "scenarios" / "direct.yaml")
-    with pytest.raises(ValueError, match="coupled"):
-        analytic.integrate(scn.swimmer, scn.program, np.array([0.0, 1.0]), fluid=Coupled(1.0))
-
-
 def test_walls_are_read_from_the_scene():
     for name, count in (("wall", 1), ("tank", 6), ("corner", 2)):
         built = model.build(Swimmer(), None, timestep=0.05, drag="none", scene=name)
