@@ -7,9 +7,13 @@ velocities). A model sees every disk together, so models that couple the disks t
 
 - ``coupled = False``: R is block diagonal and ``resistance`` returns the blocks (N, 6, 6);
   ``coupled = True``: ``resistance`` returns the full (6N, 6N) matrix, disk n in rows 6n..6n+5.
-- ``pose_dependent = True`` when R depends on where the swimmer is (walls): the analytic solver then
-  solves the 6x6 system at the current pose at every stage of a Runge-Kutta step
-  (analytic.integrate(fluid=...)) instead of composing pose-free twists.
+- ``pose_dependent = True`` when R depends on where the swimmer is (walls), not only on its shape: MuJoCo
+  then re-matches the disks' inertia every step. The analytic solver takes any model other than the
+  paper's free space by solving the 6x6 system at the current pose in every stage of a Runge-Kutta step
+  (analytic.integrate(fluid=...)).
+
+Models here: FreeSpace (the paper's isolated disks), PlaneWalls (near-wall hydrodynamics, walls.py) and
+Oseen (the disks feel each other's flow; coupled).
 - ``clearance`` (models with boundaries): each disk's distance to them, where solvers without contact
   (the analytic one) stop.
 - ``principal_resistance(radius)`` is offered by models that are, per disk, constant and diagonal in the
