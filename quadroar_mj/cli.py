@@ -401,6 +401,11 @@ def cmd_compare(args) -> int:
     with atomic_output(outdir / f"{name}_compare.json") as tmp:
         tmp.write_text(json.dumps(table, indent=2))
     width = max(map(len, cmp.rates))
+    print(
+        f"the paper's closed-form rates (isolated disks in free space, stroke {stroke:g}) against both "
+        f"backends in free space, MuJoCo with this scenario's settings ({drag}, {regime.steps_per_period} "
+        f"steps/period, {'extrapolated' if regime.extrapolate else 'not extrapolated'}):"
+    )
     print(f"{'rate':<{width}}  {'closed form':>14} {'analytic':>14} {'mujoco':>14} {'mujoco err':>11}")
     for key, (c, a, m) in cmp.rates.items():
         print(f"{key:<{width}}  {c:14.9f} {a:14.9f} {m:14.9f} {abs(m / c - 1):10.2e}")
