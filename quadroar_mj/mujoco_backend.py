@@ -363,8 +363,9 @@ def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> 
 def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
     """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key.
 
-    Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth); and the
-    fluid: a coupled one (oseen) runs on the Python callback.
+    Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth) and, to
+    make up for it, WALL_STEPS_PER_PERIOD steps per period; and the fluid: a coupled one (oseen) runs on
+    the Python callback.
     """
     sec = scn.backend_settings.get("mujoco")
     coupled = scn.fluid_model == "oseen"  # couples the disks: only the Python callback takes it
@@ -387,7 +388,14 @@ def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
     regime = regime_from(scn)
     if scn.has_walls and not (sec is not None and sec.has("extrapolate")):
         regime = dataclasses.replace(regime, extrapolate=False)
+    if scn.has_walls and not regime.extrapolate and not (sec is not None and sec.has("steps_per_period")):
+        # first order without extrapolation: twice the steps, for about the cost of a free-space run
+        regime = dataclasses.replace(regime, steps_per_period=WALL_STEPS_PER_PERIOD)
     return regime, drag
+
+
+#: Steps per period in scenes with walls, where Richardson extrapolation is off by default.
+WALL_STEPS_PER_PERIOD = 64
 
 
 #: Drag paths a scenario may ask for (mujoco.drag).

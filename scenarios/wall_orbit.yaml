@@ -4,5 +4,4 @@ fluid: {model: walls}
 initial: {position: [5, 0, 0], quaternion: [1, 0, 0, 0]}
 program: {kind: continuous, omega: 1.0, s0: 3.3333333333333335, nu: [0.5, 0.5, -0.4982561036372695, -0.4982561036372695]}
 duration: {periods: 600}
-mujoco: {steps_per_period: 64}  # the stroke is fast: finer steps keep the rims within the contact skin
 output: {samples_per_period: 8}

@@ -129,7 +129,7 @@ def test_mujoco_near_wall_hydrodynamics_agree_with_the_analytic_solver(name, per
     scn, t, an, kw = analytic_run(name, periods=periods)
     an_free = analytic.integrate(scn.swimmer, scn.program, t, **kw)
     regime, drag = mb.settings_from(scn)
-    regime = dataclasses.replace(regime, extrapolate=True)  # no contact yet: smooth motion
+    regime = dataclasses.replace(regime, extrapolate=True, steps_per_period=32)  # no contact yet: smooth
     mj = mb.simulate(scn, t, settings=(regime, drag))
     mj_free = mb.simulate(dataclasses.replace(scn, scene="free", fluid_model="free_space"), t, settings=(regime, drag))
     assert np.isinf(mj.extra["wall_gap"]).all()  # no contact: hydrodynamics only
@@ -221,14 +221,21 @@ def test_pushing_head_on_into_a_wall_for_100_periods():
 
 
 def test_native_and_python_wall_drag_agree():
+    """The same path to round-off until the first contact. Contact is not smooth (a geom is in or out
+    of the skin), so from there round-off can tip a contact by one step: a difference of the order of
+    one step's contact impulse, measured 5e-5, bounded here by 1e-3."""
     scn = scenario.load(ROOT / "scenarios" / "wall_45.yaml")
     regime, _ = mb.settings_from(scn)
     t = analytic.sample_times(scn.program, periods=30, samples_per_period=4)
     native = mb.simulate(scn, t, settings=(regime, "native"))
     python = mb.simulate(scn, t, settings=(regime, "callback"))
     assert np.abs(native.position[:, 0]).max() > 13  # it reaches the wall
-    np.testing.assert_allclose(native.position, python.position, atol=1e-8)
-    assert lie.rotation_angle(native.quaternion, python.quaternion).max() < 1e-8
+    free = np.arange(t.size) < np.argmax(np.isfinite(native.extra["wall_gap"]))  # before the first contact
+    assert free.sum() > 50
+    np.testing.assert_allclose(native.position[free], python.position[free], atol=1e-8)
+    assert lie.rotation_angle(native.quaternion[free], python.quaternion[free]).max() < 1e-8
+    np.testing.assert_allclose(native.position, python.position, atol=1e-3)
+    assert lie.rotation_angle(native.quaternion, python.quaternion).max() < 1e-3
 
 
 def test_native_wall_forces_equal_the_python_ones():
@@ -298,7 +305,7 @@ def contact_run(name, fluid, *, periods=None, steps_per_period=None, drag=None):
         section["steps_per_period"] = steps_per_period
     if drag:
         section["drag"] = drag
-    data["output"] = {"samples_per_period": section.get("steps_per_period", 32)}
+    data["output"] = {"samples_per_period": section.get("steps_per_period", mb.WALL_STEPS_PER_PERIOD)}
     if periods:
         data["duration"] = {"periods": periods}
     scn = scenario.from_dict(data, source=f"{name} ({fluid})")
