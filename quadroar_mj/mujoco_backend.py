@@ -184,13 +184,13 @@ def run_trajectory(
     contacts = _ContactLog(m, n_samples)
     python = run.built.drag == "callback"
     nstate = state.size
+    done = np.concatenate([[0], np.cumsum(subs)])  # steps before each sample
     with contextlib.nullcontext() if python or callback is None else callback:
         i = 0
         while i < n_samples - 1:
-            # a block: consecutive intervals of at most _CHUNK_STEPS steps in all, their controls at once
-            b = i + 1
-            while b < n_samples - 1 and subs[i : b + 1].sum() <= _CHUNK_STEPS:
-                b += 1
+            # a block: consecutive intervals of at most _CHUNK_STEPS steps in all (at least one interval),
+            # their controls at once
+            b = max(i + 1, int(np.searchsorted(done, done[i] + _CHUNK_STEPS, side="right")) - 1)
             ctrl = _controls(run, program, t[i : b + 1], subs[i:b])
             states = np.empty((1, ctrl.shape[0], nstate))
             sensors = np.empty((1, ctrl.shape[0], m.nsensordata))
