@@ -171,7 +171,9 @@ DEMO_SCENARIOS = ("fig4_k2.yaml", "fig5a.yaml")
 
 
 def _scenario_dir() -> Path:
-    return Path(__file__).resolve().parent.parent / "scenarios"
+    from .paths import SCENARIOS
+
+    return SCENARIOS
 
 
 def _plot_projection(traj: Trajectory, path: Path, title: str) -> None:

@@ -29,16 +29,15 @@ import dataclasses
 import functools
 import math
 import warnings
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
-from . import mjfluid
+from . import mjfluid, paths
 from .fluid import FluidModel
 from .swimmer import DISK_NAMES, Swimmer
 
-MODEL_DIR = Path(__file__).resolve().parent.parent / "models"
+MODEL_DIR = paths.MODELS
 SWIMMER_XML = MODEL_DIR / "quadroar.xml"
 SCENE_XML = MODEL_DIR / "scene.xml"
 #: Scenes: name -> file. "free" is the tank without walls; the others add plane walls (geoms wall*).

@@ -1,0 +1,37 @@
+"""A wheel carries what the package needs outside its Python files: the native C source, the MJCF models
+and the scenario gallery (they live at the top of the checkout), and the code finds them either way."""
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from quadroar_mj import paths
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_wheel_carries_the_native_source_the_models_and_the_scenarios(tmp_path):
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path), str(ROOT)],
+        check=True,
+        capture_output=True,
+    )
+    (wheel,) = tmp_path.glob("quadroar_mj-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert "quadroar_mj/native/drag.c" in names and "quadroar_mj/native/__init__.py" in names
+    for folder, pattern in (("models", "*.xml"), ("scenarios", "*.yaml")):
+        files = sorted((ROOT / folder).glob(pattern))
+        assert files
+        assert {f"quadroar_mj/{folder}/{f.name}" for f in files} <= names
+
+
+def test_the_data_folders_are_found_in_a_checkout_and_in_an_installed_package(tmp_path):
+    assert paths.MODELS == ROOT / "models" and paths.SCENARIOS == ROOT / "scenarios"
+    installed = tmp_path / "site-packages" / "quadroar_mj"
+    (installed / "models").mkdir(parents=True)
+    assert paths.data_dir("models", installed) == installed / "models"
+    with pytest.raises(FileNotFoundError, match="scenarios"):
+        paths.data_dir("scenarios", installed)
