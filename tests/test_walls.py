@@ -411,3 +411,46 @@ def test_mujoco_warnings_are_reported(tmp_path, monkeypatch):
     with pytest.warns(model.RegimeWarning, match="MuJoCo warned"):
         traj = mb.run_trajectory(run, scn.program, t)
     assert traj.extra["mujoco_warnings"].any()
+
+
+maneuver_steps = st.lists(
+    st.fixed_dictionaries(
+        {
+            "maneuver": st.sampled_from(["direct", "transverse", "yaw", "roll"]),
+            "cycles": st.integers(4, 16),
+            "stroke": st.floats(1.5, 4.0),
+            "reverse": st.booleans(),
+        }
+    ),
+    min_size=2,
+    max_size=3,
+)
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    steps=maneuver_steps,
+    rpy=st.lists(st.floats(-math.pi, math.pi), min_size=3, max_size=3),
+    position=st.lists(st.floats(-7.0, 7.0), min_size=3, max_size=3),
+    fluid=st.sampled_from(["walls", "free_space"]),
+)
+def test_random_strokes_in_the_tank_stay_out_of_the_walls(steps, rpy, position, fluid):
+    """Any maneuvers from any pose in the closed tank: every contact stays clean (no penetration, no
+    bounce, no chatter, no MuJoCo warning), as on the gallery's curated cases."""
+    data = {
+        "scene": "tank",
+        "fluid": {"model": fluid},
+        "initial": {"position": position, "rpy": rpy},
+        "program": {"kind": "maneuvers", "nu_s": 1.0, "nu_disk": 1.0, "steps": steps},
+        "output": {"samples_per_period": mb.WALL_STEPS_PER_PERIOD},
+    }
+    scn = scenario.from_dict(data)
+    t = scn.sample_times()
+    traj = mb.simulate(scn, t)
+    a = scn.swimmer.a
+    assert np.isfinite(traj.position).all() and not traj.extra["mujoco_warnings"].any()
+    assert traj.extra["wall_gap"].min() > -0.01 * a
+    _, rates = scn.program.shape(0.5 * (t[1:] + t[:-1]))
+    shape_speed = np.max(np.abs(rates[:, 0]) + a * np.abs(rates[:, 1:]).max(axis=1))
+    assert (np.linalg.norm(np.diff(traj.position, axis=0), axis=1) / np.diff(t)).max() < 2.0 * shape_speed
+    assert np.percentile(zigzag(traj.position), 99) < 0.1 * a
