@@ -1,6 +1,6 @@
 """Benchmark wall scenarios: wall time of each, against the same program in free space (native path).
 
-Run: python scripts/bench_walls.py [--periods 50] [--repeat 3]
+Run: python scripts/bench_walls.py [--periods 50] [--repeat 5]
 Each time is the best of --repeat runs after a warm-up run, all in this one process.
 """
 
@@ -21,7 +21,7 @@ NAMES = ("wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner", "tank")
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--periods", type=float, default=50)
-    ap.add_argument("--repeat", type=int, default=3, help="best of this many runs, after one warm-up run")
+    ap.add_argument("--repeat", type=int, default=5, help="best of this many runs, after one warm-up run")
     args = ap.parse_args()
 
     def seconds(*call_args, **kwargs):
