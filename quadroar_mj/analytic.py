@@ -240,8 +240,8 @@ def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress
         shapes, rates = program.shape(starts[lo:hi, None] + h[lo:hi, None] * _RK_NODES)
         for k in range(lo, hi):
             sh, rt, dt = shapes[k - lo], rates[k - lo], h[k]
-            _check_clearance(rate, fluid, x, q, sh[0], starts[k], program.period)
             k1 = rate(x, q, sh[0], rt[0])
+            _check_clearance(rate, fluid, starts[k], program.period)  # at the step's start: k1's poses
             k2 = rate(x + 0.5 * dt * k1[0], q + 0.5 * dt * k1[1], sh[1], rt[1])
             k3 = rate(x + 0.5 * dt * k2[0], q + 0.5 * dt * k2[1], sh[1], rt[1])
             k4 = rate(x + dt * k3[0], q + dt * k3[1], sh[2], rt[2])
@@ -252,13 +252,15 @@ def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress
                 pos[record[k]], quat[record[k]] = x, q
             if progress is not None and (k + 1) % report == 0:
                 progress((k + 1) / h.size)
-        _check_clearance(rate, fluid, x, q, shapes[hi - 1 - lo, 2], starts[hi - 1] + h[hi - 1], program.period)
+    if h.size:
+        rate.disks(x, q, program.shape(knots[-1:])[0][0])
+        _check_clearance(rate, fluid, knots[-1], program.period)  # the end pose
     return pos, quat
 
 
-def _check_clearance(rate, fluid, x, q, shape, time, period):
-    centres, frames = rate.disks(x, q, shape)
-    gaps = fluid.clearance(centres, frames, rate.radii)
+def _check_clearance(rate, fluid, time, period):
+    """Raise ContactError if a disk crosses a boundary at the poses rate.disks computed last."""
+    gaps = fluid.clearance(rate.centres, rate.frames, rate.radii)
     if gaps is not None and gaps.min() < 0:
         raise ContactError(time, period)
 
