@@ -205,6 +205,10 @@ class Oseen(FluidModel):
         return f"Oseen(mu={self.mu!r})"
 
 
+#: The models a scenario's ``fluid.model`` can name (make builds them).
+MODELS: dict[str, type[FluidModel]] = {"free_space": FreeSpace, "walls": PlaneWalls, "oseen": Oseen}
+
+
 def make(name: str, *, mu: float, walls=None) -> FluidModel:
     """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, for "walls")."""
     if name == "free_space":

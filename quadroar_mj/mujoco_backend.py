@@ -364,17 +364,18 @@ def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
     """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key.
 
     Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth) and, to
-    make up for it, WALL_STEPS_PER_PERIOD steps per period; and the fluid: a coupled one (oseen) runs on
-    the Python callback.
+    make up for it, WALL_STEPS_PER_PERIOD steps per period; and the fluid: a coupled one (such as oseen)
+    runs on the Python callback.
     """
     sec = scn.backend_settings.get("mujoco")
-    coupled = scn.fluid_model == "oseen"  # couples the disks: only the Python callback takes it
+    coupled = fluids.MODELS[scn.fluid_model].coupled  # only the Python callback applies a coupled fluid
     default = "callback" if coupled else "native"
     drag = sec.choice("drag", DRAGS, default) if sec is not None else default
     if coupled and drag != "callback":
         raise ScenarioError(
             "mujoco.drag",
-            "fluid.model oseen couples the disks, which only the Python callback applies: mujoco.drag: callback",
+            f"fluid.model {scn.fluid_model} couples the disks, which only the Python callback applies: "
+            "mujoco.drag: callback",
             scn.source,
         )
     if scn.has_walls and drag == "actuators":

@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 
 from . import analytic, lie
+from . import fluid as fluids
 from .programs import Continuous, PiecewiseLinear, Program
 from .swimmer import ParameterError, Swimmer
 
@@ -147,7 +148,7 @@ TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "sc
 #: Scenes (models/): free space, or plane walls the swimmer can touch; see model.SCENES.
 SCENE_NAMES = ("free", "wall", "tank", "corner")
 #: fluid.model: the paper's isolated disks, the near-wall hydrodynamics, or disks that interact (fluid.py).
-FLUID_MODELS = ("free_space", "walls", "oseen")
+FLUID_MODELS = tuple(fluids.MODELS)
 
 
 def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
