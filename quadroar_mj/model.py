@@ -256,7 +256,7 @@ def _match_inertia(model: mujoco.MjModel, fluid: FluidModel, timestep: float, in
     bodies = model.site_bodyid[disks.site_ids]
     model.body_mass[bodies] = masses
     model.body_inertia[bodies] = inertias[:, None]
-    mujoco.mj_setConst(model, mujoco.MjData(model))
+    mujoco.mj_setConst(model, data)
 
 
 def shape_qpos(model: mujoco.MjModel) -> np.ndarray:

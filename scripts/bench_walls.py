@@ -24,9 +24,12 @@ def main():
     ap.add_argument("--repeat", type=int, default=5, help="best of this many runs, after one warm-up run")
     args = ap.parse_args()
 
+    def best(fn, *call_args, **kwargs):
+        fn(*call_args, **kwargs)  # warm-up: compiled kernels, the scene's cached walls
+        return min(timeit.repeat(lambda: fn(*call_args, **kwargs), number=1, repeat=args.repeat))
+
     def seconds(*call_args, **kwargs):
-        mb.simulate(*call_args, **kwargs)  # warm-up: compiled kernels, the scene's cached walls
-        return min(timeit.repeat(lambda: mb.simulate(*call_args, **kwargs), number=1, repeat=args.repeat))
+        return best(mb.simulate, *call_args, **kwargs)
 
     print(
         f"{'scenario':<12} {'walls (s)':>10} {'free space (s)':>15} {'speed':>6}   "
@@ -48,15 +51,9 @@ def main():
     kw = {"position": scn.position, "quaternion": scn.quaternion}
     fluid = mb.scenario_fluid(scn)
 
-    def analytic_seconds(**extra):
-        analytic.integrate(scn.swimmer, scn.program, t, **kw, **extra)
-        return min(
-            timeit.repeat(
-                lambda: analytic.integrate(scn.swimmer, scn.program, t, **kw, **extra), number=1, repeat=args.repeat
-            )
-        )
-
-    near, free_magnus, mujoco = analytic_seconds(fluid=fluid), analytic_seconds(), seconds(scn, t)
+    near = best(analytic.integrate, scn.swimmer, scn.program, t, fluid=fluid, **kw)
+    free_magnus = best(analytic.integrate, scn.swimmer, scn.program, t, **kw)
+    mujoco = seconds(scn, t)
     print(
         f"\nanalytic, wall_slide ({t[-1] / scn.program.period:.0f} periods): with the walls {near:.3f} s, "
         f"free space (Magnus) {free_magnus:.3f} s, MuJoCo with the walls {mujoco:.3f} s"
