@@ -4,7 +4,9 @@ The twist (V, W) depends on the shape and its rates only (resistance.py), never 
 evaluated for all integration nodes at once. The pose then follows from dg/dt = g xi(t) by a sixth-order
 Magnus integrator on SE(3) (unit quaternion + position, never Euler angles), one exponential per step.
 
-A fluid model whose resistance depends on where the disks are (walls) makes the twist depend on the pose:
+Any other fluid model without boundaries (interacting disks: oseen, stokes) keeps the twist a function of the
+shape, on the same Magnus path. A fluid model whose resistance depends on where the disks are (walls)
+makes the twist depend on the pose:
 integrate(fluid=...) then solves the same 6x6 system (resistance.quadroar_system_blocks) with the fluid's
 resistance at the current pose, in every stage of a classical Runge-Kutta step (4th order; the quaternion
 is renormalised every step). There is no contact: a run stops with ContactError where a disk would reach
@@ -84,9 +86,9 @@ def integrate(
 
     position/quaternion: the pose at t[0] (world components; scalar-first unit quaternion, body to world).
     progress, if given, is called with the fraction done after each chunk.
-    fluid: None for the paper's free-space model (the Magnus path); any other FluidModel (pose dependent
-    or not, coupled or not) is solved at the current pose (the Runge-Kutta path); raises ContactError
-    where a disk would cross a boundary of the fluid.
+    fluid: None for the paper's free-space model; any other FluidModel without boundaries keeps the Magnus
+    path with its own twist; one with boundaries or pose dependent is solved at the current pose (the
+    Runge-Kutta path), which raises ContactError where a disk would cross a boundary of the fluid.
     """
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 1 or np.any(np.diff(t) <= 0):
@@ -98,7 +100,10 @@ def integrate(
     knots = np.union1d(t, breaks)
     is_sample = np.isin(knots, t)
     max_step = program.period / settings.steps_per_period
-    if fluid is not None:
+    twist = None
+    if fluid is not None and _shape_only(fluid):
+        twist = _ShapeTwist(swimmer, fluid)  # the Magnus path below, with this fluid's twist
+    elif fluid is not None:
         position, quat = _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x0, q0, progress)
         shape, _ = program.shape(t)
         return Trajectory(t=t, position=position[is_sample], quaternion=quat[is_sample], shape=shape)
@@ -117,7 +122,7 @@ def integrate(
         record[record >= 0] += lo
         tn = starts[:, None] + h[:, None] * nodes
         shape, rates = program.shape(tn)
-        twists = resistance.body_twist(swimmer, shape, rates)
+        twists = resistance.body_twist(swimmer, shape, rates) if twist is None else twist(shape, rates)
         x, q = lie.compose_magnus(x, q, h, twists, record, pos_knots, quat_knots)
         if progress is not None:
             progress(hi / (knots.size - 1))
@@ -195,6 +200,37 @@ def _pose_rates_coupled(q, Q, R, b, l, shape, rates, dx, dq):
     twist = np.empty(6)
     resistance.twist_from_coupled(b, l, shape, rates, body, twist)
     _world_rates(q, twist, dx, dq)
+
+
+def _shape_only(fluid: FluidModel) -> bool:
+    """Whether the fluid's resistance in body components depends on the shape alone: unbounded and not
+    pose dependent (frame indifference does the rest), so the twist does too."""
+    return not fluid.pose_dependent and getattr(fluid, "walls", None) is None
+
+
+class _ShapeTwist:
+    """Body twists of a shape-only fluid: its resistance at the disks' body-frame poses, in the one 6x6
+    system (the coupled form for coupled fluids)."""
+
+    def __init__(self, swimmer: Swimmer, fluid: FluidModel):
+        self.swimmer, self.fluid = swimmer, fluid
+        self.pose = _PoseTwist(swimmer, fluid)
+        self.origin, self.identity = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
+
+    def __call__(self, shapes: np.ndarray, rates: np.ndarray) -> np.ndarray:
+        """Twists (..., 6) for shape states and rates (..., 5)."""
+        lead = shapes.shape[:-1]
+        shapes, rates = shapes.reshape(-1, 5), rates.reshape(-1, 5)
+        out = np.empty((shapes.shape[0], 6))
+        b, l = self.swimmer.b, self.swimmer.l
+        for k in range(shapes.shape[0]):
+            centres, frames = self.pose.disks(self.origin, self.identity, shapes[k])
+            R = np.ascontiguousarray(self.fluid.resistance(centres, frames, self.pose.radii))
+            if self.fluid.coupled:
+                resistance.twist_from_coupled(b, l, shapes[k], rates[k], R, out[k])
+            else:
+                resistance.twist_from_blocks(b, l, shapes[k], rates[k], R, out[k])
+        return out.reshape(lead + (6,))
 
 
 class _PoseTwist:

@@ -12,8 +12,9 @@ velocities). A model sees every disk together, so models that couple the disks t
   paper's free space by solving the 6x6 system at the current pose in every stage of a Runge-Kutta step
   (analytic.integrate(fluid=...)).
 
-Models here: FreeSpace (the paper's isolated disks), PlaneWalls (near-wall hydrodynamics, walls.py) and
-Oseen (the disks feel each other's flow; coupled).
+Models here: FreeSpace (the paper's isolated disks), PlaneWalls (near-wall hydrodynamics, walls.py),
+Oseen (the disks feel each other's flow to leading order; coupled) and Stokes (the disks' Stokes flow
+solved to a chosen accuracy, every interaction included; coupled, stokes.py).
 - ``clearance`` (models with boundaries): each disk's distance to them, where solvers without contact
   (the analytic one) stop.
 - ``principal_resistance(radius)`` is offered by models that are, per disk, constant and diagonal in the
@@ -28,7 +29,7 @@ import abc
 
 import numpy as np
 
-from . import resistance
+from . import resistance, stokes
 
 
 class FluidModel(abc.ABC):
@@ -205,12 +206,47 @@ class Oseen(FluidModel):
         return f"Oseen(mu={self.mu!r})"
 
 
+class Stokes(FluidModel):
+    """Disks in unbounded Stokes flow, solved to a chosen accuracy (stokes.py): the single layer of the
+    thin rigid disks by a Galerkin method whose densities carry the disk's edge singularity, so that an
+    isolated disk is exact (16 mu a, 32/3 mu a, 32/3 mu a^3) and every interaction between the disks
+    (translation and rotation, all reflections) converges geometrically with ``degree``.
+
+    Accuracy at the default degree (2): the interaction part of R within 5e-5 of its converged value at
+    b/a = l/a = 3, 5e-6 at 5 (README, "Stokes flow"). R is symmetric positive definite; in body components
+    it depends on the shape only. Unbounded fluid only, for now.
+    """
+
+    name = "stokes"
+    coupled = True
+
+    def __init__(self, mu: float = 1.0, degree: int = stokes.DEFAULT_DEGREE):
+        self.solver = stokes.Solver(mu, stokes.Resolution(degree))
+        self.mu = self.solver.mu
+        self.degree = degree
+
+    def resistance(self, centres, frames, radii):
+        return self.solver.resistance(centres, frames, radii)
+
+    def __repr__(self):
+        return f"Stokes(mu={self.mu!r}, degree={self.degree!r})"
+
+
 #: The models a scenario's ``fluid.model`` can name (make builds them).
-MODELS: dict[str, type[FluidModel]] = {"free_space": FreeSpace, "walls": PlaneWalls, "oseen": Oseen}
+MODELS: dict[str, type[FluidModel]] = {"free_space": FreeSpace, "walls": PlaneWalls, "oseen": Oseen, "stokes": Stokes}
+#: The models for unbounded fluid only (scene: free).
+UNBOUNDED = ("oseen", "stokes")
 
 
-def make(name: str, *, mu: float, walls=None) -> FluidModel:
-    """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, for "walls")."""
+def make(name: str, *, mu: float, walls=None, resolution: int | None = None) -> FluidModel:
+    """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, for "walls";
+    resolution: the Stokes model's polynomial degree, stokes.DEFAULT_DEGREE if None)."""
+    if resolution is not None and name != "stokes":
+        raise ValueError(f"fluid.resolution is a setting of fluid.model stokes, not of {name}")
+    if name in UNBOUNDED and walls is not None and len(walls):
+        raise ValueError(f"fluid.model {name} is for unbounded fluid: use scene free")
+    if name == "stokes":
+        return Stokes(mu, stokes.DEFAULT_DEGREE if resolution is None else resolution)
     if name == "free_space":
         return FreeSpace(mu, walls)
     if name == "walls":
@@ -218,7 +254,5 @@ def make(name: str, *, mu: float, walls=None) -> FluidModel:
             raise ValueError("fluid.model walls needs a scene with walls (scene: wall, tank or corner)")
         return PlaneWalls(mu, walls)
     if name == "oseen":
-        if walls is not None and len(walls):
-            raise ValueError("fluid.model oseen is for unbounded fluid: use scene free")
         return Oseen(mu)
     raise ValueError(f"unknown fluid model {name!r}")

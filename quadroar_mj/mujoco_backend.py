@@ -408,7 +408,7 @@ def scenario_fluid(scn: Scenario) -> fluids.FluidModel:
     walls = None
     if scn.has_walls:
         walls = model.scene_walls(scn.scene)
-    return fluids.make(scn.fluid_model, mu=scn.swimmer.mu, walls=walls)
+    return fluids.make(scn.fluid_model, mu=scn.swimmer.mu, walls=walls, resolution=scn.fluid_resolution)
 
 
 def simulate(

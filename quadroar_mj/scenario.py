@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import analytic, lie
+from . import analytic, lie, stokes
 from . import fluid as fluids
 from .programs import Continuous, PiecewiseLinear, Program
 from .swimmer import ParameterError, Swimmer
@@ -130,6 +130,7 @@ class Scenario:
     source: str | None = None
     scene: str = "free"
     fluid_model: str = "free_space"
+    fluid_resolution: int | None = None
 
     @property
     def has_walls(self) -> bool:
@@ -300,14 +301,25 @@ def from_dict(data: Any, source: str | None = None) -> Scenario:
 def _from_dict(data: Any, source: str | None) -> Scenario:
     root = _Section(data, "", TOP_KEYS)
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
-    fluid = root.section("fluid", ("mu", "model"))
+    fluid = root.section("fluid", ("mu", "model", "resolution"))
     scene = _Section({"scene": root.data.get("scene", "free")}, "", ("scene",)).choice("scene", SCENE_NAMES)
     # near walls the physical default is the wall hydrodynamics
     fluid_model = fluid.choice("model", FLUID_MODELS, "free_space" if scene == "free" else "walls")
     if fluid_model == "walls" and scene == "free":
         raise ScenarioError("fluid.model", "walls needs a scene with walls: scene: wall, tank or corner")
-    if fluid_model == "oseen" and scene != "free":
-        raise ScenarioError("fluid.model", "oseen is for unbounded fluid: scene: free (or fluid.model: walls)")
+    if fluid_model in fluids.UNBOUNDED and scene != "free":
+        raise ScenarioError(
+            "fluid.model", f"{fluid_model} is for unbounded fluid so far: scene: free (or fluid.model: walls)"
+        )
+    resolution = None
+    if fluid.has("resolution"):
+        if fluid_model != "stokes":
+            raise ScenarioError("fluid.resolution", f"is a setting of fluid.model stokes, not of {fluid_model}")
+        resolution = fluid.integer("resolution")
+        if resolution > stokes.MAX_DEGREE:
+            raise ScenarioError(
+                "fluid.resolution", f"expected a polynomial degree from 1 to {stokes.MAX_DEGREE}, got {resolution!r}"
+            )
     swimmer = Swimmer(
         a=geo.number("a", 1.0),
         b=geo.number("b", 5.0),
@@ -370,6 +382,7 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         source,
         scene,
         fluid_model,
+        resolution,
     )
 
 

@@ -1,0 +1,313 @@
+"""Stokes flow of thin rigid disks, solved to a chosen accuracy: a Galerkin boundary method for the disks'
+grand resistance, every interaction between them included.
+
+The flow of N rigid disks in unbounded fluid is the single-layer potential of a force density f on the
+disks, u(x) = sum_n int_{D_n} S(x - y) f(y) dA_y with the Stokeslet S = (I/r + r r^T/r^3) / (8 pi mu), and
+the no-slip condition u = v_n + w_n x (x - c_n) on every disk (Kim & Karrila 1991, ch. 15; Pozrikidis 1992,
+ch. 4). On each disk the density is expanded as
+
+    f(y) = sum_{alpha, i} c_{alpha i} e_alpha P_i(xi, eta) / sqrt(1 - rho^2),
+
+with (xi, eta) = ((y - c) . i1, (y - c) . i2) / a the disk's own coordinates, rho^2 = xi^2 + eta^2, e_alpha
+the disk's axes (i1, i2, i3) and P_i the polynomials of total degree <= `degree` that are orthonormal for
+the weight (1 - rho^2)^-1/2 on the unit disk. The weight is the density's true edge singularity: an
+isolated disk's six rigid motions have exactly such densities with degree <= 1 (Happel & Brenner 1965,
+sec. 5-4; Tanzosh & Stone 1996), so an isolated disk is solved exactly at every resolution, and the
+disturbance one disk makes on another, smooth on it, is resolved with errors that fall geometrically with
+the degree.
+
+The Galerkin equations (test functions = trial functions) A c = B xi give the grand resistance
+R = B^T A^-1 B (6N, 6N): symmetric, and positive definite because the single layer is (Hsiao & Wendland
+2008, ch. 5). The self block of A, the same for every disk up to the factor a^3 / mu, uses the disk's
+mapping property (Galin's theorem, here for the Stokeslet: the velocity of a density P(xi, eta) e_beta
+(1 - rho^2)^-1/2 is, on the disk, a polynomial of the same degree): the velocity is integrated at interior
+points in polar coordinates about each point, where the substitution r + L' = (L + L') sin^2(gamma) takes
+both the 1/r singularity and the rim's square root out, and fitted by the basis (the fit's residual is
+round-off, which `self_block` checks). The blocks between disks are product Gauss rules on each disk
+(t = arcsin rho Gauss-Legendre, the angle trapezoidal), which converge geometrically for disks that do not
+touch.
+
+Conventions are fluid.py's: world components, disk n's twist (v, w) about its centre in entries 6n..6n+5,
+the fluid's wrench on the disks is -R times their twists.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+
+import numba
+import numpy as np
+
+#: Polynomial degree of the density on each disk unless a scenario says otherwise (fluid.resolution):
+#: the interaction part within 1e-4 of its converged value at b/a >= 3 (README, "Stokes flow").
+DEFAULT_DEGREE = 2
+#: The highest degree offered (the self block's fit stays at round-off well past it).
+MAX_DEGREE = 12
+
+
+@dataclasses.dataclass(frozen=True)
+class Resolution:
+    """How finely the disks' force densities are resolved.
+
+    degree: total polynomial degree of the density on each disk (0 resolves no interaction, 1 the
+    leading one, each step up adds accuracy geometrically); radial, angular: the Gauss points per disk
+    for the blocks between disks (defaults grow with the degree).
+    """
+
+    degree: int = DEFAULT_DEGREE
+    radial: int | None = None
+    angular: int | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.degree, int) or isinstance(self.degree, bool) or not 1 <= self.degree <= MAX_DEGREE:
+            raise ValueError(
+                f"the Stokes resolution (polynomial degree) must be an integer from 1 to {MAX_DEGREE}, got {self.degree!r}"
+            )
+        for name in ("radial", "angular"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, int) or value < 2):
+                raise ValueError(f"Resolution.{name} must be an integer >= 2, got {value!r}")
+
+    @property
+    def points(self) -> tuple[int, int]:
+        """(radial, angular) Gauss points per disk for the blocks between disks."""
+        return (self.radial or self.degree + 2, self.angular or 2 * self.degree + 4)
+
+
+def _monomials(degree: int) -> list[tuple[int, int]]:
+    return [(i, d - i) for d in range(degree + 1) for i in range(d, -1, -1)]
+
+
+def _monomial_values(degree: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    return np.stack([x**i * y**j for i, j in _monomials(degree)], axis=-1)
+
+
+def disk_rule(radial: int, angular: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points (xi, eta) and weights w on the unit disk with sum w g = int g (1 - rho^2)^-1/2 dA.
+
+    rho = sin t with t Gauss-Legendre on [0, pi/2] (rho d rho / sqrt(1 - rho^2) = sin t dt: the weight
+    becomes smooth), the angle trapezoidal (exact for trigonometric polynomials of order < angular).
+    """
+    u, wu = np.polynomial.legendre.leggauss(radial)
+    t = (u + 1.0) * (np.pi / 4.0)
+    rho = np.sin(t)
+    w_rho = wu * (np.pi / 4.0) * np.sin(t)
+    phi = (np.arange(angular) + 0.5) * (2.0 * np.pi / angular)
+    r, p = np.meshgrid(rho, phi, indexing="ij")
+    w = np.outer(w_rho, np.full(angular, 2.0 * np.pi / angular))
+    return (r * np.cos(p)).ravel(), (r * np.sin(p)).ravel(), w.ravel()
+
+
+def _fine_rule(degree: int):
+    """A rule that integrates every product of two basis polynomials to round-off."""
+    return disk_rule(2 * degree + 16, 4 * degree + 8)
+
+
+@functools.lru_cache(maxsize=None)
+def basis(degree: int) -> np.ndarray:
+    """Coefficients C (monomials, K) of the orthonormal basis: P = monomials(xi, eta) @ C, with
+    int P_i P_j (1 - rho^2)^-1/2 dA = delta_ij; P_0 = (2 pi)^-1/2 and degree d spans degree <= d."""
+    x, y, w = _fine_rule(degree)
+    V = _monomial_values(degree, x, y)
+    L = np.linalg.cholesky(V.T @ (w[:, None] * V))
+    return np.linalg.inv(L).T
+
+
+def basis_values(degree: int, xi: np.ndarray, eta: np.ndarray) -> np.ndarray:
+    """P_i(xi, eta) for points (...,) -> (..., K)."""
+    return _monomial_values(degree, np.asarray(xi, dtype=float), np.asarray(eta, dtype=float)) @ basis(degree)
+
+
+@functools.lru_cache(maxsize=None)
+def moments(degree: int) -> np.ndarray:
+    """(3, K): int P_i (1, xi, eta) (1 - rho^2)^-1/2 dA on the unit disk (the rigid motions' moments)."""
+    x, y, w = _fine_rule(degree)
+    P = basis_values(degree, x, y)
+    return np.stack([w @ P, (w * x) @ P, (w * y) @ P])
+
+
+@functools.lru_cache(maxsize=None)
+def self_block(degree: int) -> np.ndarray:
+    """The Galerkin self block (3K, 3K) of the unit disk in unit viscosity, rows (alpha, i), alpha the
+    disk axis: A_(alpha i),(beta j) = int int P_i e_alpha . S(x - y) e_beta P_j w(x) w(y) dA_x dA_y, w the
+    edge weight. Raises if the velocity of a basis density fails to be a polynomial of its degree on the
+    disk (the mapping property this rests on) to 1e-12."""
+    K = basis(degree).shape[1]
+    g, wg = np.polynomial.legendre.leggauss(degree + 14)
+    n_theta = 256
+    theta = (np.arange(n_theta) + 0.5) * (2.0 * np.pi / n_theta)
+    e = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+    # the direction tensor I + r^ r^T of the Stokeslet for in-plane r^ (the normal component is 1/r alone)
+    Mdir = np.zeros((n_theta, 3, 3))
+    Mdir[:, 0, 0] = 1.0 + e[:, 0] ** 2
+    Mdir[:, 1, 1] = 1.0 + e[:, 1] ** 2
+    Mdir[:, 0, 1] = Mdir[:, 1, 0] = e[:, 0] * e[:, 1]
+    Mdir[:, 2, 2] = 1.0
+    # interior fit points, well away from the rim where the polar integral is hardest
+    rr, _ = np.polynomial.legendre.leggauss(2 * degree + 3)
+    rr = 0.4 * (rr + 1.0)
+    ang = np.arange(4 * degree + 6) * (2.0 * np.pi / (4 * degree + 6))
+    X = np.array([(r * math.cos(p), r * math.sin(p)) for r in rr for p in ang])
+    U = np.empty((X.shape[0], 3, 3, K))
+    for k, x in enumerate(X):
+        # along direction theta from x the disk ends at r = L; (1 - |y|^2) = (L - r)(r + L')
+        xr = e @ x
+        root = np.sqrt(xr**2 + 1.0 - x @ x)
+        L, Lp = root - xr, root + xr
+        g0 = np.arcsin(np.sqrt(Lp / (L + Lp)))
+        span = (np.pi / 2.0 - g0)[:, None]
+        gam = g0[:, None] + 0.5 * (g[None, :] + 1.0) * span
+        r = (L + Lp)[:, None] * np.sin(gam) ** 2 - Lp[:, None]
+        Pj = basis_values(degree, x[0] + r * e[:, :1], x[1] + r * e[:, 1:])
+        # dA / r = dr dtheta, and dr / sqrt((L - r)(r + L')) = 2 dgamma
+        G = np.einsum("tg,tgk->tk", wg[None, :] * span, Pj) * (2.0 * np.pi / n_theta)
+        U[k] = np.einsum("tab,tk->abk", Mdir, G) / (8.0 * np.pi)
+    P = basis_values(degree, X[:, 0], X[:, 1])
+    flat = U.reshape(X.shape[0], -1)
+    coef = np.linalg.lstsq(P, flat, rcond=None)[0]
+    misfit = np.abs(P @ coef - flat).max() / np.abs(flat).max()
+    if misfit > 1e-12:
+        raise ArithmeticError(f"the disk's self block did not fit its polynomials (residual {misfit:.2e})")
+    A = coef.reshape(K, 3, 3, K).transpose(1, 0, 2, 3).reshape(3 * K, 3 * K)
+    return 0.5 * (A + A.T)
+
+
+_njit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
+    """out (3K, 3K) += the Galerkin block between disk m (points X (Q, 3), weighted basis Wm (Q, K), axes
+    Em (3, 3) as columns) and disk n (Y, Wn, En): sum_qs Wm_qi e_alpha^m . S(X_q - Y_s) e_beta^n Wn_sj."""
+    Q, K = Wm.shape
+    D = np.empty((3, 3))
+    for a in range(3):
+        for b in range(3):
+            D[a, b] = Em[0, a] * En[0, b] + Em[1, a] * En[1, b] + Em[2, a] * En[2, b]
+    S = Y.shape[0]
+    T = np.zeros((3, 3, K))
+    # the kernel from point q to all of disk n's points, then its moments against disk n's basis
+    ker = np.empty((3, 3, S))
+    for q in range(Q):
+        for s in range(S):
+            d0 = X[q, 0] - Y[s, 0]
+            d1 = X[q, 1] - Y[s, 1]
+            d2 = X[q, 2] - Y[s, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            ir = inv8pimu / math.sqrt(r2)
+            ir3 = ir / r2
+            dm0 = Em[0, 0] * d0 + Em[1, 0] * d1 + Em[2, 0] * d2
+            dm1 = Em[0, 1] * d0 + Em[1, 1] * d1 + Em[2, 1] * d2
+            dm2 = Em[0, 2] * d0 + Em[1, 2] * d1 + Em[2, 2] * d2
+            dn0 = (En[0, 0] * d0 + En[1, 0] * d1 + En[2, 0] * d2) * ir3
+            dn1 = (En[0, 1] * d0 + En[1, 1] * d1 + En[2, 1] * d2) * ir3
+            dn2 = (En[0, 2] * d0 + En[1, 2] * d1 + En[2, 2] * d2) * ir3
+            ker[0, 0, s] = D[0, 0] * ir + dm0 * dn0
+            ker[0, 1, s] = D[0, 1] * ir + dm0 * dn1
+            ker[0, 2, s] = D[0, 2] * ir + dm0 * dn2
+            ker[1, 0, s] = D[1, 0] * ir + dm1 * dn0
+            ker[1, 1, s] = D[1, 1] * ir + dm1 * dn1
+            ker[1, 2, s] = D[1, 2] * ir + dm1 * dn2
+            ker[2, 0, s] = D[2, 0] * ir + dm2 * dn0
+            ker[2, 1, s] = D[2, 1] * ir + dm2 * dn1
+            ker[2, 2, s] = D[2, 2] * ir + dm2 * dn2
+        for a in range(3):
+            for b in range(3):
+                for j in range(K):
+                    acc = 0.0
+                    for s in range(S):
+                        acc += ker[a, b, s] * Wn[s, j]
+                    T[a, b, j] = acc
+        for a in range(3):
+            for i in range(K):
+                w = Wm[q, i]
+                for b in range(3):
+                    for j in range(K):
+                        out[a * K + i, b * K + j] += w * T[a, b, j]
+
+
+@_njit
+def _assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
+    """Fill the Galerkin matrix A (3KN, 3KN) and the rigid-motion loads B (3KN, 6N), world components."""
+    N = radii.shape[0]
+    Q, K = P.shape
+    M = 3 * K
+    X = np.empty((N, Q, 3))
+    Wp = np.empty((N, Q, K))
+    for n in range(N):
+        a = radii[n]
+        for q in range(Q):
+            for c in range(3):
+                X[n, q, c] = centres[n, c] + a * (xi[q] * frames[n, c, 0] + eta[q] * frames[n, c, 1])
+            for i in range(K):
+                Wp[n, q, i] = a * a * w[q] * P[q, i]
+    A[:] = 0.0
+    B[:] = 0.0
+    inv8pimu = 1.0 / (8.0 * math.pi * mu)
+    for m in range(N):
+        a = radii[m]
+        scale = a * a * a / mu
+        for i in range(M):
+            for j in range(M):
+                A[m * M + i, m * M + j] = scale * A0[i, j]
+        # rigid motions of disk m: v + w x (a (xi i1 + eta i2)), tested by P_i e_alpha
+        E = frames[m]
+        for alpha in range(3):
+            for i in range(K):
+                row = m * M + alpha * K + i
+                for c in range(3):
+                    B[row, 6 * m + c] = a * a * E[c, alpha] * mom[0, i]
+                # e_alpha . (w x r) = w . (r x e_alpha), r = a (xi i1 + eta i2); (i_1 x e_alpha) etc.
+                for c in range(3):
+                    cx = E[(c + 1) % 3, 0] * E[(c + 2) % 3, alpha] - E[(c + 2) % 3, 0] * E[(c + 1) % 3, alpha]
+                    cy = E[(c + 1) % 3, 1] * E[(c + 2) % 3, alpha] - E[(c + 2) % 3, 1] * E[(c + 1) % 3, alpha]
+                    B[row, 6 * m + 3 + c] = a * a * a * (cx * mom[1, i] + cy * mom[2, i])
+    for m in range(N):
+        for n in range(m + 1, N):
+            blk = A[m * M : (m + 1) * M, n * M : (n + 1) * M]
+            _pair_block(X[m], X[n], Wp[m], Wp[n], frames[m], frames[n], inv8pimu, blk)
+            A[n * M : (n + 1) * M, m * M : (m + 1) * M] = blk.T  # the single layer is symmetric
+
+
+class Solver:
+    """The grand resistance of disks in unbounded Stokes flow at one resolution (stokes.py docstring)."""
+
+    def __init__(self, mu: float = 1.0, resolution: Resolution = Resolution()):
+        if not mu > 0:
+            raise ValueError(f"viscosity must be positive, got {mu!r}")
+        self.mu = float(mu)
+        self.resolution = resolution
+        p = resolution.degree
+        self._A0 = self_block(p)
+        self._mom = moments(p)
+        self._xi, self._eta, self._w = disk_rule(*resolution.points)
+        self._P = basis_values(p, self._xi, self._eta)
+
+    @property
+    def unknowns_per_disk(self) -> int:
+        return self._A0.shape[0]
+
+    def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B): the Galerkin matrix and the rigid-motion loads (see the module docstring)."""
+        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        n, M = radii.size, self.unknowns_per_disk
+        A = np.empty((n * M, n * M))
+        B = np.empty((n * M, 6 * n))
+        _assemble(centres, frames, radii, self.mu, self._A0, self._mom, self._xi, self._eta, self._w, self._P, A, B)
+        return A, B
+
+    def resistance(self, centres, frames, radii) -> np.ndarray:
+        """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
+        A, B = self.galerkin(centres, frames, radii)
+        A = 0.5 * (A + A.T)
+        try:
+            L = np.linalg.cholesky(A)
+        except np.linalg.LinAlgError:
+            raise ValueError("disks overlap or touch: the Stokes single layer is not positive there") from None
+        Y = np.linalg.solve(L, B)
+        R = Y.T @ Y
+        return 0.5 * (R + R.T)

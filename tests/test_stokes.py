@@ -1,0 +1,310 @@
+"""The Stokes model (stokes.py, fluid.Stokes): thin rigid disks in unbounded Stokes flow, every interaction.
+
+Held to exact solutions (an isolated disk), to analytic far fields (the Oseen tensor, and with the disks'
+Faxen correction), to its own convergence in the resolution, to an independent second method
+(regularized Stokeslets, Cortez 2001, extrapolated in the grid spacing), and to a converged spectral
+Galerkin reference of the swimmer (the k = 2 step, -0.3414 s0 at b/a = l/a = 5 and s0 = l/2).
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quadroar_mj import analytic, fluid, lie, resistance, scenario, stokes
+from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.programs import Continuous
+from quadroar_mj.swimmer import Swimmer
+
+
+def rotation_about_y(theta):
+    out = np.empty((3, 3))
+    resistance.disk_frame(theta, out)
+    return out
+
+
+def random_frame(rng):
+    q = rng.normal(size=4)
+    return lie.quat_to_matrix(q / np.linalg.norm(q))
+
+
+def swimmer_disks(sw, shape, rpy=(0.0, 0.0, 0.0), x=(0.0, 0.0, 0.0)):
+    """World centres, frames and radii of the swimmer's disks at a shape and pose."""
+    Q = lie.quat_to_matrix(lie.rpy_to_quat(np.asarray(rpy, dtype=float)))
+    frames = np.array([Q @ rotation_about_y(th) for th in shape[1:]])
+    return np.asarray(x) + sw.disk_positions(shape[0]) @ Q.T, frames, np.full(4, sw.a)
+
+
+def off_diagonal(R, n=4):
+    out = R.copy()
+    for k in range(n):
+        out[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = 0.0
+    return out
+
+
+@pytest.mark.parametrize("degree", [1, 2, 4, 6])
+def test_an_isolated_disk_is_exact_at_every_resolution(degree):
+    """16 mu a broadside, 32/3 mu a edgewise, 32/3 mu a^3 for every rotation, no coupling (Happel &
+    Brenner 5-4.29), at any orientation, radius and viscosity."""
+    rng = np.random.default_rng(degree)
+    a, mu = 1.7, 0.3
+    E = random_frame(rng)
+    R = stokes.Solver(mu, stokes.Resolution(degree)).resistance([[1.0, -2.0, 0.5]], E[None], [a])
+    exact = np.zeros((6, 6))
+    exact[:3, :3] = E @ np.diag([32 / 3, 32 / 3, 16.0]) @ E.T * mu * a
+    exact[3:, 3:] = np.eye(3) * 32 / 3 * mu * a**3
+    assert np.abs(R - exact).max() < 1e-10 * np.abs(exact).max()
+
+
+def test_the_self_block_is_symmetric_and_rests_on_polynomial_velocities():
+    """self_block raises unless each basis density's velocity is a polynomial of its degree on the disk
+    (Galin's theorem for the Stokeslet); the single layer it discretises is symmetric."""
+    for degree in (3, 5):
+        A = stokes.self_block(degree)
+        assert np.abs(A - A.T).max() < 1e-13
+        assert np.linalg.eigvalsh(A).min() > 0
+    # the orthonormal basis: int P_i P_j w dA = delta_ij on a rule finer than the one that built it
+    xi, eta, w = stokes.disk_rule(40, 48)
+    P = stokes.basis_values(5, xi, eta)
+    np.testing.assert_allclose(P.T @ (w[:, None] * P), np.eye(P.shape[1]), atol=1e-12)
+
+
+def two_disks(distance, degree, thetas=(0.4, -1.1), direction=(1.0, 0.3, -0.2), radial=None, angular=None):
+    d = np.asarray(direction) / np.linalg.norm(direction)
+    centres = np.array([[0.0, 0.0, 0.0], distance * d])
+    frames = np.array([rotation_about_y(t) for t in thetas])
+    return stokes.Solver(1.0, stokes.Resolution(degree, radial, angular)).resistance(centres, frames, np.ones(2))
+
+
+@pytest.mark.parametrize("distance", [2.5, 4.0, 10.0])
+def test_interactions_converge_geometrically_with_the_degree(distance):
+    """The interaction part (R less the isolated disks) against a fine solution: each degree divides the
+    error by a factor that grows with the distance (measured: 8 at rim gap 0.5 a, 19 at 2 a, 100 at 8 a)."""
+    free = two_disks(1e9, 1)
+    fine = two_disks(distance, 10, radial=16, angular=32)
+    scale = np.abs(fine - free).max()
+    errors = [np.abs(two_disks(distance, p) - fine).max() / scale for p in (1, 2, 3, 4, 5)]
+    floor = 1e-12
+    ratios = [e0 / max(e1, floor) for e0, e1 in zip(errors, errors[1:]) if e1 > 100 * floor]
+    assert ratios and min(ratios) > 4.0, errors
+    assert errors[0] < 0.01 and errors[-1] < 1e-5
+
+
+@pytest.mark.parametrize("ba", [3.0, 5.0])
+def test_the_default_resolution_is_within_1e_4_of_converged_on_the_swimmer(ba):
+    """At b/a = l/a = 3 and 5, for random shapes over the whole stroke range (the nearest disks 4 a apart
+    centre to centre at b/a = 3)."""
+    sw = Swimmer(a=1.0, b=ba, l=ba)
+    rng = np.random.default_rng(int(ba))
+    default = stokes.Solver(1.0)
+    fine = stokes.Solver(1.0, stokes.Resolution(7, 12, 24))
+    for k in range(5):
+        s = sw.stroke_min if k == 0 else rng.uniform(sw.stroke_min, sw.stroke_max)
+        disks = swimmer_disks(sw, np.array([s, *rng.uniform(-np.pi, np.pi, 4)]))
+        ref = fine.resistance(*disks)
+        interaction = np.abs(off_diagonal(ref)).max()
+        assert np.abs(default.resistance(*disks) - ref).max() < 1e-4 * interaction
+
+
+def oseen(d):
+    r = np.linalg.norm(d)
+    return (np.eye(3) + np.outer(d, d) / r**2) / (8 * np.pi * r)
+
+
+def in_plane_laplacian(f, x, normal, h=1e-2):
+    e1 = np.cross(normal, [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(normal, e1)
+    return sum((f(x + h * e) - 2 * f(x) + f(x - h * e)) / h**2 for e in (e1, e2))
+
+
+def test_the_far_field_is_the_oseen_tensor_with_the_disks_faxen_correction():
+    """The translational mobility between two disks, M_12 (from M = R^-1), tends to the Oseen tensor with
+    an error falling like (a/d)^2; adding each disk's second moment of its density, (a^2/6) times the
+    Laplacian in its own plane (a disk's <xi^2> = a^2/3), leaves an error falling like (a/d)^4."""
+    thetas = (0.4, -1.1)
+    normals = [rotation_about_y(t)[:, 2] for t in thetas]
+    plain, faxen = [], []
+    distances = (6.0, 12.0, 24.0)
+    for dist in distances:
+        d = np.array([-dist, 0.0, 0.0])  # X_1 - X_2
+        M12 = np.linalg.inv(two_disks(dist, 6, thetas=thetas, direction=(1.0, 0.0, 0.0)))[:3, 6:9]
+        corrected = oseen(d) + sum(in_plane_laplacian(oseen, d, n) for n in normals) / 6.0
+        plain.append(np.abs(M12 - oseen(d)).max() / np.abs(oseen(d)).max())
+        faxen.append(np.abs(M12 - corrected).max() / np.abs(oseen(d)).max())
+    plain_order = np.log2(np.array(plain[:-1]) / plain[1:])
+    faxen_order = np.log2(np.array(faxen[:-1]) / faxen[1:])
+    assert np.all(np.abs(plain_order - 2.0) < 0.1), plain
+    assert np.all(faxen_order > 3.7), faxen
+    assert plain[0] < 0.03 and faxen[0] < 1e-3
+
+
+def test_far_apart_it_is_free_space():
+    sw = Swimmer(a=1.0, b=1e6, l=1e6)
+    disks = swimmer_disks(sw, np.array([0.5, 0.3, -0.2, 1.0, 2.0]))
+    R = fluid.Stokes(1.3).resistance(*disks)
+    free = fluid.FreeSpace(1.3).resistance(*disks)
+    for n in range(4):
+        assert np.abs(R[6 * n : 6 * n + 6, 6 * n : 6 * n + 6] - free[n]).max() < 1e-6 * np.abs(free[n]).max()
+    assert np.abs(off_diagonal(R)).max() < 1e-5 * np.abs(R).max()
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    ba=st.sampled_from([3.0, 5.0, 10.0]),
+    frac=st.floats(0.0, 1.0),
+    thetas=st.lists(st.floats(-np.pi, np.pi), min_size=4, max_size=4),
+    rpy=st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3),
+)
+def test_it_is_symmetric_positive_definite_and_frame_indifferent(ba, frac, thetas, rpy):
+    sw = Swimmer(a=1.0, b=ba, l=ba)
+    shape = np.array([sw.stroke_min + frac * (sw.stroke_max - sw.stroke_min), *thetas])
+    model = fluid.Stokes(1.0)
+    R = model.resistance(*swimmer_disks(sw, shape, rpy=rpy, x=(1.0, 2.0, -3.0)))
+    assert np.abs(R - R.T).max() < 1e-13 * np.abs(R).max()
+    assert np.linalg.eigvalsh(R).min() > 0
+    R0 = model.resistance(*swimmer_disks(sw, shape))
+    Q = lie.quat_to_matrix(lie.rpy_to_quat(np.asarray(rpy)))
+    T = np.kron(np.eye(8), Q)
+    np.testing.assert_allclose(T.T @ R @ T, R0, atol=1e-11 * np.abs(R0).max())
+
+
+# --- an independent second method: regularized Stokeslets (Cortez 2001; Cortez, Fauci & Medovikov 2005)
+
+
+def ring_points(rings):
+    """Points on the unit disk in rings of spacing h = 1/rings (about 2 pi r / h points on ring r)."""
+    h = 1.0 / rings
+    pts = []
+    for k in range(rings):
+        r = (k + 0.5) * h
+        m = max(1, round(2 * np.pi * r / h))
+        phi = (np.arange(m) + 0.5) * 2 * np.pi / m
+        pts.append(np.stack([r * np.cos(phi), r * np.sin(phi)], axis=-1))
+    return np.concatenate(pts), h
+
+
+def regularized_stokeslet_resistance(centres, frames, rings, blob=0.3):
+    """Grand resistance of unit disks by regularized Stokeslets of size blob * h at ring points: the point
+    forces that give every point its disk's rigid velocity."""
+    loc, h = ring_points(rings)
+    eps2 = (blob * h) ** 2
+    X = np.concatenate([c + loc[:, :1] * E[:, 0] + loc[:, 1:] * E[:, 1] for c, E in zip(centres, frames)])
+    m, n = len(loc), len(centres)
+    d = X[:, None, :] - X[None, :, :]
+    r2 = (d**2).sum(-1)[..., None, None]
+    S = ((r2 + 2 * eps2) * np.eye(3) + d[..., :, None] * d[..., None, :]) / (8 * np.pi * (r2 + eps2) ** 1.5)
+    S = S.transpose(0, 2, 1, 3).reshape(3 * m * n, 3 * m * n)
+    rigid = np.zeros((3 * m * n, 6 * n))
+    for k in range(n):
+        for i in range(k * m, (k + 1) * m):
+            rel = X[i] - centres[k]
+            rigid[3 * i : 3 * i + 3, 6 * k : 6 * k + 3] = np.eye(3)
+            rigid[3 * i : 3 * i + 3, 6 * k + 3 : 6 * k + 6] = -np.array(
+                [[0, -rel[2], rel[1]], [rel[2], 0, -rel[0]], [-rel[1], rel[0], 0]]
+            )
+    return rigid.T @ np.linalg.solve(S, rigid)
+
+
+def test_regularized_stokeslets_agree_on_the_interactions_of_the_swimmers_disks():
+    """The interaction part, as the mobility between disks (the off-diagonal blocks of M = R^-1: exactly
+    what the disks do to each other), at b/a = l/a = 5 for a random shape: regularized Stokeslets at
+    spacings h = 1/8, 1/12, 1/16, extrapolated to h = 0 (error a + b h + c h^2), agree with the Galerkin
+    solution to 0.5 % (measured 0.02-0.05 %; the unextrapolated finest grid 0.1 %). Their isolated disk is
+    still a few percent off at these spacings, which is why the comparison is on the interactions."""
+    sw = Swimmer()
+    rng = np.random.default_rng(5)
+    centres, frames, _ = swimmer_disks(sw, np.array([rng.uniform(0, sw.l), *rng.uniform(-np.pi, np.pi, 4)]))
+    pairs = [(0, 2), (0, 3), (0, 1)]  # front-rear, diagonal, front flange
+    Mg = np.linalg.inv(stokes.Solver(1.0, stokes.Resolution(5)).resistance(centres, frames, np.ones(4)))
+    hs = np.array([1 / 8, 1 / 12, 1 / 16])
+    runs = [np.linalg.inv(regularized_stokeslet_resistance(centres, frames, round(1 / h))) for h in hs]
+    fit = np.stack([np.ones(3), hs, hs**2], axis=1)
+    extrapolated = np.linalg.solve(fit, np.stack(runs).reshape(3, -1))[0].reshape(Mg.shape)
+    for m, n in pairs:
+        block = (slice(6 * m, 6 * m + 6), slice(6 * n, 6 * n + 6))
+        scale = np.abs(Mg[block]).max()
+        assert np.abs(extrapolated[block] - Mg[block]).max() < 5e-3 * scale
+        assert np.abs(runs[-1][block] - Mg[block]).max() < 1e-2 * scale
+
+
+# --- the swimmer in Stokes flow
+
+
+def test_the_k2_step_matches_a_converged_stokes_solution():
+    """s0 = l/2 at b/a = l/a = 5: -0.3414 s0 per period in Stokes flow (a converged spectral Galerkin
+    reference of the four disks), against the paper's (5 - 2 sqrt 6) pi s0 = 0.3174 s0, i.e. the
+    paper's model is 7.0 % short; the leading-order oseen model is 1.3 % long."""
+    sw = Swimmer()
+    prog = Continuous(omega=1.0, s0=sw.l / 2, nu=(0.5, 0.5, -0.5, -0.5))
+    t = np.array([0.0, prog.period])
+    step = {}
+    for name in ("stokes", "oseen"):
+        traj = analytic.integrate(sw, prog, t, fluid=fluid.make(name, mu=1.0))
+        step[name] = traj.position[-1, 2] / prog.s0
+    paper = -(5 - 2 * np.sqrt(6)) * np.pi
+    assert abs(step["stokes"] / -0.3414 - 1) < 2e-4
+    assert abs(paper / step["stokes"] - 1 + 0.070) < 1e-3
+    assert abs(step["oseen"] / step["stokes"] - 1 - 0.013) < 1e-3
+
+
+def test_the_stokes_magnus_path_is_the_runge_kutta_path():
+    """A shape-only fluid runs on the Magnus path; the Runge-Kutta path at the current pose, the one walls
+    need, gives the same trajectory (checked through a pose-dependent wrapper)."""
+
+    class PoseDependent(fluid.Stokes):
+        pose_dependent = True
+
+    sw = Swimmer()
+    scn = scenario.load(scenario_path("fig5a_stokes"))
+    t = analytic.sample_times(scn.program, periods=3, samples_per_period=4)
+    magnus = analytic.integrate(sw, scn.program, t, fluid=fluid.Stokes(1.0))
+    rk = analytic.integrate(sw, scn.program, t, fluid=PoseDependent(1.0), settings=analytic.Settings(32))
+    size = np.ptp(magnus.position, axis=0).max()
+    assert np.abs(magnus.position - rk.position).max() < 1e-6 * size
+
+
+def scenario_path(name):
+    from quadroar_mj import paths
+
+    return paths.SCENARIOS / f"{name}.yaml"
+
+
+@pytest.mark.parametrize("name", ["direct", "fig5a_stokes"])
+def test_both_backends_agree_with_stokes(name):
+    """MuJoCo (Python callback) against the analytic solver with the Stokes model: within 0.5 % of the
+    path's size over 10 periods."""
+    scn = scenario.load(scenario_path(name))
+    t = analytic.sample_times(scn.program, periods=10, samples_per_period=8)
+    kw = {"position": scn.position, "quaternion": scn.quaternion}
+    model = fluid.Stokes(scn.swimmer.mu)
+    an = analytic.integrate(scn.swimmer, scn.program, t, fluid=model, **kw)
+    mj = mb.integrate(scn.swimmer, scn.program, t, fluid=model, drag="callback", **kw)
+    size = max(np.ptp(an.position, axis=0).max(), scn.swimmer.a)
+    assert np.abs(mj.position - an.position).max() < 0.005 * size
+    assert lie.rotation_angle(mj.quaternion, an.quaternion).max() < 0.005
+
+
+def test_scenario_keys():
+    base = {
+        "fluid": {"model": "stokes"},
+        "program": {"kind": "continuous", "omega": 1.0, "s0": 1.0, "nu": [0.5, 0.5, -0.5, -0.5]},
+        "duration": {"periods": 1},
+    }
+    scn = scenario.from_dict(base)
+    assert scn.fluid_model == "stokes" and scn.fluid_resolution is None
+    assert mb.settings_from(scn)[1] == "callback"
+    assert mb.scenario_fluid(scn).degree == stokes.DEFAULT_DEGREE
+    fine = scenario.from_dict({**base, "fluid": {"model": "stokes", "resolution": 5}})
+    assert mb.scenario_fluid(fine).degree == 5
+    for bad, key in [
+        ({"fluid": {"model": "stokes", "resolution": 0}}, "fluid.resolution"),
+        ({"fluid": {"model": "stokes", "resolution": 13}}, "fluid.resolution"),
+        ({"fluid": {"model": "stokes", "resolution": 2.5}}, "fluid.resolution"),
+        ({"fluid": {"model": "oseen", "resolution": 3}}, "fluid.resolution"),
+        ({"fluid": {"model": "stokes"}, "scene": "wall"}, "fluid.model"),
+    ]:
+        with pytest.raises(scenario.ScenarioError, match=key):
+            scenario.from_dict({**base, **bad})
+    with pytest.raises(ValueError, match="degree"):
+        stokes.Resolution(0)
