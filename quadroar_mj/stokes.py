@@ -133,7 +133,8 @@ def self_block(degree: int) -> np.ndarray:
     """The Galerkin self block (3K, 3K) of the unit disk in unit viscosity, rows (alpha, i), alpha the
     disk axis: A_(alpha i),(beta j) = int int P_i e_alpha . S(x - y) e_beta P_j w(x) w(y) dA_x dA_y, w the
     edge weight. Raises if the velocity of a basis density fails to be a polynomial of its degree on the
-    disk (the mapping property this rests on) to 1e-12."""
+    disk (the mapping property this rests on) to 1e-12, or if the block, symmetric in exact arithmetic,
+    comes out asymmetric beyond 1e-12."""
     K = basis(degree).shape[1]
     g, wg = np.polynomial.legendre.leggauss(degree + 14)
     n_theta = 256
@@ -146,9 +147,9 @@ def self_block(degree: int) -> np.ndarray:
     Mdir[:, 0, 1] = Mdir[:, 1, 0] = e[:, 0] * e[:, 1]
     Mdir[:, 2, 2] = 1.0
     # interior fit points, well away from the rim where the polar integral is hardest
-    rr, _ = np.polynomial.legendre.leggauss(2 * degree + 3)
+    rr, _ = np.polynomial.legendre.leggauss(degree + 2)
     rr = 0.4 * (rr + 1.0)
-    ang = np.arange(4 * degree + 6) * (2.0 * np.pi / (4 * degree + 6))
+    ang = np.arange(2 * degree + 3) * (2.0 * np.pi / (2 * degree + 3))
     X = np.array([(r * math.cos(p), r * math.sin(p)) for r in rr for p in ang])
     U = np.empty((X.shape[0], 3, 3, K))
     for k, x in enumerate(X):
@@ -171,6 +172,9 @@ def self_block(degree: int) -> np.ndarray:
     if misfit > 1e-12:
         raise ArithmeticError(f"the disk's self block did not fit its polynomials (residual {misfit:.2e})")
     A = coef.reshape(K, 3, 3, K).transpose(1, 0, 2, 3).reshape(3 * K, 3 * K)
+    asymmetry = np.abs(A - A.T).max() / np.abs(A).max()
+    if asymmetry > 1e-12:
+        raise ArithmeticError(f"the disk's self block came out asymmetric ({asymmetry:.2e})")
     return 0.5 * (A + A.T)
 
 

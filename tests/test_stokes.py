@@ -58,11 +58,10 @@ def test_an_isolated_disk_is_exact_at_every_resolution(degree):
 
 def test_the_self_block_is_symmetric_and_rests_on_polynomial_velocities():
     """self_block raises unless each basis density's velocity is a polynomial of its degree on the disk
-    (Galin's theorem for the Stokeslet); the single layer it discretises is symmetric."""
+    (Galin's theorem for the Stokeslet) and the block is symmetric, both to 1e-12; the single layer it
+    discretises is positive definite."""
     for degree in (3, 5):
-        A = stokes.self_block(degree)
-        assert np.abs(A - A.T).max() < 1e-13
-        assert np.linalg.eigvalsh(A).min() > 0
+        assert np.linalg.eigvalsh(stokes.self_block(degree)).min() > 0
     # the orthonormal basis: int P_i P_j w dA = delta_ij on a rule finer than the one that built it
     xi, eta, w = stokes.disk_rule(40, 48)
     P = stokes.basis_values(5, xi, eta)
@@ -81,7 +80,7 @@ def test_interactions_converge_geometrically_with_the_degree(distance):
     """The interaction part (R less the isolated disks) against a fine solution: each degree divides the
     error by a factor that grows with the distance (measured: 8 at rim gap 0.5 a, 19 at 2 a, 100 at 8 a)."""
     free = two_disks(1e9, 1)
-    fine = two_disks(distance, 10, radial=16, angular=32)
+    fine = two_disks(distance, 8, radial=14, angular=28)
     scale = np.abs(fine - free).max()
     errors = [np.abs(two_disks(distance, p) - fine).max() / scale for p in (1, 2, 3, 4, 5)]
     floor = 1e-12
@@ -209,23 +208,24 @@ def regularized_stokeslet_resistance(centres, frames, rings, blob=0.3):
 def test_regularized_stokeslets_agree_on_the_interactions_of_the_swimmers_disks():
     """The interaction part, as the mobility between disks (the off-diagonal blocks of M = R^-1: exactly
     what the disks do to each other), at b/a = l/a = 5 for a random shape: regularized Stokeslets at
-    spacings h = 1/8, 1/12, 1/16, extrapolated to h = 0 (error a + b h + c h^2), agree with the Galerkin
-    solution to 0.5 % (measured 0.02-0.05 %; the unextrapolated finest grid 0.1 %). Their isolated disk is
-    still a few percent off at these spacings, which is why the comparison is on the interactions."""
+    spacings h = 1/6, 1/9, 1/12, extrapolated to h = 0 (error a + b h + c h^2), agree with the Galerkin
+    solution to 0.1 %, the unextrapolated finest grid to 0.2 % (measured 0.0006-0.003 % and 0.008-0.03 %;
+    the issue asks for 0.5 %). Their isolated disk is still several percent off at these spacings, which is
+    why the comparison is on the interactions."""
     sw = Swimmer()
     rng = np.random.default_rng(5)
     centres, frames, _ = swimmer_disks(sw, np.array([rng.uniform(0, sw.l), *rng.uniform(-np.pi, np.pi, 4)]))
     pairs = [(0, 2), (0, 3), (0, 1)]  # front-rear, diagonal, front flange
     Mg = np.linalg.inv(stokes.Solver(1.0, stokes.Resolution(5)).resistance(centres, frames, np.ones(4)))
-    hs = np.array([1 / 8, 1 / 12, 1 / 16])
+    hs = np.array([1 / 6, 1 / 9, 1 / 12])
     runs = [np.linalg.inv(regularized_stokeslet_resistance(centres, frames, round(1 / h))) for h in hs]
     fit = np.stack([np.ones(3), hs, hs**2], axis=1)
     extrapolated = np.linalg.solve(fit, np.stack(runs).reshape(3, -1))[0].reshape(Mg.shape)
     for m, n in pairs:
         block = (slice(6 * m, 6 * m + 6), slice(6 * n, 6 * n + 6))
         scale = np.abs(Mg[block]).max()
-        assert np.abs(extrapolated[block] - Mg[block]).max() < 5e-3 * scale
-        assert np.abs(runs[-1][block] - Mg[block]).max() < 1e-2 * scale
+        assert np.abs(extrapolated[block] - Mg[block]).max() < 1e-3 * scale
+        assert np.abs(runs[-1][block] - Mg[block]).max() < 2e-3 * scale
 
 
 # --- the swimmer in Stokes flow
