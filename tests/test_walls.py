@@ -88,6 +88,13 @@ def analytic_run(name, periods=None, fluid=None, steps_per_period=16):
     return scn, t, analytic.integrate(scn.swimmer, scn.program, t, fluid=mb.scenario_fluid(scn), **kw), kw
 
 
+class FreeSpaceAtPose(FreeSpace):
+    """Free space declared pose dependent, so that the analytic solver takes its Runge-Kutta path (a
+    fluid without boundaries that is not pose dependent runs on the Magnus path)."""
+
+    pose_dependent = True
+
+
 @pytest.mark.parametrize("name", ["direct", "transverse", "yaw", "fig5a"])
 def test_analytic_pose_dependent_path_equals_the_magnus_path_in_free_space(name):
     """The Runge-Kutta path (any fluid model, solved at the current pose) on free space reproduces the
@@ -97,7 +104,7 @@ def test_analytic_pose_dependent_path_equals_the_magnus_path_in_free_space(name)
     kw = {"position": scn.position, "quaternion": scn.quaternion}
     magnus = analytic.integrate(scn.swimmer, scn.program, t, **kw)
     rk = analytic.integrate(
-        scn.swimmer, scn.program, t, fluid=FreeSpace(scn.swimmer.mu), settings=analytic.Settings(32), **kw
+        scn.swimmer, scn.program, t, fluid=FreeSpaceAtPose(scn.swimmer.mu), settings=analytic.Settings(32), **kw
     )
     tol = 1e-8 if name != "fig5a" else 1e-6
     assert np.abs(rk.position - magnus.position).max() < tol * scn.swimmer.length_scale
@@ -107,7 +114,7 @@ def test_analytic_pose_dependent_path_equals_the_magnus_path_in_free_space(name)
 def test_analytic_far_walls_are_free_space():
     scn = scenario.load(ROOT / "scenarios" / "fig5a.yaml")
     t = analytic.sample_times(scn.program, periods=5, samples_per_period=8)
-    free = analytic.integrate(scn.swimmer, scn.program, t, fluid=FreeSpace(scn.swimmer.mu))
+    free = analytic.integrate(scn.swimmer, scn.program, t, fluid=FreeSpaceAtPose(scn.swimmer.mu))
     far = analytic.integrate(scn.swimmer, scn.program, t, fluid=PlaneWalls(scn.swimmer.mu, [[0, 0, 1, -1e7]]))
     assert np.abs(far.position - free.position).max() < 1e-6 * scn.swimmer.length_scale
 
