@@ -1,0 +1,51 @@
+"""Benchmark the fluid models: periods per second of the Fig. 5(a) orbit in each backend, in one process.
+
+Run: python scripts/bench_fluids.py [--periods 50] [--repeat 3]
+Each time is the best of --repeat runs after a warm-up run (compiled kernels, the Stokes self block); the
+ratios are against the paper's free-space model in the same backend, measured in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import timeit
+from pathlib import Path
+
+from quadroar_mj import analytic, fluid, scenario
+from quadroar_mj import mujoco_backend as mb
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--periods", type=float, default=50)
+    ap.add_argument("--repeat", type=int, default=3, help="best of this many runs, after one warm-up run")
+    args = ap.parse_args()
+    scn = scenario.load(ROOT / "scenarios" / "fig5a.yaml")
+    sw, prog = scn.swimmer, scn.program
+    t = analytic.sample_times(prog, periods=args.periods, samples_per_period=scn.samples_per_period)
+
+    def best(fn):
+        fn()
+        return min(timeit.repeat(fn, number=1, repeat=args.repeat))
+
+    print(f"Fig. 5(a), {args.periods:g} periods: periods per second (ratio to free space, same backend)")
+    base = best(lambda: analytic.integrate(sw, prog, t))
+    print(f"  analytic free_space (Magnus)   {args.periods / base:10.0f}")
+    for name in ("oseen", "stokes"):
+        model = fluid.make(name, mu=sw.mu)
+        sec = best(lambda model=model: analytic.integrate(sw, prog, t, fluid=model))
+        print(f"  analytic {name:<21} {args.periods / sec:10.1f}   ({base / sec:.4f})")
+    mj_base = best(lambda: mb.integrate(sw, prog, t))  # native callback, its defaults
+    print(f"  mujoco free_space (native)     {args.periods / mj_base:10.0f}")
+    py_free = best(lambda: mb.integrate(sw, prog, t, fluid=fluid.FreeSpace(sw.mu), drag="callback"))
+    print(f"  mujoco free_space (callback)   {args.periods / py_free:10.1f}   ({mj_base / py_free:.4f})")
+    for name in ("oseen", "stokes"):
+        model = fluid.make(name, mu=sw.mu)
+        sec = best(lambda model=model: mb.integrate(sw, prog, t, fluid=model, drag="callback"))
+        print(f"  mujoco {name:<23} {args.periods / sec:10.1f}   ({mj_base / sec:.4f})")
+
+
+if __name__ == "__main__":
+    main()
