@@ -221,6 +221,9 @@ class _ShapeTwist:
         """Twists (..., 6) for shape states and rates (..., 5)."""
         lead = shapes.shape[:-1]
         shapes, rates = shapes.reshape(-1, 5), rates.reshape(-1, 5)
+        compiled = getattr(self.fluid, "swimmer_twists", None)  # a fluid may offer its twists compiled
+        if compiled is not None:
+            return compiled(self.swimmer, shapes, rates).reshape(lead + (6,))
         out = np.empty((shapes.shape[0], 6))
         b, l = self.swimmer.b, self.swimmer.l
         for k in range(shapes.shape[0]):

@@ -228,6 +228,11 @@ class Stokes(FluidModel):
     def resistance(self, centres, frames, radii):
         return self.solver.resistance(centres, frames, radii)
 
+    def swimmer_twists(self, swimmer, shapes, rates):
+        """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled (the analytic
+        solver's fast path; the same numbers as resistance() in the 6x6 system)."""
+        return self.solver.swimmer_twists(swimmer, shapes, rates)
+
     def __repr__(self):
         return f"Stokes(mu={self.mu!r}, degree={self.degree!r})"
 

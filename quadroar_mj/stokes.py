@@ -33,6 +33,7 @@ the fluid's wrench on the disks is -R times their twists.
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import functools
 import math
@@ -40,11 +41,14 @@ import math
 import numba
 import numpy as np
 
+from .resistance import disk_frame, twist_from_coupled
+from .swimmer import FRONT_SIGN, SIDE_SIGN
+
 #: Polynomial degree of the density on each disk unless a scenario says otherwise (fluid.resolution):
 #: the interaction part within 1e-4 of its converged value at b/a >= 3 (README, "Stokes flow").
 DEFAULT_DEGREE = 2
-#: The highest degree offered (the self block's fit stays at round-off well past it).
-MAX_DEGREE = 12
+#: The highest degree offered: past it the monomial-based basis loses the self block its round-off accuracy.
+MAX_DEGREE = 8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -63,7 +67,8 @@ class Resolution:
     def __post_init__(self):
         if not isinstance(self.degree, int) or isinstance(self.degree, bool) or not 1 <= self.degree <= MAX_DEGREE:
             raise ValueError(
-                f"the Stokes resolution (polynomial degree) must be an integer from 1 to {MAX_DEGREE}, got {self.degree!r}"
+                f"the Stokes resolution (polynomial degree) must be an integer from 1 to {MAX_DEGREE}, "
+                f"got {self.degree!r}"
             )
         for name in ("radial", "angular"):
             value = getattr(self, name)
@@ -73,7 +78,7 @@ class Resolution:
     @property
     def points(self) -> tuple[int, int]:
         """(radial, angular) Gauss points per disk for the blocks between disks."""
-        return (self.radial or self.degree + 2, self.angular or 2 * self.degree + 4)
+        return (self.radial or self.degree // 2 + 2, self.angular or 2 * self.degree + 4)
 
 
 def _monomials(degree: int) -> list[tuple[int, int]]:
@@ -87,13 +92,15 @@ def _monomial_values(degree: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def disk_rule(radial: int, angular: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Points (xi, eta) and weights w on the unit disk with sum w g = int g (1 - rho^2)^-1/2 dA.
 
-    rho = sin t with t Gauss-Legendre on [0, pi/2] (rho d rho / sqrt(1 - rho^2) = sin t dt: the weight
-    becomes smooth), the angle trapezoidal (exact for trigonometric polynomials of order < angular).
+    With v = sqrt(1 - rho^2), rho d rho / sqrt(1 - rho^2) = -dv: the weight disappears, and the angular
+    mean of a smooth function on the disk is even in rho, so a function of v^2. The radial points are the
+    positive nodes of the 2 * radial point Gauss-Legendre rule in v (exact for even polynomials in rho of
+    degree < 4 radial), the angle trapezoidal (exact for trigonometric polynomials of order < angular).
     """
-    u, wu = np.polynomial.legendre.leggauss(radial)
-    t = (u + 1.0) * (np.pi / 4.0)
-    rho = np.sin(t)
-    w_rho = wu * (np.pi / 4.0) * np.sin(t)
+    v, wv = np.polynomial.legendre.leggauss(2 * radial)
+    keep = v > 0
+    rho = np.sqrt(1.0 - v[keep] ** 2)
+    w_rho = wv[keep]
     phi = (np.arange(angular) + 0.5) * (2.0 * np.pi / angular)
     r, p = np.meshgrid(rho, phi, indexing="ij")
     w = np.outer(w_rho, np.full(angular, 2.0 * np.pi / angular))
@@ -102,10 +109,10 @@ def disk_rule(radial: int, angular: int) -> tuple[np.ndarray, np.ndarray, np.nda
 
 def _fine_rule(degree: int):
     """A rule that integrates every product of two basis polynomials to round-off."""
-    return disk_rule(2 * degree + 16, 4 * degree + 8)
+    return disk_rule(degree + 2, 2 * degree + 4)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def basis(degree: int) -> np.ndarray:
     """Coefficients C (monomials, K) of the orthonormal basis: P = monomials(xi, eta) @ C, with
     int P_i P_j (1 - rho^2)^-1/2 dA = delta_ij; P_0 = (2 pi)^-1/2 and degree d spans degree <= d."""
@@ -120,7 +127,7 @@ def basis_values(degree: int, xi: np.ndarray, eta: np.ndarray) -> np.ndarray:
     return _monomial_values(degree, np.asarray(xi, dtype=float), np.asarray(eta, dtype=float)) @ basis(degree)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def moments(degree: int) -> np.ndarray:
     """(3, K): int P_i (1, xi, eta) (1 - rho^2)^-1/2 dA on the unit disk (the rigid motions' moments)."""
     x, y, w = _fine_rule(degree)
@@ -128,7 +135,7 @@ def moments(degree: int) -> np.ndarray:
     return np.stack([w @ P, (w * x) @ P, (w * y) @ P])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def self_block(degree: int) -> np.ndarray:
     """The Galerkin self block (3K, 3K) of the unit disk in unit viscosity, rows (alpha, i), alpha the
     disk axis: A_(alpha i),(beta j) = int int P_i e_alpha . S(x - y) e_beta P_j w(x) w(y) dA_x dA_y, w the
@@ -191,38 +198,74 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
         for b in range(3):
             D[a, b] = Em[0, a] * En[0, b] + Em[1, a] * En[1, b] + Em[2, a] * En[2, b]
     S = Y.shape[0]
+    WnT = np.ascontiguousarray(Wn.T)  # contiguous in s, the innermost loop
     T = np.zeros((3, 3, K))
     # the kernel from point q to all of disk n's points, then its moments against disk n's basis
     ker = np.empty((3, 3, S))
+    YT = np.ascontiguousarray(Y.T)
+    D00, D01, D02, D10, D11, D12, D20, D21, D22 = (
+        D[0, 0],
+        D[0, 1],
+        D[0, 2],
+        D[1, 0],
+        D[1, 1],
+        D[1, 2],
+        D[2, 0],
+        D[2, 1],
+        D[2, 2],
+    )
+    m00, m10, m20, m01, m11, m21, m02, m12, m22 = (
+        Em[0, 0],
+        Em[1, 0],
+        Em[2, 0],
+        Em[0, 1],
+        Em[1, 1],
+        Em[2, 1],
+        Em[0, 2],
+        Em[1, 2],
+        Em[2, 2],
+    )
+    n00, n10, n20, n01, n11, n21, n02, n12, n22 = (
+        En[0, 0],
+        En[1, 0],
+        En[2, 0],
+        En[0, 1],
+        En[1, 1],
+        En[2, 1],
+        En[0, 2],
+        En[1, 2],
+        En[2, 2],
+    )
     for q in range(Q):
+        x0, x1, x2 = X[q, 0], X[q, 1], X[q, 2]
         for s in range(S):
-            d0 = X[q, 0] - Y[s, 0]
-            d1 = X[q, 1] - Y[s, 1]
-            d2 = X[q, 2] - Y[s, 2]
+            d0 = x0 - YT[0, s]
+            d1 = x1 - YT[1, s]
+            d2 = x2 - YT[2, s]
             r2 = d0 * d0 + d1 * d1 + d2 * d2
             ir = inv8pimu / math.sqrt(r2)
             ir3 = ir / r2
-            dm0 = Em[0, 0] * d0 + Em[1, 0] * d1 + Em[2, 0] * d2
-            dm1 = Em[0, 1] * d0 + Em[1, 1] * d1 + Em[2, 1] * d2
-            dm2 = Em[0, 2] * d0 + Em[1, 2] * d1 + Em[2, 2] * d2
-            dn0 = (En[0, 0] * d0 + En[1, 0] * d1 + En[2, 0] * d2) * ir3
-            dn1 = (En[0, 1] * d0 + En[1, 1] * d1 + En[2, 1] * d2) * ir3
-            dn2 = (En[0, 2] * d0 + En[1, 2] * d1 + En[2, 2] * d2) * ir3
-            ker[0, 0, s] = D[0, 0] * ir + dm0 * dn0
-            ker[0, 1, s] = D[0, 1] * ir + dm0 * dn1
-            ker[0, 2, s] = D[0, 2] * ir + dm0 * dn2
-            ker[1, 0, s] = D[1, 0] * ir + dm1 * dn0
-            ker[1, 1, s] = D[1, 1] * ir + dm1 * dn1
-            ker[1, 2, s] = D[1, 2] * ir + dm1 * dn2
-            ker[2, 0, s] = D[2, 0] * ir + dm2 * dn0
-            ker[2, 1, s] = D[2, 1] * ir + dm2 * dn1
-            ker[2, 2, s] = D[2, 2] * ir + dm2 * dn2
+            dm0 = m00 * d0 + m10 * d1 + m20 * d2
+            dm1 = m01 * d0 + m11 * d1 + m21 * d2
+            dm2 = m02 * d0 + m12 * d1 + m22 * d2
+            dn0 = (n00 * d0 + n10 * d1 + n20 * d2) * ir3
+            dn1 = (n01 * d0 + n11 * d1 + n21 * d2) * ir3
+            dn2 = (n02 * d0 + n12 * d1 + n22 * d2) * ir3
+            ker[0, 0, s] = D00 * ir + dm0 * dn0
+            ker[0, 1, s] = D01 * ir + dm0 * dn1
+            ker[0, 2, s] = D02 * ir + dm0 * dn2
+            ker[1, 0, s] = D10 * ir + dm1 * dn0
+            ker[1, 1, s] = D11 * ir + dm1 * dn1
+            ker[1, 2, s] = D12 * ir + dm1 * dn2
+            ker[2, 0, s] = D20 * ir + dm2 * dn0
+            ker[2, 1, s] = D21 * ir + dm2 * dn1
+            ker[2, 2, s] = D22 * ir + dm2 * dn2
         for a in range(3):
             for b in range(3):
                 for j in range(K):
                     acc = 0.0
                     for s in range(S):
-                        acc += ker[a, b, s] * Wn[s, j]
+                        acc += ker[a, b, s] * WnT[j, s]
                     T[a, b, j] = acc
         for a in range(3):
             for i in range(K):
@@ -275,6 +318,73 @@ def _assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
             A[n * M : (n + 1) * M, m * M : (m + 1) * M] = blk.T  # the single layer is symmetric
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _cholesky_solve_gram(A, B, R):
+    """R = B^T A^-1 B for A symmetric positive definite (overwritten by its Cholesky factor): R = Y^T Y
+    with L Y = B. Returns False if A is not positive definite. Inner loops run along rows (contiguous)."""
+    n = A.shape[0]
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= A[j, k] * A[j, k]
+        if d <= 0.0:
+            return False
+        d = math.sqrt(d)
+        A[j, j] = d
+        inv = 1.0 / d
+        for i in range(j + 1, n):
+            acc = A[i, j]
+            for k in range(j):
+                acc -= A[i, k] * A[j, k]
+            A[i, j] = acc * inv
+    m = B.shape[1]
+    Y = np.empty((m, n))  # Y^T, so that the substitution and the Gram product run along rows
+    for c in range(m):
+        for i in range(n):
+            acc = B[i, c]
+            for k in range(i):
+                acc -= A[i, k] * Y[c, k]
+            Y[c, i] = acc / A[i, i]
+    for a in range(m):
+        for b in range(a, m):
+            acc = 0.0
+            for k in range(n):
+                acc += Y[a, k] * Y[b, k]
+            R[a, b] = acc
+            R[b, a] = acc
+    return True
+
+
+@_njit
+def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
+    """Assemble and solve: R (6N, 6N) = B^T A^-1 B; False if the disks overlap (A not positive)."""
+    _assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B)
+    return _cholesky_solve_gram(A, B, R)
+
+
+@_njit
+def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
+    """Body twists (M, 6) of the Quadroar for shape states and rates (M, 5): the disks' resistance at their
+    body-frame poses (it depends on the shape only), in the one 6x6 system (resistance.py). Returns False
+    if the disks overlap."""
+    M = A0.shape[0]
+    centres = np.zeros((4, 3))
+    frames = np.empty((4, 3, 3))
+    radii = np.full(4, a)
+    A = np.empty((4 * M, 4 * M))
+    B = np.empty((4 * M, 24))
+    R = np.empty((24, 24))
+    for k in range(shapes.shape[0]):
+        for n in range(4):
+            centres[n, 0] = FRONT_SIGN[n] * (l + shapes[k, 0])
+            centres[n, 1] = SIDE_SIGN[n] * b
+            disk_frame(shapes[k, 1 + n], frames[n])
+        if not _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
+            return False
+        twist_from_coupled(b, l, shapes[k], rates[k], R, out[k])
+    return True
+
+
 class Solver:
     """The grand resistance of disks in unbounded Stokes flow at one resolution (stokes.py docstring)."""
 
@@ -306,12 +416,39 @@ class Solver:
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
         """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
-        A, B = self.galerkin(centres, frames, radii)
-        A = 0.5 * (A + A.T)
-        try:
-            L = np.linalg.cholesky(A)
-        except np.linalg.LinAlgError:
-            raise ValueError("disks overlap or touch: the Stokes single layer is not positive there") from None
-        Y = np.linalg.solve(L, B)
-        R = Y.T @ Y
-        return 0.5 * (R + R.T)
+        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        n, M = radii.size, self.unknowns_per_disk
+        A = np.empty((n * M, n * M))
+        B = np.empty((n * M, 6 * n))
+        R = np.empty((6 * n, 6 * n))
+        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P)
+        if not _resistance(centres, frames, radii, self.mu, *args, A, B, R):
+            raise ValueError(_OVERLAP)
+        return R
+
+    def swimmer_twists(self, swimmer, shapes: np.ndarray, rates: np.ndarray, *, workers: int = 2) -> np.ndarray:
+        """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled end to end and
+        split over `workers` threads (the kernel releases the GIL)."""
+        shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
+        rates = np.ascontiguousarray(rates, dtype=float).reshape(-1, 5)
+        out = np.empty((shapes.shape[0], 6))
+        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P)
+        sw = swimmer
+
+        def part(lo, hi):
+            return _swimmer_twists(sw.a, sw.b, sw.l, self.mu, shapes[lo:hi], rates[lo:hi], *args, out[lo:hi])
+
+        cuts = np.linspace(0, shapes.shape[0], max(1, min(workers, shapes.shape[0] // 16)) + 1).astype(int)
+        if cuts.size == 2:
+            ok = [part(0, shapes.shape[0])]
+        else:
+            with concurrent.futures.ThreadPoolExecutor(len(cuts) - 1) as pool:
+                ok = list(pool.map(part, cuts[:-1], cuts[1:]))
+        if not all(ok):
+            raise ValueError(_OVERLAP)
+        return out
+
+
+_OVERLAP = "disks overlap or touch: the Stokes single layer is not positive there"

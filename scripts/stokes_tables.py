@@ -83,7 +83,8 @@ def against_stokes(spacings):
     for ba in spacings:
         sw = Swimmer(a=1.0, b=ba, l=ba)
         steps = {
-            name: {"maneuver": name, "cycles": 1, "stroke": sw.l / 2} for name in ("direct", "transverse", "yaw", "roll")
+            name: {"maneuver": name, "cycles": 1, "stroke": sw.l / 2}
+            for name in ("direct", "transverse", "yaw", "roll")
         }
         steps["pitch"] = {"maneuver": "pitch", "revolutions": 0.25}
         models = {name: fluid.make(name, mu=1.0) for name in ("stokes", "oseen")}

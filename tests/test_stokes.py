@@ -84,7 +84,7 @@ def test_interactions_converge_geometrically_with_the_degree(distance):
     scale = np.abs(fine - free).max()
     errors = [np.abs(two_disks(distance, p) - fine).max() / scale for p in (1, 2, 3, 4, 5)]
     floor = 1e-12
-    ratios = [e0 / max(e1, floor) for e0, e1 in zip(errors, errors[1:]) if e1 > 100 * floor]
+    ratios = [e0 / max(e1, floor) for e0, e1 in zip(errors, errors[1:], strict=False) if e1 > 100 * floor]
     assert ratios and min(ratios) > 4.0, errors
     assert errors[0] < 0.01 and errors[-1] < 1e-5
 
@@ -188,7 +188,7 @@ def regularized_stokeslet_resistance(centres, frames, rings, blob=0.3):
     forces that give every point its disk's rigid velocity."""
     loc, h = ring_points(rings)
     eps2 = (blob * h) ** 2
-    X = np.concatenate([c + loc[:, :1] * E[:, 0] + loc[:, 1:] * E[:, 1] for c, E in zip(centres, frames)])
+    X = np.concatenate([c + loc[:, :1] * E[:, 0] + loc[:, 1:] * E[:, 1] for c, E in zip(centres, frames, strict=True)])
     m, n = len(loc), len(centres)
     d = X[:, None, :] - X[None, :, :]
     r2 = (d**2).sum(-1)[..., None, None]
@@ -299,7 +299,7 @@ def test_scenario_keys():
     assert mb.scenario_fluid(fine).degree == 5
     for bad, key in [
         ({"fluid": {"model": "stokes", "resolution": 0}}, "fluid.resolution"),
-        ({"fluid": {"model": "stokes", "resolution": 13}}, "fluid.resolution"),
+        ({"fluid": {"model": "stokes", "resolution": 9}}, "fluid.resolution"),
         ({"fluid": {"model": "stokes", "resolution": 2.5}}, "fluid.resolution"),
         ({"fluid": {"model": "oseen", "resolution": 3}}, "fluid.resolution"),
         ({"fluid": {"model": "stokes"}, "scene": "wall"}, "fluid.model"),
