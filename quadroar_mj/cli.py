@@ -355,10 +355,12 @@ def cmd_figures(args) -> int:
         scn = scenario.load(path)
         return scn, simulate(scn, "analytic", quiet=True)
 
-    total = sum(len(v) for v in plots.PAPER_FIGURES.values())
+    paper = sum(len(v) for v in plots.PAPER_FIGURES.values())
+    total = paper + len(plots.FLUID_SPACINGS) * len(plots.FLUID_MODELS)
     update, close = _progress(args.quiet, "figures")
     try:
         written = plots.paper_figures(folder, outdir, run=run, progress=lambda n: update(n / total))
+        written += plots.fluid_figure(outdir, progress=lambda n: update((paper + n) / total))
     finally:
         close()
     for path in written:
@@ -463,7 +465,9 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--quiet", "-q", action="store_true")
     plot.set_defaults(func=cmd_plot)
 
-    figs = sub.add_parser("figures", help="regenerate the paper's Figs. 4-8 (PNG and SVG)")
+    figs = sub.add_parser(
+        "figures", help="regenerate the paper's Figs. 4-8 and the fluid models against Stokes flow (PNG and SVG)"
+    )
     figs.add_argument("outdir")
     figs.add_argument("--quiet", "-q", action="store_true")
     figs.set_defaults(func=cmd_figures)

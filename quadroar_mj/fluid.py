@@ -212,8 +212,8 @@ class Stokes(FluidModel):
     isolated disk is exact (16 mu a, 32/3 mu a, 32/3 mu a^3) and every interaction between the disks
     (translation and rotation, all reflections) converges geometrically with ``degree``.
 
-    Accuracy at the default degree (2): the interaction part of R within 5e-5 of its converged value at
-    b/a = l/a = 3, 5e-6 at 5 (README, "Stokes flow"). R is symmetric positive definite; in body components
+    Accuracy at the default degree (2): the interaction part of R within 5.2e-5 of its converged value
+    at b/a = l/a = 3, 3.7e-6 at 5 (README, "Stokes flow"). R is symmetric positive definite; in body components
     it depends on the shape only. Unbounded fluid only, for now.
     """
 

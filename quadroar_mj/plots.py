@@ -110,6 +110,52 @@ def paper_figures(scenario_dir: Path, outdir: Path, *, run: Callable, progress: 
     return written
 
 
+# --- fluid models against Stokes flow ---------------------------------------------------------------
+FLUID_SPACINGS = (3.0, 4.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0, 50.0)
+FLUID_MODELS = ("free_space", "oseen", "stokes")
+_SCALED = {  # quantity -> (divide by, axis label)
+    "direct": ("stroke", "distance / stroke"),
+    "transverse": ("stroke", "distance / stroke"),
+    "yaw": (None, "angle per cycle (rad)"),
+    "roll": (None, "angle per cycle (rad)"),
+    "pitch": (None, "angle per quarter turn (rad)"),
+    "k = 2 step": ("stroke", "$X_3$ per period / $s_0$"),
+}
+
+
+def fluid_figure(outdir: Path, *, spacings=FLUID_SPACINGS, progress: Callable[[int], None] | None = None):
+    """Each maneuver's net motion per cycle (stroke 0 -> l/2) and the k = 2 step (s0 = l/2) against
+    b/a = l/a, in the paper's model, with leading-order interactions and in Stokes flow (top), and the two
+    simpler models' percent off Stokes flow (bottom). Returns the files written."""
+    from . import fidelity
+
+    plt = _pyplot()
+    table = fidelity.model_table(spacings, FLUID_MODELS, progress=progress)
+    x = np.asarray(spacings)
+    fig, axes = plt.subplots(2, len(table), figsize=(3.2 * len(table), 6.2), sharex=True)
+    styles = {"free_space": ("C0", "--"), "oseen": ("C1", ":"), "stokes": ("C2", "-")}
+    for col, (name, values) in enumerate(table.items()):
+        scale, label = _SCALED[name]
+        v = values / (x[:, None] / 2) if scale == "stroke" else values
+        for j, model in enumerate(FLUID_MODELS):
+            color, ls = styles[model]
+            axes[0, col].plot(x, v[:, j], ls, color=color, label=model)
+            if model != "stokes":
+                axes[1, col].plot(x, 100 * (values[:, j] / values[:, 2] - 1), ls, color=color, label=model)
+        axes[0, col].set_title(name)
+        axes[0, col].set_ylabel(label)
+        axes[1, col].axhline(0.0, color="C2", lw=0.8)
+        axes[1, col].set_ylabel("% off Stokes flow")
+        axes[1, col].set_xlabel("b/a = l/a")
+        axes[1, col].set_xscale("log")
+        axes[1, col].set_xticks([3, 5, 10, 20, 50], ["3", "5", "10", "20", "50"])
+        axes[1, col].minorticks_off()
+    axes[0, 0].legend()
+    fig.suptitle("The paper's isolated disks (free_space) and leading-order interactions (oseen) against Stokes flow")
+    fig.tight_layout()
+    return save_figure(fig, outdir / "fluids")
+
+
 # --- closed forms and comparison --------------------------------------------------------------------
 def closed_form_rates(sw: Swimmer, stroke: float) -> dict[str, float]:
     """The paper's section III results, per unit body-link travel (pitch: per unit disk angle), averaged
