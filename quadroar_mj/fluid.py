@@ -207,51 +207,72 @@ class Oseen(FluidModel):
 
 
 class Stokes(FluidModel):
-    """Disks in unbounded Stokes flow, solved to a chosen accuracy (stokes.py): the single layer of the
-    thin rigid disks by a Galerkin method whose densities carry the disk's edge singularity, so that an
-    isolated disk is exact (16 mu a, 32/3 mu a, 32/3 mu a^3) and every interaction between the disks
-    (translation and rotation, all reflections) converges geometrically with ``degree``.
+    """Disks in Stokes flow, solved to a chosen accuracy (stokes.py): the single layer of the thin rigid
+    disks by a Galerkin method whose densities carry the disk's edge singularity, so that an isolated disk
+    is exact (16 mu a, 32/3 mu a, 32/3 mu a^3) and every interaction between the disks (translation and
+    rotation, all reflections) converges geometrically with ``degree``. With walls (rows n1, n2, n3,
+    offset, as PlaneWalls) the kernel is Blake's image system of a no-slip plane (stokes_walls.py).
 
-    Accuracy at the default degree (2): the interaction part of R within 5.2e-5 of its converged value
-    at b/a = l/a = 3, 3.7e-6 at 5 (README, "Stokes flow"). R is symmetric positive definite; in body components
-    it depends on the shape only. Unbounded fluid only, for now.
+    Accuracy at the default degree: in free space (2) the interaction part of R within 5.2e-5 of its
+    converged value at b/a = l/a = 3, 3.7e-6 at 5; near walls (6) every entry within 0.3 % at rim gaps
+    >= 0.1 a (README, "Stokes flow"). R is symmetric positive definite; in free space it depends, in body
+    components, on the shape only.
     """
 
     name = "stokes"
     coupled = True
 
-    def __init__(self, mu: float = 1.0, degree: int = stokes.DEFAULT_DEGREE):
-        self.solver = stokes.Solver(mu, stokes.Resolution(degree))
-        self.mu = self.solver.mu
+    def __init__(self, mu: float = 1.0, degree: int | None = None, walls=None):
+        from . import stokes_walls
+
+        bounded = walls is not None and len(walls) > 0
+        if degree is None:
+            degree = stokes.DEFAULT_WALL_DEGREE if bounded else stokes.DEFAULT_DEGREE
         self.degree = degree
+        resolution = stokes.Resolution(degree)
+        if bounded:
+            self.solver = stokes_walls.WallSolver(mu, walls, resolution)
+            self.walls = self.solver.walls
+            self.pose_dependent = True
+        else:
+            self.solver = stokes.Solver(mu, resolution)
+            self.walls = None
+        self.mu = self.solver.mu
 
     def resistance(self, centres, frames, radii):
         return self.solver.resistance(centres, frames, radii)
 
+    def clearance(self, centres, frames, radii):
+        return None if self.walls is None else self.solver.gaps(centres, frames, radii)
+
     def swimmer_twists(self, swimmer, shapes, rates):
-        """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled (the analytic
-        solver's fast path; the same numbers as resistance() in the 6x6 system)."""
+        """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic
+        solver's path in unbounded fluid (the same numbers as resistance() in the 6x6 system)."""
+        if self.walls is not None:
+            raise ValueError("near walls the twist depends on the pose: use resistance() at the pose")
         return self.solver.swimmer_twists(swimmer, shapes, rates)
 
     def __repr__(self):
-        return f"Stokes(mu={self.mu!r}, degree={self.degree!r})"
+        walls = "" if self.walls is None else f", walls={self.walls.tolist()!r}"
+        return f"Stokes(mu={self.mu!r}, degree={self.degree!r}{walls})"
 
 
 #: The models a scenario's ``fluid.model`` can name (make builds them).
 MODELS: dict[str, type[FluidModel]] = {"free_space": FreeSpace, "walls": PlaneWalls, "oseen": Oseen, "stokes": Stokes}
 #: The models for unbounded fluid only (scene: free).
-UNBOUNDED = ("oseen", "stokes")
+UNBOUNDED = ("oseen",)
 
 
 def make(name: str, *, mu: float, walls=None, resolution: int | None = None) -> FluidModel:
     """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, for "walls";
-    resolution: the Stokes model's polynomial degree, stokes.DEFAULT_DEGREE if None)."""
+    resolution: the Stokes model's polynomial degree, stokes.DEFAULT_DEGREE or, with walls,
+    stokes.DEFAULT_WALL_DEGREE if None)."""
     if resolution is not None and name != "stokes":
         raise ValueError(f"fluid.resolution is a setting of fluid.model stokes, not of {name}")
     if name in UNBOUNDED and walls is not None and len(walls):
         raise ValueError(f"fluid.model {name} is for unbounded fluid: use scene free")
     if name == "stokes":
-        return Stokes(mu, stokes.DEFAULT_DEGREE if resolution is None else resolution)
+        return Stokes(mu, resolution, walls)
     if name == "free_space":
         return FreeSpace(mu, walls)
     if name == "walls":

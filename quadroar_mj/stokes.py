@@ -47,6 +47,9 @@ from .swimmer import FRONT_SIGN, SIDE_SIGN
 #: Polynomial degree of the density on each disk unless a scenario says otherwise (fluid.resolution):
 #: the interaction part within 1e-4 of its converged value at b/a >= 3 (README, "Stokes flow").
 DEFAULT_DEGREE = 2
+#: The same near no-slip walls (stokes_walls.py), where the film between disk and wall needs more: every
+#: entry of R within 0.3 % of its converged value at rim gaps >= 0.1 a.
+DEFAULT_WALL_DEGREE = 6
 #: The highest degree offered: past it the monomial-based basis loses the self block its round-off accuracy.
 MAX_DEGREE = 8
 
@@ -193,13 +196,14 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
     """out (3K, 3K) += the Galerkin block between disk m (points X (Q, 3), weighted basis Wm (Q, K), axes
     Em (3, 3) as columns) and disk n (Y, Wn, En): sum_qs Wm_qi e_alpha^m . S(X_q - Y_s) e_beta^n Wn_sj."""
     Q, K = Wm.shape
+    Kn = Wn.shape[1]
     D = np.empty((3, 3))
     for a in range(3):
         for b in range(3):
             D[a, b] = Em[0, a] * En[0, b] + Em[1, a] * En[1, b] + Em[2, a] * En[2, b]
     S = Y.shape[0]
     WnT = np.ascontiguousarray(Wn.T)  # contiguous in s, the innermost loop
-    T = np.zeros((3, 3, K))
+    T = np.zeros((3, 3, Kn))
     # the kernel from point q to all of disk n's points, then its moments against disk n's basis
     ker = np.empty((3, 3, S))
     YT = np.ascontiguousarray(Y.T)
@@ -262,7 +266,7 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
             ker[2, 2, s] = D22 * ir + dm2 * dn2
         for a in range(3):
             for b in range(3):
-                for j in range(K):
+                for j in range(Kn):
                     acc = 0.0
                     for s in range(S):
                         acc += ker[a, b, s] * WnT[j, s]
@@ -271,8 +275,8 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
             for i in range(K):
                 w = Wm[q, i]
                 for b in range(3):
-                    for j in range(K):
-                        out[a * K + i, b * K + j] += w * T[a, b, j]
+                    for j in range(Kn):
+                        out[a * K + i, b * Kn + j] += w * T[a, b, j]
 
 
 @_njit

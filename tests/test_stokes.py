@@ -302,9 +302,11 @@ def test_scenario_keys():
         ({"fluid": {"model": "stokes", "resolution": 9}}, "fluid.resolution"),
         ({"fluid": {"model": "stokes", "resolution": 2.5}}, "fluid.resolution"),
         ({"fluid": {"model": "oseen", "resolution": 3}}, "fluid.resolution"),
-        ({"fluid": {"model": "stokes"}, "scene": "wall"}, "fluid.model"),
     ]:
         with pytest.raises(scenario.ScenarioError, match=key):
             scenario.from_dict({**base, **bad})
     with pytest.raises(ValueError, match="degree"):
         stokes.Resolution(0)
+    near = scenario.from_dict({**base, "scene": "wall"})  # near walls: Blake's images, the wall degree
+    model = mb.scenario_fluid(near)
+    assert model.walls is not None and model.pose_dependent and model.degree == stokes.DEFAULT_WALL_DEGREE

@@ -1,0 +1,292 @@
+"""Thin rigid disks in Stokes flow bounded by no-slip plane walls: stokes.py's Galerkin method with the
+wall's image system in its kernel.
+
+The kernel is Blake's (1971) Green's function of a point force above a no-slip plane: the Stokeslet, its
+mirror image, a Stokes doublet and a source doublet at the mirror point. For a force F at y, height h above
+the wall, with r = x - y and R = x - y* (y* the mirror point), in the wall's frame (x3 along its normal):
+
+    8 pi mu u_i = F_j [ S0_ij(r) - S0_ij(R) + 2 h s_j D_ij(R) ],   S0_ij(r) = delta_ij / r + r_i r_j / r^3,
+    D_ij = h (delta_ij / R^3 - 3 R_i R_j / R^5) + delta_i3 R_j / R^3 - (delta_ij R_3 + R_i delta_3j) / R^3
+           + 3 R_i R_3 R_j / R^5,   s = (1, 1, -1),
+
+which vanishes on the wall and is reciprocal (G_ij(x, y) = G_ji(y, x)), so the Galerkin matrix stays
+symmetric positive definite. The free-space part of a disk's own block is stokes.self_block (exact); its
+image part, smooth on the disk but varying on the scale of the disk's height above the wall, and every
+block between two disks, are product Gauss rules on the disks (stokes.disk_rule), the disk's own rule
+refined as it nears a wall. Several walls add their images (exact for one wall; for a box or a corner the
+images of each wall are superposed, the first reflection between walls).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from . import stokes
+
+_njit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+def wall_frames(walls: np.ndarray) -> np.ndarray:
+    """(W, 3, 3): for each wall (n, offset), an orthonormal frame with columns (t1, t2, n)."""
+    out = np.empty((len(walls), 3, 3))
+    for k, row in enumerate(np.asarray(walls, dtype=float)):
+        n = row[:3] / np.linalg.norm(row[:3])
+        t = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+        t /= np.linalg.norm(t)
+        out[k] = np.column_stack([t, np.cross(n, t), n])
+    return out
+
+
+@_njit
+def image_kernel(x, y, frames, offsets, out):
+    """out (3, 3, world components) = 8 pi mu times the walls' image part of the velocity at x per unit
+    force at y (Blake 1971, less the free-space Stokeslet); x and y above every wall."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 0.0
+    X = np.empty(3)
+    Y = np.empty(3)
+    R = np.empty(3)
+    G = np.empty((3, 3))
+    s = (1.0, 1.0, -1.0)
+    for k in range(frames.shape[0]):
+        Q = frames[k]
+        for c in range(3):
+            X[c] = Q[0, c] * x[0] + Q[1, c] * x[1] + Q[2, c] * x[2]
+            Y[c] = Q[0, c] * y[0] + Q[1, c] * y[1] + Q[2, c] * y[2]
+        X[2] -= offsets[k]
+        h = Y[2] - offsets[k]
+        R[0] = X[0] - Y[0]
+        R[1] = X[1] - Y[1]
+        R[2] = X[2] + h
+        R2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
+        iR = 1.0 / math.sqrt(R2)
+        iR3 = iR / R2
+        iR5 = iR3 / R2
+        for i in range(3):
+            for j in range(3):
+                dij = 1.0 if i == j else 0.0
+                D = h * (dij * iR3 - 3.0 * R[i] * R[j] * iR5) - (dij * R[2] + R[i] * (1.0 if j == 2 else 0.0)) * iR3
+                D += 3.0 * R[i] * R[2] * R[j] * iR5
+                if i == 2:
+                    D += R[j] * iR3
+                G[i, j] = -(dij * iR + R[i] * R[j] * iR3) + 2.0 * h * s[j] * D
+        for i in range(3):
+            for j in range(3):
+                acc = 0.0
+                for p in range(3):
+                    for q in range(3):
+                        acc += Q[i, p] * G[p, q] * Q[j, q]
+                out[i, j] += acc
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out):
+    """out (3K, 3K) += sum_qs Wm_qi e_alpha^m . G(X_q, Y_s) e_beta^n Wn_sj, G the walls' image part
+    (image_kernel, inlined in each wall's frame), points X (Q, 3) and Y (S, 3) in world components."""
+    Q, K = Wm.shape
+    Kn = Wn.shape[1]
+    S = Y.shape[0]
+    Xl = np.empty((Q, 3))
+    YlT = np.empty((3, S))
+    WnT = np.ascontiguousarray(Wn.T)
+    Am = np.empty((3, 3))
+    An = np.empty((3, 3))
+    g = np.empty((3, 3, S))
+    T = np.empty((3, 3, Kn))
+    U = np.empty((3, 3, Kn))
+    for k in range(frames.shape[0]):
+        F = frames[k]
+        for c in range(3):
+            for q in range(Q):
+                Xl[q, c] = F[0, c] * X[q, 0] + F[1, c] * X[q, 1] + F[2, c] * X[q, 2]
+            for s in range(S):
+                YlT[c, s] = F[0, c] * Y[s, 0] + F[1, c] * Y[s, 1] + F[2, c] * Y[s, 2]
+            for a in range(3):  # the disks' axes in the wall's frame
+                Am[c, a] = F[0, c] * Em[0, a] + F[1, c] * Em[1, a] + F[2, c] * Em[2, a]
+                An[c, a] = F[0, c] * En[0, a] + F[1, c] * En[1, a] + F[2, c] * En[2, a]
+        for q in range(Q):
+            Xl[q, 2] -= offsets[k]
+        for s in range(S):
+            YlT[2, s] -= offsets[k]
+        for q in range(Q):
+            x0, x1, x2 = Xl[q, 0], Xl[q, 1], Xl[q, 2]
+            for s in range(S):
+                h = YlT[2, s]
+                R0 = x0 - YlT[0, s]
+                R1 = x1 - YlT[1, s]
+                R2 = x2 + h
+                rr = R0 * R0 + R1 * R1 + R2 * R2
+                iR = 1.0 / math.sqrt(rr)
+                iR3 = iR / rr
+                iR5 = iR3 / rr
+                h2 = 2.0 * h
+                # G_ij = -(delta_ij / R + R_i R_j / R^3) + 2 h s_j D_ij (module docstring)
+                c3 = 3.0 * iR5 * (R2 - h)  # the R_i R_j terms of D: 3 R_i R_j (R_3 - h) / R^5
+                d0 = h * iR3 - R2 * iR3  # the delta_ij terms of D: (h - R_3) / R^3
+                g00 = -(iR + R0 * R0 * iR3) + h2 * (d0 + c3 * R0 * R0)
+                g01 = -(R0 * R1 * iR3) + h2 * (c3 * R0 * R1)
+                g10 = g01
+                g11 = -(iR + R1 * R1 * iR3) + h2 * (d0 + c3 * R1 * R1)
+                g02 = -(R0 * R2 * iR3) - h2 * (c3 * R0 * R2 - R0 * iR3)
+                g12 = -(R1 * R2 * iR3) - h2 * (c3 * R1 * R2 - R1 * iR3)
+                g20 = -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3)
+                g21 = -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3)
+                g22 = -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2)
+                g[0, 0, s] = g00
+                g[0, 1, s] = g01
+                g[0, 2, s] = g02
+                g[1, 0, s] = g10
+                g[1, 1, s] = g11
+                g[1, 2, s] = g12
+                g[2, 0, s] = g20
+                g[2, 1, s] = g21
+                g[2, 2, s] = g22
+            for i in range(3):
+                for j in range(3):
+                    for b in range(Kn):
+                        acc = 0.0
+                        for s in range(S):
+                            acc += g[i, j, s] * WnT[b, s]
+                        T[i, j, b] = acc
+            # into the disks' axes: U_ab = sum_ij Am_ia T_ij An_jb
+            for a in range(3):
+                for j in range(3):
+                    for b in range(Kn):
+                        U[a, j, b] = Am[0, a] * T[0, j, b] + Am[1, a] * T[1, j, b] + Am[2, a] * T[2, j, b]
+            for a in range(3):
+                for bb in range(3):
+                    for b in range(Kn):
+                        val = (An[0, bb] * U[a, 0, b] + An[1, bb] * U[a, 1, b] + An[2, bb] * U[a, 2, b]) * inv8pimu
+                        T[a, bb, b] = val
+            for a in range(3):
+                for i in range(K):
+                    w = Wm[q, i]
+                    for bb in range(3):
+                        for b in range(Kn):
+                            out[a * K + i, bb * Kn + b] += w * T[a, bb, b]
+
+
+#: Rim gaps (in radii) below which a disk's density gets the full degree near walls, and a middle one.
+NEAR, MIDDLE = 1.0, 2.0
+
+
+class WallSolver:
+    """The grand resistance of disks in Stokes flow above no-slip plane walls (module docstring).
+
+    walls: rows (n1, n2, n3, offset), the plane n.x = offset with the fluid on n.x > offset (walls.py).
+    Each disk's degree follows its rim gap g to the nearest wall: resolution.degree for g < NEAR a,
+    min(degree, 4) for g < MIDDLE a, min(degree, stokes.DEFAULT_DEGREE) beyond, where the walls' effect
+    on the density is smooth (the step from one degree to the next changes R by about 1e-5). Its own
+    image block uses a rule refined as it nears a wall: about 1.5 / g radial and 6 / g angular points
+    (times `refine`).
+    """
+
+    def __init__(
+        self,
+        mu: float,
+        walls,
+        resolution: stokes.Resolution = stokes.Resolution(stokes.DEFAULT_WALL_DEGREE),
+        *,
+        refine: float = 1.0,
+    ):
+        from .walls import normalise_walls
+
+        if not mu > 0:
+            raise ValueError(f"viscosity must be positive, got {mu!r}")
+        self.mu = float(mu)
+        self.resolution = resolution
+        self.walls = normalise_walls(walls)
+        self.frames = wall_frames(self.walls)
+        self.offsets = np.ascontiguousarray(self.walls[:, 3])
+        self.refine = float(refine)
+
+    def degree(self, gap: float) -> int:
+        """The density's degree on a disk whose rim is `gap` radii from the nearest wall."""
+        p = self.resolution.degree
+        if gap < NEAR:
+            return p
+        return min(p, 4) if gap < MIDDLE else min(p, stokes.DEFAULT_DEGREE)
+
+    def _rule(self, degree: int, gap: float) -> tuple[int, int]:
+        radial, angular = stokes.Resolution(degree).points
+        g = min(max(gap, 1e-3), 1.0)
+        return max(radial, math.ceil(self.refine * 1.5 / g)), max(angular, 2 * math.ceil(self.refine * 3.0 / g))
+
+    def gaps(self, centres, frames, radii) -> np.ndarray:
+        """(N,) each disk's rim gap to the nearest wall (walls.rim_gap), negative if it crosses one."""
+        from . import walls as _walls
+
+        out = np.empty(len(radii))
+        _walls.rim_gaps_many(
+            np.ascontiguousarray(radii, dtype=float),
+            np.ascontiguousarray(frames, dtype=float),
+            np.ascontiguousarray(centres, dtype=float),
+            self.walls,
+            out,
+        )
+        return out
+
+    def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) as stokes.Solver.galerkin, with the walls' images, each disk at its own degree."""
+        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        gaps = self.gaps(centres, frames, radii)
+        if np.any(gaps <= 0):
+            raise ValueError("a disk touches or crosses a wall: the Stokes solution needs a gap")
+        n = radii.size
+        degrees = [self.degree(g / a) for g, a in zip(gaps, radii, strict=True)]
+        sizes = [3 * stokes.basis(p).shape[1] for p in degrees]
+        start = np.concatenate([[0], np.cumsum(sizes)])
+        A = np.zeros((start[-1], start[-1]))
+        B = np.zeros((start[-1], 6 * n))
+        inv8pimu = 1.0 / (8.0 * math.pi * self.mu)
+        points = [self._points(centres[k], frames[k], radii[k], degrees[k], None) for k in range(n)]
+        for k in range(n):
+            a, E, p = radii[k], frames[k], degrees[k]
+            own = slice(start[k], start[k + 1])
+            X, W = self._points(centres[k], E, a, p, self._rule(p, gaps[k] / a))
+            blk = np.zeros((sizes[k], sizes[k]))
+            _block(X, X, W, W, E, E, inv8pimu, self.frames, self.offsets, blk)
+            A[own, own] = a**3 / self.mu * stokes.self_block(p) + 0.5 * (blk + blk.T)
+            B[own, 6 * k : 6 * k + 6] = _rigid_loads(E, a, stokes.moments(p))
+            for j in range(k + 1, n):
+                other = slice(start[j], start[j + 1])
+                blk = np.zeros((sizes[k], sizes[j]))
+                (Xk, Wk), (Xj, Wj) = points[k], points[j]
+                stokes._pair_block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, blk)
+                _block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, self.frames, self.offsets, blk)
+                A[own, other] = blk
+                A[other, own] = blk.T
+        return A, B
+
+    def _points(self, centre, frame, a, degree, rule):
+        xi, eta, w = stokes.disk_rule(*(rule or stokes.Resolution(degree).points))
+        P = stokes.basis_values(degree, xi, eta)
+        X = centre + a * (xi[:, None] * frame[:, 0] + eta[:, None] * frame[:, 1])
+        return np.ascontiguousarray(X), np.ascontiguousarray(a * a * w[:, None] * P)
+
+    def resistance(self, centres, frames, radii) -> np.ndarray:
+        """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
+        A, B = self.galerkin(centres, frames, radii)
+        R = np.empty((B.shape[1], B.shape[1]))
+        if not stokes._cholesky_solve_gram(0.5 * (A + A.T), B, R):
+            raise ValueError(stokes._OVERLAP)
+        return R
+
+
+def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
+    """(3K, 6): a disk's rigid-motion loads, as stokes._assemble builds them (axes E as columns)."""
+    K = mom.shape[1]
+    out = np.zeros((3 * K, 6))
+    for alpha in range(3):
+        rows = slice(alpha * K, (alpha + 1) * K)
+        out[rows, :3] = a * a * np.outer(mom[0], E[:, alpha])
+        out[rows, 3:] = a**3 * (
+            np.outer(mom[1], np.cross(E[:, 0], E[:, alpha])) + np.outer(mom[2], np.cross(E[:, 1], E[:, alpha]))
+        )
+    return out

@@ -1,0 +1,183 @@
+"""The Stokes model near no-slip plane walls (stokes_walls.py): Blake's image system in the Galerkin kernel.
+
+Held to the kernel's defining properties, to a converged solution of one disk near a wall (regularized
+Stokeslets with Blake's regularized images, converged to <= 0.5 % at gaps >= 0.2 a: its ratios to the
+sphere-factor model of walls.py, for five orientations and six gaps), to its own convergence, to the far
+field of Blake's point-force reflection, to free space far from the walls, and to the swimmer's drift
+toward a wall that only disk-disk image interactions give.
+"""
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quadroar_mj import analytic, fluid, lie, paths, resistance, scenario, stokes, stokes_walls, walls
+from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.swimmer import Swimmer
+
+FLOOR = np.array([[0.0, 0.0, 1.0, 0.0]])  # the plane z = 0, fluid above
+
+
+def tilted(tilt):
+    """A disk frame whose normal is tilted by `tilt` from the wall normal (+z), about +y."""
+    out = np.empty((3, 3))
+    resistance.disk_frame(tilt, out)
+    return out
+
+
+def one_disk(gap, tilt, degree=stokes.DEFAULT_WALL_DEGREE, refine=1.0, a=1.0):
+    E = tilted(tilt)
+    centre = np.array([[0.1, -0.2, gap + a * abs(np.sin(tilt))]])
+    solver = stokes_walls.WallSolver(1.0, FLOOR, stokes.Resolution(degree), refine=refine)
+    return solver.resistance(centre, E[None], np.array([a])), centre, E
+
+
+def test_the_kernel_vanishes_on_the_wall_and_is_reciprocal():
+    rng = np.random.default_rng(0)
+    wall = np.array([[0.3, -0.2, 1.0, 0.7]])
+    wall[0, :3] /= np.linalg.norm(wall[0, :3])
+    frames, offsets, n = stokes_walls.wall_frames(wall), wall[:, 3].copy(), wall[0, :3]
+    G, H = np.empty((3, 3)), np.empty((3, 3))
+    for _ in range(5):
+        y = rng.normal(size=3)
+        y += (rng.uniform(0.1, 3.0) - (n @ y - offsets[0])) * n
+        x = rng.normal(size=3)
+        x -= (n @ x - offsets[0]) * n  # on the wall
+        stokes_walls.image_kernel(x, y, frames, offsets, G)
+        d = x - y
+        r = np.linalg.norm(d)
+        assert np.abs(G + np.eye(3) / r + np.outer(d, d) / r**3).max() < 1e-12  # no slip
+        x += rng.uniform(0.1, 3.0) * n
+        stokes_walls.image_kernel(x, y, frames, offsets, G)
+        stokes_walls.image_kernel(y, x, frames, offsets, H)
+        assert np.abs(G - H.T).max() < 1e-13  # Lorentz reciprocity
+
+
+# walls.py's sphere-factor model over the converged Stokes solution, per rim gap / a (0.1 .. 5):
+# (tilt of the normal from the wall normal, entry of R, ratios); at gap 0.1 the first two are bounds.
+REFERENCE = {
+    "flat disk, broadside (approach)": (0.0, (2, 2), "0.034 0.10 0.37 0.68 0.90 1.00"),
+    "flat disk, tilting about a diameter": (0.0, (3, 3), "0.025 0.11 0.47 0.80 0.96 1.00"),
+    "flat disk, sliding": (0.0, (0, 0), "0.54 0.74 0.93 1.02 1.04 1.03"),
+    "edge-on disk, toward the wall": (np.pi / 2, (2, 2), "4.9 3.1 1.9 1.5 1.2 1.1"),
+    "45 degrees, toward the wall": (np.pi / 4, (2, 2), "2.7 1.9 1.4 1.2 1.1 1.06"),
+}
+GAPS = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
+
+
+@pytest.mark.parametrize("name", list(REFERENCE))
+def test_one_disk_near_a_wall_matches_a_converged_solution(name):
+    """Every ratio within half a unit of the reference's last printed digit plus 1 % (its own convergence
+    and ours), the bounds at gap 0.1 kept (measured: within 0.3 % of the printed values where they have
+    three digits)."""
+    tilt, (i, j), printed = REFERENCE[name]
+    for k, (gap, text) in enumerate(zip(GAPS, printed.split(), strict=True)):
+        expected = float(text)
+        digits = len(text.split(".")[1])
+        R, centre, E = one_disk(gap, tilt)
+        model = np.empty((1, 6, 6))
+        walls.disk_resistance_walls_many(np.ones(1), 1.0, E[None].copy(), centre, FLOOR, model)
+        ratio = model[0, i, j] / R[i, j]
+        if k == 0 and expected < 0.05:
+            assert ratio <= expected, (gap, ratio)
+        else:
+            assert abs(ratio - expected) <= 0.5 * 10.0**-digits + 0.01 * expected, (gap, ratio, expected)
+
+
+def normalised_error(R, ref):
+    return np.max(np.abs(R - ref) / np.sqrt(np.outer(np.diag(ref), np.diag(ref))))
+
+
+@pytest.mark.parametrize("gap", [0.1, 0.5])
+def test_the_default_resolution_is_within_one_percent_of_converged_near_a_wall(gap):
+    """Every entry of R (over the geometric mean of its diagonal entries) at the default degree and rule
+    against degree 8 with a rule 1.5 times finer: measured 0.13-0.28 % at gap 0.1 a, 2e-6 at 0.5 a."""
+    for tilt in (0.0, 0.6, np.pi / 2):
+        ref, _, _ = one_disk(gap, tilt, degree=8, refine=1.5)
+        R, _, _ = one_disk(gap, tilt)
+        assert normalised_error(R, ref) < (1e-2 if gap < 0.2 else 1e-4)
+
+
+def test_far_from_the_wall_it_is_blakes_point_force_reflection():
+    """K_wall = (I - K W)^-1 K, W = diag(3/32, 3/32, 3/16) / (pi mu h): the disk as a point force with its
+    own K reflected by the wall (Blake 1971), with an error falling like (a/h)^2 against the wall's
+    correction."""
+    E = lie.quat_to_matrix(lie.rpy_to_quat(np.array([0.4, 0.7, 0.1])))
+    K = E @ np.diag([32 / 3, 32 / 3, 16.0]) @ E.T
+    errors = []
+    for h in (10.0, 20.0, 40.0):
+        R = stokes_walls.WallSolver(1.0, FLOOR).resistance(np.array([[0.3, 0.1, h]]), E[None], np.ones(1))[:3, :3]
+        W = np.diag([3 / 32, 3 / 32, 3 / 16]) / (np.pi * h)
+        errors.append(np.abs(R - np.linalg.solve(np.eye(3) - K @ W, K)).max() / np.abs(R - K).max())
+    orders = np.log2(np.array(errors[:-1]) / errors[1:])
+    assert np.all(np.abs(orders - 2.0) < 0.15), errors
+    assert errors[0] < 0.01
+
+
+def swimmer_disks(sw, shape, Q=np.eye(3), x=np.zeros(3)):
+    frames = np.array([Q @ tilted(th) for th in shape[1:]])
+    return x + sw.disk_positions(shape[0]) @ Q.T, frames, np.full(4, sw.a)
+
+
+def test_far_walls_are_free_space():
+    sw = Swimmer()
+    disks = swimmer_disks(sw, np.array([1.0, 0.3, -0.4, 1.2, 0.2]))
+    far = fluid.Stokes(1.0, walls=[[0.0, 0.0, 1.0, -1e7]]).resistance(*disks)
+    free = fluid.Stokes(1.0).resistance(*disks)
+    assert np.abs(far - free).max() < 1e-6 * np.abs(free).max()
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    height=st.floats(1.5, 8.0),
+    thetas=st.lists(st.floats(-np.pi, np.pi), min_size=4, max_size=4),
+    rpy=st.lists(st.floats(-0.4, 0.4), min_size=3, max_size=3),
+    turn=st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3),
+)
+def test_it_is_symmetric_positive_definite_and_frame_indifferent(height, thetas, rpy, turn):
+    """The swimmer above a wall: R symmetric positive definite; turning the swimmer and the wall together
+    turns R with them."""
+    sw = Swimmer(a=1.0, b=3.0, l=3.0)
+    shape = np.array([0.5, *thetas])
+    Q = lie.quat_to_matrix(lie.rpy_to_quat(np.asarray(rpy)))
+    centres, frames, radii = swimmer_disks(sw, shape, Q, np.array([0.0, 0.0, height + 3.0]))
+    R = fluid.Stokes(1.0, walls=FLOOR).resistance(centres, frames, radii)
+    assert np.abs(R - R.T).max() < 1e-12 * np.abs(R).max()
+    assert np.linalg.eigvalsh(R).min() > 0
+    T = lie.quat_to_matrix(lie.rpy_to_quat(np.asarray(turn)))
+    wall = np.append(T @ FLOOR[0, :3], 0.0)[None]
+    R2 = fluid.Stokes(1.0, walls=wall).resistance(centres @ T.T, T @ frames, radii)
+    big = np.kron(np.eye(8), T)
+    np.testing.assert_allclose(big.T @ R2 @ big, R, atol=1e-9 * np.abs(R).max())
+
+
+@pytest.mark.parametrize("height", [5.0, 10.0])
+def test_the_swimmer_parallel_to_a_wall_drifts_toward_it(height):
+    """Direct stroke at s = 0, b = l = 5 a, the I-frame parallel to the wall: in Stokes flow the swimmer
+    drifts toward the wall at V3 ~ -0.02 per unit stroke rate and its forward speed rises from the paper's
+    0.2 to ~0.23 (a converged regularized-Stokeslet solution); the isolated-disk models give no drift."""
+    sw = Swimmer()
+    model = fluid.Stokes(1.0, walls=[[0.0, 0.0, 1.0, -height]])
+    rate = analytic._PoseTwist(sw, model)
+    dx, _ = rate(np.zeros(3), np.array([1.0, 0, 0, 0]), np.array([0.0, 0, 0, np.pi / 2, -np.pi / 2]), np.eye(5)[0])
+    assert -0.025 < dx[2] < -0.018
+    assert 0.22 < dx[0] < 0.24
+    assert abs(dx[1]) < 1e-9
+
+
+def test_both_backends_agree_with_stokes_near_a_wall():
+    """The swimmer lying parallel to the wall X1 = 15, three radii from it, direct strokes: MuJoCo
+    (Python callback) against the analytic solver over 10 periods, within 0.5 % of the path (before any
+    contact: the disks stay 2.7 a or more from the wall)."""
+    data = yaml.safe_load((paths.SCENARIOS / "wall_stokes.yaml").read_text())
+    scn = scenario.from_dict(data)
+    t = analytic.sample_times(scn.program, periods=10, samples_per_period=4)
+    model = mb.scenario_fluid(scn)
+    an = analytic.integrate(scn.swimmer, scn.program, t, fluid=model, position=scn.position, quaternion=scn.quaternion)
+    mj = mb.simulate(scn, t)
+    size = np.ptp(an.position, axis=0).max()
+    assert np.abs(mj.position - an.position).max() < 0.005 * size
+    assert lie.rotation_angle(mj.quaternion, an.quaternion).max() < 0.005
+    assert mj.extra["wall_gap"].min() > 2.0
