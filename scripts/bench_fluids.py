@@ -1,6 +1,6 @@
 """Benchmark the fluid models: periods per second of the Fig. 5(a) orbit in each backend, in one process.
 
-Run: python scripts/bench_fluids.py [--periods 50] [--repeat 3]
+Run: python scripts/bench_fluids.py [--periods 50] [--wall-periods 10] [--repeat 3]
 Each time is the best of --repeat runs after a warm-up run (compiled kernels, the Stokes self block); the
 ratios are against the paper's free-space model in the same backend, measured in the same run.
 """
@@ -8,6 +8,7 @@ ratios are against the paper's free-space model in the same backend, measured in
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import timeit
 from pathlib import Path
 
@@ -20,6 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--periods", type=float, default=50)
+    ap.add_argument("--wall-periods", type=float, default=10)
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs, after one warm-up run")
     args = ap.parse_args()
     scn = scenario.load(ROOT / "scenarios" / "fig5a.yaml")
@@ -45,6 +47,29 @@ def main():
         model = fluid.make(name, mu=sw.mu)
         sec = best(lambda model=model: mb.integrate(sw, prog, t, fluid=model, drag="callback"))
         print(f"  mujoco {name:<23} {args.periods / sec:10.1f}   ({mj_base / sec:.4f})")
+
+    # Near a wall: scenarios/wall_stokes.yaml (three radii from the wall) and wall_slide.yaml (the near disks
+    # half a radius from it), with the Stokes model against the sphere-factor model (walls) on the same path.
+    for name in ("wall_stokes", "wall_slide"):
+        near = scenario.load(ROOT / "scenarios" / f"{name}.yaml")
+        tw = analytic.sample_times(near.program, periods=args.wall_periods, samples_per_period=4)
+        kw = {"position": near.position, "quaternion": near.quaternion}
+        print(f"{name}, {args.wall_periods:g} periods: periods per second (ratio to walls, same backend)")
+        for backend in ("analytic", "mujoco"):
+            times = {}
+            for model in ("walls", "stokes"):
+                scn = dataclasses.replace(near, fluid_model=model)
+                if backend == "analytic":
+                    fl = mb.scenario_fluid(scn)
+                    times[model] = best(
+                        lambda fl=fl, near=near, tw=tw, kw=kw: analytic.integrate(
+                            near.swimmer, near.program, tw, fluid=fl, **kw
+                        )
+                    )
+                else:
+                    times[model] = best(lambda scn=scn, tw=tw: mb.simulate(scn, tw))
+            for model, sec in times.items():
+                print(f"  {backend} {model:<10} {args.wall_periods / sec:10.1f}   ({times['walls'] / sec:.4f})")
 
 
 if __name__ == "__main__":
