@@ -14,7 +14,8 @@ velocities). A model sees every disk together, so models that couple the disks t
 
 Models here: FreeSpace (the paper's isolated disks), PlaneWalls (near-wall hydrodynamics, walls.py),
 Oseen (the disks feel each other's flow to leading order; coupled) and Stokes (the disks' Stokes flow
-solved to a chosen accuracy, every interaction included; coupled, stokes.py).
+solved to a chosen accuracy, every interaction included, near walls with Blake's images; coupled,
+stokes.py and stokes_walls.py).
 - ``clearance`` (models with boundaries): each disk's distance to them, where solvers without contact
   (the analytic one) stop.
 - ``principal_resistance(radius)`` is offered by models that are, per disk, constant and diagonal in the
