@@ -271,12 +271,21 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
                     for s in range(S):
                         acc += ker[a, b, s] * WnT[j, s]
                     T[a, b, j] = acc
-        for a in range(3):
-            for i in range(K):
-                w = Wm[q, i]
-                for b in range(3):
-                    for j in range(Kn):
-                        out[a * K + i, b * Kn + j] += w * T[a, b, j]
+        add_test_row(out, Wm, q, T)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
+def add_test_row(out, Wm, q, T):
+    """out[(a, i), (b, j)] += Wm[q, i] T[a, b, j]: test point q's share of a Galerkin block, T (3, 3, Kn)
+    the kernel's moments against the other disk's weighted basis."""
+    K = Wm.shape[1]
+    Kn = T.shape[2]
+    for a in range(3):
+        for i in range(K):
+            w = Wm[q, i]
+            for b in range(3):
+                for j in range(Kn):
+                    out[a * K + i, b * Kn + j] += w * T[a, b, j]
 
 
 @_njit
@@ -407,26 +416,24 @@ class Solver:
     def unknowns_per_disk(self) -> int:
         return self._A0.shape[0]
 
-    def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B): the Galerkin matrix and the rigid-motion loads (see the module docstring)."""
+    def _inputs(self, centres, frames, radii):
+        """Contiguous (centres, frames, radii) and empty (A, B) for them."""
         centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
         frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
         n, M = radii.size, self.unknowns_per_disk
-        A = np.empty((n * M, n * M))
-        B = np.empty((n * M, 6 * n))
+        return centres, frames, radii, np.empty((n * M, n * M)), np.empty((n * M, 6 * n))
+
+    def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B): the Galerkin matrix and the rigid-motion loads (see the module docstring)."""
+        centres, frames, radii, A, B = self._inputs(centres, frames, radii)
         _assemble(centres, frames, radii, self.mu, self._A0, self._mom, self._xi, self._eta, self._w, self._P, A, B)
         return A, B
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
         """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
-        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
-        frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
-        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        n, M = radii.size, self.unknowns_per_disk
-        A = np.empty((n * M, n * M))
-        B = np.empty((n * M, 6 * n))
-        R = np.empty((6 * n, 6 * n))
+        centres, frames, radii, A, B = self._inputs(centres, frames, radii)
+        R = np.empty((B.shape[1], B.shape[1]))
         args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P)
         if not _resistance(centres, frames, radii, self.mu, *args, A, B, R):
             raise ValueError(_OVERLAP)

@@ -162,12 +162,7 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out):
                     for b in range(Kn):
                         val = (An[0, bb] * U[a, 0, b] + An[1, bb] * U[a, 1, b] + An[2, bb] * U[a, 2, b]) * inv8pimu
                         T[a, bb, b] = val
-            for a in range(3):
-                for i in range(K):
-                    w = Wm[q, i]
-                    for bb in range(3):
-                        for b in range(Kn):
-                            out[a * K + i, bb * Kn + b] += w * T[a, bb, b]
+            stokes.add_test_row(out, Wm, q, T)
 
 
 #: Rim gaps (in radii) below which a disk's density gets the full degree near walls, and a middle one.
