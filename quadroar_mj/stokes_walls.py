@@ -270,7 +270,12 @@ class WallSolver:
         A, B = self.galerkin(centres, frames, radii)
         R = np.empty((B.shape[1], B.shape[1]))
         if not stokes._cholesky_solve_gram(0.5 * (A + A.T), B, R):
-            raise ValueError(stokes._OVERLAP)
+            gap = self.gaps(centres, frames, radii).min()
+            raise ValueError(
+                f"the near-wall Galerkin matrix is not positive definite at a rim gap of {gap:.3g}: the image "
+                f"quadrature is too coarse there (refine = {self.refine:g}); raise refine, or keep the disks "
+                "farther from the walls"
+            )
         return R
 
 
