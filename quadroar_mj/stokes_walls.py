@@ -176,8 +176,8 @@ class WallSolver:
     Each disk's degree follows its rim gap g to the nearest wall: resolution.degree for g < NEAR a,
     min(degree, 4) for g < MIDDLE a, min(degree, stokes.DEFAULT_DEGREE) beyond, where the walls' effect
     on the density is smooth (the step from one degree to the next changes R by about 1e-5). Its own
-    image block uses a rule refined as it nears a wall: about 1.5 / g radial and 6 / g angular points
-    (times `refine`).
+    image block uses a rule refined as it nears a wall: about 1.5 / g radial and 6 / g angular points,
+    half as many again as g falls from 0.1 to 0.02 (the film), times `refine`.
     """
 
     def __init__(
@@ -209,7 +209,11 @@ class WallSolver:
     def _rule(self, degree: int, gap: float) -> tuple[int, int]:
         radial, angular = stokes.Resolution(degree).points
         g = min(max(gap, 1e-3), 1.0)
-        return max(radial, math.ceil(self.refine * 1.5 / g)), max(angular, 2 * math.ceil(self.refine * 3.0 / g))
+        # below a tenth of a radius the film between disk and wall needs half as many points again by 0.02 a
+        # (the squeeze film 1.13 times its thin-film limit at 0.02 a on the plain rule, 1.05 on the finer)
+        film = 1.0 + 0.5 * min(1.0, max(0.0, math.log(0.1 / g) / math.log(5.0)))
+        scale = self.refine * film / g
+        return max(radial, math.ceil(1.5 * scale)), max(angular, 2 * math.ceil(3.0 * scale))
 
     def gaps(self, centres, frames, radii) -> np.ndarray:
         """(N,) each disk's rim gap to the nearest wall (walls.rim_gap), negative if it crosses one."""

@@ -181,3 +181,26 @@ def test_both_backends_agree_with_stokes_near_a_wall():
     assert np.abs(mj.position - an.position).max() < 0.005 * size
     assert lie.rotation_angle(mj.quaternion, an.quaternion).max() < 0.005
     assert mj.extra["wall_gap"].min() > 2.0
+
+
+def film_ratios(gap):
+    """A flat disk's approach and tilting resistances over their thin-film limits (Reynolds lubrication,
+    pressure zero at the rim): F = (3 pi / 2) mu a^4 U / h^3 and T = (pi / 8) mu a^6 Omega / h^3."""
+    R, _, _ = one_disk(gap, 0.0)
+    return R[2, 2] / (1.5 * np.pi / gap**3), R[3, 3] / (np.pi / 8 / gap**3)
+
+
+def test_a_flat_disk_tends_to_its_thin_film_limits():
+    """The ratios fall toward 1 as the gap shrinks (measured 1.68, 1.29, 1.13 for the approach at 0.2, 0.1,
+    0.05 a; 2.32, 1.50, 1.21 for the tilting; the first also 1.66 in the converged reference at 0.2 a)."""
+    ratios = np.array([film_ratios(g) for g in (0.2, 0.1, 0.05)])
+    assert np.all(np.diff(ratios, axis=0) < 0) and np.all(ratios > 1.0)
+    assert ratios[0, 0] == pytest.approx(1.66, abs=0.03)
+    assert ratios[-1, 0] < 1.2 and ratios[-1, 1] < 1.3
+
+
+@pytest.mark.slow
+def test_a_flat_disk_is_within_ten_percent_of_its_thin_film_limits_at_a_fiftieth_of_a_radius():
+    """Gap 0.02 a, the default resolution: measured 1.047 (approach) and 1.061 (tilting); about 200 s."""
+    approach, tilting = film_ratios(0.02)
+    assert 1.0 < approach < 1.1 and 1.0 < tilting < 1.1
