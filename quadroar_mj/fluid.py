@@ -12,7 +12,8 @@ velocities). A model sees every disk together, so models that couple the disks t
   paper's free space by solving the 6x6 system at the current pose in every stage of a Runge-Kutta step
   (analytic.integrate(fluid=...)).
 
-Models here: FreeSpace (the paper's isolated disks), PlaneWalls (near-wall hydrodynamics, walls.py),
+Models here: FreeSpace (the paper's isolated disks), PlaneWalls (near-wall hydrodynamics from sphere
+factors, walls.py), DiskWalls (one disk's Stokes resistance near a wall, tabulated: wall_table.py),
 Oseen (the disks feel each other's flow to leading order; coupled) and Stokes (the disks' Stokes flow
 solved to a chosen accuracy, every interaction included, near walls with Blake's images; coupled,
 stokes.py and stokes_walls.py).
@@ -159,6 +160,50 @@ class PlaneWalls(FluidModel):
         return f"PlaneWalls(mu={self.mu!r}, walls={self.walls.tolist()!r})"
 
 
+class DiskWalls(FluidModel):
+    """Disks near plane walls, cheap and right for disks: each disk's resistance near each wall from a
+    table of the Stokes model (wall_table.py: the disk's rim gap and tilt, translation-rotation coupling
+    included; within 0.2 % of fluid.model stokes for one disk at every gap >= 0.05 a and tilt). Pose
+    dependent; no interactions between the disks, directly or through the walls. walls: rows
+    (n1, n2, n3, offset), as PlaneWalls."""
+
+    name = "disk_walls"
+    pose_dependent = True
+
+    def __init__(self, mu: float, walls):
+        from . import wall_table
+        from . import walls as _walls
+
+        self.free = FreeSpace(mu, walls)
+        self.mu = self.free.mu
+        self.walls = _walls.normalise_walls(walls)
+        self._params = wall_table.parameters(self.walls)
+        self._kernel = wall_table.disk_resistance_table_many
+        self._cfunc = wall_table.resistance_cfunc
+
+    def resistance(self, centres, frames, radii):
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        out = np.empty((radii.size, 6, 6))
+        self._kernel(
+            radii,
+            self.mu,
+            np.ascontiguousarray(frames, dtype=float),
+            np.ascontiguousarray(centres, dtype=float),
+            self._params,
+            out,
+        )
+        return out
+
+    def clearance(self, centres, frames, radii):
+        return self.free.clearance(centres, frames, radii)
+
+    def native_kernel(self):
+        return self._cfunc.address, self._params
+
+    def __repr__(self):
+        return f"DiskWalls(mu={self.mu!r}, walls={self.walls.tolist()!r})"
+
+
 class Oseen(FluidModel):
     """Disks in unbounded fluid that feel each other's flow: hydrodynamic interactions to leading order.
 
@@ -259,9 +304,16 @@ class Stokes(FluidModel):
 
 
 #: The models a scenario's ``fluid.model`` can name (make builds them).
-MODELS: dict[str, type[FluidModel]] = {"free_space": FreeSpace, "walls": PlaneWalls, "oseen": Oseen, "stokes": Stokes}
-#: The models for unbounded fluid only (scene: free).
+MODELS: dict[str, type[FluidModel]] = {
+    "free_space": FreeSpace,
+    "walls": PlaneWalls,
+    "disk_walls": DiskWalls,
+    "oseen": Oseen,
+    "stokes": Stokes,
+}
+#: The models for unbounded fluid only (scene: free), and those that need walls.
 UNBOUNDED = ("oseen",)
+BOUNDED = ("walls", "disk_walls")
 
 
 def make(name: str, *, mu: float, walls=None, resolution: int | None = None) -> FluidModel:
@@ -276,10 +328,10 @@ def make(name: str, *, mu: float, walls=None, resolution: int | None = None) -> 
         return Stokes(mu, resolution, walls)
     if name == "free_space":
         return FreeSpace(mu, walls)
-    if name == "walls":
+    if name in BOUNDED:
         if walls is None or len(walls) == 0:
-            raise ValueError("fluid.model walls needs a scene with walls (scene: wall, tank or corner)")
-        return PlaneWalls(mu, walls)
+            raise ValueError(f"fluid.model {name} needs a scene with walls (scene: wall, tank or corner)")
+        return MODELS[name](mu, walls)
     if name == "oseen":
         return Oseen(mu)
     raise ValueError(f"unknown fluid model {name!r}")

@@ -305,8 +305,8 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     scene = _Section({"scene": root.data.get("scene", "free")}, "", ("scene",)).choice("scene", SCENE_NAMES)
     # near walls the physical default is the wall hydrodynamics
     fluid_model = fluid.choice("model", FLUID_MODELS, "free_space" if scene == "free" else "walls")
-    if fluid_model == "walls" and scene == "free":
-        raise ScenarioError("fluid.model", "walls needs a scene with walls: scene: wall, tank or corner")
+    if fluid_model in fluids.BOUNDED and scene == "free":
+        raise ScenarioError("fluid.model", f"{fluid_model} needs a scene with walls: scene: wall, tank or corner")
     if fluid_model in fluids.UNBOUNDED and scene != "free":
         raise ScenarioError(
             "fluid.model", f"{fluid_model} is for unbounded fluid so far: scene: free (or fluid.model: walls)"

@@ -20,8 +20,6 @@
 #define QM_MAX_MODELS 256
 #define QM_MAX_DISKS 64
 
-#define QM_MAX_PARAMS 256
-
 typedef void (*qm_resistance_fn)(double a, double mu, const double* xmat, const double* xpos,
                                  const double* params, int nparams, double* out);
 typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
@@ -36,7 +34,7 @@ typedef struct {
   qm_matched_fn matched;
   double radius[QM_MAX_DISKS];
   double mu, dt;
-  double params[QM_MAX_PARAMS];
+  const double* params; /* owned by the registering Python object, alive while registered */
   int nparams;
 } qm_entry;
 
@@ -71,12 +69,14 @@ int qm_register(const mjModel* m, int n, const int* sites, const double* coefs) 
 }
 
 /* Register model m on the general path: sites (n,), radii (n,), viscosity, the resistance function and
-   its params; matched (may be NULL) re-matches the disk inertia every step for the step dt. */
+   its params (not copied: the caller keeps them alive until it unregisters m; the wall model's table is
+   tens of thousands of numbers); matched (may be NULL) re-matches the disk inertia every step for the
+   step dt. */
 int qm_register_general(const mjModel* m, int n, const int* sites, const double* radii, double mu,
                         qm_resistance_fn resistance, const double* params, int nparams,
                         qm_matched_fn matched, double dt) {
   double zeros[6 * QM_MAX_DISKS] = {0};
-  if (nparams < 0 || nparams > QM_MAX_PARAMS || !resistance) return -1;
+  if (nparams < 0 || !resistance) return -1;
   if (qm_register(m, n, sites, zeros) != 0) return -1;
   for (int i = 0; i < qm_count; i++) {
     qm_entry* e = &qm_registry[i];
@@ -84,7 +84,7 @@ int qm_register_general(const mjModel* m, int n, const int* sites, const double*
     for (int k = 0; k < n; k++) e->radius[k] = radii[k];
     e->mu = mu;
     e->dt = dt;
-    memcpy(e->params, params, nparams * sizeof(double));
+    e->params = params;
     e->nparams = nparams;
     e->matched = matched;
     e->resistance = resistance;

@@ -1,0 +1,225 @@
+"""One disk's resistance near a no-slip plane wall, tabulated from the Stokes model (stokes_walls.py), for
+the cheap near-wall model fluid.model disk_walls (fluid.DiskWalls): the grid, the canonical frame, the
+table's computation, and the compiled interpolation that the Python model and the native callback share.
+
+A disk near one wall is fixed, up to rotations, by its rim gap g (radii) and the tilt beta of its normal
+from the wall normal. Its 6x6 resistance about the centre is tabulated in the canonical frame: i3 the
+normal on the wall's side (i3 . n >= 0), the wall normal in the (i1, i3) plane pointing towards -i1
+(stokes' disk_frame(beta) above the plane z = 0), for a unit disk in unit viscosity, over
+u = log g (GAPS) and t in [0, 1] (T) with 2 beta / pi = g ((1 + 1/g)^t - 1): the tilts crowd towards the
+flat disk as the gap shrinks, where the film makes the resistance change fastest, and the resistance stays
+smooth in t up to the edge-on disk. Stored as features smooth on
+the grid: the logarithm of each diagonal entry and the correlation R_ij / sqrt(R_ii R_jj) of the others.
+
+The model: for each wall the disk's rim gap g and tilt beta give, in the canonical frame, its resistance
+R_w(g, beta) above that one wall (translation-rotation coupling included), by cubic Lagrange interpolation
+in (u, t); the disk's resistance is R_free + sum over walls (R_w - R_free) (exact for one wall). Beyond the
+table (g > 20 a) the correction is continued like a / g, its leading order; below it (g < 0.05 a) it is
+held at the floor: contact, not the film, keeps the disks out of the walls. Interactions between disks,
+directly and through the walls, are left out (fluid.model stokes has them).
+
+Regenerate with `python scripts/make_wall_table.py` (about 20 s on two cores).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from .resistance import disk_resistance
+from .walls import _RESISTANCE_SIG, rim_gap
+
+_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+
+#: Rim gaps (radii) of the table; below the first the hydrodynamics is floored (walls.GAP_FLOOR: contact
+#: keeps the disks out), above the last the wall's correction is continued like a / h.
+GAPS = np.geomspace(0.05, 20.0, 25)
+#: The tilt coordinate t of the table (see the module docstring).
+T = np.linspace(0.0, 1.0, 13)
+FILE = Path(__file__).resolve().parent / "data" / "wall_table.npz"
+
+
+def tilt(gap: float, t: float) -> float:
+    """The tilt beta (radians) of the table's tilt coordinate t at rim gap `gap` (radii)."""
+    return 0.5 * math.pi * min(1.0, gap * ((1.0 + 1.0 / gap) ** t - 1.0))
+
+
+def _entry(job):
+    from . import resistance, stokes, stokes_walls
+
+    gap, t, degree, refine = job
+    beta = tilt(gap, t)
+    frame = np.empty((3, 3))
+    resistance.disk_frame(beta, frame)
+    centre = np.array([[0.0, 0.0, gap + math.sin(beta)]])
+    solver = stokes_walls.WallSolver(1.0, [[0.0, 0.0, 1.0, 0.0]], stokes.Resolution(degree), refine=refine)
+    world = solver.resistance(centre, frame[None], np.ones(1))
+    T = np.kron(np.eye(2), frame)  # into the canonical frame, which is the disk's own here
+    return T.T @ world @ T
+
+
+def compute(degree: int = 6, refine: float = 1.0, workers: int = 2, progress=None) -> np.ndarray:
+    """The table's resistances (len(GAPS), len(T), 6, 6) from the Stokes model."""
+    jobs = [(float(g), float(t), degree, refine) for g in GAPS for t in T]
+    out = []
+    with concurrent.futures.ThreadPoolExecutor(workers) as pool:
+        for k, R in enumerate(pool.map(_entry, jobs)):
+            out.append(R)
+            if progress is not None:
+                progress(k + 1, len(jobs))
+    return np.array(out).reshape(len(GAPS), len(T), 6, 6)
+
+
+def features(R: np.ndarray) -> np.ndarray:
+    """(..., 36): log of the diagonal, correlations off it, of resistances (..., 6, 6)."""
+    d = np.sqrt(np.einsum("...ii->...i", R))
+    C = R / (d[..., :, None] * d[..., None, :])
+    idx = np.arange(6)
+    C[..., idx, idx] = 2.0 * np.log(d)
+    return C.reshape(R.shape[:-2] + (36,))
+
+
+def load() -> np.ndarray:
+    """The shipped table's features (len(GAPS), len(T), 36)."""
+    with np.load(FILE) as z:
+        if not (np.allclose(z["gaps"], GAPS) and np.allclose(z["t"], T)):
+            raise RuntimeError(f"{FILE} was made on another grid: regenerate it (scripts/make_wall_table.py)")
+        return features(z["resistance"])
+
+
+#: The table's floor and top (radii).
+GAP_FLOOR = float(GAPS[0])
+_GAP_TOP = float(GAPS[-1])
+_FEATURES = load()
+
+
+@_jit
+def _lagrange4(x, w):
+    """Cubic Lagrange weights w (4,) at x (in stencil units, nodes 0, 1, 2, 3)."""
+    w[0] = -(x - 1.0) * (x - 2.0) * (x - 3.0) / 6.0
+    w[1] = x * (x - 2.0) * (x - 3.0) / 2.0
+    w[2] = -x * (x - 1.0) * (x - 3.0) / 2.0
+    w[3] = x * (x - 1.0) * (x - 2.0) / 6.0
+
+
+@_jit
+def _stencil(x, n):
+    """First node of the 4-point stencil around grid coordinate x on nodes 0..n-1, and x relative to it."""
+    i = min(max(int(math.floor(x)) - 1, 0), n - 4)
+    return i, x - i
+
+
+@_jit
+def table_resistance(params, gap, beta, out):
+    """out (6, 6) = a unit disk's resistance at rim gap `gap` (radii, within the table) and tilt beta
+    (radians, 0 to pi/2), in its canonical frame, interpolated from the table features in params
+    (`parameters`)."""
+    nw, ng, nt = int(params[0]), int(params[1]), int(params[2])
+    u0, du = params[3], params[4]
+    base = 5 + 4 * nw
+    u = (math.log(gap) - u0) / du
+    t = math.log(1.0 + beta / (0.5 * math.pi) / gap) / math.log(1.0 + 1.0 / gap) * (nt - 1)
+    iu, xu = _stencil(u, ng)
+    it, xt = _stencil(t, nt)
+    wu = np.empty(4)
+    wt = np.empty(4)
+    _lagrange4(xu, wu)
+    _lagrange4(xt, wt)
+    f = np.zeros(36)
+    for a in range(4):
+        for b in range(4):
+            w = wu[a] * wt[b]
+            row = base + ((iu + a) * nt + it + b) * 36
+            for e in range(36):
+                f[e] += w * params[row + e]
+    d = np.empty(6)
+    for i in range(6):
+        d[i] = math.exp(0.5 * f[7 * i])
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = d[i] * d[j] * (1.0 if i == j else f[6 * i + j])
+
+
+@_jit
+def disk_resistance_table(a, mu, frame, centre, params, out):
+    """Fill out (6, 6) with a disk's resistance near the plane walls of params (`parameters`), world
+    components: free space plus, for each wall, the table's correction (the module docstring). frame:
+    (3, 3), columns the disk axes (i1, i2, i3) in world components; centre: (3,)."""
+    i30, i31, i32 = frame[0, 2], frame[1, 2], frame[2, 2]
+    disk_resistance(a, mu, i30, i31, i32, out)
+    nw = int(params[0])
+    Rc = np.empty((6, 6))
+    F = np.empty((3, 3))
+    scale = (mu * a, mu * a * a, mu * a * a * a)  # translation, coupling, rotation blocks
+    for w in range(nw):
+        wall = params[5 + 4 * w : 9 + 4 * w]
+        n0, n1, n2 = wall[0], wall[1], wall[2]
+        gap = rim_gap(a, frame, centre, wall) / a
+        c = n0 * i30 + n1 * i31 + n2 * i32
+        sign = 1.0 if c >= 0.0 else -1.0
+        c = abs(c)
+        sin_beta = math.sqrt(max(0.0, 1.0 - c * c))
+        # the canonical frame: i3 the normal on the wall's side, the wall normal towards -i1
+        F[0, 2], F[1, 2], F[2, 2] = sign * i30, sign * i31, sign * i32
+        p0, p1, p2 = n0 - c * F[0, 2], n1 - c * F[1, 2], n2 - c * F[2, 2]
+        if sin_beta > 1e-9:
+            F[0, 0], F[1, 0], F[2, 0] = -p0 / sin_beta, -p1 / sin_beta, -p2 / sin_beta
+        else:  # a flat disk: any direction in its plane
+            F[0, 0], F[1, 0], F[2, 0] = frame[0, 0], frame[1, 0], frame[2, 0]
+        F[0, 1] = F[1, 2] * F[2, 0] - F[2, 2] * F[1, 0]
+        F[1, 1] = F[2, 2] * F[0, 0] - F[0, 2] * F[2, 0]
+        F[2, 1] = F[0, 2] * F[1, 0] - F[1, 2] * F[0, 0]
+        g = max(gap, GAP_FLOOR)
+        far = 1.0
+        if g > _GAP_TOP:
+            far = _GAP_TOP / g  # the correction's leading order, a / h
+            g = _GAP_TOP
+        table_resistance(params, g, math.acos(min(c, 1.0)), Rc)
+        # the correction over free space, in the canonical frame (the free disk there: diag(K, G))
+        for i in range(3):
+            Rc[i, i] -= 32.0 / 3.0 if i < 2 else 16.0
+            Rc[3 + i, 3 + i] -= 32.0 / 3.0
+        for bi in range(2):
+            for bj in range(2):
+                s = scale[bi + bj] * far
+                for i in range(3):
+                    for j in range(3):
+                        acc = 0.0
+                        for k in range(3):
+                            for m in range(3):
+                                acc += F[i, k] * Rc[3 * bi + k, 3 * bj + m] * F[j, m]
+                        out[3 * bi + i, 3 * bj + j] += s * acc
+
+
+@_jit
+def disk_resistance_table_many(radii, mu, frames, centres, params, out):
+    for n in range(radii.shape[0]):
+        disk_resistance_table(radii[n], mu, frames[n], centres[n], params, out[n])
+
+
+def parameters(walls: np.ndarray) -> np.ndarray:
+    """The flat float64 array the kernels read: (number of walls, table gaps, table tilts, log of the first
+    gap, its step), the walls (n, offset) row by row, then the table's features."""
+    walls = np.ascontiguousarray(walls, dtype=float).reshape(-1, 4)
+    ng, nt = _FEATURES.shape[:2]
+    u = np.log(GAPS)
+    head = [len(walls), ng, nt, u[0], u[1] - u[0]]
+    return np.concatenate([head, walls.ravel(), _FEATURES.ravel()])
+
+
+@numba.cfunc(_RESISTANCE_SIG, nopython=True, cache=True)
+def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
+    """out (36, row major) = disk_resistance_table for a disk at xpos with site matrix xmat (row major,
+    columns the disk axes); params: `parameters` of the walls (nparams numbers), kept alive by the caller."""
+    disk_resistance_table(
+        a,
+        mu,
+        numba.carray(xmat, (3, 3)),
+        numba.carray(xpos, (3,)),
+        numba.carray(params, (nparams,)),
+        numba.carray(out, (6, 6)),
+    )

@@ -1,0 +1,123 @@
+"""The cheap near-wall model made from the Stokes model (fluid.model disk_walls: wall_table.py): its table
+against fresh Stokes solutions, its walls' superposition, its floor and far field, its native path, and its
+runs in both backends."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from quadroar_mj import analytic, lie, mjfluid, model, paths, scenario, stokes_walls, wall_table
+from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.fluid import DiskWalls, FreeSpace
+from quadroar_mj.swimmer import Swimmer
+
+WALL = [[0.0, 0.0, 1.0, 0.0]]  # the plane z = 0, fluid above
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    gap=st.floats(wall_table.GAP_FLOOR * 1.2, 15.0),
+    q=st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4).filter(lambda v: np.linalg.norm(v) > 0.1),
+    a=st.floats(0.3, 3.0),
+)
+def test_the_table_is_the_stokes_model(gap, q, a):
+    """One disk near a wall, any gap in the table and any orientation: the interpolated table against a
+    fresh Stokes solution, every entry within 0.2 % of the geometric mean of its diagonal entries (measured
+    6e-4 at worst over 40 random configurations)."""
+    E = lie.quat_to_matrix(np.asarray(q) / np.linalg.norm(q))
+    centre = np.array([[0.2, -0.4, a * (gap + math.sqrt(max(0.0, 1.0 - E[2, 2] ** 2)))]])
+    exact = stokes_walls.WallSolver(0.7, WALL).resistance(centre, E[None], np.array([a]))
+    table = DiskWalls(0.7, WALL).resistance(centre, E[None], np.array([a]))[0]
+    scale = np.sqrt(np.outer(np.diag(exact), np.diag(exact)))
+    assert np.max(np.abs(table - exact) / scale) < 2e-3
+
+
+def flat_disk(height, walls=WALL):
+    return DiskWalls(1.0, walls).resistance(np.array([[0.3, -0.2, height]]), np.eye(3)[None], np.ones(1))[0]
+
+
+def test_below_the_table_the_film_is_held_at_the_floor_and_far_away_it_is_free_space():
+    """Closer than the floor a flat disk keeps the floor's resistance (contact keeps it out), 1.13 times
+    the squeeze film's thin-film limit there; far away the correction decays like a / h to free space."""
+    floor = flat_disk(wall_table.GAP_FLOOR)
+    np.testing.assert_allclose(flat_disk(0.3 * wall_table.GAP_FLOOR), floor, rtol=1e-12)
+    assert floor[2, 2] / (1.5 * math.pi / wall_table.GAP_FLOOR**3) == pytest.approx(1.13, abs=0.01)
+    free = FreeSpace(1.0).resistance(np.zeros((1, 3)), np.eye(3)[None], np.ones(1))[0]
+    r1, r2 = (np.abs(flat_disk(h) - free).max() for h in (100.0, 1000.0))
+    assert 8 < r1 / r2 < 12
+    assert np.abs(flat_disk(1e8) - free).max() < 1e-6 * np.abs(free).max()
+
+
+def test_several_walls_add_their_corrections():
+    """A disk between the floor and a lid adds the two walls' corrections; their translation-rotation
+    couplings, opposite by symmetry, cancel."""
+    disk = (np.zeros((1, 3)), np.eye(3)[None], np.ones(1))
+    free = FreeSpace(1.0).resistance(*disk)[0]
+    below = DiskWalls(1.0, [[0, 0, 1, -2.0]]).resistance(*disk)[0]
+    above = DiskWalls(1.0, [[0, 0, -1, -2.0]]).resistance(*disk)[0]
+    two = DiskWalls(1.0, [[0, 0, 1, -2.0], [0, 0, -1, -2.0]]).resistance(*disk)[0]
+    np.testing.assert_allclose(two - free, (below - free) + (above - free), rtol=1e-12, atol=1e-12)
+    assert np.abs(below[:3, 3:]).max() > 0.01 * np.abs(below).max()  # each wall couples them
+    assert np.abs(two[:3, 3:]).max() < 1e-12 * np.abs(two).max()
+
+
+def test_the_resistance_grows_as_the_wall_nears():
+    """Less fluid, more dissipation (Helmholtz): as the wall moves in, R grows in every direction, here
+    for a disk tilted by 0.6 rad, up to the table's interpolation error (1e-3 of R)."""
+    E = lie.quat_to_matrix(lie.rpy_to_quat(np.array([0.0, 0.6, 0.3])))
+    previous = None
+    for h in np.geomspace(0.7, 30.0, 30)[::-1]:
+        R = DiskWalls(1.0, WALL).resistance(np.array([[0.0, 0.0, h]]), E[None], np.ones(1))[0]
+        assert np.linalg.eigvalsh(R).min() > 0
+        if previous is not None:
+            assert np.linalg.eigvalsh(R - previous).min() >= -1e-3 * np.abs(R).max()
+        previous = R
+
+
+def test_native_forces_equal_the_python_ones():
+    fluid = DiskWalls(0.8, [[-1.0, 0.0, 0.0, -15.0], [0.0, 0.0, 1.0, -10.0]])
+    built = model.build(Swimmer(), fluid, timestep=0.05, drag="native", scene="corner")
+    m = built.model
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        qvel = rng.normal(size=m.nv)
+        forces = []
+        for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
+            d = mujoco.MjData(m)
+            model.set_pose(m, d, [13.0, 0.3, -8.5], [1, 0, 0, 0], [0.5, 0.3, -0.4, 1.2, -1.1])
+            d.qvel[:] = qvel
+            with drag(m, fluid):
+                mujoco.mj_forward(m, d)
+            forces.append(d.qfrc_passive.copy())
+        scale = np.abs(forces[1]).max()
+        assert scale > 0 and np.abs(forces[0] - forces[1]).max() < 1e-10 * scale
+
+
+def test_both_backends_agree_before_contact():
+    """The swimmer parallel to a wall three radii away (scenarios/wall_stokes.yaml with disk_walls):
+    MuJoCo's native path against the analytic solver over 10 periods, within 0.5 % of the path."""
+    data = yaml.safe_load((paths.SCENARIOS / "wall_stokes.yaml").read_text())
+    data["fluid"] = {"model": "disk_walls"}
+    scn = scenario.from_dict(data)
+    t = analytic.sample_times(scn.program, periods=10, samples_per_period=4)
+    an = analytic.integrate(
+        scn.swimmer, scn.program, t, fluid=mb.scenario_fluid(scn), position=scn.position, quaternion=scn.quaternion
+    )
+    assert mb.settings_from(scn)[1] == "native"
+    mj = mb.simulate(scn, t)
+    size = np.ptp(an.position, axis=0).max()
+    assert np.abs(mj.position - an.position).max() < 0.005 * size
+    assert np.isinf(mj.extra["wall_gap"]).all()
+
+
+def test_scenario_key():
+    data = yaml.safe_load((paths.SCENARIOS / "wall_headon.yaml").read_text())
+    data["fluid"] = {"model": "disk_walls"}
+    assert isinstance(mb.scenario_fluid(scenario.from_dict(data)), DiskWalls)
+    with pytest.raises(scenario.ScenarioError, match="fluid.model"):
+        scenario.from_dict({**data, "scene": "free"})
