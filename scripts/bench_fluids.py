@@ -49,7 +49,8 @@ def main():
         print(f"  mujoco {name:<23} {args.periods / sec:10.1f}   ({mj_base / sec:.4f})")
 
     # Near a wall: scenarios/wall_stokes.yaml (three radii from the wall) and wall_slide.yaml (the near disks
-    # half a radius from it), with the Stokes model against the sphere-factor model (walls) on the same path.
+    # half a radius from it), the Stokes model and its table (disk_walls) against the sphere-factor model
+    # (walls) on the same path.
     for name in ("wall_stokes", "wall_slide"):
         near = scenario.load(ROOT / "scenarios" / f"{name}.yaml")
         tw = analytic.sample_times(near.program, periods=args.wall_periods, samples_per_period=4)
@@ -57,7 +58,7 @@ def main():
         print(f"{name}, {args.wall_periods:g} periods: periods per second (ratio to walls, same backend)")
         for backend in ("analytic", "mujoco"):
             times = {}
-            for model in ("walls", "stokes"):
+            for model in ("walls", "disk_walls", "stokes"):
                 scn = dataclasses.replace(near, fluid_model=model)
                 if backend == "analytic":
                     fl = mb.scenario_fluid(scn)
