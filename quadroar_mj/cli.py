@@ -356,11 +356,13 @@ def cmd_figures(args) -> int:
         return scn, simulate(scn, "analytic", quiet=True)
 
     paper = sum(len(v) for v in plots.PAPER_FIGURES.values())
-    total = paper + len(plots.FLUID_SPACINGS) * len(plots.FLUID_MODELS)
+    fluids = len(plots.FLUID_SPACINGS) * len(plots.FLUID_MODELS)
+    total = paper + fluids + len(plots.WALL_HEIGHTS)
     update, close = _progress(args.quiet, "figures")
     try:
         written = plots.paper_figures(folder, outdir, run=run, progress=lambda n: update(n / total))
         written += plots.fluid_figure(outdir, progress=lambda n: update((paper + n) / total))
+        written += plots.wall_figure(outdir, progress=lambda n: update((paper + fluids + n) / total))
     finally:
         close()
     for path in written:
@@ -466,7 +468,9 @@ def build_parser() -> argparse.ArgumentParser:
     plot.set_defaults(func=cmd_plot)
 
     figs = sub.add_parser(
-        "figures", help="regenerate the paper's Figs. 4-8 and the fluid models against Stokes flow (PNG and SVG)"
+        "figures",
+        help="regenerate the paper's Figs. 4-8 and the fluid models against Stokes flow, free and near a wall "
+        "(PNG and SVG)",
     )
     figs.add_argument("outdir")
     figs.add_argument("--quiet", "-q", action="store_true")

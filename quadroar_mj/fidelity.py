@@ -97,3 +97,29 @@ def convergence_table(
             solver = stokes.Solver(1.0, stokes.Resolution(p))
             out[i, j] = max(np.abs(solver.resistance(*d) - ref).max() / scale for d, ref, scale in cases)
     return out
+
+
+#: The near-wall models compared by `parallel_to_a_wall`.
+WALL_MODELS = ("free_space", "walls", "disk_walls", "stokes")
+
+
+def parallel_to_a_wall(
+    heights: Sequence[float], models: Sequence[str] = WALL_MODELS, *, progress: Callable[[int], None] | None = None
+) -> np.ndarray:
+    """The swimmer lying parallel to a wall (b = l = 5 a, the I-frame's plane at each height above the
+    wall z = 0) in the direct stroke's configuration at s = 0, per unit stroke rate: (heights, models, 2)
+    its forward speed V1 and its speed V3 away from the wall (negative: toward it)."""
+    from .analytic import _PoseTwist
+
+    sw = Swimmer()
+    shape, rates = np.array([0.0, 0.0, 0.0, math.pi / 2, -math.pi / 2]), np.eye(5)[0]
+    out = np.empty((len(heights), len(models), 2))
+    for i, h in enumerate(heights):
+        walls = [[0.0, 0.0, 1.0, -float(h)]]  # the wall z = -h below the swimmer at the origin
+        for j, name in enumerate(models):
+            model = fluids.make(name, mu=1.0, walls=walls)
+            dx, _ = _PoseTwist(sw, model)(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), shape, rates)
+            out[i, j] = dx[0], dx[2]
+        if progress is not None:
+            progress(i + 1)
+    return out

@@ -156,6 +156,35 @@ def fluid_figure(outdir: Path, *, spacings=FLUID_SPACINGS, progress: Callable[[i
     return save_figure(fig, outdir / "fluids")
 
 
+WALL_HEIGHTS = tuple(np.geomspace(1.5, 30.0, 12))
+
+
+def wall_figure(outdir: Path, *, heights=WALL_HEIGHTS, progress: Callable[[int], None] | None = None):
+    """The swimmer lying parallel to a wall (direct stroke, s = 0, b = l = 5 a): its forward speed and its
+    drift toward the wall against the height, in each near-wall model. Returns the files written."""
+    from . import fidelity
+
+    plt = _pyplot()
+    v = fidelity.parallel_to_a_wall(heights, fidelity.WALL_MODELS, progress=progress)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    styles = {"free_space": ("C0", "--"), "walls": ("C3", "-."), "disk_walls": ("C1", ":"), "stokes": ("C2", "-")}
+    for j, name in enumerate(fidelity.WALL_MODELS):
+        color, ls = styles[name]
+        axes[0].plot(heights, v[:, j, 0], ls, color=color, label=name)
+        axes[1].plot(heights, -v[:, j, 1], ls, color=color, label=name)
+    axes[0].set_ylabel("forward speed $V_1$ / stroke rate")
+    axes[1].set_ylabel("drift toward the wall $-V_3$ / stroke rate")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_xlabel("height of the I-frame above the wall / a")
+        ax.set_xticks([2, 5, 10, 20], ["2", "5", "10", "20"])
+        ax.minorticks_off()
+    axes[0].legend()
+    fig.suptitle("The swimmer parallel to a wall, direct stroke at s = 0, b = l = 5 a")
+    fig.tight_layout()
+    return save_figure(fig, outdir / "wall")
+
+
 # --- closed forms and comparison --------------------------------------------------------------------
 def closed_form_rates(sw: Swimmer, stroke: float) -> dict[str, float]:
     """The paper's section III results, per unit body-link travel (pitch: per unit disk angle), averaged

@@ -138,7 +138,7 @@ def test_plot_command(tmp_path, capsys):
 def test_figures_command_writes_every_figure(tmp_path, capsys):
     outdir = tmp_path / "figs"
     assert cli.main(["figures", str(outdir), "-q"]) == 0
-    for name in (*plots.PAPER_FIGURES, "fluids"):
+    for name in (*plots.PAPER_FIGURES, "fluids", "wall"):
         for fmt in ("png", "svg"):
             path = outdir / f"{name}.{fmt}"
             assert path.is_file() and path.stat().st_size > 5_000, path
