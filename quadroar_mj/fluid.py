@@ -68,6 +68,12 @@ class FluidModel(abc.ABC):
         callback's general path (native/drag.c: qm_resistance_fn), or None."""
         return None
 
+    def native_coupled_kernel(self):
+        """For a coupled model: (cfunc address, params) of a compiled full resistance for the native
+        callback's coupled path (native/drag.c: qm_coupled_fn), or None (then only the Python callback
+        applies it)."""
+        return None
+
 
 class FreeSpace(FluidModel):
     """Isolated disks in unbounded fluid: Happel & Brenner 5-4.29, the paper's K_n and G (no interactions)."""
@@ -290,6 +296,11 @@ class Stokes(FluidModel):
 
     def clearance(self, centres, frames, radii):
         return None if self.walls is None else self.solver.gaps(centres, frames, radii)
+
+    def native_coupled_kernel(self):
+        if self.walls is not None:
+            return None
+        return stokes.coupled_cfunc.address, self.solver.native_params()
 
     def swimmer_twists(self, swimmer, shapes, rates):
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic

@@ -219,8 +219,14 @@ class NativeDrag(_Registration):
         self.sites = np.ascontiguousarray(self.disks.site_ids, dtype=np.int32)
         self.rematch_dt = rematch_dt
         coefs = [fluid.principal_resistance(r) for r in self.disks.radii]
-        self.kernel = None if all(c is not None for c in coefs) else fluid.native_kernel()
-        if self.kernel is None and any(c is None for c in coefs):
+        self.coupled = fluid.native_coupled_kernel() if fluid.coupled else None
+        if fluid.coupled and self.coupled is None:
+            raise ValueError(
+                f"fluid model {fluid.name!r} couples the disks and has no native kernel here; "
+                "use the Python callback (PassiveDrag) for it"
+            )
+        self.kernel = None if self.coupled or all(c is not None for c in coefs) else fluid.native_kernel()
+        if self.kernel is None and self.coupled is None and any(c is None for c in coefs):
             raise ValueError(
                 f"fluid model {fluid.name!r} has neither principal resistances nor a native kernel; "
                 "use the Python callback (PassiveDrag) for it"
@@ -232,7 +238,23 @@ class NativeDrag(_Registration):
         if self.sites.size > lib.qm_max_disks():
             raise ValueError(f"the native drag handles at most {lib.qm_max_disks()} disks per model")
         sites = self.sites.ctypes.data_as(ctypes.POINTER(ctypes.c_int))
-        if self.kernel is None:
+        self._radii = np.ascontiguousarray(self.disks.radii, dtype=float)
+        if self.coupled is not None:
+            if self.sites.size > lib.qm_max_coupled():
+                raise ValueError(f"the native coupled drag handles at most {lib.qm_max_coupled()} disks per model")
+            address, params = self.coupled
+            self._params = np.ascontiguousarray(params, dtype=float)  # the C side keeps a pointer to it
+            code = lib.qm_register_coupled(
+                self.model._address,
+                self.sites.size,
+                sites,
+                self._radii.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                self.fluid.mu,
+                address,
+                self._params.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
+                self._params.size,
+            )
+        elif self.kernel is None:
             code = lib.qm_register(
                 self.model._address, self.sites.size, sites, self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
             )
@@ -241,7 +263,6 @@ class NativeDrag(_Registration):
 
             address, params = self.kernel
             self._params = np.ascontiguousarray(params, dtype=float)
-            self._radii = np.ascontiguousarray(self.disks.radii, dtype=float)
             code = lib.qm_register_general(
                 self.model._address,
                 self.sites.size,

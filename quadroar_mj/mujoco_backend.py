@@ -364,18 +364,25 @@ def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
     """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key.
 
     Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth) and, to
-    make up for it, WALL_STEPS_PER_PERIOD steps per period; and the fluid: a coupled one (such as oseen)
-    runs on the Python callback.
+    make up for it, WALL_STEPS_PER_PERIOD steps per period; and the fluid: a coupled one runs on the
+    native callback if it offers a compiled full resistance (stokes in free space), else on the Python one
+    (oseen, stokes near walls).
     """
     sec = scn.backend_settings.get("mujoco")
-    coupled = fluids.MODELS[scn.fluid_model].coupled  # only the Python callback applies a coupled fluid
-    default = "callback" if coupled else "native"
+    coupled = fluids.MODELS[scn.fluid_model].coupled
+    # a coupled fluid runs natively where it offers a compiled full resistance (stokes in free space)
+    native = not coupled or scenario_fluid(scn).native_coupled_kernel() is not None
+    default = "native" if native else "callback"
     drag = sec.choice("drag", DRAGS, default) if sec is not None else default
-    if coupled and drag != "callback":
+    if coupled and drag != default and not (native and drag == "callback"):
         raise ScenarioError(
             "mujoco.drag",
-            f"fluid.model {scn.fluid_model} couples the disks, which only the Python callback applies: "
-            "mujoco.drag: callback",
+            f"fluid.model {scn.fluid_model} couples the disks, which "
+            + (
+                "the native or the Python callback applies: mujoco.drag: native or callback"
+                if native
+                else "only the Python callback applies here: mujoco.drag: callback"
+            ),
             scn.source,
         )
     if scn.has_walls and drag == "actuators":

@@ -81,7 +81,7 @@ class Resolution:
     @property
     def points(self) -> tuple[int, int]:
         """(radial, angular) Gauss points per disk for the blocks between disks."""
-        return (self.radial or self.degree // 2 + 2, self.angular or 2 * self.degree + 4)
+        return (self.radial or self.degree // 2 + 1, self.angular or 2 * self.degree + 4)
 
 
 def _monomials(degree: int) -> list[tuple[int, int]]:
@@ -398,6 +398,43 @@ def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
     return True
 
 
+_COUPLED_SIG = numba.types.void(
+    numba.types.int32,
+    numba.types.CPointer(numba.types.float64),
+    numba.types.float64,
+    numba.types.CPointer(numba.types.float64),
+    numba.types.CPointer(numba.types.float64),
+    numba.types.CPointer(numba.types.float64),
+    numba.types.int32,
+    numba.types.CPointer(numba.types.float64),
+)
+
+
+@numba.cfunc(_COUPLED_SIG, nopython=True, cache=True)
+def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
+    """The native callback's coupled entry point (native/drag.c): out (6n x 6n, row major) = the grand
+    resistance of n disks at xpos with site matrices xmat (row major, columns the disk axes); params:
+    Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
+    p = numba.carray(params, (nparams,))
+    K, Q = int(p[0]), int(p[1])
+    M = 3 * K
+    o = 2
+    A0 = p[o : o + M * M].reshape((M, M))
+    o += M * M
+    mom = p[o : o + 3 * K].reshape((3, K))
+    o += 3 * K
+    xi, eta, w = p[o : o + Q], p[o + Q : o + 2 * Q], p[o + 2 * Q : o + 3 * Q]
+    o += 3 * Q
+    P = p[o : o + Q * K].reshape((Q, K))
+    R = numba.carray(out, (6 * n, 6 * n))
+    A = np.empty((n * M, n * M))
+    B = np.empty((n * M, 6 * n))
+    centres = numba.carray(xpos, (n, 3))
+    frames = numba.carray(xmat, (n, 3, 3))
+    if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, A, B, R):
+        R[:] = np.nan
+
+
 class Solver:
     """The grand resistance of disks in unbounded Stokes flow at one resolution (stokes.py docstring)."""
 
@@ -438,6 +475,13 @@ class Solver:
         if not _resistance(centres, frames, radii, self.mu, *args, A, B, R):
             raise ValueError(_OVERLAP)
         return R
+
+    def native_params(self) -> np.ndarray:
+        """The flat array coupled_cfunc reads: K, Q, then the self block, the moments, the rule (xi, eta,
+        w) and the basis at its points."""
+        K, Q = self._P.shape[1], self._P.shape[0]
+        parts = [[K, Q], self._A0.ravel(), self._mom.ravel(), self._xi, self._eta, self._w, self._P.ravel()]
+        return np.ascontiguousarray(np.concatenate(parts), dtype=float)
 
     def swimmer_twists(self, swimmer, shapes: np.ndarray, rates: np.ndarray, *, workers: int = 2) -> np.ndarray:
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled end to end and

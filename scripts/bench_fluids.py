@@ -43,10 +43,11 @@ def main():
     print(f"  mujoco free_space (native)     {args.periods / mj_base:10.0f}")
     py_free = best(lambda: mb.integrate(sw, prog, t, fluid=fluid.FreeSpace(sw.mu), drag="callback"))
     print(f"  mujoco free_space (callback)   {args.periods / py_free:10.1f}   ({mj_base / py_free:.4f})")
-    for name in ("oseen", "stokes"):
+    for name, drag in (("oseen", "callback"), ("stokes", "callback"), ("stokes", "native")):
         model = fluid.make(name, mu=sw.mu)
-        sec = best(lambda model=model: mb.integrate(sw, prog, t, fluid=model, drag="callback"))
-        print(f"  mujoco {name:<23} {args.periods / sec:10.1f}   ({mj_base / sec:.4f})")
+        sec = best(lambda model=model, drag=drag: mb.integrate(sw, prog, t, fluid=model, drag=drag))
+        label = f"{name} ({drag})"
+        print(f"  mujoco {label:<23} {args.periods / sec:10.1f}   ({mj_base / sec:.4f})")
 
     # Near a wall: scenarios/wall_stokes.yaml (three radii from the wall) and wall_slide.yaml (the near disks
     # half a radius from it), the Stokes model and its table (disk_walls) against the sphere-factor model

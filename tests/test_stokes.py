@@ -272,17 +272,18 @@ def scenario_path(name):
 
 @pytest.mark.parametrize("name", ["direct", "fig5a_stokes"])
 def test_both_backends_agree_with_stokes(name):
-    """MuJoCo (Python callback) against the analytic solver with the Stokes model: within 0.5 % of the
-    path's size over 10 periods."""
+    """MuJoCo (native and Python callbacks) against the analytic solver with the Stokes model: within
+    0.5 % of the path's size over 10 periods (measured 0.25 % on fig5a_stokes)."""
     scn = scenario.load(scenario_path(name))
     t = analytic.sample_times(scn.program, periods=10, samples_per_period=8)
     kw = {"position": scn.position, "quaternion": scn.quaternion}
     model = fluid.Stokes(scn.swimmer.mu)
     an = analytic.integrate(scn.swimmer, scn.program, t, fluid=model, **kw)
-    mj = mb.integrate(scn.swimmer, scn.program, t, fluid=model, drag="callback", **kw)
-    size = max(np.ptp(an.position, axis=0).max(), scn.swimmer.a)
-    assert np.abs(mj.position - an.position).max() < 0.005 * size
-    assert lie.rotation_angle(mj.quaternion, an.quaternion).max() < 0.005
+    for drag in ("native", "callback"):
+        mj = mb.integrate(scn.swimmer, scn.program, t, fluid=model, drag=drag, **kw)
+        size = max(np.ptp(an.position, axis=0).max(), scn.swimmer.a)
+        assert np.abs(mj.position - an.position).max() < 0.005 * size
+        assert lie.rotation_angle(mj.quaternion, an.quaternion).max() < 0.005
 
 
 def test_scenario_keys():
@@ -293,7 +294,10 @@ def test_scenario_keys():
     }
     scn = scenario.from_dict(base)
     assert scn.fluid_model == "stokes" and scn.fluid_resolution is None
-    assert mb.settings_from(scn)[1] == "callback"
+    assert mb.settings_from(scn)[1] == "native"  # the compiled full resistance (stokes.coupled_cfunc)
+    assert mb.settings_from(scenario.from_dict({**base, "mujoco": {"drag": "callback"}}))[1] == "callback"
+    with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
+        mb.settings_from(scenario.from_dict({**base, "mujoco": {"drag": "actuators"}}))
     assert mb.scenario_fluid(scn).degree == stokes.DEFAULT_DEGREE
     fine = scenario.from_dict({**base, "fluid": {"model": "stokes", "resolution": 5}})
     assert mb.scenario_fluid(fine).degree == 5
@@ -310,3 +314,32 @@ def test_scenario_keys():
     near = scenario.from_dict({**base, "scene": "wall"})  # near walls: Blake's images, the wall degree
     model = mb.scenario_fluid(near)
     assert model.walls is not None and model.pose_dependent and model.degree == stokes.DEFAULT_WALL_DEGREE
+    assert mb.settings_from(near)[1] == "callback"  # no native kernel near walls
+    with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
+        mb.settings_from(scenario.from_dict({**base, "scene": "wall", "mujoco": {"drag": "native"}}))
+
+
+def test_native_coupled_forces_equal_the_python_ones():
+    """The native callback's coupled path (native/drag.c, stokes.coupled_cfunc) applies the same forces
+    as the Python reference, to round-off (measured 3e-16)."""
+    import mujoco
+
+    from quadroar_mj import mjfluid, model
+
+    fl = fluid.Stokes(0.8)
+    built = model.build(Swimmer(), fl, timestep=0.05, drag="native")
+    m = built.model
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        qvel = rng.normal(size=m.nv)
+        forces = []
+        for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
+            d = mujoco.MjData(m)
+            model.set_pose(m, d, [1.0, 0.3, -0.7], [1, 0, 0, 0], [0.5, 0.3, -0.4, 1.2, -1.1])
+            d.qvel[:] = qvel
+            with drag(m, fl):
+                mujoco.mj_forward(m, d)
+            forces.append(d.qfrc_passive.copy())
+        assert np.abs(forces[0] - forces[1]).max() < 1e-12 * np.abs(forces[1]).max()
+    with pytest.raises(ValueError, match="Python callback"):
+        mjfluid.NativeDrag(m, fluid.Oseen(0.8))

@@ -100,6 +100,18 @@ def library() -> ctypes.CDLL:
         ctypes.c_double,
     ]
     lib.qm_register_general.restype = ctypes.c_int
+    lib.qm_register_coupled.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_int,
+        ctypes.POINTER(ctypes.c_int),
+        ctypes.POINTER(ctypes.c_double),
+        ctypes.c_double,
+        ctypes.c_void_p,
+        ctypes.POINTER(ctypes.c_double),
+        ctypes.c_int,
+    ]
+    lib.qm_register_coupled.restype = ctypes.c_int
+    lib.qm_max_coupled.restype = ctypes.c_int
     return lib
 
 

@@ -10,6 +10,8 @@
      -R (v, w). With rematch set, a second function gives the disk body's matched mass and inertia for
      that R, written into the model for the next step, so that the explicit step stays stable as R
      grows (model.py, "matched" inertia).
+   - coupled (interacting disks, e.g. the Stokes model): one function gives the full (6n, 6n) world
+     resistance of all the disks from their poses; the wrenches are -R times all their twists.
    Models that are not registered are handed to the callback that was installed before, if it was a
    native one. Registration happens from Python under a lock; stepping reads the registry only (and a
    rematching model writes its own bodies' inertia), so rollout threads may step different models. */
@@ -19,10 +21,13 @@
 
 #define QM_MAX_MODELS 256
 #define QM_MAX_DISKS 64
+#define QM_MAX_COUPLED 16
 
 typedef void (*qm_resistance_fn)(double a, double mu, const double* xmat, const double* xpos,
                                  const double* params, int nparams, double* out);
 typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
+typedef void (*qm_coupled_fn)(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                              const double* params, int nparams, double* R);
 
 typedef struct {
   const mjModel* model;
@@ -32,6 +37,8 @@ typedef struct {
   /* general path */
   qm_resistance_fn resistance;
   qm_matched_fn matched;
+  /* coupled path */
+  qm_coupled_fn coupled;
   double radius[QM_MAX_DISKS];
   double mu, dt;
   const double* params; /* owned by the registering Python object, alive while registered */
@@ -58,6 +65,7 @@ int qm_register(const mjModel* m, int n, const int* sites, const double* coefs) 
   qm_entry* e = &qm_registry[slot];
   e->resistance = NULL;
   e->matched = NULL;
+  e->coupled = NULL;
   e->ndisk = n;
   for (int k = 0; k < n; k++) {
     e->site[k] = sites[k];
@@ -90,6 +98,56 @@ int qm_register_general(const mjModel* m, int n, const int* sites, const double*
     e->resistance = resistance;
   }
   return 0;
+}
+
+int qm_max_coupled(void) { return QM_MAX_COUPLED; }
+
+/* Register model m on the coupled path: sites (n,), radii (n,), viscosity, the function giving the full
+   resistance and its params (not copied, as for the general path). Returns 0, or -1. */
+int qm_register_coupled(const mjModel* m, int n, const int* sites, const double* radii, double mu,
+                        qm_coupled_fn coupled, const double* params, int nparams) {
+  double zeros[6 * QM_MAX_DISKS] = {0};
+  if (n < 1 || n > QM_MAX_COUPLED || nparams < 0 || !coupled) return -1;
+  if (qm_register(m, n, sites, zeros) != 0) return -1;
+  for (int i = 0; i < qm_count; i++) {
+    qm_entry* e = &qm_registry[i];
+    if (e->model != m) continue;
+    for (int k = 0; k < n; k++) e->radius[k] = radii[k];
+    e->mu = mu;
+    e->params = params;
+    e->nparams = nparams;
+    e->coupled = coupled;
+  }
+  return 0;
+}
+
+static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d) {
+  int n = e->ndisk;
+  double xmat[9 * QM_MAX_COUPLED], xpos[3 * QM_MAX_COUPLED], twist[6 * QM_MAX_COUPLED];
+  double R[36 * QM_MAX_COUPLED * QM_MAX_COUPLED];
+  for (int k = 0; k < n; k++) {
+    int id = e->site[k];
+    mjtNum vel[6];
+    memcpy(xmat + 9 * k, d->site_xmat + 9 * id, 9 * sizeof(double));
+    memcpy(xpos + 3 * k, d->site_xpos + 3 * id, 3 * sizeof(double));
+    mj_objectVelocity(m, d, mjOBJ_SITE, id, vel, 0); /* world: (angular, linear) */
+    for (int j = 0; j < 3; j++) {
+      twist[6 * k + j] = vel[3 + j];
+      twist[6 * k + 3 + j] = vel[j];
+    }
+  }
+  e->coupled(n, e->radius, e->mu, xmat, xpos, e->params, e->nparams, R);
+  for (int k = 0; k < n; k++) {
+    int id = e->site[k];
+    double wrench[6];
+    for (int i = 0; i < 6; i++) {
+      const double* row = R + (6 * k + i) * 6 * n;
+      double acc = 0;
+      for (int j = 0; j < 6 * n; j++) acc += row[j] * twist[j];
+      wrench[i] = -acc;
+    }
+    mj_applyFT(m, d, wrench, wrench + 3, d->site_xpos + 3 * id, m->site_bodyid[id], d->qfrc_passive);
+  }
 }
 
 static void qm_general(const qm_entry* e, const mjModel* m, mjData* d) {
@@ -143,6 +201,10 @@ void qm_passive(const mjModel* m, mjData* d) {
   }
   if (!e) {
     if (qm_previous) qm_previous(m, d);
+    return;
+  }
+  if (e->coupled) {
+    qm_coupled_apply(e, m, d);
     return;
   }
   if (e->resistance) {
