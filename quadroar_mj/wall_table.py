@@ -18,12 +18,13 @@ table (g > 20 a) the correction is continued like a / g, its leading order; belo
 held at the floor: contact, not the film, keeps the disks out of the walls. Interactions between disks,
 directly and through the walls, are left out (fluid.model stokes has them).
 
-Regenerate with `python scripts/make_wall_table.py` (about 20 s on two cores).
+Regenerate with `python scripts/make_wall_table.py` (about a minute on two cores).
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import functools
 import math
 from pathlib import Path
 
@@ -37,9 +38,9 @@ _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 #: Rim gaps (radii) of the table; below the first the hydrodynamics is floored (walls.GAP_FLOOR: contact
 #: keeps the disks out), above the last the wall's correction is continued like a / h.
-GAPS = np.geomspace(0.05, 20.0, 25)
+GAPS = np.geomspace(0.05, 20.0, 33)
 #: The tilt coordinate t of the table (see the module docstring).
-T = np.linspace(0.0, 1.0, 13)
+T = np.linspace(0.0, 1.0, 17)
 FILE = Path(__file__).resolve().parent / "data" / "wall_table.npz"
 
 
@@ -83,10 +84,12 @@ def features(R: np.ndarray) -> np.ndarray:
     return C.reshape(R.shape[:-2] + (36,))
 
 
+@functools.cache
 def load() -> np.ndarray:
-    """The shipped table's features (len(GAPS), len(T), 36)."""
+    """The shipped table's features (len(GAPS), len(T), 36), read once."""
     with np.load(FILE) as z:
-        if not (np.allclose(z["gaps"], GAPS) and np.allclose(z["t"], T)):
+        same = z["gaps"].shape == GAPS.shape and z["t"].shape == T.shape
+        if not (same and np.allclose(z["gaps"], GAPS) and np.allclose(z["t"], T)):
             raise RuntimeError(f"{FILE} was made on another grid: regenerate it (scripts/make_wall_table.py)")
         return features(z["resistance"])
 
@@ -94,7 +97,6 @@ def load() -> np.ndarray:
 #: The table's floor and top (radii).
 GAP_FLOOR = float(GAPS[0])
 _GAP_TOP = float(GAPS[-1])
-_FEATURES = load()
 
 
 @_jit
@@ -162,13 +164,16 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
         c = n0 * i30 + n1 * i31 + n2 * i32
         sign = 1.0 if c >= 0.0 else -1.0
         c = abs(c)
-        sin_beta = math.sqrt(max(0.0, 1.0 - c * c))
         # the canonical frame: i3 the normal on the wall's side, the wall normal towards -i1
         F[0, 2], F[1, 2], F[2, 2] = sign * i30, sign * i31, sign * i32
+        # i1 along -(the wall normal's part in the disk plane), orthogonalised again against round-off
         p0, p1, p2 = n0 - c * F[0, 2], n1 - c * F[1, 2], n2 - c * F[2, 2]
-        if sin_beta > 1e-9:
-            F[0, 0], F[1, 0], F[2, 0] = -p0 / sin_beta, -p1 / sin_beta, -p2 / sin_beta
-        else:  # a flat disk: any direction in its plane
+        d = p0 * F[0, 2] + p1 * F[1, 2] + p2 * F[2, 2]
+        p0, p1, p2 = p0 - d * F[0, 2], p1 - d * F[1, 2], p2 - d * F[2, 2]
+        norm = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        if norm > 1e-9:
+            F[0, 0], F[1, 0], F[2, 0] = -p0 / norm, -p1 / norm, -p2 / norm
+        else:  # a flat disk (to 1e-9): any direction in its plane, R is axisymmetric there
             F[0, 0], F[1, 0], F[2, 0] = frame[0, 0], frame[1, 0], frame[2, 0]
         F[0, 1] = F[1, 2] * F[2, 0] - F[2, 2] * F[1, 0]
         F[1, 1] = F[2, 2] * F[0, 0] - F[0, 2] * F[2, 0]
@@ -205,10 +210,11 @@ def parameters(walls: np.ndarray) -> np.ndarray:
     """The flat float64 array the kernels read: (number of walls, table gaps, table tilts, log of the first
     gap, its step), the walls (n, offset) row by row, then the table's features."""
     walls = np.ascontiguousarray(walls, dtype=float).reshape(-1, 4)
-    ng, nt = _FEATURES.shape[:2]
+    table = load()
+    ng, nt = table.shape[:2]
     u = np.log(GAPS)
     head = [len(walls), ng, nt, u[0], u[1] - u[0]]
-    return np.concatenate([head, walls.ravel(), _FEATURES.ravel()])
+    return np.concatenate([head, walls.ravel(), table.ravel()])
 
 
 @numba.cfunc(_RESISTANCE_SIG, nopython=True, cache=True)

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, lie, mjfluid, model, paths, scenario, stokes_walls, wall_table
@@ -25,10 +25,11 @@ WALL = [[0.0, 0.0, 1.0, 0.0]]  # the plane z = 0, fluid above
     q=st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4).filter(lambda v: np.linalg.norm(v) > 0.1),
     a=st.floats(0.3, 3.0),
 )
+@example(gap=1.0, q=[0.0, 0.9375, 0.3125, 0.0], a=1.0)  # a flat disk upside down: |n . i3| = 1 - 2e-16
 def test_the_table_is_the_stokes_model(gap, q, a):
     """One disk near a wall, any gap in the table and any orientation: the interpolated table against a
     fresh Stokes solution, every entry within 0.2 % of the geometric mean of its diagonal entries (measured
-    6e-4 at worst over 40 random configurations)."""
+    1e-3 at worst over 150 random configurations, two thirds of them at gaps below 0.6 a)."""
     E = lie.quat_to_matrix(np.asarray(q) / np.linalg.norm(q))
     centre = np.array([[0.2, -0.4, a * (gap + math.sqrt(max(0.0, 1.0 - E[2, 2] ** 2)))]])
     exact = stokes_walls.WallSolver(0.7, WALL).resistance(centre, E[None], np.array([a]))
