@@ -1,5 +1,6 @@
-"""A wheel carries what the package needs outside its Python files: the native C source, the MJCF models
-and the scenario gallery (they live at the top of the checkout), and the code finds them either way."""
+"""A wheel carries what the package needs outside its Python files: the native C source, disk_walls'
+table, the MJCF models and the scenario gallery (they live at the top of the checkout), and the code finds
+them either way."""
 
 import subprocess
 import sys
@@ -22,6 +23,7 @@ def test_the_wheel_carries_the_native_source_the_models_and_the_scenarios(tmp_pa
     (wheel,) = tmp_path.glob("quadroar_mj-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "quadroar_mj/native/drag.c" in names and "quadroar_mj/native/__init__.py" in names
+    assert "quadroar_mj/data/wall_table.npz" in names  # disk_walls' table
     for folder, pattern in (("models", "*.xml"), ("scenarios", "*.yaml")):
         files = sorted((ROOT / folder).glob(pattern))
         assert files
