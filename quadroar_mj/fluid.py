@@ -167,13 +167,16 @@ class PlaneWalls(FluidModel):
 
 
 class DiskWalls(FluidModel):
-    """Disks near plane walls, cheap and right for disks: each disk's resistance near each wall from a
-    table of the Stokes model (wall_table.py: the disk's rim gap and tilt, translation-rotation coupling
-    included; within 0.2 % of fluid.model stokes for one disk at every gap >= 0.05 a and tilt). Pose
-    dependent; no interactions between the disks, directly or through the walls. walls: rows
-    (n1, n2, n3, offset), as PlaneWalls."""
+    """Disks near plane walls, cheap and right for disks (wall_table.py): each disk's resistance near each
+    wall from a table of the Stokes model (its rim gap and tilt, translation-rotation coupling included;
+    within 0.2 % of fluid.model stokes for one disk at every gap >= 0.05 a and tilt), and the disks
+    interacting as point forces, directly and through the walls (the Stokeslet and Blake's images between
+    their centres, as Oseen in free space; uncoupled where that point-force mobility fails to be positive,
+    close to several walls at once). Coupled and pose dependent. walls: rows (n1, n2, n3, offset), as
+    PlaneWalls."""
 
     name = "disk_walls"
+    coupled = True
     pose_dependent = True
 
     def __init__(self, mu: float, walls):
@@ -184,13 +187,13 @@ class DiskWalls(FluidModel):
         self.mu = self.free.mu
         self.walls = _walls.normalise_walls(walls)
         self._params = wall_table.parameters(self.walls)
-        self._kernel = wall_table.disk_resistance_table_many
-        self._cfunc = wall_table.resistance_cfunc
+        self._kernel = wall_table.coupled_resistance
+        self._cfunc = wall_table.coupled_cfunc
 
     def resistance(self, centres, frames, radii):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        out = np.empty((radii.size, 6, 6))
-        self._kernel(
+        out = np.empty((6 * radii.size, 6 * radii.size))
+        self._kernel(  # uncoupled where point forces fail (wall_table.coupled_resistance)
             radii,
             self.mu,
             np.ascontiguousarray(frames, dtype=float),
@@ -203,7 +206,7 @@ class DiskWalls(FluidModel):
     def clearance(self, centres, frames, radii):
         return self.free.clearance(centres, frames, radii)
 
-    def native_kernel(self):
+    def native_coupled_kernel(self):
         return self._cfunc.address, self._params
 
     def __repr__(self):

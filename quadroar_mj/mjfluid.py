@@ -239,6 +239,8 @@ class NativeDrag(_Registration):
             raise ValueError(f"the native drag handles at most {lib.qm_max_disks()} disks per model")
         sites = self.sites.ctypes.data_as(ctypes.POINTER(ctypes.c_int))
         self._radii = np.ascontiguousarray(self.disks.radii, dtype=float)
+        from . import walls
+
         if self.coupled is not None:
             if self.sites.size > lib.qm_max_coupled():
                 raise ValueError(f"the native coupled drag handles at most {lib.qm_max_coupled()} disks per model")
@@ -253,14 +255,14 @@ class NativeDrag(_Registration):
                 address,
                 self._params.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
                 self._params.size,
+                walls.matched_cfunc.address if self.rematch_dt else None,
+                self.rematch_dt or 0.0,
             )
         elif self.kernel is None:
             code = lib.qm_register(
                 self.model._address, self.sites.size, sites, self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
             )
         else:
-            from . import walls
-
             address, params = self.kernel
             self._params = np.ascontiguousarray(params, dtype=float)
             code = lib.qm_register_general(

@@ -32,7 +32,9 @@ import numba
 import numpy as np
 
 from .resistance import disk_resistance
-from .walls import _RESISTANCE_SIG, rim_gap
+from .stokes import _COUPLED_SIG, _cholesky_solve_gram
+from .stokes_walls import image_kernel
+from .walls import _RESISTANCE_SIG, rim_gap, sym3_extremes
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
@@ -122,7 +124,7 @@ def table_resistance(params, gap, beta, out):
     (`parameters`)."""
     nw, ng, nt = int(params[0]), int(params[1]), int(params[2])
     u0, du = params[3], params[4]
-    base = 5 + 4 * nw
+    base = 5 + 13 * nw
     u = (math.log(gap) - u0) / du
     t = math.log(1.0 + beta / (0.5 * math.pi) / gap) / math.log(1.0 + 1.0 / gap) * (nt - 1)
     iu, xu = _stencil(u, ng)
@@ -208,13 +210,93 @@ def disk_resistance_table_many(radii, mu, frames, centres, params, out):
 
 def parameters(walls: np.ndarray) -> np.ndarray:
     """The flat float64 array the kernels read: (number of walls, table gaps, table tilts, log of the first
-    gap, its step), the walls (n, offset) row by row, then the table's features."""
+    gap, its step), the walls (n, offset) row by row, their frames (stokes_walls.wall_frames, 9 numbers a
+    wall), then the table's features."""
+    from .stokes_walls import wall_frames
+
     walls = np.ascontiguousarray(walls, dtype=float).reshape(-1, 4)
     table = load()
     ng, nt = table.shape[:2]
     u = np.log(GAPS)
     head = [len(walls), ng, nt, u[0], u[1] - u[0]]
-    return np.concatenate([head, walls.ravel(), table.ravel()])
+    return np.concatenate([head, walls.ravel(), wall_frames(walls).ravel(), table.ravel()])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def coupled_resistance(radii, mu, frames, centres, params, out):
+    """out (6N, 6N): the grand resistance of N disks near the walls of params, world components: the
+    grand mobility has each disk's near-wall mobility (the inverse of its table resistance) on its
+    diagonal and, between the translations of two disks, the point-force Green's function of the walls
+    (the Stokeslet and Blake's images: stokes_walls.image_kernel); out is its inverse. Where that mobility
+    is not positive definite (point forces are too crude: disks close to several walls at once, whose
+    superposed images overcount) the disks are left uncoupled, out block diagonal, and it returns False;
+    True otherwise."""
+    n = radii.shape[0]
+    nw = int(params[0])
+    wframes = params[5 + 4 * nw : 5 + 13 * nw].reshape((nw, 3, 3))
+    offsets = np.empty(nw)
+    for w in range(nw):
+        offsets[w] = params[5 + 4 * w + 3]
+    M = np.zeros((6 * n, 6 * n))
+    block = np.empty((6, 6))
+    inv = np.empty((6, 6))
+    eye = np.eye(6)
+    G = np.empty((3, 3))
+    blocks = np.empty((n, 6, 6))
+    soft = np.empty(n)  # each disk's smallest translational mobility
+    for i in range(n):
+        disk_resistance_table(radii[i], mu, frames[i], centres[i], params, blocks[i])
+        block[:] = blocks[i]
+        _cholesky_solve_gram(block, eye.copy(), inv)  # the table's blocks are positive definite
+        M[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = inv
+        soft[i] = sym3_extremes(inv[:3, :3])[0]
+    cap = 0.5 / max(1, n - 1)
+    for i in range(n):
+        for j in range(n):
+            if j == i:
+                continue
+            image_kernel(centres[i], centres[j], wframes, offsets, G)
+            d0, d1, d2 = centres[i, 0] - centres[j, 0], centres[i, 1] - centres[j, 1], centres[i, 2] - centres[j, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            ir = 1.0 / math.sqrt(r2)
+            d = (d0, d1, d2)
+            norm = 0.0
+            for a in range(3):
+                for b in range(3):
+                    G[a, b] = (G[a, b] + d[a] * d[b] * ir * ir * ir + (ir if a == b else 0.0)) / (8.0 * math.pi * mu)
+                    norm += G[a, b] * G[a, b]
+            # point forces are only a first reflection: where a coupling would rival the disks' own
+            # mobilities (both in a wall's film) it is capped, which keeps the mobility positive
+            scale = min(1.0, cap * math.sqrt(soft[i] * soft[j]) / math.sqrt(norm))
+            for a in range(3):
+                for b in range(3):
+                    M[6 * i + a, 6 * j + b] = scale * G[a, b]
+    for i in range(6 * n):  # reciprocity holds exactly; symmetrise the round-off
+        for j in range(i + 1, 6 * n):
+            v = 0.5 * (M[i, j] + M[j, i])
+            M[i, j] = v
+            M[j, i] = v
+    if _cholesky_solve_gram(M, np.eye(6 * n), out):
+        return True
+    out[:] = 0.0
+    for i in range(n):
+        out[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = blocks[i]
+    return False
+
+
+@numba.cfunc(_COUPLED_SIG, nopython=True, cache=True)
+def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
+    """The native callback's coupled entry point (native/drag.c): out (6n x 6n, row major) =
+    coupled_resistance of n disks at xpos with site matrices xmat (row major, columns the disk axes);
+    params: `parameters` of the walls."""
+    coupled_resistance(
+        numba.carray(radii, (n,)),
+        mu,
+        numba.carray(xmat, (n, 3, 3)),
+        numba.carray(xpos, (n, 3)),
+        numba.carray(params, (nparams,)),
+        numba.carray(out, (6 * n, 6 * n)),
+    )
 
 
 @numba.cfunc(_RESISTANCE_SIG, nopython=True, cache=True)

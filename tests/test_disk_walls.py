@@ -1,5 +1,6 @@
 """The cheap near-wall model made from the Stokes model (fluid.model disk_walls: wall_table.py): its table
-against fresh Stokes solutions, its walls' superposition, its floor and far field, its native path, and its
+against fresh Stokes solutions, its walls' superposition, its floor and far field, its point-force
+interactions (Oseen in free space, against stokes on the swimmer near a wall), its native path, and its
 runs in both backends."""
 
 import math
@@ -33,13 +34,13 @@ def test_the_table_is_the_stokes_model(gap, q, a):
     E = lie.quat_to_matrix(np.asarray(q) / np.linalg.norm(q))
     centre = np.array([[0.2, -0.4, a * (gap + math.sqrt(max(0.0, 1.0 - E[2, 2] ** 2)))]])
     exact = stokes_walls.WallSolver(0.7, WALL).resistance(centre, E[None], np.array([a]))
-    table = DiskWalls(0.7, WALL).resistance(centre, E[None], np.array([a]))[0]
+    table = DiskWalls(0.7, WALL).resistance(centre, E[None], np.array([a]))  # one disk: its block
     scale = np.sqrt(np.outer(np.diag(exact), np.diag(exact)))
     assert np.max(np.abs(table - exact) / scale) < 2e-3
 
 
 def flat_disk(height, walls=WALL):
-    return DiskWalls(1.0, walls).resistance(np.array([[0.3, -0.2, height]]), np.eye(3)[None], np.ones(1))[0]
+    return DiskWalls(1.0, walls).resistance(np.array([[0.3, -0.2, height]]), np.eye(3)[None], np.ones(1))
 
 
 def test_below_the_table_the_film_is_held_at_the_floor_and_far_away_it_is_free_space():
@@ -59,9 +60,9 @@ def test_several_walls_add_their_corrections():
     couplings, opposite by symmetry, cancel."""
     disk = (np.zeros((1, 3)), np.eye(3)[None], np.ones(1))
     free = FreeSpace(1.0).resistance(*disk)[0]
-    below = DiskWalls(1.0, [[0, 0, 1, -2.0]]).resistance(*disk)[0]
-    above = DiskWalls(1.0, [[0, 0, -1, -2.0]]).resistance(*disk)[0]
-    two = DiskWalls(1.0, [[0, 0, 1, -2.0], [0, 0, -1, -2.0]]).resistance(*disk)[0]
+    below = DiskWalls(1.0, [[0, 0, 1, -2.0]]).resistance(*disk)
+    above = DiskWalls(1.0, [[0, 0, -1, -2.0]]).resistance(*disk)
+    two = DiskWalls(1.0, [[0, 0, 1, -2.0], [0, 0, -1, -2.0]]).resistance(*disk)
     np.testing.assert_allclose(two - free, (below - free) + (above - free), rtol=1e-12, atol=1e-12)
     assert np.abs(below[:3, 3:]).max() > 0.01 * np.abs(below).max()  # each wall couples them
     assert np.abs(two[:3, 3:]).max() < 1e-12 * np.abs(two).max()
@@ -73,11 +74,38 @@ def test_the_resistance_grows_as_the_wall_nears():
     E = lie.quat_to_matrix(lie.rpy_to_quat(np.array([0.0, 0.6, 0.3])))
     previous = None
     for h in np.geomspace(0.7, 30.0, 30)[::-1]:
-        R = DiskWalls(1.0, WALL).resistance(np.array([[0.0, 0.0, h]]), E[None], np.ones(1))[0]
+        R = DiskWalls(1.0, WALL).resistance(np.array([[0.0, 0.0, h]]), E[None], np.ones(1))
         assert np.linalg.eigvalsh(R).min() > 0
         if previous is not None:
             assert np.linalg.eigvalsh(R - previous).min() >= -1e-3 * np.abs(R).max()
         previous = R
+
+
+def test_far_from_walls_the_interactions_are_oseens():
+    from quadroar_mj.fluid import Oseen
+
+    sw = Swimmer()
+    frames = np.array([lie.quat_to_matrix(lie.rpy_to_quat(np.array([0.1 * k, 0.5, -0.3 * k]))) for k in range(4)])
+    centres = sw.disk_positions(1.0)
+    far = DiskWalls(1.0, [[0.0, 0.0, 1.0, -1e8]]).resistance(centres, frames, np.ones(4))
+    np.testing.assert_allclose(far, Oseen(1.0).resistance(centres, frames, np.ones(4)), atol=1e-6 * np.abs(far).max())
+
+
+@pytest.mark.parametrize(("name", "periods", "bound"), [("wall_slide", 6, 0.005), ("wall_stokes", 10, 0.006)])
+def test_the_swimmer_near_a_wall_follows_the_stokes_model(name, periods, bound):
+    """Analytic runs near a wall against fluid.model stokes: within a fraction of a percent of the path
+    (measured 0.22 % and 0.33 %; the sphere-factor model walls: 19 % and 4.5 %; the table without the
+    point-force interactions: 3.7 % and 2.8 %)."""
+    data = yaml.safe_load((paths.SCENARIOS / f"{name}.yaml").read_text())
+    runs = {}
+    for fl in ("disk_walls", "stokes"):
+        scn = scenario.from_dict({**data, "fluid": {"model": fl}})
+        t = analytic.sample_times(scn.program, periods=periods, samples_per_period=4)
+        runs[fl] = analytic.integrate(
+            scn.swimmer, scn.program, t, fluid=mb.scenario_fluid(scn), position=scn.position, quaternion=scn.quaternion
+        )
+    size = np.ptp(runs["stokes"].position, axis=0).max()
+    assert np.abs(runs["disk_walls"].position - runs["stokes"].position).max() < bound * size
 
 
 def test_native_forces_equal_the_python_ones():
@@ -90,7 +118,7 @@ def test_native_forces_equal_the_python_ones():
         forces = []
         for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
             d = mujoco.MjData(m)
-            model.set_pose(m, d, [13.0, 0.3, -8.5], [1, 0, 0, 0], [0.5, 0.3, -0.4, 1.2, -1.1])
+            model.set_pose(m, d, [8.0, 0.3, -8.0], [1, 0, 0, 0], [0.5, 0.3, -0.4, 1.2, -1.1])
             d.qvel[:] = qvel
             with drag(m, fluid):
                 mujoco.mj_forward(m, d)
@@ -101,7 +129,8 @@ def test_native_forces_equal_the_python_ones():
 
 def test_both_backends_agree_before_contact():
     """The swimmer parallel to a wall three radii away (scenarios/wall_stokes.yaml with disk_walls):
-    MuJoCo's native path against the analytic solver over 10 periods, within 0.5 % of the path."""
+    MuJoCo's native coupled path (inertia re-matched every step) against the analytic solver over 10
+    periods, within 0.5 % of the path."""
     data = yaml.safe_load((paths.SCENARIOS / "wall_stokes.yaml").read_text())
     data["fluid"] = {"model": "disk_walls"}
     scn = scenario.from_dict(data)

@@ -331,7 +331,9 @@ def zigzag(position):
 #: (scenario, fluid, periods: None for the whole program). The rosette's lobes first reach the wall
 #: after 36 periods with the wall hydrodynamics, after 348 without.
 CONTACT_CASES = [
-    (name, fluid, None) for name in ("wall_headon", "wall_45", "corner", "tank") for fluid in ("walls", "free_space")
+    (name, fluid, None)
+    for name in ("wall_headon", "wall_45", "corner", "tank")
+    for fluid in ("walls", "disk_walls", "free_space")
 ] + [("wall_orbit", "walls", 60), ("wall_orbit", "free_space", 400)]
 
 
@@ -439,7 +441,7 @@ maneuver_steps = st.lists(
     steps=maneuver_steps,
     rpy=st.lists(st.floats(-math.pi, math.pi), min_size=3, max_size=3),
     position=st.lists(st.floats(-7.0, 7.0), min_size=3, max_size=3),
-    fluid=st.sampled_from(["walls", "free_space"]),
+    fluid=st.sampled_from(["walls", "disk_walls", "free_space"]),
 )
 def test_random_strokes_in_the_tank_stay_out_of_the_walls(steps, rpy, position, fluid):
     """Any maneuvers from any pose in the closed tank: every contact stays clean (no penetration, no

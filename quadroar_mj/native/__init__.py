@@ -109,6 +109,8 @@ def library() -> ctypes.CDLL:
         ctypes.c_void_p,
         ctypes.POINTER(ctypes.c_double),
         ctypes.c_int,
+        ctypes.c_void_p,
+        ctypes.c_double,
     ]
     lib.qm_register_coupled.restype = ctypes.c_int
     lib.qm_max_coupled.restype = ctypes.c_int

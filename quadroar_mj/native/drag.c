@@ -103,9 +103,11 @@ int qm_register_general(const mjModel* m, int n, const int* sites, const double*
 int qm_max_coupled(void) { return QM_MAX_COUPLED; }
 
 /* Register model m on the coupled path: sites (n,), radii (n,), viscosity, the function giving the full
-   resistance and its params (not copied, as for the general path). Returns 0, or -1. */
+   resistance and its params (not copied, as for the general path); matched (may be NULL) re-matches each
+   disk's inertia to its diagonal block every step for the step dt. Returns 0, or -1. */
 int qm_register_coupled(const mjModel* m, int n, const int* sites, const double* radii, double mu,
-                        qm_coupled_fn coupled, const double* params, int nparams) {
+                        qm_coupled_fn coupled, const double* params, int nparams, qm_matched_fn matched,
+                        double dt) {
   double zeros[6 * QM_MAX_DISKS] = {0};
   if (n < 1 || n > QM_MAX_COUPLED || nparams < 0 || !coupled) return -1;
   if (qm_register(m, n, sites, zeros) != 0) return -1;
@@ -117,6 +119,8 @@ int qm_register_coupled(const mjModel* m, int n, const int* sites, const double*
     e->params = params;
     e->nparams = nparams;
     e->coupled = coupled;
+    e->matched = matched;
+    e->dt = dt;
   }
   return 0;
 }
@@ -146,7 +150,17 @@ static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d) {
       for (int j = 0; j < 6 * n; j++) acc += row[j] * twist[j];
       wrench[i] = -acc;
     }
-    mj_applyFT(m, d, wrench, wrench + 3, d->site_xpos + 3 * id, m->site_bodyid[id], d->qfrc_passive);
+    int body = m->site_bodyid[id];
+    mj_applyFT(m, d, wrench, wrench + 3, d->site_xpos + 3 * id, body, d->qfrc_passive);
+    if (e->matched) {
+      double block[36], mi[2];
+      for (int i = 0; i < 6; i++)
+        for (int j = 0; j < 6; j++) block[6 * i + j] = R[(6 * k + i) * 6 * n + 6 * k + j];
+      e->matched(block, e->dt, mi);
+      mjModel* mm = (mjModel*)m; /* the registered model's own disk bodies, for the next step */
+      mm->body_mass[body] = mi[0];
+      mm->body_inertia[3 * body] = mm->body_inertia[3 * body + 1] = mm->body_inertia[3 * body + 2] = mi[1];
+    }
   }
 }
 
