@@ -124,13 +124,11 @@ class FreeSpace(FluidModel):
         return f"FreeSpace(mu={self.mu!r}{walls})"
 
 
-class PlaneWalls(FluidModel):
-    """Disks near plane walls: free-space drag plus the wall corrections of walls.py (pose dependent).
+class _WallModel(FluidModel):
+    """What the near-wall models share: the walls (rows n1, n2, n3, offset, the plane n.x = offset with the
+    fluid on the side n.x > offset), each disk's clearance to them, and a compiled kernel
+    kernel(radii, mu, frames, centres, params, out) that fills the resistance (subclasses set it)."""
 
-    walls: rows (n1, n2, n3, offset), the plane n.x = offset with the fluid on the side n.x > offset.
-    """
-
-    name = "walls"
     pose_dependent = True
 
     def __init__(self, mu: float, walls):
@@ -139,78 +137,72 @@ class PlaneWalls(FluidModel):
         self.free = FreeSpace(mu, walls)
         self.mu = self.free.mu
         self.walls = _walls.normalise_walls(walls)
-        self._kernel = _walls.disk_resistance_walls_many
 
-    def resistance(self, centres, frames, radii):
-        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        out = np.empty((radii.size, 6, 6))
+    def _fill(self, centres, frames, radii, params, out):
         self._kernel(
-            radii,
+            np.ascontiguousarray(radii, dtype=float).reshape(-1),
             self.mu,
             np.ascontiguousarray(frames, dtype=float),
             np.ascontiguousarray(centres, dtype=float),
-            self.walls,
+            params,
             out,
         )
         return out
 
     def clearance(self, centres, frames, radii):
         return self.free.clearance(centres, frames, radii)
+
+    def __repr__(self):
+        return f"{type(self).__name__}(mu={self.mu!r}, walls={self.walls.tolist()!r})"
+
+
+class PlaneWalls(_WallModel):
+    """Disks near plane walls: free-space drag plus the sphere-factor wall corrections of walls.py (pose
+    dependent, block diagonal)."""
+
+    name = "walls"
+
+    def __init__(self, mu: float, walls):
+        from . import walls as _walls
+
+        super().__init__(mu, walls)
+        self._kernel = _walls.disk_resistance_walls_many
+
+    def resistance(self, centres, frames, radii):
+        return self._fill(centres, frames, radii, self.walls, np.empty((len(radii), 6, 6)))
 
     def native_kernel(self):
         from . import walls as _walls
 
         return _walls.resistance_cfunc.address, np.ascontiguousarray(self.walls.ravel())
 
-    def __repr__(self):
-        return f"PlaneWalls(mu={self.mu!r}, walls={self.walls.tolist()!r})"
 
-
-class DiskWalls(FluidModel):
+class DiskWalls(_WallModel):
     """Disks near plane walls, cheap and right for disks (wall_table.py): each disk's resistance near each
     wall from a table of the Stokes model (its rim gap and tilt, translation-rotation coupling included;
     within 0.2 % of fluid.model stokes for one disk at every gap >= 0.05 a and tilt), and the disks
     interacting as point forces, directly and through the walls (the Stokeslet and Blake's images between
-    their centres, as Oseen in free space; uncoupled where that point-force mobility fails to be positive,
-    close to several walls at once). Coupled and pose dependent. walls: rows (n1, n2, n3, offset), as
-    PlaneWalls."""
+    their centres, as Oseen in free space; couplings capped where they would rival the disks' own
+    mobilities). Coupled and pose dependent."""
 
     name = "disk_walls"
     coupled = True
-    pose_dependent = True
 
     def __init__(self, mu: float, walls):
         from . import wall_table
-        from . import walls as _walls
 
-        self.free = FreeSpace(mu, walls)
-        self.mu = self.free.mu
-        self.walls = _walls.normalise_walls(walls)
+        super().__init__(mu, walls)
         self._params = wall_table.parameters(self.walls)
         self._kernel = wall_table.coupled_resistance
-        self._cfunc = wall_table.coupled_cfunc
 
     def resistance(self, centres, frames, radii):
-        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        out = np.empty((6 * radii.size, 6 * radii.size))
-        self._kernel(  # uncoupled where point forces fail (wall_table.coupled_resistance)
-            radii,
-            self.mu,
-            np.ascontiguousarray(frames, dtype=float),
-            np.ascontiguousarray(centres, dtype=float),
-            self._params,
-            out,
-        )
-        return out
-
-    def clearance(self, centres, frames, radii):
-        return self.free.clearance(centres, frames, radii)
+        n = 6 * len(radii)
+        return self._fill(centres, frames, radii, self._params, np.empty((n, n)))
 
     def native_coupled_kernel(self):
-        return self._cfunc.address, self._params
+        from . import wall_table
 
-    def __repr__(self):
-        return f"DiskWalls(mu={self.mu!r}, walls={self.walls.tolist()!r})"
+        return wall_table.coupled_cfunc.address, self._params
 
 
 class Oseen(FluidModel):

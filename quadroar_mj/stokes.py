@@ -264,14 +264,21 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
             ker[2, 0, s] = D20 * ir + dm2 * dn0
             ker[2, 1, s] = D21 * ir + dm2 * dn1
             ker[2, 2, s] = D22 * ir + dm2 * dn2
-        for a in range(3):
-            for b in range(3):
-                for j in range(Kn):
-                    acc = 0.0
-                    for s in range(S):
-                        acc += ker[a, b, s] * WnT[j, s]
-                    T[a, b, j] = acc
+        kernel_moments(ker, WnT, T)
         add_test_row(out, Wm, q, T)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
+def kernel_moments(ker, WnT, T):
+    """T[a, b, j] = sum_s ker[a, b, s] WnT[j, s]: a test point's kernel (3, 3, S) against the other disk's
+    weighted basis (Kn, S), contiguous in s."""
+    for a in range(3):
+        for b in range(3):
+            for j in range(WnT.shape[0]):
+                acc = 0.0
+                for s in range(WnT.shape[1]):
+                    acc += ker[a, b, s] * WnT[j, s]
+                T[a, b, j] = acc
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")

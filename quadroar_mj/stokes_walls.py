@@ -145,13 +145,7 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out):
                 g[2, 0, s] = g20
                 g[2, 1, s] = g21
                 g[2, 2, s] = g22
-            for i in range(3):
-                for j in range(3):
-                    for b in range(Kn):
-                        acc = 0.0
-                        for s in range(S):
-                            acc += g[i, j, s] * WnT[b, s]
-                        T[i, j, b] = acc
+            stokes.kernel_moments(g, WnT, T)
             # into the disks' axes: U_ab = sum_ij Am_ia T_ij An_jb
             for a in range(3):
                 for j in range(3):

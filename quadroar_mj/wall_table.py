@@ -227,10 +227,12 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     """out (6N, 6N): the grand resistance of N disks near the walls of params, world components: the
     grand mobility has each disk's near-wall mobility (the inverse of its table resistance) on its
     diagonal and, between the translations of two disks, the point-force Green's function of the walls
-    (the Stokeslet and Blake's images: stokes_walls.image_kernel); out is its inverse. Where that mobility
-    is not positive definite (point forces are too crude: disks close to several walls at once, whose
-    superposed images overcount) the disks are left uncoupled, out block diagonal, and it returns False;
-    True otherwise."""
+    (the Stokeslet and Blake's images: stokes_walls.image_kernel), each coupling capped at a fraction
+    0.5 / (N - 1) of the geometric mean of the two disks' smallest translational mobilities, which keeps
+    the mobility positive definite (point forces are too crude where a coupling would rival them: two disks
+    in a wall's film, or near several walls whose superposed images overcount); out is its inverse. Should
+    the mobility still fail to be positive, the disks are left uncoupled (out block diagonal) and it
+    returns False; True otherwise."""
     n = radii.shape[0]
     nw = int(params[0])
     wframes = params[5 + 4 * nw : 5 + 13 * nw].reshape((nw, 3, 3))

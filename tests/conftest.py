@@ -6,3 +6,38 @@ MUJOCO_GL is read when mujoco first creates a GL context, so it is set before an
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture
+def native_vs_python():
+    """The largest difference between the native and the Python drag callbacks' passive forces over
+    random joint velocities at one pose, relative to the forces: f(fluid, position, shape, scene=None)."""
+    import mujoco
+    import numpy as np
+
+    from quadroar_mj import mjfluid, model
+    from quadroar_mj.swimmer import Swimmer
+
+    def compare(fluid, position, shape, scene=None, samples=4):
+        m = model.build(Swimmer(), fluid, timestep=0.05, drag="native", scene=scene).model
+        rng = np.random.default_rng(3)
+        worst = 0.0
+        for _ in range(samples):
+            qvel = rng.normal(size=m.nv)
+            forces = []
+            for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
+                d = mujoco.MjData(m)
+                model.set_pose(m, d, position, [1, 0, 0, 0], shape)
+                d.qvel[:] = qvel
+                with drag(m, fluid):
+                    mujoco.mj_forward(m, d)
+                forces.append(d.qfrc_passive.copy())
+            scale = np.abs(forces[1]).max()
+            assert scale > 0
+            worst = max(worst, np.abs(forces[0] - forces[1]).max() / scale)
+        return worst
+
+    return compare

@@ -5,14 +5,13 @@ runs in both backends."""
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 import yaml
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from quadroar_mj import analytic, lie, mjfluid, model, paths, scenario, stokes_walls, wall_table
+from quadroar_mj import analytic, lie, paths, scenario, stokes_walls, wall_table
 from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.fluid import DiskWalls, FreeSpace
 from quadroar_mj.swimmer import Swimmer
@@ -108,23 +107,9 @@ def test_the_swimmer_near_a_wall_follows_the_stokes_model(name, periods, bound):
     assert np.abs(runs["disk_walls"].position - runs["stokes"].position).max() < bound * size
 
 
-def test_native_forces_equal_the_python_ones():
+def test_native_forces_equal_the_python_ones(native_vs_python):
     fluid = DiskWalls(0.8, [[-1.0, 0.0, 0.0, -15.0], [0.0, 0.0, 1.0, -10.0]])
-    built = model.build(Swimmer(), fluid, timestep=0.05, drag="native", scene="corner")
-    m = built.model
-    rng = np.random.default_rng(3)
-    for _ in range(5):
-        qvel = rng.normal(size=m.nv)
-        forces = []
-        for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
-            d = mujoco.MjData(m)
-            model.set_pose(m, d, [8.0, 0.3, -8.0], [1, 0, 0, 0], [0.5, 0.3, -0.4, 1.2, -1.1])
-            d.qvel[:] = qvel
-            with drag(m, fluid):
-                mujoco.mj_forward(m, d)
-            forces.append(d.qfrc_passive.copy())
-        scale = np.abs(forces[1]).max()
-        assert scale > 0 and np.abs(forces[0] - forces[1]).max() < 1e-10 * scale
+    assert native_vs_python(fluid, [8.0, 0.3, -8.0], [0.5, 0.3, -0.4, 1.2, -1.1], scene="corner") < 1e-10
 
 
 def test_both_backends_agree_before_contact():

@@ -319,27 +319,13 @@ def test_scenario_keys():
         mb.settings_from(scenario.from_dict({**base, "scene": "wall", "mujoco": {"drag": "native"}}))
 
 
-def test_native_coupled_forces_equal_the_python_ones():
+def test_native_coupled_forces_equal_the_python_ones(native_vs_python):
     """The native callback's coupled path (native/drag.c, stokes.coupled_cfunc) applies the same forces
-    as the Python reference, to round-off (measured 3e-16)."""
-    import mujoco
-
+    as the Python reference, to round-off (measured 3e-16); a coupled model without a compiled kernel is
+    refused there."""
     from quadroar_mj import mjfluid, model
 
-    fl = fluid.Stokes(0.8)
-    built = model.build(Swimmer(), fl, timestep=0.05, drag="native")
-    m = built.model
-    rng = np.random.default_rng(3)
-    for _ in range(3):
-        qvel = rng.normal(size=m.nv)
-        forces = []
-        for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
-            d = mujoco.MjData(m)
-            model.set_pose(m, d, [1.0, 0.3, -0.7], [1, 0, 0, 0], [0.5, 0.3, -0.4, 1.2, -1.1])
-            d.qvel[:] = qvel
-            with drag(m, fl):
-                mujoco.mj_forward(m, d)
-            forces.append(d.qfrc_passive.copy())
-        assert np.abs(forces[0] - forces[1]).max() < 1e-12 * np.abs(forces[1]).max()
+    assert native_vs_python(fluid.Stokes(0.8), [1.0, 0.3, -0.7], [0.5, 0.3, -0.4, 1.2, -1.1]) < 1e-12
+    m = model.build(Swimmer(), fluid.Stokes(0.8), timestep=0.05, drag="native").model
     with pytest.raises(ValueError, match="Python callback"):
         mjfluid.NativeDrag(m, fluid.Oseen(0.8))

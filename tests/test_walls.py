@@ -13,7 +13,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadroar_mj import analytic, cli, lie, mjfluid, model, scenario, walls
+from quadroar_mj import analytic, cli, lie, model, scenario, walls
 from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.fluid import FreeSpace, PlaneWalls
 from quadroar_mj.swimmer import Swimmer
@@ -245,23 +245,10 @@ def test_native_and_python_wall_drag_agree():
     assert lie.rotation_angle(native.quaternion, python.quaternion).max() < 1e-3
 
 
-def test_native_wall_forces_equal_the_python_ones():
+def test_native_wall_forces_equal_the_python_ones(native_vs_python):
     fluid = PlaneWalls(0.8, [[-1.0, 0.0, 0.0, -15.0], [0.0, 0.0, 1.0, -10.0]])
-    built = model.build(Swimmer(), fluid, timestep=0.05, drag="native", scene="corner")
-    m = built.model
-    rng = np.random.default_rng(3)
-    for _ in range(10):
-        qvel = rng.normal(size=m.nv)
-        forces = []
-        for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
-            d = mujoco.MjData(m)
-            model.set_pose(m, d, [11.0, 0.3, -7.0], [1, 0, 0, 0], [0.5, 0.3, -0.4, 1.2, -1.1])
-            d.qvel[:] = qvel
-            with drag(m, fluid):
-                mujoco.mj_forward(m, d)
-            forces.append(d.qfrc_passive.copy())
-        scale = np.abs(forces[1]).max()
-        assert scale > 0 and np.abs(forces[0] - forces[1]).max() < 1e-10 * scale
+    shape = [0.5, 0.3, -0.4, 1.2, -1.1]
+    assert native_vs_python(fluid, [11.0, 0.3, -7.0], shape, scene="corner", samples=10) < 1e-10
 
 
 def test_wall_run_has_no_mujoco_warnings():
