@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -64,6 +65,8 @@ class _Section:
         value = self.data.get(key, default)
         if value is _MISSING:
             raise ScenarioError(self._key(key), "missing; expected a number")
+        if value is None and key in self.data:
+            raise ScenarioError(self._key(key), "expected a number, got null (leave the key out for its default)")
         if value is None and default is None:
             return None
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -386,18 +389,59 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     )
 
 
-def load(path: str | os.PathLike) -> Scenario:
-    """Read and validate a scenario file."""
-    path = Path(path)
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader made strict for scenario files: YAML 1.2 numbers (1e-3 is a float, as YAML 1.1
+    would only have 1.0e-3), duplicate keys are errors, and aliases (*name) are refused, so that no file
+    can expand into an exponentially large document ("billion laughs")."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.MarkedYAMLError(
+                None, None, "aliases (*name) are not allowed in scenario files: write the value out", event.start_mark
+            )
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.MarkedYAMLError(None, None, f"duplicate key {key!r}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.2's core-schema floats, which YAML 1.1 (PyYAML's resolver) reads as strings when they lack a dot
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(\.[0-9]+|[0-9]+\.[0-9]*)([eE][-+]?[0-9]+)?$|^[-+]?[0-9]+[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def parse_text(text: str, source: str | None = None):
+    """The YAML document of a scenario's text (strict: _Loader); raises ScenarioError on bad YAML."""
     try:
-        text = path.read_text()
-    except OSError as err:
-        raise ScenarioError("", f"cannot read the scenario file: {err.strerror or err}", str(path)) from None
-    try:
-        data = yaml.safe_load(text)
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 (_Loader is a SafeLoader)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise ScenarioError("", f"not valid YAML{where}: {problem}", str(path)) from None
-    return from_dict(data, str(path))
+        raise ScenarioError("", f"not valid YAML{where}: {problem}", source) from None
+    except RecursionError:
+        raise ScenarioError("", "nested too deeply to be a scenario", source) from None
+
+
+def load(path: str | os.PathLike) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise ScenarioError("", f"cannot read the scenario file: {err.strerror or err}", str(path)) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ScenarioError("", f"not UTF-8 text (byte {err.start}): a scenario file is YAML", str(path)) from None
+    return from_dict(parse_text(text, str(path)), str(path))

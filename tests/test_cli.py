@@ -146,6 +146,42 @@ def test_malformed_files(tmp_path, capsys, text, what):
     assert not (tmp_path / "o.npz").exists()
 
 
+PROGRAM = "program: {kind: continuous, omega: 1, s0: 1, nu: [0.5, 0.5, -0.5, -0.5]}\n"
+BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+    f"{n}: &{n} [{', '.join([f'*{p}'] * 9)}]\n" for p, n in zip("abcdefgh", "bcdefghi", strict=True)
+)
+
+
+@pytest.mark.parametrize(
+    "data, what",
+    [
+        (b"\xff\xfe\x00not text", "not UTF-8"),  # issue 12, defect 1
+        ("\xe9t\xe9: 1\n".encode("latin-1"), "not UTF-8"),
+        (("a: " + "[" * 5000 + "]" * 5000 + "\n").encode(), "nested too deeply"),  # defect 2
+        (BOMB.encode(), "aliases"),  # defect 3: refused before it expands
+        ((PROGRAM + "duration: {periods: null}\n").encode(), "duration.periods: expected a number, got null"),
+        ((PROGRAM + "duration: {time: null}\n").encode(), "duration.time: expected a number, got null"),  # defect 4
+        ((PROGRAM + "duration: {periods: 2}\nduration: {periods: 3}\n").encode(), "duplicate key 'duration'"),
+    ],
+)
+def test_hostile_files_are_one_line_errors(tmp_path, capsys, data, what):
+    """Defects 1-4 and 18 of issue 12: each a one-line error naming the problem, exit 2, nothing written."""
+    scn = tmp_path / "s.yaml"
+    scn.write_bytes(data)
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
+    assert code == 2 and what in err and len(err.strip().splitlines()) == 1, err
+    assert "Traceback" not in err and not (tmp_path / "o.npz").exists()
+
+
+def test_yaml_1_2_numbers_are_numbers(tmp_path, capsys):
+    """1e-3 is a float in YAML 1.2 (PyYAML's YAML 1.1 read it as a string); integers stay integers."""
+    data = scenario.parse_text("a: 1e-3\nb: 20\nc: -2E5\nd: 1.5e+2\ne: 1e\n")
+    assert data == {"a": 0.001, "b": 20, "c": -200000.0, "d": 150.0, "e": "1e"} and isinstance(data["b"], int)
+    scn = write(tmp_path, "fluid: {mu: 1e-3}\n" + PROGRAM + "duration: {periods: 1}\noutput: {samples_per_period: 4}\n")
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
+    assert code == 0, err
+
+
 def test_unreadable_file_and_bad_output(tmp_path, capsys):
     code, _, err = run_cli(["run", tmp_path / "missing.yaml", "--out", tmp_path / "o.npz"], capsys)
     assert code == 2 and "missing.yaml" in err and "cannot read" in err
