@@ -111,6 +111,13 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.
         raise CommandError(f"{scn.source}: {err} (--backend mujoco)") from None
     finally:
         close()
+    finite = np.isfinite(traj.position).all(axis=1) & np.isfinite(traj.quaternion).all(axis=1)
+    if not finite.all():
+        first = traj.t[np.argmin(finite)]
+        raise CommandError(
+            f"{scn.source}: the {backend} trajectory is not finite from t = {first:.6g} on: the scenario's "
+            "scales overflow double precision (geometry, omega or the duration); nothing was written"
+        )
     return _with_phases(traj, scn, backend, quiet)
 
 
@@ -260,18 +267,25 @@ def _check_folder(option: str, path: str) -> Path:
     return out
 
 
-def _positive(option: str, value: float) -> float:
-    if not value > 0:
-        raise UsageError(f"{option}: expected a positive number, got {value!r}")
+def _positive(option: str, value: float, top: float = math.inf) -> float:
+    if not (0 < value <= top and math.isfinite(value)):
+        bound = "" if top == math.inf else f" up to {top:g}"
+        raise UsageError(f"{option}: expected a positive finite number{bound}, got {value!r}")
     return value
+
+
+#: The most frames `render` makes without --max-frames saying so (an hour of video at 30 fps is 108,000).
+MAX_FRAMES = 100_000
 
 
 def cmd_render(args) -> int:
     from . import render
 
     out = _check_file("-o", args.out, (".mp4", ".gif"))
-    fps = _positive("--fps", args.fps)
+    fps = _positive("--fps", args.fps, 240.0)
     speed = _positive("--speed", args.speed)
+    if args.max_frames < 0 or args.max_frames == 1:
+        raise UsageError(f"--max-frames {args.max_frames}: expected at least 2 frames (or 0 for all)")
     scn = scenario.load(args.scenario)
     try:
         render.choose_gl(log=None if args.quiet else _log)
@@ -280,11 +294,19 @@ def cmd_render(args) -> int:
     period = scn.program.period
     end = scn.sample_times()[-1]
     frame_dt = speed * period / fps
-    t = np.arange(int(np.floor(end / frame_dt + 1e-9)) + 1) * frame_dt
-    if args.max_frames:
-        t = t[: args.max_frames]
+    frames = end / frame_dt + 1.0
+    limit = args.max_frames or MAX_FRAMES
+    if not frames < limit + 1 and not args.max_frames:
+        raise UsageError(
+            f"--speed {speed:g}: {frames:.3g} frames at --fps {fps:g}; at most {MAX_FRAMES:,} unless --max-frames "
+            "says so: raise --speed or set --max-frames"
+        )
+    n = min(int(np.floor(end / frame_dt + 1e-9)) + 1, limit)
+    t = np.arange(n) * frame_dt
     if t.size < 2:
-        raise UsageError(f"--speed {speed}: the run lasts {end / period:.3g} periods, less than one frame")
+        raise UsageError(f"--speed {speed:g}: the run lasts {end / period:.3g} periods, less than one frame")
+    if not args.quiet:
+        _log(f"render: {t.size} frames ({t.size / fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU")
     traj = simulate(scn, args.backend, quiet=args.quiet, t=t)
     labels = None
     from . import maneuvers

@@ -148,6 +148,11 @@ class Scenario:
         )
 
 
+#: The most samples a run may write (about 1.2 GB of npz), and how far a waypoint may lie from the start
+#: in units of max(l, b): guards before work, so that a typo cannot start a run that never ends.
+MAX_SAMPLES = 10_000_000
+MAX_REACH = 1e4
+
 TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "scene", "analytic", "mujoco")
 #: Scenes (models/): free space, or plane walls the swimmer can touch; see model.SCENES.
 SCENE_NAMES = ("free", "wall", "tank", "corner")
@@ -225,6 +230,15 @@ def _maneuvers(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program
                 f"{path}.waypoints",
                 tuple(f"[{k}]" for k in range(len(points))),
             )
+            reach = MAX_REACH * max(swimmer.l, swimmer.b)
+            for k in range(len(points)):
+                far = np.abs(wp.vector(f"[{k}]", 3) - position).max()  # no overflow for huge values
+                if not far <= reach:
+                    raise ScenarioError(
+                        f"{path}.waypoints[{k}]",
+                        f"{far:.3g} from the start; at most {reach:.3g} ({MAX_REACH:g} x max(l, b)): "
+                        "plan a shorter path",
+                    )
             step = {
                 "waypoints": [wp.vector(f"[{k}]", 3).tolist() for k in range(len(points))],
                 "tolerance": step_sec.number("tolerance", 0.5, positive=True),
@@ -364,6 +378,13 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     time = dur.number("time", None, positive=True) if given else float(natural_end)
     out = root.section("output", ("samples_per_period",))
     samples = out.integer("samples_per_period", 20)
+    count = (periods if periods is not None else time / program.period) * samples
+    if not count <= MAX_SAMPLES:
+        raise ScenarioError(
+            "duration",
+            f"{count:.3g} samples ({samples} a period); at most {MAX_SAMPLES:.0e}: shorten the run or lower "
+            "output.samples_per_period",
+        )
 
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
     settings = analytic.Settings(steps_per_period=ana.integer("steps_per_period", analytic.DEFAULT_STEPS_PER_PERIOD))

@@ -162,15 +162,32 @@ BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
         ((PROGRAM + "duration: {periods: null}\n").encode(), "duration.periods: expected a number, got null"),
         ((PROGRAM + "duration: {time: null}\n").encode(), "duration.time: expected a number, got null"),  # defect 4
         ((PROGRAM + "duration: {periods: 2}\nduration: {periods: 3}\n").encode(), "duplicate key 'duration'"),
+        # defects 5-7: guards before work, naming the key
+        ((PROGRAM + "duration: {periods: 1.0e+9}\n").encode(), "duration: 2e+10 samples"),
+        ((PROGRAM + "duration: {periods: 10}\noutput: {samples_per_period: 1000000000}\n").encode(), "duration:"),
+        (PROGRAM.replace("omega: 1", "omega: 1.0e+12").encode() + b"duration: {time: 100}\n", "duration:"),
+        (
+            b"program: {kind: maneuvers, nu_s: 1, nu_disk: 1, steps: [{waypoints: [[1.0e+300, 0, 0]]}]}\n",
+            "program.steps[0].waypoints[0]: 1e+300 from the start",
+        ),
+        (b"program: {kind: maneuvers, nu_s: 1, nu_disk: 1, steps: [{waypoints: [[1.0e+7, 0, 0]]}]}\n", "waypoints"),
     ],
 )
 def test_hostile_files_are_one_line_errors(tmp_path, capsys, data, what):
-    """Defects 1-4 and 18 of issue 12: each a one-line error naming the problem, exit 2, nothing written."""
+    """Defects 1-7 and 18 of issue 12: each a one-line error naming the problem, exit 2, nothing written."""
     scn = tmp_path / "s.yaml"
     scn.write_bytes(data)
     code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
     assert code == 2 and what in err and len(err.strip().splitlines()) == 1, err
     assert "Traceback" not in err and not (tmp_path / "o.npz").exists()
+
+
+def test_a_trajectory_that_is_not_finite_is_an_error(tmp_path, capsys):
+    """Defect 8 of issue 12: a geometry of 1e308 used to write NaN and exit 0; now exit 1, nothing written."""
+    scn = write(tmp_path, "geometry: {l: 1.0e+308}\n" + PROGRAM + "duration: {periods: 1}\n")
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
+    assert code == 1 and "not finite" in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "o.npz").exists()
 
 
 def test_yaml_1_2_numbers_are_numbers(tmp_path, capsys):

@@ -106,6 +106,13 @@ def test_render_rejects_bad_arguments(tmp_path, capsys):
         (["-o", str(tmp_path / "no" / "v.mp4")], "does not exist"),
         (["-o", str(tmp_path / "v.mp4"), "--fps", "0"], "--fps"),
         (["-o", str(tmp_path / "v.mp4"), "--camera", "drone"], "--camera"),
+        # issue 12, defect 17 and the frame guard
+        (["-o", str(tmp_path / "v.mp4"), "--fps", "inf"], "--fps"),
+        (["-o", str(tmp_path / "v.mp4"), "--fps", "1e6"], "--fps"),
+        (["-o", str(tmp_path / "v.mp4"), "--speed", "1e-300"], "at most 100,000 unless --max-frames"),
+        (["-o", str(tmp_path / "v.mp4"), "--speed", "nan"], "--speed"),
+        (["-o", str(tmp_path / "v.mp4"), "--max-frames", "-3"], "--max-frames -3"),
+        (["-o", str(tmp_path / "v.mp4"), "--max-frames", "1"], "--max-frames 1"),
     ):
         code = cli.main(["render", str(scn), *args])
         err = capsys.readouterr().err
