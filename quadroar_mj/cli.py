@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, analytic, scenario
-from .trajectory import Trajectory, atomic_output, save
+from .trajectory import Trajectory, atomic_output, check_writable, save
 
 EXIT_USAGE = 2
 BACKENDS = ("analytic", "mujoco")
@@ -250,10 +250,14 @@ def _check_file(option: str, path: str, suffixes: tuple[str, ...]) -> Path:
     out = Path(path)
     if out.suffix.lower() not in suffixes:
         raise UsageError(f"{option} {path}: expected a file name ending in {' or '.join(suffixes)}")
-    if not out.parent.is_dir():
-        raise UsageError(f"{option} {path}: the folder {str(out.parent)!r} does not exist; create it first")
-    if out.is_dir():
-        raise UsageError(f"{option} {path}: is a folder; expected a file name ending in {' or '.join(suffixes)}")
+    try:
+        if not out.parent.is_dir():
+            raise UsageError(f"{option} {path}: the folder {str(out.parent)!r} does not exist; create it first")
+        if out.is_dir():
+            raise UsageError(f"{option} {path}: is a folder; expected a file name ending in {' or '.join(suffixes)}")
+        check_writable(out)
+    except OSError as err:
+        raise UsageError(f"{option} {path}: cannot be written: {err.strerror or err}") from None
     return out
 
 

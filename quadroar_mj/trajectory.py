@@ -57,8 +57,9 @@ def atomic_output(path: str | os.PathLike):
     is ever left under the final name.
     """
     path = Path(path)
-    # the temporary name keeps the suffix: encoders (ffmpeg, matplotlib) pick the format from it
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.part-", suffix=path.suffix, dir=path.parent)
+    # the temporary name keeps the suffix (encoders, ffmpeg and matplotlib, pick the format from it) and
+    # is short, so that any name the file system takes has a temporary one it takes too
+    fd, tmp = tempfile.mkstemp(prefix=".part-", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
@@ -70,6 +71,16 @@ def atomic_output(path: str | os.PathLike):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def check_writable(path: str | os.PathLike) -> None:
+    """Raise OSError (with its reason) unless ``path`` can be written the way atomic_output writes it: a
+    temporary file beside it, then a rename. Checked before the work, not after it."""
+    path = Path(path)
+    os.close(os.open(path.parent / f".part-check-{os.getpid()}{path.suffix}", os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    os.unlink(path.parent / f".part-check-{os.getpid()}{path.suffix}")
+    if len(os.fsencode(path.name)) > os.pathconf(path.parent, "PC_NAME_MAX"):
+        raise OSError(36, "file name too long")
 
 
 def save(traj: Trajectory, path: str | os.PathLike, *, metadata: dict | None = None) -> None:

@@ -182,6 +182,19 @@ def test_hostile_files_are_one_line_errors(tmp_path, capsys, data, what):
     assert "Traceback" not in err and not (tmp_path / "o.npz").exists()
 
 
+def test_outputs_that_cannot_be_written_are_refused_before_the_work(tmp_path, capsys):
+    """Defect 12 of issue 12: a name too long, a place that takes no files: one line, exit 2, at once."""
+    scn = write(tmp_path, PROGRAM + "duration: {periods: 1}\n")
+    for out, what in ((tmp_path / ("a" * 300 + ".npz"), "too long"), (Path("/proc/x.npz"), "cannot be written")):
+        code, stdout, err = run_cli(["run", scn, "--out", out], capsys)
+        assert code == 2 and what in err and len(err.strip().splitlines()) == 1, err
+        assert "samples over" not in err  # refused before the run
+    longest = tmp_path / ("a" * 251 + ".npz")  # the longest legal name: its temporary name must fit too
+    code, _, err = run_cli(["run", scn, "--out", longest, "-q"], capsys)
+    assert code == 0 and longest.is_file(), err
+    assert [p.name for p in tmp_path.iterdir() if ".part" in p.name] == []
+
+
 def test_a_trajectory_that_is_not_finite_is_an_error(tmp_path, capsys):
     """Defect 8 of issue 12: a geometry of 1e308 used to write NaN and exit 0; now exit 1, nothing written."""
     scn = write(tmp_path, "geometry: {l: 1.0e+308}\n" + PROGRAM + "duration: {periods: 1}\n")
