@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
@@ -156,9 +157,21 @@ def _metadata(scn: scenario.Scenario, backend: str, elapsed: float) -> dict:
     }
 
 
+def _warm_up(scn: scenario.Scenario, backend: str, quiet: bool) -> None:
+    """Run the first samples of a scenario once, untimed, so that the compiled kernels (numba, the native
+    callback) are built before the solver is timed; say so when that took a while (the first run only:
+    both are cached)."""
+    start = time.perf_counter()
+    with contextlib.suppress(CommandError):  # the timed run reports any failure itself
+        simulate(scn, backend, quiet=True, t=scn.sample_times()[:3])
+    if not quiet and time.perf_counter() - start > 1.0:
+        _log(f"{backend}: compiled the kernels in {time.perf_counter() - start:.1f} s (first run only)")
+
+
 def cmd_run(args) -> int:
     scn = scenario.load(args.scenario)
     out = _check_file("--out", args.out, (".npz", ".csv"))
+    _warm_up(scn, args.backend, args.quiet)
     start = time.perf_counter()
     traj = simulate(scn, args.backend, quiet=args.quiet)
     elapsed = time.perf_counter() - start
@@ -212,6 +225,7 @@ def cmd_demo(args) -> int:
         scn = scenario.load(path)
         backends = ("analytic", "mujoco") if name == "fig4_k2.yaml" else ("analytic",)
         for backend in backends:
+            _warm_up(scn, backend, args.quiet)
             start = time.perf_counter()
             traj = simulate(scn, backend, quiet=args.quiet)
             elapsed = time.perf_counter() - start

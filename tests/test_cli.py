@@ -195,6 +195,27 @@ def test_outputs_that_cannot_be_written_are_refused_before_the_work(tmp_path, ca
     assert [p.name for p in tmp_path.iterdir() if ".part" in p.name] == []
 
 
+def test_compilation_is_not_counted_as_solver_time(tmp_path, capsys, monkeypatch):
+    """The first samples run once, untimed, before the timed run (the kernels compile there, on a first
+    run); a slow warm-up is announced as such."""
+    calls = []
+    real = cli.simulate
+
+    def slow_first(scn, backend, *, quiet=True, t=None):
+        calls.append(None if t is None else t.size)
+        if len(calls) == 1:
+            time.sleep(1.1)  # as a first run's compilation would
+        return real(scn, backend, quiet=quiet, t=t)
+
+    monkeypatch.setattr(cli, "simulate", slow_first)
+    scn = write(tmp_path, PROGRAM + "duration: {periods: 1}\n")
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
+    assert code == 0 and calls[0] == 3 and calls[1] is None
+    assert "compiled the kernels" in err and "first run only" in err
+    with np.load(tmp_path / "o.npz") as z:
+        assert json.loads(str(z["metadata"]))["wall_time_s"] < 1.0
+
+
 def test_a_trajectory_that_is_not_finite_is_an_error(tmp_path, capsys):
     """Defect 8 of issue 12: a geometry of 1e308 used to write NaN and exit 0; now exit 1, nothing written."""
     scn = write(tmp_path, "geometry: {l: 1.0e+308}\n" + PROGRAM + "duration: {periods: 1}\n")
