@@ -168,19 +168,31 @@ def _warm_up(scn: scenario.Scenario, backend: str, quiet: bool) -> None:
         _log(f"{backend}: compiled the kernels in {time.perf_counter() - start:.1f} s (first run only)")
 
 
+def _backend(args, scn: scenario.Scenario) -> str:
+    """--backend, or the one the scene needs: analytic in free space, MuJoCo (contact) with walls."""
+    if args.backend is not None:
+        return args.backend
+    if not scn.has_walls:
+        return "analytic"
+    if not args.quiet:
+        _log(f"scene {scn.scene}: the MuJoCo backend (contact); --backend analytic stops at the first contact")
+    return "mujoco"
+
+
 def cmd_run(args) -> int:
     scn = scenario.load(args.scenario)
     out = _check_file("--out", args.out, (".npz", ".csv"))
-    _warm_up(scn, args.backend, args.quiet)
+    backend = _backend(args, scn)
+    _warm_up(scn, backend, args.quiet)
     start = time.perf_counter()
-    traj = simulate(scn, args.backend, quiet=args.quiet)
+    traj = simulate(scn, backend, quiet=args.quiet)
     elapsed = time.perf_counter() - start
     _Interrupt.check()  # a Ctrl-C during the last chunk: write nothing
-    save(traj, out, metadata=_metadata(scn, args.backend, elapsed))
+    save(traj, out, metadata=_metadata(scn, backend, elapsed))
     if not args.quiet:
         x = traj.position[-1]
         _log(
-            f"{args.backend}: {traj.t.size} samples over t = {traj.t[-1]:.6g} "
+            f"{backend}: {traj.t.size} samples over t = {traj.t[-1]:.6g} "
             f"({traj.t[-1] / scn.program.period:.6g} periods) in {elapsed:.2f} s; "
             f"final X_c = ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}); wrote {out}"
         )
@@ -375,8 +387,9 @@ def cmd_plot(args) -> int:
 
     out = _check_file("-o", args.out, (".png", ".svg", ".pdf"))
     scn = scenario.load(args.scenario)
-    traj = simulate(scn, args.backend, quiet=args.quiet)
-    title = f"{Path(args.scenario).stem} ({args.backend}, {traj.t[-1] / scn.program.period:.4g} periods)"
+    backend = _backend(args, scn)
+    traj = simulate(scn, backend, quiet=args.quiet)
+    title = f"{Path(args.scenario).stem} ({backend}, {traj.t[-1] / scn.program.period:.4g} periods)"
     plots.save_figure(plots.projections(traj, title), out.with_suffix(""), formats=(out.suffix[1:],))
     if not args.quiet:
         _log(f"plot: wrote {out}")
@@ -473,7 +486,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="simulate a scenario file and write its trajectory")
     run.add_argument("scenario", help="scenario YAML file")
-    run.add_argument("--backend", choices=BACKENDS, default="analytic", help="default: analytic")
+    run.add_argument(
+        "--backend", choices=BACKENDS, default=None, help="default: analytic in free space, mujoco in scenes with walls"
+    )
     run.add_argument("--out", required=True, help="output file, .npz (all arrays) or .csv")
     run.add_argument("--quiet", "-q", action="store_true", help="no progress bar or summary")
     run.set_defaults(func=cmd_run)
@@ -503,7 +518,9 @@ def build_parser() -> argparse.ArgumentParser:
     plot = sub.add_parser("plot", help="plot a scenario's trajectory: 3D view and projections")
     plot.add_argument("scenario")
     plot.add_argument("-o", "--out", default="trajectory.png", help=".png, .svg or .pdf (default trajectory.png)")
-    plot.add_argument("--backend", choices=BACKENDS, default="analytic")
+    plot.add_argument(
+        "--backend", choices=BACKENDS, default=None, help="default: analytic in free space, mujoco in scenes with walls"
+    )
     plot.add_argument("--quiet", "-q", action="store_true")
     plot.set_defaults(func=cmd_plot)
 

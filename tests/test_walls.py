@@ -2,6 +2,7 @@
 refusal, and the swimmer pushing into a wall in MuJoCo (symmetry, no penetration, no instability)."""
 
 import dataclasses
+import json
 import math
 import warnings
 from pathlib import Path
@@ -173,10 +174,31 @@ def test_analytic_backend_stops_where_a_disk_reaches_a_wall(fluid, tmp_path, cap
     assert 14 * period < info.value.time < 25 * period
     path = tmp_path / "headon.yaml"
     path.write_text(yaml.safe_dump(_scenario_dict("wall_headon", fluid)))
-    code = cli.main(["run", str(path), "--out", str(tmp_path / "o.npz")])
+    code = cli.main(["run", str(path), "--backend", "analytic", "--out", str(tmp_path / "o.npz")])
     err = capsys.readouterr().err
     assert code == 1 and "reaches a wall" in err and "--backend mujoco" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o.npz").exists()
+
+
+WALL_GALLERY = ("wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner", "tank", "wall_stokes")
+
+
+@pytest.mark.parametrize("name", WALL_GALLERY)
+def test_every_wall_scenario_runs_with_the_plain_command(name, tmp_path, capsys):
+    """Issue 12: `quadroar run FILE --out x.npz` without --backend takes the backend the scene needs (MuJoCo,
+    with contact) and says so in one line (wall_stokes, Stokes near a wall, cut to 4 periods: it is slow)."""
+    path = ROOT / "scenarios" / f"{name}.yaml"
+    if name == "wall_stokes":
+        data = yaml.safe_load(path.read_text())
+        data["duration"] = {"periods": 4}
+        path = tmp_path / path.name
+        path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "x.npz"
+    assert cli.main(["run", str(path), "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "the MuJoCo backend (contact)" in err
+    with np.load(out) as z:
+        assert json.loads(str(z["metadata"]))["backend"] == "mujoco" and np.isfinite(z["position"]).all()
 
 
 def test_clearance_is_the_rim_gap():
