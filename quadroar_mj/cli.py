@@ -37,23 +37,33 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
+class Terminated(BaseException):
+    """SIGTERM, as KeyboardInterrupt is SIGINT: unwinds (removing temporary outputs) to exit status 143."""
+
+
 class _Interrupt:
-    """Ctrl-C, deferred to a safe point: a KeyboardInterrupt raised while a compiled kernel returns (numba,
-    mujoco) would surface as a SystemError. The first Ctrl-C sets a flag that the next progress update
-    (every chunk of work) turns into KeyboardInterrupt; a second one interrupts at once."""
+    """Ctrl-C and SIGTERM, deferred to a safe point: an exception raised while a compiled kernel returns
+    (numba, mujoco) would surface as a SystemError. The first signal sets a flag that the next progress
+    update (every chunk of work) turns into KeyboardInterrupt (SIGINT) or Terminated (SIGTERM); a second
+    one interrupts at once."""
 
     requested = False
+    signum = signal.SIGINT
 
     @classmethod
     def handler(cls, signum, frame):
         if cls.requested:
-            raise KeyboardInterrupt
-        cls.requested = True
+            cls._raise(signum)
+        cls.requested, cls.signum = True, signum
 
     @classmethod
     def check(cls):
         if cls.requested:
-            raise KeyboardInterrupt
+            cls._raise(cls.signum)
+
+    @staticmethod
+    def _raise(signum):
+        raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
 
 def _progress(quiet: bool, desc: str):
@@ -551,12 +561,17 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"quadroar: warning: {message}", file=sys.stderr)
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, exiting: bool = False) -> int:
+    """Run the command line; returns the exit status. exiting: the process ends right after (the console
+    script), so signals are ignored from the end of the command on instead of restored: a second Ctrl-C
+    or SIGTERM arriving then cannot turn the clean exit status into death by signal."""
     parser = build_parser()
     _Interrupt.requested = False
-    previous = signal.getsignal(signal.SIGINT)
-    if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGINT, _Interrupt.handler)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    if main_thread:
+        for sig in previous:
+            signal.signal(sig, _Interrupt.handler)
     try:
         args = parser.parse_args(argv)
         with warnings.catch_warnings():
@@ -571,18 +586,26 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("quadroar: interrupted; no output written", file=sys.stderr)
         return 130
-    except SystemError as err:  # a second Ctrl-C inside a compiled kernel
-        if isinstance(err.__cause__ or err.__context__, KeyboardInterrupt):
-            print("quadroar: interrupted; no output written", file=sys.stderr)
-            return 130
+    except Terminated:
+        print("quadroar: terminated; no output written", file=sys.stderr)
+        return 143
+    except SystemError as err:  # a second signal inside a compiled kernel
+        cause = err.__cause__ or err.__context__
+        if isinstance(cause, (KeyboardInterrupt, Terminated)):
+            print(
+                f"quadroar: {'terminated' if isinstance(cause, Terminated) else 'interrupted'}; no output written",
+                file=sys.stderr,
+            )
+            return 143 if isinstance(cause, Terminated) else 130
         raise
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     finally:
-        if threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGINT, previous)
+        if main_thread:
+            for sig, handler in previous.items():
+                signal.signal(sig, signal.SIG_IGN if exiting else handler)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(exiting=True))

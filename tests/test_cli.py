@@ -279,6 +279,33 @@ def test_ctrl_c_leaves_no_output(tmp_path, delay):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
 
 
+@pytest.mark.parametrize(
+    "signum, status, word", [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")]
+)
+def test_signals_during_the_run_and_twice_leave_no_output(tmp_path, signum, status, word):
+    """Issue 12, defects 14-15: SIGTERM ends with 143 and, like Ctrl-C, leaves nothing behind; a second
+    signal 50 ms after the first still ends cleanly."""
+    long = variant("duration.periods", 1_000_000)
+    long["output"]["samples_per_period"] = 1
+    scn = write(tmp_path, long)
+    for twice in (False, True):
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        time.sleep(4.0)
+        proc.send_signal(signum)
+        if twice:
+            time.sleep(0.05)
+            proc.send_signal(signum)
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == status, err
+        assert word in err and "Traceback" not in err
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
 def test_gallery_scenarios_validate():
     files = sorted((ROOT / "scenarios").glob("*.yaml"))
     assert files
