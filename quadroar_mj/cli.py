@@ -561,6 +561,11 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"quadroar: warning: {message}", file=sys.stderr)
 
 
+def _one_line(err: BaseException) -> str:
+    """An error message on one line: newlines from a key, a file name or a library shown as \\n."""
+    return str(err).replace("\r", "\\r").replace("\n", "\\n")
+
+
 def main(argv: list[str] | None = None, *, exiting: bool = False) -> int:
     """Run the command line; returns the exit status. exiting: the process ends right after (the console
     script), so signals are ignored from the end of the command on instead of restored: a second Ctrl-C
@@ -578,10 +583,10 @@ def main(argv: list[str] | None = None, *, exiting: bool = False) -> int:
             warnings.showwarning = _show_warning
             return args.func(args)
     except (UsageError, scenario.ScenarioError) as err:
-        print(f"quadroar: error: {err}", file=sys.stderr)
+        print(f"quadroar: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_USAGE
     except CommandError as err:
-        print(f"quadroar: error: {err}", file=sys.stderr)
+        print(f"quadroar: error: {_one_line(err)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("quadroar: interrupted; no output written", file=sys.stderr)

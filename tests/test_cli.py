@@ -195,6 +195,14 @@ def test_outputs_that_cannot_be_written_are_refused_before_the_work(tmp_path, ca
     assert [p.name for p in tmp_path.iterdir() if ".part" in p.name] == []
 
 
+def test_messages_stay_on_one_line(tmp_path, capsys):
+    """Defect 11 of issue 12: a newline in a key or in the file name is shown as \\n."""
+    scn = tmp_path / "two\nlines.yaml"
+    scn.write_text('"bad\\nkey": 1\n' + PROGRAM + "duration: {periods: 1}\n")
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "two\\nlines.yaml" in err and "bad\\nkey" in err, err
+
+
 def test_compilation_is_not_counted_as_solver_time(tmp_path, capsys, monkeypatch):
     """The first samples run once, untimed, before the timed run (the kernels compile there, on a first
     run); a slow warm-up is announced as such."""
