@@ -239,33 +239,21 @@ class NativeDrag(_Registration):
             raise ValueError(f"the native drag handles at most {lib.qm_max_disks()} disks per model")
         sites = self.sites.ctypes.data_as(ctypes.POINTER(ctypes.c_int))
         self._radii = np.ascontiguousarray(self.disks.radii, dtype=float)
-        from . import walls
-
-        if self.coupled is not None:
-            if self.sites.size > lib.qm_max_coupled():
-                raise ValueError(f"the native coupled drag handles at most {lib.qm_max_coupled()} disks per model")
-            address, params = self.coupled
-            self._params = np.ascontiguousarray(params, dtype=float)  # the C side keeps a pointer to it
-            code = lib.qm_register_coupled(
-                self.model._address,
-                self.sites.size,
-                sites,
-                self._radii.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
-                self.fluid.mu,
-                address,
-                self._params.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
-                self._params.size,
-                walls.matched_cfunc.address if self.rematch_dt else None,
-                self.rematch_dt or 0.0,
-            )
-        elif self.kernel is None:
+        if self.coupled is None and self.kernel is None:
             code = lib.qm_register(
                 self.model._address, self.sites.size, sites, self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
             )
         else:
-            address, params = self.kernel
+            from . import walls
+
+            if self.coupled is not None and self.sites.size > lib.qm_max_coupled():
+                raise ValueError(f"the native coupled drag handles at most {lib.qm_max_coupled()} disks per model")
+            # the coupled path (all disks' full resistance) and the general one (each disk's) take the same
+            # arguments; the C side keeps a pointer to the params, which this object keeps alive
+            register = lib.qm_register_coupled if self.coupled is not None else lib.qm_register_general
+            address, params = self.coupled if self.coupled is not None else self.kernel
             self._params = np.ascontiguousarray(params, dtype=float)
-            code = lib.qm_register_general(
+            code = register(
                 self.model._address,
                 self.sites.size,
                 sites,

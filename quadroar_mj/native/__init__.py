@@ -87,7 +87,8 @@ def library() -> ctypes.CDLL:
     lib.qm_passive.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     lib.qm_passive.restype = None
     lib.qm_max_disks.restype = ctypes.c_int
-    lib.qm_register_general.argtypes = [
+    # (model, n, sites, radii, mu, function, params, nparams, matched, dt), the general and the coupled path
+    registration = [
         ctypes.c_void_p,
         ctypes.c_int,
         ctypes.POINTER(ctypes.c_int),
@@ -99,20 +100,9 @@ def library() -> ctypes.CDLL:
         ctypes.c_void_p,
         ctypes.c_double,
     ]
-    lib.qm_register_general.restype = ctypes.c_int
-    lib.qm_register_coupled.argtypes = [
-        ctypes.c_void_p,
-        ctypes.c_int,
-        ctypes.POINTER(ctypes.c_int),
-        ctypes.POINTER(ctypes.c_double),
-        ctypes.c_double,
-        ctypes.c_void_p,
-        ctypes.POINTER(ctypes.c_double),
-        ctypes.c_int,
-        ctypes.c_void_p,
-        ctypes.c_double,
-    ]
-    lib.qm_register_coupled.restype = ctypes.c_int
+    for name in ("qm_register_general", "qm_register_coupled"):
+        getattr(lib, name).argtypes = registration
+        getattr(lib, name).restype = ctypes.c_int
     lib.qm_max_coupled.restype = ctypes.c_int
     return lib
 

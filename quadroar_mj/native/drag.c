@@ -76,6 +76,21 @@ int qm_register(const mjModel* m, int n, const int* sites, const double* coefs) 
   return 0;
 }
 
+/* The registered entry of m (qm_register made it) with the settings of the general and coupled paths. */
+static qm_entry* qm_set_common(const mjModel* m, int n, const double* radii, double mu, const double* params,
+                               int nparams, qm_matched_fn matched, double dt) {
+  qm_entry* e = NULL;
+  for (int i = 0; i < qm_count; i++)
+    if (qm_registry[i].model == m) e = &qm_registry[i];
+  for (int k = 0; k < n; k++) e->radius[k] = radii[k];
+  e->mu = mu;
+  e->dt = dt;
+  e->params = params;
+  e->nparams = nparams;
+  e->matched = matched;
+  return e;
+}
+
 /* Register model m on the general path: sites (n,), radii (n,), viscosity, the resistance function and
    its params (not copied: the caller keeps them alive until it unregisters m; the wall model's table is
    tens of thousands of numbers); matched (may be NULL) re-matches the disk inertia every step for the
@@ -86,17 +101,8 @@ int qm_register_general(const mjModel* m, int n, const int* sites, const double*
   double zeros[6 * QM_MAX_DISKS] = {0};
   if (nparams < 0 || !resistance) return -1;
   if (qm_register(m, n, sites, zeros) != 0) return -1;
-  for (int i = 0; i < qm_count; i++) {
-    qm_entry* e = &qm_registry[i];
-    if (e->model != m) continue;
-    for (int k = 0; k < n; k++) e->radius[k] = radii[k];
-    e->mu = mu;
-    e->dt = dt;
-    e->params = params;
-    e->nparams = nparams;
-    e->matched = matched;
-    e->resistance = resistance;
-  }
+  qm_entry* e = qm_set_common(m, n, radii, mu, params, nparams, matched, dt);
+  e->resistance = resistance;
   return 0;
 }
 
@@ -111,17 +117,8 @@ int qm_register_coupled(const mjModel* m, int n, const int* sites, const double*
   double zeros[6 * QM_MAX_DISKS] = {0};
   if (n < 1 || n > QM_MAX_COUPLED || nparams < 0 || !coupled) return -1;
   if (qm_register(m, n, sites, zeros) != 0) return -1;
-  for (int i = 0; i < qm_count; i++) {
-    qm_entry* e = &qm_registry[i];
-    if (e->model != m) continue;
-    for (int k = 0; k < n; k++) e->radius[k] = radii[k];
-    e->mu = mu;
-    e->params = params;
-    e->nparams = nparams;
-    e->coupled = coupled;
-    e->matched = matched;
-    e->dt = dt;
-  }
+  qm_entry* e = qm_set_common(m, n, radii, mu, params, nparams, matched, dt);
+  e->coupled = coupled;
   return 0;
 }
 
