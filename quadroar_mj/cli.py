@@ -120,6 +120,10 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.
             traj = mujoco_backend.simulate(scn, t, settings=settings, progress=update, log=None if quiet else _log)
     except analytic.ContactError as err:
         raise CommandError(f"{scn.source}: {err} (--backend mujoco)") from None
+    except scenario.ScenarioError:
+        raise
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:  # a solver that could not go on
+        raise CommandError(f"{scn.source}: the {backend} run failed: {err}") from None
     finally:
         close()
     finite = np.isfinite(traj.position).all(axis=1) & np.isfinite(traj.quaternion).all(axis=1)

@@ -23,12 +23,22 @@ SIDE_SIGN = np.array([1.0, -1.0, 1.0, -1.0])
 DISK_NAMES = ("D1", "D2", "D3", "D4")
 
 
+#: The range of lengths and viscosities a Swimmer takes: the solvers form up to the sixth power of a
+#: length (a disk's film resistance) and its inverse, which must stay within double precision.
+SCALE_RANGE = (1e-30, 1e30)
+#: The largest b/a and l/a: the disks' interactions and the MuJoCo model stay well conditioned below it.
+MAX_ASPECT = 1e6
+
+
 def _positive(key: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(key, f"expected a number, got {type(value).__name__} {value!r}")
     value = float(value)
     if not math.isfinite(value) or value <= 0.0:
         raise ParameterError(key, f"expected a positive finite number, got {value!r}")
+    lo, hi = SCALE_RANGE
+    if not lo <= value <= hi:
+        raise ParameterError(key, f"expected a value from {lo:g} to {hi:g} (choose the units so), got {value!r}")
     return value
 
 
@@ -54,6 +64,11 @@ class Swimmer:
             object.__setattr__(
                 self, key, _positive(f"geometry.{key}" if key != "mu" else "fluid.mu", getattr(self, key))
             )
+        for key in ("b", "l"):
+            if getattr(self, key) > MAX_ASPECT * self.a:
+                raise ParameterError(
+                    f"geometry.{key}", f"{key} / a = {getattr(self, key) / self.a:.3g}; at most {MAX_ASPECT:g}"
+                )
         if self.a >= self.b:
             raise ParameterError(
                 "geometry.a",

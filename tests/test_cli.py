@@ -171,6 +171,9 @@ BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
             "program.steps[0].waypoints[0]: 1e+300 from the start",
         ),
         (b"program: {kind: maneuvers, nu_s: 1, nu_disk: 1, steps: [{waypoints: [[1.0e+7, 0, 0]]}]}\n", "waypoints"),
+        # defect 9: extreme geometry
+        (b"geometry: {a: 1.0e-300, b: 5.0e-300, l: 5.0e-300}\n" + PROGRAM.encode(), "geometry.a: expected a value"),
+        (b"geometry: {a: 1.0, b: 1.0e+9, l: 5}\n" + PROGRAM.encode(), "geometry.b: b / a = 1e+09"),
     ],
 )
 def test_hostile_files_are_one_line_errors(tmp_path, capsys, data, what):
@@ -224,9 +227,23 @@ def test_compilation_is_not_counted_as_solver_time(tmp_path, capsys, monkeypatch
         assert json.loads(str(z["metadata"]))["wall_time_s"] < 1.0
 
 
-def test_a_trajectory_that_is_not_finite_is_an_error(tmp_path, capsys):
-    """Defect 8 of issue 12: a geometry of 1e308 used to write NaN and exit 0; now exit 1, nothing written."""
+def test_a_trajectory_that_is_not_finite_is_an_error(tmp_path, capsys, monkeypatch):
+    """Defect 8 of issue 12: a geometry of 1e308 wrote NaN and exited 0. Such a geometry is now refused
+    (geometry.l, exit 2); and should a solver still return NaN, the run exits 1 and writes nothing."""
     scn = write(tmp_path, "geometry: {l: 1.0e+308}\n" + PROGRAM + "duration: {periods: 1}\n")
+    code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
+    assert code == 2 and "geometry.l" in err and len(err.strip().splitlines()) == 1, err
+    from quadroar_mj import analytic
+
+    real = analytic.integrate
+
+    def overflowing(*args, **kwargs):
+        traj = real(*args, **kwargs)
+        traj.position[len(traj.t) // 2 :] = np.nan
+        return traj
+
+    monkeypatch.setattr(analytic, "integrate", overflowing)
+    scn = write(tmp_path, PROGRAM + "duration: {periods: 1}\n")
     code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
     assert code == 1 and "not finite" in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "o.npz").exists()
