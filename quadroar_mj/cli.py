@@ -126,6 +126,14 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.
         raise CommandError(f"{scn.source}: the {backend} run failed: {err}") from None
     finally:
         close()
+    counts = traj.extra.get("mujoco_warnings")
+    unstable = [w for w in (mujoco_bad_state_warnings() if counts is not None else ()) if counts[w]]
+    if unstable:  # MuJoCo resets a state that went bad: the path jumps, though it stays finite
+        names = ", ".join(w.name for w in unstable)
+        raise CommandError(
+            f"{scn.source}: the MuJoCo state went bad ({names}) and was reset: the run is invalid; "
+            "nothing was written (check the scales, or raise mujoco.steps_per_period)"
+        )
     finite = np.isfinite(traj.position).all(axis=1) & np.isfinite(traj.quaternion).all(axis=1)
     if not finite.all():
         first = traj.t[np.argmin(finite)]
@@ -134,6 +142,14 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.
             "scales overflow double precision (geometry, omega or the duration); nothing was written"
         )
     return _with_phases(traj, scn, backend, quiet)
+
+
+def mujoco_bad_state_warnings():
+    """MuJoCo's warnings that mean a state went non-finite (or huge) and was reset."""
+    import mujoco
+
+    W = mujoco.mjtWarning
+    return (W.mjWARN_BADQPOS, W.mjWARN_BADQVEL, W.mjWARN_BADQACC, W.mjWARN_BADCTRL)
 
 
 def _with_phases(traj: Trajectory, scn: scenario.Scenario, backend: str, quiet: bool) -> Trajectory:

@@ -152,6 +152,8 @@ class Scenario:
 #: in units of max(l, b): guards before work, so that a typo cannot start a run that never ends.
 MAX_SAMPLES = 10_000_000
 MAX_REACH = 1e4
+#: How far from the origin a swimmer may start, in disk radii.
+MAX_POSITION = 1e12
 
 TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "scene", "analytic", "mujoco")
 #: Scenes (models/): free space, or plane walls the swimmer can touch; see model.SCENES.
@@ -348,6 +350,12 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
 
     init = root.section("initial", ("position", "quaternion", "rpy"))
     position = init.vector("position", 3, [0.0, 0.0, 0.0])
+    if not np.abs(position).max() <= MAX_POSITION * swimmer.a:
+        raise ScenarioError(
+            "initial.position",
+            f"at most {MAX_POSITION:g} disk radii from the origin (double precision keeps 1e-4 a there), "
+            f"got {position.tolist()!r}",
+        )
     if init.has("quaternion") and init.has("rpy"):
         raise ScenarioError("initial.rpy", "give either initial.quaternion or initial.rpy, not both")
     if init.has("rpy"):

@@ -171,6 +171,8 @@ BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
             "program.steps[0].waypoints[0]: 1e+300 from the start",
         ),
         (b"program: {kind: maneuvers, nu_s: 1, nu_disk: 1, steps: [{waypoints: [[1.0e+7, 0, 0]]}]}\n", "waypoints"),
+        # defect 10: a start that double precision cannot resolve
+        (b"initial: {position: [1.0e+300, 0, 0]}\n" + PROGRAM.encode(), "initial.position: at most 1e+12"),
         # defect 9: extreme geometry
         (b"geometry: {a: 1.0e-300, b: 5.0e-300, l: 5.0e-300}\n" + PROGRAM.encode(), "geometry.a: expected a value"),
         (b"geometry: {a: 1.0, b: 1.0e+9, l: 5}\n" + PROGRAM.encode(), "geometry.b: b / a = 1e+09"),
@@ -246,6 +248,27 @@ def test_a_trajectory_that_is_not_finite_is_an_error(tmp_path, capsys, monkeypat
     scn = write(tmp_path, PROGRAM + "duration: {periods: 1}\n")
     code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
     assert code == 1 and "not finite" in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "o.npz").exists()
+
+
+def test_a_mujoco_state_that_went_bad_is_an_error(tmp_path, capsys, monkeypatch):
+    """Defect 10 of issue 12: MuJoCo resets a state that went non-finite, and the path jumps while staying
+    finite; its warning counters make that an error (exit 1), not a result."""
+    import mujoco
+
+    from quadroar_mj import mujoco_backend
+
+    real = mujoco_backend.simulate
+
+    def reset_once(*args, **kwargs):
+        traj = real(*args, **kwargs)
+        traj.extra["mujoco_warnings"][int(mujoco.mjtWarning.mjWARN_BADQACC)] = 1
+        return traj
+
+    monkeypatch.setattr(mujoco_backend, "simulate", reset_once)
+    scn = write(tmp_path, PROGRAM + "duration: {periods: 1}\n")
+    code, _, err = run_cli(["run", scn, "--backend", "mujoco", "--out", tmp_path / "o.npz", "-q"], capsys)
+    assert code == 1 and "mjWARN_BADQACC" in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "o.npz").exists()
 
 
