@@ -61,10 +61,13 @@ def _step_grid(knots: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarr
 
 
 class ContactError(ValueError):
-    """A disk reaches a boundary of the fluid, and the analytic solver has no contact."""
+    """A disk reaches a boundary of the fluid, and the analytic solver has no contact. ``trajectory``: the
+    samples up to there (set by integrate; None if none was reached)."""
 
     def __init__(self, time: float, period: float):
         self.time = time
+        self.trajectory: Trajectory | None = None
+        self.knots_done = 0  # knots (samples and phase boundaries) integrated before the contact
         super().__init__(
             f"a disk reaches a wall at t = {time:.6g} ({time / period:.4g} periods): the analytic solver has "
             "no contact; end the run before that, or run the MuJoCo backend"
@@ -104,9 +107,19 @@ def integrate(
     if fluid is not None and _shape_only(fluid):
         twist = _ShapeTwist(swimmer, fluid)  # the Magnus path below, with this fluid's twist
     elif fluid is not None:
-        position, quat = _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x0, q0, progress)
+        pos = np.full((knots.size, 3), np.nan)
+        quat = np.full((knots.size, 4), np.nan)
+        try:
+            _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x0, q0, progress, pos, quat)
+        except ContactError as err:
+            done = is_sample & (knots < err.time)  # the samples reached before the contact
+            done[err.knots_done :] = False
+            if done.sum() >= 1:
+                shape, _ = program.shape(knots[done])
+                err.trajectory = Trajectory(t=knots[done], position=pos[done], quaternion=quat[done], shape=shape)
+            raise
         shape, _ = program.shape(t)
-        return Trajectory(t=t, position=position[is_sample], quaternion=quat[is_sample], shape=shape)
+        return Trajectory(t=t, position=pos[is_sample], quaternion=quat[is_sample], shape=shape)
 
     pos_knots = np.empty((knots.size, 3))
     quat_knots = np.empty((knots.size, 4))
@@ -264,13 +277,21 @@ class _PoseTwist:
 _RK_NODES = np.array([0.0, 0.5, 1.0 - 1e-10])
 
 
-def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress):
-    """Classical Runge-Kutta on (position, quaternion) through the knots; poses at the knots."""
+def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress, pos, quat):
+    """Classical Runge-Kutta on (position, quaternion) through the knots; the poses at the knots into pos
+    (K, 3) and quat (K, 4). A ContactError carries how many knots were reached (knots_done)."""
     rate = _PoseTwist(swimmer, fluid)
     starts, h, record = _step_grid(knots, max_step)
-    pos = np.empty((knots.size, 3))
-    quat = np.empty((knots.size, 4))
     pos[0], quat[0] = x, q
+    reached = [1]
+    try:
+        _runge_kutta(rate, program, fluid, knots, starts, h, record, x, q, progress, pos, quat, reached)
+    except ContactError as err:
+        err.knots_done = reached[0]
+        raise
+
+
+def _runge_kutta(rate, program, fluid, knots, starts, h, record, x, q, progress, pos, quat, reached):
     report = max(1, h.size // 100)
     for lo in range(0, h.size, _CHUNK):
         hi = min(lo + _CHUNK, h.size)
@@ -289,12 +310,12 @@ def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress
             q = q / np.linalg.norm(q)
             if record[k] >= 0:
                 pos[record[k]], quat[record[k]] = x, q
+                reached[0] = record[k] + 1
             if progress is not None and (k + 1) % report == 0:
                 progress((k + 1) / h.size)
     if h.size:
         rate.disks(x, q, program.shape(knots[-1:])[0][0])
         _check_clearance(rate, fluid, knots[-1], program.period)  # the end pose
-    return pos, quat
 
 
 def _check_clearance(rate, fluid, time, period):

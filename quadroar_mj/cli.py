@@ -119,7 +119,14 @@ def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.
         else:
             traj = mujoco_backend.simulate(scn, t, settings=settings, progress=update, log=None if quiet else _log)
     except analytic.ContactError as err:
-        raise CommandError(f"{scn.source}: {err} (--backend mujoco)") from None
+        if err.trajectory is None or err.trajectory.t.size < 2:
+            raise CommandError(f"{scn.source}: {err} (--backend mujoco)") from None
+        traj = dataclasses.replace(err.trajectory, extra={"stopped_at": np.array(err.time)})
+        if not quiet:
+            _log(
+                f"{backend}: {err}; the trajectory up to there ({traj.t.size} samples) is written, its "
+                "metadata says where it stopped (--backend mujoco has contact)"
+            )
     except scenario.ScenarioError:
         raise
     except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:  # a solver that could not go on
@@ -177,14 +184,17 @@ def _log(message: str) -> None:
     print(message, file=sys.stderr)
 
 
-def _metadata(scn: scenario.Scenario, backend: str, elapsed: float) -> dict:
-    return {
+def _metadata(scn: scenario.Scenario, backend: str, elapsed: float, traj: Trajectory | None = None) -> dict:
+    out = {
         "quadroar_mj": __version__,
         "backend": backend,
         "scenario": scn.source,
         "wall_time_s": elapsed,
         "swimmer": {k: getattr(scn.swimmer, k) for k in ("a", "b", "l", "mu", "stroke_min", "stroke_max")},
     }
+    if traj is not None and "stopped_at" in traj.extra:
+        out["stopped"] = {"reason": "a disk reaches a wall", "time": float(traj.extra["stopped_at"])}
+    return out
 
 
 def _warm_up(scn: scenario.Scenario, backend: str, quiet: bool) -> None:
@@ -218,7 +228,7 @@ def cmd_run(args) -> int:
     traj = simulate(scn, backend, quiet=args.quiet)
     elapsed = time.perf_counter() - start
     _Interrupt.check()  # a Ctrl-C during the last chunk: write nothing
-    save(traj, out, metadata=_metadata(scn, backend, elapsed))
+    save(traj, out, metadata=_metadata(scn, backend, elapsed, traj))
     if not args.quiet:
         x = traj.position[-1]
         _log(

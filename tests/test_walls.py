@@ -167,17 +167,27 @@ def test_mujoco_wall_drag_converges_to_the_analytic_one_sliding_along_a_wall():
 @pytest.mark.parametrize("fluid", ["walls", "free_space"])
 def test_analytic_backend_stops_where_a_disk_reaches_a_wall(fluid, tmp_path, capsys):
     """No contact in the analytic solver: it never runs through a wall, with or without the wall
-    hydrodynamics; the CLI says when, and writes nothing."""
+    hydrodynamics. The error carries the samples up to the contact; the CLI writes them, marks where it
+    stopped in the metadata (and the npz's stopped_at), and says so in one line."""
     with pytest.raises(analytic.ContactError) as info:
         analytic_run("wall_headon", fluid=fluid)
     period = 2 * math.pi
     assert 14 * period < info.value.time < 25 * period
+    partial = info.value.trajectory
+    assert partial is not None and partial.t[-1] < info.value.time and np.isfinite(partial.position).all()
+    scn = scenario.from_dict(_scenario_dict("wall_headon", fluid))
+    assert partial.t[-1] > info.value.time - 2 * period / scn.samples_per_period  # up to the last sample
     path = tmp_path / "headon.yaml"
     path.write_text(yaml.safe_dump(_scenario_dict("wall_headon", fluid)))
-    code = cli.main(["run", str(path), "--backend", "analytic", "--out", str(tmp_path / "o.npz")])
+    out = tmp_path / "o.npz"
+    code = cli.main(["run", str(path), "--backend", "analytic", "--out", str(out)])
     err = capsys.readouterr().err
-    assert code == 1 and "reaches a wall" in err and "--backend mujoco" in err and len(err.strip().splitlines()) == 1
-    assert not (tmp_path / "o.npz").exists()
+    lines = [line for line in err.strip().splitlines() if "reaches a wall" in line]
+    assert code == 0 and len(lines) == 1 and "--backend mujoco" in lines[0]
+    with np.load(out) as z:
+        meta = json.loads(str(z["metadata"]))
+        assert meta["stopped"]["time"] == pytest.approx(info.value.time) and z["stopped_at"] == meta["stopped"]["time"]
+        np.testing.assert_allclose(z["position"], partial.position)
 
 
 WALL_GALLERY = ("wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner", "tank", "wall_stokes")
