@@ -494,6 +494,11 @@ def cmd_compare(args) -> int:
         "orbit_size": float(size),
         "max_position_error_over_size": float(cmp.position_error.max()),
         "max_attitude_error_rad": float(cmp.attitude_error.max()),
+        # MuJoCo's own estimate of its position error: with Richardson extrapolation, |X_dt/2 - X_dt| (the
+        # finer run's first-order error, an upper bound for the extrapolated result's), else none
+        "mujoco_error_estimate_over_size": (
+            float(mj.extra["step_error"].max() / size) if "step_error" in mj.extra else None
+        ),
         "rates": {k: {"closed_form": v[0], "analytic": v[1], "mujoco": v[2]} for k, v in cmp.rates.items()},
         "stroke_for_rates": stroke,
     }
@@ -508,8 +513,10 @@ def cmd_compare(args) -> int:
     print(f"{'rate':<{width}}  {'closed form':>14} {'analytic':>14} {'mujoco':>14} {'mujoco err':>11}")
     for key, (c, a, m) in cmp.rates.items():
         print(f"{key:<{width}}  {c:14.9f} {a:14.9f} {m:14.9f} {abs(m / c - 1):10.2e}")
+    estimate = table["mujoco_error_estimate_over_size"]
     print(
-        f"max |X_mj - X_an| / orbit size {table['max_position_error_over_size']:.3e}, "
+        f"max |X_mj - X_an| / orbit size {table['max_position_error_over_size']:.3e} (MuJoCo's own estimate: "
+        f"{'none without extrapolation' if estimate is None else f'at most {estimate:.3e}'}), "
         f"max attitude error {table['max_attitude_error_rad']:.3e} rad; "
         f"wrote {outdir / (name + '_compare')}.png/.svg/.json"
     )

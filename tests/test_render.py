@@ -170,6 +170,10 @@ def test_compare_table_holds_both_backends_numbers(tmp_path, capsys):
         assert row["analytic"] == pytest.approx(row["closed_form"], rel=1e-8)
         assert row["mujoco"] == pytest.approx(row["closed_form"], rel=5e-3)
         assert key in printed
+    # MuJoCo's own error estimate (Richardson: the finer run's error) bounds the measured difference
+    estimate = table["mujoco_error_estimate_over_size"]
+    assert estimate is not None and "MuJoCo's own estimate" in printed
+    assert table["max_position_error_over_size"] <= estimate
     t = scn.sample_times()
     a = analytic.integrate(scn.swimmer, scn.program, t)
     m = mb.integrate(scn.swimmer, scn.program, t)
