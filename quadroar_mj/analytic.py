@@ -67,7 +67,6 @@ class ContactError(ValueError):
     def __init__(self, time: float, period: float):
         self.time = time
         self.trajectory: Trajectory | None = None
-        self.knots_done = 0  # knots (samples and phase boundaries) integrated before the contact
         super().__init__(
             f"a disk reaches a wall at t = {time:.6g} ({time / period:.4g} periods): the analytic solver has "
             "no contact; end the run before that, or run the MuJoCo backend"
@@ -112,8 +111,8 @@ def integrate(
         try:
             _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x0, q0, progress, pos, quat)
         except ContactError as err:
-            done = is_sample & (knots < err.time)  # the samples reached before the contact
-            done[err.knots_done :] = False
+            # the samples reached before the contact: those integrated (pos starts as NaN), and earlier
+            done = is_sample & (knots < err.time) & np.isfinite(pos[:, 0])
             if done.sum() >= 1:
                 shape, _ = program.shape(knots[done])
                 err.trajectory = Trajectory(t=knots[done], position=pos[done], quaternion=quat[done], shape=shape)
@@ -279,19 +278,10 @@ _RK_NODES = np.array([0.0, 0.5, 1.0 - 1e-10])
 
 def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress, pos, quat):
     """Classical Runge-Kutta on (position, quaternion) through the knots; the poses at the knots into pos
-    (K, 3) and quat (K, 4). A ContactError carries how many knots were reached (knots_done)."""
+    (K, 3) and quat (K, 4), knot by knot (those after a ContactError are left as they were)."""
     rate = _PoseTwist(swimmer, fluid)
     starts, h, record = _step_grid(knots, max_step)
     pos[0], quat[0] = x, q
-    reached = [1]
-    try:
-        _runge_kutta(rate, program, fluid, knots, starts, h, record, x, q, progress, pos, quat, reached)
-    except ContactError as err:
-        err.knots_done = reached[0]
-        raise
-
-
-def _runge_kutta(rate, program, fluid, knots, starts, h, record, x, q, progress, pos, quat, reached):
     report = max(1, h.size // 100)
     for lo in range(0, h.size, _CHUNK):
         hi = min(lo + _CHUNK, h.size)
@@ -310,7 +300,6 @@ def _runge_kutta(rate, program, fluid, knots, starts, h, record, x, q, progress,
             q = q / np.linalg.norm(q)
             if record[k] >= 0:
                 pos[record[k]], quat[record[k]] = x, q
-                reached[0] = record[k] + 1
             if progress is not None and (k + 1) % report == 0:
                 progress((k + 1) / h.size)
     if h.size:

@@ -364,15 +364,15 @@ def cmd_render(args) -> int:
     period = scn.program.period
     end = scn.sample_times()[-1]
     frame_dt = speed * period / fps
-    frames = end / frame_dt + 1.0
-    limit = args.max_frames or MAX_FRAMES
-    if not frames < limit + 1 and not args.max_frames:
+    frames = np.floor(end / frame_dt + 1e-9) + 1.0  # a float: a tiny --speed may make it huge
+    if args.max_frames:
+        frames = min(frames, args.max_frames)
+    elif not frames <= MAX_FRAMES:
         raise UsageError(
             f"--speed {speed:g}: {frames:.3g} frames at --fps {fps:g}; at most {MAX_FRAMES:,} unless --max-frames "
             "says so: raise --speed or set --max-frames"
         )
-    n = min(int(np.floor(end / frame_dt + 1e-9)) + 1, limit)
-    t = np.arange(n) * frame_dt
+    t = np.arange(int(frames)) * frame_dt
     if t.size < 2:
         raise UsageError(f"--speed {speed:g}: the run lasts {end / period:.3g} periods, less than one frame")
     if not args.quiet:
