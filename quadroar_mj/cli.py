@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import json
-import math
 import os
 import signal
 import sys
@@ -17,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, analytic, scenario
-from .trajectory import Trajectory, atomic_output, check_writable, save
+from . import __version__, paper, rendering, runner, scenario
+from .trajectory import Trajectory, atomic_output, check_writable
 
 EXIT_USAGE = 2
-BACKENDS = ("analytic", "mujoco")
+BACKENDS = tuple(runner.BACKENDS)
 
 
 class UsageError(Exception):
@@ -66,6 +64,9 @@ class _Interrupt:
         raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
 
+_BARS: list = []  # the progress bars open now: log lines go above them (tqdm.write), not through them
+
+
 def _progress(quiet: bool, desc: str):
     """(update, close): a tqdm bar over [0, 1] fed with fractions done (no bar when quiet); either way each
     update is a point where a pending Ctrl-C stops the run."""
@@ -83,118 +84,37 @@ def _progress(quiet: bool, desc: str):
         disable=None,
         bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
     )
+    _BARS.append(bar)
 
     def update(fraction):
         _Interrupt.check()
         bar.update(int(round(1000 * fraction)) - bar.n)
 
-    return update, bar.close
+    def close():
+        bar.close()
+        _BARS.remove(bar)
+
+    return update, close
 
 
 def simulate(scn: scenario.Scenario, backend: str, *, quiet: bool = True, t: np.ndarray | None = None) -> Trajectory:
-    """Run a validated scenario in one backend (at its sample times, or at t)."""
-    t = scn.sample_times() if t is None else t
-    fluid = None  # the analytic solver's own free-space model
-    if backend == "analytic" and (scn.has_walls or scn.fluid_model != "free_space"):
-        from . import mujoco_backend
-
-        fluid = mujoco_backend.scenario_fluid(scn)  # with the scene's walls: the solver stops at them
-    if backend == "mujoco":
-        from . import mujoco_backend
-
-        settings = mujoco_backend.settings_from(scn)  # validate before any progress is shown
+    """runner.run with a progress bar and log lines (unless quiet); a failed run is a CommandError."""
     update, close = _progress(quiet, f"{backend} {Path(scn.source).name if scn.source else ''}".strip())
     try:
-        if backend == "analytic":
-            traj = analytic.integrate(
-                scn.swimmer,
-                scn.program,
-                t,
-                position=scn.position,
-                quaternion=scn.quaternion,
-                settings=scn.analytic,
-                progress=update,
-                fluid=fluid,
-            )
-        else:
-            traj = mujoco_backend.simulate(scn, t, settings=settings, progress=update, log=None if quiet else _log)
-    except analytic.ContactError as err:
-        if err.trajectory is None or err.trajectory.t.size < 2:
-            raise CommandError(f"{scn.source}: {err} (--backend mujoco)") from None
-        traj = dataclasses.replace(err.trajectory, extra={"stopped_at": np.array(err.time)})
-        if not quiet:
-            _log(
-                f"{backend}: {err}; the trajectory up to there ({traj.t.size} samples) is written, its "
-                "metadata says where it stopped (--backend mujoco has contact)"
-            )
-    except scenario.ScenarioError:
-        raise
-    except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:  # a solver that could not go on
-        raise CommandError(f"{scn.source}: the {backend} run failed: {err}") from None
+        return runner.run(scn, backend, t=t, progress=update, log=None if quiet else _log)
+    except runner.RunError as err:
+        raise CommandError(str(err)) from None
     finally:
         close()
-    counts = traj.extra.get("mujoco_warnings")
-    unstable = [w for w in (mujoco_bad_state_warnings() if counts is not None else ()) if counts[w]]
-    if unstable:  # MuJoCo resets a state that went bad: the path jumps, though it stays finite
-        names = ", ".join(w.name for w in unstable)
-        raise CommandError(
-            f"{scn.source}: the MuJoCo state went bad ({names}) and was reset: the run is invalid; "
-            "nothing was written (check the scales, or raise mujoco.steps_per_period)"
-        )
-    finite = np.isfinite(traj.position).all(axis=1) & np.isfinite(traj.quaternion).all(axis=1)
-    if not finite.all():
-        first = traj.t[np.argmin(finite)]
-        raise CommandError(
-            f"{scn.source}: the {backend} trajectory is not finite from t = {first:.6g} on: the scenario's "
-            "scales overflow double precision (geometry, omega or the duration); nothing was written"
-        )
-    return _with_phases(traj, scn, backend, quiet)
-
-
-def mujoco_bad_state_warnings():
-    """MuJoCo's warnings that mean a state went non-finite (or huge) and was reset."""
-    import mujoco
-
-    W = mujoco.mjtWarning
-    return (W.mjWARN_BADQPOS, W.mjWARN_BADQVEL, W.mjWARN_BADQACC, W.mjWARN_BADCTRL)
-
-
-def _with_phases(traj: Trajectory, scn: scenario.Scenario, backend: str, quiet: bool) -> Trajectory:
-    """Add a pulsed program's phase index per sample and its waypoint errors (reported on stderr)."""
-    from . import maneuvers
-
-    if not isinstance(scn.program, maneuvers.ManeuverProgram):
-        return traj
-    extra = dict(traj.extra, phase=maneuvers.phase_index(scn.program, traj.t))
-    report = maneuvers.waypoint_errors(scn.program, traj.t, traj.position)
-    extra.update(report)
-    if report and not quiet:
-        for k, (target, err, tol) in enumerate(
-            zip(report["waypoints"], report["waypoint_error"], report["waypoint_tolerance"], strict=True)
-        ):
-            verdict = "reached" if err <= tol else "MISSED"
-            _log(
-                f"{backend}: waypoint {k + 1} {np.array2string(target, precision=4)}: error {err:.3g} "
-                f"(tolerance {tol:g}) {verdict}"
-            )
-    return dataclasses.replace(traj, extra=extra)
 
 
 def _log(message: str) -> None:
-    print(message, file=sys.stderr)
+    if _BARS:
+        from tqdm import tqdm
 
-
-def _metadata(scn: scenario.Scenario, backend: str, elapsed: float, traj: Trajectory | None = None) -> dict:
-    out = {
-        "quadroar_mj": __version__,
-        "backend": backend,
-        "scenario": scn.source,
-        "wall_time_s": elapsed,
-        "swimmer": {k: getattr(scn.swimmer, k) for k in ("a", "b", "l", "mu", "stroke_min", "stroke_max")},
-    }
-    if traj is not None and "stopped_at" in traj.extra:
-        out["stopped"] = {"reason": "a disk reaches a wall", "time": float(traj.extra["stopped_at"])}
-    return out
+        tqdm.write(message, file=sys.stderr)
+    else:
+        print(message, file=sys.stderr)
 
 
 def _warm_up(scn: scenario.Scenario, backend: str, quiet: bool) -> None:
@@ -212,23 +132,40 @@ def _backend(args, scn: scenario.Scenario) -> str:
     """--backend, or the one the scene needs: analytic in free space, MuJoCo (contact) with walls."""
     if args.backend is not None:
         return args.backend
-    if not scn.has_walls:
-        return "analytic"
-    if not args.quiet:
+    name = runner.default_backend(scn)
+    if name == "mujoco" and not args.quiet:
         _log(f"scene {scn.scene}: the MuJoCo backend (contact); --backend analytic stops at the first contact")
-    return "mujoco"
+    return name
+
+
+def _load(args) -> scenario.Scenario:
+    """The scenario of a command: a path or a gallery name, with the --set overrides."""
+    return scenario.load(args.scenario, _overrides(args.set or ()))
+
+
+def _overrides(items) -> dict:
+    """--set KEY=VALUE (dotted keys, YAML values), in order."""
+    out = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise UsageError(f"--set {item}: expected KEY=VALUE, e.g. --set duration.periods=50")
+        try:
+            out[key.strip()] = scenario.parse_text(text, "--set")
+        except scenario.ScenarioError as err:
+            raise UsageError(f"--set {item}: the value is {err.message}") from None
+    return out
 
 
 def cmd_run(args) -> int:
-    scn = scenario.load(args.scenario)
+    scn = _load(args)
     out = _check_file("--out", args.out, (".npz", ".csv"))
     backend = _backend(args, scn)
     _warm_up(scn, backend, args.quiet)
-    start = time.perf_counter()
     traj = simulate(scn, backend, quiet=args.quiet)
-    elapsed = time.perf_counter() - start
+    elapsed = traj.metadata["wall_time_s"]
     _Interrupt.check()  # a Ctrl-C during the last chunk: write nothing
-    save(traj, out, metadata=_metadata(scn, backend, elapsed, traj))
+    traj.save(out)
     if not args.quiet:
         x = traj.position[-1]
         _log(
@@ -278,13 +215,12 @@ def cmd_demo(args) -> int:
         backends = ("analytic", "mujoco") if name == "fig4_k2.yaml" else ("analytic",)
         for backend in backends:
             _warm_up(scn, backend, args.quiet)
-            start = time.perf_counter()
             traj = simulate(scn, backend, quiet=args.quiet)
-            elapsed = time.perf_counter() - start
+            elapsed = traj.metadata["wall_time_s"]
             stem = outdir / f"{path.stem}_{backend}"
             _Interrupt.check()
-            save(traj, stem.with_suffix(".npz"), metadata=_metadata(scn, backend, elapsed))
-            save(traj, stem.with_suffix(".csv"))
+            traj.save(stem.with_suffix(".npz"))
+            traj.save(stem.with_suffix(".csv"))
             periods = float(traj.t[-1] / scn.program.period)
             summary[f"{name}:{backend}"] = {
                 "periods": periods,
@@ -298,10 +234,10 @@ def cmd_demo(args) -> int:
             if name == "fig4_k2.yaml":
                 T = scn.program.period
                 step = np.interp([T, 2 * T], traj.t, traj.position[:, 2])
-                exact = (5.0 - 2.0 * math.sqrt(6.0)) * math.pi * scn.program.s0
+                exact = paper.k2_step(scn.program.s0)
                 summary[f"{name}:{backend}"]["step_per_period"] = step[1] - step[0]
                 print(
-                    f"  k = 2 step per period: {step[1] - step[0]:.12f} (paper: -(5 - 2 sqrt 6) pi s0 = {-exact:.12f})"
+                    f"  k = 2 step per period: {step[1] - step[0]:.12f} (paper: -(5 - 2 sqrt 6) pi s0 = {exact:.12f})"
                 )
             if name == "fig5a.yaml":
                 _plot_projection(traj, outdir / "fig5a.png", "Fig. 5(a): eps = 0.007, 2010 periods")
@@ -337,82 +273,34 @@ def _check_folder(option: str, path: str) -> Path:
     return out
 
 
-def _positive(option: str, value: float, top: float = math.inf) -> float:
-    if not (0 < value <= top and math.isfinite(value)):
-        bound = "" if top == math.inf else f" up to {top:g}"
-        raise UsageError(f"{option}: expected a positive finite number{bound}, got {value!r}")
-    return value
-
-
-#: The most frames `render` makes without --max-frames saying so (an hour of video at 30 fps is 108,000).
-MAX_FRAMES = 100_000
+_OPTIONS = {"fps": "--fps", "speed": "--speed", "max_frames": "--max-frames"}
 
 
 def cmd_render(args) -> int:
-    from . import render
-
     out = _check_file("-o", args.out, (".mp4", ".gif"))
-    fps = _positive("--fps", args.fps, 240.0)
-    speed = _positive("--speed", args.speed)
-    if args.max_frames < 0 or args.max_frames == 1:
-        raise UsageError(f"--max-frames {args.max_frames}: expected at least 2 frames (or 0 for all)")
-    scn = scenario.load(args.scenario)
+    scn = _load(args)
     try:
-        render.choose_gl(log=None if args.quiet else _log)
-    except render.RenderError as err:
+        t = rendering.frame_times(scn, fps=args.fps, speed=args.speed, max_frames=args.max_frames, names=_OPTIONS)
+    except ValueError as err:
         raise UsageError(str(err)) from None
-    period = scn.program.period
-    end = scn.sample_times()[-1]
-    frame_dt = speed * period / fps
-    frames = np.floor(end / frame_dt + 1e-9) + 1.0  # a float: a tiny --speed may make it huge
-    if args.max_frames:
-        frames = min(frames, args.max_frames)
-    elif not frames <= MAX_FRAMES:
-        raise UsageError(
-            f"--speed {speed:g}: {frames:.3g} frames at --fps {fps:g}; at most {MAX_FRAMES:,} unless --max-frames "
-            "says so: raise --speed or set --max-frames"
-        )
-    t = np.arange(int(frames)) * frame_dt
-    if t.size < 2:
-        raise UsageError(f"--speed {speed:g}: the run lasts {end / period:.3g} periods, less than one frame")
+    try:
+        rendering.ensure_gl(log=None if args.quiet else _log)
+    except rendering.RenderError as err:
+        raise UsageError(str(err)) from None
     if not args.quiet:
-        _log(f"render: {t.size} frames ({t.size / fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU")
+        _log(f"render: {t.size} frames ({t.size / args.fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU")
     traj = simulate(scn, args.backend, quiet=args.quiet, t=t)
-    labels = None
-    from . import maneuvers
-
-    if isinstance(scn.program, maneuvers.ManeuverProgram):
-        program = scn.program
-
-        def labels(time):
-            phase = program.phase_at(time)
-            return f"{phase.label} ({phase.kind})" if phase else "parked"
-    else:
-        nu = np.array2string(np.asarray(scn.program.nu), precision=4, separator=", ")
-
-        def labels(time):
-            return f"continuous: s0 = {scn.program.s0:.3g}, nu = {nu}"
-
-    preset = render.PRESETS[args.preset]
-    replay = render.Replay(
-        scn.swimmer, traj, preset=preset, camera=args.camera, labels=labels, period=period, scene=scn.scene
-    )
+    preset = rendering.PRESETS[args.preset]
     update, close = _progress(args.quiet, f"render {out.name}")
     start = time.perf_counter()
     try:
-        with atomic_output(out) as tmp:
-            count = render.write_video(
-                tmp,
-                replay.frames(),
-                shape=(preset.height, preset.width),
-                fps=fps,
-                progress=lambda n: update(n / t.size),
-            )
-    except render.RenderError as err:
+        count = rendering.encode(
+            scn, traj, out, preset=args.preset, camera=args.camera, fps=args.fps, progress=lambda n: update(n / t.size)
+        )
+    except rendering.RenderError as err:
         raise CommandError(str(err)) from None
     finally:
         close()
-        replay.close()
     elapsed = time.perf_counter() - start
     if not args.quiet:
         _log(
@@ -426,7 +314,7 @@ def cmd_plot(args) -> int:
     from . import plots
 
     out = _check_file("-o", args.out, (".png", ".svg", ".pdf"))
-    scn = scenario.load(args.scenario)
+    scn = _load(args)
     backend = _backend(args, scn)
     traj = simulate(scn, backend, quiet=args.quiet)
     title = f"{Path(args.scenario).stem} ({backend}, {traj.t[-1] / scn.program.period:.4g} periods)"
@@ -464,17 +352,16 @@ def cmd_figures(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from . import lie, mujoco_backend, plots
+    from . import analytic, lie, mujoco_backend, plots
 
     outdir = _check_folder("-o", args.out)
-    scn = scenario.load(args.scenario)
-    settings = mujoco_backend.settings_from(scn)
+    scn = _load(args)
     an = simulate(scn, "analytic", quiet=args.quiet)
     mj = simulate(scn, "mujoco", quiet=args.quiet)
     size = max(np.ptp(an.position, axis=0).max(), scn.swimmer.a)
     stroke = min(scn.swimmer.l, scn.swimmer.stroke_max) / 2
-    regime, drag = settings
-    closed = plots.closed_form_rates(scn.swimmer, stroke)
+    regime, drag = scn.mujoco.regime, scn.mujoco.drag
+    closed = paper.rates(scn.swimmer, stroke)
     analytic_rates = plots.measured_rates(
         scn.swimmer, stroke, lambda prog, t: analytic.integrate(scn.swimmer, prog, t, settings=scn.analytic)
     )
@@ -523,6 +410,27 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def _scenario_arguments(parser) -> None:
+    parser.add_argument("scenario", help="scenario YAML file, or a gallery name (quadroar gallery)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a scenario key: dotted key, YAML value (repeatable), e.g. --set duration.periods=50",
+    )
+
+
+def cmd_gallery(args) -> int:
+    """The gallery's names, each with the first line of its file's comment."""
+    names = scenario.gallery()
+    width = max(map(len, names))
+    for name in names:
+        path = scenario.resolve_path(name)
+        first = next((line for line in path.read_text().splitlines() if line.startswith("#")), "#")
+        print(f"{name:<{width}}  {first.lstrip('#').strip()}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="quadroar",
@@ -531,28 +439,28 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"quadroar-mj {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    run = sub.add_parser("run", help="simulate a scenario file and write its trajectory")
-    run.add_argument("scenario", help="scenario YAML file")
+    run = sub.add_parser("run", help="simulate a scenario and write its trajectory")
+    _scenario_arguments(run)
     run.add_argument(
         "--backend", choices=BACKENDS, default=None, help="default: analytic in free space, mujoco in scenes with walls"
     )
-    run.add_argument("--out", required=True, help="output file, .npz (all arrays) or .csv")
+    run.add_argument("-o", "--out", required=True, help="output file, .npz (all arrays) or .csv")
     run.add_argument("--quiet", "-q", action="store_true", help="no progress bar or summary")
     run.set_defaults(func=cmd_run)
 
     ren = sub.add_parser("render", help="render a scenario to a video (.mp4 or .gif), offscreen")
-    ren.add_argument("scenario")
+    _scenario_arguments(ren)
     ren.add_argument("-o", "--out", required=True, help="output video, .mp4 or .gif")
     ren.add_argument("--backend", choices=BACKENDS, default="mujoco", help="default: mujoco")
     ren.add_argument(
         "--camera",
-        choices=("track", "fixed"),
+        choices=rendering.CAMERAS,
         default="track",
         help="track: follows the swimmer; fixed: frames the whole path (default: track)",
     )
     ren.add_argument(
         "--preset",
-        choices=("fast", "pretty"),
+        choices=tuple(rendering.PRESETS),
         default="fast",
         help="fast: 640x480, no shadows/reflections/multisampling; pretty: 1280x720 (default: fast)",
     )
@@ -563,7 +471,7 @@ def build_parser() -> argparse.ArgumentParser:
     ren.set_defaults(func=cmd_render)
 
     plot = sub.add_parser("plot", help="plot a scenario's trajectory: 3D view and projections")
-    plot.add_argument("scenario")
+    _scenario_arguments(plot)
     plot.add_argument("-o", "--out", default="trajectory.png", help=".png, .svg or .pdf (default trajectory.png)")
     plot.add_argument(
         "--backend", choices=BACKENDS, default=None, help="default: analytic in free space, mujoco in scenes with walls"
@@ -581,10 +489,13 @@ def build_parser() -> argparse.ArgumentParser:
     figs.set_defaults(func=cmd_figures)
 
     comp = sub.add_parser("compare", help="run both backends; plot their difference; table of closed-form rates")
-    comp.add_argument("scenario")
+    _scenario_arguments(comp)
     comp.add_argument("-o", "--out", default="compare", help="output folder (default: compare)")
     comp.add_argument("--quiet", "-q", action="store_true")
     comp.set_defaults(func=cmd_compare)
+
+    gal = sub.add_parser("gallery", help="list the gallery's scenarios (names that every command takes)")
+    gal.set_defaults(func=cmd_gallery)
 
     demo = sub.add_parser("demo", help="run the gallery's demo scenarios and write their outputs")
     demo.add_argument("--out", default="quadroar-demo", help="output folder (default: quadroar-demo)")

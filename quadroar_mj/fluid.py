@@ -68,6 +68,12 @@ class FluidModel(abc.ABC):
         callback's general path (native/drag.c: qm_resistance_fn), or None."""
         return None
 
+    @classmethod
+    def runs_natively(cls, bounded: bool) -> bool:
+        """Whether MuJoCo's native callback applies this model (with walls if bounded), known before it is
+        built: every per-disk model, and the coupled ones that offer native_coupled_kernel there."""
+        return not cls.coupled
+
     def native_coupled_kernel(self):
         """For a coupled model: (cfunc address, params) of a compiled full resistance for the native
         callback's coupled path (native/drag.c: qm_coupled_fn), or None (then only the Python callback
@@ -199,6 +205,10 @@ class DiskWalls(_WallModel):
         n = 6 * len(radii)
         return self._fill(centres, frames, radii, self._params, np.empty((n, n)))
 
+    @classmethod
+    def runs_natively(cls, bounded: bool) -> bool:
+        return True  # wall_table.coupled_cfunc
+
     def native_coupled_kernel(self):
         from . import wall_table
 
@@ -288,6 +298,10 @@ class Stokes(FluidModel):
 
     def resistance(self, centres, frames, radii):
         return self.solver.resistance(centres, frames, radii)
+
+    @classmethod
+    def runs_natively(cls, bounded: bool) -> bool:
+        return not bounded  # the compiled free-space resistance; near walls the Python callback
 
     def clearance(self, centres, frames, radii):
         return None if self.walls is None else self.solver.gaps(centres, frames, radii)

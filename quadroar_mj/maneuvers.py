@@ -25,22 +25,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import analytic, lie, resistance
+from .paper import roll_optimum, transverse_optimum  # noqa: F401 (part of this module's API)
 from .programs import PiecewiseLinear
 from .swimmer import Swimmer
 
 HALF_PI = 0.5 * math.pi
 #: Gauss-Legendre rule for the integral of a twist over a stroke (the integrands are smooth).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
-
-
-def transverse_optimum() -> float:
-    """th0 of the fastest transverse stroke: cos 2 th0 = -1/5 (paper eq. e:vc3)."""
-    return 0.5 * math.acos(-0.2)
-
-
-def roll_optimum(sw: Swimmer) -> float:
-    """th0 of the fastest roll: cos 2 th0 = -2 b^2 / (8 a^2 + 10 b^2)."""
-    return 0.5 * math.acos(-2 * sw.b**2 / (8 * sw.a**2 + 10 * sw.b**2))
 
 
 def configurations(name: str, theta0: float | None = None) -> tuple[np.ndarray, np.ndarray]:

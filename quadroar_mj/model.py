@@ -26,7 +26,6 @@ the swimmer is launched. With the armature the contact force is the one the step
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import warnings
 
@@ -35,13 +34,12 @@ import numpy as np
 
 from . import mjfluid, paths
 from .fluid import FluidModel
+from .regime import Regime
+from .scene import Scene, compile_spec, walls_of  # noqa: F401 (walls_of: part of this module's API)
 from .swimmer import DISK_NAMES, Swimmer
 
 MODEL_DIR = paths.MODELS
 SWIMMER_XML = MODEL_DIR / "quadroar.xml"
-SCENE_XML = MODEL_DIR / "scene.xml"
-#: Scenes: name -> file. "free" is the tank without walls; the others add plane walls (geoms wall*).
-SCENES = {"free": "scene.xml", "wall": "scene_wall.xml", "tank": "scene_tank.xml", "corner": "scene_corner.xml"}
 
 SLIDES = ("body_slide_front", "body_slide_rear")
 HINGES = tuple(f"{d}_hinge" for d in DISK_NAMES)
@@ -53,44 +51,12 @@ ST_WARN = 1e-3
 ST_ERROR = 0.1
 
 
+class RegimeError(ValueError):
+    """The run's settings leave the regime the backend models (a setting of the scenario's mujoco section)."""
+
+
 class RegimeWarning(UserWarning):
     """The MuJoCo run leaves the inertia-negligible regime, or its step is too coarse to be accurate."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Regime:
-    """MuJoCo numerical settings (scenario section ``mujoco``).
-
-    steps_per_period: time steps per body-link period (the error is first order in the step);
-    disk_mass, frame_mass: masses with "light" inertia (the frame's is shared by its five links);
-    thickness: disk thickness as a fraction of the radius (visual and inertia only; the drag is that of a
-    thin disk); servo_damping: servo kv in units of the drag it works against (tracking error ~ 1/that);
-    inertia: "light" or "matched" (module docstring);
-    extrapolate: run at dt and dt/2 and combine (Richardson): second order instead of first. For smooth
-    motion only; turn it off when contacts make the motion non-smooth.
-    contact_margin: the contact skin of the swimmer's collision geoms, in disk radii (_set_contacts):
-    a wall pushes back within it, so the swimmer rests about this far from a wall. It must exceed the
-    distance a disk rim travels in one step, or a rim can pass the skin in one step and penetrate.
-    """
-
-    steps_per_period: int = 32
-    disk_mass: float = 1e-3
-    frame_mass: float = 1e-3
-    thickness: float = 0.1
-    servo_damping: float = 1e3
-    inertia: str | None = None  # "light" or "matched"; default: matched for explicit drag paths
-    extrapolate: bool = True
-    contact_margin: float = 0.25
-
-    def __post_init__(self):
-        if self.inertia not in (None, "light", "matched"):
-            raise ValueError(f"inertia must be 'light' or 'matched', got {self.inertia!r}")
-        if not isinstance(self.steps_per_period, int) or self.steps_per_period < 4:
-            raise ValueError(f"steps_per_period must be an integer >= 4, got {self.steps_per_period!r}")
-        for key in ("disk_mass", "frame_mass", "thickness", "servo_damping", "contact_margin"):
-            value = getattr(self, key)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{key} must be a positive number, got {value!r}")
 
 
 def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
@@ -187,13 +153,7 @@ MATCH = 1.0
 FRAME_SHARE = 0.05
 
 
-def _compile(spec: mujoco.MjSpec) -> mujoco.MjModel:
-    previous = mujoco.get_mjcb_passive()
-    mujoco.set_mjcb_passive(None)  # MuJoCo cannot compile while a Python callback is installed
-    try:
-        return spec.compile()
-    finally:
-        mujoco.set_mjcb_passive(previous)
+_compile = compile_spec
 
 
 def matched_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> tuple[np.ndarray, np.ndarray]:
@@ -282,7 +242,7 @@ def build(
     timestep: float,
     regime: Regime = Regime(),
     drag: str = "native",
-    scene: str | None = None,
+    scene: Scene | str | None = None,
     initial=None,
 ) -> Built:
     """Compile the swimmer for ``sw`` with the fluid attached.
@@ -290,16 +250,16 @@ def build(
     drag: "native" (fast path: the C callback of mjfluid.NativeDrag, matched inertia), "callback" (the
     Python reference mjfluid.PassiveDrag, matched inertia), "actuators" (the fluid's principal
     resistances as implicit actuators inside the model, light inertia) or "none".
-    scene: a name of SCENES (lights, cameras, tank, and walls) to compile around the swimmer; None: the
-    swimmer alone.
+    scene: a Scene (or a scene's name; lights, cameras, tank and walls) to compile around the swimmer;
+    None: the swimmer alone.
     initial: (position, quaternion, shape) where matched inertia is matched (default: home).
     """
     if drag not in DRAG_PATHS:
         raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
     inertia = regime.inertia or ("light" if drag in ("actuators", "none") else "matched")
-    if scene is not None and scene not in SCENES:
-        raise ValueError(f"scene must be one of {', '.join(SCENES)}, got {scene!r}")
-    spec = mujoco.MjSpec.from_file(str(MODEL_DIR / SCENES[scene] if scene else SWIMMER_XML))
+    if isinstance(scene, str):
+        scene = Scene(scene)
+    spec = scene.spec() if scene is not None else mujoco.MjSpec.from_file(str(SWIMMER_XML))
     _set_geometry(spec, sw, regime)
     spec.option.timestep = timestep
     _set_contacts(spec, sw, regime, timestep)
@@ -344,29 +304,6 @@ def drag_callback(built: Built, fluid: FluidModel):
     if built.drag == "callback":
         return mjfluid.PassiveDrag(built.model, fluid)
     return None
-
-
-@functools.cache
-def scene_walls(scene: str) -> np.ndarray:
-    """walls_of a scene (a SCENES name), compiled once per process: the walls do not depend on the
-    swimmer. Read-only."""
-    spec = mujoco.MjSpec.from_file(str(MODEL_DIR / SCENES[scene]))
-    walls = walls_of(_compile(spec))
-    walls.flags.writeable = False
-    return walls
-
-
-def walls_of(model: mujoco.MjModel) -> np.ndarray:
-    """The plane walls of a compiled scene: rows (n, offset) of the plane geoms named wall*, n their z
-    axis (pointing into the fluid)."""
-    rows = []
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    for i in range(model.ngeom):
-        if model.geom(i).name.startswith("wall") and model.geom_type[i] == mujoco.mjtGeom.mjGEOM_PLANE:
-            n = data.geom_xmat[i].reshape(3, 3)[:, 2]
-            rows.append([*n, float(n @ data.geom_xpos[i])])
-    return np.array(rows).reshape(-1, 4)
 
 
 def drag_matrix(model: mujoco.MjModel, data: mujoco.MjData, fluid: FluidModel) -> np.ndarray:
@@ -433,7 +370,7 @@ def check_regime(
     notes = []
     light = inertia != "matched"
     if light and st > ST_ERROR:
-        raise ValueError(
+        raise RegimeError(
             f"Stokes number {st:.3g} > {ST_ERROR:g}: inertia is not negligible; "
             "lower mujoco.disk_mass / mujoco.frame_mass"
         )

@@ -19,9 +19,10 @@ import numpy as np
 from mujoco import rollout
 
 from . import fluid as fluids
-from . import mjfluid, model, native
+from . import mjfluid, model
 from .programs import Program
-from .scenario import Scenario, ScenarioError
+from .regime import DRAGS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)
+from .scene import Scene
 from .swimmer import Swimmer
 from .trajectory import Trajectory
 
@@ -63,23 +64,6 @@ class Run:
         )
 
 
-def regime_from(scn: Scenario) -> model.Regime:
-    sec = scn.backend_settings.get("mujoco")
-    if sec is None:
-        return model.Regime()
-    defaults = model.Regime()
-    return model.Regime(  # every key checked by the scenario reader: a bad value names its key
-        steps_per_period=sec.integer("steps_per_period", defaults.steps_per_period, minimum=4),
-        inertia=sec.choice("inertia", ("light", "matched"), None),
-        disk_mass=sec.number("disk_mass", defaults.disk_mass, positive=True),
-        frame_mass=sec.number("frame_mass", defaults.frame_mass, positive=True),
-        thickness=sec.number("thickness", defaults.thickness, positive=True),
-        extrapolate=sec.boolean("extrapolate", defaults.extrapolate),
-        servo_damping=sec.number("servo_damping", defaults.servo_damping, positive=True),
-        contact_margin=sec.number("contact_margin", defaults.contact_margin, positive=True),
-    )
-
-
 def prepare(
     sw: Swimmer,
     program: Program,
@@ -91,7 +75,7 @@ def prepare(
     refine: int = 1,
     position=(0, 0, 0),
     quaternion=(1, 0, 0, 0),
-    scene: str | None = None,
+    scene: Scene | str | None = None,
 ) -> Run:
     """Compile the swimmer with a timestep that divides the typical sample interval, and check the regime.
 
@@ -117,9 +101,15 @@ def prepare(
         steps_per_period=round(program.period / dt),
         max_disk_turn=turn,
         inertia=built.inertia,
-        contact=(travel, regime.contact_margin * sw.a) if scene not in (None, "free") else None,
+        contact=(travel, regime.contact_margin * sw.a) if _walled(scene) else None,
     )
     return Run(built, fluid, regime, program.period, coarse, refine, stokes, tuple(notes))
+
+
+def _walled(scene) -> bool:
+    if scene is None:
+        return False
+    return (Scene(scene) if isinstance(scene, str) else scene).has_walls
 
 
 def substeps(run: Run, t: np.ndarray) -> np.ndarray:
@@ -266,11 +256,11 @@ def integrate(
     quaternion=(1, 0, 0, 0),
     progress: Callable[[float], None] | None = None,
     log: Callable[[str], None] | None = None,
-    scene: str | None = None,
+    scene: Scene | str | None = None,
 ) -> Trajectory:
     """Simulate in MuJoCo over the sample times t; with regime.extrapolate, at dt and dt/2 combined.
 
-    scene: None (the swimmer alone, in free space) or a model.SCENES name with walls.
+    scene: None (the swimmer alone, in free space) or a Scene (or a scene's name) to run in.
     """
     refines = [1, 2] if regime.extrapolate else [1]
     # The dt/2 run costs twice the dt run: weight the progress accordingly.
@@ -360,114 +350,56 @@ def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> 
     return out, sensors
 
 
-def settings_from(scn: Scenario) -> tuple[model.Regime, str]:
-    """The scenario's mujoco section as (Regime, drag path); raises ScenarioError naming the key.
-
-    Defaults follow the scene: with walls, no Richardson extrapolation (contacts are not smooth) and, to
-    make up for it, WALL_STEPS_PER_PERIOD steps per period; and the fluid: a coupled one runs on the
-    native callback if it offers a compiled full resistance (stokes in free space), else on the Python one
-    (oseen, stokes near walls).
-    """
-    sec = scn.backend_settings.get("mujoco")
-    coupled = fluids.MODELS[scn.fluid_model].coupled
-    # a coupled fluid runs natively where it offers a compiled full resistance (stokes in free space)
-    native = not coupled or scenario_fluid(scn).native_coupled_kernel() is not None
-    default = "native" if native else "callback"
-    drag = sec.choice("drag", DRAGS, default) if sec is not None else default
-    if coupled and drag != default and not (native and drag == "callback"):
-        raise ScenarioError(
-            "mujoco.drag",
-            f"fluid.model {scn.fluid_model} couples the disks, which "
-            + (
-                "the native or the Python callback applies: mujoco.drag: native or callback"
-                if native
-                else "only the Python callback applies here: mujoco.drag: callback"
-            ),
-            scn.source,
-        )
-    if scn.has_walls and drag == "actuators":
-        raise ScenarioError(
-            "mujoco.drag",
-            "a scene with walls runs on the native or the Python callback drag, not on the actuators: "
-            "their implicit drag is invisible to MuJoCo's contact solver, which then launches the swimmer "
-            "off a wall (and with fluid.model walls their coefficients would be constant)",
-            scn.source,
-        )
-    regime = regime_from(scn)
-    if scn.has_walls and not (sec is not None and sec.has("extrapolate")):
-        regime = dataclasses.replace(regime, extrapolate=False)
-    if scn.has_walls and not regime.extrapolate and not (sec is not None and sec.has("steps_per_period")):
-        # first order without extrapolation: twice the steps, for about the cost of a free-space run
-        regime = dataclasses.replace(regime, steps_per_period=WALL_STEPS_PER_PERIOD)
-    return regime, drag
+def settings_from(scn) -> tuple[model.Regime, str]:
+    """A scenario's (Regime, drag path), resolved and checked when it was loaded (scenario.Scenario.mujoco)."""
+    return scn.mujoco.regime, scn.mujoco.drag
 
 
-#: Steps per period in scenes with walls, where Richardson extrapolation is off by default.
-WALL_STEPS_PER_PERIOD = 64
+def scenario_fluid(scn) -> fluids.FluidModel:
+    """The fluid model of a scenario, with the walls of its scene (scenario.Scenario.fluid)."""
+    return scn.fluid()
 
 
-#: Drag paths a scenario may ask for (mujoco.drag).
-DRAGS = ("native", "actuators", "callback")
-
-
-def scenario_fluid(scn: Scenario) -> fluids.FluidModel:
-    """The fluid model of a scenario, with the walls of its scene (read from the scene file)."""
-    walls = None
-    if scn.has_walls:
-        walls = model.scene_walls(scn.scene)
-    return fluids.make(scn.fluid_model, mu=scn.swimmer.mu, walls=walls, resolution=scn.fluid_resolution)
-
-
-def simulate(
-    scn: Scenario, t: np.ndarray, *, settings: tuple[model.Regime, str] | None = None, progress=None, log=None
-) -> Trajectory:
-    """Run a scenario in MuJoCo over the sample times t (the `quadroar run --backend mujoco` path).
-
-    settings: (Regime, drag path) from settings_from(scn), parsed again if not given.
-    """
-    regime, drag = settings or settings_from(scn)
-    try:
-        scene = None if scn.scene == "free" else scn.scene
-        fluid = scenario_fluid(scn)
-        traj = integrate(
-            scn.swimmer,
-            scn.program,
-            t,
-            regime=regime,
-            fluid=fluid,
-            drag=drag,
-            position=scn.position,
-            quaternion=scn.quaternion,
-            progress=progress,
-            log=log,
-            scene=scene,
-        )
-    except ValueError as err:
-        if isinstance(err, ScenarioError):
-            raise
-        raise ScenarioError("mujoco", str(err), scn.source) from None
-    except native.NativeBuildError as err:
-        raise ScenarioError(
-            "mujoco.drag", f"{str(err).splitlines()[0]} (or set mujoco.drag: callback)", scn.source
-        ) from None
-    if log is not None:
-        worst = traj.extra["tracking_error"].max(axis=0)
+def report(traj: Trajectory, swimmer: Swimmer, regime: model.Regime, log: Callable[[str], None]) -> None:
+    """Log what a run's extra arrays say: shape tracking, wall contacts, the Richardson error estimate."""
+    worst = traj.extra["tracking_error"].max(axis=0)
+    log(
+        f"mujoco: shape tracking error max |s - s_ref| = {worst[:2].max():.2e}, "
+        f"max |th - th_ref| = {worst[2:].max():.2e} rad"
+    )
+    if "wall_gap" in traj.extra:
+        gap = float(traj.extra["wall_gap"].min())
         log(
-            f"mujoco: shape tracking error max |s - s_ref| = {worst[:2].max():.2e}, "
-            f"max |th - th_ref| = {worst[2:].max():.2e} rad"
+            "mujoco: walls: no contact"
+            if math.isinf(gap)
+            else f"mujoco: walls: closest approach {gap / swimmer.a:.3g} a "
+            f"({'PENETRATION' if gap < 0 else 'clear'}; contact skin {regime.contact_margin:g} a), "
+            f"largest contact force {traj.extra['contact_force'].max():.3g}"
         )
-        if "wall_gap" in traj.extra:
-            gap = float(traj.extra["wall_gap"].min())
-            log(
-                "mujoco: walls: no contact"
-                if math.isinf(gap)
-                else f"mujoco: walls: closest approach {gap / scn.swimmer.a:.3g} a "
-                f"({'PENETRATION' if gap < 0 else 'clear'}; contact skin {regime.contact_margin:g} a), "
-                f"largest contact force {traj.extra['contact_force'].max():.3g}"
-            )
-        if "step_error" in traj.extra:
-            log(
-                f"mujoco: extrapolated from dt and dt/2; their difference (the dt/2 run's error) is at most "
-                f"{traj.extra['step_error'].max():.3g} in position"
-            )
+    if "step_error" in traj.extra:
+        log(
+            f"mujoco: extrapolated from dt and dt/2; their difference (the dt/2 run's error) is at most "
+            f"{traj.extra['step_error'].max():.3g} in position"
+        )
+
+
+def simulate(scn, t: np.ndarray, *, settings: tuple[model.Regime, str] | None = None, progress=None, log=None):
+    """Run a scenario (a checked scenario.Scenario) in MuJoCo over the sample times t: what the runner's
+    MuJoCo backend does. settings: (Regime, drag path), the scenario's own if not given."""
+    regime, drag = settings or settings_from(scn)
+    traj = integrate(
+        scn.swimmer,
+        scn.program,
+        t,
+        regime=regime,
+        fluid=scn.fluid(),
+        drag=drag,
+        position=scn.position,
+        quaternion=scn.quaternion,
+        progress=progress,
+        log=log,
+        scene=scn.scene if scn.has_walls else None,
+    )
+    if log is not None:
+        report(traj, scn.swimmer, regime, log)
     return traj

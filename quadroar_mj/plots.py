@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import paper
 from .swimmer import Swimmer
 from .trajectory import Trajectory, atomic_output
 
@@ -186,23 +187,6 @@ def wall_figure(outdir: Path, *, heights=WALL_HEIGHTS, progress: Callable[[int],
 
 
 # --- closed forms and comparison --------------------------------------------------------------------
-def closed_form_rates(sw: Swimmer, stroke: float) -> dict[str, float]:
-    """The paper's section III results, per unit body-link travel (pitch: per unit disk angle), averaged
-    over a stroke 0 -> stroke (yaw) or a disk half-turn (pitch), at the fastest th0 (transverse, roll)."""
-    a, b, l = sw.a, sw.b, sw.l
-    th_t = 0.5 * math.acos(-0.2)
-    th_r = 0.5 * math.acos(-2 * b**2 / (8 * a**2 + 10 * b**2))
-    c = math.sqrt(5 * b**2 + 4 * a**2)
-    A, B = 4 * a**2 + 5 * l**2, l**2
-    return {
-        "direct V1 / nu_s": 1 / 5,
-        "transverse V3 / nu_s": math.sin(2 * th_t) / (5 + math.cos(2 * th_t)),
-        "yaw W3 / nu_s": b / (2 * c) * (math.atan(2 * (l + stroke) / c) - math.atan(2 * l / c)) / stroke,
-        "roll W1 / nu_s": b * math.sin(2 * th_r) / (4 * a**2 + b**2 * (5 + math.cos(2 * th_r))),
-        "pitch W2 / nu_1": -4 * a**2 / math.sqrt(A**2 - B**2),
-    }
-
-
 def measured_rates(sw: Swimmer, stroke: float, integrate: Callable) -> dict[str, float]:
     """The same rates measured in a backend: integrate(program, t) -> Trajectory over one S+ stroke (or a
     pitch half-turn) of each maneuver, divided by the travel."""
@@ -211,11 +195,11 @@ def measured_rates(sw: Swimmer, stroke: float, integrate: Callable) -> dict[str,
     out = {}
     plan = {
         "direct": (0, None),
-        "transverse": (2, maneuvers.transverse_optimum()),
+        "transverse": (2, paper.transverse_optimum()),
         "yaw": (5, None),
-        "roll": (3, maneuvers.roll_optimum(sw)),
+        "roll": (3, paper.roll_optimum(sw)),
     }
-    for (name, (axis, theta0)), key in zip(plan.items(), list(closed_form_rates(sw, stroke))[:4], strict=True):
+    for (name, (axis, theta0)), key in zip(plan.items(), list(paper.rates(sw, stroke))[:4], strict=True):
         config, _ = maneuvers.configurations(name, theta0)
         prog = maneuvers.PiecewiseLinear((0.0, stroke), ((0.0, *config), (stroke, *config)), unit=2 * stroke)
         traj = integrate(prog, np.linspace(0.0, stroke, 9))

@@ -6,6 +6,7 @@ pose, program, duration, output, and one optional section per backend for its nu
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -17,8 +18,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import analytic, lie, stokes
+from . import analytic, lie, paths, regime, stokes
 from . import fluid as fluids
+from . import scene as scenes
 from .programs import Continuous, PiecewiseLinear, Program
 from .swimmer import ParameterError, Swimmer
 
@@ -117,9 +119,10 @@ class _Section:
         return value
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class Scenario:
-    """Everything a backend needs to run one simulation."""
+    """Everything a backend needs to run one simulation, checked whole at load (every section, whichever
+    backend will run it). ``data`` is the scenario as given (after overrides): ``to_yaml`` writes it."""
 
     swimmer: Swimmer
     program: Program
@@ -129,15 +132,20 @@ class Scenario:
     duration_time: float | None
     samples_per_period: int
     analytic: analytic.Settings
-    backend_settings: Mapping[str, Any]
+    mujoco: regime.MujocoSettings
     source: str | None = None
-    scene: str = "free"
+    scene: scenes.Scene = scenes.FREE
     fluid_model: str = "free_space"
     fluid_resolution: int | None = None
+    data: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        if isinstance(self.scene, str):  # dataclasses.replace(scn, scene="free"), for scripts and tests
+            object.__setattr__(self, "scene", scenes.Scene(self.scene))
 
     @property
     def has_walls(self) -> bool:
-        return self.scene != "free"
+        return self.scene.has_walls
 
     def sample_times(self) -> np.ndarray:
         return analytic.sample_times(
@@ -147,6 +155,42 @@ class Scenario:
             samples_per_period=self.samples_per_period,
         )
 
+    def fluid(self) -> fluids.FluidModel:
+        """The fluid model (fluid.model), with the scene's walls."""
+        walls = self.scene.walls if self.has_walls else None
+        return fluids.make(self.fluid_model, mu=self.swimmer.mu, walls=walls, resolution=self.fluid_resolution)
+
+    def to_yaml(self) -> str:
+        """The scenario as YAML text that loads back to an equal scenario (loads(scn.to_yaml()) == scn)."""
+        return yaml.safe_dump(_plain(self.data), sort_keys=False, default_flow_style=None, width=110)
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
+        """A new scenario with dotted keys set (see apply_overrides), checked whole again."""
+        return from_dict(apply_overrides(self.data, overrides), self.source)
+
+    def _identity(self) -> tuple:
+        return (
+            self.swimmer,
+            self.program,
+            tuple(self.position.tolist()),
+            tuple(self.quaternion.tolist()),
+            self.duration_periods,
+            self.duration_time,
+            self.samples_per_period,
+            self.analytic,
+            self.mujoco,
+            self.scene,
+            self.fluid_model,
+            self.fluid_resolution,
+        )
+
+    def __eq__(self, other):
+        if not isinstance(other, Scenario):
+            return NotImplemented
+        return self._identity() == other._identity()
+
+    __hash__ = None
+
 
 #: The most samples a run may write (about 1.2 GB of npz), and how far a waypoint may lie from the start
 #: in units of max(l, b): guards before work, so that a typo cannot start a run that never ends.
@@ -154,10 +198,14 @@ MAX_SAMPLES = 10_000_000
 MAX_REACH = 1e4
 #: How far from the origin a swimmer may start, in disk radii.
 MAX_POSITION = 1e12
+#: The most solver steps a run may take (periods x steps_per_period, for either backend): at the solvers'
+#: speeds that is hours, and beyond it a typo rather than a plan.
+MAX_STEPS = 2e8
 
 TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "scene", "analytic", "mujoco")
-#: Scenes (models/): free space, or plane walls the swimmer can touch; see model.SCENES.
-SCENE_NAMES = ("free", "wall", "tank", "corner")
+#: Scenes by name (models/scene*.xml, scene.NAMES); a scene may also be given in YAML (walls, box).
+SCENE_NAMES = scenes.NAMES
+SCENE_KEYS = ("walls", "box")
 #: fluid.model: the paper's isolated disks, the near-wall hydrodynamics, or disks that interact (fluid.py).
 FLUID_MODELS = tuple(fluids.MODELS)
 
@@ -291,17 +339,7 @@ PROGRAM_KINDS: dict[str, tuple[tuple[str, ...], Callable[..., Program]]] = {
 #: Backend sections: name -> allowed keys; the backend reads its own section.
 BACKEND_KEYS: dict[str, tuple[str, ...]] = {
     "analytic": ("steps_per_period",),
-    "mujoco": (
-        "steps_per_period",
-        "disk_mass",
-        "frame_mass",
-        "thickness",
-        "servo_damping",
-        "drag",
-        "inertia",
-        "extrapolate",
-        "contact_margin",
-    ),
+    "mujoco": tuple(f.name for f in dataclasses.fields(regime.Regime)) + ("drag",),
 }
 
 
@@ -321,12 +359,16 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     root = _Section(data, "", TOP_KEYS)
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
     fluid = root.section("fluid", ("mu", "model", "resolution"))
-    scene = _Section({"scene": root.data.get("scene", "free")}, "", ("scene",)).choice("scene", SCENE_NAMES)
+    scene = _scene(root)
+    walled = scene.name != "free"
     # near walls the physical default is the wall hydrodynamics
-    fluid_model = fluid.choice("model", FLUID_MODELS, "free_space" if scene == "free" else "walls")
-    if fluid_model in fluids.BOUNDED and scene == "free":
-        raise ScenarioError("fluid.model", f"{fluid_model} needs a scene with walls: scene: wall, tank or corner")
-    if fluid_model in fluids.UNBOUNDED and scene != "free":
+    fluid_model = fluid.choice("model", FLUID_MODELS, "walls" if walled else "free_space")
+    if fluid_model in fluids.BOUNDED and not walled:
+        names = ", ".join(n for n in SCENE_NAMES if n != "free")
+        raise ScenarioError(
+            "fluid.model", f"{fluid_model} needs a scene with walls: scene: {names}, or walls given in YAML"
+        )
+    if fluid_model in fluids.UNBOUNDED and walled:
         raise ScenarioError(
             "fluid.model", f"{fluid_model} is for unbounded fluid so far: scene: free (or fluid.model: walls)"
         )
@@ -396,11 +438,11 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
 
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
     settings = analytic.Settings(steps_per_period=ana.integer("steps_per_period", analytic.DEFAULT_STEPS_PER_PERIOD))
-    backend_settings = {}
-    for name in BACKEND_KEYS:
-        if name != "analytic":
-            sec = root.section(name, BACKEND_KEYS[name])
-            backend_settings[name] = sec
+    periods_run = periods if periods is not None else time / program.period
+    _check_steps("analytic.steps_per_period", periods_run * settings.steps_per_period)
+    mujoco = _mujoco(root.section("mujoco", BACKEND_KEYS["mujoco"]), walled, fluid_model)
+    factor = 3 if mujoco.regime.extrapolate else 1  # the dt and dt/2 runs of Richardson extrapolation
+    _check_steps("mujoco.steps_per_period", periods_run * mujoco.regime.steps_per_period * factor)
     return Scenario(
         swimmer,
         program,
@@ -410,12 +452,74 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         time,
         samples,
         settings,
-        backend_settings,
+        mujoco,
         source,
         scene,
         fluid_model,
         resolution,
+        copy.deepcopy(dict(data)),
     )
+
+
+def _check_steps(key: str, steps: float) -> None:
+    if not steps <= MAX_STEPS:
+        raise ScenarioError(
+            key, f"{steps:.3g} solver steps for this duration; at most {MAX_STEPS:.0e}: shorten the run or lower it"
+        )
+
+
+def _scene(root: _Section) -> scenes.Scene:
+    """scene: a name (models/scene*.xml) or a mapping of walls and/or a box."""
+    raw = root.data.get("scene", "free")
+    if isinstance(raw, Mapping):
+        sec = _Section(raw, "scene", SCENE_KEYS)
+        if not raw:
+            raise ScenarioError(
+                "scene", f"expected walls: [...] and/or box: {{...}}, or one of {', '.join(SCENE_NAMES)}"
+            )
+        walls = []
+        if sec.has("walls"):
+            items = raw["walls"]
+            if not isinstance(items, list) or not items:
+                raise ScenarioError("scene.walls", "expected a non-empty list of {point: [x, y, z], normal: [x, y, z]}")
+            for k, item in enumerate(items):
+                wall = _Section(item, f"scene.walls[{k}]", ("point", "normal"))
+                point, normal = wall.vector("point", 3), wall.vector("normal", 3)
+                if not np.linalg.norm(normal) > 0:
+                    raise ScenarioError(f"scene.walls[{k}].normal", "expected a non-zero direction (into the fluid)")
+                walls.append(scenes.Wall(tuple(point), tuple(normal)))
+        if sec.has("box"):
+            box = sec.section("box", ("center", "half_size"))
+            half = box.vector("half_size", 3)
+            if not (half > 0).all():
+                raise ScenarioError("scene.box.half_size", f"expected three positive numbers, got {half.tolist()!r}")
+            walls.extend(scenes.box_walls(box.vector("center", 3, [0.0, 0.0, 0.0]), half))
+        return scenes.Scene("custom", tuple(walls))
+    name = _Section({"scene": raw}, "", ("scene",)).choice("scene", SCENE_NAMES)
+    return scenes.Scene(name)
+
+
+def _mujoco(sec: _Section, walls: bool, fluid_model: str) -> regime.MujocoSettings:
+    """The mujoco section, every key checked (for every backend) and the scene's defaults filled in."""
+    defaults = regime.Regime()
+    given = {}
+    readers = {
+        "steps_per_period": lambda k: sec.integer(k, minimum=4),
+        "inertia": lambda k: sec.choice(k, regime.INERTIAS),
+        "extrapolate": lambda k: sec.boolean(k),
+        "drag": lambda k: sec.choice(k, regime.DRAGS),
+    }
+    for field in (*(f.name for f in dataclasses.fields(defaults)), "drag"):
+        if sec.has(field):
+            given[field] = readers.get(field, lambda k: sec.number(k, positive=True))(field)
+    model = fluids.MODELS[fluid_model]
+    settings, problem = regime.resolve(
+        given, walls=walls, coupled=model.coupled, native=model.runs_natively(bounded=walls)
+    )
+    if problem is not None:
+        key, message = problem
+        raise ScenarioError(f"mujoco.{key}", f"fluid.model {fluid_model}: {message}")
+    return settings
 
 
 class _Loader(yaml.SafeLoader):
@@ -462,9 +566,32 @@ def parse_text(text: str, source: str | None = None):
         raise ScenarioError("", "nested too deeply to be a scenario", source) from None
 
 
-def load(path: str | os.PathLike) -> Scenario:
-    """Read and validate a scenario file."""
-    path = Path(path)
+GALLERY_SUFFIX = ".yaml"
+
+
+def gallery() -> tuple[str, ...]:
+    """The names of the gallery's scenarios (scenarios/*.yaml), which load() takes as well as paths."""
+    return tuple(sorted(p.stem for p in paths.SCENARIOS.glob(f"*{GALLERY_SUFFIX}")))
+
+
+def resolve_path(path_or_name: str | os.PathLike) -> Path:
+    """A scenario file: the path if it names a file (or looks like one), else the gallery's file of that
+    name; raises ScenarioError listing the gallery's names when neither exists."""
+    path = Path(path_or_name)
+    if path.is_file() or path.suffix.lower() in (".yaml", ".yml") or len(path.parts) > 1:
+        return path
+    candidate = paths.SCENARIOS / f"{path}{GALLERY_SUFFIX}"
+    if candidate.is_file():
+        return candidate
+    raise ScenarioError(
+        "", f"no scenario file or gallery scenario of that name; the gallery has: {', '.join(gallery())}", str(path)
+    )
+
+
+def load(path_or_name: str | os.PathLike, overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """Read and validate a scenario file, or a gallery scenario by name (gallery()); overrides: dotted
+    keys set before validation (apply_overrides)."""
+    path = resolve_path(path_or_name)
     try:
         raw = path.read_bytes()
     except OSError as err:
@@ -473,4 +600,108 @@ def load(path: str | os.PathLike) -> Scenario:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as err:
         raise ScenarioError("", f"not UTF-8 text (byte {err.start}): a scenario file is YAML", str(path)) from None
-    return from_dict(parse_text(text, str(path)), str(path))
+    return loads(text, overrides, source=str(path))
+
+
+def loads(text: str, overrides: Mapping[str, Any] | None = None, *, source: str | None = None) -> Scenario:
+    """Validate a scenario given as YAML text (source: where it came from, for messages)."""
+    data = parse_text(text, source)
+    if overrides:
+        data = apply_overrides(data, overrides, source)
+    return from_dict(data, source)
+
+
+#: Keys of which a scenario gives one: setting one by an override drops the others.
+EXCLUSIVE = (
+    ("duration.periods", "duration.time"),
+    ("initial.quaternion", "initial.rpy"),
+    ("program.nu", "program.k"),
+)
+_INDEX = re.compile(r"^([^\[\]]*)((?:\[\d+\])*)$")
+
+
+def apply_overrides(data: Any, overrides: Mapping[str, Any], source: str | None = None) -> dict:
+    """A copy of a scenario's data with dotted keys set: {"duration.periods": 50, "program.steps[0].cycles":
+    3}. Missing mappings on the way are made; a value of None removes the key (its default applies); for
+    the keys of which a scenario gives one (EXCLUSIVE), setting one removes the others."""
+    out = copy.deepcopy(dict(data)) if isinstance(data, Mapping) else {}
+    for key, value in overrides.items():
+        parts = _split_key(str(key), source)
+        for group in EXCLUSIVE:
+            if key in group:
+                for other in group:
+                    if other != key:
+                        _remove(out, _split_key(other, source))
+        if value is None:
+            _remove(out, parts)
+            continue
+        node = out
+        for i, part in enumerate(parts[:-1]):
+            nxt = node[part] if _has(node, part) else None
+            if nxt is None:
+                if isinstance(part, int):
+                    raise ScenarioError(_join(parts[: i + 1]), "no such list item to set", source)
+                nxt = node[part] = {}
+            if not isinstance(nxt, (Mapping, list)):
+                raise ScenarioError(_join(parts[: i + 1]), f"is {nxt!r}, not a mapping: cannot set {key}", source)
+            node = nxt
+        last = parts[-1]
+        if isinstance(node, list) and not (isinstance(last, int) and last < len(node)):
+            raise ScenarioError(key, "no such list item to set", source)
+        if isinstance(node, Mapping) and isinstance(last, int):
+            raise ScenarioError(key, "is not a list", source)
+        node[last] = _plain(value)
+    return out
+
+
+def _split_key(key: str, source) -> list:
+    parts: list = []
+    for piece in key.split("."):
+        match = _INDEX.match(piece)
+        if not piece or not match or not match.group(1):
+            raise ScenarioError(
+                key, "expected a dotted key such as duration.periods or program.steps[0].cycles", source
+            )
+        parts.append(match.group(1))
+        parts.extend(int(i) for i in re.findall(r"\d+", match.group(2)))
+    return parts
+
+
+def _join(parts) -> str:
+    out = ""
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
+    return out
+
+
+def _has(node, part) -> bool:
+    if isinstance(node, list):
+        return isinstance(part, int) and part < len(node)
+    return isinstance(node, Mapping) and part in node
+
+
+def _remove(out: dict, parts: list) -> None:
+    node = out
+    for part in parts[:-1]:
+        if not _has(node, part):
+            return
+        node = node[part]
+    if isinstance(node, dict) and parts[-1] in node:
+        del node[parts[-1]]
+
+
+def _plain(value):
+    """Plain YAML values (dict, list, str, int, float, bool, None) from numpy scalars and arrays, tuples."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    return value

@@ -19,13 +19,21 @@ CSV_COLUMNS = ("t", "X1", "X2", "X3", "q0", "q1", "q2", "q3", "s", "th1", "th2",
 @dataclasses.dataclass(frozen=True)
 class Trajectory:
     """Sampled motion: t (N,), position (N, 3) world X_c, quaternion (N, 4) scalar first, body to world,
-    shape (N, 5) = s, th_1..th_4. ``extra`` holds backend-specific arrays (tracking error, ...)."""
+    shape (N, 5) = s, th_1..th_4. ``extra`` holds backend-specific arrays (tracking error, ...);
+    ``metadata`` (a dict, JSON-able) where the trajectory came from: the runner fills it in (the scenario's
+    YAML text, the backend and its settings, versions, commit, machine, date)."""
 
     t: np.ndarray
     position: np.ndarray
     quaternion: np.ndarray
     shape: np.ndarray
     extra: dict = dataclasses.field(default_factory=dict)
+    metadata: dict = dataclasses.field(default_factory=dict)
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write to .npz (every array, and the metadata as JSON) or .csv (CSV_COLUMNS, under a comment
+        header with the metadata), atomically."""
+        save(self, path, metadata=self.metadata)
 
     @property
     def rpy(self) -> np.ndarray:
@@ -44,9 +52,33 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Trajectory:
+        """Read a trajectory written by save (.npz: everything; .csv: the columns and the metadata)."""
+        path = Path(path)
+        if path.suffix.lower() == ".csv":
+            return _load_csv(path)
         with np.load(path) as z:
-            extra = {k: z[k] for k in z.files if k not in ("t", "position", "quaternion", "shape", "rpy")}
-            return cls(z["t"], z["position"], z["quaternion"], z["shape"], extra)
+            skip = ("t", "position", "quaternion", "shape", "rpy", "metadata")
+            extra = {k: z[k] for k in z.files if k not in skip}
+            metadata = json.loads(str(z["metadata"])) if "metadata" in z.files else {}
+            return cls(z["t"], z["position"], z["quaternion"], z["shape"], extra, metadata)
+
+
+#: CSV files start with comment lines: this one, then the metadata as JSON on one line after METADATA_TAG.
+CSV_TITLE = "# quadroar-mj trajectory: t, X_c (world), quaternion (w, x, y, z, body to world), s, th_1..th_4"
+METADATA_TAG = "# metadata: "
+
+
+def _load_csv(path: Path) -> Trajectory:
+    metadata, comments = {}, 0
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            if not line.startswith("#"):
+                break
+            comments += 1
+            if line.startswith(METADATA_TAG):
+                metadata = json.loads(line[len(METADATA_TAG) :])
+    table = np.loadtxt(path, delimiter=",", skiprows=comments + 1, ndmin=2)  # + the column names
+    return Trajectory(table[:, 0], table[:, 1:4], table[:, 4:8], table[:, 8:13], {}, metadata)
 
 
 @contextlib.contextmanager
@@ -96,6 +128,10 @@ def save(traj: Trajectory, path: str | os.PathLike, *, metadata: dict | None = N
                 np.savez_compressed(fh, **arrays)
         elif suffix == ".csv":
             table = np.column_stack([traj.t, traj.position, traj.quaternion, traj.shape])
-            np.savetxt(tmp, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="", fmt="%.17g")
+            header = [CSV_TITLE]
+            if metadata:
+                header.append(METADATA_TAG + json.dumps(metadata))
+            header.append(",".join(CSV_COLUMNS))
+            np.savetxt(tmp, table, delimiter=",", header="\n".join(header), comments="", fmt="%.17g")
         else:
             raise ValueError(f"unknown output format {suffix!r}: use .npz or .csv")

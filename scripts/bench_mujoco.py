@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from quadroar_mj import analytic, lie, model
+from quadroar_mj import analytic, lie, model, paper
 from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.fluid import FreeSpace
 from quadroar_mj.programs import Continuous
@@ -105,7 +105,7 @@ def main():
             t = np.arange(4) * k2.period
             mj = mb.integrate(sw, k2, t, regime=regime, drag=drag)
             step = (mj.position[3, 2] - mj.position[1, 2]) / 2
-            exact = -(5 - 2 * math.sqrt(6)) * math.pi * k2.s0
+            exact = paper.k2_step(k2.s0)
             tp = analytic.sample_times(fig8, periods=args.periods, samples_per_period=4)
             wall = best(1, mb.integrate, sw, fig8, tp, regime=regime, drag=drag)
             print(

@@ -12,7 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from quadroar_mj import render
+from quadroar_mj import rendering as render
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -17,8 +17,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mediapy  # noqa: E402
 import mujoco  # noqa: E402
 
-from quadroar_mj import analytic, model, render, scenario  # noqa: E402
+from quadroar_mj import analytic, model, scenario  # noqa: E402
 from quadroar_mj import mujoco_backend as mb  # noqa: E402
+from quadroar_mj import rendering as render  # noqa: E402
 from quadroar_mj.programs import Continuous  # noqa: E402
 from quadroar_mj.swimmer import Swimmer  # noqa: E402
 

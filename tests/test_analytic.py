@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from quadroar_mj import analytic, lie, resistance
+from quadroar_mj import analytic, lie, paper, resistance
 from quadroar_mj.programs import Continuous
 from quadroar_mj.swimmer import Swimmer
 
@@ -34,8 +34,7 @@ def test_k2_step_is_the_closed_form():
     prog = kmode(2, s0)
     traj = analytic.integrate(PAPER, prog, at_periods(prog, 10))
     steps = np.diff(traj.position[:, 2])
-    exact = -(5 - 2 * math.sqrt(6)) * math.pi * s0
-    np.testing.assert_allclose(steps, exact, rtol=1e-10)
+    np.testing.assert_allclose(steps, paper.k2_step(s0), rtol=1e-10)
     assert np.abs(traj.position[:, :2]).max() < 1e-12
     assert lie.rotation_angle(traj.quaternion, [1, 0, 0, 0]).max() < 1e-12
 
@@ -46,13 +45,7 @@ def test_k2_closed_form_X3_of_t():
     prog = kmode(2, s0, omega)
     t = np.linspace(0, 3 * prog.period, 301)[1:] - 1e-3  # off the poles of tan(wt/2)
     traj = analytic.integrate(PAPER, prog, np.concatenate([[0.0], t]))
-    wt = omega * t
-    tan = np.tan(wt / 2)
-    unwrap = np.pi * np.floor((wt / 2 + np.pi / 2) / np.pi)  # arctan branch: continuous in t
-    closed = -(
-        5 * s0 * wt / 2 - s0 * tan / (1 + tan**2) - 2 * s0 * math.sqrt(6) * (np.arctan(math.sqrt(6) / 3 * tan) + unwrap)
-    )
-    np.testing.assert_allclose(traj.position[1:, 2], closed, atol=1e-10 * s0)
+    np.testing.assert_allclose(traj.position[1:, 2], paper.k2_x3(t, s0, omega), atol=1e-10 * s0)
 
 
 @pytest.mark.parametrize("k", [1, 3, 5])
@@ -71,7 +64,7 @@ def test_k4_drifts():
     per_cycle = np.diff(traj.position[::2, 2])
     assert np.all(np.abs(per_cycle) > 0.01 * prog.s0)
     np.testing.assert_allclose(per_cycle, per_cycle[0], rtol=1e-9)
-    assert abs(per_cycle[0]) < abs((5 - 2 * math.sqrt(6)) * math.pi * prog.s0) * 2  # k = 2 is the fastest
+    assert abs(per_cycle[0]) < abs(paper.k2_step(prog.s0)) * 2  # k = 2 is the fastest
 
 
 @dataclasses.dataclass(frozen=True)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from quadroar_mj import cli, scenario
+from quadroar_mj import cli, paper, scenario
 from quadroar_mj.trajectory import CSV_COLUMNS, Trajectory
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -76,13 +76,20 @@ def test_run_writes_csv(tmp_path, capsys):
     out = tmp_path / "traj.csv"
     assert run_cli(["run", path, "--out", out, "-q"], capsys)[0] == 0
     lines = out.read_text().splitlines()
-    assert lines[0] == ",".join(CSV_COLUMNS)
-    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    comments = [line for line in lines if line.startswith("#")]
+    assert lines[: len(comments)] == comments and lines[len(comments)] == ",".join(CSV_COLUMNS)
+    meta = json.loads(next(c for c in comments if c.startswith("# metadata: "))[len("# metadata: ") :])
+    assert meta["backend"] == "analytic" and scenario.loads(meta["scenario"]) == scenario.load(path)
+    table = np.loadtxt(out, delimiter=",", skiprows=len(comments) + 1)
     npz = tmp_path / "traj.npz"
     run_cli(["run", path, "--out", npz, "-q"], capsys)
     traj = Trajectory.load(npz)
     np.testing.assert_array_equal(table[:, 1:4], traj.position)
     np.testing.assert_array_equal(table[:, 4:8], traj.quaternion)
+    back = Trajectory.load(out)  # the CSV reads back: its columns, and the metadata from its header
+    np.testing.assert_array_equal(back.position, traj.position)
+    np.testing.assert_array_equal(back.shape, traj.shape)
+    assert back.metadata["scenario"] == traj.metadata["scenario"]
 
 
 def test_rpy_initial_pose(tmp_path):
@@ -376,7 +383,7 @@ def test_demo(tmp_path, capsys):
     ):
         assert (tmp_path / "demo" / name).is_file()
     summary = json.loads((tmp_path / "demo" / "summary.json").read_text())
-    exact = -(5 - 2 * np.sqrt(6)) * np.pi
+    exact = paper.k2_step(1.0)
     assert summary["fig4_k2.yaml:analytic"]["step_per_period"] == pytest.approx(exact, rel=1e-10)
     assert summary["fig4_k2.yaml:mujoco"]["step_per_period"] == pytest.approx(exact, rel=5e-3)
 

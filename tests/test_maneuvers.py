@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from quadroar_mj import analytic, cli, lie, scenario
+from quadroar_mj import analytic, cli, lie, paper, scenario
 from quadroar_mj import maneuvers as M
 from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.programs import Continuous
@@ -57,18 +57,7 @@ def per_cycle(sw, name, stroke, theta0=None, reverse=False, backend="analytic"):
     return prog, t, traj, i
 
 
-def closed_form(sw, name, stroke, theta0):
-    a, b, l = sw.a, sw.b, sw.l
-    if name == "direct":
-        return 2 * stroke / 5
-    if name == "transverse":
-        return 2 * stroke * math.sin(2 * theta0) / (5 + math.cos(2 * theta0))
-    if name == "roll":
-        return 2 * stroke * b * math.sin(2 * theta0) / (4 * a**2 + b**2 * (5 + math.cos(2 * theta0)))
-    if name == "yaw":  # 2 x integral over s of b / (5b^2 + 4a^2 + 4(l+s)^2)
-        c = math.sqrt(5 * b**2 + 4 * a**2)
-        return 2 * b / (2 * c) * (math.atan(2 * (l + stroke) / c) - math.atan(2 * l / c))
-    raise ValueError(name)
+closed_form = paper.cycle_displacement
 
 
 CASES = [

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from quadroar_mj import analytic, cli, lie, mjfluid, model, resistance
+from quadroar_mj import analytic, cli, lie, mjfluid, model, paper, resistance
 from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.fluid import FreeSpace
 from quadroar_mj.programs import Continuous, PiecewiseLinear
@@ -218,18 +218,18 @@ def run_both(program, t, drag="native", **regime):
 CLOSED = {
     # name: (shape at start, rates, component of the result, closed form of the change over the stroke)
     "direct": ([0, 0, 0, math.pi / 2, -math.pi / 2], [1, 0, 0, 0, 0], "x1", lambda: 2.0 / 5),
-    "transverse": ([0, -0.6, -0.6, 0.6, 0.6], [1, 0, 0, 0, 0], "x3", lambda: 2.0 * math.sin(1.2) / (5 + math.cos(1.2))),
-    "yaw": (
-        [0, -math.pi / 2, 0, 0, math.pi / 2],
+    "transverse": (
+        [0, -0.6, -0.6, 0.6, 0.6],
         [1, 0, 0, 0, 0],
-        "psi",
-        lambda: 2.5 / math.sqrt(129) * (math.atan(14 / math.sqrt(129)) - math.atan(10 / math.sqrt(129))),
+        "x3",
+        lambda: paper.cycle_displacement(PAPER, "transverse", 1.0, 0.6),
     ),
+    "yaw": ([0, -math.pi / 2, 0, 0, math.pi / 2], [1, 0, 0, 0, 0], "psi", lambda: paper.yaw_angle(PAPER, 2.0)),
     "roll": (
         [0, -0.6, 0.6, 0.6, -0.6],
         [1, 0, 0, 0, 0],
         "phi",
-        lambda: 2.0 * 5 * math.sin(1.2) / (4 + 25 * (5 + math.cos(1.2))),
+        lambda: paper.cycle_displacement(PAPER, "roll", 1.0, 0.6),
     ),
     "pitch": ([0, 0, 0, 0, 0], [0, 1, 1, 1, 1], "theta", None),
 }
@@ -257,7 +257,7 @@ def test_closed_form_rates_in_mujoco(name, drag):
     mj, an = run_both(prog, t, drag)
     if closed is None:  # pitch: the integral of the closed-form W2 over one half-turn of the disks
         th = np.linspace(0, math.pi, 200001)
-        expected = np.trapezoid(-4 / (4 + 25 * (5 + np.cos(2 * th))), th)
+        expected = np.trapezoid(paper.pitch_rate(PAPER, th), th)
     else:
         expected = closed()
     axis = {"x1": 0, "x3": 2, "phi": 0, "theta": 1, "psi": 2}[what]
@@ -280,8 +280,7 @@ def test_k2_step_in_mujoco(drag):
     t = np.arange(6) * prog.period
     mj, _ = run_both(prog, t, drag)
     steps = np.diff(mj.position[:, 2])
-    exact = -(5 - 2 * math.sqrt(6)) * math.pi * prog.s0
-    np.testing.assert_allclose(steps[1:], exact, rtol=5e-3)
+    np.testing.assert_allclose(steps[1:], paper.k2_step(prog.s0), rtol=5e-3)
 
 
 @pytest.mark.parametrize("drag", ["native", "actuators"])

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 import yaml
 
-from quadroar_mj import analytic, cli, lie, plots, render, scenario
+from quadroar_mj import analytic, cli, lie, paper, plots, scenario
 from quadroar_mj import mujoco_backend as mb
+from quadroar_mj import rendering as render
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -123,7 +124,8 @@ def test_render_rejects_bad_arguments(tmp_path, capsys):
 def test_gl_backend_probe(tmp_path):
     """choose_gl picks a working backend, and says what to install when none works."""
     code = (
-        "import os; os.environ.pop('MUJOCO_GL', None); from quadroar_mj import render; print(render.choose_gl());"
+        "import os; os.environ.pop('MUJOCO_GL', None); from quadroar_mj import rendering as render; "
+        "print(render.choose_gl());"
         "render.GL_BACKENDS = ('nonexistent',); os.environ.pop('MUJOCO_GL');\n"
         "try:\n    render.choose_gl()\nexcept render.RenderError as e:\n    print('ERR', e)"
     )
@@ -160,7 +162,7 @@ def test_compare_table_holds_both_backends_numbers(tmp_path, capsys):
     assert (out / "fig8_compare.png").is_file() and (out / "fig8_compare.svg").is_file()
     scn = scenario.load(path)
     stroke = table["stroke_for_rates"]
-    closed = plots.closed_form_rates(scn.swimmer, stroke)
+    closed = paper.rates(scn.swimmer, stroke)
     ana = plots.measured_rates(scn.swimmer, stroke, lambda p, t: analytic.integrate(scn.swimmer, p, t))
     mj = plots.measured_rates(scn.swimmer, stroke, lambda p, t: mb.integrate(scn.swimmer, p, t))
     for key, row in table["rates"].items():

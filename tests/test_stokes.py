@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadroar_mj import analytic, fluid, lie, resistance, scenario, stokes
+from quadroar_mj import analytic, fluid, lie, paper, resistance, scenario, stokes
 from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.programs import Continuous
 from quadroar_mj.swimmer import Swimmer
@@ -242,9 +242,9 @@ def test_the_k2_step_matches_a_converged_stokes_solution():
     for name in ("stokes", "oseen"):
         traj = analytic.integrate(sw, prog, t, fluid=fluid.make(name, mu=1.0))
         step[name] = traj.position[-1, 2] / prog.s0
-    paper = -(5 - 2 * np.sqrt(6)) * np.pi
+    closed = paper.k2_step(1.0)
     assert abs(step["stokes"] / -0.3414 - 1) < 2e-4
-    assert abs(paper / step["stokes"] - 1 + 0.070) < 1e-3
+    assert abs(closed / step["stokes"] - 1 + 0.070) < 1e-3
     assert abs(step["oseen"] / step["stokes"] - 1 - 0.013) < 1e-3
 
 

@@ -317,7 +317,7 @@ def test_wall_scenarios_render(name, tmp_path, capsys):
         ]
     )
     assert code == 0, capsys.readouterr().err
-    from quadroar_mj import render
+    from quadroar_mj import rendering as render
 
     assert render.count_frames(out) == (8, (640, 480))
 

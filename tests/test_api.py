@@ -1,0 +1,290 @@
+"""The public Python API (quadroar_mj as qm), the runner, provenance and the layering of the package."""
+
+import ast
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import quadroar_mj as qm
+from quadroar_mj import cli, scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "quadroar_mj"
+
+
+def run_cli(args, capsys):
+    code = cli.main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_import_is_cheap_and_exports_the_api():
+    """import quadroar_mj loads no mujoco and no numba; the API's names resolve on first use."""
+    code = (
+        "import sys, quadroar_mj as qm; assert 'mujoco' not in sys.modules and 'numba' not in sys.modules; "
+        "print(sorted(n for n in qm.__all__ if not n.startswith('_')))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    names = eval(out)  # noqa: S307 (our own output)
+    assert {"gallery", "load", "loads", "run", "render", "Scenario", "Trajectory"} <= set(names)
+    for name in names:
+        assert getattr(qm, name) is not None
+    with pytest.raises(AttributeError, match="no attribute"):
+        qm.nonexistent  # noqa: B018
+
+
+def test_gallery_names_load_as_paths_do():
+    names = qm.gallery()
+    assert set(names) == {p.stem for p in (ROOT / "scenarios").glob("*.yaml")}
+    assert qm.load("fig4_k2") == qm.load(ROOT / "scenarios" / "fig4_k2.yaml")
+    with pytest.raises(qm.ScenarioError, match="the gallery has: .*fig4_k2"):
+        qm.load("fig4_k9")
+
+
+@pytest.mark.parametrize("name", scenario.gallery())
+def test_to_yaml_loads_back_to_an_equal_scenario(name):
+    scn = qm.load(name)
+    again = qm.loads(scn.to_yaml())
+    assert again == scn and again.to_yaml() == scn.to_yaml()
+    changed = scn.with_overrides({"output.samples_per_period": scn.samples_per_period + 1})
+    assert changed != scn and qm.loads(changed.to_yaml()) == changed
+
+
+def test_overrides():
+    base = qm.load("fig4_k2")
+    scn = qm.load(
+        "fig4_k2", overrides={"duration.periods": 5, "geometry.b": 4.0, "program.nu": np.array([1, 1, -1, -1])}
+    )
+    assert scn.duration_periods == 5 and scn.swimmer.b == 4.0 and scn.program.nu == (1, 1, -1, -1)
+    assert base.duration_periods == 20  # the file is untouched
+    # keys of which a scenario gives one: setting one drops the other
+    timed = qm.load("fig4_k2", overrides={"duration.time": 10.0})
+    assert timed.duration_time == 10.0 and timed.duration_periods is None
+    rates = qm.load("fig4_k2", overrides={"program.k": 3})
+    assert rates.program.nu == pytest.approx((1 / 3, 1 / 3, -1 / 3, -1 / 3))
+    # None removes a key (its default applies); list items by index
+    assert qm.load("fig4_k2", overrides={"program.theta0": None}).program.theta0 == (0, 0, 0, 0)
+    tour = qm.load("tour", overrides={"program.steps[0].cycles": 2})
+    assert tour.data["program"]["steps"][0]["cycles"] == 2
+    for bad, key in (
+        ({"program.steps[99].cycles": 1}, "program.steps[99]"),
+        ({"duration..periods": 1}, "duration..periods"),
+        ({"output.samples_per_period.x": 1}, "output.samples_per_period"),
+        ({"geometry.q": 1}, "geometry.q"),
+    ):
+        with pytest.raises(qm.ScenarioError, match=key.replace("[", r"\[").replace("]", r"\]")):
+            qm.load("tour" if "steps" in next(iter(bad)) else "fig4_k2", overrides=bad)
+
+
+def test_cli_takes_names_set_and_o(tmp_path, capsys):
+    out = tmp_path / "k2.npz"
+    code, _, err = run_cli(
+        ["run", "fig4_k2", "-o", out, "--set", "duration.periods=2", "--set", "geometry.b=4"], capsys
+    )
+    assert code == 0, err
+    traj = qm.Trajectory.load(out)
+    assert traj.t[-1] == pytest.approx(2 * 2 * np.pi) and "b: 4" in traj.metadata["scenario"]
+    for bad in ("duration.periods", "=3", "duration.periods=[1"):
+        code, _, err = run_cli(["run", "fig4_k2", "-o", out, "--set", bad], capsys)
+        assert code == 2 and "--set" in err and len(err.strip().splitlines()) == 1, err
+    code, _, err = run_cli(["run", "fig4_k2", "-o", out, "--set", "duration.periods=-1"], capsys)
+    assert code == 2 and "duration.periods" in err
+    code, out_text, _ = run_cli(["gallery"], capsys)
+    assert code == 0 and {line.split()[0] for line in out_text.splitlines()} == set(qm.gallery())
+
+
+@pytest.mark.parametrize(
+    "section, value, key",
+    [
+        ("geometry", {"a": -1}, "geometry.a"),
+        ("fluid", {"model": "honey"}, "fluid.model"),
+        ("initial", {"position": [0, 0]}, "initial.position"),
+        ("program", {"kind": "continuous", "omega": 0, "s0": 1, "k": 2}, "program.omega"),
+        ("duration", {"periods": "long"}, "duration.periods"),
+        ("output", {"samples_per_period": 0}, "output.samples_per_period"),
+        ("scene", "pool", "scene"),
+        ("scene", {"walls": [{"point": [15, 0, 0], "normal": [0, 0, 0]}]}, "scene.walls[0].normal"),
+        ("scene", {"box": {"half_size": [18, -1, 18]}}, "scene.box.half_size"),
+        ("analytic", {"steps_per_period": 0}, "analytic.steps_per_period"),
+        ("mujoco", {"steps_per_period": 2}, "mujoco.steps_per_period"),
+        ("mujoco", {"drag": "magic"}, "mujoco.drag"),
+        ("mujoco", {"disk_mass": -1.0}, "mujoco.disk_mass"),
+        ("mujoco", {"extrapolate": "yes"}, "mujoco.extrapolate"),
+        ("mujoco", {"wobble": 1}, "mujoco.wobble"),
+    ],
+)
+def test_every_section_is_checked_at_load_whatever_the_backend(tmp_path, capsys, section, value, key):
+    """A bad mujoco: value is an error with --backend analytic too (it was not: the section was read by
+    the MuJoCo backend only)."""
+    data = qm.load("fig4_k2").data | {section: value}
+    path = tmp_path / "s.yaml"
+    path.write_text(json.dumps(data))
+    code, _, err = run_cli(["run", path, "--backend", "analytic", "-o", tmp_path / "o.npz"], capsys)
+    assert code == 2 and f"{key}:" in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "o.npz").exists()
+
+
+def test_a_fluid_the_drag_path_cannot_apply_is_refused_at_load():
+    with pytest.raises(qm.ScenarioError, match="mujoco.drag"):
+        qm.load("fig5a_oseen", overrides={"mujoco.drag": "native"})
+    with pytest.raises(qm.ScenarioError, match="mujoco.drag"):
+        qm.load("wall_45", overrides={"mujoco.drag": "actuators"})
+
+
+def test_solver_step_guard():
+    with pytest.raises(qm.ScenarioError, match="analytic.steps_per_period"):
+        qm.load("fig4_k2", overrides={"analytic.steps_per_period": 10**8})
+    with pytest.raises(qm.ScenarioError, match="mujoco.steps_per_period"):
+        qm.load("fig4_k2", overrides={"mujoco.steps_per_period": 10**7})
+
+
+@pytest.mark.parametrize("backend", ["analytic", "mujoco"])
+def test_run_save_reload_and_rerun_from_the_metadata_bit_for_bit(tmp_path, backend):
+    scn = qm.load("tour", overrides={"output.samples_per_period": 4})
+    traj = qm.run(scn, backend=backend)
+    meta = traj.metadata
+    assert meta["backend"] == backend and meta["scenario_source"].endswith("tour.yaml")
+    versions = meta["provenance"]["versions"]
+    assert {"quadroar_mj", "mujoco", "numpy", "numba", "python"} <= set(versions) and all(versions.values())
+    assert meta["provenance"]["platform"] and meta["provenance"]["date"].startswith("20")
+    if (ROOT / ".git").exists():
+        assert len(meta["provenance"]["git"]["commit"]) == 40
+    assert meta["backend_settings"] == qm.BACKENDS[backend].settings(scn)
+    assert [p["label"] for p in meta["phases"]] == [p.label for p in scn.program.phases]
+    if backend == "mujoco":
+        assert set(meta["mujoco_warnings"]) >= {"mjWARN_BADQACC", "mjWARN_CONTACTFULL"}
+    for suffix in (".npz", ".csv"):
+        traj.save(tmp_path / f"t{suffix}")
+        back = qm.Trajectory.load(tmp_path / f"t{suffix}")
+        np.testing.assert_array_equal(back.position, traj.position)
+        np.testing.assert_array_equal(back.quaternion, traj.quaternion)
+        assert back.metadata == json.loads(json.dumps(meta))
+    again = qm.run(qm.loads(back.metadata["scenario"]), backend=back.metadata["backend"])
+    for name in ("t", "position", "quaternion", "shape"):
+        np.testing.assert_array_equal(getattr(again, name), getattr(traj, name))  # bit for bit
+    np.testing.assert_array_equal(again.extra["phase"], traj.extra["phase"])
+
+
+def test_an_unknown_backend_names_the_choices():
+    with pytest.raises(ValueError, match="analytic, mujoco"):
+        qm.run(qm.load("fig4_k2"), backend="comsol")
+
+
+WALL = {"walls": [{"point": [15, 0, 0], "normal": [-1, 0, 0]}]}
+
+
+@pytest.mark.parametrize("backend", ["analytic", "mujoco"])
+def test_a_wall_given_in_yaml_runs_as_the_named_scene(backend):
+    named = qm.load("wall_45", overrides={"duration.periods": 3})
+    custom = named.with_overrides({"scene": WALL})
+    assert str(custom.scene).startswith("custom") and custom.mujoco == named.mujoco
+    np.testing.assert_allclose(custom.scene.walls, named.scene.walls, atol=1e-15)
+    a, b = qm.run(named, backend=backend), qm.run(custom, backend=backend)
+    np.testing.assert_allclose(b.position, a.position, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(b.quaternion, a.quaternion, rtol=0, atol=1e-9)
+    if backend == "mujoco":
+        np.testing.assert_allclose(b.extra["wall_gap"], a.extra["wall_gap"], atol=1e-9)
+
+
+def test_a_box_given_in_yaml_is_the_tank():
+    tank = qm.load("tank", overrides={"duration.periods": 2})
+    box = tank.with_overrides({"scene": {"box": {"center": [0, 0, 0], "half_size": [18, 18, 18]}}})
+    assert len(box.scene.walls) == 6
+    np.testing.assert_allclose(box.scene.walls, tank.scene.walls, atol=1e-14)
+    a, b = qm.run(tank, backend="mujoco"), qm.run(box, backend="mujoco")
+    np.testing.assert_allclose(b.position, a.position, rtol=0, atol=1e-9)
+
+
+def test_yaml_scenes_take_any_number_of_planes():
+    scn = qm.load(
+        "wall_45",
+        overrides={
+            "scene": {
+                "walls": [{"point": [15, 0, 0], "normal": [-2, 0, 0]}, {"point": [0, 0, -12], "normal": [0, 0, 1]}],
+                "box": {"center": [0, 0, 0], "half_size": [30, 30, 30]},
+            }
+        },
+    )
+    assert scn.scene.walls.shape == (8, 4)
+    np.testing.assert_allclose(scn.scene.walls[0], [-1, 0, 0, -15])  # the normal made a unit vector
+    assert 'name="wall7"' in scn.scene.mjcf()
+
+
+RENDER_AFTER_MUJOCO = """
+import os, sys
+os.environ.pop("MUJOCO_GL", None)
+os.environ.pop("PYOPENGL_PLATFORM", None)
+import mujoco  # first, as a notebook would
+import quadroar_mj as qm
+scn = qm.load("fig4_k2", overrides={"duration.periods": 1})
+print(qm.render(scn, sys.argv[1], max_frames=5, backend="analytic"))
+traj = qm.run(scn)
+print(qm.render(traj, sys.argv[2], fps=10))
+"""
+
+
+def test_render_from_a_process_that_imported_mujoco_first(tmp_path):
+    from quadroar_mj import rendering
+
+    first, second = tmp_path / "a.mp4", tmp_path / "b.gif"
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    proc = subprocess.run(
+        [sys.executable, "-c", RENDER_AFTER_MUJOCO, str(first), str(second)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["5", "11"]  # 1 period at 30 fps, 5 frames; at 10 fps: 10 intervals
+    assert rendering.count_frames(first)[0] == 5 and rendering.count_frames(second)[0] == 11
+    # the video carries the provenance as its comment
+    import imageio_ffmpeg
+
+    probe = subprocess.run(
+        [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(first), "-f", "ffmetadata", "-"],
+        capture_output=True,
+        text=True,
+    )
+    comment = next(line for line in probe.stdout.splitlines() if line.startswith("comment="))
+    assert "fig4_k2.yaml" in comment and '"backend": "analytic"' in comment and "provenance" in comment
+
+
+#: Layers, lowest first: a module imports only from its own layer or lower ones.
+LAYERS = [
+    {"paths", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
+    {"paper", "resistance", "walls", "stokes", "stokes_walls", "wall_table", "fluid", "analytic", "maneuvers"},
+    {"scene"},
+    {"native", "mjfluid", "model", "mujoco_backend"},
+    {"scenario"},
+    {"runner"},
+    {"rendering", "fidelity", "plots"},
+    {"cli", "__main__"},
+]
+
+
+def _imports(path: Path) -> set[str]:
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.level == 1:
+            if node.module:
+                out.add(node.module.split(".")[0])
+            else:
+                out.update(alias.name for alias in node.names)
+    return out - {"__version__"}
+
+
+def test_no_module_imports_from_a_higher_layer():
+    """scenario -> runner -> backend -> trajectory: no backend imports the scenario reader or the runner."""
+    layer = {name: k for k, names in enumerate(LAYERS) for name in names}
+    modules = {p.stem for p in PACKAGE.glob("*.py")} | {"native"}
+    assert modules == set(layer), f"put new modules in a layer: {modules ^ set(layer)}"
+    for name in modules:
+        path = PACKAGE / "native" / "__init__.py" if name == "native" else PACKAGE / f"{name}.py"
+        for imported in _imports(path):
+            assert layer[imported] <= layer[name], f"{name} (layer {layer[name]}) imports {imported}"
