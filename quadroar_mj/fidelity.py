@@ -1,5 +1,5 @@
 """How far each fluid model is from Stokes flow: the swimmer's net motions per cycle in any fluid model,
-and the Stokes model's convergence in its resolution (the README's "Stokes flow" tables and figure)."""
+and the Stokes model's convergence in its resolution (the tables and figure of docs/stokes.md)."""
 
 from __future__ import annotations
 

@@ -272,7 +272,7 @@ class Stokes(FluidModel):
 
     Accuracy at the default degree: in free space (2) the interaction part of R within 5.2e-5 of its
     converged value at b/a = l/a = 3, 3.7e-6 at 5; near walls (6) every entry within 0.3 % at rim gaps
-    >= 0.1 a (README, "Stokes flow"). R is symmetric positive definite; in free space it depends, in body
+    >= 0.1 a (docs/stokes.md). R is symmetric positive definite; in free space it depends, in body
     components, on the shape only.
     """
 

@@ -1,6 +1,6 @@
 """Scenario files: YAML in, a validated Scenario out, or a ScenarioError naming the key path.
 
-The schema (README, "Scenario files") is the contract shared by every backend: geometry, fluid, initial
+The schema (docs/scenarios.md) is the contract shared by every backend: geometry, fluid, initial
 pose, program, duration, output, and one optional section per backend for its numerical settings.
 """
 

@@ -45,7 +45,7 @@ from .resistance import disk_frame, twist_from_coupled
 from .swimmer import FRONT_SIGN, SIDE_SIGN
 
 #: Polynomial degree of the density on each disk unless a scenario says otherwise (fluid.resolution):
-#: the interaction part within 1e-4 of its converged value at b/a >= 3 (README, "Stokes flow").
+#: the interaction part within 1e-4 of its converged value at b/a >= 3 (docs/stokes.md).
 DEFAULT_DEGREE = 2
 #: The same near no-slip walls (stokes_walls.py), where the film between disk and wall needs more: every
 #: entry of R within 0.3 % of its converged value at rim gaps >= 0.1 a.

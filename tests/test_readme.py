@@ -41,3 +41,21 @@ def test_fluid_extension_example_runs():
     assert np.isfinite(graded.position).all()
     assert np.abs(graded.position - plain.position).max() > 0.01
     assert lie.rotation_angle(graded.quaternion, plain.quaternion).max() > 1e-3
+
+
+def test_python_example_runs(tmp_path, monkeypatch):
+    """The README's "From Python" example, as written (in a scratch folder: it writes files)."""
+    block = next(b for b in re.findall(r"```python\n(.*?)```", README, re.S) if "import quadroar_mj as qm" in b)
+    monkeypatch.chdir(tmp_path)
+    exec(block, {})
+    assert (tmp_path / "k2.npz").is_file() and (tmp_path / "near.mp4").is_file()
+
+
+def test_links_point_into_the_repository():
+    """The README and the docs send readers only to files of the repository."""
+    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        text = doc.read_text()
+        assert "../shared" not in text and "DESIGN.md" not in text, doc.name
+        for target in re.findall(r"\]\(([^)#]+)\)", text):
+            if not target.startswith("http"):
+                assert (doc.parent / target).exists(), f"{doc.name} links to {target}"
