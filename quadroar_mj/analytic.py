@@ -167,6 +167,25 @@ def _disk_poses(x, q, b, l, shape, Q, centres, frames):
                 frames[n, i, j] = Q[i, 0] * body[0, j] + Q[i, 1] * body[1, j] + Q[i, 2] * body[2, j]
 
 
+def disk_poses(swimmer: Swimmer, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """The disks' world centres (N, 4, 3) and frames (N, 4, 3, 3) along a trajectory."""
+    n = traj.t.size
+    centres, frames = np.empty((n, 4, 3)), np.empty((n, 4, 3, 3))
+    Q = np.empty((3, 3))
+    for k in range(n):
+        _disk_poses(
+            np.ascontiguousarray(traj.position[k]),
+            np.ascontiguousarray(traj.quaternion[k]),
+            swimmer.b,
+            swimmer.l,
+            np.ascontiguousarray(traj.shape[k]),
+            Q,
+            centres[k],
+            frames[k],
+        )
+    return centres, frames
+
+
 @_njit
 def _to_body(Q, R, out):
     """out = T^T R T for T = diag(Q, Q, ...): a resistance (6k, 6k) from world into body components, one

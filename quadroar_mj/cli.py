@@ -314,6 +314,11 @@ def cmd_plot(args) -> int:
     from . import plots
 
     out = _check_file("-o", args.out, (".png", ".svg", ".pdf"))
+    if Path(args.scenario).suffix == ".zarr":
+        return _plot_sweep(args, out)
+    for option in ("var", "component", "x", "y", "over"):
+        if getattr(args, option) is not None:
+            raise UsageError(f"--{option}: a setting of a sweep's maps (plot SWEEP.zarr), not of a scenario's plot")
     scn = _load(args)
     backend = _backend(args, scn)
     traj = simulate(scn, backend, quiet=args.quiet)
@@ -321,6 +326,86 @@ def cmd_plot(args) -> int:
     plots.save_figure(plots.projections(traj, title), out.with_suffix(""), formats=(out.suffix[1:],))
     if not args.quiet:
         _log(f"plot: wrote {out}")
+    return 0
+
+
+def _plot_sweep(args, out: Path) -> int:
+    """plot SWEEP.zarr: maps of a recorded quantity over two of the sweep's axes."""
+    from . import plots, sweeps
+
+    if args.set:
+        raise UsageError("--set: a sweep's maps read a finished sweep; set keys in the sweep file")
+    _sweep_libraries()
+    try:
+        ds = sweeps.open_dataset(args.scenario)
+    except (OSError, ValueError, KeyError) as err:
+        raise UsageError(f"{args.scenario}: not a sweep's store ({_one_line(err)})") from None
+    try:
+        fig = plots.atlas(
+            ds, var=args.var or "mean_velocity", component=args.component or "norm", x=args.x, y=args.y, over=args.over
+        )
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    plots.save_figure(fig, out.with_suffix(""), formats=(out.suffix[1:],))
+    if not args.quiet:
+        _log(f"plot: wrote {out}")
+    return 0
+
+
+def _sweep_libraries() -> None:
+    try:
+        import dask.distributed  # noqa: F401
+        import xarray  # noqa: F401
+        import zarr  # noqa: F401
+    except ImportError as err:
+        raise UsageError(
+            f"sweeps need Dask, xarray and Zarr ({err.name} is missing): pip install 'quadroar-mj[sweep]'"
+        ) from None
+
+
+def cmd_sweep(args) -> int:
+    from . import sweeps
+
+    _sweep_libraries()
+    plan = sweeps.load(sweeps.resolve(args.sweep))
+    if args.out is None and not args.dry_run:
+        raise UsageError("-o/--out is required (a folder ending in .zarr), unless --dry-run")
+    out = Path(args.out or "dry-run.zarr")
+    if out.suffix != ".zarr":
+        raise UsageError(f"-o {args.out}: expected a folder name ending in .zarr")
+    if not out.parent.is_dir():
+        raise UsageError(f"-o {args.out}: the folder {str(out.parent)!r} does not exist; create it first")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers {args.workers}: expected at least 1")
+    workers = args.workers or os.cpu_count() or 1
+    where = f"the scheduler at {args.scheduler}" if args.scheduler else f"{workers} local worker processes"
+    if args.dry_run:
+        per_point, total = sweeps.estimate(plan, workers)
+        print(
+            f"{plan.size} points ({' x '.join(f'{a.name} {len(a)}' for a in plan.axes)}), "
+            f"{len(sweeps.tasks(plan, list(range(plan.size))))} tasks; about {per_point:.3g} s a point here, "
+            f"so about {total:.3g} s on {workers} workers (plus the cluster's start-up)"
+        )
+        return 0
+    if not args.quiet:
+        _log(f"sweep: {plan.size} points on {where} -> {out}")
+    update, close = _progress(args.quiet, f"sweep {out.name}")
+    try:
+        report = sweeps.run(
+            plan,
+            out,
+            workers=workers,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            progress=lambda done, total: update(done / total),
+        )
+    finally:
+        close()
+    if not args.quiet:
+        _log(
+            f"sweep: {report.ran} points run ({report.failed} failed, their errors recorded), {report.skipped} "
+            f"already done, in {report.seconds:.1f} s -> {out}"
+        )
     return 0
 
 
@@ -470,8 +555,15 @@ def build_parser() -> argparse.ArgumentParser:
     ren.add_argument("--quiet", "-q", action="store_true")
     ren.set_defaults(func=cmd_render)
 
-    plot = sub.add_parser("plot", help="plot a scenario's trajectory: 3D view and projections")
+    plot = sub.add_parser(
+        "plot", help="plot a scenario's trajectory (3D view and projections), or maps of a sweep (SWEEP.zarr)"
+    )
     _scenario_arguments(plot)
+    plot.add_argument("--var", help="(sweep) the recorded quantity to map (default mean_velocity)")
+    plot.add_argument("--component", help="(sweep) of a vector: x, y, z (w) or norm (default)")
+    plot.add_argument("--x", help="(sweep) the axis across (default: the first numeric one)")
+    plot.add_argument("--y", help="(sweep) the axis up (default: the second numeric one)")
+    plot.add_argument("--over", metavar="AXIS=VALUE", help="(sweep) divide by the panel at that value")
     plot.add_argument("-o", "--out", default="trajectory.png", help=".png, .svg or .pdf (default trajectory.png)")
     plot.add_argument(
         "--backend", choices=BACKENDS, default=None, help="default: analytic in free space, mujoco in scenes with walls"
@@ -493,6 +585,18 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("-o", "--out", default="compare", help="output folder (default: compare)")
     comp.add_argument("--quiet", "-q", action="store_true")
     comp.set_defaults(func=cmd_compare)
+
+    swp = sub.add_parser("sweep", help="run a parameter survey on Dask and write it to Zarr")
+    swp.add_argument("sweep", help="sweep YAML file, or a gallery sweep's name (scenarios/sweeps/)")
+    swp.add_argument("-o", "--out", help="output store, a folder ending in .zarr (required unless --dry-run)")
+    swp.add_argument("--workers", type=int, default=None, help="local worker processes (default: the machine's cores)")
+    swp.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786"
+    )
+    swp.add_argument("--resume", action="store_true", help="skip the points the store already holds")
+    swp.add_argument("--dry-run", action="store_true", help="print the number of points and an estimated time")
+    swp.add_argument("--quiet", "-q", action="store_true")
+    swp.set_defaults(func=cmd_sweep)
 
     gal = sub.add_parser("gallery", help="list the gallery's scenarios (names that every command takes)")
     gal.set_defaults(func=cmd_gallery)

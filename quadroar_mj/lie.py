@@ -218,3 +218,15 @@ def rotation_angle(p, q) -> np.ndarray:
     """Angle of the rotation between unit quaternions p and q (sign-independent), radians."""
     d = quat_multiply(quat_conj(p), q)
     return 2.0 * np.arctan2(np.linalg.norm(d[..., 1:], axis=-1), np.abs(d[..., 0]))
+
+
+def rotation_vector(q) -> np.ndarray:
+    """The rotation vector (axis times angle in [0, pi]) of unit quaternions (..., 4): the logarithm."""
+    q = np.asarray(q, dtype=float)
+    q = np.where(q[..., :1] < 0, -q, q)  # the short way round
+    v = q[..., 1:]
+    s = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, q[..., :1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(s > 1e-12, angle / s, 2.0 / np.maximum(q[..., :1], 1e-300))
+    return v * scale

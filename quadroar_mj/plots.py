@@ -57,6 +57,73 @@ def projections(traj: Trajectory, title: str = ""):
     return fig
 
 
+# --- maps of a sweep -----------------------------------------------------------------------------
+COMPONENTS = ("norm", "x", "y", "z", "w")
+
+
+def atlas(
+    ds,
+    var: str = "mean_velocity",
+    component: str = "norm",
+    x: str | None = None,
+    y: str | None = None,
+    over: str | None = None,
+):
+    """Maps of a sweep's recorded quantity over two of its axes (default: its first two numeric ones),
+    one panel per value of a third (e.g. fluid.model), the remaining axes at their first value.
+    component: of a vector quantity, x, y, z (or w of a quaternion), or its norm. over: "AXIS=VALUE",
+    every panel divided by the one at that value (e.g. fluid.model=free_space: Stokes flow over the
+    paper's model)."""
+    import json
+
+    plt = _pyplot()
+    if var not in ds.data_vars:
+        raise ValueError(f"no quantity {var!r} in this sweep; it has {', '.join(sorted(ds.data_vars))}")
+    dims = [a["name"] for a in json.loads(ds.attrs["axes"])]
+    numeric = [d for d in dims if np.issubdtype(ds[d].dtype, np.number) and ds.sizes[d] > 1]
+    x = x or (numeric[0] if numeric else None)
+    y = y or next((d for d in numeric if d != x), None)
+    for name, value in (("x", x), ("y", y)):
+        if value is None or value not in dims:
+            raise ValueError(f"--{name}: expected one of the sweep's axes {', '.join(dims)}, got {value!r}")
+    data = ds[var]
+    trailing = [d for d in data.dims if d not in dims]
+    if trailing:
+        if component == "norm":
+            data = np.sqrt((data**2).sum(trailing[0], skipna=False))
+        elif component in data[trailing[0]].values:
+            data = data.sel({trailing[0]: component})
+        else:
+            raise ValueError(f"--component: expected norm or one of {', '.join(map(str, data[trailing[0]].values))}")
+    if over is not None:
+        axis, _, value = over.partition("=")
+        if axis not in dims or axis in (x, y):
+            raise ValueError(f"--over {over}: expected AXIS=VALUE, AXIS one of the panels' axes")
+        labels = [str(v) for v in ds[axis].values]
+        if value not in labels:
+            raise ValueError(f"--over {over}: {axis} has the values {', '.join(labels)}")
+        data = data / data.isel({axis: labels.index(value)})
+    rest = [d for d in dims if d not in (x, y)]
+    panels = rest[0] if rest else None
+    for d in rest[1:]:
+        data = data.isel({d: 0})
+    values = list(data[panels].values) if panels else [None]
+    fig, axes = plt.subplots(1, len(values), figsize=(4.6 * len(values) + 0.8, 4.0), squeeze=False)
+    grids = [data.sel({panels: v}) if panels else data for v in values]
+    lo = min(float(np.nanmin(g.values)) for g in grids)
+    hi = max(float(np.nanmax(g.values)) for g in grids)
+    for ax, v, grid in zip(axes[0], values, grids, strict=True):
+        grid = grid.transpose(y, x)
+        mesh = ax.pcolormesh(grid[x].values, grid[y].values, grid.values, shading="auto", vmin=lo, vmax=hi)
+        ax.set_xlabel(x), ax.set_ylabel(y)
+        ax.set_title(f"{panels} = {v}" if panels else var)
+    label = var if not trailing else f"{var} ({component})"
+    if over is not None:
+        label += f" / its value at {over}"
+    fig.colorbar(mesh, ax=list(axes[0]), label=label)
+    return fig
+
+
 # --- the paper's figures -------------------------------------------------------------------------
 PAPER_FIGURES = {
     "fig4": ("fig4_k1", "fig4_k2", "fig4_k3", "fig4_k4"),

@@ -436,6 +436,8 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
             "output.samples_per_period",
         )
 
+    if walled:
+        _check_start(scene, swimmer, program, position, quaternion)
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
     settings = analytic.Settings(steps_per_period=ana.integer("steps_per_period", analytic.DEFAULT_STEPS_PER_PERIOD))
     periods_run = periods if periods is not None else time / program.period
@@ -459,6 +461,23 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         resolution,
         copy.deepcopy(dict(data)),
     )
+
+
+def _check_start(scene, swimmer: Swimmer, program: Program, position, quaternion) -> None:
+    """Every disk starts in the fluid: a start across a wall is a typo, not a contact."""
+    from .trajectory import Trajectory
+
+    shape, _ = program.shape(np.array([0.0]))
+    start = Trajectory(np.zeros(1), position[None], quaternion[None], shape)
+    centres, frames = analytic.disk_poses(swimmer, start)
+    gaps = fluids.FreeSpace(swimmer.mu, scene.walls).clearance(centres[0], frames[0], np.full(4, swimmer.a))
+    if gaps.min() < 0:
+        n = int(np.argmin(gaps))
+        raise ScenarioError(
+            "initial.position",
+            f"disk D{n + 1} starts {-gaps[n] / swimmer.a:.3g} a inside a wall of the scene: start the swimmer in "
+            "the fluid (on the side the walls' normals point to)",
+        )
 
 
 def _check_steps(key: str, steps: float) -> None:

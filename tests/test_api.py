@@ -200,6 +200,13 @@ def test_a_box_given_in_yaml_is_the_tank():
     np.testing.assert_allclose(b.position, a.position, rtol=0, atol=1e-9)
 
 
+def test_a_start_across_a_wall_is_refused():
+    with pytest.raises(qm.ScenarioError, match="initial.position: disk D. starts .* inside a wall"):
+        qm.load("wall_45", overrides={"initial.position": [11.0, 0, 0]})
+    with pytest.raises(qm.ScenarioError, match="initial.position"):
+        qm.load("fig4_k2", overrides={"scene": {"box": {"half_size": [3, 30, 30]}}})  # the disks at +-5
+
+
 def test_yaml_scenes_take_any_number_of_planes():
     scn = qm.load(
         "wall_45",
@@ -263,7 +270,7 @@ LAYERS = [
     {"native", "mjfluid", "model", "mujoco_backend"},
     {"scenario"},
     {"runner"},
-    {"rendering", "fidelity", "plots"},
+    {"rendering", "fidelity", "plots", "sweeps"},
     {"cli", "__main__"},
 ]
 

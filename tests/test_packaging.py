@@ -24,10 +24,10 @@ def test_the_wheel_carries_the_native_source_the_models_and_the_scenarios(tmp_pa
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "quadroar_mj/native/drag.c" in names and "quadroar_mj/native/__init__.py" in names
     assert "quadroar_mj/data/wall_table.npz" in names  # disk_walls' table
-    for folder, pattern in (("models", "*.xml"), ("scenarios", "*.yaml")):
+    for folder, pattern in (("models", "*.xml"), ("scenarios", "*.yaml"), ("scenarios", "sweeps/*.yaml")):
         files = sorted((ROOT / folder).glob(pattern))
         assert files
-        assert {f"quadroar_mj/{folder}/{f.name}" for f in files} <= names
+        assert {f"quadroar_mj/{folder}/{f.relative_to(ROOT / folder)}" for f in files} <= names
 
 
 def test_the_data_folders_are_found_in_a_checkout_and_in_an_installed_package(tmp_path):
