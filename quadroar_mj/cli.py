@@ -383,7 +383,7 @@ def cmd_sweep(args) -> int:
         per_point, total = sweeps.estimate(plan, workers)
         print(
             f"{plan.size} points ({' x '.join(f'{a.name} {len(a)}' for a in plan.axes)}), "
-            f"{len(sweeps.tasks(plan, list(range(plan.size))))} tasks; about {per_point:.3g} s a point here, "
+            f"{len(sweeps.tasks(plan))} tasks; about {per_point:.3g} s a point here, "
             f"so about {total:.3g} s on {workers} workers (plus the cluster's start-up)"
         )
         return 0
@@ -399,6 +399,12 @@ def cmd_sweep(args) -> int:
             resume=args.resume,
             progress=lambda done, total: update(done / total),
         )
+    except (KeyboardInterrupt, Terminated) as err:
+        close()
+        done = int(sweeps.open_dataset(out)["done"].values.sum()) if out.exists() else 0
+        word, status = ("terminated", 143) if isinstance(err, Terminated) else ("interrupted", 130)
+        print(f"quadroar: {word}; {done} of {plan.size} points are in {out}: --resume continues", file=sys.stderr)
+        return status
     finally:
         close()
     if not args.quiet:

@@ -121,9 +121,11 @@ def run(
     t: np.ndarray | None = None,
     progress: Progress | None = None,
     log: Log | None = None,
+    with_metadata: bool = True,
 ) -> Trajectory:
     """Run a scenario in a backend (default_backend if None) at its sample times (or at t); returns the
-    checked trajectory with its metadata."""
+    checked trajectory with its metadata (with_metadata=False leaves it empty: a sweep records its
+    provenance once, in its store)."""
     name = backend or default_backend(scn)
     impl = get_backend(name)
     impl.prepare(scn)
@@ -149,6 +151,8 @@ def run(
     elapsed = time.perf_counter() - start
     _check(traj, scn, name)
     traj = _with_phases(traj, scn, name, log)
+    if not with_metadata:
+        return traj
     return dataclasses.replace(traj, metadata=metadata(scn, name, elapsed, traj, stopped))
 
 

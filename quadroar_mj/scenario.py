@@ -611,15 +611,19 @@ def load(path_or_name: str | os.PathLike, overrides: Mapping[str, Any] | None = 
     """Read and validate a scenario file, or a gallery scenario by name (gallery()); overrides: dotted
     keys set before validation (apply_overrides)."""
     path = resolve_path(path_or_name)
+    return loads(read_text(path), overrides, source=str(path))
+
+
+def read_text(path: Path) -> str:
+    """A scenario file's text; raises ScenarioError if it cannot be read or is not UTF-8."""
     try:
         raw = path.read_bytes()
     except OSError as err:
         raise ScenarioError("", f"cannot read the scenario file: {err.strerror or err}", str(path)) from None
     try:
-        text = raw.decode("utf-8")
+        return raw.decode("utf-8")
     except UnicodeDecodeError as err:
         raise ScenarioError("", f"not UTF-8 text (byte {err.start}): a scenario file is YAML", str(path)) from None
-    return loads(text, overrides, source=str(path))
 
 
 def loads(text: str, overrides: Mapping[str, Any] | None = None, *, source: str | None = None) -> Scenario:

@@ -29,6 +29,7 @@ places. A failed point records its error and the sweep goes on.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import os
@@ -54,9 +55,11 @@ QUANTITIES = {
 SWEEP_KEYS = ("base", "backend", "set", "axes", "record")
 RECORD_KEYS = ("trajectories",)
 #: Points per analytic task (the batch a worker runs in one go).
-ANALYTIC_BATCH = 16
+ANALYTIC_BATCH = 32
 #: The longest error message kept per point.
 ERROR_WIDTH = 300
+#: glibc's heap trim threshold in the workers of the local cluster (bytes; _client).
+WORKER_TRIM_THRESHOLD = 1 << 27
 #: The most points one sweep may have (the store has one chunk per point and variable).
 MAX_POINTS = 1_000_000
 
@@ -110,6 +113,8 @@ class Sweep:
     derived: Mapping[str, Callable[[dict], Any]] = dataclasses.field(default_factory=dict)
     text: str = ""  # the sweep file as given (for the store's attributes)
     source: str | None = None
+    base_data: Mapping[str, Any] = dataclasses.field(default=None, repr=False, compare=False)  # parsed once
+    base_path: str | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -143,7 +148,37 @@ class Sweep:
         return out
 
     def scenario(self, index: int) -> scenario.Scenario:
-        return scenario.load(self.base, self.overrides_at(index))
+        """The point's scenario: the base file's data (read once) with the point's overrides."""
+        if self.base_data is None:
+            return scenario.load(self.base, self.overrides_at(index))
+        data = scenario.apply_overrides(self.base_data, self.overrides_at(index), self.base_path)
+        return scenario.from_dict(data, self.base_path)
+
+    @property
+    def chunk(self) -> tuple[int, ...]:
+        """The points of one task, as a block of the grid: one point for MuJoCo; for the analytic backend
+        up to ANALYTIC_BATCH, whole trailing axes first. The store's chunks are these blocks."""
+        backend = self.backend or runner.default_backend(self.scenario(0))
+        room = ANALYTIC_BATCH if backend == "analytic" else 1
+        out = [1] * len(self.shape)
+        for k in reversed(range(len(self.shape))):
+            take = min(self.shape[k], room)
+            out[k] = take
+            if take < self.shape[k]:
+                break
+            room //= take
+            if room < 2:
+                break
+        return tuple(out)
+
+    def blocks(self) -> list[tuple[slice, ...]]:
+        """The tasks' blocks of the grid (chunk-aligned)."""
+        chunk = self.chunk
+        grid = [range(0, n, c) for n, c in zip(self.shape, chunk, strict=True)]
+        return [
+            tuple(slice(i, min(i + c, n)) for i, c, n in zip(start, chunk, self.shape, strict=True))
+            for start in itertools.product(*grid)
+        ]
 
 
 def _is_scenario_key(key: str) -> bool:
@@ -258,6 +293,8 @@ def from_dict(data: Any, source: str | None = None, text: str = "", derived=None
         raise SweepError("base", f"{base}: {err.message}", source) from None
     if not found.is_file():
         raise SweepError("base", f"{base}: no such scenario file", source)
+    base_data = scenario.parse_text(scenario.read_text(found), str(found))
+    sweep = dataclasses.replace(sweep, base_data=base_data, base_path=str(found))
     try:  # the first point must load: a typo fails here, not on every worker
         sweep.scenario(0)
     except ScenarioError as err:
@@ -323,35 +360,57 @@ def run_point(sweep: Sweep, index: int) -> tuple[dict[str, np.ndarray], Any, str
     try:
         scn = sweep.scenario(index)
         start = time.perf_counter()
-        traj = runner.run(scn, sweep.backend)
+        traj = runner.run(scn, sweep.backend, with_metadata=False)
         return measure(scn, traj, time.perf_counter() - start), traj, ""
     except (ScenarioError, runner.RunError, ArithmeticError, ValueError, np.linalg.LinAlgError) as err:
         return {}, None, " ".join(str(err).split())[:ERROR_WIDTH]
 
 
-def _task(sweep: Sweep, indices: list[int], store: str) -> list[tuple[int, str]]:
-    """Run points and write each one's region of the store; returns (index, error) per point."""
+def _task(sweep: Sweep, block: tuple[slice, ...], store: str) -> list[tuple[int, str]]:
+    """Run the points of a block that are not done yet and write the block (one chunk of each array),
+    its done flags last; returns (index, error) per point run."""
     import warnings
 
     import zarr
 
     group = zarr.open_group(store, mode="r+")
-    done = []
-    for index in indices:
+    names = [*QUANTITIES, "error"] + (["trajectory_position", "trajectory_quaternion"] if sweep.trajectories else [])
+    handles = {name: group[name] for name in [*names, "done"]}  # each array's metadata read once
+    done = handles["done"][block]
+    if done.any():  # resuming: keep the block's finished points
+        arrays = {name: handles[name][block] for name in names}
+    else:
+        arrays = {name: _fresh(handles[name], block) for name in names}
+    ran = []
+    for local in np.ndindex(done.shape):
+        if done[local]:
+            continue
+        where = tuple(s.start + i for s, i in zip(block, local, strict=True))
+        index = int(np.ravel_multi_index(where, sweep.shape))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # a point's regime warnings: its error or its numbers say it
             values, traj, error = run_point(sweep, index)
-        where = np.unravel_index(index, sweep.shape)
         for name, value in values.items():
-            group[name][where] = value
+            arrays[name][local] = value
         if traj is not None and sweep.trajectories:
-            n = min(traj.t.size, group["trajectory_position"].shape[len(sweep.shape)])
-            group["trajectory_position"][where + (slice(0, n),)] = traj.position[:n]
-            group["trajectory_quaternion"][where + (slice(0, n),)] = traj.quaternion[:n]
-        group["error"][where] = error
-        group["done"][where] = True  # last: a point is complete only once this is written
-        done.append((index, error))
-    return done
+            n = min(traj.t.size, arrays["trajectory_position"].shape[done.ndim])
+            arrays["trajectory_position"][local][:n] = traj.position[:n]
+            arrays["trajectory_quaternion"][local][:n] = traj.quaternion[:n]
+        arrays["error"][local] = error
+        ran.append((index, error))
+    for name, values in arrays.items():
+        handles[name][block] = values
+    handles["done"][block] = np.ones(done.shape, dtype=bool)  # last: the block is complete only now
+    return ran
+
+
+def _fresh(array, block: tuple[slice, ...]) -> np.ndarray:
+    """A block of an array as the store's fill value makes it (NaN, or an empty string)."""
+    shape = tuple(s.stop - s.start for s in block) + tuple(array.shape[len(block) :])
+    fill = array.fill_value
+    if fill is None:  # Zarr v2 strings and flags have none: empty, false
+        fill = "" if array.dtype.kind == "U" else 0
+    return np.full(shape, fill, dtype=array.dtype)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -365,7 +424,7 @@ def _template(sweep: Sweep, samples: int | None):
 
     dims = tuple(a.name for a in sweep.axes)
     shape = sweep.shape
-    ones = (1,) * len(shape)
+    ones = sweep.chunk  # one chunk per task
     variables = {}
     extra = {"xyz": 3, "wxyz": 4}
     for name, trailing in QUANTITIES.items():
@@ -450,11 +509,10 @@ class Report:
     store: Path
 
 
-def tasks(sweep: Sweep, todo: list[int]) -> list[list[int]]:
-    """The points of each task: batches for the analytic backend, one point each for MuJoCo."""
-    backend = sweep.backend or runner.default_backend(sweep.scenario(0))
-    size = ANALYTIC_BATCH if backend == "analytic" else 1
-    return [todo[i : i + size] for i in range(0, len(todo), size)]
+def tasks(sweep: Sweep, flags: np.ndarray | None = None) -> list[tuple[slice, ...]]:
+    """The blocks that still have points to run (all of them without flags)."""
+    blocks = sweep.blocks()
+    return blocks if flags is None else [b for b in blocks if not flags[b].all()]
 
 
 def run(
@@ -470,24 +528,24 @@ def run(
     """Run every point not yet done and write the store; returns a Report. workers: local worker
     processes (default: the machine's cores); scheduler: the address of an existing Dask scheduler;
     client: an existing dask.distributed Client (either replaces the local cluster). progress(done,
-    total) after every task."""
+    total) in points, after every task."""
     store = Path(store)
     start = time.perf_counter()
     flags = _open(sweep, store, resume)
-    todo = [int(i) for i in np.flatnonzero(~flags.reshape(-1))]
-    skipped = sweep.size - len(todo)
+    todo = tasks(sweep, flags)
+    count = int(sum((~flags[b]).sum() for b in todo))
     failed = 0
     if todo:
         with _client(workers, scheduler, client) as dask_client:
-            failed = _submit(dask_client, sweep, todo, store, progress)
-    return Report(sweep.size, len(todo), skipped, failed, time.perf_counter() - start, store)
+            failed = _submit(dask_client, sweep, todo, count, store, progress)
+    return Report(sweep.size, count, sweep.size - count, failed, time.perf_counter() - start, store)
 
 
-def _submit(client, sweep, todo, store, progress) -> int:
+def _submit(client, sweep, blocks, count, store, progress) -> int:
     from dask.distributed import as_completed
 
-    batches = tasks(sweep, todo)
-    futures = [client.submit(_task, sweep, batch, str(store), pure=False, retries=2) for batch in batches]
+    plan = client.scatter(sweep, broadcast=True)  # once per worker, not once per task
+    futures = [client.submit(_task, plan, block, str(store), pure=False, retries=2) for block in blocks]
     done, failed = 0, 0
     try:
         for future in as_completed(futures):
@@ -495,7 +553,7 @@ def _submit(client, sweep, todo, store, progress) -> int:
             done += len(results)
             failed += sum(1 for _, error in results if error)
             if progress is not None:
-                progress(done, len(todo))
+                progress(done, count)
     except BaseException:
         client.cancel(futures)
         raise
@@ -522,13 +580,19 @@ class _client:
             client = Client(self.scheduler)
             self.owned = [client]
             return client
-        cluster = LocalCluster(
-            n_workers=self.workers or os.cpu_count() or 1,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",  # a free port: two sweeps on one machine do not collide
-            silence_logs=logging.ERROR,
-        )
+        import dask
+
+        # Dask's nanny sets glibc's MALLOC_TRIM_THRESHOLD_ to 64 KiB in its workers (for its memory
+        # reports); the solvers' many short-lived arrays then cost 20 % more time (measured: 8.4 against
+        # 7.0 ms for an analytic point of 100 periods). The workers of our own cluster keep a large one.
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": WORKER_TRIM_THRESHOLD}):
+            cluster = LocalCluster(
+                n_workers=self.workers or os.cpu_count() or 1,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",  # a free port: two sweeps on one machine do not collide
+                silence_logs=logging.ERROR,
+            )
         client = Client(cluster)
         self.owned = [client, cluster]
         return client

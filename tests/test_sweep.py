@@ -47,8 +47,8 @@ def test_the_smallest_sweep_file_works_as_written(tmp_path, capsys):
     assert ds["done"].values.all() and (ds["error"].values == "").all()
     assert ds.attrs["sweep"] == SMALLEST and ds.attrs["backend"] == "analytic"
     # every point is the run of its scenario, bit for bit
-    for b in (4.0, 6.0):
-        for s0 in (1.0, 2.5):
+    for b in (4.0, 5.0, 6.0):
+        for s0 in (1.0, 1.5, 2.0, 2.5):
             traj = qm.run(qm.load("fig4_k2", {"duration.periods": 10, "geometry.b": b, "program.s0": s0}))
             point = ds.sel({"geometry.b": b, "program.s0": s0})
             np.testing.assert_array_equal(point["final_position"].values, traj.position[-1])
@@ -271,3 +271,34 @@ def test_the_docs_python_example_runs(tmp_path, monkeypatch):
     assert dict(ds.sizes)["eps"] == 11 and ds["done"].values.all()
     turn = np.abs(ds["mean_rotation_rate"].sel(xyz="y").values)
     assert turn[0].max() < 1e-12 and (turn[1:] > 0).all()  # eps = 0 does not turn; a detuned orbit does
+
+
+def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_path, capsys, monkeypatch):
+    """Ctrl-C after the first task: exit 130, the store keeps what was done; --resume completes it, and
+    the Dataset equals that of a sweep never interrupted (but for the wall times)."""
+    path = tmp_path / "s.yaml"
+    path.write_text(
+        "base: fig4_k2\nbackend: mujoco\nset: {duration.periods: 2}\naxes: {program.s0: [0.5, 1.0, 1.5, 2.0, 2.5]}\n"
+    )
+    calls = []
+    real = cli._Interrupt.check
+
+    def interrupt_on_the_second_update():
+        calls.append(None)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        real()
+
+    monkeypatch.setattr(cli._Interrupt, "check", staticmethod(interrupt_on_the_second_update))
+    out = tmp_path / "s.zarr"
+    code = cli.main(["sweep", str(path), "-o", str(out), "--workers", "2", "-q"])
+    err = capsys.readouterr().err
+    assert code == 130 and "--resume continues" in err, err
+    partial = qm.open_sweep(out)["done"].values
+    assert 1 <= partial.sum() < 5
+    monkeypatch.setattr(cli._Interrupt, "check", staticmethod(real))
+    assert cli.main(["sweep", str(path), "-o", str(out), "--workers", "2", "--resume", "-q"]) == 0
+    whole = tmp_path / "whole.zarr"
+    assert cli.main(["sweep", str(path), "-o", str(whole), "--workers", "2", "-q"]) == 0
+    a, b = qm.open_sweep(out).load(), qm.open_sweep(whole).load()
+    assert a.drop_vars("wall_time").equals(b.drop_vars("wall_time"))
