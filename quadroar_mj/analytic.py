@@ -9,8 +9,8 @@ shape, on the same Magnus path. A fluid model whose resistance depends on where 
 makes the twist depend on the pose:
 integrate(fluid=...) then solves the same 6x6 system (resistance.quadroar_system_blocks) with the fluid's
 resistance at the current pose, in every stage of a classical Runge-Kutta step (4th order; the quaternion
-is renormalised every step). There is no contact: a run stops with ContactError where a disk would reach
-a boundary (FluidModel.clearance).
+is renormalised every step). There is no contact: given boundaries (walls.Boundaries: a scene's walls,
+or those of a fluid model near walls), a run stops with ContactError where a disk would reach one.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from . import lie, resistance
-from .fluid import FluidModel
+from .fluid import FluidModel, FreeSpace
 from .programs import Program
 from .swimmer import Swimmer
 from .trajectory import Trajectory
@@ -83,14 +83,17 @@ def integrate(
     settings: Settings = Settings(),
     progress: Callable[[float], None] | None = None,
     fluid: FluidModel | None = None,
+    boundaries=None,
 ) -> Trajectory:
     """Integrate the swimmer's pose over the sample times t (increasing, t[0] is the initial pose).
 
     position/quaternion: the pose at t[0] (world components; scalar-first unit quaternion, body to world).
     progress, if given, is called with the fraction done after each chunk.
-    fluid: None for the paper's free-space model; any other FluidModel without boundaries keeps the Magnus
-    path with its own twist; one with boundaries or pose dependent is solved at the current pose (the
-    Runge-Kutta path), which raises ContactError where a disk would cross a boundary of the fluid.
+    fluid: None for the paper's free-space model; any other FluidModel that depends on the shape only
+    keeps the Magnus path with its own twist; one that depends on the pose is solved at the current pose
+    (the Runge-Kutta path).
+    boundaries: walls the swimmer must not cross (walls.Boundaries, a scene's; default: the fluid's own,
+    if it has walls): then the Runge-Kutta path, which raises ContactError where a disk would cross one.
     """
     t = np.asarray(t, dtype=float)
     if t.ndim != 1 or t.size < 1 or np.any(np.diff(t) <= 0):
@@ -103,13 +106,15 @@ def integrate(
     is_sample = np.isin(knots, t)
     max_step = program.period / settings.steps_per_period
     twist = None
-    if fluid is not None and _shape_only(fluid):
+    bounds = boundaries if boundaries is not None else getattr(fluid, "boundaries", None)
+    if fluid is not None and bounds is None and _shape_only(fluid):
         twist = _ShapeTwist(swimmer, fluid)  # the Magnus path below, with this fluid's twist
-    elif fluid is not None:
+    elif fluid is not None or bounds is not None:
+        fluid = fluid if fluid is not None else FreeSpace(swimmer.mu)
         pos = np.full((knots.size, 3), np.nan)
         quat = np.full((knots.size, 4), np.nan)
         try:
-            _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x0, q0, progress, pos, quat)
+            _integrate_in_fluid(swimmer, program, fluid, bounds, knots, max_step, x0, q0, progress, pos, quat)
         except ContactError as err:
             # the samples reached before the contact: those integrated (pos starts as NaN), and earlier
             done = is_sample & (knots < err.time) & np.isfinite(pos[:, 0])
@@ -295,7 +300,7 @@ class _PoseTwist:
 _RK_NODES = np.array([0.0, 0.5, 1.0 - 1e-10])
 
 
-def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress, pos, quat):
+def _integrate_in_fluid(swimmer, program, fluid, bounds, knots, max_step, x, q, progress, pos, quat):
     """Classical Runge-Kutta on (position, quaternion) through the knots; the poses at the knots into pos
     (K, 3) and quat (K, 4), knot by knot (those after a ContactError are left as they were)."""
     rate = _PoseTwist(swimmer, fluid)
@@ -310,7 +315,7 @@ def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress
         for k in range(lo, hi):
             sh, rt, dt = shapes[k - lo], rates[k - lo], h[k]
             k1 = rate(x, q, sh[0], rt[0])
-            _check_clearance(rate, fluid, starts[k], program.period)  # at the step's start: k1's poses
+            _check_clearance(rate, bounds, starts[k], program.period)  # at the step's start: k1's poses
             k2 = rate(x + 0.5 * dt * k1[0], q + 0.5 * dt * k1[1], sh[1], rt[1])
             k3 = rate(x + 0.5 * dt * k2[0], q + 0.5 * dt * k2[1], sh[1], rt[1])
             k4 = rate(x + dt * k3[0], q + dt * k3[1], sh[2], rt[2])
@@ -323,13 +328,15 @@ def _integrate_in_fluid(swimmer, program, fluid, knots, max_step, x, q, progress
                 progress((k + 1) / h.size)
     if h.size:
         rate.disks(x, q, program.shape(knots[-1:])[0][0])
-        _check_clearance(rate, fluid, knots[-1], program.period)  # the end pose
+        _check_clearance(rate, bounds, knots[-1], program.period)  # the end pose
 
 
-def _check_clearance(rate, fluid, time, period):
+def _check_clearance(rate, bounds, time, period):
     """Raise ContactError if a disk crosses a boundary at the poses rate.disks computed last."""
-    gaps = fluid.clearance(rate.centres, rate.frames, rate.radii)
-    if gaps is not None and gaps.min() < 0:
+    if bounds is None:
+        return
+    gaps = bounds.clearance(rate.centres, rate.frames, rate.radii)
+    if gaps.min() < 0:
         raise ContactError(time, period)
 
 

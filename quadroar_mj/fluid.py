@@ -82,38 +82,15 @@ class FluidModel(abc.ABC):
 
 
 class FreeSpace(FluidModel):
-    """Isolated disks in unbounded fluid: Happel & Brenner 5-4.29, the paper's K_n and G (no interactions)."""
+    """Isolated disks in unbounded fluid: Happel & Brenner 5-4.29, the paper's K_n and G (no interactions).
+    Walls do not change it: a scene's walls bound the swimmer (its Boundaries), not this drag."""
 
     name = "free_space"
 
-    def __init__(self, mu: float = 1.0, walls=None):
-        """walls: optional plane walls (rows n1, n2, n3, offset) that bound the fluid without changing
-        the drag: they only give the disks a clearance (free-space drag in a scene with walls)."""
+    def __init__(self, mu: float = 1.0):
         if not mu > 0:
             raise ValueError(f"viscosity must be positive, got {mu!r}")
         self.mu = float(mu)
-        if walls is not None and len(walls):
-            from .walls import normalise_walls
-
-            self.walls = normalise_walls(walls)
-        else:
-            self.walls = None
-
-    def clearance(self, centres, frames, radii):
-        if self.walls is None:
-            return None
-        from . import walls as _walls
-
-        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        out = np.empty(radii.size)
-        _walls.rim_gaps_many(
-            radii,
-            np.ascontiguousarray(frames, dtype=float),
-            np.ascontiguousarray(centres, dtype=float),
-            self.walls,
-            out,
-        )
-        return out
 
     def resistance(self, centres, frames, radii):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
@@ -126,8 +103,7 @@ class FreeSpace(FluidModel):
         return resistance.disk_principal_resistance(float(radius), self.mu)
 
     def __repr__(self):
-        walls = "" if self.walls is None else f", walls={self.walls.tolist()!r}"
-        return f"FreeSpace(mu={self.mu!r}{walls})"
+        return f"FreeSpace(mu={self.mu!r})"
 
 
 class _WallModel(FluidModel):
@@ -140,9 +116,10 @@ class _WallModel(FluidModel):
     def __init__(self, mu: float, walls):
         from . import walls as _walls
 
-        self.free = FreeSpace(mu, walls)
+        self.free = FreeSpace(mu)
         self.mu = self.free.mu
-        self.walls = _walls.normalise_walls(walls)
+        self.boundaries = _walls.Boundaries(walls)
+        self.walls = self.boundaries.walls
 
     def _fill(self, centres, frames, radii, params, out):
         self._kernel(
@@ -156,7 +133,7 @@ class _WallModel(FluidModel):
         return out
 
     def clearance(self, centres, frames, radii):
-        return self.free.clearance(centres, frames, radii)
+        return self.boundaries.clearance(centres, frames, radii)
 
     def __repr__(self):
         return f"{type(self).__name__}(mu={self.mu!r}, walls={self.walls.tolist()!r})"
@@ -288,8 +265,11 @@ class Stokes(FluidModel):
         self.degree = degree
         resolution = stokes.Resolution(degree)
         if bounded:
+            from .walls import Boundaries
+
             self.solver = stokes_walls.WallSolver(mu, walls, resolution)
             self.walls = self.solver.walls
+            self.boundaries = Boundaries(self.walls)
             self.pose_dependent = True
         else:
             self.solver = stokes.Solver(mu, resolution)
@@ -304,7 +284,7 @@ class Stokes(FluidModel):
         return not bounded  # the compiled free-space resistance; near walls the Python callback
 
     def clearance(self, centres, frames, radii):
-        return None if self.walls is None else self.solver.gaps(centres, frames, radii)
+        return None if self.walls is None else self.boundaries.clearance(centres, frames, radii)
 
     def native_coupled_kernel(self):
         if self.walls is not None:
@@ -347,7 +327,7 @@ def make(name: str, *, mu: float, walls=None, resolution: int | None = None) -> 
     if name == "stokes":
         return Stokes(mu, resolution, walls)
     if name == "free_space":
-        return FreeSpace(mu, walls)
+        return FreeSpace(mu)  # a scene's walls bound the swimmer but leave this drag as it is
     if name in BOUNDED:
         if walls is None or len(walls) == 0:
             raise ValueError(f"fluid.model {name} needs a scene with walls (scene: wall, tank or corner)")

@@ -58,8 +58,9 @@ class Analytic(Backend):
         return {"steps_per_period": scn.analytic.steps_per_period}
 
     def integrate(self, scn, t, *, progress, log):
-        # the solver's own paper model unless the scenario asks for another fluid or has walls
-        fluid = scn.fluid() if (scn.has_walls or scn.fluid_model != "free_space") else None
+        # the solver's own paper model unless the scenario asks for another fluid; the scene's walls bound
+        # the swimmer: the solver stops where a disk would cross one
+        fluid = scn.fluid() if scn.fluid_model != "free_space" else None
         return analytic.integrate(
             scn.swimmer,
             scn.program,
@@ -69,6 +70,7 @@ class Analytic(Backend):
             settings=scn.analytic,
             progress=progress,
             fluid=fluid,
+            boundaries=scn.scene.boundaries,
         )
 
 

@@ -115,6 +115,13 @@ class Scene:
             return rows
         return _named_walls(self.name)
 
+    @property
+    def boundaries(self):
+        """The walls as walls.Boundaries (clearances of the disks), or None in free space."""
+        from .walls import Boundaries
+
+        return Boundaries(self.walls) if self.has_walls else None
+
     def mjcf(self) -> str:
         """The scene as MJCF text (it includes the swimmer's models/quadroar.xml)."""
         if not self.custom:

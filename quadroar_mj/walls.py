@@ -109,6 +109,36 @@ def disk_resistance_walls_many(radii, mu, frames, centres, walls, out):
         disk_resistance_walls(radii[n], mu, frames[n], centres[n], walls, out[n])
 
 
+class Boundaries:
+    """No-slip plane walls as an object: rows (n1, n2, n3, offset), the plane n.x = offset with the fluid
+    on n.x > offset (unit normals), and each disk's clearance to them. A scene owns its boundaries
+    (scene.Scene.boundaries); fluid models near walls keep their own for their hydrodynamics, and solvers
+    without contact (the analytic one) stop where a clearance reaches zero."""
+
+    def __init__(self, walls):
+        self.walls = normalise_walls(walls)
+        self.walls.flags.writeable = False
+
+    def __len__(self) -> int:
+        return len(self.walls)
+
+    def clearance(self, centres, frames, radii) -> np.ndarray:
+        """(N,) each disk's distance from its rim to the nearest wall, negative across one."""
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        out = np.empty(radii.size)
+        rim_gaps_many(
+            radii,
+            np.ascontiguousarray(frames, dtype=float),
+            np.ascontiguousarray(centres, dtype=float),
+            np.ascontiguousarray(self.walls),
+            out,
+        )
+        return out
+
+    def __repr__(self):
+        return f"Boundaries({self.walls.tolist()!r})"
+
+
 def normalise_walls(walls) -> np.ndarray:
     """(N, 4) planes (n, offset) with unit normals pointing into the fluid."""
     walls = np.atleast_2d(np.asarray(walls, dtype=float))

@@ -302,3 +302,15 @@ def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_p
     assert cli.main(["sweep", str(path), "-o", str(whole), "--workers", "2", "-q"]) == 0
     a, b = qm.open_sweep(out).load(), qm.open_sweep(whole).load()
     assert a.drop_vars("wall_time").equals(b.drop_vars("wall_time"))
+
+
+def test_an_existing_scheduler_by_address(tmp_path, capsys, client):
+    """--scheduler ADDRESS runs on a cluster that is already there (as dask-jobqueue or Kubernetes give)."""
+    path = tmp_path / "k2.yaml"
+    path.write_text(SMALLEST.replace("10}", "2}"))
+    address = client.scheduler.address
+    code = cli.main(["sweep", str(path), "-o", str(tmp_path / "s.zarr"), "--scheduler", address])
+    err = capsys.readouterr().err
+    assert code == 0 and f"the scheduler at {address}" in err, err
+    assert qm.open_sweep(tmp_path / "s.zarr")["done"].values.all()
+    assert len(client.scheduler_info()["workers"]) == 2  # the cluster is left as it was

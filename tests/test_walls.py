@@ -86,7 +86,8 @@ def analytic_run(name, periods=None, fluid=None, steps_per_period=16):
     scn = scenario.from_dict(data)
     t = scn.sample_times()
     kw = {"position": scn.position, "quaternion": scn.quaternion, "settings": analytic.Settings(steps_per_period)}
-    return scn, t, analytic.integrate(scn.swimmer, scn.program, t, fluid=mb.scenario_fluid(scn), **kw), kw
+    fluid, walls = mb.scenario_fluid(scn), scn.scene.boundaries
+    return scn, t, analytic.integrate(scn.swimmer, scn.program, t, fluid=fluid, boundaries=walls, **kw), kw
 
 
 class FreeSpaceAtPose(FreeSpace):
