@@ -1,7 +1,7 @@
 <!--
   The Quadroar (Jalali, Alam & Mousavi): an I-shaped frame whose body link is a linear actuator, and four
   disks that turn about the flange axes. This is the paper's model, a = 1, b = l = 5, in its own file;
-  scenes (scene.xml, ...) include it. Other geometries are made from this file by quadroar_mj.model
+  scenes (scene.xml, ...) include it. Other geometries are made from this file by quadroar_mj.mj.build
   (MjSpec edits by name), never by copies.
 
   Body frame: x1 along the body link, x2 along the flanges, x3 normal to the I-frame. Disk n sits at
@@ -35,7 +35,7 @@
         <site type="sphere" size="1"/>
       </default>
       <!-- Collision geometry (group 3, massless): collides only with geoms of conaffinity 2, the walls of
-           walls.xml, never with itself. Its margin is the contact skin (quadroar_mj.model sets it from
+           walls.xml, never with itself. Its margin is the contact skin (quadroar_mj.mj.build sets it from
            mujoco.contact_margin); the walls' contact parameters take precedence. -->
       <default class="collision">
         <geom group="3" contype="2" conaffinity="0" mass="0" rgba="0.5 0.5 0.5 0.3" margin="0.25" condim="1"/>
@@ -110,7 +110,7 @@
 
   <!-- Shape servos: force = kp (q_ref - q) + kv (q_ref' - q') with ctrl = q_ref + (kv / kp) q_ref'.
        The kv part is damping: integrated implicitly (implicitfast) with light inertia, and with matched
-       inertia explicitly on a joint armature kv dt (see quadroar_mj.model). quadroar_mj.model sets kp, kv
+       inertia explicitly on a joint armature kv dt (see quadroar_mj.mj.regime). quadroar_mj.mj.build sets kp, kv
        for each run. -->
   <actuator>
     <general name="body_slide_front" class="servo" joint="body_slide_front"/>

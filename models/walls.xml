@@ -7,7 +7,7 @@
       <!-- Overdamped contact for an inertia-free swimmer: frictionless (in a viscous fluid a lubricating
            film carries the load: normal force only), critically damped (no bounce), impedance ramping
            from soft to nearly hard across the swimmer's contact margin (no jitter), and taking
-           precedence over the swimmer's geoms (priority). quadroar_mj.model sets the swimmer's margin
+           precedence over the swimmer's geoms (priority). quadroar_mj.mj.build sets the swimmer's margin
            and, to match it, the solimp width and a time constant of at least 2 steps for each run.
            Walls collide with the swimmer's collision geoms only (conaffinity 2). -->
       <geom type="plane" contype="0" conaffinity="2" priority="1" solimp="0.3 0.999 0.2" solref="0.02 1"

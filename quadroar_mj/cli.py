@@ -443,7 +443,8 @@ def cmd_figures(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from . import analytic, lie, mujoco_backend, plots
+    from . import analytic, lie, plots
+    from .mj import run as mujoco_backend
 
     outdir = _check_folder("-o", args.out)
     scn = _load(args)

@@ -65,7 +65,7 @@ class FluidModel(abc.ABC):
 
     def native_kernel(self):
         """(cfunc address, params (float64 array)) of a compiled per-disk resistance, for the native
-        callback's general path (native/drag.c: qm_resistance_fn), or None."""
+        callback's general path (mj/native/drag.c: qm_resistance_fn), or None."""
         return None
 
     @classmethod
@@ -76,7 +76,7 @@ class FluidModel(abc.ABC):
 
     def native_coupled_kernel(self):
         """For a coupled model: (cfunc address, params) of a compiled full resistance for the native
-        callback's coupled path (native/drag.c: qm_coupled_fn), or None (then only the Python callback
+        callback's coupled path (mj/native/drag.c: qm_coupled_fn), or None (then only the Python callback
         applies it)."""
         return None
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-#: Drag paths a scenario may ask for (mujoco.drag); model.build knows one more, "none" (rendering).
+#: Drag paths a scenario may ask for (mujoco.drag); mj.build.build knows one more, "none" (rendering).
 DRAGS = ("native", "actuators", "callback")
 #: Inertia models (model.py's docstring): light for the implicit actuators, matched for the callbacks.
 INERTIAS = ("light", "matched")

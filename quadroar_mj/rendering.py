@@ -142,10 +142,10 @@ class Replay:
     ):
         import mujoco
 
-        from . import model
+        from .mj import build
 
         self.mujoco = mujoco
-        built = model.build(swimmer, None, timestep=0.01, drag="none", scene=scene)
+        built = build.build(swimmer, None, timestep=0.01, drag="none", scene=scene)
         m = built.model
         m.vis.quality.offsamples = preset.samples
         m.vis.global_.offwidth = max(m.vis.global_.offwidth, preset.width)
@@ -174,10 +174,10 @@ class Replay:
         return cam
 
     def frame(self, i: int) -> np.ndarray:
-        from . import model
+        from .mj import names
 
         traj, mujoco = self.traj, self.mujoco
-        model.set_pose(self.model, self.data, traj.position[i], traj.quaternion[i], traj.shape[i])
+        names.set_pose(self.model, self.data, traj.position[i], traj.quaternion[i], traj.shape[i])
         mujoco.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera=self.camera)
         lo = max(0, i - self.trail_frames)

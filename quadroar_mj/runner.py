@@ -82,7 +82,7 @@ class MuJoCo(Backend):
         return {**dataclasses.asdict(scn.mujoco.regime), "drag": scn.mujoco.drag}
 
     def prepare(self, scn):
-        from . import native
+        from .mj import native
 
         if scn.mujoco.drag == "native":
             try:
@@ -93,11 +93,11 @@ class MuJoCo(Backend):
                 ) from None
 
     def integrate(self, scn, t, *, progress, log):
-        from . import model, mujoco_backend
+        from .mj import regime, run
 
         try:
-            return mujoco_backend.simulate(scn, t, progress=progress, log=log)
-        except model.RegimeError as err:
+            return run.simulate(scn, t, progress=progress, log=log)
+        except regime.RegimeError as err:
             raise ScenarioError("mujoco", str(err), scn.source) from None
 
 

@@ -419,7 +419,7 @@ _COUPLED_SIG = numba.types.void(
 
 @numba.cfunc(_COUPLED_SIG, nopython=True, cache=True)
 def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
-    """The native callback's coupled entry point (native/drag.c): out (6n x 6n, row major) = the grand
+    """The native callback's coupled entry point (mj/native/drag.c): out (6n x 6n, row major) = the grand
     resistance of n disks at xpos with site matrices xmat (row major, columns the disk axes); params:
     Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
     p = numba.carray(params, (nparams,))

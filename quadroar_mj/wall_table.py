@@ -288,7 +288,7 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
 
 @numba.cfunc(_COUPLED_SIG, nopython=True, cache=True)
 def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
-    """The native callback's coupled entry point (native/drag.c): out (6n x 6n, row major) =
+    """The native callback's coupled entry point (mj/native/drag.c): out (6n x 6n, row major) =
     coupled_resistance of n disks at xpos with site matrices xmat (row major, columns the disk axes);
     params: `parameters` of the walls."""
     coupled_resistance(

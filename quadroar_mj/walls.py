@@ -179,7 +179,7 @@ def matched_mass(R, dt):
     return dt * 0.5 * (lo + hi), dt * 0.5 * (rlo + rhi)
 
 
-# Native entry points, called by native/drag.c for every disk and step (no GIL, no Python).
+# Native entry points, called by mj/native/drag.c for every disk and step (no GIL, no Python).
 _RESISTANCE_SIG = numba.types.void(
     numba.types.float64,
     numba.types.float64,

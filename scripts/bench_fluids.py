@@ -13,7 +13,7 @@ import timeit
 from pathlib import Path
 
 from quadroar_mj import analytic, fluid, scenario
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.mj import run as mb
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -16,9 +16,11 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from quadroar_mj import analytic, lie, model, paper
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj import analytic, lie, paper
+from quadroar_mj import regime as settings
 from quadroar_mj.fluid import FreeSpace
+from quadroar_mj.mj import build
+from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous
 from quadroar_mj.swimmer import Swimmer
 
@@ -44,17 +46,17 @@ def loop_steps(m, d, state, ctrl, n):
 
 def step_rates(sw, fluid, nstep, repeat):
     """Steps per second of each drag path, by a Python mj_step loop and by mujoco.rollout."""
-    dt = 2 * math.pi / model.Regime().steps_per_period
+    dt = 2 * math.pi / settings.Regime().steps_per_period
     rows = {}
     for drag in ("none", "native", "actuators", "callback"):
-        built = model.build(sw, fluid, timestep=dt, drag=drag)
+        built = build.build(sw, fluid, timestep=dt, drag=drag)
         m = built.model
         d = mujoco.MjData(m)
         ctrl = np.zeros((nstep, m.nu))
         ctrl[:, built.servo_ids] = 0.3 * np.sin(np.arange(nstep) * dt)[:, None]
         state = np.empty(mujoco.mj_stateSize(m, STATE))
         mujoco.mj_getState(m, d, state, STATE)
-        callback = model.drag_callback(built, fluid)
+        callback = drag.drag_callback(built, fluid)
         n_loop = nstep if drag != "callback" else max(1000, nstep // 20)
         with callback if callback is not None else contextlib.nullcontext():
             t_loop = best(repeat, loop_steps, m, d, state, ctrl, n_loop)
@@ -95,7 +97,7 @@ def main():
     print("  drag        steps/period  extrapolate   Fig. 5(a)   Fig. 8      k=2 step    periods/s")
     for drag in ("native", "actuators"):
         for spp, extra in ((32, False), (32, True), (64, True)):
-            regime = model.Regime(steps_per_period=spp, extrapolate=extra)
+            regime = settings.Regime(steps_per_period=spp, extrapolate=extra)
             errs = []
             for prog in (fig5a, fig8):
                 t = analytic.sample_times(prog, periods=50, samples_per_period=4)
@@ -113,7 +115,7 @@ def main():
                 f"{abs(step / exact - 1):.2e}    {args.periods / wall:8.0f}"
             )
 
-    default = model.Regime()
+    default = settings.Regime()
     tp = analytic.sample_times(fig8, periods=args.periods, samples_per_period=4)
     wall = best(args.repeat, mb.integrate, sw, fig8, tp, regime=default)
     print(

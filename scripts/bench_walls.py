@@ -12,7 +12,7 @@ import timeit
 from pathlib import Path
 
 from quadroar_mj import analytic, scenario
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.mj import run as mb
 
 ROOT = Path(__file__).resolve().parent.parent
 NAMES = ("wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner", "tank")

@@ -17,9 +17,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mediapy  # noqa: E402
 import mujoco  # noqa: E402
 
-from quadroar_mj import analytic, model, scenario  # noqa: E402
-from quadroar_mj import mujoco_backend as mb  # noqa: E402
+from quadroar_mj import analytic, scenario  # noqa: E402
 from quadroar_mj import rendering as render  # noqa: E402
+from quadroar_mj.mj import build  # noqa: E402
+from quadroar_mj.mj import run as mb  # noqa: E402
 from quadroar_mj.programs import Continuous  # noqa: E402
 from quadroar_mj.swimmer import Swimmer  # noqa: E402
 
@@ -28,7 +29,7 @@ DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 def frame():
     sw = Swimmer()
-    built = model.build(sw, None, timestep=0.05, drag="none", scene="free")
+    built = build.build(sw, None, timestep=0.05, drag="none", scene="free")
     m = built.model
     d = mujoco.MjData(m)
     d.qpos[3:7] = [math.cos(0.3), 0, 0, math.sin(0.3)]

@@ -18,11 +18,12 @@ def native_vs_python():
     import mujoco
     import numpy as np
 
-    from quadroar_mj import mjfluid, model
+    from quadroar_mj.mj import build, names
+    from quadroar_mj.mj import drag as mjfluid
     from quadroar_mj.swimmer import Swimmer
 
     def compare(fluid, position, shape, scene=None, samples=4):
-        m = model.build(Swimmer(), fluid, timestep=0.05, drag="native", scene=scene).model
+        m = build.build(Swimmer(), fluid, timestep=0.05, drag="native", scene=scene).model
         rng = np.random.default_rng(3)
         worst = 0.0
         for _ in range(samples):
@@ -30,7 +31,7 @@ def native_vs_python():
             forces = []
             for drag in (mjfluid.NativeDrag, mjfluid.PassiveDrag):
                 d = mujoco.MjData(m)
-                model.set_pose(m, d, position, [1, 0, 0, 0], shape)
+                names.set_pose(m, d, position, [1, 0, 0, 0], shape)
                 d.qvel[:] = qvel
                 with drag(m, fluid):
                     mujoco.mj_forward(m, d)

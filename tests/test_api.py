@@ -267,7 +267,7 @@ LAYERS = [
     {"paths", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
     {"paper", "resistance", "walls", "stokes", "stokes_walls", "wall_table", "fluid", "analytic", "maneuvers"},
     {"scene"},
-    {"native", "mjfluid", "model", "mujoco_backend"},
+    {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.run", "mj.__init__"},
     {"scenario"},
     {"runner"},
     {"rendering", "fidelity", "plots", "sweeps"},
@@ -275,23 +275,35 @@ LAYERS = [
 ]
 
 
-def _imports(path: Path) -> set[str]:
+def _imports(path: Path, package: str) -> set[str]:
+    """The package's modules that a module imports (package: "" at the top, "mj." in the subpackage)."""
     out = set()
     for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom) and node.level == 1:
-            if node.module:
-                out.add(node.module.split(".")[0])
-            else:
-                out.update(alias.name for alias in node.names)
-    return out - {"__version__"}
+        if not isinstance(node, ast.ImportFrom) or node.level == 0:
+            continue
+        base = package if node.level == 1 else ""
+        if node.module:
+            out.add(base + node.module.split(".")[0])
+        else:
+            out.update(base + alias.name for alias in node.names)
+    return {name for name in out if not name.endswith("__version__")}
+
+
+def _modules() -> dict[str, Path]:
+    out = {p.stem: p for p in PACKAGE.glob("*.py")}
+    out.update({f"mj.{p.stem}": p for p in (PACKAGE / "mj").glob("*.py")})
+    out["mj.native"] = PACKAGE / "mj" / "native" / "__init__.py"
+    return out
 
 
 def test_no_module_imports_from_a_higher_layer():
     """scenario -> runner -> backend -> trajectory: no backend imports the scenario reader or the runner."""
     layer = {name: k for k, names in enumerate(LAYERS) for name in names}
-    modules = {p.stem for p in PACKAGE.glob("*.py")} | {"native"}
-    assert modules == set(layer), f"put new modules in a layer: {modules ^ set(layer)}"
-    for name in modules:
-        path = PACKAGE / "native" / "__init__.py" if name == "native" else PACKAGE / f"{name}.py"
-        for imported in _imports(path):
+    modules = _modules()
+    assert set(modules) == set(layer), f"put new modules in a layer: {set(modules) ^ set(layer)}"
+    for name, path in modules.items():
+        package = "mj." if name.startswith("mj.") else ""
+        for imported in _imports(path, package):
+            if imported == "mj":  # the subpackage itself: its modules are checked one by one
+                imported = "mj.__init__"
             assert layer[imported] <= layer[name], f"{name} (layer {layer[name]}) imports {imported}"

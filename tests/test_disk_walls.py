@@ -12,8 +12,8 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, lie, paths, scenario, stokes_walls, wall_table
-from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.fluid import DiskWalls, FreeSpace
+from quadroar_mj.mj import run as mb
 from quadroar_mj.swimmer import Swimmer
 
 WALL = [[0.0, 0.0, 1.0, 0.0]]  # the plane z = 0, fluid above

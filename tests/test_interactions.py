@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, lie, resistance, scenario
-from quadroar_mj import mujoco_backend as mb
 from quadroar_mj.fluid import FluidModel, FreeSpace, Oseen
+from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous
 from quadroar_mj.swimmer import Swimmer
 

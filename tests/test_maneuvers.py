@@ -10,7 +10,7 @@ import yaml
 
 from quadroar_mj import analytic, cli, lie, paper, scenario
 from quadroar_mj import maneuvers as M
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous
 from quadroar_mj.swimmer import Swimmer
 

@@ -12,9 +12,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from quadroar_mj import analytic, cli, lie, mjfluid, model, paper, resistance
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj import analytic, cli, lie, paper, resistance
+from quadroar_mj import regime as settings
 from quadroar_mj.fluid import FreeSpace
+from quadroar_mj.mj import build
+from quadroar_mj.mj import drag as mjfluid
+from quadroar_mj.mj import regime as mjregime
+from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous, PiecewiseLinear
 from quadroar_mj.swimmer import Swimmer
 
@@ -40,8 +44,8 @@ def test_every_model_file_compiles_and_steps_without_warnings(path):
 
 
 def test_viewer_file_is_generated_from_the_sources():
-    assert (ROOT / "models" / "quadroar_free_space.xml").read_text() == model.viewer_xml(), (
-        "models/quadroar_free_space.xml is stale: run python -m quadroar_mj.model"
+    assert (ROOT / "models" / "quadroar_free_space.xml").read_text() == build.viewer_xml(), (
+        "models/quadroar_free_space.xml is stale: run python -m quadroar_mj.mj.build"
     )
 
 
@@ -57,7 +61,7 @@ def test_viewer_file_has_the_drag():
 
 @pytest.mark.parametrize("sw", [PAPER, Swimmer(a=0.5, b=3.0, l=7.0, mu=2.0), Swimmer(a=2.0, b=4.5, l=3.0)])
 def test_geometry_comes_from_the_swimmer(sw):
-    built = model.build(sw, FreeSpace(sw.mu), timestep=0.05)
+    built = build.build(sw, FreeSpace(sw.mu), timestep=0.05)
     m = built.model
     d = mujoco.MjData(m)
     d.qpos[built.shape_qpos] = [0.4, 0.4, 0.3, -0.2, 1.0, 2.0]
@@ -85,8 +89,8 @@ def random_state(m, built, rng):
 def test_callback_and_actuators_give_the_same_forces():
     fluid = FreeSpace(1.7)
     sw = Swimmer(a=0.8, mu=1.7)
-    fast = model.build(sw, fluid, timestep=0.05, drag="actuators")
-    ref = model.build(sw, fluid, timestep=0.05, drag="callback")
+    fast = build.build(sw, fluid, timestep=0.05, drag="actuators")
+    ref = build.build(sw, fluid, timestep=0.05, drag="callback")
     drag_ids = [fast.model.actuator(n).id for n in fast.drag_actuators]
     rng = np.random.default_rng(7)
     worst = 0.0
@@ -110,13 +114,13 @@ def test_callback_and_actuators_give_the_same_forces():
 
 def test_drag_matrix_is_the_grand_resistance():
     """On the free joint, the fluid's damping in world components is the paper's 6x6 A (shape at rest)."""
-    built = model.build(PAPER, FreeSpace(1.0), timestep=0.05)
+    built = build.build(PAPER, FreeSpace(1.0), timestep=0.05)
     m = built.model
     d = mujoco.MjData(m)
     shape = np.array([0.7, 0.3, -1.1, 2.0, 0.4])
     d.qpos[built.shape_qpos] = shape[mb.SERVO_SHAPE]
     mujoco.mj_forward(m, d)
-    C = model.drag_matrix(m, d, FreeSpace(1.0))
+    C = mjregime.drag_matrix(m, d, FreeSpace(1.0))
     A, _ = resistance.grand_resistance(PAPER, shape)
     # MuJoCo's free joint: linear velocity in world (= body here), angular in the body frame.
     np.testing.assert_allclose(C[:6, :6], A, rtol=1e-12, atol=1e-12 * np.abs(A).max())
@@ -125,8 +129,8 @@ def test_drag_matrix_is_the_grand_resistance():
 @pytest.mark.parametrize("kind", [mjfluid.PassiveDrag, mjfluid.NativeDrag])
 def test_drag_callbacks_are_per_model_and_restore_the_previous_callback(kind):
     fluid = FreeSpace(1.0)
-    a = model.build(PAPER, fluid, timestep=0.05, drag="callback").model
-    b = model.build(PAPER, fluid, timestep=0.05, drag="callback").model
+    a = build.build(PAPER, fluid, timestep=0.05, drag="callback").model
+    b = build.build(PAPER, fluid, timestep=0.05, drag="callback").model
     calls = []
 
     def foreign(m, d):
@@ -155,7 +159,7 @@ def test_drag_callbacks_are_per_model_and_restore_the_previous_callback(kind):
 def test_native_and_python_drag_side_by_side():
     """Two models in one process, one on each callback path, a third with none: each sees only its own."""
     fluid = FreeSpace(1.0)
-    models = [model.build(PAPER, fluid, timestep=0.05, drag="callback").model for _ in range(3)]
+    models = [build.build(PAPER, fluid, timestep=0.05, drag="callback").model for _ in range(3)]
     datas = [mujoco.MjData(m) for m in models]
     for d in datas:
         d.qvel[2] = 1.0
@@ -210,7 +214,7 @@ def stroke(shape0, rate, duration):
 
 
 def run_both(program, t, drag="native", **regime):
-    mj = mb.integrate(PAPER, program, t, regime=model.Regime(**regime), drag=drag)
+    mj = mb.integrate(PAPER, program, t, regime=settings.Regime(**regime), drag=drag)
     an = analytic.integrate(PAPER, program, t)
     return mj, an
 
@@ -310,7 +314,7 @@ def test_python_reference_path_matches_the_native_path():
 def test_native_and_python_callbacks_give_the_same_forces():
     fluid = FreeSpace(0.7)
     sw = Swimmer(a=1.3, b=4.0, mu=0.7)
-    built = model.build(sw, fluid, timestep=0.05, drag="native")
+    built = build.build(sw, fluid, timestep=0.05, drag="native")
     rng = np.random.default_rng(11)
     for _ in range(20):
         state = rng.bit_generator.state
@@ -340,20 +344,20 @@ def test_regime_checks():
     prog = Continuous(omega=1.0, s0=1.0, nu=(0.5, 0.5, -0.5, -0.5))
     t = np.arange(3) * prog.period
     run = mb.prepare(PAPER, prog, t, drag="actuators")
-    assert 0 < run.stokes < model.ST_WARN and not run.notes
-    with pytest.warns(model.RegimeWarning, match="Stokes number"):
-        mb.prepare(PAPER, prog, t, regime=model.Regime(disk_mass=0.5), drag="actuators")
+    assert 0 < run.stokes < mjregime.ST_WARN and not run.notes
+    with pytest.warns(mjregime.RegimeWarning, match="Stokes number"):
+        mb.prepare(PAPER, prog, t, regime=settings.Regime(disk_mass=0.5), drag="actuators")
     with pytest.raises(ValueError, match="inertia is not negligible"):
-        mb.prepare(PAPER, prog, t, regime=model.Regime(disk_mass=50.0, frame_mass=50.0), drag="actuators")
+        mb.prepare(PAPER, prog, t, regime=settings.Regime(disk_mass=50.0, frame_mass=50.0), drag="actuators")
     matched = mb.prepare(PAPER, prog, t)
     assert matched.built.inertia == "matched" and not matched.notes
     # Matched inertia: every mode relaxes by |1 - lambda dt| <= 0.2 per step, so St ~ dt / T.
     dt_over_T = matched.built.model.opt.timestep / prog.period
     assert 0.5 * dt_over_T < matched.stokes < 1.5 * dt_over_T
-    with pytest.warns(model.RegimeWarning, match="steps per period"):
-        mb.prepare(PAPER, prog, t, regime=model.Regime(steps_per_period=8))
+    with pytest.warns(mjregime.RegimeWarning, match="steps per period"):
+        mb.prepare(PAPER, prog, t, regime=settings.Regime(steps_per_period=8))
     fast_disks = Continuous(omega=1.0, s0=1.0, nu=(40.0, 40.0, -40.0, -40.0))
-    with pytest.warns(model.RegimeWarning, match="disks turn"):
+    with pytest.warns(mjregime.RegimeWarning, match="disks turn"):
         mb.prepare(PAPER, fast_disks, t)
 
 
@@ -361,9 +365,13 @@ def test_stokes_number_scales_with_mass():
     prog = Continuous(omega=1.0, s0=1.0, nu=(0.5, 0.5, -0.5, -0.5))
     t = np.arange(2) * prog.period
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", model.RegimeWarning)
-        st1 = mb.prepare(PAPER, prog, t, regime=model.Regime(disk_mass=1e-3, frame_mass=1e-3), drag="actuators").stokes
-        st10 = mb.prepare(PAPER, prog, t, regime=model.Regime(disk_mass=1e-2, frame_mass=1e-2), drag="actuators").stokes
+        warnings.simplefilter("ignore", mjregime.RegimeWarning)
+        st1 = mb.prepare(
+            PAPER, prog, t, regime=settings.Regime(disk_mass=1e-3, frame_mass=1e-3), drag="actuators"
+        ).stokes
+        st10 = mb.prepare(
+            PAPER, prog, t, regime=settings.Regime(disk_mass=1e-2, frame_mass=1e-2), drag="actuators"
+        ).stokes
     assert st10 / st1 == pytest.approx(10, rel=1e-6)
 
 
@@ -393,7 +401,7 @@ def test_cli_mujoco_bad_setting(tmp_path, capsys):
 def test_native_callback_builds_from_source(tmp_path):
     """A fresh cache builds drag.c with the system compiler against the mujoco wheel's headers."""
     env = dict(os.environ, XDG_CACHE_HOME=str(tmp_path))
-    code = "from quadroar_mj import native; print(native.library()._name)"
+    code = "from quadroar_mj.mj import native; print(native.library()._name)"
     proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     built = Path(proc.stdout.strip())

@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 
 from quadroar_mj import analytic, lie
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous
 from quadroar_mj.swimmer import Swimmer
 

@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from quadroar_mj import analytic, cli, lie, paper, plots, scenario
-from quadroar_mj import mujoco_backend as mb
 from quadroar_mj import rendering as render
+from quadroar_mj.mj import run as mb
 
 ROOT = Path(__file__).resolve().parent.parent
 

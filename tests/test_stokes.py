@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, fluid, lie, paper, resistance, scenario, stokes
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous
 from quadroar_mj.swimmer import Swimmer
 
@@ -323,9 +323,10 @@ def test_native_coupled_forces_equal_the_python_ones(native_vs_python):
     """The native callback's coupled path (native/drag.c, stokes.coupled_cfunc) applies the same forces
     as the Python reference, to round-off (measured 3e-16); a coupled model without a compiled kernel is
     refused there."""
-    from quadroar_mj import mjfluid, model
+    from quadroar_mj.mj import build
+    from quadroar_mj.mj import drag as mjfluid
 
     assert native_vs_python(fluid.Stokes(0.8), [1.0, 0.3, -0.7], [0.5, 0.3, -0.4, 1.2, -1.1]) < 1e-12
-    m = model.build(Swimmer(), fluid.Stokes(0.8), timestep=0.05, drag="native").model
+    m = build.build(Swimmer(), fluid.Stokes(0.8), timestep=0.05, drag="native").model
     with pytest.raises(ValueError, match="Python callback"):
         mjfluid.NativeDrag(m, fluid.Oseen(0.8))

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, fluid, lie, paths, resistance, scenario, stokes, stokes_walls, walls
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj.mj import run as mb
 from quadroar_mj.swimmer import Swimmer
 
 FLOOR = np.array([[0.0, 0.0, 1.0, 0.0]])  # the plane z = 0, fluid above

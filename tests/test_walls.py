@@ -14,9 +14,11 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadroar_mj import analytic, cli, lie, model, scenario, walls
-from quadroar_mj import mujoco_backend as mb
+from quadroar_mj import analytic, cli, lie, scenario, walls
 from quadroar_mj.fluid import FreeSpace, PlaneWalls
+from quadroar_mj.mj import build, names
+from quadroar_mj.mj import regime as mjregime
+from quadroar_mj.mj import run as mb
 from quadroar_mj.swimmer import Swimmer
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -223,8 +225,8 @@ def test_clearance_is_the_rim_gap():
 
 def test_walls_are_read_from_the_scene():
     for name, count in (("wall", 1), ("tank", 6), ("corner", 2)):
-        built = model.build(Swimmer(), None, timestep=0.05, drag="none", scene=name)
-        planes = model.walls_of(built.model)
+        built = build.build(Swimmer(), None, timestep=0.05, drag="none", scene=name)
+        planes = build.walls_of(built.model)
         assert planes.shape == (count, 4)
         np.testing.assert_allclose(np.linalg.norm(planes[:, :3], axis=1), 1)
         assert np.all(planes[:, 3] < 0)  # the origin is in the fluid: n . 0 > offset for every wall
@@ -247,13 +249,13 @@ def test_pushing_head_on_into_a_wall_for_100_periods():
     assert np.abs(traj.position[:, 1:]).max() < 1e-6
     assert lie.rotation_angle(traj.quaternion, scn.quaternion).max() < 1e-6
     # it reached the wall and stays out of it: no collision geom deeper than 1 % of a
-    built = model.build(scn.swimmer, None, timestep=0.05, drag="none", scene="wall")
+    built = build.build(scn.swimmer, None, timestep=0.05, drag="none", scene="wall")
     m, d = built.model, mujoco.MjData(built.model)
     mine = [i for i in range(m.ngeom) if m.geom(i).name.endswith("_collision")]
     wall = [m.geom("wall").id]
     clearance = []
     for i in range(0, t.size, 4):
-        model.set_pose(m, d, traj.position[i], traj.quaternion[i], traj.shape[i])
+        names.set_pose(m, d, traj.position[i], traj.quaternion[i], traj.shape[i])
         mujoco.mj_forward(m, d)
         clearance.append(geom_clearance(m, d, mine, wall))
     assert min(clearance) > -0.01 * scn.swimmer.a
@@ -412,10 +414,10 @@ def test_a_step_longer_than_the_contact_skin_warns():
     data["mujoco"] = {"steps_per_period": 32, "contact_margin": 0.1}
     scn = scenario.from_dict(data)
     t = analytic.sample_times(scn.program, periods=1, samples_per_period=4)
-    with pytest.warns(model.RegimeWarning, match="contact margin"):
+    with pytest.warns(mjregime.RegimeWarning, match="contact margin"):
         mb.simulate(scn, t)
     with warnings.catch_warnings():
-        warnings.simplefilter("error", model.RegimeWarning)
+        warnings.simplefilter("error", mjregime.RegimeWarning)
         mb.simulate(scenario.load(ROOT / "scenarios" / "wall_headon.yaml"), t)  # the gallery's skin is enough
 
 
@@ -437,7 +439,7 @@ def test_mujoco_warnings_are_reported(tmp_path, monkeypatch):
     t = analytic.sample_times(scn.program, periods=1, samples_per_period=4)
     run = mb.prepare(scn.swimmer, scn.program, t)
     run.built.model.body_mass[:] = 1e-300  # no inertia at all: the explicit step blows up
-    with pytest.warns(model.RegimeWarning, match="MuJoCo warned"):
+    with pytest.warns(mjregime.RegimeWarning, match="MuJoCo warned"):
         traj = mb.run_trajectory(run, scn.program, t)
     assert traj.extra["mujoco_warnings"].any()
 

@@ -1,8 +1,8 @@
 """The MuJoCo backend: the swimmer as MJCF, shape servos following the program, the fluid every step.
 
-Drag paths (model.build): "native" (default, the fast path: the C mjcb_passive callback with matched
+Drag paths (build.build, the drag argument): "native" (default, the fast path: the C mjcb_passive callback with matched
 inertia, stepped by mujoco.rollout in chunks), "actuators" (implicit velocity-bias actuators, light
-inertia, also rollout), and "callback" (the Python reference mjfluid.PassiveDrag, stepped by mj_step
+inertia, also rollout), and "callback" (the Python reference drag.PassiveDrag, stepped by mj_step
 from Python; it takes any fluid model, coupled ones included).
 """
 
@@ -18,16 +18,18 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from . import fluid as fluids
-from . import mjfluid, model
-from .programs import Program
-from .regime import DRAGS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)
-from .scene import Scene
-from .swimmer import Swimmer
-from .trajectory import Trajectory
+from .. import fluid as fluids
+from .. import regime as settings
+from ..programs import Program
+from ..regime import DRAGS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)
+from ..scene import Scene
+from ..swimmer import Swimmer
+from ..trajectory import Trajectory
+from . import build, drag, names
+from . import regime as mjregime
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-SERVO_SHAPE = model.SERVO_SHAPE
+SERVO_SHAPE = names.SERVO_SHAPE
 #: Steps per rollout call: bounds the state buffer (~ 20 MB) however long the run.
 _CHUNK_STEPS = 1 << 16
 
@@ -36,9 +38,9 @@ _CHUNK_STEPS = 1 << 16
 class Run:
     """A prepared MuJoCo run: the compiled swimmer, its fluid and its regime numbers."""
 
-    built: model.Built
+    built: build.Built
     fluid: fluids.FluidModel
-    regime: model.Regime
+    regime: settings.Regime
     period: float
     coarse_dt: float  # the step of the unrefined run
     refine: int  # 2 for the fine run of a Richardson pair
@@ -57,9 +59,9 @@ class Run:
                 "step is the quasi-static Euler step"
             )
         else:
-            regime = f"Stokes number {self.stokes:.2g} (inertia-negligible below {model.ST_WARN:g})"
+            regime = f"Stokes number {self.stokes:.2g} (inertia-negligible below {mjregime.ST_WARN:g})"
         return (
-            f"mujoco: {self.built.drag} drag on {len(mjfluid.find_disks(m).names)} disks, "
+            f"mujoco: {self.built.drag} drag on {len(drag.find_disks(m).names)} disks, "
             f"dt = {m.opt.timestep:.4g} ({self.period_steps} steps/period), {regime}"
         )
 
@@ -69,7 +71,7 @@ def prepare(
     program: Program,
     t: np.ndarray,
     *,
-    regime: model.Regime = model.Regime(),
+    regime: settings.Regime = settings.Regime(),
     fluid: fluids.FluidModel | None = None,
     drag: str = "native",
     refine: int = 1,
@@ -88,15 +90,15 @@ def prepare(
     coarse = gap / max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
     dt = coarse / refine
     shape0, _ = program.shape(t[:1])
-    built = model.build(
+    built = build.build(
         sw, fluid, timestep=dt, regime=regime, drag=drag, initial=(position, quaternion, shape0[0]), scene=scene
     )
-    stokes = model.stokes_number(built.model, fluid, program.period)
+    stokes = mjregime.stokes_number(built.model, fluid, program.period)
     _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
     turn = float(np.abs(rates[..., 1:]).max()) * dt
     # the farthest a rim point moves in one step relative to the frame centre: flange plus rim speed
     travel = float(np.max(np.abs(rates[..., 0]) + sw.a * np.abs(rates[..., 1:]).max(axis=-1))) * dt
-    notes = model.check_regime(
+    notes = mjregime.check_regime(
         stokes,
         steps_per_period=round(program.period / dt),
         max_disk_turn=turn,
@@ -136,11 +138,11 @@ def _controls(run: Run, program: Program, t: np.ndarray, steps: np.ndarray) -> n
     return ctrl
 
 
-def _initial_state(built: model.Built, program: Program, t0: float, position, quaternion) -> np.ndarray:
+def _initial_state(built: build.Built, program: Program, t0: float, position, quaternion) -> np.ndarray:
     m = built.model
     d = mujoco.MjData(m)
     shape, _ = program.shape(np.array([t0]))
-    model.set_pose(m, d, position, quaternion, shape[0])
+    names.set_pose(m, d, position, quaternion, shape[0])
     d.time = t0
     state = np.empty(mujoco.mj_stateSize(m, _STATE))
     mujoco.mj_getState(m, d, state, _STATE)
@@ -168,7 +170,7 @@ def run_trajectory(
     state = _initial_state(run.built, program, t[0], position, quaternion)
     qpos[0] = _qpos(m, state)
     data = mujoco.MjData(m)
-    callback = model.drag_callback(run.built, run.fluid)
+    callback = drag.drag_callback(run.built, run.fluid)
     subs = substeps(run, t)
     dts = np.diff(t) / subs
     contacts = _ContactLog(m, n_samples)
@@ -191,7 +193,7 @@ def run_trajectory(
                 while j < b and abs(dts[j] - dts[i]) <= 1e-12 * dts[i]:
                     j += 1
                 n = int(subs[i:j].sum())
-                model.set_timestep(run.built, dts[i])
+                build.set_timestep(run.built, dts[i])
                 if python:
                     states[0, k : k + n], sensors[0, k : k + n] = _step_python(
                         m, data, state, ctrl[k : k + n], callback, rematch=run
@@ -214,7 +216,7 @@ def run_trajectory(
                 i = j
                 if progress is not None:
                     progress(i / (n_samples - 1))
-    model.set_timestep(run.built, dt)
+    build.set_timestep(run.built, dt)
     joints = qpos[:, run.built.shape_qpos]
     shape = np.empty((n_samples, 5))
     shape[:, 0] = 0.5 * (joints[:, 0] + joints[:, 1])
@@ -249,7 +251,7 @@ def integrate(
     program: Program,
     t: np.ndarray,
     *,
-    regime: model.Regime = model.Regime(),
+    regime: settings.Regime = settings.Regime(),
     fluid: fluids.FluidModel | None = None,
     drag: str = "native",
     position=(0, 0, 0),
@@ -292,7 +294,7 @@ def _warnings(data: mujoco.MjData) -> np.ndarray:
     if counts.any():
         what = ", ".join(f"{mujoco.mjtWarning(i).name} x{n}" for i, n in enumerate(counts) if n)
         message = f"MuJoCo warned during the run ({what}): the run is not to be trusted"
-        warnings.warn(message, model.RegimeWarning, stacklevel=3)
+        warnings.warn(message, mjregime.RegimeWarning, stacklevel=3)
     return counts
 
 
@@ -338,7 +340,7 @@ def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> 
     out = np.empty((ctrl.shape[0], state.size))
     sensors = np.empty((ctrl.shape[0], m.nsensordata))
     follow = rematch is not None and rematch.fluid.pose_dependent and rematch.built.inertia == "matched"
-    disks = mjfluid.find_disks(m) if follow else None
+    disks = drag.find_disks(m) if follow else None
     with callback:
         for k in range(ctrl.shape[0]):
             data.ctrl[:] = ctrl[k]
@@ -346,11 +348,11 @@ def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> 
             mujoco.mj_getState(m, data, out[k], _STATE)
             sensors[k] = data.sensordata
             if follow:
-                model.rematch_inertia(m, data, rematch.fluid, rematch.built.timestep, disks)
+                mjregime.rematch_inertia(m, data, rematch.fluid, rematch.built.timestep, disks)
     return out, sensors
 
 
-def settings_from(scn) -> tuple[model.Regime, str]:
+def settings_from(scn) -> tuple[settings.Regime, str]:
     """A scenario's (Regime, drag path), resolved and checked when it was loaded (scenario.Scenario.mujoco)."""
     return scn.mujoco.regime, scn.mujoco.drag
 
@@ -360,7 +362,7 @@ def scenario_fluid(scn) -> fluids.FluidModel:
     return scn.fluid()
 
 
-def report(traj: Trajectory, swimmer: Swimmer, regime: model.Regime, log: Callable[[str], None]) -> None:
+def report(traj: Trajectory, swimmer: Swimmer, regime: settings.Regime, log: Callable[[str], None]) -> None:
     """Log what a run's extra arrays say: shape tracking, wall contacts, the Richardson error estimate."""
     worst = traj.extra["tracking_error"].max(axis=0)
     log(
@@ -383,7 +385,7 @@ def report(traj: Trajectory, swimmer: Swimmer, regime: model.Regime, log: Callab
         )
 
 
-def simulate(scn, t: np.ndarray, *, settings: tuple[model.Regime, str] | None = None, progress=None, log=None):
+def simulate(scn, t: np.ndarray, *, settings: tuple[settings.Regime, str] | None = None, progress=None, log=None):
     """Run a scenario (a checked scenario.Scenario) in MuJoCo over the sample times t: what the runner's
     MuJoCo backend does. settings: (Regime, drag path), the scenario's own if not given."""
     regime, drag = settings or settings_from(scn)

@@ -17,8 +17,8 @@ import threading
 import mujoco
 import numpy as np
 
+from ..fluid import FluidModel
 from . import native
-from .fluid import FluidModel
 
 DISK_SITES = r"^D\d+$"
 #: Order of the per-disk drag actuators: forces along the site axes x, y, z, then torques about them.
@@ -244,7 +244,7 @@ class NativeDrag(_Registration):
                 self.model._address, self.sites.size, sites, self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
             )
         else:
-            from . import walls
+            from .. import walls
 
             if self.coupled is not None and self.sites.size > lib.qm_max_coupled():
                 raise ValueError(f"the native coupled drag handles at most {lib.qm_max_coupled()} disks per model")
@@ -270,3 +270,17 @@ class NativeDrag(_Registration):
 
     def _unregister(self):
         native.library().qm_unregister(self.model._address)
+
+
+def drag_callback(built, fluid: FluidModel):
+    """The context manager that applies the fluid for ``built``'s drag path (None if in the model).
+
+    With matched inertia and a pose-dependent fluid, the native callback re-matches the inertia every
+    step (the Python path does it in mujoco_backend._step_python).
+    """
+    if built.drag == "native":
+        follow = fluid.pose_dependent and built.inertia == "matched"
+        return NativeDrag(built.model, fluid, rematch_dt=built.timestep if follow else None)
+    if built.drag == "callback":
+        return PassiveDrag(built.model, fluid)
+    return None

@@ -1,0 +1,214 @@
+"""The MJCF model for any Swimmer, made from models/quadroar.xml by MjSpec edits by name: geometry, contact
+settings, shape servos, matched inertia (regime.py), drag actuators; and the viewer's file.
+
+`python -m quadroar_mj.mj.build` regenerates models/quadroar_free_space.xml.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+
+from .. import paths
+from ..fluid import FluidModel
+from ..regime import Regime
+from ..scene import Scene, compile_spec, walls_of  # noqa: F401 (walls_of: part of this module's API)
+from ..swimmer import DISK_NAMES, Swimmer
+from .drag import attach_actuators
+from .names import FRAME_GEOMS, SERVOS, SLIDES, shape_qpos
+from .regime import _match_inertia
+
+MODEL_DIR = paths.MODELS
+
+
+SWIMMER_XML = MODEL_DIR / "quadroar.xml"
+
+
+def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
+    a, b, l = sw.a, sw.b, sw.l
+    half = 0.5 * regime.thickness * a
+    spec.body("front_flange").pos = [l, 0, 0]
+    spec.body("rear_flange").pos = [-l, 0, 0]
+    spec.geom("body_link").fromto = [-0.25 * l, 0, 0, 0.25 * l, 0, 0]
+    for name in ("front_flange", "rear_flange"):
+        spec.geom(name).fromto = [0, -(b - a), 0, 0, b - a, 0]
+    width = 0.012 * (l + b)
+    spec.tendon("body_link").width = width
+    for name in FRAME_GEOMS:
+        geom = spec.geom(name)
+        geom.size[0] = width * (2.0 if name == "body_link" else 1.2)
+        geom.mass = regime.frame_mass / len(FRAME_GEOMS)
+        collision = spec.geom(f"{name}_collision")
+        collision.fromto, collision.size[0] = geom.fromto, geom.size[0]
+    for n, name in enumerate(DISK_NAMES):
+        spec.body(name).pos = [0, b if n in (0, 2) else -b, 0]
+        disk = spec.geom(name)
+        disk.size[:2] = [a, half]
+        disk.mass = regime.disk_mass
+        collision = spec.geom(f"{name}_collision")
+        collision.size[:2] = [a, half]
+        marker = spec.geom(f"{name}_marker")
+        marker.size[:] = [0.45 * a, 0.06 * a, half * 1.04]
+        marker.pos = [0.5 * a, 0, 0]
+        spec.site(name).size[0] = a
+    for name in SLIDES:
+        spec.joint(name).range = [sw.stroke_min, sw.stroke_max]
+
+
+def _set_contacts(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: float) -> None:
+    """Contacts for an overdamped swimmer against the walls (plane geoms wall*, class "wall" of
+    models/walls.xml, frictionless: a lubricated contact carries normal load only).
+
+    - margin: the swimmer's collision geoms get regime.contact_margin x a. MuJoCo's contact acts as
+      soon as a geom is within it, so a rim moving less than the margin per step is stopped before it
+      touches (no interpenetration), and the swimmer rests about one margin from the wall.
+    - solimp: the impedance ramps from 0.3 at the edge of the skin to 0.999 (nearly hard) over 0.8 of
+      it. A contact that starts soft does not switch on and off from one step to the next (no jitter).
+    - solref: time constant at least 2 nominal steps, critically damped (no bounce). MuJoCo clamps it to
+      2 steps of the step in use; a short step at a phase boundary would otherwise make it stiffer
+      than the matched inertia can follow, and throw the swimmer off the wall.
+    """
+    margin = regime.contact_margin * sw.a
+    for geom in spec.geoms:
+        if geom.name.endswith("_collision"):
+            geom.margin = margin
+        elif geom.name.startswith("wall"):
+            geom.solimp[:3] = [0.3, 0.999, 0.8 * margin]
+            geom.solref[0] = max(geom.solref[0], 2.0 * timestep)
+
+
+def _set_servos(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: float) -> dict:
+    """kv = servo_damping x the drag each joint works against, kp = kv / (2 dt)."""
+    from ..resistance import disk_principal_resistance
+
+    k = disk_principal_resistance(sw.a, sw.mu)
+    slide_drag = 2.0 * k[2]  # two disks pushed broadside: the largest translational drag
+    hinge_drag = k[3]
+    gains = {}
+    for name in SERVOS:
+        kv = regime.servo_damping * (slide_drag if name in SLIDES else hinge_drag)
+        kp = kv / (2.0 * timestep)
+        act = spec.actuator(name)
+        act.gainprm[0] = kp
+        act.biasprm[:3] = [0.0, -kp, -kv]
+        gains[name] = (kp, kv)
+    return gains
+
+
+@dataclasses.dataclass(frozen=True)
+class Built:
+    """A compiled swimmer: the model, what drives it, and the regime numbers."""
+
+    model: mujoco.MjModel
+    spec: mujoco.MjSpec  # what it was compiled from (matched masses are set on the model only)
+    servo_ids: np.ndarray  # actuator ids in servo order (front slide, rear slide, th_1..th_4)
+    shape_qpos: np.ndarray  # qpos addresses of those joints
+    servo_tau: np.ndarray  # kv / kp per servo: ctrl = q_ref + tau q_ref'
+    drag_actuators: tuple[str, ...]
+    timestep: float
+    drag: str  # "native", "callback", "actuators" or "none"
+    inertia: str  # "light" or "matched"
+
+
+DRAG_PATHS = ("native", "callback", "actuators", "none")
+
+
+_compile = compile_spec
+
+
+def _explicit_inertia(spec: mujoco.MjSpec) -> None:
+    """Before a matched-inertia compile: massless geoms, and every body an explicit inertial (centred on
+    its disk site, if it has one) that _match_inertia fills in on the compiled model."""
+    disk_sites = {site.parent.name: site.pos for site in spec.sites if site.name in DISK_NAMES}
+    for geom in spec.geoms:
+        geom.mass = 0.0
+    for body in spec.bodies:
+        if body is spec.worldbody:
+            continue
+        body.explicitinertial = True
+        body.iquat = [1, 0, 0, 0]
+        body.mass, body.inertia = 1.0, [1.0] * 3
+        body.ipos = disk_sites.get(body.name, [0, 0, 0])
+
+
+def build(
+    sw: Swimmer,
+    fluid: FluidModel | None,
+    *,
+    timestep: float,
+    regime: Regime = Regime(),
+    drag: str = "native",
+    scene: Scene | str | None = None,
+    initial=None,
+) -> Built:
+    """Compile the swimmer for ``sw`` with the fluid attached.
+
+    drag: "native" (fast path: the C callback of drag.NativeDrag, matched inertia), "callback" (the
+    Python reference drag.PassiveDrag, matched inertia), "actuators" (the fluid's principal
+    resistances as implicit actuators inside the model, light inertia) or "none".
+    scene: a Scene (or a scene's name; lights, cameras, tank and walls) to compile around the swimmer;
+    None: the swimmer alone.
+    initial: (position, quaternion, shape) where matched inertia is matched (default: home).
+    """
+    if drag not in DRAG_PATHS:
+        raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
+    inertia = regime.inertia or ("light" if drag in ("actuators", "none") else "matched")
+    if isinstance(scene, str):
+        scene = Scene(scene)
+    spec = scene.spec() if scene is not None else mujoco.MjSpec.from_file(str(SWIMMER_XML))
+    _set_geometry(spec, sw, regime)
+    spec.option.timestep = timestep
+    _set_contacts(spec, sw, regime, timestep)
+    gains = _set_servos(spec, sw, regime, timestep)
+    if inertia == "matched":
+        _explicit_inertia(spec)
+    names: list[str] = []
+    if drag == "actuators" and fluid is not None:
+        names = attach_actuators(spec, fluid)
+    if inertia == "matched":
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    model = _compile(spec)
+    if inertia == "matched":
+        _match_inertia(model, fluid, timestep, initial)
+    servo_ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in SERVOS])
+    tau = np.array([gains[n][1] / gains[n][0] for n in SERVOS])
+    built = Built(model, spec, servo_ids, shape_qpos(model), tau, tuple(names), timestep, drag, inertia)
+    set_timestep(built, timestep)
+    return built
+
+
+def set_timestep(built: Built, dt: float) -> None:
+    """Step the model with dt; with matched inertia, the servo joints' armature follows (kv dt, see the
+    module docstring)."""
+    m = built.model
+    m.opt.timestep = dt
+    if built.inertia == "matched":
+        ids = built.servo_ids
+        dofs = m.jnt_dofadr[m.actuator_trnid[ids, 0]]
+        m.dof_armature[dofs] = -m.actuator_biasprm[ids, 2] * m.actuator_gear[ids, 0] ** 2 * dt
+
+
+VIEWER_XML = MODEL_DIR / "quadroar_free_space.xml"
+
+
+def viewer_xml(sw: Swimmer = Swimmer(), *, period: float = 2 * math.pi, regime: Regime = Regime()) -> str:
+    """The scene with the free-space drag attached as actuators, as one MJCF file for any MuJoCo tool."""
+    from ..fluid import FreeSpace
+
+    built = build(
+        sw, FreeSpace(sw.mu), timestep=period / regime.steps_per_period, regime=regime, scene="free", drag="actuators"
+    )
+    header = (
+        "<!-- Generated by `python -m quadroar_mj.mj.build` from scene.xml and quadroar.xml, with the "
+        "free-space drag as velocity-bias actuators. Do not edit: edit the sources and regenerate. "
+        "Open it with: python -m mujoco.viewer --mjcf models/quadroar_free_space.xml -->\n"
+    )
+    return header + built.spec.to_xml()
+
+
+if __name__ == "__main__":
+    VIEWER_XML.write_text(viewer_xml())
+    print(f"wrote {VIEWER_XML}")
