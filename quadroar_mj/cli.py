@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, paper, rendering, runner, scenario
-from .trajectory import Trajectory, atomic_output, check_writable
+from .trajectory import WRITERS, Trajectory, atomic_output, check_writable
 
 EXIT_USAGE = 2
 BACKENDS = tuple(runner.BACKENDS)
@@ -159,7 +159,7 @@ def _overrides(items) -> dict:
 
 def cmd_run(args) -> int:
     scn = _load(args)
-    out = _check_file("--out", args.out, (".npz", ".csv"))
+    out = _check_file("--out", args.out, tuple(WRITERS))
     backend = _backend(args, scn)
     _warm_up(scn, backend, args.quiet)
     traj = simulate(scn, backend, quiet=args.quiet)

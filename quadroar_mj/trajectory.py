@@ -115,23 +115,33 @@ def check_writable(path: str | os.PathLike) -> None:
         raise OSError(36, "file name too long")
 
 
+def _write_npz(traj: Trajectory, tmp: Path, metadata: dict | None) -> None:
+    arrays = traj.arrays()
+    if metadata is not None:
+        arrays["metadata"] = np.array(json.dumps(metadata))
+    with open(tmp, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+
+
+def _write_csv(traj: Trajectory, tmp: Path, metadata: dict | None) -> None:
+    table = np.column_stack([traj.t, traj.position, traj.quaternion, traj.shape])
+    header = [CSV_TITLE]
+    if metadata:
+        header.append(METADATA_TAG + json.dumps(metadata))
+    header.append(",".join(CSV_COLUMNS))
+    np.savetxt(tmp, table, delimiter=",", header="\n".join(header), comments="", fmt="%.17g")
+
+
+#: Output writers by file suffix (the command line's --out choices): writer(traj, tmp_path, metadata).
+WRITERS = {".npz": _write_npz, ".csv": _write_csv}
+
+
 def save(traj: Trajectory, path: str | os.PathLike, *, metadata: dict | None = None) -> None:
-    """Write ``traj`` to .npz (all arrays, plus metadata as JSON) or .csv (the CSV_COLUMNS)."""
+    """Write ``traj`` in the format its suffix names (WRITERS: .npz, every array plus the metadata as JSON;
+    .csv, the CSV_COLUMNS under a comment header), atomically."""
     path = Path(path)
-    suffix = path.suffix.lower()
+    writer = WRITERS.get(path.suffix.lower())
+    if writer is None:
+        raise ValueError(f"unknown output format {path.suffix!r}: use {' or '.join(WRITERS)}")
     with atomic_output(path) as tmp:
-        if suffix == ".npz":
-            arrays = traj.arrays()
-            if metadata is not None:
-                arrays["metadata"] = np.array(json.dumps(metadata))
-            with open(tmp, "wb") as fh:
-                np.savez_compressed(fh, **arrays)
-        elif suffix == ".csv":
-            table = np.column_stack([traj.t, traj.position, traj.quaternion, traj.shape])
-            header = [CSV_TITLE]
-            if metadata:
-                header.append(METADATA_TAG + json.dumps(metadata))
-            header.append(",".join(CSV_COLUMNS))
-            np.savetxt(tmp, table, delimiter=",", header="\n".join(header), comments="", fmt="%.17g")
-        else:
-            raise ValueError(f"unknown output format {suffix!r}: use .npz or .csv")
+        writer(traj, tmp, metadata)
