@@ -179,7 +179,10 @@ class Planner:
         position=(0, 0, 0),
         quaternion=(1, 0, 0, 0),
         stroke_max: float | None = None,
+        track: bool = True,
     ):
+        """track: follow the planned pose with the analytic solver phase by phase (waypoints need it;
+        a program of maneuvers alone, as the environments' primitives, does not)."""
         if not nu_s > 0 or not nu_disk > 0:
             raise ValueError("nu_s and nu_disk must be positive")
         self.sw, self.nu_s, self.nu_disk = swimmer, float(nu_s), float(nu_disk)
@@ -192,14 +195,15 @@ class Planner:
         self.step = 0
         self.stroke_max = stroke_max if stroke_max is not None else min(swimmer.stroke_max, swimmer.l)
         self._strokes: list[float] = []
+        self.track = track
 
     # --- signals -----------------------------------------------------------------------------------
     def _append(self, duration: float, shape1: np.ndarray, kind: str, label: str) -> None:
         if duration <= 1e-12 * max(1.0, self.t):  # nothing to do (the shape is there to rounding)
             return
         phase = Phase(self.t, self.t + duration, tuple(self.shape), tuple(shape1), kind, label, self.step)
-        traj = _integrate_phase(self.sw, phase, self.position, self.quaternion)
-        self.position, self.quaternion = traj
+        if self.track:
+            self.position, self.quaternion = _integrate_phase(self.sw, phase, self.position, self.quaternion)
         self.phases.append(phase)
         self.t += duration
         self.shape = np.asarray(shape1, dtype=float).copy()

@@ -270,7 +270,7 @@ LAYERS = [
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.run", "mj.__init__"},
     {"scenario"},
     {"runner"},
-    {"rendering", "fidelity", "plots", "sweeps"},
+    {"rendering", "fidelity", "plots", "sweeps", "envs.core", "envs.__init__"},
     {"cli", "__main__"},
 ]
 
@@ -293,6 +293,7 @@ def _modules() -> dict[str, Path]:
     out = {p.stem: p for p in PACKAGE.glob("*.py")}
     out.update({f"mj.{p.stem}": p for p in (PACKAGE / "mj").glob("*.py")})
     out["mj.native"] = PACKAGE / "mj" / "native" / "__init__.py"
+    out.update({f"envs.{p.stem}": p for p in (PACKAGE / "envs").glob("*.py")})
     return out
 
 
@@ -302,8 +303,8 @@ def test_no_module_imports_from_a_higher_layer():
     modules = _modules()
     assert set(modules) == set(layer), f"put new modules in a layer: {set(modules) ^ set(layer)}"
     for name, path in modules.items():
-        package = "mj." if name.startswith("mj.") else ""
+        package = name.split(".")[0] + "." if "." in name else ""
         for imported in _imports(path, package):
-            if imported == "mj":  # the subpackage itself: its modules are checked one by one
-                imported = "mj.__init__"
+            if imported in ("mj", "envs"):  # a subpackage itself: its modules are checked one by one
+                imported = f"{imported}.__init__"
             assert layer[imported] <= layer[name], f"{name} (layer {layer[name]}) imports {imported}"

@@ -1,0 +1,419 @@
+"""Gymnasium environments of the Quadroar: navigation to a goal, path following, navigation near a wall.
+
+One environment step is one eighth of a body-link period (``STEP``) with the continuous action space, or
+one cycle of a maneuver primitive with the discrete one. The physics is a backend's (``Stepper``): the
+analytic solver (default; any fluid model; no contact: a step that would cross a wall is undone and
+penalised) or MuJoCo (contact, the scene's walls), both from the pose and shape the step starts at.
+
+Actions
+  continuous ``Box(-1, 1, (5,))``: the shape's rates, ds/dt = a_0 RATE_S and dth_n/dt = a_n RATE_DISK (per
+  unit omega), held over the step; the stroke stays within the geometry's limits (the rate is cut there).
+  discrete ``Discrete(10)``: one cycle of direct, transverse, yaw, roll (stroke STROKE) or a half pitch
+  revolution, each in either sense (action 2k: maneuver k forwards, 2k + 1: reversed); the swimmer is
+  parked between primitives.
+
+Observation ``Box(19,)``, in the body frame: the goal relative to X_c (3), the attitude quaternion (4, w
+first, body to world), s (1), sin and cos of the four disk angles (8), the goal heading (3; zeros if the
+task has none).
+
+Rewards (per step; L = max(l, b))
+  PointToPoint: (d_before - d_after) / L - 0.01, + 10 on reaching the goal (distance <= tolerance and, if a
+  heading is asked, body x1 within 30 degrees of it), which ends the episode.
+  PathFollowing: (arc length gained along the curve) / L - 0.1 (distance to the curve) / L; the episode
+  ends at the curve's end.
+  NearWall: as PointToPoint, goal along the wall X1 = 15, - 1 for each step in contact with it (MuJoCo:
+  the swimmer within the contact skin at some substep, where the wall pushes back; analytic: a step that
+  would cross the wall, undone).
+Episodes are cut (truncated) after ``max_steps``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .. import analytic, lie, maneuvers, scene
+from .. import fluid as fluids
+from ..programs import PiecewiseLinear
+from ..regime import Regime
+from ..swimmer import Swimmer
+
+#: One continuous step: an eighth of the body-link period 2 pi (omega = 1).
+STEP = 2 * math.pi / 8
+#: The largest body-link speed and disk rate of the continuous actions.
+RATE_S, RATE_DISK = 1.0, 1.0
+#: The stroke of the discrete primitives, the speeds of their strokes and turns.
+STROKE, NU_S, NU_DISK = 2.0, 1.0, 1.0
+PRIMITIVES = ("direct", "transverse", "yaw", "roll", "pitch")
+OBS_SIZE = 19
+
+
+def to_body(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """R^T v for rotation matrices (..., 3, 3) and vectors (..., 3), written out so that one environment
+    and a batch of them give the same numbers to the last bit."""
+    return v[..., 0, None] * R[..., 0, :] + v[..., 1, None] * R[..., 1, :] + v[..., 2, None] * R[..., 2, :]
+
+
+def norm(v: np.ndarray) -> np.ndarray:
+    """|v| over the last axis (3), written out for the same reason."""
+    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
+
+
+class AnalyticStepper:
+    """Steps with the analytic solver from a pose and a shape (no contact: a crossing raises)."""
+
+    def __init__(self, swimmer: Swimmer, fluid_model: str, walls=None):
+        self.swimmer = swimmer
+        self.fluid = None if fluid_model == "free_space" else fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
+        self.boundaries = None if walls is None else scene.Scene("custom", _walls(walls)).boundaries
+
+    def reset(self, position, quaternion, shape):
+        self.state = (np.array(position, float), np.array(quaternion, float), np.array(shape, float))
+
+    def advance(self, program, t0: float, t1: float):
+        """Run program over [t0, t1] from the state; returns (position, quaternion, shape, contact)."""
+        x, q, _ = self.state
+        try:
+            traj = analytic.integrate(
+                self.swimmer,
+                program,
+                np.array([t0, t1]),
+                position=x,
+                quaternion=q,
+                fluid=self.fluid,
+                boundaries=self.boundaries,
+            )
+        except analytic.ContactError:
+            return (*self.state, True)  # undone: the swimmer stays where it was
+        self.state = (traj.position[-1], traj.quaternion[-1], traj.shape[-1])
+        return (*self.state, False)
+
+    def close(self):
+        pass
+
+
+class MuJoCoStepper:
+    """Steps MuJoCo from its own state (velocities, servos, contacts carried from step to step)."""
+
+    def __init__(self, swimmer: Swimmer, fluid_model: str, walls=None, steps_per_step: int = 4):
+        from ..mj import run
+
+        self.run_module = run
+        self.swimmer = swimmer
+        self.walls = walls
+        fluid = fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
+        probe = PiecewiseLinear((0.0, STEP), ((0.0,) * 5, (0.0,) * 5), unit=2 * math.pi)
+        regime = Regime(steps_per_period=8 * steps_per_step, extrapolate=False)
+        drag = "native" if fluids.MODELS[fluid_model].runs_natively(walls is not None) else "callback"
+        self.prepared = run.prepare(
+            swimmer,
+            probe,
+            np.array([0.0, STEP]),
+            regime=regime,
+            fluid=fluid,
+            drag=drag,
+            scene=scene.Scene("custom", _walls(walls)) if walls is not None else None,
+        )
+        self.callback = run.drag.drag_callback(self.prepared.built, fluid)
+        self.python = self.prepared.built.drag == "callback"
+        if self.callback is not None and not self.python:
+            self.callback.__enter__()
+        import mujoco
+
+        self.mujoco = mujoco
+        m = self.prepared.built.model
+        # a pose-dependent fluid re-matches the disks' inertia in the model every step: each episode
+        # starts from the inertia it was built with, and from a fresh MjData (no solver warm start)
+        self.inertia = (m.body_mass.copy(), m.body_inertia.copy())
+
+    def reset(self, position, quaternion, shape):
+        m = self.prepared.built.model
+        m.body_mass[:], m.body_inertia[:] = self.inertia
+        self.data = self.mujoco.MjData(m)
+        program = PiecewiseLinear((0.0, 1.0), (tuple(shape), tuple(shape)), unit=2 * math.pi)
+        self.state = self.run_module._initial_state(self.prepared.built, program, 0.0, position, quaternion)
+
+    def advance(self, program, t0: float, t1: float):
+        from mujoco import rollout
+
+        run, m = self.run_module, self.prepared.built.model
+        t = np.array([t0, t1])
+        subs = run.substeps(self.prepared, t)
+        ctrl = run._controls(self.prepared, program, t, subs)
+        n = int(subs.sum())
+        run.build.set_timestep(self.prepared.built, (t1 - t0) / n)
+        if self.python:
+            states, sensors = run._step_python(m, self.data, self.state, ctrl, self.callback, rematch=self.prepared)
+        else:
+            states = np.empty((1, n, self.state.size))
+            sensors = np.empty((1, n, m.nsensordata))
+            rollout.rollout([m], [self.data], self.state[None], ctrl[None], nstep=n, state=states, sensordata=sensors)
+            states, sensors = states[0], sensors[0]
+        self.state = states[-1].copy()
+        qpos = run._qpos(m, self.state)
+        joints = qpos[self.prepared.built.shape_qpos]
+        shape = np.concatenate([[0.5 * (joints[0] + joints[1])], joints[2:]])
+        quat = qpos[3:7] / np.linalg.norm(qpos[3:7])
+        contact = False
+        log = run._ContactLog(m, 2)
+        if log.adr is not None:
+            log.record(0, sensors, np.array([n]))
+            contact = bool(np.isfinite(log.gap[1]))  # within the contact skin: the wall pushes back
+        return qpos[:3].copy(), quat, shape, contact
+
+    def close(self):
+        if self.callback is not None and not self.python:
+            self.callback.__exit__(None, None, None)
+            self.callback = None
+
+
+def _walls(rows) -> tuple:
+    """Scene walls from rows (n, offset): a point on each plane and its normal."""
+    out = []
+    for row in np.atleast_2d(rows):
+        n = np.asarray(row[:3], float) / np.linalg.norm(row[:3])
+        out.append(scene.Wall(tuple(n * row[3]), tuple(n)))
+    return tuple(out)
+
+
+class QuadroarEnv(gym.Env):
+    """What the three tasks share: the stepper, the action and observation spaces, rendering."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
+
+    def __init__(
+        self,
+        *,
+        backend: str = "analytic",
+        fluid: str = "free_space",
+        action: str = "continuous",
+        max_steps: int = 400,
+        render_mode: str | None = None,
+        geometry: dict | None = None,
+        walls=None,
+    ):
+        if backend not in ("analytic", "mujoco"):
+            raise ValueError(f"backend must be analytic or mujoco, got {backend!r}")
+        if action not in ("continuous", "discrete"):
+            raise ValueError(f"action must be continuous or discrete, got {action!r}")
+        if fluid not in fluids.MODELS:
+            raise ValueError(f"fluid must be one of {', '.join(fluids.MODELS)}, got {fluid!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.swimmer = Swimmer(**(geometry or {}))
+        self.length = max(self.swimmer.l, self.swimmer.b)
+        self.walls = None if walls is None else np.atleast_2d(np.asarray(walls, float))
+        if fluid in fluids.BOUNDED and self.walls is None:
+            raise ValueError(f"fluid {fluid} needs walls")
+        stepper = AnalyticStepper if backend == "analytic" else MuJoCoStepper
+        self.stepper = stepper(self.swimmer, fluid, self.walls)
+        self.backend, self.fluid_model, self.action_kind, self.max_steps = backend, fluid, action, max_steps
+        self.render_mode = render_mode
+        if action == "continuous":
+            self.action_space = spaces.Box(-1.0, 1.0, (5,), dtype=np.float32)
+        else:
+            self.action_space = spaces.Discrete(2 * len(PRIMITIVES))
+        far = 1e4 * self.length  # scenario.MAX_REACH: farther goals are not planned
+        low = np.concatenate([[-far] * 3, [-1.0] * 4, [self.swimmer.stroke_min], [-1.0] * 11])
+        high = np.concatenate([[far] * 3, [1.0] * 4, [self.swimmer.stroke_max], [1.0] * 11])
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self._replay = None
+
+    # -- the task (subclasses) -------------------------------------------------------------------
+    def _new_task(self, rng: np.random.Generator) -> None:
+        raise NotImplementedError
+
+    def _reward(self, before: np.ndarray, after: np.ndarray) -> tuple[float, bool]:
+        raise NotImplementedError
+
+    def _start(self, rng) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
+
+    # -- the Gymnasium API -----------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        position, quaternion = self._start(self.np_random)
+        self.shape = np.zeros(5)
+        self.position, self.quaternion = position, quaternion
+        self.time, self.steps = 0.0, 0
+        self.heading = None
+        self.planner = maneuvers.Planner(self.swimmer, nu_s=NU_S, nu_disk=NU_DISK, track=False)
+        self._new_task(self.np_random)
+        self.stepper.reset(self.position, self.quaternion, self.shape)
+        self.path = [self.position.copy()]
+        return self._observation(), self._info(contact=False)
+
+    def step(self, action):
+        if self.action_kind == "continuous":
+            program, duration = self._rates_program(np.asarray(action, dtype=float))
+        else:
+            program, duration = self._primitive_program(int(action))
+        before = self.position.copy()
+        x, q, shape, contact = self.stepper.advance(program, self.time, self.time + duration)
+        self.position, self.quaternion, self.shape = np.asarray(x), np.asarray(q), np.asarray(shape)
+        self.time += duration
+        self.steps += 1
+        self.path.append(self.position.copy())
+        reward, terminated = self._reward(before, self.position)
+        if contact:
+            reward -= self.contact_penalty
+        truncated = not terminated and self.steps >= self.max_steps
+        return self._observation(), float(reward), bool(terminated), bool(truncated), self._info(contact=contact)
+
+    contact_penalty = 0.0
+
+    def _rates_program(self, action: np.ndarray):
+        action = np.clip(action, -1.0, 1.0)
+        rates = np.concatenate([[RATE_S * action[0]], RATE_DISK * action[1:]])
+        end = self.shape + STEP * rates
+        end[0] = np.clip(end[0], self.swimmer.stroke_min, self.swimmer.stroke_max)  # the stroke limits
+        program = PiecewiseLinear((self.time, self.time + STEP), (tuple(self.shape), tuple(end)), unit=2 * math.pi)
+        return program, STEP
+
+    def _primitive_program(self, action: int):
+        """One primitive's shape path from the current shape, planned by the maneuver planner (which parks
+        the disks in the maneuver's configuration first, from wherever they are)."""
+        if not self.action_space.contains(action):
+            raise ValueError(f"action must be in 0..{self.action_space.n - 1}, got {action!r}")
+        name, reverse = PRIMITIVES[action // 2], bool(action % 2)
+        planner, first = self.planner, len(self.planner.phases)
+        if name == "pitch":
+            planner.pitch(-0.5 if reverse else 0.5)
+        else:
+            theta0 = {"transverse": maneuvers.transverse_optimum(), "roll": maneuvers.roll_optimum(self.swimmer)}
+            stroke = min(STROKE, self.swimmer.stroke_max)
+            planner.cycle(name, stroke, theta0=theta0.get(name), reverse=reverse)
+        phases = planner.phases[first:]
+        times = (*(p.t0 for p in phases), phases[-1].t1)
+        shapes = (*(p.shape0 for p in phases), phases[-1].shape1)
+        return PiecewiseLinear(times, shapes, unit=2 * math.pi), phases[-1].t1 - self.time
+
+    def _observation(self) -> np.ndarray:
+        R = lie.quat_to_matrix(self.quaternion)
+        goal = to_body(R, self.goal - self.position)
+        heading = np.zeros(3) if self.heading is None else to_body(R, self.heading)
+        angles = self.shape[1:]
+        return np.concatenate([goal, self.quaternion, self.shape[:1], np.sin(angles), np.cos(angles), heading])
+
+    def _info(self, contact: bool) -> dict:
+        return {
+            "position": self.position.copy(),
+            "quaternion": self.quaternion.copy(),
+            "distance": float(norm(self.goal - self.position)),
+            "time": self.time,
+            "contact": contact,
+        }
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from .. import rendering
+        from ..trajectory import Trajectory
+
+        rendering.ensure_gl()
+        path = np.array(self.path)
+        traj = Trajectory(
+            np.arange(len(path), dtype=float),
+            path,
+            np.tile(self.quaternion, (len(path), 1)),
+            np.tile(self.shape, (len(path), 1)),
+        )
+        if self._replay is None:
+            walls = scene.Scene("custom", _walls(self.walls)) if self.walls is not None else scene.FREE
+            self._replay = rendering.Replay(self.swimmer, traj, camera="track", scene=walls)
+        self._replay.traj = traj
+        return self._replay.frame(len(path) - 1)
+
+    def close(self):
+        if self._replay is not None:
+            self._replay.close()
+            self._replay = None
+        self.stepper.close()
+
+
+class PointToPointEnv(QuadroarEnv):
+    """Reach a goal in 3D (optionally with a heading of body x1)."""
+
+    def __init__(self, *, goal_distance=(5.0, 15.0), tolerance: float = 1.0, heading: bool = False, **kw):
+        super().__init__(**kw)
+        self.goal_distance, self.tolerance, self.with_heading = goal_distance, tolerance, heading
+
+    def _new_task(self, rng):
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        self.goal = self.position + rng.uniform(*self.goal_distance) * direction
+        if self.with_heading:
+            h = rng.normal(size=3)
+            self.heading = h / np.linalg.norm(h)
+
+    def _reached(self) -> bool:
+        if norm(self.goal - self.position) > self.tolerance:
+            return False
+        if self.heading is None:
+            return True
+        x1 = lie.quat_to_matrix(self.quaternion)[:, 0]
+        return float(x1 @ self.heading) >= math.cos(math.radians(30))
+
+    def _reward(self, before, after):
+        progress = (norm(self.goal - before) - norm(self.goal - after)) / self.length
+        reached = self._reached()
+        return progress - 0.01 + (10.0 if reached else 0.0), reached
+
+
+class PathFollowingEnv(QuadroarEnv):
+    """Stay on a 3D curve and make progress along it: a helix along X1 from the start, turned about X1 by
+    a random angle each episode."""
+
+    def __init__(self, *, radius: float = 10.0, pitch: float = 20.0, turns: float = 1.0, **kw):
+        super().__init__(**kw)
+        s = np.linspace(0.0, 2 * math.pi * turns, 400)
+        self.helix = np.column_stack([pitch * s / (2 * math.pi), radius * (np.cos(s) - 1.0), radius * np.sin(s)])
+        seg = np.linalg.norm(np.diff(self.helix, axis=0), axis=1)
+        self.arc = np.concatenate([[0.0], np.cumsum(seg)])
+
+    def _new_task(self, rng):
+        # the helix from the start, turned about X1 by a random angle (its axis stays the start heading)
+        angle = rng.uniform(0.0, 2 * math.pi)
+        turn = lie.quat_to_matrix([math.cos(angle / 2), math.sin(angle / 2), 0.0, 0.0])
+        self.curve = self.position + self.helix @ turn.T
+        self.goal = self.curve[-1].copy()
+        self.progress = self._closest()[0]
+
+    def _closest(self) -> tuple[float, float]:
+        d = np.linalg.norm(self.curve - self.position, axis=1)
+        k = int(np.argmin(d))
+        return float(self.arc[k]), float(d[k])
+
+    def _reward(self, before, after):
+        arc, distance = self._closest()
+        gained = arc - self.progress
+        self.progress = max(self.progress, arc)
+        done = self.arc[-1] - arc < 1.0 and distance < 2.0
+        return (gained - 0.1 * distance) / self.length, done
+
+
+class NearWallEnv(PointToPointEnv):
+    """Reach a goal along the no-slip wall X1 = 15 (fluid on X1 < 15), starting near it; contact allowed
+    (MuJoCo) and penalised."""
+
+    contact_penalty = 1.0
+
+    def __init__(self, *, wall_gap=(2.0, 4.0), **kw):
+        kw.setdefault("walls", [[-1.0, 0.0, 0.0, -15.0]])
+        kw.setdefault("fluid", "walls")
+        super().__init__(**kw)
+        self.wall_gap = wall_gap
+
+    def _start(self, rng):
+        # body x3 (the flat disks' normal) along the wall normal: the I-frame parallel to the wall
+        reach = self.swimmer.a
+        x = 15.0 - reach - rng.uniform(*self.wall_gap)
+        return np.array([x, 0.0, 0.0]), lie.rpy_to_quat([0.0, math.pi / 2, 0.0])
+
+    def _new_task(self, rng):
+        angle = rng.uniform(0, 2 * math.pi)
+        along = rng.uniform(*self.goal_distance)
+        self.goal = self.position + along * np.array([0.0, math.cos(angle), math.sin(angle)])

@@ -1,0 +1,150 @@
+"""A batched vector environment: PointToPoint on the analytic backend, every copy stepped at once.
+
+``gymnasium.make_vec("Quadroar/PointToPoint-v0", num_envs=N, vectorization_mode="vector_entry_point")``.
+The paper's free-space model and continuous actions (the sample counts that learning needs): the twists at
+every copy's Magnus nodes come from one call of the compiled kernel, the poses are composed in one
+compiled loop, and the rewards and observations are computed on arrays. Copy i seeded with seed + i gives
+the same transitions as a single PointToPoint environment seeded so, to the last bit (the same node times,
+the same kernel, the same composition, the same arithmetic); autoreset as Gymnasium's default (the step
+after an episode's end resets that copy and returns its first observation, reward 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .. import lie, resistance
+from ..swimmer import Swimmer
+from . import core
+
+#: The analytic solver's steps per period (analytic.Settings' default): an env step is two Magnus steps.
+STEPS_PER_PERIOD = 16
+
+
+@numba.njit(cache=True, nogil=True)
+def _compose(x, q, h, twists):
+    """Compose each copy's pose over its steps: x (N, 3), q (N, 4), h (N, K), twists (N, K, 3, 6)."""
+    record = np.full(h.shape[1], -1, dtype=np.int64)
+    record[-1] = 0
+    pos, quat = np.empty((1, 3)), np.empty((1, 4))
+    for n in range(x.shape[0]):
+        lie.compose_magnus(x[n], q[n], h[n], twists[n], record, pos, quat)
+        x[n] = pos[0]
+        q[n] = quat[0]
+
+
+class BatchedPointToPoint(VectorEnv):
+    """num_envs PointToPoint environments (analytic, free space, continuous actions) in arrays."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int,
+        *,
+        goal_distance=(5.0, 15.0),
+        tolerance: float = 1.0,
+        max_steps: int = 400,
+        geometry: dict | None = None,
+        backend: str = "analytic",
+        fluid: str = "free_space",
+        action: str = "continuous",
+        render_mode: str | None = None,
+    ):
+        if (backend, fluid, action) != ("analytic", "free_space", "continuous") or render_mode is not None:
+            raise ValueError(
+                "the batched environment is the analytic backend in free space with continuous actions and "
+                "no rendering; for the others use vectorization_mode='sync' or 'async'"
+            )
+        self.num_envs = int(num_envs)
+        self.swimmer = Swimmer(**(geometry or {}))
+        self.length = max(self.swimmer.l, self.swimmer.b)
+        self.goal_distance, self.tolerance, self.max_steps = goal_distance, tolerance, max_steps
+        single = core.PointToPointEnv(goal_distance=goal_distance, tolerance=tolerance, geometry=geometry)
+        self.single_observation_space = single.observation_space
+        self.single_action_space = single.action_space
+        single.close()
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.max_step = 2 * math.pi / STEPS_PER_PERIOD
+        n = self.num_envs
+        self.position, self.quaternion = np.zeros((n, 3)), np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+        self.shape, self.goal = np.zeros((n, 5)), np.zeros((n, 3))
+        self.time, self.steps = np.zeros(n), np.zeros(n, dtype=np.int64)
+        self.rngs = [seeding.np_random(None)[0] for _ in range(n)]
+        self._done = np.zeros(n, dtype=bool)
+
+    def _reset_one(self, i: int) -> None:
+        self.position[i], self.quaternion[i] = 0.0, (1.0, 0.0, 0.0, 0.0)
+        self.shape[i], self.time[i], self.steps[i] = 0.0, 0.0, 0
+        rng = self.rngs[i]  # as core.PointToPointEnv._new_task
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        self.goal[i] = self.position[i] + rng.uniform(*self.goal_distance) * direction
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            self.rngs = [seeding.np_random(s)[0] for s in seeds]
+        for i in range(self.num_envs):
+            self._reset_one(i)
+        self._done[:] = False
+        return self._observations(), {"distance": core.norm(self.goal - self.position)}
+
+    def _observations(self) -> np.ndarray:
+        R = lie.quat_to_matrix(self.quaternion)
+        goal = core.to_body(R, self.goal - self.position)
+        angles = self.shape[:, 1:]
+        zeros = np.zeros((self.num_envs, 3))
+        return np.concatenate([goal, self.quaternion, self.shape[:, :1], np.sin(angles), np.cos(angles), zeros], axis=1)
+
+    def step(self, actions):
+        actions = np.clip(np.asarray(actions, dtype=float).reshape(self.num_envs, 5), -1.0, 1.0)
+        restart = self._done.copy()
+        rates = np.concatenate([core.RATE_S * actions[:, :1], core.RATE_DISK * actions[:, 1:]], axis=1)
+        end = self.shape + core.STEP * rates
+        end[:, 0] = np.clip(end[:, 0], self.swimmer.stroke_min, self.swimmer.stroke_max)
+        t0, t1 = self.time, self.time + core.STEP
+        gap = t1 - t0
+        slopes = (end - self.shape) / gap[:, None]  # as PiecewiseLinear.shape
+        # as analytic._step_grid: equal steps of at most max_step in each copy's interval (2 here)
+        counts = np.maximum(1, np.ceil(gap / self.max_step - 1e-9).astype(np.int64))
+        k = int(counts.max())
+        if (counts != k).any():
+            raise RuntimeError("the copies' step counts differ")  # cannot happen: every interval is STEP
+        h = np.repeat((gap / counts)[:, None], k, axis=1)
+        starts = t0[:, None] + np.arange(k)[None, :] * h
+        tn = starts[:, :, None] + h[:, :, None] * lie.MAGNUS_NODES
+        shapes = self.shape[:, None, None, :] + slopes[:, None, None, :] * (tn - t0[:, None, None])[..., None]
+        rates_n = np.broadcast_to(slopes[:, None, None, :], shapes.shape)
+        twists = resistance.body_twist(self.swimmer, shapes, rates_n)
+        before = self.position.copy()
+        moving = ~restart
+        x, q = self.position[moving].copy(), self.quaternion[moving].copy()
+        for i in range(q.shape[0]):  # analytic.integrate normalises its initial quaternion (a 1-D norm)
+            q[i] = q[i] / np.linalg.norm(q[i])
+        _compose(x, q, np.ascontiguousarray(h[moving]), np.ascontiguousarray(twists[moving]))
+        self.position[moving], self.quaternion[moving] = x, q
+        self.shape[moving] = self.shape[moving] + slopes[moving] * gap[moving, None]  # at t1, as shape(t1)
+        self.time[moving] = t1[moving]
+        self.steps[moving] += 1
+        progress = (core.norm(self.goal - before) - core.norm(self.goal - self.position)) / self.length
+        reached = core.norm(self.goal - self.position) <= self.tolerance
+        rewards = progress - 0.01 + np.where(reached, 10.0, 0.0)
+        terminated = reached & moving
+        truncated = ~terminated & (self.steps >= self.max_steps) & moving
+        for i in np.flatnonzero(restart):
+            self._reset_one(i)
+        rewards[restart] = 0.0
+        self._done = terminated | truncated
+        info = {"distance": core.norm(self.goal - self.position)}
+        return self._observations(), rewards, terminated, truncated, info
+
+    def close_extras(self, **kwargs):
+        pass
