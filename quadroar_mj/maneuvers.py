@@ -104,16 +104,21 @@ def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modu
     The rates are the changes over the common duration.
     """
     theta = np.asarray(theta, dtype=float)
-    base = np.asarray(target, dtype=float) - theta
+    raw = np.asarray(target, dtype=float) - theta
     best = None
-    for ks in itertools.product(range(-2, 3), repeat=4):
-        delta = base + modulo * np.asarray(ks)
-        if abs(delta.sum()) > 1e-9:
-            continue
-        # shortest turn first; on a tie, the paper's tables' direction (front disks turning positive)
-        key = (round(np.abs(delta).max(), 12), round(np.abs(delta).sum(), 12), -(delta[0] + delta[1]))
-        if best is None or key < best[0]:
-            best = (key, delta)
+    # the changes to the target as given; failing that (disks that have turned many times, as a run of
+    # pitches leaves them), to the target's nearest copies modulo pi
+    for base in (raw, raw - modulo * np.round(raw / modulo)):
+        for ks in itertools.product(range(-2, 3), repeat=4):
+            delta = base + modulo * np.asarray(ks)
+            if abs(delta.sum()) > 1e-9:
+                continue
+            # shortest turn first; on a tie, the paper's tables' direction (front disks turning positive)
+            key = (round(np.abs(delta).max(), 12), round(np.abs(delta).sum(), 12), -(delta[0] + delta[1]))
+            if best is None or key < best[0]:
+                best = (key, delta)
+        if best is not None:
+            break
     if best is None:
         raise ValueError(
             f"the disks cannot turn from {np.round(theta, 6)} to {np.round(target, 6)} (mod pi) "

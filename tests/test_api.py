@@ -270,7 +270,7 @@ LAYERS = [
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.run", "mj.__init__"},
     {"scenario"},
     {"runner"},
-    {"rendering", "fidelity", "plots", "sweeps", "envs.core", "envs.vector", "envs.__init__"},
+    {"rendering", "fidelity", "plots", "sweeps", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
     {"cli", "__main__"},
 ]
 

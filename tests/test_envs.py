@@ -175,3 +175,50 @@ def test_the_batched_vector_environment_gives_the_single_environments_transition
     assert resets >= n  # every copy went through an autoreset
     with pytest.raises(ValueError, match="sync"):
         gym.make_vec("Quadroar/PointToPoint-v0", num_envs=2, vectorization_mode="vector_entry_point", backend="mujoco")
+
+
+def test_the_closed_loop_planner_reaches_the_goals():
+    from quadroar_mj.envs import policy
+
+    env = gym.make("Quadroar/PointToPoint-v0", action="discrete")
+    planner = policy.ClosedLoop(env)
+    results = [policy.episode(env, planner, seed) for seed in range(8)]
+    assert all(r["success"] for r in results), results
+
+
+def test_near_a_wall_the_closed_loop_planner_keeps_its_clearance():
+    from quadroar_mj.envs import policy
+
+    env = gym.make("Quadroar/NearWall-v0", action="discrete")
+    planner = policy.ClosedLoop(env, clearance=1.0)
+    results = [policy.episode(env, planner, seed) for seed in (0, 3, 9)]
+    assert all(r["success"] and r["contacts"] == 0 for r in results), results
+
+
+@pytest.mark.parametrize("fluid", ["free_space", "oseen", "stokes"])
+def test_the_closed_loop_planner_reaches_the_goals_in_mujoco_whatever_the_fluid(fluid):
+    """Its predictions are the paper's model; MuJoCo and the interacting disks move otherwise, and the
+    measured pose after every cycle corrects for it."""
+    from quadroar_mj.envs import policy
+
+    env = gym.make("Quadroar/PointToPoint-v0", action="discrete", backend="mujoco", fluid=fluid)
+    planner = policy.ClosedLoop(env)
+    results = [policy.episode(env, planner, seed) for seed in (0, 4)]
+    env.close()
+    assert all(r["success"] for r in results), results
+
+
+@pytest.mark.parametrize("fluid", ["free_space", "oseen", "stokes"])
+def test_closed_loop_waypoints_are_reached_in_mujoco(fluid):
+    """path3d's waypoints, and a seeded random set, within their tolerance (0.5) in MuJoCo, whatever the
+    fluid model: the open-loop plan misses them by up to 0.16 in MuJoCo, and more with interacting disks."""
+    from quadroar_mj import scenario
+    from quadroar_mj.envs import policy
+
+    steps = scenario.load("path3d").data["program"]["steps"][0]
+    result = policy.follow(steps["waypoints"], tolerance=steps["tolerance"], backend="mujoco", fluid=fluid)
+    assert (result["errors"] <= steps["tolerance"]).all(), result["errors"]
+    rng = np.random.default_rng(5)
+    random = np.cumsum(rng.uniform(-6, 6, (3, 3)), axis=0)
+    result = policy.follow(random, tolerance=0.5, backend="mujoco", fluid=fluid)
+    assert (result["errors"] <= 0.5).all() and (result["cycles"] < 400).all(), result

@@ -8,7 +8,7 @@ penalised) or MuJoCo (contact, the scene's walls), both from the pose and shape 
 Actions
   continuous ``Box(-1, 1, (5,))``: the shape's rates, ds/dt = a_0 RATE_S and dth_n/dt = a_n RATE_DISK (per
   unit omega), held over the step; the stroke stays within the geometry's limits (the rate is cut there).
-  discrete ``Discrete(10)``: one cycle of direct, transverse, yaw, roll (stroke STROKE) or a half pitch
+  discrete ``Discrete(10)``: one cycle of direct, transverse, yaw, roll (stroke ``stroke``, default 2) or a half pitch
   revolution, each in either sense (action 2k: maneuver k forwards, 2k + 1: reversed); the swimmer is
   parked between primitives.
 
@@ -194,6 +194,7 @@ class QuadroarEnv(gym.Env):
         render_mode: str | None = None,
         geometry: dict | None = None,
         walls=None,
+        stroke: float = STROKE,
     ):
         if backend not in ("analytic", "mujoco"):
             raise ValueError(f"backend must be analytic or mujoco, got {backend!r}")
@@ -211,6 +212,11 @@ class QuadroarEnv(gym.Env):
         stepper = AnalyticStepper if backend == "analytic" else MuJoCoStepper
         self.stepper = stepper(self.swimmer, fluid, self.walls)
         self.backend, self.fluid_model, self.action_kind, self.max_steps = backend, fluid, action, max_steps
+        if not 0 < stroke <= self.swimmer.stroke_max:
+            raise ValueError(
+                f"stroke must be in (0, {self.swimmer.stroke_max:g}] (geometry.stroke_max), got {stroke!r}"
+            )
+        self.stroke = float(stroke)
         self.render_mode = render_mode
         if action == "continuous":
             self.action_space = spaces.Box(-1.0, 1.0, (5,), dtype=np.float32)
@@ -284,8 +290,7 @@ class QuadroarEnv(gym.Env):
             planner.pitch(-0.5 if reverse else 0.5)
         else:
             theta0 = {"transverse": maneuvers.transverse_optimum(), "roll": maneuvers.roll_optimum(self.swimmer)}
-            stroke = min(STROKE, self.swimmer.stroke_max)
-            planner.cycle(name, stroke, theta0=theta0.get(name), reverse=reverse)
+            planner.cycle(name, self.stroke, theta0=theta0.get(name), reverse=reverse)
         phases = planner.phases[first:]
         times = (*(p.t0 for p in phases), phases[-1].t1)
         shapes = (*(p.shape0 for p in phases), phases[-1].shape1)

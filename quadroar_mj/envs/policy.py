@@ -1,0 +1,146 @@
+"""The closed-loop planner as a policy for the discrete environments: the baseline that learned
+controllers have to beat.
+
+After every primitive it looks at the measured pose (whatever the backend and the fluid did) and plans
+again: of all pairs of primitives it takes the one whose predicted result comes nearest its target
+(the distance, plus the target's part along body x2, which only turns can take away), and plays the
+first. The predictions are each primitive's effect measured once, from rest, with the paper's
+model (a body-frame displacement and rotation): wherever the real fluid or MuJoCo's numerics make a cycle
+differ, the next measurement corrects it. Near walls it refuses the pairs whose predicted disks (at either
+end of a stroke) come within ``clearance`` of a wall.
+
+Targets: PointToPoint and NearWall, their goal; PathFollowing, a point ``lookahead`` ahead along the curve
+of the one nearest the swimmer (a carrot).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import lie
+from . import core
+
+
+def primitive_effects(swimmer, stroke: float = core.STROKE) -> tuple[np.ndarray, np.ndarray]:
+    """Per discrete action, the displacement (body frame) and the rotation matrix (body) of one
+    primitive from rest, in the paper's model."""
+    env = core.PointToPointEnv(action="discrete", geometry=_geometry(swimmer), stroke=stroke)
+    moves, turns = [], []
+    for action in range(env.action_space.n):
+        env.reset(seed=0)
+        env.step(action)
+        moves.append(env.position.copy())
+        turns.append(lie.quat_to_matrix(env.quaternion))
+    env.close()
+    return np.array(moves), np.array(turns)
+
+
+def _geometry(sw) -> dict:
+    return {"a": sw.a, "b": sw.b, "l": sw.l, "mu": sw.mu, "stroke_min": sw.stroke_min, "stroke_max": sw.stroke_max}
+
+
+class ClosedLoop:
+    """policy(env) -> a discrete action, from the environment's measured pose (env.unwrapped's)."""
+
+    def __init__(self, env, *, lookahead: float = 4.0, clearance: float = 1.0):
+        base = env.unwrapped
+        self.moves, self.turns = primitive_effects(base.swimmer, base.stroke)
+        self.lookahead, self.clearance = lookahead, clearance
+        n = len(self.moves)
+        self.pairs = np.array([(a, b) for a in range(n) for b in range(n)])
+
+    def target(self, base) -> np.ndarray:
+        if isinstance(base, core.PathFollowingEnv):
+            arc, _ = base._closest()
+            k = int(np.searchsorted(base.arc, min(arc + self.lookahead, base.arc[-1])))
+            return base.curve[min(k, len(base.curve) - 1)]
+        return base.goal
+
+    @staticmethod
+    def _cost(goal: np.ndarray, x: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """The distance to the goal plus its part along body x2, which no stroke can take away (the
+        swimmer translates along x1 and x3 only): turns that bring the goal into reach score too."""
+        offset = goal - x
+        sideways = np.abs(np.einsum("mi,mi->m", R[:, :, 1], offset))
+        return np.linalg.norm(offset, axis=1) + sideways
+
+    @staticmethod
+    def _gap(base, x: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """(M,) the least distance, less the disk radius, from the disks (at either end of a stroke) to
+        the walls, for poses (x (M, 3), R (M, 3, 3))."""
+        points = x[:, None, :] + np.einsum("mij,kj->mki", R, _corners(base.swimmer, base.stroke))  # (M, 8, 3)
+        walls = np.atleast_2d(base.walls)
+        distance = points @ walls[:, :3].T - walls[:, 3]  # (M, 8, walls)
+        return distance.min(axis=(1, 2)) - base.swimmer.a
+
+    def __call__(self, env) -> int:
+        base = env.unwrapped
+        R = lie.quat_to_matrix(base.quaternion)
+        x, goal = base.position, self.target(base)
+        a, b = self.pairs[:, 0], self.pairs[:, 1]
+        # predicted poses after the first and the second primitive (world frame)
+        x1 = x + self.moves[a] @ R.T
+        R1 = R @ self.turns[a]
+        x2 = x1 + np.einsum("nij,nj->ni", R1, self.moves[b])
+        R2 = R1 @ self.turns[b]
+        cost = np.minimum(self._cost(goal, x1, R1), self._cost(goal, x2, R2))
+        if base.walls is not None:
+            gaps = np.minimum(self._gap(base, x1, R1), self._gap(base, x2, R2))
+            cost = np.where(gaps < self.clearance, np.inf, cost)
+        if not np.isfinite(cost).any():
+            return int(self.pairs[np.argmax(gaps)][0])  # every pair comes too near: the farthest from the walls
+        return int(self.pairs[np.argmin(cost)][0])
+
+
+def _corners(sw, stroke: float = core.STROKE) -> np.ndarray:
+    """The disk centres at the ends of a stroke, body frame (8, 3): the extent a cycle reaches."""
+    far = sw.l + stroke
+    return np.array([(x, y, 0.0) for x in (sw.l, -sw.l, far, -far) for y in (sw.b, -sw.b)])
+
+
+def episode(env, policy, seed: int) -> dict:
+    """One episode of ``policy`` from env.reset(seed): success, return, steps, contacts."""
+    env.reset(seed=seed)
+    total, steps, contacts = 0.0, 0, 0
+    while True:
+        _, reward, terminated, truncated, info = env.step(policy(env))
+        total += reward
+        steps += 1
+        contacts += bool(info["contact"])
+        if terminated or truncated:
+            return {"success": bool(terminated), "return": total, "steps": steps, "contacts": contacts}
+
+
+def follow(
+    waypoints,
+    *,
+    tolerance: float = 0.5,
+    backend: str = "analytic",
+    fluid: str = "free_space",
+    stroke: float = 1.0,
+    max_steps: int = 400,
+    position=(0.0, 0.0, 0.0),
+    quaternion=(1.0, 0.0, 0.0, 0.0),
+) -> dict:
+    """Closed-loop waypoint following: each waypoint in turn is the goal of the closed-loop planner,
+    replanning after every cycle from the measured pose, until the swimmer is within ``tolerance`` of it
+    (``stroke``: the primitives' stroke, small enough that their moves resolve the tolerance). Returns the
+    errors at each waypoint, the cycles each took, and the path of the swimmer's centre."""
+    env = core.PointToPointEnv(action="discrete", backend=backend, fluid=fluid, stroke=stroke, tolerance=tolerance)
+    env.reset(seed=0)
+    env.position, env.quaternion = np.array(position, float), np.array(quaternion, float)
+    env.stepper.reset(env.position, env.quaternion, env.shape)
+    planner = ClosedLoop(env)
+    errors, cycles, path = [], [], [env.position.copy()]
+    try:
+        for target in np.atleast_2d(np.asarray(waypoints, float)):
+            env.goal, count = target, 0
+            while count < max_steps and np.linalg.norm(target - env.position) > tolerance:
+                env.step(planner(env))
+                path.append(env.position.copy())
+                count += 1
+            errors.append(float(np.linalg.norm(target - env.position)))
+            cycles.append(count)
+    finally:
+        env.close()
+    return {"errors": np.array(errors), "cycles": np.array(cycles), "path": np.array(path)}
