@@ -3,9 +3,10 @@
 Every caller (the command line, the Python API, the renderer, and on top of them sweeps and environments)
 goes scenario -> runner -> backend -> trajectory. A backend (``Backend``) is a name, the settings it
 records, ``prepare`` (what can fail before any work: building native code) and ``integrate`` (the run
-itself). ``run`` adds what every backend shares: the checks of the result (finite, no state MuJoCo had to
-reset), the maneuver phases and waypoint errors, a partial trajectory when a contact-free solver reaches
-a wall, and the provenance metadata that makes the output reproducible from its own file.
+itself); ``stream`` gives a run in pieces as it is computed. ``run`` adds what every backend shares: the
+checks of the result (finite, no state MuJoCo had to reset), the maneuver phases and waypoint errors, a
+partial trajectory when a contact-free solver reaches a wall, and the provenance metadata that makes the
+output reproducible from its own file.
 
 Errors: a ScenarioError (exit status 2 on the command line) names a scenario key the backend cannot run
 with; a RunError (exit 1) is a run that failed for another reason (a solver that could not go on).
@@ -16,7 +17,7 @@ from __future__ import annotations
 import abc
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -156,6 +157,82 @@ def run(
     if not with_metadata:
         return traj
     return dataclasses.replace(traj, metadata=metadata(scn, name, elapsed, traj, stopped))
+
+
+def stream(
+    scn: Scenario, backend: str | None = None, *, t: np.ndarray | None = None, every: int = 1000
+) -> Iterator[Trajectory]:
+    """The run in consecutive pieces as the backend computes them, for long runs watched or stored as they
+    go: each piece starts at the sample where the previous one ended, so that, the repeated samples
+    dropped, they make the trajectory of ``run`` (analytic: to round-off, the pose carried from piece to
+    piece; MuJoCo: exactly, one run, which needs mujoco.extrapolate: false). every: samples a piece (at
+    least; MuJoCo cuts at its rollout calls). Pieces carry no metadata; each is checked as run's are."""
+    name = backend or default_backend(scn)
+    impl = get_backend(name)
+    impl.prepare(scn)
+    times = scn.sample_times() if t is None else np.asarray(t, dtype=float)
+    if every < 1:
+        raise ValueError(f"every: expected at least 1 sample a piece, got {every!r}")
+    if name == "analytic":
+        yield from _stream_analytic(scn, times, every)
+    else:
+        yield from _stream_mujoco(scn, times, every)
+
+
+def _stream_analytic(scn: Scenario, times: np.ndarray, every: int) -> Iterator[Trajectory]:
+    fluid = scn.fluid() if scn.fluid_model != "free_space" else None
+    x, q = scn.position, scn.quaternion
+    for lo in range(0, times.size - 1, every):
+        window = times[lo : min(lo + every, times.size - 1) + 1]
+        try:
+            piece = analytic.integrate(
+                scn.swimmer,
+                scn.program,
+                window,
+                position=x,
+                quaternion=q,
+                settings=scn.analytic,
+                fluid=fluid,
+                boundaries=scn.scene.boundaries,
+            )
+        except analytic.ContactError as err:
+            raise RunError(f"{scn.source or 'scenario'}: {err} (--backend mujoco has contact)") from None
+        _check(piece, scn, "analytic")
+        yield piece
+        x, q = piece.position[-1], piece.quaternion[-1]
+
+
+def _stream_mujoco(scn: Scenario, times: np.ndarray, every: int) -> Iterator[Trajectory]:
+    from .mj import run as mjrun
+
+    regime, drag = scn.mujoco.regime, scn.mujoco.drag
+    if regime.extrapolate:
+        raise ScenarioError(
+            "mujoco.extrapolate",
+            "a MuJoCo run streams only as one run: set mujoco.extrapolate: false (Richardson extrapolation "
+            "combines two whole runs)",
+            scn.source,
+        )
+    prepared = mjrun.prepare(
+        scn.swimmer,
+        scn.program,
+        times,
+        regime=regime,
+        fluid=scn.fluid(),
+        drag=drag,
+        position=scn.position,
+        quaternion=scn.quaternion,
+        scene=scn.scene if scn.has_walls else None,
+    )
+    steps = mjrun.stepping(prepared, scn.program, times, position=scn.position, quaternion=scn.quaternion)
+    last = 0
+    for reached in steps:
+        if reached - last >= every or reached == times.size - 1:
+            piece = steps.piece(last, reached)
+            _check(piece, scn, "mujoco")
+            yield piece
+            last = reached
+    _check(steps.trajectory(), scn, "mujoco")  # the whole run's warning counters: no state was reset
 
 
 def _check(traj: Trajectory, scn: Scenario, name: str) -> None:

@@ -2,6 +2,7 @@
 
 import ast
 import json
+import math
 import os
 import subprocess
 import sys
@@ -308,3 +309,24 @@ def test_no_module_imports_from_a_higher_layer():
             if imported in ("mj", "envs"):  # a subpackage itself: its modules are checked one by one
                 imported = f"{imported}.__init__"
             assert layer[imported] <= layer[name], f"{name} (layer {layer[name]}) imports {imported}"
+
+
+def test_stream_gives_the_run_in_pieces():
+    """Analytic: to round-off (the pose carried from piece to piece); MuJoCo, one run: exactly."""
+    from quadroar_mj import runner
+
+    scn = qm.load("fig5a", overrides={"duration.periods": 40})
+    whole = qm.run(scn)
+    pieces = list(runner.stream(scn, every=150))
+    assert len(pieces) == math.ceil((whole.t.size - 1) / 150)
+    assert all(a.t[-1] == b.t[0] for a, b in zip(pieces[:-1], pieces[1:], strict=True))
+    joined = np.concatenate([pieces[0].position] + [p.position[1:] for p in pieces[1:]])
+    np.testing.assert_allclose(joined, whole.position, rtol=0, atol=1e-9 * np.ptp(whole.position))
+    walled = qm.load("wall_45", overrides={"duration.periods": 4})  # walls: no extrapolation by default
+    whole = qm.run(walled, backend="mujoco")
+    pieces = list(runner.stream(walled, backend="mujoco", every=5))
+    assert len(pieces) > 2
+    joined = np.concatenate([pieces[0].position] + [p.position[1:] for p in pieces[1:]])
+    np.testing.assert_array_equal(joined, whole.position)
+    with pytest.raises(qm.ScenarioError, match="mujoco.extrapolate"):
+        next(runner.stream(scn, backend="mujoco"))

@@ -163,71 +163,107 @@ def run_trajectory(
     progress: Callable[[float], None] | None = None,
 ) -> Trajectory:
     """Step the prepared model through the sample times t and return the sampled trajectory."""
-    m = run.built.model
-    dt = m.opt.timestep
-    n_samples = t.size
-    qpos = np.empty((n_samples, m.nq))
-    state = _initial_state(run.built, program, t[0], position, quaternion)
-    qpos[0] = _qpos(m, state)
-    data = mujoco.MjData(m)
-    callback = drag.drag_callback(run.built, run.fluid)
-    subs = substeps(run, t)
-    dts = np.diff(t) / subs
-    contacts = _ContactLog(m, n_samples)
-    python = run.built.drag == "callback"
-    nstate = state.size
-    done = np.concatenate([[0], np.cumsum(subs)])  # steps before each sample
-    with contextlib.nullcontext() if python or callback is None else callback:
-        i = 0
-        while i < n_samples - 1:
-            # a block: consecutive intervals of at most _CHUNK_STEPS steps in all (at least one interval),
-            # their controls at once
-            b = max(i + 1, int(np.searchsorted(done, done[i] + _CHUNK_STEPS, side="right")) - 1)
-            ctrl = _controls(run, program, t[i : b + 1], subs[i:b])
-            states = np.empty((1, ctrl.shape[0], nstate))
-            sensors = np.empty((1, ctrl.shape[0], m.nsensordata))
-            k = 0  # step offset in the block
-            while i < b:
-                # a run of the block: consecutive intervals with the same step, one rollout call
-                j = i + 1
-                while j < b and abs(dts[j] - dts[i]) <= 1e-12 * dts[i]:
-                    j += 1
-                n = int(subs[i:j].sum())
-                build.set_timestep(run.built, dts[i])
-                if python:
-                    states[0, k : k + n], sensors[0, k : k + n] = _step_python(
-                        m, data, state, ctrl[k : k + n], callback, rematch=run
-                    )
-                else:
-                    rollout.rollout(
-                        [m],
-                        [data],
-                        state[None],
-                        ctrl[None, k : k + n],
-                        nstep=n,
-                        state=states[:, k : k + n],
-                        sensordata=sensors[:, k : k + n],
-                        skip_checks=True,
-                    )
-                qpos[i + 1 : j + 1] = _qpos(m, states[0, k + np.cumsum(subs[i:j]) - 1])
-                contacts.record(i, sensors[0, k : k + n], subs[i:j])
-                state = states[0, k + n - 1].copy()
-                k += n
-                i = j
-                if progress is not None:
-                    progress(i / (n_samples - 1))
-    build.set_timestep(run.built, dt)
-    joints = qpos[:, run.built.shape_qpos]
-    shape = np.empty((n_samples, 5))
-    shape[:, 0] = 0.5 * (joints[:, 0] + joints[:, 1])
-    shape[:, 1:] = joints[:, 2:]
-    reference, _ = program.shape(t)
-    tracking = np.abs(joints - reference[:, SERVO_SHAPE])
-    quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
-    extra = {"tracking_error": tracking, "stokes_number": np.array(run.stokes), "timestep": np.array(dt)}
-    extra.update(contacts.arrays())
-    extra["mujoco_warnings"] = _warnings(data)
-    return Trajectory(t=t, position=qpos[:, :3].copy(), quaternion=quat, shape=shape, extra=extra)
+    steps = stepping(run, program, t, position=position, quaternion=quaternion)
+    for done in steps:
+        if progress is not None:
+            progress(done / (t.size - 1))
+    return steps.trajectory()
+
+
+class stepping:
+    """The steps of a prepared run through the sample times t, as an iterator: each iteration runs one
+    rollout call (consecutive sample intervals with the same step, at most _CHUNK_STEPS steps) and gives
+    the index of the last sample it reached; ``qpos`` holds the samples so far, ``piece(lo, hi)`` the
+    trajectory between two reached samples and ``trajectory()``, at the end, the whole one."""
+
+    def __init__(self, run: Run, program: Program, t: np.ndarray, *, position=(0, 0, 0), quaternion=(1, 0, 0, 0)):
+        self.run, self.program, self.t = run, program, t
+        m = run.built.model
+        self.qpos = np.empty((t.size, m.nq))
+        self.state = _initial_state(run.built, program, t[0], position, quaternion)
+        self.qpos[0] = _qpos(m, self.state)
+        self.data = mujoco.MjData(m)
+        self.contacts = _ContactLog(m, t.size)
+        self.dt = m.opt.timestep
+
+    def __iter__(self):
+        run, program, t = self.run, self.program, self.t
+        m, data, qpos, contacts = run.built.model, self.data, self.qpos, self.contacts
+        state = self.state
+        callback = drag.drag_callback(run.built, run.fluid)
+        subs = substeps(run, t)
+        dts = np.diff(t) / subs
+        python = run.built.drag == "callback"
+        nstate = state.size
+        done = np.concatenate([[0], np.cumsum(subs)])  # steps before each sample
+        n_samples = t.size
+        try:
+            with contextlib.nullcontext() if python or callback is None else callback:
+                i = 0
+                while i < n_samples - 1:
+                    # a block: consecutive intervals of at most _CHUNK_STEPS steps in all (at least one
+                    # interval), their controls at once
+                    b = max(i + 1, int(np.searchsorted(done, done[i] + _CHUNK_STEPS, side="right")) - 1)
+                    ctrl = _controls(run, program, t[i : b + 1], subs[i:b])
+                    states = np.empty((1, ctrl.shape[0], nstate))
+                    sensors = np.empty((1, ctrl.shape[0], m.nsensordata))
+                    k = 0  # step offset in the block
+                    while i < b:
+                        # a run of the block: consecutive intervals with the same step, one rollout call
+                        j = i + 1
+                        while j < b and abs(dts[j] - dts[i]) <= 1e-12 * dts[i]:
+                            j += 1
+                        n = int(subs[i:j].sum())
+                        build.set_timestep(run.built, dts[i])
+                        if python:
+                            states[0, k : k + n], sensors[0, k : k + n] = _step_python(
+                                m, data, state, ctrl[k : k + n], callback, rematch=run
+                            )
+                        else:
+                            rollout.rollout(
+                                [m],
+                                [data],
+                                state[None],
+                                ctrl[None, k : k + n],
+                                nstep=n,
+                                state=states[:, k : k + n],
+                                sensordata=sensors[:, k : k + n],
+                                skip_checks=True,
+                            )
+                        qpos[i + 1 : j + 1] = _qpos(m, states[0, k + np.cumsum(subs[i:j]) - 1])
+                        contacts.record(i, sensors[0, k : k + n], subs[i:j])
+                        state = states[0, k + n - 1].copy()
+                        k += n
+                        i = j
+                        build.set_timestep(run.built, self.dt)  # between rollout calls, as built
+                        yield i
+        finally:
+            build.set_timestep(run.built, self.dt)
+
+    def piece(self, lo: int, hi: int) -> Trajectory:
+        """The samples lo..hi (reached) as a trajectory: position, quaternion and shape."""
+        qpos = self.qpos[lo : hi + 1]
+        joints = qpos[:, self.run.built.shape_qpos]
+        shape = np.empty((qpos.shape[0], 5))
+        shape[:, 0] = 0.5 * (joints[:, 0] + joints[:, 1])
+        shape[:, 1:] = joints[:, 2:]
+        quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+        return Trajectory(t=self.t[lo : hi + 1], position=qpos[:, :3].copy(), quaternion=quat, shape=shape)
+
+    def trajectory(self) -> Trajectory:
+        """The whole trajectory with its records (after the iteration has ended)."""
+        run = self.run
+        whole = self.piece(0, self.t.size - 1)
+        joints = self.qpos[:, run.built.shape_qpos]
+        reference, _ = self.program.shape(self.t)
+        extra = {
+            "tracking_error": np.abs(joints - reference[:, SERVO_SHAPE]),
+            "stokes_number": np.array(run.stokes),
+            "timestep": np.array(self.dt),
+        }
+        extra.update(self.contacts.arrays())
+        extra["mujoco_warnings"] = _warnings(self.data)
+        return dataclasses.replace(whole, extra=extra)
 
 
 def richardson(coarse: Trajectory, fine: Trajectory) -> Trajectory:
