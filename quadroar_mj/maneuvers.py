@@ -34,6 +34,11 @@ HALF_PI = 0.5 * math.pi
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 
 
+class PlanError(ValueError):
+    """A program of maneuvers that cannot be planned as asked (a signal that does not fit the shape it
+    starts from, a configuration off the paper's invariant, no phases): the scenario's program.steps."""
+
+
 def configurations(name: str, theta0: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Disk configurations (A, B) of a maneuver: the body link expands at A and contracts at B.
 
@@ -47,7 +52,7 @@ def configurations(name: str, theta0: float | None = None) -> tuple[np.ndarray, 
         return np.array([-HALF_PI, 0, 0, HALF_PI]), np.array([0, HALF_PI, -HALF_PI, 0])
     if name == "roll":
         return np.array([-theta0, theta0, theta0, -theta0]), np.array([theta0, -theta0, -theta0, theta0])
-    raise ValueError(f"unknown maneuver {name!r}")
+    raise PlanError(f"unknown maneuver {name!r}")
 
 
 #: What each stroked maneuver moves: twist component (V1, V2, V3, W1, W2, W3) it drives.
@@ -65,7 +70,7 @@ class BodySignal:
 
     def __post_init__(self):
         if self.nu_s == 0 or (self.s_f - self.s_i) * self.nu_s < 0:
-            raise ValueError(f"nu_s = {self.nu_s} does not move s from {self.s_i} to {self.s_f}")
+            raise PlanError(f"nu_s = {self.nu_s} does not move s from {self.s_i} to {self.s_f}")
 
     @property
     def duration(self) -> float:
@@ -120,7 +125,7 @@ def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modu
         if best is not None:
             break
     if best is None:
-        raise ValueError(
+        raise PlanError(
             f"the disks cannot turn from {np.round(theta, 6)} to {np.round(target, 6)} (mod pi) "
             "with rates summing to zero: the sum of the disk angles must stay a multiple of pi"
         )
@@ -189,7 +194,7 @@ class Planner:
         """track: follow the planned pose with the analytic solver phase by phase (waypoints need it;
         a program of maneuvers alone, as the environments' primitives, does not)."""
         if not nu_s > 0 or not nu_disk > 0:
-            raise ValueError("nu_s and nu_disk must be positive")
+            raise PlanError("nu_s and nu_disk must be positive")
         self.sw, self.nu_s, self.nu_disk = swimmer, float(nu_s), float(nu_disk)
         self.t = 0.0
         self.shape = np.zeros(5)
@@ -215,7 +220,7 @@ class Planner:
 
     def body(self, signal: BodySignal, kind: str, label: str) -> None:
         if abs(self.shape[0] - signal.s_i) > 1e-12:
-            raise ValueError(f"the body link is at s = {self.shape[0]}, the signal starts at {signal.s_i}")
+            raise PlanError(f"the body link is at s = {self.shape[0]}, the signal starts at {signal.s_i}")
         shape1 = self.shape.copy()
         shape1[0] = signal.s_f
         self._strokes.append(abs(signal.s_f - signal.s_i))
@@ -248,7 +253,7 @@ class Planner:
     def pitch(self, revolutions: float, *, label: str = "pitch") -> None:
         """Turn all disks together by `revolutions` turns (s' = 0): a pure rotation about x2."""
         if abs(8 * revolutions - round(8 * revolutions)) > 1e-9:
-            raise ValueError(
+            raise PlanError(
                 f"pitch revolutions must be a multiple of 1/8, got {revolutions}: the disks turn "
                 "by 8 pi x revolutions in all, which must stay a multiple of pi"
             )
@@ -341,7 +346,7 @@ class Planner:
 
     def program(self) -> ManeuverProgram:
         if not self.phases:
-            raise ValueError("the program has no phases")
+            raise PlanError("the program has no phases")
         times = [self.phases[0].t0] + [p.t1 for p in self.phases]
         shapes = [self.phases[0].shape0] + [p.shape1 for p in self.phases]
         stroke = max(self._strokes, default=1.0)

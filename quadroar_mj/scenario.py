@@ -326,7 +326,7 @@ def _maneuvers(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program
         steps.append(step)
     try:
         return maneuvers.build(swimmer, steps, nu_s=nu_s, nu_disk=nu_disk, position=position, quaternion=quaternion)
-    except ValueError as err:
+    except maneuvers.PlanError as err:  # only the planner's own refusals; any other error is a bug to see
         raise ScenarioError("program.steps", str(err)) from None
 
 
