@@ -43,10 +43,41 @@ def test_every_model_file_compiles_and_steps_without_warnings(path):
     assert_no_warnings(d)
 
 
+#: What the viewer file must agree on with the sources, compiled (MuJoCo's XML writer changes its text
+#: from version to version; the model it describes must not).
+VIEWER_FIELDS = (
+    "body_pos",
+    "body_quat",
+    "body_mass",
+    "body_inertia",
+    "geom_type",
+    "geom_size",
+    "geom_pos",
+    "geom_quat",
+    "site_pos",
+    "site_size",
+    "jnt_type",
+    "jnt_range",
+    "actuator_gainprm",
+    "actuator_biasprm",
+    "actuator_gear",
+    "actuator_trnid",
+    "dof_armature",
+    "dof_damping",
+)
+
+
 def test_viewer_file_is_generated_from_the_sources():
-    assert (ROOT / "models" / "quadroar_free_space.xml").read_text() == build.viewer_xml(), (
-        "models/quadroar_free_space.xml is stale: run python -m quadroar_mj.mj.build"
-    )
+    stale = "models/quadroar_free_space.xml is stale: run python -m quadroar_mj.mj.build"
+    file = mujoco.MjModel.from_xml_path(str(ROOT / "models" / "quadroar_free_space.xml"))
+    generated = mujoco.MjModel.from_xml_string(build.viewer_xml())
+    for field in VIEWER_FIELDS:
+        np.testing.assert_allclose(
+            getattr(file, field), getattr(generated, field), rtol=1e-9, atol=1e-12, err_msg=f"{stale} ({field})"
+        )
+    assert file.opt.timestep == pytest.approx(generated.opt.timestep, rel=1e-12), stale
+    names = [[m.names[a:].split(b"\0", 1)[0] for a in m.name_geomadr] for m in (file, generated)]
+    assert names[0] == names[1], stale
 
 
 def test_viewer_file_has_the_drag():
