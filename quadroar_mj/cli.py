@@ -298,6 +298,8 @@ def cmd_render(args) -> int:
             scn, traj, out, preset=args.preset, camera=args.camera, fps=args.fps, progress=lambda n: update(n / t.size)
         )
     except rendering.RenderError as err:
+        if _Interrupt.requested:  # Ctrl-C from a terminal reaches ffmpeg too, which then fails the write
+            _Interrupt.check()
         raise CommandError(str(err)) from None
     finally:
         close()

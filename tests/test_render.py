@@ -2,8 +2,10 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -186,3 +188,51 @@ def test_compare_table_holds_both_backends_numbers(tmp_path, capsys):
     assert table["max_attitude_error_rad"] == pytest.approx(
         lie.rotation_angle(m.quaternion, a.quaternion).max(), rel=1e-9
     )
+
+
+@pytest.mark.parametrize("backend", ["analytic", "mujoco"])
+@pytest.mark.parametrize("signum, status, group", [(signal.SIGINT, 130, True), (signal.SIGTERM, 143, False)])
+def test_signals_during_render_leave_no_file_and_no_ffmpeg(tmp_path, backend, signum, status, group):
+    """Issue 12, defects 15-16: Ctrl-C from a terminal (the whole process group, ffmpeg included) or SIGTERM
+    to quadroar alone while it renders: the documented status, no .part- file, no ffmpeg left running."""
+    import psutil
+
+    out = tmp_path / "v.mp4"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "quadroar_mj",
+            "render",
+            "fig5a",
+            "-o",
+            str(out),
+            "--backend",
+            backend,
+            "--max-frames",
+            "20000",
+            "--set",
+            "duration.periods=800",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    deadline = time.time() + 90
+    children = []
+    while time.time() < deadline and not children:  # until ffmpeg runs: the frames are being encoded
+        time.sleep(0.5)
+        children = [c for c in psutil.Process(proc.pid).children(recursive=True) if "ffmpeg" in c.name()]
+    assert children, "ffmpeg never started"
+    time.sleep(1.0)
+    if group:
+        os.killpg(proc.pid, signum)
+    else:
+        proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    assert "Traceback" not in err and ("interrupted" if status == 130 else "terminated") in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    psutil.wait_procs(children, timeout=10)
+    assert not any(c.is_running() and c.status() != psutil.STATUS_ZOMBIE for c in children)
