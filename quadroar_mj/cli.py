@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import signal
@@ -417,6 +418,66 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_follow(args) -> int:
+    """Closed-loop waypoint following: the scenario's waypoints, replanned after every cycle from the
+    measured pose (quadroar_mj.envs.policy)."""
+    scn = _load(args)
+    out = _check_file("-o", args.out, tuple(WRITERS))
+    steps = scn.data.get("program", {}).get("steps") if scn.data.get("program", {}).get("kind") == "maneuvers" else None
+    if not steps:
+        raise UsageError(f"{scn.source}: follow takes a maneuvers program of waypoint steps (program.steps)")
+    targets, tolerances = [], []
+    for k, step in enumerate(steps):
+        if "waypoints" not in step:
+            raise UsageError(f"{scn.source}: program.steps[{k}]: follow takes waypoint steps only, not a maneuver")
+        targets += step["waypoints"]
+        tolerances += [step.get("tolerance", 0.5)] * len(step["waypoints"])
+        if "heading" in step and not args.quiet:
+            _log(f"follow: program.steps[{k}].heading is not followed closed loop (the position only)")
+    if not 0 < args.stroke <= scn.swimmer.stroke_max:
+        raise UsageError(f"--stroke {args.stroke}: expected a stroke in (0, {scn.swimmer.stroke_max:g}]")
+    try:
+        from .envs import policy
+    except ImportError as err:
+        raise UsageError(f"{err}") from None
+    backend = _backend(args, scn)
+    sw = scn.swimmer
+    start = time.perf_counter()
+    result = policy.follow(
+        targets,
+        tolerance=tolerances,
+        backend=backend,
+        fluid=scn.fluid_model,
+        stroke=args.stroke,
+        position=scn.position,
+        quaternion=scn.quaternion,
+        geometry={k: getattr(sw, k) for k in ("a", "b", "l", "mu", "stroke_min", "stroke_max")},
+        walls=scn.scene.walls if scn.has_walls else None,
+        predict=args.predict,
+    )
+    elapsed = time.perf_counter() - start
+    traj = result["trajectory"]
+    meta = runner.metadata(scn, backend, elapsed)
+    meta["closed_loop"] = {
+        "predict": args.predict,
+        "stroke": args.stroke,
+        "waypoints": [list(map(float, w)) for w in targets],
+        "tolerance": [float(v) for v in tolerances],
+        "error": result["errors"].tolist(),
+        "cycles": result["cycles"].tolist(),
+        "steps_in_contact": int(result["contacts"]),
+    }
+    _Interrupt.check()
+    dataclasses.replace(traj, metadata=meta).save(out)
+    if not args.quiet:
+        for k, (target, err, tol) in enumerate(zip(targets, result["errors"], tolerances, strict=True)):
+            verdict = "reached" if err <= tol else "MISSED"
+            where = np.round(target, 4).tolist()
+            _log(f"{backend}: waypoint {k + 1} {where}: error {err:.3g} (tolerance {tol:g}) {verdict}")
+        _log(f"{backend}: closed loop, {len(traj.t) - 1} cycles in {elapsed:.2f} s; wrote {out}")
+    return 0 if (result["errors"] <= np.asarray(tolerances)).all() else 1
+
+
 def cmd_figures(args) -> int:
     from . import plots
 
@@ -606,6 +667,25 @@ def build_parser() -> argparse.ArgumentParser:
     swp.add_argument("--dry-run", action="store_true", help="print the number of points and an estimated time")
     swp.add_argument("--quiet", "-q", action="store_true")
     swp.set_defaults(func=cmd_sweep)
+
+    fol = sub.add_parser(
+        "follow", help="follow a scenario's waypoints closed loop: replan after every cycle from the measured pose"
+    )
+    _scenario_arguments(fol)
+    fol.add_argument("-o", "--out", required=True, help="output file, .npz or .csv (a sample after every cycle)")
+    fol.add_argument(
+        "--backend", choices=BACKENDS, default=None, help="default: analytic in free space, mujoco in scenes with walls"
+    )
+    fol.add_argument(
+        "--predict",
+        choices=("paper", "fluid"),
+        default="paper",
+        help="paper: the primitives' effects in the paper's model; fluid: simulated from each measured pose in "
+        "the scenario's fluid (slower; near walls)",
+    )
+    fol.add_argument("--stroke", type=float, default=1.0, help="the primitives' stroke (default 1)")
+    fol.add_argument("--quiet", "-q", action="store_true")
+    fol.set_defaults(func=cmd_follow)
 
     gal = sub.add_parser("gallery", help="list the gallery's scenarios (names that every command takes)")
     gal.set_defaults(func=cmd_gallery)

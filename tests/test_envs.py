@@ -222,3 +222,33 @@ def test_closed_loop_waypoints_are_reached_in_mujoco(fluid):
     random = np.cumsum(rng.uniform(-6, 6, (3, 3)), axis=0)
     result = policy.follow(random, tolerance=0.5, backend="mujoco", fluid=fluid)
     assert (result["errors"] <= 0.5).all() and (result["cycles"] < 400).all(), result
+
+
+def test_near_a_wall_in_mujoco_the_planner_predicting_with_the_wall_fluid_keeps_clear():
+    """predict="fluid": each primitive simulated from the measured pose with the wall's hydrodynamics;
+    in MuJoCo, no contact while it keeps its clearance."""
+    from quadroar_mj.envs import policy
+
+    env = gym.make("Quadroar/NearWall-v0", action="discrete", backend="mujoco")
+    planner = policy.ClosedLoop(env, predict="fluid", clearance=1.0)
+    result = policy.episode(env, planner, 3)
+    env.close()
+    assert result["success"] and result["contacts"] == 0, result
+    with pytest.raises(ValueError, match="predict"):
+        policy.ClosedLoop(env, predict="oracle")
+
+
+def test_quadroar_follow_runs_a_scenarios_waypoints_closed_loop(tmp_path, capsys):
+    from quadroar_mj import cli
+    from quadroar_mj.trajectory import Trajectory
+
+    out = tmp_path / "f.npz"
+    code = cli.main(["follow", "path3d", "--backend", "mujoco", "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 0 and err.count("reached") == 4, err
+    traj = Trajectory.load(out)
+    loop = traj.metadata["closed_loop"]
+    assert max(loop["error"]) <= 0.5 and traj.metadata["backend"] == "mujoco"
+    np.testing.assert_allclose(traj.position[-1], [0, 0, 6], atol=0.5)
+    code = cli.main(["follow", "tour", "-o", str(out)])
+    assert code == 2 and "program.steps[0]" in capsys.readouterr().err

@@ -42,10 +42,16 @@ def _geometry(sw) -> dict:
 class ClosedLoop:
     """policy(env) -> a discrete action, from the environment's measured pose (env.unwrapped's)."""
 
-    def __init__(self, env, *, lookahead: float = 4.0, clearance: float = 1.0):
+    def __init__(self, env, *, lookahead: float = 4.0, clearance: float = 1.0, predict: str = "paper"):
+        """predict: "paper", the primitives' effects from rest in the paper's model; or "fluid", each first
+        primitive simulated from the measured pose in the environment's own fluid and walls (the analytic
+        solver: near a wall, with the wall's hydrodynamics and its contact), ten runs a decision."""
+        if predict not in ("paper", "fluid"):
+            raise ValueError(f"predict must be paper or fluid, got {predict!r}")
         base = env.unwrapped
         self.moves, self.turns = primitive_effects(base.swimmer, base.stroke)
-        self.lookahead, self.clearance = lookahead, clearance
+        self.lookahead, self.clearance, self.predict = lookahead, clearance, predict
+        self.stepper = core.AnalyticStepper(base.swimmer, base.fluid_model, base.walls) if predict == "fluid" else None
         n = len(self.moves)
         self.pairs = np.array([(a, b) for a in range(n) for b in range(n)])
 
@@ -55,6 +61,25 @@ class ClosedLoop:
             k = int(np.searchsorted(base.arc, min(arc + self.lookahead, base.arc[-1])))
             return base.curve[min(k, len(base.curve) - 1)]
         return base.goal
+
+    def _simulated(self, base) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each primitive run from the measured pose and shape in the environment's fluid: (positions
+        (n, 3), attitudes (n, 3, 3), whether it would reach a wall)."""
+        import copy
+
+        n = len(self.moves)
+        positions, turns, blocked = np.empty((n, 3)), np.empty((n, 3, 3)), np.zeros(n, dtype=bool)
+        saved = base.planner
+        try:
+            for action in range(n):
+                base.planner = copy.deepcopy(saved)
+                program, duration = base._primitive_program(action)
+                self.stepper.reset(base.position, base.quaternion, base.shape)
+                x, q, _, contact = self.stepper.advance(program, base.time, base.time + duration)
+                positions[action], turns[action], blocked[action] = x, lie.quat_to_matrix(q), contact
+        finally:
+            base.planner = saved
+        return positions, turns, blocked
 
     @staticmethod
     def _cost(goal: np.ndarray, x: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -79,11 +104,17 @@ class ClosedLoop:
         x, goal = base.position, self.target(base)
         a, b = self.pairs[:, 0], self.pairs[:, 1]
         # predicted poses after the first and the second primitive (world frame)
-        x1 = x + self.moves[a] @ R.T
-        R1 = R @ self.turns[a]
+        if self.predict == "fluid":
+            first, turned, blocked = self._simulated(base)
+            x1, R1 = first[a], turned[a]
+        else:
+            x1 = x + self.moves[a] @ R.T
+            R1 = R @ self.turns[a]
+            blocked = np.zeros(len(self.moves), dtype=bool)
         x2 = x1 + np.einsum("nij,nj->ni", R1, self.moves[b])
         R2 = R1 @ self.turns[b]
         cost = np.minimum(self._cost(goal, x1, R1), self._cost(goal, x2, R2))
+        cost = np.where(blocked[a], np.inf, cost)
         if base.walls is not None:
             gaps = np.minimum(self._gap(base, x1, R1), self._gap(base, x2, R2))
             cost = np.where(gaps < self.clearance, np.inf, cost)
@@ -114,33 +145,55 @@ def episode(env, policy, seed: int) -> dict:
 def follow(
     waypoints,
     *,
-    tolerance: float = 0.5,
+    tolerance=0.5,
     backend: str = "analytic",
     fluid: str = "free_space",
     stroke: float = 1.0,
     max_steps: int = 400,
     position=(0.0, 0.0, 0.0),
     quaternion=(1.0, 0.0, 0.0, 0.0),
+    geometry: dict | None = None,
+    walls=None,
+    predict: str = "paper",
+    clearance: float = 1.0,
 ) -> dict:
     """Closed-loop waypoint following: each waypoint in turn is the goal of the closed-loop planner,
-    replanning after every cycle from the measured pose, until the swimmer is within ``tolerance`` of it
-    (``stroke``: the primitives' stroke, small enough that their moves resolve the tolerance). Returns the
-    errors at each waypoint, the cycles each took, and the path of the swimmer's centre."""
-    env = core.PointToPointEnv(action="discrete", backend=backend, fluid=fluid, stroke=stroke, tolerance=tolerance)
+    replanning after every cycle from the measured pose, until the swimmer is within ``tolerance`` (one
+    for all, or one per waypoint) of it; ``stroke``: the primitives' stroke, small enough that their moves
+    resolve the tolerance. Returns the errors at each waypoint, the cycles each took, and the trajectory
+    (a sample after every cycle)."""
+    from ..trajectory import Trajectory
+
+    targets = np.atleast_2d(np.asarray(waypoints, float))
+    tolerances = np.broadcast_to(np.asarray(tolerance, float), (len(targets),))
+    env = core.PointToPointEnv(
+        action="discrete", backend=backend, fluid=fluid, stroke=stroke, geometry=geometry, walls=walls
+    )
     env.reset(seed=0)
     env.position, env.quaternion = np.array(position, float), np.array(quaternion, float)
     env.stepper.reset(env.position, env.quaternion, env.shape)
-    planner = ClosedLoop(env)
-    errors, cycles, path = [], [], [env.position.copy()]
+    planner = ClosedLoop(env, predict=predict, clearance=clearance)
+    errors, cycles = [], []
+    samples = [(env.time, env.position.copy(), env.quaternion.copy(), env.shape.copy())]
+    contacts = 0
     try:
-        for target in np.atleast_2d(np.asarray(waypoints, float)):
-            env.goal, count = target, 0
-            while count < max_steps and np.linalg.norm(target - env.position) > tolerance:
-                env.step(planner(env))
-                path.append(env.position.copy())
+        for target, tol in zip(targets, tolerances, strict=True):
+            env.goal, env.tolerance, count = target, float(tol), 0
+            while count < max_steps and np.linalg.norm(target - env.position) > tol:
+                *_, info = env.step(planner(env))
+                samples.append((env.time, env.position.copy(), env.quaternion.copy(), env.shape.copy()))
+                contacts += bool(info["contact"])
                 count += 1
             errors.append(float(np.linalg.norm(target - env.position)))
             cycles.append(count)
     finally:
         env.close()
-    return {"errors": np.array(errors), "cycles": np.array(cycles), "path": np.array(path)}
+    t, x, q, shape = (np.array(column) for column in zip(*samples, strict=True))
+    traj = Trajectory(t, x, q, shape)
+    return {
+        "errors": np.array(errors),
+        "cycles": np.array(cycles),
+        "path": x,
+        "trajectory": traj,
+        "contacts": contacts,
+    }
