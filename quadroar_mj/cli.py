@@ -386,7 +386,7 @@ def cmd_sweep(args) -> int:
         per_point, total = sweeps.estimate(plan, workers)
         print(
             f"{plan.size} points ({' x '.join(f'{a.name} {len(a)}' for a in plan.axes)}), "
-            f"{len(sweeps.tasks(plan))} tasks; about {per_point:.3g} s a point here, "
+            f"{len(sweeps.tasks(plan, workers=workers))} tasks; about {per_point:.3g} s a point here, "
             f"so about {total:.3g} s on {workers} workers (plus the cluster's start-up)"
         )
         return 0

@@ -54,7 +54,7 @@ QUANTITIES = {
 }
 SWEEP_KEYS = ("base", "backend", "set", "axes", "record")
 RECORD_KEYS = ("trajectories",)
-#: Points per analytic task (the batch a worker runs in one go).
+#: The most points an analytic task runs in one go (the batch a worker gets).
 ANALYTIC_BATCH = 32
 #: The longest error message kept per point.
 ERROR_WIDTH = 300
@@ -154,12 +154,16 @@ class Sweep:
         data = scenario.apply_overrides(self.base_data, self.overrides_at(index), self.base_path)
         return scenario.from_dict(data, self.base_path)
 
-    @property
-    def chunk(self) -> tuple[int, ...]:
-        """The points of one task, as a block of the grid: one point for MuJoCo; for the analytic backend
-        up to ANALYTIC_BATCH, whole trailing axes first. The store's chunks are these blocks."""
+    def chunk(self, workers: int = 1) -> tuple[int, ...]:
+        """The points of one task, as a block of the grid (whole trailing axes first): one point for
+        MuJoCo; for the analytic backend at most ANALYTIC_BATCH, in a number of tasks that the workers
+        share evenly (13 tasks on 2 workers cannot do better than 7 against 6). The store's chunks are
+        these blocks."""
         backend = self.backend or runner.default_backend(self.scenario(0))
-        room = ANALYTIC_BATCH if backend == "analytic" else 1
+        room = 1
+        if backend == "analytic":
+            count = workers * math.ceil(self.size / (workers * ANALYTIC_BATCH))
+            room = math.ceil(self.size / count)
         out = [1] * len(self.shape)
         for k in reversed(range(len(self.shape))):
             take = min(self.shape[k], room)
@@ -171,9 +175,8 @@ class Sweep:
                 break
         return tuple(out)
 
-    def blocks(self) -> list[tuple[slice, ...]]:
+    def blocks(self, chunk: tuple[int, ...]) -> list[tuple[slice, ...]]:
         """The tasks' blocks of the grid (chunk-aligned)."""
-        chunk = self.chunk
         grid = [range(0, n, c) for n, c in zip(self.shape, chunk, strict=True)]
         return [
             tuple(slice(i, min(i + c, n)) for i, c, n in zip(start, chunk, self.shape, strict=True))
@@ -415,14 +418,14 @@ def _fresh(array, block: tuple[slice, ...]) -> np.ndarray:
 # the store
 
 
-def _template(sweep: Sweep, samples: int | None):
+def _template(sweep: Sweep, samples: int | None, chunk: tuple[int, ...]):
     """The Dataset the store starts as (metadata only: its chunks are written by the tasks)."""
     import dask.array as da
     import xarray as xr
 
     dims = tuple(a.name for a in sweep.axes)
     shape = sweep.shape
-    ones = sweep.chunk  # one chunk per task
+    ones = chunk  # one chunk per task
     variables = {}
     extra = {"xyz": 3, "wxyz": 4}
     for name, trailing in QUANTITIES.items():
@@ -470,20 +473,25 @@ def _describe(sweep: Sweep) -> dict:
     }
 
 
-def _open(sweep: Sweep, store: Path, resume: bool) -> np.ndarray:
-    """Create the store (or, resuming, check that it holds this sweep); returns its done flags."""
+def _open(sweep: Sweep, store: Path, resume: bool, workers: int = 1) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Create the store (or, resuming, check that it holds this sweep); returns its done flags and its
+    chunk (the tasks' blocks)."""
     import xarray as xr
+    import zarr
 
-    template = _template(sweep, _samples(sweep) if sweep.trajectories else None)
+    chunk = sweep.chunk(workers)
+    template = _template(sweep, _samples(sweep) if sweep.trajectories else None, chunk)
     if resume and store.exists():
         existing = xr.open_zarr(store, consolidated=None)
         if existing.attrs.get("sweep") != template.attrs["sweep"] or tuple(existing["done"].shape) != sweep.shape:
             raise SweepError("", f"{store} holds another sweep: resume it with its own file, or choose a new -o")
-        return existing["done"].values
+        return existing["done"].values, tuple(zarr.open_group(str(store), mode="r")["done"].chunks)
     if store.exists() and any(store.iterdir()):
         raise SweepError("", f"{store} exists: remove it, choose a new -o, or --resume it")
-    template.to_zarr(store, mode="w", compute=False, zarr_format=2)
-    return np.zeros(sweep.shape, dtype=bool)
+    # chunks of a few points: compressing them costs more time than it saves room
+    encoding = {name: {"compressors": None} for name in template.data_vars}
+    template.to_zarr(store, mode="w", compute=False, zarr_format=2, encoding=encoding)
+    return np.zeros(sweep.shape, dtype=bool), chunk
 
 
 def _samples(sweep: Sweep) -> int:
@@ -507,9 +515,9 @@ class Report:
     store: Path
 
 
-def tasks(sweep: Sweep, flags: np.ndarray | None = None) -> list[tuple[slice, ...]]:
+def tasks(sweep: Sweep, flags: np.ndarray | None = None, chunk: tuple[int, ...] | None = None, workers: int = 1):
     """The blocks that still have points to run (all of them without flags)."""
-    blocks = sweep.blocks()
+    blocks = sweep.blocks(chunk or sweep.chunk(workers))
     return blocks if flags is None else [b for b in blocks if not flags[b].all()]
 
 
@@ -529,13 +537,11 @@ def run(
     total) in points, after every task."""
     store = Path(store)
     start = time.perf_counter()
-    flags = _open(sweep, store, resume)
-    todo = tasks(sweep, flags)
-    count = int(sum((~flags[b]).sum() for b in todo))
-    failed = 0
-    if todo:
-        with _client(workers, scheduler, client) as dask_client:
-            failed = _submit(dask_client, sweep, todo, count, store, progress)
+    with _client(workers, scheduler, client) as dask_client:
+        flags, chunk = _open(sweep, store, resume, max(1, len(dask_client.scheduler_info()["workers"])))
+        todo = tasks(sweep, flags, chunk)
+        count = int(sum((~flags[b]).sum() for b in todo))
+        failed = _submit(dask_client, sweep, todo, count, store, progress) if todo else 0
     return Report(sweep.size, count, sweep.size - count, failed, time.perf_counter() - start, store)
 
 
