@@ -3,24 +3,24 @@
 import signal
 import sys
 
+#: Signals that arrived while the modules were still importing, in order.
+_PENDING: list[int] = []
 
-def _terminated(signum, frame):
-    raise SystemExit(143)
+
+def _defer(signum, frame):
+    """While numpy, numba and mujoco import, a signal is only noted: raised there, KeyboardInterrupt can
+    land inside a ctypes callback (where Python swallows it, and the run goes on) or in a C module's
+    initialisation. The command line handles the noted signal as soon as it starts."""
+    _PENDING.append(signum)
 
 
 def main() -> int:
-    # A signal while numpy, numba and mujoco are still importing must not print a traceback either.
-    signal.signal(signal.SIGTERM, _terminated)
-    try:
-        from .cli import main as cli_main
-    except KeyboardInterrupt:
-        print("quadroar: interrupted; no output written", file=sys.stderr)
-        return 130
-    except SystemExit as err:
-        if err.code == 143:
-            print("quadroar: terminated; no output written", file=sys.stderr)
-        raise
-    return cli_main(exiting=True)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _defer)
+    from .cli import main as cli_main
+
+    # cli.main puts its own handlers in place; a signal before then is noted here too, and handled there
+    return cli_main(exiting=True, pending=_PENDING)
 
 
 if __name__ == "__main__":

@@ -707,10 +707,11 @@ def _one_line(err: BaseException) -> str:
     return str(err).replace("\r", "\\r").replace("\n", "\\n")
 
 
-def main(argv: list[str] | None = None, *, exiting: bool = False) -> int:
+def main(argv: list[str] | None = None, *, exiting: bool = False, pending: list[int] | None = None) -> int:
     """Run the command line; returns the exit status. exiting: the process ends right after (the console
     script), so signals are ignored from the end of the command on instead of restored: a second Ctrl-C
-    or SIGTERM arriving then cannot turn the clean exit status into death by signal."""
+    or SIGTERM arriving then cannot turn the clean exit status into death by signal. pending: signals
+    that arrived before (while the modules imported; __main__ notes them), handled first."""
     parser = build_parser()
     _Interrupt.requested = False
     main_thread = threading.current_thread() is threading.main_thread()
@@ -719,6 +720,9 @@ def main(argv: list[str] | None = None, *, exiting: bool = False) -> int:
         for sig in previous:
             signal.signal(sig, _Interrupt.handler)
     try:
+        if pending:
+            _Interrupt.requested, _Interrupt.signum = True, pending[0]
+            _Interrupt.check()
         args = parser.parse_args(argv)
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning

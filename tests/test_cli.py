@@ -334,6 +334,32 @@ def test_ctrl_c_leaves_no_output(tmp_path, delay):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
 
 
+def test_a_signal_anywhere_in_the_import_phase_is_honoured(tmp_path):
+    """A Ctrl-C or SIGTERM while numpy, numba and mujoco import used to land, now and then, inside a ctypes
+    callback (swallowed: the run went on to exit 0) or a C module's start (death by SIGINT, -2). __main__
+    now notes it and the command line handles it first: every delay gives the documented status."""
+    long = variant("duration.periods", 1_000_000)
+    long["output"]["samples_per_period"] = 1
+    scn = write(tmp_path, long)
+    outcomes = []
+    for k, delay in enumerate(np.linspace(0.1, 0.9, 9)):
+        signum = signal.SIGINT if k % 2 == 0 else signal.SIGTERM
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        time.sleep(delay)
+        proc.send_signal(signum)
+        _, err = proc.communicate(timeout=60)
+        outcomes.append((round(delay, 2), proc.returncode, err.strip()))
+    expected = [130 if k % 2 == 0 else 143 for k in range(9)]
+    assert [o[1] for o in outcomes] == expected, outcomes
+    assert all("no output written" in o[2] and "Traceback" not in o[2] for o in outcomes), outcomes
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
 @pytest.mark.parametrize(
     "signum, status, word", [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")]
 )
