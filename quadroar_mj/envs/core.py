@@ -29,6 +29,7 @@ Episodes are cut (truncated) after ``max_steps``.
 
 from __future__ import annotations
 
+import abc
 import math
 
 import gymnasium as gym
@@ -179,7 +180,7 @@ def _walls(rows) -> tuple:
     return tuple(out)
 
 
-class QuadroarEnv(gym.Env):
+class QuadroarEnv(gym.Env, abc.ABC):
     """What the three tasks share: the stepper, the action and observation spaces, rendering."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
@@ -229,11 +230,13 @@ class QuadroarEnv(gym.Env):
         self._replay = None
 
     # -- the task (subclasses) -------------------------------------------------------------------
+    @abc.abstractmethod
     def _new_task(self, rng: np.random.Generator) -> None:
-        raise NotImplementedError
+        """Set the episode's goal (and heading, curve) from the reset's generator."""
 
+    @abc.abstractmethod
     def _reward(self, before: np.ndarray, after: np.ndarray) -> tuple[float, bool]:
-        raise NotImplementedError
+        """(reward, terminated) of a step that took X_c from before to after."""
 
     def _start(self, rng) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
