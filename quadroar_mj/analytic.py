@@ -191,6 +191,14 @@ def disk_poses(swimmer: Swimmer, traj: Trajectory) -> tuple[np.ndarray, np.ndarr
     return centres, frames
 
 
+def clearances(swimmer: Swimmer, traj: Trajectory, boundaries) -> np.ndarray:
+    """(N, 4) each disk's distance from its rim to the nearest of the boundaries (walls.Boundaries) at
+    every sample of a trajectory, negative across one."""
+    centres, frames = disk_poses(swimmer, traj)
+    radii = np.full(4, swimmer.a)
+    return np.array([boundaries.clearance(c, f, radii) for c, f in zip(centres, frames, strict=True)])
+
+
 @_njit
 def _to_body(Q, R, out):
     """out = T^T R T for T = diag(Q, Q, ...): a resistance (6k, 6k) from world into body components, one

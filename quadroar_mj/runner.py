@@ -59,15 +59,23 @@ class Analytic(Backend):
         return {"steps_per_period": scn.analytic.steps_per_period}
 
     def integrate(self, scn, t, *, progress, log):
-        # the solver's own paper model unless the scenario asks for another fluid; the scene's walls bound
-        # the swimmer: the solver stops where a disk would cross one
-        fluid = scn.fluid() if scn.fluid_model != "free_space" else None
+        return self.from_pose(scn, t, scn.position, scn.quaternion, self.fluid(scn), progress)
+
+    @staticmethod
+    def fluid(scn):
+        """The solver's own paper model (None) unless the scenario asks for another fluid."""
+        return scn.fluid() if scn.fluid_model != "free_space" else None
+
+    @staticmethod
+    def from_pose(scn, t, position, quaternion, fluid, progress=None) -> Trajectory:
+        """The scenario's motion over t from a pose (run's start, or where a stream's last piece ended);
+        the scene's walls bound the swimmer: the solver stops where a disk would cross one."""
         return analytic.integrate(
             scn.swimmer,
             scn.program,
             t,
-            position=scn.position,
-            quaternion=scn.quaternion,
+            position=position,
+            quaternion=quaternion,
             settings=scn.analytic,
             progress=progress,
             fluid=fluid,
@@ -180,21 +188,12 @@ def stream(
 
 
 def _stream_analytic(scn: Scenario, times: np.ndarray, every: int) -> Iterator[Trajectory]:
-    fluid = scn.fluid() if scn.fluid_model != "free_space" else None
+    fluid = Analytic.fluid(scn)  # built once for all the pieces
     x, q = scn.position, scn.quaternion
     for lo in range(0, times.size - 1, every):
         window = times[lo : min(lo + every, times.size - 1) + 1]
         try:
-            piece = analytic.integrate(
-                scn.swimmer,
-                scn.program,
-                window,
-                position=x,
-                quaternion=q,
-                settings=scn.analytic,
-                fluid=fluid,
-                boundaries=scn.scene.boundaries,
-            )
+            piece = Analytic.from_pose(scn, window, x, q, fluid)
         except analytic.ContactError as err:
             raise RunError(f"{scn.source or 'scenario'}: {err} (--backend mujoco has contact)") from None
         _check(piece, scn, "analytic")

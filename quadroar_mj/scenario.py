@@ -469,8 +469,7 @@ def _check_start(scene, swimmer: Swimmer, program: Program, position, quaternion
 
     shape, _ = program.shape(np.array([0.0]))
     start = Trajectory(np.zeros(1), position[None], quaternion[None], shape)
-    centres, frames = analytic.disk_poses(swimmer, start)
-    gaps = scene.boundaries.clearance(centres[0], frames[0], np.full(4, swimmer.a))
+    gaps = analytic.clearances(swimmer, start, scene.boundaries)[0]
     if gaps.min() < 0:
         n = int(np.argmin(gaps))
         raise ScenarioError(

@@ -349,10 +349,7 @@ def min_wall_gap(scn: scenario.Scenario, traj) -> float:
     """The smallest distance between a disk's rim and a wall along the trajectory (inf without walls)."""
     if not scn.has_walls:
         return math.inf
-    bounds = scn.scene.boundaries
-    centres, frames = analytic.disk_poses(scn.swimmer, traj)
-    radii = np.full(4, scn.swimmer.a)
-    return float(min(bounds.clearance(c, f, radii).min() for c, f in zip(centres, frames, strict=True)))
+    return float(analytic.clearances(scn.swimmer, traj, scn.scene.boundaries).min())
 
 
 def run_point(sweep: Sweep, index: int) -> tuple[dict[str, np.ndarray], Any, str]:
