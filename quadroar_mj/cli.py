@@ -44,24 +44,34 @@ class _Interrupt:
     """Ctrl-C and SIGTERM, deferred to a safe point: an exception raised while a compiled kernel returns
     (numba, mujoco) would surface as a SystemError. The first signal sets a flag that the next progress
     update (every chunk of work) turns into KeyboardInterrupt (SIGINT) or Terminated (SIGTERM); a second
-    one interrupts at once."""
+    one interrupts at once. Once one is raised the command is unwinding to its exit: later signals are
+    let go, so that none can land in the handlers that clean up and report."""
 
     requested = False
+    raised = False
     signum = signal.SIGINT
 
     @classmethod
     def handler(cls, signum, frame):
+        if cls.raised:
+            return
         if cls.requested:
             cls._raise(signum)
         cls.requested, cls.signum = True, signum
 
     @classmethod
     def check(cls):
-        if cls.requested:
+        if cls.requested and not cls.raised:
             cls._raise(cls.signum)
 
-    @staticmethod
-    def _raise(signum):
+    @classmethod
+    def reraise(cls):
+        """The interrupt that was asked for, raised (again: it may be unwinding already)."""
+        cls._raise(cls.signum)
+
+    @classmethod
+    def _raise(cls, signum):
+        cls.raised = True
         raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
 
@@ -300,7 +310,7 @@ def cmd_render(args) -> int:
         )
     except rendering.RenderError as err:
         if _Interrupt.requested:  # Ctrl-C from a terminal reaches ffmpeg too, which then fails the write
-            _Interrupt.check()
+            _Interrupt.reraise()
         raise CommandError(str(err)) from None
     finally:
         close()
@@ -426,14 +436,14 @@ def cmd_follow(args) -> int:
     steps = scn.data.get("program", {}).get("steps") if scn.data.get("program", {}).get("kind") == "maneuvers" else None
     if not steps:
         raise UsageError(f"{scn.source}: follow takes a maneuvers program of waypoint steps (program.steps)")
-    targets, tolerances = [], []
     for k, step in enumerate(steps):
         if "waypoints" not in step:
             raise UsageError(f"{scn.source}: program.steps[{k}]: follow takes waypoint steps only, not a maneuver")
-        targets += step["waypoints"]
-        tolerances += [step.get("tolerance", 0.5)] * len(step["waypoints"])
         if "heading" in step and not args.quiet:
             _log(f"follow: program.steps[{k}].heading is not followed closed loop (the position only)")
+    # the waypoints as the reader checked them, tolerances (and their default) resolved
+    targets = [list(w.target) for w in scn.program.waypoints]
+    tolerances = [w.tolerance for w in scn.program.waypoints]
     if not 0 < args.stroke <= scn.swimmer.stroke_max:
         raise UsageError(f"--stroke {args.stroke}: expected a stroke in (0, {scn.swimmer.stroke_max:g}]")
     try:
@@ -713,7 +723,7 @@ def main(argv: list[str] | None = None, *, exiting: bool = False, pending: list[
     or SIGTERM arriving then cannot turn the clean exit status into death by signal. pending: signals
     that arrived before (while the modules imported; __main__ notes them), handled first."""
     parser = build_parser()
-    _Interrupt.requested = False
+    _Interrupt.requested = _Interrupt.raised = False
     main_thread = threading.current_thread() is threading.main_thread()
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     if main_thread:
