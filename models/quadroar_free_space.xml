@@ -2,7 +2,7 @@
 <mujoco model="quadroar scene">
   <compiler angle="radian"/>
 
-  <option timestep="0.19635" gravity="0 0 0" integrator="implicitfast"/>
+  <option timestep="0.392699" gravity="0 0 0" integrator="implicitfast"/>
 
   <size nkey="1"/>
 
@@ -21,21 +21,21 @@
       <site group="4"/>
       <general ctrllimited="false" forcelimited="false"/>
       <default class="frame">
-        <geom size="0.12 0 0" type="capsule" rgba="0.55 0.57 0.6 1"/>
+        <geom size="0.12 0 0" type="capsule" rgba="0.55 0.57 0.6 1" mass="0.00025"/>
       </default>
       <default class="slide">
         <joint type="slide" range="-2 5" axis="1 0 0"/>
       </default>
       <default class="disk">
         <joint axis="0 1 0" limited="false"/>
-        <geom size="1 0.05 0" type="cylinder"/>
+        <geom size="1 0.05 0" type="cylinder" mass="0.001"/>
         <site size="1 0.005 0.005"/>
       </default>
       <default class="collision">
-        <geom contype="2" condim="1" group="3" margin="0.25" rgba="0.5 0.5 0.5 0.3"/>
+        <geom contype="2" condim="1" group="3" margin="0.25" rgba="0.5 0.5 0.5 0.3" mass="0"/>
       </default>
       <default class="disk_marker">
-        <geom size="0.45 0.06 0.052" type="box" rgba="1 1 1 1"/>
+        <geom size="0.45 0.06 0.052" type="box" rgba="1 1 1 1" mass="0"/>
       </default>
       <default class="servo">
         <general biastype="affine" gainprm="100" biasprm="0 -100 -1000"/>
@@ -58,46 +58,46 @@
     <body name="frame" childclass="quadroar">
       <joint name="root" type="free"/>
       <geom name="body_link" class="frame" size="0.24 1.25" quat="0.707107 0 -0.707107 0" mass="0.000333333"/>
-      <geom name="body_link_collision" class="collision" size="0.24 1.25" quat="0.707107 0 -0.707107 0" type="capsule" mass="0"/>
+      <geom name="body_link_collision" class="collision" size="0.24 1.25" quat="0.707107 0 -0.707107 0" type="capsule"/>
       <site name="frame_centre" size="0.1"/>
       <camera name="track" quat="0.829237 0.472144 0.147979 0.259899" pos="12 -17 10" mode="trackcom"/>
       <body name="front_flange" pos="5 0 0">
         <joint name="body_slide_front" class="slide"/>
         <geom name="front_flange" class="frame" size="0.144 4" quat="0.707107 0.707107 0 0" mass="0.000333333"/>
-        <geom name="front_flange_collision" class="collision" size="0.144 4" quat="0.707107 0.707107 0 0" type="capsule" mass="0"/>
+        <geom name="front_flange_collision" class="collision" size="0.144 4" quat="0.707107 0.707107 0 0" type="capsule"/>
         <site name="front_flange" size="0.1"/>
         <body name="D1" pos="0 5 0">
           <joint name="D1_hinge" class="disk"/>
-          <geom name="D1" class="disk" rgba="0.85 0.2 0.2 1" mass="0.001"/>
-          <geom name="D1_marker" class="disk_marker" pos="0.5 0 0" mass="0"/>
-          <geom name="D1_collision" class="collision" size="1 0.05" type="cylinder" mass="0"/>
+          <geom name="D1" class="disk" rgba="0.85 0.2 0.2 1"/>
+          <geom name="D1_marker" class="disk_marker" pos="0.5 0 0"/>
+          <geom name="D1_collision" class="collision" size="1 0.05" type="cylinder"/>
           <site name="D1" class="disk"/>
         </body>
         <body name="D2" pos="0 -5 0">
           <joint name="D2_hinge" class="disk"/>
-          <geom name="D2" class="disk" rgba="0.2 0.7 0.25 1" mass="0.001"/>
-          <geom name="D2_marker" class="disk_marker" pos="0.5 0 0" mass="0"/>
-          <geom name="D2_collision" class="collision" size="1 0.05" type="cylinder" mass="0"/>
+          <geom name="D2" class="disk" rgba="0.2 0.7 0.25 1"/>
+          <geom name="D2_marker" class="disk_marker" pos="0.5 0 0"/>
+          <geom name="D2_collision" class="collision" size="1 0.05" type="cylinder"/>
           <site name="D2" class="disk"/>
         </body>
       </body>
       <body name="rear_flange" pos="-5 0 0">
         <joint name="body_slide_rear" class="slide" axis="-1 0 0"/>
         <geom name="rear_flange" class="frame" size="0.144 4" quat="0.707107 0.707107 0 0" mass="0.000333333"/>
-        <geom name="rear_flange_collision" class="collision" size="0.144 4" quat="0.707107 0.707107 0 0" type="capsule" mass="0"/>
+        <geom name="rear_flange_collision" class="collision" size="0.144 4" quat="0.707107 0.707107 0 0" type="capsule"/>
         <site name="rear_flange" size="0.1"/>
         <body name="D3" pos="0 5 0">
           <joint name="D3_hinge" class="disk"/>
-          <geom name="D3" class="disk" rgba="0.2 0.4 0.9 1" mass="0.001"/>
-          <geom name="D3_marker" class="disk_marker" pos="0.5 0 0" mass="0"/>
-          <geom name="D3_collision" class="collision" size="1 0.05" type="cylinder" mass="0"/>
+          <geom name="D3" class="disk" rgba="0.2 0.4 0.9 1"/>
+          <geom name="D3_marker" class="disk_marker" pos="0.5 0 0"/>
+          <geom name="D3_collision" class="collision" size="1 0.05" type="cylinder"/>
           <site name="D3" class="disk"/>
         </body>
         <body name="D4" pos="0 -5 0">
           <joint name="D4_hinge" class="disk"/>
-          <geom name="D4" class="disk" rgba="0.95 0.6 0.1 1" mass="0.001"/>
-          <geom name="D4_marker" class="disk_marker" pos="0.5 0 0" mass="0"/>
-          <geom name="D4_collision" class="collision" size="1 0.05" type="cylinder" mass="0"/>
+          <geom name="D4" class="disk" rgba="0.95 0.6 0.1 1"/>
+          <geom name="D4_marker" class="disk_marker" pos="0.5 0 0"/>
+          <geom name="D4_collision" class="collision" size="1 0.05" type="cylinder"/>
           <site name="D4" class="disk"/>
         </body>
       </body>
@@ -112,12 +112,12 @@
   </tendon>
 
   <actuator>
-    <general name="body_slide_front" class="servo" joint="body_slide_front" gainprm="81487.3" biasprm="0 -81487.3 -32000"/>
-    <general name="body_slide_rear" class="servo" joint="body_slide_rear" gainprm="81487.3" biasprm="0 -81487.3 -32000"/>
-    <general name="D1" class="servo" joint="D1_hinge" gainprm="27162.4" biasprm="0 -27162.4 -10666.7"/>
-    <general name="D2" class="servo" joint="D2_hinge" gainprm="27162.4" biasprm="0 -27162.4 -10666.7"/>
-    <general name="D3" class="servo" joint="D3_hinge" gainprm="27162.4" biasprm="0 -27162.4 -10666.7"/>
-    <general name="D4" class="servo" joint="D4_hinge" gainprm="27162.4" biasprm="0 -27162.4 -10666.7"/>
+    <general name="body_slide_front" class="servo" joint="body_slide_front" gainprm="40743.7" biasprm="0 -40743.7 -32000"/>
+    <general name="body_slide_rear" class="servo" joint="body_slide_rear" gainprm="40743.7" biasprm="0 -40743.7 -32000"/>
+    <general name="D1" class="servo" joint="D1_hinge" gainprm="13581.2" biasprm="0 -13581.2 -10666.7"/>
+    <general name="D2" class="servo" joint="D2_hinge" gainprm="13581.2" biasprm="0 -13581.2 -10666.7"/>
+    <general name="D3" class="servo" joint="D3_hinge" gainprm="13581.2" biasprm="0 -13581.2 -10666.7"/>
+    <general name="D4" class="servo" joint="D4_hinge" gainprm="13581.2" biasprm="0 -13581.2 -10666.7"/>
     <general name="D1_drag_fx" site="D1" group="5" biastype="affine" gainprm="0" biasprm="0 0 -10.6667"/>
     <general name="D1_drag_fy" site="D1" group="5" gear="0 1" biastype="affine" gainprm="0" biasprm="0 0 -10.6667"/>
     <general name="D1_drag_fz" site="D1" group="5" gear="0 0 1" biastype="affine" gainprm="0" biasprm="0 0 -16"/>

@@ -546,11 +546,15 @@ def cmd_compare(args) -> int:
         "orbit_size": float(size),
         "max_position_error_over_size": float(cmp.position_error.max()),
         "max_attitude_error_rad": float(cmp.attitude_error.max()),
-        # MuJoCo's own estimate of its position error: with Richardson extrapolation, |X_dt/2 - X_dt| (the
-        # finer run's first-order error, an upper bound for the extrapolated result's), else none
+        # MuJoCo's own estimates of its errors (mujoco.tolerance > 0): Romberg's |T[k][j] - T[k-1][j]| / (2^(j+1) - 1)
         "mujoco_error_estimate_over_size": (
             float(mj.extra["step_error"].max() / size) if "step_error" in mj.extra else None
         ),
+        "mujoco_attitude_error_estimate_rad": (
+            float(mj.extra["attitude_step_error"].max()) if "attitude_step_error" in mj.extra else None
+        ),
+        "mujoco_tolerance": regime.tolerance,
+        "mujoco_steps_per_period": [int(n) for n in mj.extra["steps_per_period"]],
         "rates": {k: {"closed_form": v[0], "analytic": v[1], "mujoco": v[2]} for k, v in cmp.rates.items()},
         "stroke_for_rates": stroke,
     }
@@ -559,17 +563,21 @@ def cmd_compare(args) -> int:
     width = max(map(len, cmp.rates))
     print(
         f"the paper's closed-form rates (isolated disks in free space, stroke {stroke:g}) against both "
-        f"backends in free space, MuJoCo with this scenario's settings ({drag}, {regime.steps_per_period} "
-        f"steps/period, {'extrapolated' if regime.extrapolate else 'not extrapolated'}):"
+        f"backends in free space, MuJoCo with this scenario's settings ({drag}, from {regime.steps_per_period} "
+        f"steps/period, {'extrapolated' if regime.extrapolate else 'not extrapolated'}, mujoco.tolerance "
+        f"{regime.tolerance:g}):"
     )
     print(f"{'rate':<{width}}  {'closed form':>14} {'analytic':>14} {'mujoco':>14} {'mujoco err':>11}")
     for key, (c, a, m) in cmp.rates.items():
         print(f"{key:<{width}}  {c:14.9f} {a:14.9f} {m:14.9f} {abs(m / c - 1):10.2e}")
     estimate = table["mujoco_error_estimate_over_size"]
+    attitude = table["mujoco_attitude_error_estimate_rad"]
     print(
-        f"max |X_mj - X_an| / orbit size {table['max_position_error_over_size']:.3e} (MuJoCo's own estimate: "
-        f"{'none without extrapolation' if estimate is None else f'at most {estimate:.3e}'}), "
-        f"max attitude error {table['max_attitude_error_rad']:.3e} rad; "
+        f"max |X_mj - X_an| / orbit size {table['max_position_error_over_size']:.3e} (MuJoCo's own estimate "
+        f"{'none: mujoco.tolerance is 0' if estimate is None else f'{estimate:.3e}'}), "
+        f"max attitude error {table['max_attitude_error_rad']:.3e} rad (estimate "
+        f"{'none' if attitude is None else f'{attitude:.3e}'}); MuJoCo runs at "
+        f"{', '.join(map(str, table['mujoco_steps_per_period']))} steps/period, mujoco.tolerance {regime.tolerance:g}; "
         f"wrote {outdir / (name + '_compare')}.png/.svg/.json"
     )
     return 0

@@ -230,3 +230,57 @@ def rotation_vector(q) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = np.where(s > 1e-12, angle / s, 2.0 / np.maximum(q[..., :1], 1e-300))
     return v * scale
+
+
+def rotation_quaternion(r) -> np.ndarray:
+    """The unit quaternions (..., 4) of rotation vectors r (..., 3): the exponential, rotation_vector's
+    inverse."""
+    r = np.asarray(r, dtype=float)
+    angle = np.linalg.norm(r, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    # sin(angle/2)/angle, its series below 1e-4 (error below angle^4 / 3840 ~ 3e-20)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(angle > 1e-4, np.sin(half) / angle, 0.5 - angle * angle / 48.0)
+    return np.concatenate([np.cos(half), scale * r], axis=-1)
+
+
+def increments(position, quaternion) -> np.ndarray:
+    """The moves between consecutive poses (N, 3) + (N, 4) as (N - 1, 6): the translation in the body
+    frame of the pose it starts from, then the rotation vector of the relative rotation. In free space a
+    swimmer's moves depend on its shape history only, not on where it is (compose_increments inverts)."""
+    q0 = quat_conj(quaternion[:-1])
+    step = np.diff(position, axis=0)
+    # Q(q)^T v with v as a pure quaternion: q* v q
+    pure = np.concatenate([np.zeros((step.shape[0], 1)), step], axis=1)
+    body = quat_multiply(quat_multiply(q0, pure), quaternion[:-1])[:, 1:]
+    turn = rotation_vector(quat_multiply(q0, quaternion[1:]))
+    return np.concatenate([body, turn], axis=1)
+
+
+def compose_increments(x0, q0, moves) -> tuple[np.ndarray, np.ndarray]:
+    """The poses (N + 1, 3), (N + 1, 4) from (x0, q0) and the moves (N, 6) of ``increments``."""
+    moves = np.ascontiguousarray(moves, dtype=float)
+    turns = rotation_quaternion(moves[:, 3:])
+    x = np.empty((moves.shape[0] + 1, 3))
+    q = np.empty((moves.shape[0] + 1, 4))
+    _compose_moves(np.asarray(x0, float), np.asarray(q0, float), moves, turns, x, q)
+    return x, q
+
+
+@_jit
+def _compose_moves(x0, q0, moves, turns, x, q):
+    x[0, :] = x0
+    q[0, :] = q0
+    v = np.empty(3)
+    w = np.empty(3)
+    qn = np.empty(4)
+    for k in range(moves.shape[0]):
+        v[0], v[1], v[2] = moves[k, 0], moves[k, 1], moves[k, 2]
+        quat_rotate(q[k], v, w)
+        x[k + 1, 0] = x[k, 0] + w[0]
+        x[k + 1, 1] = x[k, 1] + w[1]
+        x[k + 1, 2] = x[k, 2] + w[2]
+        quat_mul(q[k], turns[k], qn)
+        norm = math.sqrt(qn[0] * qn[0] + qn[1] * qn[1] + qn[2] * qn[2] + qn[3] * qn[3])
+        for i in range(4):
+            q[k + 1, i] = qn[i] / norm

@@ -60,3 +60,20 @@ def record() -> dict:
         "python_executable": sys.executable,
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
+
+
+def available_memory() -> int | None:
+    """Bytes of memory this machine can give a new allocation without swapping (Linux's MemAvailable;
+    psutil elsewhere, if installed), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        import psutil
+    except ImportError:
+        return None
+    return int(psutil.virtual_memory().available)

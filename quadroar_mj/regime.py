@@ -8,50 +8,100 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from .swimmer import ParameterError
+
 #: Drag paths a scenario may ask for (mujoco.drag); mj.build.build knows one more, "none" (rendering).
 DRAGS = ("native", "actuators", "callback")
 #: Inertia models (model.py's docstring): light for the implicit actuators, matched for the callbacks.
 INERTIAS = ("light", "matched")
-#: Steps per period in scenes with walls, where Richardson extrapolation is off by default.
+#: Steps per period in scenes with walls, where extrapolation and the accuracy control are off by default.
 WALL_STEPS_PER_PERIOD = 64
+MIN_STEPS_PER_PERIOD = 4
+#: The finest step the accuracy control takes by default (mujoco.max_steps_per_period).
+MAX_STEPS_PER_PERIOD = 1024
+#: The most solver steps a run may take (periods x steps_per_period, over all the runs of either backend):
+#: at the solvers' speeds that is hours, and beyond it a typo rather than a plan.
+MAX_STEPS = 2e8
 
 
 @dataclasses.dataclass(frozen=True)
 class Regime:
-    """MuJoCo numerical settings (scenario section ``mujoco``).
+    """MuJoCo numerical settings (scenario section ``mujoco``), each checked here (ParameterError naming
+    the scenario key).
 
-    steps_per_period: time steps per body-link period (the error is first order in the step);
+    steps_per_period: time steps per body-link period of the coarsest run (the error is first order in
+    the step);
+    extrapolate: run at the step h and at h/2, h/4, ... and combine the runs (Romberg extrapolation,
+    extrapolation.py): third order from three runs. For smooth motion only; turn it off when contacts make
+    the motion non-smooth: the result is then the finest run;
+    tolerance: the error the run must reach, by its own estimate: the position error as a fraction of the
+    path's size (at least the swimmer's length) and the attitude error in radians. Runs at halved steps are
+    added until the estimate is below it, or the step would go below max_steps_per_period's (then a warning
+    says what was reached). 0: no control, the fewest runs (three with extrapolate, one without);
+    max_steps_per_period: the finest step the accuracy control may take (default MAX_STEPS_PER_PERIOD, or
+    the finest of the fewest runs if that is finer);
     disk_mass, frame_mass: masses with "light" inertia (the frame's is shared by its five links);
     thickness: disk thickness as a fraction of the radius (visual and inertia only; the drag is that of a
     thin disk); servo_damping: servo kv in units of the drag it works against (tracking error ~ 1/that);
-    inertia: "light" or "matched" (module docstring);
-    extrapolate: run at dt and dt/2 and combine (Richardson): second order instead of first. For smooth
-    motion only; turn it off when contacts make the motion non-smooth.
+    inertia: "light" or "matched" (mj/build.py);
     contact_margin: the contact skin of the swimmer's collision geoms, in disk radii (_set_contacts):
     a wall pushes back within it, so the swimmer rests about this far from a wall. It must exceed the
     distance a disk rim travels in one step, or a rim can pass the skin in one step and penetrate.
     """
 
-    steps_per_period: int = 32
+    steps_per_period: int = 16
+    extrapolate: bool = True
+    tolerance: float = 0.01
+    max_steps_per_period: int | None = None  # default: MAX_STEPS_PER_PERIOD, or the fewest runs' finest
     disk_mass: float = 1e-3
     frame_mass: float = 1e-3
     thickness: float = 0.1
     servo_damping: float = 1e3
     inertia: str | None = None  # "light" or "matched"; default: matched for explicit drag paths
-    extrapolate: bool = True
     contact_margin: float = 0.25
 
     def __post_init__(self):
-        if self.inertia not in (None, "light", "matched"):
-            raise ValueError(f"inertia must be 'light' or 'matched', got {self.inertia!r}")
-        if not isinstance(self.steps_per_period, int) or self.steps_per_period < 4:
-            raise ValueError(f"steps_per_period must be an integer >= 4, got {self.steps_per_period!r}")
-        for key in ("disk_mass", "frame_mass", "thickness", "servo_damping", "contact_margin"):
+        if self.inertia not in (None, *INERTIAS):
+            raise ParameterError("mujoco.inertia", f"expected one of {', '.join(INERTIAS)}, got {self.inertia!r}")
+        for key in ("steps_per_period", "max_steps_per_period"):
             value = getattr(self, key)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{key} must be a positive number, got {value!r}")
+            if value is None and key == "max_steps_per_period":
+                continue
+            if isinstance(value, bool) or not isinstance(value, int) or value < MIN_STEPS_PER_PERIOD:
+                raise ParameterError(f"mujoco.{key}", f"expected an integer >= {MIN_STEPS_PER_PERIOD}, got {value!r}")
         if not isinstance(self.extrapolate, bool):
-            raise ValueError(f"extrapolate must be true or false, got {self.extrapolate!r}")
+            raise ParameterError("mujoco.extrapolate", f"expected true or false, got {self.extrapolate!r}")
+        for key in ("disk_mass", "frame_mass", "thickness", "servo_damping", "contact_margin", "tolerance"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ParameterError(f"mujoco.{key}", f"expected a finite number, got {value!r}")
+            if not (value > 0 or (key == "tolerance" and value == 0)):
+                what = "a number >= 0 (0: no accuracy control)" if key == "tolerance" else "a positive number"
+                raise ParameterError(f"mujoco.{key}", f"expected {what}, got {value!r}")
+            object.__setattr__(self, key, float(value))
+        finest = self.steps_per_period * 2 ** (self.min_runs - 1)
+        if self.max_steps_per_period is None:
+            object.__setattr__(self, "max_steps_per_period", max(MAX_STEPS_PER_PERIOD, finest))
+        if self.max_steps_per_period < finest:
+            raise ParameterError(
+                "mujoco.max_steps_per_period",
+                f"{self.max_steps_per_period} is below the finest of the fewest runs: {self.min_runs} runs from "
+                f"mujoco.steps_per_period {self.steps_per_period} reach {finest}",
+            )
+
+    @property
+    def column(self) -> int:
+        """The Romberg column of the result: 2 (third order) with extrapolation, else 0 (the finest run)."""
+        return 2 if self.extrapolate else 0
+
+    @property
+    def min_runs(self) -> int:
+        """The fewest runs: the result's column, and one more for an error estimate if there is a tolerance."""
+        return self.column + 1 + (1 if self.tolerance > 0 else 0)
+
+    def min_steps(self, periods: float) -> float:
+        """Solver steps of the fewest runs over a duration (each run has twice the last's steps)."""
+        return periods * self.steps_per_period * (2**self.min_runs - 1)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,17 +114,18 @@ class MujocoSettings:
 
     def __post_init__(self):
         if self.drag not in DRAGS:
-            raise ValueError(f"drag must be one of {', '.join(DRAGS)}, got {self.drag!r}")
+            raise ParameterError("mujoco.drag", f"expected one of {', '.join(DRAGS)}, got {self.drag!r}")
 
 
 def resolve(given: dict, *, walls: bool, coupled: bool, native: bool) -> tuple[MujocoSettings, str | None]:
     """The settings from the keys a scenario gave (given: key -> checked value), with the defaults of its
-    scene and fluid: with walls, no Richardson extrapolation (contacts are not smooth) and, to make up for
-    it, WALL_STEPS_PER_PERIOD steps; a coupled fluid on the native callback if it has a compiled full
+    scene and fluid: with walls, no extrapolation and no accuracy control (contacts are not smooth) and
+    WALL_STEPS_PER_PERIOD steps; a coupled fluid on the native callback if it has a compiled full
     resistance (native), else on the Python one. Returns (settings, None), or (None, (key, message)) for
     a combination the backend cannot run."""
     default = "native" if native else "callback"
     drag = given.get("drag", default)
+    MujocoSettings(drag=drag)  # its value checked before what it is combined with
     if coupled and drag != default and not (native and drag == "callback"):
         return None, (
             "drag",
@@ -94,8 +145,10 @@ def resolve(given: dict, *, walls: bool, coupled: bool, native: bool) -> tuple[M
         )
     keys = {k: v for k, v in given.items() if k != "drag"}
     if walls:
+        # Contacts are not smooth: no extrapolation, and no error estimate from halved steps (the rest
+        # distance at a wall itself changes with the step: 0.13 a at 32 steps a period, 0.16 a at 256)
         keys.setdefault("extrapolate", False)
-        if not keys["extrapolate"]:
-            # first order without extrapolation: twice the steps, for about the cost of a free-space run
+        keys.setdefault("tolerance", 0.0)
+        if keys["extrapolate"] is False:
             keys.setdefault("steps_per_period", WALL_STEPS_PER_PERIOD)
     return MujocoSettings(Regime(**keys), drag), None

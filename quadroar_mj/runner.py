@@ -139,6 +139,7 @@ def run(
     provenance once, in its store)."""
     name = backend or default_backend(scn)
     impl = get_backend(name)
+    scn.check_size(name)
     impl.prepare(scn)
     times = scn.sample_times() if t is None else np.asarray(t, dtype=float)
     start = time.perf_counter()
@@ -159,6 +160,11 @@ def run(
         raise
     except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:  # a solver that could not go on
         raise RunError(f"{scn.source or 'scenario'}: the {name} run failed: {err}") from None
+    except MemoryError:
+        raise RunError(
+            f"{scn.source or 'scenario'}: the {name} run ran out of memory (estimated "
+            f"{scn.memory(name) / 2**30:.3g} GiB): shorten the run or lower output.samples_per_period"
+        ) from None
     elapsed = time.perf_counter() - start
     _check(traj, scn, name)
     traj = _with_phases(traj, scn, name, log)
@@ -173,10 +179,12 @@ def stream(
     """The run in consecutive pieces as the backend computes them, for long runs watched or stored as they
     go: each piece starts at the sample where the previous one ended, so that, the repeated samples
     dropped, they make the trajectory of ``run`` (analytic: to round-off, the pose carried from piece to
-    piece; MuJoCo: exactly, one run, which needs mujoco.extrapolate: false). every: samples a piece (at
-    least; MuJoCo cuts at its rollout calls). Pieces carry no metadata; each is checked as run's are."""
+    piece; MuJoCo: exactly, one run, which needs mujoco.extrapolate: false and mujoco.tolerance: 0).
+    every: samples a piece (at least; MuJoCo cuts at its rollout calls). Pieces carry no metadata; each is
+    checked as run's are."""
     name = backend or default_backend(scn)
     impl = get_backend(name)
+    scn.check_size(name)
     impl.prepare(scn)
     times = scn.sample_times() if t is None else np.asarray(t, dtype=float)
     if every < 1:
@@ -205,11 +213,11 @@ def _stream_mujoco(scn: Scenario, times: np.ndarray, every: int) -> Iterator[Tra
     from .mj import run as mjrun
 
     regime, drag = scn.mujoco.regime, scn.mujoco.drag
-    if regime.extrapolate:
+    if regime.min_runs > 1:
         raise ScenarioError(
-            "mujoco.extrapolate",
-            "a MuJoCo run streams only as one run: set mujoco.extrapolate: false (Richardson extrapolation "
-            "combines two whole runs)",
+            "mujoco.extrapolate" if regime.extrapolate else "mujoco.tolerance",
+            "a MuJoCo run streams only as one run: set mujoco.extrapolate: false and mujoco.tolerance: 0 "
+            "(extrapolation and the accuracy control combine whole runs at halved steps)",
             scn.source,
         )
     prepared = mjrun.prepare(

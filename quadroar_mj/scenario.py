@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import analytic, lie, paths, regime, stokes
+from . import analytic, lie, paths, provenance, regime, stokes
 from . import fluid as fluids
 from . import scene as scenes
 from .programs import Continuous, PiecewiseLinear, Program
@@ -138,6 +138,7 @@ class Scenario:
     fluid_model: str = "free_space"
     fluid_resolution: int | None = None
     data: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False)
+    allow_large: bool = False
 
     def __post_init__(self):
         if isinstance(self.scene, str):  # dataclasses.replace(scn, scene="free"), for scripts and tests
@@ -154,6 +155,46 @@ class Scenario:
             time=self.duration_time,
             samples_per_period=self.samples_per_period,
         )
+
+    @property
+    def periods(self) -> float:
+        """The duration in body-link periods."""
+        if self.duration_periods is not None:
+            return self.duration_periods
+        return self.duration_time / self.program.period
+
+    def solver_steps(self, backend: str) -> tuple[str, float]:
+        """(the key that sets it, the fewest solver steps) of a run in a backend."""
+        if backend == "analytic":
+            return "analytic.steps_per_period", self.periods * self.analytic.steps_per_period
+        return "mujoco.steps_per_period", self.mujoco.regime.min_steps(self.periods)
+
+    def memory(self, backend: str) -> float:
+        """The peak memory a run in a backend is estimated to take, in bytes (BYTES_PER_SAMPLE)."""
+        return self.periods * self.samples_per_period * BYTES_PER_SAMPLE[backend]
+
+    def check_size(self, backend: str) -> None:
+        """The guards before work: a run of at most MAX_STEPS solver steps that fits in the memory this
+        machine has (unless output.allow_large says otherwise); raises ScenarioError naming the key."""
+        if self.allow_large:
+            return
+        key, steps = self.solver_steps(backend)
+        if not steps <= MAX_STEPS:
+            raise ScenarioError(
+                key,
+                f"{steps:.3g} solver steps for this duration in the {backend} backend; at most {MAX_STEPS:.0e}: "
+                f"shorten the run or lower it{ALLOW}",
+                self.source,
+            )
+        need, free = self.memory(backend), provenance.available_memory()
+        if free is not None and need > MEMORY_SHARE * free:
+            raise ScenarioError(
+                "duration",
+                f"the {backend} run needs about {need / 2**30:.3g} GiB for its "
+                f"{self.periods * self.samples_per_period:.3g} samples, and this machine has "
+                f"{free / 2**30:.3g} GiB available: shorten the run or lower output.samples_per_period{ALLOW}",
+                self.source,
+            )
 
     def fluid(self) -> fluids.FluidModel:
         """The fluid model (fluid.model), with the scene's walls."""
@@ -182,6 +223,7 @@ class Scenario:
             self.scene,
             self.fluid_model,
             self.fluid_resolution,
+            self.allow_large,
         )
 
     def __eq__(self, other):
@@ -198,9 +240,14 @@ MAX_SAMPLES = 10_000_000
 MAX_REACH = 1e4
 #: How far from the origin a swimmer may start, in disk radii.
 MAX_POSITION = 1e12
-#: The most solver steps a run may take (periods x steps_per_period, for either backend): at the solvers'
-#: speeds that is hours, and beyond it a typo rather than a plan.
-MAX_STEPS = 2e8
+#: The most solver steps a run may take (regime.MAX_STEPS).
+MAX_STEPS = regime.MAX_STEPS
+#: A run's peak memory per sample, measured with tracemalloc (Fig. 5(a), 4e5 samples, run and saved):
+#: 190 B analytic, 650 B MuJoCo (its Romberg table included); with a margin.
+BYTES_PER_SAMPLE = {"analytic": 256, "mujoco": 1024}
+#: The share of the machine's available memory a run may be estimated to take.
+MEMORY_SHARE = 0.8
+ALLOW = " (or set output.allow_large: true to run it anyway)"
 
 TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "scene", "analytic", "mujoco")
 #: Scenes by name (models/scene*.xml, scene.NAMES); a scene may also be given in YAML (walls, box).
@@ -426,25 +473,22 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         raise ScenarioError("duration", "expected exactly one of duration.periods or duration.time")
     periods = dur.number("periods", None, positive=True)
     time = dur.number("time", None, positive=True) if given else float(natural_end)
-    out = root.section("output", ("samples_per_period",))
+    out = root.section("output", ("samples_per_period", "allow_large"))
     samples = out.integer("samples_per_period", 20)
+    allow_large = out.boolean("allow_large", False)
     count = (periods if periods is not None else time / program.period) * samples
-    if not count <= MAX_SAMPLES:
+    if not (count <= MAX_SAMPLES or (allow_large and math.isfinite(count))):
         raise ScenarioError(
             "duration",
             f"{count:.3g} samples ({samples} a period); at most {MAX_SAMPLES:.0e}: shorten the run or lower "
-            "output.samples_per_period",
+            f"output.samples_per_period{ALLOW if math.isfinite(count) else ''}",
         )
 
     if walled:
         _check_start(scene, swimmer, program, position, quaternion)
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
     settings = analytic.Settings(steps_per_period=ana.integer("steps_per_period", analytic.DEFAULT_STEPS_PER_PERIOD))
-    periods_run = periods if periods is not None else time / program.period
-    _check_steps("analytic.steps_per_period", periods_run * settings.steps_per_period)
     mujoco = _mujoco(root.section("mujoco", BACKEND_KEYS["mujoco"]), walled, fluid_model)
-    factor = 3 if mujoco.regime.extrapolate else 1  # the dt and dt/2 runs of Richardson extrapolation
-    _check_steps("mujoco.steps_per_period", periods_run * mujoco.regime.steps_per_period * factor)
     return Scenario(
         swimmer,
         program,
@@ -460,6 +504,7 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         fluid_model,
         resolution,
         copy.deepcopy(dict(data)),
+        allow_large,
     )
 
 
@@ -476,13 +521,6 @@ def _check_start(scene, swimmer: Swimmer, program: Program, position, quaternion
             "initial.position",
             f"disk D{n + 1} starts {-gaps[n] / swimmer.a:.3g} a inside a wall of the scene: start the swimmer in "
             "the fluid (on the side the walls' normals point to)",
-        )
-
-
-def _check_steps(key: str, steps: float) -> None:
-    if not steps <= MAX_STEPS:
-        raise ScenarioError(
-            key, f"{steps:.3g} solver steps for this duration; at most {MAX_STEPS:.0e}: shorten the run or lower it"
         )
 
 
@@ -518,18 +556,9 @@ def _scene(root: _Section) -> scenes.Scene:
 
 
 def _mujoco(sec: _Section, walls: bool, fluid_model: str) -> regime.MujocoSettings:
-    """The mujoco section, every key checked (for every backend) and the scene's defaults filled in."""
-    defaults = regime.Regime()
-    given = {}
-    readers = {
-        "steps_per_period": lambda k: sec.integer(k, minimum=4),
-        "inertia": lambda k: sec.choice(k, regime.INERTIAS),
-        "extrapolate": lambda k: sec.boolean(k),
-        "drag": lambda k: sec.choice(k, regime.DRAGS),
-    }
-    for field in (*(f.name for f in dataclasses.fields(defaults)), "drag"):
-        if sec.has(field):
-            given[field] = readers.get(field, lambda k: sec.number(k, positive=True))(field)
+    """The mujoco section, with the scene's defaults filled in: regime.Regime checks every value (for
+    every backend), the reader only the keys."""
+    given = {key: sec.data[key] for key in BACKEND_KEYS["mujoco"] if sec.has(key)}
     model = fluids.MODELS[fluid_model]
     settings, problem = regime.resolve(
         given, walls=walls, coupled=model.coupled, native=model.runs_natively(bounded=walls)

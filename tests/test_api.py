@@ -137,11 +137,49 @@ def test_a_fluid_the_drag_path_cannot_apply_is_refused_at_load():
         qm.load("wall_45", overrides={"mujoco.drag": "actuators"})
 
 
-def test_solver_step_guard():
-    with pytest.raises(qm.ScenarioError, match="analytic.steps_per_period"):
-        qm.load("fig4_k2", overrides={"analytic.steps_per_period": 10**8})
-    with pytest.raises(qm.ScenarioError, match="mujoco.steps_per_period"):
-        qm.load("fig4_k2", overrides={"mujoco.steps_per_period": 10**7})
+def test_size_guards_refuse_before_work_and_allow_large_lifts_them(monkeypatch):
+    """The solver steps and the memory a run needs are checked against MAX_STEPS and the machine's
+    memory by the backend that would run it (a MuJoCo setting does not stop an analytic run), in one line
+    naming the key and the estimate; output.allow_large: true lifts both."""
+    from quadroar_mj import provenance, runner
+
+    def refused(scn, backend, key):
+        with pytest.raises(qm.ScenarioError, match=key) as err:
+            qm.run(scn, backend=backend)
+        assert "\n" not in str(err.value) and "output.allow_large: true" in str(err.value)
+
+    fine = qm.load("fig4_k2", overrides={"analytic.steps_per_period": 10**8})
+    refused(fine, "analytic", r"analytic.steps_per_period: 2e\+09 solver steps")
+    fine.check_size("mujoco")  # the MuJoCo run of the same scenario is small
+    big = qm.load("fig4_k2", overrides={"mujoco.steps_per_period": 10**7})
+    refused(big, "mujoco", r"mujoco.steps_per_period: 3e\+09 solver steps")
+    big.check_size("analytic")
+    for scn in (fine, big):
+        scn.with_overrides({"output.allow_large": True}).check_size("analytic")
+        scn.with_overrides({"output.allow_large": True}).check_size("mujoco")
+    # memory: the estimate against what the machine has (here, pretend 1 MiB)
+    monkeypatch.setattr(provenance, "available_memory", lambda: 2**20)
+    small = qm.load("fig4_k2", overrides={"duration.periods": 200, "output.samples_per_period": 100})
+    assert small.memory("mujoco") == 200 * 100 * scenario.BYTES_PER_SAMPLE["mujoco"]
+    refused(small, "mujoco", r"duration: the mujoco run needs about 0.0191 GiB for its 2e\+04 samples")
+    allowed = small.with_overrides({"output.allow_large": True})
+    assert allowed.allow_large and qm.loads(allowed.to_yaml()) == allowed
+    assert runner.run(allowed.with_overrides({"duration.periods": 2}), "analytic").t.size == 201
+    # an unknown amount of memory (no /proc, no psutil) checks the steps only
+    monkeypatch.setattr(provenance, "available_memory", lambda: None)
+    small.check_size("mujoco")
+    with pytest.raises(qm.ScenarioError, match="output.allow_large: expected true or false"):
+        qm.load("fig4_k2", overrides={"output.allow_large": "yes"})
+
+
+def test_the_sample_guard_at_load_and_allow_large():
+    with pytest.raises(qm.ScenarioError, match=r"duration: 4e\+07 samples .*output.allow_large: true"):
+        qm.load("fig4_k2", overrides={"duration.periods": 10**6})
+    scn = qm.load("fig4_k2", overrides={"duration.periods": 10**6, "output.allow_large": True})
+    assert scn.periods == 10**6
+    with pytest.raises(qm.ScenarioError, match="duration") as err:  # no amount can be allowed
+        qm.load("fig4_k2", overrides={"duration.periods": 1e308, "output.allow_large": True})
+    assert "allow_large" not in str(err.value)
 
 
 @pytest.mark.parametrize("backend", ["analytic", "mujoco"])
@@ -266,7 +304,18 @@ def test_render_from_a_process_that_imported_mujoco_first(tmp_path):
 #: Layers, lowest first: a module imports only from its own layer or lower ones.
 LAYERS = [
     {"paths", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
-    {"paper", "resistance", "walls", "stokes", "stokes_walls", "wall_table", "fluid", "analytic", "maneuvers"},
+    {
+        "paper",
+        "resistance",
+        "walls",
+        "stokes",
+        "stokes_walls",
+        "wall_table",
+        "fluid",
+        "analytic",
+        "maneuvers",
+        "extrapolation",
+    },
     {"scene"},
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.run", "mj.__init__"},
     {"scenario"},

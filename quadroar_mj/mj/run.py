@@ -18,10 +18,11 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from .. import extrapolation
 from .. import fluid as fluids
 from .. import regime as settings
 from ..programs import Program
-from ..regime import DRAGS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)
+from ..regime import DRAGS, MAX_STEPS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)
 from ..scene import Scene
 from ..swimmer import Swimmer
 from ..trajectory import Trajectory
@@ -266,22 +267,6 @@ class stepping:
         return dataclasses.replace(whole, extra=extra)
 
 
-def richardson(coarse: Trajectory, fine: Trajectory) -> Trajectory:
-    """Combine runs at dt and dt/2 of a first-order method: 2 fine - coarse, second order in dt.
-
-    Quaternions are combined in the same hemisphere and renormalised. extra["step_error"] holds
-    |fine - coarse| per sample, the estimated position error of the fine run.
-    """
-    qc = coarse.quaternion * np.sign(np.sum(coarse.quaternion * fine.quaternion, axis=1))[:, None]
-    q = 2.0 * fine.quaternion - qc
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    extra = dict(fine.extra)
-    extra["step_error"] = np.linalg.norm(fine.position - coarse.position, axis=1)
-    return Trajectory(
-        t=fine.t, position=2.0 * fine.position - coarse.position, quaternion=q, shape=fine.shape, extra=extra
-    )
-
-
 def integrate(
     sw: Swimmer,
     program: Program,
@@ -295,16 +280,34 @@ def integrate(
     progress: Callable[[float], None] | None = None,
     log: Callable[[str], None] | None = None,
     scene: Scene | str | None = None,
+    max_steps: float = settings.MAX_STEPS,
 ) -> Trajectory:
-    """Simulate in MuJoCo over the sample times t; with regime.extrapolate, at dt and dt/2 combined.
+    """Simulate in MuJoCo over the sample times t, to the regime's accuracy: runs at the step h of
+    regime.steps_per_period, then h/2, h/4, ..., combined by Romberg extrapolation (extrapolation.py)
+    until the error estimate meets regime.tolerance (regime.min_runs at least, none beyond
+    regime.max_steps_per_period or max_steps in all: then a RegimeWarning says what was reached).
 
-    scene: None (the swimmer alone, in free space) or a Scene (or a scene's name) to run in.
+    scene: None (the swimmer alone, in free space) or a Scene (or a scene's name) to run in. The result's
+    extra arrays add steps_per_period (of each run) and, with an estimate, step_error (the estimated
+    position error per sample), attitude_step_error (rad) and error_estimate (the number compared with the
+    tolerance).
     """
-    refines = [1, 2] if regime.extrapolate else [1]
-    # The dt/2 run costs twice the dt run: weight the progress accordingly.
-    weights = [1.0] if len(refines) == 1 else [1.0 / 3.0, 2.0 / 3.0]
-    trajs = []
-    for refine, offset, weight in zip(refines, np.cumsum([0.0] + weights), weights, strict=False):
+    fluid = fluid or fluids.FreeSpace(sw.mu)
+    table = extrapolation.Romberg(
+        column=regime.column, moves=not (_walled(scene) or fluid.pose_dependent), floor=max(sw.l, sw.b)
+    )
+    periods = (t[-1] - t[0]) / program.period
+    levels: list[int] = []  # steps per period of the runs so far
+    # progress as a share of the runs planned (a run at h / 2^k costs 2^k coarse runs), never backwards
+    cost = {"done": 0.0, "planned": 2.0**regime.min_runs - 1, "shown": 0.0}
+
+    def advance(fraction, refine):
+        cost["shown"] = max(cost["shown"], min(1.0, (cost["done"] + refine * fraction) / cost["planned"]))
+        progress(cost["shown"])
+
+    estimate = None
+    while True:
+        refine = 2 ** len(levels)
         run = prepare(
             sw,
             program,
@@ -318,10 +321,51 @@ def integrate(
             scene=scene,
         )
         if log is not None:
-            log(run.summary())
-        part = None if progress is None else (lambda f, o=offset, w=weight: progress(o + w * f))
-        trajs.append(run_trajectory(run, program, t, position=position, quaternion=quaternion, progress=part))
-    return trajs[0] if len(trajs) == 1 else richardson(*trajs)
+            log(
+                run.summary()
+                if not levels
+                else f"mujoco: run {len(levels) + 1} at {round(run.period_steps)} steps/period"
+                if estimate is None
+                else f"mujoco: error estimate {estimate.relative:.2g} > mujoco.tolerance {regime.tolerance:g}: one "
+                f"more run, at {round(run.period_steps)} steps/period"
+            )
+        part = None if progress is None else (lambda f, r=refine: advance(f, r))
+        table.add(run_trajectory(run, program, t, position=position, quaternion=quaternion, progress=part))
+        levels.append(round(run.period_steps))
+        cost["done"] += refine
+        if table.levels < regime.min_runs:
+            continue
+        if regime.tolerance == 0:
+            break
+        estimate = table.estimate()
+        if estimate.relative <= regime.tolerance:
+            break
+        finer = 2 * levels[-1]
+        if finer > regime.max_steps_per_period or periods * (sum(levels) + finer) > max_steps:
+            limit = (
+                f"mujoco.max_steps_per_period {regime.max_steps_per_period}"
+                if finer > regime.max_steps_per_period
+                else f"the most solver steps a run may take, {max_steps:.0e},"
+            )
+            warnings.warn(
+                f"mujoco: the error estimate {estimate.relative:.2g} is above mujoco.tolerance "
+                f"{regime.tolerance:g} after runs at up to {levels[-1]} steps/period ({limit} stops the next): "
+                "raise mujoco.max_steps_per_period or mujoco.tolerance",
+                mjregime.RegimeWarning,
+                stacklevel=2,
+            )
+            break
+        cost["planned"] = cost["done"] + 2 * refine
+    result = table.result()
+    extra = dict(result.extra, steps_per_period=np.array(levels))
+    if table.estimated:
+        estimate = table.estimate()
+        extra.update(
+            step_error=estimate.position,
+            attitude_step_error=estimate.attitude,
+            error_estimate=np.array(estimate.relative),
+        )
+    return dataclasses.replace(result, extra=extra)
 
 
 def _warnings(data: mujoco.MjData) -> np.ndarray:
@@ -399,7 +443,7 @@ def scenario_fluid(scn) -> fluids.FluidModel:
 
 
 def report(traj: Trajectory, swimmer: Swimmer, regime: settings.Regime, log: Callable[[str], None]) -> None:
-    """Log what a run's extra arrays say: shape tracking, wall contacts, the Richardson error estimate."""
+    """Log what a run's extra arrays say: shape tracking, wall contacts, the runs and their error estimate."""
     worst = traj.extra["tracking_error"].max(axis=0)
     log(
         f"mujoco: shape tracking error max |s - s_ref| = {worst[:2].max():.2e}, "
@@ -414,11 +458,17 @@ def report(traj: Trajectory, swimmer: Swimmer, regime: settings.Regime, log: Cal
             f"({'PENETRATION' if gap < 0 else 'clear'}; contact skin {regime.contact_margin:g} a), "
             f"largest contact force {traj.extra['contact_force'].max():.3g}"
         )
-    if "step_error" in traj.extra:
+    runs = ", ".join(str(n) for n in traj.extra["steps_per_period"])
+    how = "extrapolated from runs" if regime.extrapolate and traj.extra["steps_per_period"].size > 1 else "runs"
+    if "error_estimate" in traj.extra:
+        estimate = float(traj.extra["error_estimate"])
         log(
-            f"mujoco: extrapolated from dt and dt/2; their difference (the dt/2 run's error) is at most "
-            f"{traj.extra['step_error'].max():.3g} in position"
+            f"mujoco: {how} at {runs} steps/period; error estimate {estimate:.2g} (position at most "
+            f"{traj.extra['step_error'].max():.3g}, attitude {traj.extra['attitude_step_error'].max():.2g} rad), "
+            f"mujoco.tolerance {regime.tolerance:g}: {'met' if estimate <= regime.tolerance else 'NOT MET'}"
         )
+    else:
+        log(f"mujoco: {how} at {runs} steps/period; no error estimate (mujoco.tolerance 0)")
 
 
 def simulate(scn, t: np.ndarray, *, settings: tuple[settings.Regime, str] | None = None, progress=None, log=None):
@@ -437,6 +487,7 @@ def simulate(scn, t: np.ndarray, *, settings: tuple[settings.Regime, str] | None
         progress=progress,
         log=log,
         scene=scn.scene if scn.has_walls else None,
+        max_steps=math.inf if scn.allow_large else MAX_STEPS,
     )
     if log is not None:
         report(traj, scn.swimmer, regime, log)

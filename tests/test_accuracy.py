@@ -1,0 +1,125 @@
+"""MuJoCo's accuracy control (mujoco.tolerance): runs at halved steps until the backend's own error
+estimate meets the tolerance, measured against the analytic solver (exact to 1e-9 here)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import quadroar_mj as qm
+from quadroar_mj import lie
+from quadroar_mj import regime as settings
+from quadroar_mj.mj import regime as mjregime
+from quadroar_mj.mj import run as mb
+
+
+def errors(scn, mj):
+    an = qm.run(scn, backend="analytic")
+    scale = max(np.ptp(an.position, axis=0).max(), scn.swimmer.l, scn.swimmer.b)
+    position = np.linalg.norm(mj.position - an.position, axis=1).max() / scale
+    return position, lie.rotation_angle(mj.quaternion, an.quaternion).max()
+
+
+def test_fig5a_at_its_defaults_meets_the_tolerance_by_its_own_estimate():
+    """The README's Fig. 5(a), 2010 periods, at the defaults: within 1 % of the orbit's size in position
+    and 0.01 rad in attitude, and the estimate neither misses the error nor cries wolf (measured: error
+    3.0e-4, estimate 1.3e-3, after runs at 20 to 320 steps a period)."""
+    scn = qm.load("fig5a")
+    assert scn.mujoco.regime.tolerance == 0.01
+    lines = []
+    mj = qm.run(scn, backend="mujoco", log=lines.append)
+    position, attitude = errors(scn, mj)
+    estimate = float(mj.extra["error_estimate"])
+    assert max(position, attitude) <= estimate <= 0.01
+    assert estimate <= 20 * max(position, attitude)
+    runs = mj.extra["steps_per_period"]
+    assert runs.size >= 4 and (np.diff(runs) == runs[:-1]).all()  # each run halves the last one's step
+    assert any("tolerance 0.01: met" in line for line in lines)
+    assert mj.metadata["backend_settings"]["tolerance"] == 0.01
+
+
+def test_a_tighter_tolerance_adds_runs_and_the_error_follows():
+    """Fig. 8's first 100 periods at 1e-2, 1e-4 and 1e-6: every result meets its tolerance, measured."""
+    base = qm.load("fig8", overrides={"duration.periods": 100})
+    counts = []
+    for tolerance in (1e-2, 1e-4, 1e-6):
+        scn = base.with_overrides({"mujoco.tolerance": tolerance})
+        mj = qm.run(scn, backend="mujoco")
+        position, attitude = errors(scn, mj)
+        assert float(mj.extra["error_estimate"]) <= tolerance
+        assert max(position, attitude) <= 1.25 * tolerance, (tolerance, position, attitude)
+        counts.append(mj.extra["steps_per_period"].size)
+    assert counts == sorted(counts) and counts[-1] > counts[0]
+
+
+def test_a_tolerance_out_of_reach_is_one_warning_naming_the_settings():
+    scn = qm.load(
+        "fig8", overrides={"duration.periods": 20, "mujoco.tolerance": 1e-12, "mujoco.max_steps_per_period": 256}
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        mj = qm.run(scn, backend="mujoco")
+    messages = [str(w.message) for w in caught if issubclass(w.category, mjregime.RegimeWarning)]
+    assert len(messages) == 1 and "\n" not in messages[0]
+    assert "mujoco.max_steps_per_period 256" in messages[0] and "mujoco.tolerance" in messages[0]
+    assert list(mj.extra["steps_per_period"]) == [16, 32, 64, 128, 256]
+    assert float(mj.extra["error_estimate"]) > 1e-12
+
+
+def test_without_a_tolerance_the_fewest_runs_and_no_estimate():
+    """tolerance 0: three runs extrapolated, or one run: then bit for bit the prepared run alone."""
+    scn = qm.load("fig4_k2", overrides={"mujoco.tolerance": 0})
+    mj = qm.run(scn, backend="mujoco")
+    assert list(mj.extra["steps_per_period"]) == [40, 80, 160] and "error_estimate" not in mj.extra
+    one = scn.with_overrides({"mujoco.extrapolate": False})
+    mj = qm.run(one, backend="mujoco")
+    t = one.sample_times()
+    run = mb.prepare(one.swimmer, one.program, t, regime=one.mujoco.regime, drag=one.mujoco.drag)
+    alone = mb.run_trajectory(run, one.program, t)
+    np.testing.assert_array_equal(mj.position, alone.position)
+    np.testing.assert_array_equal(mj.quaternion, alone.quaternion)
+
+
+def test_first_order_control_without_extrapolation():
+    """extrapolate: false with a tolerance: the finest run, its error estimated by the difference from
+    the run at twice its step (first order), halving until that meets the tolerance."""
+    scn = qm.load("fig4_k2", overrides={"mujoco.extrapolate": False, "mujoco.tolerance": 1e-3})
+    mj = qm.run(scn, backend="mujoco")
+    position, attitude = errors(scn, mj)
+    estimate = float(mj.extra["error_estimate"])
+    assert estimate <= 1e-3 and max(position, attitude) <= 1.25 * estimate
+    assert mj.extra["steps_per_period"].size >= 2
+
+
+def test_progress_is_monotonic_and_ends_at_one():
+    scn = qm.load("fig8", overrides={"duration.periods": 50, "mujoco.tolerance": 1e-6})
+    seen = []
+    traj = mb.simulate(scn, scn.sample_times(), progress=seen.append)
+    assert traj.extra["steps_per_period"].size > scn.mujoco.regime.min_runs  # more runs than planned
+    assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and 0 < seen[0] < 0.1
+
+
+@pytest.mark.parametrize(
+    ("overrides", "key"),
+    [
+        ({"mujoco.tolerance": -0.1}, "mujoco.tolerance: expected a number >= 0"),
+        ({"mujoco.tolerance": "1%"}, "mujoco.tolerance: expected a finite number"),
+        ({"mujoco.max_steps_per_period": 64}, "mujoco.max_steps_per_period: 64 is below the finest"),
+        ({"mujoco.max_steps_per_period": 100.5}, "mujoco.max_steps_per_period: expected an integer"),
+    ],
+)
+def test_bad_accuracy_settings_name_their_key_for_every_backend(overrides, key):
+    with pytest.raises(qm.ScenarioError, match=key):
+        qm.load("fig4_k2", overrides=overrides)
+
+
+def test_walls_default_to_no_control_and_may_ask_for_it():
+    walled = qm.load("wall_45", overrides={"duration.periods": 4})
+    regime = walled.mujoco.regime
+    assert (regime.extrapolate, regime.tolerance, regime.steps_per_period) == (False, 0.0, 64)
+    asked = walled.with_overrides({"mujoco.tolerance": 0.05})
+    mj = qm.run(asked, backend="mujoco")
+    assert mj.extra["steps_per_period"][0] >= settings.WALL_STEPS_PER_PERIOD
+    assert float(mj.extra["error_estimate"]) <= 0.05
