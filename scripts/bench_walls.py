@@ -13,6 +13,7 @@ from pathlib import Path
 
 from quadroar_mj import analytic, scenario
 from quadroar_mj.mj import run as mb
+from quadroar_mj.regime import Regime
 
 ROOT = Path(__file__).resolve().parent.parent
 NAMES = ("wall_headon", "wall_45", "wall_slide", "wall_orbit", "corner", "tank")
@@ -40,7 +41,9 @@ def main():
         t = analytic.sample_times(scn.program, periods=args.periods, samples_per_period=scn.samples_per_period)
         wall = seconds(scn, t)
         free = dataclasses.replace(scn, scene="free", fluid_model="free_space")
-        free_time = seconds(free, t)  # its defaults: Richardson extrapolation (two runs)
+        # free space at its own defaults (the accuracy control: four runs, extrapolated); replacing the scene
+        # keeps the wall scenario's settings, so they are given here
+        free_time = seconds(free, t, settings=(Regime(), "native"))
         same = seconds(free, t, settings=mb.settings_from(scn))  # the wall run's settings: no extrapolation
         print(f"{name:<12} {wall:10.3f} {free_time:15.3f} {free_time / wall:6.0%}   {same:20.3f} {same / wall:6.0%}")
 

@@ -123,3 +123,18 @@ def test_walls_default_to_no_control_and_may_ask_for_it():
     mj = qm.run(asked, backend="mujoco")
     assert mj.extra["steps_per_period"][0] >= settings.WALL_STEPS_PER_PERIOD
     assert float(mj.extra["error_estimate"]) <= 0.05
+
+
+def test_the_readme_fig8_in_mujoco_is_within_one_percent_of_the_orbit(tmp_path, capsys):
+    """`quadroar run scenarios/fig8.yaml --backend mujoco` at its defaults (15000 periods, about 20 s):
+    within 1 % of the orbit's size of the analytic solver over the whole run, and it says so."""
+    from quadroar_mj import cli, scenario
+
+    out = tmp_path / "fig8.npz"
+    path = str(scenario.resolve_path("fig8"))
+    assert cli.main(["run", path, "--backend", "mujoco", "-o", str(out), "-q"]) == 0
+    mj = qm.Trajectory.load(out)
+    scn = qm.load("fig8")
+    position, attitude = errors(scn, mj)
+    assert position <= 0.01 and attitude <= 0.01
+    assert float(mj.extra["error_estimate"]) <= 0.01

@@ -107,7 +107,7 @@ class MuJoCoStepper:
         self.walls = walls
         fluid = fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
         probe = PiecewiseLinear((0.0, STEP), ((0.0,) * 5, (0.0,) * 5), unit=2 * math.pi)
-        regime = Regime(steps_per_period=8 * steps_per_step, extrapolate=False)
+        regime = Regime(steps_per_period=8 * steps_per_step, extrapolate=False, tolerance=0.0)  # one run, stepped
         drag = "native" if fluids.MODELS[fluid_model].runs_natively(walls is not None) else "callback"
         self.prepared = run.prepare(
             swimmer,

@@ -5,7 +5,7 @@
 - ``regime``: inertia matched to the drag, the Stokes number, the step checks (warnings, errors);
 - ``drag``: fluids in MuJoCo: disks found by name, Python and native mjcb_passive callbacks, actuators;
 - ``native``: the C callback (drag.c), built on first use;
-- ``run``: servos following a program, rollout, Richardson extrapolation, contact and warning records.
+- ``run``: servos following a program, rollout, the accuracy control (Romberg), contact and warning records.
 
 The scenes it runs in are ``quadroar_mj.scene``'s; its settings are ``quadroar_mj.regime``'s. The runner
 (``quadroar_mj.runner``) calls ``run.simulate``; ``run.integrate`` takes a swimmer, a program and sample
