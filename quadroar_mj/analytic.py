@@ -27,7 +27,7 @@ import numpy as np
 from . import lie, resistance
 from .fluid import FluidModel, FreeSpace
 from .programs import Program
-from .swimmer import Swimmer
+from .swimmer import ParameterError, Swimmer
 from .trajectory import Trajectory
 
 #: Default steps per actuation period: 6e-8 relative position error on the paper's Fig. 8 orbit.
@@ -43,8 +43,9 @@ class Settings:
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD
 
     def __post_init__(self):
-        if not isinstance(self.steps_per_period, int) or self.steps_per_period < 1:
-            raise ValueError(f"steps_per_period must be a positive integer, got {self.steps_per_period!r}")
+        value = self.steps_per_period
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ParameterError("analytic.steps_per_period", f"expected an integer >= 1, got {value!r}")
 
 
 def _step_grid(knots: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -487,7 +487,7 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
     if walled:
         _check_start(scene, swimmer, program, position, quaternion)
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
-    settings = analytic.Settings(steps_per_period=ana.integer("steps_per_period", analytic.DEFAULT_STEPS_PER_PERIOD))
+    settings = analytic.Settings(**ana.data)  # it checks its values (ParameterError naming the key)
     mujoco = _mujoco(root.section("mujoco", BACKEND_KEYS["mujoco"]), walled, fluid_model)
     return Scenario(
         swimmer,
