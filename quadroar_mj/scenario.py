@@ -207,7 +207,7 @@ class Scenario:
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
         """A new scenario with dotted keys set (see apply_overrides), checked whole again."""
-        return from_dict(apply_overrides(self.data, overrides), self.source)
+        return from_dict(apply_overrides(self.data, overrides), self.source, copy_data=False)
 
     def _identity(self) -> tuple:
         return (
@@ -390,10 +390,12 @@ BACKEND_KEYS: dict[str, tuple[str, ...]] = {
 }
 
 
-def from_dict(data: Any, source: str | None = None) -> Scenario:
-    """Validate a parsed scenario; raises ScenarioError naming the first bad key."""
+def from_dict(data: Any, source: str | None = None, *, copy_data: bool = True) -> Scenario:
+    """Validate a parsed scenario; raises ScenarioError naming the first bad key. The scenario keeps a
+    deep copy of data (copy_data=False: data itself, for a caller that made it and lets it go, such as
+    apply_overrides' result)."""
     try:
-        return _from_dict(data, source)
+        return _from_dict(data, source, copy_data)
     except ScenarioError as err:
         if err.source is None and source is not None:
             raise ScenarioError(err.key, err.message, source) from None
@@ -402,7 +404,7 @@ def from_dict(data: Any, source: str | None = None) -> Scenario:
         raise ScenarioError(err.key, err.message, source) from None
 
 
-def _from_dict(data: Any, source: str | None) -> Scenario:
+def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenario:
     root = _Section(data, "", TOP_KEYS)
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
     fluid = root.section("fluid", ("mu", "model", "resolution"))
@@ -503,7 +505,7 @@ def _from_dict(data: Any, source: str | None) -> Scenario:
         scene,
         fluid_model,
         resolution,
-        copy.deepcopy(dict(data)),
+        copy.deepcopy(dict(data)) if copy_data else data,
         allow_large,
     )
 

@@ -54,8 +54,9 @@ QUANTITIES = {
 }
 SWEEP_KEYS = ("base", "backend", "set", "axes", "record")
 RECORD_KEYS = ("trajectories",)
-#: The most points an analytic task runs in one go (the batch a worker gets).
-ANALYTIC_BATCH = 32
+#: The most points an analytic task runs in one go (the batch a worker gets): a task costs about 14 ms
+#: of Zarr writes and scheduling, 0.2 ms a point at 64 points (2-3 % of a 100-period point).
+ANALYTIC_BATCH = 64
 #: The longest error message kept per point.
 ERROR_WIDTH = 300
 #: glibc's heap trim threshold in the workers of the local cluster (bytes; _client).
@@ -152,7 +153,7 @@ class Sweep:
         if self.base_data is None:
             return scenario.load(self.base, self.overrides_at(index))
         data = scenario.apply_overrides(self.base_data, self.overrides_at(index), self.base_path)
-        return scenario.from_dict(data, self.base_path)
+        return scenario.from_dict(data, self.base_path, copy_data=False)  # data: a fresh copy already
 
     def chunk(self, workers: int = 1) -> tuple[int, ...]:
         """The points of one task, as a block of the grid (whole trailing axes first): one point for
