@@ -1,6 +1,6 @@
 """Sweep throughput, as ratios in one run: 2 workers against 1, and the sweep against bare qm.run.
 
-Run: python scripts/bench_sweep.py [--points 400] [--big 10000] [--periods 100]
+Run: python scripts/bench_sweep.py [--points 800] [--big 10000] [--periods 100] [--repeat 3]
 
 1. The same analytic sweep (fig4_k2 over program.s0, --periods each) on a cluster of 1 worker process and
    on one of 2, made as `quadroar sweep` makes its own, each warmed up first (the kernels load in every new
@@ -54,7 +54,7 @@ def timed_sweep(client, sweep, folder: Path, name: str) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, default=400)
+    parser.add_argument("--points", type=int, default=800)
     parser.add_argument("--big", type=int, default=10_000)
     parser.add_argument("--periods", type=float, default=100.0)
     parser.add_argument("--repeat", type=int, default=3, help="best of this many runs of each measurement")
