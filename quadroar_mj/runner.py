@@ -22,7 +22,10 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from . import __version__, analytic, provenance
+from . import fluid as fluids
 from .scenario import Scenario, ScenarioError
+from .scene import Scene
+from .swimmer import Swimmer
 from .trajectory import Trajectory
 
 Progress = Callable[[float], None]
@@ -49,6 +52,10 @@ class Backend(abc.ABC):
     @abc.abstractmethod
     def integrate(self, scn: Scenario, t: np.ndarray, *, progress: Progress | None, log: Log | None) -> Trajectory:
         """The trajectory at the sample times t (raw: the runner checks it and adds the metadata)."""
+
+    @abc.abstractmethod
+    def session(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None, *, piece: float, steps: int):
+        """A run advanced piece by piece, the program chosen as it goes (``session``)."""
 
 
 class Analytic(Backend):
@@ -82,6 +89,44 @@ class Analytic(Backend):
             boundaries=scn.scene.boundaries,
         )
 
+    def session(self, swimmer, fluid_model, scene, *, piece, steps):
+        return AnalyticSession(swimmer, fluid_model, scene)
+
+
+class AnalyticSession:
+    """The analytic solver advanced piece by piece from a pose and a shape (no contact: a piece that
+    would take a disk across a wall is undone, and says so)."""
+
+    def __init__(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None = None):
+        walls = scene.walls if scene is not None and scene.has_walls else None
+        self.swimmer = swimmer
+        self.fluid = None if fluid_model == "free_space" else fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
+        self.boundaries = None if walls is None else scene.boundaries
+
+    def reset(self, position, quaternion, shape) -> None:
+        self.state = (np.array(position, float), np.array(quaternion, float), np.array(shape, float))
+
+    def advance(self, program, t0: float, t1: float):
+        """Run the program over [t0, t1] from the state; returns (position, quaternion, shape, contact)."""
+        x, q, _ = self.state
+        try:
+            traj = analytic.integrate(
+                self.swimmer,
+                program,
+                np.array([t0, t1]),
+                position=x,
+                quaternion=q,
+                fluid=self.fluid,
+                boundaries=self.boundaries,
+            )
+        except analytic.ContactError:
+            return (*self.state, True)  # undone: the swimmer stays where it was
+        self.state = (traj.position[-1], traj.quaternion[-1], traj.shape[-1])
+        return (*self.state, False)
+
+    def close(self) -> None:
+        pass
+
 
 class MuJoCo(Backend):
     name = "mujoco"
@@ -109,6 +154,13 @@ class MuJoCo(Backend):
         except regime.RegimeError as err:
             raise ScenarioError("mujoco", str(err), scn.source) from None
 
+    def session(self, swimmer, fluid_model, scene, *, piece, steps):
+        from .mj import run
+
+        walls = scene.walls if scene is not None and scene.has_walls else None
+        fluid = fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
+        return run.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene)
+
 
 #: The backends by name (the command line's --backend choices).
 BACKENDS: dict[str, Backend] = {b.name: b for b in (Analytic(), MuJoCo())}
@@ -118,6 +170,24 @@ def get_backend(name: str) -> Backend:
     if name not in BACKENDS:
         raise ValueError(f"unknown backend {name!r}; expected one of {', '.join(BACKENDS)}")
     return BACKENDS[name]
+
+
+def session(
+    backend: str,
+    swimmer: Swimmer,
+    fluid_model: str = "free_space",
+    scene: Scene | None = None,
+    *,
+    piece: float,
+    steps: int = 4,
+):
+    """A run that a caller advances piece by piece, choosing the program as it goes (the environments):
+    ``reset(position, quaternion, shape)``, then ``advance(program, t0, t1)`` -> (position, quaternion,
+    shape, contact), and ``close()``. piece: the usual length of a piece in time units; steps: MuJoCo's
+    steps in it (one run at that step, no accuracy control). analytic: the solver from the pose, a piece
+    that would cross a wall undone (contact True); mujoco: its own state carried over, contact True
+    while the swimmer is within a wall's contact skin."""
+    return get_backend(backend).session(swimmer, fluid_model, scene, piece=piece, steps=steps)
 
 
 def default_backend(scn: Scenario) -> str:

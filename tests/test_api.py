@@ -379,3 +379,36 @@ def test_stream_gives_the_run_in_pieces():
     np.testing.assert_array_equal(joined, whole.position)
     with pytest.raises(qm.ScenarioError, match="mujoco.extrapolate"):
         next(runner.stream(scn, backend="mujoco"))
+
+
+@pytest.mark.parametrize("backend", ["analytic", "mujoco"])
+def test_a_session_advanced_piece_by_piece_is_the_run(backend):
+    """runner.session (what the environments step): pieces advanced from the session's own state give the
+    runner's one run of the same program to round-off (analytic: the pose carried from piece to piece;
+    MuJoCo: the same steps from the same states, the controls of each piece computed on their own)."""
+    from quadroar_mj import runner
+
+    scn = qm.load(
+        "fig4_k2",
+        overrides={
+            "duration.periods": 2,
+            "output.samples_per_period": 8,
+            "mujoco.extrapolate": False,
+            "mujoco.tolerance": 0,
+            "mujoco.steps_per_period": 32,
+        },
+    )
+    t = scn.sample_times()
+    whole = runner.run(scn, backend)
+    session = runner.session(backend, scn.swimmer, "free_space", None, piece=t[1] - t[0], steps=4)
+    try:
+        shape0, _ = scn.program.shape(t[:1])
+        session.reset(scn.position, scn.quaternion, shape0[0])
+        for k, (t0, t1) in enumerate(zip(t[:-1], t[1:], strict=True)):
+            x, q, shape, contact = session.advance(scn.program, t0, t1)
+            assert not contact
+            np.testing.assert_allclose(x, whole.position[k + 1], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(q, whole.quaternion[k + 1], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(shape, whole.shape[k + 1], rtol=0, atol=1e-9)
+    finally:
+        session.close()

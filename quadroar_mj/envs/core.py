@@ -1,9 +1,10 @@
 """Gymnasium environments of the Quadroar: navigation to a goal, path following, navigation near a wall.
 
 One environment step is one eighth of a body-link period (``STEP``) with the continuous action space, or
-one cycle of a maneuver primitive with the discrete one. The physics is a backend's (``Stepper``): the
-analytic solver (default; any fluid model; no contact: a step that would cross a wall is undone and
-penalised) or MuJoCo (contact, the scene's walls), both from the pose and shape the step starts at.
+one cycle of a maneuver primitive with the discrete one. The physics is a backend's, through the runner
+(``runner.session``): the analytic solver (default; any fluid model; no contact: a step that would cross a
+wall is undone and penalised) or MuJoCo (contact, the scene's walls), both from the pose and shape the step
+starts at.
 
 Actions
   continuous ``Box(-1, 1, (5,))``: the shape's rates, ds/dt = a_0 RATE_S and dth_n/dt = a_n RATE_DISK (per
@@ -36,10 +37,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .. import analytic, lie, maneuvers, scene
 from .. import fluid as fluids
+from .. import lie, maneuvers, runner, scene
 from ..programs import PiecewiseLinear
-from ..regime import Regime
 from ..swimmer import Swimmer
 
 #: One continuous step: an eighth of the body-link period 2 pi (omega = 1).
@@ -49,6 +49,8 @@ RATE_S, RATE_DISK = 1.0, 1.0
 #: The stroke of the discrete primitives, the speeds of their strokes and turns.
 STROKE, NU_S, NU_DISK = 2.0, 1.0, 1.0
 PRIMITIVES = ("direct", "transverse", "yaw", "roll", "pitch")
+#: MuJoCo steps in one continuous step (32 a period).
+STEPS_PER_STEP = 4
 OBS_SIZE = 19
 
 
@@ -61,114 +63,6 @@ def to_body(R: np.ndarray, v: np.ndarray) -> np.ndarray:
 def norm(v: np.ndarray) -> np.ndarray:
     """|v| over the last axis (3), written out for the same reason."""
     return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
-
-
-class AnalyticStepper:
-    """Steps with the analytic solver from a pose and a shape (no contact: a crossing raises)."""
-
-    def __init__(self, swimmer: Swimmer, fluid_model: str, walls=None):
-        self.swimmer = swimmer
-        self.fluid = None if fluid_model == "free_space" else fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
-        self.boundaries = None if walls is None else scene.Scene("custom", _walls(walls)).boundaries
-
-    def reset(self, position, quaternion, shape):
-        self.state = (np.array(position, float), np.array(quaternion, float), np.array(shape, float))
-
-    def advance(self, program, t0: float, t1: float):
-        """Run program over [t0, t1] from the state; returns (position, quaternion, shape, contact)."""
-        x, q, _ = self.state
-        try:
-            traj = analytic.integrate(
-                self.swimmer,
-                program,
-                np.array([t0, t1]),
-                position=x,
-                quaternion=q,
-                fluid=self.fluid,
-                boundaries=self.boundaries,
-            )
-        except analytic.ContactError:
-            return (*self.state, True)  # undone: the swimmer stays where it was
-        self.state = (traj.position[-1], traj.quaternion[-1], traj.shape[-1])
-        return (*self.state, False)
-
-    def close(self):
-        pass
-
-
-class MuJoCoStepper:
-    """Steps MuJoCo from its own state (velocities, servos, contacts carried from step to step)."""
-
-    def __init__(self, swimmer: Swimmer, fluid_model: str, walls=None, steps_per_step: int = 4):
-        from ..mj import run
-
-        self.run_module = run
-        self.swimmer = swimmer
-        self.walls = walls
-        fluid = fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
-        probe = PiecewiseLinear((0.0, STEP), ((0.0,) * 5, (0.0,) * 5), unit=2 * math.pi)
-        regime = Regime(steps_per_period=8 * steps_per_step, extrapolate=False, tolerance=0.0)  # one run, stepped
-        drag = "native" if fluids.MODELS[fluid_model].runs_natively(walls is not None) else "callback"
-        self.prepared = run.prepare(
-            swimmer,
-            probe,
-            np.array([0.0, STEP]),
-            regime=regime,
-            fluid=fluid,
-            drag=drag,
-            scene=scene.Scene("custom", _walls(walls)) if walls is not None else None,
-        )
-        self.callback = run.drag.drag_callback(self.prepared.built, fluid)
-        self.python = self.prepared.built.drag == "callback"
-        if self.callback is not None and not self.python:
-            self.callback.__enter__()
-        import mujoco
-
-        self.mujoco = mujoco
-        m = self.prepared.built.model
-        # a pose-dependent fluid re-matches the disks' inertia in the model every step: each episode
-        # starts from the inertia it was built with, and from a fresh MjData (no solver warm start)
-        self.inertia = (m.body_mass.copy(), m.body_inertia.copy())
-
-    def reset(self, position, quaternion, shape):
-        m = self.prepared.built.model
-        m.body_mass[:], m.body_inertia[:] = self.inertia
-        self.data = self.mujoco.MjData(m)
-        program = PiecewiseLinear((0.0, 1.0), (tuple(shape), tuple(shape)), unit=2 * math.pi)
-        self.state = self.run_module._initial_state(self.prepared.built, program, 0.0, position, quaternion)
-
-    def advance(self, program, t0: float, t1: float):
-        from mujoco import rollout
-
-        run, m = self.run_module, self.prepared.built.model
-        t = np.array([t0, t1])
-        subs = run.substeps(self.prepared, t)
-        ctrl = run._controls(self.prepared, program, t, subs)
-        n = int(subs.sum())
-        run.build.set_timestep(self.prepared.built, (t1 - t0) / n)
-        if self.python:
-            states, sensors = run._step_python(m, self.data, self.state, ctrl, self.callback, rematch=self.prepared)
-        else:
-            states = np.empty((1, n, self.state.size))
-            sensors = np.empty((1, n, m.nsensordata))
-            rollout.rollout([m], [self.data], self.state[None], ctrl[None], nstep=n, state=states, sensordata=sensors)
-            states, sensors = states[0], sensors[0]
-        self.state = states[-1].copy()
-        qpos = run._qpos(m, self.state)
-        joints = qpos[self.prepared.built.shape_qpos]
-        shape = np.concatenate([[0.5 * (joints[0] + joints[1])], joints[2:]])
-        quat = qpos[3:7] / np.linalg.norm(qpos[3:7])
-        contact = False
-        log = run._ContactLog(m, 2)
-        if log.adr is not None:
-            log.record(0, sensors, np.array([n]))
-            contact = bool(np.isfinite(log.gap[1]))  # within the contact skin: the wall pushes back
-        return qpos[:3].copy(), quat, shape, contact
-
-    def close(self):
-        if self.callback is not None and not self.python:
-            self.callback.__exit__(None, None, None)
-            self.callback = None
 
 
 def _walls(rows) -> tuple:
@@ -208,10 +102,10 @@ class QuadroarEnv(gym.Env, abc.ABC):
         self.swimmer = Swimmer(**(geometry or {}))
         self.length = max(self.swimmer.l, self.swimmer.b)
         self.walls = None if walls is None else np.atleast_2d(np.asarray(walls, float))
+        self.scene = None if self.walls is None else scene.Scene("custom", _walls(self.walls))
         if fluid in fluids.BOUNDED and self.walls is None:
             raise ValueError(f"fluid {fluid} needs walls")
-        stepper = AnalyticStepper if backend == "analytic" else MuJoCoStepper
-        self.stepper = stepper(self.swimmer, fluid, self.walls)
+        self.stepper = runner.session(backend, self.swimmer, fluid, self.scene, piece=STEP, steps=STEPS_PER_STEP)
         self.backend, self.fluid_model, self.action_kind, self.max_steps = backend, fluid, action, max_steps
         if not 0 < stroke <= self.swimmer.stroke_max:
             raise ValueError(

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import lie
+from .. import lie, runner
 from . import core
 
 
@@ -51,7 +51,11 @@ class ClosedLoop:
         base = env.unwrapped
         self.moves, self.turns = primitive_effects(base.swimmer, base.stroke)
         self.lookahead, self.clearance, self.predict = lookahead, clearance, predict
-        self.stepper = core.AnalyticStepper(base.swimmer, base.fluid_model, base.walls) if predict == "fluid" else None
+        self.stepper = (
+            runner.session("analytic", base.swimmer, base.fluid_model, base.scene, piece=core.STEP)
+            if predict == "fluid"
+            else None
+        )
         n = len(self.moves)
         self.pairs = np.array([(a, b) for a in range(n) for b in range(n)])
 
