@@ -8,6 +8,16 @@ from typing import Protocol
 
 import numpy as np
 
+from .swimmer import ParameterError
+
+
+def _finite(value) -> bool:
+    return (
+        isinstance(value, (int, float, np.floating, np.integer))
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+    )
+
 
 class Program(Protocol):
     """What a backend needs from a program: shape and rates at any times, and where they jump."""
@@ -34,6 +44,20 @@ class Continuous:
     s0: float
     nu: tuple[float, float, float, float]
     theta0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        """Each value checked here (ParameterError naming the scenario key); stored as floats."""
+        if not (_finite(self.omega) and self.omega > 0):
+            raise ParameterError("program.omega", f"expected a positive finite number, got {self.omega!r}")
+        if not _finite(self.s0):
+            raise ParameterError("program.s0", f"expected a finite number, got {self.s0!r}")
+        for key in ("nu", "theta0"):
+            value = getattr(self, key)
+            if not (isinstance(value, (list, tuple, np.ndarray)) and len(value) == 4 and all(map(_finite, value))):
+                raise ParameterError(f"program.{key}", f"expected a list of 4 finite numbers, got {value!r}")
+            object.__setattr__(self, key, tuple(float(v) for v in value))
+        object.__setattr__(self, "omega", float(self.omega))
+        object.__setattr__(self, "s0", float(self.s0))
 
     @property
     def period(self) -> float:

@@ -258,23 +258,26 @@ FLUID_MODELS = tuple(fluids.MODELS)
 
 
 def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
-    omega = sec.number("omega", positive=True)
+    """program (continuous): Continuous checks the values; the reader the keys, and k's shorthand."""
+    for key in ("omega", "s0"):
+        if not sec.has(key):
+            raise ScenarioError(f"program.{key}", "missing; expected a number")
     if sec.has("nu") == sec.has("k"):
         raise ScenarioError(
             "program.nu",
             "give either program.nu (four disk rates) or program.k "
             "(nu = omega/k (1, 1, -1, -1) + dnu), not both or neither",
         )
+    omega = sec.data["omega"]
     if sec.has("k"):
         k = sec.number("k", positive=True)
+        Continuous(omega=omega, s0=0.0, nu=(0.0,) * 4)  # omega checked before k's nu is made of it
         nu = omega / k * np.array([1.0, 1.0, -1.0, -1.0]) + sec.vector("dnu", 4, [0.0, 0.0, 0.0, 0.0])
     else:
         if sec.has("dnu"):
             raise ScenarioError("program.dnu", "goes with program.k, not with program.nu")
-        nu = sec.vector("nu", 4)
-    program = Continuous(
-        omega=omega, s0=sec.number("s0"), nu=tuple(nu), theta0=tuple(sec.vector("theta0", 4, [0.0, 0.0, 0.0, 0.0]))
-    )
+        nu = sec.data["nu"]
+    program = Continuous(omega=omega, s0=sec.data["s0"], nu=nu, theta0=sec.data.get("theta0", (0.0,) * 4))
     _check_stroke(swimmer, "program.s0", *program.stroke_range(0.0, math.inf))
     return program
 

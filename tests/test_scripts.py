@@ -1,0 +1,41 @@
+"""The benchmarks and generators under scripts/ run (slow: -m slow). A benchmark that breaks is found
+here, not when someone next wants its numbers."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parent.parent / "scripts"
+pytestmark = pytest.mark.slow
+
+
+def run(*args: str, timeout: float = 300) -> str:
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    proc = subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, timeout=timeout, env=env, cwd=SCRIPTS.parent
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return proc.stdout
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in SCRIPTS.glob("*.py")))
+def test_every_script_explains_itself(script):
+    source = (SCRIPTS / script).read_text()
+    if "argparse" not in source:
+        pytest.skip("takes no options")
+    assert "usage:" in run(str(SCRIPTS / script), "--help")
+
+
+def test_bench_mujoco_runs_small():
+    out = run(str(SCRIPTS / "bench_mujoco.py"), "--steps", "2000", "--periods", "5", "--repeat", "1")
+    assert "native C callback" in out and "default (tolerance 0.01)" in out and "periods/s" in out
+
+
+def test_bench_walls_runs_small():
+    out = run(str(SCRIPTS / "bench_walls.py"), "--periods", "5", "--repeat", "1")
+    assert "wall_headon" in out and "analytic, wall_slide" in out
