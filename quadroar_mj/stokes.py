@@ -125,6 +125,18 @@ def basis(degree: int) -> np.ndarray:
     return np.linalg.inv(L).T
 
 
+@functools.lru_cache(maxsize=256)
+def weighted_rule(degree: int, radial: int, angular: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(xi, eta, w P) of disk_rule(radial, angular) for the basis of a degree, read-only: the points and
+    the weighted basis values a Galerkin block integrates with (cached: a near-wall rule depends on the
+    gap only through its two integer counts)."""
+    xi, eta, w = disk_rule(radial, angular)
+    wp = w[:, None] * basis_values(degree, xi, eta)
+    for array in (xi, eta, wp):
+        array.flags.writeable = False
+    return xi, eta, wp
+
+
 def basis_values(degree: int, xi: np.ndarray, eta: np.ndarray) -> np.ndarray:
     """P_i(xi, eta) for points (...,) -> (..., K)."""
     return _monomial_values(degree, np.asarray(xi, dtype=float), np.asarray(eta, dtype=float)) @ basis(degree)

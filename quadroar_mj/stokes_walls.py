@@ -258,10 +258,9 @@ class WallSolver:
         return A, B
 
     def _points(self, centre, frame, a, degree, rule):
-        xi, eta, w = stokes.disk_rule(*(rule or stokes.Resolution(degree).points))
-        P = stokes.basis_values(degree, xi, eta)
+        xi, eta, wp = stokes.weighted_rule(degree, *(rule or stokes.Resolution(degree).points))
         X = centre + a * (xi[:, None] * frame[:, 0] + eta[:, None] * frame[:, 1])
-        return np.ascontiguousarray(X), np.ascontiguousarray(a * a * w[:, None] * P)
+        return np.ascontiguousarray(X), (a * a) * wp
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
         """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
@@ -280,11 +279,15 @@ class WallSolver:
 def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
     """(3K, 6): a disk's rigid-motion loads, as stokes._assemble builds them (axes E as columns)."""
     K = mom.shape[1]
-    out = np.zeros((3 * K, 6))
-    for alpha in range(3):
-        rows = slice(alpha * K, (alpha + 1) * K)
-        out[rows, :3] = a * a * np.outer(mom[0], E[:, alpha])
-        out[rows, 3:] = a**3 * (
-            np.outer(mom[1], np.cross(E[:, 0], E[:, alpha])) + np.outer(mom[2], np.cross(E[:, 1], E[:, alpha]))
-        )
-    return out
+    out = np.empty((3, K, 6))
+    # row block alpha: a^2 m0 E[:, alpha]^T | a^3 (m1 (E0 x E_alpha)^T + m2 (E1 x E_alpha)^T)
+    c0, c1 = _cross_columns(E, 0), _cross_columns(E, 1)  # (3 alpha, 3): E_i x E_alpha
+    out[:, :, :3] = (a * a) * mom[0][None, :, None] * E.T[:, None, :]
+    out[:, :, 3:] = a**3 * (mom[1][None, :, None] * c0[:, None, :] + mom[2][None, :, None] * c1[:, None, :])
+    return out.reshape(3 * K, 6)
+
+
+def _cross_columns(E: np.ndarray, i: int) -> np.ndarray:
+    """(3, 3): row alpha is E[:, i] x E[:, alpha] (np.cross's Python overhead is most of a small one)."""
+    u, v = E[:, i], E
+    return np.stack([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]], axis=1)

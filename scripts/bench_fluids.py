@@ -8,11 +8,11 @@ ratios are against the paper's free-space model in the same backend, measured in
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import timeit
 from pathlib import Path
 
 from quadroar_mj import analytic, fluid, scenario
+from quadroar_mj import regime as settings
 from quadroar_mj.mj import run as mb
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -41,6 +41,13 @@ def main():
         print(f"  analytic {name:<21} {args.periods / sec:10.1f}   ({base / sec:.4f})")
     mj_base = best(lambda: mb.integrate(sw, prog, t))  # native callback, its defaults
     print(f"  mujoco free_space (native)     {args.periods / mj_base:10.0f}")
+    # the defaults' accuracy control makes four runs (16 to 128 steps a period); tolerance 0 makes three
+    # (16 to 64), about the cost of the earlier default (one Richardson pair at 32 and 64) and 3x as accurate
+    three = settings.Regime(tolerance=0.0)
+    for name in ("stokes",):
+        model = fluid.make(name, mu=sw.mu)
+        sec = best(lambda model=model: mb.integrate(sw, prog, t, fluid=model, regime=three))
+        print(f"  mujoco {name} (native), tolerance 0 {args.periods / sec:6.1f}   ({mj_base / sec:.4f})")
     py_free = best(lambda: mb.integrate(sw, prog, t, fluid=fluid.FreeSpace(sw.mu), drag="callback"))
     print(f"  mujoco free_space (callback)   {args.periods / py_free:10.1f}   ({mj_base / py_free:.4f})")
     for name, drag in (("oseen", "callback"), ("stokes", "callback"), ("stokes", "native")):
@@ -60,7 +67,7 @@ def main():
         for backend in ("analytic", "mujoco"):
             times = {}
             for model in ("walls", "disk_walls", "stokes"):
-                scn = dataclasses.replace(near, fluid_model=model)
+                scn = near.with_overrides({"fluid.model": model})  # its drag path resolved for the model
                 if backend == "analytic":
                     fl = mb.scenario_fluid(scn)
                     times[model] = best(
