@@ -287,6 +287,10 @@ def _check_folder(option: str, path: str) -> Path:
 _OPTIONS = {"fps": "--fps", "speed": "--speed", "max_frames": "--max-frames"}
 
 
+#: MuJoCo's native steps per second on one core (scripts/bench_mujoco.py: 200k-280k), for estimates.
+MUJOCO_STEPS_PER_S = 2e5
+
+
 def cmd_render(args) -> int:
     out = _check_file("-o", args.out, (".mp4", ".gif"))
     scn = _load(args)
@@ -299,7 +303,11 @@ def cmd_render(args) -> int:
     except rendering.RenderError as err:
         raise UsageError(str(err)) from None
     if not args.quiet:
-        _log(f"render: {t.size} frames ({t.size / args.fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU")
+        first = ""
+        if args.backend == "mujoco":  # its runs at the frames' times come first
+            steps = scn.mujoco.regime.min_steps(t[-1] / scn.program.period)
+            first = f", after the MuJoCo run (at least {steps:.3g} steps, about {steps / MUJOCO_STEPS_PER_S:.0f} s)"
+        _log(f"render: {t.size} frames ({t.size / args.fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU{first}")
     traj = simulate(scn, args.backend, quiet=args.quiet, t=t)
     preset = rendering.PRESETS[args.preset]
     update, close = _progress(args.quiet, f"render {out.name}")
