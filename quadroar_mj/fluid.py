@@ -163,7 +163,7 @@ class PlaneWalls(_WallModel):
 class DiskWalls(_WallModel):
     """Disks near plane walls, cheap and right for disks (wall_table.py): each disk's resistance near each
     wall from a table of the Stokes model (its rim gap and tilt, translation-rotation coupling included;
-    within 0.2 % of fluid.model stokes for one disk at every gap >= 0.05 a and tilt), and the disks
+    within 0.05 % of fluid.model stokes for one disk at every gap >= 0.06 a and tilt), and the disks
     interacting as point forces, directly and through the walls (the Stokeslet and Blake's images between
     their centres, as Oseen in free space; couplings capped where they would rival the disks' own
     mobilities). Coupled and pose dependent."""

@@ -125,6 +125,12 @@ def basis(degree: int) -> np.ndarray:
     return np.linalg.inv(L).T
 
 
+@functools.cache
+def default_points(degree: int) -> tuple[int, int]:
+    """Resolution(degree).points, cached (a near-wall solve asks for it per disk and step)."""
+    return Resolution(degree).points
+
+
 @functools.lru_cache(maxsize=256)
 def weighted_rule(degree: int, radial: int, angular: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(xi, eta, w P) of disk_rule(radial, angular) for the basis of a degree, read-only: the points and

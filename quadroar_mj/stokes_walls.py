@@ -201,7 +201,7 @@ class WallSolver:
         return min(p, 4) if gap < MIDDLE else min(p, stokes.DEFAULT_DEGREE)
 
     def _rule(self, degree: int, gap: float) -> tuple[int, int]:
-        radial, angular = stokes.Resolution(degree).points
+        radial, angular = stokes.default_points(degree)
         g = min(max(gap, 1e-3), 1.0)
         # below a tenth of a radius the film between disk and wall needs half as many points again by 0.02 a
         # (the squeeze film 1.13 times its thin-film limit at 0.02 a on the plain rule, 1.05 on the finer)
@@ -246,7 +246,7 @@ class WallSolver:
             blk = np.zeros((sizes[k], sizes[k]))
             _block(X, X, W, W, E, E, inv8pimu, self.frames, self.offsets, blk)
             A[own, own] = a**3 / self.mu * stokes.self_block(p) + 0.5 * (blk + blk.T)
-            B[own, 6 * k : 6 * k + 6] = _rigid_loads(E, a, stokes.moments(p))
+            B[own, 6 * k : 6 * k + 6] = _rigid_loads(E, float(a), stokes.moments(p))
             for j in range(k + 1, n):
                 other = slice(start[j], start[j + 1])
                 blk = np.zeros((sizes[k], sizes[j]))
@@ -258,7 +258,7 @@ class WallSolver:
         return A, B
 
     def _points(self, centre, frame, a, degree, rule):
-        xi, eta, wp = stokes.weighted_rule(degree, *(rule or stokes.Resolution(degree).points))
+        xi, eta, wp = stokes.weighted_rule(degree, *(rule or stokes.default_points(degree)))
         X = centre + a * (xi[:, None] * frame[:, 0] + eta[:, None] * frame[:, 1])
         return np.ascontiguousarray(X), (a * a) * wp
 
@@ -276,18 +276,22 @@ class WallSolver:
         return R
 
 
+@_njit
 def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
-    """(3K, 6): a disk's rigid-motion loads, as stokes._assemble builds them (axes E as columns)."""
+    """(3K, 6): a disk's rigid-motion loads, as stokes._assemble builds them (axes E as columns): row block
+    alpha is a^2 m0 E_alpha^T | a^3 (m1 (E_0 x E_alpha)^T + m2 (E_1 x E_alpha)^T)."""
     K = mom.shape[1]
-    out = np.empty((3, K, 6))
-    # row block alpha: a^2 m0 E[:, alpha]^T | a^3 (m1 (E0 x E_alpha)^T + m2 (E1 x E_alpha)^T)
-    c0, c1 = _cross_columns(E, 0), _cross_columns(E, 1)  # (3 alpha, 3): E_i x E_alpha
-    out[:, :, :3] = (a * a) * mom[0][None, :, None] * E.T[:, None, :]
-    out[:, :, 3:] = a**3 * (mom[1][None, :, None] * c0[:, None, :] + mom[2][None, :, None] * c1[:, None, :])
-    return out.reshape(3 * K, 6)
-
-
-def _cross_columns(E: np.ndarray, i: int) -> np.ndarray:
-    """(3, 3): row alpha is E[:, i] x E[:, alpha] (np.cross's Python overhead is most of a small one)."""
-    u, v = E[:, i], E
-    return np.stack([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]], axis=1)
+    out = np.empty((3 * K, 6))
+    c0 = np.empty(3)
+    c1 = np.empty(3)
+    for alpha in range(3):
+        for i in range(3):
+            j, k = (i + 1) % 3, (i + 2) % 3
+            c0[i] = E[j, 0] * E[k, alpha] - E[k, 0] * E[j, alpha]
+            c1[i] = E[j, 1] * E[k, alpha] - E[k, 1] * E[j, alpha]
+        for m in range(K):
+            row = alpha * K + m
+            for i in range(3):
+                out[row, i] = a * a * mom[0, m] * E[i, alpha]
+                out[row, 3 + i] = a**3 * (mom[1, m] * c0[i] + mom[2, m] * c1[i])
+    return out

@@ -42,7 +42,7 @@ _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 #: keeps the disks out), above the last the wall's correction is continued like a / h.
 GAPS = np.geomspace(0.05, 20.0, 33)
 #: The tilt coordinate t of the table (see the module docstring).
-T = np.linspace(0.0, 1.0, 17)
+T = np.linspace(0.0, 1.0, 33)
 FILE = Path(__file__).resolve().parent / "data" / "wall_table.npz"
 
 

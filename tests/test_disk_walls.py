@@ -26,16 +26,18 @@ WALL = [[0.0, 0.0, 1.0, 0.0]]  # the plane z = 0, fluid above
     a=st.floats(0.3, 3.0),
 )
 @example(gap=1.0, q=[0.0, 0.9375, 0.3125, 0.0], a=1.0)  # a flat disk upside down: |n . i3| = 1 - 2e-16
+@example(gap=0.0625, q=[0.0, 0.0, 0.5, 0.0078125], a=1.0)  # nearly flat, upside down, in the film (found)
 def test_the_table_is_the_stokes_model(gap, q, a):
     """One disk near a wall, any gap in the table and any orientation: the interpolated table against a
-    fresh Stokes solution, every entry within 0.2 % of the geometric mean of its diagonal entries (measured
-    1e-3 at worst over 150 random configurations, two thirds of them at gaps below 0.6 a)."""
+    fresh Stokes solution, every entry within 0.1 % of the geometric mean of its diagonal entries (measured
+    4.2e-4 at worst over 300 random configurations, a quarter of them nearly flat; with 17 tilts instead of
+    33 this test found 2.3e-3 at gap 0.0625 a, a nearly flat disk upside down)."""
     E = lie.quat_to_matrix(np.asarray(q) / np.linalg.norm(q))
     centre = np.array([[0.2, -0.4, a * (gap + math.sqrt(max(0.0, 1.0 - E[2, 2] ** 2)))]])
     exact = stokes_walls.WallSolver(0.7, WALL).resistance(centre, E[None], np.array([a]))
     table = DiskWalls(0.7, WALL).resistance(centre, E[None], np.array([a]))  # one disk: its block
     scale = np.sqrt(np.outer(np.diag(exact), np.diag(exact)))
-    assert np.max(np.abs(table - exact) / scale) < 2e-3
+    assert np.max(np.abs(table - exact) / scale) < 1e-3
 
 
 def flat_disk(height, walls=WALL):
