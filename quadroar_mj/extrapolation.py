@@ -68,6 +68,7 @@ class Romberg:
         self.previous: np.ndarray | None = None  # T[k-1][column], for the estimate
         self.levels = 0
         self.finest: Trajectory | None = None
+        self._composed: tuple[np.ndarray, np.ndarray] | None = None  # the result's path, once per run added
 
     def add(self, traj: Trajectory) -> None:
         """Add the run at half the step of the last one."""
@@ -82,6 +83,7 @@ class Romberg:
         self.row = row
         self.levels += 1
         self.finest = traj
+        self._composed = None
 
     @property
     def ready(self) -> bool:
@@ -97,14 +99,14 @@ class Romberg:
         """The extrapolated path (the finest run's shape and extra arrays)."""
         if not self.ready:
             raise ValueError(f"column {self.column} needs {self.column + 1} runs, the table has {self.levels}")
-        x, q = self._path(self.row[self.column])
+        x, q = self._result_path()
         return dataclasses.replace(self.finest, position=x, quaternion=q)
 
     def estimate(self) -> Estimate:
         """The result's estimated error: |T[k][j] - T[k-1][j]| / (2^(j+1) - 1) along the path."""
         if not self.estimated:
             raise ValueError(f"an error estimate of column {self.column} needs {self.column + 2} runs")
-        x, q = self._path(self.row[self.column])
+        x, q = self._result_path()
         xp, qp = self._path(self.previous)
         factor = 2 ** (self.column + 1) - 1
         scale = max(float(np.ptp(x, axis=0).max()), self.floor)
@@ -113,6 +115,11 @@ class Romberg:
             attitude=lie.rotation_angle(q, qp) / factor,
             scale=scale,
         )
+
+    def _result_path(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._composed is None:
+            self._composed = self._path(self.row[self.column])
+        return self._composed
 
     def _coordinates(self, traj: Trajectory) -> np.ndarray:
         if self.moves:

@@ -23,11 +23,12 @@ def run(*args: str, timeout: float = 300) -> str:
     return proc.stdout
 
 
-@pytest.mark.parametrize("script", sorted(p.name for p in SCRIPTS.glob("*.py")))
+#: The scripts that take options (readme_figures.py takes none: it only writes the README's pictures).
+OPTIONED = sorted(p.name for p in SCRIPTS.glob("*.py") if "argparse" in p.read_text())
+
+
+@pytest.mark.parametrize("script", OPTIONED)
 def test_every_script_explains_itself(script):
-    source = (SCRIPTS / script).read_text()
-    if "argparse" not in source:
-        pytest.skip("takes no options")
     assert "usage:" in run(str(SCRIPTS / script), "--help")
 
 

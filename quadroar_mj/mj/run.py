@@ -21,7 +21,7 @@ from mujoco import rollout
 from .. import extrapolation
 from .. import fluid as fluids
 from .. import regime as settings
-from ..programs import Program
+from ..programs import PiecewiseLinear, Program
 from ..regime import DRAGS, MAX_STEPS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)
 from ..scene import Scene
 from ..swimmer import Swimmer
@@ -358,8 +358,7 @@ def integrate(
         cost["planned"] = cost["done"] + 2 * refine
     result = table.result()
     extra = dict(result.extra, steps_per_period=np.array(levels))
-    if table.estimated:
-        estimate = table.estimate()
+    if table.estimated:  # the loop's last estimate is the result's
         extra.update(
             step_error=estimate.position,
             attitude_step_error=estimate.attitude,
@@ -500,8 +499,6 @@ class Session:
     for pieces of `piece` time units of `steps` MuJoCo steps each (one run, no accuracy control)."""
 
     def __init__(self, sw: Swimmer, fluid: fluids.FluidModel, *, piece: float, steps: int, scene: Scene | None = None):
-        from ..programs import PiecewiseLinear
-
         probe = PiecewiseLinear((0.0, piece), ((0.0,) * 5, (0.0,) * 5), unit=2 * math.pi)
         regime = settings.Regime(steps_per_period=round(steps * probe.period / piece), extrapolate=False, tolerance=0.0)
         bounded = scene is not None and scene.has_walls
@@ -520,8 +517,6 @@ class Session:
 
     def reset(self, position, quaternion, shape) -> None:
         """Start again at rest at a pose and a shape."""
-        from ..programs import PiecewiseLinear
-
         m = self.prepared.built.model
         m.body_mass[:], m.body_inertia[:] = self.inertia
         self.data = mujoco.MjData(m)
