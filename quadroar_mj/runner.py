@@ -98,10 +98,10 @@ class AnalyticSession:
     would take a disk across a wall is undone, and says so)."""
 
     def __init__(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None = None):
-        walls = scene.walls if scene is not None and scene.has_walls else None
         self.swimmer = swimmer
-        self.fluid = None if fluid_model == "free_space" else fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
-        self.boundaries = None if walls is None else scene.boundaries
+        # the solver's own paper model in free space, as Analytic.fluid
+        self.fluid = None if fluid_model == "free_space" else _session_fluid(swimmer, fluid_model, scene)
+        self.boundaries = scene.boundaries if scene is not None else None
 
     def reset(self, position, quaternion, shape) -> None:
         self.state = (np.array(position, float), np.array(quaternion, float), np.array(shape, float))
@@ -157,8 +157,7 @@ class MuJoCo(Backend):
     def session(self, swimmer, fluid_model, scene, *, piece, steps):
         from .mj import run
 
-        walls = scene.walls if scene is not None and scene.has_walls else None
-        fluid = fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
+        fluid = _session_fluid(swimmer, fluid_model, scene)
         return run.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene)
 
 
@@ -170,6 +169,12 @@ def get_backend(name: str) -> Backend:
     if name not in BACKENDS:
         raise ValueError(f"unknown backend {name!r}; expected one of {', '.join(BACKENDS)}")
     return BACKENDS[name]
+
+
+def _session_fluid(swimmer: Swimmer, fluid_model: str, scene: Scene | None) -> fluids.FluidModel:
+    """A session's fluid model, with its scene's walls (as Scenario.fluid makes a scenario's)."""
+    walls = scene.walls if scene is not None and scene.has_walls else None
+    return fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
 
 
 def session(
