@@ -154,6 +154,17 @@ def _qpos(m: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
     return states[..., 1 : 1 + m.nq]
 
 
+def _pose_and_shape(built: build.Built, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of qpos (N, nq) as position (N, 3), unit quaternion (N, 4) and shape (N, 5): s the mean of the
+    two body-link slides, then the four disk hinges."""
+    joints = qpos[:, built.shape_qpos]
+    shape = np.empty((qpos.shape[0], 5))
+    shape[:, 0] = 0.5 * (joints[:, 0] + joints[:, 1])
+    shape[:, 1:] = joints[:, 2:]
+    quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
+    return qpos[:, :3].copy(), quat, shape
+
+
 def run_trajectory(
     run: Run,
     program: Program,
@@ -243,13 +254,8 @@ class stepping:
 
     def piece(self, lo: int, hi: int) -> Trajectory:
         """The samples lo..hi (reached) as a trajectory: position, quaternion and shape."""
-        qpos = self.qpos[lo : hi + 1]
-        joints = qpos[:, self.run.built.shape_qpos]
-        shape = np.empty((qpos.shape[0], 5))
-        shape[:, 0] = 0.5 * (joints[:, 0] + joints[:, 1])
-        shape[:, 1:] = joints[:, 2:]
-        quat = qpos[:, 3:7] / np.linalg.norm(qpos[:, 3:7], axis=1, keepdims=True)
-        return Trajectory(t=self.t[lo : hi + 1], position=qpos[:, :3].copy(), quaternion=quat, shape=shape)
+        position, quat, shape = _pose_and_shape(self.run.built, self.qpos[lo : hi + 1])
+        return Trajectory(t=self.t[lo : hi + 1], position=position, quaternion=quat, shape=shape)
 
     def trajectory(self) -> Trajectory:
         """The whole trajectory with its records (after the iteration has ended)."""
@@ -540,16 +546,13 @@ class Session:
             rollout.rollout([m], [self.data], self.state[None], ctrl[None], nstep=n, state=states, sensordata=sensors)
             states, sensors = states[0], sensors[0]
         self.state = states[-1].copy()
-        qpos = _qpos(m, self.state)
-        joints = qpos[self.prepared.built.shape_qpos]
-        shape = np.concatenate([[0.5 * (joints[0] + joints[1])], joints[2:]])
-        quat = qpos[3:7] / np.linalg.norm(qpos[3:7])
+        position, quat, shape = (v[0] for v in _pose_and_shape(self.prepared.built, _qpos(m, self.state)[None]))
         contacts = _ContactLog(m, 2)
         contact = False
         if contacts.adr is not None:
             contacts.record(0, sensors, np.array([n]))
             contact = bool(np.isfinite(contacts.gap[1]))
-        return qpos[:3].copy(), quat, shape, contact
+        return position, quat, shape, contact
 
     def close(self) -> None:
         if self.callback is not None and not self.python:
