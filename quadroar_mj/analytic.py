@@ -24,10 +24,10 @@ from collections.abc import Callable, Sequence
 import numba
 import numpy as np
 
-from . import lie, resistance
+from . import checks, lie, resistance
 from .fluid import FluidModel, FreeSpace
 from .programs import Program
-from .swimmer import ParameterError, Swimmer
+from .swimmer import Swimmer
 from .trajectory import Trajectory
 
 #: Default steps per actuation period: 6e-8 relative position error on the paper's Fig. 8 orbit.
@@ -43,9 +43,7 @@ class Settings:
     steps_per_period: int = DEFAULT_STEPS_PER_PERIOD
 
     def __post_init__(self):
-        value = self.steps_per_period
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise ParameterError("analytic.steps_per_period", f"expected an integer >= 1, got {value!r}")
+        checks.integer("analytic.steps_per_period", self.steps_per_period)
 
 
 def _step_grid(knots: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -384,6 +382,48 @@ def integrate_batch(
             if progress is not None:
                 progress(done)
     return results
+
+
+@numba.njit(cache=True, nogil=True)
+def _compose_each(x, q, h, twists):
+    """Compose each copy's pose over its steps, in place: x (N, 3), q (N, 4), h (N, K), twists (N, K, 3, 6)."""
+    record = np.full(h.shape[1], -1, dtype=np.int64)
+    record[-1] = 0
+    pos, quat = np.empty((1, 3)), np.empty((1, 4))
+    for n in range(x.shape[0]):
+        lie.compose_magnus(x[n], q[n], h[n], twists[n], record, pos, quat)
+        x[n] = pos[0]
+        q[n] = quat[0]
+
+
+def advance_pieces(swimmer: Swimmer, position, quaternion, shape0, shape1, t0, t1, max_step: float):
+    """N copies of the swimmer in the paper's free-space model, each moving its shape at constant rates
+    from shape0 (N, 5) at t0 (N,) to shape1 at t1 (N,), from its pose (N, 3), (N, 4): the new poses and
+    shapes. The same arithmetic as integrate over the two-knot PiecewiseLinear program of each copy (the
+    same step grid, node times, twists and composition: equal to the last bit, tested), on arrays: the
+    batched environment's step. Every copy's interval must take the same number of steps of at most
+    max_step (true when they all last as long)."""
+    x = np.array(position, dtype=float).reshape(-1, 3)
+    q = np.array(quaternion, dtype=float).reshape(-1, 4)
+    shape0, shape1 = np.asarray(shape0, dtype=float), np.asarray(shape1, dtype=float)
+    t0, t1 = np.asarray(t0, dtype=float), np.asarray(t1, dtype=float)
+    if x.shape[0] == 0:
+        return x, q, shape1.reshape(0, 5)
+    gap = t1 - t0
+    slopes = (shape1 - shape0) / gap[:, None]  # as PiecewiseLinear.shape
+    counts = np.maximum(1, np.ceil(gap / max_step - 1e-9).astype(np.int64))  # as _step_grid, per copy
+    k = int(counts.max())
+    if (counts != k).any():
+        raise ValueError("advance_pieces: the copies' intervals take different numbers of steps")
+    h = np.repeat((gap / counts)[:, None], k, axis=1)
+    starts = t0[:, None] + np.arange(k)[None, :] * h
+    tn = starts[:, :, None] + h[:, :, None] * lie.MAGNUS_NODES
+    shapes = shape0[:, None, None, :] + slopes[:, None, None, :] * (tn - t0[:, None, None])[..., None]
+    twists = resistance.body_twist(swimmer, shapes, np.broadcast_to(slopes[:, None, None, :], shapes.shape))
+    for i in range(q.shape[0]):  # as integrate, which normalises its initial quaternion (a 1-D norm)
+        q[i] = q[i] / np.linalg.norm(q[i])
+    _compose_each(x, q, np.ascontiguousarray(h), np.ascontiguousarray(twists))
+    return x, q, shape0 + slopes * gap[:, None]  # the shape at t1 as shape(t1) computes it
 
 
 def sample_times(

@@ -31,7 +31,8 @@ import abc
 
 import numpy as np
 
-from . import resistance, stokes
+from . import checks, resistance, stokes
+from .checks import ParameterError
 
 
 class FluidModel(abc.ABC):
@@ -316,22 +317,40 @@ UNBOUNDED = ("oseen",)
 BOUNDED = ("walls", "disk_walls")
 
 
+def check(name, resolution=None, *, bounded: bool) -> None:
+    """The rules of a scenario's fluid section, in one place (make and the scenario call it): a model of
+    MODELS, one that needs walls only in a scene with walls and one for unbounded fluid only without,
+    and fluid.resolution (stokes' polynomial degree, 1 to stokes.MAX_DEGREE) for stokes alone.
+    Raises ParameterError naming fluid.model or fluid.resolution."""
+    checks.choice("fluid.model", name, MODELS)
+    if name in BOUNDED and not bounded:
+        raise ParameterError(
+            "fluid.model", f"{name} needs a scene with walls: a named scene with walls, or walls given in YAML"
+        )
+    if name in UNBOUNDED and bounded:
+        raise ParameterError(
+            "fluid.model", f"{name} is for unbounded fluid so far: scene: free (or fluid.model: walls)"
+        )
+    if resolution is not None:
+        if name != "stokes":
+            raise ParameterError("fluid.resolution", f"is a setting of fluid.model stokes, not of {name}")
+        checks.integer("fluid.resolution", resolution)
+        if resolution > stokes.MAX_DEGREE:
+            raise ParameterError(
+                "fluid.resolution", f"expected a polynomial degree from 1 to {stokes.MAX_DEGREE}, got {resolution!r}"
+            )
+
+
 def make(name: str, *, mu: float, walls=None, resolution: int | None = None) -> FluidModel:
-    """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, for "walls";
-    resolution: the Stokes model's polynomial degree, stokes.DEFAULT_DEGREE or, with walls,
-    stokes.DEFAULT_WALL_DEGREE if None)."""
-    if resolution is not None and name != "stokes":
-        raise ValueError(f"fluid.resolution is a setting of fluid.model stokes, not of {name}")
-    if name in UNBOUNDED and walls is not None and len(walls):
-        raise ValueError(f"fluid.model {name} is for unbounded fluid: use scene free")
+    """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, rows n1, n2, n3,
+    offset; resolution: the Stokes model's polynomial degree, stokes.DEFAULT_DEGREE or, with walls,
+    stokes.DEFAULT_WALL_DEGREE if None). The rules are check's."""
+    bounded = walls is not None and len(walls) > 0
+    check(name, resolution, bounded=bounded)
     if name == "stokes":
         return Stokes(mu, resolution, walls)
     if name == "free_space":
         return FreeSpace(mu)  # a scene's walls bound the swimmer but leave this drag as it is
     if name in BOUNDED:
-        if walls is None or len(walls) == 0:
-            raise ValueError(f"fluid.model {name} needs a scene with walls (scene: wall, tank or corner)")
         return MODELS[name](mu, walls)
-    if name == "oseen":
-        return Oseen(mu)
-    raise ValueError(f"unknown fluid model {name!r}")
+    return MODELS[name](mu)

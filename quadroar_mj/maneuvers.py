@@ -24,7 +24,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import analytic, lie, resistance
+from . import analytic, checks, lie, resistance
+from .checks import ParameterError
 from .paper import roll_optimum, transverse_optimum  # noqa: F401 (part of this module's API)
 from .programs import PiecewiseLinear
 from .swimmer import Swimmer
@@ -58,6 +59,103 @@ def configurations(name: str, theta0: float | None = None) -> tuple[np.ndarray, 
 #: What each stroked maneuver moves: twist component (V1, V2, V3, W1, W2, W3) it drives.
 AXIS = {"direct": 0, "transverse": 2, "roll": 3, "yaw": 5}
 MANEUVERS = ("direct", "transverse", "yaw", "roll", "pitch")
+#: How far a waypoint may lie from the start, in units of max(l, b): a guard before planning, so that a
+#: typo cannot plan a path that never ends.
+MAX_REACH = 1e4
+
+
+# --- the steps of a program (scenario program.steps) ------------------------------------------------
+# Each checks its own values; errors name the key relative to the step (``stroke``), and build() puts
+# them under ``steps[i]``.
+@dataclasses.dataclass(frozen=True)
+class Stroked:
+    """``cycles`` 4-tuples of a stroked maneuver (direct, transverse, yaw, roll) with stroke amplitude
+    ``stroke``; theta0 (transverse and roll): the configuration angle, the optimum if None; reverse: swap
+    the configurations A and B (the motion runs backwards)."""
+
+    maneuver: str
+    stroke: float
+    cycles: int = 1
+    theta0: float | None = None
+    reverse: bool = False
+
+    def __post_init__(self):
+        checks.choice("maneuver", self.maneuver, AXIS)
+        object.__setattr__(self, "stroke", checks.number("stroke", self.stroke, positive=True))
+        object.__setattr__(self, "cycles", checks.integer("cycles", self.cycles))
+        object.__setattr__(self, "reverse", checks.boolean("reverse", self.reverse))
+        if self.theta0 is not None:
+            if self.maneuver not in ("transverse", "roll"):
+                raise ParameterError("theta0", f"is a setting of transverse and roll, not of {self.maneuver}")
+            object.__setattr__(self, "theta0", checks.number("theta0", self.theta0))
+
+
+@dataclasses.dataclass(frozen=True)
+class Pitch:
+    """All disks turned together by ``revolutions`` turns: a pure rotation about x2. A non-zero multiple
+    of 1/8, so that the disks (turning by 8 pi revolutions in all) end on the paper's configurations."""
+
+    revolutions: float
+    maneuver: str = "pitch"
+
+    def __post_init__(self):
+        rev = checks.number("revolutions", self.revolutions)
+        if rev == 0 or abs(8 * rev - round(8 * rev)) > 1e-9:
+            raise ParameterError(
+                "revolutions",
+                "expected a non-zero multiple of 1/8 (the disks must end on the paper's configurations), "
+                f"got {self.revolutions!r}",
+            )
+        checks.choice("maneuver", self.maneuver, ("pitch",))
+        object.__setattr__(self, "revolutions", rev)
+
+
+@dataclasses.dataclass(frozen=True)
+class Waypoints:
+    """Go through each point (world) in turn, to within ``tolerance``; heading: the direction body x1
+    points at the last one; stroke: the largest stroke the planner uses (the swimmer's limit if None)."""
+
+    waypoints: tuple
+    tolerance: float = 0.5
+    heading: tuple | None = None
+    stroke: float | None = None
+
+    def __post_init__(self):
+        points = self.waypoints
+        if not isinstance(points, (list, tuple, np.ndarray)) or len(points) == 0:
+            raise ParameterError("waypoints", f"expected a non-empty list of [x, y, z], got {points!r}")
+        points = tuple(tuple(checks.vector(f"waypoints[{k}]", p, 3).tolist()) for k, p in enumerate(points))
+        object.__setattr__(self, "waypoints", points)
+        object.__setattr__(self, "tolerance", checks.number("tolerance", self.tolerance, positive=True))
+        if self.heading is not None:
+            object.__setattr__(self, "heading", tuple(checks.direction("heading", self.heading).tolist()))
+        if self.stroke is not None:
+            object.__setattr__(self, "stroke", checks.number("stroke", self.stroke, positive=True))
+
+
+Step = Stroked | Pitch | Waypoints
+
+
+def make_step(item) -> Step:
+    """A step from a scenario's mapping ({maneuver: ..., ...} or {waypoints: [...], ...}) or a step."""
+    if isinstance(item, (Stroked, Pitch, Waypoints)):
+        return item
+    if "waypoints" in item:
+        cls = Waypoints
+    else:
+        cls = Pitch if checks.choice("maneuver", item.get("maneuver"), MANEUVERS) == "pitch" else Stroked
+    for field in dataclasses.fields(cls):
+        if field.default is dataclasses.MISSING and field.name not in item:
+            raise ParameterError(field.name, f"missing; a {item.get('maneuver', 'waypoints')} step needs it")
+    return cls(**item)
+
+
+#: The keys each kind of step takes (its fields): the scenario reader's allowed keys.
+STEP_KEYS = {
+    **{name: tuple(f.name for f in dataclasses.fields(Stroked)) for name in AXIS},
+    "pitch": ("maneuver", "revolutions"),
+    "waypoints": tuple(f.name for f in dataclasses.fields(Waypoints)),
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -193,8 +291,8 @@ class Planner:
     ):
         """track: follow the planned pose with the analytic solver phase by phase (waypoints need it;
         a program of maneuvers alone, as the environments' primitives, does not)."""
-        if not nu_s > 0 or not nu_disk > 0:
-            raise PlanError("nu_s and nu_disk must be positive")
+        checks.number("nu_s", nu_s, positive=True)
+        checks.number("nu_disk", nu_disk, positive=True)
         self.sw, self.nu_s, self.nu_disk = swimmer, float(nu_s), float(nu_disk)
         self.t = 0.0
         self.shape = np.zeros(5)
@@ -252,11 +350,7 @@ class Planner:
 
     def pitch(self, revolutions: float, *, label: str = "pitch") -> None:
         """Turn all disks together by `revolutions` turns (s' = 0): a pure rotation about x2."""
-        if abs(8 * revolutions - round(8 * revolutions)) > 1e-9:
-            raise PlanError(
-                f"pitch revolutions must be a multiple of 1/8, got {revolutions}: the disks turn "
-                "by 8 pi x revolutions in all, which must stay a multiple of pi"
-            )
+        revolutions = Pitch(revolutions).revolutions  # the rule is Pitch's
         theta = self.shape[1:]
         # Equal angles reachable with rates summing to zero: (sum th + m pi) / 4; take the nearest.
         candidates = [
@@ -400,36 +494,58 @@ def _integrate_phase(sw: Swimmer, phase: Phase, position, quaternion):
 
 
 def build(
-    sw: Swimmer, steps: Sequence[dict], *, nu_s: float, nu_disk: float, position=(0, 0, 0), quaternion=(1, 0, 0, 0)
+    sw: Swimmer, steps: Sequence, *, nu_s: float, nu_disk: float, position=(0, 0, 0), quaternion=(1, 0, 0, 0)
 ) -> ManeuverProgram:
-    """A ManeuverProgram from validated scenario steps (scenario.py checks the keys).
+    """A ManeuverProgram from a program's steps: Stroked, Pitch or Waypoints, or the scenario's mappings
+    of them ({maneuver: direct|transverse|yaw|roll, stroke[, cycles, theta0, reverse]}, {maneuver: pitch,
+    revolutions}, {waypoints: [[x, y, z], ...][, tolerance, heading, stroke]}).
 
-    Each step: {maneuver: direct|transverse|yaw|roll, cycles, stroke[, theta0][, reverse]},
-    {maneuver: pitch, revolutions}, or {waypoints: [[x, y, z], ...], tolerance[, heading, stroke]}.
-    """
+    Raises ParameterError naming the key within the program (``nu_s``, ``steps[2].stroke``) for a value
+    out of range, and PlanError for a plan that cannot be made."""
+    if not isinstance(steps, (list, tuple)) or not steps:
+        raise ParameterError(
+            "steps",
+            f"expected a non-empty list of steps, each a mapping with maneuver: {', '.join(MANEUVERS)}, "
+            "or waypoints: [[x, y, z], ...]",
+        )
+    made = []
+    for i, item in enumerate(steps):
+        try:
+            step = make_step(item)
+            if getattr(step, "stroke", None) is not None:
+                sw.check_stroke("stroke", 0.0, step.stroke)
+            if isinstance(step, Waypoints):
+                reach = MAX_REACH * max(sw.l, sw.b)
+                for k, point in enumerate(step.waypoints):
+                    far = np.abs(np.array(point) - np.asarray(position, dtype=float)).max()  # no overflow
+                    if not far <= reach:
+                        raise ParameterError(
+                            f"waypoints[{k}]",
+                            f"{far:.3g} from the start; at most {reach:.3g} ({MAX_REACH:g} x max(l, b)): "
+                            "plan a shorter path",
+                        )
+        except ParameterError as err:
+            raise err.under(f"steps[{i}]") from None
+        made.append(step)
     planner = Planner(sw, nu_s=nu_s, nu_disk=nu_disk, position=position, quaternion=quaternion)
-    for i, step in enumerate(steps):
+    for i, step in enumerate(made):
         planner.step = i
-        if "waypoints" in step:
-            if "stroke" in step:
-                planner.stroke_max = step["stroke"]
-            for k, target in enumerate(step["waypoints"]):
-                last = k == len(step["waypoints"]) - 1
+        if isinstance(step, Waypoints):
+            if step.stroke is not None:
+                planner.stroke_max = step.stroke
+            for k, target in enumerate(step.waypoints):
+                last = k == len(step.waypoints) - 1
                 planner.go_to(
-                    target,
-                    tolerance=step["tolerance"],
-                    heading=step.get("heading") if last else None,
-                    label=f"waypoint {k + 1}",
+                    target, tolerance=step.tolerance, heading=step.heading if last else None, label=f"waypoint {k + 1}"
                 )
-        elif step["maneuver"] == "pitch":
-            planner.pitch(step["revolutions"])
+        elif isinstance(step, Pitch):
+            planner.pitch(step.revolutions)
         else:
-            name = step["maneuver"]
-            theta0 = step.get("theta0")
-            if theta0 is None and name in ("transverse", "roll"):
-                theta0 = transverse_optimum() if name == "transverse" else roll_optimum(sw)
-            for _ in range(step["cycles"]):
-                planner.cycle(name, step["stroke"], theta0=theta0, reverse=step.get("reverse", False))
+            theta0 = step.theta0
+            if theta0 is None and step.maneuver in ("transverse", "roll"):
+                theta0 = transverse_optimum() if step.maneuver == "transverse" else roll_optimum(sw)
+            for _ in range(step.cycles):
+                planner.cycle(step.maneuver, step.stroke, theta0=theta0, reverse=step.reverse)
     return planner.program()
 
 
@@ -438,10 +554,15 @@ __all__ = [
     "DiskSignal",
     "ManeuverProgram",
     "Phase",
+    "Pitch",
     "Planner",
+    "Step",
+    "Stroked",
     "Waypoint",
+    "Waypoints",
     "build",
     "configurations",
+    "make_step",
     "phase_index",
     "reorientation",
     "waypoint_errors",

@@ -8,15 +8,7 @@ from typing import Protocol
 
 import numpy as np
 
-from .swimmer import ParameterError
-
-
-def _finite(value) -> bool:
-    return (
-        isinstance(value, (int, float, np.floating, np.integer))
-        and not isinstance(value, bool)
-        and math.isfinite(value)
-    )
+from . import checks
 
 
 class Program(Protocol):
@@ -47,17 +39,10 @@ class Continuous:
 
     def __post_init__(self):
         """Each value checked here (ParameterError naming the scenario key); stored as floats."""
-        if not (_finite(self.omega) and self.omega > 0):
-            raise ParameterError("program.omega", f"expected a positive finite number, got {self.omega!r}")
-        if not _finite(self.s0):
-            raise ParameterError("program.s0", f"expected a finite number, got {self.s0!r}")
+        object.__setattr__(self, "omega", checks.number("program.omega", self.omega, positive=True))
+        object.__setattr__(self, "s0", checks.number("program.s0", self.s0))
         for key in ("nu", "theta0"):
-            value = getattr(self, key)
-            if not (isinstance(value, (list, tuple, np.ndarray)) and len(value) == 4 and all(map(_finite, value))):
-                raise ParameterError(f"program.{key}", f"expected a list of 4 finite numbers, got {value!r}")
-            object.__setattr__(self, key, tuple(float(v) for v in value))
-        object.__setattr__(self, "omega", float(self.omega))
-        object.__setattr__(self, "s0", float(self.s0))
+            object.__setattr__(self, key, tuple(checks.vector(f"program.{key}", getattr(self, key), 4).tolist()))
 
     @property
     def period(self) -> float:
@@ -74,6 +59,14 @@ class Continuous:
         shape[..., 1:] = np.asarray(self.theta0, dtype=float) + nu * t[..., None]
         rates[..., 1:] = nu
         return shape, rates
+
+    @classmethod
+    def from_k(cls, omega, s0, k, dnu=(0.0, 0.0, 0.0, 0.0), theta0=(0.0, 0.0, 0.0, 0.0)) -> Continuous:
+        """The paper's disk rates by k (section IV): nu = omega / k (1, 1, -1, -1) + dnu."""
+        omega = checks.number("program.omega", omega, positive=True)
+        k = checks.number("program.k", k, positive=True)
+        nu = omega / k * np.array([1.0, 1.0, -1.0, -1.0]) + checks.vector("program.dnu", dnu, 4)
+        return cls(omega=omega, s0=s0, nu=tuple(nu.tolist()), theta0=theta0)
 
     def breakpoints(self, t0, t1):
         return np.empty(0)

@@ -6,9 +6,9 @@ value is an error whichever backend runs, and the backend gets them ready-made. 
 from __future__ import annotations
 
 import dataclasses
-import math
 
-from .swimmer import ParameterError
+from . import checks
+from .checks import ParameterError
 
 #: Drag paths a scenario may ask for (mujoco.drag); mj.build.build knows one more, "none" (rendering).
 DRAGS = ("native", "actuators", "callback")
@@ -61,24 +61,21 @@ class Regime:
     contact_margin: float = 0.25
 
     def __post_init__(self):
-        if self.inertia not in (None, *INERTIAS):
-            raise ParameterError("mujoco.inertia", f"expected one of {', '.join(INERTIAS)}, got {self.inertia!r}")
+        if self.inertia is not None:
+            checks.choice("mujoco.inertia", self.inertia, INERTIAS)
         for key in ("steps_per_period", "max_steps_per_period"):
             value = getattr(self, key)
-            if value is None and key == "max_steps_per_period":
-                continue
-            if isinstance(value, bool) or not isinstance(value, int) or value < MIN_STEPS_PER_PERIOD:
-                raise ParameterError(f"mujoco.{key}", f"expected an integer >= {MIN_STEPS_PER_PERIOD}, got {value!r}")
-        if not isinstance(self.extrapolate, bool):
-            raise ParameterError("mujoco.extrapolate", f"expected true or false, got {self.extrapolate!r}")
-        for key in ("disk_mass", "frame_mass", "thickness", "servo_damping", "contact_margin", "tolerance"):
-            value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ParameterError(f"mujoco.{key}", f"expected a finite number, got {value!r}")
-            if not (value > 0 or (key == "tolerance" and value == 0)):
-                what = "a number >= 0 (0: no accuracy control)" if key == "tolerance" else "a positive number"
-                raise ParameterError(f"mujoco.{key}", f"expected {what}, got {value!r}")
-            object.__setattr__(self, key, float(value))
+            if value is not None or key == "steps_per_period":
+                checks.integer(f"mujoco.{key}", value, minimum=MIN_STEPS_PER_PERIOD)
+        checks.boolean("mujoco.extrapolate", self.extrapolate)
+        for key in ("disk_mass", "frame_mass", "thickness", "servo_damping", "contact_margin"):
+            object.__setattr__(self, key, checks.number(f"mujoco.{key}", getattr(self, key), positive=True))
+        tolerance = checks.number("mujoco.tolerance", self.tolerance)
+        if not tolerance >= 0:
+            raise ParameterError(
+                "mujoco.tolerance", f"expected a number >= 0 (0: no accuracy control), got {tolerance}"
+            )
+        object.__setattr__(self, "tolerance", tolerance)
         finest = self.steps_per_period * 2 ** (self.min_runs - 1)
         if self.max_steps_per_period is None:
             object.__setattr__(self, "max_steps_per_period", max(MAX_STEPS_PER_PERIOD, finest))
@@ -113,8 +110,7 @@ class MujocoSettings:
     drag: str = "native"
 
     def __post_init__(self):
-        if self.drag not in DRAGS:
-            raise ParameterError("mujoco.drag", f"expected one of {', '.join(DRAGS)}, got {self.drag!r}")
+        checks.choice("mujoco.drag", self.drag, DRAGS)
 
 
 def resolve(given: dict, *, walls: bool, coupled: bool, native: bool) -> tuple[MujocoSettings, str | None]:

@@ -18,11 +18,12 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import analytic, lie, paths, provenance, regime, stokes
+from . import analytic, checks, lie, maneuvers, paths, provenance, regime
 from . import fluid as fluids
 from . import scene as scenes
+from .checks import ParameterError
 from .programs import Continuous, PiecewiseLinear, Program
-from .swimmer import ParameterError, Swimmer
+from .swimmer import Swimmer
 
 
 class ScenarioError(ValueError):
@@ -35,6 +36,8 @@ class ScenarioError(ValueError):
 
 
 _MISSING = object()
+#: Keys that may be given as null: the sections (null is an empty mapping).
+NULLABLE = ("geometry", "fluid", "initial", "duration", "output", "analytic", "mujoco")
 
 
 class _Section:
@@ -48,9 +51,11 @@ class _Section:
                 path, f"expected a mapping with keys {', '.join(allowed)}; got {type(data).__name__} {data!r}"
             )
         self.data, self.path = data, path
-        for key in data:
+        for key, value in data.items():
             if key not in allowed:
                 raise ScenarioError(self._key(str(key)), f"unknown key; expected one of {', '.join(allowed)}")
+            if value is None and key not in NULLABLE:
+                raise ScenarioError(self._key(key), "got null (leave the key out for its default)")
 
     def _key(self, key: str) -> str:
         return f"{self.path}.{key}" if self.path else key
@@ -141,8 +146,59 @@ class Scenario:
     allow_large: bool = False
 
     def __post_init__(self):
+        """The rules of the sections without an object of their own (initial, duration, output, the fluid
+        choice) and those across sections, checked here: ParameterError naming the key."""
         if isinstance(self.scene, str):  # dataclasses.replace(scn, scene="free"), for scripts and tests
             object.__setattr__(self, "scene", scenes.Scene(self.scene))
+        fluids.check(self.fluid_model, self.fluid_resolution, bounded=self.has_walls)
+        position = checks.vector("initial.position", self.position, 3)
+        if not np.abs(position).max() <= MAX_POSITION * self.swimmer.a:
+            raise ParameterError(
+                "initial.position",
+                f"at most {MAX_POSITION:g} disk radii from the origin (double precision keeps 1e-4 a there), "
+                f"got {position.tolist()!r}",
+            )
+        quaternion = checks.vector("initial.quaternion", self.quaternion, 4)
+        norm = np.linalg.norm(quaternion)
+        if abs(norm - 1.0) > 1e-6:
+            raise ParameterError("initial.quaternion", f"expected a unit quaternion (w, x, y, z), norm is {norm:.9g}")
+        object.__setattr__(self, "position", position)
+        object.__setattr__(self, "quaternion", quaternion / norm)
+        if (self.duration_periods is None) == (self.duration_time is None):
+            raise ParameterError("duration", "expected exactly one of duration.periods or duration.time")
+        for key in ("periods", "time"):
+            value = getattr(self, f"duration_{key}")
+            if value is not None:
+                object.__setattr__(self, f"duration_{key}", checks.number(f"duration.{key}", value, positive=True))
+        samples = checks.integer("output.samples_per_period", self.samples_per_period)
+        object.__setattr__(self, "samples_per_period", samples)
+        object.__setattr__(self, "allow_large", checks.boolean("output.allow_large", self.allow_large))
+        count = self.periods * samples
+        if not (count <= MAX_SAMPLES or (self.allow_large and math.isfinite(count))):
+            raise ParameterError(
+                "duration",
+                f"{count:.3g} samples ({samples} a period); at most {MAX_SAMPLES:.0e}: shorten the run or lower "
+                f"output.samples_per_period{ALLOW if math.isfinite(count) else ''}",
+            )
+        if isinstance(self.program, Continuous):
+            self.swimmer.check_stroke("program.s0", *self.program.stroke_range(0.0, math.inf))
+        if self.has_walls:
+            self._check_start()
+
+    def _check_start(self) -> None:
+        """Every disk starts in the fluid: a start across a wall is a typo, not a contact."""
+        from .trajectory import Trajectory
+
+        shape, _ = self.program.shape(np.array([0.0]))
+        start = Trajectory(np.zeros(1), self.position[None], self.quaternion[None], shape)
+        gaps = analytic.clearances(self.swimmer, start, self.scene.boundaries)[0]
+        if gaps.min() < 0:
+            n = int(np.argmin(gaps))
+            raise ParameterError(
+                "initial.position",
+                f"disk D{n + 1} starts {-gaps[n] / self.swimmer.a:.3g} a inside a wall of the scene: start the "
+                "swimmer in the fluid (on the side the walls' normals point to)",
+            )
 
     @property
     def has_walls(self) -> bool:
@@ -234,10 +290,10 @@ class Scenario:
     __hash__ = None
 
 
-#: The most samples a run may write (about 1.2 GB of npz), and how far a waypoint may lie from the start
-#: in units of max(l, b): guards before work, so that a typo cannot start a run that never ends.
+#: The most samples a run may write (about 1.2 GB of npz): a guard before work, so that a typo cannot
+#: start a run that never ends; and how far a waypoint may lie from the start (maneuvers.MAX_REACH).
 MAX_SAMPLES = 10_000_000
-MAX_REACH = 1e4
+MAX_REACH = maneuvers.MAX_REACH
 #: How far from the origin a swimmer may start, in disk radii.
 MAX_POSITION = 1e12
 #: The most solver steps a run may take (regime.MAX_STEPS).
@@ -258,7 +314,7 @@ FLUID_MODELS = tuple(fluids.MODELS)
 
 
 def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
-    """program (continuous): Continuous checks the values; the reader the keys, and k's shorthand."""
+    """program (continuous): Continuous checks the values, the Scenario its stroke; the reader the keys."""
     for key in ("omega", "s0"):
         if not sec.has(key):
             raise ScenarioError(f"program.{key}", "missing; expected a number")
@@ -268,114 +324,38 @@ def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Progra
             "give either program.nu (four disk rates) or program.k "
             "(nu = omega/k (1, 1, -1, -1) + dnu), not both or neither",
         )
-    omega = sec.data["omega"]
+    given = {key: sec.data[key] for key in ("omega", "s0", "theta0") if sec.has(key)}
     if sec.has("k"):
-        k = sec.number("k", positive=True)
-        Continuous(omega=omega, s0=0.0, nu=(0.0,) * 4)  # omega checked before k's nu is made of it
-        nu = omega / k * np.array([1.0, 1.0, -1.0, -1.0]) + sec.vector("dnu", 4, [0.0, 0.0, 0.0, 0.0])
-    else:
-        if sec.has("dnu"):
-            raise ScenarioError("program.dnu", "goes with program.k, not with program.nu")
-        nu = sec.data["nu"]
-    program = Continuous(omega=omega, s0=sec.data["s0"], nu=nu, theta0=sec.data.get("theta0", (0.0,) * 4))
-    _check_stroke(swimmer, "program.s0", *program.stroke_range(0.0, math.inf))
-    return program
-
-
-def _check_stroke(swimmer: Swimmer, key: str, lo: float, hi: float) -> None:
-    try:
-        swimmer.check_stroke(key, lo, hi)
-    except ParameterError as err:
-        raise ScenarioError(err.key, err.message) from None
-
-
-MANEUVER_KEYS = {
-    "direct": ("maneuver", "cycles", "stroke", "reverse"),
-    "transverse": ("maneuver", "cycles", "stroke", "theta0", "reverse"),
-    "yaw": ("maneuver", "cycles", "stroke", "reverse"),
-    "roll": ("maneuver", "cycles", "stroke", "theta0", "reverse"),
-    "pitch": ("maneuver", "revolutions"),
-}
-WAYPOINT_KEYS = ("waypoints", "tolerance", "heading", "stroke")
+        return Continuous.from_k(k=sec.data["k"], **given, **({"dnu": sec.data["dnu"]} if sec.has("dnu") else {}))
+    if sec.has("dnu"):
+        raise ScenarioError("program.dnu", "goes with program.k, not with program.nu")
+    return Continuous(nu=sec.data["nu"], **given)
 
 
 def _maneuvers(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
-    from . import maneuvers
-
-    nu_s = sec.number("nu_s", positive=True)
-    nu_disk = sec.number("nu_disk", positive=True)
+    """program (maneuvers): the steps' objects (maneuvers.Stroked, Pitch, Waypoints) and the planner
+    check the values; the reader the keys."""
+    for key in ("nu_s", "nu_disk"):
+        if not sec.has(key):
+            raise ScenarioError(f"program.{key}", "missing; expected a number")
     raw = sec.data.get("steps")
-    if not isinstance(raw, list) or not raw:
-        raise ScenarioError(
-            "program.steps",
-            "expected a non-empty list of steps, each a mapping with "
-            f"maneuver: {', '.join(MANEUVER_KEYS)}, or waypoints: [[x, y, z], ...]",
-        )
-    steps = []
-    for i, item in enumerate(raw):
+    for i, item in enumerate(raw if isinstance(raw, list) else ()):
         path = f"program.steps[{i}]"
         if not isinstance(item, Mapping) or ("maneuver" in item) == ("waypoints" in item):
             raise ScenarioError(
                 path,
-                "expected a mapping with either maneuver: (one of "
-                f"{', '.join(MANEUVER_KEYS)}) or waypoints: [[x, y, z], ...]",
+                f"expected a mapping with either maneuver: (one of {', '.join(maneuvers.MANEUVERS)}) "
+                "or waypoints: [[x, y, z], ...]",
             )
-        if "waypoints" in item:
-            step_sec = _Section(item, path, WAYPOINT_KEYS)
-            points = item["waypoints"]
-            if not isinstance(points, list) or not points:
-                raise ScenarioError(f"{path}.waypoints", f"expected a non-empty list of [x, y, z], got {points!r}")
-            wp = _Section(
-                {f"[{k}]": p for k, p in enumerate(points)},
-                f"{path}.waypoints",
-                tuple(f"[{k}]" for k in range(len(points))),
-            )
-            reach = MAX_REACH * max(swimmer.l, swimmer.b)
-            for k in range(len(points)):
-                far = np.abs(wp.vector(f"[{k}]", 3) - position).max()  # no overflow for huge values
-                if not far <= reach:
-                    raise ScenarioError(
-                        f"{path}.waypoints[{k}]",
-                        f"{far:.3g} from the start; at most {reach:.3g} ({MAX_REACH:g} x max(l, b)): "
-                        "plan a shorter path",
-                    )
-            step = {
-                "waypoints": [wp.vector(f"[{k}]", 3).tolist() for k in range(len(points))],
-                "tolerance": step_sec.number("tolerance", 0.5, positive=True),
-            }
-            if step_sec.has("heading"):
-                heading = step_sec.vector("heading", 3)
-                if np.linalg.norm(heading) == 0:
-                    raise ScenarioError(f"{path}.heading", "expected a non-zero direction [x, y, z]")
-                step["heading"] = heading.tolist()
-            if step_sec.has("stroke"):
-                step["stroke"] = step_sec.number("stroke", positive=True)
-                _check_stroke(swimmer, f"{path}.stroke", 0.0, step["stroke"])
-        else:
-            name = _Section({"maneuver": item["maneuver"]}, path, ("maneuver",)).choice(
-                "maneuver", tuple(MANEUVER_KEYS)
-            )
-            step_sec = _Section(item, path, MANEUVER_KEYS[name])
-            step = {"maneuver": name}
-            if name == "pitch":
-                rev = step_sec.number("revolutions")
-                if rev == 0 or abs(8 * rev - round(8 * rev)) > 1e-9:
-                    raise ScenarioError(
-                        f"{path}.revolutions",
-                        "expected a non-zero multiple of 1/8 (the disks "
-                        f"must end on the paper's configurations), got {rev!r}",
-                    )
-                step["revolutions"] = rev
-            else:
-                step["cycles"] = step_sec.integer("cycles", 1)
-                step["stroke"] = step_sec.number("stroke", positive=True)
-                _check_stroke(swimmer, f"{path}.stroke", 0.0, step["stroke"])
-                step["reverse"] = step_sec.boolean("reverse", False)
-                if name in ("transverse", "roll") and step_sec.has("theta0"):
-                    step["theta0"] = step_sec.number("theta0")
-        steps.append(step)
+        kind = "waypoints" if "waypoints" in item else item["maneuver"]
+        if kind in maneuvers.STEP_KEYS:
+            _Section(item, path, maneuvers.STEP_KEYS[kind])
     try:
-        return maneuvers.build(swimmer, steps, nu_s=nu_s, nu_disk=nu_disk, position=position, quaternion=quaternion)
+        return maneuvers.build(
+            swimmer, raw, nu_s=sec.data["nu_s"], nu_disk=sec.data["nu_disk"], position=position, quaternion=quaternion
+        )
+    except ParameterError as err:
+        raise err.under("program") from None
     except maneuvers.PlanError as err:  # only the planner's own refusals; any other error is a bug to see
         raise ScenarioError("program.steps", str(err)) from None
 
@@ -408,58 +388,29 @@ def from_dict(data: Any, source: str | None = None, *, copy_data: bool = True) -
 
 
 def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenario:
+    """The reader: it checks the keys (unknown, missing, which go together) and hands the values to the
+    objects that check them (Swimmer, Scene, the programs, analytic.Settings, regime.Regime, Scenario)."""
     root = _Section(data, "", TOP_KEYS)
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
     fluid = root.section("fluid", ("mu", "model", "resolution"))
     scene = _scene(root)
-    walled = scene.name != "free"
     # near walls the physical default is the wall hydrodynamics
-    fluid_model = fluid.choice("model", FLUID_MODELS, "walls" if walled else "free_space")
-    if fluid_model in fluids.BOUNDED and not walled:
-        names = ", ".join(n for n in SCENE_NAMES if n != "free")
-        raise ScenarioError(
-            "fluid.model", f"{fluid_model} needs a scene with walls: scene: {names}, or walls given in YAML"
-        )
-    if fluid_model in fluids.UNBOUNDED and walled:
-        raise ScenarioError(
-            "fluid.model", f"{fluid_model} is for unbounded fluid so far: scene: free (or fluid.model: walls)"
-        )
-    resolution = None
-    if fluid.has("resolution"):
-        if fluid_model != "stokes":
-            raise ScenarioError("fluid.resolution", f"is a setting of fluid.model stokes, not of {fluid_model}")
-        resolution = fluid.integer("resolution")
-        if resolution > stokes.MAX_DEGREE:
-            raise ScenarioError(
-                "fluid.resolution", f"expected a polynomial degree from 1 to {stokes.MAX_DEGREE}, got {resolution!r}"
-            )
+    fluid_model = fluid.data.get("model", "walls" if scene.has_walls else "free_space")
+    resolution = fluid.data.get("resolution")
+    fluids.check(fluid_model, resolution, bounded=scene.has_walls)  # before the mujoco section's defaults
     swimmer = Swimmer(
-        a=geo.number("a", 1.0),
-        b=geo.number("b", 5.0),
-        l=geo.number("l", 5.0),
-        mu=fluid.number("mu", 1.0),
-        stroke_min=geo.number("stroke_min", None),
-        stroke_max=geo.number("stroke_max", None),
+        **{key: geo.data[key] for key in geo.data},
+        **({"mu": fluid.data["mu"]} if fluid.has("mu") else {}),
     )
 
     init = root.section("initial", ("position", "quaternion", "rpy"))
-    position = init.vector("position", 3, [0.0, 0.0, 0.0])
-    if not np.abs(position).max() <= MAX_POSITION * swimmer.a:
-        raise ScenarioError(
-            "initial.position",
-            f"at most {MAX_POSITION:g} disk radii from the origin (double precision keeps 1e-4 a there), "
-            f"got {position.tolist()!r}",
-        )
+    position = checks.vector("initial.position", init.data.get("position", [0.0, 0.0, 0.0]), 3)
     if init.has("quaternion") and init.has("rpy"):
         raise ScenarioError("initial.rpy", "give either initial.quaternion or initial.rpy, not both")
     if init.has("rpy"):
-        quaternion = lie.rpy_to_quat(init.vector("rpy", 3))
+        quaternion = lie.rpy_to_quat(checks.vector("initial.rpy", init.data["rpy"], 3))
     else:
-        quaternion = init.vector("quaternion", 4, [1.0, 0.0, 0.0, 0.0])
-        norm = np.linalg.norm(quaternion)
-        if abs(norm - 1.0) > 1e-6:
-            raise ScenarioError("initial.quaternion", f"expected a unit quaternion (w, x, y, z), norm is {norm:.9g}")
-        quaternion = quaternion / norm
+        quaternion = checks.vector("initial.quaternion", init.data.get("quaternion", [1.0, 0.0, 0.0, 0.0]), 4)
 
     prog_raw = root.data.get("program")
     if not isinstance(prog_raw, Mapping):
@@ -471,29 +422,15 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
     program = parse(_Section(prog_raw, "program", allowed), swimmer, position, quaternion)
 
     # A pulsed program lasts as long as its steps take; a duration, if given, cuts or pads it.
-    natural_end = program.times[-1] if isinstance(program, PiecewiseLinear) else None
+    natural_end = float(program.times[-1]) if isinstance(program, PiecewiseLinear) else None
     dur = root.section("duration", ("periods", "time"), required=natural_end is None)
-    given = [key for key in ("periods", "time") if dur.has(key)]
-    if len(given) > 1 or (not given and natural_end is None):
-        raise ScenarioError("duration", "expected exactly one of duration.periods or duration.time")
-    periods = dur.number("periods", None, positive=True)
-    time = dur.number("time", None, positive=True) if given else float(natural_end)
+    periods = dur.data.get("periods")
+    time = dur.data.get("time", natural_end if not dur.has("periods") else None)
     out = root.section("output", ("samples_per_period", "allow_large"))
-    samples = out.integer("samples_per_period", 20)
-    allow_large = out.boolean("allow_large", False)
-    count = (periods if periods is not None else time / program.period) * samples
-    if not (count <= MAX_SAMPLES or (allow_large and math.isfinite(count))):
-        raise ScenarioError(
-            "duration",
-            f"{count:.3g} samples ({samples} a period); at most {MAX_SAMPLES:.0e}: shorten the run or lower "
-            f"output.samples_per_period{ALLOW if math.isfinite(count) else ''}",
-        )
 
-    if walled:
-        _check_start(scene, swimmer, program, position, quaternion)
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
     settings = analytic.Settings(**ana.data)  # it checks its values (ParameterError naming the key)
-    mujoco = _mujoco(root.section("mujoco", BACKEND_KEYS["mujoco"]), walled, fluid_model)
+    mujoco = _mujoco(root.section("mujoco", BACKEND_KEYS["mujoco"]), scene.has_walls, fluid_model)
     return Scenario(
         swimmer,
         program,
@@ -501,7 +438,7 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
         quaternion,
         periods,
         time,
-        samples,
+        out.data.get("samples_per_period", 20),
         settings,
         mujoco,
         source,
@@ -509,55 +446,37 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
         fluid_model,
         resolution,
         copy.deepcopy(dict(data)) if copy_data else data,
-        allow_large,
+        out.data.get("allow_large", False),
     )
 
 
-def _check_start(scene, swimmer: Swimmer, program: Program, position, quaternion) -> None:
-    """Every disk starts in the fluid: a start across a wall is a typo, not a contact."""
-    from .trajectory import Trajectory
-
-    shape, _ = program.shape(np.array([0.0]))
-    start = Trajectory(np.zeros(1), position[None], quaternion[None], shape)
-    gaps = analytic.clearances(swimmer, start, scene.boundaries)[0]
-    if gaps.min() < 0:
-        n = int(np.argmin(gaps))
-        raise ScenarioError(
-            "initial.position",
-            f"disk D{n + 1} starts {-gaps[n] / swimmer.a:.3g} a inside a wall of the scene: start the swimmer in "
-            "the fluid (on the side the walls' normals point to)",
-        )
-
-
 def _scene(root: _Section) -> scenes.Scene:
-    """scene: a name (models/scene*.xml) or a mapping of walls and/or a box."""
+    """scene: a name (models/scene*.xml) or a mapping of walls and/or a box; scene.Wall and box_walls
+    check the values."""
     raw = root.data.get("scene", "free")
-    if isinstance(raw, Mapping):
-        sec = _Section(raw, "scene", SCENE_KEYS)
-        if not raw:
-            raise ScenarioError(
-                "scene", f"expected walls: [...] and/or box: {{...}}, or one of {', '.join(SCENE_NAMES)}"
-            )
-        walls = []
-        if sec.has("walls"):
-            items = raw["walls"]
-            if not isinstance(items, list) or not items:
-                raise ScenarioError("scene.walls", "expected a non-empty list of {point: [x, y, z], normal: [x, y, z]}")
-            for k, item in enumerate(items):
-                wall = _Section(item, f"scene.walls[{k}]", ("point", "normal"))
-                point, normal = wall.vector("point", 3), wall.vector("normal", 3)
-                if not np.linalg.norm(normal) > 0:
-                    raise ScenarioError(f"scene.walls[{k}].normal", "expected a non-zero direction (into the fluid)")
-                walls.append(scenes.Wall(tuple(point), tuple(normal)))
-        if sec.has("box"):
-            box = sec.section("box", ("center", "half_size"))
-            half = box.vector("half_size", 3)
-            if not (half > 0).all():
-                raise ScenarioError("scene.box.half_size", f"expected three positive numbers, got {half.tolist()!r}")
-            walls.extend(scenes.box_walls(box.vector("center", 3, [0.0, 0.0, 0.0]), half))
-        return scenes.Scene("custom", tuple(walls))
-    name = _Section({"scene": raw}, "", ("scene",)).choice("scene", SCENE_NAMES)
-    return scenes.Scene(name)
+    if not isinstance(raw, Mapping):
+        return scenes.Scene(raw)
+    sec = _Section(raw, "scene", SCENE_KEYS)
+    if not raw:
+        raise ScenarioError("scene", f"expected walls: [...] and/or box: {{...}}, or one of {', '.join(SCENE_NAMES)}")
+    walls = []
+    if sec.has("walls"):
+        items = raw["walls"]
+        if not isinstance(items, list) or not items:
+            raise ScenarioError("scene.walls", "expected a non-empty list of {point: [x, y, z], normal: [x, y, z]}")
+        for k, item in enumerate(items):
+            wall = _Section(item, f"scene.walls[{k}]", ("point", "normal"))
+            try:
+                walls.append(scenes.Wall(wall.data.get("point"), wall.data.get("normal")))
+            except ParameterError as err:
+                raise err.under(f"scene.walls[{k}]") from None
+    if sec.has("box"):
+        box = sec.section("box", ("center", "half_size"))
+        try:
+            walls.extend(scenes.box_walls(box.data.get("center", [0.0, 0.0, 0.0]), box.data.get("half_size")))
+        except ParameterError as err:
+            raise err.under("scene.box") from None
+    return scenes.Scene("custom", tuple(walls))
 
 
 def _mujoco(sec: _Section, walls: bool, fluid_model: str) -> regime.MujocoSettings:

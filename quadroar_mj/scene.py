@@ -17,12 +17,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from . import paths
+from . import checks, paths
+from .checks import ParameterError
 
 _PREFIX = "scene"
 
@@ -55,15 +55,9 @@ class Wall:
     size: tuple[float, float, float] = dataclasses.field(default=_PLANE_SIZE, compare=False)  # drawing only
 
     def __post_init__(self):
-        n = np.asarray(self.normal, dtype=float)
-        p = np.asarray(self.point, dtype=float)
-        if n.shape != (3,) or p.shape != (3,) or not (np.isfinite(n).all() and np.isfinite(p).all()):
-            raise ValueError("a wall needs a point [x, y, z] and a normal [x, y, z] of finite numbers")
-        norm = float(np.linalg.norm(n))
-        if not norm > 0 or not math.isfinite(norm):
-            raise ValueError(f"a wall's normal must be a non-zero direction, got {list(self.normal)!r}")
-        object.__setattr__(self, "normal", tuple((n / norm).tolist()))
-        object.__setattr__(self, "point", tuple(p.tolist()))
+        """Checked here; errors name the key relative to the wall (``point``, ``normal``)."""
+        object.__setattr__(self, "point", tuple(checks.vector("point", self.point, 3).tolist()))
+        object.__setattr__(self, "normal", tuple(checks.direction("normal", self.normal).tolist()))
 
     @property
     def row(self) -> list[float]:
@@ -73,9 +67,9 @@ class Wall:
 
 def box_walls(center, half_size) -> tuple[Wall, ...]:
     """The six walls of the box |X_i - center_i| < half_size_i, facing inwards."""
-    c, h = np.asarray(center, dtype=float), np.asarray(half_size, dtype=float)
+    c, h = checks.vector("center", center, 3), checks.vector("half_size", half_size, 3)
     if not (h > 0).all():
-        raise ValueError(f"a box's half_size must be positive, got {np.asarray(half_size).tolist()!r}")
+        raise ParameterError("half_size", f"expected three positive numbers, got {h.tolist()!r}")
     walls = []
     for axis in range(3):
         others = [k for k in range(3) if k != axis]
@@ -98,9 +92,9 @@ class Scene:
 
     def __post_init__(self):
         if self.custom and self.name != "custom":
-            raise ValueError("a scene with walls given in YAML is named 'custom'")
-        if not self.custom and self.name not in FILES:
-            raise ValueError(f"unknown scene {self.name!r}; expected one of {', '.join(NAMES)}")
+            raise ParameterError("scene", "a scene with walls given in YAML is named 'custom'")
+        if not self.custom:
+            checks.choice("scene", self.name, NAMES)
 
     @property
     def has_walls(self) -> bool:

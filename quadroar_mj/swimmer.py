@@ -7,15 +7,7 @@ import math
 
 import numpy as np
 
-
-class ParameterError(ValueError):
-    """A parameter the model cannot mean; ``key`` names it as a scenario would (``geometry.a``)."""
-
-    def __init__(self, key: str, message: str):
-        super().__init__(f"{key}: {message}")
-        self.key = key
-        self.message = message
-
+from .checks import ParameterError
 
 # Disk n sits at (l_n, b_n, 0) in the body frame: front disks n=1,2 at +(l+s), left disks n=1,3 at +b.
 FRONT_SIGN = np.array([1.0, 1.0, -1.0, -1.0])

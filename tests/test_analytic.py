@@ -232,3 +232,28 @@ def test_batch_equals_single_runs():
 def test_rejects_bad_sample_times():
     with pytest.raises(ValueError, match="increasing"):
         analytic.integrate(PAPER, fig8(), np.array([0.0, 1.0, 1.0]))
+
+
+def test_advance_pieces_is_integrate_over_each_copys_piece():
+    """The batched step (the vector environment's) is integrate on each copy's two-knot program, bit for bit."""
+    from quadroar_mj.programs import PiecewiseLinear
+
+    rng = np.random.default_rng(7)
+    sw = Swimmer()
+    n, step = 5, 0.7
+    x0 = rng.normal(size=(n, 3))
+    q0 = rng.normal(size=(n, 4))
+    q0 /= np.linalg.norm(q0, axis=1)[:, None]
+    s0 = np.column_stack([rng.uniform(-1, 2, n), rng.uniform(-3, 3, (n, 4))])
+    s1 = s0 + rng.uniform(-0.5, 0.5, (n, 5))
+    t0 = rng.uniform(0, 50, n)
+    t1 = t0 + step
+    x, q, shape = analytic.advance_pieces(sw, x0, q0, s0, s1, t0, t1, 2 * np.pi / 16)
+    for i in range(n):
+        program = PiecewiseLinear((t0[i], t1[i]), (tuple(s0[i]), tuple(s1[i])), unit=2 * np.pi)
+        traj = analytic.integrate(sw, program, np.array([t0[i], t1[i]]), position=x0[i], quaternion=q0[i])
+        assert np.array_equal(x[i], traj.position[-1]) and np.array_equal(q[i], traj.quaternion[-1])
+        assert np.array_equal(shape[i], traj.shape[-1])
+    assert np.abs(x - x0).max() > 1e-3  # the copies moved
+    with pytest.raises(ValueError, match="different numbers of steps"):
+        analytic.advance_pieces(sw, x0[:2], q0[:2], s0[:2], s1[:2], t0[:2], t0[:2] + [step, 3 * step], 2 * np.pi / 16)

@@ -1,6 +1,7 @@
 """The public Python API (quadroar_mj as qm), the runner, provenance and the layering of the package."""
 
 import ast
+import dataclasses
 import json
 import math
 import os
@@ -12,7 +13,10 @@ import numpy as np
 import pytest
 
 import quadroar_mj as qm
-from quadroar_mj import cli, scenario
+from quadroar_mj import cli, maneuvers, scenario
+from quadroar_mj.checks import ParameterError
+from quadroar_mj.programs import Continuous
+from quadroar_mj.scene import Scene, Wall, box_walls
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "quadroar_mj"
@@ -128,6 +132,45 @@ def test_every_section_is_checked_at_load_whatever_the_backend(tmp_path, capsys,
     code, _, err = run_cli(["run", path, "--backend", "analytic", "-o", tmp_path / "o.npz"], capsys)
     assert code == 2 and f"{key}:" in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "o.npz").exists()
+
+
+@pytest.mark.parametrize(
+    "make, key",
+    [
+        (lambda scn: dataclasses.replace(scn, position=np.array([1e300, 0, 0])), "initial.position"),
+        (lambda scn: dataclasses.replace(scn, quaternion=np.array([1.0, 1.0, 0, 0])), "initial.quaternion"),
+        (lambda scn: dataclasses.replace(scn, duration_periods=None), "duration"),
+        (lambda scn: dataclasses.replace(scn, duration_periods=-1.0), "duration.periods"),
+        (lambda scn: dataclasses.replace(scn, samples_per_period=2.5), "output.samples_per_period"),
+        (lambda scn: dataclasses.replace(scn, duration_periods=1e9), "duration"),
+        (lambda scn: dataclasses.replace(scn, fluid_model="walls"), "fluid.model"),
+        (lambda scn: dataclasses.replace(scn, fluid_resolution=3), "fluid.resolution"),
+        (
+            lambda scn: dataclasses.replace(scn, scene="tank", fluid_model="walls", position=np.array([99.0, 0, 0])),
+            "initial.position",
+        ),
+        (lambda scn: Wall((0, 0, 0), (0, 0, 0)), "normal"),
+        (lambda scn: box_walls((0, 0, 0), (1, 0, 1)), "half_size"),
+        (lambda scn: Scene("pool"), "scene"),
+        (lambda scn: maneuvers.Stroked("direct", stroke=-1.0), "stroke"),
+        (lambda scn: maneuvers.Stroked("yaw", stroke=1.0, theta0=0.2), "theta0"),
+        (lambda scn: maneuvers.Pitch(0.3), "revolutions"),
+        (lambda scn: maneuvers.Waypoints([[1, 2, 3]], heading=[0, 0, 0]), "heading"),
+        (
+            lambda scn: maneuvers.build(scn.swimmer, [{"maneuver": "direct", "stroke": 50.0}], nu_s=1, nu_disk=1),
+            "steps[0].stroke",
+        ),
+        (lambda scn: maneuvers.build(scn.swimmer, [{"maneuver": "direct", "stroke": 1.0}], nu_s=0, nu_disk=1), "nu_s"),
+        (lambda scn: Continuous.from_k(omega=1.0, s0=1.0, k=-2), "program.k"),
+    ],
+)
+def test_each_rule_is_checked_in_its_constructor(make, key):
+    """Without the reader: the objects a scenario is made of refuse a bad value themselves, naming the key
+    (the reader only adds the file and the key path; the test above goes through it)."""
+    scn = qm.load("fig4_k2")
+    with pytest.raises(ParameterError) as err:
+        make(scn)
+    assert err.value.key == key, err.value
 
 
 def test_a_fluid_the_drag_path_cannot_apply_is_refused_at_load():
@@ -303,7 +346,7 @@ def test_render_from_a_process_that_imported_mujoco_first(tmp_path):
 
 #: Layers, lowest first: a module imports only from its own layer or lower ones.
 LAYERS = [
-    {"paths", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
+    {"checks", "paths", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
     {
         "paper",
         "resistance",

@@ -166,8 +166,8 @@ BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
         ("\xe9t\xe9: 1\n".encode("latin-1"), "not UTF-8"),
         (("a: " + "[" * 5000 + "]" * 5000 + "\n").encode(), "nested too deeply"),  # defect 2
         (BOMB.encode(), "aliases"),  # defect 3: refused before it expands
-        ((PROGRAM + "duration: {periods: null}\n").encode(), "duration.periods: expected a number, got null"),
-        ((PROGRAM + "duration: {time: null}\n").encode(), "duration.time: expected a number, got null"),  # defect 4
+        ((PROGRAM + "duration: {periods: null}\n").encode(), "duration.periods: got null"),
+        ((PROGRAM + "duration: {time: null}\n").encode(), "duration.time: got null"),  # defect 4
         ((PROGRAM + "duration: {periods: 2}\nduration: {periods: 3}\n").encode(), "duplicate key 'duration'"),
         # defects 5-7: guards before work, naming the key
         ((PROGRAM + "duration: {periods: 1.0e+9}\n").encode(), "duration: 2e+10 samples"),
@@ -179,7 +179,10 @@ BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
         ),
         (b"program: {kind: maneuvers, nu_s: 1, nu_disk: 1, steps: [{waypoints: [[1.0e+7, 0, 0]]}]}\n", "waypoints"),
         # defect 10: a start that double precision cannot resolve
-        (b"initial: {position: [1.0e+300, 0, 0]}\n" + PROGRAM.encode(), "initial.position: at most 1e+12"),
+        (
+            b"initial: {position: [1.0e+300, 0, 0]}\n" + PROGRAM.encode() + b"duration: {periods: 1}\n",
+            "initial.position: at most 1e+12",
+        ),
         # defect 9: extreme geometry
         (b"geometry: {a: 1.0e-300, b: 5.0e-300, l: 5.0e-300}\n" + PROGRAM.encode(), "geometry.a: expected a value"),
         (b"geometry: {a: 1.0, b: 1.0e+9, l: 5}\n" + PROGRAM.encode(), "geometry.b: b / a = 1e+09"),

@@ -211,7 +211,7 @@ MANEUVER_BASE = {
         ),
         ([{"maneuver": "pitch", "revolutions": 0.3}], "program.steps[0].revolutions"),
         ([{"maneuver": "direct", "cycles": 1, "stroke": 1.0, "theta0": 0.3}], "program.steps[0].theta0"),
-        ([{"waypoints": [[1, 2]], "tolerance": 0.5}], "program.steps[0].waypoints.[0]"),
+        ([{"waypoints": [[1, 2]], "tolerance": 0.5}], "program.steps[0].waypoints[0]"),
         ([{"waypoints": [[1, 2, 3]], "tolerance": -1}], "program.steps[0].tolerance"),
         ([{"waypoints": [[1, 2, 3]], "heading": [0, 0, 0]}], "program.steps[0].heading"),
         ([{"cycles": 1}], "program.steps[0]"),

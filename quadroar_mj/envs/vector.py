@@ -1,42 +1,30 @@
 """A batched vector environment: PointToPoint on the analytic backend, every copy stepped at once.
 
 ``gymnasium.make_vec("Quadroar/PointToPoint-v0", num_envs=N, vectorization_mode="vector_entry_point")``.
-The paper's free-space model and continuous actions (the sample counts that learning needs): the twists at
-every copy's Magnus nodes come from one call of the compiled kernel, the poses are composed in one
-compiled loop, and the rewards and observations are computed on arrays. Copy i seeded with seed + i gives
-the same transitions as a single PointToPoint environment seeded so, to the last bit (the same node times,
-the same kernel, the same composition, the same arithmetic); autoreset as Gymnasium's default (the step
-after an episode's end resets that copy and returns its first observation, reward 0).
+The paper's free-space model and continuous actions (the sample counts that learning needs): every copy
+is stepped by one call of the analytic solver's batched step (analytic.advance_pieces: the twists at all
+the copies' Magnus nodes from one call of the compiled kernel, the poses composed in one compiled loop),
+and the rewards and observations are computed on arrays. Copy i seeded with seed + i gives the same
+transitions as a single PointToPoint environment seeded so, to the last bit (the same node times, the
+same kernel, the same composition, the same arithmetic); autoreset as Gymnasium's default (the step after
+an episode's end resets that copy and returns its first observation, reward 0).
 """
 
 from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .. import lie, resistance
+from .. import analytic, lie
 from ..swimmer import Swimmer
 from . import core
 
 #: The analytic solver's steps per period (analytic.Settings' default): an env step is two Magnus steps.
 STEPS_PER_PERIOD = 16
-
-
-@numba.njit(cache=True, nogil=True)
-def _compose(x, q, h, twists):
-    """Compose each copy's pose over its steps: x (N, 3), q (N, 4), h (N, K), twists (N, K, 3, 6)."""
-    record = np.full(h.shape[1], -1, dtype=np.int64)
-    record[-1] = 0
-    pos, quat = np.empty((1, 3)), np.empty((1, 4))
-    for n in range(x.shape[0]):
-        lie.compose_magnus(x[n], q[n], h[n], twists[n], record, pos, quat)
-        x[n] = pos[0]
-        q[n] = quat[0]
 
 
 class BatchedPointToPoint(VectorEnv):
@@ -110,28 +98,20 @@ class BatchedPointToPoint(VectorEnv):
         rates = np.concatenate([core.RATE_S * actions[:, :1], core.RATE_DISK * actions[:, 1:]], axis=1)
         end = self.shape + core.STEP * rates
         end[:, 0] = np.clip(end[:, 0], self.swimmer.stroke_min, self.swimmer.stroke_max)
-        t0, t1 = self.time, self.time + core.STEP
-        gap = t1 - t0
-        slopes = (end - self.shape) / gap[:, None]  # as PiecewiseLinear.shape
-        # as analytic._step_grid: equal steps of at most max_step in each copy's interval (2 here)
-        counts = np.maximum(1, np.ceil(gap / self.max_step - 1e-9).astype(np.int64))
-        k = int(counts.max())
-        if (counts != k).any():
-            raise RuntimeError("the copies' step counts differ")  # cannot happen: every interval is STEP
-        h = np.repeat((gap / counts)[:, None], k, axis=1)
-        starts = t0[:, None] + np.arange(k)[None, :] * h
-        tn = starts[:, :, None] + h[:, :, None] * lie.MAGNUS_NODES
-        shapes = self.shape[:, None, None, :] + slopes[:, None, None, :] * (tn - t0[:, None, None])[..., None]
-        rates_n = np.broadcast_to(slopes[:, None, None, :], shapes.shape)
-        twists = resistance.body_twist(self.swimmer, shapes, rates_n)
         before = self.position.copy()
         moving = ~restart
-        x, q = self.position[moving].copy(), self.quaternion[moving].copy()
-        for i in range(q.shape[0]):  # analytic.integrate normalises its initial quaternion (a 1-D norm)
-            q[i] = q[i] / np.linalg.norm(q[i])
-        _compose(x, q, np.ascontiguousarray(h[moving]), np.ascontiguousarray(twists[moving]))
-        self.position[moving], self.quaternion[moving] = x, q
-        self.shape[moving] = self.shape[moving] + slopes[moving] * gap[moving, None]  # at t1, as shape(t1)
+        t1 = self.time + core.STEP
+        x, q, shape = analytic.advance_pieces(
+            self.swimmer,
+            self.position[moving],
+            self.quaternion[moving],
+            self.shape[moving],
+            end[moving],
+            self.time[moving],
+            t1[moving],
+            self.max_step,
+        )
+        self.position[moving], self.quaternion[moving], self.shape[moving] = x, q, shape
         self.time[moving] = t1[moving]
         self.steps[moving] += 1
         progress = (core.norm(self.goal - before) - core.norm(self.goal - self.position)) / self.length
