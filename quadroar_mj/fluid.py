@@ -216,26 +216,19 @@ class Oseen(FluidModel):
         self.mu = self.free.mu
 
     def resistance(self, centres, frames, radii):
-        centres = np.asarray(centres, dtype=float)
-        own = np.linalg.inv(self.free.resistance(centres, frames, radii))  # (N, 6, 6) self mobilities
-        n = own.shape[0]
-        d = centres[:, None, :] - centres[None, :, :]  # (N, N, 3): d[m, k] = X_m - X_k
-        r = np.linalg.norm(d, axis=-1)
-        np.fill_diagonal(r, 1.0)  # no self term from the Oseen tensor
-        oseen = (np.eye(3) + d[..., :, None] * d[..., None, :] / (r**2)[..., None, None]) / (
-            8 * np.pi * self.mu * r[..., None, None]
-        )
-        oseen[np.arange(n), np.arange(n)] = 0.0
-        M = np.zeros((n, 6, n, 6))
-        M[:, :3, :, :3] = oseen.transpose(0, 2, 1, 3)
-        M[np.arange(n), :, np.arange(n), :] = own
-        M = M.reshape(6 * n, 6 * n)
-        try:
-            np.linalg.cholesky(M)
-        except np.linalg.LinAlgError:
-            raise ValueError("disks too close for the Oseen interactions: their mobility is not positive") from None
-        R = np.linalg.inv(M)
-        return 0.5 * (R + R.T)
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        R = np.empty((6 * radii.size, 6 * radii.size))
+        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        if not resistance.oseen_resistance(centres, np.ascontiguousarray(frames, dtype=float), radii, self.mu, R):
+            raise ValueError("disks too close for the Oseen interactions: their mobility is not positive")
+        return R
+
+    @classmethod
+    def runs_natively(cls, bounded: bool) -> bool:
+        return not bounded
+
+    def native_coupled_kernel(self):
+        return resistance.oseen_cfunc.address, np.zeros(1)
 
     def __repr__(self):
         return f"Oseen(mu={self.mu!r})"
@@ -282,14 +275,16 @@ class Stokes(FluidModel):
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
-        return not bounded  # the compiled free-space resistance; near walls the Python callback
+        return True  # the compiled resistance, free (stokes.coupled_cfunc) and near walls (wall_cfunc)
 
     def clearance(self, centres, frames, radii):
         return None if self.walls is None else self.boundaries.clearance(centres, frames, radii)
 
     def native_coupled_kernel(self):
         if self.walls is not None:
-            return None
+            from . import stokes_walls
+
+            return stokes_walls.wall_cfunc.address, self.solver.native_params()
         return stokes.coupled_cfunc.address, self.solver.native_params()
 
     def swimmer_twists(self, swimmer, shapes, rates):

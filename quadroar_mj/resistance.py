@@ -326,3 +326,72 @@ def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
     for n, xi in enumerate(disk_twists(swimmer, shape, rates, twist)):
         total += xi @ disk_tensors(swimmer, shape[1 + n]) @ xi
     return float(total)
+
+
+# --- coupled models' compiled entry points -----------------------------------------------------------
+#: The signature of a coupled fluid's native entry point (mj/native/drag.c's qm_coupled_fn): n disks,
+#: radii (n,), mu, site matrices (n x 9, row major, columns the disk axes), centres (n x 3), the model's
+#: params and their count, and out: the full (6n x 6n) world resistance, row major.
+COUPLED_SIG = numba.types.void(
+    numba.types.int32,
+    numba.types.CPointer(numba.types.float64),
+    numba.types.float64,
+    numba.types.CPointer(numba.types.float64),
+    numba.types.CPointer(numba.types.float64),
+    numba.types.CPointer(numba.types.float64),
+    numba.types.int32,
+    numba.types.CPointer(numba.types.float64),
+)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def oseen_resistance(centres, frames, radii, mu, R):
+    """R (6N, 6N) = M^-1 of fluid.Oseen (its docstring): the disks' own mobilities (the inverse of
+    disk_resistance) on the diagonal, the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|) between the
+    translations of different disks; symmetrised. Returns False if M is not positive definite (disks
+    too close for the first reflection)."""
+    n = radii.shape[0]
+    M = np.zeros((6 * n, 6 * n))
+    own = np.empty((6, 6))
+    for k in range(n):
+        disk_resistance(radii[k], mu, frames[k, 0, 2], frames[k, 1, 2], frames[k, 2, 2], own)
+        M[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = np.linalg.inv(own)
+        for j in range(n):
+            if j == k:
+                continue
+            d = centres[k] - centres[j]
+            r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+            c = 1.0 / (8.0 * math.pi * mu * math.sqrt(r2))
+            for a in range(3):
+                for b in range(3):
+                    M[6 * k + a, 6 * j + b] = c * ((1.0 if a == b else 0.0) + d[a] * d[b] / r2)
+    # positive definite: M's Cholesky factor exists (its pivots positive)
+    L = M.copy()
+    for j in range(6 * n):
+        piv = L[j, j]
+        for m in range(j):
+            piv -= L[j, m] * L[j, m]
+        if not piv > 0.0:
+            return False
+        piv = math.sqrt(piv)
+        L[j, j] = piv
+        for i in range(j + 1, 6 * n):
+            acc = L[i, j]
+            for m in range(j):
+                acc -= L[i, m] * L[j, m]
+            L[i, j] = acc / piv
+    inv = np.linalg.inv(M)
+    for i in range(6 * n):
+        for j in range(6 * n):
+            R[i, j] = 0.5 * (inv[i, j] + inv[j, i])
+    return True
+
+
+@numba.cfunc(COUPLED_SIG, nopython=True, cache=True)
+def oseen_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
+    """fluid.Oseen's native entry point (no params); NaN if the disks are too close."""
+    R = numba.carray(out, (6 * n, 6 * n))
+    if not oseen_resistance(
+        numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3)), numba.carray(radii, (n,)), mu, R
+    ):
+        R[:] = np.nan

@@ -41,7 +41,7 @@ import math
 import numba
 import numpy as np
 
-from .resistance import disk_frame, twist_from_coupled
+from .resistance import COUPLED_SIG, disk_frame, twist_from_coupled
 from .swimmer import FRONT_SIGN, SIDE_SIGN
 
 #: Polynomial degree of the density on each disk unless a scenario says otherwise (fluid.resolution):
@@ -423,16 +423,7 @@ def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
     return True
 
 
-_COUPLED_SIG = numba.types.void(
-    numba.types.int32,
-    numba.types.CPointer(numba.types.float64),
-    numba.types.float64,
-    numba.types.CPointer(numba.types.float64),
-    numba.types.CPointer(numba.types.float64),
-    numba.types.CPointer(numba.types.float64),
-    numba.types.int32,
-    numba.types.CPointer(numba.types.float64),
-)
+_COUPLED_SIG = COUPLED_SIG
 
 
 @numba.cfunc(_COUPLED_SIG, nopython=True, cache=True)

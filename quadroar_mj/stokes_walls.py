@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from . import stokes
+from .walls import rim_gaps_many
 
 _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
@@ -161,6 +162,8 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out):
 
 #: Rim gaps (in radii) below which a disk's density gets the full degree near walls, and a middle one.
 NEAR, MIDDLE = 1.0, 2.0
+#: The free-space degree (stokes.DEFAULT_DEGREE), a constant of the compiled code.
+_FAR_DEGREE = stokes.DEFAULT_DEGREE
 
 
 class WallSolver:
@@ -172,6 +175,9 @@ class WallSolver:
     on the density is smooth (the step from one degree to the next changes R by about 1e-5). Its own
     image block uses a rule refined as it nears a wall: about 1.5 / g radial and 6 / g angular points,
     half as many again as g falls from 0.1 to 0.02 (the film), times `refine`.
+
+    The assembly and the solve are compiled end to end (wall_resistance, from the flat ``params``), the
+    same code for the analytic solver and for MuJoCo's native callback (wall_cfunc).
     """
 
     def __init__(
@@ -192,22 +198,11 @@ class WallSolver:
         self.frames = wall_frames(self.walls)
         self.offsets = np.ascontiguousarray(self.walls[:, 3])
         self.refine = float(refine)
+        self.params = _pack(self.walls, self.frames, self.refine, resolution.degree)
 
     def degree(self, gap: float) -> int:
         """The density's degree on a disk whose rim is `gap` radii from the nearest wall."""
-        p = self.resolution.degree
-        if gap < NEAR:
-            return p
-        return min(p, 4) if gap < MIDDLE else min(p, stokes.DEFAULT_DEGREE)
-
-    def _rule(self, degree: int, gap: float) -> tuple[int, int]:
-        radial, angular = stokes.default_points(degree)
-        g = min(max(gap, 1e-3), 1.0)
-        # below a tenth of a radius the film between disk and wall needs half as many points again by 0.02 a
-        # (the squeeze film 1.13 times its thin-film limit at 0.02 a on the plain rule, 1.05 on the finer)
-        film = 1.0 + 0.5 * min(1.0, max(0.0, math.log(0.1 / g) / math.log(5.0)))
-        scale = self.refine * film / g
-        return max(radial, math.ceil(1.5 * scale)), max(angular, 2 * math.ceil(3.0 * scale))
+        return _degree(self.resolution.degree, gap)
 
     def gaps(self, centres, frames, radii) -> np.ndarray:
         """(N,) each disk's rim gap to the nearest wall (walls.rim_gap), negative if it crosses one."""
@@ -223,50 +218,30 @@ class WallSolver:
         )
         return out
 
+    @staticmethod
+    def _inputs(centres, frames, radii):
+        return (
+            np.ascontiguousarray(centres, dtype=float).reshape(-1, 3),
+            np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3),
+            np.ascontiguousarray(radii, dtype=float).reshape(-1),
+        )
+
     def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) as stokes.Solver.galerkin, with the walls' images, each disk at its own degree."""
-        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
-        frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
-        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        gaps = self.gaps(centres, frames, radii)
-        if np.any(gaps <= 0):
+        centres, frames, radii = self._inputs(centres, frames, radii)
+        A, B = wall_galerkin(centres, frames, radii, self.mu, self.params)
+        if A.shape[0] == 0:
             raise ValueError("a disk touches or crosses a wall: the Stokes solution needs a gap")
-        n = radii.size
-        degrees = [self.degree(g / a) for g, a in zip(gaps, radii, strict=True)]
-        sizes = [3 * stokes.basis(p).shape[1] for p in degrees]
-        start = np.concatenate([[0], np.cumsum(sizes)])
-        A = np.zeros((start[-1], start[-1]))
-        B = np.zeros((start[-1], 6 * n))
-        inv8pimu = 1.0 / (8.0 * math.pi * self.mu)
-        points = [self._points(centres[k], frames[k], radii[k], degrees[k], None) for k in range(n)]
-        for k in range(n):
-            a, E, p = radii[k], frames[k], degrees[k]
-            own = slice(start[k], start[k + 1])
-            X, W = self._points(centres[k], E, a, p, self._rule(p, gaps[k] / a))
-            blk = np.zeros((sizes[k], sizes[k]))
-            _block(X, X, W, W, E, E, inv8pimu, self.frames, self.offsets, blk)
-            A[own, own] = a**3 / self.mu * stokes.self_block(p) + 0.5 * (blk + blk.T)
-            B[own, 6 * k : 6 * k + 6] = _rigid_loads(E, float(a), stokes.moments(p))
-            for j in range(k + 1, n):
-                other = slice(start[j], start[j + 1])
-                blk = np.zeros((sizes[k], sizes[j]))
-                (Xk, Wk), (Xj, Wj) = points[k], points[j]
-                stokes._pair_block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, blk)
-                _block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, self.frames, self.offsets, blk)
-                A[own, other] = blk
-                A[other, own] = blk.T
         return A, B
-
-    def _points(self, centre, frame, a, degree, rule):
-        xi, eta, wp = stokes.weighted_rule(degree, *(rule or stokes.default_points(degree)))
-        X = centre + a * (xi[:, None] * frame[:, 0] + eta[:, None] * frame[:, 1])
-        return np.ascontiguousarray(X), (a * a) * wp
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
         """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
-        A, B = self.galerkin(centres, frames, radii)
-        R = np.empty((B.shape[1], B.shape[1]))
-        if not stokes._cholesky_solve_gram(0.5 * (A + A.T), B, R):
+        centres, frames, radii = self._inputs(centres, frames, radii)
+        R = np.empty((6 * radii.size, 6 * radii.size))
+        status = wall_resistance(centres, frames, radii, self.mu, self.params, R)
+        if status == _TOUCH:
+            raise ValueError("a disk touches or crosses a wall: the Stokes solution needs a gap")
+        if status == _INDEFINITE:
             gap = self.gaps(centres, frames, radii).min()
             raise ValueError(
                 f"the near-wall Galerkin matrix is not positive definite at a rim gap of {gap:.3g}: the image "
@@ -274,6 +249,193 @@ class WallSolver:
                 "farther from the walls"
             )
         return R
+
+    def native_params(self) -> np.ndarray:
+        """The flat array wall_cfunc reads (the same as wall_resistance's)."""
+        return self.params
+
+
+# --- the compiled path ----------------------------------------------------------------------------------
+# params (flat float64): W, refine, the largest degree pf; for each degree d = 1..pf the offsets of its
+# basis coefficients C (K x K, monomials to the orthonormal basis), self block A0 (3K x 3K) and moments
+# (3 x K), and its default rule (radial, angular): five numbers; then the walls (W x 4), their frames
+# (W x 3 x 3) and offsets (W); then the degrees' arrays.
+_HEAD = 3
+_OK, _TOUCH, _INDEFINITE = 0, 1, 2
+
+
+def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int) -> np.ndarray:
+    head = [float(len(walls)), float(refine), float(top)]
+    table, data = [], []
+    start = _HEAD + 5 * top + walls.size + frames.size + len(walls)
+    for d in range(1, top + 1):
+        parts = [stokes.basis(d).ravel(), stokes.self_block(d).ravel(), stokes.moments(d).ravel()]
+        offsets = np.cumsum([0] + [p.size for p in parts[:-1]]) + start + sum(x.size for x in data)
+        table += [*offsets.tolist(), *stokes.default_points(d)]
+        data += parts
+    flat = np.concatenate([head, table, walls.ravel(), frames.ravel(), walls[:, 3], *data])
+    return np.ascontiguousarray(flat, dtype=float)
+
+
+@_njit
+def _degree(top, gap):
+    if gap < NEAR:
+        return top
+    return min(top, 4) if gap < MIDDLE else min(top, _FAR_DEGREE)
+
+
+@_njit
+def _rule(radial, angular, gap, refine):
+    """The own image block's rule at a rim gap (radii): refined below a radius, more so in the film."""
+    g = min(max(gap, 1e-3), 1.0)
+    # below a tenth of a radius the film between disk and wall needs half as many points again by 0.02 a
+    # (the squeeze film 1.13 times its thin-film limit at 0.02 a on the plain rule, 1.05 on the finer)
+    film = 1.0 + 0.5 * min(1.0, max(0.0, math.log(0.1 / g) / math.log(5.0)))
+    scale = refine * film / g
+    return max(radial, math.ceil(1.5 * scale)), max(angular, 2 * math.ceil(3.0 * scale))
+
+
+@_njit
+def gauss_legendre(n):
+    """The n-point Gauss-Legendre rule on [-1, 1] (nodes ascending, weights), by Newton's method on the
+    three-term recurrence: numpy.polynomial.legendre.leggauss to round-off, inside compiled code."""
+    x = np.empty(n)
+    w = np.empty(n)
+    for i in range((n + 1) // 2):
+        z = math.cos(math.pi * (i + 0.75) / (n + 0.5))
+        dp = 1.0
+        for _ in range(100):
+            p1, p0 = 1.0, 0.0
+            for j in range(1, n + 1):
+                p1, p0 = ((2.0 * j - 1.0) * z * p1 - (j - 1.0) * p0) / j, p1
+            dp = n * (z * p1 - p0) / (z * z - 1.0)
+            step = p1 / dp
+            z -= step
+            if abs(step) < 1e-16:
+                break
+        x[i], x[n - 1 - i] = -z, z
+        w[i] = w[n - 1 - i] = 2.0 / ((1.0 - z * z) * dp * dp)
+    return x, w
+
+
+@_njit
+def _disk_points(centre, E, a, degree, radial, angular, C):
+    """A disk's rule (stokes.disk_rule(radial, angular)) in world points X (Q, 3) and the weighted basis
+    a^2 w P (Q, K) of a degree (C: monomials to the orthonormal basis, stokes.basis)."""
+    v, wv = gauss_legendre(2 * radial)
+    K = C.shape[1]
+    X = np.empty((radial * angular, 3))
+    Wp = np.zeros((radial * angular, K))
+    mono = np.empty(K)
+    q = 0
+    for i in range(radial, 2 * radial):  # the positive nodes
+        rho = math.sqrt(1.0 - v[i] * v[i])
+        for j in range(angular):
+            phi = (j + 0.5) * (2.0 * math.pi / angular)
+            xi, eta = rho * math.cos(phi), rho * math.sin(phi)
+            m = 0
+            for d in range(degree + 1):
+                for p in range(d, -1, -1):
+                    mono[m] = xi**p * eta ** (d - p)
+                    m += 1
+            wq = a * a * wv[i] * (2.0 * math.pi / angular)
+            for k in range(K):
+                acc = 0.0
+                for m in range(K):
+                    acc += mono[m] * C[m, k]
+                Wp[q, k] = wq * acc
+            for c in range(3):
+                X[q, c] = centre[c] + a * (xi * E[c, 0] + eta * E[c, 1])
+            q += 1
+    return X, Wp
+
+
+@_njit
+def _unpack(p, d):
+    """Degree d's (C, A0, moments, radial, angular) from params."""
+    K = (d + 1) * (d + 2) // 2
+    row = _HEAD + 5 * (d - 1)
+    oc, oa, om = int(p[row]), int(p[row + 1]), int(p[row + 2])
+    C = p[oc : oc + K * K].reshape((K, K))
+    A0 = p[oa : oa + 9 * K * K].reshape((3 * K, 3 * K))
+    mom = p[om : om + 3 * K].reshape((3, K))
+    return C, A0, mom, int(p[row + 3]), int(p[row + 4])
+
+
+@_njit
+def wall_galerkin(centres, frames, radii, mu, p):
+    """(A, B) of disks above the walls in params (WallSolver), each disk at its own degree; empty arrays
+    if a disk touches or crosses a wall."""
+    n = radii.shape[0]
+    W, refine, top = int(p[0]), p[1], int(p[2])
+    o = _HEAD + 5 * top
+    walls = p[o : o + 4 * W].reshape((W, 4))
+    wframes = p[o + 4 * W : o + 13 * W].reshape((W, 3, 3))
+    offsets = p[o + 13 * W : o + 14 * W]
+    gaps = np.empty(n)
+    rim_gaps_many(radii, frames, centres, walls, gaps)
+    degrees = np.empty(n, dtype=np.int64)
+    start = np.zeros(n + 1, dtype=np.int64)
+    for k in range(n):
+        if not gaps[k] > 0.0:
+            return np.empty((0, 0)), np.empty((0, 0))
+        degrees[k] = _degree(top, gaps[k] / radii[k])
+        K = (degrees[k] + 1) * (degrees[k] + 2) // 2
+        start[k + 1] = start[k] + 3 * K
+    A = np.zeros((start[n], start[n]))
+    B = np.zeros((start[n], 6 * n))
+    inv8pimu = 1.0 / (8.0 * math.pi * mu)
+    # each disk's default rule, for the blocks between disks
+    Q = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        _, _, _, radial, angular = _unpack(p, degrees[k])
+        Q[k] = radial * angular
+    Qmax, Kmax = Q.max(), (top + 1) * (top + 2) // 2
+    Xs = np.empty((n, Qmax, 3))
+    Ws = np.zeros((n, Qmax, Kmax))
+    for k in range(n):
+        C, _, _, radial, angular = _unpack(p, degrees[k])
+        X, Wp = _disk_points(centres[k], frames[k], radii[k], degrees[k], radial, angular, C)
+        Xs[k, : Q[k]] = X
+        Ws[k, : Q[k], : Wp.shape[1]] = Wp
+    for k in range(n):
+        a, E, d = radii[k], frames[k], degrees[k]
+        C, A0, mom, radial, angular = _unpack(p, d)
+        Kk = C.shape[1]
+        lo, hi = start[k], start[k + 1]
+        rad, ang = _rule(radial, angular, gaps[k] / a, refine)
+        X, Wp = _disk_points(centres[k], E, a, d, rad, ang, C)
+        blk = np.zeros((3 * Kk, 3 * Kk))
+        _block(X, X, Wp, Wp, E, E, inv8pimu, wframes, offsets, blk)
+        scale = a**3 / mu
+        for i in range(3 * Kk):
+            for j in range(3 * Kk):
+                A[lo + i, lo + j] = scale * A0[i, j] + 0.5 * (blk[i, j] + blk[j, i])
+        B[lo:hi, 6 * k : 6 * k + 6] = _rigid_loads(E, a, mom)
+        Xk = np.ascontiguousarray(Xs[k, : Q[k]])
+        Wk = np.ascontiguousarray(Ws[k, : Q[k], :Kk])
+        for j in range(k + 1, n):
+            Kj = (degrees[j] + 1) * (degrees[j] + 2) // 2
+            Xj = np.ascontiguousarray(Xs[j, : Q[j]])
+            Wj = np.ascontiguousarray(Ws[j, : Q[j], :Kj])
+            blk = np.zeros((3 * Kk, 3 * Kj))
+            stokes._pair_block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, blk)
+            _block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, wframes, offsets, blk)
+            A[lo:hi, start[j] : start[j + 1]] = blk
+            A[start[j] : start[j + 1], lo:hi] = blk.T
+    return A, B
+
+
+@_njit
+def wall_resistance(centres, frames, radii, mu, p, R):
+    """R (6N, 6N) = B^T A^-1 B near the walls; returns _OK, _TOUCH (a disk touches or crosses a wall) or
+    _INDEFINITE (the Galerkin matrix is not positive definite)."""
+    A, B = wall_galerkin(centres, frames, radii, mu, p)
+    if A.shape[0] == 0:
+        return _TOUCH
+    if not stokes._cholesky_solve_gram(0.5 * (A + A.T), B, R):
+        return _INDEFINITE
+    return _OK
 
 
 @_njit
@@ -295,3 +457,16 @@ def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
                 out[row, i] = a * a * mom[0, m] * E[i, alpha]
                 out[row, 3 + i] = a**3 * (mom[1, m] * c0[i] + mom[2, m] * c1[i])
     return out
+
+
+@numba.cfunc(stokes._COUPLED_SIG, nopython=True, cache=True)
+def wall_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
+    """The native callback's coupled entry point near walls (as stokes.coupled_cfunc): params from
+    WallSolver.native_params; NaN if a disk touches a wall or the solve fails (MuJoCo flags the state)."""
+    R = numba.carray(out, (6 * n, 6 * n))
+    p = numba.carray(params, (nparams,))
+    status = wall_resistance(
+        numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3)), numba.carray(radii, (n,)), mu, p, R
+    )
+    if status != _OK:
+        R[:] = np.nan

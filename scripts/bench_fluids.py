@@ -2,7 +2,9 @@
 
 Run: python scripts/bench_fluids.py [--periods 50] [--wall-periods 10] [--repeat 3]
 Each time is the best of --repeat runs after a warm-up run (compiled kernels, the Stokes self block); the
-ratios are against the paper's free-space model in the same backend, measured in the same run.
+ratios are against the paper's free-space model in the same backend, measured in the same run. MuJoCo's
+first runs go side by side on the machine's cores (mj.run.integrate's workers), except on the Python
+callback.
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ def main():
         print(f"  mujoco {name} (native), tolerance 0 {args.periods / sec:6.1f}   ({mj_base / sec:.4f})")
     py_free = best(lambda: mb.integrate(sw, prog, t, fluid=fluid.FreeSpace(sw.mu), drag="callback"))
     print(f"  mujoco free_space (callback)   {args.periods / py_free:10.1f}   ({mj_base / py_free:.4f})")
-    for name, drag in (("oseen", "callback"), ("stokes", "callback"), ("stokes", "native")):
+    for name, drag in (("oseen", "callback"), ("oseen", "native"), ("stokes", "callback"), ("stokes", "native")):
         model = fluid.make(name, mu=sw.mu)
         sec = best(lambda model=model, drag=drag: mb.integrate(sw, prog, t, fluid=model, drag=drag))
         label = f"{name} ({drag})"

@@ -96,9 +96,22 @@ def test_first_order_control_without_extrapolation():
 def test_progress_is_monotonic_and_ends_at_one():
     scn = qm.load("fig8", overrides={"duration.periods": 50, "mujoco.tolerance": 1e-6})
     seen = []
-    traj = mb.simulate(scn, scn.sample_times(), progress=seen.append)
+    traj = mb.simulate(scn, scn.sample_times(), progress=seen.append, workers=1)
     assert traj.extra["steps_per_period"].size > scn.mujoco.regime.min_runs  # more runs than planned
     assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and 0 < seen[0] < 0.1
+    # side by side (two threads) the first report comes when the second-finest of the four runs ends, its
+    # share of the work 4/15; one at a time, when the coarsest does (1/15)
+    for workers, first in ((2, 4 / 15), (1, 1 / 15)):
+        seen = []
+        mb.integrate(
+            scn.swimmer,
+            scn.program,
+            scn.sample_times(),
+            regime=scn.mujoco.regime,
+            workers=workers,
+            progress=seen.append,
+        )
+        assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and 0 < seen[0] <= first + 1e-12, seen
 
 
 @pytest.mark.parametrize(
@@ -138,3 +151,22 @@ def test_the_readme_fig8_in_mujoco_is_within_one_percent_of_the_orbit(tmp_path, 
     position, attitude = errors(scn, mj)
     assert position <= 0.01 and attitude <= 0.01
     assert float(mj.extra["error_estimate"]) <= 0.01
+
+
+@pytest.mark.parametrize(
+    ("fluid_model", "drag"), [("free_space", "native"), ("stokes", "native"), ("oseen", "callback")]
+)
+def test_the_first_runs_side_by_side_give_the_same_bits(fluid_model, drag):
+    """The fewest runs go two at a time on the compiled drag paths (threads; the native registry is set
+    before any starts); the result is the one-at-a-time result to the last bit, and the Python callback
+    path, which cannot run side by side, gives it too."""
+    scn = qm.load("fig5a", overrides={"duration.periods": 3, "fluid.model": fluid_model, "mujoco.drag": drag})
+    regime, path = mb.settings_from(scn)
+    t = scn.sample_times()
+    kw = {"regime": regime, "fluid": scn.fluid(), "drag": path, "position": scn.position, "quaternion": scn.quaternion}
+    lines = []
+    one = mb.integrate(scn.swimmer, scn.program, t, workers=1, **kw)
+    two = mb.integrate(scn.swimmer, scn.program, t, workers=2, log=lines.append, **kw)
+    assert np.array_equal(one.position, two.position) and np.array_equal(one.quaternion, two.quaternion)
+    assert np.array_equal(one.extra["steps_per_period"], two.extra["steps_per_period"])
+    assert ("2 at a time" in lines[0]) == (path != "callback"), lines

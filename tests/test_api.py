@@ -175,7 +175,7 @@ def test_each_rule_is_checked_in_its_constructor(make, key):
 
 def test_a_fluid_the_drag_path_cannot_apply_is_refused_at_load():
     with pytest.raises(qm.ScenarioError, match="mujoco.drag"):
-        qm.load("fig5a_oseen", overrides={"mujoco.drag": "native"})
+        qm.load("fig5a_oseen", overrides={"mujoco.drag": "actuators"})
     with pytest.raises(qm.ScenarioError, match="mujoco.drag"):
         qm.load("wall_45", overrides={"mujoco.drag": "actuators"})
 

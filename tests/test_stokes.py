@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from quadroar_mj import analytic, fluid, lie, paper, resistance, scenario, stokes
 from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous
+from quadroar_mj.scene import Scene
 from quadroar_mj.swimmer import Swimmer
 
 
@@ -314,19 +315,44 @@ def test_scenario_keys():
     near = scenario.from_dict({**base, "scene": "wall"})  # near walls: Blake's images, the wall degree
     model = mb.scenario_fluid(near)
     assert model.walls is not None and model.pose_dependent and model.degree == stokes.DEFAULT_WALL_DEGREE
-    assert mb.settings_from(near)[1] == "callback"  # no native kernel near walls
+    assert mb.settings_from(near)[1] == "native"  # the compiled near-wall resistance (stokes_walls.wall_cfunc)
+    walled = {**base, "scene": "wall"}
+    assert mb.settings_from(scenario.from_dict({**walled, "mujoco": {"drag": "callback"}}))[1] == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
-        mb.settings_from(scenario.from_dict({**base, "scene": "wall", "mujoco": {"drag": "native"}}))
+        mb.settings_from(scenario.from_dict({**walled, "mujoco": {"drag": "actuators"}}))
+
+
+def _disk_poses(x, shape):
+    """The disks' world centres and frames at position (x, 0.3, -0.7), identity attitude, and a shape."""
+    from quadroar_mj.trajectory import Trajectory
+
+    traj = Trajectory(np.zeros(1), np.array([[x, 0.3, -0.7]]), np.array([[1.0, 0, 0, 0]]), np.array([shape]))
+    centres, frames = analytic.disk_poses(Swimmer(), traj)
+    return centres[0], frames[0]
 
 
 def test_native_coupled_forces_equal_the_python_ones(native_vs_python):
-    """The native callback's coupled path (native/drag.c, stokes.coupled_cfunc) applies the same forces
-    as the Python reference, to round-off (measured 3e-16); a coupled model without a compiled kernel is
-    refused there."""
+    """The native callback's coupled path (native/drag.c) applies the same forces as the Python reference,
+    to round-off: the Stokes model in free space (stokes.coupled_cfunc, measured 3e-16) and near a wall
+    (stokes_walls.wall_cfunc; disks 0.3 a to 3 a from it, each at its own degree), and Oseen
+    (resistance.oseen_cfunc); a coupled model without a compiled kernel is refused there."""
     from quadroar_mj.mj import build
     from quadroar_mj.mj import drag as mjfluid
 
-    assert native_vs_python(fluid.Stokes(0.8), [1.0, 0.3, -0.7], [0.5, 0.3, -0.4, 1.2, -1.1]) < 1e-12
+    shape = [0.5, 0.3, -0.4, 1.2, -1.1]
+    assert native_vs_python(fluid.Stokes(0.8), [1.0, 0.3, -0.7], shape) < 1e-12
+    assert native_vs_python(fluid.Oseen(0.8), [1.0, 0.3, -0.7], shape) < 1e-12
+    wall = Scene("wall")
+    near = fluid.make("stokes", mu=0.8, walls=wall.walls)
+    for x in (8.2, 6.8):  # the wall is the plane x = 15, the fluid below; the front disks' rims 0.3-1.7 a off
+        gaps = near.clearance(*_disk_poses(x, [0.5, 0.3, -0.4, 0.2, -0.1]), np.ones(4))
+        assert 0.25 < gaps.min() < 2.0
+        assert native_vs_python(near, [x, 0.3, -0.7], [0.5, 0.3, -0.4, 0.2, -0.1], scene=wall) < 1e-12
+
+    class Uncompiled(fluid.Oseen):
+        def native_coupled_kernel(self):
+            return None
+
     m = build.build(Swimmer(), fluid.Stokes(0.8), timestep=0.05, drag="native").model
     with pytest.raises(ValueError, match="Python callback"):
-        mjfluid.NativeDrag(m, fluid.Oseen(0.8))
+        mjfluid.NativeDrag(m, Uncompiled(0.8))

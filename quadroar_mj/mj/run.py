@@ -8,9 +8,12 @@ from Python; it takes any fluid model, coupled ones included).
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import dataclasses
 import math
+import os
+import threading
 import warnings
 from collections.abc import Callable
 
@@ -173,9 +176,11 @@ def run_trajectory(
     position=(0, 0, 0),
     quaternion=(1, 0, 0, 0),
     progress: Callable[[float], None] | None = None,
+    registered: bool = False,
 ) -> Trajectory:
-    """Step the prepared model through the sample times t and return the sampled trajectory."""
-    steps = stepping(run, program, t, position=position, quaternion=quaternion)
+    """Step the prepared model through the sample times t and return the sampled trajectory (registered:
+    as stepping's)."""
+    steps = stepping(run, program, t, position=position, quaternion=quaternion, registered=registered)
     for done in steps:
         if progress is not None:
             progress(done / (t.size - 1))
@@ -188,8 +193,18 @@ class stepping:
     the index of the last sample it reached; ``qpos`` holds the samples so far, ``piece(lo, hi)`` the
     trajectory between two reached samples and ``trajectory()``, at the end, the whole one."""
 
-    def __init__(self, run: Run, program: Program, t: np.ndarray, *, position=(0, 0, 0), quaternion=(1, 0, 0, 0)):
-        self.run, self.program, self.t = run, program, t
+    def __init__(
+        self,
+        run: Run,
+        program: Program,
+        t: np.ndarray,
+        *,
+        position=(0, 0, 0),
+        quaternion=(1, 0, 0, 0),
+        registered: bool = False,
+    ):
+        """registered: the caller holds the run's drag callback (drag.drag_callback) installed."""
+        self.run, self.program, self.t, self.registered = run, program, t, registered
         m = run.built.model
         self.qpos = np.empty((t.size, m.nq))
         self.state = _initial_state(run.built, program, t[0], position, quaternion)
@@ -210,7 +225,7 @@ class stepping:
         done = np.concatenate([[0], np.cumsum(subs)])  # steps before each sample
         n_samples = t.size
         try:
-            with contextlib.nullcontext() if python or callback is None else callback:
+            with contextlib.nullcontext() if python or callback is None or self.registered else callback:
                 i = 0
                 while i < n_samples - 1:
                     # a block: consecutive intervals of at most _CHUNK_STEPS steps in all (at least one
@@ -287,11 +302,17 @@ def integrate(
     log: Callable[[str], None] | None = None,
     scene: Scene | str | None = None,
     max_steps: float = settings.MAX_STEPS,
+    workers: int | None = None,
 ) -> Trajectory:
     """Simulate in MuJoCo over the sample times t, to the regime's accuracy: runs at the step h of
     regime.steps_per_period, then h/2, h/4, ..., combined by Romberg extrapolation (extrapolation.py)
     until the error estimate meets regime.tolerance (regime.min_runs at least, none beyond
     regime.max_steps_per_period or max_steps in all: then a RegimeWarning says what was reached).
+
+    workers: threads for the first regime.min_runs runs, which are needed whatever the estimate says
+    (default: the machine's cores); they run side by side on the compiled drag paths (MuJoCo's rollout
+    and the native callback release the GIL), one at a time on the Python callback. The result is the
+    same, bit for bit, whatever the number of workers.
 
     scene: None (the swimmer alone, in free space) or a Scene (or a scene's name) to run in. The result's
     extra arrays add steps_per_period (of each run) and, with an estimate, step_error (the estimated
@@ -311,10 +332,8 @@ def integrate(
         cost["shown"] = max(cost["shown"], min(1.0, (cost["done"] + refine * fraction) / cost["planned"]))
         progress(cost["shown"])
 
-    estimate = None
-    while True:
-        refine = 2 ** len(levels)
-        run = prepare(
+    def make(refine):
+        return prepare(
             sw,
             program,
             t,
@@ -326,20 +345,41 @@ def integrate(
             quaternion=quaternion,
             scene=scene,
         )
+
+    def add(message):
+        """One more run, at half the last one's step."""
+        refine = 2 ** len(levels)
+        run = make(refine)
         if log is not None:
-            log(
-                run.summary()
-                if not levels
-                else f"mujoco: run {len(levels) + 1} at {round(run.period_steps)} steps/period"
-                if estimate is None
-                else f"mujoco: error estimate {estimate.relative:.2g} > mujoco.tolerance {regime.tolerance:g}: one "
-                f"more run, at {round(run.period_steps)} steps/period"
-            )
+            log(message(run))
         part = None if progress is None else (lambda f, r=refine: advance(f, r))
         table.add(run_trajectory(run, program, t, position=position, quaternion=quaternion, progress=part))
         levels.append(round(run.period_steps))
         cost["done"] += refine
+
+    workers = workers or os.cpu_count() or 1
+    if workers > 1 and regime.min_runs > 1 and drag != "callback":
+        runs = [make(2**k) for k in range(regime.min_runs)]  # compiled before any callback is installed
+        if log is not None:
+            steps = ", ".join(str(round(r.period_steps)) for r in runs)
+            log(f"{runs[0].summary()}; runs at {steps} steps/period, {min(workers, len(runs))} at a time")
+        for run, traj in zip(
+            runs, _side_by_side(runs, program, t, position, quaternion, workers, progress), strict=True
+        ):
+            table.add(traj)
+            levels.append(round(run.period_steps))
+        cost["done"], cost["shown"] = cost["planned"], 1.0
+
+    estimate = None
+    while True:
         if table.levels < regime.min_runs:
+            add(
+                lambda run: (
+                    run.summary()
+                    if not levels
+                    else f"mujoco: run {len(levels) + 1} at {round(run.period_steps)} steps/period"
+                )
+            )
             continue
         if regime.tolerance == 0:
             break
@@ -361,7 +401,13 @@ def integrate(
                 stacklevel=2,
             )
             break
-        cost["planned"] = cost["done"] + 2 * refine
+        cost["planned"] = cost["done"] + 2 ** len(levels)
+        add(
+            lambda run, estimate=estimate: (
+                f"mujoco: error estimate {estimate.relative:.2g} > mujoco.tolerance {regime.tolerance:g}: "
+                f"one more run, at {round(run.period_steps)} steps/period"
+            )
+        )
     result = table.result()
     extra = dict(result.extra, steps_per_period=np.array(levels))
     if table.estimated:  # the loop's last estimate is the result's
@@ -371,6 +417,48 @@ def integrate(
             error_estimate=np.array(estimate.relative),
         )
     return dataclasses.replace(result, extra=extra)
+
+
+def _side_by_side(runs, program, t, position, quaternion, workers, progress) -> list[Trajectory]:
+    """The runs' trajectories, `workers` at a time, the finest first. Every run's drag callback is
+    installed here before any run starts and removed after all have ended, so that the native registry
+    does not change while a run steps; progress gets the share of the steps done, never backwards."""
+    lock = threading.Lock()
+    planned = sum(run.refine for run in runs)
+    done = dict.fromkeys((run.refine for run in runs), 0.0)
+    shown = [0.0]
+
+    def part(refine):
+        def report(fraction):
+            with lock:
+                done[refine] = fraction
+                value = sum(k * f for k, f in done.items()) / planned
+                if value > shown[0]:
+                    shown[0] = value
+                    progress(value)
+
+        return None if progress is None else report
+
+    with contextlib.ExitStack() as stack:
+        for run in runs:
+            callback = drag.drag_callback(run.built, run.fluid)
+            if callback is not None:
+                stack.enter_context(callback)
+        with concurrent.futures.ThreadPoolExecutor(min(workers, len(runs))) as pool:
+            futures = {
+                run.refine: pool.submit(
+                    run_trajectory,
+                    run,
+                    program,
+                    t,
+                    position=position,
+                    quaternion=quaternion,
+                    progress=part(run.refine),
+                    registered=True,
+                )
+                for run in sorted(runs, key=lambda run: -run.refine)
+            }
+            return [futures[run.refine].result() for run in runs]
 
 
 def _warnings(data: mujoco.MjData) -> np.ndarray:
@@ -476,9 +564,18 @@ def report(traj: Trajectory, swimmer: Swimmer, regime: settings.Regime, log: Cal
         log(f"mujoco: {how} at {runs} steps/period; no error estimate (mujoco.tolerance 0)")
 
 
-def simulate(scn, t: np.ndarray, *, settings: tuple[settings.Regime, str] | None = None, progress=None, log=None):
+def simulate(
+    scn,
+    t: np.ndarray,
+    *,
+    settings: tuple[settings.Regime, str] | None = None,
+    progress=None,
+    log=None,
+    workers: int | None = None,
+):
     """Run a scenario (a checked scenario.Scenario) in MuJoCo over the sample times t: what the runner's
-    MuJoCo backend does. settings: (Regime, drag path), the scenario's own if not given."""
+    MuJoCo backend does. settings: (Regime, drag path), the scenario's own if not given; workers: as
+    integrate's."""
     regime, drag = settings or settings_from(scn)
     traj = integrate(
         scn.swimmer,
@@ -493,6 +590,7 @@ def simulate(scn, t: np.ndarray, *, settings: tuple[settings.Regime, str] | None
         log=log,
         scene=scn.scene if scn.has_walls else None,
         max_steps=math.inf if scn.allow_large else MAX_STEPS,
+        workers=workers,
     )
     if log is not None:
         report(traj, scn.swimmer, regime, log)
