@@ -85,9 +85,11 @@ def image_kernel(x, y, frames, offsets, out):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out):
+def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
     """out (3K, 3K) += sum_qs Wm_qi e_alpha^m . G(X_q, Y_s) e_beta^n Wn_sj, G the walls' image part
-    (image_kernel, inlined in each wall's frame), points X (Q, 3) and Y (S, 3) in world components."""
+    (image_kernel, inlined in each wall's frame), points X (Q, 3) and Y (S, 3) in world components.
+    free: add the free-space Stokeslet too (written in the first wall's frame, where it has the same
+    form), so that a block between two disks takes one pass over the basis moments, not two."""
     Q, K = Wm.shape
     Kn = Wn.shape[1]
     S = Y.shape[0]
@@ -137,6 +139,19 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out):
                 g20 = -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3)
                 g21 = -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3)
                 g22 = -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2)
+                if free and k == 0:  # the Stokeslet delta_ij / r + r_i r_j / r^3, r = x - y
+                    r2 = x2 - h
+                    ir = 1.0 / math.sqrt(R0 * R0 + R1 * R1 + r2 * r2)
+                    ir3 = ir * ir * ir
+                    g00 += ir + R0 * R0 * ir3
+                    g11 += ir + R1 * R1 * ir3
+                    g22 += ir + r2 * r2 * ir3
+                    g01 += R0 * R1 * ir3
+                    g10 += R0 * R1 * ir3
+                    g02 += R0 * r2 * ir3
+                    g20 += R0 * r2 * ir3
+                    g12 += R1 * r2 * ir3
+                    g21 += R1 * r2 * ir3
                 g[0, 0, s] = g00
                 g[0, 1, s] = g01
                 g[0, 2, s] = g02
@@ -406,7 +421,7 @@ def wall_galerkin(centres, frames, radii, mu, p):
         rad, ang = _rule(radial, angular, gaps[k] / a, refine)
         X, Wp = _disk_points(centres[k], E, a, d, rad, ang, C)
         blk = np.zeros((3 * Kk, 3 * Kk))
-        _block(X, X, Wp, Wp, E, E, inv8pimu, wframes, offsets, blk)
+        _block(X, X, Wp, Wp, E, E, inv8pimu, wframes, offsets, blk, False)
         scale = a**3 / mu
         for i in range(3 * Kk):
             for j in range(3 * Kk):
@@ -419,8 +434,7 @@ def wall_galerkin(centres, frames, radii, mu, p):
             Xj = np.ascontiguousarray(Xs[j, : Q[j]])
             Wj = np.ascontiguousarray(Ws[j, : Q[j], :Kj])
             blk = np.zeros((3 * Kk, 3 * Kj))
-            stokes._pair_block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, blk)
-            _block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, wframes, offsets, blk)
+            _block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, wframes, offsets, blk, True)
             A[lo:hi, start[j] : start[j + 1]] = blk
             A[start[j] : start[j + 1], lo:hi] = blk.T
     return A, B
