@@ -158,7 +158,7 @@ class PlaneWalls(_WallModel):
     def native_kernel(self):
         from . import walls as _walls
 
-        return _walls.resistance_cfunc.address, np.ascontiguousarray(self.walls.ravel())
+        return _walls.resistance_cfunc().address, np.ascontiguousarray(self.walls.ravel())
 
 
 class DiskWalls(_WallModel):
@@ -190,7 +190,7 @@ class DiskWalls(_WallModel):
     def native_coupled_kernel(self):
         from . import wall_table
 
-        return wall_table.coupled_cfunc.address, self._params
+        return wall_table.coupled_cfunc().address, self._params
 
 
 class Oseen(FluidModel):
@@ -228,7 +228,7 @@ class Oseen(FluidModel):
         return not bounded
 
     def native_coupled_kernel(self):
-        return resistance.oseen_cfunc.address, np.zeros(1)
+        return resistance.oseen_cfunc().address, np.zeros(1)
 
     def __repr__(self):
         return f"Oseen(mu={self.mu!r})"
@@ -284,8 +284,8 @@ class Stokes(FluidModel):
         if self.walls is not None:
             from . import stokes_walls
 
-            return stokes_walls.wall_cfunc.address, self.solver.native_params()
-        return stokes.coupled_cfunc.address, self.solver.native_params()
+            return stokes_walls.wall_cfunc().address, self.solver.native_params()
+        return stokes.coupled_cfunc().address, self.solver.native_params()
 
     def swimmer_twists(self, swimmer, shapes, rates):
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic

@@ -13,6 +13,7 @@ A *wrench* is (F, tau): force and torque, force first.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numba
@@ -328,6 +329,23 @@ def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
     return float(total)
 
 
+# --- native entry points ----------------------------------------------------------------------------
+def native_entry(signature):
+    """Decorator: the function as a C entry point for MuJoCo's native callback (a numba cfunc), compiled
+    on first use rather than at import (cached on disk like the kernels): ``f()`` is the compiled CFunc,
+    ``f().address`` its address. Importing the package stays cheap in a fresh environment."""
+
+    def wrap(py):
+        @functools.cache
+        def compiled():
+            return numba.cfunc(signature, nopython=True, cache=True)(py)
+
+        compiled.__doc__, compiled.__name__, compiled.__wrapped__ = py.__doc__, py.__name__, py
+        return compiled
+
+    return wrap
+
+
 # --- coupled models' compiled entry points -----------------------------------------------------------
 #: The signature of a coupled fluid's native entry point (mj/native/drag.c's qm_coupled_fn): n disks,
 #: radii (n,), mu, site matrices (n x 9, row major, columns the disk axes), centres (n x 3), the model's
@@ -387,7 +405,7 @@ def oseen_resistance(centres, frames, radii, mu, R):
     return True
 
 
-@numba.cfunc(COUPLED_SIG, nopython=True, cache=True)
+@native_entry(COUPLED_SIG)
 def oseen_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
     """fluid.Oseen's native entry point (no params); NaN if the disks are too close."""
     R = numba.carray(out, (6 * n, 6 * n))

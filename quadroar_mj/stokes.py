@@ -41,7 +41,7 @@ import math
 import numba
 import numpy as np
 
-from .resistance import COUPLED_SIG, disk_frame, twist_from_coupled
+from .resistance import COUPLED_SIG, disk_frame, native_entry, twist_from_coupled
 from .swimmer import FRONT_SIGN, SIDE_SIGN
 
 #: Polynomial degree of the density on each disk unless a scenario says otherwise (fluid.resolution):
@@ -423,10 +423,7 @@ def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
     return True
 
 
-_COUPLED_SIG = COUPLED_SIG
-
-
-@numba.cfunc(_COUPLED_SIG, nopython=True, cache=True)
+@native_entry(COUPLED_SIG)
 def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
     """The native callback's coupled entry point (mj/native/drag.c): out (6n x 6n, row major) = the grand
     resistance of n disks at xpos with site matrices xmat (row major, columns the disk axes); params:

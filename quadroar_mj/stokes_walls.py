@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from . import stokes
+from .resistance import COUPLED_SIG, native_entry
 from .walls import rim_gaps_many
 
 _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -473,7 +474,7 @@ def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.cfunc(stokes._COUPLED_SIG, nopython=True, cache=True)
+@native_entry(COUPLED_SIG)
 def wall_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
     """The native callback's coupled entry point near walls (as stokes.coupled_cfunc): params from
     WallSolver.native_params; NaN if a disk touches a wall or the solve fails (MuJoCo flags the state)."""

@@ -31,8 +31,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from .resistance import disk_resistance
-from .stokes import _COUPLED_SIG, _cholesky_solve_gram
+from .resistance import COUPLED_SIG, disk_resistance, native_entry
+from .stokes import _cholesky_solve_gram
 from .stokes_walls import image_kernel
 from .walls import _RESISTANCE_SIG, rim_gap, sym3_extremes
 
@@ -286,7 +286,7 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     return False
 
 
-@numba.cfunc(_COUPLED_SIG, nopython=True, cache=True)
+@native_entry(COUPLED_SIG)
 def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
     """The native callback's coupled entry point (mj/native/drag.c): out (6n x 6n, row major) =
     coupled_resistance of n disks at xpos with site matrices xmat (row major, columns the disk axes);
@@ -301,7 +301,7 @@ def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
     )
 
 
-@numba.cfunc(_RESISTANCE_SIG, nopython=True, cache=True)
+@native_entry(_RESISTANCE_SIG)
 def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
     """out (36, row major) = disk_resistance_table for a disk at xpos with site matrix xmat (row major,
     columns the disk axes); params: `parameters` of the walls (nparams numbers), kept alive by the caller."""

@@ -168,14 +168,15 @@ def test_the_swimmer_parallel_to_a_wall_drifts_toward_it(height):
 
 
 def test_both_backends_agree_with_stokes_near_a_wall():
-    """The swimmer lying parallel to the wall X1 = 15, three radii from it, direct strokes: MuJoCo
-    (Python callback) against the analytic solver over 10 periods, within 0.5 % of the path (before any
-    contact: the disks stay 2.7 a or more from the wall)."""
+    """The swimmer lying parallel to the wall X1 = 15, three radii from it, direct strokes: MuJoCo (the
+    native callback, stokes_walls.wall_cfunc) against the analytic solver over 10 periods, within 0.5 % of
+    the path (before any contact: the disks stay 2.7 a or more from the wall)."""
     data = yaml.safe_load((paths.SCENARIOS / "wall_stokes.yaml").read_text())
     scn = scenario.from_dict(data)
     t = analytic.sample_times(scn.program, periods=10, samples_per_period=4)
     model = mb.scenario_fluid(scn)
     an = analytic.integrate(scn.swimmer, scn.program, t, fluid=model, position=scn.position, quaternion=scn.quaternion)
+    assert mb.settings_from(scn)[1] == "native"
     mj = mb.simulate(scn, t)
     size = np.ptp(an.position, axis=0).max()
     assert np.abs(mj.position - an.position).max() < 0.005 * size

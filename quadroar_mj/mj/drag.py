@@ -262,7 +262,7 @@ class NativeDrag(_Registration):
                 address,
                 self._params.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
                 self._params.size,
-                walls.matched_cfunc.address if self.rematch_dt else None,
+                walls.matched_cfunc().address if self.rematch_dt else None,
                 self.rematch_dt or 0.0,
             )
         if code != 0:
