@@ -765,8 +765,10 @@ def main(argv: list[str] | None = None, *, exiting: bool = False, pending: list[
     except Terminated:
         print("quadroar: terminated; no output written", file=sys.stderr)
         return 143
-    except SystemError as err:  # a second signal inside a compiled kernel
-        cause = err.__cause__ or err.__context__
+    except SystemError as err:  # a second signal inside a compiled kernel (numba may nest SystemErrors)
+        cause = err
+        while isinstance(cause, SystemError):
+            cause = cause.__cause__ or cause.__context__
         if isinstance(cause, (KeyboardInterrupt, Terminated)):
             print(
                 f"quadroar: {'terminated' if isinstance(cause, Terminated) else 'interrupted'}; no output written",

@@ -401,24 +401,12 @@ def wall_galerkin(centres, frames, radii, mu, p):
     A = np.zeros((start[n], start[n]))
     B = np.zeros((start[n], 6 * n))
     inv8pimu = 1.0 / (8.0 * math.pi * mu)
-    # each disk's default rule, for the blocks between disks
-    Q = np.empty(n, dtype=np.int64)
-    for k in range(n):
-        _, _, _, radial, angular = _unpack(p, degrees[k])
-        Q[k] = radial * angular
-    Qmax, Kmax = Q.max(), (top + 1) * (top + 2) // 2
-    Xs = np.empty((n, Qmax, 3))
-    Ws = np.zeros((n, Qmax, Kmax))
-    for k in range(n):
-        C, _, _, radial, angular = _unpack(p, degrees[k])
-        X, Wp = _disk_points(centres[k], frames[k], radii[k], degrees[k], radial, angular, C)
-        Xs[k, : Q[k]] = X
-        Ws[k, : Q[k], : Wp.shape[1]] = Wp
     for k in range(n):
         a, E, d = radii[k], frames[k], degrees[k]
         C, A0, mom, radial, angular = _unpack(p, d)
         Kk = C.shape[1]
-        lo, hi = start[k], start[k + 1]
+        lo = start[k]
+        # the own block: the free-space part exact (A0), the images on a rule refined near the walls
         rad, ang = _rule(radial, angular, gaps[k] / a, refine)
         X, Wp = _disk_points(centres[k], E, a, d, rad, ang, C)
         blk = np.zeros((3 * Kk, 3 * Kk))
@@ -426,18 +414,22 @@ def wall_galerkin(centres, frames, radii, mu, p):
         scale = a**3 / mu
         for i in range(3 * Kk):
             for j in range(3 * Kk):
-                A[lo + i, lo + j] = scale * A0[i, j] + 0.5 * (blk[i, j] + blk[j, i])
-        B[lo:hi, 6 * k : 6 * k + 6] = _rigid_loads(E, a, mom)
-        Xk = np.ascontiguousarray(Xs[k, : Q[k]])
-        Wk = np.ascontiguousarray(Ws[k, : Q[k], :Kk])
-        for j in range(k + 1, n):
-            Kj = (degrees[j] + 1) * (degrees[j] + 2) // 2
-            Xj = np.ascontiguousarray(Xs[j, : Q[j]])
-            Wj = np.ascontiguousarray(Ws[j, : Q[j], :Kj])
-            blk = np.zeros((3 * Kk, 3 * Kj))
-            _block(Xk, Xj, Wk, Wj, E, frames[j], inv8pimu, wframes, offsets, blk, True)
-            A[lo:hi, start[j] : start[j + 1]] = blk
-            A[start[j] : start[j + 1], lo:hi] = blk.T
+                A[lo + i, lo + j] = scale * 0.5 * (A0[i, j] + A0[j, i]) + 0.5 * (blk[i, j] + blk[j, i])
+        loads = _rigid_loads(E, a, mom)
+        for i in range(3 * Kk):
+            for j in range(6):
+                B[lo + i, 6 * k + j] = loads[i, j]
+        # the blocks with the disks after it, each on its default rule
+        Xk, Wk = _disk_points(centres[k], E, a, d, radial, angular, C)
+        for m in range(k + 1, n):
+            Cm, _, _, radial_m, angular_m = _unpack(p, degrees[m])
+            Xm, Wm = _disk_points(centres[m], frames[m], radii[m], degrees[m], radial_m, angular_m, Cm)
+            blk = np.zeros((3 * Kk, 3 * Cm.shape[1]))
+            _block(Xk, Xm, Wk, Wm, E, frames[m], inv8pimu, wframes, offsets, blk, True)
+            for i in range(blk.shape[0]):
+                for j in range(blk.shape[1]):
+                    A[lo + i, start[m] + j] = blk[i, j]
+                    A[start[m] + j, lo + i] = blk[i, j]
     return A, B
 
 
@@ -448,7 +440,7 @@ def wall_resistance(centres, frames, radii, mu, p, R):
     A, B = wall_galerkin(centres, frames, radii, mu, p)
     if A.shape[0] == 0:
         return _TOUCH
-    if not stokes._cholesky_solve_gram(0.5 * (A + A.T), B, R):
+    if not stokes._cholesky_solve_gram(A, B, R):  # A symmetric as assembled
         return _INDEFINITE
     return _OK
 
