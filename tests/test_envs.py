@@ -208,7 +208,11 @@ def test_the_closed_loop_planner_reaches_the_goals_in_mujoco_whatever_the_fluid(
     assert all(r["success"] for r in results), results
 
 
-@pytest.mark.parametrize("fluid", ["free_space", "oseen", "stokes"])
+@pytest.mark.parametrize(
+    "fluid",
+    # the interacting fluids take 12-17 s each: in the slow run (-m slow), the paper's model in every run
+    ["free_space", pytest.param("oseen", marks=pytest.mark.slow), pytest.param("stokes", marks=pytest.mark.slow)],
+)
 def test_closed_loop_waypoints_are_reached_in_mujoco(fluid):
     """path3d's waypoints, and a seeded random set, within their tolerance (0.5) in MuJoCo, whatever the
     fluid model: the open-loop plan misses them by up to 0.16 in MuJoCo, and more with interacting disks."""
