@@ -127,20 +127,8 @@ def basis(degree: int) -> np.ndarray:
 
 @functools.cache
 def default_points(degree: int) -> tuple[int, int]:
-    """Resolution(degree).points, cached (a near-wall solve asks for it per disk and step)."""
+    """Resolution(degree).points, cached."""
     return Resolution(degree).points
-
-
-@functools.lru_cache(maxsize=256)
-def weighted_rule(degree: int, radial: int, angular: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(xi, eta, w P) of disk_rule(radial, angular) for the basis of a degree, read-only: the points and
-    the weighted basis values a Galerkin block integrates with (cached: a near-wall rule depends on the
-    gap only through its two integer counts)."""
-    xi, eta, w = disk_rule(radial, angular)
-    wp = w[:, None] * basis_values(degree, xi, eta)
-    for array in (xi, eta, wp):
-        array.flags.writeable = False
-    return xi, eta, wp
 
 
 def basis_values(degree: int, xi: np.ndarray, eta: np.ndarray) -> np.ndarray:

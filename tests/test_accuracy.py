@@ -170,3 +170,27 @@ def test_the_first_runs_side_by_side_give_the_same_bits(fluid_model, drag):
     assert np.array_equal(one.position, two.position) and np.array_equal(one.quaternion, two.quaternion)
     assert np.array_equal(one.extra["steps_per_period"], two.extra["steps_per_period"])
     assert ("2 at a time" in lines[0]) == (path != "callback"), lines
+
+
+def test_an_interrupt_during_the_side_by_side_runs_stops_them_all_and_cleans_up():
+    """An exception from progress (the CLI raises Ctrl-C there) ends integrate with that exception; the
+    other runs stop at their next chunk, no worker thread is left and no drag callback stays registered."""
+    import threading
+
+    from quadroar_mj.mj import drag
+
+    class Stop(Exception):
+        pass
+
+    calls = []
+
+    def progress(fraction):
+        calls.append(fraction)
+        raise Stop
+
+    scn = qm.load("fig8", overrides={"duration.periods": 400})
+    before = threading.active_count()
+    with pytest.raises(Stop):
+        mb.integrate(scn.swimmer, scn.program, scn.sample_times(), workers=2, progress=progress)
+    assert len(calls) == 1 and threading.active_count() == before
+    assert not drag._native and not drag._python

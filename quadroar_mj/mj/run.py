@@ -34,8 +34,9 @@ from . import regime as mjregime
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 SERVO_SHAPE = names.SERVO_SHAPE
-#: Steps per rollout call: bounds the state buffer (~ 20 MB) however long the run.
-_CHUNK_STEPS = 1 << 16
+#: Steps per rollout call: bounds the state buffer (~ 5 MB) however long the run, and how long a run
+#: goes on before it sees an interrupt or a cancellation (progress is reported after each call).
+_CHUNK_STEPS = 1 << 14
 
 
 @dataclasses.dataclass(frozen=True)
@@ -419,17 +420,28 @@ def integrate(
     return dataclasses.replace(result, extra=extra)
 
 
+class _Cancelled(Exception):
+    """Another run of a side-by-side set failed or was interrupted: this one stops at its next chunk."""
+
+
 def _side_by_side(runs, program, t, position, quaternion, workers, progress) -> list[Trajectory]:
     """The runs' trajectories, `workers` at a time, the finest first. Every run's drag callback is
     installed here before any run starts and removed after all have ended, so that the native registry
-    does not change while a run steps; progress gets the share of the steps done, never backwards."""
+    does not change while a run steps; progress gets the share of the steps done, never backwards. The
+    first error (an interrupt raised from progress, a failed run, a signal here) stops the other runs at
+    their next chunk and is raised."""
     lock = threading.Lock()
+    cancel = threading.Event()
     planned = sum(run.refine for run in runs)
     done = dict.fromkeys((run.refine for run in runs), 0.0)
     shown = [0.0]
 
     def part(refine):
         def report(fraction):
+            if cancel.is_set():
+                raise _Cancelled
+            if progress is None:
+                return
             with lock:
                 done[refine] = fraction
                 value = sum(k * f for k, f in done.items()) / planned
@@ -437,7 +449,7 @@ def _side_by_side(runs, program, t, position, quaternion, workers, progress) -> 
                     shown[0] = value
                     progress(value)
 
-        return None if progress is None else report
+        return report
 
     with contextlib.ExitStack() as stack:
         for run in runs:
@@ -458,7 +470,15 @@ def _side_by_side(runs, program, t, position, quaternion, workers, progress) -> 
                 )
                 for run in sorted(runs, key=lambda run: -run.refine)
             }
-            return [futures[run.refine].result() for run in runs]
+            try:
+                concurrent.futures.wait(futures.values(), return_when=concurrent.futures.FIRST_EXCEPTION)
+                failed = [f for f in futures.values() if f.done() and f.exception() is not None]
+                if failed:
+                    raise failed[0].exception()
+                return [futures[run.refine].result() for run in runs]
+            except BaseException:
+                cancel.set()  # the others stop at their next chunk; the pool waits for them
+                raise
 
 
 def _warnings(data: mujoco.MjData) -> np.ndarray:
