@@ -346,20 +346,21 @@ def native_entry(signature):
     return wrap
 
 
-# --- coupled models' compiled entry points -----------------------------------------------------------
-#: The signature of a coupled fluid's native entry point (mj/native/drag.c's qm_coupled_fn): n disks,
-#: radii (n,), mu, site matrices (n x 9, row major, columns the disk axes), centres (n x 3), the model's
-#: params and their count, and out: the full (6n x 6n) world resistance, row major.
-COUPLED_SIG = numba.types.void(
-    numba.types.int32,
-    numba.types.CPointer(numba.types.float64),
-    numba.types.float64,
-    numba.types.CPointer(numba.types.float64),
-    numba.types.CPointer(numba.types.float64),
-    numba.types.CPointer(numba.types.float64),
-    numba.types.int32,
-    numba.types.CPointer(numba.types.float64),
+# --- the native entry points' signatures (mj/native/drag.c calls them; no GIL, no Python) ------------
+_F64P = numba.types.CPointer(numba.types.float64)
+#: A per-disk model's entry point (qm_resistance_fn): radius, mu, the site matrix (9, row major, columns
+#: the disk axes), the centre (3), the model's params and their count, and out: the disk's 6x6 world
+#: resistance, row major.
+RESISTANCE_SIG = numba.types.void(
+    numba.types.float64, numba.types.float64, _F64P, _F64P, _F64P, numba.types.int32, _F64P
 )
+#: A coupled model's entry point (qm_coupled_fn): n disks, radii (n,), mu, site matrices (n x 9),
+#: centres (n x 3), the model's params and their count, and out: the full (6n x 6n) world resistance.
+COUPLED_SIG = numba.types.void(
+    numba.types.int32, _F64P, numba.types.float64, _F64P, _F64P, _F64P, numba.types.int32, _F64P
+)
+#: The inertia re-match (qm_matched_fn): a disk's 6x6 resistance, the step, out: (mass, inertia).
+MATCHED_SIG = numba.types.void(_F64P, numba.types.float64, _F64P)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

@@ -31,10 +31,10 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from .resistance import COUPLED_SIG, disk_resistance, native_entry
+from .resistance import COUPLED_SIG, RESISTANCE_SIG, disk_resistance, native_entry
 from .stokes import _cholesky_solve_gram
 from .stokes_walls import image_kernel
-from .walls import _RESISTANCE_SIG, rim_gap, sym3_extremes
+from .walls import rim_gap, sym3_extremes
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
@@ -301,7 +301,7 @@ def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
     )
 
 
-@native_entry(_RESISTANCE_SIG)
+@native_entry(RESISTANCE_SIG)
 def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
     """out (36, row major) = disk_resistance_table for a disk at xpos with site matrix xmat (row major,
     columns the disk axes); params: `parameters` of the walls (nparams numbers), kept alive by the caller."""

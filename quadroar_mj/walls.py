@@ -29,7 +29,7 @@ import math
 import numba
 import numpy as np
 
-from .resistance import disk_resistance, native_entry
+from .resistance import MATCHED_SIG, RESISTANCE_SIG, disk_resistance, native_entry
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
@@ -180,21 +180,7 @@ def matched_mass(R, dt):
 
 
 # Native entry points, called by mj/native/drag.c for every disk and step (no GIL, no Python).
-_RESISTANCE_SIG = numba.types.void(
-    numba.types.float64,
-    numba.types.float64,
-    numba.types.CPointer(numba.types.float64),
-    numba.types.CPointer(numba.types.float64),
-    numba.types.CPointer(numba.types.float64),
-    numba.types.int32,
-    numba.types.CPointer(numba.types.float64),
-)
-_MATCHED_SIG = numba.types.void(
-    numba.types.CPointer(numba.types.float64), numba.types.float64, numba.types.CPointer(numba.types.float64)
-)
-
-
-@native_entry(_RESISTANCE_SIG)
+@native_entry(RESISTANCE_SIG)
 def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
     """out (36, row major) = disk_resistance_walls for a disk at xpos with site matrix xmat (row major,
     columns the disk axes); params: the walls, (nparams / 4, 4)."""
@@ -208,7 +194,7 @@ def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
     )
 
 
-@native_entry(_MATCHED_SIG)
+@native_entry(MATCHED_SIG)
 def matched_cfunc(R, dt, out):
     """out[0], out[1] = matched_mass of the 6x6 (row major) resistance R."""
     mass, inertia = matched_mass(numba.carray(R, (6, 6)), dt)
