@@ -68,10 +68,60 @@ class _Section:
             raise ScenarioError(self._key(key), f"missing; expected a mapping with keys {', '.join(allowed)}")
         return _Section(self.data.get(key), self._key(key), allowed)
 
-    def choice(self, key: str, options: tuple[str, ...]) -> str:
-        if key not in self.data or self.data[key] is _MISSING:
+    def number(self, key: str, default=_MISSING, *, positive=False, nonnegative=False) -> float:
+        value = self.data.get(key, default)
+        if value is _MISSING:
+            raise ScenarioError(self._key(key), "missing; expected a number")
+        if value is None and key in self.data:
+            raise ScenarioError(self._key(key), "expected a number, got null (leave the key out for its default)")
+        if value is None and default is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ScenarioError(self._key(key), f"expected a finite number, got {value!r}")
+        if positive and value <= 0:
+            raise ScenarioError(self._key(key), f"expected a positive number, got {value!r}")
+        if nonnegative and value < 0:
+            raise ScenarioError(self._key(key), f"expected a number >= 0, got {value!r}")
+        return float(value)
+
+    def integer(self, key: str, default=_MISSING, *, minimum: int = 1) -> int:
+        value = self.data.get(key, default)
+        if value is _MISSING:
+            raise ScenarioError(self._key(key), "missing; expected an integer")
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise ScenarioError(self._key(key), f"expected an integer >= {minimum}, got {value!r}")
+        return value
+
+    def boolean(self, key: str, default=_MISSING) -> bool:
+        value = self.data.get(key, default)
+        if value is _MISSING:
+            raise ScenarioError(self._key(key), "missing; expected true or false")
+        if not isinstance(value, bool):
+            raise ScenarioError(self._key(key), f"expected true or false, got {value!r}")
+        return value
+
+    def vector(self, key: str, length: int, default=_MISSING) -> np.ndarray:
+        value = self.data.get(key, default)
+        if value is _MISSING:
+            raise ScenarioError(self._key(key), f"missing; expected a list of {length} numbers")
+        ok = (
+            isinstance(value, (list, tuple))
+            and len(value) == length
+            and all(not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v) for v in value)
+        )
+        if not ok:
+            raise ScenarioError(self._key(key), f"expected a list of {length} finite numbers, got {value!r}")
+        return np.array(value, dtype=float)
+
+    def choice(self, key: str, options: tuple[str, ...], default=_MISSING) -> str:
+        value = self.data.get(key, default)
+        if value is _MISSING:
             raise ScenarioError(self._key(key), f"missing; expected one of {', '.join(options)}")
-        return checks.choice(self._key(key), self.data[key], options)
+        if value is None and default is None:
+            return None
+        if value not in options:
+            raise ScenarioError(self._key(key), f"expected one of {', '.join(options)}, got {value!r}")
+        return value
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
