@@ -211,10 +211,8 @@ class WallSolver:
         self.mu = float(mu)
         self.resolution = resolution
         self.walls = normalise_walls(walls)
-        self.frames = wall_frames(self.walls)
-        self.offsets = np.ascontiguousarray(self.walls[:, 3])
         self.refine = float(refine)
-        self.params = _pack(self.walls, self.frames, self.refine, resolution.degree)
+        self.params = _pack(self.walls, wall_frames(self.walls), self.refine, resolution.degree)
 
     def degree(self, gap: float) -> int:
         """The density's degree on a disk whose rim is `gap` radii from the nearest wall."""
