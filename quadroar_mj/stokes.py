@@ -138,10 +138,16 @@ def basis_values(degree: int, xi: np.ndarray, eta: np.ndarray) -> np.ndarray:
 
 @functools.cache
 def moments(degree: int) -> np.ndarray:
-    """(3, K): int P_i (1, xi, eta) (1 - rho^2)^-1/2 dA on the unit disk (the rigid motions' moments)."""
+    """(3, K): int P_i (1, xi, eta) (1 - rho^2)^-1/2 dA on the unit disk (the rigid motions' moments).
+    By orthogonality (1 is P_0 times a constant, xi and eta lie in the span of P_0, P_1, P_2) the moments
+    of 1 vanish for i >= 1 and those of xi and eta for i >= 3: they are set to exact zeros, so that the
+    loads of the higher densities are structurally zero (_cholesky_solve_gram skips them)."""
     x, y, w = _fine_rule(degree)
     P = basis_values(degree, x, y)
-    return np.stack([w @ P, (w * x) @ P, (w * y) @ P])
+    out = np.stack([w @ P, (w * x) @ P, (w * y) @ P])
+    out[0, 1:] = 0.0
+    out[1:, 3:] = 0.0
+    return out
 
 
 @functools.cache
@@ -200,52 +206,20 @@ _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
     """out (3K, 3K) += the Galerkin block between disk m (points X (Q, 3), weighted basis Wm (Q, K), axes
-    Em (3, 3) as columns) and disk n (Y, Wn, En): sum_qs Wm_qi e_alpha^m . S(X_q - Y_s) e_beta^n Wn_sj."""
+    Em (3, 3) as columns) and disk n (Y, Wn, En): sum_qs Wm_qi e_alpha^m . S(X_q - Y_s) e_beta^n Wn_sj.
+
+    In world components the Stokeslet is seven scalar kernels, 1/r and d_c d_d / r^3 (c <= d, d = x - y).
+    Each is taken against both bases once (H_k = Wm^T G_k Wn, K x Kn), and the block is turned into the
+    disks' axes at the end: out_(a i),(b j) = (e_a^m . e_b^n) H_0 + sum_{c <= d} (Em_ca En_db + [c != d]
+    Em_da En_cb) H_cd. Seven kernels instead of the nine entries of the rotated Stokeslet, and the rotation
+    once per block instead of once per point pair."""
     Q, K = Wm.shape
-    Kn = Wn.shape[1]
-    D = np.empty((3, 3))
-    for a in range(3):
-        for b in range(3):
-            D[a, b] = Em[0, a] * En[0, b] + Em[1, a] * En[1, b] + Em[2, a] * En[2, b]
-    S = Y.shape[0]
-    WnT = np.ascontiguousarray(Wn.T)  # contiguous in s, the innermost loop
-    T = np.zeros((3, 3, Kn))
-    # the kernel from point q to all of disk n's points, then its moments against disk n's basis
-    ker = np.empty((3, 3, S))
+    S, Kn = Wn.shape
     YT = np.ascontiguousarray(Y.T)
-    D00, D01, D02, D10, D11, D12, D20, D21, D22 = (
-        D[0, 0],
-        D[0, 1],
-        D[0, 2],
-        D[1, 0],
-        D[1, 1],
-        D[1, 2],
-        D[2, 0],
-        D[2, 1],
-        D[2, 2],
-    )
-    m00, m10, m20, m01, m11, m21, m02, m12, m22 = (
-        Em[0, 0],
-        Em[1, 0],
-        Em[2, 0],
-        Em[0, 1],
-        Em[1, 1],
-        Em[2, 1],
-        Em[0, 2],
-        Em[1, 2],
-        Em[2, 2],
-    )
-    n00, n10, n20, n01, n11, n21, n02, n12, n22 = (
-        En[0, 0],
-        En[1, 0],
-        En[2, 0],
-        En[0, 1],
-        En[1, 1],
-        En[2, 1],
-        En[0, 2],
-        En[1, 2],
-        En[2, 2],
-    )
+    WnT = np.ascontiguousarray(Wn.T)  # (Kn, S): contiguous in s, the innermost loop
+    WmT = np.ascontiguousarray(Wm.T)  # (K, Q)
+    g = np.empty((7, S))
+    Z = np.empty((7, Kn, Q))  # the kernels from each test point q against disk n's basis
     for q in range(Q):
         x0, x1, x2 = X[q, 0], X[q, 1], X[q, 2]
         for s in range(S):
@@ -253,25 +227,47 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
             d1 = x1 - YT[1, s]
             d2 = x2 - YT[2, s]
             r2 = d0 * d0 + d1 * d1 + d2 * d2
-            ir = inv8pimu / math.sqrt(r2)
+            ir = 1.0 / math.sqrt(r2)
             ir3 = ir / r2
-            dm0 = m00 * d0 + m10 * d1 + m20 * d2
-            dm1 = m01 * d0 + m11 * d1 + m21 * d2
-            dm2 = m02 * d0 + m12 * d1 + m22 * d2
-            dn0 = (n00 * d0 + n10 * d1 + n20 * d2) * ir3
-            dn1 = (n01 * d0 + n11 * d1 + n21 * d2) * ir3
-            dn2 = (n02 * d0 + n12 * d1 + n22 * d2) * ir3
-            ker[0, 0, s] = D00 * ir + dm0 * dn0
-            ker[0, 1, s] = D01 * ir + dm0 * dn1
-            ker[0, 2, s] = D02 * ir + dm0 * dn2
-            ker[1, 0, s] = D10 * ir + dm1 * dn0
-            ker[1, 1, s] = D11 * ir + dm1 * dn1
-            ker[1, 2, s] = D12 * ir + dm1 * dn2
-            ker[2, 0, s] = D20 * ir + dm2 * dn0
-            ker[2, 1, s] = D21 * ir + dm2 * dn1
-            ker[2, 2, s] = D22 * ir + dm2 * dn2
-        kernel_moments(ker, WnT, T)
-        add_test_row(out, Wm, q, T)
+            g[0, s] = ir
+            g[1, s] = d0 * d0 * ir3
+            g[2, s] = d0 * d1 * ir3
+            g[3, s] = d0 * d2 * ir3
+            g[4, s] = d1 * d1 * ir3
+            g[5, s] = d1 * d2 * ir3
+            g[6, s] = d2 * d2 * ir3
+        for c in range(7):
+            for j in range(Kn):
+                acc = 0.0
+                for s in range(S):
+                    acc += g[c, s] * WnT[j, s]
+                Z[c, j, q] = acc
+    H = np.empty((7, K, Kn))
+    for c in range(7):
+        for i in range(K):
+            for j in range(Kn):
+                acc = 0.0
+                for q in range(Q):
+                    acc += WmT[i, q] * Z[c, j, q]
+                H[c, i, j] = acc
+    coef = np.empty(7)
+    for a in range(3):
+        for b in range(3):
+            p0, p1, p2 = Em[0, a], Em[1, a], Em[2, a]
+            r0, r1, r2 = En[0, b], En[1, b], En[2, b]
+            coef[0] = (p0 * r0 + p1 * r1 + p2 * r2) * inv8pimu
+            coef[1] = p0 * r0 * inv8pimu
+            coef[2] = (p0 * r1 + p1 * r0) * inv8pimu
+            coef[3] = (p0 * r2 + p2 * r0) * inv8pimu
+            coef[4] = p1 * r1 * inv8pimu
+            coef[5] = (p1 * r2 + p2 * r1) * inv8pimu
+            coef[6] = p2 * r2 * inv8pimu
+            for i in range(K):
+                for j in range(Kn):
+                    acc = 0.0
+                    for c in range(7):
+                        acc += coef[c] * H[c, i, j]
+                    out[a * K + i, b * Kn + j] += acc
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
@@ -346,35 +342,92 @@ def _assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 def _cholesky_solve_gram(A, B, R):
-    """R = B^T A^-1 B for A symmetric positive definite (overwritten by its Cholesky factor): R = Y^T Y
-    with L Y = B. Returns False if A is not positive definite. Inner loops run along rows (contiguous)."""
+    """R = B^T A^-1 B for A symmetric positive definite (destroyed): R = Y^T Y with L Y = B, L the Cholesky
+    factor. Returns False if A is not positive definite.
+
+    The unknowns whose rows of B are zero (on a disk, the densities of degree 2 and up: the rigid motions
+    load only those of degree <= 1) are ordered first; Y is zero on them, so the substitution and the Gram
+    product run over the loaded rows alone. Inner loops run along rows (contiguous)."""
     n = A.shape[0]
+    m = B.shape[1]
+    order = np.empty(n, dtype=np.int64)
+    h = 0
+    for i in range(n):
+        zero = True
+        for c in range(m):
+            if B[i, c] != 0.0:
+                zero = False
+                break
+        if zero:
+            order[h] = i
+            h += 1
+    k = h
+    for i in range(n):
+        loaded = False
+        for c in range(m):
+            if B[i, c] != 0.0:
+                loaded = True
+                break
+        if loaded:
+            order[k] = i
+            k += 1
+    if h > 0:
+        L = np.empty((n, n))
+        for i in range(n):
+            for j in range(i + 1):
+                L[i, j] = A[order[i], order[j]]
+    else:
+        L = A
     for j in range(n):
-        d = A[j, j]
+        d = L[j, j]
         for k in range(j):
-            d -= A[j, k] * A[j, k]
+            d -= L[j, k] * L[j, k]
         if d <= 0.0:
             return False
         d = math.sqrt(d)
-        A[j, j] = d
+        L[j, j] = d
         inv = 1.0 / d
-        for i in range(j + 1, n):
-            acc = A[i, j]
+        i = j + 1
+        while i + 3 < n:  # four rows at a time share the loads of row j
+            a0, a1, a2, a3 = L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j]
             for k in range(j):
-                acc -= A[i, k] * A[j, k]
-            A[i, j] = acc * inv
-    m = B.shape[1]
-    Y = np.empty((m, n))  # Y^T, so that the substitution and the Gram product run along rows
-    for c in range(m):
-        for i in range(n):
-            acc = B[i, c]
-            for k in range(i):
-                acc -= A[i, k] * Y[c, k]
-            Y[c, i] = acc / A[i, i]
+                f = L[j, k]
+                a0 -= L[i, k] * f
+                a1 -= L[i + 1, k] * f
+                a2 -= L[i + 2, k] * f
+                a3 -= L[i + 3, k] * f
+            L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = a0 * inv, a1 * inv, a2 * inv, a3 * inv
+            i += 4
+        for r in range(i, n):
+            acc = L[r, j]
+            for k in range(j):
+                acc -= L[r, k] * L[j, k]
+            L[r, j] = acc * inv
+    Y = np.empty((m, n - h))  # Y^T over the loaded rows, so that the substitution runs along rows
+    c = 0
+    while c + 3 < m:  # four right-hand sides at a time share the loads of L's row
+        for i in range(h, n):
+            r = order[i]
+            a0, a1, a2, a3 = B[r, c], B[r, c + 1], B[r, c + 2], B[r, c + 3]
+            for k in range(h, i):
+                f = L[i, k]
+                a0 -= f * Y[c, k - h]
+                a1 -= f * Y[c + 1, k - h]
+                a2 -= f * Y[c + 2, k - h]
+                a3 -= f * Y[c + 3, k - h]
+            inv = 1.0 / L[i, i]
+            Y[c, i - h], Y[c + 1, i - h], Y[c + 2, i - h], Y[c + 3, i - h] = a0 * inv, a1 * inv, a2 * inv, a3 * inv
+        c += 4
+    for col in range(c, m):
+        for i in range(h, n):
+            acc = B[order[i], col]
+            for k in range(h, i):
+                acc -= L[i, k] * Y[col, k - h]
+            Y[col, i - h] = acc / L[i, i]
     for a in range(m):
         for b in range(a, m):
             acc = 0.0
-            for k in range(n):
+            for k in range(n - h):
                 acc += Y[a, k] * Y[b, k]
             R[a, b] = acc
             R[b, a] = acc

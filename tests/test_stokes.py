@@ -69,6 +69,28 @@ def test_the_self_block_is_symmetric_and_rests_on_polynomial_velocities():
     np.testing.assert_allclose(P.T @ (w[:, None] * P), np.eye(P.shape[1]), atol=1e-12)
 
 
+def test_the_moments_vanish_exactly_past_degree_1_and_the_solve_skips_unloaded_rows():
+    """The rigid motions load only the densities of degree <= 1 (their moments past those are zero by
+    orthogonality, and set to exact zeros); the solve orders the unloaded rows first and skips them. It
+    must equal B^T A^-1 B for any zero rows, and for counts that are not multiples of its four-way
+    unrolling."""
+    mom = stokes.moments(4)
+    x, y, w = stokes.disk_rule(12, 24)  # a finer rule than the one that built them
+    P = stokes.basis_values(4, x, y)
+    np.testing.assert_allclose(mom, np.stack([w @ P, (w * x) @ P, (w * y) @ P]), atol=1e-13)
+    assert not mom[0, 1:].any() and not mom[1:, 3:].any() and np.all(mom[1:, 1:3].any(axis=0))
+    rng = np.random.default_rng(5)
+    for n, m, zero in ((7, 5, [1, 4]), (9, 3, []), (13, 6, [0, 2, 3, 12]), (6, 6, range(5))):
+        M = rng.normal(size=(n, n))
+        A = M @ M.T + n * np.eye(n)
+        B = rng.normal(size=(n, m))
+        B[list(zero)] = 0.0
+        R = np.empty((m, m))
+        assert stokes._cholesky_solve_gram(A.copy(), B, R)
+        np.testing.assert_allclose(R, B.T @ np.linalg.solve(A, B), rtol=1e-12, atol=1e-14)
+    assert not stokes._cholesky_solve_gram(-np.eye(4), np.ones((4, 2)), np.empty((2, 2)))
+
+
 def two_disks(distance, degree, thetas=(0.4, -1.1), direction=(1.0, 0.3, -0.2), radial=None, angular=None):
     d = np.asarray(direction) / np.linalg.norm(direction)
     centres = np.array([[0.0, 0.0, 0.0], distance * d])
