@@ -86,11 +86,16 @@ def image_kernel(x, y, frames, offsets, out):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
-    """out (3K, 3K) += sum_qs Wm_qi e_alpha^m . G(X_q, Y_s) e_beta^n Wn_sj, G the walls' image part
+def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False, own=False):
+    """out (3K, 3Kn) += sum_qs Wm_qi e_alpha^m . G(X_q, Y_s) e_beta^n Wn_sj, G the walls' image part
     (image_kernel, inlined in each wall's frame), points X (Q, 3) and Y (S, 3) in world components.
+
     free: add the free-space Stokeslet too (written in the first wall's frame, where it has the same
-    form), so that a block between two disks takes one pass over the basis moments, not two."""
+    form), so that a block between two disks takes one pass over the basis moments, not two.
+    own: a disk's own block (X is Y, Wm is Wn): by reciprocity, G_cd(x, y) = G_dc(y, x), the block in the
+    wall's frame is symmetric, its (d, c) part the transpose of its (c, d) part; only c <= d is summed.
+
+    The sums run in the wall's frame and the result is turned into the disks' axes once per wall."""
     Q, K = Wm.shape
     Kn = Wn.shape[1]
     S = Y.shape[0]
@@ -101,7 +106,8 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
     An = np.empty((3, 3))
     g = np.empty((3, 3, S))
     T = np.empty((3, 3, Kn))
-    U = np.empty((3, 3, Kn))
+    Hw = np.empty((3 * K, 3 * Kn))  # the block in the wall's frame: rows (c, i), columns (d, j)
+    U = np.empty((3, K, 3 * Kn))
     for k in range(frames.shape[0]):
         F = frames[k]
         for c in range(3):
@@ -116,6 +122,7 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
             Xl[q, 2] -= offsets[k]
         for s in range(S):
             YlT[2, s] -= offsets[k]
+        Hw[:] = 0.0
         for q in range(Q):
             x0, x1, x2 = Xl[q, 0], Xl[q, 1], Xl[q, 2]
             for s in range(S):
@@ -162,18 +169,40 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
                 g[2, 0, s] = g20
                 g[2, 1, s] = g21
                 g[2, 2, s] = g22
-            stokes.kernel_moments(g, WnT, T)
-            # into the disks' axes: U_ab = sum_ij Am_ia T_ij An_jb
-            for a in range(3):
-                for j in range(3):
-                    for b in range(Kn):
-                        U[a, j, b] = Am[0, a] * T[0, j, b] + Am[1, a] * T[1, j, b] + Am[2, a] * T[2, j, b]
-            for a in range(3):
-                for bb in range(3):
-                    for b in range(Kn):
-                        val = (An[0, bb] * U[a, 0, b] + An[1, bb] * U[a, 1, b] + An[2, bb] * U[a, 2, b]) * inv8pimu
-                        T[a, bb, b] = val
-            stokes.add_test_row(out, Wm, q, T)
+            if own:  # the (c, d) parts with c <= d
+                for c in range(3):
+                    for d in range(c, 3):
+                        for j in range(Kn):
+                            acc = 0.0
+                            for s in range(S):
+                                acc += g[c, d, s] * WnT[j, s]
+                            T[c, d, j] = acc
+                for c in range(3):
+                    for i in range(K):
+                        w = Wm[q, i]
+                        for d in range(c, 3):
+                            for j in range(Kn):
+                                Hw[c * K + i, d * Kn + j] += w * T[c, d, j]
+            else:
+                stokes.kernel_moments(g, WnT, T)
+                stokes.add_test_row(Hw, Wm, q, T)
+        if own:
+            for c in range(3):
+                for d in range(c + 1, 3):
+                    for i in range(K):
+                        for j in range(K):
+                            Hw[d * K + i, c * K + j] = Hw[c * K + j, d * K + i]
+        # into the disks' axes: out_(a i),(b j) += sum_cd Am_ca Hw_(c i),(d j) An_db / (8 pi mu)
+        for a in range(3):
+            for i in range(K):
+                for dj in range(3 * Kn):
+                    U[a, i, dj] = Am[0, a] * Hw[i, dj] + Am[1, a] * Hw[K + i, dj] + Am[2, a] * Hw[2 * K + i, dj]
+        for a in range(3):
+            for i in range(K):
+                for b in range(3):
+                    for j in range(Kn):
+                        val = An[0, b] * U[a, i, j] + An[1, b] * U[a, i, Kn + j] + An[2, b] * U[a, i, 2 * Kn + j]
+                        out[a * K + i, b * Kn + j] += val * inv8pimu
 
 
 #: Rim gaps (in radii) below which a disk's density gets the full degree near walls, and a middle one.
@@ -341,23 +370,28 @@ def _disk_points(centre, E, a, degree, radial, angular, C):
     X = np.empty((radial * angular, 3))
     Wp = np.zeros((radial * angular, K))
     mono = np.empty(K)
+    px = np.empty(degree + 1)
+    py = np.empty(degree + 1)
     q = 0
     for i in range(radial, 2 * radial):  # the positive nodes
         rho = math.sqrt(1.0 - v[i] * v[i])
         for j in range(angular):
             phi = (j + 0.5) * (2.0 * math.pi / angular)
             xi, eta = rho * math.cos(phi), rho * math.sin(phi)
+            px[0] = py[0] = 1.0
+            for d in range(1, degree + 1):
+                px[d] = px[d - 1] * xi
+                py[d] = py[d - 1] * eta
             m = 0
             for d in range(degree + 1):
                 for p in range(d, -1, -1):
-                    mono[m] = xi**p * eta ** (d - p)
+                    mono[m] = px[p] * py[d - p]
                     m += 1
             wq = a * a * wv[i] * (2.0 * math.pi / angular)
-            for k in range(K):
-                acc = 0.0
-                for m in range(K):
-                    acc += mono[m] * C[m, k]
-                Wp[q, k] = wq * acc
+            for m in range(K):  # Wp[q] = wq mono @ C, along C's rows
+                f = wq * mono[m]
+                for k in range(K):
+                    Wp[q, k] += f * C[m, k]
             for c in range(3):
                 X[q, c] = centre[c] + a * (xi * E[c, 0] + eta * E[c, 1])
             q += 1
@@ -399,6 +433,14 @@ def wall_galerkin(centres, frames, radii, mu, p):
     A = np.zeros((start[n], start[n]))
     B = np.zeros((start[n], 6 * n))
     inv8pimu = 1.0 / (8.0 * math.pi * mu)
+    # each disk's points and weighted basis on its default rule (for the blocks between disks)
+    points = []
+    weighted = []
+    for k in range(n):
+        C, _, _, radial, angular = _unpack(p, degrees[k])
+        X, Wp = _disk_points(centres[k], frames[k], radii[k], degrees[k], radial, angular, C)
+        points.append(X)
+        weighted.append(Wp)
     for k in range(n):
         a, E, d = radii[k], frames[k], degrees[k]
         C, A0, mom, radial, angular = _unpack(p, d)
@@ -406,9 +448,12 @@ def wall_galerkin(centres, frames, radii, mu, p):
         lo = start[k]
         # the own block: the free-space part exact (A0), the images on a rule refined near the walls
         rad, ang = _rule(radial, angular, gaps[k] / a, refine)
-        X, Wp = _disk_points(centres[k], E, a, d, rad, ang, C)
+        if rad == radial and ang == angular:
+            X, Wp = points[k], weighted[k]
+        else:
+            X, Wp = _disk_points(centres[k], E, a, d, rad, ang, C)
         blk = np.zeros((3 * Kk, 3 * Kk))
-        _block(X, X, Wp, Wp, E, E, inv8pimu, wframes, offsets, blk, False)
+        _block(X, X, Wp, Wp, E, E, inv8pimu, wframes, offsets, blk, False, True)
         scale = a**3 / mu
         for i in range(3 * Kk):
             for j in range(3 * Kk):
@@ -417,13 +462,22 @@ def wall_galerkin(centres, frames, radii, mu, p):
         for i in range(3 * Kk):
             for j in range(6):
                 B[lo + i, 6 * k + j] = loads[i, j]
-        # the blocks with the disks after it, each on its default rule
-        Xk, Wk = _disk_points(centres[k], E, a, d, radial, angular, C)
+    # the blocks between disks, each disk on its default rule
+    for k in range(n):
+        Xk, Wk, E, lo = points[k], weighted[k], frames[k], start[k]
+        Kk = Wk.shape[1]
         for m in range(k + 1, n):
-            Cm, _, _, radial_m, angular_m = _unpack(p, degrees[m])
-            Xm, Wm = _disk_points(centres[m], frames[m], radii[m], degrees[m], radial_m, angular_m, Cm)
-            blk = np.zeros((3 * Kk, 3 * Cm.shape[1]))
-            _block(Xk, Xm, Wk, Wm, E, frames[m], inv8pimu, wframes, offsets, blk, True)
+            Xm, Wm = points[m], weighted[m]
+            Km = Wm.shape[1]
+            # the disk with fewer points tests, so that the innermost sums (over the other disk's points)
+            # are the long ones; by reciprocity the other order gives the transpose
+            if Xk.shape[0] <= Xm.shape[0]:
+                blk = np.zeros((3 * Kk, 3 * Km))
+                _block(Xk, Xm, Wk, Wm, E, frames[m], inv8pimu, wframes, offsets, blk, True)
+            else:
+                blk = np.zeros((3 * Km, 3 * Kk))
+                _block(Xm, Xk, Wm, Wk, frames[m], E, inv8pimu, wframes, offsets, blk, True)
+                blk = blk.T
             for i in range(blk.shape[0]):
                 for j in range(blk.shape[1]):
                     A[lo + i, start[m] + j] = blk[i, j]
