@@ -241,8 +241,8 @@ class Stokes(FluidModel):
     rotation, all reflections) converges geometrically with ``degree``. With walls (rows n1, n2, n3,
     offset, as PlaneWalls) the kernel is Blake's image system of a no-slip plane (stokes_walls.py).
 
-    Accuracy at the default degree: in free space (2) the interaction part of R within 5.2e-5 of its
-    converged value at b/a = l/a = 3, 3.7e-6 at 5; near walls (6) every entry within 0.3 % at rim gaps
+    Accuracy at the default degree: in free space (2) the interaction part of R within 4.4e-5 of its
+    converged value at b/a = l/a = 3, 3.3e-6 at 5; near walls (6) every entry within 0.3 % at rim gaps
     >= 0.1 a (docs/stokes.md). R is symmetric positive definite; in free space it depends, in body
     components, on the shape only.
     """

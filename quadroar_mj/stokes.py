@@ -59,8 +59,9 @@ class Resolution:
     """How finely the disks' force densities are resolved.
 
     degree: total polynomial degree of the density on each disk (0 resolves no interaction, 1 the
-    leading one, each step up adds accuracy geometrically); radial, angular: the Gauss points per disk
-    for the blocks between disks (defaults grow with the degree).
+    leading one, each step up adds accuracy geometrically); radial, angular: the product rule's points
+    per disk for the blocks between disks (defaults grow with the degree; at the default degree 2 with
+    neither given, the 12-point symmetric rule of the same exactness, symmetric_rule).
     """
 
     degree: int = DEFAULT_DEGREE
@@ -80,8 +81,16 @@ class Resolution:
 
     @property
     def points(self) -> tuple[int, int]:
-        """(radial, angular) Gauss points per disk for the blocks between disks."""
+        """(radial, angular) of the product rule (disk_rule) for the blocks between disks, exact for the
+        polynomials of degree <= 2 degree + 3."""
         return (self.radial or self.degree // 2 + 1, self.angular or 2 * self.degree + 4)
+
+    def rule(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(xi, eta, w) on the unit disk for the blocks between disks: disk_rule(*points); at degree 2 with
+        no points given, symmetric_rule(), as exact on 12 points as the product rule is on 16."""
+        if self.degree == 2 and self.radial is None and self.angular is None:
+            return symmetric_rule()
+        return disk_rule(*self.points)
 
 
 def _monomials(degree: int) -> list[tuple[int, int]]:
@@ -108,6 +117,35 @@ def disk_rule(radial: int, angular: int) -> tuple[np.ndarray, np.ndarray, np.nda
     r, p = np.meshgrid(rho, phi, indexing="ij")
     w = np.outer(w_rho, np.full(angular, 2.0 * np.pi / angular))
     return (r * np.cos(p)).ravel(), (r * np.sin(p)).ravel(), w.ravel()
+
+
+@functools.cache
+def symmetric_rule() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points (xi, eta) and weights w of a 12-point rule with sum w g = int g (1 - rho^2)^-1/2 dA for every
+    polynomial g of degree <= 7, as disk_rule(2, 8) is on 16 points.
+
+    The rule has the symmetry of the square: a ring of four points on the diagonals (radius R, weight w_d)
+    and two rings of four on the axes. By Sobolev's theorem it is exact to degree 7 if it is exact for the
+    square's invariants of degree <= 7: 1, rho^2, rho^4, rho^6, x^2 y^2 and x^2 y^2 rho^2. The last two
+    vanish on the axes, so they fix the diagonal ring: w_d R^4 = mu_2 / 8 and w_d R^6 = mu_3 / 8, with
+    mu_k = int rho^2k (1 - rho^2)^-1/2 dA = pi B(k + 1, 1/2). What the ring leaves of mu_0..mu_3 is a
+    two-point Gauss rule in t = r^2 for the axis rings; its nodes come out inside the disk and all weights
+    positive."""
+    mu = [math.pi * math.gamma(k + 1) * math.sqrt(math.pi) / math.gamma(k + 1.5) for k in range(4)]
+    R2 = mu[3] / mu[2]
+    wd = mu[2] / (8.0 * R2 * R2)
+    m = [(mu[k] - 4.0 * wd * R2**k) / 4.0 for k in range(4)]  # per point of the two axis rings
+    # the monic orthogonal polynomial t^2 + c1 t + c0 of the residual moments, its roots the nodes
+    c1, c0 = np.linalg.solve([[m[1], m[0]], [m[2], m[1]]], [-m[2], -m[3]])
+    t = np.sort(np.roots([1.0, c1, c0]).real)
+    wa = np.linalg.solve([[1.0, 1.0], t], m[:2])
+    if not (np.all((t > 0) & (t < 1)) and np.all(wa > 0) and 0 < R2 < 1):
+        raise ArithmeticError("the symmetric disk rule came out with points outside the disk or negative weights")
+    quarter = np.arange(4) * (np.pi / 2.0)
+    radius = np.concatenate([np.full(4, math.sqrt(t[0])), np.full(4, math.sqrt(t[1])), np.full(4, math.sqrt(R2))])
+    angle = np.concatenate([quarter, quarter, quarter + np.pi / 4.0])
+    w = np.concatenate([np.full(4, wa[0]), np.full(4, wa[1]), np.full(4, wd)])
+    return radius * np.cos(angle), radius * np.sin(angle), w
 
 
 def _fine_rule(degree: int):
@@ -216,10 +254,9 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
     Q, K = Wm.shape
     S, Kn = Wn.shape
     YT = np.ascontiguousarray(Y.T)
-    WnT = np.ascontiguousarray(Wn.T)  # (Kn, S): contiguous in s, the innermost loop
-    WmT = np.ascontiguousarray(Wm.T)  # (K, Q)
-    g = np.empty((7, S))
-    Z = np.empty((7, Kn, Q))  # the kernels from each test point q against disk n's basis
+    WnT = np.ascontiguousarray(Wn.T)  # (Kn, S): contiguous in s
+    CS = 7 * S
+    G = np.empty((Q, CS))  # G[q, k S + s]: kernel k from test point q to source point s
     for q in range(Q):
         x0, x1, x2 = X[q, 0], X[q, 1], X[q, 2]
         for s in range(S):
@@ -229,45 +266,52 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
             r2 = d0 * d0 + d1 * d1 + d2 * d2
             ir = 1.0 / math.sqrt(r2)
             ir3 = ir / r2
-            g[0, s] = ir
-            g[1, s] = d0 * d0 * ir3
-            g[2, s] = d0 * d1 * ir3
-            g[3, s] = d0 * d2 * ir3
-            g[4, s] = d1 * d1 * ir3
-            g[5, s] = d1 * d2 * ir3
-            g[6, s] = d2 * d2 * ir3
-        for c in range(7):
+            G[q, s] = ir
+            G[q, S + s] = d0 * d0 * ir3
+            G[q, 2 * S + s] = d0 * d1 * ir3
+            G[q, 3 * S + s] = d0 * d2 * ir3
+            G[q, 4 * S + s] = d1 * d1 * ir3
+            G[q, 5 * S + s] = d1 * d2 * ir3
+            G[q, 6 * S + s] = d2 * d2 * ir3
+    V = np.zeros((K, CS))  # V = Wm^T G: the test sums first, over rows 7 S long
+    for i in range(K):
+        for q in range(Q):
+            f = Wm[q, i]
+            for ks in range(CS):
+                V[i, ks] += f * G[q, ks]
+    H = np.empty((7, K * Kn))  # H_k = (V_k) Wn
+    for i in range(K):
+        for k in range(7):
             for j in range(Kn):
                 acc = 0.0
                 for s in range(S):
-                    acc += g[c, s] * WnT[j, s]
-                Z[c, j, q] = acc
-    H = np.empty((7, K, Kn))
-    for c in range(7):
-        for i in range(K):
-            for j in range(Kn):
-                acc = 0.0
-                for q in range(Q):
-                    acc += WmT[i, q] * Z[c, j, q]
-                H[c, i, j] = acc
-    coef = np.empty(7)
+                    acc += V[i, k * S + s] * WnT[j, s]
+                H[k, i * Kn + j] = acc
+    blk = np.empty(K * Kn)
     for a in range(3):
         for b in range(3):
             p0, p1, p2 = Em[0, a], Em[1, a], Em[2, a]
             r0, r1, r2 = En[0, b], En[1, b], En[2, b]
-            coef[0] = (p0 * r0 + p1 * r1 + p2 * r2) * inv8pimu
-            coef[1] = p0 * r0 * inv8pimu
-            coef[2] = (p0 * r1 + p1 * r0) * inv8pimu
-            coef[3] = (p0 * r2 + p2 * r0) * inv8pimu
-            coef[4] = p1 * r1 * inv8pimu
-            coef[5] = (p1 * r2 + p2 * r1) * inv8pimu
-            coef[6] = p2 * r2 * inv8pimu
+            c0 = (p0 * r0 + p1 * r1 + p2 * r2) * inv8pimu
+            c1 = p0 * r0 * inv8pimu
+            c2 = (p0 * r1 + p1 * r0) * inv8pimu
+            c3 = (p0 * r2 + p2 * r0) * inv8pimu
+            c4 = p1 * r1 * inv8pimu
+            c5 = (p1 * r2 + p2 * r1) * inv8pimu
+            c6 = p2 * r2 * inv8pimu
+            for ij in range(K * Kn):
+                blk[ij] = (
+                    c0 * H[0, ij]
+                    + c1 * H[1, ij]
+                    + c2 * H[2, ij]
+                    + c3 * H[3, ij]
+                    + c4 * H[4, ij]
+                    + c5 * H[5, ij]
+                    + c6 * H[6, ij]
+                )
             for i in range(K):
                 for j in range(Kn):
-                    acc = 0.0
-                    for c in range(7):
-                        acc += coef[c] * H[c, i, j]
-                    out[a * K + i, b * Kn + j] += acc
+                    out[a * K + i, b * Kn + j] += blk[i * Kn + j]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
@@ -403,31 +447,41 @@ def _cholesky_solve_gram(A, B, R):
             for k in range(j):
                 acc -= L[r, k] * L[j, k]
             L[r, j] = acc * inv
-    Y = np.empty((m, n - h))  # Y^T over the loaded rows, so that the substitution runs along rows
+    # Y^T over the loaded rows (the substitution runs along rows); a column of B is zero above its first
+    # loaded row (a disk's loads are on its own rows), and so is its column of Y: both sums skip the zeros
+    first = np.full(m, n, dtype=np.int64)
+    for col in range(m):
+        for i in range(h, n):
+            if B[order[i], col] != 0.0:
+                first[col] = i
+                break
+    Y = np.zeros((m, n - h))
     c = 0
     while c + 3 < m:  # four right-hand sides at a time share the loads of L's row
-        for i in range(h, n):
+        f = min(min(first[c], first[c + 1]), min(first[c + 2], first[c + 3]))
+        for i in range(f, n):
             r = order[i]
             a0, a1, a2, a3 = B[r, c], B[r, c + 1], B[r, c + 2], B[r, c + 3]
-            for k in range(h, i):
-                f = L[i, k]
-                a0 -= f * Y[c, k - h]
-                a1 -= f * Y[c + 1, k - h]
-                a2 -= f * Y[c + 2, k - h]
-                a3 -= f * Y[c + 3, k - h]
+            for k in range(f, i):
+                g = L[i, k]
+                a0 -= g * Y[c, k - h]
+                a1 -= g * Y[c + 1, k - h]
+                a2 -= g * Y[c + 2, k - h]
+                a3 -= g * Y[c + 3, k - h]
             inv = 1.0 / L[i, i]
             Y[c, i - h], Y[c + 1, i - h], Y[c + 2, i - h], Y[c + 3, i - h] = a0 * inv, a1 * inv, a2 * inv, a3 * inv
         c += 4
     for col in range(c, m):
-        for i in range(h, n):
+        f = first[col]
+        for i in range(f, n):
             acc = B[order[i], col]
-            for k in range(h, i):
+            for k in range(f, i):
                 acc -= L[i, k] * Y[col, k - h]
             Y[col, i - h] = acc / L[i, i]
     for a in range(m):
         for b in range(a, m):
             acc = 0.0
-            for k in range(n - h):
+            for k in range(max(first[a], first[b]) - h, n - h):
                 acc += Y[a, k] * Y[b, k]
             R[a, b] = acc
             R[b, a] = acc
@@ -500,7 +554,7 @@ class Solver:
         p = resolution.degree
         self._A0 = self_block(p)
         self._mom = moments(p)
-        self._xi, self._eta, self._w = disk_rule(*resolution.points)
+        self._xi, self._eta, self._w = resolution.rule()
         self._P = basis_values(p, self._xi, self._eta)
 
     @property

@@ -69,11 +69,28 @@ def test_the_self_block_is_symmetric_and_rests_on_polynomial_velocities():
     np.testing.assert_allclose(P.T @ (w[:, None] * P), np.eye(P.shape[1]), atol=1e-12)
 
 
+def test_the_symmetric_rule_is_exact_to_degree_7_on_12_points_and_is_the_default():
+    """symmetric_rule integrates every monomial of degree <= 7 against the edge weight as a fine product
+    rule does (and not degree 8: it is no more than it says), with positive weights and points inside the
+    disk; the default resolution uses it, a resolution with points given the product rule."""
+    x, y, w = stokes.symmetric_rule()
+    xf, yf, wf = stokes.disk_rule(12, 40)
+    assert x.size == 12 and np.all(w > 0) and np.all(x**2 + y**2 < 1)
+
+    def worst(d):
+        return max(abs(w @ (x**i * y ** (d - i)) - wf @ (xf**i * yf ** (d - i))) for i in range(d + 1))
+
+    assert max(worst(d) for d in range(8)) < 1e-14
+    assert worst(8) > 1e-3
+    assert stokes.Solver(1.0)._w.size == 12
+    assert stokes.Solver(1.0, stokes.Resolution(2, 2, 8))._w.size == 16
+
+
 def test_the_moments_vanish_exactly_past_degree_1_and_the_solve_skips_unloaded_rows():
     """The rigid motions load only the densities of degree <= 1 (their moments past those are zero by
-    orthogonality, and set to exact zeros); the solve orders the unloaded rows first and skips them. It
-    must equal B^T A^-1 B for any zero rows, and for counts that are not multiples of its four-way
-    unrolling."""
+    orthogonality, and set to exact zeros); the solve orders the unloaded rows first and skips them, and
+    each column's zeros above its first load. It must equal B^T A^-1 B for any zero rows, and for counts
+    that are not multiples of its four-way unrolling."""
     mom = stokes.moments(4)
     x, y, w = stokes.disk_rule(12, 24)  # a finer rule than the one that built them
     P = stokes.basis_values(4, x, y)
@@ -85,6 +102,7 @@ def test_the_moments_vanish_exactly_past_degree_1_and_the_solve_skips_unloaded_r
         A = M @ M.T + n * np.eye(n)
         B = rng.normal(size=(n, m))
         B[list(zero)] = 0.0
+        B[: n // 2, 0] = 0.0  # a column whose loads start late (a later disk's): its sums skip the zeros
         R = np.empty((m, m))
         assert stokes._cholesky_solve_gram(A.copy(), B, R)
         np.testing.assert_allclose(R, B.T @ np.linalg.solve(A, B), rtol=1e-12, atol=1e-14)
