@@ -462,12 +462,21 @@ def _cholesky_solve_gram(A, B, R):
         for i in range(f, n):
             r = order[i]
             a0, a1, a2, a3 = B[r, c], B[r, c + 1], B[r, c + 2], B[r, c + 3]
-            for k in range(f, i):
-                g = L[i, k]
-                a0 -= g * Y[c, k - h]
-                a1 -= g * Y[c + 1, k - h]
-                a2 -= g * Y[c + 2, k - h]
-                a3 -= g * Y[c + 3, k - h]
+            # views from the first nonzero on, indexed from 0 (numba then knows the index is not negative,
+            # and the sums vectorize)
+            row = L[i, f:i]
+            y0, y1, y2, y3 = (
+                Y[c, f - h : i - h],
+                Y[c + 1, f - h : i - h],
+                Y[c + 2, f - h : i - h],
+                Y[c + 3, f - h : i - h],
+            )
+            for k in range(i - f):
+                g = row[k]
+                a0 -= g * y0[k]
+                a1 -= g * y1[k]
+                a2 -= g * y2[k]
+                a3 -= g * y3[k]
             inv = 1.0 / L[i, i]
             Y[c, i - h], Y[c + 1, i - h], Y[c + 2, i - h], Y[c + 3, i - h] = a0 * inv, a1 * inv, a2 * inv, a3 * inv
         c += 4
@@ -480,9 +489,11 @@ def _cholesky_solve_gram(A, B, R):
             Y[col, i - h] = acc / L[i, i]
     for a in range(m):
         for b in range(a, m):
+            lo = max(first[a], first[b]) - h
+            ya, yb = Y[a, lo:], Y[b, lo:]
             acc = 0.0
-            for k in range(max(first[a], first[b]) - h, n - h):
-                acc += Y[a, k] * Y[b, k]
+            for k in range(n - h - lo):
+                acc += ya[k] * yb[k]
             R[a, b] = acc
             R[b, a] = acc
     return True
