@@ -305,8 +305,15 @@ def cmd_render(args) -> int:
     if not args.quiet:
         first = ""
         if args.backend == "mujoco":  # its runs at the frames' times come first
-            steps = scn.mujoco.regime.min_steps(t[-1] / scn.program.period)
-            first = f", after the MuJoCo run (at least {steps:.3g} steps, about {steps / MUJOCO_STEPS_PER_S:.0f} s)"
+            regime, periods = scn.mujoco.regime, t[-1] / scn.program.period
+            steps = regime.min_steps(periods)
+            # the fewest runs go side by side on the cores, except on the Python callback
+            workers = 1 if scn.mujoco.drag == "callback" else (os.cpu_count() or 1)
+            seconds = regime.min_wall_steps(periods, workers) / MUJOCO_STEPS_PER_S
+            first = (
+                f", after the MuJoCo run (at least {steps:.3g} steps, about {seconds:.0f} s with the paper's drag; "
+                "interacting and near-wall fluids cost more a step)"
+            )
         _log(f"render: {t.size} frames ({t.size / args.fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU{first}")
     traj = simulate(scn, args.backend, quiet=args.quiet, t=t)
     preset = rendering.PRESETS[args.preset]

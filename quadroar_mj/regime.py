@@ -100,6 +100,15 @@ class Regime:
         """Solver steps of the fewest runs over a duration (each run has twice the last's steps)."""
         return periods * self.steps_per_period * (2**self.min_runs - 1)
 
+    def min_wall_steps(self, periods: float, workers: int) -> float:
+        """Solver steps on the busiest thread when the fewest runs go side by side on `workers` threads,
+        the finest first, each to the thread with the fewest steps so far (mj.run.integrate): what the
+        wall-clock time goes as. One worker: min_steps."""
+        loads = [0.0] * max(1, min(int(workers), self.min_runs))
+        for k in reversed(range(self.min_runs)):
+            loads[loads.index(min(loads))] += periods * self.steps_per_period * 2**k
+        return max(loads)
+
 
 @dataclasses.dataclass(frozen=True)
 class MujocoSettings:

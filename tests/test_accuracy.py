@@ -172,6 +172,20 @@ def test_the_first_runs_side_by_side_give_the_same_bits(fluid_model, drag):
     assert ("2 at a time" in lines[0]) == (path != "callback"), lines
 
 
+def test_the_wall_clock_steps_count_the_side_by_side_runs():
+    """Regime.min_wall_steps (the render command's time estimate): the fewest runs, finest first, each to
+    the least loaded thread, as the thread pool hands them out; one thread gives min_steps."""
+    from quadroar_mj.regime import Regime
+
+    four = Regime()  # 16, 32, 64, 128 steps a period
+    assert four.min_wall_steps(10, 1) == four.min_steps(10) == 2400
+    assert four.min_wall_steps(10, 2) == 1280  # 128 alone; 64 + 32 + 16 on the other thread
+    assert four.min_wall_steps(10, 16) == 1280
+    three = Regime(tolerance=0.0, steps_per_period=20)  # 20, 40, 80
+    assert three.min_wall_steps(1, 2) == 80 and three.min_wall_steps(1, 1) == 140
+    assert Regime(extrapolate=False, tolerance=0.0).min_wall_steps(3, 2) == 48
+
+
 def test_an_interrupt_during_the_side_by_side_runs_stops_them_all_and_cleans_up():
     """An exception from progress (the CLI raises Ctrl-C there) ends integrate with that exception; the
     other runs stop at their next chunk, no worker thread is left and no drag callback stays registered."""
