@@ -138,9 +138,11 @@ def test_walls_default_to_no_control_and_may_ask_for_it():
     assert float(mj.extra["error_estimate"]) <= 0.05
 
 
+@pytest.mark.slow
 def test_the_readme_fig8_in_mujoco_is_within_one_percent_of_the_orbit(tmp_path, capsys):
-    """`quadroar run scenarios/fig8.yaml --backend mujoco` at its defaults (15000 periods, about 20 s):
-    within 1 % of the orbit's size of the analytic solver over the whole run, and it says so."""
+    """`quadroar run scenarios/fig8.yaml --backend mujoco` at its defaults (15000 periods, 20-50 s): within
+    1 % of the orbit's size of the analytic solver over the whole run, and it says so. In the slow run: it
+    is the default run's longest test by far; fig5a's at its defaults holds the same accuracy control."""
     from quadroar_mj import cli, scenario
 
     out = tmp_path / "fig8.npz"

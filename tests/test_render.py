@@ -193,11 +193,14 @@ def test_compare_table_holds_both_backends_numbers(tmp_path, capsys):
     )
 
 
-@pytest.mark.parametrize("backend", ["analytic", "mujoco"])
-@pytest.mark.parametrize("signum, status, group", [(signal.SIGINT, 130, True), (signal.SIGTERM, 143, False)])
+@pytest.mark.parametrize(
+    "signum, status, group, backend",
+    [(signal.SIGINT, 130, True, "mujoco"), (signal.SIGTERM, 143, False, "analytic")],
+)
 def test_signals_during_render_leave_no_file_and_no_ffmpeg(tmp_path, backend, signum, status, group):
     """Issue 12, defects 15-16: Ctrl-C from a terminal (the whole process group, ffmpeg included) or SIGTERM
-    to quadroar alone while it renders: the documented status, no .part- file, no ffmpeg left running."""
+    to quadroar alone while it renders: the documented status, no .part- file, no ffmpeg left running. Each
+    signal once and each backend once (the backend only makes the trajectory before the frames)."""
     import psutil
 
     out = tmp_path / "v.mp4"

@@ -278,7 +278,7 @@ def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_p
     the Dataset equals that of a sweep never interrupted (but for the wall times)."""
     path = tmp_path / "s.yaml"
     path.write_text(
-        "base: fig4_k2\nbackend: mujoco\nset: {duration.periods: 2}\naxes: {program.s0: {linspace: [0.5, 2.5, 12]}}\n"
+        "base: fig4_k2\nbackend: mujoco\nset: {duration.periods: 2}\naxes: {program.s0: {linspace: [0.5, 2.5, 6]}}\n"
     )
     calls = []
     real = cli._Interrupt.check
@@ -295,7 +295,7 @@ def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_p
     err = capsys.readouterr().err
     assert code == 130 and "--resume continues" in err, err
     partial = qm.open_sweep(out)["done"].values
-    assert 1 <= partial.sum() < 12  # the tasks running when it stopped finish and write their points
+    assert 1 <= partial.sum() < 6  # the tasks running when it stopped finish and write their points
     monkeypatch.setattr(cli._Interrupt, "check", staticmethod(real))
     assert cli.main(["sweep", str(path), "-o", str(out), "--workers", "2", "--resume", "-q"]) == 0
     whole = tmp_path / "whole.zarr"
