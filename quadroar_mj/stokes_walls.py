@@ -215,9 +215,10 @@ class WallSolver:
     """The grand resistance of disks in Stokes flow above no-slip plane walls (module docstring).
 
     walls: rows (n1, n2, n3, offset), the plane n.x = offset with the fluid on n.x > offset (walls.py).
-    Each disk's degree follows its rim gap g to the nearest wall: resolution.degree for g < NEAR a,
-    min(degree, 4) for g < MIDDLE a, min(degree, stokes.DEFAULT_DEGREE) beyond, where the walls' effect
-    on the density is smooth (the step from one degree to the next changes R by about 1e-5). Its own
+    Each disk's degree follows its rim gap g to the nearest wall (_degree): resolution.degree for g < NEAR a,
+    two less (at least 4) for g < MIDDLE a, four less (at least stokes.DEFAULT_DEGREE) beyond, where the
+    walls' effect on the density is smooth (the step from one degree to the next changes R by about 1e-5),
+    so that raising the resolution past 6 raises every disk's degree. Its own
     image block uses a rule refined as it nears a wall: about 1.5 / g radial and 6 / g angular points,
     half as many again as g falls from 0.1 to 0.02 (the film), times `refine`.
 
@@ -322,9 +323,15 @@ def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int) -> np.
 
 @_njit
 def _degree(top, gap):
+    """The density's degree on a disk `gap` radii from the nearest wall, at resolution `top`: top within
+    NEAR, two less within MIDDLE (at least 4), four less beyond (at least the free-space degree), never
+    above top. At the default top 6 that is 6, 4 and 2; each step of the resolution past 6 raises every
+    disk's degree, so that the whole solution, interactions far from the walls included, converges."""
     if gap < NEAR:
         return top
-    return min(top, 4) if gap < MIDDLE else min(top, _FAR_DEGREE)
+    if gap < MIDDLE:
+        return min(top, max(4, top - 2))
+    return min(top, max(_FAR_DEGREE, top - 4))
 
 
 @_njit

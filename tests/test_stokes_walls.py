@@ -129,6 +129,30 @@ def test_far_walls_are_free_space():
     assert np.abs(far - free).max() < 1e-6 * np.abs(free).max()
 
 
+def test_every_disk_s_degree_rises_with_the_resolution_so_interactions_away_from_walls_converge():
+    """Disks away from the walls have a lower degree than those in the film's reach, but every step of the
+    resolution past the default raises them too: two disks 2.5 radii apart, 3 radii above the wall, with
+    the interaction part of R converging geometrically from resolution 6 (their degree 2) through 7 to 8.
+    At the defaults the degrees stay 6, 4 and 2."""
+    degrees = {
+        top: [stokes_walls.WallSolver(1.0, FLOOR, stokes.Resolution(top)).degree(g) for g in (0.5, 1.5, 3.0)]
+        for top in range(1, stokes.MAX_DEGREE + 1)
+    }
+    assert degrees[6] == [6, 4, 2] and degrees[8] == [8, 6, 4] and degrees[2] == [2, 2, 2]
+    for top in range(1, stokes.MAX_DEGREE):
+        assert all(a <= b for a, b in zip(degrees[top], degrees[top + 1], strict=True)), degrees
+    centres = np.array([[0.0, 0.0, 3.0], [2.5, 0.3, 3.2]])
+    frames = np.array([tilted(0.3), tilted(-1.0)])
+
+    def R(top):
+        return stokes_walls.WallSolver(1.0, FLOOR, stokes.Resolution(top)).resistance(centres, frames, np.ones(2))
+
+    ref, six, seven = R(8), R(6), R(7)
+    scale = np.abs(ref[:6, 6:]).max()
+    e6, e7 = np.abs(six - ref).max() / scale, np.abs(seven - ref).max() / scale
+    assert 1e-7 < e6 < 1e-2 and e7 < e6 / 4, (e6, e7)  # measured: 1.0e-3 and 1.0e-4
+
+
 @settings(max_examples=12, deadline=None)
 @given(
     height=st.floats(1.5, 8.0),
