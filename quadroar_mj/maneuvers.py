@@ -198,6 +198,11 @@ class DiskSignal:
         return DiskSignal(self.theta_f, tuple(-np.asarray(self.nu)), self.theta_i)
 
 
+#: Every choice of the four disks' end angles target_n + k_n modulo, k_n in -2..2, in itertools.product's
+#: order (reorientation keeps the first of equal choices).
+_TURNS = np.array(list(itertools.product(range(-2, 3), repeat=4)), dtype=float)
+
+
 def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modulo: float = math.pi) -> DiskSignal:
     """The D signal from disk angles theta to target (modulo pi) with rates summing to zero.
 
@@ -212,22 +217,23 @@ def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modu
     # the changes to the target as given; failing that (disks that have turned many times, as a run of
     # pitches leaves them), to the target's nearest copies modulo pi
     for base in (raw, raw - modulo * np.round(raw / modulo)):
-        for ks in itertools.product(range(-2, 3), repeat=4):
-            delta = base + modulo * np.asarray(ks)
-            if abs(delta.sum()) > 1e-9:
-                continue
-            # shortest turn first; on a tie, the paper's tables' direction (front disks turning positive)
-            key = (round(np.abs(delta).max(), 12), round(np.abs(delta).sum(), 12), -(delta[0] + delta[1]))
-            if best is None or key < best[0]:
-                best = (key, delta)
-        if best is not None:
+        deltas = base + modulo * _TURNS  # every choice at once
+        deltas = deltas[np.abs(deltas.sum(axis=1)) <= 1e-9]
+        if deltas.shape[0]:
+            # shortest turn first; on a tie, the paper's tables' direction (front disks turning positive);
+            # the first of equal choices (lexsort is stable)
+            size = np.abs(deltas)
+            first = np.lexsort(
+                (-(deltas[:, 0] + deltas[:, 1]), np.round(size.sum(axis=1), 12), np.round(size.max(axis=1), 12))
+            )[0]
+            best = deltas[first]
             break
     if best is None:
         raise PlanError(
             f"the disks cannot turn from {np.round(theta, 6)} to {np.round(target, 6)} (mod pi) "
             "with rates summing to zero: the sum of the disk angles must stay a multiple of pi"
         )
-    delta = best[1]
+    delta = best
     duration = np.abs(delta).max() / nu_disk
     rates = delta / duration if duration > 0 else np.zeros(4)
     return DiskSignal(tuple(theta), tuple(rates), tuple(theta + delta))

@@ -41,6 +41,38 @@ def test_reorientation_turns_the_way_that_keeps_the_rates_summing_to_zero():
         M.reorientation(np.zeros(4), np.array([0.3, 0, 0, 0]), 1.0)
 
 
+def test_reorientation_picks_what_a_plain_search_over_every_choice_picks():
+    """reorientation looks at all 625 choices of end angles at once; a plain loop over them, keeping the
+    first of the smallest (largest change, total change, minus the front disks' change), must pick the same
+    end angles, on angles that are multiples of pi/4 (the planner's) and on random ones."""
+    import itertools
+
+    def plain(theta, target):
+        raw = target - theta
+        for base in (raw, raw - math.pi * np.round(raw / math.pi)):
+            best = None
+            for ks in itertools.product(range(-2, 3), repeat=4):
+                delta = base + math.pi * np.asarray(ks)
+                if abs(delta.sum()) > 1e-9:
+                    continue
+                key = (round(np.abs(delta).max(), 12), round(np.abs(delta).sum(), 12), -(delta[0] + delta[1]))
+                if best is None or key < best[0]:
+                    best = (key, delta)
+            if best is not None:
+                return theta + best[1]
+        return None
+
+    rng = np.random.default_rng(7)
+    for trial in range(300):
+        if trial % 2:
+            theta, target = (math.pi / 4 * rng.integers(-8, 9, 4).astype(float) for _ in range(2))
+            theta[3], target[3] = -theta[:3].sum(), math.pi * rng.integers(-2, 3) - target[:3].sum()
+        else:
+            theta, target = rng.normal(size=4), rng.normal(size=4)
+            theta[3], target[3] = -theta[:3].sum(), -target[:3].sum()
+        assert M.reorientation(theta, target, 1.0).theta_f == tuple(plain(theta, target))
+
+
 def per_cycle(sw, name, stroke, theta0=None, reverse=False, backend="analytic"):
     planner = M.Planner(sw, nu_s=1.0, nu_disk=1.0)
     planner.cycle(name, stroke, theta0=theta0, reverse=reverse)
