@@ -394,27 +394,22 @@ def _cholesky_solve_gram(A, B, R):
     product run over the loaded rows alone. Inner loops run along rows (contiguous)."""
     n = A.shape[0]
     m = B.shape[1]
-    order = np.empty(n, dtype=np.int64)
-    h = 0
+    loaded = np.zeros(n, dtype=np.bool_)
     for i in range(n):
-        zero = True
         for c in range(m):
             if B[i, c] != 0.0:
-                zero = False
+                loaded[i] = True
                 break
-        if zero:
-            order[h] = i
-            h += 1
-    k = h
+    order = np.empty(n, dtype=np.int64)  # the unloaded rows, then the loaded ones, each in their order
+    h = n - loaded.sum()
+    lo, hi = 0, h
     for i in range(n):
-        loaded = False
-        for c in range(m):
-            if B[i, c] != 0.0:
-                loaded = True
-                break
-        if loaded:
-            order[k] = i
-            k += 1
+        if loaded[i]:
+            order[hi] = i
+            hi += 1
+        else:
+            order[lo] = i
+            lo += 1
     if h > 0:
         L = np.empty((n, n))
         for i in range(n):
