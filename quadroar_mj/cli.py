@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, paper, rendering, runner, scenario
+from .regime import threads
 from .trajectory import WRITERS, Trajectory, atomic_output, check_writable
 
 EXIT_USAGE = 2
@@ -307,9 +308,7 @@ def cmd_render(args) -> int:
         if args.backend == "mujoco":  # its runs at the frames' times come first
             regime, periods = scn.mujoco.regime, t[-1] / scn.program.period
             steps = regime.min_steps(periods)
-            # the fewest runs go side by side on the cores, except on the Python callback
-            workers = 1 if scn.mujoco.drag == "callback" else (os.cpu_count() or 1)
-            seconds = regime.min_wall_steps(periods, workers) / MUJOCO_STEPS_PER_S
+            seconds = regime.min_wall_steps(periods, threads(scn.mujoco.drag)) / MUJOCO_STEPS_PER_S
             first = (
                 f", after the MuJoCo run (at least {steps:.3g} steps, about {seconds:.0f} s with the paper's drag; "
                 "interacting and near-wall fluids cost more a step)"

@@ -213,7 +213,7 @@ def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modu
     """
     theta = np.asarray(theta, dtype=float)
     raw = np.asarray(target, dtype=float) - theta
-    best = None
+    delta = None
     # the changes to the target as given; failing that (disks that have turned many times, as a run of
     # pitches leaves them), to the target's nearest copies modulo pi
     for base in (raw, raw - modulo * np.round(raw / modulo)):
@@ -226,14 +226,13 @@ def reorientation(theta: np.ndarray, target: np.ndarray, nu_disk: float, *, modu
             first = np.lexsort(
                 (-(deltas[:, 0] + deltas[:, 1]), np.round(size.sum(axis=1), 12), np.round(size.max(axis=1), 12))
             )[0]
-            best = deltas[first]
+            delta = deltas[first]
             break
-    if best is None:
+    if delta is None:
         raise PlanError(
             f"the disks cannot turn from {np.round(theta, 6)} to {np.round(target, 6)} (mod pi) "
             "with rates summing to zero: the sum of the disk angles must stay a multiple of pi"
         )
-    delta = best
     duration = np.abs(delta).max() / nu_disk
     rates = delta / duration if duration > 0 else np.zeros(4)
     return DiskSignal(tuple(theta), tuple(rates), tuple(theta + delta))

@@ -6,6 +6,7 @@ value is an error whichever backend runs, and the backend gets them ready-made. 
 from __future__ import annotations
 
 import dataclasses
+import os
 
 from . import checks
 from .checks import ParameterError
@@ -108,6 +109,12 @@ class Regime:
         for k in reversed(range(self.min_runs)):
             loads[loads.index(min(loads))] += periods * self.steps_per_period * 2**k
         return max(loads)
+
+
+def threads(drag: str, workers: int | None = None) -> int:
+    """Threads for MuJoCo's fewest runs (mj.run.integrate): `workers`, by default the machine's cores, on
+    the compiled drag paths; one on the Python callback, which cannot run side by side."""
+    return 1 if drag == "callback" else (workers or os.cpu_count() or 1)
 
 
 @dataclasses.dataclass(frozen=True)

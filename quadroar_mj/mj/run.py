@@ -12,7 +12,6 @@ import concurrent.futures
 import contextlib
 import dataclasses
 import math
-import os
 import threading
 import warnings
 from collections.abc import Callable
@@ -358,8 +357,8 @@ def integrate(
         levels.append(round(run.period_steps))
         cost["done"] += refine
 
-    workers = workers or os.cpu_count() or 1
-    if workers > 1 and regime.min_runs > 1 and drag != "callback":
+    workers = settings.threads(drag, workers)
+    if workers > 1 and regime.min_runs > 1:
         runs = [make(2**k) for k in range(regime.min_runs)]  # compiled before any callback is installed
         if log is not None:
             steps = ", ".join(str(round(r.period_steps)) for r in runs)
