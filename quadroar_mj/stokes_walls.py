@@ -12,9 +12,12 @@ the wall, with r = x - y and R = x - y* (y* the mirror point), in the wall's fra
 which vanishes on the wall and is reciprocal (G_ij(x, y) = G_ji(y, x)), so the Galerkin matrix stays
 symmetric positive definite. The free-space part of a disk's own block is stokes.self_block (exact); its
 image part, smooth on the disk but varying on the scale of the disk's height above the wall, and every
-block between two disks, are product Gauss rules on the disks (stokes.disk_rule), the disk's own rule
-refined as it nears a wall. Several walls add their images (exact for one wall; for a box or a corner the
-images of each wall are superposed, the first reflection between walls).
+block between two disks, are quadratures on the disks: each disk's default rule at its degree, the
+free-space solver's own (stokes.Resolution(d).rule(): the 12-point symmetric rule at degree 2, product Gauss
+rules above), so that far from the walls the two solvers agree to the walls' images; a disk's own image
+block near a wall uses a product rule (stokes.disk_rule) refined as it nears the wall. Several walls add
+their images (exact for one wall; for a box or a corner the images of each wall are superposed, the first
+reflection between walls).
 """
 
 from __future__ import annotations
@@ -301,21 +304,24 @@ class WallSolver:
 
 # --- the compiled path ----------------------------------------------------------------------------------
 # params (flat float64): W, refine, the largest degree pf; for each degree d = 1..pf the offsets of its
-# basis coefficients C (K x K, monomials to the orthonormal basis), self block A0 (3K x 3K) and moments
-# (3 x K), and its default rule (radial, angular): five numbers; then the walls (W x 4), their frames
-# (W x 3 x 3) and offsets (W); then the degrees' arrays.
+# basis coefficients C (K x K, monomials to the orthonormal basis), self block A0 (3K x 3K), moments
+# (3 x K) and default rule's points (xi, eta, w: 3 x Q, stokes.Resolution(d).rule(), the free-space
+# solver's own), Q, and the product rule (radial, angular) the refined image rules start from: seven
+# numbers; then the walls (W x 4), their frames (W x 3 x 3) and offsets (W); then the degrees' arrays.
 _HEAD = 3
+_ROW = 7
 _OK, _TOUCH, _INDEFINITE = 0, 1, 2
 
 
 def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int) -> np.ndarray:
     head = [float(len(walls)), float(refine), float(top)]
     table, data = [], []
-    start = _HEAD + 5 * top + walls.size + frames.size + len(walls)
+    start = _HEAD + _ROW * top + walls.size + frames.size + len(walls)
     for d in range(1, top + 1):
-        parts = [stokes.basis(d).ravel(), stokes.self_block(d).ravel(), stokes.moments(d).ravel()]
+        rule = np.concatenate(stokes.Resolution(d).rule())
+        parts = [stokes.basis(d).ravel(), stokes.self_block(d).ravel(), stokes.moments(d).ravel(), rule]
         offsets = np.cumsum([0] + [p.size for p in parts[:-1]]) + start + sum(x.size for x in data)
-        table += [*offsets.tolist(), *stokes.default_points(d)]
+        table += [*offsets.tolist(), rule.size // 3, *stokes.default_points(d)]
         data += parts
     flat = np.concatenate([head, table, walls.ravel(), frames.ravel(), walls[:, 3], *data])
     return np.ascontiguousarray(flat, dtype=float)
@@ -369,52 +375,64 @@ def gauss_legendre(n):
 
 
 @_njit
-def _disk_points(centre, E, a, degree, radial, angular, C):
-    """A disk's rule (stokes.disk_rule(radial, angular)) in world points X (Q, 3) and the weighted basis
-    a^2 w P (Q, K) of a degree (C: monomials to the orthonormal basis, stokes.basis)."""
+def _product_rule(radial, angular):
+    """stokes.disk_rule(radial, angular) compiled: points (xi, eta) and weights w, radial x angular."""
     v, wv = gauss_legendre(2 * radial)
-    K = C.shape[1]
-    X = np.empty((radial * angular, 3))
-    Wp = np.zeros((radial * angular, K))
-    mono = np.empty(K)
-    px = np.empty(degree + 1)
-    py = np.empty(degree + 1)
+    Q = radial * angular
+    xi, eta, w = np.empty(Q), np.empty(Q), np.empty(Q)
     q = 0
     for i in range(radial, 2 * radial):  # the positive nodes
         rho = math.sqrt(1.0 - v[i] * v[i])
         for j in range(angular):
             phi = (j + 0.5) * (2.0 * math.pi / angular)
-            xi, eta = rho * math.cos(phi), rho * math.sin(phi)
-            px[0] = py[0] = 1.0
-            for d in range(1, degree + 1):
-                px[d] = px[d - 1] * xi
-                py[d] = py[d - 1] * eta
-            m = 0
-            for d in range(degree + 1):
-                for p in range(d, -1, -1):
-                    mono[m] = px[p] * py[d - p]
-                    m += 1
-            wq = a * a * wv[i] * (2.0 * math.pi / angular)
-            for m in range(K):  # Wp[q] = wq mono @ C, along C's rows
-                f = wq * mono[m]
-                for k in range(K):
-                    Wp[q, k] += f * C[m, k]
-            for c in range(3):
-                X[q, c] = centre[c] + a * (xi * E[c, 0] + eta * E[c, 1])
+            xi[q], eta[q], w[q] = rho * math.cos(phi), rho * math.sin(phi), wv[i] * (2.0 * math.pi / angular)
             q += 1
+    return xi, eta, w
+
+
+@_njit
+def _disk_points(centre, E, a, degree, rxi, reta, rw, C):
+    """A disk's rule (points rxi, reta, weights rw on the unit disk) in world points X (Q, 3) and the
+    weighted basis a^2 w P (Q, K) of a degree (C: monomials to the orthonormal basis, stokes.basis)."""
+    K = C.shape[1]
+    Q = rw.shape[0]
+    X = np.empty((Q, 3))
+    Wp = np.zeros((Q, K))
+    mono = np.empty(K)
+    px = np.empty(degree + 1)
+    py = np.empty(degree + 1)
+    for q in range(Q):
+        xi, eta = rxi[q], reta[q]
+        px[0] = py[0] = 1.0
+        for d in range(1, degree + 1):
+            px[d] = px[d - 1] * xi
+            py[d] = py[d - 1] * eta
+        m = 0
+        for d in range(degree + 1):
+            for p in range(d, -1, -1):
+                mono[m] = px[p] * py[d - p]
+                m += 1
+        wq = a * a * rw[q]
+        for m in range(K):  # Wp[q] = wq mono @ C, along C's rows
+            f = wq * mono[m]
+            for k in range(K):
+                Wp[q, k] += f * C[m, k]
+        for c in range(3):
+            X[q, c] = centre[c] + a * (xi * E[c, 0] + eta * E[c, 1])
     return X, Wp
 
 
 @_njit
 def _unpack(p, d):
-    """Degree d's (C, A0, moments, radial, angular) from params."""
+    """Degree d's (C, A0, moments, default rule (3, Q), radial, angular) from params."""
     K = (d + 1) * (d + 2) // 2
-    row = _HEAD + 5 * (d - 1)
-    oc, oa, om = int(p[row]), int(p[row + 1]), int(p[row + 2])
+    row = _HEAD + _ROW * (d - 1)
+    oc, oa, om, orule, Q = int(p[row]), int(p[row + 1]), int(p[row + 2]), int(p[row + 3]), int(p[row + 4])
     C = p[oc : oc + K * K].reshape((K, K))
     A0 = p[oa : oa + 9 * K * K].reshape((3 * K, 3 * K))
     mom = p[om : om + 3 * K].reshape((3, K))
-    return C, A0, mom, int(p[row + 3]), int(p[row + 4])
+    rule = p[orule : orule + 3 * Q].reshape((3, Q))
+    return C, A0, mom, rule, int(p[row + 5]), int(p[row + 6])
 
 
 @_njit
@@ -423,7 +441,7 @@ def wall_galerkin(centres, frames, radii, mu, p):
     if a disk touches or crosses a wall."""
     n = radii.shape[0]
     W, refine, top = int(p[0]), p[1], int(p[2])
-    o = _HEAD + 5 * top
+    o = _HEAD + _ROW * top
     walls = p[o : o + 4 * W].reshape((W, 4))
     wframes = p[o + 4 * W : o + 13 * W].reshape((W, 3, 3))
     offsets = p[o + 13 * W : o + 14 * W]
@@ -444,13 +462,13 @@ def wall_galerkin(centres, frames, radii, mu, p):
     points = []
     weighted = []
     for k in range(n):
-        C, _, _, radial, angular = _unpack(p, degrees[k])
-        X, Wp = _disk_points(centres[k], frames[k], radii[k], degrees[k], radial, angular, C)
+        C, _, _, rule, _, _ = _unpack(p, degrees[k])
+        X, Wp = _disk_points(centres[k], frames[k], radii[k], degrees[k], rule[0], rule[1], rule[2], C)
         points.append(X)
         weighted.append(Wp)
     for k in range(n):
         a, E, d = radii[k], frames[k], degrees[k]
-        C, A0, mom, radial, angular = _unpack(p, d)
+        C, A0, mom, _, radial, angular = _unpack(p, d)
         Kk = C.shape[1]
         lo = start[k]
         # the own block: the free-space part exact (A0), the images on a rule refined near the walls
@@ -458,7 +476,8 @@ def wall_galerkin(centres, frames, radii, mu, p):
         if rad == radial and ang == angular:
             X, Wp = points[k], weighted[k]
         else:
-            X, Wp = _disk_points(centres[k], E, a, d, rad, ang, C)
+            rxi, reta, rw = _product_rule(rad, ang)
+            X, Wp = _disk_points(centres[k], E, a, d, rxi, reta, rw, C)
         blk = np.zeros((3 * Kk, 3 * Kk))
         _block(X, X, Wp, Wp, E, E, inv8pimu, wframes, offsets, blk, False, True)
         scale = a**3 / mu

@@ -122,11 +122,19 @@ def swimmer_disks(sw, shape, Q=np.eye(3), x=np.zeros(3)):
 
 
 def test_far_walls_are_free_space():
+    """Far from the walls the wall solver is the free-space one: the same degree and the same rule (the
+    12-point symmetric rule at degree 2), so that the difference is the wall's image alone, falling like
+    a/h (1e-7 at h = 1e7 a, 1e-9 at 1e9 a); with the 16-point product rule it stopped at 6e-9."""
     sw = Swimmer()
     disks = swimmer_disks(sw, np.array([1.0, 0.3, -0.4, 1.2, 0.2]))
-    far = fluid.Stokes(1.0, walls=[[0.0, 0.0, 1.0, -1e7]]).resistance(*disks)
     free = fluid.Stokes(1.0).resistance(*disks)
-    assert np.abs(far - free).max() < 1e-6 * np.abs(free).max()
+
+    def off(h):
+        far = fluid.Stokes(1.0, walls=[[0.0, 0.0, 1.0, -h]]).resistance(*disks)
+        return np.abs(far - free).max() / np.abs(free).max()
+
+    near, far = off(1e7), off(1e9)
+    assert near < 1e-6 and far < 2e-9 and near / far > 50, (near, far)
 
 
 def test_every_disk_s_degree_rises_with_the_resolution_so_interactions_away_from_walls_converge():
