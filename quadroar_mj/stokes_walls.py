@@ -208,8 +208,9 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False, own
                         out[a * K + i, b * Kn + j] += val * inv8pimu
 
 
-#: Rim gaps (in radii) below which a disk's density gets the full degree near walls, and a middle one.
-NEAR, MIDDLE = 1.0, 2.0
+#: Rim gaps (in radii) that set a disk's degree near walls (_degree): the full degree in the film, one less
+#: to NEAR, two less to MIDDLE, four less beyond.
+FILM, NEAR, MIDDLE = 0.15, 0.4, 2.0
 #: The free-space degree (stokes.DEFAULT_DEGREE), a constant of the compiled code.
 _FAR_DEGREE = stokes.DEFAULT_DEGREE
 
@@ -218,10 +219,11 @@ class WallSolver:
     """The grand resistance of disks in Stokes flow above no-slip plane walls (module docstring).
 
     walls: rows (n1, n2, n3, offset), the plane n.x = offset with the fluid on n.x > offset (walls.py).
-    Each disk's degree follows its rim gap g to the nearest wall (_degree): resolution.degree for g < NEAR a,
-    two less (at least 4) for g < MIDDLE a, four less (at least stokes.DEFAULT_DEGREE) beyond, where the
-    walls' effect on the density is smooth (the step from one degree to the next changes R by about 1e-5),
-    so that raising the resolution past 6 raises every disk's degree. Its own
+    Each disk's degree follows its rim gap g to the nearest wall (_degree): resolution.degree for g < FILM a,
+    one less for g < NEAR a and two less for g < MIDDLE a (at least 4 both), four less (at least
+    stokes.DEFAULT_DEGREE) beyond, where the walls' effect on the density is smooth; at the default every
+    entry of one disk's R is then within 0.28 % of the converged value at g = 0.1 a, 0.17 % at 0.15-0.4 a
+    and 0.15 % at 0.4-2 a (docs/stokes.md), and raising the resolution past 6 raises every disk's degree. Its own
     image block uses a rule refined as it nears a wall: about 1.5 / g radial and 6 / g angular points,
     half as many again as g falls from 0.1 to 0.02 (the film), times `refine`.
 
@@ -330,11 +332,14 @@ def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int) -> np.
 @_njit
 def _degree(top, gap):
     """The density's degree on a disk `gap` radii from the nearest wall, at resolution `top`: top within
-    NEAR, two less within MIDDLE (at least 4), four less beyond (at least the free-space degree), never
-    above top. At the default top 6 that is 6, 4 and 2; each step of the resolution past 6 raises every
-    disk's degree, so that the whole solution, interactions far from the walls included, converges."""
-    if gap < NEAR:
+    FILM, one less within NEAR and two less within MIDDLE (at least 4), four less beyond (at least the
+    free-space degree), never above top. At the default top 6 that is 6, 5, 4 and 2; each step of the
+    resolution past 6 raises every disk's degree, so that the whole solution, interactions far from the
+    walls included, converges."""
+    if gap < FILM:
         return top
+    if gap < NEAR:
+        return min(top, max(4, top - 1))
     if gap < MIDDLE:
         return min(top, max(4, top - 2))
     return min(top, max(_FAR_DEGREE, top - 4))

@@ -18,7 +18,7 @@ table (g > 20 a) the correction is continued like a / g, its leading order; belo
 held at the floor: contact, not the film, keeps the disks out of the walls. Interactions between disks,
 directly and through the walls, are left out (fluid.model stokes has them).
 
-Regenerate with `python scripts/make_wall_table.py` (about a minute on two cores).
+Regenerate with `python scripts/make_wall_table.py` (about a minute on two cores; at resolution DEGREE).
 """
 
 from __future__ import annotations
@@ -44,6 +44,9 @@ GAPS = np.geomspace(0.05, 20.0, 33)
 #: The tilt coordinate t of the table (see the module docstring).
 T = np.linspace(0.0, 1.0, 33)
 FILE = Path(__file__).resolve().parent / "data" / "wall_table.npz"
+#: The resolution of the table's Stokes solutions: one above the default (stokes.DEFAULT_WALL_DEGREE), so
+#: that at every gap each disk's degree is at least the default's; the cost is the table's, not the runs'.
+DEGREE = 7
 
 
 def tilt(gap: float, t: float) -> float:
@@ -65,7 +68,7 @@ def _entry(job):
     return T.T @ world @ T
 
 
-def compute(degree: int = 6, refine: float = 1.0, workers: int = 2, progress=None) -> np.ndarray:
+def compute(degree: int = DEGREE, refine: float = 1.0, workers: int = 2, progress=None) -> np.ndarray:
     """The table's resistances (len(GAPS), len(T), 6, 6) from the Stokes model."""
     jobs = [(float(g), float(t), degree, refine) for g in GAPS for t in T]
     out = []

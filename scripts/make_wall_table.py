@@ -1,7 +1,7 @@
 """Tabulate one disk's resistance near a no-slip wall with the Stokes model, for fluid.model walls:
 quadroar_mj/data/wall_table.npz (the grid and the canonical frame: quadroar_mj/wall_table.py).
 
-Run: python scripts/make_wall_table.py [--degree 6] [--refine 1.0]   (a few minutes on two cores)
+Run: python scripts/make_wall_table.py [--degree 7] [--refine 1.0]   (a few minutes on two cores)
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from quadroar_mj import stokes, wall_table
+from quadroar_mj import wall_table
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--degree", type=int, default=stokes.DEFAULT_WALL_DEGREE)
+    ap.add_argument("--degree", type=int, default=wall_table.DEGREE)
     ap.add_argument("--refine", type=float, default=1.0)
     args = ap.parse_args()
     start = time.perf_counter()

@@ -11,7 +11,7 @@ import yaml
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from quadroar_mj import analytic, lie, paths, scenario, stokes_walls, wall_table
+from quadroar_mj import analytic, lie, paths, scenario, stokes, stokes_walls, wall_table
 from quadroar_mj.fluid import DiskWalls, FreeSpace
 from quadroar_mj.mj import run as mb
 from quadroar_mj.swimmer import Swimmer
@@ -34,7 +34,8 @@ def test_the_table_is_the_stokes_model(gap, q, a):
     33 this test found 2.3e-3 at gap 0.0625 a, a nearly flat disk upside down)."""
     E = lie.quat_to_matrix(np.asarray(q) / np.linalg.norm(q))
     centre = np.array([[0.2, -0.4, a * (gap + math.sqrt(max(0.0, 1.0 - E[2, 2] ** 2)))]])
-    exact = stokes_walls.WallSolver(0.7, WALL).resistance(centre, E[None], np.array([a]))
+    solver = stokes_walls.WallSolver(0.7, WALL, stokes.Resolution(wall_table.DEGREE))  # the table's resolution
+    exact = solver.resistance(centre, E[None], np.array([a]))
     table = DiskWalls(0.7, WALL).resistance(centre, E[None], np.array([a]))  # one disk: its block
     scale = np.sqrt(np.outer(np.diag(exact), np.diag(exact)))
     assert np.max(np.abs(table - exact) / scale) < 1e-3

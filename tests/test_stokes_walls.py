@@ -90,14 +90,16 @@ def normalised_error(R, ref):
     return np.max(np.abs(R - ref) / np.sqrt(np.outer(np.diag(ref), np.diag(ref))))
 
 
-@pytest.mark.parametrize("gap", [0.1, 0.5])
+@pytest.mark.parametrize("gap", [0.1, 0.15, 0.4, 0.5])
 def test_the_default_resolution_is_within_one_percent_of_converged_near_a_wall(gap):
-    """Every entry of R (over the geometric mean of its diagonal entries) at the default degree and rule
-    against degree 8 with a rule 1.5 times finer: measured 0.13-0.28 % at gap 0.1 a, 2e-6 at 0.5 a."""
+    """Every entry of R (over the geometric mean of its diagonal entries) at the default degrees and rule
+    against degree 8 with a rule 1.5 times finer, at the gaps where the degree steps down (6 in the film,
+    5 from 0.15 a, 4 from 0.4 a): measured 0.13-0.28 % at gap 0.1 a, 0.12 % at 0.15 a, 0.15 % at 0.4 a,
+    0.05 % at 0.5 a (the issue asks for 2 % at gaps >= 0.1 a)."""
     for tilt in (0.0, 0.6, np.pi / 2):
         ref, _, _ = one_disk(gap, tilt, degree=8, refine=1.5)
         R, _, _ = one_disk(gap, tilt)
-        assert normalised_error(R, ref) < (1e-2 if gap < 0.2 else 1e-4)
+        assert normalised_error(R, ref) < (1e-2 if gap < 0.15 else 2.5e-3)
 
 
 def test_far_from_the_wall_it_is_blakes_point_force_reflection():
@@ -141,12 +143,12 @@ def test_every_disk_s_degree_rises_with_the_resolution_so_interactions_away_from
     """Disks away from the walls have a lower degree than those in the film's reach, but every step of the
     resolution past the default raises them too: two disks 2.5 radii apart, 3 radii above the wall, with
     the interaction part of R converging geometrically from resolution 6 (their degree 2) through 7 to 8.
-    At the defaults the degrees stay 6, 4 and 2."""
+    At the defaults the degrees are 6, 5, 4 and 2 (film, near, middle, far)."""
     degrees = {
-        top: [stokes_walls.WallSolver(1.0, FLOOR, stokes.Resolution(top)).degree(g) for g in (0.5, 1.5, 3.0)]
+        top: [stokes_walls.WallSolver(1.0, FLOOR, stokes.Resolution(top)).degree(g) for g in (0.1, 0.3, 1.5, 3.0)]
         for top in range(1, stokes.MAX_DEGREE + 1)
     }
-    assert degrees[6] == [6, 4, 2] and degrees[8] == [8, 6, 4] and degrees[2] == [2, 2, 2]
+    assert degrees[6] == [6, 5, 4, 2] and degrees[8] == [8, 7, 6, 4] and degrees[2] == [2, 2, 2, 2]
     for top in range(1, stokes.MAX_DEGREE):
         assert all(a <= b for a, b in zip(degrees[top], degrees[top + 1], strict=True)), degrees
     centres = np.array([[0.0, 0.0, 3.0], [2.5, 0.3, 3.2]])
