@@ -560,7 +560,8 @@ def cmd_compare(args) -> int:
         "orbit_size": float(size),
         "max_position_error_over_size": float(cmp.position_error.max()),
         "max_attitude_error_rad": float(cmp.attitude_error.max()),
-        # MuJoCo's own estimates of its errors (mujoco.tolerance > 0): Romberg's |T[k][j] - T[k-1][j]| / (2^(j+1) - 1)
+        # MuJoCo's own estimates of its errors (extrapolation.Romberg.estimate: from the three runs alone the
+        # column below, |T[2][2] - T[2][1]|; with more, the row above, |T[k][2] - T[k-1][2]| / 7)
         "mujoco_error_estimate_over_size": (
             float(mj.extra["step_error"].max() / size) if "step_error" in mj.extra else None
         ),
@@ -588,7 +589,7 @@ def cmd_compare(args) -> int:
     attitude = table["mujoco_attitude_error_estimate_rad"]
     print(
         f"max |X_mj - X_an| / orbit size {table['max_position_error_over_size']:.3e} (MuJoCo's own estimate "
-        f"{'none: mujoco.tolerance is 0' if estimate is None else f'{estimate:.3e}'}), "
+        f"{'none: a single run' if estimate is None else f'{estimate:.3e}'}), "
         f"max attitude error {table['max_attitude_error_rad']:.3e} rad (estimate "
         f"{'none' if attitude is None else f'{attitude:.3e}'}); MuJoCo runs at "
         f"{', '.join(map(str, table['mujoco_steps_per_period']))} steps/period, mujoco.tolerance {regime.tolerance:g}; "

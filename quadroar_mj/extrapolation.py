@@ -10,13 +10,23 @@ The Romberg table removes both terms:
 
     T[k][0] = the run at h / 2^k,   T[k][j] = T[k][j-1] + (T[k][j-1] - T[k-1][j-1]) / (2^j - 1),
 
-and column 2 (three runs) is third order. Its error is estimated from the same column one row up,
+and column 2 (three runs) is third order. Its error is estimated in two ways. From the three runs alone,
+by the column below (the subdiagonal estimate of extrapolation codes, Deuflhard's),
 
-    |T[k][2] - T[k-1][2]| / 7        (column j: / (2^(j+1) - 1), since T[k-1][j] is 2^(j+1) times off),
+    |T[2][2] - T[2][1]|              (column j: |T[k][j] - T[k][j-1]|, the error of the lower order),
 
-which takes a fourth run. Measured on Fig. 8 (15000 periods, runs at 16 to 128 steps a period): T[3][2]
-is 2.0e-3 of the orbit's size off the analytic solver, and the estimate says 3.4e-3; one more run, at 256,
-gives 1.5e-4 (estimate 2.9e-4).
+which asymptotically bounds the third-order error from above by a factor that grows as h shrinks; from a
+fourth run on, by the same column one row up, sharper,
+
+    |T[k][2] - T[k-1][2]| / 7        (column j: / (2^(j+1) - 1), since T[k-1][j] is 2^(j+1) times off).
+
+The first lets a run that meets its tolerance stop after the three runs its result needs; a fourth run is
+made only when the first estimate says the tolerance is not met. Measured against the analytic solver (the
+position error over the path's size, nine programs from 20 to 15000 periods): the three-run estimate is
+1.14-3.3 times the error of T[2][2] (never below it); the row estimate 0.28-2.3 times that of T[3][2]
+(below it on a yaw turn in place, where an error floor of the attitude, not the step, dominates). Fig. 8
+(15000 periods, runs at 16 to 128 steps a period): T[3][2] is 2.2e-3 of the orbit's size off the analytic
+solver, and the estimate says 3.4e-3; one more run, at 256, gives 1.5e-4 (estimate 2.9e-4).
 
 What is extrapolated matters as much. A long orbit's position is a fast-turning function of the step
 (its lobes' phase drifts with the rotation error), so the positions of runs at different steps are far
@@ -92,8 +102,9 @@ class Romberg:
 
     @property
     def estimated(self) -> bool:
-        """Whether the result has an error estimate (one run more than the result needs)."""
-        return self.levels > self.column + 1
+        """Whether the result has an error estimate: from the runs it needs (column >= 1, the column
+        below), or from one run more (the row above)."""
+        return self.levels > self.column + 1 or (self.ready and self.column >= 1)
 
     def result(self) -> Trajectory:
         """The extrapolated path (the finest run's shape and extra arrays)."""
@@ -103,12 +114,18 @@ class Romberg:
         return dataclasses.replace(self.finest, position=x, quaternion=q)
 
     def estimate(self) -> Estimate:
-        """The result's estimated error: |T[k][j] - T[k-1][j]| / (2^(j+1) - 1) along the path."""
+        """The result's estimated error along the path: |T[k][j] - T[k-1][j]| / (2^(j+1) - 1) once the
+        table has a run more than the result needs, else (column j >= 1) |T[k][j] - T[k][j-1]|."""
         if not self.estimated:
-            raise ValueError(f"an error estimate of column {self.column} needs {self.column + 2} runs")
+            needs = self.column + 1 if self.column >= 1 else self.column + 2
+            raise ValueError(f"an error estimate of column {self.column} needs {needs} runs")
         x, q = self._result_path()
-        xp, qp = self._path(self.previous)
-        factor = 2 ** (self.column + 1) - 1
+        if self.levels > self.column + 1:
+            xp, qp = self._path(self.previous)
+            factor = 2 ** (self.column + 1) - 1
+        else:
+            xp, qp = self._path(self.row[self.column - 1])
+            factor = 1
         scale = max(float(np.ptp(x, axis=0).max()), self.floor)
         return Estimate(
             position=np.linalg.norm(x - xp, axis=1) / factor,

@@ -38,7 +38,9 @@ class Regime:
     tolerance: the error the run must reach, by its own estimate: the position error as a fraction of the
     path's size (at least the swimmer's length) and the attitude error in radians. Runs at halved steps are
     added until the estimate is below it, or the step would go below max_steps_per_period's (then a warning
-    says what was reached). 0: no control, the fewest runs (three with extrapolate, one without);
+    says what was reached). The three runs of the extrapolated result give an estimate of their own
+    (extrapolation.Romberg.estimate), so a fourth is made only when they miss the tolerance. 0: no
+    control, the fewest runs (three with extrapolate, one without);
     max_steps_per_period: the finest step the accuracy control may take (default MAX_STEPS_PER_PERIOD, or
     the finest of the fewest runs if that is finer);
     disk_mass, frame_mass: masses with "light" inertia (the frame's is shared by its five links);
@@ -94,8 +96,10 @@ class Regime:
 
     @property
     def min_runs(self) -> int:
-        """The fewest runs: the result's column, and one more for an error estimate if there is a tolerance."""
-        return self.column + 1 + (1 if self.tolerance > 0 else 0)
+        """The fewest runs: those the result's column needs (its error estimate, with a tolerance, from the
+        column below: extrapolation.Romberg.estimate), and one more without extrapolation, whose estimate
+        is the difference from the run at twice the step."""
+        return self.column + 1 + (1 if self.tolerance > 0 and self.column == 0 else 0)
 
     def min_steps(self, periods: float) -> float:
         """Solver steps of the fewest runs over a duration (each run has twice the last's steps)."""

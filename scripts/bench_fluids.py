@@ -43,13 +43,13 @@ def main():
         print(f"  analytic {name:<21} {args.periods / sec:10.1f}   ({base / sec:.4f})")
     mj_base = best(lambda: mb.integrate(sw, prog, t))  # native callback, its defaults
     print(f"  mujoco free_space (native)     {args.periods / mj_base:10.0f}")
-    # the defaults' accuracy control makes four runs (16 to 128 steps a period); tolerance 0 makes three
-    # (16 to 64), about the cost of the earlier default (one Richardson pair at 32 and 64) and 3x as accurate
-    three = settings.Regime(tolerance=0.0)
+    # the defaults' accuracy control makes three runs (16 to 64 steps a period) when their own estimate meets
+    # the tolerance, as it does here (over 50 periods); a tolerance of 1e-3 takes a fourth run (to 128)
+    tight = settings.Regime(tolerance=1e-3)
     for name in ("stokes",):
         model = fluid.make(name, mu=sw.mu)
-        sec = best(lambda model=model: mb.integrate(sw, prog, t, fluid=model, regime=three))
-        print(f"  mujoco {name} (native), tolerance 0 {args.periods / sec:6.1f}   ({mj_base / sec:.4f})")
+        sec = best(lambda model=model: mb.integrate(sw, prog, t, fluid=model, regime=tight))
+        print(f"  mujoco {name} (native), tol 1e-3 {args.periods / sec:7.1f}   ({mj_base / sec:.4f})")
     py_free = best(lambda: mb.integrate(sw, prog, t, fluid=fluid.FreeSpace(sw.mu), drag="callback"))
     print(f"  mujoco free_space (callback)   {args.periods / py_free:10.1f}   ({mj_base / py_free:.4f})")
     for name, drag in (("oseen", "callback"), ("oseen", "native"), ("stokes", "callback"), ("stokes", "native")):

@@ -41,7 +41,7 @@ def main():
         t = analytic.sample_times(scn.program, periods=args.periods, samples_per_period=scn.samples_per_period)
         wall = seconds(scn, t)
         free = dataclasses.replace(scn, scene="free", fluid_model="free_space")
-        # free space at its own defaults (the accuracy control: four runs, extrapolated); replacing the scene
+        # free space at its own defaults (the accuracy control: three runs or more, extrapolated); replacing the scene
         # keeps the wall scenario's settings, so they are given here
         free_time = seconds(free, t, settings=(Regime(), "native"))
         same = seconds(free, t, settings=mb.settings_from(scn))  # the wall run's settings: no extrapolation

@@ -68,13 +68,19 @@ def test_a_tolerance_out_of_reach_is_one_warning_naming_the_settings():
     assert float(mj.extra["error_estimate"]) > 1e-12
 
 
-def test_without_a_tolerance_the_fewest_runs_and_no_estimate():
-    """tolerance 0: three runs extrapolated, or one run: then bit for bit the prepared run alone."""
+def test_without_a_tolerance_the_fewest_runs():
+    """tolerance 0: three runs extrapolated, with the estimate they give (the column below) as at any
+    tolerance; or one run, without an estimate: then bit for bit the prepared run alone."""
     scn = qm.load("fig4_k2", overrides={"mujoco.tolerance": 0})
     mj = qm.run(scn, backend="mujoco")
-    assert list(mj.extra["steps_per_period"]) == [40, 80, 160] and "error_estimate" not in mj.extra
+    assert list(mj.extra["steps_per_period"]) == [40, 80, 160]
+    asked = qm.run(scn.with_overrides({"mujoco.tolerance": 0.01}), backend="mujoco")  # met by the three
+    assert list(asked.extra["steps_per_period"]) == [40, 80, 160]
+    assert float(mj.extra["error_estimate"]) == float(asked.extra["error_estimate"]) <= 0.01
+    np.testing.assert_array_equal(mj.position, asked.position)
     one = scn.with_overrides({"mujoco.extrapolate": False})
     mj = qm.run(one, backend="mujoco")
+    assert "error_estimate" not in mj.extra
     t = one.sample_times()
     run = mb.prepare(one.swimmer, one.program, t, regime=one.mujoco.regime, drag=one.mujoco.drag)
     alone = mb.run_trajectory(run, one.program, t)
@@ -98,10 +104,10 @@ def test_progress_is_monotonic_and_ends_at_one():
     seen = []
     traj = mb.simulate(scn, scn.sample_times(), progress=seen.append, workers=1)
     assert traj.extra["steps_per_period"].size > scn.mujoco.regime.min_runs  # more runs than planned
-    assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and 0 < seen[0] < 0.1
-    # side by side (two threads) the first report comes when the second-finest of the four runs ends, its
-    # share of the work 4/15; one at a time, when the coarsest does (1/15)
-    for workers, first in ((2, 4 / 15), (1, 1 / 15)):
+    assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and 0 < seen[0] <= 1 / 7 + 1e-12
+    # side by side (two threads) the first report comes when the second-finest of the three runs ends, its
+    # share of the work 2/7; one at a time, when the coarsest does (1/7)
+    for workers, first in ((2, 2 / 7), (1, 1 / 7)):
         seen = []
         mb.integrate(
             scn.swimmer,
@@ -119,7 +125,7 @@ def test_progress_is_monotonic_and_ends_at_one():
     [
         ({"mujoco.tolerance": -0.1}, "mujoco.tolerance: expected a number >= 0"),
         ({"mujoco.tolerance": "1%"}, "mujoco.tolerance: expected a finite number"),
-        ({"mujoco.max_steps_per_period": 64}, "mujoco.max_steps_per_period: 64 is below the finest"),
+        ({"mujoco.max_steps_per_period": 32}, "mujoco.max_steps_per_period: 32 is below the finest"),
         ({"mujoco.max_steps_per_period": 100.5}, "mujoco.max_steps_per_period: expected an integer"),
     ],
 )
@@ -179,13 +185,14 @@ def test_the_wall_clock_steps_count_the_side_by_side_runs():
     the least loaded thread, as the thread pool hands them out; one thread gives min_steps."""
     from quadroar_mj.regime import Regime
 
-    four = Regime()  # 16, 32, 64, 128 steps a period
-    assert four.min_wall_steps(10, 1) == four.min_steps(10) == 2400
-    assert four.min_wall_steps(10, 2) == 1280  # 128 alone; 64 + 32 + 16 on the other thread
-    assert four.min_wall_steps(10, 16) == 1280
-    three = Regime(tolerance=0.0, steps_per_period=20)  # 20, 40, 80
-    assert three.min_wall_steps(1, 2) == 80 and three.min_wall_steps(1, 1) == 140
+    three = Regime()  # 16, 32, 64 steps a period (the estimate from the three runs)
+    assert three.min_wall_steps(10, 1) == three.min_steps(10) == 1120
+    assert three.min_wall_steps(10, 2) == 640  # 64 alone; 32 + 16 on the other thread
+    assert three.min_wall_steps(10, 16) == 640
+    assert Regime(tolerance=0.0, steps_per_period=20).min_wall_steps(1, 2) == 80
     assert Regime(extrapolate=False, tolerance=0.0).min_wall_steps(3, 2) == 48
+    two = Regime(extrapolate=False, tolerance=0.1)  # the finest run and the one at twice its step
+    assert two.min_runs == 2 and two.min_wall_steps(1, 2) == 32 and two.min_wall_steps(1, 1) == 48
 
 
 def test_an_interrupt_during_the_side_by_side_runs_stops_them_all_and_cleans_up():

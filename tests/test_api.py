@@ -195,7 +195,7 @@ def test_size_guards_refuse_before_work_and_allow_large_lifts_them(monkeypatch):
     refused(fine, "analytic", r"analytic.steps_per_period: 2e\+09 solver steps")
     fine.check_size("mujoco")  # the MuJoCo run of the same scenario is small
     big = qm.load("fig4_k2", overrides={"mujoco.steps_per_period": 10**7})
-    refused(big, "mujoco", r"mujoco.steps_per_period: 3e\+09 solver steps")
+    refused(big, "mujoco", r"mujoco.steps_per_period: 1.4e\+09 solver steps")
     big.check_size("analytic")
     for scn in (fine, big):
         scn.with_overrides({"output.allow_large": True}).check_size("analytic")

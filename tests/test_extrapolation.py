@@ -62,7 +62,7 @@ def test_column_2_is_third_order_and_its_estimate_tracks_the_error(moves):
     for k in range(5):
         raw = euler(2 * 2**k)
         table.add(raw)
-        assert table.ready == (k >= 2) and table.estimated == (k >= 3)
+        assert table.ready == (k >= 2) and table.estimated == (k >= 2)
         if table.ready:
             result = table.result()
             errors.append(np.linalg.norm(result.position - x, axis=1).max())
@@ -71,10 +71,16 @@ def test_column_2_is_third_order_and_its_estimate_tracks_the_error(moves):
         if table.estimated:
             estimate = table.estimate()
             truth = np.linalg.norm(result.position - x, axis=1)
-            estimates.append(estimate.position.max())
-            assert estimate.position.max() == pytest.approx(truth.max(), rel=0.1)
             attitude = lie.rotation_angle(result.quaternion, q)
-            assert estimate.attitude.max() == pytest.approx(attitude.max(), rel=0.1)
+            if k == 2:
+                # the three runs alone: the column below, of the second-order error, above the third-order
+                # one by a factor that grows as the steps shrink (here 14 and 38)
+                assert truth.max() < estimate.position.max() < 100 * truth.max()
+                assert attitude.max() < estimate.attitude.max()
+            else:  # the row above: sharp
+                estimates.append(estimate.position.max())
+                assert estimate.position.max() == pytest.approx(truth.max(), rel=0.1)
+                assert estimate.attitude.max() == pytest.approx(attitude.max(), rel=0.1)
             scale = max(np.ptp(result.position, axis=0).max(), 1.0)
             assert estimate.relative == max(estimate.position.max() / scale, estimate.attitude.max())
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
@@ -110,7 +116,7 @@ def test_misuse_is_refused():
     with pytest.raises(ValueError, match="needs 3 runs"):
         table.result()
     table.add(euler(2))
-    with pytest.raises(ValueError, match="needs 4 runs"):
+    with pytest.raises(ValueError, match="needs 3 runs"):
         table.estimate()
     short = Trajectory(TIMES[:10], euler(4).position[:10], euler(4).quaternion[:10], np.zeros((10, 5)))
     with pytest.raises(ValueError, match="same sample times"):

@@ -306,7 +306,8 @@ def integrate(
 ) -> Trajectory:
     """Simulate in MuJoCo over the sample times t, to the regime's accuracy: runs at the step h of
     regime.steps_per_period, then h/2, h/4, ..., combined by Romberg extrapolation (extrapolation.py)
-    until the error estimate meets regime.tolerance (regime.min_runs at least, none beyond
+    until the error estimate meets regime.tolerance (regime.min_runs at least: the three an extrapolated
+    result needs, whose estimate is the column below; then one at a time, none beyond
     regime.max_steps_per_period or max_steps in all: then a RegimeWarning says what was reached).
 
     workers: threads for the first regime.min_runs runs, which are needed whatever the estimate says
@@ -410,7 +411,8 @@ def integrate(
         )
     result = table.result()
     extra = dict(result.extra, steps_per_period=np.array(levels))
-    if table.estimated:  # the loop's last estimate is the result's
+    if table.estimated:  # the loop's last estimate is the result's (with tolerance 0, the three runs')
+        estimate = estimate or table.estimate()
         extra.update(
             step_error=estimate.position,
             attitude_step_error=estimate.attitude,
