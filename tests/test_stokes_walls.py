@@ -94,7 +94,7 @@ def normalised_error(R, ref):
 def test_the_default_resolution_is_within_one_percent_of_converged_near_a_wall(gap):
     """Every entry of R (over the geometric mean of its diagonal entries) at the default degrees and rule
     against degree 8 with a rule 1.5 times finer, at the gaps where the degree steps down (6 in the film,
-    5 from 0.15 a, 4 from 0.4 a): measured 0.13-0.28 % at gap 0.1 a, 0.12 % at 0.15 a, 0.15 % at 0.4 a,
+    5 from 0.15 a, 4 from 0.4 a): measured 0.13-0.28 % at gap 0.1 a, 0.12-0.17 % at 0.15 a, 0.15 % at 0.4 a,
     0.05 % at 0.5 a (the issue asks for 2 % at gaps >= 0.1 a)."""
     for tilt in (0.0, 0.6, np.pi / 2):
         ref, _, _ = one_disk(gap, tilt, degree=8, refine=1.5)
