@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from .resistance import COUPLED_SIG, RESISTANCE_SIG, disk_resistance, native_entry
-from .stokes import _cholesky_solve_gram
+from .stokes import DEFAULT_WALL_DEGREE, _cholesky_solve_gram
 from .stokes_walls import image_kernel
 from .walls import rim_gap, sym3_extremes
 
@@ -44,9 +44,9 @@ GAPS = np.geomspace(0.05, 20.0, 33)
 #: The tilt coordinate t of the table (see the module docstring).
 T = np.linspace(0.0, 1.0, 33)
 FILE = Path(__file__).resolve().parent / "data" / "wall_table.npz"
-#: The resolution of the table's Stokes solutions: one above the default (stokes.DEFAULT_WALL_DEGREE), so
-#: that at every gap each disk's degree is at least the default's; the cost is the table's, not the runs'.
-DEGREE = 7
+#: The resolution of the table's Stokes solutions: one above the default, so that at every gap each disk's
+#: degree is at least the default's; the cost is the table's, not the runs'.
+DEGREE = DEFAULT_WALL_DEGREE + 1
 
 
 def tilt(gap: float, t: float) -> float:

@@ -412,7 +412,8 @@ def integrate(
     result = table.result()
     extra = dict(result.extra, steps_per_period=np.array(levels))
     if table.estimated:  # the loop's last estimate is the result's (with tolerance 0, the three runs')
-        estimate = estimate or table.estimate()
+        if estimate is None:
+            estimate = table.estimate()
         extra.update(
             step_error=estimate.position,
             attitude_step_error=estimate.attitude,
