@@ -318,13 +318,25 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
 def kernel_moments(ker, WnT, T):
     """T[a, b, j] = sum_s ker[a, b, s] WnT[j, s]: a test point's kernel (3, 3, S) against the other disk's
     weighted basis (Kn, S), contiguous in s."""
+    Kn, S = WnT.shape
     for a in range(3):
         for b in range(3):
-            for j in range(WnT.shape[0]):
+            j = 0
+            while j + 4 <= Kn:  # four basis functions a pass over the kernel's row
+                a0 = a1 = a2 = a3 = 0.0
+                for s in range(S):
+                    k = ker[a, b, s]
+                    a0 += k * WnT[j, s]
+                    a1 += k * WnT[j + 1, s]
+                    a2 += k * WnT[j + 2, s]
+                    a3 += k * WnT[j + 3, s]
+                T[a, b, j], T[a, b, j + 1], T[a, b, j + 2], T[a, b, j + 3] = a0, a1, a2, a3
+                j += 4
+            for jj in range(j, Kn):
                 acc = 0.0
-                for s in range(WnT.shape[1]):
-                    acc += ker[a, b, s] * WnT[j, s]
-                T[a, b, j] = acc
+                for s in range(S):
+                    acc += ker[a, b, s] * WnT[jj, s]
+                T[a, b, jj] = acc
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")

@@ -89,14 +89,13 @@ def image_kernel(x, y, frames, offsets, out):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False, own=False):
+def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
     """out (3K, 3Kn) += sum_qs Wm_qi e_alpha^m . G(X_q, Y_s) e_beta^n Wn_sj, G the walls' image part
     (image_kernel, inlined in each wall's frame), points X (Q, 3) and Y (S, 3) in world components.
 
     free: add the free-space Stokeslet too (written in the first wall's frame, where it has the same
     form), so that a block between two disks takes one pass over the basis moments, not two.
-    own: a disk's own block (X is Y, Wm is Wn): by reciprocity, G_cd(x, y) = G_dc(y, x), the block in the
-    wall's frame is symmetric, its (d, c) part the transpose of its (c, d) part; only c <= d is summed.
+    A disk's own block has a sum of its own (_own_block), half as long by reciprocity.
 
     The sums run in the wall's frame and the result is turned into the disks' axes once per wall."""
     Q, K = Wm.shape
@@ -172,29 +171,8 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False, own
                 g[2, 0, s] = g20
                 g[2, 1, s] = g21
                 g[2, 2, s] = g22
-            if own:  # the (c, d) parts with c <= d
-                for c in range(3):
-                    for d in range(c, 3):
-                        for j in range(Kn):
-                            acc = 0.0
-                            for s in range(S):
-                                acc += g[c, d, s] * WnT[j, s]
-                            T[c, d, j] = acc
-                for c in range(3):
-                    for i in range(K):
-                        w = Wm[q, i]
-                        for d in range(c, 3):
-                            for j in range(Kn):
-                                Hw[c * K + i, d * Kn + j] += w * T[c, d, j]
-            else:
-                stokes.kernel_moments(g, WnT, T)
-                stokes.add_test_row(Hw, Wm, q, T)
-        if own:
-            for c in range(3):
-                for d in range(c + 1, 3):
-                    for i in range(K):
-                        for j in range(K):
-                            Hw[d * K + i, c * K + j] = Hw[c * K + j, d * K + i]
+            stokes.kernel_moments(g, WnT, T)
+            stokes.add_test_row(Hw, Wm, q, T)
         # into the disks' axes: out_(a i),(b j) += sum_cd Am_ca Hw_(c i),(d j) An_db / (8 pi mu)
         for a in range(3):
             for i in range(K):
@@ -208,11 +186,108 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False, own
                         out[a * K + i, b * Kn + j] += val * inv8pimu
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def _own_block(X, Wp, E, inv8pimu, frames, offsets, out):
+    """out (3K, 3K) += a disk's own image block, sum_qs Wp_qi e_alpha . G(X_q, X_s) e_beta Wp_sj, G the walls'
+    image part: _block's sum over one disk's points X (Q, 3) and weighted basis Wp (Q, K), axes E.
+
+    By reciprocity, G_cd(x, y) = G_dc(y, x), the pairs s > q follow from the pairs s < q: with
+    L_cd = sum_{s <= q} Wp_qi G_cd(X_q, X_s) Wp_sj (the coincident pair at half weight), the block in the
+    wall's frame is L_cd + L_dc^T, so only half the point pairs are visited, and of the nine entries of G
+    eight are distinct (G_01 = G_10 in the wall's frame)."""
+    Q, K = Wp.shape
+    Xl = np.empty((3, Q))
+    WT = np.ascontiguousarray(Wp.T)  # (K, Q): contiguous in s
+    Am = np.empty((3, 3))
+    g = np.empty((8, Q))  # g00, g01, g11, g02, g12, g20, g21, g22 from test point q to s <= q
+    T = np.empty((8, K))
+    L = np.empty((8, K, K))
+    Hw = np.empty((3 * K, 3 * K))  # the block in the wall's frame: rows (c, i), columns (d, j)
+    U = np.empty((3, K, 3 * K))
+    # (c, d) -> the kernel m of G_cd, row-major
+    which = np.array([0, 1, 3, 1, 2, 4, 5, 6, 7])
+    for k in range(frames.shape[0]):
+        F = frames[k]
+        for c in range(3):
+            for q in range(Q):
+                Xl[c, q] = F[0, c] * X[q, 0] + F[1, c] * X[q, 1] + F[2, c] * X[q, 2]
+            for a in range(3):
+                Am[c, a] = F[0, c] * E[0, a] + F[1, c] * E[1, a] + F[2, c] * E[2, a]
+        for q in range(Q):
+            Xl[2, q] -= offsets[k]
+        L[:] = 0.0
+        for q in range(Q):
+            x0, x1, x2 = Xl[0, q], Xl[1, q], Xl[2, q]
+            for s in range(q + 1):
+                h = Xl[2, s]
+                R0 = x0 - Xl[0, s]
+                R1 = x1 - Xl[1, s]
+                R2 = x2 + h
+                rr = R0 * R0 + R1 * R1 + R2 * R2
+                iR = 1.0 / math.sqrt(rr)
+                iR3 = iR / rr
+                iR5 = iR3 / rr
+                h2 = 2.0 * h
+                c3 = 3.0 * iR5 * (R2 - h)  # as in _block
+                d0 = h * iR3 - R2 * iR3
+                g[0, s] = -(iR + R0 * R0 * iR3) + h2 * (d0 + c3 * R0 * R0)
+                g[1, s] = -(R0 * R1 * iR3) + h2 * (c3 * R0 * R1)
+                g[2, s] = -(iR + R1 * R1 * iR3) + h2 * (d0 + c3 * R1 * R1)
+                g[3, s] = -(R0 * R2 * iR3) - h2 * (c3 * R0 * R2 - R0 * iR3)
+                g[4, s] = -(R1 * R2 * iR3) - h2 * (c3 * R1 * R2 - R1 * iR3)
+                g[5, s] = -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3)
+                g[6, s] = -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3)
+                g[7, s] = -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2)
+            for m in range(8):
+                g[m, q] *= 0.5
+                j = 0
+                while j + 4 <= K:  # four basis functions a pass over the kernel's row
+                    a0 = a1 = a2 = a3 = 0.0
+                    for s in range(q + 1):
+                        gs = g[m, s]
+                        a0 += gs * WT[j, s]
+                        a1 += gs * WT[j + 1, s]
+                        a2 += gs * WT[j + 2, s]
+                        a3 += gs * WT[j + 3, s]
+                    T[m, j], T[m, j + 1], T[m, j + 2], T[m, j + 3] = a0, a1, a2, a3
+                    j += 4
+                for jj in range(j, K):
+                    acc = 0.0
+                    for s in range(q + 1):
+                        acc += g[m, s] * WT[jj, s]
+                    T[m, jj] = acc
+            for m in range(8):
+                for i in range(K):
+                    w = Wp[q, i]
+                    for j in range(K):
+                        L[m, i, j] += w * T[m, j]
+        for c in range(3):
+            for d in range(3):
+                m, mt = which[3 * c + d], which[3 * d + c]
+                for i in range(K):
+                    for j in range(K):
+                        Hw[c * K + i, d * K + j] = L[m, i, j] + L[mt, j, i]
+        # into the disk's axes: out_(a i),(b j) += sum_cd Am_ca Hw_(c i),(d j) Am_db / (8 pi mu)
+        for a in range(3):
+            for i in range(K):
+                for dj in range(3 * K):
+                    U[a, i, dj] = Am[0, a] * Hw[i, dj] + Am[1, a] * Hw[K + i, dj] + Am[2, a] * Hw[2 * K + i, dj]
+        for a in range(3):
+            for i in range(K):
+                for b in range(3):
+                    for j in range(K):
+                        val = Am[0, b] * U[a, i, j] + Am[1, b] * U[a, i, K + j] + Am[2, b] * U[a, i, 2 * K + j]
+                        out[a * K + i, b * K + j] += val * inv8pimu
+
+
 #: Rim gaps (in radii) that set a disk's degree near walls (_degree): the full degree in the film, one less
 #: to NEAR, two less to MIDDLE, four less beyond.
 FILM, NEAR, MIDDLE = 0.15, 0.4, 2.0
 #: The free-space degree (stokes.DEFAULT_DEGREE), a constant of the compiled code.
 _FAR_DEGREE = stokes.DEFAULT_DEGREE
+#: Two disks whose centres are nearer than CLOSE times the sum of their radii interact at their full degrees;
+#: any others at the degree of a disk far from the walls (wall_galerkin).
+CLOSE = 2.5
 
 
 class WallSolver:
@@ -275,12 +350,16 @@ class WallSolver:
             np.ascontiguousarray(radii, dtype=float).reshape(-1),
         )
 
-    def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B) as stokes.Solver.galerkin, with the walls' images, each disk at its own degree."""
+    def galerkin(self, centres, frames, radii, *, reduce: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) as stokes.Solver.galerkin, with the walls' images, each disk at its own degree: R is
+        B^T A^-1 B. reduce: a disk's densities above the far degree eliminated where they couple to its own
+        alone (wall_galerkin); False: the full system."""
         centres, frames, radii = self._inputs(centres, frames, radii)
-        A, B = wall_galerkin(centres, frames, radii, self.mu, self.params)
-        if A.shape[0] == 0:
+        A, B, status = wall_galerkin(centres, frames, radii, self.mu, self.params, reduce)
+        if status == _TOUCH:
             raise ValueError("a disk touches or crosses a wall: the Stokes solution needs a gap")
+        if status == _INDEFINITE:
+            raise ValueError("the near-wall Galerkin matrix is not positive definite: raise refine")
         return A, B
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
@@ -441,9 +520,55 @@ def _unpack(p, d):
 
 
 @_njit
-def wall_galerkin(centres, frames, radii, mu, p):
-    """(A, B) of disks above the walls in params (WallSolver), each disk at its own degree; empty arrays
-    if a disk touches or crosses a wall."""
+def _eliminate(M, nl, K, Kl):
+    """M (3K, 3K), a disk's own block in the layout rows (alpha, i), reduced to its low densities
+    (i < Kl, nl = 3 Kl of them): the Schur complement M_LL - M_LH M_HH^-1 M_HL (nl, nl), or an empty
+    array if M_HH is not positive definite."""
+    nh = 3 * (K - Kl)
+    low = np.empty(nl, dtype=np.int64)
+    high = np.empty(nh, dtype=np.int64)
+    for al in range(3):
+        for i in range(K):
+            if i < Kl:
+                low[al * Kl + i] = al * K + i
+            else:
+                high[al * (K - Kl) + i - Kl] = al * K + i
+    L = np.empty((nh, nh))
+    for r in range(nh):
+        for c in range(r + 1):
+            L[r, c] = M[high[r], high[c]]
+    if not stokes._cholesky(L):
+        return np.empty((0, 0))
+    Y = np.empty((nl, nh))  # Y^T = L^-1 M_HL, a row per low density (the substitution along rows)
+    for c in range(nl):
+        for r in range(nh):
+            acc = M[high[r], low[c]]
+            yr = Y[c, :r]
+            lr = L[r, :r]
+            for k in range(r):
+                acc -= lr[k] * yr[k]
+            Y[c, r] = acc / L[r, r]
+    S = np.empty((nl, nl))
+    for a in range(nl):
+        for b in range(a + 1):
+            acc = M[low[a], low[b]]
+            ya, yb = Y[a], Y[b]
+            for k in range(nh):
+                acc -= ya[k] * yb[k]
+            S[a, b] = acc
+            S[b, a] = acc
+    return S
+
+
+@_njit
+def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
+    """(A, B, status) of disks above the walls in params (WallSolver), each disk at its own degree; status
+    _OK, _TOUCH (a disk touches or crosses a wall: A, B empty) or _INDEFINITE.
+
+    Between two disks that are not close (CLOSE) the densities interact at the degree of a disk far from
+    the walls, so a disk's higher densities couple to its own alone when it has no close neighbour; with
+    reduce they are eliminated on the disk (its own block's Schur complement, exact: the rigid motions do
+    not load them) and the system is that of its lower densities; without, the full system."""
     n = radii.shape[0]
     W, refine, top = int(p[0]), p[1], int(p[2])
     o = _HEAD + _ROW * top
@@ -452,25 +577,51 @@ def wall_galerkin(centres, frames, radii, mu, p):
     offsets = p[o + 13 * W : o + 14 * W]
     gaps = np.empty(n)
     rim_gaps_many(radii, frames, centres, walls, gaps)
+    far = _degree(top, math.inf)
+    Kf = (far + 1) * (far + 2) // 2
     degrees = np.empty(n, dtype=np.int64)
-    start = np.zeros(n + 1, dtype=np.int64)
     for k in range(n):
         if not gaps[k] > 0.0:
-            return np.empty((0, 0)), np.empty((0, 0))
+            return np.empty((0, 0)), np.empty((0, 0)), _TOUCH
         degrees[k] = _degree(top, gaps[k] / radii[k])
+    # two disks are close when their centres are nearer than CLOSE times the sum of their radii
+    close = np.zeros((n, n), dtype=np.bool_)
+    lone = np.ones(n, dtype=np.bool_)  # no close neighbour
+    for k in range(n):
+        for m in range(k + 1, n):
+            dist = math.sqrt(
+                (centres[k, 0] - centres[m, 0]) ** 2
+                + (centres[k, 1] - centres[m, 1]) ** 2
+                + (centres[k, 2] - centres[m, 2]) ** 2
+            )
+            if dist < CLOSE * (radii[k] + radii[m]):
+                close[k, m] = close[m, k] = True
+                lone[k] = lone[m] = False
+    # each disk's basis size in the system: its far-degree densities alone when the others are eliminated
+    start = np.zeros(n + 1, dtype=np.int64)
+    for k in range(n):
         K = (degrees[k] + 1) * (degrees[k] + 2) // 2
-        start[k + 1] = start[k] + 3 * K
+        start[k + 1] = start[k] + 3 * (Kf if reduce and lone[k] and degrees[k] > far else K)
     A = np.zeros((start[n], start[n]))
     B = np.zeros((start[n], 6 * n))
     inv8pimu = 1.0 / (8.0 * math.pi * mu)
-    # each disk's points and weighted basis on its default rule (for the blocks between disks)
-    points = []
-    weighted = []
+    # each disk's points and weighted basis on the default rule of its degree (full), and of the degree it
+    # has towards disks that are not close (far; the basis is hierarchical, its first functions the lower
+    # degree's, so these are the first columns)
+    full_points = []
+    full_weighted = []
+    far_points = []
+    far_weighted = []
     for k in range(n):
         C, _, _, rule, _, _ = _unpack(p, degrees[k])
         X, Wp = _disk_points(centres[k], frames[k], radii[k], degrees[k], rule[0], rule[1], rule[2], C)
-        points.append(X)
-        weighted.append(Wp)
+        full_points.append(X)
+        full_weighted.append(Wp)
+        if degrees[k] > far:
+            C, _, _, rule, _, _ = _unpack(p, far)
+            X, Wp = _disk_points(centres[k], frames[k], radii[k], far, rule[0], rule[1], rule[2], C)
+        far_points.append(X)
+        far_weighted.append(Wp)
     for k in range(n):
         a, E, d = radii[k], frames[k], degrees[k]
         C, A0, mom, _, radial, angular = _unpack(p, d)
@@ -479,50 +630,70 @@ def wall_galerkin(centres, frames, radii, mu, p):
         # the own block: the free-space part exact (A0), the images on a rule refined near the walls
         rad, ang = _rule(radial, angular, gaps[k] / a, refine)
         if rad == radial and ang == angular:
-            X, Wp = points[k], weighted[k]
+            X, Wp = full_points[k], full_weighted[k]
         else:
             rxi, reta, rw = _product_rule(rad, ang)
             X, Wp = _disk_points(centres[k], E, a, d, rxi, reta, rw, C)
         blk = np.zeros((3 * Kk, 3 * Kk))
-        _block(X, X, Wp, Wp, E, E, inv8pimu, wframes, offsets, blk, False, True)
+        _own_block(X, Wp, E, inv8pimu, wframes, offsets, blk)
         scale = a**3 / mu
+        M = np.empty((3 * Kk, 3 * Kk))
         for i in range(3 * Kk):
             for j in range(3 * Kk):
-                A[lo + i, lo + j] = scale * 0.5 * (A0[i, j] + A0[j, i]) + 0.5 * (blk[i, j] + blk[j, i])
+                M[i, j] = scale * 0.5 * (A0[i, j] + A0[j, i]) + 0.5 * (blk[i, j] + blk[j, i])
         loads = _rigid_loads(E, a, mom)
-        for i in range(3 * Kk):
-            for j in range(6):
-                B[lo + i, 6 * k + j] = loads[i, j]
-    # the blocks between disks, each disk on its default rule
+        Nk = (start[k + 1] - lo) // 3
+        if Nk < Kk:  # the higher densities eliminated: the lower ones' rows (alpha, i < Nk)
+            M = _eliminate(M, 3 * Nk, Kk, Nk)
+            if M.shape[0] == 0:
+                return A, B, _INDEFINITE
+        for al in range(3):
+            for i in range(Nk):
+                for be in range(3):
+                    for j in range(Nk):
+                        A[lo + al * Nk + i, lo + be * Nk + j] = M[al * Nk + i, be * Nk + j]
+                for j in range(6):
+                    B[lo + al * Nk + i, 6 * k + j] = loads[al * Kk + i, j]
+    # the blocks between disks: two close disks at their full degrees, any others at the far degree (the
+    # interaction's higher moments fall off with distance: leaving them out moves R by 5e-6 of its
+    # diagonal at b/a = 5, 5e-5 at b/a = 3, docs/stokes.md)
     for k in range(n):
-        Xk, Wk, E, lo = points[k], weighted[k], frames[k], start[k]
-        Kk = Wk.shape[1]
+        lo, Nk = start[k], (start[k + 1] - start[k]) // 3  # the disk's basis size: its rows are alpha Nk + i
         for m in range(k + 1, n):
-            Xm, Wm = points[m], weighted[m]
-            Km = Wm.shape[1]
+            Nm = (start[m + 1] - start[m]) // 3
+            if close[k, m]:
+                Xk, Wk, Xm, Wm = full_points[k], full_weighted[k], full_points[m], full_weighted[m]
+            else:
+                Xk, Wk, Xm, Wm = far_points[k], far_weighted[k], far_points[m], far_weighted[m]
+            Kk, Km = Wk.shape[1], Wm.shape[1]
             # the disk with fewer points tests, so that the innermost sums (over the other disk's points)
             # are the long ones; by reciprocity the other order gives the transpose
             if Xk.shape[0] <= Xm.shape[0]:
                 blk = np.zeros((3 * Kk, 3 * Km))
-                _block(Xk, Xm, Wk, Wm, E, frames[m], inv8pimu, wframes, offsets, blk, True)
+                _block(Xk, Xm, Wk, Wm, frames[k], frames[m], inv8pimu, wframes, offsets, blk, True)
             else:
                 blk = np.zeros((3 * Km, 3 * Kk))
-                _block(Xm, Xk, Wm, Wk, frames[m], E, inv8pimu, wframes, offsets, blk, True)
+                _block(Xm, Xk, Wm, Wk, frames[m], frames[k], inv8pimu, wframes, offsets, blk, True)
                 blk = blk.T
-            for i in range(blk.shape[0]):
-                for j in range(blk.shape[1]):
-                    A[lo + i, start[m] + j] = blk[i, j]
-                    A[start[m] + j, lo + i] = blk[i, j]
-    return A, B
+            for al in range(3):
+                for i in range(Kk):
+                    r = lo + al * Nk + i
+                    for be in range(3):
+                        c = start[m] + be * Nm
+                        for j in range(Km):
+                            v = blk[al * Kk + i, be * Km + j]
+                            A[r, c + j] = v
+                            A[c + j, r] = v
+    return A, B, _OK
 
 
 @_njit
 def wall_resistance(centres, frames, radii, mu, p, R):
     """R (6N, 6N) = B^T A^-1 B near the walls; returns _OK, _TOUCH (a disk touches or crosses a wall) or
     _INDEFINITE (the Galerkin matrix is not positive definite)."""
-    A, B = wall_galerkin(centres, frames, radii, mu, p)
-    if A.shape[0] == 0:
-        return _TOUCH
+    A, B, status = wall_galerkin(centres, frames, radii, mu, p)
+    if status != _OK:
+        return status
     if not stokes._cholesky_solve_gram(A, B, R):  # A symmetric as assembled
         return _INDEFINITE
     return _OK

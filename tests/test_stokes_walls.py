@@ -163,6 +163,73 @@ def test_every_disk_s_degree_rises_with_the_resolution_so_interactions_away_from
     assert 1e-7 < e6 < 1e-2 and e7 < e6 / 4, (e6, e7)  # measured: 1.0e-3 and 1.0e-4
 
 
+def near_wall_swimmer(ba, gap, shape, Q=np.eye(3)):
+    """The swimmer (b = l = ba a) with its lowest rim `gap` radii above FLOOR."""
+    centres, frames, radii = swimmer_disks(Swimmer(a=1.0, b=ba, l=ba), np.asarray(shape, dtype=float), Q)
+    gaps = np.empty(4)
+    walls.rim_gaps_many(radii, frames, centres, FLOOR, gaps)
+    return centres + np.array([0.0, 0.0, gap - gaps.min()]), frames, radii
+
+
+def test_a_disks_own_image_block_summed_by_reciprocity_is_the_full_sum():
+    """_own_block visits half the point pairs (G_cd(x, y) = G_dc(y, x)); it equals the block summed over
+    every pair (_block with a disk against itself) to round-off, for one wall and a corner, at every degree
+    a disk near a wall takes, tilted and turned about its normal."""
+    rng = np.random.default_rng(3)
+    corner = np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, -1.5]])
+    for wall in (FLOOR, corner):
+        solver = stokes_walls.WallSolver(1.0, wall)
+        p = solver.params
+        W, top = int(p[0]), int(p[2])
+        o = stokes_walls._HEAD + stokes_walls._ROW * top
+        wframes, offsets = p[o + 4 * W : o + 13 * W].reshape((W, 3, 3)), p[o + 13 * W : o + 14 * W]
+        for degree, gap in ((2, 3.0), (4, 0.45), (5, 0.3), (6, 0.12)):
+            E = lie.quat_to_matrix(lie.rpy_to_quat(rng.uniform(-np.pi, np.pi, 3)))
+            centre = np.array([0.3, -0.2, 0.0])
+            centre[2] = gap + np.hypot(E[2, 0], E[2, 1])  # the rim's lowest point `gap` above the floor
+            C, _, _, _, radial, angular = stokes_walls._unpack(p, degree)
+            xi, eta, w = stokes_walls._product_rule(*stokes_walls._rule(radial, angular, gap, 1.0))
+            X, Wp = stokes_walls._disk_points(centre, E, 1.0, degree, xi, eta, w, C)
+            half, full = np.zeros((2, 3 * C.shape[1], 3 * C.shape[1]))
+            stokes_walls._own_block(X, Wp, E, 0.04, wframes, offsets, half)
+            stokes_walls._block(X, X, Wp, Wp, E, E, 0.04, wframes, offsets, full, False)
+            assert np.abs(half - full).max() < 1e-13 * np.abs(full).max(), (W, degree)
+
+
+def test_the_higher_densities_eliminated_on_each_disk_leave_r_unchanged():
+    """A disk's densities above the far degree couple to its own alone when no disk is close, so they are
+    eliminated on the disk (Schur complement): the reduced system (72 unknowns for the swimmer) gives the
+    full system's R (up to 252 unknowns) to round-off; two close disks (b/a = 1.4) keep all theirs."""
+    solver = stokes_walls.WallSolver(1.0, FLOOR)
+    cases = ((5.0, 0.12, [0, 0, 0, 0, 0]), (5.0, 0.3, [0.8, 0.5, -0.7, 1.2, -0.3]), (1.4, 0.3, [0, 0.2, 0, 0, 0]))
+    for ba, gap, shape in cases:
+        disks = near_wall_swimmer(ba, gap, shape)
+        A, B = solver.galerkin(*disks)
+        Af, Bf = solver.galerkin(*disks, reduce=False)
+        R = solver.resistance(*disks)
+        full = Bf.T @ np.linalg.solve(Af, Bf)
+        assert np.abs(R - full).max() < 1e-12 * np.abs(full).max()
+        assert np.abs(B.T @ np.linalg.solve(A, B) - full).max() < 1e-12 * np.abs(full).max()
+        assert A.shape[0] == (72 if ba > 2 else Af.shape[0]) and Af.shape[0] > 72
+
+
+def test_disks_that_are_not_close_interact_at_the_far_degree_near_a_wall():
+    """Between disks farther apart than CLOSE, the densities interact at the degree of a disk far from the
+    walls (2 at the default), whatever the disks' own degrees near the wall: against resolution 8 with a
+    1.5 times finer rule (its disks at degrees 6-8, interacting at 4), the swimmer's disk-disk blocks of R
+    are within 1e-5 of the diagonal at b/a = 5 and 1e-4 at b/a = 3 (measured 4.5e-6 and 4.7e-5, the
+    free-space solver's own accuracy at those spacings) and every entry within 0.3 %, as for one disk."""
+    for ba, bound in ((5.0, 1e-5), (3.0, 1e-4)):
+        for gap, shape in ((0.2, [0.8, 0.5, -0.7, 1.2, -0.3]), (0.5, [0, 0, 0, 0, 0])):
+            disks = near_wall_swimmer(ba, gap, shape)
+            ref = stokes_walls.WallSolver(1.0, FLOOR, stokes.Resolution(8), refine=1.5).resistance(*disks)
+            R = stokes_walls.WallSolver(1.0, FLOOR).resistance(*disks)
+            scaled = np.abs(R - ref) / np.sqrt(np.outer(np.diag(ref), np.diag(ref)))
+            assert scaled.max() < 3e-3, (ba, gap)
+            own = np.kron(np.eye(4), np.ones((6, 6))) > 0
+            assert scaled[~own].max() < bound, (ba, gap, scaled[~own].max())
+
+
 @settings(max_examples=12, deadline=None)
 @given(
     height=st.floats(1.5, 8.0),
