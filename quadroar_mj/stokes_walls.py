@@ -15,7 +15,10 @@ image part, smooth on the disk but varying on the scale of the disk's height abo
 block between two disks, are quadratures on the disks: each disk's default rule at its degree, the
 free-space solver's own (stokes.Resolution(d).rule(): the 12-point symmetric rule at degree 2, product Gauss
 rules above), so that far from the walls the two solvers agree to the walls' images; a disk's own image
-block near a wall uses a product rule (stokes.disk_rule) refined as it nears the wall. Several walls add
+block near a wall uses a product rule (stokes.disk_rule) refined as it nears the wall, or, for a disk
+tilted from the wall, a product rule graded towards its rim point nearest the wall (_graded_rule). Between
+disks that are not close the densities interact at the degree of a disk far from the walls, so each disk's
+higher densities are eliminated on the disk before the solve (wall_galerkin). Several walls add
 their images (exact for one wall; for a box or a corner the images of each wall are superposed, the first
 reflection between walls).
 """
@@ -29,7 +32,7 @@ import numpy as np
 
 from . import stokes
 from .resistance import COUPLED_SIG, native_entry
-from .walls import rim_gaps_many
+from .walls import rim_gap, rim_gaps_many
 
 _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
@@ -300,7 +303,10 @@ class WallSolver:
     entry of one disk's R is then within 0.28 % of the converged value at g = 0.1 a, 0.17 % at 0.15-0.4 a
     and 0.15 % at 0.4-2 a (docs/stokes.md), and raising the resolution past 6 raises every disk's degree. Its own
     image block uses a rule refined as it nears a wall: about 1.5 / g radial and 6 / g angular points,
-    half as many again as g falls from 0.1 to 0.02 (the film), times `refine`.
+    half as many again as g falls from 0.1 to 0.02 (the film), times `refine`; with graded (the default),
+    a disk tilted by GRADED_TILT or more from the one wall near it takes the graded rule instead where that
+    has fewer points (80 at 0.2 a instead of 240, 196 at 0.1 a instead of 900, 400 at 0.05 a instead of
+    5400, times refine squared), within 3e-5 of the uniform one. graded=False: the uniform rule always.
 
     The assembly and the solve are compiled end to end (wall_resistance, from the flat ``params``), the
     same code for the analytic solver and for MuJoCo's native callback (wall_cfunc).
@@ -313,6 +319,7 @@ class WallSolver:
         resolution: stokes.Resolution = stokes.Resolution(stokes.DEFAULT_WALL_DEGREE),
         *,
         refine: float = 1.0,
+        graded: bool = True,
     ):
         from .walls import normalise_walls
 
@@ -322,7 +329,8 @@ class WallSolver:
         self.resolution = resolution
         self.walls = normalise_walls(walls)
         self.refine = float(refine)
-        self.params = _pack(self.walls, wall_frames(self.walls), self.refine, resolution.degree)
+        self.graded = bool(graded)
+        self.params = _pack(self.walls, wall_frames(self.walls), self.refine, resolution.degree, self.graded)
 
     def degree(self, gap: float) -> int:
         """The density's degree on a disk whose rim is `gap` radii from the nearest wall."""
@@ -384,18 +392,19 @@ class WallSolver:
 
 
 # --- the compiled path ----------------------------------------------------------------------------------
-# params (flat float64): W, refine, the largest degree pf; for each degree d = 1..pf the offsets of its
+# params (flat float64): W, refine, the largest degree pf, graded (1: the graded rule where it serves,
+# _own_rule; 0: the uniform one always); for each degree d = 1..pf the offsets of its
 # basis coefficients C (K x K, monomials to the orthonormal basis), self block A0 (3K x 3K), moments
 # (3 x K) and default rule's points (xi, eta, w: 3 x Q, stokes.Resolution(d).rule(), the free-space
 # solver's own), Q, and the product rule (radial, angular) the refined image rules start from: seven
 # numbers; then the walls (W x 4), their frames (W x 3 x 3) and offsets (W); then the degrees' arrays.
-_HEAD = 3
+_HEAD = 4
 _ROW = 7
 _OK, _TOUCH, _INDEFINITE = 0, 1, 2
 
 
-def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int) -> np.ndarray:
-    head = [float(len(walls)), float(refine), float(top)]
+def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int, graded: bool = True) -> np.ndarray:
+    head = [float(len(walls)), float(refine), float(top), 1.0 if graded else 0.0]
     table, data = [], []
     start = _HEAD + _ROW * top + walls.size + frames.size + len(walls)
     for d in range(1, top + 1):
@@ -472,6 +481,80 @@ def _product_rule(radial, angular):
             xi[q], eta[q], w[q] = rho * math.cos(phi), rho * math.sin(phi), wv[i] * (2.0 * math.pi / angular)
             q += 1
     return xi, eta, w
+
+
+#: A disk's own image block takes the graded rule (_graded_rule) when its normal is tilted by at least
+#: GRADED_TILT (radians) from the nearest wall's, every other wall is at least MIDDLE radii off, and the
+#: graded rule has fewer points than the uniform one (_rule): below about 0.4 a.
+GRADED_TILT = 0.8
+
+
+@_njit
+def _graded_points(gap, refine):
+    """(radial, angular) of the graded rule at a rim gap (radii): 4 x 20 from 0.2 a, then the radial points
+    growing like 3 log2(0.2 a / gap) and the angular ones four times as many (10 x 40 at 0.05 a)."""
+    radial = 4.0 if gap >= 0.2 else max(4.0, 4.0 + 3.0 * math.log2(0.2 / max(gap, 1e-3)))
+    radial = math.ceil(refine * radial)
+    return radial, max(math.ceil(refine * 20.0), 4 * radial)
+
+
+@_njit
+def _graded_rule(radial, angular, gap, sin_tilt, phi0):
+    """A product rule on the unit disk (xi, eta, w) crowding towards the rim point nearest the wall (at
+    angle phi0 in the disk's axes) of a disk tilted by asin(sin_tilt) from the wall: there the disk's height
+    above the wall is gap + sin_tilt (v^2 + dphi^2) / 2 to leading order (v^2 = 1 - rho^2), so the image
+    kernel is nearly singular at a distance b = sqrt(2 gap / sin_tilt) in both v and phi. Radially
+    v = b sinh(mu u), mu = asinh(1 / b), Gauss-Legendre in u; angularly phi = phi0 + 2 atan(lam tan(t / 2)),
+    lam = min(b, 1), the trapezoidal rule in t: the standard maps that keep a nearly singular integral's
+    rule converging at a rate independent of b. One disk edge-on to 45 degrees, at gaps 0.05-0.4 a, within
+    2.3e-5 of the uniform rule refined 1.5 times (docs/stokes.md), on 80-400 points instead of 64-5400."""
+    b = math.sqrt(2.0 * max(gap, 1e-3) / sin_tilt)
+    lam = min(b, 1.0)
+    mu = math.asinh(1.0 / b)
+    u, wu = gauss_legendre(2 * radial)
+    Q = radial * angular
+    xi, eta, w = np.empty(Q), np.empty(Q), np.empty(Q)
+    dt = 2.0 * math.pi / angular
+    q = 0
+    for i in range(radial, 2 * radial):  # the positive nodes (the integrand is even in v)
+        v = b * math.sinh(mu * u[i])
+        wv = wu[i] * b * mu * math.cosh(mu * u[i])
+        rho = math.sqrt(max(0.0, 1.0 - v * v))
+        for j in range(angular):
+            t = (j + 0.5) * dt - math.pi
+            c, sn = math.cos(0.5 * t), math.sin(0.5 * t)
+            phi = phi0 + 2.0 * math.atan2(lam * sn, c)
+            xi[q], eta[q] = rho * math.cos(phi), rho * math.sin(phi)
+            w[q] = wv * dt * lam / (c * c + lam * lam * sn * sn)
+            q += 1
+    return xi, eta, w
+
+
+@_njit
+def _own_rule(centre, E, a, gap, radial, angular, refine, walls, graded):
+    """The rule of a disk's own image block at its rim gap (radii) to the nearest wall: the uniform product
+    rule refined near the walls (_rule), or the graded one (_graded_rule) where it serves (GRADED_TILT)."""
+    rad, ang = _rule(radial, angular, gap, refine)
+    if graded:
+        nearest, second = -1, math.inf
+        best = math.inf
+        for w in range(walls.shape[0]):
+            g = rim_gap(a, E, centre, walls[w]) / a
+            if g < best:
+                second, best, nearest = best, g, w
+            elif g < second:
+                second = g
+        n0, n1, n2 = walls[nearest, 0], walls[nearest, 1], walls[nearest, 2]
+        c = n0 * E[0, 2] + n1 * E[1, 2] + n2 * E[2, 2]
+        sin_tilt = math.sqrt(max(0.0, 1.0 - c * c))
+        if sin_tilt >= math.sin(GRADED_TILT) and second >= MIDDLE:
+            gr, ga = _graded_points(gap, refine)
+            if gr * ga < rad * ang:
+                # the rim point nearest the wall: along -(n . e1, n . e2) in the disk's axes
+                d0 = n0 * E[0, 0] + n1 * E[1, 0] + n2 * E[2, 0]
+                d1 = n0 * E[0, 1] + n1 * E[1, 1] + n2 * E[2, 1]
+                return _graded_rule(gr, ga, gap, sin_tilt, math.atan2(-d1, -d0))
+    return _product_rule(rad, ang)
 
 
 @_njit
@@ -570,7 +653,7 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
     reduce they are eliminated on the disk (its own block's Schur complement, exact: the rigid motions do
     not load them) and the system is that of its lower densities; without, the full system."""
     n = radii.shape[0]
-    W, refine, top = int(p[0]), p[1], int(p[2])
+    W, refine, top, graded = int(p[0]), p[1], int(p[2]), p[3] != 0.0
     o = _HEAD + _ROW * top
     walls = p[o : o + 4 * W].reshape((W, 4))
     wframes = p[o + 4 * W : o + 13 * W].reshape((W, 3, 3))
@@ -632,7 +715,7 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
         if rad == radial and ang == angular:
             X, Wp = full_points[k], full_weighted[k]
         else:
-            rxi, reta, rw = _product_rule(rad, ang)
+            rxi, reta, rw = _own_rule(centres[k], E, a, gaps[k] / a, radial, angular, refine, walls, graded)
             X, Wp = _disk_points(centres[k], E, a, d, rxi, reta, rw, C)
         blk = np.zeros((3 * Kk, 3 * Kk))
         _own_block(X, Wp, E, inv8pimu, wframes, offsets, blk)

@@ -196,6 +196,38 @@ def test_a_disks_own_image_block_summed_by_reciprocity_is_the_full_sum():
             assert np.abs(half - full).max() < 1e-13 * np.abs(full).max(), (W, degree)
 
 
+def test_the_graded_rule_agrees_with_the_uniform_one_and_serves_tilted_disks_only():
+    """A disk tilted by 0.8 rad or more near one wall takes the graded rule (crowding towards its rim
+    point nearest the wall) wherever it has fewer points than the uniform one: its R within 3e-5 of the
+    uniform rule refined 1.5 times (measured up to 2.2e-5 at 0.2 a and 0.8 rad, 5.5e-6 edge-on at 0.05 a),
+    on 80 points at 0.2 a instead of 240, 196 at 0.1 a instead of 900. Nearly flat disks, and disks near two
+    walls, keep the uniform rule."""
+    rng = np.random.default_rng(5)
+    graded, uniform = stokes_walls.WallSolver(1.0, FLOOR), stokes_walls.WallSolver(1.0, FLOOR, graded=False)
+    fine = stokes_walls.WallSolver(1.0, FLOOR, graded=False, refine=1.5)
+    for gap, tilts in ((0.05, [np.pi / 2]), (0.1, [0.8, np.pi / 2]), (0.2, [0.8, 1.2, np.pi / 2]), (0.3, [1.0])):
+        for tilt in tilts:
+            spin = lie.quat_to_matrix(lie.rpy_to_quat(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)])))
+            E = spin @ tilted(tilt) @ spin.T  # turned about the wall's normal and about its own
+            centre = np.array([[0.1, -0.2, gap + np.hypot(E[2, 0], E[2, 1])]])
+            R = graded.resistance(centre, E[None], np.ones(1))
+            ref = (uniform if gap < 0.1 else fine).resistance(centre, E[None], np.ones(1))
+            assert normalised_error(R, ref) < 3e-5, (gap, tilt, normalised_error(R, ref))
+
+    def points(walls, gap, tilt):
+        E = tilted(tilt)
+        centre = np.array([0.0, 0.0, gap + np.sin(tilt)])
+        p = stokes_walls.WallSolver(1.0, walls).params
+        top = int(p[2])
+        radial, angular = stokes_walls._unpack(p, stokes_walls._degree(top, gap))[4:]
+        return stokes_walls._own_rule(centre, E, 1.0, gap, radial, angular, 1.0, np.asarray(walls), True)[2].size
+
+    assert points(FLOOR, 0.2, np.pi / 2) == 80 and points(FLOOR, 0.1, np.pi / 2) == 196
+    assert points(FLOOR, 0.2, 0.5) == 240 and points(FLOOR, 0.1, 0.0) == 900  # the uniform rule
+    corner = np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, -1.0]])  # the second wall a radius from the disk
+    assert points(corner, 0.2, np.pi / 2) == 240
+
+
 def test_the_higher_densities_eliminated_on_each_disk_leave_r_unchanged():
     """A disk's densities above the far degree couple to its own alone when no disk is close, so they are
     eliminated on the disk (Schur complement): the reduced system (72 unknowns for the swimmer) gives the
