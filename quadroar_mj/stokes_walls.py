@@ -491,9 +491,12 @@ GRADED_TILT = 0.8
 
 @_njit
 def _graded_points(gap, refine):
-    """(radial, angular) of the graded rule at a rim gap (radii): 4 x 20 from 0.2 a, then the radial points
-    growing like 3 log2(0.2 a / gap) and the angular ones four times as many (10 x 40 at 0.05 a)."""
-    radial = 4.0 if gap >= 0.2 else max(4.0, 4.0 + 3.0 * math.log2(0.2 / max(gap, 1e-3)))
+    """(radial, angular) of the graded rule at a rim gap (radii): 3 x 16 from 0.3 a, 4 x 20 from 0.2 a, then
+    the radial points growing like 3 log2(0.2 a / gap) and the angular ones four times as many (10 x 40 at
+    0.05 a); times refine."""
+    if gap >= 0.3:
+        return math.ceil(refine * 3.0), math.ceil(refine * 16.0)
+    radial = 4.0 if gap >= 0.2 else 4.0 + 3.0 * math.log2(0.2 / max(gap, 1e-3))
     radial = math.ceil(refine * radial)
     return radial, max(math.ceil(refine * 20.0), 4 * radial)
 
@@ -507,7 +510,7 @@ def _graded_rule(radial, angular, gap, sin_tilt, phi0):
     v = b sinh(mu u), mu = asinh(1 / b), Gauss-Legendre in u; angularly phi = phi0 + 2 atan(lam tan(t / 2)),
     lam = min(b, 1), the trapezoidal rule in t: the standard maps that keep a nearly singular integral's
     rule converging at a rate independent of b. One disk edge-on to 45 degrees, at gaps 0.05-0.4 a, within
-    2.3e-5 of the uniform rule refined 1.5 times (docs/stokes.md), on 80-400 points instead of 64-5400."""
+    2.3e-5 of the uniform rule refined 1.5 times (docs/stokes.md), on 48-400 points instead of 56-5400."""
     b = math.sqrt(2.0 * max(gap, 1e-3) / sin_tilt)
     lam = min(b, 1.0)
     mu = math.asinh(1.0 / b)
@@ -605,39 +608,30 @@ def _unpack(p, d):
 @_njit
 def _eliminate(M, nl, K, Kl):
     """M (3K, 3K), a disk's own block in the layout rows (alpha, i), reduced to its low densities
-    (i < Kl, nl = 3 Kl of them): the Schur complement M_LL - M_LH M_HH^-1 M_HL (nl, nl), or an empty
-    array if M_HH is not positive definite."""
-    nh = 3 * (K - Kl)
-    low = np.empty(nl, dtype=np.int64)
-    high = np.empty(nh, dtype=np.int64)
+    (i < Kl, nl = 3 Kl of them): the Schur complement S = M_LL - M_LH M_HH^-1 M_HL (nl, nl), or an empty
+    array if M is not positive definite. One Cholesky factor of M ordered high densities first: its
+    trailing block L22 is S's factor, S = L22 L22^T."""
+    n = 3 * K
+    nh = n - nl
+    order = np.empty(n, dtype=np.int64)
     for al in range(3):
         for i in range(K):
-            if i < Kl:
-                low[al * Kl + i] = al * K + i
-            else:
-                high[al * (K - Kl) + i - Kl] = al * K + i
-    L = np.empty((nh, nh))
-    for r in range(nh):
+            order[al * Kl + i if i < Kl else nl + al * (K - Kl) + i - Kl] = al * K + i
+    L = np.empty((n, n))
+    for r in range(n):  # the high densities first
+        rr = order[(r + nl) % n]
         for c in range(r + 1):
-            L[r, c] = M[high[r], high[c]]
+            L[r, c] = M[rr, order[(c + nl) % n]]
     if not stokes._cholesky(L):
         return np.empty((0, 0))
-    Y = np.empty((nl, nh))  # Y^T = L^-1 M_HL, a row per low density (the substitution along rows)
-    for c in range(nl):
-        for r in range(nh):
-            acc = M[high[r], low[c]]
-            yr = Y[c, :r]
-            lr = L[r, :r]
-            for k in range(r):
-                acc -= lr[k] * yr[k]
-            Y[c, r] = acc / L[r, r]
     S = np.empty((nl, nl))
     for a in range(nl):
+        ra = L[nh + a, nh:]
         for b in range(a + 1):
-            acc = M[low[a], low[b]]
-            ya, yb = Y[a], Y[b]
-            for k in range(nh):
-                acc -= ya[k] * yb[k]
+            rb = L[nh + b, nh:]
+            acc = 0.0
+            for k in range(b + 1):
+                acc += ra[k] * rb[k]
             S[a, b] = acc
             S[b, a] = acc
     return S
