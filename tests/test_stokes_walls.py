@@ -335,6 +335,6 @@ def test_a_flat_disk_tends_to_its_thin_film_limits():
 
 @pytest.mark.slow
 def test_a_flat_disk_is_within_ten_percent_of_its_thin_film_limits_at_a_fiftieth_of_a_radius():
-    """Gap 0.02 a, the default resolution: measured 1.047 (approach) and 1.061 (tilting); about 200 s."""
+    """Gap 0.02 a, the default resolution: measured 1.047 (approach) and 1.061 (tilting); about 50 s."""
     approach, tilting = film_ratios(0.02)
     assert 1.0 < approach < 1.1 and 1.0 < tilting < 1.1
