@@ -16,7 +16,8 @@ block between two disks, are quadratures on the disks: each disk's default rule 
 free-space solver's own (stokes.Resolution(d).rule(): the 12-point symmetric rule at degree 2, product Gauss
 rules above), so that far from the walls the two solvers agree to the walls' images; a disk's own image
 block near a wall uses a product rule (stokes.disk_rule) refined as it nears the wall, or, for a disk
-tilted from the wall, a product rule graded towards its rim point nearest the wall (_graded_rule). Between
+tilted from the wall, a product rule graded towards its rim point nearest the wall (_graded_rule), and
+such a disk takes one degree less between 0.3 a and 2 a (_degree). Between
 disks that are not close the densities interact at the degree of a disk far from the walls, so each disk's
 higher densities are eliminated on the disk before the solve (wall_galerkin). Several walls add
 their images (exact for one wall; for a box or a corner the images of each wall are superposed, the first
@@ -286,6 +287,8 @@ def _own_block(X, Wp, E, inv8pimu, frames, offsets, out):
 #: Rim gaps (in radii) that set a disk's degree near walls (_degree): the full degree in the film, one less
 #: to NEAR, two less to MIDDLE, four less beyond.
 FILM, NEAR, MIDDLE = 0.15, 0.4, 2.0
+#: From this rim gap (radii) to MIDDLE a tilted disk (_nearest_wall) takes one degree less (_degree).
+TILTED_FROM = 0.3
 #: The free-space degree (stokes.DEFAULT_DEGREE), a constant of the compiled code.
 _FAR_DEGREE = stokes.DEFAULT_DEGREE
 #: Two disks whose centres are nearer than CLOSE times the sum of their radii interact at their full degrees;
@@ -303,10 +306,12 @@ class WallSolver:
     entry of one disk's R is then within 0.28 % of the converged value at g = 0.1 a, 0.17 % at 0.15-0.4 a
     and 0.15 % at 0.4-2 a (docs/stokes.md), and raising the resolution past 6 raises every disk's degree. Its own
     image block uses a rule refined as it nears a wall: about 1.5 / g radial and 6 / g angular points,
-    half as many again as g falls from 0.1 to 0.02 (the film), times `refine`; with graded (the default),
-    a disk tilted by GRADED_TILT or more from the one wall near it takes the graded rule instead where that
-    has fewer points (80 at 0.2 a instead of 240, 196 at 0.1 a instead of 900, 400 at 0.05 a instead of
-    5400, times refine squared), within 3e-5 of the uniform one. graded=False: the uniform rule always.
+    half as many again as g falls from 0.1 to 0.02 (the film), times `refine`. With graded (the default), a
+    disk tilted by GRADED_TILT or more from the one wall near it (_nearest_wall) takes the graded rule
+    instead where that has fewer points (80 at 0.2 a instead of 240, 196 at 0.1 a instead of 900, 400 at
+    0.05 a instead of 5400, times refine squared), within 3e-5 of the uniform one, and one degree less from
+    TILTED_FROM to MIDDLE, where its error stays below a flat disk's at the same gap. graded=False: the
+    uniform rule and the gap's degree at every tilt (the reference; wall_table's solver).
 
     The assembly and the solve are compiled end to end (wall_resistance, from the flat ``params``), the
     same code for the analytic solver and for MuJoCo's native callback (wall_cfunc).
@@ -332,9 +337,11 @@ class WallSolver:
         self.graded = bool(graded)
         self.params = _pack(self.walls, wall_frames(self.walls), self.refine, resolution.degree, self.graded)
 
-    def degree(self, gap: float) -> int:
-        """The density's degree on a disk whose rim is `gap` radii from the nearest wall."""
-        return _degree(self.resolution.degree, gap)
+    def degree(self, gap: float, tilted: bool = False) -> int:
+        """The density's degree on a disk whose rim is `gap` radii from the nearest wall; tilted: the disk
+        is tilted by GRADED_TILT or more from that wall, the others MIDDLE radii or more off (with
+        graded)."""
+        return _degree(self.resolution.degree, gap, tilted and self.graded)
 
     def gaps(self, centres, frames, radii) -> np.ndarray:
         """(N,) each disk's rim gap to the nearest wall (walls.rim_gap), negative if it crosses one."""
@@ -418,19 +425,43 @@ def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int, graded
 
 
 @_njit
-def _degree(top, gap):
+def _degree(top, gap, tilted=False):
     """The density's degree on a disk `gap` radii from the nearest wall, at resolution `top`: top within
     FILM, one less within NEAR and two less within MIDDLE (at least 4), four less beyond (at least the
     free-space degree), never above top. At the default top 6 that is 6, 5, 4 and 2; each step of the
     resolution past 6 raises every disk's degree, so that the whole solution, interactions far from the
-    walls included, converges."""
+    walls included, converges. tilted (a disk tilted by GRADED_TILT or more from the one wall near it,
+    _nearest_wall): one less from TILTED_FROM to MIDDLE (at least the far degree), where its error stays
+    below a flat disk's at the same gap (docs/stokes.md)."""
     if gap < FILM:
         return top
-    if gap < NEAR:
-        return min(top, max(4, top - 1))
-    if gap < MIDDLE:
-        return min(top, max(4, top - 2))
-    return min(top, max(_FAR_DEGREE, top - 4))
+    far = min(top, max(_FAR_DEGREE, top - 4))
+    if gap >= MIDDLE:
+        return far
+    d = min(top, max(4, top - 1)) if gap < NEAR else min(top, max(4, top - 2))
+    if tilted and gap >= TILTED_FROM:
+        return max(far, d - 1)
+    return d
+
+
+@_njit
+def _nearest_wall(centre, E, a, walls):
+    """(rim gap, in radii, to the nearest wall; tilted: the disk is tilted by GRADED_TILT or more from that
+    wall and every other wall is MIDDLE radii or more off; the direction (d0, d1) in the disk's axes of
+    the nearest wall's normal, whose opposite points to the rim point nearest it)."""
+    nearest, best, second = 0, math.inf, math.inf
+    for w in range(walls.shape[0]):
+        g = rim_gap(a, E, centre, walls[w]) / a
+        if g < best:
+            second, best, nearest = best, g, w
+        elif g < second:
+            second = g
+    n0, n1, n2 = walls[nearest, 0], walls[nearest, 1], walls[nearest, 2]
+    c = n0 * E[0, 2] + n1 * E[1, 2] + n2 * E[2, 2]
+    sin_tilt = math.sqrt(max(0.0, 1.0 - c * c))
+    d0 = n0 * E[0, 0] + n1 * E[1, 0] + n2 * E[2, 0]
+    d1 = n0 * E[0, 1] + n1 * E[1, 1] + n2 * E[2, 1]
+    return best, sin_tilt >= math.sin(GRADED_TILT) and second >= MIDDLE, sin_tilt, d0, d1
 
 
 @_njit
@@ -536,26 +567,14 @@ def _graded_rule(radial, angular, gap, sin_tilt, phi0):
 @_njit
 def _own_rule(centre, E, a, gap, radial, angular, refine, walls, graded):
     """The rule of a disk's own image block at its rim gap (radii) to the nearest wall: the uniform product
-    rule refined near the walls (_rule), or the graded one (_graded_rule) where it serves (GRADED_TILT)."""
+    rule refined near the walls (_rule), or the graded one (_graded_rule) where it serves (a tilted disk,
+    _nearest_wall, where it has fewer points)."""
     rad, ang = _rule(radial, angular, gap, refine)
     if graded:
-        nearest, second = -1, math.inf
-        best = math.inf
-        for w in range(walls.shape[0]):
-            g = rim_gap(a, E, centre, walls[w]) / a
-            if g < best:
-                second, best, nearest = best, g, w
-            elif g < second:
-                second = g
-        n0, n1, n2 = walls[nearest, 0], walls[nearest, 1], walls[nearest, 2]
-        c = n0 * E[0, 2] + n1 * E[1, 2] + n2 * E[2, 2]
-        sin_tilt = math.sqrt(max(0.0, 1.0 - c * c))
-        if sin_tilt >= math.sin(GRADED_TILT) and second >= MIDDLE:
+        _, tilted, sin_tilt, d0, d1 = _nearest_wall(centre, E, a, walls)
+        if tilted:
             gr, ga = _graded_points(gap, refine)
-            if gr * ga < rad * ang:
-                # the rim point nearest the wall: along -(n . e1, n . e2) in the disk's axes
-                d0 = n0 * E[0, 0] + n1 * E[1, 0] + n2 * E[2, 0]
-                d1 = n0 * E[0, 1] + n1 * E[1, 1] + n2 * E[2, 1]
+            if gr * ga < rad * ang:  # crowding towards the rim point nearest the wall, along -(d0, d1)
                 return _graded_rule(gr, ga, gap, sin_tilt, math.atan2(-d1, -d0))
     return _product_rule(rad, ang)
 
@@ -660,7 +679,8 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
     for k in range(n):
         if not gaps[k] > 0.0:
             return np.empty((0, 0)), np.empty((0, 0)), _TOUCH
-        degrees[k] = _degree(top, gaps[k] / radii[k])
+        _, tilted, _, _, _ = _nearest_wall(centres[k], frames[k], radii[k], walls)
+        degrees[k] = _degree(top, gaps[k] / radii[k], tilted and graded)
     # two disks are close when their centres are nearer than CLOSE times the sum of their radii
     close = np.zeros((n, n), dtype=np.bool_)
     lone = np.ones(n, dtype=np.bool_)  # no close neighbour

@@ -62,7 +62,11 @@ def _entry(job):
     frame = np.empty((3, 3))
     resistance.disk_frame(beta, frame)
     centre = np.array([[0.0, 0.0, gap + math.sin(beta)]])
-    solver = stokes_walls.WallSolver(1.0, [[0.0, 0.0, 1.0, 0.0]], stokes.Resolution(degree), refine=refine)
+    # the orientation-blind solver (graded=False: the uniform rule and the gap's degree at every tilt), the
+    # finest at every tilt
+    solver = stokes_walls.WallSolver(
+        1.0, [[0.0, 0.0, 1.0, 0.0]], stokes.Resolution(degree), refine=refine, graded=False
+    )
     world = solver.resistance(centre, frame[None], np.ones(1))
     T = np.kron(np.eye(2), frame)  # into the canonical frame, which is the disk's own here
     return T.T @ world @ T

@@ -34,7 +34,8 @@ def test_the_table_is_the_stokes_model(gap, q, a):
     33 this test found 2.3e-3 at gap 0.0625 a, a nearly flat disk upside down)."""
     E = lie.quat_to_matrix(np.asarray(q) / np.linalg.norm(q))
     centre = np.array([[0.2, -0.4, a * (gap + math.sqrt(max(0.0, 1.0 - E[2, 2] ** 2)))]])
-    solver = stokes_walls.WallSolver(0.7, WALL, stokes.Resolution(wall_table.DEGREE))  # the table's resolution
+    # the table's solver: its resolution, orientation-blind (wall_table._entry)
+    solver = stokes_walls.WallSolver(0.7, WALL, stokes.Resolution(wall_table.DEGREE), graded=False)
     exact = solver.resistance(centre, E[None], np.array([a]))
     table = DiskWalls(0.7, WALL).resistance(centre, E[None], np.array([a]))  # one disk: its block
     scale = np.sqrt(np.outer(np.diag(exact), np.diag(exact)))

@@ -196,22 +196,42 @@ def test_a_disks_own_image_block_summed_by_reciprocity_is_the_full_sum():
             assert np.abs(half - full).max() < 1e-13 * np.abs(full).max(), (W, degree)
 
 
+def own_rule_resistance(solver, centre, E, degree, rule):
+    """One disk's R at a degree with its own image block on a given rule (xi, eta, w): the assembly of
+    wall_galerkin for one disk, so that two rules can be compared at the same degree."""
+    p = solver.params
+    W, top = int(p[0]), int(p[2])
+    o = stokes_walls._HEAD + stokes_walls._ROW * top
+    wframes, offsets = p[o + 4 * W : o + 13 * W].reshape((W, 3, 3)), p[o + 13 * W : o + 14 * W]
+    C, A0, mom = stokes_walls._unpack(p, degree)[:3]
+    X, Wp = stokes_walls._disk_points(centre, E, 1.0, degree, *rule, C)
+    image = np.zeros((3 * C.shape[1], 3 * C.shape[1]))
+    stokes_walls._own_block(X, Wp, E, 1.0 / (8.0 * np.pi), wframes, offsets, image)
+    B = stokes_walls._rigid_loads(E, 1.0, mom)
+    return B.T @ np.linalg.solve(0.5 * (A0 + A0.T) + 0.5 * (image + image.T), B)
+
+
 def test_the_graded_rule_agrees_with_the_uniform_one_and_serves_tilted_disks_only():
     """A disk tilted by 0.8 rad or more near one wall takes the graded rule (crowding towards its rim
-    point nearest the wall) wherever it has fewer points than the uniform one: its R within 3e-5 of the
-    uniform rule refined 1.5 times (measured up to 2.2e-5 at 0.2 a and 0.8 rad, 5.5e-6 edge-on at 0.05 a),
-    on 80 points at 0.2 a instead of 240, 196 at 0.1 a instead of 900. Nearly flat disks, and disks near two
-    walls, keep the uniform rule."""
+    point nearest the wall) wherever it has fewer points than the uniform one: at the same degree its R is
+    within 3e-5 of the uniform rule refined 1.5 times (measured up to 2.2e-5 at 0.2 a and 0.8 rad, 5.5e-6
+    edge-on at 0.05 a), on 80 points at 0.2 a instead of 240, 196 at 0.1 a instead of 900. Nearly flat
+    disks, and disks near two walls, keep the uniform rule."""
     rng = np.random.default_rng(5)
-    graded, uniform = stokes_walls.WallSolver(1.0, FLOOR), stokes_walls.WallSolver(1.0, FLOOR, graded=False)
-    fine = stokes_walls.WallSolver(1.0, FLOOR, graded=False, refine=1.5)
+    solver = stokes_walls.WallSolver(1.0, FLOOR)
+    top = int(solver.params[2])
     for gap, tilts in ((0.05, [np.pi / 2]), (0.1, [0.8, np.pi / 2]), (0.2, [0.8, 1.2, np.pi / 2]), (0.3, [1.0])):
+        degree = stokes_walls._degree(top, gap)
+        radial, angular = stokes_walls._unpack(solver.params, degree)[4:]
         for tilt in tilts:
             spin = lie.quat_to_matrix(lie.rpy_to_quat(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)])))
             E = spin @ tilted(tilt) @ spin.T  # turned about the wall's normal and about its own
-            centre = np.array([[0.1, -0.2, gap + np.hypot(E[2, 0], E[2, 1])]])
-            R = graded.resistance(centre, E[None], np.ones(1))
-            ref = (uniform if gap < 0.1 else fine).resistance(centre, E[None], np.ones(1))
+            centre = np.array([0.1, -0.2, gap + np.hypot(E[2, 0], E[2, 1])])
+            rule = stokes_walls._own_rule(centre, E, 1.0, gap, radial, angular, 1.0, FLOOR, True)
+            fine = stokes_walls._product_rule(*stokes_walls._rule(radial, angular, gap, 1.0 if gap < 0.1 else 1.5))
+            R = own_rule_resistance(solver, centre, E, degree, rule)
+            ref = own_rule_resistance(solver, centre, E, degree, fine)
+            assert rule[2].size < fine[2].size / 2
             assert normalised_error(R, ref) < 3e-5, (gap, tilt, normalised_error(R, ref))
 
     def points(walls, gap, tilt):
@@ -226,6 +246,26 @@ def test_the_graded_rule_agrees_with_the_uniform_one_and_serves_tilted_disks_onl
     assert points(FLOOR, 0.2, 0.5) == 240 and points(FLOOR, 0.1, 0.0) == 900  # the uniform rule
     corner = np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, -1.0]])  # the second wall a radius from the disk
     assert points(corner, 0.2, np.pi / 2) == 240
+
+
+def test_a_tilted_disk_takes_one_degree_less_where_it_stays_more_accurate_than_a_flat_one():
+    """From 0.3 a to 2 a a disk tilted by 0.8 rad or more from the wall takes one degree less (4 to 0.4 a,
+    3 beyond): against degree 8 with a 1.5 times finer uniform rule its error stays below the flat disk's
+    at the same gap (measured: 1.5e-4 against 3.9e-4 at 0.3 a, 5.4e-4 against 1.5e-3 at 0.4 a, 2.1e-4
+    against 5.2e-4 at 0.5 a, 8e-6 against 1e-5 at a radius)."""
+    solver = stokes_walls.WallSolver(1.0, FLOOR)
+    assert [solver.degree(g, tilted=True) for g in (0.2, 0.3, 0.5, 2.5)] == [5, 4, 3, 2]
+    assert [solver.degree(g) for g in (0.2, 0.3, 0.5, 2.5)] == [5, 5, 4, 2]
+    reference = stokes_walls.WallSolver(1.0, FLOOR, stokes.Resolution(8), refine=1.5, graded=False)
+    for gap in (0.3, 0.4, 0.5, 1.0):
+        errors = {}
+        for tilt in (0.0, 0.85, 1.2, np.pi / 2):
+            E = tilted(tilt)
+            centre = np.array([[0.1, -0.2, gap + np.sin(tilt)]])
+            R = solver.resistance(centre, E[None], np.ones(1))
+            errors[tilt] = normalised_error(R, reference.resistance(centre, E[None], np.ones(1)))
+        flat = errors.pop(0.0)
+        assert max(errors.values()) < flat < 2.5e-3, (gap, flat, errors)
 
 
 def test_the_higher_densities_eliminated_on_each_disk_leave_r_unchanged():
