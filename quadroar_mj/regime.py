@@ -17,6 +17,9 @@ DRAGS = ("native", "actuators", "callback")
 INERTIAS = ("light", "matched")
 #: Steps per period in scenes with walls, where extrapolation and the accuracy control are off by default.
 WALL_STEPS_PER_PERIOD = 64
+#: The walls' contact law is fixed at this many steps a period (mj.build.contact_timeconst): every finer
+#: step has the same contact force at the same penetration, so that wall runs converge with the step.
+CONTACT_STEPS_PER_PERIOD = 32
 MIN_STEPS_PER_PERIOD = 4
 #: The finest step the accuracy control takes by default (mujoco.max_steps_per_period).
 MAX_STEPS_PER_PERIOD = 1024

@@ -385,11 +385,29 @@ def test_contact_holds_without_bounce_jitter_or_penetration(name, fluid, periods
 def test_contact_converges_as_the_step_shrinks(name, fluid):
     """The contact is resolved, not an artefact of the step: halving it moves the path by less than a
     tenth of a radius over the whole run (a swimmer launched off the wall, as when the constraint solver
-    did not see the servo damping, was off by 100 radii)."""
+    did not see the servo damping, was off by 100 radii). disk_walls converges too, from farther off: the
+    next test."""
     _, t, coarse = contact_run(name, fluid, steps_per_period=32)
     fine = mb.simulate(scenario.from_dict({**_scenario_dict(name, fluid), "mujoco": {"steps_per_period": 64}}), t)
     assert np.abs(fine.position - coarse.position).max() < 0.1
     assert np.abs(fine.position[:, 0]).max() > 13  # both reached the wall
+
+
+@pytest.mark.parametrize("fluid", ["walls", "disk_walls"])
+def test_the_rest_distance_is_no_longer_the_steps_and_the_path_converges_to_first_order(fluid):
+    """The contact time constant goes as sqrt(dt) (mj.build.contact_timeconst), so that the contact force is
+    the same function of the penetration at every step from 32 a period: pressed against the wall at 45
+    degrees the swimmer rests as far from it at 32 as at 256 steps a period (measured: within 0.011 a with
+    walls, 0.006 a with disk_walls; with a time constant of 2 dt it rested at 0.131 a at 32 steps and
+    0.163 a at 256), and the path converges to first order as the step halves (walls: 0.027, 0.010, 0.005
+    a between 32-64, 64-128 and 128-256 steps; disk_walls 0.098, 0.049, 0.027; it stayed at 0.23-0.27 a)."""
+    runs = [contact_run("wall_45", fluid, steps_per_period=n)[2] for n in (32, 64, 128, 256)]
+    rest = [run.extra["wall_gap"].min() for run in runs]
+    assert max(rest) - min(rest) < 0.02, rest
+    t = runs[0].t
+    paths = [np.array([np.interp(t, run.t, run.position[:, i]) for i in range(3)]).T for run in runs]
+    moves = [np.abs(paths[k + 1] - paths[k]).max() for k in range(3)]
+    assert moves[1] < 0.7 * moves[0] and moves[2] < 0.7 * moves[1] and moves[2] < 0.05, moves
 
 
 def _scenario_dict(name, fluid):

@@ -58,7 +58,7 @@ def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
         spec.joint(name).range = [sw.stroke_min, sw.stroke_max]
 
 
-def _set_contacts(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: float) -> None:
+def _set_contacts(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
     """Contacts for an overdamped swimmer against the walls (plane geoms wall*, class "wall" of
     models/walls.xml, frictionless: a lubricated contact carries normal load only).
 
@@ -67,9 +67,8 @@ def _set_contacts(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: fl
       touches (no interpenetration), and the swimmer rests about one margin from the wall.
     - solimp: the impedance ramps from 0.3 at the edge of the skin to 0.999 (nearly hard) over 0.8 of
       it. A contact that starts soft does not switch on and off from one step to the next (no jitter).
-    - solref: time constant at least 2 nominal steps, critically damped (no bounce). MuJoCo clamps it to
-      2 steps of the step in use; a short step at a phase boundary would otherwise make it stiffer
-      than the matched inertia can follow, and throw the swimmer off the wall.
+    - solref: critically damped (no bounce), the time constant set at every step (set_timestep) from
+      contact_timeconst, or the scene's own if longer.
     """
     margin = regime.contact_margin * sw.a
     for geom in spec.geoms:
@@ -77,7 +76,19 @@ def _set_contacts(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: fl
             geom.margin = margin
         elif geom.name.startswith("wall"):
             geom.solimp[:3] = [0.3, 0.999, 0.8 * margin]
-            geom.solref[0] = max(geom.solref[0], 2.0 * timestep)
+
+
+def contact_timeconst(dt: float, contact_step: float) -> float:
+    """The walls' contact time constant at a step dt: 2 sqrt(dt contact_step), 2 dt at contact_step.
+
+    MuJoCo's soft contact is stiff as (matched mass) / timeconst^2, and the matched inertia goes as dt, so
+    with a time constant proportional to dt (2 dt, as MuJoCo's own clamp) the contact would stiffen as
+    1 / dt and a swimmer pushed against a wall would rest deeper in the skin the coarser the step (0.131 a
+    from the wall at 32 steps a period, 0.163 a at 256): the path would not converge with the step. With
+    timeconst^2 proportional to dt the contact force is the same function of the penetration at every
+    step finer than contact_step. A coarser step keeps 2 dt, the least MuJoCo takes: a shorter time constant
+    would make the contact stiffer than the matched inertia can follow, and throw the swimmer off the wall."""
+    return 2.0 * max(dt, math.sqrt(dt * contact_step))
 
 
 def _set_servos(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: float) -> dict:
@@ -111,6 +122,9 @@ class Built:
     timestep: float
     drag: str  # "native", "callback", "actuators" or "none"
     inertia: str  # "light" or "matched"
+    wall_geoms: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
+    contact_step: float = 0.0  # contact_timeconst's
+    wall_timeconst: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # as given in the scene
 
 
 DRAG_PATHS = ("native", "callback", "actuators", "none")
@@ -143,6 +157,7 @@ def build(
     drag: str = "native",
     scene: Scene | str | None = None,
     initial=None,
+    contact_step: float | None = None,
 ) -> Built:
     """Compile the swimmer for ``sw`` with the fluid attached.
 
@@ -152,6 +167,8 @@ def build(
     scene: a Scene (or a scene's name; lights, cameras, tank and walls) to compile around the swimmer;
     None: the swimmer alone.
     initial: (position, quaternion, shape) where matched inertia is matched (default: home).
+    contact_step: the step at which the walls' contact time constant is two steps (contact_timeconst);
+    default: timestep.
     """
     if drag not in DRAG_PATHS:
         raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
@@ -161,7 +178,7 @@ def build(
     spec = scene.spec() if scene is not None else mujoco.MjSpec.from_file(str(SWIMMER_XML))
     _set_geometry(spec, sw, regime)
     spec.option.timestep = timestep
-    _set_contacts(spec, sw, regime, timestep)
+    _set_contacts(spec, sw, regime)
     gains = _set_servos(spec, sw, regime, timestep)
     if inertia == "matched":
         _explicit_inertia(spec)
@@ -175,7 +192,21 @@ def build(
         _match_inertia(model, fluid, timestep, initial)
     servo_ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in SERVOS])
     tau = np.array([gains[n][1] / gains[n][0] for n in SERVOS])
-    built = Built(model, spec, servo_ids, shape_qpos(model), tau, tuple(names), timestep, drag, inertia)
+    walls = np.array([g for g in range(model.ngeom) if model.geom(g).name.startswith("wall")], dtype=int)
+    built = Built(
+        model,
+        spec,
+        servo_ids,
+        shape_qpos(model),
+        tau,
+        tuple(names),
+        timestep,
+        drag,
+        inertia,
+        walls,
+        contact_step or timestep,
+        model.geom_solref[walls, 0].copy(),
+    )
     set_timestep(built, timestep)
     return built
 
@@ -185,6 +216,8 @@ def set_timestep(built: Built, dt: float) -> None:
     module docstring)."""
     m = built.model
     m.opt.timestep = dt
+    if built.wall_geoms.size:  # the contact force the same function of the penetration at every step
+        m.geom_solref[built.wall_geoms, 0] = np.maximum(built.wall_timeconst, contact_timeconst(dt, built.contact_step))
     if built.inertia == "matched":
         ids = built.servo_ids
         dofs = m.jnt_dofadr[m.actuator_trnid[ids, 0]]

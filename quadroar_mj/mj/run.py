@@ -95,7 +95,14 @@ def prepare(
     dt = coarse / refine
     shape0, _ = program.shape(t[:1])
     built = build.build(
-        sw, fluid, timestep=dt, regime=regime, drag=drag, initial=(position, quaternion, shape0[0]), scene=scene
+        sw,
+        fluid,
+        timestep=dt,
+        regime=regime,
+        drag=drag,
+        initial=(position, quaternion, shape0[0]),
+        scene=scene,
+        contact_step=program.period / settings.CONTACT_STEPS_PER_PERIOD,
     )
     stokes = mjregime.stokes_number(built.model, fluid, program.period)
     _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
