@@ -180,7 +180,9 @@ def test_a_worker_that_dies_mid_sweep_loses_no_point(tmp_path, client):
         {
             "base": "wall_45",
             "backend": "mujoco",
-            "set": {"duration.periods": 3},
+            # the sphere factors, whatever the gallery's file names: with disk_walls the last three reach
+            # the wall and rest at the same gap, so the gaps would not fall with the start
+            "set": {"duration.periods": 3, "fluid.model": "walls"},
             "axes": {"initial.position[0]": [4.0, 6.0, 8.0, 9.0, 9.5, 10.0]},
         }
     )

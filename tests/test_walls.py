@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, cli, lie, scenario, walls
-from quadroar_mj.fluid import FreeSpace, PlaneWalls
+from quadroar_mj.fluid import DiskWalls, FreeSpace, PlaneWalls
 from quadroar_mj.mj import build, names
 from quadroar_mj.mj import regime as mjregime
 from quadroar_mj.mj import run as mb
@@ -81,8 +81,10 @@ def test_several_walls_add_their_corrections():
     np.testing.assert_allclose(two - free, 2 * (one - free), rtol=1e-12, atol=1e-12)
 
 
-def analytic_run(name, periods=None, fluid=None, steps_per_period=16):
-    data = _scenario_dict(name, fluid) if fluid else yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
+def analytic_run(name, periods=None, fluid="walls", steps_per_period=16):
+    """A gallery wall scenario on the analytic solver, by default with the sphere-factor model (walls),
+    whose behaviour these tests pin down, whatever the gallery's files name."""
+    data = _scenario_dict(name, fluid)
     if periods:
         data["duration"] = {"periods": periods}
     scn = scenario.from_dict(data)
@@ -286,13 +288,14 @@ def test_native_wall_forces_equal_the_python_ones(native_vs_python):
     assert native_vs_python(fluid, [11.0, 0.3, -7.0], shape, scene="corner", samples=10) < 1e-10
 
 
-def test_wall_run_has_no_mujoco_warnings():
+@pytest.mark.parametrize("model", ["walls", "disk_walls"])
+def test_wall_run_has_no_mujoco_warnings(model):
     """100 periods pushing into the wall on the Python reference path (the native one is checked by
     the contact tests): no MuJoCo warning, and the walls are those of the scene file."""
-    scn = scenario.load(ROOT / "scenarios" / "wall_headon.yaml")
+    scn = scenario.load(ROOT / "scenarios" / "wall_headon.yaml").with_overrides({"fluid.model": model})
     regime, _ = mb.settings_from(scn)
     fluid = mb.scenario_fluid(scn)
-    assert isinstance(fluid, PlaneWalls) and fluid.walls.shape == (1, 4)
+    assert isinstance(fluid, PlaneWalls if model == "walls" else DiskWalls) and fluid.walls.shape == (1, 4)
     t = analytic.sample_times(scn.program, periods=100, samples_per_period=1)
     traj = mb.simulate(scn, t, settings=(regime, "callback"))
     assert traj.extra["contact_force"].max() > 0 and not traj.extra["mujoco_warnings"].any()
