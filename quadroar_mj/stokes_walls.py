@@ -60,6 +60,7 @@ def image_kernel(x, y, frames, offsets, out):
     Y = np.empty(3)
     R = np.empty(3)
     G = np.empty((3, 3))
+    H = np.empty((3, 3))
     s = (1.0, 1.0, -1.0)
     for k in range(frames.shape[0]):
         Q = frames[k]
@@ -83,13 +84,13 @@ def image_kernel(x, y, frames, offsets, out):
                 if i == 2:
                     D += R[j] * iR3
                 G[i, j] = -(dij * iR + R[i] * R[j] * iR3) + 2.0 * h * s[j] * D
+        # out += Q G Q^T, as two 3x3 products (H = G Q^T first)
+        for p in range(3):
+            for j in range(3):
+                H[p, j] = G[p, 0] * Q[j, 0] + G[p, 1] * Q[j, 1] + G[p, 2] * Q[j, 2]
         for i in range(3):
             for j in range(3):
-                acc = 0.0
-                for p in range(3):
-                    for q in range(3):
-                        acc += Q[i, p] * G[p, q] * Q[j, q]
-                out[i, j] += acc
+                out[i, j] += Q[i, 0] * H[0, j] + Q[i, 1] * H[1, j] + Q[i, 2] * H[2, j]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)

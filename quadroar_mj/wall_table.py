@@ -124,11 +124,20 @@ def _stencil(x, n):
     return i, x - i
 
 
+#: The features mirror symmetry leaves (through the plane of the wall's normal and the disk's axis, i1 and
+#: i3 in the canonical frame): the log diagonal, and the correlations within (v1, v3, w2) and within
+#: (v2, w1, w3); the others are zero (below 1e-12 in the table; `parameters` checks).
+_PAIRS = ((0, 2), (0, 4), (2, 4), (1, 3), (1, 5), (3, 5))
+_KEEP = np.array([7 * i for i in range(6)] + [6 * i + j for i, j in _PAIRS])
+_NF = len(_KEEP)
+
+
 @_jit
-def table_resistance(params, gap, beta, out):
+def table_resistance(params, gap, beta, out, work):
     """out (6, 6) = a unit disk's resistance at rim gap `gap` (radii, within the table) and tilt beta
     (radians, 0 to pi/2), in its canonical frame, interpolated from the table features in params
-    (`parameters`)."""
+    (`parameters`: the twelve _KEEP of each node); work: scratch, at least 26 numbers (the caller's, so
+    that a disk near several walls allocates once)."""
     nw, ng, nt = int(params[0]), int(params[1]), int(params[2])
     u0, du = params[3], params[4]
     base = 5 + 13 * nw
@@ -136,23 +145,24 @@ def table_resistance(params, gap, beta, out):
     t = math.log(1.0 + beta / (0.5 * math.pi) / gap) / math.log(1.0 + 1.0 / gap) * (nt - 1)
     iu, xu = _stencil(u, ng)
     it, xt = _stencil(t, nt)
-    wu = np.empty(4)
-    wt = np.empty(4)
+    wu, wt, f, d = work[:4], work[4:8], work[8 : 8 + _NF], work[8 + _NF : 14 + _NF]
     _lagrange4(xu, wu)
     _lagrange4(xt, wt)
-    f = np.zeros(36)
+    f[:] = 0.0
     for a in range(4):
         for b in range(4):
             w = wu[a] * wt[b]
-            row = base + ((iu + a) * nt + it + b) * 36
-            for e in range(36):
+            row = base + ((iu + a) * nt + it + b) * _NF
+            for e in range(_NF):
                 f[e] += w * params[row + e]
-    d = np.empty(6)
     for i in range(6):
-        d[i] = math.exp(0.5 * f[7 * i])
+        d[i] = math.exp(0.5 * f[i])
+    out[:] = 0.0
     for i in range(6):
-        for j in range(6):
-            out[i, j] = d[i] * d[j] * (1.0 if i == j else f[6 * i + j])
+        out[i, i] = d[i] * d[i]
+    for k in range(len(_PAIRS)):
+        i, j = _PAIRS[k]
+        out[i, j] = out[j, i] = d[i] * d[j] * f[6 + k]
 
 
 @_jit
@@ -165,6 +175,8 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
     nw = int(params[0])
     Rc = np.empty((6, 6))
     F = np.empty((3, 3))
+    H = np.empty((3, 3))
+    work = np.empty(14 + _NF)
     scale = (mu * a, mu * a * a, mu * a * a * a)  # translation, coupling, rotation blocks
     for w in range(nw):
         wall = params[5 + 4 * w : 9 + 4 * w]
@@ -192,7 +204,7 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
         if g > _GAP_TOP:
             far = _GAP_TOP / g  # the correction's leading order, a / h
             g = _GAP_TOP
-        table_resistance(params, g, math.acos(min(c, 1.0)), Rc)
+        table_resistance(params, g, math.acos(min(c, 1.0)), Rc, work)
         # the correction over free space, in the canonical frame (the free disk there: diag(K, G))
         for i in range(3):
             Rc[i, i] -= 32.0 / 3.0 if i < 2 else 16.0
@@ -200,13 +212,17 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
         for bi in range(2):
             for bj in range(2):
                 s = scale[bi + bj] * far
+                # out block += s F Rc_block F^T, as two 3x3 products (H = Rc_block F^T first)
+                for k in range(3):
+                    for j in range(3):
+                        H[k, j] = (
+                            Rc[3 * bi + k, 3 * bj] * F[j, 0]
+                            + Rc[3 * bi + k, 3 * bj + 1] * F[j, 1]
+                            + Rc[3 * bi + k, 3 * bj + 2] * F[j, 2]
+                        )
                 for i in range(3):
                     for j in range(3):
-                        acc = 0.0
-                        for k in range(3):
-                            for m in range(3):
-                                acc += F[i, k] * Rc[3 * bi + k, 3 * bj + m] * F[j, m]
-                        out[3 * bi + i, 3 * bj + j] += s * acc
+                        out[3 * bi + i, 3 * bj + j] += s * (F[i, 0] * H[0, j] + F[i, 1] * H[1, j] + F[i, 2] * H[2, j])
 
 
 @_jit
@@ -224,9 +240,12 @@ def parameters(walls: np.ndarray) -> np.ndarray:
     walls = np.ascontiguousarray(walls, dtype=float).reshape(-1, 4)
     table = load()
     ng, nt = table.shape[:2]
+    odd = np.array([6 * i + j for i in range(6) for j in range(6) if (i + j) % 2])  # between the two sets
+    if np.abs(table[..., odd]).max() > 1e-9:
+        raise RuntimeError(f"{FILE}: entries that mirror symmetry makes zero are not (regenerate it)")
     u = np.log(GAPS)
     head = [len(walls), ng, nt, u[0], u[1] - u[0]]
-    return np.concatenate([head, walls.ravel(), wall_frames(walls).ravel(), table.ravel()])
+    return np.concatenate([head, walls.ravel(), wall_frames(walls).ravel(), table[..., _KEEP].ravel()])
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -261,9 +280,7 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
         soft[i] = sym3_extremes(inv[:3, :3])[0]
     cap = 0.5 / max(1, n - 1)
     for i in range(n):
-        for j in range(n):
-            if j == i:
-                continue
+        for j in range(i + 1, n):  # the (j, i) block is the transpose (reciprocity)
             image_kernel(centres[i], centres[j], wframes, offsets, G)
             d0, d1, d2 = centres[i, 0] - centres[j, 0], centres[i, 1] - centres[j, 1], centres[i, 2] - centres[j, 2]
             r2 = d0 * d0 + d1 * d1 + d2 * d2
@@ -280,11 +297,13 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
             for a in range(3):
                 for b in range(3):
                     M[6 * i + a, 6 * j + b] = scale * G[a, b]
-    for i in range(6 * n):  # reciprocity holds exactly; symmetrise the round-off
-        for j in range(i + 1, 6 * n):
-            v = 0.5 * (M[i, j] + M[j, i])
-            M[i, j] = v
-            M[j, i] = v
+                    M[6 * j + b, 6 * i + a] = scale * G[a, b]
+    for i in range(n):  # a disk's own block: symmetrise the round-off of its inverse
+        for a in range(6):
+            for b in range(a + 1, 6):
+                v = 0.5 * (M[6 * i + a, 6 * i + b] + M[6 * i + b, 6 * i + a])
+                M[6 * i + a, 6 * i + b] = v
+                M[6 * i + b, 6 * i + a] = v
     if _cholesky_solve_gram(M, np.eye(6 * n), out):
         return True
     out[:] = 0.0
