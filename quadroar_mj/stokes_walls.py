@@ -448,8 +448,8 @@ def _degree(top, gap, tilted=False):
 @_njit
 def _nearest_wall(centre, E, a, walls):
     """(rim gap, in radii, to the nearest wall; tilted: the disk is tilted by GRADED_TILT or more from that
-    wall and every other wall is MIDDLE radii or more off; the direction (d0, d1) in the disk's axes of
-    the nearest wall's normal, whose opposite points to the rim point nearest it)."""
+    wall and every other wall is MIDDLE radii or more off; the sine of the tilt; phi0, the angle in the
+    disk's axes of its rim point nearest that wall)."""
     nearest, best, second = 0, math.inf, math.inf
     for w in range(walls.shape[0]):
         g = rim_gap(a, E, centre, walls[w]) / a
@@ -460,9 +460,10 @@ def _nearest_wall(centre, E, a, walls):
     n0, n1, n2 = walls[nearest, 0], walls[nearest, 1], walls[nearest, 2]
     c = n0 * E[0, 2] + n1 * E[1, 2] + n2 * E[2, 2]
     sin_tilt = math.sqrt(max(0.0, 1.0 - c * c))
-    d0 = n0 * E[0, 0] + n1 * E[1, 0] + n2 * E[2, 0]
-    d1 = n0 * E[0, 1] + n1 * E[1, 1] + n2 * E[2, 1]
-    return best, sin_tilt >= math.sin(GRADED_TILT) and second >= MIDDLE, sin_tilt, d0, d1
+    d0 = n0 * E[0, 0] + n1 * E[1, 0] + n2 * E[2, 0]  # the normal in the disk's axes: the rim point
+    d1 = n0 * E[0, 1] + n1 * E[1, 1] + n2 * E[2, 1]  # nearest the wall lies along its opposite
+    tilted = sin_tilt >= math.sin(GRADED_TILT) and second >= MIDDLE
+    return best, tilted, sin_tilt, math.atan2(-d1, -d0)
 
 
 @_njit
@@ -566,17 +567,15 @@ def _graded_rule(radial, angular, gap, sin_tilt, phi0):
 
 
 @_njit
-def _own_rule(centre, E, a, gap, radial, angular, refine, walls, graded):
+def _own_rule(gap, radial, angular, refine, tilted, sin_tilt, phi0):
     """The rule of a disk's own image block at its rim gap (radii) to the nearest wall: the uniform product
-    rule refined near the walls (_rule), or the graded one (_graded_rule) where it serves (a tilted disk,
-    _nearest_wall, where it has fewer points)."""
+    rule refined near the walls (_rule), or, for a tilted disk (_nearest_wall: tilted, sin_tilt, phi0), the
+    graded one (_graded_rule) where it has fewer points."""
     rad, ang = _rule(radial, angular, gap, refine)
-    if graded:
-        _, tilted, sin_tilt, d0, d1 = _nearest_wall(centre, E, a, walls)
-        if tilted:
-            gr, ga = _graded_points(gap, refine)
-            if gr * ga < rad * ang:  # crowding towards the rim point nearest the wall, along -(d0, d1)
-                return _graded_rule(gr, ga, gap, sin_tilt, math.atan2(-d1, -d0))
+    if tilted:
+        gr, ga = _graded_points(gap, refine)
+        if gr * ga < rad * ang:
+            return _graded_rule(gr, ga, gap, sin_tilt, phi0)
     return _product_rule(rad, ang)
 
 
@@ -677,11 +676,15 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
     far = _degree(top, math.inf)
     Kf = (far + 1) * (far + 2) // 2
     degrees = np.empty(n, dtype=np.int64)
+    tilted = np.zeros(n, dtype=np.bool_)  # each disk's tilt to the wall near it (_nearest_wall)
+    sin_tilt = np.empty(n)
+    phi0 = np.empty(n)
     for k in range(n):
         if not gaps[k] > 0.0:
             return np.empty((0, 0)), np.empty((0, 0)), _TOUCH
-        _, tilted, _, _, _ = _nearest_wall(centres[k], frames[k], radii[k], walls)
-        degrees[k] = _degree(top, gaps[k] / radii[k], tilted and graded)
+        _, t, sin_tilt[k], phi0[k] = _nearest_wall(centres[k], frames[k], radii[k], walls)
+        tilted[k] = t and graded
+        degrees[k] = _degree(top, gaps[k] / radii[k], tilted[k])
     # two disks are close when their centres are nearer than CLOSE times the sum of their radii
     close = np.zeros((n, n), dtype=np.bool_)
     lone = np.ones(n, dtype=np.bool_)  # no close neighbour
@@ -730,7 +733,7 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
         if rad == radial and ang == angular:
             X, Wp = full_points[k], full_weighted[k]
         else:
-            rxi, reta, rw = _own_rule(centres[k], E, a, gaps[k] / a, radial, angular, refine, walls, graded)
+            rxi, reta, rw = _own_rule(gaps[k] / a, radial, angular, refine, tilted[k], sin_tilt[k], phi0[k])
             X, Wp = _disk_points(centres[k], E, a, d, rxi, reta, rw, C)
         blk = np.zeros((3 * Kk, 3 * Kk))
         _own_block(X, Wp, E, inv8pimu, wframes, offsets, blk)

@@ -227,7 +227,8 @@ def test_the_graded_rule_agrees_with_the_uniform_one_and_serves_tilted_disks_onl
             spin = lie.quat_to_matrix(lie.rpy_to_quat(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)])))
             E = spin @ tilted(tilt) @ spin.T  # turned about the wall's normal and about its own
             centre = np.array([0.1, -0.2, gap + np.hypot(E[2, 0], E[2, 1])])
-            rule = stokes_walls._own_rule(centre, E, 1.0, gap, radial, angular, 1.0, FLOOR, True)
+            _, tilted_, sin_tilt, phi0 = stokes_walls._nearest_wall(centre, E, 1.0, FLOOR)
+            rule = stokes_walls._own_rule(gap, radial, angular, 1.0, tilted_, sin_tilt, phi0)
             fine = stokes_walls._product_rule(*stokes_walls._rule(radial, angular, gap, 1.0 if gap < 0.1 else 1.5))
             R = own_rule_resistance(solver, centre, E, degree, rule)
             ref = own_rule_resistance(solver, centre, E, degree, fine)
@@ -240,7 +241,8 @@ def test_the_graded_rule_agrees_with_the_uniform_one_and_serves_tilted_disks_onl
         p = stokes_walls.WallSolver(1.0, walls).params
         top = int(p[2])
         radial, angular = stokes_walls._unpack(p, stokes_walls._degree(top, gap))[4:]
-        return stokes_walls._own_rule(centre, E, 1.0, gap, radial, angular, 1.0, np.asarray(walls), True)[2].size
+        _, tilted_, sin_tilt, phi0 = stokes_walls._nearest_wall(centre, E, 1.0, np.asarray(walls))
+        return stokes_walls._own_rule(gap, radial, angular, 1.0, tilted_, sin_tilt, phi0)[2].size
 
     assert points(FLOOR, 0.2, np.pi / 2) == 80 and points(FLOOR, 0.1, np.pi / 2) == 196
     assert points(FLOOR, 0.2, 0.5) == 240 and points(FLOOR, 0.1, 0.0) == 900  # the uniform rule
