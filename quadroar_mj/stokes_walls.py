@@ -93,6 +93,24 @@ def image_kernel(x, y, frames, offsets, out):
                 out[i, j] += Q[i, 0] * H[0, j] + Q[i, 1] * H[1, j] + Q[i, 2] * H[2, j]
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
+def _to_disk_axes(Hw, Am, An, inv8pimu, U, out):
+    """out_(a i),(b j) += sum_cd Am_ca Hw_(c i),(d j) An_db / (8 pi mu): a block in a wall's frame (rows
+    (c, i), K of them a component, columns (d, j), Kn) turned into the disks' axes (Am, An: their axes in
+    the wall's frame, as columns); U (3, K, 3 Kn) scratch."""
+    K, Kn = Hw.shape[0] // 3, Hw.shape[1] // 3
+    for a in range(3):
+        for i in range(K):
+            for dj in range(3 * Kn):
+                U[a, i, dj] = Am[0, a] * Hw[i, dj] + Am[1, a] * Hw[K + i, dj] + Am[2, a] * Hw[2 * K + i, dj]
+    for a in range(3):
+        for i in range(K):
+            for b in range(3):
+                for j in range(Kn):
+                    val = An[0, b] * U[a, i, j] + An[1, b] * U[a, i, Kn + j] + An[2, b] * U[a, i, 2 * Kn + j]
+                    out[a * K + i, b * Kn + j] += val * inv8pimu
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
 def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
     """out (3K, 3Kn) += sum_qs Wm_qi e_alpha^m . G(X_q, Y_s) e_beta^n Wn_sj, G the walls' image part
@@ -178,17 +196,7 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
                 g[2, 2, s] = g22
             stokes.kernel_moments(g, WnT, T)
             stokes.add_test_row(Hw, Wm, q, T)
-        # into the disks' axes: out_(a i),(b j) += sum_cd Am_ca Hw_(c i),(d j) An_db / (8 pi mu)
-        for a in range(3):
-            for i in range(K):
-                for dj in range(3 * Kn):
-                    U[a, i, dj] = Am[0, a] * Hw[i, dj] + Am[1, a] * Hw[K + i, dj] + Am[2, a] * Hw[2 * K + i, dj]
-        for a in range(3):
-            for i in range(K):
-                for b in range(3):
-                    for j in range(Kn):
-                        val = An[0, b] * U[a, i, j] + An[1, b] * U[a, i, Kn + j] + An[2, b] * U[a, i, 2 * Kn + j]
-                        out[a * K + i, b * Kn + j] += val * inv8pimu
+        _to_disk_axes(Hw, Am, An, inv8pimu, U, out)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
@@ -272,17 +280,7 @@ def _own_block(X, Wp, E, inv8pimu, frames, offsets, out):
                 for i in range(K):
                     for j in range(K):
                         Hw[c * K + i, d * K + j] = L[m, i, j] + L[mt, j, i]
-        # into the disk's axes: out_(a i),(b j) += sum_cd Am_ca Hw_(c i),(d j) Am_db / (8 pi mu)
-        for a in range(3):
-            for i in range(K):
-                for dj in range(3 * K):
-                    U[a, i, dj] = Am[0, a] * Hw[i, dj] + Am[1, a] * Hw[K + i, dj] + Am[2, a] * Hw[2 * K + i, dj]
-        for a in range(3):
-            for i in range(K):
-                for b in range(3):
-                    for j in range(K):
-                        val = Am[0, b] * U[a, i, j] + Am[1, b] * U[a, i, K + j] + Am[2, b] * U[a, i, 2 * K + j]
-                        out[a * K + i, b * K + j] += val * inv8pimu
+        _to_disk_axes(Hw, Am, Am, inv8pimu, U, out)
 
 
 #: Rim gaps (in radii) that set a disk's degree near walls (_degree): the full degree in the film, one less
