@@ -94,6 +94,30 @@ def image_kernel(x, y, frames, offsets, out):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
+def _image_entries(R0, R1, R2, h):
+    """The walls' image kernel G in the wall's frame (module docstring), times 8 pi mu, for a source at
+    height h and R = x - y* (y* its mirror point): its eight distinct entries g00, g01 (= g10), g11, g02,
+    g12, g20, g21, g22. G_ij = -(delta_ij / R + R_i R_j / R^3) + 2 h s_j D_ij."""
+    rr = R0 * R0 + R1 * R1 + R2 * R2
+    iR = 1.0 / math.sqrt(rr)
+    iR3 = iR / rr
+    iR5 = iR3 / rr
+    h2 = 2.0 * h
+    c3 = 3.0 * iR5 * (R2 - h)  # the R_i R_j terms of D: 3 R_i R_j (R_3 - h) / R^5
+    d0 = h * iR3 - R2 * iR3  # the delta_ij terms of D: (h - R_3) / R^3
+    return (
+        -(iR + R0 * R0 * iR3) + h2 * (d0 + c3 * R0 * R0),
+        -(R0 * R1 * iR3) + h2 * (c3 * R0 * R1),
+        -(iR + R1 * R1 * iR3) + h2 * (d0 + c3 * R1 * R1),
+        -(R0 * R2 * iR3) - h2 * (c3 * R0 * R2 - R0 * iR3),
+        -(R1 * R2 * iR3) - h2 * (c3 * R1 * R2 - R1 * iR3),
+        -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3),
+        -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3),
+        -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2),
+    )
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
 def _to_disk_axes(Hw, Am, An, inv8pimu, U, out):
     """out_(a i),(b j) += sum_cd Am_ca Hw_(c i),(d j) An_db / (8 pi mu): a block in a wall's frame (rows
     (c, i), K of them a component, columns (d, j), Kn) turned into the disks' axes (Am, An: their axes in
@@ -155,23 +179,8 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
                 R0 = x0 - YlT[0, s]
                 R1 = x1 - YlT[1, s]
                 R2 = x2 + h
-                rr = R0 * R0 + R1 * R1 + R2 * R2
-                iR = 1.0 / math.sqrt(rr)
-                iR3 = iR / rr
-                iR5 = iR3 / rr
-                h2 = 2.0 * h
-                # G_ij = -(delta_ij / R + R_i R_j / R^3) + 2 h s_j D_ij (module docstring)
-                c3 = 3.0 * iR5 * (R2 - h)  # the R_i R_j terms of D: 3 R_i R_j (R_3 - h) / R^5
-                d0 = h * iR3 - R2 * iR3  # the delta_ij terms of D: (h - R_3) / R^3
-                g00 = -(iR + R0 * R0 * iR3) + h2 * (d0 + c3 * R0 * R0)
-                g01 = -(R0 * R1 * iR3) + h2 * (c3 * R0 * R1)
+                g00, g01, g11, g02, g12, g20, g21, g22 = _image_entries(R0, R1, R2, h)
                 g10 = g01
-                g11 = -(iR + R1 * R1 * iR3) + h2 * (d0 + c3 * R1 * R1)
-                g02 = -(R0 * R2 * iR3) - h2 * (c3 * R0 * R2 - R0 * iR3)
-                g12 = -(R1 * R2 * iR3) - h2 * (c3 * R1 * R2 - R1 * iR3)
-                g20 = -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3)
-                g21 = -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3)
-                g22 = -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2)
                 if free and k == 0:  # the Stokeslet delta_ij / r + r_i r_j / r^3, r = x - y
                     r2 = x2 - h
                     ir = 1.0 / math.sqrt(R0 * R0 + R1 * R1 + r2 * r2)
@@ -236,21 +245,9 @@ def _own_block(X, Wp, E, inv8pimu, frames, offsets, out):
                 R0 = x0 - Xl[0, s]
                 R1 = x1 - Xl[1, s]
                 R2 = x2 + h
-                rr = R0 * R0 + R1 * R1 + R2 * R2
-                iR = 1.0 / math.sqrt(rr)
-                iR3 = iR / rr
-                iR5 = iR3 / rr
-                h2 = 2.0 * h
-                c3 = 3.0 * iR5 * (R2 - h)  # as in _block
-                d0 = h * iR3 - R2 * iR3
-                g[0, s] = -(iR + R0 * R0 * iR3) + h2 * (d0 + c3 * R0 * R0)
-                g[1, s] = -(R0 * R1 * iR3) + h2 * (c3 * R0 * R1)
-                g[2, s] = -(iR + R1 * R1 * iR3) + h2 * (d0 + c3 * R1 * R1)
-                g[3, s] = -(R0 * R2 * iR3) - h2 * (c3 * R0 * R2 - R0 * iR3)
-                g[4, s] = -(R1 * R2 * iR3) - h2 * (c3 * R1 * R2 - R1 * iR3)
-                g[5, s] = -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3)
-                g[6, s] = -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3)
-                g[7, s] = -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2)
+                e = _image_entries(R0, R1, R2, h)
+                g[0, s], g[1, s], g[2, s], g[3, s] = e[0], e[1], e[2], e[3]
+                g[4, s], g[5, s], g[6, s], g[7, s] = e[4], e[5], e[6], e[7]
             for m in range(8):
                 g[m, q] *= 0.5
                 j = 0
