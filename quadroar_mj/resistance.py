@@ -329,6 +329,244 @@ def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
     return float(total)
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+def cholesky(L):
+    """L (n, n), holding a symmetric matrix on and below its diagonal, becomes its lower Cholesky factor
+    there (above the diagonal it is not read); False if the matrix is not positive definite.
+
+    Left-looking, two columns (j, j + 1) and four rows at a time: each pass over a row's earlier entries
+    serves eight dot products (1.2x the one-column version at n = 72, 1.5x at n = 204)."""
+    n = L.shape[0]
+    j = 0
+    while j < n:
+        if j + 1 == n:  # the last column of an odd size
+            d = L[j, j]
+            for k in range(j):
+                d -= L[j, k] * L[j, k]
+            if d <= 0.0:
+                return False
+            L[j, j] = math.sqrt(d)
+            break
+        # views of the two rows' earlier entries, indexed from 0 (the sums vectorize)
+        rj, rk = L[j, :j], L[j + 1, :j]
+        d0, e, d1 = L[j, j], L[j + 1, j], L[j + 1, j + 1]
+        for k in range(j):
+            a, b = rj[k], rk[k]
+            d0 -= a * a
+            e -= b * a
+            d1 -= b * b
+        if d0 <= 0.0:
+            return False
+        d0 = math.sqrt(d0)
+        L[j, j] = d0
+        inv0 = 1.0 / d0
+        e *= inv0
+        L[j + 1, j] = e
+        d1 -= e * e
+        if d1 <= 0.0:
+            return False
+        d1 = math.sqrt(d1)
+        L[j + 1, j + 1] = d1
+        inv1 = 1.0 / d1
+        i = j + 2
+        while i + 3 < n:
+            r0, r1, r2, r3 = L[i, :j], L[i + 1, :j], L[i + 2, :j], L[i + 3, :j]
+            a0, a1, a2, a3 = L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j]
+            b0, b1, b2, b3 = L[i, j + 1], L[i + 1, j + 1], L[i + 2, j + 1], L[i + 3, j + 1]
+            for k in range(j):
+                f, g = rj[k], rk[k]
+                x0, x1, x2, x3 = r0[k], r1[k], r2[k], r3[k]
+                a0 -= x0 * f
+                a1 -= x1 * f
+                a2 -= x2 * f
+                a3 -= x3 * f
+                b0 -= x0 * g
+                b1 -= x1 * g
+                b2 -= x2 * g
+                b3 -= x3 * g
+            a0, a1, a2, a3 = a0 * inv0, a1 * inv0, a2 * inv0, a3 * inv0
+            L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = a0, a1, a2, a3
+            L[i, j + 1] = (b0 - a0 * e) * inv1
+            L[i + 1, j + 1] = (b1 - a1 * e) * inv1
+            L[i + 2, j + 1] = (b2 - a2 * e) * inv1
+            L[i + 3, j + 1] = (b3 - a3 * e) * inv1
+            i += 4
+        for r in range(i, n):
+            row = L[r, :j]
+            a, b = L[r, j], L[r, j + 1]
+            for k in range(j):
+                a -= row[k] * rj[k]
+                b -= row[k] * rk[k]
+            a *= inv0
+            L[r, j] = a
+            L[r, j + 1] = (b - a * e) * inv1
+        j += 2
+    return True
+
+
+@_jit
+def inverse3(A, out):
+    """out (3, 3) = A^-1 for A (3, 3) by cofactors (A may be out's own block only if not the same array)."""
+    c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+    c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+    c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+    inv = 1.0 / (A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02)
+    out[0, 0] = c00 * inv
+    out[1, 0] = c01 * inv
+    out[2, 0] = c02 * inv
+    out[0, 1] = (A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]) * inv
+    out[1, 1] = (A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]) * inv
+    out[2, 1] = (A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]) * inv
+    out[0, 2] = (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]) * inv
+    out[1, 2] = (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]) * inv
+    out[2, 2] = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) * inv
+
+
+@_jit
+def translation_mobility(R, out):
+    """out (3, 3) = the translational block of R^-1 for a disk's 6x6 resistance R (translation first):
+    (R_tt - R_tr R_rr^-1 R_rt)^-1, the disk's velocity per unit force when it is torque free."""
+    P = np.empty((3, 3))
+    S = np.empty((3, 3))
+    inverse3(R[3:, 3:], P)
+    for i in range(3):
+        for j in range(3):
+            acc = R[i, j]
+            for k in range(3):
+                for m in range(3):
+                    acc -= R[i, 3 + k] * P[k, m] * R[3 + m, j]
+            S[i, j] = acc
+    inverse3(S, out)
+
+
+@_jit
+def spd_inverse3(A, out):
+    """out = A^-1 for A (3n, 3n) symmetric positive definite, by sweeping its 3 x 3 diagonal blocks in turn
+    (Goodnight 1979: sweeping block k turns A_kk into -A_kk^-1, A_kj into A_kk^-1 A_kj and the others
+    A_ij into A_ij - A_ik A_kk^-1 A_kj; all blocks swept, A is -A^-1), on the upper blocks alone and
+    mirrored; out is exactly symmetric. A is destroyed. The pivot blocks are the successive Schur complements,
+    all positive definite if and only if A is: False, out untouched, at the first that is not."""
+    n = A.shape[0] // 3
+    P = np.empty((3, 3))
+    B = np.empty((n, 3, 3))  # P A_kj
+    for k in range(n):
+        Akk = A[3 * k : 3 * k + 3, 3 * k : 3 * k + 3]
+        m2 = Akk[0, 0] * Akk[1, 1] - Akk[0, 1] * Akk[1, 0]
+        m3 = (
+            Akk[0, 0] * (Akk[1, 1] * Akk[2, 2] - Akk[1, 2] * Akk[2, 1])
+            - Akk[0, 1] * (Akk[1, 0] * Akk[2, 2] - Akk[1, 2] * Akk[2, 0])
+            + Akk[0, 2] * (Akk[1, 0] * Akk[2, 1] - Akk[1, 1] * Akk[2, 0])
+        )
+        if not (Akk[0, 0] > 0.0 and m2 > 0.0 and m3 > 0.0):
+            return False
+        inverse3(Akk, P)
+        for j in range(n):
+            if j != k:
+                Akj = A[3 * k : 3 * k + 3, 3 * j : 3 * j + 3]
+                for a in range(3):
+                    for b in range(3):
+                        B[j, a, b] = P[a, 0] * Akj[0, b] + P[a, 1] * Akj[1, b] + P[a, 2] * Akj[2, b]
+        for i in range(n):
+            if i == k:
+                continue
+            Aki = A[3 * k : 3 * k + 3, 3 * i : 3 * i + 3]  # A_ik = Aki^T
+            for j in range(i, n):
+                if j == k:
+                    continue
+                Aij = A[3 * i : 3 * i + 3, 3 * j : 3 * j + 3]
+                for a in range(3):
+                    for b in range(3):
+                        Aij[a, b] -= Aki[0, a] * B[j, 0, b] + Aki[1, a] * B[j, 1, b] + Aki[2, a] * B[j, 2, b]
+        for j in range(n):
+            if j != k:
+                for a in range(3):
+                    for b in range(3):
+                        A[3 * k + a, 3 * j + b] = B[j, a, b]
+                        A[3 * j + b, 3 * k + a] = B[j, a, b]
+        for a in range(3):
+            for b in range(3):
+                A[3 * k + a, 3 * k + b] = -0.5 * (P[a, b] + P[b, a])
+        for i in range(n):  # the lower blocks from the upper ones
+            for j in range(i + 1, n):
+                if i != k and j != k:
+                    for a in range(3):
+                        for b in range(3):
+                            A[3 * j + b, 3 * i + a] = A[3 * i + a, 3 * j + b]
+    for i in range(3 * n):  # (the diagonal blocks' own round-off symmetrised)
+        for j in range(i + 1):
+            v = -0.5 * (A[i, j] + A[j, i])
+            out[i, j] = v
+            out[j, i] = v
+    return True
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def interacting_resistance(own, T, out):
+    """out (6N, 6N) = M^-1, the resistance of N disks whose grand mobility M has each disk's own mobility
+    own[n]^-1 (own (N, 6, 6): each disk's resistance, symmetric positive definite, translation first) on
+    its diagonal and, between disks, couples their translations only: M[t_m, t_n] = T[3m:3m+3, 3n:3n+3]
+    for m != n (T (3N, 3N) symmetric; its diagonal blocks are overwritten and T is destroyed). False, out
+    untouched, if M is not positive definite.
+
+    The rotations enter M block-diagonally, so the translations' Schur complement does the work at a
+    quarter of M's size: with P_n = (own_tt)^-1, K_n = P_n own_tr and E_n = own_rr - own_rt K_n (the
+    disk's rotational resistance when it is force free), S = T with P_n on its diagonal is the Schur
+    complement, and R_tt = S^-1, R_tr = S^-1 K, R_rr = E + K^T S^-1 K (K and E block diagonal). Exact:
+    without couplings it returns own."""
+    n = own.shape[0]
+    K = np.empty((n, 3, 3))
+    E = np.empty((n, 3, 3))
+    P = np.empty((3, 3))
+    for m in range(n):
+        R = own[m]
+        inverse3(R[:3, :3], P)
+        for i in range(3):
+            for j in range(3):
+                K[m, i, j] = P[i, 0] * R[0, 3 + j] + P[i, 1] * R[1, 3 + j] + P[i, 2] * R[2, 3 + j]
+        for i in range(3):
+            for j in range(3):
+                E[m, i, j] = R[3 + i, 3 + j] - (
+                    R[3 + i, 0] * K[m, 0, j] + R[3 + i, 1] * K[m, 1, j] + R[3 + i, 2] * K[m, 2, j]
+                )
+        for i in range(3):
+            for j in range(3):
+                T[3 * m + i, 3 * m + j] = 0.5 * (P[i, j] + P[j, i])
+    Sinv = np.empty((3 * n, 3 * n))
+    if not spd_inverse3(T, Sinv):
+        return False
+    H = np.empty((3, 3))
+    for m in range(n):
+        for q in range(m, n):
+            S = Sinv[3 * m : 3 * m + 3, 3 * q : 3 * q + 3]
+            Kq, Km = K[q], K[m]
+            for i in range(3):
+                for j in range(3):
+                    out[6 * m + i, 6 * q + j] = S[i, j]
+                    out[6 * q + j, 6 * m + i] = S[i, j]
+                    H[i, j] = S[i, 0] * Kq[0, j] + S[i, 1] * Kq[1, j] + S[i, 2] * Kq[2, j]  # (S K)_mq
+            for i in range(3):
+                for j in range(3):
+                    out[6 * m + i, 6 * q + 3 + j] = H[i, j]
+                    out[6 * q + 3 + j, 6 * m + i] = H[i, j]
+            if q != m:  # R_tr's (q, m) block is S_qm K_m = (K_m^T S_mq)^T
+                for i in range(3):
+                    for j in range(3):
+                        v = Km[0, i] * S[0, j] + Km[1, i] * S[1, j] + Km[2, i] * S[2, j]
+                        out[6 * q + j, 6 * m + 3 + i] = v
+                        out[6 * m + 3 + i, 6 * q + j] = v
+            for i in range(3):
+                for j in range(3):
+                    v = Km[0, i] * H[0, j] + Km[1, i] * H[1, j] + Km[2, i] * H[2, j]  # (K^T S K)_mq
+                    out[6 * m + 3 + i, 6 * q + 3 + j] = v
+                    out[6 * q + 3 + j, 6 * m + 3 + i] = v
+        for i in range(3):  # the diagonal block: plus E_m, symmetrised
+            for j in range(i, 3):
+                v = out[6 * m + 3 + i, 6 * m + 3 + j] + 0.5 * (E[m, i, j] + E[m, j, i])
+                out[6 * m + 3 + i, 6 * m + 3 + j] = v
+                out[6 * m + 3 + j, 6 * m + 3 + i] = v
+    return True
+
+
 # --- native entry points ----------------------------------------------------------------------------
 def native_entry(signature):
     """Decorator: the function as a C entry point for MuJoCo's native callback (a numba cfunc), compiled
@@ -367,43 +605,23 @@ MATCHED_SIG = numba.types.void(_F64P, numba.types.float64, _F64P)
 def oseen_resistance(centres, frames, radii, mu, R):
     """R (6N, 6N) = M^-1 of fluid.Oseen (its docstring): the disks' own mobilities (the inverse of
     disk_resistance) on the diagonal, the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|) between the
-    translations of different disks; symmetrised. Returns False if M is not positive definite (disks
-    too close for the first reflection)."""
+    translations of different disks (interacting_resistance). Returns False if M is not positive definite
+    (disks too close for the first reflection)."""
     n = radii.shape[0]
-    M = np.zeros((6 * n, 6 * n))
-    own = np.empty((6, 6))
+    own = np.empty((n, 6, 6))
+    T = np.zeros((3 * n, 3 * n))
     for k in range(n):
-        disk_resistance(radii[k], mu, frames[k, 0, 2], frames[k, 1, 2], frames[k, 2, 2], own)
-        M[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = np.linalg.inv(own)
-        for j in range(n):
-            if j == k:
-                continue
+        disk_resistance(radii[k], mu, frames[k, 0, 2], frames[k, 1, 2], frames[k, 2, 2], own[k])
+        for j in range(k):
             d = centres[k] - centres[j]
             r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
             c = 1.0 / (8.0 * math.pi * mu * math.sqrt(r2))
             for a in range(3):
                 for b in range(3):
-                    M[6 * k + a, 6 * j + b] = c * ((1.0 if a == b else 0.0) + d[a] * d[b] / r2)
-    # positive definite: M's Cholesky factor exists (its pivots positive)
-    L = M.copy()
-    for j in range(6 * n):
-        piv = L[j, j]
-        for m in range(j):
-            piv -= L[j, m] * L[j, m]
-        if not piv > 0.0:
-            return False
-        piv = math.sqrt(piv)
-        L[j, j] = piv
-        for i in range(j + 1, 6 * n):
-            acc = L[i, j]
-            for m in range(j):
-                acc -= L[i, m] * L[j, m]
-            L[i, j] = acc / piv
-    inv = np.linalg.inv(M)
-    for i in range(6 * n):
-        for j in range(6 * n):
-            R[i, j] = 0.5 * (inv[i, j] + inv[j, i])
-    return True
+                    T[3 * k + a, 3 * j + b] = T[3 * j + b, 3 * k + a] = c * (
+                        (1.0 if a == b else 0.0) + d[a] * d[b] / r2
+                    )
+    return interacting_resistance(own, T, R)
 
 
 @native_entry(COUPLED_SIG)

@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from . import stokes
-from .resistance import COUPLED_SIG, native_entry
+from .resistance import COUPLED_SIG, cholesky, native_entry
 from .walls import rim_gap, rim_gaps_many
 
 _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -47,50 +47,6 @@ def wall_frames(walls: np.ndarray) -> np.ndarray:
         t /= np.linalg.norm(t)
         out[k] = np.column_stack([t, np.cross(n, t), n])
     return out
-
-
-@_njit
-def image_kernel(x, y, frames, offsets, out):
-    """out (3, 3, world components) = 8 pi mu times the walls' image part of the velocity at x per unit
-    force at y (Blake 1971, less the free-space Stokeslet); x and y above every wall."""
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = 0.0
-    X = np.empty(3)
-    Y = np.empty(3)
-    R = np.empty(3)
-    G = np.empty((3, 3))
-    H = np.empty((3, 3))
-    s = (1.0, 1.0, -1.0)
-    for k in range(frames.shape[0]):
-        Q = frames[k]
-        for c in range(3):
-            X[c] = Q[0, c] * x[0] + Q[1, c] * x[1] + Q[2, c] * x[2]
-            Y[c] = Q[0, c] * y[0] + Q[1, c] * y[1] + Q[2, c] * y[2]
-        X[2] -= offsets[k]
-        h = Y[2] - offsets[k]
-        R[0] = X[0] - Y[0]
-        R[1] = X[1] - Y[1]
-        R[2] = X[2] + h
-        R2 = R[0] * R[0] + R[1] * R[1] + R[2] * R[2]
-        iR = 1.0 / math.sqrt(R2)
-        iR3 = iR / R2
-        iR5 = iR3 / R2
-        for i in range(3):
-            for j in range(3):
-                dij = 1.0 if i == j else 0.0
-                D = h * (dij * iR3 - 3.0 * R[i] * R[j] * iR5) - (dij * R[2] + R[i] * (1.0 if j == 2 else 0.0)) * iR3
-                D += 3.0 * R[i] * R[2] * R[j] * iR5
-                if i == 2:
-                    D += R[j] * iR3
-                G[i, j] = -(dij * iR + R[i] * R[j] * iR3) + 2.0 * h * s[j] * D
-        # out += Q G Q^T, as two 3x3 products (H = G Q^T first)
-        for p in range(3):
-            for j in range(3):
-                H[p, j] = G[p, 0] * Q[j, 0] + G[p, 1] * Q[j, 1] + G[p, 2] * Q[j, 2]
-        for i in range(3):
-            for j in range(3):
-                out[i, j] += Q[i, 0] * H[0, j] + Q[i, 1] * H[1, j] + Q[i, 2] * H[2, j]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
@@ -115,6 +71,33 @@ def _image_entries(R0, R1, R2, h):
         -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3),
         -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2),
     )
+
+
+@_njit
+def image_kernel(x, y, frames, offsets, out):
+    """out (3, 3, world components) = 8 pi mu times the walls' image part of the velocity at x per unit
+    force at y (Blake 1971, less the free-space Stokeslet); x and y above every wall. Each wall's kernel
+    in its own frame is _image_entries', turned into world components (out += Q G Q^T)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 0.0
+    for k in range(frames.shape[0]):
+        Q = frames[k]
+        X0 = Q[0, 0] * x[0] + Q[1, 0] * x[1] + Q[2, 0] * x[2]
+        X1 = Q[0, 1] * x[0] + Q[1, 1] * x[1] + Q[2, 1] * x[2]
+        X2 = Q[0, 2] * x[0] + Q[1, 2] * x[1] + Q[2, 2] * x[2] - offsets[k]
+        Y0 = Q[0, 0] * y[0] + Q[1, 0] * y[1] + Q[2, 0] * y[2]
+        Y1 = Q[0, 1] * y[0] + Q[1, 1] * y[1] + Q[2, 1] * y[2]
+        h = Q[0, 2] * y[0] + Q[1, 2] * y[1] + Q[2, 2] * y[2] - offsets[k]
+        g00, g01, g11, g02, g12, g20, g21, g22 = _image_entries(X0 - Y0, X1 - Y1, X2 + h, h)
+        G = (g00, g01, g02, g01, g11, g12, g20, g21, g22)
+        for i in range(3):
+            # (Q G)_i, then out_ij += (Q G)_i . Q_j
+            a0 = Q[i, 0] * G[0] + Q[i, 1] * G[3] + Q[i, 2] * G[6]
+            a1 = Q[i, 0] * G[1] + Q[i, 1] * G[4] + Q[i, 2] * G[7]
+            a2 = Q[i, 0] * G[2] + Q[i, 1] * G[5] + Q[i, 2] * G[8]
+            for j in range(3):
+                out[i, j] += a0 * Q[j, 0] + a1 * Q[j, 1] + a2 * Q[j, 2]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
@@ -636,7 +619,7 @@ def _eliminate(M, nl, K, Kl):
         rr = order[(r + nl) % n]
         for c in range(r + 1):
             L[r, c] = M[rr, order[(c + nl) % n]]
-    if not stokes._cholesky(L):
+    if not cholesky(L):
         return np.empty((0, 0))
     S = np.empty((nl, nl))
     for a in range(nl):

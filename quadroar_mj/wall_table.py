@@ -31,8 +31,15 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from .resistance import COUPLED_SIG, RESISTANCE_SIG, disk_resistance, native_entry
-from .stokes import DEFAULT_WALL_DEGREE, _cholesky_solve_gram
+from .resistance import (
+    COUPLED_SIG,
+    RESISTANCE_SIG,
+    disk_resistance,
+    interacting_resistance,
+    native_entry,
+    translation_mobility,
+)
+from .stokes import DEFAULT_WALL_DEGREE
 from .stokes_walls import image_kernel
 from .walls import rim_gap, sym3_extremes
 
@@ -133,11 +140,11 @@ _NF = len(_KEEP)
 
 
 @_jit
-def table_resistance(params, gap, beta, out, work):
-    """out (6, 6) = a unit disk's resistance at rim gap `gap` (radii, within the table) and tilt beta
-    (radians, 0 to pi/2), in its canonical frame, interpolated from the table features in params
-    (`parameters`: the twelve _KEEP of each node); work: scratch, at least 26 numbers (the caller's, so
-    that a disk near several walls allocates once)."""
+def table_entries(params, gap, beta, work):
+    """A unit disk's resistance at rim gap `gap` (radii, within the table) and tilt beta (radians, 0 to
+    pi/2), in its canonical frame, interpolated from the table features in params (`parameters`: the twelve
+    _KEEP of each node): its nonzero entries, the diagonal then the _PAIRS (R_ij = R_ji), in work[20:32];
+    work: scratch of at least 32 numbers (the caller's, so that a disk near several walls allocates once)."""
     nw, ng, nt = int(params[0]), int(params[1]), int(params[2])
     u0, du = params[3], params[4]
     base = 5 + 13 * nw
@@ -145,7 +152,7 @@ def table_resistance(params, gap, beta, out, work):
     t = math.log(1.0 + beta / (0.5 * math.pi) / gap) / math.log(1.0 + 1.0 / gap) * (nt - 1)
     iu, xu = _stencil(u, ng)
     it, xt = _stencil(t, nt)
-    wu, wt, f, d = work[:4], work[4:8], work[8 : 8 + _NF], work[8 + _NF : 14 + _NF]
+    wu, wt, f, e = work[:4], work[4:8], work[8 : 8 + _NF], work[8 + _NF : 8 + 2 * _NF]
     _lagrange4(xu, wu)
     _lagrange4(xt, wt)
     f[:] = 0.0
@@ -153,16 +160,30 @@ def table_resistance(params, gap, beta, out, work):
         for b in range(4):
             w = wu[a] * wt[b]
             row = base + ((iu + a) * nt + it + b) * _NF
-            for e in range(_NF):
-                f[e] += w * params[row + e]
+            for k in range(_NF):
+                f[k] += w * params[row + k]
     for i in range(6):
-        d[i] = math.exp(0.5 * f[i])
-    out[:] = 0.0
-    for i in range(6):
-        out[i, i] = d[i] * d[i]
+        e[i] = math.exp(0.5 * f[i])
     for k in range(len(_PAIRS)):
         i, j = _PAIRS[k]
-        out[i, j] = out[j, i] = d[i] * d[j] * f[6 + k]
+        e[6 + k] = e[i] * e[j] * f[6 + k]
+    for i in range(6):
+        e[i] = e[i] * e[i]
+
+
+def table_resistance(params, gap: float, beta: float) -> np.ndarray:
+    """table_entries as the (6, 6) matrix (canonical frame, unit disk and viscosity)."""
+    work = np.empty(_SCRATCH)
+    table_entries(params, gap, beta, work)
+    e = work[8 + _NF : 8 + 2 * _NF]
+    R = np.diag(e[:6])
+    for k, (i, j) in enumerate(_PAIRS):
+        R[i, j] = R[j, i] = e[6 + k]
+    return R
+
+
+#: Scratch numbers _disk_table needs (`scratch`): the canonical frame, then table_entries' work.
+_SCRATCH = 9 + 8 + 2 * _NF
 
 
 @_jit
@@ -170,14 +191,18 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
     """Fill out (6, 6) with a disk's resistance near the plane walls of params (`parameters`), world
     components: free space plus, for each wall, the table's correction (the module docstring). frame:
     (3, 3), columns the disk axes (i1, i2, i3) in world components; centre: (3,)."""
+    _disk_table(a, mu, frame, centre, params, out, np.empty(_SCRATCH))
+
+
+@_jit
+def _disk_table(a, mu, frame, centre, params, out, scratch):
+    """disk_resistance_table with the caller's scratch (_SCRATCH numbers), for callers that fill many."""
     i30, i31, i32 = frame[0, 2], frame[1, 2], frame[2, 2]
     disk_resistance(a, mu, i30, i31, i32, out)
     nw = int(params[0])
-    Rc = np.empty((6, 6))
-    F = np.empty((3, 3))
-    H = np.empty((3, 3))
-    work = np.empty(14 + _NF)
-    scale = (mu * a, mu * a * a, mu * a * a * a)  # translation, coupling, rotation blocks
+    F = scratch[:9].reshape((3, 3))
+    work = scratch[9:]
+    e = work[8 + _NF : 8 + 2 * _NF]
     for w in range(nw):
         wall = params[5 + 4 * w : 9 + 4 * w]
         n0, n1, n2 = wall[0], wall[1], wall[2]
@@ -204,31 +229,40 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
         if g > _GAP_TOP:
             far = _GAP_TOP / g  # the correction's leading order, a / h
             g = _GAP_TOP
-        table_resistance(params, g, math.acos(min(c, 1.0)), Rc, work)
-        # the correction over free space, in the canonical frame (the free disk there: diag(K, G))
+        table_entries(params, g, math.acos(min(c, 1.0)), work)
+        # out += F C F^T block by block, C the correction over free space in the canonical frame (the free
+        # disk there: diag(K, G)); C's blocks are sparse (mirror symmetry, _PAIRS): translation
+        # (c0, c1, c2; c02), coupling (t0-r1, t2-r1, t1-r0, t1-r2), rotation (r0, r1, r2; r02)
+        st, sc, sr = mu * a * far, mu * a * a * far, mu * a * a * a * far
+        c0, c1, c2, c02 = st * (e[0] - 32.0 / 3.0), st * (e[1] - 32.0 / 3.0), st * (e[2] - 16.0), st * e[6]
+        r0, r1, r2, r02 = sr * (e[3] - 32.0 / 3.0), sr * (e[4] - 32.0 / 3.0), sr * (e[5] - 32.0 / 3.0), sr * e[11]
+        a01, a21, a10, a12 = sc * e[7], sc * e[8], sc * e[9], sc * e[10]
         for i in range(3):
-            Rc[i, i] -= 32.0 / 3.0 if i < 2 else 16.0
-            Rc[3 + i, 3 + i] -= 32.0 / 3.0
-        for bi in range(2):
-            for bj in range(2):
-                s = scale[bi + bj] * far
-                # out block += s F Rc_block F^T, as two 3x3 products (H = Rc_block F^T first)
-                for k in range(3):
-                    for j in range(3):
-                        H[k, j] = (
-                            Rc[3 * bi + k, 3 * bj] * F[j, 0]
-                            + Rc[3 * bi + k, 3 * bj + 1] * F[j, 1]
-                            + Rc[3 * bi + k, 3 * bj + 2] * F[j, 2]
-                        )
-                for i in range(3):
-                    for j in range(3):
-                        out[3 * bi + i, 3 * bj + j] += s * (F[i, 0] * H[0, j] + F[i, 1] * H[1, j] + F[i, 2] * H[2, j])
+            f0, f1, f2 = F[i, 0], F[i, 1], F[i, 2]
+            u0, u1, u2 = c0 * f0 + c02 * f2, c1 * f1, c2 * f2 + c02 * f0  # row i of F C_tt
+            v0, v1, v2 = a10 * f1, a01 * f0 + a21 * f2, a12 * f1  # of F C_tr
+            w0, w1, w2 = r0 * f0 + r02 * f2, r1 * f1, r2 * f2 + r02 * f0  # of F C_rr
+            for j in range(3):
+                g0, g1, g2 = F[j, 0], F[j, 1], F[j, 2]
+                x = v0 * g0 + v1 * g1 + v2 * g2
+                out[i, 3 + j] += x
+                out[3 + j, i] += x
+                if j >= i:  # the symmetric blocks from their upper triangles, mirrored
+                    x = u0 * g0 + u1 * g1 + u2 * g2
+                    out[i, j] += x
+                    if j > i:
+                        out[j, i] += x
+                    x = w0 * g0 + w1 * g1 + w2 * g2
+                    out[3 + i, 3 + j] += x
+                    if j > i:
+                        out[3 + j, 3 + i] += x
 
 
 @_jit
 def disk_resistance_table_many(radii, mu, frames, centres, params, out):
+    scratch = np.empty(_SCRATCH)
     for n in range(radii.shape[0]):
-        disk_resistance_table(radii[n], mu, frames[n], centres[n], params, out[n])
+        _disk_table(radii[n], mu, frames[n], centres[n], params, out[n], scratch)
 
 
 def parameters(walls: np.ndarray) -> np.ndarray:
@@ -265,19 +299,23 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     offsets = np.empty(nw)
     for w in range(nw):
         offsets[w] = params[5 + 4 * w + 3]
-    M = np.zeros((6 * n, 6 * n))
-    block = np.empty((6, 6))
-    inv = np.empty((6, 6))
-    eye = np.eye(6)
     G = np.empty((3, 3))
+    mob = np.empty((3, 3))
     blocks = np.empty((n, 6, 6))
-    soft = np.empty(n)  # each disk's smallest translational mobility
+    T = np.zeros((3 * n, 3 * n))  # the couplings between the disks' translations
+    # each disk's smallest translational mobility (when torque free), soft, is needed only where the cap may
+    # bite: below it is low, 1 / (Gershgorin's bound on the largest eigenvalue of R_tt, which bounds the
+    # torque-free one's); soft itself is computed where low does not settle the cap (0 until then)
+    soft = np.zeros(n)
+    low = np.empty(n)
+    scratch = np.empty(_SCRATCH)
     for i in range(n):
-        disk_resistance_table(radii[i], mu, frames[i], centres[i], params, blocks[i])
-        block[:] = blocks[i]
-        _cholesky_solve_gram(block, eye.copy(), inv)  # the table's blocks are positive definite
-        M[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = inv
-        soft[i] = sym3_extremes(inv[:3, :3])[0]
+        _disk_table(radii[i], mu, frames[i], centres[i], params, blocks[i], scratch)
+        B = blocks[i]
+        g = 0.0
+        for a in range(3):
+            g = max(g, abs(B[a, 0]) + abs(B[a, 1]) + abs(B[a, 2]))
+        low[i] = 1.0 / g
     cap = 0.5 / max(1, n - 1)
     for i in range(n):
         for j in range(i + 1, n):  # the (j, i) block is the transpose (reciprocity)
@@ -293,18 +331,19 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
                     norm += G[a, b] * G[a, b]
             # point forces are only a first reflection: where a coupling would rival the disks' own
             # mobilities (both in a wall's film) it is capped, which keeps the mobility positive
-            scale = min(1.0, cap * math.sqrt(soft[i] * soft[j]) / math.sqrt(norm))
+            norm = math.sqrt(norm)
+            scale = 1.0
+            if cap * math.sqrt(low[i] * low[j]) < norm:
+                for k in (i, j):
+                    if soft[k] == 0.0:
+                        translation_mobility(blocks[k], mob)
+                        soft[k] = sym3_extremes(mob)[0]
+                scale = min(1.0, cap * math.sqrt(soft[i] * soft[j]) / norm)
             for a in range(3):
                 for b in range(3):
-                    M[6 * i + a, 6 * j + b] = scale * G[a, b]
-                    M[6 * j + b, 6 * i + a] = scale * G[a, b]
-    for i in range(n):  # a disk's own block: symmetrise the round-off of its inverse
-        for a in range(6):
-            for b in range(a + 1, 6):
-                v = 0.5 * (M[6 * i + a, 6 * i + b] + M[6 * i + b, 6 * i + a])
-                M[6 * i + a, 6 * i + b] = v
-                M[6 * i + b, 6 * i + a] = v
-    if _cholesky_solve_gram(M, np.eye(6 * n), out):
+                    T[3 * i + a, 3 * j + b] = scale * G[a, b]
+                    T[3 * j + b, 3 * i + a] = scale * G[a, b]
+    if interacting_resistance(blocks, T, out):
         return True
     out[:] = 0.0
     for i in range(n):

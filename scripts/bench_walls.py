@@ -1,6 +1,6 @@
 """Benchmark wall scenarios: wall time of each, against the same program in free space (native path).
 
-Run: python scripts/bench_walls.py [--periods 50] [--repeat 5]
+Run: python scripts/bench_walls.py [--periods 50] [--repeat 5] [--fluid disk_walls]
 Each time is the best of --repeat runs after a warm-up run, all in this one process.
 """
 
@@ -23,6 +23,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--periods", type=float, default=50)
     ap.add_argument("--repeat", type=int, default=5, help="best of this many runs, after one warm-up run")
+    ap.add_argument("--fluid", help="the wall scenes' fluid.model (default: each scenario's own)")
     args = ap.parse_args()
 
     def best(fn, *call_args, **kwargs):
@@ -38,6 +39,8 @@ def main():
     )
     for name in NAMES:
         scn = scenario.load(ROOT / "scenarios" / f"{name}.yaml")
+        if args.fluid:
+            scn = dataclasses.replace(scn, fluid_model=args.fluid)
         t = analytic.sample_times(scn.program, periods=args.periods, samples_per_period=scn.samples_per_period)
         wall = seconds(scn, t)
         free = dataclasses.replace(scn, scene="free", fluid_model="free_space")

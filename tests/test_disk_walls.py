@@ -11,7 +11,7 @@ import yaml
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from quadroar_mj import analytic, lie, paths, scenario, stokes, stokes_walls, wall_table
+from quadroar_mj import analytic, lie, paths, resistance, scenario, stokes, stokes_walls, wall_table
 from quadroar_mj.fluid import DiskWalls, FreeSpace
 from quadroar_mj.mj import run as mb
 from quadroar_mj.swimmer import Swimmer
@@ -140,3 +140,70 @@ def test_scenario_key():
     assert isinstance(mb.scenario_fluid(scenario.from_dict(data)), DiskWalls)
     with pytest.raises(scenario.ScenarioError, match="fluid.model"):
         scenario.from_dict({**data, "scene": "free"})
+
+
+def reference_coupled(fluid, centres, frames, radii):
+    """disk_walls' coupled resistance written out in numpy (wall_table.coupled_resistance's docstring):
+    each disk's table resistance inverted on the diagonal of the mobility, the Stokeslet and Blake's images
+    between translations, each capped at 0.5 / (N - 1) of the geometric mean of the two disks' smallest
+    translational mobilities; R its inverse. Also returns how many couplings the cap shortened."""
+    n = len(radii)
+    blocks = np.empty((n, 6, 6))
+    wall_table.disk_resistance_table_many(radii, fluid.mu, frames, centres, fluid._params, blocks)
+    mob = [np.linalg.inv(B) for B in blocks]
+    soft = [np.linalg.eigvalsh(m[:3, :3]).min() for m in mob]
+    walls = np.asarray(fluid.walls, dtype=float).reshape(-1, 4)
+    wframes, offsets = stokes_walls.wall_frames(walls), walls[:, 3].copy()
+    M = np.zeros((6 * n, 6 * n))
+    capped = 0
+    for i in range(n):
+        M[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = (mob[i] + mob[i].T) / 2
+        for j in range(i + 1, n):
+            G = np.empty((3, 3))
+            stokes_walls.image_kernel(centres[i], centres[j], wframes, offsets, G)
+            d = centres[i] - centres[j]
+            r = np.linalg.norm(d)
+            G = (G + np.eye(3) / r + np.outer(d, d) / r**3) / (8 * np.pi * fluid.mu)
+            limit = 0.5 / (n - 1) * np.sqrt(soft[i] * soft[j])
+            if np.linalg.norm(G) > limit:
+                G *= limit / np.linalg.norm(G)
+                capped += 1
+            M[6 * i : 6 * i + 3, 6 * j : 6 * j + 3] = G
+            M[6 * j : 6 * j + 3, 6 * i : 6 * i + 3] = G.T
+    return np.linalg.inv(M), capped
+
+
+def test_the_coupled_resistance_is_its_definition_where_the_cap_bites_and_where_it_does_not():
+    """The compiled coupled resistance (the translations' Schur complement, and the cap's exact mobility
+    computed only where a cheap lower bound of it does not settle the cap) against its definition in
+    numpy, on the swimmer at random poses from 0.1 a to 10 a off a wall and in a corner, and on pairs of
+    disks close together in the film, where the cap shortens couplings."""
+    rng = np.random.default_rng(5)
+    sw = Swimmer()
+    counts = {"capped": 0, "free": 0}
+    for walls in (WALL, [[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, -12.0]]):
+        fluid = DiskWalls(0.9, walls)
+        for k in range(60):
+            if k % 3 == 0:  # two disks side by side, just off the wall
+                E = lie.quat_to_matrix(lie.rpy_to_quat(rng.uniform(-0.3, 0.3, 3)))
+                frames = np.array([E, E])
+                centres = np.array([[0.0, 0.0, 0.15], [rng.uniform(2.1, 3.0), 0.0, 0.15]])
+                radii = np.ones(2)
+            else:
+                q = lie.rpy_to_quat(rng.uniform(-np.pi, np.pi, 3))
+                Q = lie.quat_to_matrix(q)
+                body = np.array([np.eye(3)] * 4)
+                th = rng.uniform(-np.pi, np.pi, 4)
+                for n in range(4):
+                    resistance.disk_frame(th[n], body[n])
+                frames = Q @ body
+                offsets = sw.disk_positions(rng.uniform(-2.0, 5.0)) @ Q.T
+                # lift the lowest rim to the wanted gap above the floor, 12 a inside the side wall
+                rims = offsets[:, 2] - np.sqrt(np.maximum(0.0, 1.0 - frames[:, 2, 2] ** 2))
+                centres = offsets + [0.0, 0.0, rng.uniform(0.1, 10.0) - rims.min()]
+                radii = np.ones(4)
+            exact, capped = reference_coupled(fluid, centres, frames, radii)
+            counts["capped" if capped else "free"] += 1
+            R = fluid.resistance(centres, frames, radii)
+            assert np.abs(R - exact).max() < 1e-10 * np.abs(exact).max()
+    assert counts["capped"] >= 20 and counts["free"] >= 20, counts

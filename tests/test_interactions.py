@@ -154,3 +154,101 @@ def test_scenarios_with_interactions(tmp_path):
         mb.settings_from(scenario.from_dict({**data, "mujoco": {"drag": "actuators"}}))
     with pytest.raises(scenario.ScenarioError, match="fluid.model"):
         scenario.from_dict({**data, "scene": "wall"})
+
+
+# --- the linear algebra the coupled models share (resistance.interacting_resistance) ---------------------
+def random_spd(rng, n, floor=1e-2):
+    M = rng.normal(size=(n, n))
+    return M @ M.T + floor * np.eye(n)
+
+
+def grand_mobility(own, T):
+    """The mobility interacting_resistance inverts, written out: own^-1 on the diagonal, T's off-diagonal
+    3x3 blocks between the translations."""
+    n = len(own)
+    M = np.zeros((6 * n, 6 * n))
+    for m in range(n):
+        M[6 * m : 6 * m + 6, 6 * m : 6 * m + 6] = np.linalg.inv(own[m])
+        for q in range(n):
+            if q != m:
+                M[6 * m : 6 * m + 3, 6 * q : 6 * q + 3] = T[3 * m : 3 * m + 3, 3 * q : 3 * q + 3]
+    return M
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 6), seed=st.integers(0, 2**32 - 1))
+def test_the_block_sweep_inverts_positive_definite_matrices_and_rejects_the_others(n, seed):
+    """spd_inverse3 against numpy on random positive definite matrices (condition numbers up to about
+    1e5), exactly symmetric; a matrix pushed just past indefinite is refused, with out untouched."""
+    rng = np.random.default_rng(seed)
+    A = random_spd(rng, 3 * n)
+    out = np.empty_like(A)
+    assert resistance.spd_inverse3(A.copy(), out)
+    exact = np.linalg.inv(A)
+    assert np.abs(out - exact).max() < 1e-9 * np.abs(exact).max()
+    assert np.array_equal(out, out.T)
+    bad = A - (np.linalg.eigvalsh(A)[0] * 1.001 + 1e-9) * np.eye(3 * n)
+    out[:] = np.nan
+    assert not resistance.spd_inverse3(bad, out)
+    assert np.isnan(out).all()
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 5), seed=st.integers(0, 2**32 - 1), strength=st.floats(0.0, 0.9))
+def test_interacting_resistance_is_the_inverse_of_the_grand_mobility(n, seed, strength):
+    """The translations' Schur complement against the whole mobility inverted by numpy: own resistances
+    with translation-rotation coupling, translational couplings up to 0.9 of what keeps M positive
+    definite (Gershgorin); symmetric to the last bit. Without couplings it returns the own blocks."""
+    rng = np.random.default_rng(seed)
+    own = np.array([random_spd(rng, 6, floor=0.5) for _ in range(n)])
+    T = np.zeros((3 * n, 3 * n))
+    for m in range(n):
+        for q in range(m):
+            T[3 * m : 3 * m + 3, 3 * q : 3 * q + 3] = rng.normal(size=(3, 3))
+    T = T + T.T
+    soft = min(np.linalg.eigvalsh(np.linalg.inv(R)).min() for R in own)
+    if n > 1:
+        T *= strength * soft / np.abs(T).sum(axis=1).max()
+    R = np.empty((6 * n, 6 * n))
+    assert resistance.interacting_resistance(own, T.copy(), R)
+    exact = np.linalg.inv(grand_mobility(own, T))
+    assert np.abs(R - exact).max() < 1e-10 * np.abs(exact).max()
+    assert np.array_equal(R, R.T)
+    assert resistance.interacting_resistance(own, np.zeros_like(T), R)
+    for m in range(n):
+        np.testing.assert_allclose(R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6], own[m], rtol=1e-10, atol=1e-12)
+    if n > 1:  # far past positive: refused, out untouched
+        big = T * 50.0 / max(strength, 1e-3)
+        if np.linalg.eigvalsh(grand_mobility(own, big)).min() < 0:
+            R[:] = np.nan
+            assert not resistance.interacting_resistance(own, big, R)
+            assert np.isnan(R).all()
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_torque_free_mobility_is_the_block_of_the_inverse(seed):
+    R = random_spd(np.random.default_rng(seed), 6, floor=0.1)
+    out = np.empty((3, 3))
+    resistance.translation_mobility(R, out)
+    np.testing.assert_allclose(out, np.linalg.inv(R)[:3, :3], rtol=1e-9, atol=1e-12 * np.abs(out).max())
+
+
+def test_oseen_is_the_inverse_of_its_mobility():
+    """fluid.Oseen's R (interacting_resistance) against its mobility inverted by numpy, at the paper's
+    geometry; disks overlapping are refused."""
+    sw = Swimmer()
+    centres, frames, radii = disks_of(sw, np.array([0.5, 0.3, -0.2, 1.0, 2.0]))
+    free = FreeSpace(1.0).resistance(centres, frames, radii)
+    T = np.zeros((12, 12))
+    for m in range(4):
+        for q in range(4):
+            if q != m:
+                d = centres[m] - centres[q]
+                r = np.linalg.norm(d)
+                T[3 * m : 3 * m + 3, 3 * q : 3 * q + 3] = (np.eye(3) + np.outer(d, d) / r**2) / (8 * np.pi * r)
+    exact = np.linalg.inv(grand_mobility(free, T))
+    R = Oseen(1.0).resistance(centres, frames, radii)
+    assert np.abs(R - exact).max() < 1e-12 * np.abs(exact).max()
+    with pytest.raises(ValueError, match="too close"):
+        Oseen(1.0).resistance(np.zeros((2, 3)) + [[0, 0, 0], [0.05, 0, 0]], frames[:2], radii[:2])
