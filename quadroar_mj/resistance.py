@@ -29,6 +29,9 @@ BROADSIDE = 16.0
 ROTATION = 32.0 / 3.0
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+#: Floating-point freedoms for the hot kernels of the coupled models: fused multiply-adds, reassociated sums
+#: (vectorised), reciprocals; not the no-NaN / no-infinity ones (the kernels test for both).
+FAST = {"contract", "reassoc", "nsz", "arcp"}
 
 
 @_jit
@@ -500,7 +503,7 @@ def spd_inverse3(A, out):
     return True
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
 def interacting_resistance(own, T, out):
     """out (6N, 6N) = M^-1, the resistance of N disks whose grand mobility M has each disk's own mobility
     own[n]^-1 (own (N, 6, 6): each disk's resistance, symmetric positive definite, translation first) on

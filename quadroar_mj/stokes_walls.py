@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from . import stokes
-from .resistance import COUPLED_SIG, cholesky, native_entry
+from .resistance import COUPLED_SIG, FAST, cholesky, native_entry
 from .walls import rim_gap, rim_gaps_many
 
 _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -73,7 +73,7 @@ def _image_entries(R0, R1, R2, h):
     )
 
 
-@_njit
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
 def image_kernel(x, y, frames, offsets, out):
     """out (3, 3, world components) = 8 pi mu times the walls' image part of the velocity at x per unit
     force at y (Blake 1971, less the free-space Stokeslet); x and y above every wall. Each wall's kernel

@@ -33,6 +33,7 @@ import numpy as np
 
 from .resistance import (
     COUPLED_SIG,
+    FAST,
     RESISTANCE_SIG,
     disk_resistance,
     interacting_resistance,
@@ -155,13 +156,26 @@ def table_entries(params, gap, beta, work):
     wu, wt, f, e = work[:4], work[4:8], work[8 : 8 + _NF], work[8 + _NF : 8 + 2 * _NF]
     _lagrange4(xu, wu)
     _lagrange4(xt, wt)
-    f[:] = 0.0
+    # the twelve sums in locals (f and params may alias, as far as the compiler knows)
+    f0 = f1 = f2 = f3 = f4 = f5 = f6 = f7 = f8 = f9 = f10 = f11 = 0.0
     for a in range(4):
         for b in range(4):
             w = wu[a] * wt[b]
-            row = base + ((iu + a) * nt + it + b) * _NF
-            for k in range(_NF):
-                f[k] += w * params[row + k]
+            node = params[base + ((iu + a) * nt + it + b) * _NF : base + ((iu + a) * nt + it + b + 1) * _NF]
+            f0 += w * node[0]
+            f1 += w * node[1]
+            f2 += w * node[2]
+            f3 += w * node[3]
+            f4 += w * node[4]
+            f5 += w * node[5]
+            f6 += w * node[6]
+            f7 += w * node[7]
+            f8 += w * node[8]
+            f9 += w * node[9]
+            f10 += w * node[10]
+            f11 += w * node[11]
+    f[0], f[1], f[2], f[3], f[4], f[5] = f0, f1, f2, f3, f4, f5
+    f[6], f[7], f[8], f[9], f[10], f[11] = f6, f7, f8, f9, f10, f11
     for i in range(6):
         e[i] = math.exp(0.5 * f[i])
     for k in range(len(_PAIRS)):
@@ -282,7 +296,7 @@ def parameters(walls: np.ndarray) -> np.ndarray:
     return np.concatenate([head, walls.ravel(), wall_frames(walls).ravel(), table[..., _KEEP].ravel()])
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
 def coupled_resistance(radii, mu, frames, centres, params, out):
     """out (6N, 6N): the grand resistance of N disks near the walls of params, world components: the
     grand mobility has each disk's near-wall mobility (the inverse of its table resistance) on its
@@ -304,18 +318,19 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     blocks = np.empty((n, 6, 6))
     T = np.zeros((3 * n, 3 * n))  # the couplings between the disks' translations
     # each disk's smallest translational mobility (when torque free), soft, is needed only where the cap may
-    # bite: below it is low, 1 / (Gershgorin's bound on the largest eigenvalue of R_tt, which bounds the
-    # torque-free one's); soft itself is computed where low does not settle the cap (0 until then)
+    # bite: below it is low = 1 / (a bound of the largest eigenvalue of R_tt, which bounds the torque-free
+    # one's: sym3_extremes' closed form with its cosine at 1, exact for an axisymmetric R_tt); soft itself
+    # is computed where low does not settle the cap (0 until then)
     soft = np.zeros(n)
     low = np.empty(n)
     scratch = np.empty(_SCRATCH)
     for i in range(n):
         _disk_table(radii[i], mu, frames[i], centres[i], params, blocks[i], scratch)
         B = blocks[i]
-        g = 0.0
-        for a in range(3):
-            g = max(g, abs(B[a, 0]) + abs(B[a, 1]) + abs(B[a, 2]))
-        low[i] = 1.0 / g
+        q = (B[0, 0] + B[1, 1] + B[2, 2]) / 3.0
+        p2 = (B[0, 0] - q) ** 2 + (B[1, 1] - q) ** 2 + (B[2, 2] - q) ** 2
+        p2 += 2.0 * (B[0, 1] * B[0, 1] + B[0, 2] * B[0, 2] + B[1, 2] * B[1, 2])
+        low[i] = 1.0 / (q + 2.0 * math.sqrt(p2 / 6.0) * (1.0 + 1e-12))  # (its round-off on the safe side)
     cap = 0.5 / max(1, n - 1)
     for i in range(n):
         for j in range(i + 1, n):  # the (j, i) block is the transpose (reciprocity)
