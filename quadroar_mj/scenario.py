@@ -394,8 +394,8 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
     fluid = root.section("fluid", ("mu", "model", "resolution"))
     scene = _scene(root)
-    # near walls the physical default is the wall hydrodynamics
-    fluid_model = fluid.data.get("model", "walls" if scene.has_walls else "free_space")
+    # near walls the default is the cheap disk-correct wall model (its table of the Stokes model)
+    fluid_model = fluid.data.get("model", "disk_walls" if scene.has_walls else "free_space")
     resolution = fluid.data.get("resolution")
     fluids.check(fluid_model, resolution, bounded=scene.has_walls)  # before the mujoco section's defaults
     swimmer = Swimmer(

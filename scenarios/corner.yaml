@@ -1,6 +1,6 @@
 # Transverse strokes into the corner of scene_corner.xml (walls X1 = 14 and X3 = -10), at 45 degrees to both.
 scene: corner
-fluid: {model: walls}
+fluid: {model: disk_walls}
 initial: {position: [0, 0, 0], rpy: [0, 2.356194490192345, 0]}
 program:
   kind: maneuvers

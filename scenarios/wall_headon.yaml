@@ -2,7 +2,7 @@
 # hydrodynamics: the swimmer is pitched by 90 degrees so that x3 points along +X1. It slows as the disks'
 # resistance grows near the wall and comes to rest against it (hard contact keeps it out).
 scene: wall
-fluid: {model: walls}
+fluid: {model: disk_walls}
 initial: {position: [0, 0, 0], rpy: [0, 1.5707963267948966, 0]}
 program:
   kind: maneuvers

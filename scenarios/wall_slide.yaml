@@ -1,7 +1,7 @@
 # Direct strokes along +X2, parallel to the wall at X1 = 15, with the disks D1 and D3 half a radius from it:
 # the wall's drag on the near disks turns the swimmer.
 scene: wall
-fluid: {model: walls}
+fluid: {model: disk_walls}
 initial: {position: [8.5, 0, 0], quaternion: [0.7071067811865476, 0, 0, 0.7071067811865476]}
 program:
   kind: maneuvers
