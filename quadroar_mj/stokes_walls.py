@@ -73,31 +73,47 @@ def _image_entries(R0, R1, R2, h):
     )
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
-def image_kernel(x, y, frames, offsets, out):
-    """out (3, 3, world components) = 8 pi mu times the walls' image part of the velocity at x per unit
-    force at y (Blake 1971, less the free-space Stokeslet); x and y above every wall. Each wall's kernel
-    in its own frame is _image_entries', turned into world components (out += Q G Q^T)."""
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST, inline="always")
+def wall_coordinates(x, frames, offsets, out):
+    """out (W, 3): the point x in each wall's frame (t1, t2, n), its height above the wall last."""
+    for k in range(frames.shape[0]):
+        Q = frames[k]
+        for c in range(3):
+            out[k, c] = Q[0, c] * x[0] + Q[1, c] * x[1] + Q[2, c] * x[2]
+        out[k, 2] -= offsets[k]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST, inline="always")
+def image_kernel_local(X, Y, frames, out):
+    """image_kernel of x and y given in each wall's coordinates (wall_coordinates), for callers that couple
+    many pairs: each wall's kernel in its own frame is _image_entries', turned into world components
+    (out = sum over walls of Q G Q^T)."""
     for i in range(3):
         for j in range(3):
             out[i, j] = 0.0
     for k in range(frames.shape[0]):
         Q = frames[k]
-        X0 = Q[0, 0] * x[0] + Q[1, 0] * x[1] + Q[2, 0] * x[2]
-        X1 = Q[0, 1] * x[0] + Q[1, 1] * x[1] + Q[2, 1] * x[2]
-        X2 = Q[0, 2] * x[0] + Q[1, 2] * x[1] + Q[2, 2] * x[2] - offsets[k]
-        Y0 = Q[0, 0] * y[0] + Q[1, 0] * y[1] + Q[2, 0] * y[2]
-        Y1 = Q[0, 1] * y[0] + Q[1, 1] * y[1] + Q[2, 1] * y[2]
-        h = Q[0, 2] * y[0] + Q[1, 2] * y[1] + Q[2, 2] * y[2] - offsets[k]
-        g00, g01, g11, g02, g12, g20, g21, g22 = _image_entries(X0 - Y0, X1 - Y1, X2 + h, h)
-        G = (g00, g01, g02, g01, g11, g12, g20, g21, g22)
+        h = Y[k, 2]
+        g00, g01, g11, g02, g12, g20, g21, g22 = _image_entries(X[k, 0] - Y[k, 0], X[k, 1] - Y[k, 1], X[k, 2] + h, h)
         for i in range(3):
             # (Q G)_i, then out_ij += (Q G)_i . Q_j
-            a0 = Q[i, 0] * G[0] + Q[i, 1] * G[3] + Q[i, 2] * G[6]
-            a1 = Q[i, 0] * G[1] + Q[i, 1] * G[4] + Q[i, 2] * G[7]
-            a2 = Q[i, 0] * G[2] + Q[i, 1] * G[5] + Q[i, 2] * G[8]
+            q0, q1, q2 = Q[i, 0], Q[i, 1], Q[i, 2]
+            a0 = q0 * g00 + q1 * g01 + q2 * g20
+            a1 = q0 * g01 + q1 * g11 + q2 * g21
+            a2 = q0 * g02 + q1 * g12 + q2 * g22
             for j in range(3):
                 out[i, j] += a0 * Q[j, 0] + a1 * Q[j, 1] + a2 * Q[j, 2]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+def image_kernel(x, y, frames, offsets, out):
+    """out (3, 3, world components) = 8 pi mu times the walls' image part of the velocity at x per unit
+    force at y (Blake 1971, less the free-space Stokeslet); x and y above every wall."""
+    X = np.empty((frames.shape[0], 3))
+    Y = np.empty((frames.shape[0], 3))
+    wall_coordinates(x, frames, offsets, X)
+    wall_coordinates(y, frames, offsets, Y)
+    image_kernel_local(X, Y, frames, out)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")

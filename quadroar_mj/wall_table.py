@@ -41,7 +41,7 @@ from .resistance import (
     translation_mobility,
 )
 from .stokes import DEFAULT_WALL_DEGREE
-from .stokes_walls import image_kernel
+from .stokes_walls import image_kernel_local, wall_coordinates
 from .walls import rim_gap, sym3_extremes
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -332,9 +332,12 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
         p2 += 2.0 * (B[0, 1] * B[0, 1] + B[0, 2] * B[0, 2] + B[1, 2] * B[1, 2])
         low[i] = 1.0 / (q + 2.0 * math.sqrt(p2 / 6.0) * (1.0 + 1e-12))  # (its round-off on the safe side)
     cap = 0.5 / max(1, n - 1)
+    local = np.empty((n, nw, 3))  # the centres in each wall's frame
+    for i in range(n):
+        wall_coordinates(centres[i], wframes, offsets, local[i])
     for i in range(n):
         for j in range(i + 1, n):  # the (j, i) block is the transpose (reciprocity)
-            image_kernel(centres[i], centres[j], wframes, offsets, G)
+            image_kernel_local(local[i], local[j], wframes, G)
             d0, d1, d2 = centres[i, 0] - centres[j, 0], centres[i, 1] - centres[j, 1], centres[i, 2] - centres[j, 2]
             r2 = d0 * d0 + d1 * d1 + d2 * d2
             ir = 1.0 / math.sqrt(r2)
