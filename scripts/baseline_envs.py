@@ -1,7 +1,7 @@
 """The closed-loop planner's baseline on each environment: success rate and mean return over seeded
 episodes (discrete primitives, the analytic backend, each environment's default fluid).
 
-Run: python scripts/baseline_envs.py [--episodes 100]
+Run: python scripts/baseline_envs.py [--episodes 100] [--env Quadroar/NearWall-v0 ...]
 """
 
 from __future__ import annotations
@@ -20,11 +20,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--backend", default="analytic")
+    parser.add_argument("--env", nargs="+", choices=quadroar_mj.envs.IDS, help="only these (default: all)")
     args = parser.parse_args()
     print(f"{args.episodes} episodes each, {args.backend} backend, discrete primitives")
     print("| environment | success | mean return | mean steps | steps in contact |")
     print("|---|---|---|---|---|")
-    for env_id in quadroar_mj.envs.IDS:
+    for env_id in args.env or quadroar_mj.envs.IDS:
         env = gym.make(env_id, action="discrete", backend=args.backend)
         planner = policy.ClosedLoop(env)
         start = time.perf_counter()

@@ -305,7 +305,7 @@ class NearWallEnv(PointToPointEnv):
 
     def __init__(self, *, wall_gap=(2.0, 4.0), **kw):
         kw.setdefault("walls", [[-1.0, 0.0, 0.0, -15.0]])
-        kw.setdefault("fluid", "walls")
+        kw.setdefault("fluid", "disk_walls")
         super().__init__(**kw)
         self.wall_gap = wall_gap
 
