@@ -138,6 +138,7 @@ def _stencil(x, n):
 _PAIRS = ((0, 2), (0, 4), (2, 4), (1, 3), (1, 5), (3, 5))
 _KEEP = np.array([7 * i for i in range(6)] + [6 * i + j for i, j in _PAIRS])
 _NF = len(_KEEP)
+assert _NF == 12  # table_entries sums the twelve features in locals
 
 
 @_jit
@@ -183,17 +184,6 @@ def table_entries(params, gap, beta, work):
         e[6 + k] = e[i] * e[j] * f[6 + k]
     for i in range(6):
         e[i] = e[i] * e[i]
-
-
-def table_resistance(params, gap: float, beta: float) -> np.ndarray:
-    """table_entries as the (6, 6) matrix (canonical frame, unit disk and viscosity)."""
-    work = np.empty(_SCRATCH)
-    table_entries(params, gap, beta, work)
-    e = work[8 + _NF : 8 + 2 * _NF]
-    R = np.diag(e[:6])
-    for k, (i, j) in enumerate(_PAIRS):
-        R[i, j] = R[j, i] = e[6 + k]
-    return R
 
 
 #: Scratch numbers _disk_table needs (`scratch`): the canonical frame, then table_entries' work.
