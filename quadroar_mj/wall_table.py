@@ -15,8 +15,10 @@ The model: for each wall the disk's rim gap g and tilt beta give, in the canonic
 R_w(g, beta) above that one wall (translation-rotation coupling included), by cubic Lagrange interpolation
 in (u, t); the disk's resistance is R_free + sum over walls (R_w - R_free) (exact for one wall). Beyond the
 table (g > 20 a) the correction is continued like a / g, its leading order; below it (g < 0.05 a) it is
-held at the floor: contact, not the film, keeps the disks out of the walls. Interactions between disks,
-directly and through the walls, are left out (fluid.model stokes has them).
+held at the floor: contact, not the film, keeps the disks out of the walls. The disks interact as point
+forces, directly and through the walls (coupled_resistance: the Stokeslet and Blake's images between their
+centres, capped; resistance.interacting_resistance inverts the mobility); fluid.model stokes has every
+interaction in full.
 
 Regenerate with `python scripts/make_wall_table.py` (about a minute on two cores; at resolution DEGREE).
 """
