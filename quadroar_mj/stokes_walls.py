@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from . import stokes
-from .resistance import COUPLED_SIG, FAST, cholesky, native_entry
+from .resistance import COUPLED_SIG, FAST, native_entry
 from .walls import rim_gap, rim_gaps_many
 
 _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -635,7 +635,7 @@ def _eliminate(M, nl, K, Kl):
         rr = order[(r + nl) % n]
         for c in range(r + 1):
             L[r, c] = M[rr, order[(c + nl) % n]]
-    if not cholesky(L):
+    if not stokes._cholesky(L):
         return np.empty((0, 0))
     S = np.empty((nl, nl))
     for a in range(nl):
