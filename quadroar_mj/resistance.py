@@ -334,11 +334,12 @@ def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
 
 @_jit
 def inverse3(A, out):
-    """out (3, 3) = A^-1 for A (3, 3) by cofactors (A may be out's own block only if not the same array)."""
+    """out (3, 3) = A^-1 for A (3, 3) by cofactors (out not A itself); returns A's determinant."""
     c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
     c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
     c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
-    inv = 1.0 / (A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02)
+    det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+    inv = 1.0 / det
     out[0, 0] = c00 * inv
     out[1, 0] = c01 * inv
     out[2, 0] = c02 * inv
@@ -348,6 +349,7 @@ def inverse3(A, out):
     out[0, 2] = (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]) * inv
     out[1, 2] = (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]) * inv
     out[2, 2] = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) * inv
+    return det
 
 
 @_jit
@@ -379,15 +381,9 @@ def spd_inverse3(A, out):
     B = np.empty((n, 3, 3))  # P A_kj
     for k in range(n):
         Akk = A[3 * k : 3 * k + 3, 3 * k : 3 * k + 3]
-        m2 = Akk[0, 0] * Akk[1, 1] - Akk[0, 1] * Akk[1, 0]
-        m3 = (
-            Akk[0, 0] * (Akk[1, 1] * Akk[2, 2] - Akk[1, 2] * Akk[2, 1])
-            - Akk[0, 1] * (Akk[1, 0] * Akk[2, 2] - Akk[1, 2] * Akk[2, 0])
-            + Akk[0, 2] * (Akk[1, 0] * Akk[2, 1] - Akk[1, 1] * Akk[2, 0])
-        )
-        if not (Akk[0, 0] > 0.0 and m2 > 0.0 and m3 > 0.0):
+        det = inverse3(Akk, P)  # (P scratch: read only if the block is positive definite)
+        if not (Akk[0, 0] > 0.0 and Akk[0, 0] * Akk[1, 1] - Akk[0, 1] * Akk[1, 0] > 0.0 and det > 0.0):
             return False
-        inverse3(Akk, P)
         for j in range(n):
             if j != k:
                 Akj = A[3 * k : 3 * k + 3, 3 * j : 3 * j + 3]
@@ -405,6 +401,8 @@ def spd_inverse3(A, out):
                 for a in range(3):
                     for b in range(3):
                         Aij[a, b] -= Aki[0, a] * B[j, 0, b] + Aki[1, a] * B[j, 1, b] + Aki[2, a] * B[j, 2, b]
+                        if j > i:  # the lower block mirrored
+                            A[3 * j + b, 3 * i + a] = Aij[a, b]
         for j in range(n):
             if j != k:
                 for a in range(3):
@@ -414,12 +412,6 @@ def spd_inverse3(A, out):
         for a in range(3):
             for b in range(3):
                 A[3 * k + a, 3 * k + b] = -0.5 * (P[a, b] + P[b, a])
-        for i in range(n):  # the lower blocks from the upper ones
-            for j in range(i + 1, n):
-                if i != k and j != k:
-                    for a in range(3):
-                        for b in range(3):
-                            A[3 * j + b, 3 * i + a] = A[3 * i + a, 3 * j + b]
     for i in range(3 * n):  # (the diagonal blocks' own round-off symmetrised)
         for j in range(i + 1):
             v = -0.5 * (A[i, j] + A[j, i])

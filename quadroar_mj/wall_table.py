@@ -44,7 +44,7 @@ from .resistance import (
 )
 from .stokes import DEFAULT_WALL_DEGREE
 from .stokes_walls import image_kernel_local, wall_coordinates
-from .walls import rim_gap, sym3_extremes
+from .walls import rim_gap, sym3_extremes, sym3_spread
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
@@ -310,19 +310,16 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     blocks = np.empty((n, 6, 6))
     T = np.zeros((3 * n, 3 * n))  # the couplings between the disks' translations
     # each disk's smallest translational mobility (when torque free), soft, is needed only where the cap may
-    # bite: below it is low = 1 / (a bound of the largest eigenvalue of R_tt, which bounds the torque-free
-    # one's: sym3_extremes' closed form with its cosine at 1, exact for an axisymmetric R_tt); soft itself
-    # is computed where low does not settle the cap (0 until then)
+    # bite: below it is low = 1 / (q + 2 p of R_tt, sym3_spread: a bound of its largest eigenvalue, which
+    # bounds the torque-free one's; exact for an axisymmetric R_tt); soft itself is computed where low does
+    # not settle the cap (0 until then)
     soft = np.zeros(n)
     low = np.empty(n)
     scratch = np.empty(_SCRATCH)
     for i in range(n):
         _disk_table(radii[i], mu, frames[i], centres[i], params, blocks[i], scratch)
-        B = blocks[i]
-        q = (B[0, 0] + B[1, 1] + B[2, 2]) / 3.0
-        p2 = (B[0, 0] - q) ** 2 + (B[1, 1] - q) ** 2 + (B[2, 2] - q) ** 2
-        p2 += 2.0 * (B[0, 1] * B[0, 1] + B[0, 2] * B[0, 2] + B[1, 2] * B[1, 2])
-        low[i] = 1.0 / (q + 2.0 * math.sqrt(p2 / 6.0) * (1.0 + 1e-12))  # (its round-off on the safe side)
+        q, p, _ = sym3_spread(blocks[i, :3, :3])
+        low[i] = 1.0 / (q + 2.0 * p * (1.0 + 1e-12))  # (its round-off on the safe side)
     cap = 0.5 / max(1, n - 1)
     local = np.empty((n, nw, 3))  # the centres in each wall's frame
     for i in range(n):

@@ -151,15 +151,23 @@ def normalise_walls(walls) -> np.ndarray:
 
 
 @_jit
-def sym3_extremes(A):
-    """Smallest and largest eigenvalue of the symmetric 3x3 matrix A (closed form, Smith 1961)."""
+def sym3_spread(A):
+    """(q, p, p1) of the symmetric 3x3 matrix A: its mean eigenvalue q = trace / 3, the spread
+    p = |A - q I|_F / sqrt(6), so that its eigenvalues are q + 2 p cos(phi + 2 pi k / 3) (Smith 1961) and
+    all lie within q -+ 2 p, and p1 the sum of its squared off-diagonal entries."""
     p1 = A[0, 1] * A[0, 1] + A[0, 2] * A[0, 2] + A[1, 2] * A[1, 2]
     q = (A[0, 0] + A[1, 1] + A[2, 2]) / 3.0
+    p2 = (A[0, 0] - q) ** 2 + (A[1, 1] - q) ** 2 + (A[2, 2] - q) ** 2 + 2.0 * p1
+    return q, math.sqrt(p2 / 6.0), p1
+
+
+@_jit
+def sym3_extremes(A):
+    """Smallest and largest eigenvalue of the symmetric 3x3 matrix A (closed form, Smith 1961)."""
+    q, p, p1 = sym3_spread(A)
     if p1 <= 1e-30 * (q * q + 1e-300):
         d0, d1, d2 = A[0, 0], A[1, 1], A[2, 2]
         return min(d0, d1, d2), max(d0, d1, d2)
-    p2 = (A[0, 0] - q) ** 2 + (A[1, 1] - q) ** 2 + (A[2, 2] - q) ** 2 + 2.0 * p1
-    p = math.sqrt(p2 / 6.0)
     b00, b11, b22 = (A[0, 0] - q) / p, (A[1, 1] - q) / p, (A[2, 2] - q) / p
     b01, b02, b12 = A[0, 1] / p, A[0, 2] / p, A[1, 2] / p
     r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
