@@ -107,6 +107,32 @@ def test_geometry_comes_from_the_swimmer(sw):
     np.testing.assert_allclose(m.jnt_range[m.joint("body_slide_front").id], [sw.stroke_min, sw.stroke_max])
 
 
+@pytest.mark.parametrize("scene", ["free", "tank"])
+def test_simulation_models_go_without_textures_and_step_the_same(scene):
+    """prepare's models drop the scene's textures (seen only in pictures, most of a compile's time): the
+    same bodies, geoms and materials' colours, and a step of the textured model gives the same state."""
+    textured = build.build(PAPER, FreeSpace(1.0), timestep=0.05, scene=scene)
+    bare = build.build(PAPER, FreeSpace(1.0), timestep=0.05, scene=scene, textures=False)
+    assert textured.model.ntex > 0 and bare.model.ntex == 0
+    assert (bare.model.nbody, bare.model.ngeom, bare.model.nmat) == (
+        textured.model.nbody,
+        textured.model.ngeom,
+        textured.model.nmat,
+    )
+    np.testing.assert_array_equal(bare.model.mat_rgba, textured.model.mat_rgba)
+    states = []
+    for built in (textured, bare):
+        d = random_state(built.model, built, np.random.default_rng(3))
+        with mjfluid.drag_callback(built, FreeSpace(1.0)):
+            for _ in range(5):
+                mujoco.mj_step(built.model, d)
+        states.append(np.concatenate([d.qpos, d.qvel]))
+    np.testing.assert_array_equal(states[0], states[1])
+    t = np.linspace(0.0, 1.0, 3)
+    run = mb.prepare(PAPER, PiecewiseLinear((0.0, 1.0), ((0.0,) * 5, (0.1,) * 5)), t, scene=scene)
+    assert run.built.model.ntex == 0
+
+
 def random_state(m, built, rng):
     d = mujoco.MjData(m)
     q = rng.normal(size=4)

@@ -27,6 +27,15 @@ MODEL_DIR = paths.MODELS
 SWIMMER_XML = MODEL_DIR / "quadroar.xml"
 
 
+def _drop_textures(spec: mujoco.MjSpec) -> None:
+    """Remove the spec's textures and the materials' references to them (the materials keep their
+    colours): nothing a simulation computes depends on them."""
+    for material in spec.materials:
+        material.textures = [""] * len(material.textures)
+    for texture in list(spec.textures):
+        spec.delete(texture)
+
+
 def _set_geometry(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
     a, b, l = sw.a, sw.b, sw.l
     half = 0.5 * regime.thickness * a
@@ -158,6 +167,7 @@ def build(
     scene: Scene | str | None = None,
     initial=None,
     contact_step: float | None = None,
+    textures: bool = True,
 ) -> Built:
     """Compile the swimmer for ``sw`` with the fluid attached.
 
@@ -169,6 +179,9 @@ def build(
     initial: (position, quaternion, shape) where matched inertia is matched (default: home).
     contact_step: the step at which the walls' contact time constant is two steps (contact_timeconst);
     default: timestep.
+    textures: keep the scene's textures (skybox, the tank's grid). They are only seen in pictures, and
+    MuJoCo computes them at every compile (about 20 ms, most of a compile): the simulation's models go
+    without (_drop_textures), the renderer's (rendering.Replay) and the viewer's file keep them.
     """
     if drag not in DRAG_PATHS:
         raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
@@ -176,6 +189,8 @@ def build(
     if isinstance(scene, str):
         scene = Scene(scene)
     spec = scene.spec() if scene is not None else mujoco.MjSpec.from_file(str(SWIMMER_XML))
+    if not textures:
+        _drop_textures(spec)
     _set_geometry(spec, sw, regime)
     spec.option.timestep = timestep
     _set_contacts(spec, sw, regime)

@@ -103,6 +103,7 @@ def prepare(
         initial=(position, quaternion, shape0[0]),
         scene=scene,
         contact_step=program.period / settings.CONTACT_STEPS_PER_PERIOD,
+        textures=False,  # a simulation's model is never rendered (rendering.Replay builds its own)
     )
     stokes = mjregime.stokes_number(built.model, fluid, program.period)
     _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
