@@ -14,8 +14,13 @@ the grid: the logarithm of each diagonal entry and the correlation R_ij / sqrt(R
 The model: for each wall the disk's rim gap g and tilt beta give, in the canonical frame, its resistance
 R_w(g, beta) above that one wall (translation-rotation coupling included), by cubic Lagrange interpolation
 in (u, t); the disk's resistance is R_free + sum over walls (R_w - R_free) (exact for one wall). Beyond the
-table (g > 20 a) the correction is continued like a / g, its leading order; below it (g < 0.05 a) it is
-held at the floor: contact, not the film, keeps the disks out of the walls. The disks interact as point
+table (g > 20 a) the correction is continued with its leading orders in the centre's height h (_far): the
+translations by Blake's point-force reflection of the disk's own tensor, (K^-1 + W)^-1 - K, exact to
+first order in a/h, plus the table's remainder at the top falling like (a/h)^2; the translation-rotation
+coupling like (a/h)^2 and the rotations like (a/h)^3, from the table's top; continuous at 20 a and within
+4e-4 of the correction of fresh Stokes solutions at 25-100 a (the a/g continuation first shipped was 1-4 %
+off, growing with the distance). Below the table (g < 0.05 a) it is held at the floor: contact, not the
+film, keeps the disks out of the walls. The disks interact as point
 forces, directly and through the walls (coupled_resistance: the Stokeslet and Blake's images between their
 centres, capped; resistance.interacting_resistance inverts the mobility); fluid.model stokes has every
 interaction in full.
@@ -49,7 +54,7 @@ from .walls import rim_gap, sym3_extremes, sym3_spread
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 #: Rim gaps (radii) of the table; below the first the hydrodynamics is floored (walls.GAP_FLOOR: contact
-#: keeps the disks out), above the last the wall's correction is continued like a / h.
+#: keeps the disks out), above the last the wall's correction is continued by its leading orders (_far).
 GAPS = np.geomspace(0.05, 20.0, 33)
 #: The tilt coordinate t of the table (see the module docstring).
 T = np.linspace(0.0, 1.0, 33)
@@ -116,6 +121,7 @@ def load() -> np.ndarray:
 #: The table's floor and top (radii).
 GAP_FLOOR = float(GAPS[0])
 _GAP_TOP = float(GAPS[-1])
+_LOG_TOP = math.log(1.0 + 1.0 / _GAP_TOP)  # the tilt coordinate's scale at the top
 
 
 @_jit
@@ -145,23 +151,29 @@ assert _NF == 12  # table_entries sums the twelve features in locals
 
 @_jit
 def table_entries(params, gap, beta, work):
-    """A unit disk's resistance at rim gap `gap` (radii, within the table) and tilt beta (radians, 0 to
-    pi/2), in its canonical frame, interpolated from the table features in params (`parameters`: the twelve
-    _KEEP of each node): its nonzero entries, the diagonal then the _PAIRS (R_ij = R_ji), in work[20:32];
-    work: scratch of at least 32 numbers (the caller's, so that a disk near several walls allocates once)."""
+    """A unit disk's resistance at rim gap `gap` (radii, within the table; from its top on, the top row) and
+    tilt beta (radians, 0 to pi/2), in its canonical frame, interpolated from the table features in params
+    (`parameters`: the twelve _KEEP of each node): its nonzero entries, the diagonal then the _PAIRS
+    (R_ij = R_ji), in work[20:32]; work: scratch of at least 32 numbers (the caller's, so that a disk near
+    several walls allocates once)."""
     nw, ng, nt = int(params[0]), int(params[1]), int(params[2])
     u0, du = params[3], params[4]
     base = 5 + 13 * nw
-    u = (math.log(gap) - u0) / du
-    t = math.log(1.0 + beta / (0.5 * math.pi) / gap) / math.log(1.0 + 1.0 / gap) * (nt - 1)
-    iu, xu = _stencil(u, ng)
-    it, xt = _stencil(t, nt)
     wu, wt, f, e = work[:4], work[4:8], work[8 : 8 + _NF], work[8 + _NF : 8 + 2 * _NF]
-    _lagrange4(xu, wu)
+    if gap >= _GAP_TOP:  # the top row alone: its cubic weights in u are (0, 0, 0, 1)
+        iu, first = ng - 4, 3
+        wu[3] = 1.0
+        t = math.log(1.0 + beta / (0.5 * math.pi) / _GAP_TOP) / _LOG_TOP * (nt - 1)
+    else:
+        iu, xu = _stencil((math.log(gap) - u0) / du, ng)
+        first = 0
+        _lagrange4(xu, wu)
+        t = math.log(1.0 + beta / (0.5 * math.pi) / gap) / math.log(1.0 + 1.0 / gap) * (nt - 1)
+    it, xt = _stencil(t, nt)
     _lagrange4(xt, wt)
     # the twelve sums in locals (f and params may alias, as far as the compiler knows)
     f0 = f1 = f2 = f3 = f4 = f5 = f6 = f7 = f8 = f9 = f10 = f11 = 0.0
-    for a in range(4):
+    for a in range(first, 4):
         for b in range(4):
             w = wu[a] * wt[b]
             node = params[base + ((iu + a) * nt + it + b) * _NF : base + ((iu + a) * nt + it + b + 1) * _NF]
@@ -190,6 +202,31 @@ def table_entries(params, gap, beta, work):
 
 #: Scratch numbers _disk_table needs (`scratch`): the canonical frame, then table_entries' work.
 _SCRATCH = 9 + 8 + 2 * _NF
+
+
+@_jit
+def _reflection(h, sin_tilt, cos_tilt):
+    """The translational correction (c0, c1, c2, c02: the canonical frame's (0, 0), (1, 1), (2, 2) and
+    (0, 2) entries) of a unit disk in unit viscosity whose centre is h radii above a wall, to first order in
+    1 / h: Blake's point-force reflection of its own tensor K = diag(32/3, 32/3, 16), (K^-1 + W)^-1 - K, W
+    the image's mobility at the centre, -3 (I + n n^T) / (32 pi h), n = (-sin, 0, cos) the wall normal."""
+    m = -3.0 / (32.0 * math.pi * h)
+    a00 = 3.0 / 32.0 + m * (1.0 + sin_tilt * sin_tilt)
+    a22 = 1.0 / 16.0 + m * (1.0 + cos_tilt * cos_tilt)
+    a02 = -m * sin_tilt * cos_tilt
+    det = a00 * a22 - a02 * a02
+    return a22 / det - 32.0 / 3.0, 1.0 / (3.0 / 32.0 + m) - 32.0 / 3.0, a00 / det - 16.0, -a02 / det
+
+
+@_jit
+def _far(h, q, sin_tilt, cos_tilt, c0, c1, c2, c02):
+    """The translational correction beyond the table, centre h radii above the wall, (c0, c1, c2, c02) the
+    table's at its top and q = h_top / h: the reflection at h plus the table's remainder over the
+    reflection at the top, falling like (a/h)^2 (equal to the table's at the top)."""
+    d0, d1, d2, d02 = _reflection(h, sin_tilt, cos_tilt)
+    t0, t1, t2, t02 = _reflection(h * q, sin_tilt, cos_tilt)
+    q2 = q * q
+    return d0 + q2 * (c0 - t0), d1 + q2 * (c1 - t1), d2 + q2 * (c2 - t2), d02 + q2 * (c02 - t02)
 
 
 @_jit
@@ -231,18 +268,24 @@ def _disk_table(a, mu, frame, centre, params, out, scratch):
         F[1, 1] = F[2, 2] * F[0, 0] - F[0, 2] * F[2, 0]
         F[2, 1] = F[0, 2] * F[1, 0] - F[1, 2] * F[0, 0]
         g = max(gap, GAP_FLOOR)
-        far = 1.0
-        if g > _GAP_TOP:
-            far = _GAP_TOP / g  # the correction's leading order, a / h
-            g = _GAP_TOP
-        table_entries(params, g, math.acos(min(c, 1.0)), work)
+        table_entries(params, min(g, _GAP_TOP), math.acos(min(c, 1.0)), work)
         # out += F C F^T block by block, C the correction over free space in the canonical frame (the free
         # disk there: diag(K, G)); C's blocks are sparse (mirror symmetry, _PAIRS): translation
         # (c0, c1, c2; c02), coupling (t0-r1, t2-r1, t1-r0, t1-r2), rotation (r0, r1, r2; r02)
-        st, sc, sr = mu * a * far, mu * a * a * far, mu * a * a * a * far
-        c0, c1, c2, c02 = st * (e[0] - 32.0 / 3.0), st * (e[1] - 32.0 / 3.0), st * (e[2] - 16.0), st * e[6]
-        r0, r1, r2, r02 = sr * (e[3] - 32.0 / 3.0), sr * (e[4] - 32.0 / 3.0), sr * (e[5] - 32.0 / 3.0), sr * e[11]
-        a01, a21, a10, a12 = sc * e[7], sc * e[8], sc * e[9], sc * e[10]
+        c0, c1, c2, c02 = e[0] - 32.0 / 3.0, e[1] - 32.0 / 3.0, e[2] - 16.0, e[6]
+        r0, r1, r2, r02 = e[3] - 32.0 / 3.0, e[4] - 32.0 / 3.0, e[5] - 32.0 / 3.0, e[11]
+        a01, a21, a10, a12 = e[7], e[8], e[9], e[10]
+        if g > _GAP_TOP:  # beyond the table: its top continued by the leading orders
+            sin_tilt = math.sqrt(max(0.0, 1.0 - c * c))
+            q = (_GAP_TOP + sin_tilt) / (g + sin_tilt)  # the centres' heights, at the top over here
+            c0, c1, c2, c02 = _far(g + sin_tilt, q, sin_tilt, c, c0, c1, c2, c02)
+            q2 = q * q
+            a01, a21, a10, a12 = q2 * a01, q2 * a21, q2 * a10, q2 * a12
+            r0, r1, r2, r02 = q * q2 * r0, q * q2 * r1, q * q2 * r2, q * q2 * r02
+        st, sc, sr = mu * a, mu * a * a, mu * a * a * a
+        c0, c1, c2, c02 = st * c0, st * c1, st * c2, st * c02
+        r0, r1, r2, r02 = sr * r0, sr * r1, sr * r2, sr * r02
+        a01, a21, a10, a12 = sc * a01, sc * a21, sc * a10, sc * a12
         for i in range(3):
             f0, f1, f2 = F[i, 0], F[i, 1], F[i, 2]
             u0, u1, u2 = c0 * f0 + c02 * f2, c1 * f1, c2 * f2 + c02 * f0  # row i of F C_tt

@@ -58,6 +58,28 @@ def test_below_the_table_the_film_is_held_at_the_floor_and_far_away_it_is_free_s
     assert np.abs(flat_disk(1e8) - free).max() < 1e-6 * np.abs(free).max()
 
 
+@pytest.mark.parametrize("tilt", [0.0, 0.8, 0.5 * math.pi])
+def test_beyond_the_table_the_correction_follows_the_stokes_model(tilt):
+    """Beyond the table's top (20 a) the correction is continued by its leading orders (wall_table._far):
+    continuous at the top, and within 1e-3 of the correction of fresh Stokes solutions out to 100 a
+    (measured 2e-5 to 3.7e-4; the a/g continuation first shipped was 1-4 % off, growing with the distance,
+    and fails this)."""
+    frame = np.empty((3, 3))
+    resistance.disk_frame(tilt, frame)
+    solver = stokes_walls.WallSolver(1.0, WALL, stokes.Resolution(stokes.DEFAULT_WALL_DEGREE))
+    model = DiskWalls(1.0, WALL)
+    free = FreeSpace(1.0).resistance(np.zeros((1, 3)), frame[None], np.ones(1))[0]
+
+    def at(fluid, gap):
+        return fluid.resistance(np.array([[0.0, 0.0, gap + math.sin(tilt)]]), frame[None], np.ones(1))
+
+    top = float(wall_table.GAPS[-1])
+    assert np.abs(at(model, top * (1 + 1e-9)) - at(model, top * (1 - 1e-9))).max() < 1e-8
+    for gap in (25.0, 50.0, 100.0):
+        exact = at(solver, gap) - free
+        assert np.abs(at(model, gap) - free - exact).max() < 1e-3 * np.abs(exact).max()
+
+
 def test_several_walls_add_their_corrections():
     """A disk between the floor and a lid adds the two walls' corrections; their translation-rotation
     couplings, opposite by symmetry, cancel."""
