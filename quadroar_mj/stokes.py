@@ -315,12 +315,13 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
-def kernel_moments(ker, WnT, T):
-    """T[a, b, j] = sum_s ker[a, b, s] WnT[j, s]: a test point's kernel (3, 3, S) against the other disk's
-    weighted basis (Kn, S), contiguous in s."""
+def kernel_moments(ker, WnT, V, q):
+    """V[3 a + b, j, q] = sum_s ker[a, b, s] WnT[j, s]: test point q's kernel (3, 3, S) against the other
+    disk's weighted basis (Kn, S), contiguous in s; V (9, Kn, Q) holds every test point's (test_sums)."""
     Kn, S = WnT.shape
     for a in range(3):
         for b in range(3):
+            m = 3 * a + b
             j = 0
             while j + 4 <= Kn:  # four basis functions a pass over the kernel's row
                 a0 = a1 = a2 = a3 = 0.0
@@ -330,27 +331,44 @@ def kernel_moments(ker, WnT, T):
                     a1 += k * WnT[j + 1, s]
                     a2 += k * WnT[j + 2, s]
                     a3 += k * WnT[j + 3, s]
-                T[a, b, j], T[a, b, j + 1], T[a, b, j + 2], T[a, b, j + 3] = a0, a1, a2, a3
+                V[m, j, q], V[m, j + 1, q], V[m, j + 2, q], V[m, j + 3, q] = a0, a1, a2, a3
                 j += 4
             for jj in range(j, Kn):
                 acc = 0.0
                 for s in range(S):
                     acc += ker[a, b, s] * WnT[jj, s]
-                T[a, b, jj] = acc
+                V[m, jj, q] = acc
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
-def add_test_row(out, Wm, q, T):
-    """out[(a, i), (b, j)] += Wm[q, i] T[a, b, j]: test point q's share of a Galerkin block, T (3, 3, Kn)
-    the kernel's moments against the other disk's weighted basis."""
-    K = Wm.shape[1]
-    Kn = T.shape[2]
-    for a in range(3):
+def test_sums(WT, V, out):
+    """out[m, i, j] = sum_q WT[i, q] V[m, j, q]: the test functions (K, Q) against every test point's
+    kernel moments (V (M, Kn, Q), contiguous in q), as contiguous dot products, four j a pass over WT's
+    row. Summing the test points this way rather than adding each one's rank-one share to the block is
+    about twice as fast (the block then streams through memory once, not once per test point)."""
+    K, Q = WT.shape
+    Kn = V.shape[1]
+    for m in range(V.shape[0]):
         for i in range(K):
-            w = Wm[q, i]
-            for b in range(3):
-                for j in range(Kn):
-                    out[a * K + i, b * Kn + j] += w * T[a, b, j]
+            wi = WT[i]
+            j = 0
+            while j + 4 <= Kn:
+                v0, v1, v2, v3 = V[m, j], V[m, j + 1], V[m, j + 2], V[m, j + 3]
+                a0 = a1 = a2 = a3 = 0.0
+                for q in range(Q):
+                    w = wi[q]
+                    a0 += w * v0[q]
+                    a1 += w * v1[q]
+                    a2 += w * v2[q]
+                    a3 += w * v3[q]
+                out[m, i, j], out[m, i, j + 1], out[m, i, j + 2], out[m, i, j + 3] = a0, a1, a2, a3
+                j += 4
+            for jj in range(j, Kn):
+                vj = V[m, jj]
+                acc = 0.0
+                for q in range(Q):
+                    acc += wi[q] * vj[q]
+                out[m, i, jj] = acc
 
 
 @_njit

@@ -153,7 +153,9 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
     Am = np.empty((3, 3))
     An = np.empty((3, 3))
     g = np.empty((3, 3, S))
-    T = np.empty((3, 3, Kn))
+    WmT = np.ascontiguousarray(Wm.T)
+    V = np.empty((9, Kn, Q))  # every test point's kernel moments (stokes.kernel_moments)
+    L = np.empty((9, K, Kn))
     Hw = np.empty((3 * K, 3 * Kn))  # the block in the wall's frame: rows (c, i), columns (d, j)
     U = np.empty((3, K, 3 * Kn))
     for k in range(frames.shape[0]):
@@ -170,7 +172,6 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
             Xl[q, 2] -= offsets[k]
         for s in range(S):
             YlT[2, s] -= offsets[k]
-        Hw[:] = 0.0
         for q in range(Q):
             x0, x1, x2 = Xl[q, 0], Xl[q, 1], Xl[q, 2]
             for s in range(S):
@@ -202,8 +203,13 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
                 g[2, 0, s] = g20
                 g[2, 1, s] = g21
                 g[2, 2, s] = g22
-            stokes.kernel_moments(g, WnT, T)
-            stokes.add_test_row(Hw, Wm, q, T)
+            stokes.kernel_moments(g, WnT, V, q)
+        stokes.test_sums(WmT, V, L)
+        for c in range(3):
+            for d in range(3):
+                for i in range(K):
+                    for j in range(Kn):
+                        Hw[c * K + i, d * Kn + j] = L[3 * c + d, i, j]
         _to_disk_axes(Hw, Am, An, inv8pimu, U, out)
 
 
@@ -221,7 +227,8 @@ def _own_block(X, Wp, E, inv8pimu, frames, offsets, out):
     WT = np.ascontiguousarray(Wp.T)  # (K, Q): contiguous in s
     Am = np.empty((3, 3))
     g = np.empty((8, Q))  # g00, g01, g11, g02, g12, g20, g21, g22 from test point q to s <= q
-    T = np.empty((8, K))
+    # V[m, j, q] = sum_{s <= q} g_m(X_q, X_s) Wp_sj, contiguous in q, summed over q by stokes.test_sums
+    V = np.empty((8, K, Q))
     L = np.empty((8, K, K))
     Hw = np.empty((3 * K, 3 * K))  # the block in the wall's frame: rows (c, i), columns (d, j)
     U = np.empty((3, K, 3 * K))
@@ -236,7 +243,6 @@ def _own_block(X, Wp, E, inv8pimu, frames, offsets, out):
                 Am[c, a] = F[0, c] * E[0, a] + F[1, c] * E[1, a] + F[2, c] * E[2, a]
         for q in range(Q):
             Xl[2, q] -= offsets[k]
-        L[:] = 0.0
         for q in range(Q):
             x0, x1, x2 = Xl[0, q], Xl[1, q], Xl[2, q]
             for s in range(q + 1):
@@ -258,18 +264,14 @@ def _own_block(X, Wp, E, inv8pimu, frames, offsets, out):
                         a1 += gs * WT[j + 1, s]
                         a2 += gs * WT[j + 2, s]
                         a3 += gs * WT[j + 3, s]
-                    T[m, j], T[m, j + 1], T[m, j + 2], T[m, j + 3] = a0, a1, a2, a3
+                    V[m, j, q], V[m, j + 1, q], V[m, j + 2, q], V[m, j + 3, q] = a0, a1, a2, a3
                     j += 4
                 for jj in range(j, K):
                     acc = 0.0
                     for s in range(q + 1):
                         acc += g[m, s] * WT[jj, s]
-                    T[m, jj] = acc
-            for m in range(8):
-                for i in range(K):
-                    w = Wp[q, i]
-                    for j in range(K):
-                        L[m, i, j] += w * T[m, j]
+                    V[m, jj, q] = acc
+        stokes.test_sums(WT, V, L)  # L_m[i, j] = sum_q Wp_qi V_m[j, q]
         for c in range(3):
             for d in range(3):
                 m, mt = which[3 * c + d], which[3 * d + c]
