@@ -1,7 +1,9 @@
 """Benchmark wall scenarios: wall time of each, against the same program in free space (native path).
 
 Run: python scripts/bench_walls.py [--periods 50] [--repeat 5] [--fluid disk_walls]
-Each time is the best of --repeat runs after a warm-up run, all in this one process.
+Each time is the best of --repeat runs after a warm-up run, all in this one process; a scenario's three
+runs (its walls, free space at its defaults, free space at its step settings) take turns, so that the
+machine's drifts in speed touch them alike.
 """
 
 from __future__ import annotations
@@ -33,6 +35,16 @@ def main():
     def seconds(*call_args, **kwargs):
         return best(mb.simulate, *call_args, **kwargs)
 
+    def interleaved(*runs):
+        """The best time of each run (a callable), the runs taking turns --repeat times after a warm-up."""
+        for run in runs:
+            run()
+        times = [[] for _ in runs]
+        for _ in range(args.repeat):
+            for run, spent in zip(runs, times, strict=True):
+                spent.append(timeit.timeit(run, number=1))
+        return [min(spent) for spent in times]
+
     print(
         f"{'scenario':<12} {'walls (s)':>10} {'free space (s)':>15} {'speed':>6}   "
         f"{'free, same steps (s)':>20} {'speed':>6}"
@@ -42,12 +54,15 @@ def main():
         if args.fluid:
             scn = dataclasses.replace(scn, fluid_model=args.fluid)
         t = analytic.sample_times(scn.program, periods=args.periods, samples_per_period=scn.samples_per_period)
-        wall = seconds(scn, t)
         free = dataclasses.replace(scn, scene="free", fluid_model="free_space")
         # free space at its own defaults (the accuracy control: three runs or more, extrapolated); replacing the scene
-        # keeps the wall scenario's settings, so they are given here
-        free_time = seconds(free, t, settings=(Regime(), "native"))
-        same = seconds(free, t, settings=mb.settings_from(scn))  # the wall run's settings: no extrapolation
+        # keeps the wall scenario's settings, so they are given here; then with the wall run's settings (no
+        # extrapolation)
+        wall, free_time, same = interleaved(
+            lambda scn=scn, t=t: mb.simulate(scn, t),
+            lambda free=free, t=t: mb.simulate(free, t, settings=(Regime(), "native")),
+            lambda free=free, scn=scn, t=t: mb.simulate(free, t, settings=mb.settings_from(scn)),
+        )
         print(f"{name:<12} {wall:10.3f} {free_time:15.3f} {free_time / wall:6.0%}   {same:20.3f} {same / wall:6.0%}")
 
     # The analytic solver near a wall (wall_slide never touches it): the pose-dependent Runge-Kutta path
