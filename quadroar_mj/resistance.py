@@ -356,17 +356,22 @@ def inverse3(A, out):
 def translation_mobility(R, out):
     """out (3, 3) = the translational block of R^-1 for a disk's 6x6 resistance R (translation first):
     (R_tt - R_tr R_rr^-1 R_rt)^-1, the disk's velocity per unit force when it is torque free."""
-    P = np.empty((3, 3))
     S = np.empty((3, 3))
+    torque_free_resistance(R, out, S)
+    inverse3(S, out)
+
+
+@_jit
+def torque_free_resistance(R, P, out):
+    """out (3, 3) = R_tt - R_tr R_rr^-1 R_rt for a disk's 6x6 resistance R (translation first): the force
+    per unit velocity when the disk is torque free; P (3, 3) scratch (R_rr^-1)."""
     inverse3(R[3:, 3:], P)
     for i in range(3):
+        h0 = R[i, 3] * P[0, 0] + R[i, 4] * P[1, 0] + R[i, 5] * P[2, 0]  # row i of R_tr R_rr^-1
+        h1 = R[i, 3] * P[0, 1] + R[i, 4] * P[1, 1] + R[i, 5] * P[2, 1]
+        h2 = R[i, 3] * P[0, 2] + R[i, 4] * P[1, 2] + R[i, 5] * P[2, 2]
         for j in range(3):
-            acc = R[i, j]
-            for k in range(3):
-                for m in range(3):
-                    acc -= R[i, 3 + k] * P[k, m] * R[3 + m, j]
-            S[i, j] = acc
-    inverse3(S, out)
+            out[i, j] = R[i, j] - (h0 * R[3, j] + h1 * R[4, j] + h2 * R[5, j])
 
 
 @_jit

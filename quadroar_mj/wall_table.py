@@ -45,11 +45,11 @@ from .resistance import (
     disk_resistance,
     interacting_resistance,
     native_entry,
-    translation_mobility,
+    torque_free_resistance,
 )
 from .stokes import DEFAULT_WALL_DEGREE
 from .stokes_walls import image_kernel_local, wall_coordinates
-from .walls import rim_gap, sym3_extremes, sym3_spread
+from .walls import rim_gap, sym3_largest, sym3_spread
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
@@ -200,7 +200,7 @@ def table_entries(params, gap, beta, work):
         e[i] = e[i] * e[i]
 
 
-#: Scratch numbers _disk_table needs (`scratch`): the canonical frame, then table_entries' work.
+#: Scratch numbers _disk_table needs (`scratch`): nine spare, then table_entries' work.
 _SCRATCH = 9 + 8 + 2 * _NF
 
 
@@ -239,39 +239,46 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
 
 @_jit
 def _disk_table(a, mu, frame, centre, params, out, scratch):
-    """disk_resistance_table with the caller's scratch (_SCRATCH numbers), for callers that fill many."""
+    """disk_resistance_table with the caller's scratch (_SCRATCH numbers), for callers that fill many.
+
+    Every wall's canonical frame shares the disk's normal (up to its sign) and differs from the disk's
+    own axes by a turn about it, so each wall's correction is turned into the disk's axes in closed form
+    (its in-plane direction (x, y) and the normal's sign) and summed there, and the sum is turned into
+    world axes once."""
     i30, i31, i32 = frame[0, 2], frame[1, 2], frame[2, 2]
     disk_resistance(a, mu, i30, i31, i32, out)
     nw = int(params[0])
-    F = scratch[:9].reshape((3, 3))
     work = scratch[9:]
     e = work[8 + _NF : 8 + 2 * _NF]
+    # the corrections summed in the disk's axes: translation (t..) and rotation (w..) symmetric, their
+    # coupling (x.., row translation, column rotation; its (2, 2) entry is zero)
+    t00 = t01 = t11 = t02 = t12 = t22 = 0.0
+    w00 = w01 = w11 = w02 = w12 = w22 = 0.0
+    x00 = x01 = x02 = x10 = x11 = x12 = x20 = x21 = 0.0
+    last_c, beta = -1.0, 0.0
     for w in range(nw):
         wall = params[5 + 4 * w : 9 + 4 * w]
         n0, n1, n2 = wall[0], wall[1], wall[2]
         gap = rim_gap(a, frame, centre, wall) / a
+        v0 = n0 * frame[0, 0] + n1 * frame[1, 0] + n2 * frame[2, 0]  # the wall normal in the disk's axes
+        v1 = n0 * frame[0, 1] + n1 * frame[1, 1] + n2 * frame[2, 1]
         c = n0 * i30 + n1 * i31 + n2 * i32
         sign = 1.0 if c >= 0.0 else -1.0
         c = abs(c)
-        # the canonical frame: i3 the normal on the wall's side, the wall normal towards -i1
-        F[0, 2], F[1, 2], F[2, 2] = sign * i30, sign * i31, sign * i32
-        # i1 along -(the wall normal's part in the disk plane), orthogonalised again against round-off
-        p0, p1, p2 = n0 - c * F[0, 2], n1 - c * F[1, 2], n2 - c * F[2, 2]
-        d = p0 * F[0, 2] + p1 * F[1, 2] + p2 * F[2, 2]
-        p0, p1, p2 = p0 - d * F[0, 2], p1 - d * F[1, 2], p2 - d * F[2, 2]
-        norm = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-        if norm > 1e-9:
-            F[0, 0], F[1, 0], F[2, 0] = -p0 / norm, -p1 / norm, -p2 / norm
+        # the canonical frame in the disk's axes: i3 = sign e3, i1 = (x, y, 0) along -(the wall normal's
+        # part in the disk plane), i2 = i3 x i1 = sign (-y, x, 0)
+        rho = math.sqrt(v0 * v0 + v1 * v1)
+        if rho > 1e-9:
+            x, y = -v0 / rho, -v1 / rho
         else:  # a flat disk (to 1e-9): any direction in its plane, R is axisymmetric there
-            F[0, 0], F[1, 0], F[2, 0] = frame[0, 0], frame[1, 0], frame[2, 0]
-        F[0, 1] = F[1, 2] * F[2, 0] - F[2, 2] * F[1, 0]
-        F[1, 1] = F[2, 2] * F[0, 0] - F[0, 2] * F[2, 0]
-        F[2, 1] = F[0, 2] * F[1, 0] - F[1, 2] * F[0, 0]
+            x, y = 1.0, 0.0
         g = max(gap, GAP_FLOOR)
-        table_entries(params, min(g, _GAP_TOP), math.acos(min(c, 1.0)), work)
-        # out += F C F^T block by block, C the correction over free space in the canonical frame (the free
-        # disk there: diag(K, G)); C's blocks are sparse (mirror symmetry, _PAIRS): translation
-        # (c0, c1, c2; c02), coupling (t0-r1, t2-r1, t1-r0, t1-r2), rotation (r0, r1, r2; r02)
+        if c != last_c:  # opposite walls share the tilt
+            last_c, beta = c, math.acos(min(c, 1.0))
+        table_entries(params, min(g, _GAP_TOP), beta, work)
+        # C, the correction over free space in the canonical frame (the free disk there: diag(K, G)), is
+        # sparse (mirror symmetry, _PAIRS): translation (c0, c1, c2; c02), coupling (t0-r1, t2-r1, t1-r0,
+        # t1-r2), rotation (r0, r1, r2; r02)
         c0, c1, c2, c02 = e[0] - 32.0 / 3.0, e[1] - 32.0 / 3.0, e[2] - 16.0, e[6]
         r0, r1, r2, r02 = e[3] - 32.0 / 3.0, e[4] - 32.0 / 3.0, e[5] - 32.0 / 3.0, e[11]
         a01, a21, a10, a12 = e[7], e[8], e[9], e[10]
@@ -282,29 +289,57 @@ def _disk_table(a, mu, frame, centre, params, out, scratch):
             q2 = q * q
             a01, a21, a10, a12 = q2 * a01, q2 * a21, q2 * a10, q2 * a12
             r0, r1, r2, r02 = q * q2 * r0, q * q2 * r1, q * q2 * r2, q * q2 * r02
-        st, sc, sr = mu * a, mu * a * a, mu * a * a * a
-        c0, c1, c2, c02 = st * c0, st * c1, st * c2, st * c02
-        r0, r1, r2, r02 = sr * r0, sr * r1, sr * r2, sr * r02
-        a01, a21, a10, a12 = sc * a01, sc * a21, sc * a10, sc * a12
-        for i in range(3):
-            f0, f1, f2 = F[i, 0], F[i, 1], F[i, 2]
-            u0, u1, u2 = c0 * f0 + c02 * f2, c1 * f1, c2 * f2 + c02 * f0  # row i of F C_tt
-            v0, v1, v2 = a10 * f1, a01 * f0 + a21 * f2, a12 * f1  # of F C_tr
-            w0, w1, w2 = r0 * f0 + r02 * f2, r1 * f1, r2 * f2 + r02 * f0  # of F C_rr
-            for j in range(3):
-                g0, g1, g2 = F[j, 0], F[j, 1], F[j, 2]
-                x = v0 * g0 + v1 * g1 + v2 * g2
-                out[i, 3 + j] += x
-                out[3 + j, i] += x
-                if j >= i:  # the symmetric blocks from their upper triangles, mirrored
-                    x = u0 * g0 + u1 * g1 + u2 * g2
-                    out[i, j] += x
-                    if j > i:
-                        out[j, i] += x
-                    x = w0 * g0 + w1 * g1 + w2 * g2
-                    out[3 + i, 3 + j] += x
-                    if j > i:
-                        out[3 + j, 3 + i] += x
+        # F C F^T in the disk's axes, F = (i1, i2, i3) above
+        xx, yy, xy = x * x, y * y, x * y
+        t00 += c0 * xx + c1 * yy
+        t11 += c0 * yy + c1 * xx
+        t01 += (c0 - c1) * xy
+        t22 += c2
+        t02 += sign * c02 * x
+        t12 += sign * c02 * y
+        w00 += r0 * xx + r1 * yy
+        w11 += r0 * yy + r1 * xx
+        w01 += (r0 - r1) * xy
+        w22 += r2
+        w02 += sign * r02 * x
+        w12 += sign * r02 * y
+        s10, s01 = sign * a10, sign * a01  # a10 i2 i1^T + a01 i1 i2^T + a21 i3 i2^T + a12 i2 i3^T
+        x00 -= (s10 + s01) * xy
+        x11 += (s10 + s01) * xy
+        x01 += s01 * xx - s10 * yy
+        x10 += s10 * xx - s01 * yy
+        x20 -= a21 * y
+        x21 += a21 * x
+        x02 -= a12 * y
+        x12 += a12 * x
+    # out += E S E^T block by block, S the sum (scaled to the disk's radius and the viscosity)
+    st, sc, sr = mu * a, mu * a * a, mu * a * a * a
+    for i in range(3):
+        f0, f1, f2 = frame[i, 0], frame[i, 1], frame[i, 2]
+        # row i of E S_tt, E S_tr, E S_rr
+        u0 = st * (f0 * t00 + f1 * t01 + f2 * t02)
+        u1 = st * (f0 * t01 + f1 * t11 + f2 * t12)
+        u2 = st * (f0 * t02 + f1 * t12 + f2 * t22)
+        p0 = sc * (f0 * x00 + f1 * x10 + f2 * x20)
+        p1 = sc * (f0 * x01 + f1 * x11 + f2 * x21)
+        p2 = sc * (f0 * x02 + f1 * x12)
+        q0 = sr * (f0 * w00 + f1 * w01 + f2 * w02)
+        q1 = sr * (f0 * w01 + f1 * w11 + f2 * w12)
+        q2 = sr * (f0 * w02 + f1 * w12 + f2 * w22)
+        for j in range(3):
+            g0, g1, g2 = frame[j, 0], frame[j, 1], frame[j, 2]
+            v = p0 * g0 + p1 * g1 + p2 * g2
+            out[i, 3 + j] += v
+            out[3 + j, i] += v
+            if j >= i:  # the symmetric blocks from their upper triangles, mirrored
+                v = u0 * g0 + u1 * g1 + u2 * g2
+                out[i, j] += v
+                if j > i:
+                    out[j, i] += v
+                v = q0 * g0 + q1 * g1 + q2 * g2
+                out[3 + i, 3 + j] += v
+                if j > i:
+                    out[3 + j, 3 + i] += v
 
 
 @_jit
@@ -349,7 +384,8 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     for w in range(nw):
         offsets[w] = params[5 + 4 * w + 3]
     G = np.empty((3, 3))
-    mob = np.empty((3, 3))
+    torque_free = np.empty((3, 3))
+    scratch3 = np.empty((3, 3))
     blocks = np.empty((n, 6, 6))
     T = np.zeros((3 * n, 3 * n))  # the couplings between the disks' translations
     # each disk's smallest translational mobility (when torque free), soft, is needed only where the cap may
@@ -386,8 +422,8 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
             if cap * math.sqrt(low[i] * low[j]) < norm:
                 for k in (i, j):
                     if soft[k] == 0.0:
-                        translation_mobility(blocks[k], mob)
-                        soft[k] = sym3_extremes(mob)[0]
+                        torque_free_resistance(blocks[k], scratch3, torque_free)
+                        soft[k] = 1.0 / sym3_largest(torque_free)  # the torque-free mobility's smallest eigenvalue
                 scale = min(1.0, cap * math.sqrt(soft[i] * soft[j]) / norm)
             for a in range(3):
                 for b in range(3):

@@ -162,29 +162,55 @@ def sym3_spread(A):
 
 
 @_jit
-def sym3_extremes(A):
-    """Smallest and largest eigenvalue of the symmetric 3x3 matrix A (closed form, Smith 1961)."""
+def _sym3_angle(A):
+    """(q, p, phi, diagonal) of the symmetric 3x3 matrix A: its eigenvalues are q + 2 p cos(phi + 2 pi k / 3),
+    k = 0 the largest, k = 1 the smallest (Smith 1961); diagonal: A is diagonal to round-off (then its
+    diagonal entries are the eigenvalues and p, phi are not computed)."""
     q, p, p1 = sym3_spread(A)
     if p1 <= 1e-30 * (q * q + 1e-300):
-        d0, d1, d2 = A[0, 0], A[1, 1], A[2, 2]
-        return min(d0, d1, d2), max(d0, d1, d2)
+        return q, 0.0, 0.0, True
     b00, b11, b22 = (A[0, 0] - q) / p, (A[1, 1] - q) / p, (A[2, 2] - q) / p
     b01, b02, b12 = A[0, 1] / p, A[0, 2] / p, A[1, 2] / p
     r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
     r = min(1.0, max(-1.0, r))
-    phi = math.acos(r) / 3.0
-    largest = q + 2.0 * p * math.cos(phi)
-    smallest = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
-    return smallest, largest
+    return q, p, math.acos(r) / 3.0, False
+
+
+@_jit
+def sym3_extremes(A):
+    """Smallest and largest eigenvalue of the symmetric 3x3 matrix A (closed form, Smith 1961)."""
+    q, p, phi, diagonal = _sym3_angle(A)
+    if diagonal:
+        d0, d1, d2 = A[0, 0], A[1, 1], A[2, 2]
+        return min(d0, d1, d2), max(d0, d1, d2)
+    return q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0), q + 2.0 * p * math.cos(phi)
+
+
+@_jit
+def sym3_largest(A):
+    """The largest eigenvalue of the symmetric 3x3 matrix A (sym3_extremes' second, one cosine less)."""
+    q, p, phi, diagonal = _sym3_angle(A)
+    if diagonal:
+        return max(A[0, 0], A[1, 1], A[2, 2])
+    return q + 2.0 * p * math.cos(phi)
+
+
+@_jit
+def sym3_extremes_mean(A):
+    """The mean of the smallest and largest eigenvalue of the symmetric 3x3 matrix A: q + p cos(phi + pi/3)
+    (sym3_extremes' two cosines summed into one)."""
+    q, p, phi, diagonal = _sym3_angle(A)
+    if diagonal:
+        d0, d1, d2 = A[0, 0], A[1, 1], A[2, 2]
+        return 0.5 * (min(d0, d1, d2) + max(d0, d1, d2))
+    return q + p * math.cos(phi + math.pi / 3.0)
 
 
 @_jit
 def matched_mass(R, dt):
     """(mass, inertia) matching a disk's 6x6 resistance R: dt x the mean of the extreme eigenvalues of
     its translational and of its rotational block (model.py, "matched" inertia)."""
-    lo, hi = sym3_extremes(R[:3, :3])
-    rlo, rhi = sym3_extremes(R[3:, 3:])
-    return dt * 0.5 * (lo + hi), dt * 0.5 * (rlo + rhi)
+    return dt * sym3_extremes_mean(R[:3, :3]), dt * sym3_extremes_mean(R[3:, 3:])
 
 
 # Native entry points, called by mj/native/drag.c for every disk and step (no GIL, no Python).

@@ -134,6 +134,16 @@ class Built:
     wall_geoms: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
     contact_step: float = 0.0  # contact_timeconst's
     wall_timeconst: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # as given in the scene
+    # what set_timestep writes, found once (it runs around every rollout call): the model's option struct,
+    # its wall solref and servo armature arrays (views), the servo dofs and their armature per unit step
+    _stepping: tuple = dataclasses.field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        m = self.model
+        ids = self.servo_ids
+        dofs = m.jnt_dofadr[m.actuator_trnid[ids, 0]]
+        per_dt = -m.actuator_biasprm[ids, 2] * m.actuator_gear[ids, 0] ** 2
+        object.__setattr__(self, "_stepping", (m.opt, m.geom_solref, m.dof_armature, dofs, per_dt))
 
 
 DRAG_PATHS = ("native", "callback", "actuators", "none")
@@ -229,14 +239,12 @@ def build(
 def set_timestep(built: Built, dt: float) -> None:
     """Step the model with dt; with matched inertia, the servo joints' armature follows (kv dt, see the
     module docstring)."""
-    m = built.model
-    m.opt.timestep = dt
+    opt, solref, armature, dofs, per_dt = built._stepping
+    opt.timestep = dt
     if built.wall_geoms.size:  # the contact force the same function of the penetration at every step
-        m.geom_solref[built.wall_geoms, 0] = np.maximum(built.wall_timeconst, contact_timeconst(dt, built.contact_step))
+        solref[built.wall_geoms, 0] = np.maximum(built.wall_timeconst, contact_timeconst(dt, built.contact_step))
     if built.inertia == "matched":
-        ids = built.servo_ids
-        dofs = m.jnt_dofadr[m.actuator_trnid[ids, 0]]
-        m.dof_armature[dofs] = -m.actuator_biasprm[ids, 2] * m.actuator_gear[ids, 0] ** 2 * dt
+        armature[dofs] = per_dt * dt
 
 
 VIEWER_XML = MODEL_DIR / "quadroar_free_space.xml"

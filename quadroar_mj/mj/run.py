@@ -243,6 +243,7 @@ class stepping:
                     states = np.empty((1, ctrl.shape[0], nstate))
                     sensors = np.empty((1, ctrl.shape[0], m.nsensordata))
                     k = 0  # step offset in the block
+                    first = i
                     while i < b:
                         # a run of the block: consecutive intervals with the same step, one rollout call
                         j = i + 1
@@ -266,11 +267,12 @@ class stepping:
                                 skip_checks=True,
                             )
                         qpos[i + 1 : j + 1] = _qpos(m, states[0, k + np.cumsum(subs[i:j]) - 1])
-                        contacts.record(i, sensors[0, k : k + n], subs[i:j])
                         state = states[0, k + n - 1].copy()
                         k += n
                         i = j
                         build.set_timestep(run.built, self.dt)  # between rollout calls, as built
+                        if i == b:  # the block's contacts, at once (before its last sample is handed on)
+                            contacts.record(first, sensors[0, :k], subs[first:b])
                         yield i
         finally:
             build.set_timestep(run.built, self.dt)
