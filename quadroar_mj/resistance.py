@@ -353,18 +353,10 @@ def inverse3(A, out):
 
 
 @_jit
-def translation_mobility(R, out):
-    """out (3, 3) = the translational block of R^-1 for a disk's 6x6 resistance R (translation first):
-    (R_tt - R_tr R_rr^-1 R_rt)^-1, the disk's velocity per unit force when it is torque free."""
-    S = np.empty((3, 3))
-    torque_free_resistance(R, out, S)
-    inverse3(S, out)
-
-
-@_jit
 def torque_free_resistance(R, P, out):
     """out (3, 3) = R_tt - R_tr R_rr^-1 R_rt for a disk's 6x6 resistance R (translation first): the force
-    per unit velocity when the disk is torque free; P (3, 3) scratch (R_rr^-1)."""
+    per unit velocity when the disk is torque free, the inverse of R^-1's translational block; P (3, 3)
+    scratch (R_rr^-1)."""
     inverse3(R[3:, 3:], P)
     for i in range(3):
         h0 = R[i, 3] * P[0, 0] + R[i, 4] * P[1, 0] + R[i, 5] * P[2, 0]  # row i of R_tr R_rr^-1

@@ -344,8 +344,9 @@ def kernel_moments(ker, WnT, V, q):
 def test_sums(WT, V, out):
     """out[m, i, j] = sum_q WT[i, q] V[m, j, q]: the test functions (K, Q) against every test point's
     kernel moments (V (M, Kn, Q), contiguous in q), as contiguous dot products, four j a pass over WT's
-    row. Summing the test points this way rather than adding each one's rank-one share to the block is
-    about twice as fast (the block then streams through memory once, not once per test point)."""
+    row. Summing the test points this way rather than adding each one's rank-one share to the block
+    streams the block through memory once, not once per test point (a near disk's own image block on
+    wall_slide: 77.6 -> 48.8 microseconds)."""
     K, Q = WT.shape
     Kn = V.shape[1]
     for m in range(V.shape[0]):

@@ -177,18 +177,8 @@ def _sym3_angle(A):
 
 
 @_jit
-def sym3_extremes(A):
-    """Smallest and largest eigenvalue of the symmetric 3x3 matrix A (closed form, Smith 1961)."""
-    q, p, phi, diagonal = _sym3_angle(A)
-    if diagonal:
-        d0, d1, d2 = A[0, 0], A[1, 1], A[2, 2]
-        return min(d0, d1, d2), max(d0, d1, d2)
-    return q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0), q + 2.0 * p * math.cos(phi)
-
-
-@_jit
 def sym3_largest(A):
-    """The largest eigenvalue of the symmetric 3x3 matrix A (sym3_extremes' second, one cosine less)."""
+    """The largest eigenvalue of the symmetric 3x3 matrix A (closed form, Smith 1961)."""
     q, p, phi, diagonal = _sym3_angle(A)
     if diagonal:
         return max(A[0, 0], A[1, 1], A[2, 2])
@@ -197,8 +187,8 @@ def sym3_largest(A):
 
 @_jit
 def sym3_extremes_mean(A):
-    """The mean of the smallest and largest eigenvalue of the symmetric 3x3 matrix A: q + p cos(phi + pi/3)
-    (sym3_extremes' two cosines summed into one)."""
+    """The mean of the smallest and largest eigenvalue of the symmetric 3x3 matrix A: q + p cos(phi + pi/3),
+    their two cosines (_sym3_angle) summed into one."""
     q, p, phi, diagonal = _sym3_angle(A)
     if diagonal:
         d0, d1, d2 = A[0, 0], A[1, 1], A[2, 2]

@@ -227,11 +227,12 @@ def test_interacting_resistance_is_the_inverse_of_the_grand_mobility(n, seed, st
 
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1))
-def test_the_torque_free_mobility_is_the_block_of_the_inverse(seed):
+def test_the_torque_free_resistance_inverts_the_block_of_the_inverse(seed):
     R = random_spd(np.random.default_rng(seed), 6, floor=0.1)
     out = np.empty((3, 3))
-    resistance.translation_mobility(R, out)
-    np.testing.assert_allclose(out, np.linalg.inv(R)[:3, :3], rtol=1e-9, atol=1e-12 * np.abs(out).max())
+    resistance.torque_free_resistance(R, np.empty((3, 3)), out)
+    expected = np.linalg.inv(np.linalg.inv(R)[:3, :3])
+    np.testing.assert_allclose(out, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
 
 
 def test_oseen_is_the_inverse_of_its_mobility():

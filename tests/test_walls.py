@@ -511,8 +511,8 @@ def test_random_strokes_in_the_tank_stay_out_of_the_walls(steps, rpy, position, 
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), diagonal=st.booleans())
 def test_the_closed_form_eigenvalues_are_numpys(seed, diagonal):
-    """sym3_extremes, sym3_largest and sym3_extremes_mean (the matched inertia and the cap of disk_walls use
-    them every step) against numpy's eigenvalues, on symmetric matrices, diagonal ones included."""
+    """sym3_largest and sym3_extremes_mean (the cap of disk_walls and the matched inertia use them every
+    step) against numpy's eigenvalues, on symmetric matrices, diagonal ones included."""
     rng = np.random.default_rng(seed)
     if diagonal:
         A = np.diag(rng.uniform(0.1, 10.0, 3))
@@ -521,7 +521,5 @@ def test_the_closed_form_eigenvalues_are_numpys(seed, diagonal):
         A = B @ B.T + 0.01 * np.eye(3)
     ev = np.linalg.eigvalsh(A)
     scale = np.abs(ev).max()
-    lo, hi = walls.sym3_extremes(A)
-    assert abs(lo - ev[0]) < 1e-12 * scale and abs(hi - ev[-1]) < 1e-12 * scale
     assert abs(walls.sym3_largest(A) - ev[-1]) < 1e-12 * scale
     assert abs(walls.sym3_extremes_mean(A) - 0.5 * (ev[0] + ev[-1])) < 1e-12 * scale
