@@ -200,8 +200,8 @@ def table_entries(params, gap, beta, work):
         e[i] = e[i] * e[i]
 
 
-#: Scratch numbers _disk_table needs (`scratch`): nine spare, then table_entries' work.
-_SCRATCH = 9 + 8 + 2 * _NF
+#: Scratch numbers _disk_table needs (`scratch`): table_entries' work.
+_SCRATCH = 8 + 2 * _NF
 
 
 @_jit
@@ -238,6 +238,15 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
 
 
 @_jit
+def _turned(c0, c1, c2, c02, x, y, sign):
+    """A symmetric block of the canonical frame's sparsity (c0, c1, c2 on the diagonal, c02 off it), F C F^T
+    in the disk's axes, F = (i1, i2, i3) with i1 = (x, y, 0), i3 = sign e3: its (0, 0), (1, 1), (0, 1),
+    (2, 2), (0, 2) and (1, 2) entries."""
+    xx, yy, xy = x * x, y * y, x * y
+    return c0 * xx + c1 * yy, c0 * yy + c1 * xx, (c0 - c1) * xy, c2, sign * c02 * x, sign * c02 * y
+
+
+@_jit
 def _disk_table(a, mu, frame, centre, params, out, scratch):
     """disk_resistance_table with the caller's scratch (_SCRATCH numbers), for callers that fill many.
 
@@ -248,7 +257,7 @@ def _disk_table(a, mu, frame, centre, params, out, scratch):
     i30, i31, i32 = frame[0, 2], frame[1, 2], frame[2, 2]
     disk_resistance(a, mu, i30, i31, i32, out)
     nw = int(params[0])
-    work = scratch[9:]
+    work = scratch
     e = work[8 + _NF : 8 + 2 * _NF]
     # the corrections summed in the disk's axes: translation (t..) and rotation (w..) symmetric, their
     # coupling (x.., row translation, column rotation; its (2, 2) entry is zero)
@@ -290,19 +299,11 @@ def _disk_table(a, mu, frame, centre, params, out, scratch):
             a01, a21, a10, a12 = q2 * a01, q2 * a21, q2 * a10, q2 * a12
             r0, r1, r2, r02 = q * q2 * r0, q * q2 * r1, q * q2 * r2, q * q2 * r02
         # F C F^T in the disk's axes, F = (i1, i2, i3) above
+        d00, d11, d01, d22, d02, d12 = _turned(c0, c1, c2, c02, x, y, sign)
+        t00, t11, t01, t22, t02, t12 = t00 + d00, t11 + d11, t01 + d01, t22 + d22, t02 + d02, t12 + d12
+        d00, d11, d01, d22, d02, d12 = _turned(r0, r1, r2, r02, x, y, sign)
+        w00, w11, w01, w22, w02, w12 = w00 + d00, w11 + d11, w01 + d01, w22 + d22, w02 + d02, w12 + d12
         xx, yy, xy = x * x, y * y, x * y
-        t00 += c0 * xx + c1 * yy
-        t11 += c0 * yy + c1 * xx
-        t01 += (c0 - c1) * xy
-        t22 += c2
-        t02 += sign * c02 * x
-        t12 += sign * c02 * y
-        w00 += r0 * xx + r1 * yy
-        w11 += r0 * yy + r1 * xx
-        w01 += (r0 - r1) * xy
-        w22 += r2
-        w02 += sign * r02 * x
-        w12 += sign * r02 * y
         s10, s01 = sign * a10, sign * a01  # a10 i2 i1^T + a01 i1 i2^T + a21 i3 i2^T + a12 i2 i3^T
         x00 -= (s10 + s01) * xy
         x11 += (s10 + s01) * xy
