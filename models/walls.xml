@@ -9,7 +9,8 @@
            from soft to nearly hard across the swimmer's contact margin (no jitter), and taking
            precedence over the swimmer's geoms (priority). quadroar_mj.mj.build sets the swimmer's margin
            and, to match it, the solimp width and a time constant of at least 2 steps for each run.
-           Walls collide with the swimmer's collision geoms only (conaffinity 2). -->
+           Walls collide with the swimmer's collision geoms only (conaffinity 2); quadroar_mj.mj.build
+           compiles those contacts as contact pairs, the ones MuJoCo's search would find. -->
       <geom type="plane" contype="0" conaffinity="2" priority="1" solimp="0.3 0.999 0.2" solref="0.02 1"
             condim="1" rgba="0.75 0.85 0.95 0.25" group="1"/>
     </default>

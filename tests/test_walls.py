@@ -2,6 +2,7 @@
 refusal, and the swimmer pushing into a wall in MuJoCo (symmetry, no penetration, no instability)."""
 
 import dataclasses
+import functools
 import json
 import math
 import warnings
@@ -15,10 +16,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, cli, lie, scenario, walls
+from quadroar_mj import scene as scene_lib
 from quadroar_mj.fluid import DiskWalls, FreeSpace, PlaneWalls
 from quadroar_mj.mj import build, names
 from quadroar_mj.mj import regime as mjregime
 from quadroar_mj.mj import run as mb
+from quadroar_mj.regime import Regime
 from quadroar_mj.swimmer import Swimmer
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -381,6 +384,53 @@ def test_contact_holds_without_bounce_jitter_or_penetration(name, fluid, periods
     assert speed.max() < 2.0 * shape_speed
     # no jitter: hard frictional contact chattered here at 0.13 a (99th percentile); now under 0.06 a
     assert np.percentile(zigzag(traj.position), 99) < 0.1 * a
+
+
+@pytest.mark.parametrize(("name", "fluid"), [("tank", "disk_walls"), ("corner", "walls"), ("wall_45", "free_space")])
+def test_wall_contact_pairs_give_the_runs_of_mujocos_search(name, fluid, monkeypatch):
+    """The wall contacts as contact pairs (build._wall_pairs) are the contacts MuJoCo's own search finds:
+    every sample and every step's contact record the same, bit for bit, pressed into walls and edges."""
+    scn, t, paired = contact_run(name, fluid, periods=30)
+    model = mb.prepare(scn.swimmer, scn.program, t[:3], regime=mb.settings_from(scn)[0], scene=scn.scene).built.model
+    assert model.npair == 7 * len(scn.scene.walls) and not model.geom_contype.any()
+    assert paired.extra["contact_force"].max() > 0  # it met the walls
+    monkeypatch.setattr(build, "build", functools.partial(build.build, pairs=False))
+    searched = mb.simulate(scn, t)
+    for key in ("position", "quaternion", "shape"):
+        np.testing.assert_array_equal(getattr(paired, key), getattr(searched, key))
+    for key in ("wall_gap", "contact_force"):
+        np.testing.assert_array_equal(paired.extra[key], searched.extra[key])
+
+
+def test_wall_contact_pairs_are_made_only_where_they_are_all_the_contacts():
+    """Where the search could find another contact (a geom of the scene's own that collides, a wall that
+    does not outrank the swimmer), the spec is left to MuJoCo's search, untouched."""
+    regime = Regime()
+
+    def spec_of(edit=None):
+        spec = scene_lib.Scene("tank").spec()
+        build._set_geometry(spec, Swimmer(), regime)
+        build._set_contacts(spec, Swimmer(), regime)
+        if edit:
+            edit(spec)
+        return spec
+
+    spec = spec_of()
+    assert build._wall_pairs(spec) and len(spec.pairs) == 6 * 7
+    assert not any(g.contype or g.conaffinity for g in spec.geoms)
+    pair = next(p for p in spec.pairs if (p.geomname1, p.geomname2) == ("wall_x+", "D1_collision"))
+    assert pair.condim == 1 and pair.margin == regime.contact_margin * Swimmer().a
+
+    def obstacle(spec):
+        spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[1, 1, 1], pos=[0, 0, -10], conaffinity=2)
+
+    def low_wall(spec):
+        spec.geom("wall_z-").priority = 0
+
+    for edit in (obstacle, low_wall):
+        spec = spec_of(edit)
+        assert not build._wall_pairs(spec)
+        assert len(spec.pairs) == 0 and sum(g.conaffinity == 2 for g in spec.geoms) >= 6
 
 
 @pytest.mark.parametrize("fluid", ["walls", "free_space"])

@@ -87,6 +87,47 @@ def _set_contacts(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime) -> None:
             geom.solimp[:3] = [0.3, 0.999, 0.8 * margin]
 
 
+def _meet(g1: mujoco.MjsGeom, g2: mujoco.MjsGeom) -> bool:
+    """MuJoCo's collision filter: can geoms g1 and g2 (in different bodies) touch?"""
+    return bool(g1.contype & g2.conaffinity or g2.contype & g1.conaffinity)
+
+
+def _wall_pairs(spec: mujoco.MjSpec) -> bool:
+    """Replace MuJoCo's search for contacts (broad phase, mid phase, filters, every step) by the pairs it
+    would find: each wall (geom wall*) with each swimmer collision geom (*_collision) that the filter lets
+    meet it, with the contact parameters MuJoCo mixes for them (the wall's condim, friction, solref and
+    solimp, as it takes precedence (priority); the larger margin and gap). The same contacts, about 1 us
+    a step less in the closed tank (scripts/bench_walls.py). Done only where those are all the contacts the
+    search could find: no other geom that collides, no contact pairs or exclusions of the scene's own, no
+    two swimmer geoms or two walls that would touch, every wall above its swimmer geoms in priority;
+    otherwise the spec is left to MuJoCo's search. Returns whether it was done."""
+    walls = [g for g in spec.geoms if g.name.startswith("wall")]
+    mine = [g for g in spec.geoms if g.name.endswith("_collision")]
+    colliding = [g for g in spec.geoms if g.contype or g.conaffinity]
+    if not walls or spec.pairs or spec.excludes or len(colliding) != len(walls) + len(mine):
+        return False
+    if any(_meet(g, h) for group in (walls, mine) for k, g in enumerate(group) for h in group[k + 1 :]):
+        return False
+    pairs = [(w, g) for w in walls for g in mine if _meet(w, g)]
+    if any(w.priority <= g.priority for w, g in pairs):
+        return False
+    for w, g in pairs:
+        slide, spin, roll = w.friction
+        spec.add_pair(
+            geomname1=w.name,
+            geomname2=g.name,
+            condim=w.condim,
+            friction=[slide, slide, spin, roll, roll],
+            solref=list(w.solref),
+            solimp=list(w.solimp),
+            margin=max(w.margin, g.margin),
+            gap=max(w.gap, g.gap),
+        )
+    for g in colliding:
+        g.contype = g.conaffinity = 0
+    return True
+
+
 def contact_timeconst(dt: float, contact_step: float) -> float:
     """The walls' contact time constant at a step dt: 2 sqrt(dt contact_step), 2 dt at contact_step.
 
@@ -133,9 +174,10 @@ class Built:
     inertia: str  # "light" or "matched"
     wall_geoms: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
     contact_step: float = 0.0  # contact_timeconst's
-    wall_timeconst: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # as given in the scene
+    wall_pairs: bool = False  # the wall contacts are the model's contact pairs (_wall_pairs), not its search's
     # what set_timestep writes, found once (it runs around every rollout call): the model's option struct,
-    # its wall solref and servo armature arrays (views), the servo dofs and their armature per unit step
+    # the solref rows of its wall contacts (the pairs' or the wall geoms') and their time constants as given
+    # in the scene, its servo armature array (a view), the servo dofs and their armature per unit step
     _stepping: tuple = dataclasses.field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -143,7 +185,9 @@ class Built:
         ids = self.servo_ids
         dofs = m.jnt_dofadr[m.actuator_trnid[ids, 0]]
         per_dt = -m.actuator_biasprm[ids, 2] * m.actuator_gear[ids, 0] ** 2
-        object.__setattr__(self, "_stepping", (m.opt, m.geom_solref, m.dof_armature, dofs, per_dt))
+        solref, rows = (m.pair_solref, slice(None)) if self.wall_pairs else (m.geom_solref, self.wall_geoms)
+        timeconst = solref[rows, 0].copy()
+        object.__setattr__(self, "_stepping", (m.opt, solref, rows, timeconst, m.dof_armature, dofs, per_dt))
 
 
 DRAG_PATHS = ("native", "callback", "actuators", "none")
@@ -178,6 +222,7 @@ def build(
     initial=None,
     contact_step: float | None = None,
     textures: bool = True,
+    pairs: bool = True,
 ) -> Built:
     """Compile the swimmer for ``sw`` with the fluid attached.
 
@@ -192,6 +237,8 @@ def build(
     textures: keep the scene's textures (skybox, the tank's grid). They are only seen in pictures, and
     MuJoCo computes them at every compile (about 20 ms, most of a compile): the simulation's models go
     without (_drop_textures), the renderer's (rendering.Replay) and the viewer's file keep them.
+    pairs: the wall contacts as contact pairs, in place of MuJoCo's search, where that finds the same
+    contacts (_wall_pairs); False: MuJoCo's search (the same results, slower: for comparisons).
     """
     if drag not in DRAG_PATHS:
         raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
@@ -204,6 +251,7 @@ def build(
     _set_geometry(spec, sw, regime)
     spec.option.timestep = timestep
     _set_contacts(spec, sw, regime)
+    wall_pairs = pairs and _wall_pairs(spec)
     gains = _set_servos(spec, sw, regime, timestep)
     if inertia == "matched":
         _explicit_inertia(spec)
@@ -230,7 +278,7 @@ def build(
         inertia,
         walls,
         contact_step or timestep,
-        model.geom_solref[walls, 0].copy(),
+        wall_pairs,
     )
     set_timestep(built, timestep)
     return built
@@ -239,10 +287,10 @@ def build(
 def set_timestep(built: Built, dt: float) -> None:
     """Step the model with dt; with matched inertia, the servo joints' armature follows (kv dt, see the
     module docstring)."""
-    opt, solref, armature, dofs, per_dt = built._stepping
+    opt, solref, rows, timeconst, armature, dofs, per_dt = built._stepping
     opt.timestep = dt
-    if built.wall_geoms.size:  # the contact force the same function of the penetration at every step
-        solref[built.wall_geoms, 0] = np.maximum(built.wall_timeconst, contact_timeconst(dt, built.contact_step))
+    if timeconst.size:  # the contact force the same function of the penetration at every step
+        solref[rows, 0] = np.maximum(timeconst, contact_timeconst(dt, built.contact_step))
     if built.inertia == "matched":
         armature[dofs] = per_dt * dt
 
