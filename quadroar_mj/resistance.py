@@ -374,8 +374,13 @@ def spd_inverse3(A, out):
     mirrored; out is exactly symmetric. A is destroyed. The pivot blocks are the successive Schur complements,
     all positive definite if and only if A is: False, out untouched, at the first that is not."""
     n = A.shape[0] // 3
-    P = np.empty((3, 3))
-    B = np.empty((n, 3, 3))  # P A_kj
+    return _spd_inverse3(A, out, np.empty((3, 3)), np.empty((n, 3, 3)))
+
+
+@_jit
+def _spd_inverse3(A, out, P, B):
+    """spd_inverse3 with the caller's scratch: P (3, 3) and B (n, 3, 3) (P A_kj)."""
+    n = A.shape[0] // 3
     for k in range(n):
         Akk = A[3 * k : 3 * k + 3, 3 * k : 3 * k + 3]
         det = inverse3(Akk, P)  # (P scratch: read only if the block is positive definite)
@@ -417,6 +422,48 @@ def spd_inverse3(A, out):
     return True
 
 
+@_jit
+def _schur(own, T, K, E, Sinv, P, B):
+    """The parts interacting_resistance assembles R from (its docstring): K (N, 3, 3), E (N, 3, 3) and
+    Sinv (3N, 3N) = S^-1; T destroyed; P (3, 3) and B (N, 3, 3) scratch. False if M is not positive
+    definite."""
+    n = own.shape[0]
+    for m in range(n):
+        R = own[m]
+        inverse3(R[:3, :3], P)
+        for i in range(3):
+            for j in range(3):
+                K[m, i, j] = P[i, 0] * R[0, 3 + j] + P[i, 1] * R[1, 3 + j] + P[i, 2] * R[2, 3 + j]
+        for i in range(3):
+            for j in range(3):
+                E[m, i, j] = R[3 + i, 3 + j] - (
+                    R[3 + i, 0] * K[m, 0, j] + R[3 + i, 1] * K[m, 1, j] + R[3 + i, 2] * K[m, 2, j]
+                )
+        for i in range(3):
+            for j in range(3):
+                T[3 * m + i, 3 * m + j] = 0.5 * (P[i, j] + P[j, i])
+    return _spd_inverse3(T, Sinv, P, B)
+
+
+@_jit
+def _diagonal_block(S, Km, Em, out):
+    """out (6, 6): R's diagonal block of a disk from S = (S^-1)_mm, its K_m and E_m (interacting_resistance):
+    S, S K_m; K_m^T S; E_m (symmetrised) + K_m^T S K_m."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = S[i, j]
+            h = S[i, 0] * Km[0, j] + S[i, 1] * Km[1, j] + S[i, 2] * Km[2, j]
+            out[i, 3 + j] = h
+            out[3 + j, i] = h
+    for i in range(3):
+        for j in range(i, 3):
+            v = (Km[0, i] * out[0, 3 + j] + Km[1, i] * out[1, 3 + j] + Km[2, i] * out[2, 3 + j]) + 0.5 * (
+                Em[i, j] + Em[j, i]
+            )
+            out[3 + i, 3 + j] = v
+            out[3 + j, 3 + i] = v
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
 def interacting_resistance(own, T, out):
     """out (6N, 6N) = M^-1, the resistance of N disks whose grand mobility M has each disk's own mobility
@@ -433,23 +480,8 @@ def interacting_resistance(own, T, out):
     n = own.shape[0]
     K = np.empty((n, 3, 3))
     E = np.empty((n, 3, 3))
-    P = np.empty((3, 3))
-    for m in range(n):
-        R = own[m]
-        inverse3(R[:3, :3], P)
-        for i in range(3):
-            for j in range(3):
-                K[m, i, j] = P[i, 0] * R[0, 3 + j] + P[i, 1] * R[1, 3 + j] + P[i, 2] * R[2, 3 + j]
-        for i in range(3):
-            for j in range(3):
-                E[m, i, j] = R[3 + i, 3 + j] - (
-                    R[3 + i, 0] * K[m, 0, j] + R[3 + i, 1] * K[m, 1, j] + R[3 + i, 2] * K[m, 2, j]
-                )
-        for i in range(3):
-            for j in range(3):
-                T[3 * m + i, 3 * m + j] = 0.5 * (P[i, j] + P[j, i])
     Sinv = np.empty((3 * n, 3 * n))
-    if not spd_inverse3(T, Sinv):
+    if not _schur(own, T, K, E, Sinv, np.empty((3, 3)), np.empty((n, 3, 3))):
         return False
     H = np.empty((3, 3))
     for m in range(n):
@@ -484,6 +516,64 @@ def interacting_resistance(own, T, out):
     return True
 
 
+@_jit
+def wrench_scratch(n):
+    """The scratch numbers interacting_wrench takes for n disks."""
+    return 9 * n * n + 30 * n + 9
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+def interacting_wrench(own, T, twist, wrench, diag, work):
+    """What the native callback needs of interacting_resistance's R (same arguments), without forming R:
+    wrench (6N,) = R twist (twist (6N,): each disk's (velocity, angular velocity), translation first) and
+    diag (N, 6, 6), R's diagonal blocks. With y = v + K w: the forces S^-1 y and the torques
+    K^T S^-1 y + E w. work: scratch of wrench_scratch(N) numbers (the caller's, so that a callback step
+    allocates once). False, wrench and diag untouched, if M is not positive definite."""
+    n = own.shape[0]
+    K = work[: 9 * n].reshape((n, 3, 3))
+    E = work[9 * n : 18 * n].reshape((n, 3, 3))
+    B = work[18 * n : 27 * n].reshape((n, 3, 3))
+    y = work[27 * n : 30 * n]
+    P = work[30 * n : 30 * n + 9].reshape((3, 3))
+    Sinv = work[30 * n + 9 : 30 * n + 9 + 9 * n * n].reshape((3 * n, 3 * n))
+    if not _schur(own, T, K, E, Sinv, P, B):
+        return False
+    for m in range(n):
+        w0, w1, w2 = twist[6 * m + 3], twist[6 * m + 4], twist[6 * m + 5]
+        for i in range(3):
+            y[3 * m + i] = twist[6 * m + i] + (K[m, i, 0] * w0 + K[m, i, 1] * w1 + K[m, i, 2] * w2)
+    for m in range(n):
+        for i in range(3):
+            acc = 0.0
+            for j in range(3 * n):
+                acc += Sinv[3 * m + i, j] * y[j]
+            wrench[6 * m + i] = acc
+        f0, f1, f2 = wrench[6 * m], wrench[6 * m + 1], wrench[6 * m + 2]
+        w0, w1, w2 = twist[6 * m + 3], twist[6 * m + 4], twist[6 * m + 5]
+        for i in range(3):
+            wrench[6 * m + 3 + i] = (K[m, 0, i] * f0 + K[m, 1, i] * f1 + K[m, 2, i] * f2) + (
+                E[m, i, 0] * w0 + E[m, i, 1] * w1 + E[m, i, 2] * w2
+            )
+        _diagonal_block(Sinv[3 * m : 3 * m + 3, 3 * m : 3 * m + 3], K[m], E[m], diag[m])
+    return True
+
+
+@_jit
+def wrench_from_resistance(R, twist, wrench, diag):
+    """interacting_wrench's outputs from a resistance R (6N, 6N) given in full: wrench = R twist and diag
+    (N, 6, 6), R's diagonal blocks."""
+    n = diag.shape[0]
+    for i in range(6 * n):
+        acc = 0.0
+        for j in range(6 * n):
+            acc += R[i, j] * twist[j]
+        wrench[i] = acc
+    for m in range(n):
+        for i in range(6):
+            for j in range(6):
+                diag[m, i, j] = R[6 * m + i, 6 * m + j]
+
+
 # --- native entry points ----------------------------------------------------------------------------
 def native_entry(signature):
     """Decorator: the function as a C entry point for MuJoCo's native callback (a numba cfunc), compiled
@@ -510,23 +600,32 @@ RESISTANCE_SIG = numba.types.void(
     numba.types.float64, numba.types.float64, _F64P, _F64P, _F64P, numba.types.int32, _F64P
 )
 #: A coupled model's entry point (qm_coupled_fn): n disks, radii (n,), mu, site matrices (n x 9),
-#: centres (n x 3), the model's params and their count, and out: the full (6n x 6n) world resistance.
+#: centres (n x 3), twists (n x 6: each disk's world velocity and angular velocity), the model's params and
+#: their count; out: the wrench R twist (n x 6, force then torque) and R's diagonal blocks (n x 36, row
+#: major; the matched inertia's), R the full (6n x 6n) world resistance (interacting_wrench,
+#: wrench_from_resistance).
 COUPLED_SIG = numba.types.void(
-    numba.types.int32, _F64P, numba.types.float64, _F64P, _F64P, _F64P, numba.types.int32, _F64P
+    numba.types.int32,
+    _F64P,
+    numba.types.float64,
+    _F64P,
+    _F64P,
+    _F64P,
+    _F64P,
+    numba.types.int32,
+    _F64P,
+    _F64P,
 )
 #: The inertia re-match (qm_matched_fn): a disk's 6x6 resistance, the step, out: (mass, inertia).
 MATCHED_SIG = numba.types.void(_F64P, numba.types.float64, _F64P)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
-def oseen_resistance(centres, frames, radii, mu, R):
-    """R (6N, 6N) = M^-1 of fluid.Oseen (its docstring): the disks' own mobilities (the inverse of
-    disk_resistance) on the diagonal, the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|) between the
-    translations of different disks (interacting_resistance). Returns False if M is not positive definite
-    (disks too close for the first reflection)."""
+@_jit
+def _oseen_mobility(centres, frames, radii, mu, own, T):
+    """fluid.Oseen's grand mobility, as interacting_resistance takes it: own (N, 6, 6) the disks' own
+    resistances, T (3N, 3N) the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|) between the translations
+    of different disks (T's diagonal blocks are left to interacting_resistance)."""
     n = radii.shape[0]
-    own = np.empty((n, 6, 6))
-    T = np.zeros((3 * n, 3 * n))
     for k in range(n):
         disk_resistance(radii[k], mu, frames[k, 0, 2], frames[k, 1, 2], frames[k, 2, 2], own[k])
         for j in range(k):
@@ -538,14 +637,29 @@ def oseen_resistance(centres, frames, radii, mu, R):
                     T[3 * k + a, 3 * j + b] = T[3 * j + b, 3 * k + a] = c * (
                         (1.0 if a == b else 0.0) + d[a] * d[b] / r2
                     )
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def oseen_resistance(centres, frames, radii, mu, R):
+    """R (6N, 6N) = M^-1 of fluid.Oseen (its docstring): the disks' own mobilities (the inverse of
+    disk_resistance) on the diagonal, the Oseen tensor between the translations of different disks
+    (_oseen_mobility, interacting_resistance). Returns False if M is not positive definite (disks too
+    close for the first reflection)."""
+    n = radii.shape[0]
+    own = np.empty((n, 6, 6))
+    T = np.zeros((3 * n, 3 * n))
+    _oseen_mobility(centres, frames, radii, mu, own, T)
     return interacting_resistance(own, T, R)
 
 
 @native_entry(COUPLED_SIG)
-def oseen_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
-    """fluid.Oseen's native entry point (no params); NaN if the disks are too close."""
-    R = numba.carray(out, (6 * n, 6 * n))
-    if not oseen_resistance(
-        numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3)), numba.carray(radii, (n,)), mu, R
-    ):
-        R[:] = np.nan
+def oseen_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """fluid.Oseen's native entry point (no params): interacting_wrench of its mobility; NaN if the disks
+    are too close."""
+    own = np.empty((n, 6, 6))
+    T = np.zeros((3 * n, 3 * n))
+    _oseen_mobility(numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3)), numba.carray(radii, (n,)), mu, own, T)
+    out = numba.carray(wrench, (6 * n,))
+    work = np.empty(wrench_scratch(n))
+    if not interacting_wrench(own, T, numba.carray(twist, (6 * n,)), out, numba.carray(diag, (n, 6, 6)), work):
+        out[:] = np.nan

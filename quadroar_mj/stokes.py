@@ -41,7 +41,7 @@ import math
 import numba
 import numpy as np
 
-from .resistance import COUPLED_SIG, disk_frame, native_entry, twist_from_coupled
+from .resistance import COUPLED_SIG, disk_frame, native_entry, twist_from_coupled, wrench_from_resistance
 from .swimmer import FRONT_SIGN, SIDE_SIGN
 
 #: Polynomial degree of the density on each disk unless a scenario says otherwise (fluid.resolution):
@@ -608,9 +608,10 @@ def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
 
 
 @native_entry(COUPLED_SIG)
-def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
-    """The native callback's coupled entry point (mj/native/drag.c): out (6n x 6n, row major) = the grand
-    resistance of n disks at xpos with site matrices xmat (row major, columns the disk axes); params:
+def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """The native callback's coupled entry point (mj/native/drag.c): the grand resistance R of n disks at
+    xpos with site matrices xmat (row major, columns the disk axes), as the callback takes it
+    (resistance.wrench_from_resistance: wrench = R twist, diag R's diagonal blocks); params:
     Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
     p = numba.carray(params, (nparams,))
     K, Q = int(p[0]), int(p[1])
@@ -623,13 +624,16 @@ def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
     xi, eta, w = p[o : o + Q], p[o + Q : o + 2 * Q], p[o + 2 * Q : o + 3 * Q]
     o += 3 * Q
     P = p[o : o + Q * K].reshape((Q, K))
-    R = numba.carray(out, (6 * n, 6 * n))
+    R = np.empty((6 * n, 6 * n))
     A = np.empty((n * M, n * M))
     B = np.empty((n * M, 6 * n))
     centres = numba.carray(xpos, (n, 3))
     frames = numba.carray(xmat, (n, 3, 3))
     if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, A, B, R):
         R[:] = np.nan
+    wrench_from_resistance(
+        R, numba.carray(twist, (6 * n,)), numba.carray(wrench, (6 * n,)), numba.carray(diag, (n, 6, 6))
+    )
 
 
 class Solver:

@@ -32,7 +32,7 @@ import numba
 import numpy as np
 
 from . import stokes
-from .resistance import COUPLED_SIG, FAST, native_entry
+from .resistance import COUPLED_SIG, FAST, native_entry, wrench_from_resistance
 from .walls import rim_gap, rim_gaps_many
 
 _njit = numba.njit(cache=True, nogil=True, error_model="numpy")
@@ -818,13 +818,16 @@ def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
 
 
 @native_entry(COUPLED_SIG)
-def wall_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
+def wall_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
     """The native callback's coupled entry point near walls (as stokes.coupled_cfunc): params from
     WallSolver.native_params; NaN if a disk touches a wall or the solve fails (MuJoCo flags the state)."""
-    R = numba.carray(out, (6 * n, 6 * n))
+    R = np.empty((6 * n, 6 * n))
     p = numba.carray(params, (nparams,))
     status = wall_resistance(
         numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3)), numba.carray(radii, (n,)), mu, p, R
     )
     if status != _OK:
         R[:] = np.nan
+    wrench_from_resistance(
+        R, numba.carray(twist, (6 * n,)), numba.carray(wrench, (6 * n,)), numba.carray(diag, (n, 6, 6))
+    )

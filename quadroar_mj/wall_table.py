@@ -44,8 +44,10 @@ from .resistance import (
     RESISTANCE_SIG,
     disk_resistance,
     interacting_resistance,
+    interacting_wrench,
     native_entry,
     torque_free_resistance,
+    wrench_scratch,
 )
 from .stokes import DEFAULT_WALL_DEGREE
 from .stokes_walls import image_kernel_local, wall_coordinates
@@ -367,41 +369,42 @@ def parameters(walls: np.ndarray) -> np.ndarray:
     return np.concatenate([head, walls.ravel(), wall_frames(walls).ravel(), table[..., _KEEP].ravel()])
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
-def coupled_resistance(radii, mu, frames, centres, params, out):
-    """out (6N, 6N): the grand resistance of N disks near the walls of params, world components: the
-    grand mobility has each disk's near-wall mobility (the inverse of its table resistance) on its
-    diagonal and, between the translations of two disks, the point-force Green's function of the walls
-    (the Stokeslet and Blake's images: stokes_walls.image_kernel), each coupling capped at a fraction
-    0.5 / (N - 1) of the geometric mean of the two disks' smallest translational mobilities, which keeps
-    the mobility positive definite (point forces are too crude where a coupling would rival them: two disks
-    in a wall's film, or near several walls whose superposed images overcount); out is its inverse. Should
-    the mobility still fail to be positive, the disks are left uncoupled (out block diagonal) and it
-    returns False; True otherwise."""
+@_jit
+def _mobility_scratch(n, nw):
+    """The scratch numbers _coupled_mobility takes for n disks and nw walls."""
+    return nw + 27 + 2 * n + _SCRATCH + 3 * n * nw
+
+
+@_jit
+def _coupled_mobility(radii, mu, frames, centres, params, blocks, T, work):
+    """coupled_resistance's grand mobility, as resistance.interacting_resistance takes it: blocks (N, 6, 6)
+    each disk's table resistance, T (3N, 3N, zeros on entry) the capped couplings between the disks'
+    translations; work: _mobility_scratch numbers of scratch."""
     n = radii.shape[0]
     nw = int(params[0])
     wframes = params[5 + 4 * nw : 5 + 13 * nw].reshape((nw, 3, 3))
-    offsets = np.empty(nw)
+    offsets = work[:nw]
     for w in range(nw):
         offsets[w] = params[5 + 4 * w + 3]
-    G = np.empty((3, 3))
-    torque_free = np.empty((3, 3))
-    scratch3 = np.empty((3, 3))
-    blocks = np.empty((n, 6, 6))
-    T = np.zeros((3 * n, 3 * n))  # the couplings between the disks' translations
+    G = work[nw : nw + 9].reshape((3, 3))
+    torque_free = work[nw + 9 : nw + 18].reshape((3, 3))
+    scratch3 = work[nw + 18 : nw + 27].reshape((3, 3))
     # each disk's smallest translational mobility (when torque free), soft, is needed only where the cap may
     # bite: below it is low = 1 / (q + 2 p of R_tt, sym3_spread: a bound of its largest eigenvalue, which
     # bounds the torque-free one's; exact for an axisymmetric R_tt); soft itself is computed where low does
     # not settle the cap (0 until then)
-    soft = np.zeros(n)
-    low = np.empty(n)
-    scratch = np.empty(_SCRATCH)
+    o = nw + 27
+    soft = work[o : o + n]
+    soft[:] = 0.0
+    low = work[o + n : o + 2 * n]
+    scratch = work[o + 2 * n : o + 2 * n + _SCRATCH]
     for i in range(n):
         _disk_table(radii[i], mu, frames[i], centres[i], params, blocks[i], scratch)
         q, p, _ = sym3_spread(blocks[i, :3, :3])
         low[i] = 1.0 / (q + 2.0 * p * (1.0 + 1e-12))  # (its round-off on the safe side)
     cap = 0.5 / max(1, n - 1)
-    local = np.empty((n, nw, 3))  # the centres in each wall's frame
+    o += 2 * n + _SCRATCH
+    local = work[o : o + 3 * n * nw].reshape((n, nw, 3))  # the centres in each wall's frame
     for i in range(n):
         wall_coordinates(centres[i], wframes, offsets, local[i])
     for i in range(n):
@@ -430,6 +433,23 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
                 for b in range(3):
                     T[3 * i + a, 3 * j + b] = scale * G[a, b]
                     T[3 * j + b, 3 * i + a] = scale * G[a, b]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+def coupled_resistance(radii, mu, frames, centres, params, out):
+    """out (6N, 6N): the grand resistance of N disks near the walls of params, world components: the
+    grand mobility has each disk's near-wall mobility (the inverse of its table resistance) on its
+    diagonal and, between the translations of two disks, the point-force Green's function of the walls
+    (the Stokeslet and Blake's images: stokes_walls.image_kernel), each coupling capped at a fraction
+    0.5 / (N - 1) of the geometric mean of the two disks' smallest translational mobilities, which keeps
+    the mobility positive definite (point forces are too crude where a coupling would rival them: two disks
+    in a wall's film, or near several walls whose superposed images overcount); out is its inverse. Should
+    the mobility still fail to be positive, the disks are left uncoupled (out block diagonal) and it
+    returns False; True otherwise."""
+    n = radii.shape[0]
+    blocks = np.empty((n, 6, 6))
+    T = np.zeros((3 * n, 3 * n))  # the couplings between the disks' translations
+    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, np.empty(_mobility_scratch(n, int(params[0]))))
     if interacting_resistance(blocks, T, out):
         return True
     out[:] = 0.0
@@ -438,18 +458,48 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     return False
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+def coupled_wrench(radii, mu, frames, centres, twist, params, wrench, diag):
+    """What the native callback needs of coupled_resistance's R, without forming it
+    (resistance.interacting_wrench): wrench (6N,) = R twist, twist (6N,) each disk's (velocity, angular
+    velocity) in world components, and diag (N, 6, 6) R's diagonal blocks; uncoupled where coupled_resistance
+    is (it returns False then)."""
+    n = radii.shape[0]
+    # one allocation for the step: the disks' blocks, the couplings T, then the scratch of the mobility and
+    # of the solve (which share it: the mobility is done when the solve begins)
+    mobility, solve = _mobility_scratch(n, int(params[0])), wrench_scratch(n)
+    work = np.empty(36 * n + 9 * n * n + max(mobility, solve))
+    blocks = work[: 36 * n].reshape((n, 6, 6))
+    T = work[36 * n : 36 * n + 9 * n * n].reshape((3 * n, 3 * n))
+    T[:] = 0.0
+    rest = work[36 * n + 9 * n * n :]
+    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, rest)
+    if interacting_wrench(blocks, T, twist, wrench, diag, rest):
+        return True
+    diag[:] = blocks
+    for i in range(n):
+        for r in range(6):
+            acc = 0.0
+            for c in range(6):
+                acc += blocks[i, r, c] * twist[6 * i + c]
+            wrench[6 * i + r] = acc
+    return False
+
+
 @native_entry(COUPLED_SIG)
-def coupled_cfunc(n, radii, mu, xmat, xpos, params, nparams, out):
-    """The native callback's coupled entry point (mj/native/drag.c): out (6n x 6n, row major) =
-    coupled_resistance of n disks at xpos with site matrices xmat (row major, columns the disk axes);
-    params: `parameters` of the walls."""
-    coupled_resistance(
+def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """The native callback's coupled entry point (mj/native/drag.c): coupled_wrench of n disks at xpos
+    with site matrices xmat (row major, columns the disk axes) and twists twist (n x 6); params:
+    `parameters` of the walls."""
+    coupled_wrench(
         numba.carray(radii, (n,)),
         mu,
         numba.carray(xmat, (n, 3, 3)),
         numba.carray(xpos, (n, 3)),
+        numba.carray(twist, (6 * n,)),
         numba.carray(params, (nparams,)),
-        numba.carray(out, (6 * n, 6 * n)),
+        numba.carray(wrench, (6 * n,)),
+        numba.carray(diag, (n, 6, 6)),
     )
 
 

@@ -1,6 +1,7 @@
 """Disks that feel each other's flow: the Oseen model (fluid.Oseen) and the coupled paths it runs on, in
 the analytic solver (the full 24x24 resistance in the one 6x6 system) and in MuJoCo (the Python callback)."""
 
+import ctypes
 from pathlib import Path
 
 import numpy as np
@@ -223,6 +224,106 @@ def test_interacting_resistance_is_the_inverse_of_the_grand_mobility(n, seed, st
             R[:] = np.nan
             assert not resistance.interacting_resistance(own, big, R)
             assert np.isnan(R).all()
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 5), seed=st.integers(0, 2**32 - 1), strength=st.floats(0.0, 0.9))
+def test_interacting_wrench_is_r_times_the_twist_with_rs_diagonal_blocks(n, seed, strength):
+    """What the native callback takes of R without forming it (interacting_wrench) against
+    interacting_resistance's R: R twist and R's diagonal 6 x 6 blocks, to round-off; refused, its outputs
+    untouched, where interacting_resistance refuses."""
+    rng = np.random.default_rng(seed)
+    own = np.array([random_spd(rng, 6, floor=0.5) for _ in range(n)])
+    T = rng.normal(size=(3 * n, 3 * n))
+    T = T + T.T
+    soft = min(np.linalg.eigvalsh(np.linalg.inv(R)).min() for R in own)
+    T *= strength * soft / np.abs(T).sum(axis=1).max()
+    twist = rng.normal(size=6 * n)
+    R = np.empty((6 * n, 6 * n))
+    assert resistance.interacting_resistance(own, T.copy(), R)
+    wrench, diag = np.empty(6 * n), np.empty((n, 6, 6))
+    work = np.empty(resistance.wrench_scratch(n))
+    assert resistance.interacting_wrench(own, T.copy(), twist, wrench, diag, work)
+    assert np.abs(wrench - R @ twist).max() < 1e-12 * np.abs(R).max() * np.abs(twist).max()
+    for m in range(n):
+        block = R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6]
+        assert np.abs(diag[m] - block).max() < 1e-13 * np.abs(block).max()
+        assert np.array_equal(diag[m], diag[m].T)
+    if n > 1:
+        big = T * 50.0 / max(strength, 1e-3)
+        if np.linalg.eigvalsh(grand_mobility(own, big)).min() < 0:
+            wrench[:], diag[:] = np.nan, np.nan
+            assert not resistance.interacting_wrench(own, big, twist, wrench, diag, work)
+            assert np.isnan(wrench).all() and np.isnan(diag).all()
+
+
+def _native_coupled(fluid, centres, frames, radii, twist):
+    """A coupled model's native entry point (fluid.native_coupled_kernel) called as drag.c calls it."""
+    address, params = fluid.native_coupled_kernel()
+    params = np.ascontiguousarray(params, dtype=float)
+    ptr = ctypes.POINTER(ctypes.c_double)
+    entry = ctypes.CFUNCTYPE(None, ctypes.c_int, ptr, ctypes.c_double, ptr, ptr, ptr, ptr, ctypes.c_int, ptr, ptr)(
+        address
+    )
+    n = radii.size
+    wrench, diag = np.empty(6 * n), np.empty((n, 6, 6))
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (radii, frames, centres, twist)]
+    r, f, c, t = (a.ctypes.data_as(ptr) for a in arrays)
+    entry(
+        n,
+        r,
+        fluid.mu,
+        f,
+        c,
+        t,
+        params.ctypes.data_as(ptr),
+        params.size,
+        wrench.ctypes.data_as(ptr),
+        diag.ctypes.data_as(ptr),
+    )
+    return wrench, diag
+
+
+TANK = [[1, 0, 0, -18], [-1, 0, 0, -18], [0, 1, 0, -18], [0, -1, 0, -18], [0, 0, 1, -18], [0, 0, -1, -18]]
+
+
+@pytest.mark.parametrize(
+    ("model", "walls"),
+    [
+        ("disk_walls", TANK),
+        ("disk_walls", [[0, 0, 1, -12.0]]),
+        ("oseen", None),
+        ("stokes", None),
+        ("stokes", [[0, 0, 1, -12.0]]),
+    ],
+    ids=["disk_walls-tank", "disk_walls-wall", "oseen", "stokes", "stokes-wall"],
+)
+def test_native_coupled_entry_points_give_r_times_the_twist_and_rs_diagonal_blocks(model, walls):
+    """Every coupled model's native entry point (resistance.COUPLED_SIG) against the model's own full
+    resistance, at the paper's swimmer in random poses: R twist and R's diagonal blocks, to round-off."""
+    from quadroar_mj import fluid as fluids
+
+    fl = fluids.make(model, mu=1.3, walls=walls)
+    sw = Swimmer()
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        shape = np.array([rng.uniform(-1, 1), *rng.uniform(-1.5, 1.5, 4)])
+        centres, frames, radii = disks_of(sw, shape, rpy=rng.uniform(-3, 3, 3), x=rng.uniform(-2, 2, 3))
+        R = fl.resistance(centres, frames, radii)
+        twist = rng.normal(size=24)
+        wrench, diag = _native_coupled(fl, centres, frames, radii, twist)
+        assert np.abs(wrench - R @ twist).max() < 1e-12 * np.abs(R @ twist).max()
+        for m in range(4):
+            block = R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6]
+            assert np.abs(diag[m] - block).max() < 1e-13 * np.abs(block).max()
+
+
+def test_the_native_oseen_entry_point_gives_nan_for_disks_too_close():
+    sw = Swimmer()
+    centres, frames, radii = disks_of(sw, np.zeros(5))
+    centres[1] = centres[0] + [0.05, 0.0, 0.0]
+    wrench, _ = _native_coupled(Oseen(1.0), centres, frames, radii, np.ones(24))
+    assert np.isnan(wrench).all()
 
 
 @settings(max_examples=30, deadline=None)

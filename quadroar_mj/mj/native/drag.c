@@ -10,8 +10,10 @@
      -R (v, w). With rematch set, a second function gives the disk body's matched mass and inertia for
      that R, written into the model for the next step, so that the explicit step stays stable as R
      grows (model.py, "matched" inertia).
-   - coupled (interacting disks, e.g. the Stokes model): one function gives the full (6n, 6n) world
-     resistance of all the disks from their poses; the wrenches are -R times all their twists.
+   - coupled (interacting disks, e.g. the Stokes model): one function, given all the disks' poses and
+     twists, gives R times the twists, R the full (6n, 6n) world resistance, and R's diagonal 6x6
+     blocks (for the matched inertia), without R itself where the model can (quadroar_mj.resistance:
+     interacting_wrench); the wrenches are minus the products.
    Models that are not registered are handed to the callback that was installed before, if it was a
    native one. Registration happens from Python under a lock; stepping reads the registry only (and a
    rematching model writes its own bodies' inertia), so rollout threads may step different models. */
@@ -27,7 +29,8 @@ typedef void (*qm_resistance_fn)(double a, double mu, const double* xmat, const 
                                  const double* params, int nparams, double* out);
 typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
 typedef void (*qm_coupled_fn)(int n, const double* radii, double mu, const double* xmat, const double* xpos,
-                              const double* params, int nparams, double* R);
+                              const double* twist, const double* params, int nparams, double* wrench,
+                              double* diag);
 
 typedef struct {
   const mjModel* model;
@@ -108,7 +111,7 @@ int qm_register_general(const mjModel* m, int n, const int* sites, const double*
 
 int qm_max_coupled(void) { return QM_MAX_COUPLED; }
 
-/* Register model m on the coupled path: sites (n,), radii (n,), viscosity, the function giving the full
+/* Register model m on the coupled path: sites (n,), radii (n,), viscosity, the function giving the
    resistance and its params (not copied, as for the general path); matched (may be NULL) re-matches each
    disk's inertia to its diagonal block every step for the step dt. Returns 0, or -1. */
 int qm_register_coupled(const mjModel* m, int n, const int* sites, const double* radii, double mu,
@@ -125,7 +128,7 @@ int qm_register_coupled(const mjModel* m, int n, const int* sites, const double*
 static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d) {
   int n = e->ndisk;
   double xmat[9 * QM_MAX_COUPLED], xpos[3 * QM_MAX_COUPLED], twist[6 * QM_MAX_COUPLED];
-  double R[36 * QM_MAX_COUPLED * QM_MAX_COUPLED];
+  double wrench[6 * QM_MAX_COUPLED], diag[36 * QM_MAX_COUPLED];
   for (int k = 0; k < n; k++) {
     int id = e->site[k];
     mjtNum vel[6];
@@ -137,23 +140,16 @@ static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d) {
       twist[6 * k + 3 + j] = vel[j];
     }
   }
-  e->coupled(n, e->radius, e->mu, xmat, xpos, e->params, e->nparams, R);
+  e->coupled(n, e->radius, e->mu, xmat, xpos, twist, e->params, e->nparams, wrench, diag);
   for (int k = 0; k < n; k++) {
     int id = e->site[k];
-    double wrench[6];
-    for (int i = 0; i < 6; i++) {
-      const double* row = R + (6 * k + i) * 6 * n;
-      double acc = 0;
-      for (int j = 0; j < 6 * n; j++) acc += row[j] * twist[j];
-      wrench[i] = -acc;
-    }
+    double f[6];
+    for (int i = 0; i < 6; i++) f[i] = -wrench[6 * k + i];
     int body = m->site_bodyid[id];
-    mj_applyFT(m, d, wrench, wrench + 3, d->site_xpos + 3 * id, body, d->qfrc_passive);
+    mj_applyFT(m, d, f, f + 3, d->site_xpos + 3 * id, body, d->qfrc_passive);
     if (e->matched) {
-      double block[36], mi[2];
-      for (int i = 0; i < 6; i++)
-        for (int j = 0; j < 6; j++) block[6 * i + j] = R[(6 * k + i) * 6 * n + 6 * k + j];
-      e->matched(block, e->dt, mi);
+      double mi[2];
+      e->matched(diag + 36 * k, e->dt, mi);
       mjModel* mm = (mjModel*)m; /* the registered model's own disk bodies, for the next step */
       mm->body_mass[body] = mi[0];
       mm->body_inertia[3 * body] = mm->body_inertia[3 * body + 1] = mm->body_inertia[3 * body + 2] = mi[1];
