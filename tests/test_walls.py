@@ -402,6 +402,43 @@ def test_wall_contact_pairs_give_the_runs_of_mujocos_search(name, fluid, monkeyp
         np.testing.assert_array_equal(paired.extra[key], searched.extra[key])
 
 
+@pytest.mark.parametrize("pairs", [True, False])
+def test_set_timestep_sets_the_servo_armature_and_the_wall_contacts_time_constant(pairs, monkeypatch):
+    """set_timestep writes through views found once: the servo dofs' armature kv dt (the others
+    untouched) and every wall contact's time constant, max(the scene's, contact_timeconst), on the contact
+    pairs or on the wall geoms; a wall with a time constant of its own keeps it where it is longer."""
+    sw = Swimmer()
+    slow = 0.5  # one wall's own time constant, longer than contact_timeconst's at these steps
+    original = build._set_contacts
+
+    def one_slow_wall(spec, *args):
+        original(spec, *args)
+        spec.geom("wall_z-").solref[0] = slow
+
+    monkeypatch.setattr(build, "_set_contacts", one_slow_wall)
+    built = build.build(sw, FreeSpace(sw.mu), timestep=0.02, scene="tank", pairs=pairs, contact_step=0.05)
+    m = built.model
+    assert built.wall_pairs == pairs
+    servo_dofs = m.jnt_dofadr[m.actuator_trnid[built.servo_ids, 0]]
+    kv = -m.actuator_biasprm[built.servo_ids, 2] * m.actuator_gear[built.servo_ids, 0] ** 2
+    others = np.setdiff1d(np.arange(m.nv), servo_dofs)
+    before = m.dof_armature[others].copy()
+    for dt in (0.01, 0.003):
+        build.set_timestep(built, dt)
+        assert m.opt.timestep == dt
+        np.testing.assert_array_equal(m.dof_armature[servo_dofs], kv * dt)
+        np.testing.assert_array_equal(m.dof_armature[others], before)
+        expected = build.contact_timeconst(dt, 0.05)
+        if pairs:
+            names = [m.geom(int(g)).name for g in m.pair_geom1]
+            got = m.pair_solref[:, 0]
+        else:
+            names = [m.geom(int(g)).name for g in built.wall_geoms]
+            got = m.geom_solref[built.wall_geoms, 0]
+        for name, value in zip(names, got, strict=True):
+            assert value == (max(slow, expected) if name == "wall_z-" else max(0.02, expected)), name
+
+
 def test_wall_contact_pairs_are_made_only_where_they_are_all_the_contacts():
     """Where the search could find another contact (a geom of the scene's own that collides, a wall that
     does not outrank the swimmer), the spec is left to MuJoCo's search, untouched."""

@@ -187,7 +187,16 @@ class Built:
         per_dt = -m.actuator_biasprm[ids, 2] * m.actuator_gear[ids, 0] ** 2
         solref, rows = (m.pair_solref, slice(None)) if self.wall_pairs else (m.geom_solref, self.wall_geoms)
         timeconst = solref[rows, 0].copy()
-        object.__setattr__(self, "_stepping", (m.opt, solref, rows, timeconst, m.dof_armature, dofs, per_dt))
+        # the common cases as views written in place: every pair's time constant one number (the wall class's),
+        # the servo dofs a run of addresses
+        column = solref[:, 0] if self.wall_pairs and np.all(timeconst == timeconst[:1]) else None
+        order = np.argsort(dofs)
+        lo = int(dofs.min()) if dofs.size else 0
+        span = dofs.size and np.array_equal(dofs[order], np.arange(lo, lo + dofs.size))
+        servo = (m.dof_armature[lo : lo + dofs.size], per_dt[order]) if span else None
+        object.__setattr__(
+            self, "_stepping", (m.opt, solref, rows, timeconst, column, m.dof_armature, dofs, servo, per_dt)
+        )
 
 
 DRAG_PATHS = ("native", "callback", "actuators", "none")
@@ -287,12 +296,17 @@ def build(
 def set_timestep(built: Built, dt: float) -> None:
     """Step the model with dt; with matched inertia, the servo joints' armature follows (kv dt, see the
     module docstring)."""
-    opt, solref, rows, timeconst, armature, dofs, per_dt = built._stepping
+    opt, solref, rows, timeconst, column, armature, dofs, servo, per_dt = built._stepping
     opt.timestep = dt
-    if timeconst.size:  # the contact force the same function of the penetration at every step
+    if column is not None:  # the contact force the same function of the penetration at every step
+        column.fill(max(timeconst[0], contact_timeconst(dt, built.contact_step)))
+    elif timeconst.size:
         solref[rows, 0] = np.maximum(timeconst, contact_timeconst(dt, built.contact_step))
     if built.inertia == "matched":
-        armature[dofs] = per_dt * dt
+        if servo is not None:
+            np.multiply(servo[1], dt, out=servo[0])
+        else:
+            armature[dofs] = per_dt * dt
 
 
 VIEWER_XML = MODEL_DIR / "quadroar_free_space.xml"
