@@ -248,8 +248,9 @@ class NativeDrag(_Registration):
 
             if self.coupled is not None and self.sites.size > lib.qm_max_coupled():
                 raise ValueError(f"the native coupled drag handles at most {lib.qm_max_coupled()} disks per model")
-            # the coupled path (all disks' full resistance) and the general one (each disk's) take the same
-            # arguments; the C side keeps a pointer to the params, which this object keeps alive
+            # the coupled path (all disks at once: R times their twists, R's diagonal blocks) and the general
+            # one (each disk's resistance) register alike; the C side keeps a pointer to the params, which this
+            # object keeps alive
             register = lib.qm_register_coupled if self.coupled is not None else lib.qm_register_general
             address, params = self.coupled if self.coupled is not None else self.kernel
             self._params = np.ascontiguousarray(params, dtype=float)
