@@ -464,10 +464,16 @@ def test_wall_contact_pairs_are_made_only_where_they_are_all_the_contacts():
     def low_wall(spec):
         spec.geom("wall_z-").priority = 0
 
-    for edit in (obstacle, low_wall):
+    def walls_meet_nothing(spec):
+        for g in spec.geoms:
+            if g.name.startswith("wall"):
+                g.conaffinity = 1
+
+    for edit in (obstacle, low_wall, walls_meet_nothing):
         spec = spec_of(edit)
-        assert not build._wall_pairs(spec)
-        assert len(spec.pairs) == 0 and sum(g.conaffinity == 2 for g in spec.geoms) >= 6
+        colliding = [(g.name, g.contype, g.conaffinity) for g in spec.geoms]
+        assert not build._wall_pairs(spec), edit.__name__
+        assert len(spec.pairs) == 0 and [(g.name, g.contype, g.conaffinity) for g in spec.geoms] == colliding
 
 
 @pytest.mark.parametrize("fluid", ["walls", "free_space"])

@@ -109,7 +109,7 @@ def _wall_pairs(spec: mujoco.MjSpec) -> bool:
     if any(_meet(g, h) for group in (walls, mine) for k, g in enumerate(group) for h in group[k + 1 :]):
         return False
     pairs = [(w, g) for w in walls for g in mine if _meet(w, g)]
-    if any(w.priority <= g.priority for w, g in pairs):
+    if not pairs or any(w.priority <= g.priority for w, g in pairs):
         return False
     for w, g in pairs:
         slide, spin, roll = w.friction
