@@ -165,14 +165,17 @@ def sym3_spread(A):
 def _sym3_angle(A):
     """(q, p, phi, diagonal) of the symmetric 3x3 matrix A: its eigenvalues are q + 2 p cos(phi + 2 pi k / 3),
     k = 0 the largest, k = 1 the smallest (Smith 1961); diagonal: A is diagonal to round-off (then its
-    diagonal entries are the eigenvalues and p, phi are not computed)."""
+    diagonal entries are the eigenvalues and p, phi are not computed). Near a double eigenvalue phi is
+    ill-conditioned and the eigenvalues keep about half the digits (8e-9 of the largest, measured; a test):
+    enough for the cap and the matched inertia, which use them."""
     q, p, p1 = sym3_spread(A)
     if p1 <= 1e-30 * (q * q + 1e-300):
         return q, 0.0, 0.0, True
-    b00, b11, b22 = (A[0, 0] - q) / p, (A[1, 1] - q) / p, (A[2, 2] - q) / p
-    b01, b02, b12 = A[0, 1] / p, A[0, 2] / p, A[1, 2] / p
-    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
-    r = min(1.0, max(-1.0, r))
+    # r = det((A - q I) / p) / 2, with one division
+    b00, b11, b22 = A[0, 0] - q, A[1, 1] - q, A[2, 2] - q
+    b01, b02, b12 = A[0, 1], A[0, 2], A[1, 2]
+    det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02)
+    r = min(1.0, max(-1.0, 0.5 * det / (p * p * p)))
     return q, p, math.acos(r) / 3.0, False
 
 

@@ -616,3 +616,20 @@ def test_the_closed_form_eigenvalues_are_numpys(seed, diagonal):
     scale = np.abs(ev).max()
     assert abs(walls.sym3_largest(A) - ev[-1]) < 1e-12 * scale
     assert abs(walls.sym3_extremes_mean(A) - 0.5 * (ev[0] + ev[-1])) < 1e-12 * scale
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), double_below=st.booleans())
+def test_the_closed_form_eigenvalues_near_a_double_one(seed, double_below):
+    """An axisymmetric block (two equal eigenvalues, as a free disk's translational resistance) turned at
+    random: the closed form's angle is ill-conditioned there and it keeps about half the digits (measured
+    8e-9 of the largest eigenvalue at worst), which the cap and the matched inertia need no more than."""
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(0.1, 10.0, 2)
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    A = Q @ np.diag([a, a, b] if double_below else [b, a, a]) @ Q.T
+    A = 0.5 * (A + A.T)
+    ev = np.linalg.eigvalsh(A)
+    scale = np.abs(ev).max()
+    assert abs(walls.sym3_largest(A) - ev[-1]) < 1e-7 * scale
+    assert abs(walls.sym3_extremes_mean(A) - 0.5 * (ev[0] + ev[-1])) < 1e-7 * scale
