@@ -448,7 +448,8 @@ def _schur(own, T, K, E, Sinv, P, B):
 @_jit
 def _diagonal_block(S, Km, Em, out):
     """out (6, 6): R's diagonal block of a disk from S = (S^-1)_mm, its K_m and E_m (interacting_resistance):
-    S, S K_m; K_m^T S; E_m (symmetrised) + K_m^T S K_m."""
+    S, S K_m; K_m^T S; E_m (symmetrised) + K_m^T S K_m, exactly symmetric. interacting_resistance and
+    interacting_wrench both fill the diagonal blocks with it."""
     for i in range(3):
         for j in range(3):
             out[i, j] = S[i, j]
@@ -485,7 +486,10 @@ def interacting_resistance(own, T, out):
         return False
     H = np.empty((3, 3))
     for m in range(n):
-        for q in range(m, n):
+        _diagonal_block(
+            Sinv[3 * m : 3 * m + 3, 3 * m : 3 * m + 3], K[m], E[m], out[6 * m : 6 * m + 6, 6 * m : 6 * m + 6]
+        )
+        for q in range(m + 1, n):
             S = Sinv[3 * m : 3 * m + 3, 3 * q : 3 * q + 3]
             Kq, Km = K[q], K[m]
             for i in range(3):
@@ -497,22 +501,15 @@ def interacting_resistance(own, T, out):
                 for j in range(3):
                     out[6 * m + i, 6 * q + 3 + j] = H[i, j]
                     out[6 * q + 3 + j, 6 * m + i] = H[i, j]
-            if q != m:  # R_tr's (q, m) block is S_qm K_m = (K_m^T S_mq)^T
-                for i in range(3):
-                    for j in range(3):
-                        v = Km[0, i] * S[0, j] + Km[1, i] * S[1, j] + Km[2, i] * S[2, j]
-                        out[6 * q + j, 6 * m + 3 + i] = v
-                        out[6 * m + 3 + i, 6 * q + j] = v
+                    # R_tr's (q, m) block is S_qm K_m = (K_m^T S_mq)^T
+                    v = Km[0, i] * S[0, j] + Km[1, i] * S[1, j] + Km[2, i] * S[2, j]
+                    out[6 * q + j, 6 * m + 3 + i] = v
+                    out[6 * m + 3 + i, 6 * q + j] = v
             for i in range(3):
                 for j in range(3):
                     v = Km[0, i] * H[0, j] + Km[1, i] * H[1, j] + Km[2, i] * H[2, j]  # (K^T S K)_mq
                     out[6 * m + 3 + i, 6 * q + 3 + j] = v
                     out[6 * q + 3 + j, 6 * m + 3 + i] = v
-        for i in range(3):  # the diagonal block: plus E_m, symmetrised
-            for j in range(i, 3):
-                v = out[6 * m + 3 + i, 6 * m + 3 + j] + 0.5 * (E[m, i, j] + E[m, j, i])
-                out[6 * m + 3 + i, 6 * m + 3 + j] = v
-                out[6 * m + 3 + j, 6 * m + 3 + i] = v
     return True
 
 

@@ -230,8 +230,8 @@ def test_interacting_resistance_is_the_inverse_of_the_grand_mobility(n, seed, st
 @given(n=st.integers(1, 5), seed=st.integers(0, 2**32 - 1), strength=st.floats(0.0, 0.9))
 def test_interacting_wrench_is_r_times_the_twist_with_rs_diagonal_blocks(n, seed, strength):
     """What the native callback takes of R without forming it (interacting_wrench) against
-    interacting_resistance's R: R twist and R's diagonal 6 x 6 blocks, to round-off; refused, its outputs
-    untouched, where interacting_resistance refuses."""
+    interacting_resistance's R: R twist to round-off, and R's diagonal 6 x 6 blocks to the last bit (both
+    fill them with _diagonal_block); refused, its outputs untouched, where interacting_resistance refuses."""
     rng = np.random.default_rng(seed)
     own = np.array([random_spd(rng, 6, floor=0.5) for _ in range(n)])
     T = rng.normal(size=(3 * n, 3 * n))
@@ -246,8 +246,7 @@ def test_interacting_wrench_is_r_times_the_twist_with_rs_diagonal_blocks(n, seed
     assert resistance.interacting_wrench(own, T.copy(), twist, wrench, diag, work)
     assert np.abs(wrench - R @ twist).max() < 1e-12 * np.abs(R).max() * np.abs(twist).max()
     for m in range(n):
-        block = R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6]
-        assert np.abs(diag[m] - block).max() < 1e-13 * np.abs(block).max()
+        assert np.array_equal(diag[m], R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6])
         assert np.array_equal(diag[m], diag[m].T)
     if n > 1:
         big = T * 50.0 / max(strength, 1e-3)
