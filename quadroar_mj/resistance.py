@@ -513,26 +513,16 @@ def interacting_resistance(own, T, out):
     return True
 
 
-@_jit
-def wrench_scratch(n):
-    """The scratch numbers interacting_wrench takes for n disks."""
-    return 9 * n * n + 30 * n + 9
-
-
 @numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
-def interacting_wrench(own, T, twist, wrench, diag, work):
+def interacting_wrench(own, T, twist, wrench, diag, Sinv, m33, y):
     """What the native callback needs of interacting_resistance's R (same arguments), without forming R:
     wrench (6N,) = R twist (twist (6N,): each disk's (velocity, angular velocity), translation first) and
     diag (N, 6, 6), R's diagonal blocks. With y = v + K w: the forces S^-1 y and the torques
-    K^T S^-1 y + E w. work: scratch of wrench_scratch(N) numbers (the caller's, so that a callback step
-    allocates once). False, wrench and diag untouched, if M is not positive definite."""
+    K^T S^-1 y + E w. The caller's scratch, so that a callback step allocates little: Sinv (3N, 3N), m33
+    (at least 3N + 1, 3, 3: K, E, the sweep's blocks and one more), y (3N,). False, wrench and diag
+    untouched, if M is not positive definite."""
     n = own.shape[0]
-    K = work[: 9 * n].reshape((n, 3, 3))
-    E = work[9 * n : 18 * n].reshape((n, 3, 3))
-    B = work[18 * n : 27 * n].reshape((n, 3, 3))
-    y = work[27 * n : 30 * n]
-    P = work[30 * n : 30 * n + 9].reshape((3, 3))
-    Sinv = work[30 * n + 9 : 30 * n + 9 + 9 * n * n].reshape((3 * n, 3 * n))
+    K, E, B, P = m33[:n], m33[n : 2 * n], m33[2 * n : 3 * n], m33[3 * n]
     if not _schur(own, T, K, E, Sinv, P, B):
         return False
     for m in range(n):
@@ -657,6 +647,6 @@ def oseen_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
     T = np.zeros((3 * n, 3 * n))
     _oseen_mobility(numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3)), numba.carray(radii, (n,)), mu, own, T)
     out = numba.carray(wrench, (6 * n,))
-    work = np.empty(wrench_scratch(n))
-    if not interacting_wrench(own, T, numba.carray(twist, (6 * n,)), out, numba.carray(diag, (n, 6, 6)), work):
+    Sinv, m33, y = np.empty((3 * n, 3 * n)), np.empty((3 * n + 1, 3, 3)), np.empty(3 * n)
+    if not interacting_wrench(own, T, numba.carray(twist, (6 * n,)), out, numba.carray(diag, (n, 6, 6)), Sinv, m33, y):
         out[:] = np.nan

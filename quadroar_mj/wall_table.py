@@ -47,7 +47,6 @@ from .resistance import (
     interacting_wrench,
     native_entry,
     torque_free_resistance,
-    wrench_scratch,
 )
 from .stokes import DEFAULT_WALL_DEGREE
 from .stokes_walls import image_kernel_local, wall_coordinates
@@ -370,41 +369,32 @@ def parameters(walls: np.ndarray) -> np.ndarray:
 
 
 @_jit
-def _mobility_scratch(n, nw):
-    """The scratch numbers _coupled_mobility takes for n disks and nw walls."""
-    return nw + 27 + 2 * n + _SCRATCH + 3 * n * nw
-
-
-@_jit
-def _coupled_mobility(radii, mu, frames, centres, params, blocks, T, work):
+def _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, local):
     """coupled_resistance's grand mobility, as resistance.interacting_resistance takes it: blocks (N, 6, 6)
     each disk's table resistance, T (3N, 3N, zeros on entry) the capped couplings between the disks'
-    translations; work: _mobility_scratch numbers of scratch."""
+    translations. Scratch (the caller's: coupled_wrench allocates little a step): m33 (at least 3, 3, 3),
+    flat (walls + 2N + _SCRATCH numbers), local (N, walls, 3)."""
     n = radii.shape[0]
     nw = int(params[0])
     wframes = params[5 + 4 * nw : 5 + 13 * nw].reshape((nw, 3, 3))
-    offsets = work[:nw]
+    offsets = flat[:nw]
     for w in range(nw):
         offsets[w] = params[5 + 4 * w + 3]
-    G = work[nw : nw + 9].reshape((3, 3))
-    torque_free = work[nw + 9 : nw + 18].reshape((3, 3))
-    scratch3 = work[nw + 18 : nw + 27].reshape((3, 3))
+    G, torque_free, scratch3 = m33[0], m33[1], m33[2]
     # each disk's smallest translational mobility (when torque free), soft, is needed only where the cap may
     # bite: below it is low = 1 / (q + 2 p of R_tt, sym3_spread: a bound of its largest eigenvalue, which
     # bounds the torque-free one's; exact for an axisymmetric R_tt); soft itself is computed where low does
     # not settle the cap (0 until then)
-    o = nw + 27
-    soft = work[o : o + n]
+    soft = flat[nw : nw + n]
     soft[:] = 0.0
-    low = work[o + n : o + 2 * n]
-    scratch = work[o + 2 * n : o + 2 * n + _SCRATCH]
+    low = flat[nw + n : nw + 2 * n]
+    scratch = flat[nw + 2 * n : nw + 2 * n + _SCRATCH]
     for i in range(n):
         _disk_table(radii[i], mu, frames[i], centres[i], params, blocks[i], scratch)
         q, p, _ = sym3_spread(blocks[i, :3, :3])
         low[i] = 1.0 / (q + 2.0 * p * (1.0 + 1e-12))  # (its round-off on the safe side)
     cap = 0.5 / max(1, n - 1)
-    o += 2 * n + _SCRATCH
-    local = work[o : o + 3 * n * nw].reshape((n, nw, 3))  # the centres in each wall's frame
+    # local: the centres in each wall's frame
     for i in range(n):
         wall_coordinates(centres[i], wframes, offsets, local[i])
     for i in range(n):
@@ -446,10 +436,11 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     in a wall's film, or near several walls whose superposed images overcount); out is its inverse. Should
     the mobility still fail to be positive, the disks are left uncoupled (out block diagonal) and it
     returns False; True otherwise."""
-    n = radii.shape[0]
+    n, nw = radii.shape[0], int(params[0])
     blocks = np.empty((n, 6, 6))
     T = np.zeros((3 * n, 3 * n))  # the couplings between the disks' translations
-    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, np.empty(_mobility_scratch(n, int(params[0]))))
+    m33, flat, local = np.empty((3, 3, 3)), np.empty(nw + 2 * n + _SCRATCH), np.empty((n, nw, 3))
+    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, local)
     if interacting_resistance(blocks, T, out):
         return True
     out[:] = 0.0
@@ -464,17 +455,17 @@ def coupled_wrench(radii, mu, frames, centres, twist, params, wrench, diag):
     (resistance.interacting_wrench): wrench (6N,) = R twist, twist (6N,) each disk's (velocity, angular
     velocity) in world components, and diag (N, 6, 6) R's diagonal blocks; uncoupled where coupled_resistance
     is (it returns False then)."""
-    n = radii.shape[0]
-    # one allocation for the step: the disks' blocks, the couplings T, then the scratch of the mobility and
-    # of the solve (which share it: the mobility is done when the solve begins)
-    mobility, solve = _mobility_scratch(n, int(params[0])), wrench_scratch(n)
-    work = np.empty(36 * n + 9 * n * n + max(mobility, solve))
-    blocks = work[: 36 * n].reshape((n, 6, 6))
-    T = work[36 * n : 36 * n + 9 * n * n].reshape((3 * n, 3 * n))
+    n, nw = radii.shape[0], int(params[0])
+    # a few allocations a step, shared by the mobility and the solve (the mobility is done when the solve
+    # begins): arrays of the shapes used, as views of one buffer need reshapes, which cost more
+    blocks = np.empty((n, 6, 6))
+    TS = np.empty((2, 3 * n, 3 * n))  # the couplings T, then the solve's S^-1
+    T = TS[0]
     T[:] = 0.0
-    rest = work[36 * n + 9 * n * n :]
-    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, rest)
-    if interacting_wrench(blocks, T, twist, wrench, diag, rest):
+    m33 = np.empty((3 * n + 3, 3, 3))
+    flat = np.empty(nw + 3 * n + _SCRATCH)
+    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, np.empty((n, nw, 3)))
+    if interacting_wrench(blocks, T, twist, wrench, diag, TS[1], m33, flat[: 3 * n]):
         return True
     diag[:] = blocks
     for i in range(n):

@@ -242,8 +242,8 @@ def test_interacting_wrench_is_r_times_the_twist_with_rs_diagonal_blocks(n, seed
     R = np.empty((6 * n, 6 * n))
     assert resistance.interacting_resistance(own, T.copy(), R)
     wrench, diag = np.empty(6 * n), np.empty((n, 6, 6))
-    work = np.empty(resistance.wrench_scratch(n))
-    assert resistance.interacting_wrench(own, T.copy(), twist, wrench, diag, work)
+    work = (np.empty((3 * n, 3 * n)), np.empty((3 * n + 1, 3, 3)), np.empty(3 * n))
+    assert resistance.interacting_wrench(own, T.copy(), twist, wrench, diag, *work)
     assert np.abs(wrench - R @ twist).max() < 1e-12 * np.abs(R).max() * np.abs(twist).max()
     for m in range(n):
         assert np.array_equal(diag[m], R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6])
@@ -252,7 +252,7 @@ def test_interacting_wrench_is_r_times_the_twist_with_rs_diagonal_blocks(n, seed
         big = T * 50.0 / max(strength, 1e-3)
         if np.linalg.eigvalsh(grand_mobility(own, big)).min() < 0:
             wrench[:], diag[:] = np.nan, np.nan
-            assert not resistance.interacting_wrench(own, big, twist, wrench, diag, work)
+            assert not resistance.interacting_wrench(own, big, twist, wrench, diag, *work)
             assert np.isnan(wrench).all() and np.isnan(diag).all()
 
 
