@@ -47,6 +47,7 @@ from .resistance import (
     interacting_wrench,
     native_entry,
     torque_free_resistance,
+    wrench_from_resistance,
 )
 from .stokes import DEFAULT_WALL_DEGREE
 from .stokes_walls import image_kernel_local, wall_coordinates
@@ -467,13 +468,8 @@ def coupled_wrench(radii, mu, frames, centres, twist, params, wrench, diag):
     _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, np.empty((n, nw, 3)))
     if interacting_wrench(blocks, T, twist, wrench, diag, TS[1], m33, flat[: 3 * n]):
         return True
-    diag[:] = blocks
-    for i in range(n):
-        for r in range(6):
-            acc = 0.0
-            for c in range(6):
-                acc += blocks[i, r, c] * twist[6 * i + c]
-            wrench[6 * i + r] = acc
+    for i in range(n):  # uncoupled: each disk's own block
+        wrench_from_resistance(blocks[i], twist[6 * i : 6 * i + 6], wrench[6 * i : 6 * i + 6], diag[i : i + 1])
     return False
 
 

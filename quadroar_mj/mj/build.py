@@ -177,7 +177,8 @@ class Built:
     wall_pairs: bool = False  # the wall contacts are the model's contact pairs (_wall_pairs), not its search's
     # what set_timestep writes, found once (it runs around every rollout call): the model's option struct,
     # the solref rows of its wall contacts (the pairs' or the wall geoms') and their time constants as given
-    # in the scene, its servo armature array (a view), the servo dofs and their armature per unit step
+    # in the scene, its servo armature array (a view), the servo dofs (in address order) and their armature
+    # per unit step
     _stepping: tuple = dataclasses.field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -187,16 +188,14 @@ class Built:
         per_dt = -m.actuator_biasprm[ids, 2] * m.actuator_gear[ids, 0] ** 2
         solref, rows = (m.pair_solref, slice(None)) if self.wall_pairs else (m.geom_solref, self.wall_geoms)
         timeconst = solref[rows, 0].copy()
-        # the common cases as views written in place: every pair's time constant one number (the wall class's),
-        # the servo dofs a run of addresses
+        # every pair's time constant one number (the wall class's): one column written in place
         column = solref[:, 0] if self.wall_pairs and np.all(timeconst == timeconst[:1]) else None
+        # the servo dofs in address order, as a slice where they are a run of addresses (as in quadroar.xml)
         order = np.argsort(dofs)
-        lo = int(dofs.min()) if dofs.size else 0
-        span = dofs.size and np.array_equal(dofs[order], np.arange(lo, lo + dofs.size))
-        servo = (m.dof_armature[lo : lo + dofs.size], per_dt[order]) if span else None
-        object.__setattr__(
-            self, "_stepping", (m.opt, solref, rows, timeconst, column, m.dof_armature, dofs, servo, per_dt)
-        )
+        dofs, per_dt = dofs[order], per_dt[order]
+        if dofs.size and np.array_equal(dofs, np.arange(dofs[0], dofs[0] + dofs.size)):
+            dofs = slice(int(dofs[0]), int(dofs[0]) + dofs.size)
+        object.__setattr__(self, "_stepping", (m.opt, solref, rows, timeconst, column, m.dof_armature, dofs, per_dt))
 
 
 DRAG_PATHS = ("native", "callback", "actuators", "none")
@@ -296,17 +295,14 @@ def build(
 def set_timestep(built: Built, dt: float) -> None:
     """Step the model with dt; with matched inertia, the servo joints' armature follows (kv dt, see the
     module docstring)."""
-    opt, solref, rows, timeconst, column, armature, dofs, servo, per_dt = built._stepping
+    opt, solref, rows, timeconst, column, armature, dofs, per_dt = built._stepping
     opt.timestep = dt
     if column is not None:  # the contact force the same function of the penetration at every step
         column.fill(max(timeconst[0], contact_timeconst(dt, built.contact_step)))
     elif timeconst.size:
         solref[rows, 0] = np.maximum(timeconst, contact_timeconst(dt, built.contact_step))
     if built.inertia == "matched":
-        if servo is not None:
-            np.multiply(servo[1], dt, out=servo[0])
-        else:
-            armature[dofs] = per_dt * dt
+        armature[dofs] = per_dt * dt
 
 
 VIEWER_XML = MODEL_DIR / "quadroar_free_space.xml"
