@@ -21,10 +21,9 @@ import math
 import os
 from collections.abc import Callable, Sequence
 
-import numba
 import numpy as np
 
-from . import checks, lie, resistance
+from . import checks, jit, lie, resistance
 from .fluid import FluidModel, FreeSpace
 from .programs import Program
 from .swimmer import Swimmer
@@ -146,10 +145,7 @@ def integrate(
     return Trajectory(t=t, position=pos_knots[is_sample], quaternion=quat_knots[is_sample], shape=shape)
 
 
-_njit = numba.njit(cache=True, nogil=True, error_model="numpy")
-
-
-@_njit
+@jit.kernel
 def _disk_poses(x, q, b, l, shape, Q, centres, frames):
     """The disks' world centres (4, 3) and frames (4, 3, 3) at pose (x, q) and shape; Q (3, 3) = the
     attitude's matrix."""
@@ -163,7 +159,7 @@ def _disk_poses(x, q, b, l, shape, Q, centres, frames):
     r, u, zero = np.zeros(3), np.zeros(6), np.zeros(5)
     body = np.empty((3, 3))
     for n in range(4):
-        resistance._disk_kinematics(n, b, l, shape, zero, r, u)
+        resistance.disk_kinematics(n, b, l, shape, zero, r, u)
         resistance.disk_frame(shape[1 + n], body)
         for i in range(3):
             centres[n, i] = x[i] + Q[i, 0] * r[0] + Q[i, 1] * r[1] + Q[i, 2] * r[2]
@@ -198,7 +194,7 @@ def clearances(swimmer: Swimmer, traj: Trajectory, boundaries) -> np.ndarray:
     return np.array([boundaries.clearance(c, f, radii) for c, f in zip(centres, frames, strict=True)])
 
 
-@_njit
+@jit.kernel
 def _to_body(Q, R, out):
     """out = T^T R T for T = diag(Q, Q, ...): a resistance (6k, 6k) from world into body components, one
     3x3 block at a time (loops: numba's @ would need SciPy)."""
@@ -213,7 +209,7 @@ def _to_body(Q, R, out):
                     out[bi + i, bj + j] = acc
 
 
-@_njit
+@jit.kernel
 def _world_rates(q, twist, dx, dq):
     """(dX/dt, dq/dt) of a body twist (V, W) at attitude q."""
     lie.quat_rotate(q, twist[:3], dx)
@@ -223,7 +219,7 @@ def _world_rates(q, twist, dx, dq):
     dq *= 0.5
 
 
-@_njit
+@jit.kernel
 def _pose_rates(q, Q, blocks, b, l, shape, rates, dx, dq):
     """(dX/dt, dq/dt) from the disks' world resistance blocks (4, 6, 6): turned into body components,
     solved in the one 6x6 system, the twist moved back to the world."""
@@ -235,7 +231,7 @@ def _pose_rates(q, Q, blocks, b, l, shape, rates, dx, dq):
     _world_rates(q, twist, dx, dq)
 
 
-@_njit
+@jit.kernel
 def _pose_rates_coupled(q, Q, R, b, l, shape, rates, dx, dq):
     """_pose_rates for a coupled fluid: R (24, 24) in world components."""
     body = np.empty((24, 24))
@@ -257,7 +253,7 @@ class _ShapeTwist:
 
     def __init__(self, swimmer: Swimmer, fluid: FluidModel):
         self.swimmer, self.fluid = swimmer, fluid
-        self.pose = _PoseTwist(swimmer, fluid)
+        self.pose = PoseTwist(swimmer, fluid)
         self.origin, self.identity = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
 
     def __call__(self, shapes: np.ndarray, rates: np.ndarray) -> np.ndarray:
@@ -279,7 +275,7 @@ class _ShapeTwist:
         return out.reshape(lead + (6,))
 
 
-class _PoseTwist:
+class PoseTwist:
     """The pose's rate of change in a fluid model: the fluid's resistance at the disks' world poses, in
     the one 6x6 system of resistance.py."""
 
@@ -310,7 +306,7 @@ _RK_NODES = np.array([0.0, 0.5, 1.0 - 1e-10])
 def _integrate_in_fluid(swimmer, program, fluid, bounds, knots, max_step, x, q, progress, pos, quat):
     """Classical Runge-Kutta on (position, quaternion) through the knots; the poses at the knots into pos
     (K, 3) and quat (K, 4), knot by knot (those after a ContactError are left as they were)."""
-    rate = _PoseTwist(swimmer, fluid)
+    rate = PoseTwist(swimmer, fluid)
     starts, h, record = _step_grid(knots, max_step)
     pos[0], quat[0] = x, q
     report = max(1, h.size // 100)
@@ -384,7 +380,7 @@ def integrate_batch(
     return results
 
 
-@numba.njit(cache=True, nogil=True)
+@jit.kernel
 def _compose_each(x, q, h, twists):
     """Compose each copy's pose over its steps, in place: x (N, 3), q (N, 4), h (N, K), twists (N, K, 3, 6)."""
     record = np.full(h.shape[1], -1, dtype=np.int64)

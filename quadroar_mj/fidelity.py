@@ -109,7 +109,7 @@ def parallel_to_a_wall(
     """The swimmer lying parallel to a wall (b = l = 5 a, the I-frame's plane at each height above the
     wall z = 0) in the direct stroke's configuration at s = 0, per unit stroke rate: (heights, models, 2)
     its forward speed V1 and its speed V3 away from the wall (negative: toward it)."""
-    from .analytic import _PoseTwist
+    from .analytic import PoseTwist
 
     sw = Swimmer()
     shape, rates = np.array([0.0, 0.0, 0.0, math.pi / 2, -math.pi / 2]), np.eye(5)[0]
@@ -118,7 +118,7 @@ def parallel_to_a_wall(
         walls = [[0.0, 0.0, 1.0, -float(h)]]  # the wall z = -h below the swimmer at the origin
         for j, name in enumerate(models):
             model = fluids.make(name, mu=1.0, walls=walls)
-            dx, _ = _PoseTwist(sw, model)(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), shape, rates)
+            dx, _ = PoseTwist(sw, model)(np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), shape, rates)
             out[i, j] = dx[0], dx[2]
         if progress is not None:
             progress(i + 1)

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+from . import jit
 
 
-@_jit
+@jit.helper
 def quat_mul(p, q, out):
     """out = p * q (Hamilton product, scalar first)."""
     w = p[0] * q[0] - p[1] * q[1] - p[2] * q[2] - p[3] * q[3]
@@ -28,7 +27,7 @@ def quat_mul(p, q, out):
     out[3] = z
 
 
-@_jit
+@jit.helper
 def quat_rotate(q, v, out):
     """out = Q(q) v: body components v to world components."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -41,7 +40,7 @@ def quat_rotate(q, v, out):
     out[2] = v[2] + 2.0 * (w * cz + x * cy - y * cx)
 
 
-@_jit
+@jit.helper
 def se3_exp(xi, dq, dx):
     """exp of the body twist increment xi = (v, w): rotation dq (unit quaternion) and translation dx.
 
@@ -76,7 +75,7 @@ def se3_exp(xi, dq, dx):
     dx[2] = vz + c1 * az + c2 * bz
 
 
-@_jit
+@jit.helper
 def _bracket(x, y, out):
     """se(3) Lie bracket [x, y] of twists (v, w): (w_x X v_y - w_y X v_x, w_x X w_y)."""
     out[0] = x[4] * y[2] - x[5] * y[1] - (y[4] * x[2] - y[5] * x[1])
@@ -91,7 +90,7 @@ def _bracket(x, y, out):
 MAGNUS_NODES = np.array([0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) / 10.0])
 
 
-@_jit
+@jit.helper
 def magnus6(h, x1, x2, x3, out, work):
     """Sixth-order Magnus increment for dg/dt = g xi(t) from xi at the three Gauss nodes of a step h.
 
@@ -121,7 +120,7 @@ def magnus6(h, x1, x2, x3, out, work):
         )
 
 
-@_jit
+@jit.helper
 def compose_magnus(x0, q0, h, node_twists, record, pos_out, quat_out):
     """Compose the pose over steps of lengths h (K,) from twists at their Gauss nodes (K, 3, 6).
 
@@ -267,7 +266,7 @@ def compose_increments(x0, q0, moves) -> tuple[np.ndarray, np.ndarray]:
     return x, q
 
 
-@_jit
+@jit.helper
 def _compose_moves(x0, q0, moves, turns, x, q):
     x[0, :] = x0
     q[0, :] = q0

@@ -19,6 +19,7 @@ import math
 import numba
 import numpy as np
 
+from . import jit
 from .swimmer import FRONT_SIGN, SIDE_SIGN, Swimmer
 
 # Happel & Brenner (1965) eq. 5-4.29 and the rotation tensor quoted in the paper, section III:
@@ -28,13 +29,8 @@ EDGEWISE = 32.0 / 3.0
 BROADSIDE = 16.0
 ROTATION = 32.0 / 3.0
 
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-#: Floating-point freedoms for the hot kernels of the coupled models: fused multiply-adds, reassociated sums
-#: (vectorised), reciprocals; not the no-NaN / no-infinity ones (the kernels test for both).
-FAST = {"contract", "reassoc", "nsz", "arcp"}
 
-
-@_jit
+@jit.helper
 def disk_principal_resistance(a, mu):
     """Resistances along the disk's own axes (i1, i2, i3): translation (edge, edge, broadside), rotation.
 
@@ -51,7 +47,7 @@ def disk_principal_resistance(a, mu):
     return out
 
 
-@_jit
+@jit.helper
 def disk_resistance(a, mu, n1, n2, n3, out):
     """Fill ``out`` (6, 6) with the resistance of a disk of radius a and unit normal n about its centre.
 
@@ -80,20 +76,20 @@ def disk_resistance(a, mu, n1, n2, n3, out):
     out[5, 5] = rot
 
 
-@_jit
+@jit.helper
 def disk_resistance_block(a, mu, theta, out):
     """Body-frame resistance (6, 6) of a Quadroar disk turned by theta about +x2 (normal (sin, 0, cos))."""
     disk_resistance(a, mu, math.sin(theta), 0.0, math.cos(theta), out)
 
 
-@_jit
+@jit.helper
 def disk_resistance_many(radii, mu, normals, out):
     """Resistances (N, 6, 6) of N disks with radii (N,) and unit normals (N, 3)."""
     for n in range(radii.shape[0]):
         disk_resistance(radii[n], mu, normals[n, 0], normals[n, 1], normals[n, 2], out[n])
 
 
-@_jit
+@jit.helper
 def accumulate_pair(A, f, rm, rn, R, u, work):
     """Add the share of the resistance block R = R_mn (the wrench on disk m per twist of disk n) to the
     grand resistance system A xi = f.
@@ -133,14 +129,14 @@ def accumulate_pair(A, f, rm, rn, R, u, work):
     f[5] -= rm[0] * Ru[1] - rm[1] * Ru[0] + Ru[5]
 
 
-@_jit
+@jit.helper
 def accumulate_disk(A, f, r, R, u, work):
     """One disk's own share, J^T R J and -J^T R u (paper eqs. force-balance, torque-balance; Appendix A's
     C_ab and f_a are this sum for four disks): accumulate_pair with m = n."""
     accumulate_pair(A, f, r, r, R, u, work)
 
 
-@_jit
+@jit.helper
 def solve_spd6(A, f, out):
     """Solve the 6x6 symmetric positive-definite system A x = f by Cholesky (A is overwritten)."""
     n = 6
@@ -169,7 +165,7 @@ def solve_spd6(A, f, out):
         out[i] = acc / A[i, i]
 
 
-@_jit
+@jit.helper
 def _clear_system(A, f, u, r):
     for i in range(6):
         f[i] = 0.0
@@ -179,8 +175,8 @@ def _clear_system(A, f, u, r):
     r[2] = 0.0
 
 
-@_jit
-def _disk_kinematics(n, b, l, shape, rates, r, u):
+@jit.helper
+def disk_kinematics(n, b, l, shape, rates, r, u):
     """Disk n's centre r (body components) and its twist u relative to the frame, from the shape and its
     rates: the slide moves it along x1 by s, its hinge turns it about x2 (r[2] and u's other entries stay
     zero)."""
@@ -190,7 +186,7 @@ def _disk_kinematics(n, b, l, shape, rates, r, u):
     u[4] = rates[1 + n]
 
 
-@_jit
+@jit.helper
 def quadroar_system(a, mu, b, l, shape, rates, A, f, work):
     """Fill A (6, 6) and f (6,) for the Quadroar at shape (s, th_1..th_4) with rates (s', th_1'..th_4').
 
@@ -202,11 +198,11 @@ def quadroar_system(a, mu, b, l, shape, rates, A, f, work):
     _clear_system(A, f, u, r)
     for n in range(4):
         disk_resistance_block(a, mu, shape[1 + n], R)
-        _disk_kinematics(n, b, l, shape, rates, r, u)
+        disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R, u, work[8:])
 
 
-@_jit
+@jit.helper
 def quadroar_system_blocks(b, l, shape, rates, R, A, f, work):
     """quadroar_system with the four disks' resistance blocks R (4, 6, 6, body components) given: for
     fluids whose resistance depends on more than the shape (walls)."""
@@ -214,11 +210,11 @@ def quadroar_system_blocks(b, l, shape, rates, R, A, f, work):
     u = work[7]
     _clear_system(A, f, u, r)
     for n in range(4):
-        _disk_kinematics(n, b, l, shape, rates, r, u)
+        disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R[n], u, work[8:])
 
 
-@_jit
+@jit.helper
 def quadroar_system_coupled(b, l, shape, rates, R, A, f, work):
     """quadroar_system for a fluid that couples the disks: R (24, 24, body components) is the full
     resistance, the wrench on disk m per twist of disk n in rows 6m.., columns 6n.. (hydrodynamic
@@ -230,13 +226,13 @@ def quadroar_system_coupled(b, l, shape, rates, R, A, f, work):
     zero = np.zeros(5)
     _clear_system(A, f, u, rm)
     for m in range(4):
-        _disk_kinematics(m, b, l, shape, zero, rm, u)
+        disk_kinematics(m, b, l, shape, zero, rm, u)
         for n in range(4):
-            _disk_kinematics(n, b, l, shape, rates, rn, un)
+            disk_kinematics(n, b, l, shape, rates, rn, un)
             accumulate_pair(A, f, rm, rn, R[6 * m : 6 * m + 6, 6 * n : 6 * n + 6], un, work[8:])
 
 
-@_jit
+@jit.helper
 def twist_from_blocks(b, l, shape, rates, R, out):
     """Body twist (V, W) (6,) at one shape state, with the disks' resistance blocks R (4, 6, 6) given."""
     A = np.empty((6, 6))
@@ -245,7 +241,7 @@ def twist_from_blocks(b, l, shape, rates, R, out):
     solve_spd6(A, f, out)
 
 
-@_jit
+@jit.helper
 def twist_from_coupled(b, l, shape, rates, R, out):
     """Body twist (V, W) (6,) at one shape state, with the full coupled resistance R (24, 24) given."""
     A = np.empty((6, 6))
@@ -254,13 +250,13 @@ def twist_from_coupled(b, l, shape, rates, R, out):
     solve_spd6(A, f, out)
 
 
-@_jit
+@jit.helper
 def workspace():
     """Scratch space for quadroar_system, so the hot loop allocates nothing."""
     return np.empty((15, 6))
 
 
-@_jit
+@jit.helper
 def quadroar_twists(a, mu, b, l, shapes, rates, out):
     """Body twists (V, W) for many shape states: shapes, rates (M, 5) -> out (M, 6), body components."""
     A = np.empty((6, 6))
@@ -271,7 +267,7 @@ def quadroar_twists(a, mu, b, l, shapes, rates, out):
         solve_spd6(A, f, out[m])
 
 
-@_jit
+@jit.helper
 def disk_frame(theta, out):
     """Fill out (3, 3) with a disk's axes (i1, i2, i3) as columns, body components: the rotation by theta
     about +x2, so that i3 = (sin th, 0, cos th) is the normal of disk_resistance_block."""
@@ -332,7 +328,7 @@ def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
     return float(total)
 
 
-@_jit
+@jit.helper
 def inverse3(A, out):
     """out (3, 3) = A^-1 for A (3, 3) by cofactors (out not A itself); returns A's determinant."""
     c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
@@ -352,7 +348,7 @@ def inverse3(A, out):
     return det
 
 
-@_jit
+@jit.helper
 def torque_free_resistance(R, P, out):
     """out (3, 3) = R_tt - R_tr R_rr^-1 R_rt for a disk's 6x6 resistance R (translation first): the force
     per unit velocity when the disk is torque free, the inverse of R^-1's translational block; P (3, 3)
@@ -366,7 +362,7 @@ def torque_free_resistance(R, P, out):
             out[i, j] = R[i, j] - (h0 * R[3, j] + h1 * R[4, j] + h2 * R[5, j])
 
 
-@_jit
+@jit.helper
 def spd_inverse3(A, out):
     """out = A^-1 for A (3n, 3n) symmetric positive definite, by sweeping its 3 x 3 diagonal blocks in turn
     (Goodnight 1979: sweeping block k turns A_kk into -A_kk^-1, A_kj into A_kk^-1 A_kj and the others
@@ -377,7 +373,7 @@ def spd_inverse3(A, out):
     return _spd_inverse3(A, out, np.empty((3, 3)), np.empty((n, 3, 3)))
 
 
-@_jit
+@jit.helper
 def _spd_inverse3(A, out, P, B):
     """spd_inverse3 with the caller's scratch: P (3, 3) and B (n, 3, 3) (P A_kj)."""
     n = A.shape[0] // 3
@@ -422,7 +418,7 @@ def _spd_inverse3(A, out, P, B):
     return True
 
 
-@_jit
+@jit.helper
 def _schur(own, T, K, E, Sinv, P, B):
     """The parts interacting_resistance assembles R from (its docstring): K (N, 3, 3), E (N, 3, 3) and
     Sinv (3N, 3N) = S^-1; T destroyed; P (3, 3) and B (N, 3, 3) scratch. False if M is not positive
@@ -445,7 +441,7 @@ def _schur(own, T, K, E, Sinv, P, B):
     return _spd_inverse3(T, Sinv, P, B)
 
 
-@_jit
+@jit.helper
 def _diagonal_block(S, Km, Em, out):
     """out (6, 6): R's diagonal block of a disk from S = (S^-1)_mm, its K_m and E_m (interacting_resistance):
     S, S K_m; K_m^T S; E_m (symmetrised) + K_m^T S K_m, exactly symmetric. interacting_resistance and
@@ -465,7 +461,7 @@ def _diagonal_block(S, Km, Em, out):
             out[3 + j, 3 + i] = v
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+@jit.kernel(fastmath=jit.REASSOC)
 def interacting_resistance(own, T, out):
     """out (6N, 6N) = M^-1, the resistance of N disks whose grand mobility M has each disk's own mobility
     own[n]^-1 (own (N, 6, 6): each disk's resistance, symmetric positive definite, translation first) on
@@ -513,7 +509,7 @@ def interacting_resistance(own, T, out):
     return True
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+@jit.kernel(fastmath=jit.REASSOC)
 def interacting_wrench(own, T, twist, wrench, diag, Sinv, m33, y):
     """What the native callback needs of interacting_resistance's R (same arguments), without forming R:
     wrench (6N,) = R twist (twist (6N,): each disk's (velocity, angular velocity), translation first) and
@@ -545,7 +541,7 @@ def interacting_wrench(own, T, twist, wrench, diag, Sinv, m33, y):
     return True
 
 
-@_jit
+@jit.helper
 def wrench_from_resistance(R, twist, wrench, diag):
     """interacting_wrench's outputs from a resistance R (6N, 6N) given in full: wrench = R twist and diag
     (N, 6, 6), R's diagonal blocks."""
@@ -570,7 +566,7 @@ def native_entry(signature):
     def wrap(py):
         @functools.cache
         def compiled():
-            return numba.cfunc(signature, nopython=True, cache=True)(py)
+            return jit.entry(signature)(py)
 
         compiled.__doc__, compiled.__name__, compiled.__wrapped__ = py.__doc__, py.__name__, py
         return compiled
@@ -607,7 +603,7 @@ COUPLED_SIG = numba.types.void(
 MATCHED_SIG = numba.types.void(_F64P, numba.types.float64, _F64P)
 
 
-@_jit
+@jit.helper
 def _oseen_mobility(centres, frames, radii, mu, own, T):
     """fluid.Oseen's grand mobility, as interacting_resistance takes it: own (N, 6, 6) the disks' own
     resistances, T (3N, 3N) the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|) between the translations
@@ -626,7 +622,7 @@ def _oseen_mobility(centres, frames, radii, mu, own, T):
                     )
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy")
+@jit.kernel
 def oseen_resistance(centres, frames, radii, mu, R):
     """R (6N, 6N) = M^-1 of fluid.Oseen (its docstring): the disks' own mobilities (the inverse of
     disk_resistance) on the diagonal, the Oseen tensor between the translations of different disks

@@ -40,7 +40,7 @@ _MISSING = object()
 NULLABLE = ("geometry", "fluid", "initial", "duration", "output", "analytic", "mujoco")
 
 
-class _Section:
+class Section:
     """A mapping under a key path; every read is checked, and unread keys are reported as unknown."""
 
     def __init__(self, data: Any, path: str, allowed: tuple[str, ...]):
@@ -63,10 +63,10 @@ class _Section:
     def has(self, key: str) -> bool:
         return key in self.data
 
-    def section(self, key: str, allowed: tuple[str, ...], required: bool = False) -> _Section:
+    def section(self, key: str, allowed: tuple[str, ...], required: bool = False) -> Section:
         if required and key not in self.data:
             raise ScenarioError(self._key(key), f"missing; expected a mapping with keys {', '.join(allowed)}")
-        return _Section(self.data.get(key), self._key(key), allowed)
+        return Section(self.data.get(key), self._key(key), allowed)
 
     def number(self, key: str, default=_MISSING, *, positive=False, nonnegative=False) -> float:
         value = self.data.get(key, default)
@@ -259,7 +259,7 @@ class Scenario:
 
     def to_yaml(self) -> str:
         """The scenario as YAML text that loads back to an equal scenario (loads(scn.to_yaml()) == scn)."""
-        return yaml.safe_dump(_plain(self.data), sort_keys=False, default_flow_style=None, width=110)
+        return yaml.safe_dump(plain(self.data), sort_keys=False, default_flow_style=None, width=110)
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
         """A new scenario with dotted keys set (see apply_overrides), checked whole again."""
@@ -313,7 +313,7 @@ SCENE_KEYS = ("walls", "box")
 FLUID_MODELS = tuple(fluids.MODELS)
 
 
-def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
+def _continuous(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
     """program (continuous): Continuous checks the values, the Scenario its stroke; the reader the keys."""
     for key in ("omega", "s0"):
         if not sec.has(key):
@@ -332,7 +332,7 @@ def _continuous(sec: _Section, swimmer: Swimmer, position, quaternion) -> Progra
     return Continuous(nu=sec.data["nu"], **given)
 
 
-def _maneuvers(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program:
+def _maneuvers(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
     """program (maneuvers): the steps' objects (maneuvers.Stroked, Pitch, Waypoints) and the planner
     check the values; the reader the keys."""
     for key in ("nu_s", "nu_disk"):
@@ -349,7 +349,7 @@ def _maneuvers(sec: _Section, swimmer: Swimmer, position, quaternion) -> Program
             )
         kind = "waypoints" if "waypoints" in item else item["maneuver"]
         if kind in maneuvers.STEP_KEYS:
-            _Section(item, path, maneuvers.STEP_KEYS[kind])
+            Section(item, path, maneuvers.STEP_KEYS[kind])
     try:
         return maneuvers.build(
             swimmer, raw, nu_s=sec.data["nu_s"], nu_disk=sec.data["nu_disk"], position=position, quaternion=quaternion
@@ -390,7 +390,7 @@ def from_dict(data: Any, source: str | None = None, *, copy_data: bool = True) -
 def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenario:
     """The reader: it checks the keys (unknown, missing, which go together) and hands the values to the
     objects that check them (Swimmer, Scene, the programs, analytic.Settings, regime.Regime, Scenario)."""
-    root = _Section(data, "", TOP_KEYS)
+    root = Section(data, "", TOP_KEYS)
     geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
     fluid = root.section("fluid", ("mu", "model", "resolution"))
     scene = _scene(root)
@@ -417,9 +417,9 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
         raise ScenarioError(
             "program", f"missing or not a mapping; expected program.kind, one of {', '.join(PROGRAM_KINDS)}"
         )
-    kind = _Section({"kind": prog_raw.get("kind", _MISSING)}, "program", ("kind",)).choice("kind", tuple(PROGRAM_KINDS))
+    kind = Section({"kind": prog_raw.get("kind", _MISSING)}, "program", ("kind",)).choice("kind", tuple(PROGRAM_KINDS))
     allowed, parse = PROGRAM_KINDS[kind]
-    program = parse(_Section(prog_raw, "program", allowed), swimmer, position, quaternion)
+    program = parse(Section(prog_raw, "program", allowed), swimmer, position, quaternion)
 
     # A pulsed program lasts as long as its steps take; a duration, if given, cuts or pads it.
     natural_end = float(program.times[-1]) if isinstance(program, PiecewiseLinear) else None
@@ -450,13 +450,13 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
     )
 
 
-def _scene(root: _Section) -> scenes.Scene:
+def _scene(root: Section) -> scenes.Scene:
     """scene: a name (models/scene*.xml) or a mapping of walls and/or a box; scene.Wall and box_walls
     check the values."""
     raw = root.data.get("scene", "free")
     if not isinstance(raw, Mapping):
         return scenes.Scene(raw)
-    sec = _Section(raw, "scene", SCENE_KEYS)
+    sec = Section(raw, "scene", SCENE_KEYS)
     if not raw:
         raise ScenarioError("scene", f"expected walls: [...] and/or box: {{...}}, or one of {', '.join(SCENE_NAMES)}")
     walls = []
@@ -465,7 +465,7 @@ def _scene(root: _Section) -> scenes.Scene:
         if not isinstance(items, list) or not items:
             raise ScenarioError("scene.walls", "expected a non-empty list of {point: [x, y, z], normal: [x, y, z]}")
         for k, item in enumerate(items):
-            wall = _Section(item, f"scene.walls[{k}]", ("point", "normal"))
+            wall = Section(item, f"scene.walls[{k}]", ("point", "normal"))
             try:
                 walls.append(scenes.Wall(wall.data.get("point"), wall.data.get("normal")))
             except ParameterError as err:
@@ -479,7 +479,7 @@ def _scene(root: _Section) -> scenes.Scene:
     return scenes.Scene("custom", tuple(walls))
 
 
-def _mujoco(sec: _Section, walls: bool, fluid_model: str) -> regime.MujocoSettings:
+def _mujoco(sec: Section, walls: bool, fluid_model: str) -> regime.MujocoSettings:
     """The mujoco section, with the scene's defaults filled in: regime.Regime checks every value (for
     every backend), the reader only the keys."""
     given = {key: sec.data[key] for key in BACKEND_KEYS["mujoco"] if sec.has(key)}
@@ -625,7 +625,7 @@ def apply_overrides(data: Any, overrides: Mapping[str, Any], source: str | None 
             raise ScenarioError(key, "no such list item to set", source)
         if isinstance(node, Mapping) and isinstance(last, int):
             raise ScenarioError(key, "is not a list", source)
-        node[last] = _plain(value)
+        node[last] = plain(value)
     return out
 
 
@@ -665,14 +665,14 @@ def _remove(out: dict, parts: list) -> None:
         del node[parts[-1]]
 
 
-def _plain(value):
+def plain(value):
     """Plain YAML values (dict, list, str, int, float, bool, None) from numpy scalars and arrays, tuples."""
     if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return plain(value.tolist())
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, np.bool_):
         return bool(value)
     if isinstance(value, np.integer):

@@ -41,6 +41,7 @@ import math
 import numba
 import numpy as np
 
+from . import jit
 from .resistance import COUPLED_SIG, disk_frame, native_entry, twist_from_coupled, wrench_from_resistance
 from .swimmer import FRONT_SIGN, SIDE_SIGN
 
@@ -179,7 +180,7 @@ def moments(degree: int) -> np.ndarray:
     """(3, K): int P_i (1, xi, eta) (1 - rho^2)^-1/2 dA on the unit disk (the rigid motions' moments).
     By orthogonality (1 is P_0 times a constant, xi and eta lie in the span of P_0, P_1, P_2) the moments
     of 1 vanish for i >= 1 and those of xi and eta for i >= 3: they are set to exact zeros, so that the
-    loads of the higher densities are structurally zero (_cholesky_solve_gram skips them)."""
+    loads of the higher densities are structurally zero (cholesky_solve_gram skips them)."""
     x, y, w = _fine_rule(degree)
     P = basis_values(degree, x, y)
     out = np.stack([w @ P, (w * x) @ P, (w * y) @ P])
@@ -238,10 +239,7 @@ def self_block(degree: int) -> np.ndarray:
     return 0.5 * (A + A.T)
 
 
-_njit = numba.njit(cache=True, nogil=True, error_model="numpy")
-
-
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+@jit.kernel(fastmath=jit.FINITE)
 def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
     """out (3K, 3K) += the Galerkin block between disk m (points X (Q, 3), weighted basis Wm (Q, K), axes
     Em (3, 3) as columns) and disk n (Y, Wn, En): sum_qs Wm_qi e_alpha^m . S(X_q - Y_s) e_beta^n Wn_sj.
@@ -314,7 +312,7 @@ def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
                     out[a * K + i, b * Kn + j] += blk[i * Kn + j]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
+@jit.kernel(fastmath=jit.FINITE, inline=True)
 def kernel_moments(ker, WnT, V, q):
     """V[3 a + b, j, q] = sum_s ker[a, b, s] WnT[j, s]: test point q's kernel (3, 3, S) against the other
     disk's weighted basis (Kn, S), contiguous in s; V (9, Kn, Q) holds every test point's (test_sums)."""
@@ -340,7 +338,7 @@ def kernel_moments(ker, WnT, V, q):
                 V[m, jj, q] = acc
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
+@jit.kernel(fastmath=jit.FINITE, inline=True)
 def test_sums(WT, V, out):
     """out[m, i, j] = sum_q WT[i, q] V[m, j, q]: the test functions (K, Q) against every test point's
     kernel moments (V (M, Kn, Q), contiguous in q), as contiguous dot products, four j a pass over WT's
@@ -372,7 +370,7 @@ def test_sums(WT, V, out):
                 out[m, i, jj] = acc
 
 
-@_njit
+@jit.kernel
 def _assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
     """Fill the Galerkin matrix A (3KN, 3KN) and the rigid-motion loads B (3KN, 6N), world components."""
     N = radii.shape[0]
@@ -415,8 +413,8 @@ def _assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
             A[n * M : (n + 1) * M, m * M : (m + 1) * M] = blk.T  # the single layer is symmetric
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _cholesky(L):
+@jit.kernel(fastmath=jit.FINITE)
+def cholesky(L):
     """L (n, n), holding a symmetric matrix on and below its diagonal, becomes its lower Cholesky factor
     there (above the diagonal it is not read); False if the matrix is not positive definite.
 
@@ -490,8 +488,8 @@ def _cholesky(L):
     return True
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
-def _cholesky_solve_gram(A, B, R):
+@jit.kernel(fastmath=jit.FINITE)
+def cholesky_solve_gram(A, B, R):
     """R = B^T A^-1 B for A symmetric positive definite (destroyed): R = Y^T Y with L Y = B, L the Cholesky
     factor. Returns False if A is not positive definite.
 
@@ -523,7 +521,7 @@ def _cholesky_solve_gram(A, B, R):
                 L[i, j] = A[order[i], order[j]]
     else:
         L = A
-    if not _cholesky(L):
+    if not cholesky(L):
         return False
     # Y^T over the loaded rows (the substitution runs along rows); a column of B is zero above its first
     # loaded row (a disk's loads are on its own rows), and so is its column of Y: both sums skip the zeros
@@ -577,14 +575,14 @@ def _cholesky_solve_gram(A, B, R):
     return True
 
 
-@_njit
+@jit.kernel
 def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
     """Assemble and solve: R (6N, 6N) = B^T A^-1 B; False if the disks overlap (A not positive)."""
     _assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B)
-    return _cholesky_solve_gram(A, B, R)
+    return cholesky_solve_gram(A, B, R)
 
 
-@_njit
+@jit.kernel
 def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
     """Body twists (M, 6) of the Quadroar for shape states and rates (M, 5): the disks' resistance at their
     body-frame poses (it depends on the shape only), in the one 6x6 system (resistance.py). Returns False

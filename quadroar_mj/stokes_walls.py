@@ -31,11 +31,9 @@ import math
 import numba
 import numpy as np
 
-from . import stokes
-from .resistance import COUPLED_SIG, FAST, native_entry, wrench_from_resistance
+from . import jit, stokes
+from .resistance import COUPLED_SIG, native_entry, wrench_from_resistance
 from .walls import rim_gap, rim_gaps_many
-
-_njit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 
 def wall_frames(walls: np.ndarray) -> np.ndarray:
@@ -49,7 +47,7 @@ def wall_frames(walls: np.ndarray) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
+@jit.kernel(fastmath=jit.FINITE, inline=True)
 def _image_entries(R0, R1, R2, h):
     """The walls' image kernel G in the wall's frame (module docstring), times 8 pi mu, for a source at
     height h and R = x - y* (y* its mirror point): its eight distinct entries g00, g01 (= g10), g11, g02,
@@ -73,7 +71,7 @@ def _image_entries(R0, R1, R2, h):
     )
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST, inline="always")
+@jit.kernel(fastmath=jit.REASSOC, inline=True)
 def wall_coordinates(x, frames, offsets, out):
     """out (W, 3): the point x in each wall's frame (t1, t2, n), its height above the wall last."""
     for k in range(frames.shape[0]):
@@ -83,7 +81,7 @@ def wall_coordinates(x, frames, offsets, out):
         out[k, 2] -= offsets[k]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST, inline="always")
+@jit.kernel(fastmath=jit.REASSOC, inline=True)
 def image_kernel_local(X, Y, frames, out):
     """image_kernel of x and y given in each wall's coordinates (wall_coordinates), for callers that couple
     many pairs: each wall's kernel in its own frame is _image_entries', turned into world components
@@ -105,7 +103,7 @@ def image_kernel_local(X, Y, frames, out):
                 out[i, j] += a0 * Q[j, 0] + a1 * Q[j, 1] + a2 * Q[j, 2]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+@jit.kernel(fastmath=jit.REASSOC)
 def image_kernel(x, y, frames, offsets, out):
     """out (3, 3, world components) = 8 pi mu times the walls' image part of the velocity at x per unit
     force at y (Blake 1971, less the free-space Stokeslet); x and y above every wall."""
@@ -116,7 +114,7 @@ def image_kernel(x, y, frames, offsets, out):
     image_kernel_local(X, Y, frames, out)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True, inline="always")
+@jit.kernel(fastmath=jit.FINITE, inline=True)
 def _to_disk_axes(Hw, Am, An, inv8pimu, U, out):
     """out_(a i),(b j) += sum_cd Am_ca Hw_(c i),(d j) An_db / (8 pi mu): a block in a wall's frame (rows
     (c, i), K of them a component, columns (d, j), Kn) turned into the disks' axes (Am, An: their axes in
@@ -134,7 +132,7 @@ def _to_disk_axes(Hw, Am, An, inv8pimu, U, out):
                     out[a * K + i, b * Kn + j] += val * inv8pimu
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+@jit.kernel(fastmath=jit.FINITE)
 def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
     """out (3K, 3Kn) += sum_qs Wm_qi e_alpha^m . G(X_q, Y_s) e_beta^n Wn_sj, G the walls' image part
     (image_kernel, inlined in each wall's frame), points X (Q, 3) and Y (S, 3) in world components.
@@ -213,7 +211,7 @@ def _block(X, Y, Wm, Wn, Em, En, inv8pimu, frames, offsets, out, free=False):
         _to_disk_axes(Hw, Am, An, inv8pimu, U, out)
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=True)
+@jit.kernel(fastmath=jit.FINITE)
 def _own_block(X, Wp, E, inv8pimu, frames, offsets, out):
     """out (3K, 3K) += a disk's own image block, sum_qs Wp_qi e_alpha . G(X_q, X_s) e_beta Wp_sj, G the walls'
     image part: _block's sum over one disk's points X (Q, 3) and weighted basis Wp (Q, K), axes E.
@@ -421,7 +419,7 @@ def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int, graded
     return np.ascontiguousarray(flat, dtype=float)
 
 
-@_njit
+@jit.kernel
 def _degree(top, gap, tilted=False):
     """The density's degree on a disk `gap` radii from the nearest wall, at resolution `top`: top within
     FILM, one less within NEAR and two less within MIDDLE (at least 4), four less beyond (at least the
@@ -441,7 +439,7 @@ def _degree(top, gap, tilted=False):
     return d
 
 
-@_njit
+@jit.kernel
 def _nearest_wall(centre, E, a, walls):
     """(rim gap, in radii, to the nearest wall; tilted: the disk is tilted by GRADED_TILT or more from that
     wall and every other wall is MIDDLE radii or more off; the sine of the tilt; phi0, the angle in the
@@ -462,7 +460,7 @@ def _nearest_wall(centre, E, a, walls):
     return best, tilted, sin_tilt, math.atan2(-d1, -d0)
 
 
-@_njit
+@jit.kernel
 def _rule(radial, angular, gap, refine):
     """The own image block's rule at a rim gap (radii): refined below a radius, more so in the film."""
     g = min(max(gap, 1e-3), 1.0)
@@ -473,7 +471,7 @@ def _rule(radial, angular, gap, refine):
     return max(radial, math.ceil(1.5 * scale)), max(angular, 2 * math.ceil(3.0 * scale))
 
 
-@_njit
+@jit.kernel
 def gauss_legendre(n):
     """The n-point Gauss-Legendre rule on [-1, 1] (nodes ascending, weights), by Newton's method on the
     three-term recurrence: numpy.polynomial.legendre.leggauss to round-off, inside compiled code."""
@@ -496,7 +494,7 @@ def gauss_legendre(n):
     return x, w
 
 
-@_njit
+@jit.kernel
 def _product_rule(radial, angular):
     """stokes.disk_rule(radial, angular) compiled: points (xi, eta) and weights w, radial x angular."""
     v, wv = gauss_legendre(2 * radial)
@@ -518,7 +516,7 @@ def _product_rule(radial, angular):
 GRADED_TILT = 0.8
 
 
-@_njit
+@jit.kernel
 def _graded_points(gap, refine):
     """(radial, angular) of the graded rule at a rim gap (radii): 3 x 16 from 0.3 a, 4 x 20 from 0.2 a, then
     the radial points growing like 3 log2(0.2 a / gap) and the angular ones four times as many (10 x 40 at
@@ -530,7 +528,7 @@ def _graded_points(gap, refine):
     return radial, max(math.ceil(refine * 20.0), 4 * radial)
 
 
-@_njit
+@jit.kernel
 def _graded_rule(radial, angular, gap, sin_tilt, phi0):
     """A product rule on the unit disk (xi, eta, w) crowding towards the rim point nearest the wall (at
     angle phi0 in the disk's axes) of a disk tilted by asin(sin_tilt) from the wall: there the disk's height
@@ -562,7 +560,7 @@ def _graded_rule(radial, angular, gap, sin_tilt, phi0):
     return xi, eta, w
 
 
-@_njit
+@jit.kernel
 def _own_rule(gap, radial, angular, refine, tilted, sin_tilt, phi0):
     """The rule of a disk's own image block at its rim gap (radii) to the nearest wall: the uniform product
     rule refined near the walls (_rule), or, for a tilted disk (_nearest_wall: tilted, sin_tilt, phi0), the
@@ -575,7 +573,7 @@ def _own_rule(gap, radial, angular, refine, tilted, sin_tilt, phi0):
     return _product_rule(rad, ang)
 
 
-@_njit
+@jit.kernel
 def _disk_points(centre, E, a, degree, rxi, reta, rw, C):
     """A disk's rule (points rxi, reta, weights rw on the unit disk) in world points X (Q, 3) and the
     weighted basis a^2 w P (Q, K) of a degree (C: monomials to the orthonormal basis, stokes.basis)."""
@@ -607,7 +605,7 @@ def _disk_points(centre, E, a, degree, rxi, reta, rw, C):
     return X, Wp
 
 
-@_njit
+@jit.kernel
 def _unpack(p, d):
     """Degree d's (C, A0, moments, default rule (3, Q), radial, angular) from params."""
     K = (d + 1) * (d + 2) // 2
@@ -620,7 +618,7 @@ def _unpack(p, d):
     return C, A0, mom, rule, int(p[row + 5]), int(p[row + 6])
 
 
-@_njit
+@jit.kernel
 def _eliminate(M, nl, K, Kl):
     """M (3K, 3K), a disk's own block in the layout rows (alpha, i), reduced to its low densities
     (i < Kl, nl = 3 Kl of them): the Schur complement S = M_LL - M_LH M_HH^-1 M_HL (nl, nl), or an empty
@@ -637,7 +635,7 @@ def _eliminate(M, nl, K, Kl):
         rr = order[(r + nl) % n]
         for c in range(r + 1):
             L[r, c] = M[rr, order[(c + nl) % n]]
-    if not stokes._cholesky(L):
+    if not stokes.cholesky(L):
         return np.empty((0, 0))
     S = np.empty((nl, nl))
     for a in range(nl):
@@ -652,7 +650,7 @@ def _eliminate(M, nl, K, Kl):
     return S
 
 
-@_njit
+@jit.kernel
 def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
     """(A, B, status) of disks above the walls in params (WallSolver), each disk at its own degree; status
     _OK, _TOUCH (a disk touches or crosses a wall: A, B empty) or _INDEFINITE.
@@ -784,19 +782,19 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
     return A, B, _OK
 
 
-@_njit
+@jit.kernel
 def wall_resistance(centres, frames, radii, mu, p, R):
     """R (6N, 6N) = B^T A^-1 B near the walls; returns _OK, _TOUCH (a disk touches or crosses a wall) or
     _INDEFINITE (the Galerkin matrix is not positive definite)."""
     A, B, status = wall_galerkin(centres, frames, radii, mu, p)
     if status != _OK:
         return status
-    if not stokes._cholesky_solve_gram(A, B, R):  # A symmetric as assembled
+    if not stokes.cholesky_solve_gram(A, B, R):  # A symmetric as assembled
         return _INDEFINITE
     return _OK
 
 
-@_njit
+@jit.kernel
 def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
     """(3K, 6): a disk's rigid-motion loads, as stokes._assemble builds them (axes E as columns): row block
     alpha is a^2 m0 E_alpha^T | a^3 (m1 (E_0 x E_alpha)^T + m2 (E_1 x E_alpha)^T)."""

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from . import analytic, lie, provenance, runner, scenario
-from .scenario import ScenarioError, _Section
+from .scenario import ScenarioError, Section
 
 #: What is recorded per point: name -> trailing dimensions.
 QUANTITIES = {
@@ -201,8 +201,8 @@ def _values(raw: Any, path: str) -> list:
         kind = next(iter(raw))
         if not (isinstance(raw[kind], list) and len(raw[kind]) == 3):
             raise SweepError(f"{path}.{kind}", f"expected [start, stop, count], got {raw[kind]!r}")
-        lo, hi = (_Section({"v": v}, f"{path}.{kind}", ("v",)).number("v") for v in raw[kind][:2])
-        count = _Section({"count": raw[kind][2]}, f"{path}.{kind}", ("count",)).integer("count", minimum=1)
+        lo, hi = (Section({"v": v}, f"{path}.{kind}", ("v",)).number("v") for v in raw[kind][:2])
+        count = Section({"count": raw[kind][2]}, f"{path}.{kind}", ("count",)).integer("count", minimum=1)
         fn = np.linspace if kind == "linspace" else np.logspace
         return [float(v) for v in fn(lo, hi, count)]
     raise SweepError(
@@ -213,7 +213,7 @@ def _values(raw: Any, path: str) -> list:
 
 
 def _random(raw: Any, path: str) -> tuple[tuple[str, ...], list[tuple]]:
-    sec = _Section(raw, path, ("seed", "count", "keys"))
+    sec = Section(raw, path, ("seed", "count", "keys"))
     seed = sec.integer("seed", minimum=0)
     count = sec.integer("count", minimum=1)
     keys = raw.get("keys")
@@ -226,7 +226,7 @@ def _random(raw: Any, path: str) -> tuple[tuple[str, ...], list[tuple]]:
         if not (isinstance(dist, Mapping) and len(dist) == 1 and next(iter(dist)) in ("uniform", "loguniform")):
             raise SweepError(where, "expected {uniform: [lo, hi]} or {loguniform: [lo, hi]}")
         kind = next(iter(dist))
-        bounds = _Section({"bounds": dist[kind]}, where, ("bounds",)).vector("bounds", 2)
+        bounds = Section({"bounds": dist[kind]}, where, ("bounds",)).vector("bounds", 2)
         if kind == "loguniform":
             if not (bounds > 0).all():
                 raise SweepError(f"{where}.loguniform", "expected positive bounds")
@@ -238,7 +238,7 @@ def _random(raw: Any, path: str) -> tuple[tuple[str, ...], list[tuple]]:
 
 def from_dict(data: Any, source: str | None = None, text: str = "", derived=None) -> Sweep:
     """Check a sweep's document (from_text for YAML); raises SweepError naming the key."""
-    root = _Section(data, "", SWEEP_KEYS)
+    root = Section(data, "", SWEEP_KEYS)
     base = root.data.get("base")
     if not isinstance(base, str) or not base:
         raise SweepError("base", "expected a gallery name or a scenario file's path", source)
@@ -255,7 +255,7 @@ def from_dict(data: Any, source: str | None = None, text: str = "", derived=None
     for name, raw in raw_axes.items():
         name, path = str(name), f"axes.{name}"
         if isinstance(raw, Mapping) and "zip" in raw:
-            group = _Section(raw, path, ("zip",)).data["zip"]
+            group = Section(raw, path, ("zip",)).data["zip"]
             if not isinstance(group, Mapping) or not group:
                 raise SweepError(f"{path}.zip", "expected a mapping of keys to lists of equal length", source)
             columns = {str(k): _values(v, f"{path}.zip.{k}") for k, v in group.items()}
@@ -264,7 +264,7 @@ def from_dict(data: Any, source: str | None = None, text: str = "", derived=None
                 raise SweepError(f"{path}.zip", f"the lists have different lengths {sorted(lengths)}", source)
             axes.append(Axis(name, tuple(columns), tuple(zip(*columns.values(), strict=True))))
         elif isinstance(raw, Mapping) and "random" in raw:
-            keys, rows = _random(_Section(raw, path, ("random",)).data["random"], f"{path}.random")
+            keys, rows = _random(Section(raw, path, ("random",)).data["random"], f"{path}.random")
             axes.append(Axis(name, keys, tuple(rows)))
         else:
             axes.append(Axis(name, (name,), tuple((v,) for v in _values(raw, path))))
@@ -462,9 +462,9 @@ def _describe(sweep: Sweep) -> dict:
     return {
         "base": sweep.base,
         "backend": sweep.backend,
-        "set": scenario._plain(dict(sweep.overrides)),
+        "set": scenario.plain(dict(sweep.overrides)),
         "axes": {
-            a.name: {"keys": list(a.keys), "values": scenario._plain([list(v) for v in a.values])} for a in sweep.axes
+            a.name: {"keys": list(a.keys), "values": scenario.plain([list(v) for v in a.values])} for a in sweep.axes
         },
         "derived": sorted(sweep.derived),
         "record": {"trajectories": sweep.trajectories},
@@ -665,9 +665,9 @@ def sweep(
             raise ValueError("overrides, derived and backend go with axes; a sweep file has its own")
         plan = load(resolve(spec))
     else:
-        data = {"base": str(spec), "axes": scenario._plain(dict(axes)), "record": {"trajectories": trajectories}}
+        data = {"base": str(spec), "axes": scenario.plain(dict(axes)), "record": {"trajectories": trajectories}}
         if overrides:
-            data["set"] = scenario._plain(dict(overrides))
+            data["set"] = scenario.plain(dict(overrides))
         if backend:
             data["backend"] = backend
         plan = from_dict(data, derived=derived)

@@ -38,9 +38,9 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from . import jit
 from .resistance import (
     COUPLED_SIG,
-    FAST,
     RESISTANCE_SIG,
     disk_resistance,
     interacting_resistance,
@@ -52,8 +52,6 @@ from .resistance import (
 from .stokes import DEFAULT_WALL_DEGREE
 from .stokes_walls import image_kernel_local, wall_coordinates
 from .walls import rim_gap, sym3_largest, sym3_spread
-
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 #: Rim gaps (radii) of the table; below the first the hydrodynamics is floored (walls.GAP_FLOOR: contact
 #: keeps the disks out), above the last the wall's correction is continued by its leading orders (_far).
@@ -126,7 +124,7 @@ _GAP_TOP = float(GAPS[-1])
 _LOG_TOP = math.log(1.0 + 1.0 / _GAP_TOP)  # the tilt coordinate's scale at the top
 
 
-@_jit
+@jit.helper
 def _lagrange4(x, w):
     """Cubic Lagrange weights w (4,) at x (in stencil units, nodes 0, 1, 2, 3)."""
     w[0] = -(x - 1.0) * (x - 2.0) * (x - 3.0) / 6.0
@@ -135,7 +133,7 @@ def _lagrange4(x, w):
     w[3] = x * (x - 1.0) * (x - 2.0) / 6.0
 
 
-@_jit
+@jit.helper
 def _stencil(x, n):
     """First node of the 4-point stencil around grid coordinate x on nodes 0..n-1, and x relative to it."""
     i = min(max(int(math.floor(x)) - 1, 0), n - 4)
@@ -151,7 +149,7 @@ _NF = len(_KEEP)
 assert _NF == 12  # table_entries sums the twelve features in locals
 
 
-@_jit
+@jit.helper
 def table_entries(params, gap, beta, work):
     """A unit disk's resistance at rim gap `gap` (radii, within the table; from its top on, the top row) and
     tilt beta (radians, 0 to pi/2), in its canonical frame, interpolated from the table features in params
@@ -206,7 +204,7 @@ def table_entries(params, gap, beta, work):
 _SCRATCH = 8 + 2 * _NF
 
 
-@_jit
+@jit.helper
 def _reflection(h, sin_tilt, cos_tilt):
     """The translational correction (c0, c1, c2, c02: the canonical frame's (0, 0), (1, 1), (2, 2) and
     (0, 2) entries) of a unit disk in unit viscosity whose centre is h radii above a wall, to first order in
@@ -220,7 +218,7 @@ def _reflection(h, sin_tilt, cos_tilt):
     return a22 / det - 32.0 / 3.0, 1.0 / (3.0 / 32.0 + m) - 32.0 / 3.0, a00 / det - 16.0, -a02 / det
 
 
-@_jit
+@jit.helper
 def _far(h, q, sin_tilt, cos_tilt, c0, c1, c2, c02):
     """The translational correction beyond the table, centre h radii above the wall, (c0, c1, c2, c02) the
     table's at its top and q = h_top / h: the reflection at h plus the table's remainder over the
@@ -231,7 +229,7 @@ def _far(h, q, sin_tilt, cos_tilt, c0, c1, c2, c02):
     return d0 + q2 * (c0 - t0), d1 + q2 * (c1 - t1), d2 + q2 * (c2 - t2), d02 + q2 * (c02 - t02)
 
 
-@_jit
+@jit.helper
 def disk_resistance_table(a, mu, frame, centre, params, out):
     """Fill out (6, 6) with a disk's resistance near the plane walls of params (`parameters`), world
     components: free space plus, for each wall, the table's correction (the module docstring). frame:
@@ -239,7 +237,7 @@ def disk_resistance_table(a, mu, frame, centre, params, out):
     _disk_table(a, mu, frame, centre, params, out, np.empty(_SCRATCH))
 
 
-@_jit
+@jit.helper
 def _turned(c0, c1, c2, c02, x, y, sign):
     """A symmetric block of the canonical frame's sparsity (c0, c1, c2 on the diagonal, c02 off it), F C F^T
     in the disk's axes, F = (i1, i2, i3) with i1 = (x, y, 0), i3 = sign e3: its (0, 0), (1, 1), (0, 1),
@@ -248,7 +246,7 @@ def _turned(c0, c1, c2, c02, x, y, sign):
     return c0 * xx + c1 * yy, c0 * yy + c1 * xx, (c0 - c1) * xy, c2, sign * c02 * x, sign * c02 * y
 
 
-@_jit
+@jit.helper
 def _disk_table(a, mu, frame, centre, params, out, scratch):
     """disk_resistance_table with the caller's scratch (_SCRATCH numbers), for callers that fill many.
 
@@ -345,7 +343,7 @@ def _disk_table(a, mu, frame, centre, params, out, scratch):
                     out[3 + j, 3 + i] += v
 
 
-@_jit
+@jit.helper
 def disk_resistance_table_many(radii, mu, frames, centres, params, out):
     scratch = np.empty(_SCRATCH)
     for n in range(radii.shape[0]):
@@ -369,7 +367,7 @@ def parameters(walls: np.ndarray) -> np.ndarray:
     return np.concatenate([head, walls.ravel(), wall_frames(walls).ravel(), table[..., _KEEP].ravel()])
 
 
-@_jit
+@jit.helper
 def _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, local):
     """coupled_resistance's grand mobility, as resistance.interacting_resistance takes it: blocks (N, 6, 6)
     each disk's table resistance, T (3N, 3N, zeros on entry) the capped couplings between the disks'
@@ -426,7 +424,7 @@ def _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, 
                     T[3 * j + b, 3 * i + a] = scale * G[a, b]
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+@jit.kernel(fastmath=jit.REASSOC)
 def coupled_resistance(radii, mu, frames, centres, params, out):
     """out (6N, 6N): the grand resistance of N disks near the walls of params, world components: the
     grand mobility has each disk's near-wall mobility (the inverse of its table resistance) on its
@@ -450,7 +448,7 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     return False
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=FAST)
+@jit.kernel(fastmath=jit.REASSOC)
 def coupled_wrench(radii, mu, frames, centres, twist, params, wrench, diag):
     """What the native callback needs of coupled_resistance's R, without forming it
     (resistance.interacting_wrench): wrench (6N,) = R twist, twist (6N,) each disk's (velocity, angular

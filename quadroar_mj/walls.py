@@ -29,15 +29,14 @@ import math
 import numba
 import numpy as np
 
+from . import jit
 from .resistance import MATCHED_SIG, RESISTANCE_SIG, disk_resistance, native_entry
-
-_jit = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 
 #: Smallest gap the hydrodynamic model sees, in disk radii (lam_perp there is about 21).
 GAP_FLOOR = 0.05
 
 
-@_jit
+@jit.helper
 def wall_factors(a, gap):
     """(lam_par, lam_perp, lam_rot_par, lam_rot_perp) at a gap (surface to wall) for radius a."""
     d = max(gap, GAP_FLOOR * a)
@@ -50,7 +49,7 @@ def wall_factors(a, gap):
     return lam_par, lam_perp, lam_rot_par, lam_rot_perp
 
 
-@_jit
+@jit.helper
 def rim_gap(a, frame, centre, wall):
     """The gap between a plane wall (n, offset) and a disk's nearest rim point: the centre's height
     above the wall minus the disk's extent along n, a sqrt(1 - (n.i3)^2); negative if the disk crosses
@@ -61,7 +60,7 @@ def rim_gap(a, frame, centre, wall):
     return h - a * math.sqrt(max(0.0, 1.0 - c * c))
 
 
-@_jit
+@jit.helper
 def rim_gaps_many(radii, frames, centres, walls, out):
     """out (N,): each disk's smallest rim_gap over the walls (N, 4)."""
     for n in range(radii.shape[0]):
@@ -70,7 +69,7 @@ def rim_gaps_many(radii, frames, centres, walls, out):
             out[n] = min(out[n], rim_gap(radii[n], frames[n], centres[n], walls[w]))
 
 
-@_jit
+@jit.helper
 def disk_resistance_walls(a, mu, frame, centre, walls, out):
     """Fill out (6, 6) with a disk's resistance near plane walls (N, 4), world components.
 
@@ -103,7 +102,7 @@ def disk_resistance_walls(a, mu, frame, centre, walls, out):
                 out[3 + i, 3 + j] += (lam_rot_perp - 1.0) * g * nn + (lam_rot_par - 1.0) * g * p
 
 
-@_jit
+@jit.helper
 def disk_resistance_walls_many(radii, mu, frames, centres, walls, out):
     for n in range(radii.shape[0]):
         disk_resistance_walls(radii[n], mu, frames[n], centres[n], walls, out[n])
@@ -150,7 +149,7 @@ def normalise_walls(walls) -> np.ndarray:
     return walls / norms[:, None]
 
 
-@_jit
+@jit.helper
 def sym3_spread(A):
     """(q, p, p1) of the symmetric 3x3 matrix A: its mean eigenvalue q = trace / 3, the spread
     p = |A - q I|_F / sqrt(6), so that its eigenvalues are q + 2 p cos(phi + 2 pi k / 3) (Smith 1961) and
@@ -161,7 +160,7 @@ def sym3_spread(A):
     return q, math.sqrt(p2 / 6.0), p1
 
 
-@_jit
+@jit.helper
 def _sym3_angle(A):
     """(q, p, phi, diagonal) of the symmetric 3x3 matrix A: its eigenvalues are q + 2 p cos(phi + 2 pi k / 3),
     k = 0 the largest, k = 1 the smallest (Smith 1961); diagonal: A is diagonal to round-off (then its
@@ -179,7 +178,7 @@ def _sym3_angle(A):
     return q, p, math.acos(r) / 3.0, False
 
 
-@_jit
+@jit.helper
 def sym3_largest(A):
     """The largest eigenvalue of the symmetric 3x3 matrix A (closed form, Smith 1961)."""
     q, p, phi, diagonal = _sym3_angle(A)
@@ -188,7 +187,7 @@ def sym3_largest(A):
     return q + 2.0 * p * math.cos(phi)
 
 
-@_jit
+@jit.helper
 def sym3_extremes_mean(A):
     """The mean of the smallest and largest eigenvalue of the symmetric 3x3 matrix A: q + p cos(phi + pi/3),
     their two cosines (_sym3_angle) summed into one."""
@@ -199,7 +198,7 @@ def sym3_extremes_mean(A):
     return q + p * math.cos(phi + math.pi / 3.0)
 
 
-@_jit
+@jit.helper
 def matched_mass(R, dt):
     """(mass, inertia) matching a disk's 6x6 resistance R: dt x the mean of the extreme eigenvalues of
     its translational and of its rotational block (model.py, "matched" inertia)."""

@@ -346,7 +346,7 @@ def test_render_from_a_process_that_imported_mujoco_first(tmp_path):
 
 #: Layers, lowest first: a module imports only from its own layer or lower ones.
 LAYERS = [
-    {"checks", "paths", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
+    {"checks", "paths", "jit", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
     {
         "paper",
         "resistance",

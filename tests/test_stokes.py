@@ -104,13 +104,13 @@ def test_the_moments_vanish_exactly_past_degree_1_and_the_solve_skips_unloaded_r
         B[list(zero)] = 0.0
         B[: n // 2, 0] = 0.0  # a column whose loads start late (a later disk's): its sums skip the zeros
         R = np.empty((m, m))
-        assert stokes._cholesky_solve_gram(A.copy(), B, R)
+        assert stokes.cholesky_solve_gram(A.copy(), B, R)
         np.testing.assert_allclose(R, B.T @ np.linalg.solve(A, B), rtol=1e-12, atol=1e-14)
-    assert not stokes._cholesky_solve_gram(-np.eye(4), np.ones((4, 2)), np.empty((2, 2)))
+    assert not stokes.cholesky_solve_gram(-np.eye(4), np.ones((4, 2)), np.empty((2, 2)))
 
 
 def test_the_cholesky_factor_two_columns_at_a_time_is_numpys_and_finds_every_non_positive_pivot():
-    """_cholesky takes two columns and four rows at a time: it must equal numpy's factor at every size
+    """cholesky takes two columns and four rows at a time: it must equal numpy's factor at every size
     (odd sizes end on a single column; row counts that are not multiples of four end on single rows), and
     say False when the pivot fails at the first or the second column of a pair, or at an odd last one."""
     rng = np.random.default_rng(11)
@@ -119,12 +119,12 @@ def test_the_cholesky_factor_two_columns_at_a_time_is_numpys_and_finds_every_non
         A = M @ M.T + n * np.eye(n)
         L = A.copy()
         L[np.triu_indices(n, 1)] = np.nan  # above the diagonal is not read
-        assert stokes._cholesky(L)
+        assert stokes.cholesky(L)
         np.testing.assert_allclose(np.tril(L), np.linalg.cholesky(A), rtol=1e-12, atol=1e-12)
     for n, bad in ((6, 2), (6, 3), (7, 6), (8, 0)):
         A = np.eye(n)
         A[bad, bad] = -1.0
-        assert not stokes._cholesky(A.copy()), (n, bad)
+        assert not stokes.cholesky(A.copy()), (n, bad)
 
 
 def two_disks(distance, degree, thetas=(0.4, -1.1), direction=(1.0, 0.3, -0.2), radial=None, angular=None):

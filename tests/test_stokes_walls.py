@@ -335,7 +335,7 @@ def test_the_swimmer_parallel_to_a_wall_drifts_toward_it(height):
     0.2 to ~0.23 (a converged regularized-Stokeslet solution); the isolated-disk models give no drift."""
     sw = Swimmer()
     model = fluid.Stokes(1.0, walls=[[0.0, 0.0, 1.0, -height]])
-    rate = analytic._PoseTwist(sw, model)
+    rate = analytic.PoseTwist(sw, model)
     dx, _ = rate(np.zeros(3), np.array([1.0, 0, 0, 0]), np.array([0.0, 0, 0, np.pi / 2, -np.pi / 2]), np.eye(5)[0])
     assert -0.025 < dx[2] < -0.018
     assert 0.22 < dx[0] < 0.24

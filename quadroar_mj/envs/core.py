@@ -153,7 +153,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
         if self.action_kind == "continuous":
             program, duration = self._rates_program(np.asarray(action, dtype=float))
         else:
-            program, duration = self._primitive_program(int(action))
+            program, duration = self.primitive_program(int(action))
         before = self.position.copy()
         x, q, shape, contact = self.stepper.advance(program, self.time, self.time + duration)
         self.position, self.quaternion, self.shape = np.asarray(x), np.asarray(q), np.asarray(shape)
@@ -176,7 +176,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
         program = PiecewiseLinear((self.time, self.time + STEP), (tuple(self.shape), tuple(end)), unit=2 * math.pi)
         return program, STEP
 
-    def _primitive_program(self, action: int):
+    def primitive_program(self, action: int):
         """One primitive's shape path from the current shape, planned by the maneuver planner (which parks
         the disks in the maneuver's configuration first, from wherever they are)."""
         if not self.action_space.contains(action):
@@ -282,15 +282,15 @@ class PathFollowingEnv(QuadroarEnv):
         turn = lie.quat_to_matrix([math.cos(angle / 2), math.sin(angle / 2), 0.0, 0.0])
         self.curve = self.position + self.helix @ turn.T
         self.goal = self.curve[-1].copy()
-        self.progress = self._closest()[0]
+        self.progress = self.closest()[0]
 
-    def _closest(self) -> tuple[float, float]:
+    def closest(self) -> tuple[float, float]:
         d = np.linalg.norm(self.curve - self.position, axis=1)
         k = int(np.argmin(d))
         return float(self.arc[k]), float(d[k])
 
     def _reward(self, before, after):
-        arc, distance = self._closest()
+        arc, distance = self.closest()
         gained = arc - self.progress
         self.progress = max(self.progress, arc)
         done = self.arc[-1] - arc < 1.0 and distance < 2.0

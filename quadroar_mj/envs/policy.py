@@ -61,7 +61,7 @@ class ClosedLoop:
 
     def target(self, base) -> np.ndarray:
         if isinstance(base, core.PathFollowingEnv):
-            arc, _ = base._closest()
+            arc, _ = base.closest()
             k = int(np.searchsorted(base.arc, min(arc + self.lookahead, base.arc[-1])))
             return base.curve[min(k, len(base.curve) - 1)]
         return base.goal
@@ -77,7 +77,7 @@ class ClosedLoop:
         try:
             for action in range(n):
                 base.planner = copy.deepcopy(saved)
-                program, duration = base._primitive_program(action)
+                program, duration = base.primitive_program(action)
                 self.stepper.reset(base.position, base.quaternion, base.shape)
                 x, q, _, contact = self.stepper.advance(program, base.time, base.time + duration)
                 positions[action], turns[action], blocked[action] = x, lie.quat_to_matrix(q), contact

@@ -19,7 +19,7 @@ from ..scene import Scene, compile_spec, walls_of  # noqa: F401 (walls_of: part 
 from ..swimmer import DISK_NAMES, Swimmer
 from .drag import attach_actuators
 from .names import FRAME_GEOMS, SERVOS, SLIDES, shape_qpos
-from .regime import _match_inertia
+from .regime import match_inertia
 
 MODEL_DIR = paths.MODELS
 
@@ -179,7 +179,7 @@ class Built:
     # the solref rows of its wall contacts (the pairs' or the wall geoms') and their time constants as given
     # in the scene, its servo armature array (a view), the servo dofs (in address order) and their armature
     # per unit step
-    _stepping: tuple = dataclasses.field(init=False, repr=False, compare=False)
+    stepping: tuple = dataclasses.field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         m = self.model
@@ -195,7 +195,7 @@ class Built:
         dofs, per_dt = dofs[order], per_dt[order]
         if dofs.size and np.array_equal(dofs, np.arange(dofs[0], dofs[0] + dofs.size)):
             dofs = slice(int(dofs[0]), int(dofs[0]) + dofs.size)
-        object.__setattr__(self, "_stepping", (m.opt, solref, rows, timeconst, column, m.dof_armature, dofs, per_dt))
+        object.__setattr__(self, "stepping", (m.opt, solref, rows, timeconst, column, m.dof_armature, dofs, per_dt))
 
 
 DRAG_PATHS = ("native", "callback", "actuators", "none")
@@ -206,7 +206,7 @@ _compile = compile_spec
 
 def _explicit_inertia(spec: mujoco.MjSpec) -> None:
     """Before a matched-inertia compile: massless geoms, and every body an explicit inertial (centred on
-    its disk site, if it has one) that _match_inertia fills in on the compiled model."""
+    its disk site, if it has one) that match_inertia fills in on the compiled model."""
     disk_sites = {site.parent.name: site.pos for site in spec.sites if site.name in DISK_NAMES}
     for geom in spec.geoms:
         geom.mass = 0.0
@@ -270,7 +270,7 @@ def build(
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     model = _compile(spec)
     if inertia == "matched":
-        _match_inertia(model, fluid, timestep, initial)
+        match_inertia(model, fluid, timestep, initial)
     servo_ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in SERVOS])
     tau = np.array([gains[n][1] / gains[n][0] for n in SERVOS])
     walls = np.array([g for g in range(model.ngeom) if model.geom(g).name.startswith("wall")], dtype=int)
@@ -295,7 +295,7 @@ def build(
 def set_timestep(built: Built, dt: float) -> None:
     """Step the model with dt; with matched inertia, the servo joints' armature follows (kv dt, see the
     module docstring)."""
-    opt, solref, rows, timeconst, column, armature, dofs, per_dt = built._stepping
+    opt, solref, rows, timeconst, column, armature, dofs, per_dt = built.stepping
     opt.timestep = dt
     if column is not None:  # the contact force the same function of the penetration at every step
         column.fill(max(timeconst[0], contact_timeconst(dt, built.contact_step)))

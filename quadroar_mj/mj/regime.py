@@ -60,7 +60,7 @@ FRAME_SHARE = 0.05
 
 
 def matched_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> tuple[np.ndarray, np.ndarray]:
-    """Per disk, (mass, inertia) matched to the fluid's resistance at data's pose (see _match_inertia)."""
+    """Per disk, (mass, inertia) matched to the fluid's resistance at data's pose (see match_inertia)."""
     from ..walls import matched_mass
 
     centres, frames, _ = drag.disk_state(model, data, disks)
@@ -81,7 +81,7 @@ def rematch_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> N
     model.body_inertia[bodies] = inertias[:, None]
 
 
-def _match_inertia(model: mujoco.MjModel, fluid: FluidModel, timestep: float, initial=None) -> None:
+def match_inertia(model: mujoco.MjModel, fluid: FluidModel, timestep: float, initial=None) -> None:
     """Give each disk body mass and inertia proportional to its drag; everything else almost none.
 
     The drag is the fluid's resistance at the initial pose (position, quaternion, shape (5,); default

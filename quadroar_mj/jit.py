@@ -1,0 +1,62 @@
+"""The package's numba options, in one place: how every compiled kernel is built, and the fastmath policy.
+
+Every kernel is compiled with ``cache=True`` (on disk, so that a second process starts fast), ``nogil=True``
+(the analytic solver's batches and MuJoCo's runs at halved steps go side by side on threads) and numpy's
+error model (a division by zero gives inf or nan, which the runner's finiteness check then reports, instead
+of raising inside a kernel, which numba cannot unwind cheaply).
+
+Floating-point freedoms (``fastmath``), three levels, each kernel at the lowest that it needs:
+
+1. ``EXACT`` (the default): IEEE arithmetic. The paper's model and its 6x6 solve, the walls' sphere
+   factors, the Magnus composition, the near-wall solver's rules and its checks, and every kernel that tests
+   its inputs for NaN or inf (a test that fast-math may fold away).
+2. ``REASSOC``: fused multiply-adds, reassociated (vectorised) sums, reciprocals, no signed zeros; NaN and
+   inf keep their meaning. The coupled models' hot kernels (the resistance table's lookups, the Schur
+   complement, the wall images' kernels): they test for non-finite values and must keep those tests.
+3. ``FINITE``: all of LLVM's freedoms, no-NaN and no-inf included. Only the Stokes model's Galerkin
+   kernels (``stokes`` and ``stokes_walls``: the quadrature sums, the blocks, the Cholesky factors). Their
+   inputs are quadrature nodes and weights and the disks' poses, finite by construction; their only tests
+   are comparisons of finite numbers (a Cholesky pivot that is not positive), which keep their meaning. A
+   non-finite pose would come out as a non-finite resistance, and the runner stops a trajectory that is
+   not finite.
+
+A kernel's results depend on its level (reassociated sums round differently), so a level is part of the
+kernel's definition, as its arithmetic is: changing one changes the paths to round-off.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numba
+
+EXACT: frozenset[str] = frozenset()
+REASSOC: frozenset[str] = frozenset({"contract", "reassoc", "nsz", "arcp"})
+FINITE: frozenset[str] = frozenset({"fast"})
+
+_LEVELS = {EXACT: False, REASSOC: set(REASSOC), FINITE: True}
+
+
+def kernel(fn: Callable | None = None, *, fastmath: frozenset[str] = EXACT, inline: bool = False):
+    """The package's numba.njit: ``@kernel``, or ``@kernel(fastmath=REASSOC, inline=True)``.
+
+    inline: a small helper inlined into its callers by numba (its own compiled form is not called)."""
+    if fastmath not in _LEVELS:
+        raise ValueError(f"fastmath: expected jit.EXACT, jit.REASSOC or jit.FINITE, got {fastmath!r}")
+    options = {"cache": True, "nogil": True, "error_model": "numpy"}
+    if fastmath != EXACT:
+        options["fastmath"] = _LEVELS[fastmath]
+    if inline:
+        options["inline"] = "always"
+    decorate = numba.njit(**options)
+    return decorate if fn is None else decorate(fn)
+
+
+def helper(fn: Callable) -> Callable:
+    """A small IEEE helper inlined into the kernels that call it (``kernel(fn, inline=True)``)."""
+    return kernel(fn, inline=True)
+
+
+def entry(signature) -> Callable:
+    """A C entry point with the given numba signature (MuJoCo's native callback calls it by address)."""
+    return numba.cfunc(signature, nopython=True, cache=True)

@@ -1,0 +1,121 @@
+"""House rules of the package's source, read from its syntax trees: what a maintainer should not have to
+police by review (private names stay private, the numba options live in one module, functions and modules
+stay small enough to read)."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parent.parent / "quadroar_mj"
+SOURCES = sorted(PACKAGE.rglob("*.py"))
+
+#: Outside the numba kernels (whose loops are written out for speed), a function reads on one screen.
+MAX_FUNCTION_LINES = 80
+#: A module does one job.
+MAX_MODULE_LINES = 500
+#: Modules still over MAX_MODULE_LINES, with their size when the rule came in: a ratchet. A listed module
+#: may only shrink; once under the limit it must leave the list, and no new one may join it.
+OVER_MODULE_LINES = {
+    "cli.py": 796,
+    "mj/run.py": 690,
+    "resistance.py": 652,
+    "scenario.py": 682,
+    "stokes.py": 710,
+    "stokes_walls.py": 833,
+    "sweeps.py": 682,
+    "maneuvers.py": 574,
+    "wall_table.py": 504,
+}
+#: Functions still over MAX_FUNCTION_LINES, likewise.
+OVER_FUNCTION_LINES = {"mj/run.py:integrate": 132, "cli.py:build_parser": 109}
+
+
+def _tree(path: Path) -> ast.Module:
+    return ast.parse(path.read_text(), filename=str(path))
+
+
+def _name(path: Path) -> str:
+    return path.relative_to(PACKAGE).as_posix()
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def _is_kernel(node: ast.FunctionDef) -> bool:
+    """A numba kernel: decorated by the package's jit module (or compiled from it as a C entry point)."""
+    return any("jit." in ast.unparse(d) or "native_entry" in ast.unparse(d) for d in node.decorator_list)
+
+
+def _module_aliases(tree: ast.Module) -> set[str]:
+    """Names bound to the package's own modules by relative imports (``from . import fluid as fluids``)."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level > 0:
+            for alias in node.names:
+                if node.module is None or alias.name[:1].islower():
+                    out.add(alias.asname or alias.name)
+    return out
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=_name)
+def test_no_private_name_is_imported_or_used_from_another_module(path):
+    tree = _tree(path)
+    aliases = _module_aliases(tree)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level > 0:
+            bad = [a.name for a in node.names if _private(a.name)]
+            assert not bad, f"{_name(path)}:{node.lineno} imports the private {bad} from .{node.module or ''}"
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in aliases:
+            assert not _private(node.attr), f"{_name(path)}:{node.lineno} uses {node.value.id}.{node.attr}"
+
+
+def test_the_check_finds_a_private_name_used_across_modules(tmp_path):
+    """Negative control: the rule above fires on both forms."""
+    tree = ast.parse("from .resistance import _hidden\nfrom . import stokes\nstokes._cholesky(L)\n")
+    aliases = _module_aliases(tree)
+    imports = [a.name for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names if _private(a.name)]
+    uses = [n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and n.value.id in aliases]
+    assert imports == ["_hidden"] and uses == ["_cholesky"]
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=_name)
+def test_numba_options_are_spelled_only_in_the_jit_module(path):
+    """quadroar_mj.jit holds the options and the fastmath policy; every kernel goes through it."""
+    if _name(path) == "jit.py":
+        return
+    for node in ast.walk(_tree(path)):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "numba":
+            assert node.attr not in ("njit", "jit", "cfunc", "vectorize", "guvectorize"), (
+                f"{_name(path)}:{node.lineno}: numba.{node.attr}; use quadroar_mj.jit"
+            )
+        if isinstance(node, ast.Call) and ast.unparse(node.func) != "jit.kernel":
+            options = {k.arg for k in node.keywords} & {"fastmath", "nogil", "error_model"}
+            assert not options, f"{_name(path)}:{node.lineno}: {options} are jit's to set"
+
+
+def _sizes():
+    modules, functions = {}, {}
+    for path in SOURCES:
+        tree, name = _tree(path), _name(path)
+        modules[name] = len(path.read_text().splitlines())
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and not _is_kernel(node):
+                functions.setdefault(f"{name}:{node.name}", 0)
+                functions[f"{name}:{node.name}"] = max(
+                    functions[f"{name}:{node.name}"], node.end_lineno - node.lineno + 1
+                )
+    return modules, functions
+
+
+def test_modules_and_functions_stay_small():
+    modules, functions = _sizes()
+    over = {k: n for k, n in modules.items() if n > MAX_MODULE_LINES}
+    assert set(over) <= set(OVER_MODULE_LINES), f"modules over {MAX_MODULE_LINES} lines: split them: {over}"
+    long = {k: n for k, n in functions.items() if n > MAX_FUNCTION_LINES}
+    assert set(long) <= set(OVER_FUNCTION_LINES), f"functions over {MAX_FUNCTION_LINES} lines: {long}"
+    for table, sizes in ((OVER_MODULE_LINES, over), (OVER_FUNCTION_LINES, long)):
+        for key, size in table.items():
+            assert key in sizes, f"{key} is within the limit now: take it off the list"
+            assert sizes[key] <= size, f"{key} grew from {size} to {sizes[key]} lines; it may only shrink"
