@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, paper, rendering, runner, scenario
-from .regime import threads
 from .trajectory import WRITERS, Trajectory, atomic_output, check_writable
 
 EXIT_USAGE = 2
@@ -288,10 +287,6 @@ def _check_folder(option: str, path: str) -> Path:
 _OPTIONS = {"fps": "--fps", "speed": "--speed", "max_frames": "--max-frames"}
 
 
-#: MuJoCo's native steps per second on one core (scripts/bench_mujoco.py: 200k-280k), for estimates.
-MUJOCO_STEPS_PER_S = 2e5
-
-
 def cmd_render(args) -> int:
     out = _check_file("-o", args.out, (".mp4", ".gif"))
     scn = _load(args)
@@ -305,13 +300,13 @@ def cmd_render(args) -> int:
         raise UsageError(str(err)) from None
     if not args.quiet:
         first = ""
-        if args.backend == "mujoco":  # its runs at the frames' times come first
-            regime, periods = scn.mujoco.regime, t[-1] / scn.program.period
-            steps = regime.min_steps(periods)
-            seconds = regime.min_wall_steps(periods, threads(scn.mujoco.drag)) / MUJOCO_STEPS_PER_S
+        backend, periods = runner.get_backend(args.backend), t[-1] / scn.program.period
+        seconds = backend.seconds(scn, periods)
+        if seconds is not None:  # the run at the frames' times comes first
+            _, steps = backend.steps(scn, periods)
             first = (
-                f", after the MuJoCo run (at least {steps:.3g} steps, about {seconds:.0f} s with the paper's drag; "
-                "interacting and near-wall fluids cost more a step)"
+                f", after the {backend.name} run (at least {steps:.3g} steps, about {seconds:.0f} s with the "
+                "paper's drag; interacting and near-wall fluids cost more a step)"
             )
         _log(f"render: {t.size} frames ({t.size / args.fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU{first}")
     traj = simulate(scn, args.backend, quiet=args.quiet, t=t)

@@ -1,12 +1,11 @@
-"""The one way from a scenario to a trajectory: a table of backends behind one interface.
+"""The one way from a scenario to a trajectory: a scenario, a backend of the registry, a checked result.
 
 Every caller (the command line, the Python API, the renderer, and on top of them sweeps and environments)
-goes scenario -> runner -> backend -> trajectory. A backend (``Backend``) is a name, the settings it
-records, ``prepare`` (what can fail before any work: building native code) and ``integrate`` (the run
-itself); ``stream`` gives a run in pieces as it is computed. ``run`` adds what every backend shares: the
-checks of the result (finite, no state MuJoCo had to reset), the maneuver phases and waypoint errors, a
-partial trajectory when a contact-free solver reaches a wall, and the provenance metadata that makes the
-output reproducible from its own file.
+goes scenario -> runner -> backend -> trajectory. The backends (``quadroar_mj.backends``) own what is
+theirs: settings, step and memory estimates, the run, its stream and sessions. ``run`` adds what every
+backend shares: the size guards before work, the checks of the result (finite, no state MuJoCo had to
+reset), the maneuver phases and waypoint errors, a terminal event's record (a contact-free solver that
+reaches a wall), and the provenance metadata that makes the output reproducible from its own file.
 
 Errors: a ScenarioError (exit status 2 on the command line) names a scenario key the backend cannot run
 with; a RunError (exit 1) is a run that failed for another reason (a solver that could not go on).
@@ -14,167 +13,64 @@ with; a RunError (exit 1) is a run that failed for another reason (a solver that
 
 from __future__ import annotations
 
-import abc
 import dataclasses
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import numpy as np
 
-from . import __version__, analytic, provenance
-from . import fluid as fluids
-from .scenario import Scenario, ScenarioError
+from . import __version__, backends, provenance
+from .backends.base import Backend, Log, Progress, RunError, check_trajectory
+from .regime import MAX_STEPS
+from .scenario import ALLOW, Scenario, ScenarioError
 from .scene import Scene
 from .swimmer import Swimmer
 from .trajectory import Trajectory
 
-Progress = Callable[[float], None]
-Log = Callable[[str], None]
+__all__ = ["BACKENDS", "Backend", "RunError", "run", "stream", "session", "default_backend", "check_size"]
 
-
-class RunError(RuntimeError):
-    """A run that failed for a reason other than a bad scenario key (exit status 1 on the command line)."""
-
-
-class Backend(abc.ABC):
-    """A way to integrate a scenario's motion."""
-
-    name: str
-    description: str
-
-    def settings(self, scn: Scenario) -> dict:
-        """The numerical settings this backend runs the scenario with (recorded in the metadata)."""
-        return {}
-
-    def prepare(self, scn: Scenario) -> None:  # noqa: B027 (optional hook)
-        """Whatever can fail before any work starts (ScenarioError naming the key)."""
-
-    @abc.abstractmethod
-    def integrate(self, scn: Scenario, t: np.ndarray, *, progress: Progress | None, log: Log | None) -> Trajectory:
-        """The trajectory at the sample times t (raw: the runner checks it and adds the metadata)."""
-
-    @abc.abstractmethod
-    def session(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None, *, piece: float, steps: int):
-        """A run advanced piece by piece, the program chosen as it goes (``session``)."""
-
-
-class Analytic(Backend):
-    name = "analytic"
-    description = "the paper's resistive model solved directly (Magnus or Runge-Kutta), no contact"
-
-    def settings(self, scn):
-        return {"steps_per_period": scn.analytic.steps_per_period}
-
-    def integrate(self, scn, t, *, progress, log):
-        return self.from_pose(scn, t, scn.position, scn.quaternion, self.fluid(scn), progress)
-
-    @staticmethod
-    def fluid(scn):
-        """The solver's own paper model (None) unless the scenario asks for another fluid."""
-        return scn.fluid() if scn.fluid_model != "free_space" else None
-
-    @staticmethod
-    def from_pose(scn, t, position, quaternion, fluid, progress=None) -> Trajectory:
-        """The scenario's motion over t from a pose (run's start, or where a stream's last piece ended);
-        the scene's walls bound the swimmer: the solver stops where a disk would cross one."""
-        return analytic.integrate(
-            scn.swimmer,
-            scn.program,
-            t,
-            position=position,
-            quaternion=quaternion,
-            settings=scn.analytic,
-            progress=progress,
-            fluid=fluid,
-            boundaries=scn.scene.boundaries,
-        )
-
-    def session(self, swimmer, fluid_model, scene, *, piece, steps):
-        return AnalyticSession(swimmer, fluid_model, scene)
-
-
-class AnalyticSession:
-    """The analytic solver advanced piece by piece from a pose and a shape (no contact: a piece that
-    would take a disk across a wall is undone, and says so)."""
-
-    def __init__(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None = None):
-        self.swimmer = swimmer
-        # the solver's own paper model in free space, as Analytic.fluid
-        self.fluid = None if fluid_model == "free_space" else _session_fluid(swimmer, fluid_model, scene)
-        self.boundaries = scene.boundaries if scene is not None else None
-
-    def reset(self, position, quaternion, shape) -> None:
-        self.state = (np.array(position, float), np.array(quaternion, float), np.array(shape, float))
-
-    def advance(self, program, t0: float, t1: float):
-        """Run the program over [t0, t1] from the state; returns (position, quaternion, shape, contact)."""
-        x, q, _ = self.state
-        try:
-            traj = analytic.integrate(
-                self.swimmer,
-                program,
-                np.array([t0, t1]),
-                position=x,
-                quaternion=q,
-                fluid=self.fluid,
-                boundaries=self.boundaries,
-            )
-        except analytic.ContactError:
-            return (*self.state, True)  # undone: the swimmer stays where it was
-        self.state = (traj.position[-1], traj.quaternion[-1], traj.shape[-1])
-        return (*self.state, False)
-
-    def close(self) -> None:
-        pass
-
-
-class MuJoCo(Backend):
-    name = "mujoco"
-    description = "MuJoCo with the fluid as a passive force, servos for the shape, contact with walls"
-
-    def settings(self, scn):
-        return {**dataclasses.asdict(scn.mujoco.regime), "drag": scn.mujoco.drag}
-
-    def prepare(self, scn):
-        from .mj import native
-
-        if scn.mujoco.drag == "native":
-            try:
-                native.library()
-            except native.NativeBuildError as err:
-                raise ScenarioError(
-                    "mujoco.drag", f"{str(err).splitlines()[0]} (or set mujoco.drag: callback)", scn.source
-                ) from None
-
-    def integrate(self, scn, t, *, progress, log):
-        from .mj import regime, run
-
-        try:
-            return run.simulate(scn, t, progress=progress, log=log)
-        except regime.RegimeError as err:
-            raise ScenarioError("mujoco", str(err), scn.source) from None
-
-    def session(self, swimmer, fluid_model, scene, *, piece, steps):
-        from .mj import run
-
-        fluid = _session_fluid(swimmer, fluid_model, scene)
-        return run.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene)
-
-
-#: The backends by name (the command line's --backend choices).
-BACKENDS: dict[str, Backend] = {b.name: b for b in (Analytic(), MuJoCo())}
+#: The backends by name (backends.REGISTRY; the command line's --backend choices).
+BACKENDS = backends.REGISTRY
+#: The share of the machine's available memory a run may be estimated to take.
+MEMORY_SHARE = 0.8
 
 
 def get_backend(name: str) -> Backend:
-    if name not in BACKENDS:
-        raise ValueError(f"unknown backend {name!r}; expected one of {', '.join(BACKENDS)}")
-    return BACKENDS[name]
+    return backends.get(name)
 
 
-def _session_fluid(swimmer: Swimmer, fluid_model: str, scene: Scene | None) -> fluids.FluidModel:
-    """A session's fluid model, with its scene's walls (as Scenario.fluid makes a scenario's)."""
-    walls = scene.walls if scene is not None and scene.has_walls else None
-    return fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
+def default_backend(scn: Scenario) -> str:
+    """analytic in free space; in a scene with walls the first backend with contact (MuJoCo)."""
+    return backends.default_for(scn)
+
+
+def memory(scn: Scenario, backend: str) -> float:
+    """The peak memory a run in a backend is estimated to take, in bytes (its bytes_per_sample)."""
+    return scn.periods * scn.samples_per_period * backends.get(backend).bytes_per_sample
+
+
+def check_size(scn: Scenario, backend: str) -> None:
+    """The guards before work: a run of at most MAX_STEPS solver steps that fits in the memory this
+    machine has (unless output.allow_large says otherwise); raises ScenarioError naming the key."""
+    if scn.allow_large:
+        return
+    key, steps = backends.get(backend).steps(scn)
+    if not steps <= MAX_STEPS:
+        raise ScenarioError(
+            key,
+            f"{steps:.3g} solver steps for this duration in the {backend} backend; at most {MAX_STEPS:.0e}: "
+            f"shorten the run or lower it{ALLOW}",
+            scn.source,
+        )
+    need, free = memory(scn, backend), provenance.available_memory()
+    if free is not None and need > MEMORY_SHARE * free:
+        raise ScenarioError(
+            "duration",
+            f"the {backend} run needs about {need / 2**30:.3g} GiB for its "
+            f"{scn.periods * scn.samples_per_period:.3g} samples, and this machine has "
+            f"{free / 2**30:.3g} GiB available: shorten the run or lower output.samples_per_period{ALLOW}",
+            scn.source,
+        )
 
 
 def session(
@@ -192,12 +88,16 @@ def session(
     steps in it (one run at that step, no accuracy control). analytic: the solver from the pose, a piece
     that would cross a wall undone (contact True); mujoco: its own state carried over, contact True
     while the swimmer is within a wall's contact skin."""
-    return get_backend(backend).session(swimmer, fluid_model, scene, piece=piece, steps=steps)
+    return backends.get(backend).session(swimmer, fluid_model, scene, piece=piece, steps=steps)
 
 
-def default_backend(scn: Scenario) -> str:
-    """analytic in free space; MuJoCo (which has contact) in a scene with walls."""
-    return "mujoco" if scn.has_walls else "analytic"
+def _start(scn: Scenario, backend: str | None, t: np.ndarray | None) -> tuple[str, Backend, np.ndarray]:
+    """The backend's name and object, the guards passed and the backend prepared, and the sample times."""
+    name = backend or default_backend(scn)
+    impl = backends.get(name)
+    check_size(scn, name)
+    impl.prepare(scn)
+    return name, impl, scn.sample_times() if t is None else np.asarray(t, dtype=float)
 
 
 def run(
@@ -211,37 +111,33 @@ def run(
 ) -> Trajectory:
     """Run a scenario in a backend (default_backend if None) at its sample times (or at t); returns the
     checked trajectory with its metadata (with_metadata=False leaves it empty: a sweep records its
-    provenance once, in its store)."""
-    name = backend or default_backend(scn)
-    impl = get_backend(name)
-    scn.check_size(name)
-    impl.prepare(scn)
-    times = scn.sample_times() if t is None else np.asarray(t, dtype=float)
+    provenance once, in its store). A terminal event (a contact-free solver reaching a wall) ends the
+    trajectory early: ``extra["stopped_at"]`` and ``metadata["stopped"]`` say when and why."""
+    name, impl, times = _start(scn, backend, t)
     start = time.perf_counter()
-    stopped = None
     try:
-        traj = impl.integrate(scn, times, progress=progress, log=log)
-    except analytic.ContactError as err:
-        if err.trajectory is None or err.trajectory.t.size < 2:
-            raise RunError(f"{scn.source or 'scenario'}: {err} (--backend mujoco has contact)") from None
-        traj = dataclasses.replace(err.trajectory, extra={"stopped_at": np.array(err.time)})
-        stopped = {"reason": "a disk reaches a wall", "time": float(err.time)}
-        if log is not None:
-            log(
-                f"{name}: {err}; the trajectory up to there ({traj.t.size} samples) is kept, its metadata says "
-                "where it stopped (--backend mujoco has contact)"
-            )
-    except ScenarioError:
+        outcome = impl.integrate(scn, times, progress=progress, log=log)
+    except (ScenarioError, RunError):
         raise
     except (ArithmeticError, ValueError, np.linalg.LinAlgError) as err:  # a solver that could not go on
         raise RunError(f"{scn.source or 'scenario'}: the {name} run failed: {err}") from None
     except MemoryError:
         raise RunError(
             f"{scn.source or 'scenario'}: the {name} run ran out of memory (estimated "
-            f"{scn.memory(name) / 2**30:.3g} GiB): shorten the run or lower output.samples_per_period"
+            f"{memory(scn, name) / 2**30:.3g} GiB): shorten the run or lower output.samples_per_period"
         ) from None
     elapsed = time.perf_counter() - start
-    _check(traj, scn, name)
+    traj, stopped = outcome.trajectory, None
+    if outcome.event is not None:
+        event = outcome.event
+        traj = dataclasses.replace(traj, extra={**traj.extra, "stopped_at": np.array(event.time)})
+        stopped = {"reason": event.reason, "time": event.time}
+        if log is not None:
+            log(
+                f"{name}: {event.message}; the trajectory up to there ({traj.t.size} samples) is kept, its "
+                f"metadata says where it stopped ({backends.base.contact_hint()})"
+            )
+    check_trajectory(traj, scn, name)
     traj = _with_phases(traj, scn, name, log)
     if not with_metadata:
         return traj
@@ -257,91 +153,12 @@ def stream(
     piece; MuJoCo: exactly, one run, which needs mujoco.extrapolate: false and mujoco.tolerance: 0).
     every: samples a piece (at least; MuJoCo cuts at its rollout calls). Pieces carry no metadata; each is
     checked as run's are."""
-    name = backend or default_backend(scn)
-    impl = get_backend(name)
-    scn.check_size(name)
-    impl.prepare(scn)
-    times = scn.sample_times() if t is None else np.asarray(t, dtype=float)
+    name, impl, times = _start(scn, backend, t)
     if every < 1:
         raise ValueError(f"every: expected at least 1 sample a piece, got {every!r}")
-    if name == "analytic":
-        yield from _stream_analytic(scn, times, every)
-    else:
-        yield from _stream_mujoco(scn, times, every)
-
-
-def _stream_analytic(scn: Scenario, times: np.ndarray, every: int) -> Iterator[Trajectory]:
-    fluid = Analytic.fluid(scn)  # built once for all the pieces
-    x, q = scn.position, scn.quaternion
-    for lo in range(0, times.size - 1, every):
-        window = times[lo : min(lo + every, times.size - 1) + 1]
-        try:
-            piece = Analytic.from_pose(scn, window, x, q, fluid)
-        except analytic.ContactError as err:
-            raise RunError(f"{scn.source or 'scenario'}: {err} (--backend mujoco has contact)") from None
-        _check(piece, scn, "analytic")
+    for piece in impl.stream(scn, times, every):
+        check_trajectory(piece, scn, name)
         yield piece
-        x, q = piece.position[-1], piece.quaternion[-1]
-
-
-def _stream_mujoco(scn: Scenario, times: np.ndarray, every: int) -> Iterator[Trajectory]:
-    from .mj import run as mjrun
-
-    regime, drag = scn.mujoco.regime, scn.mujoco.drag
-    if regime.min_runs > 1:
-        raise ScenarioError(
-            "mujoco.extrapolate" if regime.extrapolate else "mujoco.tolerance",
-            "a MuJoCo run streams only as one run: set mujoco.extrapolate: false and mujoco.tolerance: 0 "
-            "(extrapolation and the accuracy control combine whole runs at halved steps)",
-            scn.source,
-        )
-    prepared = mjrun.prepare(
-        scn.swimmer,
-        scn.program,
-        times,
-        regime=regime,
-        fluid=scn.fluid(),
-        drag=drag,
-        position=scn.position,
-        quaternion=scn.quaternion,
-        scene=scn.scene if scn.has_walls else None,
-    )
-    steps = mjrun.stepping(prepared, scn.program, times, position=scn.position, quaternion=scn.quaternion)
-    last = 0
-    for reached in steps:
-        if reached - last >= every or reached == times.size - 1:
-            piece = steps.piece(last, reached)
-            _check(piece, scn, "mujoco")
-            yield piece
-            last = reached
-    _check(steps.trajectory(), scn, "mujoco")  # the whole run's warning counters: no state was reset
-
-
-def _check(traj: Trajectory, scn: Scenario, name: str) -> None:
-    counts = traj.extra.get("mujoco_warnings")
-    if counts is not None:
-        unstable = [w for w in mujoco_bad_state_warnings() if counts[w]]
-        if unstable:  # MuJoCo resets a state that went bad: the path jumps, though it stays finite
-            names = ", ".join(w.name for w in unstable)
-            raise RunError(
-                f"{scn.source or 'scenario'}: the MuJoCo state went bad ({names}) and was reset: the run is "
-                "invalid; nothing was written (check the scales, or raise mujoco.steps_per_period)"
-            )
-    finite = np.isfinite(traj.position).all(axis=1) & np.isfinite(traj.quaternion).all(axis=1)
-    if not finite.all():
-        first = traj.t[np.argmin(finite)]
-        raise RunError(
-            f"{scn.source or 'scenario'}: the {name} trajectory is not finite from t = {first:.6g} on: the "
-            "scenario's scales overflow double precision (geometry, omega or the duration); nothing was written"
-        )
-
-
-def mujoco_bad_state_warnings():
-    """MuJoCo's warnings that mean a state went non-finite (or huge) and was reset."""
-    import mujoco
-
-    W = mujoco.mjtWarning
-    return (W.mjWARN_BADQPOS, W.mjWARN_BADQVEL, W.mjWARN_BADQACC, W.mjWARN_BADCTRL)
 
 
 def _with_phases(traj: Trajectory, scn: Scenario, name: str, log: Log | None) -> Trajectory:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import analytic, checks, lie, maneuvers, paths, provenance, regime
+from . import analytic, checks, lie, maneuvers, paths, regime
 from . import fluid as fluids
 from . import scene as scenes
 from .checks import ParameterError
@@ -219,39 +219,6 @@ class Scenario:
             return self.duration_periods
         return self.duration_time / self.program.period
 
-    def solver_steps(self, backend: str) -> tuple[str, float]:
-        """(the key that sets it, the fewest solver steps) of a run in a backend."""
-        if backend == "analytic":
-            return "analytic.steps_per_period", self.periods * self.analytic.steps_per_period
-        return "mujoco.steps_per_period", self.mujoco.regime.min_steps(self.periods)
-
-    def memory(self, backend: str) -> float:
-        """The peak memory a run in a backend is estimated to take, in bytes (BYTES_PER_SAMPLE)."""
-        return self.periods * self.samples_per_period * BYTES_PER_SAMPLE[backend]
-
-    def check_size(self, backend: str) -> None:
-        """The guards before work: a run of at most MAX_STEPS solver steps that fits in the memory this
-        machine has (unless output.allow_large says otherwise); raises ScenarioError naming the key."""
-        if self.allow_large:
-            return
-        key, steps = self.solver_steps(backend)
-        if not steps <= MAX_STEPS:
-            raise ScenarioError(
-                key,
-                f"{steps:.3g} solver steps for this duration in the {backend} backend; at most {MAX_STEPS:.0e}: "
-                f"shorten the run or lower it{ALLOW}",
-                self.source,
-            )
-        need, free = self.memory(backend), provenance.available_memory()
-        if free is not None and need > MEMORY_SHARE * free:
-            raise ScenarioError(
-                "duration",
-                f"the {backend} run needs about {need / 2**30:.3g} GiB for its "
-                f"{self.periods * self.samples_per_period:.3g} samples, and this machine has "
-                f"{free / 2**30:.3g} GiB available: shorten the run or lower output.samples_per_period{ALLOW}",
-                self.source,
-            )
-
     def fluid(self) -> fluids.FluidModel:
         """The fluid model (fluid.model), with the scene's walls."""
         walls = self.scene.walls if self.has_walls else None
@@ -296,13 +263,6 @@ MAX_SAMPLES = 10_000_000
 MAX_REACH = maneuvers.MAX_REACH
 #: How far from the origin a swimmer may start, in disk radii.
 MAX_POSITION = 1e12
-#: The most solver steps a run may take (regime.MAX_STEPS).
-MAX_STEPS = regime.MAX_STEPS
-#: A run's peak memory per sample, measured with tracemalloc (Fig. 5(a), 4e5 samples, run and saved):
-#: 190 B analytic, 650 B MuJoCo (its Romberg table included); with a margin.
-BYTES_PER_SAMPLE = {"analytic": 256, "mujoco": 1024}
-#: The share of the machine's available memory a run may be estimated to take.
-MEMORY_SHARE = 0.8
 ALLOW = " (or set output.allow_large: true to run it anyway)"
 
 TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "scene", "analytic", "mujoco")

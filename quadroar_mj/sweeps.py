@@ -54,9 +54,6 @@ QUANTITIES = {
 }
 SWEEP_KEYS = ("base", "backend", "set", "axes", "record")
 RECORD_KEYS = ("trajectories",)
-#: The most points an analytic task runs in one go (the batch a worker gets): a task costs about 14 ms
-#: of Zarr writes and scheduling, 0.2 ms a point at 64 points (2-3 % of a 100-period point).
-ANALYTIC_BATCH = 64
 #: The longest error message kept per point.
 ERROR_WIDTH = 300
 #: glibc's heap trim threshold in the workers of the local cluster (bytes; _client).
@@ -156,15 +153,13 @@ class Sweep:
         return scenario.from_dict(data, self.base_path, copy_data=False)  # data: a fresh copy already
 
     def chunk(self, workers: int = 1) -> tuple[int, ...]:
-        """The points of one task, as a block of the grid (whole trailing axes first): one point for
-        MuJoCo; for the analytic backend at most ANALYTIC_BATCH, in a number of tasks that the workers
+        """The points of one task, as a block of the grid (whole trailing axes first): at most the
+        backend's batch (backends.analytic.BATCH; MuJoCo: one point), in a number of tasks that the workers
         share evenly (13 tasks on 2 workers cannot do better than 7 against 6). The store's chunks are
         these blocks."""
-        backend = self.backend or runner.default_backend(self.scenario(0))
-        room = 1
-        if backend == "analytic":
-            count = workers * math.ceil(self.size / (workers * ANALYTIC_BATCH))
-            room = math.ceil(self.size / count)
+        batch = runner.get_backend(self.backend or runner.default_backend(self.scenario(0))).batch
+        count = workers * math.ceil(self.size / (workers * batch))
+        room = math.ceil(self.size / count)  # 1 for a backend that runs one point a task
         out = [1] * len(self.shape)
         for k in reversed(range(len(self.shape))):
             take = min(self.shape[k], room)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from quadroar_mj import analytic, fluid, scenario
 from quadroar_mj import regime as settings
+from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.mj import run as mb
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -71,14 +72,14 @@ def main():
             for model in ("walls", "disk_walls", "stokes"):
                 scn = near.with_overrides({"fluid.model": model})  # its drag path resolved for the model
                 if backend == "analytic":
-                    fl = mb.scenario_fluid(scn)
+                    fl = scn.fluid()
                     times[model] = best(
                         lambda fl=fl, near=near, tw=tw, kw=kw: analytic.integrate(
                             near.swimmer, near.program, tw, fluid=fl, **kw
                         )
                     )
                 else:
-                    times[model] = best(lambda scn=scn, tw=tw: mb.simulate(scn, tw))
+                    times[model] = best(lambda scn=scn, tw=tw: mjb.simulate(scn, tw))
             for model, sec in times.items():
                 print(f"  {backend} {model:<10} {args.wall_periods / sec:10.1f}   ({times['walls'] / sec:.4f})")
 

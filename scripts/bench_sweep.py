@@ -28,7 +28,7 @@ import numpy as np
 from dask.distributed import Client, LocalCluster
 
 import quadroar_mj as qm
-from quadroar_mj import sweeps
+from quadroar_mj import backends, sweeps
 
 
 def plan(points: int, periods: float):
@@ -72,7 +72,7 @@ def main() -> None:
                 LocalCluster(n_workers=workers, threads_per_worker=1, dashboard_address=":0") as cluster,
                 Client(cluster) as client,
             ):
-                timed_sweep(client, plan(4 * sweeps.ANALYTIC_BATCH, args.periods), folder, "warm")
+                timed_sweep(client, plan(4 * backends.analytic.BATCH, args.periods), folder, "warm")
                 seconds[workers] = min(timed_sweep(client, sweep, folder, f"w{workers}") for _ in range(args.repeat))
                 rates[workers] = args.points / seconds[workers]
                 print(

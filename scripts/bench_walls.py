@@ -14,6 +14,7 @@ import timeit
 from pathlib import Path
 
 from quadroar_mj import analytic, scenario
+from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.mj import run as mb
 from quadroar_mj.regime import Regime
 
@@ -59,9 +60,9 @@ def main():
         # keeps the wall scenario's settings, so they are given here; then with the wall run's settings (no
         # extrapolation)
         wall, free_time, same = interleaved(
-            lambda scn=scn, t=t: mb.simulate(scn, t),
-            lambda free=free, t=t: mb.simulate(free, t, settings=(Regime(), "native")),
-            lambda free=free, scn=scn, t=t: mb.simulate(free, t, settings=mb.settings_from(scn)),
+            lambda scn=scn, t=t: mjb.simulate(scn, t),
+            lambda free=free, t=t: mjb.simulate(free, t, regime=Regime(), drag="native"),
+            lambda free=free, scn=scn, t=t: mjb.simulate(free, t, regime=scn.mujoco.regime, drag=scn.mujoco.drag),
         )
         print(f"{name:<12} {wall:10.3f} {free_time:15.3f} {free_time / wall:6.0%}   {same:20.3f} {same / wall:6.0%}")
 
@@ -70,7 +71,7 @@ def main():
     scn = scenario.load(ROOT / "scenarios" / "wall_slide.yaml")
     t = scn.sample_times()
     kw = {"position": scn.position, "quaternion": scn.quaternion}
-    fluid = mb.scenario_fluid(scn)
+    fluid = scn.fluid()
 
     near = best(analytic.integrate, scn.swimmer, scn.program, t, fluid=fluid, **kw)
     free_magnus = best(analytic.integrate, scn.swimmer, scn.program, t, **kw)

@@ -19,8 +19,8 @@ import mujoco  # noqa: E402
 
 from quadroar_mj import analytic, scenario  # noqa: E402
 from quadroar_mj import rendering as render  # noqa: E402
+from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.mj import build  # noqa: E402
-from quadroar_mj.mj import run as mb  # noqa: E402
 from quadroar_mj.programs import Continuous  # noqa: E402
 from quadroar_mj.swimmer import Swimmer  # noqa: E402
 
@@ -43,7 +43,7 @@ def frame():
 def corner():
     """The corner scenario in MuJoCo (wall hydrodynamics and contact), at its largest contact force."""
     scn = scenario.load(DOCS.parent / "scenarios" / "corner.yaml")
-    traj = mb.simulate(scn, scn.sample_times())
+    traj = mjb.simulate(scn, scn.sample_times())
     i = int(traj.extra["contact_force"].argmax())
     replay = render.Replay(
         scn.swimmer,

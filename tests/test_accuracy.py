@@ -11,6 +11,7 @@ import pytest
 import quadroar_mj as qm
 from quadroar_mj import lie
 from quadroar_mj import regime as settings
+from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.mj import regime as mjregime
 from quadroar_mj.mj import run as mb
 
@@ -102,7 +103,7 @@ def test_first_order_control_without_extrapolation():
 def test_progress_is_monotonic_and_ends_at_one():
     scn = qm.load("fig8", overrides={"duration.periods": 50, "mujoco.tolerance": 1e-6})
     seen = []
-    traj = mb.simulate(scn, scn.sample_times(), progress=seen.append, workers=1)
+    traj = mjb.simulate(scn, scn.sample_times(), progress=seen.append, workers=1)
     assert traj.extra["steps_per_period"].size > scn.mujoco.regime.min_runs  # more runs than planned
     assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and 0 < seen[0] <= 1 / 7 + 1e-12
     # side by side (two threads) the first report comes when the second-finest of the three runs ends, its
@@ -169,7 +170,7 @@ def test_the_first_runs_side_by_side_give_the_same_bits(fluid_model, drag):
     before any starts); the result is the one-at-a-time result to the last bit, and the Python callback
     path, which cannot run side by side, gives it too."""
     scn = qm.load("fig5a", overrides={"duration.periods": 3, "fluid.model": fluid_model, "mujoco.drag": drag})
-    regime, path = mb.settings_from(scn)
+    regime, path = scn.mujoco.regime, scn.mujoco.drag
     t = scn.sample_times()
     kw = {"regime": regime, "fluid": scn.fluid(), "drag": path, "position": scn.position, "quaternion": scn.quaternion}
     lines = []

@@ -193,24 +193,24 @@ def test_size_guards_refuse_before_work_and_allow_large_lifts_them(monkeypatch):
 
     fine = qm.load("fig4_k2", overrides={"analytic.steps_per_period": 10**8})
     refused(fine, "analytic", r"analytic.steps_per_period: 2e\+09 solver steps")
-    fine.check_size("mujoco")  # the MuJoCo run of the same scenario is small
+    runner.check_size(fine, "mujoco")  # the MuJoCo run of the same scenario is small
     big = qm.load("fig4_k2", overrides={"mujoco.steps_per_period": 10**7})
     refused(big, "mujoco", r"mujoco.steps_per_period: 1.4e\+09 solver steps")
-    big.check_size("analytic")
+    runner.check_size(big, "analytic")
     for scn in (fine, big):
-        scn.with_overrides({"output.allow_large": True}).check_size("analytic")
-        scn.with_overrides({"output.allow_large": True}).check_size("mujoco")
+        runner.check_size(scn.with_overrides({"output.allow_large": True}), "analytic")
+        runner.check_size(scn.with_overrides({"output.allow_large": True}), "mujoco")
     # memory: the estimate against what the machine has (here, pretend 1 MiB)
     monkeypatch.setattr(provenance, "available_memory", lambda: 2**20)
     small = qm.load("fig4_k2", overrides={"duration.periods": 200, "output.samples_per_period": 100})
-    assert small.memory("mujoco") == 200 * 100 * scenario.BYTES_PER_SAMPLE["mujoco"]
+    assert runner.memory(small, "mujoco") == 200 * 100 * qm.BACKENDS["mujoco"].bytes_per_sample
     refused(small, "mujoco", r"duration: the mujoco run needs about 0.0191 GiB for its 2e\+04 samples")
     allowed = small.with_overrides({"output.allow_large": True})
     assert allowed.allow_large and qm.loads(allowed.to_yaml()) == allowed
     assert runner.run(allowed.with_overrides({"duration.periods": 2}), "analytic").t.size == 201
     # an unknown amount of memory (no /proc, no psutil) checks the steps only
     monkeypatch.setattr(provenance, "available_memory", lambda: None)
-    small.check_size("mujoco")
+    runner.check_size(small, "mujoco")
     with pytest.raises(qm.ScenarioError, match="output.allow_large: expected true or false"):
         qm.load("fig4_k2", overrides={"output.allow_large": "yes"})
 
@@ -362,6 +362,7 @@ LAYERS = [
     {"scene"},
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.run", "mj.__init__"},
     {"scenario"},
+    {"backends.base", "backends.analytic", "backends.mujoco", "backends.__init__"},
     {"runner"},
     {"rendering", "fidelity", "plots", "sweeps", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
     {"cli", "__main__"},
@@ -387,6 +388,7 @@ def _modules() -> dict[str, Path]:
     out.update({f"mj.{p.stem}": p for p in (PACKAGE / "mj").glob("*.py")})
     out["mj.native"] = PACKAGE / "mj" / "native" / "__init__.py"
     out.update({f"envs.{p.stem}": p for p in (PACKAGE / "envs").glob("*.py")})
+    out.update({f"backends.{p.stem}": p for p in (PACKAGE / "backends").glob("*.py")})
     return out
 
 
@@ -398,7 +400,7 @@ def test_no_module_imports_from_a_higher_layer():
     for name, path in modules.items():
         package = name.split(".")[0] + "." if "." in name else ""
         for imported in _imports(path, package):
-            if imported in ("mj", "envs"):  # a subpackage itself: its modules are checked one by one
+            if imported in ("mj", "envs", "backends"):  # a subpackage itself: its modules are checked one by one
                 imported = f"{imported}.__init__"
             assert layer[imported] <= layer[name], f"{name} (layer {layer[name]}) imports {imported}"
 

@@ -266,7 +266,7 @@ def test_a_mujoco_state_that_went_bad_is_an_error(tmp_path, capsys, monkeypatch)
     finite; its warning counters make that an error (exit 1), not a result."""
     import mujoco
 
-    from quadroar_mj.mj import run as mujoco_backend
+    from quadroar_mj.backends import mujoco as mujoco_backend
 
     real = mujoco_backend.simulate
 

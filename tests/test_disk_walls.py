@@ -12,8 +12,8 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, lie, paths, resistance, scenario, stokes, stokes_walls, wall_table
+from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.fluid import DiskWalls, FreeSpace
-from quadroar_mj.mj import run as mb
 from quadroar_mj.swimmer import Swimmer
 
 WALL = [[0.0, 0.0, 1.0, 0.0]]  # the plane z = 0, fluid above
@@ -127,7 +127,7 @@ def test_the_swimmer_near_a_wall_follows_the_stokes_model(name, periods, bound):
         scn = scenario.from_dict({**data, "fluid": {"model": fl}})
         t = analytic.sample_times(scn.program, periods=periods, samples_per_period=4)
         runs[fl] = analytic.integrate(
-            scn.swimmer, scn.program, t, fluid=mb.scenario_fluid(scn), position=scn.position, quaternion=scn.quaternion
+            scn.swimmer, scn.program, t, fluid=scn.fluid(), position=scn.position, quaternion=scn.quaternion
         )
     size = np.ptp(runs["stokes"].position, axis=0).max()
     assert np.abs(runs["disk_walls"].position - runs["stokes"].position).max() < bound * size
@@ -147,10 +147,10 @@ def test_both_backends_agree_before_contact():
     scn = scenario.from_dict(data)
     t = analytic.sample_times(scn.program, periods=10, samples_per_period=4)
     an = analytic.integrate(
-        scn.swimmer, scn.program, t, fluid=mb.scenario_fluid(scn), position=scn.position, quaternion=scn.quaternion
+        scn.swimmer, scn.program, t, fluid=scn.fluid(), position=scn.position, quaternion=scn.quaternion
     )
-    assert mb.settings_from(scn)[1] == "native"
-    mj = mb.simulate(scn, t)
+    assert scn.mujoco.drag == "native"
+    mj = mjb.simulate(scn, t)
     size = np.ptp(an.position, axis=0).max()
     assert np.abs(mj.position - an.position).max() < 0.005 * size
     assert np.isinf(mj.extra["wall_gap"]).all()
@@ -159,7 +159,7 @@ def test_both_backends_agree_before_contact():
 def test_scenario_key():
     data = yaml.safe_load((paths.SCENARIOS / "wall_headon.yaml").read_text())
     data["fluid"] = {"model": "disk_walls"}
-    assert isinstance(mb.scenario_fluid(scenario.from_dict(data)), DiskWalls)
+    assert isinstance(scenario.from_dict(data).fluid(), DiskWalls)
     with pytest.raises(scenario.ScenarioError, match="fluid.model"):
         scenario.from_dict({**data, "scene": "free"})
 

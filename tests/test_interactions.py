@@ -149,10 +149,10 @@ def test_interactions_change_the_continuous_orbit():
 def test_scenarios_with_interactions(tmp_path):
     data = yaml.safe_load((ROOT / "scenarios" / "fig5a_oseen.yaml").read_text())
     scn = scenario.from_dict(data)
-    assert scn.fluid_model == "oseen" and mb.settings_from(scn)[1] == "native"
-    assert mb.settings_from(scenario.from_dict({**data, "mujoco": {"drag": "callback"}}))[1] == "callback"
+    assert scn.fluid_model == "oseen" and scn.mujoco.drag == "native"
+    assert scenario.from_dict({**data, "mujoco": {"drag": "callback"}}).mujoco.drag == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
-        mb.settings_from(scenario.from_dict({**data, "mujoco": {"drag": "actuators"}}))
+        scenario.from_dict({**data, "mujoco": {"drag": "actuators"}})
     with pytest.raises(scenario.ScenarioError, match="fluid.model"):
         scenario.from_dict({**data, "scene": "wall"})
 

@@ -353,13 +353,13 @@ def test_scenario_keys():
     }
     scn = scenario.from_dict(base)
     assert scn.fluid_model == "stokes" and scn.fluid_resolution is None
-    assert mb.settings_from(scn)[1] == "native"  # the compiled full resistance (stokes.coupled_cfunc)
-    assert mb.settings_from(scenario.from_dict({**base, "mujoco": {"drag": "callback"}}))[1] == "callback"
+    assert scn.mujoco.drag == "native"  # the compiled full resistance (stokes.coupled_cfunc)
+    assert scenario.from_dict({**base, "mujoco": {"drag": "callback"}}).mujoco.drag == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
-        mb.settings_from(scenario.from_dict({**base, "mujoco": {"drag": "actuators"}}))
-    assert mb.scenario_fluid(scn).degree == stokes.DEFAULT_DEGREE
+        scenario.from_dict({**base, "mujoco": {"drag": "actuators"}})
+    assert scn.fluid().degree == stokes.DEFAULT_DEGREE
     fine = scenario.from_dict({**base, "fluid": {"model": "stokes", "resolution": 5}})
-    assert mb.scenario_fluid(fine).degree == 5
+    assert fine.fluid().degree == 5
     for bad, key in [
         ({"fluid": {"model": "stokes", "resolution": 0}}, "fluid.resolution"),
         ({"fluid": {"model": "stokes", "resolution": 9}}, "fluid.resolution"),
@@ -371,13 +371,13 @@ def test_scenario_keys():
     with pytest.raises(ValueError, match="degree"):
         stokes.Resolution(0)
     near = scenario.from_dict({**base, "scene": "wall"})  # near walls: Blake's images, the wall degree
-    model = mb.scenario_fluid(near)
+    model = near.fluid()
     assert model.walls is not None and model.pose_dependent and model.degree == stokes.DEFAULT_WALL_DEGREE
-    assert mb.settings_from(near)[1] == "native"  # the compiled near-wall resistance (stokes_walls.wall_cfunc)
+    assert near.mujoco.drag == "native"  # the compiled near-wall resistance (stokes_walls.wall_cfunc)
     walled = {**base, "scene": "wall"}
-    assert mb.settings_from(scenario.from_dict({**walled, "mujoco": {"drag": "callback"}}))[1] == "callback"
+    assert scenario.from_dict({**walled, "mujoco": {"drag": "callback"}}).mujoco.drag == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
-        mb.settings_from(scenario.from_dict({**walled, "mujoco": {"drag": "actuators"}}))
+        scenario.from_dict({**walled, "mujoco": {"drag": "actuators"}})
 
 
 def _disk_poses(x, shape):

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from quadroar_mj import analytic, fluid, lie, paths, resistance, scenario, stokes, stokes_walls, walls
-from quadroar_mj.mj import run as mb
+from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.swimmer import Swimmer
 
 FLOOR = np.array([[0.0, 0.0, 1.0, 0.0]])  # the plane z = 0, fluid above
@@ -349,10 +349,10 @@ def test_both_backends_agree_with_stokes_near_a_wall():
     data = yaml.safe_load((paths.SCENARIOS / "wall_stokes.yaml").read_text())
     scn = scenario.from_dict(data)
     t = analytic.sample_times(scn.program, periods=10, samples_per_period=4)
-    model = mb.scenario_fluid(scn)
+    model = scn.fluid()
     an = analytic.integrate(scn.swimmer, scn.program, t, fluid=model, position=scn.position, quaternion=scn.quaternion)
-    assert mb.settings_from(scn)[1] == "native"
-    mj = mb.simulate(scn, t)
+    assert scn.mujoco.drag == "native"
+    mj = mjb.simulate(scn, t)
     size = np.ptp(an.position, axis=0).max()
     assert np.abs(mj.position - an.position).max() < 0.005 * size
     assert lie.rotation_angle(mj.quaternion, an.quaternion).max() < 0.005

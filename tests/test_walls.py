@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from quadroar_mj import analytic, cli, lie, scenario, walls
 from quadroar_mj import scene as scene_lib
+from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.fluid import DiskWalls, FreeSpace, PlaneWalls
 from quadroar_mj.mj import build, names
 from quadroar_mj.mj import regime as mjregime
@@ -93,7 +94,7 @@ def analytic_run(name, periods=None, fluid="walls", steps_per_period=16):
     scn = scenario.from_dict(data)
     t = scn.sample_times()
     kw = {"position": scn.position, "quaternion": scn.quaternion, "settings": analytic.Settings(steps_per_period)}
-    fluid, walls = mb.scenario_fluid(scn), scn.scene.boundaries
+    fluid, walls = scn.fluid(), scn.scene.boundaries
     return scn, t, analytic.integrate(scn.swimmer, scn.program, t, fluid=fluid, boundaries=walls, **kw), kw
 
 
@@ -144,10 +145,12 @@ def test_mujoco_near_wall_hydrodynamics_agree_with_the_analytic_solver(name, per
     radii here) to within 2 %, and the path to 0.04 (the step error of the free-space run is similar)."""
     scn, t, an, kw = analytic_run(name, periods=periods)
     an_free = analytic.integrate(scn.swimmer, scn.program, t, **kw)
-    regime, drag = mb.settings_from(scn)
+    regime, drag = scn.mujoco.regime, scn.mujoco.drag
     regime = dataclasses.replace(regime, extrapolate=True, steps_per_period=32)  # no contact yet: smooth
-    mj = mb.simulate(scn, t, settings=(regime, drag))
-    mj_free = mb.simulate(dataclasses.replace(scn, scene="free", fluid_model="free_space"), t, settings=(regime, drag))
+    mj = mjb.simulate(scn, t, regime=regime, drag=drag)
+    mj_free = mjb.simulate(
+        dataclasses.replace(scn, scene="free", fluid_model="free_space"), t, regime=regime, drag=drag
+    )
     assert np.isinf(mj.extra["wall_gap"]).all()  # no contact: hydrodynamics only
     effect = np.abs(an.position - an_free.position).max()
     assert effect > 0.5
@@ -163,9 +166,9 @@ def test_mujoco_wall_drag_converges_to_the_analytic_one_sliding_along_a_wall():
     free_scn = dataclasses.replace(scn, scene="free", fluid_model="free_space")
     errors = []
     for steps, extrapolate in ((32, False), (64, False), (64, True)):
-        regime = dataclasses.replace(mb.settings_from(scn)[0], steps_per_period=steps, extrapolate=extrapolate)
-        mj = mb.simulate(scn, t, settings=(regime, "native"))
-        mj_free = mb.simulate(free_scn, t, settings=(regime, "native"))
+        regime = dataclasses.replace(scn.mujoco.regime, steps_per_period=steps, extrapolate=extrapolate)
+        mj = mjb.simulate(scn, t, regime=regime, drag="native")
+        mj_free = mjb.simulate(free_scn, t, regime=regime, drag="native")
         assert np.isinf(mj.extra["wall_gap"]).all()
         errors.append(np.abs((mj.position - mj_free.position) - (an.position - an_free.position)).max())
     effect = np.abs(an.position - an_free.position).max()
@@ -245,10 +248,10 @@ def geom_clearance(m, d, swimmer_geoms, wall_geoms):
 
 def test_pushing_head_on_into_a_wall_for_100_periods():
     scn = scenario.load(ROOT / "scenarios" / "wall_headon.yaml")
-    regime, drag = mb.settings_from(scn)
+    regime, drag = scn.mujoco.regime, scn.mujoco.drag
     assert drag == "native" and not regime.extrapolate
     t = analytic.sample_times(scn.program, periods=100, samples_per_period=4)
-    traj = mb.simulate(scn, t, settings=(regime, drag))
+    traj = mjb.simulate(scn, t, regime=regime, drag=drag)
     assert np.isfinite(traj.position).all() and np.isfinite(traj.quaternion).all()
     # symmetric: no sideways drift, no spurious rotation
     assert np.abs(traj.position[:, 1:]).max() < 1e-6
@@ -272,10 +275,10 @@ def test_native_and_python_wall_drag_agree():
     of the skin), so from there round-off can tip a contact by one step: a difference of the order of
     one step's contact impulse, measured 5e-5, bounded here by 1e-3."""
     scn = scenario.load(ROOT / "scenarios" / "wall_45.yaml")
-    regime, _ = mb.settings_from(scn)
+    regime, _ = scn.mujoco.regime, scn.mujoco.drag
     t = analytic.sample_times(scn.program, periods=30, samples_per_period=4)
-    native = mb.simulate(scn, t, settings=(regime, "native"))
-    python = mb.simulate(scn, t, settings=(regime, "callback"))
+    native = mjb.simulate(scn, t, regime=regime, drag="native")
+    python = mjb.simulate(scn, t, regime=regime, drag="callback")
     assert np.abs(native.position[:, 0]).max() > 13  # it reaches the wall
     free = np.arange(t.size) < np.argmax(np.isfinite(native.extra["wall_gap"]))  # before the first contact
     assert free.sum() > 50
@@ -296,11 +299,11 @@ def test_wall_run_has_no_mujoco_warnings(model):
     """100 periods pushing into the wall on the Python reference path (the native one is checked by
     the contact tests): no MuJoCo warning, and the walls are those of the scene file."""
     scn = scenario.load(ROOT / "scenarios" / "wall_headon.yaml").with_overrides({"fluid.model": model})
-    regime, _ = mb.settings_from(scn)
-    fluid = mb.scenario_fluid(scn)
+    regime, _ = scn.mujoco.regime, scn.mujoco.drag
+    fluid = scn.fluid()
     assert isinstance(fluid, PlaneWalls if model == "walls" else DiskWalls) and fluid.walls.shape == (1, 4)
     t = analytic.sample_times(scn.program, periods=100, samples_per_period=1)
-    traj = mb.simulate(scn, t, settings=(regime, "callback"))
+    traj = mjb.simulate(scn, t, regime=regime, drag="callback")
     assert traj.extra["contact_force"].max() > 0 and not traj.extra["mujoco_warnings"].any()
 
 
@@ -345,7 +348,7 @@ def contact_run(name, fluid, *, periods=None, steps_per_period=None, drag=None):
         data["duration"] = {"periods": periods}
     scn = scenario.from_dict(data, source=f"{name} ({fluid})")
     t = scn.sample_times()
-    return scn, t, mb.simulate(scn, t)
+    return scn, t, mjb.simulate(scn, t)
 
 
 def zigzag(position):
@@ -391,11 +394,11 @@ def test_wall_contact_pairs_give_the_runs_of_mujocos_search(name, fluid, monkeyp
     """The wall contacts as contact pairs (build._wall_pairs) are the contacts MuJoCo's own search finds:
     every sample and every step's contact record the same, bit for bit, pressed into walls and edges."""
     scn, t, paired = contact_run(name, fluid, periods=30)
-    model = mb.prepare(scn.swimmer, scn.program, t[:3], regime=mb.settings_from(scn)[0], scene=scn.scene).built.model
+    model = mb.prepare(scn.swimmer, scn.program, t[:3], regime=scn.mujoco.regime, scene=scn.scene).built.model
     assert model.npair == 7 * len(scn.scene.walls) and not model.geom_contype.any()
     assert paired.extra["contact_force"].max() > 0  # it met the walls
     monkeypatch.setattr(build, "build", functools.partial(build.build, pairs=False))
-    searched = mb.simulate(scn, t)
+    searched = mjb.simulate(scn, t)
     for key in ("position", "quaternion", "shape"):
         np.testing.assert_array_equal(getattr(paired, key), getattr(searched, key))
     for key in ("wall_gap", "contact_force"):
@@ -484,7 +487,7 @@ def test_contact_converges_as_the_step_shrinks(name, fluid):
     did not see the servo damping, was off by 100 radii). disk_walls converges too, from farther off: the
     next test."""
     _, t, coarse = contact_run(name, fluid, steps_per_period=32)
-    fine = mb.simulate(scenario.from_dict({**_scenario_dict(name, fluid), "mujoco": {"steps_per_period": 64}}), t)
+    fine = mjb.simulate(scenario.from_dict({**_scenario_dict(name, fluid), "mujoco": {"steps_per_period": 64}}), t)
     assert np.abs(fine.position - coarse.position).max() < 0.1
     assert np.abs(fine.position[:, 0]).max() > 13  # both reached the wall
 
@@ -529,10 +532,10 @@ def test_a_step_longer_than_the_contact_skin_warns():
     scn = scenario.from_dict(data)
     t = analytic.sample_times(scn.program, periods=1, samples_per_period=4)
     with pytest.warns(mjregime.RegimeWarning, match="contact margin"):
-        mb.simulate(scn, t)
+        mjb.simulate(scn, t)
     with warnings.catch_warnings():
         warnings.simplefilter("error", mjregime.RegimeWarning)
-        mb.simulate(scenario.load(ROOT / "scenarios" / "wall_headon.yaml"), t)  # the gallery's skin is enough
+        mjb.simulate(scenario.load(ROOT / "scenarios" / "wall_headon.yaml"), t)  # the gallery's skin is enough
 
 
 def test_contact_diagnostics_reach_the_npz_and_the_log(tmp_path, capsys):
@@ -591,7 +594,7 @@ def test_random_strokes_in_the_tank_stay_out_of_the_walls(steps, rpy, position, 
     }
     scn = scenario.from_dict(data)
     t = scn.sample_times()
-    traj = mb.simulate(scn, t)
+    traj = mjb.simulate(scn, t)
     a = scn.swimmer.a
     assert np.isfinite(traj.position).all() and not traj.extra["mujoco_warnings"].any()
     assert traj.extra["wall_gap"].min() > -0.01 * a

@@ -91,8 +91,8 @@ class QuadroarEnv(gym.Env, abc.ABC):
         walls=None,
         stroke: float = STROKE,
     ):
-        if backend not in ("analytic", "mujoco"):
-            raise ValueError(f"backend must be analytic or mujoco, got {backend!r}")
+        if backend not in runner.BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(runner.BACKENDS)}, got {backend!r}")
         if action not in ("continuous", "discrete"):
             raise ValueError(f"action must be continuous or discrete, got {action!r}")
         if fluid not in fluids.MODELS:
@@ -117,7 +117,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
             self.action_space = spaces.Box(-1.0, 1.0, (5,), dtype=np.float32)
         else:
             self.action_space = spaces.Discrete(2 * len(PRIMITIVES))
-        far = 1e4 * self.length  # scenario.MAX_REACH: farther goals are not planned
+        far = maneuvers.MAX_REACH * self.length  # farther goals are not planned
         low = np.concatenate([[-far] * 3, [-1.0] * 4, [self.swimmer.stroke_min], [-1.0] * 11])
         high = np.concatenate([[far] * 3, [1.0] * 4, [self.swimmer.stroke_max], [1.0] * 11])
         self.observation_space = spaces.Box(low, high, dtype=np.float64)

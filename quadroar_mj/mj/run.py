@@ -11,6 +11,7 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import dataclasses
+import importlib
 import math
 import threading
 import warnings
@@ -557,16 +558,6 @@ def _step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> 
     return out, sensors
 
 
-def settings_from(scn) -> tuple[settings.Regime, str]:
-    """A scenario's (Regime, drag path), resolved and checked when it was loaded (scenario.Scenario.mujoco)."""
-    return scn.mujoco.regime, scn.mujoco.drag
-
-
-def scenario_fluid(scn) -> fluids.FluidModel:
-    """The fluid model of a scenario, with the walls of its scene (scenario.Scenario.fluid)."""
-    return scn.fluid()
-
-
 def report(traj: Trajectory, swimmer: Swimmer, regime: settings.Regime, log: Callable[[str], None]) -> None:
     """Log what a run's extra arrays say: shape tracking, wall contacts, the runs and their error estimate."""
     worst = traj.extra["tracking_error"].max(axis=0)
@@ -596,37 +587,15 @@ def report(traj: Trajectory, swimmer: Swimmer, regime: settings.Regime, log: Cal
         log(f"mujoco: {how} at {runs} steps/period; no error estimate (mujoco.tolerance 0)")
 
 
-def simulate(
-    scn,
-    t: np.ndarray,
-    *,
-    settings: tuple[settings.Regime, str] | None = None,
-    progress=None,
-    log=None,
-    workers: int | None = None,
-):
-    """Run a scenario (a checked scenario.Scenario) in MuJoCo over the sample times t: what the runner's
-    MuJoCo backend does. settings: (Regime, drag path), the scenario's own if not given; workers: as
-    integrate's."""
-    regime, drag = settings or settings_from(scn)
-    traj = integrate(
-        scn.swimmer,
-        scn.program,
-        t,
-        regime=regime,
-        fluid=scn.fluid(),
-        drag=drag,
-        position=scn.position,
-        quaternion=scn.quaternion,
-        progress=progress,
-        log=log,
-        scene=scn.scene if scn.has_walls else None,
-        max_steps=math.inf if scn.allow_large else MAX_STEPS,
-        workers=workers,
-    )
-    if log is not None:
-        report(traj, scn.swimmer, regime, log)
-    return traj
+def __getattr__(name: str):
+    """Old names kept for one release: ``simulate`` (a Scenario in MuJoCo) is the MuJoCo backend's now
+    (``quadroar_mj.backends.mujoco.simulate``): the engine takes swimmers, programs and fluids."""
+    if name == "simulate":
+        warnings.warn(
+            "quadroar_mj.mj.run.simulate moved to quadroar_mj.backends.mujoco.simulate", DeprecationWarning, 2
+        )
+        return importlib.import_module("quadroar_mj.backends.mujoco").simulate
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class Session:

@@ -1,0 +1,119 @@
+"""The analytic backend: the paper's resistive model solved directly (analytic.py), with no contact.
+
+A disk that reaches a wall is a terminal event: the run ends there and its outcome keeps the samples up
+to it (``Event("contact", t)``), as solve_ivp ends at a terminal event.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from .. import analytic
+from ..scenario import Scenario
+from ..scene import Scene
+from ..swimmer import Swimmer
+from ..trajectory import Trajectory
+from .base import Backend, Event, Outcome, RunError, contact_hint, session_fluid
+
+#: A run's peak memory per sample, measured with tracemalloc (Fig. 5(a), 4e5 samples, run and saved):
+#: 190 B; with a margin.
+BYTES_PER_SAMPLE = 256
+#: The most points an analytic sweep task runs in one go (the batch a worker gets): a task costs about
+#: 14 ms of Zarr writes and scheduling, 0.2 ms a point at 64 points (2-3 % of a 100-period point).
+BATCH = 64
+
+
+class Analytic(Backend):
+    name = "analytic"
+    description = "the paper's resistive model solved directly (Magnus or Runge-Kutta), no contact"
+    contact = False
+    bytes_per_sample = BYTES_PER_SAMPLE
+    batch = BATCH
+
+    def settings(self, scn):
+        return {"steps_per_period": scn.analytic.steps_per_period}
+
+    def steps(self, scn, periods=None):
+        periods = scn.periods if periods is None else periods
+        return "analytic.steps_per_period", periods * scn.analytic.steps_per_period
+
+    def integrate(self, scn, t, *, progress, log):
+        try:
+            return Outcome(from_pose(scn, t, scn.position, scn.quaternion, fluid(scn), progress))
+        except analytic.ContactError as err:
+            if err.trajectory is None or err.trajectory.t.size < 2:
+                raise RunError(f"{scn.source or 'scenario'}: {err} ({contact_hint()})") from None
+            return Outcome(err.trajectory, Event("a disk reaches a wall", float(err.time), f"{err}"))
+
+    def stream(self, scn, t, every) -> Iterator[Trajectory]:
+        model = fluid(scn)  # built once for all the pieces
+        x, q = scn.position, scn.quaternion
+        for lo in range(0, t.size - 1, every):
+            window = t[lo : min(lo + every, t.size - 1) + 1]
+            try:
+                piece = from_pose(scn, window, x, q, model)
+            except analytic.ContactError as err:
+                raise RunError(f"{scn.source or 'scenario'}: {err} ({contact_hint()})") from None
+            yield piece
+            x, q = piece.position[-1], piece.quaternion[-1]
+
+    def session(self, swimmer, fluid_model, scene, *, piece, steps):
+        return Session(swimmer, fluid_model, scene)
+
+
+def fluid(scn: Scenario):
+    """The solver's own paper model (None) unless the scenario asks for another fluid."""
+    return scn.fluid() if scn.fluid_model != "free_space" else None
+
+
+def from_pose(scn: Scenario, t, position, quaternion, fluid_model, progress=None) -> Trajectory:
+    """The scenario's motion over t from a pose (a run's start, or where a stream's last piece ended);
+    the scene's walls bound the swimmer: the solver stops where a disk would cross one (ContactError)."""
+    return analytic.integrate(
+        scn.swimmer,
+        scn.program,
+        t,
+        position=position,
+        quaternion=quaternion,
+        settings=scn.analytic,
+        progress=progress,
+        fluid=fluid_model,
+        boundaries=scn.scene.boundaries,
+    )
+
+
+class Session:
+    """The analytic solver advanced piece by piece from a pose and a shape (no contact: a piece that
+    would take a disk across a wall is undone, and says so)."""
+
+    def __init__(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None = None):
+        self.swimmer = swimmer
+        # the solver's own paper model in free space, as fluid() gives a scenario's
+        self.fluid = None if fluid_model == "free_space" else session_fluid(swimmer, fluid_model, scene)
+        self.boundaries = scene.boundaries if scene is not None else None
+
+    def reset(self, position, quaternion, shape) -> None:
+        self.state = (np.array(position, float), np.array(quaternion, float), np.array(shape, float))
+
+    def advance(self, program, t0: float, t1: float):
+        """Run the program over [t0, t1] from the state; returns (position, quaternion, shape, contact)."""
+        x, q, _ = self.state
+        try:
+            traj = analytic.integrate(
+                self.swimmer,
+                program,
+                np.array([t0, t1]),
+                position=x,
+                quaternion=q,
+                fluid=self.fluid,
+                boundaries=self.boundaries,
+            )
+        except analytic.ContactError:
+            return (*self.state, True)  # undone: the swimmer stays where it was
+        self.state = (traj.position[-1], traj.quaternion[-1], traj.shape[-1])
+        return (*self.state, False)
+
+    def close(self) -> None:
+        pass

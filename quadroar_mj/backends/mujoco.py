@@ -1,0 +1,136 @@
+"""The MuJoCo backend: a scenario run by the MuJoCo engine of ``quadroar_mj.mj`` (servos for the shape,
+the fluid as a passive force, contact with walls), to the accuracy its ``mujoco`` section sets.
+
+This module is the only one that reads a Scenario for MuJoCo: the engine (``mj.run``) takes a swimmer, a
+program, a fluid model and sample times. mujoco itself is imported on first use, so that importing the
+package stays cheap.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterator
+
+import numpy as np
+
+from .. import regime as settings
+from ..scenario import Scenario, ScenarioError
+from ..trajectory import Trajectory
+from .base import Backend, Outcome, check_trajectory, session_fluid
+
+#: A run's peak memory per sample, measured with tracemalloc (Fig. 5(a), 4e5 samples, run and saved):
+#: 650 B, its Romberg table included; with a margin.
+BYTES_PER_SAMPLE = 1024
+#: MuJoCo's native steps per second on one core (scripts/bench_mujoco.py: 200k-280k), for estimates.
+STEPS_PER_SECOND = 2e5
+
+
+class MuJoCo(Backend):
+    name = "mujoco"
+    description = "MuJoCo with the fluid as a passive force, servos for the shape, contact with walls"
+    contact = True
+    bytes_per_sample = BYTES_PER_SAMPLE
+    batch = 1
+
+    def settings(self, scn):
+        return {**dataclasses.asdict(scn.mujoco.regime), "drag": scn.mujoco.drag}
+
+    def steps(self, scn, periods=None):
+        return "mujoco.steps_per_period", scn.mujoco.regime.min_steps(scn.periods if periods is None else periods)
+
+    def seconds(self, scn, periods):
+        """With the paper's drag, the fewest runs side by side on the machine's cores (interacting and
+        near-wall fluids cost more a step)."""
+        regime = scn.mujoco.regime
+        return regime.min_wall_steps(periods, settings.threads(scn.mujoco.drag)) / STEPS_PER_SECOND
+
+    def prepare(self, scn):
+        from ..mj import native
+
+        if scn.mujoco.drag == "native":
+            try:
+                native.library()
+            except native.NativeBuildError as err:
+                raise ScenarioError(
+                    "mujoco.drag", f"{str(err).splitlines()[0]} (or set mujoco.drag: callback)", scn.source
+                ) from None
+
+    def integrate(self, scn, t, *, progress, log):
+        from ..mj import regime
+
+        try:
+            return Outcome(simulate(scn, t, progress=progress, log=log))
+        except regime.RegimeError as err:
+            raise ScenarioError("mujoco", str(err), scn.source) from None
+
+    def stream(self, scn, t, every) -> Iterator[Trajectory]:
+        from ..mj import run
+
+        regime = scn.mujoco.regime
+        if regime.min_runs > 1:
+            raise ScenarioError(
+                "mujoco.extrapolate" if regime.extrapolate else "mujoco.tolerance",
+                "a MuJoCo run streams only as one run: set mujoco.extrapolate: false and mujoco.tolerance: 0 "
+                "(extrapolation and the accuracy control combine whole runs at halved steps)",
+                scn.source,
+            )
+        prepared = run.prepare(
+            scn.swimmer,
+            scn.program,
+            t,
+            regime=regime,
+            fluid=scn.fluid(),
+            drag=scn.mujoco.drag,
+            position=scn.position,
+            quaternion=scn.quaternion,
+            scene=scn.scene if scn.has_walls else None,
+        )
+        steps = run.stepping(prepared, scn.program, t, position=scn.position, quaternion=scn.quaternion)
+        last = 0
+        for reached in steps:
+            if reached - last >= every or reached == t.size - 1:
+                yield steps.piece(last, reached)
+                last = reached
+        check_trajectory(steps.trajectory(), scn, self.name)  # the whole run's warning counters
+
+    def session(self, swimmer, fluid_model, scene, *, piece, steps):
+        from ..mj import run
+
+        fluid = session_fluid(swimmer, fluid_model, scene)
+        return run.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene)
+
+
+def simulate(
+    scn: Scenario,
+    t: np.ndarray,
+    *,
+    regime: settings.Regime | None = None,
+    drag: str | None = None,
+    progress=None,
+    log=None,
+    workers: int | None = None,
+) -> Trajectory:
+    """Run a scenario in MuJoCo over the sample times t (what the backend's integrate does), with the
+    scenario's own regime and drag path unless given; workers: as mj.run.integrate's."""
+    from ..mj import run
+
+    regime = scn.mujoco.regime if regime is None else regime
+    traj = run.integrate(
+        scn.swimmer,
+        scn.program,
+        t,
+        regime=regime,
+        fluid=scn.fluid(),
+        drag=scn.mujoco.drag if drag is None else drag,
+        position=scn.position,
+        quaternion=scn.quaternion,
+        progress=progress,
+        log=log,
+        scene=scn.scene if scn.has_walls else None,
+        max_steps=math.inf if scn.allow_large else settings.MAX_STEPS,
+        workers=workers,
+    )
+    if log is not None:
+        run.report(traj, scn.swimmer, regime, log)
+    return traj
