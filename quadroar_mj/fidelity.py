@@ -8,14 +8,14 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from . import analytic, lie, resistance, stokes
+from . import analytic, catalog, lie, resistance, stokes
 from . import fluid as fluids
 from .programs import Continuous
 from .swimmer import Swimmer
 
 #: The quantities compared: each maneuver's cycle (stroke 0 -> l/2), a quarter pitch revolution, the k = 2
 #: step per period (s0 = l/2).
-QUANTITIES = ("direct", "transverse", "yaw", "roll", "pitch", "k = 2 step")
+QUANTITIES = (*catalog.MANEUVERS, "k = 2 step")
 
 
 def swimmer_disks(sw: Swimmer, shape) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -48,7 +48,7 @@ def net_motion(sw: Swimmer, quantity: str, model: fluids.FluidModel | None) -> f
         }
     )
     traj = analytic.integrate(sw, scn.program, scn.sample_times(), fluid=model)
-    if quantity in ("direct", "transverse"):
+    if catalog.MANEUVERS[quantity].axis < 3:  # a translation
         return float(np.linalg.norm(traj.position[-1]))
     return float(lie.rotation_angle(np.array([1.0, 0.0, 0.0, 0.0]), traj.quaternion[-1]))
 

@@ -24,9 +24,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import analytic, checks, lie, resistance
+from . import analytic, catalog, checks, lie, resistance
 from .checks import ParameterError
-from .paper import roll_optimum, transverse_optimum  # noqa: F401 (part of this module's API)
 from .programs import PiecewiseLinear
 from .swimmer import Swimmer
 
@@ -40,28 +39,17 @@ class PlanError(ValueError):
     starts from, a configuration off the paper's invariant, no phases): the scenario's program.steps."""
 
 
-def configurations(name: str, theta0: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Disk configurations (A, B) of a maneuver: the body link expands at A and contracts at B.
-
-    direct: D0 and D1 of the paper; transverse: D0 and D3; yaw and roll: Appendix A's D_yaw, D_roll.
-    """
-    if name == "direct":
-        return np.array([0, 0, HALF_PI, -HALF_PI]), np.array([HALF_PI, HALF_PI, 0, 0])
-    if name == "transverse":
-        return np.array([-theta0, -theta0, theta0, theta0]), np.array([theta0, theta0, -theta0, -theta0])
-    if name == "yaw":
-        return np.array([-HALF_PI, 0, 0, HALF_PI]), np.array([0, HALF_PI, -HALF_PI, 0])
-    if name == "roll":
-        return np.array([-theta0, theta0, theta0, -theta0]), np.array([theta0, -theta0, -theta0, theta0])
-    raise PlanError(f"unknown maneuver {name!r}")
-
-
-#: What each stroked maneuver moves: twist component (V1, V2, V3, W1, W2, W3) it drives.
-AXIS = {"direct": 0, "transverse": 2, "roll": 3, "yaw": 5}
-MANEUVERS = ("direct", "transverse", "yaw", "roll", "pitch")
+#: The maneuvers' names (catalog.MANEUVERS has what each one is and does).
+MANEUVERS = tuple(catalog.MANEUVERS)
 #: How far a waypoint may lie from the start, in units of max(l, b): a guard before planning, so that a
 #: typo cannot plan a path that never ends.
 MAX_REACH = 1e4
+
+
+def _configurations(sw: Swimmer, name: str, theta0: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """A stroked maneuver's configurations (A, B) at theta0, or at its default (catalog.Maneuver.theta0)."""
+    maneuver = catalog.MANEUVERS[name]
+    return maneuver.configurations(maneuver.theta0(sw, theta0))
 
 
 # --- the steps of a program (scenario program.steps) ------------------------------------------------
@@ -80,13 +68,14 @@ class Stroked:
     reverse: bool = False
 
     def __post_init__(self):
-        checks.choice("maneuver", self.maneuver, AXIS)
+        checks.choice("maneuver", self.maneuver, catalog.STROKED)
         object.__setattr__(self, "stroke", checks.number("stroke", self.stroke, positive=True))
         object.__setattr__(self, "cycles", checks.integer("cycles", self.cycles))
         object.__setattr__(self, "reverse", checks.boolean("reverse", self.reverse))
         if self.theta0 is not None:
-            if self.maneuver not in ("transverse", "roll"):
-                raise ParameterError("theta0", f"is a setting of transverse and roll, not of {self.maneuver}")
+            if not catalog.MANEUVERS[self.maneuver].tunable:
+                tunable = " and ".join(name for name, m in catalog.MANEUVERS.items() if m.tunable)
+                raise ParameterError("theta0", f"is a setting of {tunable}, not of {self.maneuver}")
             object.__setattr__(self, "theta0", checks.number("theta0", self.theta0))
 
 
@@ -152,7 +141,7 @@ def make_step(item) -> Step:
 
 #: The keys each kind of step takes (its fields): the scenario reader's allowed keys.
 STEP_KEYS = {
-    **{name: tuple(f.name for f in dataclasses.fields(Stroked)) for name in AXIS},
+    **{name: tuple(f.name for f in dataclasses.fields(Stroked)) for name in catalog.STROKED},
     "pitch": ("maneuver", "revolutions"),
     "waypoints": tuple(f.name for f in dataclasses.fields(Waypoints)),
 }
@@ -341,9 +330,10 @@ class Planner:
     def cycle(
         self, name: str, stroke: float, *, theta0: float | None = None, reverse: bool = False, label: str | None = None
     ) -> None:
-        """One 4-tuple S+ -> D+ -> S- -> D- of a stroked maneuver, parking the disks at A first."""
+        """One 4-tuple S+ -> D+ -> S- -> D- of a stroked maneuver, parking the disks at A first (theta0:
+        the configuration angle of transverse and roll, their optimum if None)."""
         label = label or name
-        A, B = configurations(name, theta0)
+        A, B = _configurations(self.sw, name, theta0)
         if reverse:
             A, B = B, A
         self.reorient(A, "park", label)
@@ -369,13 +359,14 @@ class Planner:
 
     # --- planning ----------------------------------------------------------------------------------
     def stroke_effect(self, name: str, stroke: float, *, theta0=None, reverse=False) -> float:
-        """What one cycle of a stroked maneuver does along its axis (AXIS[name]), from the twist kernel."""
-        A, B = configurations(name, theta0)
+        """What one cycle of a stroked maneuver does along its axis (catalog.Maneuver.axis), from the twist
+        kernel."""
+        A, B = _configurations(self.sw, name, theta0)
         if reverse:
             A, B = B, A
         # While s runs over [0, stroke] at rate +-nu_s the twist is nu_s xi(config, s, +-1), so the change
         # is the integral over s of xi(config, s, +-1): the same for any nu_s.
-        axis = AXIS[name]
+        axis = catalog.MANEUVERS[name].axis
         s = 0.5 * stroke * (_GL_X + 1.0)
         total = 0.0
         for config, rate in ((A, 1.0), (B, -1.0)):
@@ -408,9 +399,8 @@ class Planner:
 
     def rotate(self, name: str, angle: float, label: str) -> None:
         """Turn by `angle` about the maneuver's body axis (roll: x1, yaw: x3)."""
-        theta0 = roll_optimum(self.sw) if name == "roll" else None
-        for stroke, reverse in self._strokes_for(name, angle, theta0=theta0):
-            self.cycle(name, stroke, theta0=theta0, reverse=reverse, label=label)
+        for stroke, reverse in self._strokes_for(name, angle):
+            self.cycle(name, stroke, reverse=reverse, label=label)
 
     def advance(self, distance: float, label: str) -> None:
         """Swim `distance` along body x1 by direct strokes."""
@@ -546,11 +536,8 @@ def build(
         elif isinstance(step, Pitch):
             planner.pitch(step.revolutions)
         else:
-            theta0 = step.theta0
-            if theta0 is None and step.maneuver in ("transverse", "roll"):
-                theta0 = transverse_optimum() if step.maneuver == "transverse" else roll_optimum(sw)
             for _ in range(step.cycles):
-                planner.cycle(step.maneuver, step.stroke, theta0=theta0, reverse=step.reverse)
+                planner.cycle(step.maneuver, step.stroke, theta0=step.theta0, reverse=step.reverse)
     return planner.program()
 
 
@@ -566,7 +553,6 @@ __all__ = [
     "Waypoint",
     "Waypoints",
     "build",
-    "configurations",
     "make_step",
     "phase_index",
     "reorientation",

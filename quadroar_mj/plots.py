@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 
-from . import paper
 from .swimmer import Swimmer
 from .trajectory import Trajectory, atomic_output
 
@@ -257,28 +256,24 @@ def wall_figure(outdir: Path, *, heights=WALL_HEIGHTS, progress: Callable[[int],
 def measured_rates(sw: Swimmer, stroke: float, integrate: Callable) -> dict[str, float]:
     """The same rates measured in a backend: integrate(program, t) -> Trajectory over one S+ stroke (or a
     pitch half-turn) of each maneuver, divided by the travel."""
-    from . import maneuvers
+    from . import catalog, maneuvers
 
     out = {}
-    plan = {
-        "direct": (0, None),
-        "transverse": (2, paper.transverse_optimum()),
-        "yaw": (5, None),
-        "roll": (3, paper.roll_optimum(sw)),
-    }
-    for (name, (axis, theta0)), key in zip(plan.items(), list(paper.rates(sw, stroke))[:4], strict=True):
-        config, _ = maneuvers.configurations(name, theta0)
+    for name in catalog.STROKED:
+        maneuver = catalog.MANEUVERS[name]
+        config, _ = maneuver.configurations(maneuver.theta0(sw))
         prog = maneuvers.PiecewiseLinear((0.0, stroke), ((0.0, *config), (stroke, *config)), unit=2 * stroke)
         traj = integrate(prog, np.linspace(0.0, stroke, 9))
+        axis = maneuver.axis
         if axis < 3:
             value = traj.position[-1, axis] - traj.position[0, axis]
         else:
             q = traj.quaternion[-1]
             value = 2 * math.atan2(q[axis - 2], q[0])
-        out[key] = value / stroke
+        out[maneuver.rate] = value / stroke
     prog = maneuvers.PiecewiseLinear((0.0, math.pi), ((0.0,) * 5, (0.0,) + (math.pi,) * 4), unit=math.pi)
     q = integrate(prog, np.linspace(0.0, math.pi, 9)).quaternion[-1]
-    out["pitch W2 / nu_1"] = 2 * math.atan2(q[2], q[0]) / math.pi
+    out[catalog.MANEUVERS["pitch"].rate] = 2 * math.atan2(q[2], q[0]) / math.pi
     return out
 
 

@@ -317,3 +317,41 @@ def test_every_gallery_file_runs_in_both_backends(path, tmp_path, capsys):
     if "analytic" in results:
         size = max(np.ptp(results["analytic"], axis=0).max(), PAPER.a)
         assert np.abs(results["mujoco"] - results["analytic"]).max() < 0.02 * size
+
+
+def test_the_catalog_is_the_one_description_of_a_maneuver():
+    """Every reader of a maneuver takes it from catalog.MANEUVERS: the paper's rate table, the step keys,
+    the environments' primitives, the fidelity study's quantities."""
+    from quadroar_mj import catalog, fidelity
+    from quadroar_mj.envs import core
+
+    sw = Swimmer()
+    assert list(paper.rates(sw, 1.0)) == [m.rate for m in catalog.MANEUVERS.values()]
+    assert set(M.STEP_KEYS) == {*catalog.MANEUVERS, "waypoints"}
+    assert core.PRIMITIVES == tuple(catalog.MANEUVERS) == M.MANEUVERS
+    assert fidelity.QUANTITIES[:-1] == tuple(catalog.MANEUVERS)
+    assert [name for name, m in catalog.MANEUVERS.items() if m.tunable] == ["transverse", "roll"]
+    assert catalog.MANEUVERS["roll"].theta0(sw) == paper.roll_optimum(sw)
+    assert catalog.MANEUVERS["transverse"].theta0(sw, 0.3) == 0.3 and catalog.MANEUVERS["yaw"].theta0(sw) is None
+
+
+@pytest.mark.parametrize("name", ["direct", "transverse", "yaw", "roll"])
+def test_a_stroke_at_a_maneuvers_configuration_drives_its_axis(name):
+    """The catalog's axis is what the twist kernel says a stroke at configuration A drives: the largest
+    component of the twist, the others zero (the configurations' symmetry)."""
+    from quadroar_mj import catalog, resistance
+
+    sw = Swimmer()
+    maneuver = catalog.MANEUVERS[name]
+    A, B = maneuver.configurations(maneuver.theta0(sw))
+    for config, sign in ((A, 1.0), (B, -1.0)):
+        shape = np.concatenate([[1.0], config])[None]
+        rates = np.array([[sign, 0, 0, 0, 0]])
+        twist = resistance.body_twist(sw, shape, rates)[0]
+        assert abs(twist[maneuver.axis]) > 1e-3
+        others = np.delete(twist, maneuver.axis)
+        assert np.abs(others).max() <= 1e-12 * abs(twist[maneuver.axis]), (name, twist)
+    with pytest.raises(ValueError, match="not a stroked maneuver"):
+        catalog.MANEUVERS["pitch"].configurations()
+    with pytest.raises(ValueError, match="theta0"):
+        catalog.MANEUVERS["roll"].configurations()

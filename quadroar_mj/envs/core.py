@@ -37,8 +37,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from .. import catalog, lie, maneuvers, runner, scene
 from .. import fluid as fluids
-from .. import lie, maneuvers, runner, scene
 from ..programs import PiecewiseLinear
 from ..swimmer import Swimmer
 
@@ -48,7 +48,7 @@ STEP = 2 * math.pi / 8
 RATE_S, RATE_DISK = 1.0, 1.0
 #: The stroke of the discrete primitives, the speeds of their strokes and turns.
 STROKE, NU_S, NU_DISK = 2.0, 1.0, 1.0
-PRIMITIVES = ("direct", "transverse", "yaw", "roll", "pitch")
+PRIMITIVES = tuple(catalog.MANEUVERS)
 #: MuJoCo steps in one continuous step (32 a period).
 STEPS_PER_STEP = 4
 OBS_SIZE = 19
@@ -186,8 +186,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
         if name == "pitch":
             planner.pitch(-0.5 if reverse else 0.5)
         else:
-            theta0 = {"transverse": maneuvers.transverse_optimum(), "roll": maneuvers.roll_optimum(self.swimmer)}
-            planner.cycle(name, self.stroke, theta0=theta0.get(name), reverse=reverse)
+            planner.cycle(name, self.stroke, reverse=reverse)  # transverse and roll at their optimum
         phases = planner.phases[first:]
         times = (*(p.t0 for p in phases), phases[-1].t1)
         shapes = (*(p.shape0 for p in phases), phases[-1].shape1)
