@@ -349,6 +349,7 @@ LAYERS = [
     {"checks", "paths", "jit", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
     {
         "paper",
+        "catalog",
         "resistance",
         "walls",
         "stokes",
@@ -365,7 +366,9 @@ LAYERS = [
     {"backends.base", "backends.analytic", "backends.mujoco", "backends.__init__"},
     {"runner"},
     {"rendering", "fidelity", "plots", "sweeps", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
-    {"cli", "__main__"},
+    {"cli.common", "cli.signals"},
+    {f"cli.{name}" for name in ("run", "render", "plot", "figures", "compare", "sweep", "follow", "gallery", "demo")},
+    {"cli.__init__", "__main__"},
 ]
 
 
@@ -388,7 +391,8 @@ def _modules() -> dict[str, Path]:
     out.update({f"mj.{p.stem}": p for p in (PACKAGE / "mj").glob("*.py")})
     out["mj.native"] = PACKAGE / "mj" / "native" / "__init__.py"
     out.update({f"envs.{p.stem}": p for p in (PACKAGE / "envs").glob("*.py")})
-    out.update({f"backends.{p.stem}": p for p in (PACKAGE / "backends").glob("*.py")})
+    for sub in ("backends", "cli"):
+        out.update({f"{sub}.{p.stem}": p for p in (PACKAGE / sub).glob("*.py")})
     return out
 
 
@@ -400,7 +404,7 @@ def test_no_module_imports_from_a_higher_layer():
     for name, path in modules.items():
         package = name.split(".")[0] + "." if "." in name else ""
         for imported in _imports(path, package):
-            if imported in ("mj", "envs", "backends"):  # a subpackage itself: its modules are checked one by one
+            if imported in ("mj", "envs", "backends", "cli"):  # a subpackage itself: its modules are checked one by one
                 imported = f"{imported}.__init__"
             assert layer[imported] <= layer[name], f"{name} (layer {layer[name]}) imports {imported}"
 

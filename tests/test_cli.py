@@ -222,15 +222,15 @@ def test_compilation_is_not_counted_as_solver_time(tmp_path, capsys, monkeypatch
     """The first samples run once, untimed, before the timed run (the kernels compile there, on a first
     run); a slow warm-up is announced as such."""
     calls = []
-    real = cli.simulate
+    real = cli.common.simulate
 
-    def slow_first(scn, backend, *, quiet=True, t=None):
+    def slow_first(scn, backend, reporter, *, t=None):
         calls.append(None if t is None else t.size)
         if len(calls) == 1:
             time.sleep(1.1)  # as a first run's compilation would
-        return real(scn, backend, quiet=quiet, t=t)
+        return real(scn, backend, reporter, t=t)
 
-    monkeypatch.setattr(cli, "simulate", slow_first)
+    monkeypatch.setattr(cli.common, "simulate", slow_first)
     scn = write(tmp_path, PROGRAM + "duration: {periods: 1}\n")
     code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
     assert code == 0 and calls[0] == 3 and calls[1] is None
@@ -424,3 +424,20 @@ def test_outputs_get_the_usual_permissions(tmp_path, capsys):
     umask = os.umask(0)
     os.umask(umask)
     assert out.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_each_option_is_declared_once():
+    """An option that several commands share (same flags, help, default) is one argparse action, declared
+    once in cli.common; commands may give a flag such as -o a meaning of their own."""
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.choices and isinstance(a.choices, dict))
+    seen = {}
+    for name, command in sub.choices.items():
+        for action in command._actions:
+            if not action.option_strings or action.dest == "help":
+                continue
+            key = (tuple(action.option_strings), action.help, action.default, action.required, action.choices)
+            other = seen.setdefault(key, (name, action))
+            assert other[1] is action, f"{'/'.join(action.option_strings)}: declared again in {name} ({other[0]})"
+    shared = {k[0] for k, (_, a) in seen.items() if sum(a in c._actions for c in sub.choices.values()) > 1}
+    assert {("--quiet", "-q"), ("--backend",), ("--set",)} <= shared

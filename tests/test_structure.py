@@ -17,7 +17,6 @@ MAX_MODULE_LINES = 500
 #: Modules still over MAX_MODULE_LINES, with their size when the rule came in: a ratchet. A listed module
 #: may only shrink; once under the limit it must leave the list, and no new one may join it.
 OVER_MODULE_LINES = {
-    "cli.py": 796,
     "mj/run.py": 690,
     "resistance.py": 652,
     "scenario.py": 682,
@@ -28,7 +27,7 @@ OVER_MODULE_LINES = {
     "wall_table.py": 504,
 }
 #: Functions still over MAX_FUNCTION_LINES, likewise.
-OVER_FUNCTION_LINES = {"mj/run.py:integrate": 132, "cli.py:build_parser": 109}
+OVER_FUNCTION_LINES = {"mj/run.py:integrate": 132}
 
 
 def _tree(path: Path) -> ast.Module:

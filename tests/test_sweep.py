@@ -283,7 +283,7 @@ def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_p
         "base: fig4_k2\nbackend: mujoco\nset: {duration.periods: 2}\naxes: {program.s0: {linspace: [0.5, 2.5, 6]}}\n"
     )
     calls = []
-    real = cli._Interrupt.check
+    real = cli.Interrupt.check
 
     def interrupt_on_the_second_update():
         calls.append(None)
@@ -291,14 +291,14 @@ def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_p
             raise KeyboardInterrupt
         real()
 
-    monkeypatch.setattr(cli._Interrupt, "check", staticmethod(interrupt_on_the_second_update))
+    monkeypatch.setattr(cli.Interrupt, "check", staticmethod(interrupt_on_the_second_update))
     out = tmp_path / "s.zarr"
     code = cli.main(["sweep", str(path), "-o", str(out), "--workers", "2", "-q"])
     err = capsys.readouterr().err
     assert code == 130 and "--resume continues" in err, err
     partial = qm.open_sweep(out)["done"].values
     assert 1 <= partial.sum() < 6  # the tasks running when it stopped finish and write their points
-    monkeypatch.setattr(cli._Interrupt, "check", staticmethod(real))
+    monkeypatch.setattr(cli.Interrupt, "check", staticmethod(real))
     assert cli.main(["sweep", str(path), "-o", str(out), "--workers", "2", "--resume", "-q"]) == 0
     whole = tmp_path / "whole.zarr"
     assert cli.main(["sweep", str(path), "-o", str(whole), "--workers", "2", "-q"]) == 0

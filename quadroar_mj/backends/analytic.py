@@ -27,6 +27,7 @@ BATCH = 64
 
 class Analytic(Backend):
     name = "analytic"
+    title = "analytic"
     description = "the paper's resistive model solved directly (Magnus or Runge-Kutta), no contact"
     contact = False
     bytes_per_sample = BYTES_PER_SAMPLE

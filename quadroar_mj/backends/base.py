@@ -50,14 +50,15 @@ class Backend(abc.ABC):
     ``quadroar_mj/backends/`` and add one line to ``backends.REGISTRY``; nothing else in the package names
     backends. A backend provides, in the order the runner uses it:
 
-    1. ``name`` (the registry key and the command line's ``--backend`` choice) and ``description`` (one
-       line for help texts); ``contact``: whether it resolves contact with walls (the runner's default
-       backend for a scene with walls is the first registered one that does).
+    1. ``name`` (the registry key and the command line's ``--backend`` choice), ``title`` (its name in
+       sentences) and ``description`` (one line for help texts); ``contact``: whether it resolves contact
+       with walls (the runner's default backend for a scene with walls is the first registered one that
+       does).
     2. ``settings(scn)``: the numerical settings it runs the scenario with, recorded in the metadata.
-    3. ``steps(scn, periods)``: (the scenario key that sets them, the fewest solver steps of the run, or of
-       a run of that many periods), and
-       ``bytes_per_sample``: its peak memory per output sample. The runner's size guards read both before
-       any work; ``seconds(scn, periods)``, the wall-clock time it expects (None if it cannot say).
+    3. ``steps(scn, periods)``: (the scenario key that sets them, the fewest solver steps of the run, or
+       of a run of that many periods), and ``bytes_per_sample``: its peak memory per output sample. The
+       runner's size guards read both before any work; ``seconds(scn, periods)``: the wall-clock time it
+       expects (None if it cannot say).
     4. ``prepare(scn)``: whatever can fail before any work starts (building native code), raising a
        ScenarioError that names the key.
     5. ``integrate(scn, t, *, progress, log)``: the run at the sample times t, as an ``Outcome``. A
@@ -74,6 +75,7 @@ class Backend(abc.ABC):
     """
 
     name: str
+    title: str
     description: str
     contact: bool = False
     bytes_per_sample: int

@@ -28,6 +28,7 @@ STEPS_PER_SECOND = 2e5
 
 class MuJoCo(Backend):
     name = "mujoco"
+    title = "MuJoCo"
     description = "MuJoCo with the fluid as a passive force, servos for the shape, contact with walls"
     contact = True
     bytes_per_sample = BYTES_PER_SAMPLE

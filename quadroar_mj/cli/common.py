@@ -1,0 +1,207 @@
+"""What the commands share: their errors, the options they have in common (declared once, as parent
+parsers), the reporter of progress and log lines, and the way from a command line to a checked run."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import runner, scenario
+from ..trajectory import Trajectory, check_writable
+from .signals import Interrupt
+
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A command-line or scenario error: printed as one line on stderr, exit status 2."""
+
+
+class CommandError(Exception):
+    """A run that failed for a reason outside the user's input (a video encoder, a GL driver): exit 1."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _parent() -> Parser:
+    return Parser(add_help=False)
+
+
+#: The options several commands share, each declared once; a command lists the ones it takes.
+SCENARIO = _parent()
+SCENARIO.add_argument("scenario", help="scenario YAML file, or a gallery name (quadroar gallery)")
+SCENARIO.add_argument(
+    "--set",
+    action="append",
+    metavar="KEY=VALUE",
+    help="override a scenario key: dotted key, YAML value (repeatable), e.g. --set duration.periods=50",
+)
+QUIET = _parent()
+QUIET.add_argument("--quiet", "-q", action="store_true", help="no progress bar or log lines")
+BACKEND = _parent()
+BACKEND.add_argument(
+    "--backend",
+    choices=tuple(runner.BACKENDS),
+    default=None,
+    help="the backend to run (default: render, mujoco; the others, analytic in free space and mujoco, which "
+    "has contact, in scenes with walls)",
+)
+
+
+class Reporter:
+    """Progress bars and log lines on stderr, in one place (in the style of OpenMM's reporters): log lines
+    go above an open bar, not through it; nothing is shown when quiet. Every progress update is also a
+    point where a pending Ctrl-C or SIGTERM stops the command (Interrupt.check)."""
+
+    def __init__(self, quiet: bool = False):
+        self.quiet = quiet
+        self.bars: list = []
+
+    def log(self, message: str) -> None:
+        if self.quiet:
+            return
+        if self.bars:
+            from tqdm import tqdm
+
+            tqdm.write(message, file=sys.stderr)
+        else:
+            print(message, file=sys.stderr)
+
+    @contextlib.contextmanager
+    def progress(self, desc: str):
+        """A bar over [0, 1] fed with fractions done: ``with reporter.progress(desc) as update: ...``."""
+        if self.quiet:
+            yield lambda fraction: Interrupt.check()
+            return
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=1000,
+            desc=desc,
+            unit="‰",
+            leave=False,
+            file=sys.stderr,
+            mininterval=0.5,
+            disable=None,
+            bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
+        )
+        self.bars.append(bar)
+
+        def update(fraction):
+            Interrupt.check()
+            bar.update(int(round(1000 * fraction)) - bar.n)
+
+        try:
+            yield update
+        finally:
+            bar.close()
+            self.bars.remove(bar)
+
+
+def simulate(scn: scenario.Scenario, backend: str, reporter: Reporter, *, t: np.ndarray | None = None) -> Trajectory:
+    """runner.run with the reporter's progress bar and log lines; a failed run is a CommandError."""
+    with reporter.progress(f"{backend} {Path(scn.source).name if scn.source else ''}".strip()) as update:
+        try:
+            return runner.run(scn, backend, t=t, progress=update, log=None if reporter.quiet else reporter.log)
+        except runner.RunError as err:
+            raise CommandError(str(err)) from None
+
+
+def warm_up(scn: scenario.Scenario, backend: str, reporter: Reporter) -> None:
+    """Run the first samples of a scenario once, untimed, so that the compiled kernels (numba, the native
+    callback) are built before the solver is timed; say so when that took a while (the first run only:
+    both are cached)."""
+    start = time.perf_counter()
+    with contextlib.suppress(CommandError):  # the timed run reports any failure itself
+        simulate(scn, backend, Reporter(quiet=True), t=scn.sample_times()[:3])
+    if time.perf_counter() - start > 1.0:
+        reporter.log(f"{backend}: compiled the kernels in {time.perf_counter() - start:.1f} s (first run only)")
+
+
+def backend(args, scn: scenario.Scenario, reporter: Reporter) -> str:
+    """--backend, or the one the scene needs: analytic in free space, MuJoCo (contact) with walls."""
+    if args.backend is not None:
+        return args.backend
+    name = runner.default_backend(scn)
+    if scn.has_walls:
+        without = " or ".join(f"--backend {n}" for n, b in runner.BACKENDS.items() if not b.contact)
+        title = runner.get_backend(name).title
+        reporter.log(f"scene {scn.scene}: the {title} backend (contact); {without} stops at the first contact")
+    return name
+
+
+def load(args) -> scenario.Scenario:
+    """The scenario of a command: a path or a gallery name, with the --set overrides."""
+    return scenario.load(args.scenario, overrides(args.set or ()))
+
+
+def overrides(items) -> dict:
+    """--set KEY=VALUE (dotted keys, YAML values), in order."""
+    out = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise UsageError(f"--set {item}: expected KEY=VALUE, e.g. --set duration.periods=50")
+        try:
+            out[key.strip()] = scenario.parse_text(text, "--set")
+        except scenario.ScenarioError as err:
+            raise UsageError(f"--set {item}: the value is {err.message}") from None
+    return out
+
+
+def check_file(option: str, path: str, suffixes: tuple[str, ...]) -> Path:
+    """An output file the command can write: its suffix one of suffixes, its folder there."""
+    out = Path(path)
+    if out.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {path}: expected a file name ending in {' or '.join(suffixes)}")
+    try:
+        if not out.parent.is_dir():
+            raise UsageError(f"{option} {path}: the folder {str(out.parent)!r} does not exist; create it first")
+        if out.is_dir():
+            raise UsageError(f"{option} {path}: is a folder; expected a file name ending in {' or '.join(suffixes)}")
+        check_writable(out)
+    except OSError as err:
+        raise UsageError(f"{option} {path}: cannot be written: {err.strerror or err}") from None
+    return out
+
+
+def check_folder(option: str, path: str) -> Path:
+    """An output folder, made if missing (its parent must exist)."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"{option} {path}: exists and is not a folder")
+    if not out.parent.is_dir():
+        raise UsageError(f"{option} {path}: the folder {str(out.parent)!r} does not exist; create it first")
+    out.mkdir(exist_ok=True)
+    return out
+
+
+def sweep_libraries() -> None:
+    """Sweeps need the sweep extra: a UsageError that says how to install it."""
+    try:
+        import dask.distributed  # noqa: F401
+        import xarray  # noqa: F401
+        import zarr  # noqa: F401
+    except ImportError as err:
+        raise UsageError(
+            f"sweeps need Dask, xarray and Zarr ({err.name} is missing): pip install 'quadroar-mj[sweep]'"
+        ) from None
+
+
+def one_line(err: BaseException) -> str:
+    """An error message on one line: newlines from a key, a file name or a library shown as \\n."""
+    return str(err).replace("\r", "\\r").replace("\n", "\\n")
+
+
+def scenario_dir() -> Path:
+    from ..paths import SCENARIOS
+
+    return SCENARIOS

@@ -1,0 +1,95 @@
+"""quadroar render: a scenario simulated at a video's frame times and rendered offscreen (.mp4, .gif)."""
+
+from __future__ import annotations
+
+import time
+
+from .. import rendering, runner
+from . import common
+from .signals import Interrupt
+
+#: The video's options by the keyword rendering.frame_times takes, for its messages.
+OPTIONS = {"fps": "--fps", "speed": "--speed", "max_frames": "--max-frames"}
+#: A video shows the walls a swimmer meets: by default the first backend with contact.
+DEFAULT_BACKEND = next(name for name, backend in runner.BACKENDS.items() if backend.contact)
+
+
+def add(sub) -> None:
+    cmd = sub.add_parser(
+        "render",
+        help="render a scenario to a video (.mp4 or .gif), offscreen",
+        parents=[common.SCENARIO, common.BACKEND, common.QUIET],
+    )
+    cmd.add_argument("-o", "--out", required=True, help="output video, .mp4 or .gif")
+    cmd.add_argument(
+        "--camera",
+        choices=rendering.CAMERAS,
+        default="track",
+        help="track: follows the swimmer; fixed: frames the whole path (default: track)",
+    )
+    cmd.add_argument(
+        "--preset",
+        choices=tuple(rendering.PRESETS),
+        default="fast",
+        help="fast: 640x480, no shadows/reflections/multisampling; pretty: 1280x720 (default: fast)",
+    )
+    cmd.add_argument("--fps", type=float, default=30.0, help="video frame rate (default 30)")
+    cmd.add_argument("--speed", type=float, default=1.0, help="body-link periods per video second (default 1)")
+    cmd.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (default: all)")
+    cmd.set_defaults(func=main)  # not backend=: the option's action is shared with the other commands
+
+
+def main(args) -> int:
+    reporter = common.Reporter(args.quiet)
+    backend = args.backend or DEFAULT_BACKEND
+    out = common.check_file("-o", args.out, (".mp4", ".gif"))
+    scn = common.load(args)
+    try:
+        t = rendering.frame_times(scn, fps=args.fps, speed=args.speed, max_frames=args.max_frames, names=OPTIONS)
+    except ValueError as err:
+        raise common.UsageError(str(err)) from None
+    try:
+        rendering.ensure_gl(log=None if args.quiet else reporter.log)
+    except rendering.RenderError as err:
+        raise common.UsageError(str(err)) from None
+    reporter.log(
+        f"render: {t.size} frames ({t.size / args.fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU"
+        f"{_run_estimate(scn, backend, t)}"
+    )
+    traj = common.simulate(scn, backend, reporter, t=t)
+    preset = rendering.PRESETS[args.preset]
+    start = time.perf_counter()
+    with reporter.progress(f"render {out.name}") as update:
+        try:
+            count = rendering.encode(
+                scn,
+                traj,
+                out,
+                preset=args.preset,
+                camera=args.camera,
+                fps=args.fps,
+                progress=lambda n: update(n / t.size),
+            )
+        except rendering.RenderError as err:
+            if Interrupt.requested:  # Ctrl-C from a terminal reaches ffmpeg too, which then fails the write
+                Interrupt.reraise()
+            raise common.CommandError(str(err)) from None
+    elapsed = time.perf_counter() - start
+    reporter.log(
+        f"render: {count} frames ({preset.width}x{preset.height}, {args.preset}) in {elapsed:.1f} s "
+        f"({count / elapsed:.0f} frames/s) -> {out}"
+    )
+    return 0
+
+
+def _run_estimate(scn, name: str, t) -> str:
+    """What the run at the frames' times will take first, where its backend can say."""
+    backend, periods = runner.get_backend(name), t[-1] / scn.program.period
+    seconds = backend.seconds(scn, periods)
+    if seconds is None:
+        return ""
+    _, steps = backend.steps(scn, periods)
+    return (
+        f", after the {name} run (at least {steps:.3g} steps, about {seconds:.0f} s with the paper's drag; "
+        "interacting and near-wall fluids cost more a step)"
+    )

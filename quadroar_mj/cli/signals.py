@@ -1,0 +1,61 @@
+"""Ctrl-C and SIGTERM for the command line: noted when they arrive, raised at the next safe point."""
+
+from __future__ import annotations
+
+import signal
+
+
+class Terminated(BaseException):
+    """SIGTERM, as KeyboardInterrupt is SIGINT: unwinds (removing temporary outputs) to exit status 143."""
+
+
+class Interrupt:
+    """Ctrl-C and SIGTERM, deferred to a safe point: an exception raised while a compiled kernel returns
+    (numba, mujoco) would surface as a SystemError. The first signal sets a flag that the next progress
+    update (every chunk of work) turns into KeyboardInterrupt (SIGINT) or Terminated (SIGTERM); a second
+    one interrupts at once. Once one is raised the command is unwinding to its exit: later signals are
+    let go, so that none can land in the handlers that clean up and report."""
+
+    requested = False
+    raised = False
+    signum = signal.SIGINT
+
+    @classmethod
+    def reset(cls) -> None:
+        cls.requested = cls.raised = False
+
+    @classmethod
+    def handler(cls, signum, frame):
+        if cls.raised:
+            return
+        if cls.requested:
+            cls.raise_now(signum)
+        cls.requested, cls.signum = True, signum
+
+    @classmethod
+    def check(cls):
+        if cls.requested and not cls.raised:
+            cls.raise_now(cls.signum)
+
+    @classmethod
+    def reraise(cls):
+        """The interrupt that was asked for, raised (again: it may be unwinding already)."""
+        cls.raise_now(cls.signum)
+
+    @classmethod
+    def raise_now(cls, signum):
+        cls.raised = True
+        raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+
+
+def exit_status(err: BaseException) -> tuple[str, int] | None:
+    """(the word, the exit status) of an interrupt, also one nested in SystemErrors (a second signal inside
+    a compiled kernel: numba may nest them); None for anything else."""
+    cause = err
+    while isinstance(cause, SystemError):
+        cause = cause.__cause__ or cause.__context__
+    if isinstance(cause, Terminated):
+        return "terminated", 143
+    if isinstance(cause, KeyboardInterrupt):
+        return "interrupted", 130
+    return None
