@@ -13,7 +13,7 @@ from .checks import ParameterError
 
 #: Drag paths a scenario may ask for (mujoco.drag); mj.build.build knows one more, "none" (rendering).
 DRAGS = ("native", "actuators", "callback")
-#: Inertia models (model.py's docstring): light for the implicit actuators, matched for the callbacks.
+#: Inertia models (mj/regime.py, match_inertia): light for the implicit actuators, matched for the callbacks.
 INERTIAS = ("light", "matched")
 #: Steps per period in scenes with walls, where extrapolation and the accuracy control are off by default.
 WALL_STEPS_PER_PERIOD = 64
@@ -110,7 +110,7 @@ class Regime:
 
     def min_wall_steps(self, periods: float, workers: int) -> float:
         """Solver steps on the busiest thread when the fewest runs go side by side on `workers` threads,
-        the finest first, each to the thread with the fewest steps so far (mj.run.integrate): what the
+        the finest first, each to the thread with the fewest steps so far (mj.accuracy.integrate): what the
         wall-clock time goes as. One worker: min_steps."""
         loads = [0.0] * max(1, min(int(workers), self.min_runs))
         for k in reversed(range(self.min_runs)):
@@ -119,7 +119,7 @@ class Regime:
 
 
 def threads(drag: str, workers: int | None = None) -> int:
-    """Threads for MuJoCo's fewest runs (mj.run.integrate): `workers`, by default the machine's cores, on
+    """Threads for MuJoCo's fewest runs (mj.accuracy.integrate): `workers`, by default the machine's cores, on
     the compiled drag paths; one on the Python callback, which cannot run side by side."""
     return 1 if drag == "callback" else (workers or os.cpu_count() or 1)
 

@@ -201,7 +201,7 @@ def sym3_extremes_mean(A):
 @jit.helper
 def matched_mass(R, dt):
     """(mass, inertia) matching a disk's 6x6 resistance R: dt x the mean of the extreme eigenvalues of
-    its translational and of its rotational block (model.py, "matched" inertia)."""
+    its translational and of its rotational block (mj/regime.py, "matched" inertia)."""
     return dt * sym3_extremes_mean(R[:3, :3]), dt * sym3_extremes_mean(R[3:, 3:])
 
 

@@ -17,7 +17,6 @@ MAX_MODULE_LINES = 500
 #: Modules still over MAX_MODULE_LINES, with their size when the rule came in: a ratchet. A listed module
 #: may only shrink; once under the limit it must leave the list, and no new one may join it.
 OVER_MODULE_LINES = {
-    "mj/run.py": 690,
     "resistance.py": 652,
     "scenario.py": 682,
     "stokes.py": 710,
@@ -26,8 +25,9 @@ OVER_MODULE_LINES = {
     "maneuvers.py": 574,
     "wall_table.py": 504,
 }
-#: Functions still over MAX_FUNCTION_LINES, likewise.
-OVER_FUNCTION_LINES = {"mj/run.py:integrate": 132}
+#: Functions still over MAX_FUNCTION_LINES, likewise (none: the last, mj.run.integrate at 132 lines, is
+#: mj.accuracy.Refinement's methods now).
+OVER_FUNCTION_LINES: dict[str, int] = {}
 
 
 def _tree(path: Path) -> ast.Module:

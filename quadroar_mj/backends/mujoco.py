@@ -1,9 +1,9 @@
 """The MuJoCo backend: a scenario run by the MuJoCo engine of ``quadroar_mj.mj`` (servos for the shape,
 the fluid as a passive force, contact with walls), to the accuracy its ``mujoco`` section sets.
 
-This module is the only one that reads a Scenario for MuJoCo: the engine (``mj.run``) takes a swimmer, a
-program, a fluid model and sample times. mujoco itself is imported on first use, so that importing the
-package stays cheap.
+This module is the only one that reads a Scenario for MuJoCo: the engine (``mj.accuracy``,
+``mj.stepper``) takes a swimmer, a program, a fluid model and sample times. mujoco itself is imported on
+first use, so that importing the package stays cheap.
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ class MuJoCo(Backend):
             raise ScenarioError("mujoco", str(err), scn.source) from None
 
     def stream(self, scn, t, every) -> Iterator[Trajectory]:
-        from ..mj import run
+        from ..mj import stepper
 
         regime = scn.mujoco.regime
         if regime.min_runs > 1:
@@ -76,7 +76,7 @@ class MuJoCo(Backend):
                 "(extrapolation and the accuracy control combine whole runs at halved steps)",
                 scn.source,
             )
-        prepared = run.prepare(
+        prepared = stepper.prepare(
             scn.swimmer,
             scn.program,
             t,
@@ -87,7 +87,7 @@ class MuJoCo(Backend):
             quaternion=scn.quaternion,
             scene=scn.scene if scn.has_walls else None,
         )
-        steps = run.stepping(prepared, scn.program, t, position=scn.position, quaternion=scn.quaternion)
+        steps = stepper.stepping(prepared, scn.program, t, position=scn.position, quaternion=scn.quaternion)
         last = 0
         for reached in steps:
             if reached - last >= every or reached == t.size - 1:
@@ -96,10 +96,10 @@ class MuJoCo(Backend):
         check_trajectory(steps.trajectory(), scn, self.name)  # the whole run's warning counters
 
     def session(self, swimmer, fluid_model, scene, *, piece, steps):
-        from ..mj import run
+        from ..mj import session
 
         fluid = session_fluid(swimmer, fluid_model, scene)
-        return run.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene)
+        return session.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene)
 
 
 def simulate(
@@ -113,11 +113,11 @@ def simulate(
     workers: int | None = None,
 ) -> Trajectory:
     """Run a scenario in MuJoCo over the sample times t (what the backend's integrate does), with the
-    scenario's own regime and drag path unless given; workers: as mj.run.integrate's."""
-    from ..mj import run
+    scenario's own regime and drag path unless given; workers: as mj.accuracy.integrate's."""
+    from ..mj import accuracy
 
     regime = scn.mujoco.regime if regime is None else regime
-    traj = run.integrate(
+    traj = accuracy.integrate(
         scn.swimmer,
         scn.program,
         t,
@@ -133,5 +133,5 @@ def simulate(
         workers=workers,
     )
     if log is not None:
-        run.report(traj, scn.swimmer, regime, log)
+        accuracy.report(traj, scn.swimmer, regime, log)
     return traj

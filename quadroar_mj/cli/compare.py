@@ -64,7 +64,7 @@ def comparison(scn, an, mj, source: str):
     """(plots.Comparison, the JSON table) of the two backends' runs of a scenario, with the paper's
     closed-form rates against what each backend measures in free space at half the stroke."""
     from .. import analytic, lie, plots
-    from ..mj import run as mujoco_engine
+    from ..mj import accuracy
 
     size = max(np.ptp(an.position, axis=0).max(), scn.swimmer.a)
     stroke = min(scn.swimmer.l, scn.swimmer.stroke_max) / 2
@@ -74,7 +74,7 @@ def comparison(scn, an, mj, source: str):
         scn.swimmer, stroke, lambda prog, t: analytic.integrate(scn.swimmer, prog, t, settings=scn.analytic)
     )
     mujoco_rates = plots.measured_rates(
-        scn.swimmer, stroke, lambda prog, t: mujoco_engine.integrate(scn.swimmer, prog, t, regime=regime, drag=drag)
+        scn.swimmer, stroke, lambda prog, t: accuracy.integrate(scn.swimmer, prog, t, regime=regime, drag=drag)
     )
     cmp = plots.Comparison(
         t_periods=an.t / scn.program.period,

@@ -5,7 +5,12 @@
 - ``regime``: inertia matched to the drag, the Stokes number, the step checks (warnings, errors);
 - ``drag``: fluids in MuJoCo: disks found by name, Python and native mjcb_passive callbacks, actuators;
 - ``native``: the C callback (drag.c), built on first use;
-- ``run``: servos following a program, rollout, the accuracy control (Romberg), contact and warning records.
+- ``stepper``: one run at one step: servos following a program, rollout in chunks, contact and warning
+  records;
+- ``accuracy``: runs at halved steps combined by Romberg extrapolation until the error estimate meets the
+  tolerance, the fewest side by side on threads;
+- ``session``: a run advanced piece by piece by its caller (the environments);
+- ``run``: the old entry module, re-exporting the names above for one release.
 
 The scenes it runs in are ``quadroar_mj.scene``'s; its settings are ``quadroar_mj.regime``'s. It reads
 no Scenario: the backend does (``backends.mujoco.simulate``), and ``run.integrate`` takes a swimmer, a

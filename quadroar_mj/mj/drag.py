@@ -277,7 +277,7 @@ def drag_callback(built, fluid: FluidModel):
     """The context manager that applies the fluid for ``built``'s drag path (None if in the model).
 
     With matched inertia and a pose-dependent fluid, the native callback re-matches the inertia every
-    step (the Python path does it in mujoco_backend._step_python).
+    step (the Python path does it in stepper.step_python).
     """
     if built.drag == "native":
         follow = fluid.pose_dependent and built.inertia == "matched"

@@ -9,7 +9,7 @@
      kernel the Python fluid model uses) gives each disk's 6x6 world resistance R; the wrench is
      -R (v, w). With rematch set, a second function gives the disk body's matched mass and inertia for
      that R, written into the model for the next step, so that the explicit step stays stable as R
-     grows (model.py, "matched" inertia).
+     grows (mj/regime.py, "matched" inertia).
    - coupled (interacting disks, e.g. the Stokes model): one function, given all the disks' poses and
      twists, gives R times the twists, R the full (6n, 6n) world resistance, and R's diagonal 6x6
      blocks (for the matched inertia), without R itself where the model can (quadroar_mj.resistance:
