@@ -136,19 +136,19 @@ class MujocoSettings:
         checks.choice("mujoco.drag", self.drag, DRAGS)
 
 
-def resolve(given: dict, *, walls: bool, coupled: bool, native: bool) -> tuple[MujocoSettings, str | None]:
-    """The settings from the keys a scenario gave (given: key -> checked value), with the defaults of its
-    scene and fluid: with walls, no extrapolation and no accuracy control (contacts are not smooth) and
-    WALL_STEPS_PER_PERIOD steps; a coupled fluid on the native callback if it has a compiled full
-    resistance (native), else on the Python one. Returns (settings, None), or (None, (key, message)) for
-    a combination the backend cannot run."""
+def resolve(given: dict, *, walls: bool, fluid: str, coupled: bool, native: bool) -> MujocoSettings:
+    """The settings from the keys a scenario gave (given: key -> value), with the defaults of its scene
+    and fluid model (its name, whether it couples the disks, whether the native callback applies it): with
+    walls, no extrapolation and no accuracy control (contacts are not smooth) and WALL_STEPS_PER_PERIOD
+    steps; a coupled fluid on the native callback if it has a compiled full resistance (native), else on
+    the Python one. Raises ParameterError naming mujoco.drag for a combination the backend cannot run."""
     default = "native" if native else "callback"
     drag = given.get("drag", default)
     MujocoSettings(drag=drag)  # its value checked before what it is combined with
     if coupled and drag != default and not (native and drag == "callback"):
-        return None, (
-            "drag",
-            "the fluid model couples the disks, which "
+        raise ParameterError(
+            "mujoco.drag",
+            f"fluid.model {fluid}: the fluid model couples the disks, which "
             + (
                 "the native or the Python callback applies: mujoco.drag: native or callback"
                 if native
@@ -156,11 +156,11 @@ def resolve(given: dict, *, walls: bool, coupled: bool, native: bool) -> tuple[M
             ),
         )
     if walls and drag == "actuators":
-        return None, (
-            "drag",
-            "a scene with walls runs on the native or the Python callback drag, not on the actuators: "
-            "their implicit drag is invisible to MuJoCo's contact solver, which then launches the swimmer "
-            "off a wall (and with fluid.model walls their coefficients would be constant)",
+        raise ParameterError(
+            "mujoco.drag",
+            f"fluid.model {fluid}: a scene with walls runs on the native or the Python callback drag, not on "
+            "the actuators: their implicit drag is invisible to MuJoCo's contact solver, which then launches "
+            "the swimmer off a wall (and with fluid.model walls their coefficients would be constant)",
         )
     keys = {k: v for k, v in given.items() if k != "drag"}
     if walls:
@@ -170,4 +170,4 @@ def resolve(given: dict, *, walls: bool, coupled: bool, native: bool) -> tuple[M
         keys.setdefault("tolerance", 0.0)
         if keys["extrapolate"] is False:
             keys.setdefault("steps_per_period", WALL_STEPS_PER_PERIOD)
-    return MujocoSettings(Regime(**keys), drag), None
+    return MujocoSettings(Regime(**keys), drag)

@@ -363,7 +363,9 @@ LAYERS = [
     {"scene"},
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.stepper", "mj.accuracy", "mj.session"},
     {"mj.run", "mj.__init__"},
-    {"scenario"},
+    {"scenario.errors", "scenario.overrides"},
+    {"scenario.model", "scenario.reader"},  # Scenario.with_overrides reads its data again
+    {"scenario.gallery", "scenario.__init__"},
     {"backends.base", "backends.analytic", "backends.mujoco", "backends.__init__"},
     {"runner"},
     {"rendering", "fidelity", "plots", "sweeps", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
@@ -392,7 +394,7 @@ def _modules() -> dict[str, Path]:
     out.update({f"mj.{p.stem}": p for p in (PACKAGE / "mj").glob("*.py")})
     out["mj.native"] = PACKAGE / "mj" / "native" / "__init__.py"
     out.update({f"envs.{p.stem}": p for p in (PACKAGE / "envs").glob("*.py")})
-    for sub in ("backends", "cli"):
+    for sub in ("backends", "cli", "scenario"):
         out.update({f"{sub}.{p.stem}": p for p in (PACKAGE / sub).glob("*.py")})
     return out
 
@@ -405,7 +407,7 @@ def test_no_module_imports_from_a_higher_layer():
     for name, path in modules.items():
         package = name.split(".")[0] + "." if "." in name else ""
         for imported in _imports(path, package):
-            if imported in ("mj", "envs", "backends", "cli"):  # a subpackage itself: its modules are checked one by one
+            if imported in ("mj", "envs", "backends", "cli", "scenario"):  # a subpackage itself: its modules are checked one by one
                 imported = f"{imported}.__init__"
             assert layer[imported] <= layer[name], f"{name} (layer {layer[name]}) imports {imported}"
 

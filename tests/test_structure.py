@@ -18,7 +18,6 @@ MAX_MODULE_LINES = 500
 #: may only shrink; once under the limit it must leave the list, and no new one may join it.
 OVER_MODULE_LINES = {
     "resistance.py": 652,
-    "scenario.py": 682,
     "stokes.py": 710,
     "stokes_walls.py": 833,
     "sweeps.py": 682,

@@ -27,8 +27,6 @@ the swimmer is launched. With the armature the contact force is the one the step
 
 from __future__ import annotations
 
-import warnings
-
 import mujoco
 import numpy as np
 
@@ -155,7 +153,7 @@ def stokes_number(model: mujoco.MjModel, fluid: FluidModel, period: float, qpos=
     return float(relax / period)
 
 
-def check_regime(
+def regime_notes(
     st: float,
     *,
     steps_per_period: int,
@@ -163,7 +161,8 @@ def check_regime(
     inertia: str = "light",
     contact: tuple[float, float] | None = None,
 ) -> list[str]:
-    """Warnings (as text) for a run's regime; raises ValueError where the assumption breaks outright.
+    """What a user should be warned of in a run's regime, as text (the caller warns); raises RegimeError
+    where the assumption breaks outright.
 
     With matched inertia St ~ dt / T by construction (its lag is the step error), so only the step is
     checked. contact: in a scene with walls, (farthest a rim point moves per step, contact margin).
@@ -196,6 +195,4 @@ def check_regime(
             f"{contact[1]:.3g}: it can pass through the contact skin in one step and penetrate a wall; "
             "raise mujoco.steps_per_period or mujoco.contact_margin"
         )
-    for note in notes:
-        warnings.warn(note, RegimeWarning, stacklevel=3)
     return notes

@@ -108,13 +108,15 @@ def prepare(
     turn = float(np.abs(rates[..., 1:]).max()) * dt
     # the farthest a rim point moves in one step relative to the frame centre: flange plus rim speed
     travel = float(np.max(np.abs(rates[..., 0]) + sw.a * np.abs(rates[..., 1:]).max(axis=-1))) * dt
-    notes = mjregime.check_regime(
+    notes = mjregime.regime_notes(
         stokes,
         steps_per_period=round(program.period / dt),
         max_disk_turn=turn,
         inertia=built.inertia,
         contact=(travel, regime.contact_margin * sw.a) if walled(scene) else None,
     )
+    for note in notes:
+        warnings.warn(note, mjregime.RegimeWarning, stacklevel=2)
     return Run(built, fluid, regime, program.period, coarse, refine, stokes, tuple(notes))
 
 
