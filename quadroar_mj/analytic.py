@@ -24,7 +24,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from . import checks, jit, lie, resistance
-from .fluid import FluidModel, FreeSpace
+from .fluids import FluidModel, FreeSpace
 from .programs import Program
 from .swimmer import Swimmer
 from .trajectory import Trajectory

@@ -26,6 +26,7 @@ kernel's definition, as its arithmetic is: changing one changes the paths to rou
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 
 import numba
@@ -60,3 +61,52 @@ def helper(fn: Callable) -> Callable:
 def entry(signature) -> Callable:
     """A C entry point with the given numba signature (MuJoCo's native callback calls it by address)."""
     return numba.cfunc(signature, nopython=True, cache=True)
+
+
+def native_entry(signature):
+    """Decorator: the function as a C entry point for MuJoCo's native callback (a numba cfunc), compiled
+    on first use rather than at import (cached on disk like the kernels): ``f()`` is the compiled CFunc,
+    ``f().address`` its address. Importing the package stays cheap in a fresh environment."""
+
+    def wrap(py):
+        @functools.cache
+        def compiled():
+            return entry(signature)(py)
+
+        compiled.__doc__, compiled.__name__, compiled.__wrapped__ = py.__doc__, py.__name__, py
+        return compiled
+
+    return wrap
+
+
+# --- the native entry points' signatures (mj/native/drag.c calls them; no GIL, no Python) ------------
+F64P = numba.types.CPointer(numba.types.float64)
+
+
+#: A per-disk model's entry point (qm_resistance_fn): radius, mu, the site matrix (9, row major, columns
+#: the disk axes), the centre (3), the model's params and their count, and out: the disk's 6x6 world
+#: resistance, row major.
+RESISTANCE_SIG = numba.types.void(numba.types.float64, numba.types.float64, F64P, F64P, F64P, numba.types.int32, F64P)
+
+
+#: A coupled model's entry point (qm_coupled_fn): n disks, radii (n,), mu, site matrices (n x 9),
+#: centres (n x 3), twists (n x 6: each disk's world velocity and angular velocity), the model's params and
+#: their count; out: the wrench R twist (n x 6, force then torque) and R's diagonal blocks (n x 36, row
+#: major; the matched inertia's), R the full (6n x 6n) world resistance (interacting_wrench,
+#: wrench_from_resistance).
+COUPLED_SIG = numba.types.void(
+    numba.types.int32,
+    F64P,
+    numba.types.float64,
+    F64P,
+    F64P,
+    F64P,
+    F64P,
+    numba.types.int32,
+    F64P,
+    F64P,
+)
+
+
+#: The inertia re-match (qm_matched_fn): a disk's 6x6 resistance, the step, out: (mass, inertia).
+MATCHED_SIG = numba.types.void(F64P, numba.types.float64, F64P)

@@ -194,7 +194,7 @@ def fluid_figure(outdir: Path, *, spacings=FLUID_SPACINGS, progress: Callable[[i
     """Each maneuver's net motion per cycle (stroke 0 -> l/2) and the k = 2 step (s0 = l/2) against
     b/a = l/a, in the paper's model, with leading-order interactions and in Stokes flow (top), and the two
     simpler models' percent off Stokes flow (bottom). Returns the files written."""
-    from . import fidelity
+    from .fluids import fidelity
 
     plt = _pyplot()
     table = fidelity.model_table(spacings, FLUID_MODELS, progress=progress)
@@ -229,7 +229,7 @@ WALL_HEIGHTS = tuple(np.geomspace(1.5, 30.0, 12))
 def wall_figure(outdir: Path, *, heights=WALL_HEIGHTS, progress: Callable[[int], None] | None = None):
     """The swimmer lying parallel to a wall (direct stroke, s = 0, b = l = 5 a): its forward speed and its
     drift toward the wall against the height, in each near-wall model. Returns the files written."""
-    from . import fidelity
+    from .fluids import fidelity
 
     plt = _pyplot()
     v = fidelity.parallel_to_a_wall(heights, fidelity.WALL_MODELS, progress=progress)

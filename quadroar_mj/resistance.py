@@ -4,7 +4,7 @@ Every backend uses these functions: the analytic solver calls the compiled kerne
 fluid models take their coefficients and forces from here, and the tests rebuild the paper's closed forms
 on top of them.
 
-Conventions (shared/DESIGN.md section 1): body frame x1 along the body link, x2 along the flanges,
+Conventions (the README's Conventions): body frame x1 along the body link, x2 along the flanges,
 x3 normal to the I-frame; disk n at r_n = (l_n, b_n, 0); disk angle th_n is a right-handed rotation
 about +x2 with th_n = 0 putting the disk in the I-frame plane (normal along x3).
 A *twist* is (V, W): velocity of the reference point and angular velocity, translation first.
@@ -13,10 +13,10 @@ A *wrench* is (F, tau): force and torque, force first.
 
 from __future__ import annotations
 
-import functools
+import importlib
 import math
+import warnings
 
-import numba
 import numpy as np
 
 from . import jit
@@ -26,7 +26,11 @@ from .swimmer import FRONT_SIGN, SIDE_SIGN, Swimmer
 # a thin disk of radius a has translation resistance (32/3) mu a edgewise, 16 mu a broadside,
 # and the isotropic rotation resistance (32/3) mu a^3.
 EDGEWISE = 32.0 / 3.0
+
+
 BROADSIDE = 16.0
+
+
 ROTATION = 32.0 / 3.0
 
 
@@ -328,321 +332,25 @@ def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
     return float(total)
 
 
-@jit.helper
-def inverse3(A, out):
-    """out (3, 3) = A^-1 for A (3, 3) by cofactors (out not A itself); returns A's determinant."""
-    c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
-    c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
-    c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
-    det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
-    inv = 1.0 / det
-    out[0, 0] = c00 * inv
-    out[1, 0] = c01 * inv
-    out[2, 0] = c02 * inv
-    out[0, 1] = (A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]) * inv
-    out[1, 1] = (A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]) * inv
-    out[2, 1] = (A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]) * inv
-    out[0, 2] = (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]) * inv
-    out[1, 2] = (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]) * inv
-    out[2, 2] = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) * inv
-    return det
+#: Names that moved out of this module, kept for one release (with a DeprecationWarning).
+MOVED = {
+    "inverse3": "quadroar_mj.mobility",
+    "torque_free_resistance": "quadroar_mj.mobility",
+    "spd_inverse3": "quadroar_mj.mobility",
+    "interacting_resistance": "quadroar_mj.mobility",
+    "interacting_wrench": "quadroar_mj.mobility",
+    "wrench_from_resistance": "quadroar_mj.mobility",
+    "native_entry": "quadroar_mj.jit",
+    "RESISTANCE_SIG": "quadroar_mj.jit",
+    "COUPLED_SIG": "quadroar_mj.jit",
+    "MATCHED_SIG": "quadroar_mj.jit",
+    "oseen_resistance": "quadroar_mj.fluids.oseen",
+    "oseen_cfunc": "quadroar_mj.fluids.oseen",
+}
 
 
-@jit.helper
-def torque_free_resistance(R, P, out):
-    """out (3, 3) = R_tt - R_tr R_rr^-1 R_rt for a disk's 6x6 resistance R (translation first): the force
-    per unit velocity when the disk is torque free, the inverse of R^-1's translational block; P (3, 3)
-    scratch (R_rr^-1)."""
-    inverse3(R[3:, 3:], P)
-    for i in range(3):
-        h0 = R[i, 3] * P[0, 0] + R[i, 4] * P[1, 0] + R[i, 5] * P[2, 0]  # row i of R_tr R_rr^-1
-        h1 = R[i, 3] * P[0, 1] + R[i, 4] * P[1, 1] + R[i, 5] * P[2, 1]
-        h2 = R[i, 3] * P[0, 2] + R[i, 4] * P[1, 2] + R[i, 5] * P[2, 2]
-        for j in range(3):
-            out[i, j] = R[i, j] - (h0 * R[3, j] + h1 * R[4, j] + h2 * R[5, j])
-
-
-@jit.helper
-def spd_inverse3(A, out):
-    """out = A^-1 for A (3n, 3n) symmetric positive definite, by sweeping its 3 x 3 diagonal blocks in turn
-    (Goodnight 1979: sweeping block k turns A_kk into -A_kk^-1, A_kj into A_kk^-1 A_kj and the others
-    A_ij into A_ij - A_ik A_kk^-1 A_kj; all blocks swept, A is -A^-1), on the upper blocks alone and
-    mirrored; out is exactly symmetric. A is destroyed. The pivot blocks are the successive Schur complements,
-    all positive definite if and only if A is: False, out untouched, at the first that is not."""
-    n = A.shape[0] // 3
-    return _spd_inverse3(A, out, np.empty((3, 3)), np.empty((n, 3, 3)))
-
-
-@jit.helper
-def _spd_inverse3(A, out, P, B):
-    """spd_inverse3 with the caller's scratch: P (3, 3) and B (n, 3, 3) (P A_kj)."""
-    n = A.shape[0] // 3
-    for k in range(n):
-        Akk = A[3 * k : 3 * k + 3, 3 * k : 3 * k + 3]
-        det = inverse3(Akk, P)  # (P scratch: read only if the block is positive definite)
-        if not (Akk[0, 0] > 0.0 and Akk[0, 0] * Akk[1, 1] - Akk[0, 1] * Akk[1, 0] > 0.0 and det > 0.0):
-            return False
-        for j in range(n):
-            if j != k:
-                Akj = A[3 * k : 3 * k + 3, 3 * j : 3 * j + 3]
-                for a in range(3):
-                    for b in range(3):
-                        B[j, a, b] = P[a, 0] * Akj[0, b] + P[a, 1] * Akj[1, b] + P[a, 2] * Akj[2, b]
-        for i in range(n):
-            if i == k:
-                continue
-            Aki = A[3 * k : 3 * k + 3, 3 * i : 3 * i + 3]  # A_ik = Aki^T
-            for j in range(i, n):
-                if j == k:
-                    continue
-                Aij = A[3 * i : 3 * i + 3, 3 * j : 3 * j + 3]
-                for a in range(3):
-                    for b in range(3):
-                        Aij[a, b] -= Aki[0, a] * B[j, 0, b] + Aki[1, a] * B[j, 1, b] + Aki[2, a] * B[j, 2, b]
-                        if j > i:  # the lower block mirrored
-                            A[3 * j + b, 3 * i + a] = Aij[a, b]
-        for j in range(n):
-            if j != k:
-                for a in range(3):
-                    for b in range(3):
-                        A[3 * k + a, 3 * j + b] = B[j, a, b]
-                        A[3 * j + b, 3 * k + a] = B[j, a, b]
-        for a in range(3):
-            for b in range(3):
-                A[3 * k + a, 3 * k + b] = -0.5 * (P[a, b] + P[b, a])
-    for i in range(3 * n):  # (the diagonal blocks' own round-off symmetrised)
-        for j in range(i + 1):
-            v = -0.5 * (A[i, j] + A[j, i])
-            out[i, j] = v
-            out[j, i] = v
-    return True
-
-
-@jit.helper
-def _schur(own, T, K, E, Sinv, P, B):
-    """The parts interacting_resistance assembles R from (its docstring): K (N, 3, 3), E (N, 3, 3) and
-    Sinv (3N, 3N) = S^-1; T destroyed; P (3, 3) and B (N, 3, 3) scratch. False if M is not positive
-    definite."""
-    n = own.shape[0]
-    for m in range(n):
-        R = own[m]
-        inverse3(R[:3, :3], P)
-        for i in range(3):
-            for j in range(3):
-                K[m, i, j] = P[i, 0] * R[0, 3 + j] + P[i, 1] * R[1, 3 + j] + P[i, 2] * R[2, 3 + j]
-        for i in range(3):
-            for j in range(3):
-                E[m, i, j] = R[3 + i, 3 + j] - (
-                    R[3 + i, 0] * K[m, 0, j] + R[3 + i, 1] * K[m, 1, j] + R[3 + i, 2] * K[m, 2, j]
-                )
-        for i in range(3):
-            for j in range(3):
-                T[3 * m + i, 3 * m + j] = 0.5 * (P[i, j] + P[j, i])
-    return _spd_inverse3(T, Sinv, P, B)
-
-
-@jit.helper
-def _diagonal_block(S, Km, Em, out):
-    """out (6, 6): R's diagonal block of a disk from S = (S^-1)_mm, its K_m and E_m (interacting_resistance):
-    S, S K_m; K_m^T S; E_m (symmetrised) + K_m^T S K_m, exactly symmetric. interacting_resistance and
-    interacting_wrench both fill the diagonal blocks with it."""
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = S[i, j]
-            h = S[i, 0] * Km[0, j] + S[i, 1] * Km[1, j] + S[i, 2] * Km[2, j]
-            out[i, 3 + j] = h
-            out[3 + j, i] = h
-    for i in range(3):
-        for j in range(i, 3):
-            v = (Km[0, i] * out[0, 3 + j] + Km[1, i] * out[1, 3 + j] + Km[2, i] * out[2, 3 + j]) + 0.5 * (
-                Em[i, j] + Em[j, i]
-            )
-            out[3 + i, 3 + j] = v
-            out[3 + j, 3 + i] = v
-
-
-@jit.kernel(fastmath=jit.REASSOC)
-def interacting_resistance(own, T, out):
-    """out (6N, 6N) = M^-1, the resistance of N disks whose grand mobility M has each disk's own mobility
-    own[n]^-1 (own (N, 6, 6): each disk's resistance, symmetric positive definite, translation first) on
-    its diagonal and, between disks, couples their translations only: M[t_m, t_n] = T[3m:3m+3, 3n:3n+3]
-    for m != n (T (3N, 3N) symmetric; its diagonal blocks are overwritten and T is destroyed). False, out
-    untouched, if M is not positive definite.
-
-    The rotations enter M block-diagonally, so the translations' Schur complement does the work at a
-    quarter of M's size: with P_n = (own_tt)^-1, K_n = P_n own_tr and E_n = own_rr - own_rt K_n (the
-    disk's rotational resistance when it is force free), S = T with P_n on its diagonal is the Schur
-    complement, and R_tt = S^-1, R_tr = S^-1 K, R_rr = E + K^T S^-1 K (K and E block diagonal). Exact:
-    without couplings it returns own."""
-    n = own.shape[0]
-    K = np.empty((n, 3, 3))
-    E = np.empty((n, 3, 3))
-    Sinv = np.empty((3 * n, 3 * n))
-    if not _schur(own, T, K, E, Sinv, np.empty((3, 3)), np.empty((n, 3, 3))):
-        return False
-    H = np.empty((3, 3))
-    for m in range(n):
-        _diagonal_block(
-            Sinv[3 * m : 3 * m + 3, 3 * m : 3 * m + 3], K[m], E[m], out[6 * m : 6 * m + 6, 6 * m : 6 * m + 6]
-        )
-        for q in range(m + 1, n):
-            S = Sinv[3 * m : 3 * m + 3, 3 * q : 3 * q + 3]
-            Kq, Km = K[q], K[m]
-            for i in range(3):
-                for j in range(3):
-                    out[6 * m + i, 6 * q + j] = S[i, j]
-                    out[6 * q + j, 6 * m + i] = S[i, j]
-                    H[i, j] = S[i, 0] * Kq[0, j] + S[i, 1] * Kq[1, j] + S[i, 2] * Kq[2, j]  # (S K)_mq
-            for i in range(3):
-                for j in range(3):
-                    out[6 * m + i, 6 * q + 3 + j] = H[i, j]
-                    out[6 * q + 3 + j, 6 * m + i] = H[i, j]
-                    # R_tr's (q, m) block is S_qm K_m = (K_m^T S_mq)^T
-                    v = Km[0, i] * S[0, j] + Km[1, i] * S[1, j] + Km[2, i] * S[2, j]
-                    out[6 * q + j, 6 * m + 3 + i] = v
-                    out[6 * m + 3 + i, 6 * q + j] = v
-            for i in range(3):
-                for j in range(3):
-                    v = Km[0, i] * H[0, j] + Km[1, i] * H[1, j] + Km[2, i] * H[2, j]  # (K^T S K)_mq
-                    out[6 * m + 3 + i, 6 * q + 3 + j] = v
-                    out[6 * q + 3 + j, 6 * m + 3 + i] = v
-    return True
-
-
-@jit.kernel(fastmath=jit.REASSOC)
-def interacting_wrench(own, T, twist, wrench, diag, Sinv, m33, y):
-    """What the native callback needs of interacting_resistance's R (same arguments), without forming R:
-    wrench (6N,) = R twist (twist (6N,): each disk's (velocity, angular velocity), translation first) and
-    diag (N, 6, 6), R's diagonal blocks. With y = v + K w: the forces S^-1 y and the torques
-    K^T S^-1 y + E w. The caller's scratch, so that a callback step allocates little: Sinv (3N, 3N), m33
-    (at least 3N + 1, 3, 3: K, E, the sweep's blocks and one more), y (3N,). False, wrench and diag
-    untouched, if M is not positive definite."""
-    n = own.shape[0]
-    K, E, B, P = m33[:n], m33[n : 2 * n], m33[2 * n : 3 * n], m33[3 * n]
-    if not _schur(own, T, K, E, Sinv, P, B):
-        return False
-    for m in range(n):
-        w0, w1, w2 = twist[6 * m + 3], twist[6 * m + 4], twist[6 * m + 5]
-        for i in range(3):
-            y[3 * m + i] = twist[6 * m + i] + (K[m, i, 0] * w0 + K[m, i, 1] * w1 + K[m, i, 2] * w2)
-    for m in range(n):
-        for i in range(3):
-            acc = 0.0
-            for j in range(3 * n):
-                acc += Sinv[3 * m + i, j] * y[j]
-            wrench[6 * m + i] = acc
-        f0, f1, f2 = wrench[6 * m], wrench[6 * m + 1], wrench[6 * m + 2]
-        w0, w1, w2 = twist[6 * m + 3], twist[6 * m + 4], twist[6 * m + 5]
-        for i in range(3):
-            wrench[6 * m + 3 + i] = (K[m, 0, i] * f0 + K[m, 1, i] * f1 + K[m, 2, i] * f2) + (
-                E[m, i, 0] * w0 + E[m, i, 1] * w1 + E[m, i, 2] * w2
-            )
-        _diagonal_block(Sinv[3 * m : 3 * m + 3, 3 * m : 3 * m + 3], K[m], E[m], diag[m])
-    return True
-
-
-@jit.helper
-def wrench_from_resistance(R, twist, wrench, diag):
-    """interacting_wrench's outputs from a resistance R (6N, 6N) given in full: wrench = R twist and diag
-    (N, 6, 6), R's diagonal blocks."""
-    n = diag.shape[0]
-    for i in range(6 * n):
-        acc = 0.0
-        for j in range(6 * n):
-            acc += R[i, j] * twist[j]
-        wrench[i] = acc
-    for m in range(n):
-        for i in range(6):
-            for j in range(6):
-                diag[m, i, j] = R[6 * m + i, 6 * m + j]
-
-
-# --- native entry points ----------------------------------------------------------------------------
-def native_entry(signature):
-    """Decorator: the function as a C entry point for MuJoCo's native callback (a numba cfunc), compiled
-    on first use rather than at import (cached on disk like the kernels): ``f()`` is the compiled CFunc,
-    ``f().address`` its address. Importing the package stays cheap in a fresh environment."""
-
-    def wrap(py):
-        @functools.cache
-        def compiled():
-            return jit.entry(signature)(py)
-
-        compiled.__doc__, compiled.__name__, compiled.__wrapped__ = py.__doc__, py.__name__, py
-        return compiled
-
-    return wrap
-
-
-# --- the native entry points' signatures (mj/native/drag.c calls them; no GIL, no Python) ------------
-_F64P = numba.types.CPointer(numba.types.float64)
-#: A per-disk model's entry point (qm_resistance_fn): radius, mu, the site matrix (9, row major, columns
-#: the disk axes), the centre (3), the model's params and their count, and out: the disk's 6x6 world
-#: resistance, row major.
-RESISTANCE_SIG = numba.types.void(
-    numba.types.float64, numba.types.float64, _F64P, _F64P, _F64P, numba.types.int32, _F64P
-)
-#: A coupled model's entry point (qm_coupled_fn): n disks, radii (n,), mu, site matrices (n x 9),
-#: centres (n x 3), twists (n x 6: each disk's world velocity and angular velocity), the model's params and
-#: their count; out: the wrench R twist (n x 6, force then torque) and R's diagonal blocks (n x 36, row
-#: major; the matched inertia's), R the full (6n x 6n) world resistance (interacting_wrench,
-#: wrench_from_resistance).
-COUPLED_SIG = numba.types.void(
-    numba.types.int32,
-    _F64P,
-    numba.types.float64,
-    _F64P,
-    _F64P,
-    _F64P,
-    _F64P,
-    numba.types.int32,
-    _F64P,
-    _F64P,
-)
-#: The inertia re-match (qm_matched_fn): a disk's 6x6 resistance, the step, out: (mass, inertia).
-MATCHED_SIG = numba.types.void(_F64P, numba.types.float64, _F64P)
-
-
-@jit.helper
-def _oseen_mobility(centres, frames, radii, mu, own, T):
-    """fluid.Oseen's grand mobility, as interacting_resistance takes it: own (N, 6, 6) the disks' own
-    resistances, T (3N, 3N) the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|) between the translations
-    of different disks (T's diagonal blocks are left to interacting_resistance)."""
-    n = radii.shape[0]
-    for k in range(n):
-        disk_resistance(radii[k], mu, frames[k, 0, 2], frames[k, 1, 2], frames[k, 2, 2], own[k])
-        for j in range(k):
-            d = centres[k] - centres[j]
-            r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-            c = 1.0 / (8.0 * math.pi * mu * math.sqrt(r2))
-            for a in range(3):
-                for b in range(3):
-                    T[3 * k + a, 3 * j + b] = T[3 * j + b, 3 * k + a] = c * (
-                        (1.0 if a == b else 0.0) + d[a] * d[b] / r2
-                    )
-
-
-@jit.kernel
-def oseen_resistance(centres, frames, radii, mu, R):
-    """R (6N, 6N) = M^-1 of fluid.Oseen (its docstring): the disks' own mobilities (the inverse of
-    disk_resistance) on the diagonal, the Oseen tensor between the translations of different disks
-    (_oseen_mobility, interacting_resistance). Returns False if M is not positive definite (disks too
-    close for the first reflection)."""
-    n = radii.shape[0]
-    own = np.empty((n, 6, 6))
-    T = np.zeros((3 * n, 3 * n))
-    _oseen_mobility(centres, frames, radii, mu, own, T)
-    return interacting_resistance(own, T, R)
-
-
-@native_entry(COUPLED_SIG)
-def oseen_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
-    """fluid.Oseen's native entry point (no params): interacting_wrench of its mobility; NaN if the disks
-    are too close."""
-    own = np.empty((n, 6, 6))
-    T = np.zeros((3 * n, 3 * n))
-    _oseen_mobility(numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3)), numba.carray(radii, (n,)), mu, own, T)
-    out = numba.carray(wrench, (6 * n,))
-    Sinv, m33, y = np.empty((3 * n, 3 * n)), np.empty((3 * n + 1, 3, 3)), np.empty(3 * n)
-    if not interacting_wrench(own, T, numba.carray(twist, (6 * n,)), out, numba.carray(diag, (n, 6, 6)), Sinv, m33, y):
-        out[:] = np.nan
+def __getattr__(name: str):
+    if name in MOVED:
+        warnings.warn(f"quadroar_mj.resistance.{name} moved to {MOVED[name]}", DeprecationWarning, 2)
+        return getattr(importlib.import_module(MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -347,19 +347,12 @@ def test_render_from_a_process_that_imported_mujoco_first(tmp_path):
 #: Layers, lowest first: a module imports only from its own layer or lower ones.
 LAYERS = [
     {"checks", "paths", "jit", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
-    {
-        "paper",
-        "catalog",
-        "resistance",
-        "walls",
-        "stokes",
-        "stokes_walls",
-        "wall_table",
-        "fluid",
-        "analytic",
-        "maneuvers",
-        "extrapolation",
-    },
+    {"paper", "catalog", "resistance", "mobility", "walls"},
+    {"fluids.base", "fluids.free_space", "fluids.plane_walls", "fluids.oseen"},
+    {f"fluids.stokes.{name}" for name in ("discretization", "solver", "images", "wall_rules", "near_wall")},
+    {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},
+    {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},
+    {"analytic", "maneuvers", "extrapolation"},
     {"scene"},
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.stepper", "mj.accuracy", "mj.session"},
     {"mj.run", "mj.__init__"},
@@ -368,7 +361,17 @@ LAYERS = [
     {"scenario.gallery", "scenario.__init__"},
     {"backends.base", "backends.analytic", "backends.mujoco", "backends.__init__"},
     {"runner"},
-    {"rendering", "fidelity", "plots", "sweeps", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
+    {
+        "rendering",
+        "fidelity",
+        "fluids.fidelity",
+        "plots",
+        "sweeps",
+        "envs.core",
+        "envs.vector",
+        "envs.policy",
+        "envs.__init__",
+    },
     {"cli.common", "cli.signals"},
     {f"cli.{name}" for name in ("run", "render", "plot", "figures", "compare", "sweep", "follow", "gallery", "demo")},
     {"cli.__init__", "__main__"},
@@ -376,16 +379,16 @@ LAYERS = [
 
 
 def _imports(path: Path, package: str) -> set[str]:
-    """The package's modules that a module imports (package: "" at the top, "mj." in the subpackage)."""
+    """The dotted names a module imports from the package (package: "" at the top, "mj." or
+    "fluids.stokes." in a subpackage), resolved from their relative level."""
     out = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if not isinstance(node, ast.ImportFrom) or node.level == 0:
             continue
-        base = package if node.level == 1 else ""
-        if node.module:
-            out.add(base + node.module.split(".")[0])
-        else:
-            out.update(base + alias.name for alias in node.names)
+        parts = package.rstrip(".").split(".") if package else []
+        base = ".".join(parts[: len(parts) - (node.level - 1)])
+        names = [node.module] if node.module else [alias.name for alias in node.names]
+        out.update(f"{base}.{name}" if base else name for name in names)
     return {name for name in out if not name.endswith("__version__")}
 
 
@@ -394,8 +397,8 @@ def _modules() -> dict[str, Path]:
     out.update({f"mj.{p.stem}": p for p in (PACKAGE / "mj").glob("*.py")})
     out["mj.native"] = PACKAGE / "mj" / "native" / "__init__.py"
     out.update({f"envs.{p.stem}": p for p in (PACKAGE / "envs").glob("*.py")})
-    for sub in ("backends", "cli", "scenario"):
-        out.update({f"{sub}.{p.stem}": p for p in (PACKAGE / sub).glob("*.py")})
+    for sub in ("backends", "cli", "scenario", "fluids", "fluids/stokes"):
+        out.update({f"{sub.replace('/', '.')}.{p.stem}": p for p in (PACKAGE / sub).glob("*.py")})
     return out
 
 
@@ -404,11 +407,22 @@ def test_no_module_imports_from_a_higher_layer():
     layer = {name: k for k, names in enumerate(LAYERS) for name in names}
     modules = _modules()
     assert set(modules) == set(layer), f"put new modules in a layer: {set(modules) ^ set(layer)}"
+    packages = {name.rsplit(".", 1)[0] for name in modules if name.endswith(".__init__")}
     for name, path in modules.items():
-        package = name.split(".")[0] + "." if "." in name else ""
-        for imported in _imports(path, package):
-            if imported in ("mj", "envs", "backends", "cli", "scenario"):  # a subpackage itself: its modules are checked one by one
-                imported = f"{imported}.__init__"
+        package = name.rsplit(".", 1)[0] + "." if "." in name else ""
+        for dotted in _imports(path, package):
+            parts = dotted.split(".")
+            # the longest prefix that is a module, or a subpackage (whose __init__ it imports)
+            for k in range(len(parts), 0, -1):
+                prefix = ".".join(parts[:k])
+                if prefix in packages:
+                    imported = f"{prefix}.__init__"
+                    break
+                if prefix in modules:
+                    imported = prefix
+                    break
+            else:
+                raise AssertionError(f"{name} imports {dotted}, which is not a module of the package")
             assert layer[imported] <= layer[name], f"{name} (layer {layer[name]}) imports {imported}"
 
 

@@ -171,7 +171,7 @@ def reference_coupled(fluid, centres, frames, radii):
     translational mobilities; R its inverse. Also returns how many couplings the cap shortened."""
     n = len(radii)
     blocks = np.empty((n, 6, 6))
-    wall_table.disk_resistance_table_many(radii, fluid.mu, frames, centres, fluid._params, blocks)
+    wall_table.disk_resistance_table_many(radii, fluid.mu, frames, centres, fluid.params, blocks)
     mob = [np.linalg.inv(B) for B in blocks]
     soft = [np.linalg.eigvalsh(m[:3, :3]).min() for m in mob]
     walls = np.asarray(fluid.walls, dtype=float).reshape(-1, 4)

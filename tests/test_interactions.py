@@ -10,7 +10,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from quadroar_mj import analytic, lie, resistance, scenario
+from quadroar_mj import analytic, lie, mobility, resistance, scenario
 from quadroar_mj.fluid import FluidModel, FreeSpace, Oseen
 from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous
@@ -157,7 +157,7 @@ def test_scenarios_with_interactions(tmp_path):
         scenario.from_dict({**data, "scene": "wall"})
 
 
-# --- the linear algebra the coupled models share (resistance.interacting_resistance) ---------------------
+# --- the linear algebra the coupled models share (mobility.interacting_resistance) ---------------------
 def random_spd(rng, n, floor=1e-2):
     M = rng.normal(size=(n, n))
     return M @ M.T + floor * np.eye(n)
@@ -184,13 +184,13 @@ def test_the_block_sweep_inverts_positive_definite_matrices_and_rejects_the_othe
     rng = np.random.default_rng(seed)
     A = random_spd(rng, 3 * n)
     out = np.empty_like(A)
-    assert resistance.spd_inverse3(A.copy(), out)
+    assert mobility.spd_inverse3(A.copy(), out)
     exact = np.linalg.inv(A)
     assert np.abs(out - exact).max() < 1e-9 * np.abs(exact).max()
     assert np.array_equal(out, out.T)
     bad = A - (np.linalg.eigvalsh(A)[0] * 1.001 + 1e-9) * np.eye(3 * n)
     out[:] = np.nan
-    assert not resistance.spd_inverse3(bad, out)
+    assert not mobility.spd_inverse3(bad, out)
     assert np.isnan(out).all()
 
 
@@ -211,18 +211,18 @@ def test_interacting_resistance_is_the_inverse_of_the_grand_mobility(n, seed, st
     if n > 1:
         T *= strength * soft / np.abs(T).sum(axis=1).max()
     R = np.empty((6 * n, 6 * n))
-    assert resistance.interacting_resistance(own, T.copy(), R)
+    assert mobility.interacting_resistance(own, T.copy(), R)
     exact = np.linalg.inv(grand_mobility(own, T))
     assert np.abs(R - exact).max() < 1e-10 * np.abs(exact).max()
     assert np.array_equal(R, R.T)
-    assert resistance.interacting_resistance(own, np.zeros_like(T), R)
+    assert mobility.interacting_resistance(own, np.zeros_like(T), R)
     for m in range(n):
         np.testing.assert_allclose(R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6], own[m], rtol=1e-10, atol=1e-12)
     if n > 1:  # far past positive: refused, out untouched
         big = T * 50.0 / max(strength, 1e-3)
         if np.linalg.eigvalsh(grand_mobility(own, big)).min() < 0:
             R[:] = np.nan
-            assert not resistance.interacting_resistance(own, big, R)
+            assert not mobility.interacting_resistance(own, big, R)
             assert np.isnan(R).all()
 
 
@@ -240,10 +240,10 @@ def test_interacting_wrench_is_r_times_the_twist_with_rs_diagonal_blocks(n, seed
     T *= strength * soft / np.abs(T).sum(axis=1).max()
     twist = rng.normal(size=6 * n)
     R = np.empty((6 * n, 6 * n))
-    assert resistance.interacting_resistance(own, T.copy(), R)
+    assert mobility.interacting_resistance(own, T.copy(), R)
     wrench, diag = np.empty(6 * n), np.empty((n, 6, 6))
     work = (np.empty((3 * n, 3 * n)), np.empty((3 * n + 1, 3, 3)), np.empty(3 * n))
-    assert resistance.interacting_wrench(own, T.copy(), twist, wrench, diag, *work)
+    assert mobility.interacting_wrench(own, T.copy(), twist, wrench, diag, *work)
     assert np.abs(wrench - R @ twist).max() < 1e-12 * np.abs(R).max() * np.abs(twist).max()
     for m in range(n):
         assert np.array_equal(diag[m], R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6])
@@ -252,7 +252,7 @@ def test_interacting_wrench_is_r_times_the_twist_with_rs_diagonal_blocks(n, seed
         big = T * 50.0 / max(strength, 1e-3)
         if np.linalg.eigvalsh(grand_mobility(own, big)).min() < 0:
             wrench[:], diag[:] = np.nan, np.nan
-            assert not resistance.interacting_wrench(own, big, twist, wrench, diag, *work)
+            assert not mobility.interacting_wrench(own, big, twist, wrench, diag, *work)
             assert np.isnan(wrench).all() and np.isnan(diag).all()
 
 
@@ -298,7 +298,7 @@ TANK = [[1, 0, 0, -18], [-1, 0, 0, -18], [0, 1, 0, -18], [0, -1, 0, -18], [0, 0,
     ids=["disk_walls-tank", "disk_walls-wall", "oseen", "stokes", "stokes-wall"],
 )
 def test_native_coupled_entry_points_give_r_times_the_twist_and_rs_diagonal_blocks(model, walls):
-    """Every coupled model's native entry point (resistance.COUPLED_SIG) against the model's own full
+    """Every coupled model's native entry point (jit.COUPLED_SIG) against the model's own full
     resistance, at the paper's swimmer in random poses: R twist and R's diagonal blocks, to round-off."""
     from quadroar_mj import fluid as fluids
 
@@ -330,7 +330,7 @@ def test_the_native_oseen_entry_point_gives_nan_for_disks_too_close():
 def test_the_torque_free_resistance_inverts_the_block_of_the_inverse(seed):
     R = random_spd(np.random.default_rng(seed), 6, floor=0.1)
     out = np.empty((3, 3))
-    resistance.torque_free_resistance(R, np.empty((3, 3)), out)
+    mobility.torque_free_resistance(R, np.empty((3, 3)), out)
     expected = np.linalg.inv(np.linalg.inv(R)[:3, :3])
     np.testing.assert_allclose(out, expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
 

@@ -393,7 +393,7 @@ def test_native_coupled_forces_equal_the_python_ones(native_vs_python):
     """The native callback's coupled path (native/drag.c) applies the same forces as the Python reference,
     to round-off: the Stokes model in free space (stokes.coupled_cfunc, measured 3e-16) and near a wall
     (stokes_walls.wall_cfunc; disks 0.3 a to 3 a from it, each at its own degree), and Oseen
-    (resistance.oseen_cfunc); a coupled model without a compiled kernel is refused there."""
+    (oseen.oseen_cfunc); a coupled model without a compiled kernel is refused there."""
     from quadroar_mj.mj import build
     from quadroar_mj.mj import drag as mjfluid
 

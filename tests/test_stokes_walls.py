@@ -15,6 +15,8 @@ from hypothesis import strategies as st
 
 from quadroar_mj import analytic, fluid, lie, paths, resistance, scenario, stokes, stokes_walls, walls
 from quadroar_mj.backends import mujoco as mjb
+from quadroar_mj.fluids import plane_walls
+from quadroar_mj.fluids.stokes import images, near_wall, wall_rules
 from quadroar_mj.swimmer import Swimmer
 
 FLOOR = np.array([[0.0, 0.0, 1.0, 0.0]])  # the plane z = 0, fluid above
@@ -78,7 +80,7 @@ def test_one_disk_near_a_wall_matches_a_converged_solution(name):
         digits = len(text.split(".")[1])
         R, centre, E = one_disk(gap, tilt)
         model = np.empty((1, 6, 6))
-        walls.disk_resistance_walls_many(np.ones(1), 1.0, E[None].copy(), centre, FLOOR, model)
+        plane_walls.disk_resistance_walls_many(np.ones(1), 1.0, E[None].copy(), centre, FLOOR, model)
         ratio = model[0, i, j] / R[i, j]
         if k == 0 and expected < 0.05:
             assert ratio <= expected, (gap, ratio)
@@ -181,18 +183,18 @@ def test_a_disks_own_image_block_summed_by_reciprocity_is_the_full_sum():
         solver = stokes_walls.WallSolver(1.0, wall)
         p = solver.params
         W, top = int(p[0]), int(p[2])
-        o = stokes_walls._HEAD + stokes_walls._ROW * top
+        o = near_wall._HEAD + near_wall._ROW * top
         wframes, offsets = p[o + 4 * W : o + 13 * W].reshape((W, 3, 3)), p[o + 13 * W : o + 14 * W]
         for degree, gap in ((2, 3.0), (4, 0.45), (5, 0.3), (6, 0.12)):
             E = lie.quat_to_matrix(lie.rpy_to_quat(rng.uniform(-np.pi, np.pi, 3)))
             centre = np.array([0.3, -0.2, 0.0])
             centre[2] = gap + np.hypot(E[2, 0], E[2, 1])  # the rim's lowest point `gap` above the floor
-            C, _, _, _, radial, angular = stokes_walls._unpack(p, degree)
-            xi, eta, w = stokes_walls._product_rule(*stokes_walls._rule(radial, angular, gap, 1.0))
-            X, Wp = stokes_walls._disk_points(centre, E, 1.0, degree, xi, eta, w, C)
+            C, _, _, _, radial, angular = near_wall._unpack(p, degree)
+            xi, eta, w = wall_rules.product_rule(*wall_rules.refined_rule(radial, angular, gap, 1.0))
+            X, Wp = wall_rules.disk_points(centre, E, 1.0, degree, xi, eta, w, C)
             half, full = np.zeros((2, 3 * C.shape[1], 3 * C.shape[1]))
-            stokes_walls._own_block(X, Wp, E, 0.04, wframes, offsets, half)
-            stokes_walls._block(X, X, Wp, Wp, E, E, 0.04, wframes, offsets, full, False)
+            images.own_image_block(X, Wp, E, 0.04, wframes, offsets, half)
+            images.image_block(X, X, Wp, Wp, E, E, 0.04, wframes, offsets, full, False)
             assert np.abs(half - full).max() < 1e-13 * np.abs(full).max(), (W, degree)
 
 
@@ -201,13 +203,13 @@ def own_rule_resistance(solver, centre, E, degree, rule):
     wall_galerkin for one disk, so that two rules can be compared at the same degree."""
     p = solver.params
     W, top = int(p[0]), int(p[2])
-    o = stokes_walls._HEAD + stokes_walls._ROW * top
+    o = near_wall._HEAD + near_wall._ROW * top
     wframes, offsets = p[o + 4 * W : o + 13 * W].reshape((W, 3, 3)), p[o + 13 * W : o + 14 * W]
-    C, A0, mom = stokes_walls._unpack(p, degree)[:3]
-    X, Wp = stokes_walls._disk_points(centre, E, 1.0, degree, *rule, C)
+    C, A0, mom = near_wall._unpack(p, degree)[:3]
+    X, Wp = wall_rules.disk_points(centre, E, 1.0, degree, *rule, C)
     image = np.zeros((3 * C.shape[1], 3 * C.shape[1]))
-    stokes_walls._own_block(X, Wp, E, 1.0 / (8.0 * np.pi), wframes, offsets, image)
-    B = stokes_walls._rigid_loads(E, 1.0, mom)
+    images.own_image_block(X, Wp, E, 1.0 / (8.0 * np.pi), wframes, offsets, image)
+    B = near_wall._rigid_loads(E, 1.0, mom)
     return B.T @ np.linalg.solve(0.5 * (A0 + A0.T) + 0.5 * (image + image.T), B)
 
 
@@ -221,15 +223,15 @@ def test_the_graded_rule_agrees_with_the_uniform_one_and_serves_tilted_disks_onl
     solver = stokes_walls.WallSolver(1.0, FLOOR)
     top = int(solver.params[2])
     for gap, tilts in ((0.05, [np.pi / 2]), (0.1, [0.8, np.pi / 2]), (0.2, [0.8, 1.2, np.pi / 2]), (0.3, [1.0])):
-        degree = stokes_walls._degree(top, gap)
-        radial, angular = stokes_walls._unpack(solver.params, degree)[4:]
+        degree = wall_rules.disk_degree(top, gap)
+        radial, angular = near_wall._unpack(solver.params, degree)[4:]
         for tilt in tilts:
             spin = lie.quat_to_matrix(lie.rpy_to_quat(np.array([0.0, 0.0, rng.uniform(-np.pi, np.pi)])))
             E = spin @ tilted(tilt) @ spin.T  # turned about the wall's normal and about its own
             centre = np.array([0.1, -0.2, gap + np.hypot(E[2, 0], E[2, 1])])
-            _, tilted_, sin_tilt, phi0 = stokes_walls._nearest_wall(centre, E, 1.0, FLOOR)
-            rule = stokes_walls._own_rule(gap, radial, angular, 1.0, tilted_, sin_tilt, phi0)
-            fine = stokes_walls._product_rule(*stokes_walls._rule(radial, angular, gap, 1.0 if gap < 0.1 else 1.5))
+            _, tilted_, sin_tilt, phi0 = wall_rules.nearest_wall(centre, E, 1.0, FLOOR)
+            rule = wall_rules.own_rule(gap, radial, angular, 1.0, tilted_, sin_tilt, phi0)
+            fine = wall_rules.product_rule(*wall_rules.refined_rule(radial, angular, gap, 1.0 if gap < 0.1 else 1.5))
             R = own_rule_resistance(solver, centre, E, degree, rule)
             ref = own_rule_resistance(solver, centre, E, degree, fine)
             assert rule[2].size < fine[2].size / 2
@@ -240,9 +242,9 @@ def test_the_graded_rule_agrees_with_the_uniform_one_and_serves_tilted_disks_onl
         centre = np.array([0.0, 0.0, gap + np.sin(tilt)])
         p = stokes_walls.WallSolver(1.0, walls).params
         top = int(p[2])
-        radial, angular = stokes_walls._unpack(p, stokes_walls._degree(top, gap))[4:]
-        _, tilted_, sin_tilt, phi0 = stokes_walls._nearest_wall(centre, E, 1.0, np.asarray(walls))
-        return stokes_walls._own_rule(gap, radial, angular, 1.0, tilted_, sin_tilt, phi0)[2].size
+        radial, angular = near_wall._unpack(p, wall_rules.disk_degree(top, gap))[4:]
+        _, tilted_, sin_tilt, phi0 = wall_rules.nearest_wall(centre, E, 1.0, np.asarray(walls))
+        return wall_rules.own_rule(gap, radial, angular, 1.0, tilted_, sin_tilt, phi0)[2].size
 
     assert points(FLOOR, 0.2, np.pi / 2) == 80 and points(FLOOR, 0.1, np.pi / 2) == 196
     assert points(FLOOR, 0.2, 0.5) == 240 and points(FLOOR, 0.1, 0.0) == 900  # the uniform rule

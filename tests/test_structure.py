@@ -16,14 +16,7 @@ MAX_FUNCTION_LINES = 80
 MAX_MODULE_LINES = 500
 #: Modules still over MAX_MODULE_LINES, with their size when the rule came in: a ratchet. A listed module
 #: may only shrink; once under the limit it must leave the list, and no new one may join it.
-OVER_MODULE_LINES = {
-    "resistance.py": 652,
-    "stokes.py": 710,
-    "stokes_walls.py": 833,
-    "sweeps.py": 682,
-    "maneuvers.py": 574,
-    "wall_table.py": 504,
-}
+OVER_MODULE_LINES = {"sweeps.py": 682, "maneuvers.py": 574}
 #: Functions still over MAX_FUNCTION_LINES, likewise (none: the last, mj.run.integrate at 132 lines, is
 #: mj.accuracy.Refinement's methods now).
 OVER_FUNCTION_LINES: dict[str, int] = {}

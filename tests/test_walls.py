@@ -19,6 +19,7 @@ from quadroar_mj import analytic, cli, lie, scenario, walls
 from quadroar_mj import scene as scene_lib
 from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.fluid import DiskWalls, FreeSpace, PlaneWalls
+from quadroar_mj.fluids import plane_walls
 from quadroar_mj.mj import build, names
 from quadroar_mj.mj import regime as mjregime
 from quadroar_mj.mj import run as mb
@@ -66,13 +67,13 @@ def test_the_correction_grows_monotonically_as_the_gap_shrinks(angles):
         if previous is not None:
             assert np.linalg.eigvalsh(R - previous).min() >= -1e-12 * np.abs(R).max()  # grows in every direction
         previous = R
-    factors = np.array([walls.wall_factors(1.0, g) for g in np.geomspace(walls.GAP_FLOOR, 100, 200)])
+    factors = np.array([plane_walls.wall_factors(1.0, g) for g in np.geomspace(walls.GAP_FLOOR, 100, 200)])
     assert np.all(np.diff(factors, axis=0) <= 0) and np.all(factors >= 1)
 
 
 def test_normal_factor_has_the_lubrication_limit():
     for gap in (1e-2, 3e-2):
-        lam_perp = walls.wall_factors(1.0, max(gap, walls.GAP_FLOOR))[1]
+        lam_perp = plane_walls.wall_factors(1.0, max(gap, walls.GAP_FLOOR))[1]
         assert lam_perp == pytest.approx(1.0 / max(gap, walls.GAP_FLOOR), rel=0.2)
 
 

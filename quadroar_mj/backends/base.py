@@ -12,7 +12,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from .. import fluid as fluids
+from .. import fluids
 from ..scenario import Scenario
 from ..scene import Scene
 from ..swimmer import Swimmer

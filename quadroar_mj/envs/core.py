@@ -37,8 +37,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .. import catalog, lie, maneuvers, runner, scene
-from .. import fluid as fluids
+from .. import catalog, fluids, lie, maneuvers, runner, scene
 from ..programs import PiecewiseLinear
 from ..swimmer import Swimmer
 

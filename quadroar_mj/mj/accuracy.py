@@ -15,8 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .. import extrapolation
-from .. import fluid as fluids
+from .. import extrapolation, fluids
 from .. import regime as settings
 from ..programs import Program
 from ..regime import DRAGS, MAX_STEPS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)

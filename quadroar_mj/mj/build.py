@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from .. import paths
-from ..fluid import FluidModel
+from ..fluids import FluidModel
 from ..regime import Regime
 from ..scene import Scene, compile_spec, walls_of  # noqa: F401 (walls_of: part of this module's API)
 from ..swimmer import DISK_NAMES, Swimmer
@@ -310,7 +310,7 @@ VIEWER_XML = MODEL_DIR / "quadroar_free_space.xml"
 
 def viewer_xml(sw: Swimmer = Swimmer(), *, period: float = 2 * math.pi, regime: Regime = Regime()) -> str:
     """The scene with the free-space drag attached as actuators, as one MJCF file for any MuJoCo tool."""
-    from ..fluid import FreeSpace
+    from ..fluids import FreeSpace
 
     built = build(
         sw, FreeSpace(sw.mu), timestep=period / regime.steps_per_period, regime=regime, scene="free", drag="actuators"

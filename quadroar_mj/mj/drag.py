@@ -17,7 +17,7 @@ import threading
 import mujoco
 import numpy as np
 
-from ..fluid import FluidModel
+from ..fluids import FluidModel
 from . import native
 
 DISK_SITES = r"^D\d+$"

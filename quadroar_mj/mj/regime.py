@@ -30,7 +30,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from ..fluid import FluidModel
+from ..fluids import FluidModel
 from . import drag
 from .names import set_pose
 

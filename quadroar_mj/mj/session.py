@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from .. import fluid as fluids
+from .. import fluids
 from .. import regime as settings
 from ..programs import PiecewiseLinear, Program
 from ..regime import DRAGS, MAX_STEPS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)

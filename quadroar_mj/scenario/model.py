@@ -10,8 +10,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .. import analytic, checks, maneuvers, regime
-from .. import fluid as fluids
+from .. import analytic, checks, fluids, maneuvers, regime
 from .. import scene as scenes
 from ..checks import ParameterError
 from ..programs import Continuous, Program

@@ -16,8 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .. import analytic, checks, lie, maneuvers, regime
-from .. import fluid as fluids
+from .. import analytic, checks, fluids, lie, maneuvers, regime
 from .. import scene as scenes
 from ..checks import ParameterError
 from ..programs import Continuous, PiecewiseLinear, Program

@@ -1,0 +1,102 @@
+"""The contract of a fluid model: what the fluid does to all the disks at once, independent of any backend.
+
+A fluid model maps the disks' configuration (centres, orientations, radii, in world components) to a
+resistance R; the fluid's wrench on the disks is -R times their twists (Stokes flow is linear in the
+velocities). A model sees every disk together, so models that couple the disks to each other
+(hydrodynamic interactions) or to walls fit the same slot:
+
+- ``coupled = False``: R is block diagonal and ``resistance`` returns the blocks (N, 6, 6);
+  ``coupled = True``: ``resistance`` returns the full (6N, 6N) matrix, disk n in rows 6n..6n+5.
+- ``pose_dependent = True`` when R depends on where the swimmer is (walls), not only on its shape: MuJoCo
+  then re-matches the disks' inertia every step. The analytic solver takes any model other than the
+  paper's free space by solving the 6x6 system at the current pose in every stage of a Runge-Kutta step
+  (analytic.integrate(fluid=...)).
+- ``applies`` (Bounds): in free space and near walls, near walls only, or in unbounded fluid only;
+  ``from_settings(mu, walls, resolution)`` makes it from a scenario's fluid section, ``takes_resolution``
+  and ``check_resolution`` say what fluid.resolution means for it. The registry (``fluids.MODELS``) and
+  its checks and messages are built from these.
+- ``clearance`` (models with boundaries): each disk's distance to them, where solvers without contact
+  (the analytic one) stop.
+- ``principal_resistance(radius)`` is offered by models that are, per disk, constant and diagonal in the
+  disk's own axes (free space): MuJoCo then applies them as implicit velocity-bias actuators (fast path).
+
+Twists are (v, w) about each disk centre, wrenches (F, tau), translation first.
+"""
+
+from __future__ import annotations
+
+import abc
+import enum
+
+import numpy as np
+
+
+class Bounds(enum.Enum):
+    """Where a fluid model applies."""
+
+    ANY = "in free space and near walls"
+    WALLS = "near walls only"
+    FREE = "in unbounded fluid only (so far)"
+
+
+class FluidModel(abc.ABC):
+    """The interface every drag model implements (see the module docstring)."""
+
+    name: str = "fluid"
+    coupled: bool = False
+    pose_dependent: bool = False
+    #: Where the model applies (a scenario's scene is checked against it).
+    applies: Bounds = Bounds.ANY
+    #: Whether it takes fluid.resolution (its own check_resolution says which values).
+    takes_resolution: bool = False
+
+    @classmethod
+    def from_settings(cls, mu: float, walls=None, resolution: int | None = None) -> FluidModel:
+        """The model a scenario's fluid section makes: viscosity mu, the scene's walls (rows n1, n2, n3,
+        offset; None in free space) and fluid.resolution (None: the model's default). The default takes
+        the viscosity alone: a model that needs more overrides it."""
+        return cls(mu)
+
+    @classmethod  # noqa: B027 (a hook: only the models that take a resolution check one)
+    def check_resolution(cls, resolution: int) -> None:
+        """The rule of fluid.resolution for a model that takes one (ParameterError naming it)."""
+
+    @abc.abstractmethod
+    def resistance(self, centres: np.ndarray, frames: np.ndarray, radii: np.ndarray) -> np.ndarray:
+        """R for N disks: centres (N, 3), frames (N, 3, 3) with columns (i1, i2, i3) (i3 the disk
+        normal), radii (N,). Returns (N, 6, 6) blocks, or (6N, 6N) when ``coupled``."""
+
+    def wrenches(self, centres, frames, radii, twists: np.ndarray) -> np.ndarray:
+        """The fluid's wrenches (N, 6) on disks moving with twists (N, 6): -R twist."""
+        R = self.resistance(centres, frames, radii)
+        twists = np.asarray(twists, dtype=float)
+        if self.coupled:
+            return -(R @ twists.reshape(-1)).reshape(-1, 6)
+        return -np.einsum("nij,nj->ni", R, twists)
+
+    def clearance(self, centres, frames, radii) -> np.ndarray | None:
+        """(N,) distance from each disk's rim to the nearest boundary, negative if it crosses one;
+        None for a fluid without boundaries. Solvers without contact stop where it reaches zero."""
+        return None
+
+    def principal_resistance(self, radius: float) -> np.ndarray | None:
+        """(6,) resistances along the disk's own axes, if the model is that simple; else None."""
+        return None
+
+    def native_kernel(self):
+        """(cfunc address, params (float64 array)) of a compiled per-disk resistance, for the native
+        callback's general path (mj/native/drag.c: qm_resistance_fn), or None."""
+        return None
+
+    @classmethod
+    def runs_natively(cls, bounded: bool) -> bool:
+        """Whether MuJoCo's native callback applies this model (with walls if bounded), known before it is
+        built: every per-disk model, and the coupled ones that offer native_coupled_kernel there."""
+        return not cls.coupled
+
+    def native_coupled_kernel(self):
+        """For a coupled model: (cfunc address, params) of the compiled entry point of the native
+        callback's coupled path (mj/native/drag.c: qm_coupled_fn, resistance.COUPLED_SIG: given the disks'
+        poses and twists, R times the twists and R's diagonal blocks, R the full resistance), or None (then
+        only the Python callback applies it)."""
+        return None

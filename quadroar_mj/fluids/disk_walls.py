@@ -1,0 +1,179 @@
+"""fluid.model disk_walls: each disk's resistance near each wall from the table (wall_table.py), and the
+disks interacting as point forces, directly and through the walls (coupled_resistance)."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .. import jit
+from ..mobility import interacting_resistance, interacting_wrench, torque_free_resistance, wrench_from_resistance
+from ..walls import sym3_largest, sym3_spread
+from .plane_walls import WallModel
+from .stokes.images import image_kernel_local, wall_coordinates
+from .wall_table import SCRATCH, disk_resistance_table, disk_table, parameters
+
+
+@jit.helper
+def _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, local):
+    """coupled_resistance's grand mobility, as resistance.interacting_resistance takes it: blocks (N, 6, 6)
+    each disk's table resistance, T (3N, 3N, zeros on entry) the capped couplings between the disks'
+    translations. Scratch (the caller's: coupled_wrench allocates little a step): m33 (at least 3, 3, 3),
+    flat (walls + 2N + SCRATCH numbers), local (N, walls, 3)."""
+    n = radii.shape[0]
+    nw = int(params[0])
+    wframes = params[5 + 4 * nw : 5 + 13 * nw].reshape((nw, 3, 3))
+    offsets = flat[:nw]
+    for w in range(nw):
+        offsets[w] = params[5 + 4 * w + 3]
+    G, torque_free, scratch3 = m33[0], m33[1], m33[2]
+    # each disk's smallest translational mobility (when torque free), soft, is needed only where the cap may
+    # bite: below it is low = 1 / (q + 2 p of R_tt, sym3_spread: a bound of its largest eigenvalue, which
+    # bounds the torque-free one's; exact for an axisymmetric R_tt); soft itself is computed where low does
+    # not settle the cap (0 until then)
+    soft = flat[nw : nw + n]
+    soft[:] = 0.0
+    low = flat[nw + n : nw + 2 * n]
+    scratch = flat[nw + 2 * n : nw + 2 * n + SCRATCH]
+    for i in range(n):
+        disk_table(radii[i], mu, frames[i], centres[i], params, blocks[i], scratch)
+        q, p, _ = sym3_spread(blocks[i, :3, :3])
+        low[i] = 1.0 / (q + 2.0 * p * (1.0 + 1e-12))  # (its round-off on the safe side)
+    cap = 0.5 / max(1, n - 1)
+    # local: the centres in each wall's frame
+    for i in range(n):
+        wall_coordinates(centres[i], wframes, offsets, local[i])
+    for i in range(n):
+        for j in range(i + 1, n):  # the (j, i) block is the transpose (reciprocity)
+            image_kernel_local(local[i], local[j], wframes, G)
+            d0, d1, d2 = centres[i, 0] - centres[j, 0], centres[i, 1] - centres[j, 1], centres[i, 2] - centres[j, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            ir = 1.0 / math.sqrt(r2)
+            d = (d0, d1, d2)
+            norm = 0.0
+            for a in range(3):
+                for b in range(3):
+                    G[a, b] = (G[a, b] + d[a] * d[b] * ir * ir * ir + (ir if a == b else 0.0)) / (8.0 * math.pi * mu)
+                    norm += G[a, b] * G[a, b]
+            # point forces are only a first reflection: where a coupling would rival the disks' own
+            # mobilities (both in a wall's film) it is capped, which keeps the mobility positive
+            norm = math.sqrt(norm)
+            scale = 1.0
+            if cap * math.sqrt(low[i] * low[j]) < norm:
+                for k in (i, j):
+                    if soft[k] == 0.0:
+                        torque_free_resistance(blocks[k], scratch3, torque_free)
+                        soft[k] = 1.0 / sym3_largest(torque_free)  # the torque-free mobility's smallest eigenvalue
+                scale = min(1.0, cap * math.sqrt(soft[i] * soft[j]) / norm)
+            for a in range(3):
+                for b in range(3):
+                    T[3 * i + a, 3 * j + b] = scale * G[a, b]
+                    T[3 * j + b, 3 * i + a] = scale * G[a, b]
+
+
+@jit.kernel(fastmath=jit.REASSOC)
+def coupled_resistance(radii, mu, frames, centres, params, out):
+    """out (6N, 6N): the grand resistance of N disks near the walls of params, world components: the
+    grand mobility has each disk's near-wall mobility (the inverse of its table resistance) on its
+    diagonal and, between the translations of two disks, the point-force Green's function of the walls
+    (the Stokeslet and Blake's images: stokes_walls.image_kernel), each coupling capped at a fraction
+    0.5 / (N - 1) of the geometric mean of the two disks' smallest translational mobilities, which keeps
+    the mobility positive definite (point forces are too crude where a coupling would rival them: two disks
+    in a wall's film, or near several walls whose superposed images overcount); out is its inverse. Should
+    the mobility still fail to be positive, the disks are left uncoupled (out block diagonal) and it
+    returns False; True otherwise."""
+    n, nw = radii.shape[0], int(params[0])
+    blocks = np.empty((n, 6, 6))
+    T = np.zeros((3 * n, 3 * n))  # the couplings between the disks' translations
+    m33, flat, local = np.empty((3, 3, 3)), np.empty(nw + 2 * n + SCRATCH), np.empty((n, nw, 3))
+    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, local)
+    if interacting_resistance(blocks, T, out):
+        return True
+    out[:] = 0.0
+    for i in range(n):
+        out[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = blocks[i]
+    return False
+
+
+@jit.kernel(fastmath=jit.REASSOC)
+def coupled_wrench(radii, mu, frames, centres, twist, params, wrench, diag):
+    """What the native callback needs of coupled_resistance's R, without forming it
+    (resistance.interacting_wrench): wrench (6N,) = R twist, twist (6N,) each disk's (velocity, angular
+    velocity) in world components, and diag (N, 6, 6) R's diagonal blocks; uncoupled where coupled_resistance
+    is (it returns False then)."""
+    n, nw = radii.shape[0], int(params[0])
+    # a few allocations a step, shared by the mobility and the solve (the mobility is done when the solve
+    # begins): arrays of the shapes used, as views of one buffer need reshapes, which cost more
+    blocks = np.empty((n, 6, 6))
+    TS = np.empty((2, 3 * n, 3 * n))  # the couplings T, then the solve's S^-1
+    T = TS[0]
+    T[:] = 0.0
+    m33 = np.empty((3 * n + 3, 3, 3))
+    flat = np.empty(nw + 3 * n + SCRATCH)
+    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, np.empty((n, nw, 3)))
+    if interacting_wrench(blocks, T, twist, wrench, diag, TS[1], m33, flat[: 3 * n]):
+        return True
+    for i in range(n):  # uncoupled: each disk's own block
+        wrench_from_resistance(blocks[i], twist[6 * i : 6 * i + 6], wrench[6 * i : 6 * i + 6], diag[i : i + 1])
+    return False
+
+
+@jit.native_entry(jit.COUPLED_SIG)
+def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """The native callback's coupled entry point (mj/native/drag.c): coupled_wrench of n disks at xpos
+    with site matrices xmat (row major, columns the disk axes) and twists twist (n x 6); params:
+    `parameters` of the walls."""
+    coupled_wrench(
+        numba.carray(radii, (n,)),
+        mu,
+        numba.carray(xmat, (n, 3, 3)),
+        numba.carray(xpos, (n, 3)),
+        numba.carray(twist, (6 * n,)),
+        numba.carray(params, (nparams,)),
+        numba.carray(wrench, (6 * n,)),
+        numba.carray(diag, (n, 6, 6)),
+    )
+
+
+@jit.native_entry(jit.RESISTANCE_SIG)
+def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
+    """out (36, row major) = disk_resistance_table for a disk at xpos with site matrix xmat (row major,
+    columns the disk axes); params: `parameters` of the walls (nparams numbers), kept alive by the caller."""
+    disk_resistance_table(
+        a,
+        mu,
+        numba.carray(xmat, (3, 3)),
+        numba.carray(xpos, (3,)),
+        numba.carray(params, (nparams,)),
+        numba.carray(out, (6, 6)),
+    )
+
+
+class DiskWalls(WallModel):
+    """Disks near plane walls, cheap and right for disks (wall_table.py, coupled_resistance above): each
+    disk's resistance near each wall from a table of the Stokes model (its rim gap and tilt,
+    translation-rotation coupling included; within 0.05 % of fluid.model stokes for one disk at every gap
+    >= 0.06 a and tilt), and the disks interacting as point forces, directly and through the walls (the
+    Stokeslet and Blake's images between their centres, as Oseen in free space; couplings capped where
+    they would rival the disks' own mobilities). Coupled and pose dependent."""
+
+    name = "disk_walls"
+    coupled = True
+
+    def __init__(self, mu: float, walls):
+        super().__init__(mu, walls)
+        self.params = parameters(self.walls)
+        self.kernel = coupled_resistance
+
+    def resistance(self, centres, frames, radii):
+        n = 6 * len(radii)
+        return self.fill(centres, frames, radii, self.params, np.empty((n, n)))
+
+    @classmethod
+    def runs_natively(cls, bounded: bool) -> bool:
+        return True  # coupled_cfunc
+
+    def native_coupled_kernel(self):
+        return coupled_cfunc().address, self.params

@@ -1,0 +1,117 @@
+"""Stokes flow of thin rigid disks, solved to a chosen accuracy: a Galerkin boundary method for the disks'
+grand resistance, every interaction between them included.
+
+The flow of N rigid disks in unbounded fluid is the single-layer potential of a force density f on the
+disks, u(x) = sum_n int_{D_n} S(x - y) f(y) dA_y with the Stokeslet S = (I/r + r r^T/r^3) / (8 pi mu), and
+the no-slip condition u = v_n + w_n x (x - c_n) on every disk (Kim & Karrila 1991, ch. 15; Pozrikidis 1992,
+ch. 4). On each disk the density is expanded as
+
+    f(y) = sum_{alpha, i} c_{alpha i} e_alpha P_i(xi, eta) / sqrt(1 - rho^2),
+
+with (xi, eta) = ((y - c) . i1, (y - c) . i2) / a the disk's own coordinates, rho^2 = xi^2 + eta^2, e_alpha
+the disk's axes (i1, i2, i3) and P_i the polynomials of total degree <= `degree` that are orthonormal for
+the weight (1 - rho^2)^-1/2 on the unit disk. The weight is the density's true edge singularity: an
+isolated disk's six rigid motions have exactly such densities with degree <= 1 (Happel & Brenner 1965,
+sec. 5-4; Tanzosh & Stone 1996), so an isolated disk is solved exactly at every resolution, and the
+disturbance one disk makes on another, smooth on it, is resolved with errors that fall geometrically with
+the degree.
+
+The Galerkin equations (test functions = trial functions) A c = B xi give the grand resistance
+R = B^T A^-1 B (6N, 6N): symmetric, and positive definite because the single layer is (Hsiao & Wendland
+2008, ch. 5). The self block of A, the same for every disk up to the factor a^3 / mu, uses the disk's
+mapping property (Galin's theorem, here for the Stokeslet: the velocity of a density P(xi, eta) e_beta
+(1 - rho^2)^-1/2 is, on the disk, a polynomial of the same degree): the velocity is integrated at interior
+points in polar coordinates about each point, where the substitution r + L' = (L + L') sin^2(gamma) takes
+both the 1/r singularity and the rim's square root out, and fitted by the basis (the fit's residual is
+round-off, which `self_block` checks). The blocks between disks are product Gauss rules on each disk
+(t = arcsin rho Gauss-Legendre, the angle trapezoidal), which converge geometrically for disks that do not
+touch.
+
+Conventions are fluids.base's: world components, disk n's twist (v, w) about its centre in entries 6n..6n+5,
+the fluid's wrench on the disks is -R times their twists.
+
+- ``discretization``: the densities' basis, quadrature rules, moments, the exact self block;
+- ``solver``: free space (Solver, coupled_cfunc);
+- ``images``, ``wall_rules``, ``near_wall``: near no-slip walls (Blake's images, each disk's rule, WallSolver).
+"""
+
+from __future__ import annotations
+
+from ... import checks
+from ...checks import ParameterError
+from ...walls import Boundaries
+from ..base import FluidModel
+from . import discretization, near_wall, solver
+
+
+class Stokes(FluidModel):
+    """Disks in Stokes flow, solved to a chosen accuracy (solver.py): the single layer of the thin rigid
+    disks by a Galerkin method whose densities carry the disk's edge singularity, so that an isolated disk
+    is exact (16 mu a, 32/3 mu a, 32/3 mu a^3) and every interaction between the disks (translation and
+    rotation, all reflections) converges geometrically with ``degree``. With walls (rows n1, n2, n3,
+    offset, as PlaneWalls) the kernel is Blake's image system of a no-slip plane (near_wall.py).
+
+    Accuracy at the default degree: in free space (2) the interaction part of R within 4.4e-5 of its
+    converged value at b/a = l/a = 3, 3.3e-6 at 5; near walls (6) every entry within 0.3 % at rim gaps
+    >= 0.1 a (docs/stokes.md). R is symmetric positive definite; in free space it depends, in body
+    components, on the shape only.
+    """
+
+    name = "stokes"
+    coupled = True
+    takes_resolution = True
+
+    @classmethod
+    def from_settings(cls, mu, walls=None, resolution=None):
+        return cls(mu, resolution, walls)
+
+    @classmethod
+    def check_resolution(cls, resolution: int) -> None:
+        checks.integer("fluid.resolution", resolution)
+        if resolution > discretization.MAX_DEGREE:
+            raise ParameterError(
+                "fluid.resolution",
+                f"expected a polynomial degree from 1 to {discretization.MAX_DEGREE}, got {resolution!r}",
+            )
+
+    def __init__(self, mu: float = 1.0, degree: int | None = None, walls=None):
+        bounded = walls is not None and len(walls) > 0
+        if degree is None:
+            degree = discretization.DEFAULT_WALL_DEGREE if bounded else discretization.DEFAULT_DEGREE
+        self.degree = degree
+        resolution = discretization.Resolution(degree)
+        if bounded:
+            self.solver = near_wall.WallSolver(mu, walls, resolution)
+            self.walls = self.solver.walls
+            self.boundaries = Boundaries(self.walls)
+            self.pose_dependent = True
+        else:
+            self.solver = solver.Solver(mu, resolution)
+            self.walls = None
+        self.mu = self.solver.mu
+
+    def resistance(self, centres, frames, radii):
+        return self.solver.resistance(centres, frames, radii)
+
+    @classmethod
+    def runs_natively(cls, bounded: bool) -> bool:
+        return True  # the compiled resistance, free (solver.coupled_cfunc) and near walls (wall_cfunc)
+
+    def clearance(self, centres, frames, radii):
+        return None if self.walls is None else self.boundaries.clearance(centres, frames, radii)
+
+    def native_coupled_kernel(self):
+        if self.walls is not None:
+            return near_wall.wall_cfunc().address, self.solver.native_params()
+        return solver.coupled_cfunc().address, self.solver.native_params()
+
+    def swimmer_twists(self, swimmer, shapes, rates):
+        """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic
+        solver's path in unbounded fluid (the same numbers as resistance() in the 6x6 system)."""
+        if self.walls is not None:
+            raise ValueError("near walls the twist depends on the pose: use resistance() at the pose")
+        return self.solver.swimmer_twists(swimmer, shapes, rates)
+
+    def __repr__(self):
+        walls = "" if self.walls is None else f", walls={self.walls.tolist()!r}"
+        return f"Stokes(mu={self.mu!r}, degree={self.degree!r}{walls})"

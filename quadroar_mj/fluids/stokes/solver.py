@@ -1,0 +1,485 @@
+"""The Stokes model in unbounded fluid: the Galerkin blocks between disks, the assembly and its solve
+(Cholesky), compiled end to end (the package docstring has the method)."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import math
+
+import numba
+import numpy as np
+
+from ... import jit
+from ...mobility import wrench_from_resistance
+from ...resistance import disk_frame, twist_from_coupled
+from ...swimmer import FRONT_SIGN, SIDE_SIGN
+from . import discretization
+
+
+@jit.kernel(fastmath=jit.FINITE)
+def _pair_block(X, Y, Wm, Wn, Em, En, inv8pimu, out):
+    """out (3K, 3K) += the Galerkin block between disk m (points X (Q, 3), weighted basis Wm (Q, K), axes
+    Em (3, 3) as columns) and disk n (Y, Wn, En): sum_qs Wm_qi e_alpha^m . S(X_q - Y_s) e_beta^n Wn_sj.
+
+    In world components the Stokeslet is seven scalar kernels, 1/r and d_c d_d / r^3 (c <= d, d = x - y).
+    Each is taken against both bases once (H_k = Wm^T G_k Wn, K x Kn), and the block is turned into the
+    disks' axes at the end: out_(a i),(b j) = (e_a^m . e_b^n) H_0 + sum_{c <= d} (Em_ca En_db + [c != d]
+    Em_da En_cb) H_cd. Seven kernels instead of the nine entries of the rotated Stokeslet, and the rotation
+    once per block instead of once per point pair."""
+    Q, K = Wm.shape
+    S, Kn = Wn.shape
+    YT = np.ascontiguousarray(Y.T)
+    WnT = np.ascontiguousarray(Wn.T)  # (Kn, S): contiguous in s
+    CS = 7 * S
+    G = np.empty((Q, CS))  # G[q, k S + s]: kernel k from test point q to source point s
+    for q in range(Q):
+        x0, x1, x2 = X[q, 0], X[q, 1], X[q, 2]
+        for s in range(S):
+            d0 = x0 - YT[0, s]
+            d1 = x1 - YT[1, s]
+            d2 = x2 - YT[2, s]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            ir = 1.0 / math.sqrt(r2)
+            ir3 = ir / r2
+            G[q, s] = ir
+            G[q, S + s] = d0 * d0 * ir3
+            G[q, 2 * S + s] = d0 * d1 * ir3
+            G[q, 3 * S + s] = d0 * d2 * ir3
+            G[q, 4 * S + s] = d1 * d1 * ir3
+            G[q, 5 * S + s] = d1 * d2 * ir3
+            G[q, 6 * S + s] = d2 * d2 * ir3
+    V = np.zeros((K, CS))  # V = Wm^T G: the test sums first, over rows 7 S long
+    for i in range(K):
+        for q in range(Q):
+            f = Wm[q, i]
+            for ks in range(CS):
+                V[i, ks] += f * G[q, ks]
+    H = np.empty((7, K * Kn))  # H_k = (V_k) Wn
+    for i in range(K):
+        for k in range(7):
+            for j in range(Kn):
+                acc = 0.0
+                for s in range(S):
+                    acc += V[i, k * S + s] * WnT[j, s]
+                H[k, i * Kn + j] = acc
+    blk = np.empty(K * Kn)
+    for a in range(3):
+        for b in range(3):
+            p0, p1, p2 = Em[0, a], Em[1, a], Em[2, a]
+            r0, r1, r2 = En[0, b], En[1, b], En[2, b]
+            c0 = (p0 * r0 + p1 * r1 + p2 * r2) * inv8pimu
+            c1 = p0 * r0 * inv8pimu
+            c2 = (p0 * r1 + p1 * r0) * inv8pimu
+            c3 = (p0 * r2 + p2 * r0) * inv8pimu
+            c4 = p1 * r1 * inv8pimu
+            c5 = (p1 * r2 + p2 * r1) * inv8pimu
+            c6 = p2 * r2 * inv8pimu
+            for ij in range(K * Kn):
+                blk[ij] = (
+                    c0 * H[0, ij]
+                    + c1 * H[1, ij]
+                    + c2 * H[2, ij]
+                    + c3 * H[3, ij]
+                    + c4 * H[4, ij]
+                    + c5 * H[5, ij]
+                    + c6 * H[6, ij]
+                )
+            for i in range(K):
+                for j in range(Kn):
+                    out[a * K + i, b * Kn + j] += blk[i * Kn + j]
+
+
+@jit.kernel(fastmath=jit.FINITE, inline=True)
+def kernel_moments(ker, WnT, V, q):
+    """V[3 a + b, j, q] = sum_s ker[a, b, s] WnT[j, s]: test point q's kernel (3, 3, S) against the other
+    disk's weighted basis (Kn, S), contiguous in s; V (9, Kn, Q) holds every test point's (test_sums)."""
+    Kn, S = WnT.shape
+    for a in range(3):
+        for b in range(3):
+            m = 3 * a + b
+            j = 0
+            while j + 4 <= Kn:  # four basis functions a pass over the kernel's row
+                a0 = a1 = a2 = a3 = 0.0
+                for s in range(S):
+                    k = ker[a, b, s]
+                    a0 += k * WnT[j, s]
+                    a1 += k * WnT[j + 1, s]
+                    a2 += k * WnT[j + 2, s]
+                    a3 += k * WnT[j + 3, s]
+                V[m, j, q], V[m, j + 1, q], V[m, j + 2, q], V[m, j + 3, q] = a0, a1, a2, a3
+                j += 4
+            for jj in range(j, Kn):
+                acc = 0.0
+                for s in range(S):
+                    acc += ker[a, b, s] * WnT[jj, s]
+                V[m, jj, q] = acc
+
+
+@jit.kernel(fastmath=jit.FINITE, inline=True)
+def test_sums(WT, V, out):
+    """out[m, i, j] = sum_q WT[i, q] V[m, j, q]: the test functions (K, Q) against every test point's
+    kernel moments (V (M, Kn, Q), contiguous in q), as contiguous dot products, four j a pass over WT's
+    row. Summing the test points this way rather than adding each one's rank-one share to the block
+    streams the block through memory once, not once per test point (a near disk's own image block on
+    wall_slide: 77.6 -> 48.8 microseconds)."""
+    K, Q = WT.shape
+    Kn = V.shape[1]
+    for m in range(V.shape[0]):
+        for i in range(K):
+            wi = WT[i]
+            j = 0
+            while j + 4 <= Kn:
+                v0, v1, v2, v3 = V[m, j], V[m, j + 1], V[m, j + 2], V[m, j + 3]
+                a0 = a1 = a2 = a3 = 0.0
+                for q in range(Q):
+                    w = wi[q]
+                    a0 += w * v0[q]
+                    a1 += w * v1[q]
+                    a2 += w * v2[q]
+                    a3 += w * v3[q]
+                out[m, i, j], out[m, i, j + 1], out[m, i, j + 2], out[m, i, j + 3] = a0, a1, a2, a3
+                j += 4
+            for jj in range(j, Kn):
+                vj = V[m, jj]
+                acc = 0.0
+                for q in range(Q):
+                    acc += wi[q] * vj[q]
+                out[m, i, jj] = acc
+
+
+@jit.kernel
+def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
+    """Fill the Galerkin matrix A (3KN, 3KN) and the rigid-motion loads B (3KN, 6N), world components."""
+    N = radii.shape[0]
+    Q, K = P.shape
+    M = 3 * K
+    X = np.empty((N, Q, 3))
+    Wp = np.empty((N, Q, K))
+    for n in range(N):
+        a = radii[n]
+        for q in range(Q):
+            for c in range(3):
+                X[n, q, c] = centres[n, c] + a * (xi[q] * frames[n, c, 0] + eta[q] * frames[n, c, 1])
+            for i in range(K):
+                Wp[n, q, i] = a * a * w[q] * P[q, i]
+    A[:] = 0.0
+    B[:] = 0.0
+    inv8pimu = 1.0 / (8.0 * math.pi * mu)
+    for m in range(N):
+        a = radii[m]
+        scale = a * a * a / mu
+        for i in range(M):
+            for j in range(M):
+                A[m * M + i, m * M + j] = scale * A0[i, j]
+        # rigid motions of disk m: v + w x (a (xi i1 + eta i2)), tested by P_i e_alpha
+        E = frames[m]
+        for alpha in range(3):
+            for i in range(K):
+                row = m * M + alpha * K + i
+                for c in range(3):
+                    B[row, 6 * m + c] = a * a * E[c, alpha] * mom[0, i]
+                # e_alpha . (w x r) = w . (r x e_alpha), r = a (xi i1 + eta i2); (i_1 x e_alpha) etc.
+                for c in range(3):
+                    cx = E[(c + 1) % 3, 0] * E[(c + 2) % 3, alpha] - E[(c + 2) % 3, 0] * E[(c + 1) % 3, alpha]
+                    cy = E[(c + 1) % 3, 1] * E[(c + 2) % 3, alpha] - E[(c + 2) % 3, 1] * E[(c + 1) % 3, alpha]
+                    B[row, 6 * m + 3 + c] = a * a * a * (cx * mom[1, i] + cy * mom[2, i])
+    for m in range(N):
+        for n in range(m + 1, N):
+            blk = A[m * M : (m + 1) * M, n * M : (n + 1) * M]
+            _pair_block(X[m], X[n], Wp[m], Wp[n], frames[m], frames[n], inv8pimu, blk)
+            A[n * M : (n + 1) * M, m * M : (m + 1) * M] = blk.T  # the single layer is symmetric
+
+
+@jit.kernel(fastmath=jit.FINITE)
+def cholesky(L):
+    """L (n, n), holding a symmetric matrix on and below its diagonal, becomes its lower Cholesky factor
+    there (above the diagonal it is not read); False if the matrix is not positive definite.
+
+    Left-looking, two columns (j, j + 1) and four rows at a time: each pass over a row's earlier entries
+    serves eight dot products (1.2x the one-column version at n = 72, 1.5x at n = 204)."""
+    n = L.shape[0]
+    j = 0
+    while j < n:
+        if j + 1 == n:  # the last column of an odd size
+            d = L[j, j]
+            for k in range(j):
+                d -= L[j, k] * L[j, k]
+            if d <= 0.0:
+                return False
+            L[j, j] = math.sqrt(d)
+            break
+        # views of the two rows' earlier entries, indexed from 0 (the sums vectorize)
+        rj, rk = L[j, :j], L[j + 1, :j]
+        d0, e, d1 = L[j, j], L[j + 1, j], L[j + 1, j + 1]
+        for k in range(j):
+            a, b = rj[k], rk[k]
+            d0 -= a * a
+            e -= b * a
+            d1 -= b * b
+        if d0 <= 0.0:
+            return False
+        d0 = math.sqrt(d0)
+        L[j, j] = d0
+        inv0 = 1.0 / d0
+        e *= inv0
+        L[j + 1, j] = e
+        d1 -= e * e
+        if d1 <= 0.0:
+            return False
+        d1 = math.sqrt(d1)
+        L[j + 1, j + 1] = d1
+        inv1 = 1.0 / d1
+        i = j + 2
+        while i + 3 < n:
+            r0, r1, r2, r3 = L[i, :j], L[i + 1, :j], L[i + 2, :j], L[i + 3, :j]
+            a0, a1, a2, a3 = L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j]
+            b0, b1, b2, b3 = L[i, j + 1], L[i + 1, j + 1], L[i + 2, j + 1], L[i + 3, j + 1]
+            for k in range(j):
+                f, g = rj[k], rk[k]
+                x0, x1, x2, x3 = r0[k], r1[k], r2[k], r3[k]
+                a0 -= x0 * f
+                a1 -= x1 * f
+                a2 -= x2 * f
+                a3 -= x3 * f
+                b0 -= x0 * g
+                b1 -= x1 * g
+                b2 -= x2 * g
+                b3 -= x3 * g
+            a0, a1, a2, a3 = a0 * inv0, a1 * inv0, a2 * inv0, a3 * inv0
+            L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = a0, a1, a2, a3
+            L[i, j + 1] = (b0 - a0 * e) * inv1
+            L[i + 1, j + 1] = (b1 - a1 * e) * inv1
+            L[i + 2, j + 1] = (b2 - a2 * e) * inv1
+            L[i + 3, j + 1] = (b3 - a3 * e) * inv1
+            i += 4
+        for r in range(i, n):
+            row = L[r, :j]
+            a, b = L[r, j], L[r, j + 1]
+            for k in range(j):
+                a -= row[k] * rj[k]
+                b -= row[k] * rk[k]
+            a *= inv0
+            L[r, j] = a
+            L[r, j + 1] = (b - a * e) * inv1
+        j += 2
+    return True
+
+
+@jit.kernel(fastmath=jit.FINITE)
+def cholesky_solve_gram(A, B, R):
+    """R = B^T A^-1 B for A symmetric positive definite (destroyed): R = Y^T Y with L Y = B, L the Cholesky
+    factor. Returns False if A is not positive definite.
+
+    The unknowns whose rows of B are zero (on a disk, the densities of degree 2 and up: the rigid motions
+    load only those of degree <= 1) are ordered first; Y is zero on them, so the substitution and the Gram
+    product run over the loaded rows alone. Inner loops run along rows (contiguous)."""
+    n = A.shape[0]
+    m = B.shape[1]
+    loaded = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        for c in range(m):
+            if B[i, c] != 0.0:
+                loaded[i] = True
+                break
+    order = np.empty(n, dtype=np.int64)  # the unloaded rows, then the loaded ones, each in their order
+    h = n - loaded.sum()
+    lo, hi = 0, h
+    for i in range(n):
+        if loaded[i]:
+            order[hi] = i
+            hi += 1
+        else:
+            order[lo] = i
+            lo += 1
+    if h > 0:
+        L = np.empty((n, n))
+        for i in range(n):
+            for j in range(i + 1):
+                L[i, j] = A[order[i], order[j]]
+    else:
+        L = A
+    if not cholesky(L):
+        return False
+    # Y^T over the loaded rows (the substitution runs along rows); a column of B is zero above its first
+    # loaded row (a disk's loads are on its own rows), and so is its column of Y: both sums skip the zeros
+    first = np.full(m, n, dtype=np.int64)
+    for col in range(m):
+        for i in range(h, n):
+            if B[order[i], col] != 0.0:
+                first[col] = i
+                break
+    Y = np.zeros((m, n - h))
+    c = 0
+    while c + 3 < m:  # four right-hand sides at a time share the loads of L's row
+        f = min(min(first[c], first[c + 1]), min(first[c + 2], first[c + 3]))
+        for i in range(f, n):
+            r = order[i]
+            a0, a1, a2, a3 = B[r, c], B[r, c + 1], B[r, c + 2], B[r, c + 3]
+            # views from the first nonzero on, indexed from 0 (numba then knows the index is not negative,
+            # and the sums vectorize)
+            row = L[i, f:i]
+            y0, y1, y2, y3 = (
+                Y[c, f - h : i - h],
+                Y[c + 1, f - h : i - h],
+                Y[c + 2, f - h : i - h],
+                Y[c + 3, f - h : i - h],
+            )
+            for k in range(i - f):
+                g = row[k]
+                a0 -= g * y0[k]
+                a1 -= g * y1[k]
+                a2 -= g * y2[k]
+                a3 -= g * y3[k]
+            inv = 1.0 / L[i, i]
+            Y[c, i - h], Y[c + 1, i - h], Y[c + 2, i - h], Y[c + 3, i - h] = a0 * inv, a1 * inv, a2 * inv, a3 * inv
+        c += 4
+    for col in range(c, m):
+        f = first[col]
+        for i in range(f, n):
+            acc = B[order[i], col]
+            for k in range(f, i):
+                acc -= L[i, k] * Y[col, k - h]
+            Y[col, i - h] = acc / L[i, i]
+    for a in range(m):
+        for b in range(a, m):
+            lo = max(first[a], first[b]) - h
+            ya, yb = Y[a, lo:], Y[b, lo:]
+            acc = 0.0
+            for k in range(n - h - lo):
+                acc += ya[k] * yb[k]
+            R[a, b] = acc
+            R[b, a] = acc
+    return True
+
+
+@jit.kernel
+def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
+    """Assemble and solve: R (6N, 6N) = B^T A^-1 B; False if the disks overlap (A not positive)."""
+    assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B)
+    return cholesky_solve_gram(A, B, R)
+
+
+@jit.kernel
+def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
+    """Body twists (M, 6) of the Quadroar for shape states and rates (M, 5): the disks' resistance at their
+    body-frame poses (it depends on the shape only), in the one 6x6 system (resistance.py). Returns False
+    if the disks overlap."""
+    M = A0.shape[0]
+    centres = np.zeros((4, 3))
+    frames = np.empty((4, 3, 3))
+    radii = np.full(4, a)
+    A = np.empty((4 * M, 4 * M))
+    B = np.empty((4 * M, 24))
+    R = np.empty((24, 24))
+    for k in range(shapes.shape[0]):
+        for n in range(4):
+            centres[n, 0] = FRONT_SIGN[n] * (l + shapes[k, 0])
+            centres[n, 1] = SIDE_SIGN[n] * b
+            disk_frame(shapes[k, 1 + n], frames[n])
+        if not _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
+            return False
+        twist_from_coupled(b, l, shapes[k], rates[k], R, out[k])
+    return True
+
+
+@jit.native_entry(jit.COUPLED_SIG)
+def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """The native callback's coupled entry point (mj/native/drag.c): the grand resistance R of n disks at
+    xpos with site matrices xmat (row major, columns the disk axes), as the callback takes it
+    (resistance.wrench_from_resistance: wrench = R twist, diag R's diagonal blocks); params:
+    Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
+    p = numba.carray(params, (nparams,))
+    K, Q = int(p[0]), int(p[1])
+    M = 3 * K
+    o = 2
+    A0 = p[o : o + M * M].reshape((M, M))
+    o += M * M
+    mom = p[o : o + 3 * K].reshape((3, K))
+    o += 3 * K
+    xi, eta, w = p[o : o + Q], p[o + Q : o + 2 * Q], p[o + 2 * Q : o + 3 * Q]
+    o += 3 * Q
+    P = p[o : o + Q * K].reshape((Q, K))
+    R = np.empty((6 * n, 6 * n))
+    A = np.empty((n * M, n * M))
+    B = np.empty((n * M, 6 * n))
+    centres = numba.carray(xpos, (n, 3))
+    frames = numba.carray(xmat, (n, 3, 3))
+    if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, A, B, R):
+        R[:] = np.nan
+    wrench_from_resistance(
+        R, numba.carray(twist, (6 * n,)), numba.carray(wrench, (6 * n,)), numba.carray(diag, (n, 6, 6))
+    )
+
+
+class Solver:
+    """The grand resistance of disks in unbounded Stokes flow at one resolution (stokes.py docstring)."""
+
+    def __init__(self, mu: float = 1.0, resolution: discretization.Resolution = discretization.Resolution()):
+        if not mu > 0:
+            raise ValueError(f"viscosity must be positive, got {mu!r}")
+        self.mu = float(mu)
+        self.resolution = resolution
+        p = resolution.degree
+        self._A0 = discretization.self_block(p)
+        self._mom = discretization.moments(p)
+        self._xi, self._eta, self._w = resolution.rule()
+        self._P = discretization.basis_values(p, self._xi, self._eta)
+
+    @property
+    def unknowns_per_disk(self) -> int:
+        return self._A0.shape[0]
+
+    def _inputs(self, centres, frames, radii):
+        """Contiguous (centres, frames, radii) and empty (A, B) for them."""
+        centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
+        frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        n, M = radii.size, self.unknowns_per_disk
+        return centres, frames, radii, np.empty((n * M, n * M)), np.empty((n * M, 6 * n))
+
+    def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B): the Galerkin matrix and the rigid-motion loads (see the module docstring)."""
+        centres, frames, radii, A, B = self._inputs(centres, frames, radii)
+        assemble(centres, frames, radii, self.mu, self._A0, self._mom, self._xi, self._eta, self._w, self._P, A, B)
+        return A, B
+
+    def resistance(self, centres, frames, radii) -> np.ndarray:
+        """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
+        centres, frames, radii, A, B = self._inputs(centres, frames, radii)
+        R = np.empty((B.shape[1], B.shape[1]))
+        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P)
+        if not _resistance(centres, frames, radii, self.mu, *args, A, B, R):
+            raise ValueError(_OVERLAP)
+        return R
+
+    def native_params(self) -> np.ndarray:
+        """The flat array coupled_cfunc reads: K, Q, then the self block, the moments, the rule (xi, eta,
+        w) and the basis at its points."""
+        K, Q = self._P.shape[1], self._P.shape[0]
+        parts = [[K, Q], self._A0.ravel(), self._mom.ravel(), self._xi, self._eta, self._w, self._P.ravel()]
+        return np.ascontiguousarray(np.concatenate(parts), dtype=float)
+
+    def swimmer_twists(self, swimmer, shapes: np.ndarray, rates: np.ndarray, *, workers: int = 2) -> np.ndarray:
+        """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled end to end and
+        split over `workers` threads (the kernel releases the GIL)."""
+        shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
+        rates = np.ascontiguousarray(rates, dtype=float).reshape(-1, 5)
+        out = np.empty((shapes.shape[0], 6))
+        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P)
+        sw = swimmer
+
+        def part(lo, hi):
+            return _swimmer_twists(sw.a, sw.b, sw.l, self.mu, shapes[lo:hi], rates[lo:hi], *args, out[lo:hi])
+
+        cuts = np.linspace(0, shapes.shape[0], max(1, min(workers, shapes.shape[0] // 16)) + 1).astype(int)
+        if cuts.size == 2:
+            ok = [part(0, shapes.shape[0])]
+        else:
+            with concurrent.futures.ThreadPoolExecutor(len(cuts) - 1) as pool:
+                ok = list(pool.map(part, cuts[:-1], cuts[1:]))
+        if not all(ok):
+            raise ValueError(_OVERLAP)
+        return out
+
+
+_OVERLAP = "disks overlap or touch: the Stokes single layer is not positive there"
