@@ -163,12 +163,12 @@ def stream(
 
 def _with_phases(traj: Trajectory, scn: Scenario, name: str, log: Log | None) -> Trajectory:
     """Add a pulsed program's phase index per sample and its waypoint errors (logged)."""
-    from . import maneuvers
+    from . import maneuvers, planner
 
     if not isinstance(scn.program, maneuvers.ManeuverProgram):
         return traj
-    extra = dict(traj.extra, phase=maneuvers.phase_index(scn.program, traj.t))
-    report = maneuvers.waypoint_errors(scn.program, traj.t, traj.position)
+    extra = dict(traj.extra, phase=planner.phase_index(scn.program, traj.t))
+    report = planner.waypoint_errors(scn.program, traj.t, traj.position)
     extra.update(report)
     if report and log is not None:
         for k, (target, err, tol) in enumerate(

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import quadroar_mj as qm
-from quadroar_mj import cli, maneuvers, scenario
+from quadroar_mj import cli, maneuvers, planner, scenario
 from quadroar_mj.checks import ParameterError
 from quadroar_mj.programs import Continuous
 from quadroar_mj.scene import Scene, Wall, box_walls
@@ -157,10 +157,10 @@ def test_every_section_is_checked_at_load_whatever_the_backend(tmp_path, capsys,
         (lambda scn: maneuvers.Pitch(0.3), "revolutions"),
         (lambda scn: maneuvers.Waypoints([[1, 2, 3]], heading=[0, 0, 0]), "heading"),
         (
-            lambda scn: maneuvers.build(scn.swimmer, [{"maneuver": "direct", "stroke": 50.0}], nu_s=1, nu_disk=1),
+            lambda scn: planner.build(scn.swimmer, [{"maneuver": "direct", "stroke": 50.0}], nu_s=1, nu_disk=1),
             "steps[0].stroke",
         ),
-        (lambda scn: maneuvers.build(scn.swimmer, [{"maneuver": "direct", "stroke": 1.0}], nu_s=0, nu_disk=1), "nu_s"),
+        (lambda scn: planner.build(scn.swimmer, [{"maneuver": "direct", "stroke": 1.0}], nu_s=0, nu_disk=1), "nu_s"),
         (lambda scn: Continuous.from_k(omega=1.0, s0=1.0, k=-2), "program.k"),
     ],
 )
@@ -352,7 +352,7 @@ LAYERS = [
     {f"fluids.stokes.{name}" for name in ("discretization", "solver", "images", "wall_rules", "near_wall")},
     {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},
     {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},
-    {"analytic", "maneuvers", "extrapolation"},
+    {"analytic", "maneuvers", "planner", "extrapolation"},
     {"scene"},
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.stepper", "mj.accuracy", "mj.session"},
     {"mj.run", "mj.__init__"},
@@ -361,17 +361,8 @@ LAYERS = [
     {"scenario.gallery", "scenario.__init__"},
     {"backends.base", "backends.analytic", "backends.mujoco", "backends.__init__"},
     {"runner"},
-    {
-        "rendering",
-        "fidelity",
-        "fluids.fidelity",
-        "plots",
-        "sweeps",
-        "envs.core",
-        "envs.vector",
-        "envs.policy",
-        "envs.__init__",
-    },
+    {"rendering", "fidelity", "fluids.fidelity", "plots", "sweeps.spec", "sweeps.store"},
+    {"sweeps.execute", "sweeps.__init__", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
     {"cli.common", "cli.signals"},
     {f"cli.{name}" for name in ("run", "render", "plot", "figures", "compare", "sweep", "follow", "gallery", "demo")},
     {"cli.__init__", "__main__"},
@@ -397,7 +388,7 @@ def _modules() -> dict[str, Path]:
     out.update({f"mj.{p.stem}": p for p in (PACKAGE / "mj").glob("*.py")})
     out["mj.native"] = PACKAGE / "mj" / "native" / "__init__.py"
     out.update({f"envs.{p.stem}": p for p in (PACKAGE / "envs").glob("*.py")})
-    for sub in ("backends", "cli", "scenario", "fluids", "fluids/stokes"):
+    for sub in ("backends", "cli", "scenario", "fluids", "fluids/stokes", "sweeps"):
         out.update({f"{sub.replace('/', '.')}.{p.stem}": p for p in (PACKAGE / sub).glob("*.py")})
     return out
 

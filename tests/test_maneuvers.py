@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from quadroar_mj import analytic, cli, lie, paper, scenario
+from quadroar_mj import analytic, cli, lie, paper, planner, scenario
 from quadroar_mj import maneuvers as M
 from quadroar_mj.mj import run as mb
 from quadroar_mj.programs import Continuous
@@ -74,10 +74,10 @@ def test_reorientation_picks_what_a_plain_search_over_every_choice_picks():
 
 
 def per_cycle(sw, name, stroke, theta0=None, reverse=False, backend="analytic"):
-    planner = M.Planner(sw, nu_s=1.0, nu_disk=1.0)
-    planner.cycle(name, stroke, theta0=theta0, reverse=reverse)
-    planner.cycle(name, stroke, theta0=theta0, reverse=reverse)
-    prog = planner.program()
+    plan = planner.Planner(sw, nu_s=1.0, nu_disk=1.0)
+    plan.cycle(name, stroke, theta0=theta0, reverse=reverse)
+    plan.cycle(name, stroke, theta0=theta0, reverse=reverse)
+    prog = plan.program()
     t = analytic.sample_times(prog, time=prog.times[-1], samples_per_period=8)
     if backend == "analytic":
         traj = analytic.integrate(sw, prog, t)
@@ -157,7 +157,7 @@ def pitch_per_half_turn(sw):
 @pytest.mark.parametrize("sw", GEOMETRIES, ids=["paper", "other"])
 @pytest.mark.parametrize("revolutions", [0.5, 1.0, -0.5])
 def test_pitch_per_revolution(sw, revolutions):
-    prog = M.build(sw, [{"maneuver": "pitch", "revolutions": revolutions}], nu_s=1.0, nu_disk=0.8)
+    prog = planner.build(sw, [{"maneuver": "pitch", "revolutions": revolutions}], nu_s=1.0, nu_disk=0.8)
     t = analytic.sample_times(prog, time=prog.times[-1], samples_per_period=8)
     for backend, rel in (("analytic", 1e-9), ("mujoco", 0.01)):
         traj = analytic.integrate(sw, prog, t) if backend == "analytic" else mb.integrate(sw, prog, t)
@@ -170,7 +170,7 @@ def test_pitch_per_revolution(sw, revolutions):
 
 def test_reorientations_make_no_rigid_body_motion():
     steps = yaml.safe_load((ROOT / "scenarios" / "tour.yaml").read_text())["program"]["steps"]
-    prog = M.build(PAPER, steps, nu_s=1.0, nu_disk=1.0)
+    prog = planner.build(PAPER, steps, nu_s=1.0, nu_disk=1.0)
     disk_phases = [p for p in prog.phases if p.kind in ("park", "D+", "D-")]
     assert len(disk_phases) > 20
     t = analytic.sample_times(prog, time=prog.times[-1], samples_per_period=8)
@@ -186,7 +186,7 @@ def test_reorientations_make_no_rigid_body_motion():
 
 def test_samples_fall_on_every_phase_boundary():
     steps = [{"maneuver": "yaw", "cycles": 1, "stroke": 1.3}, {"maneuver": "pitch", "revolutions": 0.25}]
-    prog = M.build(PAPER, steps, nu_s=0.7, nu_disk=1.3)
+    prog = planner.build(PAPER, steps, nu_s=0.7, nu_disk=1.3)
     t = analytic.sample_times(prog, time=prog.times[-1], samples_per_period=3)
     for p in prog.phases:
         assert np.min(np.abs(t - p.t1)) < 1e-9 * prog.period
@@ -201,12 +201,12 @@ def random_waypoints(seed, n=5):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_path_following_reaches_random_waypoints_in_both_backends(seed):
     points = random_waypoints(seed)
-    prog = M.build(PAPER, [{"waypoints": points, "tolerance": 0.5, "heading": [0, 0, 1]}], nu_s=1.0, nu_disk=1.0)
+    prog = planner.build(PAPER, [{"waypoints": points, "tolerance": 0.5, "heading": [0, 0, 1]}], nu_s=1.0, nu_disk=1.0)
     assert len(prog.waypoints) == 5
     t = analytic.sample_times(prog, time=prog.times[-1], samples_per_period=4)
     for backend in ("analytic", "mujoco"):
         traj = analytic.integrate(PAPER, prog, t) if backend == "analytic" else mb.integrate(PAPER, prog, t)
-        report = M.waypoint_errors(prog, t, traj.position)
+        report = planner.waypoint_errors(prog, t, traj.position)
         assert np.all(report["waypoint_error"] <= 0.5), (backend, report["waypoint_error"])
         if backend == "analytic":
             assert report["waypoint_error"].max() < 1e-5
@@ -216,7 +216,7 @@ def test_path_following_reaches_random_waypoints_in_both_backends(seed):
 
 def test_planner_never_side_slips():
     """Every stroke is a direct one along x1 or a pure turn: V2 never appears."""
-    prog = M.build(PAPER, [{"waypoints": [[0, 6, 0]], "tolerance": 0.5}], nu_s=1.0, nu_disk=1.0)
+    prog = planner.build(PAPER, [{"waypoints": [[0, 6, 0]], "tolerance": 0.5}], nu_s=1.0, nu_disk=1.0)
     kinds = {p.label.split(": ")[-1] for p in prog.phases}
     assert kinds <= {"roll", "yaw", "direct"} and "yaw" in kinds and "direct" in kinds
 

@@ -14,9 +14,10 @@ SOURCES = sorted(PACKAGE.rglob("*.py"))
 MAX_FUNCTION_LINES = 80
 #: A module does one job.
 MAX_MODULE_LINES = 500
-#: Modules still over MAX_MODULE_LINES, with their size when the rule came in: a ratchet. A listed module
+#: Modules over MAX_MODULE_LINES, with their size when the rule came in: a ratchet (empty now: the last,
+#: sweeps.py and maneuvers.py, are the sweeps package and maneuvers.py with planner.py). A listed module
 #: may only shrink; once under the limit it must leave the list, and no new one may join it.
-OVER_MODULE_LINES = {"sweeps.py": 682, "maneuvers.py": 574}
+OVER_MODULE_LINES: dict[str, int] = {}
 #: Functions still over MAX_FUNCTION_LINES, likewise (none: the last, mj.run.integrate at 132 lines, is
 #: mj.accuracy.Refinement's methods now).
 OVER_FUNCTION_LINES: dict[str, int] = {}

@@ -37,7 +37,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .. import catalog, fluids, lie, maneuvers, runner, scene
+from .. import catalog, fluids, lie, maneuvers, planner, runner, scene
 from ..programs import PiecewiseLinear
 from ..swimmer import Swimmer
 
@@ -142,7 +142,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
         self.position, self.quaternion = position, quaternion
         self.time, self.steps = 0.0, 0
         self.heading = None
-        self.planner = maneuvers.Planner(self.swimmer, nu_s=NU_S, nu_disk=NU_DISK, track=False)
+        self.planner = planner.Planner(self.swimmer, nu_s=NU_S, nu_disk=NU_DISK, track=False)
         self._new_task(self.np_random)
         self.stepper.reset(self.position, self.quaternion, self.shape)
         self.path = [self.position.copy()]
@@ -181,12 +181,12 @@ class QuadroarEnv(gym.Env, abc.ABC):
         if not self.action_space.contains(action):
             raise ValueError(f"action must be in 0..{self.action_space.n - 1}, got {action!r}")
         name, reverse = PRIMITIVES[action // 2], bool(action % 2)
-        planner, first = self.planner, len(self.planner.phases)
+        plan, first = self.planner, len(self.planner.phases)
         if name == "pitch":
-            planner.pitch(-0.5 if reverse else 0.5)
+            plan.pitch(-0.5 if reverse else 0.5)
         else:
-            planner.cycle(name, self.stroke, reverse=reverse)  # transverse and roll at their optimum
-        phases = planner.phases[first:]
+            plan.cycle(name, self.stroke, reverse=reverse)  # transverse and roll at their optimum
+        phases = plan.phases[first:]
         times = (*(p.t0 for p in phases), phases[-1].t1)
         shapes = (*(p.shape0 for p in phases), phases[-1].shape1)
         return PiecewiseLinear(times, shapes, unit=2 * math.pi), phases[-1].t1 - self.time

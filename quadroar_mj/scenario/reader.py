@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .. import analytic, checks, fluids, lie, maneuvers, regime
+from .. import analytic, checks, fluids, lie, maneuvers, planner, regime
 from .. import scene as scenes
 from ..checks import ParameterError
 from ..programs import Continuous, PiecewiseLinear, Program
@@ -139,7 +139,7 @@ def _maneuvers(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
         if kind in maneuvers.STEP_KEYS:
             Section(item, path, maneuvers.STEP_KEYS[kind])
     try:
-        return maneuvers.build(
+        return planner.build(
             swimmer, raw, nu_s=sec.data["nu_s"], nu_disk=sec.data["nu_disk"], position=position, quaternion=quaternion
         )
     except ParameterError as err:
