@@ -20,7 +20,7 @@ import quadroar_mj.envs  # noqa: F401 (registers the ids)
 
 
 def single(backend: str, steps: int) -> float:
-    env = gym.make("Quadroar/PointToPoint-v0", backend=backend, max_steps=10**9)
+    env = gym.make("Quadroar/PointToPoint-v0", backend=backend, max_episode_steps=-1)
     env.reset(seed=0)
     env.action_space.seed(0)
     actions = [env.action_space.sample() for _ in range(steps)]
@@ -34,7 +34,7 @@ def single(backend: str, steps: int) -> float:
 
 
 def vector(n: int, steps: int, mode: str) -> float:
-    envs = gym.make_vec("Quadroar/PointToPoint-v0", num_envs=n, vectorization_mode=mode, max_steps=10**9)
+    envs = gym.make_vec("Quadroar/PointToPoint-v0", num_envs=n, vectorization_mode=mode, max_episode_steps=-1)
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (steps // n, n, 5)).astype(np.float32)

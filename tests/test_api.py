@@ -362,7 +362,7 @@ LAYERS = [
     {"backends.base", "backends.analytic", "backends.mujoco", "backends.__init__"},
     {"runner"},
     {"rendering", "fidelity", "fluids.fidelity", "plots", "sweeps.spec", "sweeps.store"},
-    {"sweeps.execute", "sweeps.__init__", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
+    {"sweeps.execute", "sweeps.__init__", "envs.task", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
     {"cli.common", "cli.signals"},
     {f"cli.{name}" for name in ("run", "render", "plot", "figures", "compare", "sweep", "follow", "gallery", "demo")},
     {"cli.__init__", "__main__"},

@@ -152,8 +152,10 @@ def test_the_docs_example_runs():
 def test_the_batched_vector_environment_gives_the_single_environments_transitions():
     """Copy i seeded with seed + i steps exactly as a single environment seeded so, autoresets included."""
     n = 6
-    batched = gym.make_vec("Quadroar/PointToPoint-v0", num_envs=n, vectorization_mode="vector_entry_point", max_steps=5)
-    singles = [gym.make("Quadroar/PointToPoint-v0", max_steps=5) for _ in range(n)]
+    batched = gym.make_vec(
+        "Quadroar/PointToPoint-v0", num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=5
+    )
+    singles = [gym.make("Quadroar/PointToPoint-v0", max_episode_steps=5) for _ in range(n)]
     obs, _ = batched.reset(seed=11)
     for i, env in enumerate(singles):
         np.testing.assert_array_equal(env.reset(seed=11 + i)[0], obs[i])
@@ -256,3 +258,36 @@ def test_quadroar_follow_runs_a_scenarios_waypoints_closed_loop(tmp_path, capsys
     np.testing.assert_allclose(traj.position[-1], [0, 0, 6], atol=0.5)
     code = cli.main(["follow", "tour", "-o", str(out)])
     assert code == 2 and "program.steps[0]" in capsys.readouterr().err
+
+
+def test_episodes_are_cut_by_gymnasiums_time_limit():
+    """gymnasium.make puts a TimeLimit of max_episode_steps around the environment (400 by default, the
+    registry's); the environment itself never truncates."""
+    env = gym.make("Quadroar/PointToPoint-v0", action="discrete", max_episode_steps=3)
+    env.reset(seed=0)
+    flags = [env.step(0)[3] for _ in range(3)]
+    assert flags == [False, False, True]
+    assert gym.spec("Quadroar/PointToPoint-v0").max_episode_steps == core.MAX_EPISODE_STEPS
+    bare = core.PointToPointEnv(action="discrete", goal_distance=(1e3, 1e3))
+    bare.reset(seed=0)
+    assert not any(bare.step(0)[3] for _ in range(4))
+
+
+def test_reset_options_goal_and_lookahead_are_public():
+    """What the closed-loop follower needs is the environments' API: a start pose by reset options, a goal
+    set mid-episode, a primitive planned without committing it."""
+    env = core.PointToPointEnv(action="discrete")
+    q = lie.rpy_to_quat([0.1, 0.2, 0.3])
+    env.reset(seed=0, options={"position": [1.0, 2.0, 3.0], "quaternion": q})
+    assert env.position.tolist() == [1.0, 2.0, 3.0] and np.array_equal(env.quaternion, q)
+    with pytest.raises(ValueError, match="unknown"):
+        env.reset(seed=0, options={"goal": [0, 0, 0]})
+    env.reset(seed=0)
+    env.set_goal([4.0, 0.0, 0.0], 0.25)
+    assert env.goal.tolist() == [4.0, 0.0, 0.0] and env.tolerance == 0.25
+    phases = len(env.planner.phases)
+    looked, duration = env.primitive_program(0, commit=False)
+    assert len(env.planner.phases) == phases  # the episode's plan is untouched
+    committed, same = env.primitive_program(0)
+    assert duration == same and np.array_equal(looked.shapes, committed.shapes)
+    assert len(env.planner.phases) > phases

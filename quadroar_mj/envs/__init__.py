@@ -8,7 +8,7 @@ registered on import::
 
 Ids: Quadroar/PointToPoint-v0, Quadroar/PathFollowing-v0, Quadroar/NearWall-v0. Keyword arguments:
 backend ("analytic" or "mujoco"), fluid (any fluid.model; NearWall: one for walls), action ("continuous"
-or "discrete"), max_steps, render_mode ("rgb_array"), geometry ({a, b, l, ...}), and the task's own.
+or "discrete"), render_mode ("rgb_array"), geometry ({a, b, l, ...}), and the task's own.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ try:
 except ImportError as err:  # pragma: no cover - the envs extra
     raise ImportError("the environments need Gymnasium: pip install 'quadroar-mj[envs]'") from err
 
-from .core import NearWallEnv, PathFollowingEnv, PointToPointEnv, QuadroarEnv  # noqa: F401
+from .core import MAX_EPISODE_STEPS, NearWallEnv, PathFollowingEnv, PointToPointEnv, QuadroarEnv  # noqa: F401
 
 IDS = {
     "Quadroar/PointToPoint-v0": "quadroar_mj.envs.core:PointToPointEnv",
@@ -31,4 +31,6 @@ VECTOR = {"Quadroar/PointToPoint-v0": "quadroar_mj.envs.vector:BatchedPointToPoi
 
 for _id, _entry in IDS.items():
     if _id not in gym.registry:
-        gym.register(id=_id, entry_point=_entry, vector_entry_point=VECTOR.get(_id))
+        gym.register(
+            id=_id, entry_point=_entry, vector_entry_point=VECTOR.get(_id), max_episode_steps=MAX_EPISODE_STEPS
+        )

@@ -25,12 +25,14 @@ Rewards (per step; L = max(l, b))
   NearWall: as PointToPoint, goal along the wall X1 = 15, - 1 for each step in contact with it (MuJoCo:
   the swimmer within the contact skin at some substep, where the wall pushes back; analytic: a step that
   would cross the wall, undone).
-Episodes are cut (truncated) after ``max_steps``.
+Episodes are cut (truncated) after ``max_episode_steps`` (MAX_EPISODE_STEPS by default) by Gymnasium's
+TimeLimit, which ``gymnasium.make`` puts around the environment; an environment made directly runs on.
 """
 
 from __future__ import annotations
 
 import abc
+import copy
 import math
 
 import gymnasium as gym
@@ -40,6 +42,7 @@ from gymnasium import spaces
 from .. import catalog, fluids, lie, maneuvers, planner, runner, scene
 from ..programs import PiecewiseLinear
 from ..swimmer import Swimmer
+from . import task
 
 #: One continuous step: an eighth of the body-link period 2 pi (omega = 1).
 STEP = 2 * math.pi / 8
@@ -50,18 +53,10 @@ STROKE, NU_S, NU_DISK = 2.0, 1.0, 1.0
 PRIMITIVES = tuple(catalog.MANEUVERS)
 #: MuJoCo steps in one continuous step (32 a period).
 STEPS_PER_STEP = 4
-OBS_SIZE = 19
-
-
-def to_body(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """R^T v for rotation matrices (..., 3, 3) and vectors (..., 3), written out so that one environment
-    and a batch of them give the same numbers to the last bit."""
-    return v[..., 0, None] * R[..., 0, :] + v[..., 1, None] * R[..., 1, :] + v[..., 2, None] * R[..., 2, :]
-
-
-def norm(v: np.ndarray) -> np.ndarray:
-    """|v| over the last axis (3), written out for the same reason."""
-    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
+#: Steps an episode lasts at most (Gymnasium's max_episode_steps: its TimeLimit truncates it).
+MAX_EPISODE_STEPS = 400
+OBS_SIZE = task.OBS_SIZE
+to_body, norm = task.to_body, task.norm
 
 
 def _walls(rows) -> tuple:
@@ -84,7 +79,6 @@ class QuadroarEnv(gym.Env, abc.ABC):
         backend: str = "analytic",
         fluid: str = "free_space",
         action: str = "continuous",
-        max_steps: int = 400,
         render_mode: str | None = None,
         geometry: dict | None = None,
         walls=None,
@@ -105,7 +99,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
         if fluid in fluids.BOUNDED and self.walls is None:
             raise ValueError(f"fluid {fluid} needs walls")
         self.stepper = runner.session(backend, self.swimmer, fluid, self.scene, piece=STEP, steps=STEPS_PER_STEP)
-        self.backend, self.fluid_model, self.action_kind, self.max_steps = backend, fluid, action, max_steps
+        self.backend, self.fluid_model, self.action_kind = backend, fluid, action
         if not 0 < stroke <= self.swimmer.stroke_max:
             raise ValueError(
                 f"stroke must be in (0, {self.swimmer.stroke_max:g}] (geometry.stroke_max), got {stroke!r}"
@@ -136,8 +130,18 @@ class QuadroarEnv(gym.Env, abc.ABC):
 
     # -- the Gymnasium API -----------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """options: {"position": [x, y, z], "quaternion": [w, x, y, z]} to start from a pose of one's own
+        (the task's start otherwise; the goal is drawn from it as usual)."""
         super().reset(seed=seed)
         position, quaternion = self._start(self.np_random)
+        options = options or {}
+        unknown = set(options) - {"position", "quaternion"}
+        if unknown:
+            raise ValueError(f"reset options: unknown {sorted(unknown)}; expected position, quaternion")
+        if "position" in options:
+            position = np.array(options["position"], dtype=float).reshape(3)
+        if "quaternion" in options:  # a unit quaternion, scalar first, body to world (as given)
+            quaternion = np.array(options["quaternion"], dtype=float).reshape(4)
         self.shape = np.zeros(5)
         self.position, self.quaternion = position, quaternion
         self.time, self.steps = 0.0, 0
@@ -162,26 +166,25 @@ class QuadroarEnv(gym.Env, abc.ABC):
         reward, terminated = self._reward(before, self.position)
         if contact:
             reward -= self.contact_penalty
-        truncated = not terminated and self.steps >= self.max_steps
-        return self._observation(), float(reward), bool(terminated), bool(truncated), self._info(contact=contact)
+        return self._observation(), float(reward), bool(terminated), False, self._info(contact=contact)
 
     contact_penalty = 0.0
 
     def _rates_program(self, action: np.ndarray):
-        action = np.clip(action, -1.0, 1.0)
-        rates = np.concatenate([[RATE_S * action[0]], RATE_DISK * action[1:]])
-        end = self.shape + STEP * rates
-        end[0] = np.clip(end[0], self.swimmer.stroke_min, self.swimmer.stroke_max)  # the stroke limits
+        end = task.end_shape(self.shape, action, self.swimmer, RATE_S, RATE_DISK, STEP)
         program = PiecewiseLinear((self.time, self.time + STEP), (tuple(self.shape), tuple(end)), unit=2 * math.pi)
         return program, STEP
 
-    def primitive_program(self, action: int):
+    def primitive_program(self, action: int, *, commit: bool = True):
         """One primitive's shape path from the current shape, planned by the maneuver planner (which parks
-        the disks in the maneuver's configuration first, from wherever they are)."""
+        the disks in the maneuver's configuration first, from wherever they are): (program, duration).
+        commit=False plans it on a copy of the planner, leaving the episode's plan as it was (what a
+        policy that looks ahead wants)."""
         if not self.action_space.contains(action):
             raise ValueError(f"action must be in 0..{self.action_space.n - 1}, got {action!r}")
         name, reverse = PRIMITIVES[action // 2], bool(action % 2)
-        plan, first = self.planner, len(self.planner.phases)
+        plan = self.planner if commit else copy.deepcopy(self.planner)
+        first = len(plan.phases)
         if name == "pitch":
             plan.pitch(-0.5 if reverse else 0.5)
         else:
@@ -192,11 +195,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
         return PiecewiseLinear(times, shapes, unit=2 * math.pi), phases[-1].t1 - self.time
 
     def _observation(self) -> np.ndarray:
-        R = lie.quat_to_matrix(self.quaternion)
-        goal = to_body(R, self.goal - self.position)
-        heading = np.zeros(3) if self.heading is None else to_body(R, self.heading)
-        angles = self.shape[1:]
-        return np.concatenate([goal, self.quaternion, self.shape[:1], np.sin(angles), np.cos(angles), heading])
+        return task.observation(self.goal, self.position, self.quaternion, self.shape, self.heading)
 
     def _info(self, contact: bool) -> dict:
         return {
@@ -242,9 +241,7 @@ class PointToPointEnv(QuadroarEnv):
         self.goal_distance, self.tolerance, self.with_heading = goal_distance, tolerance, heading
 
     def _new_task(self, rng):
-        direction = rng.normal(size=3)
-        direction /= np.linalg.norm(direction)
-        self.goal = self.position + rng.uniform(*self.goal_distance) * direction
+        self.goal = task.draw_goal(rng, self.position, self.goal_distance)
         if self.with_heading:
             h = rng.normal(size=3)
             self.heading = h / np.linalg.norm(h)
@@ -255,12 +252,17 @@ class PointToPointEnv(QuadroarEnv):
         if self.heading is None:
             return True
         x1 = lie.quat_to_matrix(self.quaternion)[:, 0]
-        return float(x1 @ self.heading) >= math.cos(math.radians(30))
+        return float(x1 @ self.heading) >= math.cos(task.HEADING_TOLERANCE)
+
+    def set_goal(self, goal, tolerance: float | None = None) -> None:
+        """A new goal (world), and tolerance, mid-episode: the closed-loop waypoint follower's next point."""
+        self.goal = np.array(goal, dtype=float).reshape(3)
+        if tolerance is not None:
+            self.tolerance = float(tolerance)
 
     def _reward(self, before, after):
-        progress = (norm(self.goal - before) - norm(self.goal - after)) / self.length
         reached = self._reached()
-        return progress - 0.01 + (10.0 if reached else 0.0), reached
+        return task.goal_reward(self.goal, before, after, self.length, reached), reached
 
 
 class PathFollowingEnv(QuadroarEnv):
@@ -292,7 +294,7 @@ class PathFollowingEnv(QuadroarEnv):
         gained = arc - self.progress
         self.progress = max(self.progress, arc)
         done = self.arc[-1] - arc < 1.0 and distance < 2.0
-        return (gained - 0.1 * distance) / self.length, done
+        return (gained - task.CURVE_WEIGHT * distance) / self.length, done
 
 
 class NearWallEnv(PointToPointEnv):

@@ -69,20 +69,13 @@ class ClosedLoop:
     def _simulated(self, base) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each primitive run from the measured pose and shape in the environment's fluid: (positions
         (n, 3), attitudes (n, 3, 3), whether it would reach a wall)."""
-        import copy
-
         n = len(self.moves)
         positions, turns, blocked = np.empty((n, 3)), np.empty((n, 3, 3)), np.zeros(n, dtype=bool)
-        saved = base.planner
-        try:
-            for action in range(n):
-                base.planner = copy.deepcopy(saved)
-                program, duration = base.primitive_program(action)
-                self.stepper.reset(base.position, base.quaternion, base.shape)
-                x, q, _, contact = self.stepper.advance(program, base.time, base.time + duration)
-                positions[action], turns[action], blocked[action] = x, lie.quat_to_matrix(q), contact
-        finally:
-            base.planner = saved
+        for action in range(n):
+            program, duration = base.primitive_program(action, commit=False)
+            self.stepper.reset(base.position, base.quaternion, base.shape)
+            x, q, _, contact = self.stepper.advance(program, base.time, base.time + duration)
+            positions[action], turns[action], blocked[action] = x, lie.quat_to_matrix(q), contact
         return positions, turns, blocked
 
     @staticmethod
@@ -173,16 +166,15 @@ def follow(
     env = core.PointToPointEnv(
         action="discrete", backend=backend, fluid=fluid, stroke=stroke, geometry=geometry, walls=walls
     )
-    env.reset(seed=0)
-    env.position, env.quaternion = np.array(position, float), np.array(quaternion, float)
-    env.stepper.reset(env.position, env.quaternion, env.shape)
+    env.reset(seed=0, options={"position": position, "quaternion": quaternion})
     planner = ClosedLoop(env, predict=predict, clearance=clearance)
     errors, cycles = [], []
     samples = [(env.time, env.position.copy(), env.quaternion.copy(), env.shape.copy())]
     contacts = 0
     try:
         for target, tol in zip(targets, tolerances, strict=True):
-            env.goal, env.tolerance, count = target, float(tol), 0
+            env.set_goal(target, float(tol))
+            count = 0
             while count < max_steps and np.linalg.norm(target - env.position) > tol:
                 *_, info = env.step(planner(env))
                 samples.append((env.time, env.position.copy(), env.quaternion.copy(), env.shape.copy()))

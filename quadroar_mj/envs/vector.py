@@ -19,9 +19,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .. import analytic, lie
+from .. import analytic
 from ..swimmer import Swimmer
-from . import core
+from . import core, task
 
 #: The analytic solver's steps per period (analytic.Settings' default): an env step is two Magnus steps.
 STEPS_PER_PERIOD = 16
@@ -38,7 +38,7 @@ class BatchedPointToPoint(VectorEnv):
         *,
         goal_distance=(5.0, 15.0),
         tolerance: float = 1.0,
-        max_steps: int = 400,
+        max_episode_steps: int | None = core.MAX_EPISODE_STEPS,
         geometry: dict | None = None,
         backend: str = "analytic",
         fluid: str = "free_space",
@@ -53,7 +53,9 @@ class BatchedPointToPoint(VectorEnv):
         self.num_envs = int(num_envs)
         self.swimmer = Swimmer(**(geometry or {}))
         self.length = max(self.swimmer.l, self.swimmer.b)
-        self.goal_distance, self.tolerance, self.max_steps = goal_distance, tolerance, max_steps
+        # gymnasium.make_vec passes the registered max_episode_steps; None or -1: no limit (as TimeLimit's)
+        limit = max_episode_steps if max_episode_steps is not None and max_episode_steps > 0 else math.inf
+        self.goal_distance, self.tolerance, self.max_episode_steps = goal_distance, tolerance, limit
         single = core.PointToPointEnv(goal_distance=goal_distance, tolerance=tolerance, geometry=geometry)
         self.single_observation_space = single.observation_space
         self.single_action_space = single.action_space
@@ -71,10 +73,7 @@ class BatchedPointToPoint(VectorEnv):
     def _reset_one(self, i: int) -> None:
         self.position[i], self.quaternion[i] = 0.0, (1.0, 0.0, 0.0, 0.0)
         self.shape[i], self.time[i], self.steps[i] = 0.0, 0.0, 0
-        rng = self.rngs[i]  # as core.PointToPointEnv._new_task
-        direction = rng.normal(size=3)
-        direction /= np.linalg.norm(direction)
-        self.goal[i] = self.position[i] + rng.uniform(*self.goal_distance) * direction
+        self.goal[i] = task.draw_goal(self.rngs[i], self.position[i], self.goal_distance)
 
     def reset(self, *, seed=None, options=None):
         if seed is not None:
@@ -83,21 +82,15 @@ class BatchedPointToPoint(VectorEnv):
         for i in range(self.num_envs):
             self._reset_one(i)
         self._done[:] = False
-        return self._observations(), {"distance": core.norm(self.goal - self.position)}
+        return self._observations(), {"distance": task.norm(self.goal - self.position)}
 
     def _observations(self) -> np.ndarray:
-        R = lie.quat_to_matrix(self.quaternion)
-        goal = core.to_body(R, self.goal - self.position)
-        angles = self.shape[:, 1:]
-        zeros = np.zeros((self.num_envs, 3))
-        return np.concatenate([goal, self.quaternion, self.shape[:, :1], np.sin(angles), np.cos(angles), zeros], axis=1)
+        return task.observation(self.goal, self.position, self.quaternion, self.shape)
 
     def step(self, actions):
-        actions = np.clip(np.asarray(actions, dtype=float).reshape(self.num_envs, 5), -1.0, 1.0)
+        actions = np.asarray(actions, dtype=float).reshape(self.num_envs, 5)
         restart = self._done.copy()
-        rates = np.concatenate([core.RATE_S * actions[:, :1], core.RATE_DISK * actions[:, 1:]], axis=1)
-        end = self.shape + core.STEP * rates
-        end[:, 0] = np.clip(end[:, 0], self.swimmer.stroke_min, self.swimmer.stroke_max)
+        end = task.end_shape(self.shape, actions, self.swimmer, core.RATE_S, core.RATE_DISK, core.STEP)
         before = self.position.copy()
         moving = ~restart
         t1 = self.time + core.STEP
@@ -114,16 +107,15 @@ class BatchedPointToPoint(VectorEnv):
         self.position[moving], self.quaternion[moving], self.shape[moving] = x, q, shape
         self.time[moving] = t1[moving]
         self.steps[moving] += 1
-        progress = (core.norm(self.goal - before) - core.norm(self.goal - self.position)) / self.length
-        reached = core.norm(self.goal - self.position) <= self.tolerance
-        rewards = progress - 0.01 + np.where(reached, 10.0, 0.0)
+        reached = task.norm(self.goal - self.position) <= self.tolerance
+        rewards = task.goal_reward(self.goal, before, self.position, self.length, reached)
         terminated = reached & moving
-        truncated = ~terminated & (self.steps >= self.max_steps) & moving
+        truncated = ~terminated & (self.steps >= self.max_episode_steps) & moving
         for i in np.flatnonzero(restart):
             self._reset_one(i)
         rewards[restart] = 0.0
         self._done = terminated | truncated
-        info = {"distance": core.norm(self.goal - self.position)}
+        info = {"distance": task.norm(self.goal - self.position)}
         return self._observations(), rewards, terminated, truncated, info
 
     def close_extras(self, **kwargs):
