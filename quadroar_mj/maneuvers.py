@@ -18,14 +18,12 @@ so it has no closed forms of its own and works for any geometry.
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import itertools
 import math
-import warnings
 
 import numpy as np
 
-from . import catalog, checks
+from . import catalog, checks, compat
 from .checks import ParameterError
 from .programs import PiecewiseLinear
 
@@ -259,9 +257,7 @@ class ManeuverProgram(PiecewiseLinear):
         return None
 
 
-def __getattr__(name: str):
-    """The planner's names, which lived here, kept for one release: planner.py has them."""
-    if name in ("Planner", "build", "phase_index", "waypoint_errors"):
-        warnings.warn(f"quadroar_mj.maneuvers.{name} moved to quadroar_mj.planner", DeprecationWarning, 2)
-        return getattr(importlib.import_module("quadroar_mj.planner"), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+#: The planner's names, which lived here, kept for one release (with a DeprecationWarning).
+__getattr__ = compat.moved(
+    __name__, dict.fromkeys(("Planner", "build", "phase_index", "waypoint_errors"), "quadroar_mj.planner")
+)

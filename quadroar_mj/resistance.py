@@ -13,13 +13,11 @@ A *wrench* is (F, tau): force and torque, force first.
 
 from __future__ import annotations
 
-import importlib
 import math
-import warnings
 
 import numpy as np
 
-from . import jit
+from . import compat, jit
 from .swimmer import FRONT_SIGN, SIDE_SIGN, Swimmer
 
 # Happel & Brenner (1965) eq. 5-4.29 and the rotation tensor quoted in the paper, section III:
@@ -348,9 +346,4 @@ MOVED = {
     "oseen_cfunc": "quadroar_mj.fluids.oseen",
 }
 
-
-def __getattr__(name: str):
-    if name in MOVED:
-        warnings.warn(f"quadroar_mj.resistance.{name} moved to {MOVED[name]}", DeprecationWarning, 2)
-        return getattr(importlib.import_module(MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = compat.moved(__name__, MOVED)

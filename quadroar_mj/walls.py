@@ -5,14 +5,12 @@ The sphere-factor wall model is fluids/plane_walls.py."""
 
 from __future__ import annotations
 
-import importlib
 import math
-import warnings
 
 import numba
 import numpy as np
 
-from . import jit
+from . import compat, jit
 
 #: Smallest gap the hydrodynamic model sees, in disk radii (lam_perp there is about 21).
 GAP_FLOOR = 0.05
@@ -152,9 +150,4 @@ MOVED = {
     "resistance_cfunc": "quadroar_mj.fluids.plane_walls",
 }
 
-
-def __getattr__(name: str):
-    if name in MOVED:
-        warnings.warn(f"quadroar_mj.walls.{name} moved to {MOVED[name]}", DeprecationWarning, 2)
-        return getattr(importlib.import_module(MOVED[name]), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = compat.moved(__name__, MOVED)

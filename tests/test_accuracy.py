@@ -3,6 +3,7 @@ estimate meets the tolerance, measured against the analytic solver (exact to 1e-
 
 from __future__ import annotations
 
+import itertools
 import warnings
 
 import numpy as np
@@ -106,9 +107,12 @@ def test_progress_is_monotonic_and_ends_at_one():
     traj = mjb.simulate(scn, scn.sample_times(), progress=seen.append, workers=1)
     assert traj.extra["steps_per_period"].size > scn.mujoco.regime.min_runs  # more runs than planned
     assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and 0 < seen[0] <= 1 / 7 + 1e-12
-    # side by side (two threads) the first report comes when the second-finest of the three runs ends, its
-    # share of the work 2/7; one at a time, when the coarsest does (1/7)
-    for workers, first in ((2, 2 / 7), (1, 1 / 7)):
+    # Side by side (two threads) each run reports once, when its one rollout call ends (50 periods are
+    # under a chunk), in an order the threads' scheduling decides: every report is then the share of the
+    # runs done, a sum of their shares 1/7, 2/7, 4/7, whichever ended first. One at a time, the coarsest
+    # reports first (1/7). Neither depends on the machine's speed or load.
+    shares = {sum(c) / 7 for k in range(1, 4) for c in itertools.combinations((1, 2, 4), k)}
+    for workers in (2, 1):
         seen = []
         mb.integrate(
             scn.swimmer,
@@ -118,7 +122,11 @@ def test_progress_is_monotonic_and_ends_at_one():
             workers=workers,
             progress=seen.append,
         )
-        assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0) and 0 < seen[0] <= first + 1e-12, seen
+        assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0), seen
+        first_runs = [v for v in seen if v <= 1.0 + 1e-12][: 3 if workers == 2 else 1]
+        assert all(any(abs(v - share) < 1e-12 for share in shares) for v in first_runs), seen
+        if workers == 1:
+            assert seen[0] == pytest.approx(1 / 7), seen
 
 
 @pytest.mark.parametrize(

@@ -346,7 +346,19 @@ def test_render_from_a_process_that_imported_mujoco_first(tmp_path):
 
 #: Layers, lowest first: a module imports only from its own layer or lower ones.
 LAYERS = [
-    {"checks", "paths", "jit", "lie", "swimmer", "programs", "regime", "provenance", "trajectory", "__init__"},
+    {
+        "checks",
+        "compat",
+        "paths",
+        "jit",
+        "lie",
+        "swimmer",
+        "programs",
+        "regime",
+        "provenance",
+        "trajectory",
+        "__init__",
+    },
     {"paper", "catalog", "resistance", "mobility", "walls"},
     {"fluids.base", "fluids.free_space", "fluids.plane_walls", "fluids.oseen"},
     {f"fluids.stokes.{name}" for name in ("discretization", "solver", "images", "wall_rules", "near_wall")},
@@ -469,3 +481,34 @@ def test_a_session_advanced_piece_by_piece_is_the_run(backend):
             np.testing.assert_allclose(shape, whole.shape[k + 1], rtol=0, atol=1e-9)
     finally:
         session.close()
+
+
+@pytest.mark.parametrize(
+    "old, name, new",
+    [
+        ("quadroar_mj.resistance", "interacting_resistance", "quadroar_mj.mobility"),
+        ("quadroar_mj.resistance", "COUPLED_SIG", "quadroar_mj.jit"),
+        ("quadroar_mj.walls", "wall_factors", "quadroar_mj.fluids.plane_walls"),
+        ("quadroar_mj.maneuvers", "build", "quadroar_mj.planner"),
+        ("quadroar_mj.mj.run", "simulate", "quadroar_mj.backends.mujoco"),
+    ],
+)
+def test_names_that_moved_still_resolve_for_one_release(old, name, new):
+    """The old homes keep the names that moved for one release, with a warning that says where they are."""
+    import importlib
+
+    with pytest.warns(DeprecationWarning, match=f"moved to {new}"):
+        value = getattr(importlib.import_module(old), name)
+    assert value is getattr(importlib.import_module(new), name)
+    assert not hasattr(importlib.import_module(old), "no_such_name")  # anything else: AttributeError
+
+
+def test_old_module_paths_are_the_new_modules():
+    import quadroar_mj.fidelity
+    import quadroar_mj.fluid
+    from quadroar_mj import fluids, stokes, stokes_walls
+    from quadroar_mj.fluids import fidelity
+    from quadroar_mj.fluids.stokes import near_wall, solver
+
+    assert quadroar_mj.fluid is fluids and quadroar_mj.fidelity is fidelity
+    assert stokes.Solver is solver.Solver and stokes_walls.WallSolver is near_wall.WallSolver

@@ -5,9 +5,7 @@ piece by piece); ``simulate`` (a Scenario in MuJoCo) is the MuJoCo backend's
 
 from __future__ import annotations
 
-import importlib
-import warnings
-
+from .. import compat
 from ..regime import DRAGS, MAX_STEPS, WALL_STEPS_PER_PERIOD
 from .accuracy import integrate, report
 from .session import Session
@@ -29,10 +27,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    if name == "simulate":
-        warnings.warn(
-            "quadroar_mj.mj.run.simulate moved to quadroar_mj.backends.mujoco.simulate", DeprecationWarning, 2
-        )
-        return importlib.import_module("quadroar_mj.backends.mujoco").simulate
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = compat.moved(__name__, {"simulate": "quadroar_mj.backends.mujoco"})
