@@ -71,9 +71,13 @@ def vector(key: str, value, length: int) -> np.ndarray:
 def direction(key: str, value) -> np.ndarray:
     """A non-zero 3-vector, made unit."""
     v = vector(key, value, 3)
-    norm = float(np.linalg.norm(v))
-    if not (norm > 0 and math.isfinite(norm)):
-        raise ParameterError(key, f"expected a non-zero direction [x, y, z], got {v.tolist()!r}")
+    with np.errstate(over="ignore", under="ignore"):
+        norm = float(np.linalg.norm(v))
+    if math.isinf(norm) or (norm < 1e-150 and np.abs(v).max() > 0):  # squares that overflow or underflow
+        v = v / np.abs(v).max()
+        norm = float(np.linalg.norm(v))
+    if not norm > 0:
+        raise ParameterError(key, f"expected a non-zero direction [x, y, z], got {np.asarray(value).tolist()!r}")
     return v / norm
 
 

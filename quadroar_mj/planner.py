@@ -31,6 +31,10 @@ from .maneuvers import (
 from .programs import PiecewiseLinear
 from .swimmer import Swimmer
 
+#: The most cycles a program's maneuver steps may plan in all: a guard before planning (about 2 ms a
+#: cycle, each phase followed with the analytic solver), so that a typo cannot plan for hours.
+MAX_CYCLES = 20_000
+
 #: Gauss-Legendre rule for the integral of a twist over a stroke (the integrands are smooth).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 
@@ -77,7 +81,8 @@ class Planner:
 
     # --- signals -----------------------------------------------------------------------------------
     def _append(self, duration: float, shape1: np.ndarray, kind: str, label: str) -> None:
-        if duration <= 1e-12 * max(1.0, self.t):  # nothing to do (the shape is there to rounding)
+        if duration <= 1e-12 * max(1.0, self.t):  # nothing to do: the shape is there to rounding, and the
+            self.shape = np.asarray(shape1, dtype=float).copy()  # next signal starts where this one ends
             return
         phase = Phase(self.t, self.t + duration, tuple(self.shape), tuple(shape1), kind, label, self.step)
         if self.track:
@@ -279,10 +284,17 @@ def build(
             f"expected a non-empty list of steps, each a mapping with maneuver: {', '.join(MANEUVERS)}, "
             "or waypoints: [[x, y, z], ...]",
         )
-    made = []
+    made, cycles = [], 0
     for i, item in enumerate(steps):
         try:
             step = make_step(item)
+            cycles += getattr(step, "cycles", 0)
+            if cycles > MAX_CYCLES:
+                raise ParameterError(
+                    "cycles",
+                    f"the program's steps plan {cycles} cycles up to here; at most {MAX_CYCLES} in all (planning "
+                    "them takes about 2 ms each): plan fewer, or use a continuous program for long runs",
+                )
             if getattr(step, "stroke", None) is not None:
                 sw.check_stroke("stroke", 0.0, step.stroke)
             if isinstance(step, Waypoints):

@@ -512,3 +512,14 @@ def test_old_module_paths_are_the_new_modules():
 
     assert quadroar_mj.fluid is fluids and quadroar_mj.fidelity is fidelity
     assert stokes.Solver is solver.Solver and stokes_walls.WallSolver is near_wall.WallSolver
+
+
+def test_a_direction_of_any_finite_size_is_a_direction():
+    """Issue 30, defect 4: a huge heading overflowed the norm (a numpy warning line, then 'expected a
+    non-zero direction'); every finite non-zero vector is a direction, made unit without overflow."""
+    from quadroar_mj import checks
+
+    for v, unit in (([1e308, 1e308, 1e308], [3**-0.5] * 3), ([1e-200, 0, 0], [1, 0, 0]), ([3, 4, 0], [0.6, 0.8, 0])):
+        np.testing.assert_allclose(checks.direction("heading", v), unit, rtol=1e-15)
+    with pytest.raises(ParameterError, match="heading: expected a non-zero direction"):
+        checks.direction("heading", [0.0, 0.0, 0.0])

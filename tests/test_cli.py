@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -441,3 +442,115 @@ def test_each_option_is_declared_once():
             assert other[1] is action, f"{'/'.join(action.option_strings)}: declared again in {name} ({other[0]})"
     shared = {k[0] for k, (_, a) in seen.items() if sum(a in c._actions for c in sub.choices.values()) > 1}
     assert {("--quiet", "-q"), ("--backend",), ("--set",)} <= shared
+
+
+@pytest.mark.parametrize(
+    "overrides, key",
+    [
+        # issue 30, defect 1: a list where a maneuver's name belongs (a TypeError traceback, exit 1)
+        (["--backend", "mujoco", "--set", "program.steps[0].maneuver=[direct]"], "program.steps[0].maneuver"),
+        # issue 30, defect 3: a million cycles planned without a guard (killed after 30 s)
+        (["--set", "program.steps[0].cycles=1000000"], "program.steps[0].cycles"),
+    ],
+)
+def test_hostile_maneuver_steps_are_one_line_naming_the_key(tmp_path, capsys, overrides, key):
+    start = time.perf_counter()
+    code, _, err = run_cli(["run", "direct", *overrides, "-o", tmp_path / "o.npz", "-q"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and f": {key}: " in err, err
+    assert not (tmp_path / "o.npz").exists() and time.perf_counter() - start < 10
+
+
+def test_the_cycle_guard_counts_every_step():
+    from quadroar_mj import planner
+    from quadroar_mj.checks import ParameterError
+    from quadroar_mj.swimmer import Swimmer
+
+    half = planner.MAX_CYCLES // 2 + 1
+    steps = [{"maneuver": "direct", "stroke": 1.0, "cycles": half}, {"maneuver": "yaw", "stroke": 1.0, "cycles": half}]
+    with pytest.raises(ParameterError, match=r"steps\[1\]\.cycles: the program's steps plan"):
+        planner.build(Swimmer(), steps, nu_s=1.0, nu_disk=1.0)
+
+
+def test_compare_works_where_the_analytic_run_stops_at_a_wall(tmp_path, capsys):
+    """Issue 30, defect 8: compare on a wall scene whose analytic run stops at contact raised a ValueError
+    (519 against 75 samples); both runs are now compared up to the analytic one's stop, and it says so."""
+    data = yaml.safe_load((ROOT / "scenarios" / "corner.yaml").read_text())
+    data["duration"] = {"periods": 8}
+    path = write(tmp_path, data, "corner.yaml")
+    code, out, _ = run_cli(["compare", path, "-o", tmp_path / "cmp", "-q"], capsys)
+    assert code == 0 and "the analytic run stopped at t = " in out, out
+    table = json.loads((tmp_path / "cmp" / "corner_compare.json").read_text())
+    assert table["analytic_stopped"]["reason"] == "a disk reaches a wall"
+    compared, total = map(int, re.search(r"\((\d+) of (\d+) samples\)", out).groups())
+    assert 2 <= table["samples_compared"] == compared < total
+
+
+@pytest.mark.parametrize("signum, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_while_the_output_is_written_stops_it(tmp_path, signum, status):
+    """Issue 30, defect 7: a signal while a large output was written waited for the write (12-16 s) and
+    then exited 0 with the output in place. The write is interrupted at once: the documented status, and
+    nothing left (the atomic write removes its temporary file)."""
+    data = variant("duration.periods", 60_000)
+    data["output"]["samples_per_period"] = 20  # 1.2 million rows of CSV: seconds of writing
+    scn = write(tmp_path, data)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "quadroar_mj", "run", str(scn), "-o", str(tmp_path / "o.csv"), "-q"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while not any(p.name.startswith(".part-") and "check" not in p.name for p in tmp_path.iterdir()):
+        assert proc.poll() is None and time.monotonic() < deadline, "the run ended before its write began"
+        time.sleep(0.005)
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status and "no output written" in err and "Traceback" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
+def test_an_output_the_file_system_refuses_is_one_line(tmp_path):
+    """Issue 30, defect 5: a write beyond the file-size limit (or on a full disk) was an OSError traceback,
+    exit 1. It is one line naming the option and the reason, exit 2, and nothing left."""
+    import resource
+
+    data = variant("duration.periods", 200)
+    scn = write(tmp_path, data)
+    limit = 20_000  # bytes: the npz of 2000 samples is larger
+
+    def small_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "quadroar_mj", "run", str(scn), "-o", str(tmp_path / "o.npz"), "-q"],
+        capture_output=True,
+        text=True,
+        preexec_fn=small_files,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert "--out" in proc.stderr and "cannot be written: File too large" in proc.stderr, proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
+def test_ctrl_c_while_the_planner_plans_stops_it_at_once(tmp_path, capsys, monkeypatch):
+    """Issue 30, defect 6: Ctrl-C while the waypoint planner ran (reading the scenario, no progress to
+    report) took 7.5 s to stop: the planner went on to the end of its plan. It now stops at the signal."""
+    from quadroar_mj import planner
+
+    points = [[40 * (i % 3 - 1), 40 * ((i // 3) % 3 - 1), 40 * ((i // 9) % 3 - 1)] for i in range(27)]
+    program = {"kind": "maneuvers", "nu_s": 1.0, "nu_disk": 1.0, "steps": [{"waypoints": points}]}
+    path = write(tmp_path, {"program": program})
+    real, calls = planner._integrate_phase, []
+
+    def phase(*args, **kwargs):
+        calls.append(None)
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(planner, "_integrate_phase", phase)
+    code, _, err = run_cli(["run", path, "-o", tmp_path / "o.npz", "-q"], capsys)
+    assert code == 130 and "interrupted; no output written" in err, err
+    assert len(calls) <= 4, f"the planner went on for {len(calls)} phases after the signal"
+    assert not (tmp_path / "o.npz").exists()

@@ -355,3 +355,17 @@ def test_a_stroke_at_a_maneuvers_configuration_drives_its_axis(name):
         catalog.MANEUVERS["pitch"].configurations()
     with pytest.raises(ValueError, match="theta0"):
         catalog.MANEUVERS["roll"].configurations()
+
+
+def test_a_stroke_too_short_to_plan_keeps_the_shape_continuous():
+    """Found in this release: sixteen waypoints on a grid 40 apart made the planner cut a remaining stroke
+    of 7e-12, whose S+ phase it skipped (too short to plan) while the S- phase after it started from the
+    stroke, a PlanError ("the body link is at s = 0.0, the signal starts at 6.7e-12"). A skipped phase now
+    leaves the shape where it ends, and the plan reaches every waypoint."""
+    points = [[40 * (i % 3 - 1), 40 * ((i // 3) % 3 - 1), 40 * ((i // 9) % 3 - 1)] for i in range(16)]
+    sw = Swimmer()
+    prog = planner.build(sw, [{"waypoints": points, "tolerance": 0.5}], nu_s=1.0, nu_disk=1.0)
+    t = analytic.sample_times(prog, time=prog.times[-1], samples_per_period=1)
+    traj = analytic.integrate(sw, prog, t)
+    report = planner.waypoint_errors(prog, t, traj.position)
+    assert report["waypoint_error"].max() <= 0.5, report["waypoint_error"]

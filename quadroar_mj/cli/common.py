@@ -139,8 +139,11 @@ def backend(args, scn: scenario.Scenario, reporter: Reporter) -> str:
 
 
 def load(args) -> scenario.Scenario:
-    """The scenario of a command: a path or a gallery name, with the --set overrides."""
-    return scenario.load(args.scenario, overrides(args.set or ()))
+    """The scenario of a command: a path or a gallery name, with the --set overrides. Reading it plans a
+    pulsed program (the waypoint planner, seconds for a long path) with no progress to report: a signal
+    stops it at once."""
+    with Interrupt.immediate():
+        return scenario.load(args.scenario, overrides(args.set or ()))
 
 
 def overrides(items) -> dict:
@@ -171,6 +174,17 @@ def check_file(option: str, path: str, suffixes: tuple[str, ...]) -> Path:
     except OSError as err:
         raise UsageError(f"{option} {path}: cannot be written: {err.strerror or err}") from None
     return out
+
+
+@contextlib.contextmanager
+def writing(option: str, path):
+    """Around the writing of an output: a signal stops it at once (the atomic write leaves nothing), and a
+    write that fails (a full disk, a file-size limit) is one line naming the option, exit status 2."""
+    try:
+        with Interrupt.immediate():
+            yield
+    except OSError as err:
+        raise UsageError(f"{option} {path}: cannot be written: {err.strerror or err}") from None
 
 
 def check_folder(option: str, path: str) -> Path:

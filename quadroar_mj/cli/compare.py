@@ -31,12 +31,19 @@ def main(args) -> int:
     scn = common.load(args)
     an = common.simulate(scn, "analytic", reporter)
     mj = common.simulate(scn, "mujoco", reporter)
+    if "stopped" in an.metadata:  # the analytic solver has no contact: compare up to where it stopped
+        stop = an.metadata["stopped"]
+        print(
+            f"the analytic run stopped at t = {stop['time']:.6g} ({stop['reason']}): both backends are compared "
+            f"up to there ({an.t.size} of {mj.t.size} samples)"
+        )
     cmp, table = comparison(scn, an, mj, str(args.scenario))
     name = Path(args.scenario).stem
     regime, drag = scn.mujoco.regime, scn.mujoco.drag
-    plots.save_figure(plots.compare_plot(cmp, f"{name}: MuJoCo ({drag}) vs analytic"), outdir / f"{name}_compare")
-    with atomic_output(outdir / f"{name}_compare.json") as tmp:
-        tmp.write_text(json.dumps(table, indent=2))
+    with common.writing("-o", outdir):
+        plots.save_figure(plots.compare_plot(cmp, f"{name}: MuJoCo ({drag}) vs analytic"), outdir / f"{name}_compare")
+        with atomic_output(outdir / f"{name}_compare.json") as tmp:
+            tmp.write_text(json.dumps(table, indent=2))
     width = max(map(len, cmp.rates))
     print(
         f"the paper's closed-form rates (isolated disks in free space, stroke {table['stroke_for_rates']:g}) "
@@ -62,9 +69,14 @@ def main(args) -> int:
 
 def comparison(scn, an, mj, source: str):
     """(plots.Comparison, the JSON table) of the two backends' runs of a scenario, with the paper's
-    closed-form rates against what each backend measures in free space at half the stroke."""
+    closed-form rates against what each backend measures in free space at half the stroke. Where the
+    analytic run ended early (a terminal event), over its samples only."""
     from .. import analytic, lie, plots
     from ..mj import accuracy
+
+    n = min(an.t.size, mj.t.size)
+    if not np.array_equal(an.t[:n], mj.t[:n]):
+        raise common.CommandError("the two backends' runs have different sample times: nothing to compare")
 
     size = max(np.ptp(an.position, axis=0).max(), scn.swimmer.a)
     stroke = min(scn.swimmer.l, scn.swimmer.stroke_max) / 2
@@ -77,23 +89,25 @@ def comparison(scn, an, mj, source: str):
         scn.swimmer, stroke, lambda prog, t: accuracy.integrate(scn.swimmer, prog, t, regime=regime, drag=drag)
     )
     cmp = plots.Comparison(
-        t_periods=an.t / scn.program.period,
-        position_error=np.linalg.norm(mj.position - an.position, axis=1) / size,
-        attitude_error=lie.rotation_angle(mj.quaternion, an.quaternion),
+        t_periods=an.t[:n] / scn.program.period,
+        position_error=np.linalg.norm(mj.position[:n] - an.position[:n], axis=1) / size,
+        attitude_error=lie.rotation_angle(mj.quaternion[:n], an.quaternion[:n]),
         rates={k: (closed[k], analytic_rates[k], mujoco_rates[k]) for k in closed},
     )
     table = {
         "scenario": source,
+        "samples_compared": int(n),
+        "analytic_stopped": an.metadata.get("stopped"),
         "orbit_size": float(size),
         "max_position_error_over_size": float(cmp.position_error.max()),
         "max_attitude_error_rad": float(cmp.attitude_error.max()),
         # MuJoCo's own estimates of its errors (extrapolation.Romberg.estimate: from the three runs alone the
         # column below, |T[2][2] - T[2][1]|; with more, the row above, |T[k][2] - T[k-1][2]| / 7)
         "mujoco_error_estimate_over_size": (
-            float(mj.extra["step_error"].max() / size) if "step_error" in mj.extra else None
+            float(mj.extra["step_error"][:n].max() / size) if "step_error" in mj.extra else None
         ),
         "mujoco_attitude_error_estimate_rad": (
-            float(mj.extra["attitude_step_error"].max()) if "attitude_step_error" in mj.extra else None
+            float(mj.extra["attitude_step_error"][:n].max()) if "attitude_step_error" in mj.extra else None
         ),
         "mujoco_tolerance": regime.tolerance,
         "mujoco_steps_per_period": [int(n) for n in mj.extra["steps_per_period"]],

@@ -35,7 +35,7 @@ def main(args) -> int:
         scn = scenario.load(path)
         for backend in backends:
             summary[f"{name}:{backend}"] = _one(scn, backend, outdir, reporter)
-    with atomic_output(outdir / "summary.json") as tmp:
+    with common.writing("--out", outdir / "summary.json"), atomic_output(outdir / "summary.json") as tmp:
         tmp.write_text(json.dumps(summary, indent=2))
     print(f"wrote {outdir / 'summary.json'}")
     return 0
@@ -48,8 +48,9 @@ def _one(scn: scenario.Scenario, backend: str, outdir: Path, reporter: common.Re
     name = Path(scn.source).name
     stem = outdir / f"{Path(name).stem}_{backend}"
     Interrupt.check()
-    traj.save(stem.with_suffix(".npz"))
-    traj.save(stem.with_suffix(".csv"))
+    with common.writing("--out", stem.with_suffix(".npz")):
+        traj.save(stem.with_suffix(".npz"))
+        traj.save(stem.with_suffix(".csv"))
     periods = float(traj.t[-1] / scn.program.period)
     elapsed = traj.metadata["wall_time_s"]
     out = {"periods": periods, "wall_time_s": elapsed, "final_position": traj.position[-1].tolist()}

@@ -73,7 +73,8 @@ def main(args) -> int:
         "steps_in_contact": int(result["contacts"]),
     }
     Interrupt.check()
-    dataclasses.replace(traj, metadata=meta).save(out)
+    with common.writing("-o", out):
+        dataclasses.replace(traj, metadata=meta).save(out)
     for k, (target, err, tol) in enumerate(zip(targets, result["errors"], tolerances, strict=True)):
         verdict = "reached" if err <= tol else "MISSED"
         reporter.log(

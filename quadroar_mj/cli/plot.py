@@ -41,7 +41,8 @@ def main(args) -> int:
     backend = common.backend(args, scn, reporter)
     traj = common.simulate(scn, backend, reporter)
     title = f"{Path(args.scenario).stem} ({backend}, {traj.t[-1] / scn.program.period:.4g} periods)"
-    plots.save_figure(plots.projections(traj, title), out.with_suffix(""), formats=(out.suffix[1:],))
+    with common.writing("-o", out):
+        plots.save_figure(plots.projections(traj, title), out.with_suffix(""), formats=(out.suffix[1:],))
     reporter.log(f"plot: wrote {out}")
     return 0
 
@@ -63,6 +64,7 @@ def _sweep(args, out: Path, reporter: common.Reporter) -> int:
         )
     except ValueError as err:
         raise common.UsageError(str(err)) from None
-    plots.save_figure(fig, out.with_suffix(""), formats=(out.suffix[1:],))
+    with common.writing("-o", out):
+        plots.save_figure(fig, out.with_suffix(""), formats=(out.suffix[1:],))
     reporter.log(f"plot: wrote {out}")
     return 0

@@ -25,7 +25,8 @@ def main(args) -> int:
     common.warm_up(scn, backend, reporter)
     traj = common.simulate(scn, backend, reporter)
     Interrupt.check()  # a Ctrl-C during the last chunk: write nothing
-    traj.save(out)
+    with common.writing("--out", out):
+        traj.save(out)
     x = traj.position[-1]
     reporter.log(
         f"{backend}: {traj.t.size} samples over t = {traj.t[-1]:.6g} "

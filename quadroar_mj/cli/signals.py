@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import signal
 
 
@@ -19,18 +20,31 @@ class Interrupt:
     requested = False
     raised = False
     signum = signal.SIGINT
+    immediate_mode = False
 
     @classmethod
     def reset(cls) -> None:
-        cls.requested = cls.raised = False
+        cls.requested = cls.raised = cls.immediate_mode = False
 
     @classmethod
     def handler(cls, signum, frame):
         if cls.raised:
             return
-        if cls.requested:
+        if cls.requested or cls.immediate_mode:
             cls.raise_now(signum)
         cls.requested, cls.signum = True, signum
+
+    @classmethod
+    @contextlib.contextmanager
+    def immediate(cls):
+        """A block of plain Python work (writing an output) that a signal interrupts at once, not at the
+        next progress update: there is none inside it, and no compiled kernel to return through."""
+        cls.check()
+        cls.immediate_mode = True
+        try:
+            yield
+        finally:
+            cls.immediate_mode = False
 
     @classmethod
     def check(cls):

@@ -136,7 +136,7 @@ def _maneuvers(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
                 "or waypoints: [[x, y, z], ...]",
             )
         kind = "waypoints" if "waypoints" in item else item["maneuver"]
-        if kind in maneuvers.STEP_KEYS:
+        if isinstance(kind, str) and kind in maneuvers.STEP_KEYS:  # else the step's own check names it
             Section(item, path, maneuvers.STEP_KEYS[kind])
     try:
         return planner.build(
