@@ -58,7 +58,8 @@ def check_size(scn: Scenario, backend: str) -> None:
     if not steps <= MAX_STEPS:
         raise ScenarioError(
             key,
-            f"{steps:.3g} solver steps for this duration in the {backend} backend; at most {MAX_STEPS:.0e}: "
+            f"{steps:.3g} solver steps for this duration in the {backend} backend (at the paper model's cost a "
+            f"step, in free space); at most {MAX_STEPS:.0e}: "
             f"shorten the run or lower it{ALLOW}",
             scn.source,
         )

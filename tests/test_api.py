@@ -523,3 +523,20 @@ def test_a_direction_of_any_finite_size_is_a_direction():
         np.testing.assert_allclose(checks.direction("heading", v), unit, rtol=1e-15)
     with pytest.raises(ParameterError, match="heading: expected a non-zero direction"):
         checks.direction("heading", [0.0, 0.0, 0.0])
+
+
+def test_the_step_guard_counts_what_a_step_costs():
+    """Issue 30, defect 11: analytic.steps_per_period 10^6 beside a wall with stokes passed the guard (the
+    step count alone) and ran for hours; the guard counts each step at its fluid model's cost (the
+    Runge-Kutta path near walls, a Stokes solve: FluidModel.analytic_cost), in paper-model steps."""
+    from quadroar_mj import fluids, runner
+
+    free = qm.load("fig4_k2", overrides={"analytic.steps_per_period": 10**6, "duration.periods": 50})
+    runner.check_size(free, "analytic")  # 5e7 paper steps: allowed
+    near = qm.load("wall_stokes", overrides={"analytic.steps_per_period": 10**6})
+    cost = fluids.MODELS["stokes"].analytic_cost[1]
+    assert runner.get_backend("analytic").steps(near)[1] == near.periods * 10**6 * cost
+    with pytest.raises(qm.ScenarioError, match=r"analytic.steps_per_period: .* solver steps .*paper model's cost"):
+        runner.check_size(near, "analytic")
+    for name, cls in fluids.MODELS.items():  # every model says what its steps cost, free and near walls
+        assert all(c >= 1.0 for c in cls.analytic_cost), name

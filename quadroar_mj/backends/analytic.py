@@ -10,7 +10,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .. import analytic
+from .. import analytic, fluids
 from ..scenario import Scenario
 from ..scene import Scene
 from ..swimmer import Swimmer
@@ -37,8 +37,12 @@ class Analytic(Backend):
         return {"steps_per_period": scn.analytic.steps_per_period}
 
     def steps(self, scn, periods=None):
+        """The run's steps counted at the cost of its fluid model's step (FluidModel.analytic_cost: the
+        Runge-Kutta path near walls, Stokes solves), in steps of the paper's model."""
         periods = scn.periods if periods is None else periods
-        return "analytic.steps_per_period", periods * scn.analytic.steps_per_period
+        free, bounded = fluids.MODELS[scn.fluid_model].analytic_cost
+        cost = bounded if scn.has_walls else free
+        return "analytic.steps_per_period", periods * scn.analytic.steps_per_period * cost
 
     def integrate(self, scn, t, *, progress, log):
         try:

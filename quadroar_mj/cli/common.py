@@ -142,6 +142,8 @@ def load(args) -> scenario.Scenario:
     """The scenario of a command: a path or a gallery name, with the --set overrides. Reading it plans a
     pulsed program (the waypoint planner, seconds for a long path) with no progress to report: a signal
     stops it at once."""
+    import mujoco  # noqa: F401 (reading a scene imports it: a signal must not land in its C initialisation)
+
     with Interrupt.immediate():
         return scenario.load(args.scenario, overrides(args.set or ()))
 

@@ -49,6 +49,10 @@ class FluidModel(abc.ABC):
     applies: Bounds = Bounds.ANY
     #: Whether it takes fluid.resolution (its own check_resolution says which values).
     takes_resolution: bool = False
+    #: What one step of the analytic solver costs with this model, in steps of the paper's model in free
+    #: space (the Magnus path): (in free space, near walls), measured (scripts/bench_analytic.py's
+    #: machine: 5.7 us a paper step). The size guard counts a run's steps at these costs.
+    analytic_cost: tuple[float, float] = (1.0, 17.0)
 
     @classmethod
     def from_settings(cls, mu: float, walls=None, resolution: int | None = None) -> FluidModel:

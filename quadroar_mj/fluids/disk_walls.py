@@ -160,6 +160,7 @@ class DiskWalls(WallModel):
     they would rival the disks' own mobilities). Coupled and pose dependent."""
 
     name = "disk_walls"
+    analytic_cost = (23.0, 23.0)
     coupled = True
 
     def __init__(self, mu: float, walls):

@@ -75,6 +75,7 @@ class Oseen(FluidModel):
     """
 
     name = "oseen"
+    analytic_cost = (11.0, 11.0)
     coupled = True
     applies = Bounds.FREE
 

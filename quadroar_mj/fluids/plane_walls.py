@@ -144,6 +144,7 @@ class PlaneWalls(WallModel):
     dependent, block diagonal)."""
 
     name = "walls"
+    analytic_cost = (16.0, 16.0)
 
     def __init__(self, mu: float, walls):
         super().__init__(mu, walls)

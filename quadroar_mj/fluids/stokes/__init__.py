@@ -58,6 +58,7 @@ class Stokes(FluidModel):
     """
 
     name = "stokes"
+    analytic_cost = (25.0, 170.0)  # near walls at the default degree (6): one resistance is ~160 us
     coupled = True
     takes_resolution = True
 
