@@ -554,3 +554,29 @@ def test_ctrl_c_while_the_planner_plans_stops_it_at_once(tmp_path, capsys, monke
     assert code == 130 and "interrupted; no output written" in err, err
     assert len(calls) <= 4, f"the planner went on for {len(calls)} phases after the signal"
     assert not (tmp_path / "o.npz").exists()
+
+
+@pytest.mark.parametrize(
+    "scenario_text, overrides, key",
+    [
+        # issue 30, defect 9: SI lengths at the micro scale gave a MuJoCo swimmer that never moved, exit 0
+        (
+            "geometry: {a: 1.0e-6, b: 5.0e-6, l: 5.0e-6}\nfluid: {mu: 1.0e-3}\n"
+            "program: {kind: continuous, omega: 62.83185307179586, s0: 1.0e-6, k: 2}\nduration: {periods: 2}\n",
+            [],
+            "geometry.a",
+        ),
+        # issue 30, defect 4: a huge mass with light inertia: MuJoCo's own warning line came first
+        (
+            PROGRAM + "duration: {periods: 1}\n",
+            ["--set", "mujoco.disk_mass=1e300", "--set", "mujoco.inertia=light", "--set", "mujoco.drag=actuators"],
+            "mujoco",
+        ),
+    ],
+)
+def test_a_mujoco_model_outside_what_mujoco_resolves_is_one_line(tmp_path, capfd, scenario_text, overrides, key):
+    """capfd: MuJoCo's own warnings are printed by its C library, below Python's sys.stdout."""
+    scn = write(tmp_path, scenario_text)
+    code, out, err = run_cli(["run", scn, "--backend", "mujoco", *overrides, "-o", tmp_path / "o.npz", "-q"], capfd)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and f": {key}: " in err, err
+    assert "WARNING" not in out + err and not (tmp_path / "o.npz").exists()

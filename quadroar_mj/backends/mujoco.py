@@ -63,7 +63,7 @@ class MuJoCo(Backend):
         try:
             return Outcome(simulate(scn, t, progress=progress, log=log))
         except regime.RegimeError as err:
-            raise ScenarioError("mujoco", str(err), scn.source) from None
+            raise ScenarioError(err.key, str(err), scn.source) from None
 
     def stream(self, scn, t, every) -> Iterator[Trajectory]:
         from ..mj import stepper

@@ -27,6 +27,9 @@ the swimmer is launched. With the armature the contact force is the one the step
 
 from __future__ import annotations
 
+import contextlib
+import warnings
+
 import mujoco
 import numpy as np
 
@@ -41,7 +44,35 @@ ST_ERROR = 0.1
 
 
 class RegimeError(ValueError):
-    """The run's settings leave the regime the backend models (a setting of the scenario's mujoco section)."""
+    """The run's settings leave the regime the backend models: key, the scenario key to change (the
+    mujoco section unless said otherwise)."""
+
+    def __init__(self, message: str, key: str = "mujoco"):
+        super().__init__(message)
+        self.key = key
+
+
+@contextlib.contextmanager
+def engine_warnings():
+    """MuJoCo's own warnings while a model is built and checked, collected into the list this yields:
+    the engine's (mju_warning, printed on stdout by default) and the compiler's (Python warnings from
+    MjSpec.compile). The engine's handler that was installed before is put back (it is process-global,
+    like MuJoCo's callbacks); the Python warnings filter too (warnings.catch_warnings: main thread)."""
+    previous = mujoco.get_mju_user_warning()
+    seen: list[str] = []
+    mujoco.set_mju_user_warning(seen.append)
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            yield seen
+        seen.extend(str(w.message) for w in caught)
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+#: The smallest disk mass or rotational inertia a run may have: MuJoCo takes anything below mjMINVAL
+#: (1e-15) for zero, and the swimmer then does not move (mjWARN_INERTIA); with a margin.
+MIN_INERTIA = 1e-12
 
 
 class RegimeWarning(UserWarning):

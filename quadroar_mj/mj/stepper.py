@@ -92,32 +92,53 @@ def prepare(
     coarse = gap / max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
     dt = coarse / refine
     shape0, _ = program.shape(t[:1])
-    built = build.build(
-        sw,
-        fluid,
-        timestep=dt,
-        regime=regime,
-        drag=drag,
-        initial=(position, quaternion, shape0[0]),
-        scene=scene,
-        contact_step=program.period / settings.CONTACT_STEPS_PER_PERIOD,
-        textures=False,  # a simulation's model is never rendered (rendering.Replay builds its own)
-    )
-    stokes = mjregime.stokes_number(built.model, fluid, program.period)
-    _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
-    turn = float(np.abs(rates[..., 1:]).max()) * dt
-    # the farthest a rim point moves in one step relative to the frame centre: flange plus rim speed
-    travel = float(np.max(np.abs(rates[..., 0]) + sw.a * np.abs(rates[..., 1:]).max(axis=-1))) * dt
-    notes = mjregime.regime_notes(
-        stokes,
-        steps_per_period=round(program.period / dt),
-        max_disk_turn=turn,
-        inertia=built.inertia,
-        contact=(travel, regime.contact_margin * sw.a) if walled(scene) else None,
-    )
-    for note in notes:
+    # MuJoCo's own warnings while the model is built and checked are collected: where the regime is
+    # refused they are not printed (its error says it in one line), else each is reported once, as a line
+    with mjregime.engine_warnings() as engine:
+        built = build.build(
+            sw,
+            fluid,
+            timestep=dt,
+            regime=regime,
+            drag=drag,
+            initial=(position, quaternion, shape0[0]),
+            scene=scene,
+            contact_step=program.period / settings.CONTACT_STEPS_PER_PERIOD,
+            textures=False,  # a simulation's model is never rendered (rendering.Replay builds its own)
+        )
+        check_scale(built, sw)
+        stokes = mjregime.stokes_number(built.model, fluid, program.period)
+        _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
+        turn = float(np.abs(rates[..., 1:]).max()) * dt
+        # the farthest a rim point moves in one step relative to the frame centre: flange plus rim speed
+        travel = float(np.max(np.abs(rates[..., 0]) + sw.a * np.abs(rates[..., 1:]).max(axis=-1))) * dt
+        notes = mjregime.regime_notes(
+            stokes,
+            steps_per_period=round(program.period / dt),
+            max_disk_turn=turn,
+            inertia=built.inertia,
+            contact=(travel, regime.contact_margin * sw.a) if walled(scene) else None,
+        )
+    for note in [*(f"building the MuJoCo model: {m}" for m in dict.fromkeys(engine)), *notes]:
         warnings.warn(note, mjregime.RegimeWarning, stacklevel=2)
     return Run(built, fluid, regime, program.period, coarse, refine, stokes, tuple(notes))
+
+
+def check_scale(built: build.Built, sw: Swimmer) -> None:
+    """Refuse a run whose disks' mass or rotational inertia falls below what MuJoCo resolves
+    (mjregime.MIN_INERTIA): at the micro scale in SI units the inertia matched to the drag goes as
+    mu a^3 dt, and MuJoCo takes it for zero, so the swimmer would not move (a silent wrong result)."""
+    m = built.model
+    bodies = m.site_bodyid[drag.find_disks(m).site_ids]
+    smallest = float(min(m.body_mass[bodies].min(), m.body_inertia[bodies].min()))
+    if not smallest >= mjregime.MIN_INERTIA:
+        raise mjregime.RegimeError(
+            f"{sw.a:g} with viscosity {sw.mu:g}: the disks' {built.inertia} inertia is {smallest:.3g}, below "
+            f"what MuJoCo resolves ({mjregime.MIN_INERTIA:g}), and the swimmer would not move. MuJoCo needs "
+            "lengths, viscosity and time near 1: give the scenario in units of the disk radius, the viscosity "
+            "and the stroke period (the motion scales exactly; the analytic backend takes any scale)",
+            key="geometry.a",
+        )
 
 
 def walled(scene) -> bool:
