@@ -55,8 +55,6 @@ PRIMITIVES = tuple(catalog.MANEUVERS)
 STEPS_PER_STEP = 4
 #: Steps an episode lasts at most (Gymnasium's max_episode_steps: its TimeLimit truncates it).
 MAX_EPISODE_STEPS = 400
-OBS_SIZE = task.OBS_SIZE
-to_body, norm = task.to_body, task.norm
 
 
 def _walls(rows) -> tuple:
@@ -201,7 +199,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
         return {
             "position": self.position.copy(),
             "quaternion": self.quaternion.copy(),
-            "distance": float(norm(self.goal - self.position)),
+            "distance": float(task.norm(self.goal - self.position)),
             "time": self.time,
             "contact": contact,
         }
@@ -247,7 +245,7 @@ class PointToPointEnv(QuadroarEnv):
             self.heading = h / np.linalg.norm(h)
 
     def _reached(self) -> bool:
-        if norm(self.goal - self.position) > self.tolerance:
+        if task.norm(self.goal - self.position) > self.tolerance:
             return False
         if self.heading is None:
             return True
