@@ -167,22 +167,20 @@ def _disk_poses(x, q, b, l, shape, Q, centres, frames):
                 frames[n, i, j] = Q[i, 0] * body[0, j] + Q[i, 1] * body[1, j] + Q[i, 2] * body[2, j]
 
 
+@jit.kernel
+def _disk_poses_many(x, q, b, l, shape, centres, frames):
+    """_disk_poses at each of M poses x (M, 3), q (M, 4) and shapes (M, 5)."""
+    Q = np.empty((3, 3))
+    for k in range(x.shape[0]):
+        _disk_poses(x[k], q[k], b, l, shape[k], Q, centres[k], frames[k])
+
+
 def disk_poses(swimmer: Swimmer, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """The disks' world centres (N, 4, 3) and frames (N, 4, 3, 3) along a trajectory."""
     n = traj.t.size
     centres, frames = np.empty((n, 4, 3)), np.empty((n, 4, 3, 3))
-    Q = np.empty((3, 3))
-    for k in range(n):
-        _disk_poses(
-            np.ascontiguousarray(traj.position[k]),
-            np.ascontiguousarray(traj.quaternion[k]),
-            swimmer.b,
-            swimmer.l,
-            np.ascontiguousarray(traj.shape[k]),
-            Q,
-            centres[k],
-            frames[k],
-        )
+    as_c = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+    _disk_poses_many(as_c(traj.position), as_c(traj.quaternion), swimmer.b, swimmer.l, as_c(traj.shape), centres, frames)
     return centres, frames
 
 

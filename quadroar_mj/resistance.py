@@ -309,17 +309,28 @@ def body_twist(swimmer: Swimmer, shape, rates) -> np.ndarray:
 
 
 def disk_twists(swimmer: Swimmer, shape, rates, twist) -> np.ndarray:
-    """Each disk's twist (v_n, w_n) in body components, (4, 6), for a body twist (V, W)."""
+    """Each disk's twist (v_n, w_n) in body components, (..., 4, 6), for body twists (V, W) (..., 6) at
+    shape states (..., 5) with rates (..., 5): v_n = V + W x r_n + s' (front sign) i1, w_n = W + th_n' i2."""
     shape = np.asarray(shape, dtype=float)
     rates = np.asarray(rates, dtype=float)
     twist = np.asarray(twist, dtype=float)
-    r = swimmer.disk_positions(shape[0])
-    out = np.empty((4, 6))
-    out[:, :3] = twist[:3] + np.cross(twist[3:], r)
-    out[:, 0] += FRONT_SIGN * rates[0]
-    out[:, 3:] = twist[3:]
-    out[:, 4] += rates[1:]
+    r = swimmer.disk_positions(shape[..., 0])
+    V, W = twist[..., None, :3], twist[..., None, 3:]
+    lead = np.broadcast_shapes(shape.shape[:-1], rates.shape[:-1], twist.shape[:-1])
+    out = np.empty(lead + (4, 6))
+    out[..., :3] = V + np.cross(W, r)
+    out[..., 0] += FRONT_SIGN * rates[..., None, 0]
+    out[..., 3:] = W
+    out[..., 4] += rates[..., 1:]
     return out
+
+
+@jit.kernel
+def twists_from_blocks(b, l, shapes, rates, R, out):
+    """Body twists (M, 6) for M shape states (M, 5) with rates (M, 5) and the disks' body-frame resistance
+    blocks R (M, 4, 6, 6): twist_from_blocks at each."""
+    for m in range(shapes.shape[0]):
+        twist_from_blocks(b, l, shapes[m], rates[m], R[m], out[m])
 
 
 def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:

@@ -204,7 +204,8 @@ def test_size_guards_refuse_before_work_and_allow_large_lifts_them(monkeypatch):
     monkeypatch.setattr(provenance, "available_memory", lambda: 2**20)
     small = qm.load("fig4_k2", overrides={"duration.periods": 200, "output.samples_per_period": 100})
     assert runner.memory(small, "mujoco") == 200 * 100 * qm.BACKENDS["mujoco"].bytes_per_sample
-    refused(small, "mujoco", r"duration: the mujoco run needs about 0.0191 GiB for its 2e\+04 samples")
+    gib = 200 * 100 * qm.BACKENDS["mujoco"].bytes_per_sample / 2**30
+    refused(small, "mujoco", rf"duration: the mujoco run needs about {gib:.3g} GiB for its 2e\+04 samples")
     allowed = small.with_overrides({"output.allow_large": True})
     assert allowed.allow_large and qm.loads(allowed.to_yaml()) == allowed
     assert runner.run(allowed.with_overrides({"duration.periods": 2}), "analytic").t.size == 201
@@ -364,7 +365,7 @@ LAYERS = [
     {f"fluids.stokes.{name}" for name in ("discretization", "solver", "images", "wall_rules", "near_wall")},
     {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},
     {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},
-    {"analytic", "maneuvers", "planner", "extrapolation"},
+    {"analytic", "forces", "maneuvers", "planner", "extrapolation"},
     {"scene"},
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.stepper", "mj.accuracy", "mj.session"},
     {"mj.run", "mj.__init__"},

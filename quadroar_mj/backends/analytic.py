@@ -6,11 +6,12 @@ to it (``Event("contact", t)``), as solve_ivp ends at a terminal event.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 
 import numpy as np
 
-from .. import analytic, fluids
+from .. import analytic, fluids, forces
 from ..scenario import Scenario
 from ..scene import Scene
 from ..swimmer import Swimmer
@@ -18,8 +19,8 @@ from ..trajectory import Trajectory
 from .base import Backend, Event, Outcome, RunError, contact_hint, session_fluid
 
 #: A run's peak memory per sample, measured with tracemalloc (Fig. 5(a), 4e5 samples, run and saved):
-#: 190 B; with a margin.
-BYTES_PER_SAMPLE = 256
+#: 414 B (190 B before the disks' loads, two (N, 4, 3) arrays); with a margin.
+BYTES_PER_SAMPLE = 512
 #: The most points an analytic sweep task runs in one go (the batch a worker gets): a task costs about
 #: 14 ms of Zarr writes and scheduling, 0.2 ms a point at 64 points (2-3 % of a 100-period point).
 BATCH = 64
@@ -76,17 +77,28 @@ def fluid(scn: Scenario):
 def from_pose(scn: Scenario, t, position, quaternion, fluid_model, progress=None) -> Trajectory:
     """The scenario's motion over t from a pose (a run's start, or where a stream's last piece ended);
     the scene's walls bound the swimmer: the solver stops where a disk would cross one (ContactError)."""
-    return analytic.integrate(
-        scn.swimmer,
-        scn.program,
-        t,
-        position=position,
-        quaternion=quaternion,
-        settings=scn.analytic,
-        progress=progress,
-        fluid=fluid_model,
-        boundaries=scn.scene.boundaries,
-    )
+    try:
+        traj = analytic.integrate(
+            scn.swimmer,
+            scn.program,
+            t,
+            position=position,
+            quaternion=quaternion,
+            settings=scn.analytic,
+            progress=progress,
+            fluid=fluid_model,
+            boundaries=scn.scene.boundaries,
+        )
+    except analytic.ContactError as err:
+        if err.trajectory is not None:
+            err.trajectory = _with_loads(scn, err.trajectory, fluid_model)
+        raise
+    return _with_loads(scn, traj, fluid_model)
+
+
+def _with_loads(scn: Scenario, traj: Trajectory, fluid_model) -> Trajectory:
+    """The trajectory with each disk's fluid force and torque (forces.analytic_loads)."""
+    return dataclasses.replace(traj, extra={**traj.extra, **forces.analytic_loads(scn.swimmer, fluid_model, traj, scn.program)})
 
 
 class Session:

@@ -20,8 +20,9 @@ from ..trajectory import Trajectory
 from .base import Backend, Outcome, check_trajectory, session_fluid
 
 #: A run's peak memory per sample, measured with tracemalloc (Fig. 5(a), 4e5 samples, run and saved):
-#: 650 B, its Romberg table included; with a margin.
-BYTES_PER_SAMPLE = 1024
+#: 1570 B, its Romberg table and the disks' loads (and the joint velocities they are computed from) of
+#: each run included (650 B before the loads); with a margin.
+BYTES_PER_SAMPLE = 2048
 #: MuJoCo's native steps per second on one core (scripts/bench_mujoco.py: 200k-280k), for estimates.
 STEPS_PER_SECOND = 2e5
 

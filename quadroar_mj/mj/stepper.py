@@ -186,6 +186,10 @@ def qpos_of(m: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
     return states[..., 1 : 1 + m.nq]
 
 
+def qvel_of(m: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
+    return states[..., 1 + m.nq : 1 + m.nq + m.nv]
+
+
 def pose_and_shape(built: build.Built, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Rows of qpos (N, nq) as position (N, 3), unit quaternion (N, 4) and shape (N, 5): s the mean of the
     two body-link slides, then the four disk hinges."""
@@ -236,15 +240,17 @@ class stepping:
         self.run, self.program, self.t, self.registered = run, program, t, registered
         m = run.built.model
         self.qpos = np.empty((t.size, m.nq))
+        self.qvel = np.empty((t.size, m.nv))
         self.state = initial_state(run.built, program, t[0], position, quaternion)
         self.qpos[0] = qpos_of(m, self.state)
+        self.qvel[0] = qvel_of(m, self.state)
         self.data = mujoco.MjData(m)
         self.contacts = ContactLog(m, t.size)
         self.dt = m.opt.timestep
 
     def __iter__(self):
         run, program, t = self.run, self.program, self.t
-        m, data, qpos, contacts = run.built.model, self.data, self.qpos, self.contacts
+        m, data, qpos, qvel, contacts = run.built.model, self.data, self.qpos, self.qvel, self.contacts
         state = self.state
         callback = drag.drag_callback(run.built, run.fluid)
         subs = substeps(run, t)
@@ -287,7 +293,8 @@ class stepping:
                                 sensordata=sensors[:, k : k + n],
                                 skip_checks=True,
                             )
-                        qpos[i + 1 : j + 1] = qpos_of(m, states[0, k + np.cumsum(subs[i:j]) - 1])
+                        reached = states[0, k + np.cumsum(subs[i:j]) - 1]
+                        qpos[i + 1 : j + 1], qvel[i + 1 : j + 1] = qpos_of(m, reached), qvel_of(m, reached)
                         state = states[0, k + n - 1].copy()
                         k += n
                         i = j
@@ -315,6 +322,8 @@ class stepping:
             "timestep": np.array(self.dt),
         }
         extra.update(self.contacts.arrays())
+        if run.built.drag != "none":
+            extra.update(drag.sample_loads(run.built.model, run.fluid, self.qpos, self.qvel))
         extra["mujoco_warnings"] = warning_counts(self.data)
         return dataclasses.replace(whole, extra=extra)
 
