@@ -2,6 +2,11 @@
      backend records per step (npz arrays wall_gap and contact_force). A new scene with walls includes this
      file and adds plane geoms named wall* of class "wall", their z axis pointing into the fluid. -->
 <mujoco model="walls">
+  <asset>
+    <texture name="wall_grid" type="2d" builtin="checker" rgb1="0.78 0.8 0.78" rgb2="0.72 0.74 0.72"
+             width="256" height="256" mark="edge" markrgb="0.35 0.38 0.4"/>
+    <material name="wall" texture="wall_grid" texrepeat="1 1" texuniform="true" reflectance="0" rgba="1 1 1 1"/>
+  </asset>
   <default>
     <default class="wall">
       <!-- Overdamped contact for an inertia-free swimmer: frictionless (in a viscous fluid a lubricating
@@ -11,8 +16,10 @@
            and, to match it, the solimp width and a time constant of at least 2 steps for each run.
            Walls collide with the swimmer's collision geoms only (conaffinity 2); quadroar_mj.mj.build
            compiles those contacts as contact pairs, the ones MuJoCo's search would find. -->
+      <!-- Drawn solid (opaque, a grid of lines one plane-size spacing apart, the geom's third size), so
+           that a video shows where the walls are; the renderer adds their normals and marks contacts. -->
       <geom type="plane" contype="0" conaffinity="2" priority="1" solimp="0.3 0.999 0.2" solref="0.02 1"
-            condim="1" rgba="0.75 0.85 0.95 0.25" group="1"/>
+            condim="1" material="wall" group="1"/>
     </default>
   </default>
 

@@ -9,6 +9,7 @@ The public API (README, "From Python")::
     traj = qm.run(scn, backend="analytic")         # or "mujoco"; a Trajectory with its metadata
     traj.save("fig8.npz")                          # .npz or .csv; qm.Trajectory.load reads them back
     qm.render(scn, "fig8.mp4", max_frames=200)     # or a Trajectory; offscreen, .mp4 or .gif
+    fig = qm.plot("fig8.npz")                      # a matplotlib figure of a saved run (or a scenario)
     ds = qm.sweep("fig4_k2", "k2.zarr", axes={"geometry.b": [4, 5, 6]})   # an xarray Dataset (Dask, Zarr)
 
 Names are imported on first use, so that ``import quadroar_mj`` stays cheap (and imports no mujoco).
@@ -29,6 +30,7 @@ _API = {
     "Trajectory": ("trajectory", "Trajectory"),
     "Scene": ("scene", "Scene"),
     "render": ("rendering", "video"),
+    "plot": ("trajectory_plots", "plot"),
     "sweep": ("sweeps", "sweep"),
     "open_sweep": ("sweeps", "open_dataset"),
     "RenderError": ("rendering", "RenderError"),

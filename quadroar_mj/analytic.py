@@ -180,7 +180,9 @@ def disk_poses(swimmer: Swimmer, traj: Trajectory) -> tuple[np.ndarray, np.ndarr
     n = traj.t.size
     centres, frames = np.empty((n, 4, 3)), np.empty((n, 4, 3, 3))
     as_c = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
-    _disk_poses_many(as_c(traj.position), as_c(traj.quaternion), swimmer.b, swimmer.l, as_c(traj.shape), centres, frames)
+    _disk_poses_many(
+        as_c(traj.position), as_c(traj.quaternion), swimmer.b, swimmer.l, as_c(traj.shape), centres, frames
+    )
     return centres, frames
 
 

@@ -13,17 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from . import trajectory_plots
 from .swimmer import Swimmer
-from .trajectory import Trajectory, atomic_output
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from .trajectory import atomic_output
+from .trajectory_plots import pyplot
 
 
 def save_figure(fig, stem: Path, formats=("png", "svg")) -> list[Path]:
@@ -33,27 +26,8 @@ def save_figure(fig, stem: Path, formats=("png", "svg")) -> list[Path]:
         with atomic_output(path) as tmp:
             fig.savefig(tmp, format=fmt, dpi=120)
         paths.append(path)
-    _pyplot().close(fig)
+    pyplot().close(fig)
     return paths
-
-
-def projections(traj: Trajectory, title: str = ""):
-    """3D view and the (X1, X3), (X2, X3), (X1, X2) projections of a trajectory."""
-    plt = _pyplot()
-    x = traj.position
-    fig = plt.figure(figsize=(13, 3.6))
-    ax = fig.add_subplot(1, 4, 1, projection="3d")
-    ax.plot(x[:, 0], x[:, 1], x[:, 2], lw=0.4)
-    ax.set_xlabel("$X_1$"), ax.set_ylabel("$X_2$"), ax.set_zlabel("$X_3$")
-    for k, (i, j) in enumerate(((0, 2), (1, 2), (0, 1)), start=2):
-        a = fig.add_subplot(1, 4, k)
-        a.plot(x[:, i], x[:, j], lw=0.5)
-        a.plot(x[:1, i], x[:1, j], "ko", ms=3)
-        a.set_xlabel(f"$X_{i + 1}$"), a.set_ylabel(f"$X_{j + 1}$")
-        a.set_aspect("equal", adjustable="datalim")
-    fig.suptitle(title)
-    fig.tight_layout()
-    return fig
 
 
 # --- maps of a sweep -----------------------------------------------------------------------------
@@ -75,7 +49,7 @@ def atlas(
     paper's model)."""
     import json
 
-    plt = _pyplot()
+    plt = pyplot()
     if var not in ds.data_vars:
         raise ValueError(f"no quantity {var!r} in this sweep; it has {', '.join(sorted(ds.data_vars))}")
     dims = [a["name"] for a in json.loads(ds.attrs["axes"])]
@@ -138,7 +112,7 @@ def paper_figures(scenario_dir: Path, outdir: Path, *, run: Callable, progress: 
 
     run(path) -> (Scenario, Trajectory). Returns the files written.
     """
-    plt = _pyplot()
+    plt = pyplot()
     written = []
     done = 0
     for fig_name, stems in PAPER_FIGURES.items():
@@ -156,7 +130,7 @@ def paper_figures(scenario_dir: Path, outdir: Path, *, run: Callable, progress: 
             ax.set_title("Fig. 4: transverse travel, $s_0 = l/5$")
         elif fig_name == "fig8":
             scn, traj = results[0]
-            fig = projections(traj, "Fig. 8: 3D quasi-periodic orbit, eps = 0.002, 15000 $T_s$")
+            fig = trajectory_plots.projections(traj, "Fig. 8: 3D quasi-periodic orbit, eps = 0.002, 15000 $T_s$")
         else:
             fig, axes = plt.subplots(1, len(results), figsize=(4.2 * len(results), 4.2), squeeze=False)
             for ax, (scn, traj), stem in zip(axes[0], results, stems, strict=True):
@@ -196,7 +170,7 @@ def fluid_figure(outdir: Path, *, spacings=FLUID_SPACINGS, progress: Callable[[i
     simpler models' percent off Stokes flow (bottom). Returns the files written."""
     from .fluids import fidelity
 
-    plt = _pyplot()
+    plt = pyplot()
     table = fidelity.model_table(spacings, FLUID_MODELS, progress=progress)
     x = np.asarray(spacings)
     fig, axes = plt.subplots(2, len(table), figsize=(3.2 * len(table), 6.2), sharex=True)
@@ -231,7 +205,7 @@ def wall_figure(outdir: Path, *, heights=WALL_HEIGHTS, progress: Callable[[int],
     drift toward the wall against the height, in each near-wall model. Returns the files written."""
     from .fluids import fidelity
 
-    plt = _pyplot()
+    plt = pyplot()
     v = fidelity.parallel_to_a_wall(heights, fidelity.WALL_MODELS, progress=progress)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     styles = {"free_space": ("C0", "--"), "walls": ("C3", "-."), "disk_walls": ("C1", ":"), "stokes": ("C2", "-")}
@@ -279,22 +253,56 @@ def measured_rates(sw: Swimmer, stroke: float, integrate: Callable) -> dict[str,
 
 @dataclasses.dataclass(frozen=True)
 class Comparison:
-    """Both backends on one scenario: errors over time and the closed-form rate table."""
+    """Both backends on one scenario: errors over time, MuJoCo's own estimate of its error (None without
+    one) and the closed-form rate table."""
 
     t_periods: np.ndarray
     position_error: np.ndarray  # |X_mujoco - X_analytic| / orbit size
     attitude_error: np.ndarray  # rotation angle between the attitudes, rad
     rates: dict[str, tuple[float, float, float]]  # name -> (closed form, analytic, mujoco)
+    position_estimate: np.ndarray | None = None  # MuJoCo's estimate of its position error / orbit size
+    attitude_estimate: np.ndarray | None = None  # and of its attitude error, rad
+    estimate_label: str = "MuJoCo's own error estimate"
+    contact_t: float | None = None  # MuJoCo's first wall contact, t / period (its contact skin acts there on)
 
 
 def compare_plot(cmp: Comparison, title: str):
-    plt = _pyplot()
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    ax1.plot(cmp.t_periods, cmp.position_error)
-    ax1.set_ylabel("|X_mj - X_an| / orbit size")
-    ax2.plot(cmp.t_periods, cmp.attitude_error)
-    ax2.set_ylabel("attitude error (rad)")
+    """The difference over time with MuJoCo's own error estimate beside it (position and attitude), and
+    the table of the paper's closed-form rates against what each backend measures."""
+    plt = pyplot()
+    fig = plt.figure(figsize=(12, 5.5))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.25, 1.0))
+    ax1 = fig.add_subplot(grid[0, 0])
+    ax2 = fig.add_subplot(grid[1, 0], sharex=ax1)
+    for ax, error, estimate, label in (
+        (ax1, cmp.position_error, cmp.position_estimate, "|X_mj - X_an| / orbit size"),
+        (ax2, cmp.attitude_error, cmp.attitude_estimate, "attitude difference (rad)"),
+    ):
+        ax.plot(cmp.t_periods, error, label="MuJoCo - analytic")
+        if estimate is not None:
+            ax.plot(cmp.t_periods, estimate, "--", color="C3", label=cmp.estimate_label)
+        if cmp.contact_t is not None:
+            ax.axvline(cmp.contact_t, color="0.4", lw=1.0, ls=":", label="MuJoCo's first wall contact")
+        ax.set_ylabel(label)
+        if np.nanmax(error) > 0:
+            ax.set_yscale("log")
+        ax.legend(fontsize=8)
     ax2.set_xlabel("$t / T_s$")
+    table = fig.add_subplot(grid[:, 1])
+    table.axis("off")
+    rows = [
+        [f"{c:.6g}", f"{a:.6g}", f"{m:.6g}", f"{abs(m / c - 1):.2e}" if c else "-"] for c, a, m in cmp.rates.values()
+    ]
+    cells = table.table(
+        cellText=rows,
+        rowLabels=list(cmp.rates),
+        colLabels=["closed form", "analytic", "mujoco", "mujoco err"],
+        loc="center",
+    )
+    cells.auto_set_font_size(False)
+    cells.set_fontsize(8)
+    cells.scale(1.0, 1.4)
+    table.set_title("the paper's rates (free space, isolated disks)", fontsize=9)
     fig.suptitle(title)
     fig.tight_layout()
     return fig

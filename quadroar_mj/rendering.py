@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import overlays
 from .swimmer import DISK_NAMES
 
 GL_BACKENDS = ("egl", "osmesa")
@@ -75,31 +76,7 @@ PRESETS = {
     "pretty": Preset(1280, 720, True, True, 4, True, 3.0),
 }
 CAMERAS = ("track", "fixed")
-TRAIL_RGBA = np.array([1.0, 0.85, 0.3, 1.0])
-TRAIL_SEGMENTS = 30
-
-
-def _trail_geoms(scene, points: np.ndarray, width: float) -> None:
-    """Append a fading polyline through points (oldest first) to an mjvScene.
-
-    GL lines (width in pixels), at most TRAIL_SEGMENTS of them: on Mesa's software renderer every
-    transparent geom has a cost, and capsules a large one, so the trail is subsampled.
-    """
-    import mujoco
-
-    if len(points) > TRAIL_SEGMENTS + 1:
-        points = points[np.unique(np.linspace(0, len(points) - 1, TRAIL_SEGMENTS + 1).round().astype(int))]
-    n = len(points) - 1
-    line = mujoco.mjtGeom.mjGEOM_LINE
-    for k in range(n):
-        if scene.ngeom >= scene.maxgeom:
-            return
-        rgba = TRAIL_RGBA.copy()
-        rgba[3] = 0.15 + 0.85 * (k + 1) / n
-        geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(geom, line, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba.astype(np.float32))
-        mujoco.mjv_connector(geom, line, width, points[k], points[k + 1])
-        scene.ngeom += 1
+TRAILS = overlays.TRAILS
 
 
 def _overlay(frame: np.ndarray, lines: list[str], legend=()) -> np.ndarray:
@@ -126,7 +103,10 @@ def _overlay(frame: np.ndarray, lines: list[str], legend=()) -> np.ndarray:
 
 
 class Replay:
-    """Renders frames of a trajectory (t, position, quaternion, shape) in the scene around the swimmer."""
+    """Renders frames of a trajectory (t, position, quaternion, shape) in the scene around the swimmer: the
+    walls solid, each with its normal, a red mark where a disk touches one and the gap in the overlay; a
+    trail (TRAILS: off, the recent path fading, or the full path); a tracking camera that keeps every disk
+    in the frame, or a fixed one that frames the whole path."""
 
     def __init__(
         self,
@@ -135,15 +115,18 @@ class Replay:
         *,
         preset: Preset = PRESETS["fast"],
         camera: str = "track",
-        trail_frames: int = 120,
+        trail: str = "recent",
         labels: Callable[[float], str] | None = None,
         period: float = 1.0,
-        scene: str = "free",
+        scene="free",
     ):
         import mujoco
 
         from .mj import build
+        from .scene import Scene
 
+        if trail not in TRAILS:
+            raise ValueError(f"trail must be one of {', '.join(TRAILS)}, got {trail!r}")
         self.mujoco = mujoco
         built = build.build(swimmer, None, timestep=0.01, drag="none", scene=scene)
         m = built.model
@@ -151,26 +134,40 @@ class Replay:
         m.vis.global_.offwidth = max(m.vis.global_.offwidth, preset.width)
         m.vis.global_.offheight = max(m.vis.global_.offheight, preset.height)
         self.model, self.data = m, mujoco.MjData(m)
-        self.traj, self.swimmer, self.preset = traj, swimmer, preset
-        self.renderer = mujoco.Renderer(m, preset.height, preset.width, max_geom=2000 + trail_frames)
+        self.traj, self.swimmer, self.preset, self.trail = traj, swimmer, preset, trail
+        self.renderer = mujoco.Renderer(m, preset.height, preset.width, max_geom=2000 + overlays.TRAIL_SEGMENTS + 16)
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = preset.shadows
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = preset.reflections
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = preset.skybox
-        self.trail_frames, self.labels, self.period = trail_frames, labels, period
+        self.labels, self.period = labels, period
+        walls = (scene if isinstance(scene, Scene) else Scene(scene)).walls
+        self.walls = np.asarray(walls, float) if len(walls) else None
+        self.marks = None if self.walls is None else overlays.WallMarks.of(swimmer, traj, self.walls)
+        self.skin = float(np.max(m.geom_margin)) if m.ngeom else 0.0
         self.camera = self._camera(camera)
         self.legend = [(name, tuple(int(255 * c) for c in m.geom(name).rgba[:3])) for name in DISK_NAMES]
 
     def _camera(self, name: str):
-        if name == "track":
-            return "track"
-        if name != "fixed":
+        if name not in CAMERAS:
             raise ValueError(f"camera must be one of {', '.join(CAMERAS)}, got {name!r}")
+        from . import analytic
+
         cam = self.mujoco.MjvCamera()
         cam.type = self.mujoco.mjtCamera.mjCAMERA_FREE
+        fovy, aspect = float(self.model.vis.global_.fovy), self.preset.width / self.preset.height
+        if name == "track":  # every disk within a sphere about X_c, at the largest spread along the run
+            centres, _ = analytic.disk_poses(self.swimmer, self.traj)
+            reach = float(np.linalg.norm(centres - self.traj.position[:, None], axis=-1).max()) + self.swimmer.a
+            cam.distance = overlays.fit_distance(reach, fovy, aspect)
+            cam.azimuth, cam.elevation = overlays.choose_view(self.traj.position, cam.distance, self.walls)
+            cam.lookat[:] = self.traj.position[0]
+            self.tracking = True
+            return cam
         lo, hi = self.traj.position.min(axis=0), self.traj.position.max(axis=0)
         cam.lookat[:] = 0.5 * (lo + hi)
         cam.distance = 1.6 * max(np.linalg.norm(hi - lo), 3 * (self.swimmer.l + self.swimmer.b))
         cam.azimuth, cam.elevation = -60.0, -25.0
+        self.tracking = False
         return cam
 
     def frame(self, i: int) -> np.ndarray:
@@ -179,15 +176,39 @@ class Replay:
         traj, mujoco = self.traj, self.mujoco
         names.set_pose(self.model, self.data, traj.position[i], traj.quaternion[i], traj.shape[i])
         mujoco.mj_forward(self.model, self.data)
+        if self.tracking:
+            self.camera.lookat[:] = traj.position[i]
         self.renderer.update_scene(self.data, camera=self.camera)
-        lo = max(0, i - self.trail_frames)
-        if i - lo >= 1:
-            _trail_geoms(self.renderer.scene, traj.position[lo : i + 1], self.preset.trail_width)
+        points = overlays.trail_points(traj.position, i, self.trail)
+        if len(points) >= 2:
+            overlays.trail(self.renderer.scene, points, self.preset.trail_width)
+        if self.marks is not None:
+            self.marks.draw(self.renderer.scene, i, traj.position[i], self.swimmer.a, self.skin)
         image = self.renderer.render()
         lines = [f"t = {traj.t[i] / self.period:8.2f} T"]
         if self.labels is not None:
             lines.append(self.labels(traj.t[i]))
+        if self.marks is not None:
+            lines.append(self.marks.label(i, self.swimmer.a))
         return _overlay(image, lines, self.legend)
+
+    def geom_ids(self, i: int) -> np.ndarray:
+        """(H, W) the id of the model geom seen at each pixel of frame i (-1: none, or a decoration): for
+        checking what a frame shows (MuJoCo's segmentation rendering, the frame's own camera)."""
+        from .mj import names
+
+        traj, mujoco = self.traj, self.mujoco
+        names.set_pose(self.model, self.data, traj.position[i], traj.quaternion[i], traj.shape[i])
+        mujoco.mj_forward(self.model, self.data)
+        if self.tracking:
+            self.camera.lookat[:] = traj.position[i]
+        self.renderer.enable_segmentation_rendering()
+        try:
+            self.renderer.update_scene(self.data, camera=self.camera)
+            seg = self.renderer.render()
+        finally:
+            self.renderer.disable_segmentation_rendering()
+        return np.where(seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), seg[..., 0], -1)
 
     def frames(self) -> Iterator[np.ndarray]:
         for i in range(len(self.traj.t)):
@@ -290,15 +311,26 @@ def labels_for(program) -> Callable[[float], str]:
 
 def resample(traj, t: np.ndarray):
     """A trajectory at the times t (within its own): linear in position and shape, normalised linear
-    (nlerp, in one hemisphere) in the quaternion: for frames, not for analysis."""
+    (nlerp, in one hemisphere) in the quaternion, and its per-sample extra arrays (contact_force, the
+    disks' loads, ...) linear where finite, else from the sample before: for frames, not for analysis. At
+    a sample's own time every value is that sample's."""
     from .trajectory import Trajectory
 
     t = np.clip(t, traj.t[0], traj.t[-1])
     q = _hemisphere(traj.quaternion)
-    cols = lambda a: np.column_stack([np.interp(t, traj.t, a[:, k]) for k in range(a.shape[1])])  # noqa: E731
+
+    def cols(a):
+        flat = np.asarray(a).reshape(len(traj.t), -1)
+        if np.issubdtype(flat.dtype, np.floating) and np.isfinite(flat).all():
+            out = np.column_stack([np.interp(t, traj.t, flat[:, k]) for k in range(flat.shape[1])])
+        else:
+            out = flat[np.clip(np.searchsorted(traj.t, t, side="right") - 1, 0, len(traj.t) - 1)]
+        return out.reshape((len(t),) + np.shape(a)[1:])
+
     quat = cols(q)
     quat /= np.linalg.norm(quat, axis=1, keepdims=True)
-    return Trajectory(t, cols(traj.position), quat, cols(traj.shape), {}, traj.metadata)
+    extra = {k: cols(v) for k, v in traj.extra.items() if np.ndim(v) >= 1 and len(v) == len(traj.t)}
+    return Trajectory(t, cols(traj.position), quat, cols(traj.shape), extra, traj.metadata)
 
 
 def _hemisphere(q: np.ndarray) -> np.ndarray:
@@ -310,7 +342,17 @@ def _hemisphere(q: np.ndarray) -> np.ndarray:
     return out
 
 
-def encode(scn, traj, path: Path, *, preset: str = "fast", camera: str = "track", fps: float = 30.0, progress=None):
+def encode(
+    scn,
+    traj,
+    path: Path,
+    *,
+    preset: str = "fast",
+    camera: str = "track",
+    trail: str = "recent",
+    fps: float = 30.0,
+    progress=None,
+):
     """Render the frames of traj (one per sample) in scn's scene and encode them to path (.mp4 or .gif),
     atomically, with the trajectory's provenance as the video's comment; returns the frame count."""
     import json
@@ -325,6 +367,7 @@ def encode(scn, traj, path: Path, *, preset: str = "fast", camera: str = "track"
         traj,
         preset=look,
         camera=camera,
+        trail=trail,
         labels=labels_for(scn.program),
         period=scn.program.period,
         scene=scn.scene,
@@ -353,6 +396,7 @@ def video(
     backend: str = "mujoco",
     camera: str = "track",
     preset: str = "fast",
+    trail: str = "recent",
     fps: float = 30.0,
     speed: float = 1.0,
     max_frames: int = 0,
@@ -391,6 +435,7 @@ def video(
         path,
         preset=preset,
         camera=camera,
+        trail=trail,
         fps=fps,
         progress=None if progress is None else (lambda k: progress(k / n)),
     )

@@ -51,7 +51,7 @@ def corner():
         camera="fixed",
         scene=scn.scene,
         period=scn.program.period,
-        trail_frames=len(traj.t),
+        trail="full",
         preset=render.PRESETS["pretty"],
     )
     # from above the fluid, looking into the corner the walls X1 = 14 and X3 = -10 make

@@ -64,7 +64,7 @@ def test_trail_is_drawn_and_bounded(tour_traj):
         n_without = replay.renderer.scene.ngeom
     finally:
         replay.close()
-    assert 0 < n_with - n_without <= render.TRAIL_SEGMENTS
+    assert 0 < n_with - n_without <= render.overlays.TRAIL_SEGMENTS
 
 
 @pytest.mark.parametrize("suffix", [".mp4", ".gif"])
@@ -178,7 +178,7 @@ def test_compare_table_holds_both_backends_numbers(tmp_path, capsys):
     # runs alone (the column below), above the errors and within 10x of them (measured 5.0x and 2.0x)
     estimate = table["mujoco_error_estimate_over_size"]
     attitude = table["mujoco_attitude_error_estimate_rad"]
-    assert estimate is not None and "MuJoCo's own estimate" in printed
+    assert estimate is not None and "MuJoCo's estimate, Romberg" in printed
     assert 0.1 <= table["max_position_error_over_size"] / estimate <= 1.0
     assert 0.1 <= table["max_attitude_error_rad"] / attitude <= 1.0
     assert table["mujoco_tolerance"] == 0.01 and table["mujoco_steps_per_period"] == [16, 32, 64]

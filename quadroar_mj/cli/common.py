@@ -44,6 +44,15 @@ SCENARIO.add_argument(
     metavar="KEY=VALUE",
     help="override a scenario key: dotted key, YAML value (repeatable), e.g. --set duration.periods=50",
 )
+#: plot, render and compare also take a saved trajectory (.npz or .csv written by run) in its place.
+SAVED = _parent()
+SAVED.add_argument(
+    "scenario",
+    help="scenario YAML file, a gallery name (quadroar gallery), or a trajectory saved by quadroar run (.npz, "
+    ".csv: replayed, not run again)",
+)
+SAVED._add_action(next(a for a in SCENARIO._actions if a.dest == "set"))  # the one --set (as parents share it)
+
 QUIET = _parent()
 QUIET.add_argument("--quiet", "-q", action="store_true", help="no progress bar or log lines")
 BACKEND = _parent()
@@ -146,6 +155,24 @@ def load(args) -> scenario.Scenario:
 
     with Interrupt.immediate():
         return scenario.load(args.scenario, overrides(args.set or ()))
+
+
+def load_saved(args):
+    """(scenario, trajectory) of a saved trajectory named on the command line, or None if it names a
+    scenario: a file that is not a saved trajectory is one line, exit status 2."""
+    from .. import replay
+
+    if not replay.is_saved(args.scenario):
+        return None
+    if args.set:
+        raise UsageError(f"--set: {args.scenario} is a finished run; set keys on its scenario and run it again")
+    import mujoco  # noqa: F401 (reading a scene imports it: a signal must not land in its C initialisation)
+
+    try:
+        with Interrupt.immediate():
+            return replay.load(args.scenario)
+    except replay.ReplayError as err:
+        raise UsageError(one_line(err)) from None
 
 
 def overrides(items) -> dict:

@@ -16,8 +16,9 @@ from . import common
 def add(sub) -> None:
     cmd = sub.add_parser(
         "compare",
-        help="run both backends; plot their difference; table of closed-form rates",
-        parents=[common.SCENARIO, common.QUIET],
+        help="run both backends (or the other one beside a saved run); plot their difference, MuJoCo's error "
+        "estimate and the table of closed-form rates",
+        parents=[common.SAVED, common.QUIET],
     )
     cmd.add_argument("-o", "--out", default="compare", help="output folder (default: compare)")
     cmd.set_defaults(func=main)
@@ -28,9 +29,21 @@ def main(args) -> int:
 
     reporter = common.Reporter(args.quiet)
     outdir = common.check_folder("-o", args.out)
-    scn = common.load(args)
-    an = common.simulate(scn, "analytic", reporter)
-    mj = common.simulate(scn, "mujoco", reporter)
+    saved = common.load_saved(args)
+    if saved is not None:  # the saved run beside the other backend's, at its samples
+        scn, first = saved
+        done = first.metadata.get("backend")
+        if done not in ("analytic", "mujoco"):
+            raise common.UsageError(f"{args.scenario}: a run of backend {done!r}; compare takes analytic or mujoco")
+        other = common.simulate(scn, "mujoco" if done == "analytic" else "analytic", reporter, t=first.t)
+        an, mj = (first, other) if done == "analytic" else (other, first)
+        reporter.log(f"compare: the saved {done} run of {args.scenario} beside a new run of the other backend")
+    else:
+        scn = common.load(args)
+        an = common.simulate(scn, "analytic", reporter)
+        mj = common.simulate(scn, "mujoco", reporter)
+    if "step_error" not in mj.extra:  # no accuracy control (contact): a stated estimate from a halved step
+        mj = _halved_step_estimate(scn, mj, reporter)
     if "stopped" in an.metadata:  # the analytic solver has no contact: compare up to where it stopped
         stop = an.metadata["stopped"]
         print(
@@ -41,15 +54,18 @@ def main(args) -> int:
     name = Path(args.scenario).stem
     regime, drag = scn.mujoco.regime, scn.mujoco.drag
     with common.writing("-o", outdir):
-        plots.save_figure(plots.compare_plot(cmp, f"{name}: MuJoCo ({drag}) vs analytic"), outdir / f"{name}_compare")
+        fig = plots.compare_plot(cmp, f"{name}: MuJoCo ({drag}) vs analytic")
+        plots.save_figure(fig, outdir / f"{name}_compare")
         with atomic_output(outdir / f"{name}_compare.json") as tmp:
             tmp.write_text(json.dumps(table, indent=2))
     width = max(map(len, cmp.rates))
+    free = _free_space_settings(scn)
     print(
         f"the paper's closed-form rates (isolated disks in free space, stroke {table['stroke_for_rates']:g}) "
-        f"against both backends in free space, MuJoCo with this scenario's settings ({drag}, from "
-        f"{regime.steps_per_period} steps/period, {'extrapolated' if regime.extrapolate else 'not extrapolated'}, "
-        f"mujoco.tolerance {regime.tolerance:g}):"
+        f"against both backends in free space, MuJoCo with the settings this scenario's keys give there "
+        f"({free.drag}, from {free.regime.steps_per_period} steps/period, "
+        f"{'extrapolated' if free.regime.extrapolate else 'not extrapolated'}, "
+        f"mujoco.tolerance {free.regime.tolerance:g}):"
     )
     print(f"{'rate':<{width}}  {'closed form':>14} {'analytic':>14} {'mujoco':>14} {'mujoco err':>11}")
     for key, (c, a, m) in cmp.rates.items():
@@ -57,14 +73,54 @@ def main(args) -> int:
     estimate = table["mujoco_error_estimate_over_size"]
     attitude = table["mujoco_attitude_error_estimate_rad"]
     print(
-        f"max |X_mj - X_an| / orbit size {table['max_position_error_over_size']:.3e} (MuJoCo's own estimate "
-        f"{'none: a single run' if estimate is None else f'{estimate:.3e}'}), "
-        f"max attitude error {table['max_attitude_error_rad']:.3e} rad (estimate "
-        f"{'none' if attitude is None else f'{attitude:.3e}'}); MuJoCo runs at "
-        f"{', '.join(map(str, table['mujoco_steps_per_period']))} steps/period, mujoco.tolerance {regime.tolerance:g}; "
-        f"wrote {outdir / (name + '_compare')}.png/.svg/.json"
+        f"max |X_mj - X_an| / orbit size {table['max_position_error_over_size']:.3e} (MuJoCo's estimate, "
+        f"{table['mujoco_error_estimate_kind']}: {estimate:.3e}), max attitude difference "
+        f"{table['max_attitude_error_rad']:.3e} rad (estimate {attitude:.3e}); MuJoCo runs at "
+        f"{', '.join(map(str, table['mujoco_steps_per_period']))} steps/period, mujoco.tolerance {regime.tolerance:g}"
     )
+    if table["mujoco_first_contact_time"] is not None:
+        before = table["max_position_error_before_contact_over_size"]
+        print(
+            f"MuJoCo's first wall contact at t = {table['mujoco_first_contact_time']:.6g}: before it, max "
+            f"|X_mj - X_an| / orbit size {'-' if before is None else f'{before:.3e}'} (from there on, the "
+            f"contact skin pushes MuJoCo's disks {scn.mujoco.regime.contact_margin:g} a off the wall, which the "
+            "analytic solver has not)"
+        )
+    print(f"wrote {outdir / (name + '_compare')}.png/.svg/.json")
     return 0
+
+
+def _free_space_settings(scn):
+    """The MuJoCo settings the scenario's own mujoco keys give in free space with the paper's disks, where
+    the rate table is measured (a scene with walls turns the accuracy control off by default, for its
+    contacts, which free space has not)."""
+    from .. import regime
+    from ..scenario.reader import BACKEND_KEYS
+
+    section = scn.data.get("mujoco") or {}
+    given = {k: section[k] for k in BACKEND_KEYS["mujoco"] if k in section and k != "drag"}
+    return regime.resolve(given, walls=False, fluid="free_space", coupled=False, native=True)
+
+
+def _halved_step_estimate(scn, mj, reporter):
+    """MuJoCo's run with an error estimate where its accuracy control is off (walls: contacts are not
+    smooth, so no extrapolation): the same run at half the step, and twice the difference taken as the
+    error of the coarser run (first order: e_h = C h, so X_h - X_h/2 = e_h / 2; measured in corner before
+    its first contact, 5.9e-3 at 64 steps a period against 2 x 3.3e-3). The coarser run is the one
+    compared; step_error and attitude_step_error are its estimate."""
+    import dataclasses
+
+    from .. import lie
+
+    steps = scn.mujoco.regime.steps_per_period
+    finer = common.simulate(scn.with_overrides({"mujoco.steps_per_period": 2 * steps}), "mujoco", reporter, t=mj.t)
+    extra = dict(
+        mj.extra,
+        step_error=2.0 * np.linalg.norm(finer.position - mj.position, axis=1),
+        attitude_step_error=2.0 * lie.rotation_angle(finer.quaternion, mj.quaternion),
+        error_estimate_kind=np.array(f"2 x the change at a halved step, {steps} to {2 * steps} steps/period"),
+    )
+    return dataclasses.replace(mj, extra=extra)
 
 
 def comparison(scn, an, mj, source: str):
@@ -80,23 +136,37 @@ def comparison(scn, an, mj, source: str):
 
     size = max(np.ptp(an.position, axis=0).max(), scn.swimmer.a)
     stroke = min(scn.swimmer.l, scn.swimmer.stroke_max) / 2
-    regime, drag = scn.mujoco.regime, scn.mujoco.drag
+    regime = scn.mujoco.regime
+    # the rates are measured in free space: with the MuJoCo settings the scenario's keys give there (a
+    # scene with walls turns the accuracy control off by default, for its contacts, which free space has not)
+    free = _free_space_settings(scn)
     closed = paper.rates(scn.swimmer, stroke)
     analytic_rates = plots.measured_rates(
         scn.swimmer, stroke, lambda prog, t: analytic.integrate(scn.swimmer, prog, t, settings=scn.analytic)
     )
     mujoco_rates = plots.measured_rates(
-        scn.swimmer, stroke, lambda prog, t: accuracy.integrate(scn.swimmer, prog, t, regime=regime, drag=drag)
+        scn.swimmer,
+        stroke,
+        lambda prog, t: accuracy.integrate(scn.swimmer, prog, t, regime=free.regime, drag=free.drag),
     )
+    touching = np.flatnonzero(np.asarray(mj.extra.get("contact_force", np.zeros(n)))[:n] > 0)
+    before = int(touching[0]) if touching.size else n  # MuJoCo's contact skin acts from its first contact on
+    kind = str(mj.extra.get("error_estimate_kind", "Romberg, from the runs at halved steps"))
     cmp = plots.Comparison(
         t_periods=an.t[:n] / scn.program.period,
         position_error=np.linalg.norm(mj.position[:n] - an.position[:n], axis=1) / size,
         attitude_error=lie.rotation_angle(mj.quaternion[:n], an.quaternion[:n]),
         rates={k: (closed[k], analytic_rates[k], mujoco_rates[k]) for k in closed},
+        position_estimate=mj.extra["step_error"][:n] / size if "step_error" in mj.extra else None,
+        attitude_estimate=mj.extra["attitude_step_error"][:n] if "attitude_step_error" in mj.extra else None,
+        estimate_label=f"MuJoCo's error estimate ({kind})",
+        contact_t=float(an.t[before] / scn.program.period) if before < n else None,
     )
     table = {
         "scenario": source,
         "samples_compared": int(n),
+        "mujoco_first_contact_time": float(an.t[before]) if before < n else None,
+        "max_position_error_before_contact_over_size": float(cmp.position_error[:before].max()) if before else None,
         "analytic_stopped": an.metadata.get("stopped"),
         "orbit_size": float(size),
         "max_position_error_over_size": float(cmp.position_error.max()),
@@ -109,6 +179,7 @@ def comparison(scn, an, mj, source: str):
         "mujoco_attitude_error_estimate_rad": (
             float(mj.extra["attitude_step_error"][:n].max()) if "attitude_step_error" in mj.extra else None
         ),
+        "mujoco_error_estimate_kind": kind if "step_error" in mj.extra else None,
         "mujoco_tolerance": regime.tolerance,
         "mujoco_steps_per_period": [int(n) for n in mj.extra["steps_per_period"]],
         "rates": {k: {"closed_form": v[0], "analytic": v[1], "mujoco": v[2]} for k, v in cmp.rates.items()},

@@ -1,9 +1,11 @@
-"""quadroar plot: a scenario's trajectory (3D view and projections), or maps of a sweep (SWEEP.zarr)."""
+"""quadroar plot: a run's trajectory (3D view and projections, walls) or its disks' forces, from a scenario or a
+saved run; or maps of a sweep (SWEEP.zarr)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from ..trajectory_plots import KINDS
 from . import common
 
 #: The options of a sweep's maps (plot SWEEP.zarr), not of a scenario's plot.
@@ -13,8 +15,16 @@ SWEEP_OPTIONS = ("var", "component", "x", "y", "over")
 def add(sub) -> None:
     cmd = sub.add_parser(
         "plot",
-        help="plot a scenario's trajectory (3D view and projections), or maps of a sweep (SWEEP.zarr)",
-        parents=[common.SCENARIO, common.BACKEND, common.QUIET],
+        help="plot a scenario's or a saved run's trajectory (3D view and projections, walls, the gap to them), "
+        "its disks' forces, or maps of a sweep (SWEEP.zarr)",
+        parents=[common.SAVED, common.BACKEND, common.QUIET],
+    )
+    cmd.add_argument(
+        "--kind",
+        choices=KINDS,
+        default="path",
+        help="path: 3D view and projections (with walls: the walls, the gap and the contact force); forces: "
+        "each disk's fluid force and torque over time and per maneuver phase (default: path)",
     )
     cmd.add_argument("--var", help="(sweep) the recorded quantity to map (default mean_velocity)")
     cmd.add_argument("--component", help="(sweep) of a vector: x, y, z (w) or norm (default)")
@@ -26,7 +36,7 @@ def add(sub) -> None:
 
 
 def main(args) -> int:
-    from .. import plots
+    from .. import plots, trajectory_plots
 
     reporter = common.Reporter(args.quiet)
     out = common.check_file("-o", args.out, (".png", ".svg", ".pdf"))
@@ -37,12 +47,25 @@ def main(args) -> int:
             raise common.UsageError(
                 f"--{option}: a setting of a sweep's maps (plot SWEEP.zarr), not of a scenario's plot"
             )
-    scn = common.load(args)
-    backend = common.backend(args, scn, reporter)
-    traj = common.simulate(scn, backend, reporter)
+    saved = common.load_saved(args)
+    if saved is not None:
+        if args.backend is not None:
+            raise common.UsageError(
+                f"--backend: {args.scenario} is a saved run (of {saved[1].metadata.get('backend')})"
+            )
+        scn, traj = saved
+        backend = traj.metadata.get("backend", "saved")
+    else:
+        scn = common.load(args)
+        backend = common.backend(args, scn, reporter)
+        traj = common.simulate(scn, backend, reporter)
     title = f"{Path(args.scenario).stem} ({backend}, {traj.t[-1] / scn.program.period:.4g} periods)"
+    try:
+        fig = trajectory_plots.figure(scn, traj, args.kind, title)
+    except ValueError as err:
+        raise common.UsageError(f"--kind {args.kind}: {err}") from None
     with common.writing("-o", out):
-        plots.save_figure(plots.projections(traj, title), out.with_suffix(""), formats=(out.suffix[1:],))
+        plots.save_figure(fig, out.with_suffix(""), formats=(out.suffix[1:],))
     reporter.log(f"plot: wrote {out}")
     return 0
 
@@ -53,6 +76,8 @@ def _sweep(args, out: Path, reporter: common.Reporter) -> int:
 
     if args.set:
         raise common.UsageError("--set: a sweep's maps read a finished sweep; set keys in the sweep file")
+    if args.kind != "path":
+        raise common.UsageError("--kind: a setting of a run's plot, not of a sweep's maps")
     common.sweep_libraries()
     try:
         ds = sweeps.open_dataset(args.scenario)

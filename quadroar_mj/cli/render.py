@@ -17,8 +17,8 @@ DEFAULT_BACKEND = next(name for name, backend in runner.BACKENDS.items() if back
 def add(sub) -> None:
     cmd = sub.add_parser(
         "render",
-        help="render a scenario to a video (.mp4 or .gif), offscreen",
-        parents=[common.SCENARIO, common.BACKEND, common.QUIET],
+        help="render a scenario, or a saved run (.npz, .csv), to a video (.mp4 or .gif), offscreen",
+        parents=[common.SAVED, common.BACKEND, common.QUIET],
     )
     cmd.add_argument("-o", "--out", required=True, help="output video, .mp4 or .gif")
     cmd.add_argument(
@@ -26,6 +26,12 @@ def add(sub) -> None:
         choices=rendering.CAMERAS,
         default="track",
         help="track: follows the swimmer; fixed: frames the whole path (default: track)",
+    )
+    cmd.add_argument(
+        "--trail",
+        choices=rendering.TRAILS,
+        default="recent",
+        help="the path drawn behind the swimmer: off, recent (the last frames, fading) or full (default: recent)",
     )
     cmd.add_argument(
         "--preset",
@@ -43,7 +49,10 @@ def main(args) -> int:
     reporter = common.Reporter(args.quiet)
     backend = args.backend or DEFAULT_BACKEND
     out = common.check_file("-o", args.out, (".mp4", ".gif"))
-    scn = common.load(args)
+    saved = common.load_saved(args)
+    if saved is not None and args.backend is not None:
+        raise common.UsageError(f"--backend: {args.scenario} is a saved run (of {saved[1].metadata.get('backend')})")
+    scn = saved[0] if saved is not None else common.load(args)
     try:
         t = rendering.frame_times(scn, fps=args.fps, speed=args.speed, max_frames=args.max_frames, names=OPTIONS)
     except ValueError as err:
@@ -52,11 +61,15 @@ def main(args) -> int:
         rendering.ensure_gl(log=None if args.quiet else reporter.log)
     except rendering.RenderError as err:
         raise common.UsageError(str(err)) from None
-    reporter.log(
-        f"render: {t.size} frames ({t.size / args.fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU"
-        f"{_run_estimate(scn, backend, t)}"
-    )
-    traj = common.simulate(scn, backend, reporter, t=t)
+    if saved is not None:  # replayed at the frames' times: nothing is run again
+        traj = rendering.resample(saved[1], t[t <= saved[1].t[-1] * (1 + 1e-12)])
+        reporter.log(f"render: {traj.t.size} frames of the saved {saved[1].metadata.get('backend', '')} run")
+    else:
+        reporter.log(
+            f"render: {t.size} frames ({t.size / args.fps:.1f} s of video); about {t.size / 50:.0f} s on a CPU"
+            f"{_run_estimate(scn, backend, t)}"
+        )
+        traj = common.simulate(scn, backend, reporter, t=t)
     preset = rendering.PRESETS[args.preset]
     start = time.perf_counter()
     with reporter.progress(f"render {out.name}") as update:
@@ -67,8 +80,9 @@ def main(args) -> int:
                 out,
                 preset=args.preset,
                 camera=args.camera,
+                trail=args.trail,
                 fps=args.fps,
-                progress=lambda n: update(n / t.size),
+                progress=lambda n: update(n / traj.t.size),
             )
         except rendering.RenderError as err:
             if Interrupt.requested:  # Ctrl-C from a terminal reaches ffmpeg too, which then fails the write
