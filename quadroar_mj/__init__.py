@@ -24,6 +24,7 @@ _API = {
     "loads": ("scenario", "loads"),
     "Scenario": ("scenario", "Scenario"),
     "ScenarioError": ("scenario", "ScenarioError"),
+    "ScenarioWarning": ("scenario", "ScenarioWarning"),
     "run": ("runner", "run"),
     "RunError": ("runner", "RunError"),
     "BACKENDS": ("runner", "BACKENDS"),

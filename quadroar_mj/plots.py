@@ -87,14 +87,31 @@ def atlas(
     hi = max(float(np.nanmax(g.values)) for g in grids)
     for ax, v, grid in zip(axes[0], values, grids, strict=True):
         grid = grid.transpose(y, x)
-        mesh = ax.pcolormesh(grid[x].values, grid[y].values, grid.values, shading="auto", vmin=lo, vmax=hi)
-        ax.set_xlabel(x), ax.set_ylabel(y)
+        (xs, xlabel), (ys, ylabel) = _sweep_axis(ds, x, dims), _sweep_axis(ds, y, dims)
+        mesh = ax.pcolormesh(xs, ys, grid.values, shading="auto", vmin=lo, vmax=hi)
+        ax.set_xlabel(xlabel), ax.set_ylabel(ylabel)
         ax.set_title(f"{panels} = {v}" if panels else var)
     label = var if not trailing else f"{var} ({component})"
     if over is not None:
         label += f" / its value at {over}"
     fig.colorbar(mesh, ax=list(axes[0]), label=label)
     return fig
+
+
+#: Sweep axes drawn as ratios to the disk radius: key -> its label.
+RELATIVE_TO_A = {"geometry.b": "b / a", "geometry.l": "l / a"}
+
+
+def _sweep_axis(ds, name: str, dims) -> tuple[np.ndarray, str]:
+    """A sweep axis's values and label: the spacings b and l as b/a and l/a (the base scenario's a, when a
+    is not swept itself), other axes by their key."""
+    values = np.asarray(ds[name].values)
+    if name in RELATIVE_TO_A and "geometry.a" not in dims and "base_scenario" in ds.attrs:
+        from .scenario import loads
+
+        a = loads(ds.attrs["base_scenario"]).swimmer.a
+        return values / a, RELATIVE_TO_A[name]
+    return values, name
 
 
 # --- the paper's figures -------------------------------------------------------------------------

@@ -100,7 +100,8 @@ def test_cli_takes_names_set_and_o(tmp_path, capsys):
     code, _, err = run_cli(["run", "fig4_k2", "-o", out, "--set", "duration.periods=-1"], capsys)
     assert code == 2 and "duration.periods" in err
     code, out_text, _ = run_cli(["gallery"], capsys)
-    assert code == 0 and {line.split()[0] for line in out_text.splitlines()} == set(qm.gallery())
+    scenarios = out_text.split("\n\nSweeps")[0].splitlines()[1:]  # under its heading, before the sweeps'
+    assert code == 0 and {line.split()[0] for line in scenarios if line[:1].strip()} == set(qm.gallery())
 
 
 @pytest.mark.parametrize(

@@ -580,3 +580,38 @@ def test_a_mujoco_model_outside_what_mujoco_resolves_is_one_line(tmp_path, capfd
     code, out, err = run_cli(["run", scn, "--backend", "mujoco", *overrides, "-o", tmp_path / "o.npz", "-q"], capfd)
     assert code == 2 and len(err.strip().splitlines()) == 1 and f": {key}: " in err, err
     assert "WARNING" not in out + err and not (tmp_path / "o.npz").exists()
+
+
+@pytest.mark.parametrize(
+    "overrides, key",
+    [
+        ({"program.steps[0].theta0": 90}, "program.steps[0].theta0"),
+        ({"initial.rpy": [0, 0, 180]}, "initial.rpy[2]"),
+    ],
+)
+def test_an_angle_in_degrees_by_mistake_is_warned_about(overrides, key):
+    """Issue 31: theta0 = 90 (degrees by mistake) passed without a word. Valid (radians, many turns), but
+    warned about, naming the key; an angle within a turn is not."""
+    import warnings
+
+    import quadroar_mj as qm
+
+    with pytest.warns(qm.ScenarioWarning, match=re.escape(key) + r": \S+ rad is .* turns.*radians"):
+        qm.load("transverse", overrides=overrides)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        qm.load("transverse", overrides={"program.steps[0].theta0": 1.2})
+
+
+def test_the_gallery_lists_whole_descriptions_and_the_sweeps(capsys):
+    """Issue 31: gallery cut descriptions at the first line and did not list the sweeps."""
+    from quadroar_mj import sweeps
+    from quadroar_mj.scenario import gallery as scenario_gallery
+
+    code, out, _ = run_cli(["gallery"], capsys)
+    assert code == 0
+    flat = " ".join(out.split())
+    assert "eps = 0.007, 2010 body-link periods." in flat  # fig5a's description, its second line
+    assert "Sweeps (" in out and all(name in out for name in sweeps.gallery())
+    for name in scenario_gallery():
+        assert name in out

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import quadroar_mj as qm
-from quadroar_mj import cli, sweeps
+from quadroar_mj import cli, plots, sweeps
 
 pytest.importorskip("dask.distributed")
 pytest.importorskip("xarray")
@@ -243,6 +243,10 @@ def test_the_gallery_sweep_and_its_atlas(tmp_path, capsys, client):
         ["plot", str(tmp_path / "a.zarr"), "-o", str(png), "--component", "x", "--over", "fluid.model=free_space"]
     )
     assert code == 0 and png.stat().st_size > 10_000, capsys.readouterr().err
+    fig = plots.atlas(ds, component="x")
+    assert (fig.axes[0].get_xlabel(), fig.axes[0].get_ylabel()) == ("b / a", "l / a")
+    twice = ds.assign_attrs(base_scenario=qm.load(plan.base, overrides={"geometry.a": 2.0}).to_yaml())
+    assert np.allclose(plots.atlas(twice, component="x").axes[0].get_xlim(), (1.5, 3.5))  # b / a = 2, 3 at a = 2
     code = cli.main(["plot", str(tmp_path / "a.zarr"), "-o", str(png), "--var", "nothing"])
     assert code == 2 and "nothing" in capsys.readouterr().err
 

@@ -7,12 +7,12 @@ program, duration, output, and one optional section per backend for its numerica
 - ``reader``: the strict YAML reader and the key checks (``Section``, ``from_dict``, ``parse_text``);
 - ``overrides``: dotted keys set on the way in (``apply_overrides``, ``plain``);
 - ``gallery``: where scenarios come from (``gallery``, ``load``, ``loads``, ``resolve_path``);
-- ``errors``: ``ScenarioError``.
+- ``errors``: ``ScenarioError``, and ``ScenarioWarning`` for a value that is valid but likely a slip.
 """
 
 from __future__ import annotations
 
-from .errors import ScenarioError
+from .errors import ScenarioError, ScenarioWarning
 from .gallery import GALLERY_SUFFIX, gallery, load, loads, read_text, resolve_path
 from .model import ALLOW, MAX_POSITION, MAX_REACH, MAX_SAMPLES, Scenario
 from .overrides import EXCLUSIVE, apply_overrides, plain
@@ -45,6 +45,7 @@ __all__ = [
     "TOP_KEYS",
     "Scenario",
     "ScenarioError",
+    "ScenarioWarning",
     "Section",
     "apply_overrides",
     "from_dict",

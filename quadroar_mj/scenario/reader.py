@@ -21,7 +21,7 @@ from .. import scene as scenes
 from ..checks import ParameterError
 from ..programs import Continuous, PiecewiseLinear, Program
 from ..swimmer import Swimmer
-from .errors import ScenarioError
+from .errors import ScenarioError, check_radians
 from .model import Scenario
 
 _MISSING = object()
@@ -113,6 +113,8 @@ def _continuous(sec: Section, swimmer: Swimmer, position, quaternion) -> Program
             "(nu = omega/k (1, 1, -1, -1) + dnu), not both or neither",
         )
     given = {key: sec.data[key] for key in ("omega", "s0", "theta0") if sec.has(key)}
+    if sec.has("theta0"):
+        check_radians("program.theta0", sec.data["theta0"])
     if sec.has("k"):
         return Continuous.from_k(k=sec.data["k"], **given, **({"dnu": sec.data["dnu"]} if sec.has("dnu") else {}))
     if sec.has("dnu"):
@@ -136,6 +138,8 @@ def _maneuvers(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
                 "or waypoints: [[x, y, z], ...]",
             )
         kind = "waypoints" if "waypoints" in item else item["maneuver"]
+        if "theta0" in item:
+            check_radians(f"{path}.theta0", item["theta0"])
         if isinstance(kind, str) and kind in maneuvers.STEP_KEYS:  # else the step's own check names it
             Section(item, path, maneuvers.STEP_KEYS[kind])
     try:
@@ -196,6 +200,7 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
     if init.has("quaternion") and init.has("rpy"):
         raise ScenarioError("initial.rpy", "give either initial.quaternion or initial.rpy, not both")
     if init.has("rpy"):
+        check_radians("initial.rpy", init.data["rpy"])
         quaternion = lie.rpy_to_quat(checks.vector("initial.rpy", init.data["rpy"], 3))
     else:
         quaternion = checks.vector("initial.quaternion", init.data.get("quaternion", [1.0, 0.0, 0.0, 0.0]), 4)
