@@ -1,8 +1,9 @@
-"""Make the README's pictures: a rendered frame of the swimmer, one of it pressed into a corner, and the
-paper's Fig. 8 orbit.
+"""Make the README's and the docs' pictures: a rendered frame of the swimmer, one of it pressed into a
+corner, the paper's Fig. 8 orbit, the tour as a GIF, the corner run's plot (walls, gap, contact force),
+the tour's disk loads, and the spacing sweep's map.
 
-Run: MUJOCO_GL=egl python scripts/readme_figures.py  (writes docs/swimmer.png, docs/corner.png and
-docs/fig8_orbit.png)
+Run: MUJOCO_GL=egl python scripts/readme_figures.py  (writes docs/swimmer.png, corner.png, fig8_orbit.png,
+tour.gif, corner_plot.png, forces.png and atlas.png; about a minute)
 """
 
 from __future__ import annotations
@@ -82,9 +83,49 @@ def orbit():
     fig.savefig(DOCS / "fig8_orbit.png", dpi=110)
 
 
+def tour():
+    """The tour in 96 frames (the whole scenario), MuJoCo, fast preset, the tracking camera."""
+    scn = scenario.load(DOCS.parent / "scenarios" / "tour.yaml")
+    periods = scn.sample_times()[-1] / scn.program.period
+    render.video(scn, DOCS / "tour.gif", speed=periods * 30.0 / 95.0, max_frames=96)
+
+
+def plots():
+    """The corner run's plot (its walls, the gap to them, the contact force) and the tour's disk loads."""
+    import quadroar_mj as qm
+
+    corner_run = qm.run(scenario.load(DOCS.parent / "scenarios" / "corner.yaml"), backend="mujoco")
+    qm.plot(corner_run, title="corner (MuJoCo): the path, the walls, the gap and the contact force").savefig(
+        DOCS / "corner_plot.png", dpi=100
+    )
+    tour_run = qm.run(
+        scenario.load(DOCS.parent / "scenarios" / "tour.yaml", {"duration.periods": 12}), backend="analytic"
+    )
+    qm.plot(tour_run, kind="forces", title="the tour's first 12 periods: each disk's load").savefig(
+        DOCS / "forces.png", dpi=100
+    )
+
+
+def atlas(tmp):
+    """The gallery's spacing_stokes sweep, mapped as in docs/sweeps.md."""
+    from quadroar_mj import plots as figures
+    from quadroar_mj import sweeps
+
+    ds = sweeps.sweep("spacing_stokes", Path(tmp) / "spacing.zarr", workers=2)
+    figures.save_figure(
+        figures.atlas(ds, component="x", over="fluid.model=free_space"), DOCS / "atlas", formats=("png",)
+    )
+
+
 if __name__ == "__main__":
+    import tempfile
+
     DOCS.mkdir(exist_ok=True)
     frame()
     corner()
     orbit()
-    print(f"wrote {DOCS / 'swimmer.png'}, {DOCS / 'corner.png'} and {DOCS / 'fig8_orbit.png'}")
+    tour()
+    plots()
+    with tempfile.TemporaryDirectory() as tmp:
+        atlas(tmp)
+    print(f"wrote swimmer.png, corner.png, fig8_orbit.png, tour.gif, corner_plot.png, forces.png, atlas.png in {DOCS}")
