@@ -226,3 +226,28 @@ def test_an_interrupt_during_the_side_by_side_runs_stops_them_all_and_cleans_up(
         mb.integrate(scn.swimmer, scn.program, scn.sample_times(), workers=2, progress=progress)
     assert len(calls) == 1 and threading.active_count() == before
     assert not drag._native and not drag._python
+
+
+def test_an_interrupt_is_the_last_report_even_when_another_run_waits_to_report():
+    """The race behind a test that failed under load: while one run's progress report raised (slowly,
+    here), another run's report waited for the lock and then reported again; and a run stopped by the
+    other's error could end first and be the error raised. Now no report follows the one that raised, and
+    that error is the one integrate raises, however the threads interleave."""
+    import time
+
+    class Stop(Exception):
+        pass
+
+    calls = []
+
+    def progress(fraction):
+        calls.append(fraction)
+        time.sleep(0.3)  # the other run reaches its next report and waits for the lock meanwhile
+        raise Stop
+
+    scn = qm.load("fig8", overrides={"duration.periods": 400})
+    for _ in range(3):
+        calls.clear()
+        with pytest.raises(Stop):
+            mb.integrate(scn.swimmer, scn.program, scn.sample_times(), workers=2, progress=progress)
+        assert len(calls) == 1

@@ -218,11 +218,17 @@ def side_by_side(runs, program, t, position, quaternion, workers, progress) -> l
             if progress is None:
                 return
             with lock:
+                if cancel.is_set():  # another run's report raised while this one waited for the lock
+                    raise Cancelled
                 done[refine] = fraction
                 value = sum(k * f for k, f in done.items()) / planned
                 if value > shown[0]:
                     shown[0] = value
-                    progress(value)
+                    try:
+                        progress(value)
+                    except BaseException:
+                        cancel.set()  # at once, not when the main thread sees it: no run reports again
+                        raise
 
         return report
 
@@ -248,7 +254,12 @@ def side_by_side(runs, program, t, position, quaternion, workers, progress) -> l
             try:
                 concurrent.futures.wait(futures.values(), return_when=concurrent.futures.FIRST_EXCEPTION)
                 failed = [f for f in futures.values() if f.done() and f.exception() is not None]
+                if failed and all(isinstance(f.exception(), Cancelled) for f in failed):
+                    # a run stopped by another's error can end first: wait for the one that raised it
+                    concurrent.futures.wait(futures.values())
+                    failed = [f for f in futures.values() if f.exception() is not None]
                 if failed:
+                    failed.sort(key=lambda f: isinstance(f.exception(), Cancelled))
                     raise failed[0].exception()
                 return [futures[run.refine].result() for run in runs]
             except BaseException:
