@@ -152,8 +152,8 @@ def stream(
     go: each piece starts at the sample where the previous one ended, so that, the repeated samples
     dropped, they make the trajectory of ``run`` (analytic: to round-off, the pose carried from piece to
     piece; MuJoCo: exactly, one run, which needs mujoco.extrapolate: false and mujoco.tolerance: 0).
-    every: samples a piece (at least; MuJoCo cuts at its rollout calls). Pieces carry no metadata; each is
-    checked as run's are."""
+    every: samples a piece (at least; MuJoCo cuts at its rollout calls). Pieces carry the disks' loads but
+    no other record and no metadata; each is checked as run's are."""
     name, impl, times = _start(scn, backend, t)
     if every < 1:
         raise ValueError(f"every: expected at least 1 sample a piece, got {every!r}")

@@ -457,6 +457,9 @@ def test_stream_gives_the_run_in_pieces():
     assert len(pieces) > 2
     joined = np.concatenate([pieces[0].position] + [p.position[1:] for p in pieces[1:]])
     np.testing.assert_array_equal(joined, whole.position)
+    for key in ("disk_force", "disk_torque"):  # each piece carries the disks' loads, the run's own
+        loads = np.concatenate([pieces[0].extra[key]] + [p.extra[key][1:] for p in pieces[1:]])
+        np.testing.assert_array_equal(loads, whole.extra[key])
     with pytest.raises(qm.ScenarioError, match="mujoco.extrapolate"):
         next(runner.stream(scn, backend="mujoco"))
 

@@ -306,9 +306,14 @@ class stepping:
             build.set_timestep(run.built, self.dt)
 
     def piece(self, lo: int, hi: int) -> Trajectory:
-        """The samples lo..hi (reached) as a trajectory: position, quaternion and shape."""
+        """The samples lo..hi (reached) as a trajectory: position, quaternion and shape, and the disks'
+        loads (drag.sample_loads) where the run has a drag."""
         position, quat, shape = pose_and_shape(self.run.built, self.qpos[lo : hi + 1])
-        return Trajectory(t=self.t[lo : hi + 1], position=position, quaternion=quat, shape=shape)
+        built = self.run.built
+        extra = {}
+        if built.drag != "none":
+            extra = drag.sample_loads(built.model, self.run.fluid, self.qpos[lo : hi + 1], self.qvel[lo : hi + 1])
+        return Trajectory(t=self.t[lo : hi + 1], position=position, quaternion=quat, shape=shape, extra=extra)
 
     def trajectory(self) -> Trajectory:
         """The whole trajectory with its records (after the iteration has ended)."""
@@ -322,8 +327,7 @@ class stepping:
             "timestep": np.array(self.dt),
         }
         extra.update(self.contacts.arrays())
-        if run.built.drag != "none":
-            extra.update(drag.sample_loads(run.built.model, run.fluid, self.qpos, self.qvel))
+        extra.update(whole.extra)  # the disks' loads
         extra["mujoco_warnings"] = warning_counts(self.data)
         return dataclasses.replace(whole, extra=extra)
 
