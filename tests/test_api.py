@@ -457,9 +457,12 @@ def test_stream_gives_the_run_in_pieces():
     assert len(pieces) > 2
     joined = np.concatenate([pieces[0].position] + [p.position[1:] for p in pieces[1:]])
     np.testing.assert_array_equal(joined, whole.position)
-    for key in ("disk_force", "disk_torque"):  # each piece carries the disks' loads, the run's own
+    for key in ("disk_force", "disk_torque"):  # each piece carries the disks' loads, the run's own, to
+        # round-off (disk_walls' kernels reassociate their sums, which may round differently per array)
         loads = np.concatenate([pieces[0].extra[key]] + [p.extra[key][1:] for p in pieces[1:]])
-        np.testing.assert_array_equal(loads, whole.extra[key])
+        scale = np.abs(whole.extra[key]).max()
+        assert scale > 0
+        np.testing.assert_allclose(loads, whole.extra[key], rtol=0, atol=1e-12 * scale)
     with pytest.raises(qm.ScenarioError, match="mujoco.extrapolate"):
         next(runner.stream(scn, backend="mujoco"))
 
