@@ -43,8 +43,7 @@ def test_a_saved_run_renders_with_nothing_but_the_file(tmp_path, capsys):
         finally:
             rp.close()
     for a, b in zip(*frames, strict=True):
-        diff = np.abs(a.astype(int) - b.astype(int))
-        assert (diff > 0).mean() < 1e-3 and diff.max() <= 8, (diff > 0).mean()
+        np.testing.assert_array_equal(a, b)  # the same poses to the bit, so the same pixels
     out = elsewhere / "run.gif"
     assert cli.main(["render", str(elsewhere / "run.npz"), "-o", str(out), "--max-frames", "4", "-q"]) == 0
     assert render.count_frames(out)[0] == 4
