@@ -22,8 +22,8 @@ from .trajectory import Trajectory
 
 #: Samples per batch of the per-disk models' resistance (bounds the memory: 36 doubles a disk a sample).
 CHUNK = 4096
-#: The arrays the loads add to a trajectory.
-ARRAYS = ("disk_force", "disk_torque")
+#: The arrays the loads add to a trajectory: each disk's force and torque (N, K, 3), the power (N,).
+ARRAYS = ("disk_force", "disk_torque", "power")
 
 
 def _blockdiag(Q: np.ndarray) -> np.ndarray:
@@ -57,13 +57,14 @@ def wrenches(fluid: FluidModel, centres, frames, radii, twists) -> np.ndarray:
 
 
 def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) -> dict[str, np.ndarray]:
-    """disk_force and disk_torque (N, 4, 3) of an analytic run: the fluid's resistance at the disks' world
-    poses, the body twist from the 6x6 system at each sample (resistance.twists_from_blocks, or
-    twist_from_coupled), the disks' twists from it (resistance.disk_twists). In batches of CHUNK samples,
-    so that the memory beyond the two arrays stays bounded."""
+    """disk_force and disk_torque (N, 4, 3) of an analytic run, and the power (N,) dissipated in the fluid:
+    the fluid's resistance at the disks' world poses, the body twist from the 6x6 system at each sample
+    (resistance.twists_from_blocks, or twist_from_coupled), the disks' twists from it
+    (resistance.disk_twists), their wrenches -R xi and the power xi . R xi. In batches of CHUNK samples, so
+    that the memory beyond the arrays stays bounded."""
     fluid = fluid_of(swimmer, fluid)
     n = traj.t.size
-    force, torque = np.empty((n, 4, 3)), np.empty((n, 4, 3))
+    force, torque, power = np.empty((n, 4, 3)), np.empty((n, 4, 3)), np.empty(n)
     radii = np.full(4, swimmer.a)
     for lo in range(0, n, CHUNK):
         hi = min(n, lo + CHUNK)
@@ -72,14 +73,14 @@ def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) ->
         centres, frames = analytic.disk_poses(swimmer, piece)
         Q = lie.quat_to_matrix(piece.quaternion)
         if fluid.coupled:
-            body = np.empty((hi - lo, 4, 6))
+            body, xi = np.empty((hi - lo, 4, 6)), np.empty((hi - lo, 4, 6))
             for i in range(hi - lo):
                 T = np.kron(np.eye(8), Q[i])  # diag(Q, Q, ...): world to body, for all four disks' twists
                 Rb = np.ascontiguousarray(T.T @ fluid.resistance(centres[i], frames[i], radii) @ T)
                 twist = np.empty(6)
                 resistance.twist_from_coupled(swimmer.b, swimmer.l, shape[i], rates[i], Rb, twist)
-                xi = resistance.disk_twists(swimmer, shape[i], rates[i], twist)
-                body[i] = -(Rb @ xi.reshape(-1)).reshape(4, 6)
+                xi[i] = resistance.disk_twists(swimmer, shape[i], rates[i], twist)
+                body[i] = -(Rb @ xi[i].reshape(-1)).reshape(4, 6)
         else:
             R = fluid.resistance(centres.reshape(-1, 3), frames.reshape(-1, 3, 3), np.tile(radii, hi - lo))
             D = _blockdiag(Q)
@@ -87,10 +88,12 @@ def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) ->
             Rb = np.ascontiguousarray(Dt @ R.reshape(hi - lo, 4, 6, 6) @ D[:, None])  # D^T R D, disk by disk
             twists = np.empty((hi - lo, 6))
             resistance.twists_from_blocks(swimmer.b, swimmer.l, shape, rates, Rb, twists)
-            body = -(Rb @ resistance.disk_twists(swimmer, shape, rates, twists)[..., None])[..., 0]
+            xi = resistance.disk_twists(swimmer, shape, rates, twists)
+            body = -(Rb @ xi[..., None])[..., 0]
         force[lo:hi] = (Q[:, None] @ body[..., :3, None])[..., 0]
         torque[lo:hi] = (Q[:, None] @ body[..., 3:, None])[..., 0]
-    return {"disk_force": force, "disk_torque": torque}
+        power[lo:hi] = -(body * xi).sum(axis=(1, 2))
+    return {"disk_force": force, "disk_torque": torque, "power": power}
 
 
 def net(traj, swimmer: Swimmer) -> tuple[np.ndarray, np.ndarray]:
@@ -100,3 +103,70 @@ def net(traj, swimmer: Swimmer) -> tuple[np.ndarray, np.ndarray]:
     force, torque = traj.extra["disk_force"], traj.extra["disk_torque"]
     arm = centres - traj.position[:, None, :]
     return force.sum(1), (np.cross(arm, force) + torque).sum(1)
+
+
+def mean_shape(shape: np.ndarray) -> np.ndarray:
+    """The swimmer's mean shape over samples (N, 5): the mean body-link extension, and each disk's mean
+    angle modulo pi (a disk's resistance depends on 2 theta: the circular mean of 2 theta, halved)."""
+    out = np.empty(5)
+    out[0] = shape[:, 0].mean()
+    out[1:] = 0.5 * np.angle(np.exp(2j * shape[:, 1:]).mean(axis=0))
+    return out
+
+
+def body_resistance(swimmer: Swimmer, fluid: FluidModel | None, shape, position, quaternion) -> np.ndarray:
+    """The 6x6 resistance (body components, about X_c) of the swimmer frozen at a shape and a pose: the
+    fluid's resistance at the disks' poses in the 6x6 system of resistance.py (rates zero)."""
+    fluid = fluid_of(swimmer, fluid)
+    frozen = Trajectory(np.zeros(1), np.atleast_2d(position), np.atleast_2d(quaternion), np.atleast_2d(shape))
+    centres, frames = analytic.disk_poses(swimmer, frozen)
+    Q = lie.quat_to_matrix(frozen.quaternion[0])
+    R = fluid.resistance(centres[0], frames[0], np.full(4, swimmer.a))
+    A, f, zero = np.empty((6, 6)), np.empty(6), np.zeros(5)
+    s = np.ascontiguousarray(frozen.shape[0], dtype=float)
+    if fluid.coupled:
+        T = np.kron(np.eye(8), Q)
+        Rb = np.ascontiguousarray(T.T @ R @ T)
+        resistance.quadroar_system_coupled(swimmer.b, swimmer.l, s, zero, Rb, A, f, resistance.workspace())
+    else:
+        D = _blockdiag(Q)
+        Rb = np.ascontiguousarray(D.T[None] @ R @ D[None])
+        resistance.quadroar_system_blocks(swimmer.b, swimmer.l, s, zero, Rb, A, f, resistance.workspace())
+    return A
+
+
+def energetics(swimmer: Swimmer, fluid: FluidModel | None, traj, period: float) -> dict[str, float | list]:
+    """What a run's stroke costs and achieves, from its power array (ARRAYS): the mean power dissipated in
+    the fluid (trapezoidal over the run), the energy per body-link period, the mean velocity U and rotation
+    rate Omega (body components at the start), and Lighthill's efficiencies: eta = R_tow |U|^2 / P with
+    R_tow = u . A_tt u the resistance of the swimmer frozen at its mean shape (mean_shape, at its start pose)
+    towed along u = U / |U|, and the rotational analogue R_rot |Omega|^2 / P with A_rr."""
+    t, power = traj.t, np.asarray(traj.extra["power"], float)
+    duration = float(t[-1] - t[0])
+    mean_power = float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)) / duration) if duration > 0 else 0.0
+    Q0 = lie.quat_to_matrix(traj.quaternion[0])
+    velocity = Q0.T @ (traj.position[-1] - traj.position[0]) / duration
+    turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[0]), traj.quaternion[-1])
+    rotation = lie.rotation_vector(turn) / duration
+    A = body_resistance(swimmer, fluid, mean_shape(traj.shape), traj.position[0], traj.quaternion[0])
+
+    def efficiency(rate, block):
+        norm = float(np.linalg.norm(rate))
+        if norm == 0.0 or not mean_power > 0:
+            return 0.0, 0.0
+        u = rate / norm
+        drag = float(u @ block @ u)
+        return drag, drag * norm**2 / mean_power
+
+    towing, eta = efficiency(velocity, A[:3, :3])
+    turning, eta_rot = efficiency(rotation, A[3:, 3:])
+    return {
+        "mean_power": mean_power,
+        "energy_per_period": mean_power * period,
+        "mean_velocity_body": velocity.tolist(),
+        "mean_rotation_rate_body": rotation.tolist(),
+        "towing_resistance": towing,
+        "lighthill_efficiency": eta,
+        "rotational_resistance": turning,
+        "rotational_efficiency": eta_rot,
+    }

@@ -9,6 +9,7 @@ from typing import Protocol
 import numpy as np
 
 from . import checks
+from .checks import ParameterError
 
 
 class Program(Protocol):
@@ -36,6 +37,9 @@ class Continuous:
     s0: float
     nu: tuple[float, float, float, float]
     theta0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+    #: The scenario key that names the stroke in messages (the Scenario checks the stroke limits).
+    stroke_key = "program.s0"
 
     def __post_init__(self):
         """Each value checked here (ParameterError naming the scenario key); stored as floats."""
@@ -119,3 +123,96 @@ class PiecewiseLinear:
     def stroke_range(self, t0, t1):
         s = np.asarray(self.shapes)[:, 0]
         return (float(s.min()), float(s.max()))
+
+
+#: The most harmonics a Fourier program takes per shape variable.
+MAX_HARMONICS = 32
+
+
+def _harmonics(key: str, value) -> tuple[float, ...]:
+    """A list of at most MAX_HARMONICS finite numbers (ParameterError naming the key)."""
+    if not isinstance(value, (list, tuple, np.ndarray)) or not all(checks.is_number(v) for v in value):
+        raise ParameterError(key, f"expected a list of numbers (the harmonics 1, 2, ...), got {value!r}")
+    if len(value) > MAX_HARMONICS:
+        raise ParameterError(key, f"expected at most {MAX_HARMONICS} harmonics, got {len(value)}")
+    return tuple(float(v) for v in value)
+
+
+def _series(coef_cos, coef_sin, wt):
+    """sum_k a_k cos(k wt) + b_k sin(k wt) and its derivative in wt, for wt (...,) and harmonics k = 1.."""
+    value, slope = np.zeros(wt.shape), np.zeros(wt.shape)
+    for k, a in enumerate(coef_cos, start=1):
+        value += a * np.cos(k * wt)
+        slope -= k * a * np.sin(k * wt)
+    for k, b in enumerate(coef_sin, start=1):
+        value += b * np.sin(k * wt)
+        slope += k * b * np.cos(k * wt)
+    return value, slope
+
+
+@dataclasses.dataclass(frozen=True)
+class Fourier:
+    """A periodic stroke as truncated Fourier series over the period T = 2 pi / omega:
+
+        s(t)    = s_mean + sum_k s_cos[k] cos(k omega t) + s_sin[k] sin(k omega t)
+        th_n(t) = theta0_n + rate_n t + sum_k th_cos[n][k] cos(k omega t) + th_sin[n][k] sin(k omega t)
+
+    (k = 1, 2, ...). A disk's mean rate makes it turn on as the stroke repeats; its harmonics make it rock.
+    The paper's continuous mode is s_mean = s0 / 2, s_cos = (-s0 / 2,), rate = nu."""
+
+    omega: float
+    s_mean: float = 0.0
+    s_cos: tuple[float, ...] = ()
+    s_sin: tuple[float, ...] = ()
+    theta0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    rate: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    th_cos: tuple[tuple[float, ...], ...] = ((), (), (), ())
+    th_sin: tuple[tuple[float, ...], ...] = ((), (), (), ())
+
+    #: The scenario key that names the stroke in messages (the Scenario checks the stroke limits).
+    stroke_key = "program.s"
+
+    def __post_init__(self):
+        """Each value checked here (ParameterError naming the scenario key); stored as floats."""
+        object.__setattr__(self, "omega", checks.number("program.omega", self.omega, positive=True))
+        object.__setattr__(self, "s_mean", checks.number("program.s.mean", self.s_mean))
+        for name, key in (("s_cos", "program.s.cos"), ("s_sin", "program.s.sin")):
+            object.__setattr__(self, name, _harmonics(key, getattr(self, name)))
+        for name, key in (("theta0", "program.theta.mean"), ("rate", "program.theta.rate")):
+            object.__setattr__(self, name, tuple(checks.vector(key, getattr(self, name), 4).tolist()))
+        for name, key in (("th_cos", "program.theta.cos"), ("th_sin", "program.theta.sin")):
+            rows = getattr(self, name)
+            if not isinstance(rows, (list, tuple)) or len(rows) != 4:
+                raise ParameterError(key, f"expected four lists of harmonics (one a disk), got {rows!r}")
+            object.__setattr__(self, name, tuple(_harmonics(f"{key}[{n}]", row) for n, row in enumerate(rows)))
+
+    @property
+    def period(self) -> float:
+        return 2.0 * math.pi / self.omega
+
+    @property
+    def harmonics(self) -> int:
+        """The highest harmonic of any shape variable."""
+        return max(len(c) for c in (self.s_cos, self.s_sin, *self.th_cos, *self.th_sin))
+
+    def shape(self, t):
+        t = np.asarray(t, dtype=float)
+        wt = self.omega * t
+        shape = np.empty(t.shape + (5,))
+        rates = np.empty(t.shape + (5,))
+        value, slope = _series(self.s_cos, self.s_sin, wt)
+        shape[..., 0], rates[..., 0] = self.s_mean + value, self.omega * slope
+        for n in range(4):
+            value, slope = _series(self.th_cos[n], self.th_sin[n], wt)
+            shape[..., 1 + n] = self.theta0[n] + self.rate[n] * t + value
+            rates[..., 1 + n] = self.rate[n] + self.omega * slope
+        return shape, rates
+
+    def breakpoints(self, t0, t1):
+        return np.empty(0)
+
+    def stroke_range(self, t0, t1):
+        """s over one period, sampled finely enough for every harmonic (the series is periodic)."""
+        samples = 64 * max(1, self.harmonics) + 1
+        s, _ = self.shape(np.linspace(0.0, self.period, samples))
+        return (float(s[:, 0].min()), float(s[:, 0].max()))

@@ -203,6 +203,10 @@ def metadata(
     }
     if stopped is not None:
         out["stopped"] = stopped
+    if traj is not None and "power" in traj.extra and traj.t.size > 1:
+        from . import forces
+
+        out["energetics"] = forces.energetics(scn.swimmer, scn.fluid(), traj, scn.program.period)
     if traj is not None and "phase" in traj.extra:
         out["phases"] = [{"label": p.label, "kind": p.kind, "t0": p.t0, "t1": p.t1} for p in scn.program.phases]
     if traj is not None and "mujoco_warnings" in traj.extra:

@@ -54,6 +54,8 @@ def test_the_smallest_sweep_file_works_as_written(tmp_path, capsys):
             np.testing.assert_array_equal(point["final_position"].values, traj.position[-1])
             np.testing.assert_array_equal(point["final_quaternion"].values, traj.quaternion[-1])
             np.testing.assert_allclose(point["mean_velocity"].values, traj.position[-1] / traj.t[-1], rtol=1e-12)
+            for key in ("mean_power", "energy_per_period", "lighthill_efficiency"):  # what the stroke costs
+                assert float(point[key]) == pytest.approx(traj.metadata["energetics"][key], rel=1e-12)
     # the k = 2 mode drifts along X3 by (5 - 2 sqrt 6) pi s0 per period
     drift = ds["mean_velocity"].sel(xyz="z").values * 2 * np.pi
     np.testing.assert_allclose(drift, np.broadcast_to(qm_paper_step(ds["program.s0"].values), (3, 4)), rtol=1e-9)

@@ -86,6 +86,16 @@ def main(args) -> int:
             f"contact skin pushes MuJoCo's disks {scn.mujoco.regime.contact_margin:g} a off the wall, which the "
             "analytic solver has not)"
         )
+    energy = table["energetics"]
+    if all(energy.values()):
+        print(
+            "mean power dissipated: analytic {:.6g}, mujoco {:.6g}; Lighthill efficiency {:.4g} and {:.4g}".format(
+                energy["analytic"]["mean_power"],
+                energy["mujoco"]["mean_power"],
+                energy["analytic"]["lighthill_efficiency"],
+                energy["mujoco"]["lighthill_efficiency"],
+            )
+        )
     print(f"wrote {outdir / (name + '_compare')}.png/.svg/.json")
     return 0
 
@@ -183,6 +193,7 @@ def comparison(scn, an, mj, source: str):
         "mujoco_tolerance": regime.tolerance,
         "mujoco_steps_per_period": [int(n) for n in mj.extra["steps_per_period"]],
         "rates": {k: {"closed_form": v[0], "analytic": v[1], "mujoco": v[2]} for k, v in cmp.rates.items()},
+        "energetics": {name: run.metadata.get("energetics") for name, run in (("analytic", an), ("mujoco", mj))},
         "stroke_for_rates": stroke,
     }
     return cmp, table

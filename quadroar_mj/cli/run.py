@@ -33,4 +33,11 @@ def main(args) -> int:
         f"({traj.t[-1] / scn.program.period:.6g} periods) in {traj.metadata['wall_time_s']:.2f} s; "
         f"final X_c = ({x[0]:.6g}, {x[1]:.6g}, {x[2]:.6g}); wrote {out}"
     )
+    energy = traj.metadata.get("energetics")
+    if energy is not None:
+        reporter.log(
+            f"{backend}: mean power {energy['mean_power']:.6g}, energy per period {energy['energy_per_period']:.6g}; "
+            f"Lighthill efficiency {energy['lighthill_efficiency']:.3g} (translation), "
+            f"{energy['rotational_efficiency']:.3g} (rotation)"
+        )
     return 0

@@ -66,13 +66,14 @@ def disk_state(model: mujoco.MjModel, data: mujoco.MjData, disks: Disks):
 def sample_loads(model: mujoco.MjModel, fluid: FluidModel, qpos: np.ndarray, qvel: np.ndarray) -> dict:
     """disk_force and disk_torque (N, K, 3), world components, about each disk's centre: the fluid's
     wrenches (forces.wrenches) on the disks at the states (qpos, qvel) of N samples, what the drag
-    callback applies in the step that starts there. In batches of forces.CHUNK samples."""
+    callback applies in the step that starts there; and the power (N,) that drag dissipates,
+    -sum of wrench . twist. In batches of forces.CHUNK samples."""
     from .. import forces
 
     disks = find_disks(model)
     data = mujoco.MjData(model)
     n, k = qpos.shape[0], disks.site_ids.size
-    force, torque = np.empty((n, k, 3)), np.empty((n, k, 3))
+    force, torque, power = np.empty((n, k, 3)), np.empty((n, k, 3)), np.empty(n)
     for lo in range(0, n, forces.CHUNK):
         hi = min(n, lo + forces.CHUNK)
         centres, frames, twists = np.empty((hi - lo, k, 3)), np.empty((hi - lo, k, 3, 3)), np.empty((hi - lo, k, 6))
@@ -84,7 +85,8 @@ def sample_loads(model: mujoco.MjModel, fluid: FluidModel, qpos: np.ndarray, qve
             centres[i - lo], frames[i - lo], twists[i - lo] = disk_state(model, data, disks)
         w = forces.wrenches(fluid, centres, frames, disks.radii, twists)
         force[lo:hi], torque[lo:hi] = w[..., :3], w[..., 3:]
-    return {"disk_force": force, "disk_torque": torque}
+        power[lo:hi] = -(w * twists).sum(axis=(1, 2))
+    return {"disk_force": force, "disk_torque": torque, "power": power}
 
 
 def apply_wrenches(model, data, disks: Disks, centres, wrenches, target: np.ndarray) -> None:

@@ -13,7 +13,7 @@ import yaml
 from .. import analytic, checks, fluids, maneuvers, regime
 from .. import scene as scenes
 from ..checks import ParameterError
-from ..programs import Continuous, Program
+from ..programs import Program
 from ..swimmer import Swimmer
 from .overrides import apply_overrides, plain
 
@@ -74,8 +74,9 @@ class Scenario:
                 f"{count:.3g} samples ({samples} a period); at most {MAX_SAMPLES:.0e}: shorten the run or lower "
                 f"output.samples_per_period{ALLOW if math.isfinite(count) else ''}",
             )
-        if isinstance(self.program, Continuous):
-            self.swimmer.check_stroke("program.s0", *self.program.stroke_range(0.0, math.inf))
+        key = getattr(self.program, "stroke_key", None)  # a periodic program: its stroke over any period
+        if key is not None:
+            self.swimmer.check_stroke(key, *self.program.stroke_range(0.0, math.inf))
         if self.has_walls:
             self._check_start()
 

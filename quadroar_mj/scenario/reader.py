@@ -19,7 +19,7 @@ import yaml
 from .. import analytic, checks, fluids, lie, maneuvers, planner, regime
 from .. import scene as scenes
 from ..checks import ParameterError
-from ..programs import Continuous, PiecewiseLinear, Program
+from ..programs import Continuous, Fourier, PiecewiseLinear, Program
 from ..swimmer import Swimmer
 from .errors import ScenarioError, check_radians
 from .model import Scenario
@@ -122,6 +122,22 @@ def _continuous(sec: Section, swimmer: Swimmer, position, quaternion) -> Program
     return Continuous(nu=sec.data["nu"], **given)
 
 
+def _fourier(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
+    """program (fourier): each shape variable a truncated Fourier series over the period (programs.Fourier
+    checks the values, the Scenario the stroke limits; the reader the keys)."""
+    if not sec.has("omega"):
+        raise ScenarioError("program.omega", "missing; expected a number")
+    s = sec.section("s", ("mean", "cos", "sin"), required=True)
+    theta = sec.section("theta", ("mean", "rate", "cos", "sin"))
+    if theta.has("mean"):
+        check_radians("program.theta.mean", theta.data["mean"])
+    given = {"s_mean": s.data.get("mean", 0.0), "s_cos": s.data.get("cos", ()), "s_sin": s.data.get("sin", ())}
+    for key, name in (("mean", "theta0"), ("rate", "rate"), ("cos", "th_cos"), ("sin", "th_sin")):
+        if theta.has(key):
+            given[name] = theta.data[key]
+    return Fourier(omega=sec.data["omega"], **given)
+
+
 def _maneuvers(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
     """program (maneuvers): the steps' objects (maneuvers.Stroked, Pitch, Waypoints) and the planner
     check the values; the reader the keys."""
@@ -156,6 +172,7 @@ def _maneuvers(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
 PROGRAM_KINDS: dict[str, tuple[tuple[str, ...], Callable[..., Program]]] = {
     "continuous": (("kind", "omega", "s0", "nu", "k", "dnu", "theta0"), _continuous),
     "maneuvers": (("kind", "nu_s", "nu_disk", "steps"), _maneuvers),
+    "fourier": (("kind", "omega", "s", "theta"), _fourier),
 }
 
 #: Backend sections: name -> allowed keys; the backend reads its own section.

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import analytic, lie, runner, scenario
+from .. import analytic, forces, lie, runner, scenario
 from ..scenario import ScenarioError
 from .spec import ERROR_WIDTH, QUANTITIES, Sweep, from_dict, load, resolve
 from .store import fresh, open_dataset, open_store
@@ -34,6 +34,13 @@ def measure(scn: scenario.Scenario, traj, wall_time: float) -> dict[str, np.ndar
         "wall_time": np.array(wall_time),
         "min_wall_gap": np.array(min_wall_gap(scn, traj)),
     }
+    energy = {}
+    if "power" in traj.extra and traj.t.size > 1:
+        energy = traj.metadata.get("energetics") or forces.energetics(
+            scn.swimmer, scn.fluid(), traj, scn.program.period
+        )
+    for key in ("mean_power", "energy_per_period", "lighthill_efficiency"):
+        out[key] = np.array(energy.get(key, math.nan))
     return out
 
 

@@ -48,6 +48,9 @@ QUANTITIES = {
     "mean_velocity": ("xyz",),
     "mean_rotation_rate": ("xyz",),
     "min_wall_gap": (),
+    "mean_power": (),
+    "energy_per_period": (),
+    "lighthill_efficiency": (),
     "wall_time": (),
 }
 
