@@ -366,7 +366,7 @@ LAYERS = [
     {f"fluids.stokes.{name}" for name in ("discretization", "solver", "images", "wall_rules", "near_wall")},
     {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},
     {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},
-    {"analytic", "forces", "maneuvers", "planner", "extrapolation"},
+    {"analytic", "forces", "gaits", "maneuvers", "planner", "extrapolation"},
     {"scene"},
     {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.stepper", "mj.accuracy", "mj.session"},
     {"mj.run", "mj.__init__"},
