@@ -16,6 +16,7 @@ nav:
   - Backends: backends.md
   - Walls and contact: walls.md
   - Stokes flow: stokes.md
+  - Strokes: strokes.md
   - Parameter sweeps: sweeps.md
   - Environments: envs.md
   - Extending: extending.md

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import analytic, resistance
+from . import analytic, lie, resistance
 from .fluids import FluidModel
 from .forces import fluid_of
 from .programs import Fourier
@@ -105,3 +105,88 @@ def small_loop(shape0, i: int, j: int, size: float, omega: float = 1.0) -> Fouri
         th_cos=tuple(tuple(c) for c in cos[1:]),
         th_sin=tuple(tuple(s) for s in sin[1:]),
     )
+
+
+#: The components of the net move a stroke aims at: body translations, then rotations about body axes.
+COMPONENTS = ("x1", "x2", "x3", "roll", "pitch", "yaw")
+
+
+def curvature_form(swimmer: Swimmer, shape, component: int, fluid: FluidModel | None = None) -> np.ndarray:
+    """F^c (5, 5), antisymmetric: component c of the curvature F_ij over every pair of shape variables."""
+    out = np.zeros((5, 5))
+    for i in range(5):
+        for j in range(i + 1, 5):
+            out[i, j] = curvature(swimmer, shape, i, j, fluid)[component]
+            out[j, i] = -out[i, j]
+    return out
+
+
+def shapere_wilczek(swimmer: Swimmer, shape, component: int, fluid: FluidModel | None = None, omega: float = 1.0):
+    """The most efficient small stroke about ``shape`` (Shapere and Wilczek 1989): over loops
+    r = shape + eps (a cos(omega t) + b sin(omega t)), the net move along ``component`` per period is
+    pi eps^2 a^T F^c b and the energy per period pi eps^2 omega (a^T G a + b^T G b), so their ratio is at
+    most lambda / (2 omega), lambda the largest of the eigenvalues +-i lambda of G^-1 F^c (a generalised
+    eigenvalue problem). Returns (that ratio, a, b), the loop that reaches it (scaled to a^T G a +
+    b^T G b = 1)."""
+    F = curvature_form(swimmer, shape, component, fluid)
+    G = dissipation_metric(swimmer, shape, fluid)
+    L = np.linalg.cholesky(G)
+    M = np.linalg.solve(L, np.linalg.solve(L, F.T).T)  # L^-1 F L^-T, antisymmetric
+    values, vectors = np.linalg.eig(M)
+    k = int(np.argmax(values.imag))
+    lam = float(values[k].imag)
+    v = vectors[:, k]
+    a, b = np.linalg.solve(L.T, v.real), np.linalg.solve(L.T, v.imag)  # M v = i lam v: x^T M y = lam |x|^2
+    scale = np.sqrt(a @ G @ a + b @ G @ b)
+    return lam / (2.0 * omega), a / scale, b / scale
+
+
+def loop(shape0, a, b, size: float, omega: float = 1.0) -> Fourier:
+    """The stroke r = shape0 + size (a cos(omega t) + b sin(omega t)) as a Fourier program."""
+    r0, a, b = (np.asarray(v, dtype=float) for v in (shape0, a, b))
+    return Fourier(
+        omega=omega,
+        s_mean=float(r0[0]),
+        s_cos=(float(size * a[0]),),
+        s_sin=(float(size * b[0]),),
+        theta0=tuple(r0[1:].tolist()),
+        th_cos=tuple((float(size * v),) for v in a[1:]),
+        th_sin=tuple((float(size * v),) for v in b[1:]),
+    )
+
+
+def move_and_energy(swimmer: Swimmer, program, component: int, fluid: FluidModel | None = None, samples=33):
+    """(net move along ``component`` over one period, energy dissipated in it) of a periodic program,
+    from an analytic run: the move in body components at the start, the energy the trapezoidal integral
+    of the power (spectrally accurate for a periodic stroke)."""
+    from . import forces
+
+    t = np.linspace(0.0, program.period, samples)
+    traj = analytic.integrate(swimmer, program, t, fluid=fluid)
+    power = forces.analytic_loads(swimmer, fluid, traj, program)["power"]
+    Q0 = lie.quat_to_matrix(traj.quaternion[0])
+    turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[0]), traj.quaternion[-1])
+    moved = np.concatenate([Q0.T @ (traj.position[-1] - traj.position[0]), lie.rotation_vector(turn)])
+    energy = float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)))
+    return float(moved[component]), energy
+
+
+def best_small_loop(swimmer: Swimmer, shape0, component: int, size: float, *, fluid=None, restarts=3, seed=0):
+    """The small loop of radius ``size`` (in the Euclidean norm of (a, b)) about shape0 with the largest
+    move along ``component`` per unit energy, found by scipy's L-BFGS from seeded random starts, each
+    candidate measured by an analytic run (move_and_energy). Returns (move / energy, a, b)."""
+    from scipy.optimize import minimize
+
+    def ratio(x):
+        norm = np.linalg.norm(x)
+        moved, energy = move_and_energy(swimmer, loop(shape0, x[:5] / norm, x[5:] / norm, size), component, fluid)
+        return -moved / energy
+
+    rng = np.random.default_rng(seed)
+    best = None
+    for _ in range(restarts):
+        found = minimize(ratio, rng.normal(size=10), method="L-BFGS-B", options={"maxiter": 200})
+        if best is None or found.fun < best.fun:
+            best = found
+    x = best.x / np.linalg.norm(best.x)
+    return -float(best.fun), x[:5], x[5:]

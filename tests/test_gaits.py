@@ -24,8 +24,9 @@ def _loop_motion(sw, i, j, size, fluid=None):
 @pytest.mark.parametrize("i, j", [(0, 1), (1, 2), (0, 3), (2, 4)])
 def test_a_small_loop_moves_the_swimmer_by_its_area_times_the_curvature(i, j):
     """Net move = pi eps^2 F_ij(r0) + O(eps^3): the relative remainder falls at least linearly in eps
-    (the remainder's order measured 3.4-4.0 over these planes: a circle cancels part of the third), and the curvature (finite differences of the connection plus
-    the Lie bracket) is independent of the integrator that moves the swimmer."""
+    (its order measured 3.4-4.0 over these planes: a circle cancels part of the third), and the curvature
+    (finite differences of the connection plus the Lie bracket) is independent of the integrator that
+    moves the swimmer."""
     sw = qm.load("fig4_k2").swimmer
     F = gaits.curvature(sw, SHAPE0, i, j)
     assert np.abs(F).max() > 1e-3
@@ -83,3 +84,24 @@ def test_the_dissipation_metric_gives_every_runs_power(fluid):
 def test_small_loop_checks_its_plane():
     with pytest.raises(ValueError, match="two different"):
         gaits.small_loop(SHAPE0, 1, 1, 0.1)
+
+
+@pytest.mark.parametrize("component", [0, 2, 5])  # x1, x3 and yaw
+def test_the_best_small_stroke_is_shapere_and_wilczeks(component):
+    """The small-amplitude optimum: the largest eigenvalue of the curvature against the dissipation
+    metric (G^-1 F^c), over 2 omega, is the most move per unit energy a small loop gets. The loop it
+    names gets it (measured in a run, to 1e-3), the optimiser (scipy's L-BFGS over the loop's ten
+    coefficients, each candidate an analytic run) finds it to 1 % (measured: 0.99999, 0.999999, 0.9955),
+    and a random loop falls well short (the control)."""
+    sw = qm.load("fig4_k2").swimmer
+    eps = 0.01
+    best, a, b = gaits.shapere_wilczek(sw, SHAPE0, component)
+    moved, energy = gaits.move_and_energy(sw, gaits.loop(SHAPE0, a, b, eps), component)
+    assert moved > 0 and moved / energy == pytest.approx(best, rel=1e-3)
+    found, _, _ = gaits.best_small_loop(sw, SHAPE0, component, eps)
+    assert found == pytest.approx(best, rel=0.01) and found <= best * (1 + 1e-3)
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=10)
+    x /= np.linalg.norm(x)
+    moved, energy = gaits.move_and_energy(sw, gaits.loop(SHAPE0, x[:5], x[5:], eps), component)
+    assert abs(moved / energy) < 0.9 * best
