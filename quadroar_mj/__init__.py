@@ -32,6 +32,7 @@ _API = {
     "Scene": ("scene", "Scene"),
     "render": ("rendering", "video"),
     "plot": ("trajectory_plots", "plot"),
+    "optimize": ("optimizer", "optimize"),
     "sweep": ("sweeps", "sweep"),
     "open_sweep": ("sweeps", "open_dataset"),
     "RenderError": ("rendering", "RenderError"),

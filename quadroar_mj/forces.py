@@ -135,12 +135,29 @@ def body_resistance(swimmer: Swimmer, fluid: FluidModel | None, shape, position,
     return A
 
 
+#: The most shapes the towing resistance averages over.
+FROZEN_SHAPES = 64
+
+
+def frozen_resistance(swimmer: Swimmer, fluid: FluidModel | None, shapes, position, quaternion) -> np.ndarray:
+    """The 6x6 resistance of the swimmer frozen at its shapes along a stroke, averaged over them (at most
+    FROZEN_SHAPES, evenly spaced; at the given pose): the towing resistance of Lighthill's efficiency. The
+    average over the stroke rather than the resistance at a mean shape, which disks that turn on (the
+    continuous modes) do not have; for small strokes the two agree to first order."""
+    shapes = np.atleast_2d(np.asarray(shapes, dtype=float))
+    if len(shapes) > 1:  # the last sample of whole periods repeats the first: a uniform average leaves it out
+        shapes = shapes[:-1]
+    count = min(len(shapes), FROZEN_SHAPES)
+    pick = (np.arange(count) * len(shapes)) // count  # evenly spaced in the samples, so in the stroke's phase
+    return np.mean([body_resistance(swimmer, fluid, shapes[k], position, quaternion) for k in pick], axis=0)
+
+
 def energetics(swimmer: Swimmer, fluid: FluidModel | None, traj, period: float) -> dict[str, float | list]:
     """What a run's stroke costs and achieves, from its power array (ARRAYS): the mean power dissipated in
     the fluid (trapezoidal over the run), the energy per body-link period, the mean velocity U and rotation
     rate Omega (body components at the start), and Lighthill's efficiencies: eta = R_tow |U|^2 / P with
-    R_tow = u . A_tt u the resistance of the swimmer frozen at its mean shape (mean_shape, at its start pose)
-    towed along u = U / |U|, and the rotational analogue R_rot |Omega|^2 / P with A_rr."""
+    R_tow = u . A_tt u the resistance of the swimmer frozen along its stroke (frozen_resistance, at its
+    start pose) towed along u = U / |U|, and the rotational analogue R_rot |Omega|^2 / P with A_rr."""
     t, power = traj.t, np.asarray(traj.extra["power"], float)
     duration = float(t[-1] - t[0])
     mean_power = float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)) / duration) if duration > 0 else 0.0
@@ -148,7 +165,7 @@ def energetics(swimmer: Swimmer, fluid: FluidModel | None, traj, period: float) 
     velocity = Q0.T @ (traj.position[-1] - traj.position[0]) / duration
     turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[0]), traj.quaternion[-1])
     rotation = lie.rotation_vector(turn) / duration
-    A = body_resistance(swimmer, fluid, mean_shape(traj.shape), traj.position[0], traj.quaternion[0])
+    A = frozen_resistance(swimmer, fluid, traj.shape, traj.position[0], traj.quaternion[0])
 
     def efficiency(rate, block):
         norm = float(np.linalg.norm(rate))

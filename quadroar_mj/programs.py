@@ -211,6 +211,20 @@ class Fourier:
     def breakpoints(self, t0, t1):
         return np.empty(0)
 
+    def to_data(self) -> dict:
+        """The program as a scenario's ``program`` section (kind: fourier)."""
+        return {
+            "kind": "fourier",
+            "omega": self.omega,
+            "s": {"mean": self.s_mean, "cos": list(self.s_cos), "sin": list(self.s_sin)},
+            "theta": {
+                "mean": list(self.theta0),
+                "rate": list(self.rate),
+                "cos": [list(c) for c in self.th_cos],
+                "sin": [list(c) for c in self.th_sin],
+            },
+        }
+
     def stroke_range(self, t0, t1):
         """s over one period, sampled finely enough for every harmonic (the series is periodic)."""
         samples = 64 * max(1, self.harmonics) + 1

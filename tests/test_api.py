@@ -374,7 +374,7 @@ LAYERS = [
     {"scenario.model", "scenario.reader"},  # Scenario.with_overrides reads its data again
     {"scenario.gallery", "scenario.__init__"},
     {"backends.base", "backends.analytic", "backends.mujoco", "backends.__init__"},
-    {"runner", "replay"},
+    {"runner", "replay", "optimizer"},
     {
         "trajectory_plots",
         "overlays",
@@ -387,7 +387,10 @@ LAYERS = [
     },
     {"sweeps.execute", "sweeps.__init__", "envs.task", "envs.core", "envs.vector", "envs.policy", "envs.__init__"},
     {"cli.common", "cli.signals"},
-    {f"cli.{name}" for name in ("run", "render", "plot", "figures", "compare", "sweep", "follow", "gallery", "demo")},
+    {
+        f"cli.{name}"
+        for name in ("run", "render", "plot", "figures", "compare", "optimize", "sweep", "follow", "gallery", "demo")
+    },
     {"cli.__init__", "__main__"},
 ]
 

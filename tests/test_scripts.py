@@ -37,6 +37,11 @@ def test_bench_mujoco_runs_small():
     assert "native C callback" in out and "default (tolerance 0.01)" in out and "periods/s" in out
 
 
+def test_bench_optimize_runs_small():
+    out = run(str(SCRIPTS / "bench_optimize.py"), "--harmonics", "1", "--restarts", "1", "--fluids", "free_space")
+    assert "candidates" in out and "free_space" in out
+
+
 def test_bench_walls_runs_small():
     out = run(str(SCRIPTS / "bench_walls.py"), "--periods", "5", "--repeat", "1")
     assert "wall_headon" in out and "analytic, wall_slide" in out
