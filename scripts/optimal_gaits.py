@@ -74,11 +74,20 @@ def main() -> None:
         plt = pyplot()
         fig, axes = plt.subplots(1, len(loops), figsize=(3.0 * len(loops), 3.0), squeeze=False)
         for ax, (name, (paper, best)) in zip(axes[0], loops.items(), strict=True):
+            if np.ptp(paper[:, 0]) < 1e-9:  # pitch: the body link at rest, the disks turning
+                phase = np.linspace(0.0, 1.0, len(paper))
+                ax.plot(phase, paper[:, 1], "k--", lw=1, label="the paper's")
+                ax.plot(phase, best[:, 1], "C3-", lw=1.5, label="most efficient")
+                ax.set_title(name), ax.set_xlabel("t / T"), ax.set_ylabel("$\\theta_1$")
+                continue
             ax.plot(paper[:, 1], paper[:, 0], "k--", lw=1, label="the paper's")
             ax.plot(best[:, 1], best[:, 0], "C3-", lw=1.5, label="most efficient")
             ax.set_title(name), ax.set_xlabel("$\\theta_1$"), ax.set_ylabel("s")
         axes[0, 0].legend(fontsize=7)
-        fig.suptitle("strokes in the (theta_1, s) plane: the paper's gaits and the most efficient ones (free space)")
+        fig.suptitle(
+            "the strokes in the (theta_1, s) plane (pitch: theta_1 over a period): the paper's gaits and "
+            "the most efficient ones, free space"
+        )
         fig.tight_layout()
         fig.savefig(DOCS / "gaits.png", dpi=100)
 
