@@ -399,6 +399,27 @@ class Optimized:
             text += f"; MuJoCo {self.mujoco[key]:.6g} ({100 * (self.mujoco[key] / self.best[key] - 1):+.2f} %)"
         return text
 
+    def to_data(self, **search) -> dict:
+        """What the search found, as JSON-able data: the objective and target, the best stroke's numbers
+        (analytic, and MuJoCo's if confirmed), the scenario's own stroke's, the search's settings, the
+        best scenario's YAML text and the provenance."""
+        from . import provenance
+
+        return {
+            "objective": self.problem.objective,
+            "target": self.problem.target,
+            "max_power": self.problem.max_power,
+            "stroke_range": list(self.problem.stroke),
+            "best": self.best,
+            "mujoco": self.mujoco,
+            "scenario_own_stroke": self.own,
+            "search_start": self.start,
+            "evaluations": self.evaluations,
+            "search": search,
+            "scenario": self.scenario.to_yaml(),
+            "provenance": provenance.record(),
+        }
+
     def to_yaml(self) -> str:
         """The best stroke's scenario, headed by what it achieves (comment lines)."""
         lines = ["# quadroar optimize: " + part for part in self.summary().split("; ")]

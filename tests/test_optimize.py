@@ -1,6 +1,7 @@
 """The best periodic stroke (optimizer.py, quadroar optimize): better than the paper's gait, within the
 bounds, reproduced by quadroar run, confirmed by MuJoCo; bad options are one line."""
 
+import json
 import re
 
 import numpy as np
@@ -24,6 +25,17 @@ def test_the_optimal_stroke_beats_the_paper_and_quadroar_run_reproduces_it(tmp_p
     assert reported > own > 0 and "MuJoCo" in printed
     best = qm.load(out)
     assert yaml.safe_load(text)["program"]["kind"] == "fourier"
+    record = json.loads(out.with_suffix(".json").read_text())  # the objective and the search, in full
+    assert record["objective"] == "efficiency" and record["target"] == "x1"
+    assert record["best"]["efficiency"] == pytest.approx(reported, rel=1e-5) and record["mujoco"]["efficiency"] > 0
+    assert qm.loads(record["scenario"]) == best
+    # the search used every shape variable (an optimiser that ignored some would pass the rest): each
+    # one's stroke differs from the search's start, the paper's gait fitted and scaled into its range
+    paper = qm.load("direct").program
+    fitted = optimizer.within(optimizer.fit(paper, best.program.period, 2, optimizer.cycle(paper)[0]), (0.0, 2.0))
+    t = np.linspace(0.0, best.program.period, 64)
+    moved = np.abs(best.program.shape(t)[0] - fitted.shape(t)[0]).max(axis=0)
+    assert min(moved) > 1e-3, moved
     lo, hi = best.program.stroke_range(0.0, np.inf)
     assert 0.0 - 1e-9 <= lo and hi <= 2.0 + 1e-9  # the paper's direct stroke range, 0 to 2
     problem, _, _ = optimizer.problem_for(qm.load("direct"), objective="efficiency", target="x1", harmonics=2)

@@ -3,6 +3,8 @@ MuJoCo confirms), written as a scenario that quadroar run reproduces."""
 
 from __future__ import annotations
 
+import json
+
 from .. import optimizer as optimize
 from ..checks import ParameterError
 from ..trajectory import atomic_output
@@ -15,7 +17,12 @@ def add(sub) -> None:
         help="search the best periodic (Fourier) stroke for a scenario's maneuver; write it as a scenario",
         parents=[common.SCENARIO, common.QUIET],
     )
-    cmd.add_argument("-o", "--out", required=True, help="the best stroke as a scenario file (.yaml)")
+    cmd.add_argument(
+        "-o",
+        "--out",
+        required=True,
+        help="the best stroke as a scenario file (.yaml); beside it a .json of what the search found",
+    )
     cmd.add_argument(
         "--objective",
         choices=optimize.OBJECTIVES,
@@ -64,8 +71,13 @@ def main(args) -> int:
         except ParameterError as err:
             option = {"max_power": "max-power"}.get(err.key, err.key)
             raise common.UsageError(f"--{option}: {err.message}") from None
-    with common.writing("-o", out), atomic_output(out) as tmp:
-        tmp.write_text(result.to_yaml(), encoding="utf-8")
-    reporter.log(f"optimize: {result.summary()}; {result.evaluations} analytic runs; wrote {out}")
+    record = out.with_suffix(".json")  # beside it: what the search found, in full
+    search = {"harmonics": args.harmonics, "restarts": args.restarts, "seed": args.seed, "periods": args.periods}
+    with common.writing("-o", out):
+        with atomic_output(record) as tmp:
+            tmp.write_text(json.dumps(result.to_data(**search), indent=1, default=float), encoding="utf-8")
+        with atomic_output(out) as tmp:
+            tmp.write_text(result.to_yaml(), encoding="utf-8")
+    reporter.log(f"optimize: {result.summary()}; {result.evaluations} analytic runs; wrote {out} and {record}")
     print(result.summary())
     return 0
