@@ -105,6 +105,12 @@ def net(traj, swimmer: Swimmer) -> tuple[np.ndarray, np.ndarray]:
     return force.sum(1), (np.cross(arm, force) + torque).sum(1)
 
 
+def mean_power(t: np.ndarray, power: np.ndarray) -> float:
+    """The power averaged over [t0, tN] (trapezoidal: spectrally accurate over whole periods)."""
+    duration = float(t[-1] - t[0])
+    return float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)) / duration) if duration > 0 else 0.0
+
+
 def mean_shape(shape: np.ndarray) -> np.ndarray:
     """The swimmer's mean shape over samples (N, 5): the mean body-link extension, and each disk's mean
     angle modulo pi (a disk's resistance depends on 2 theta: the circular mean of 2 theta, halved)."""
@@ -160,26 +166,24 @@ def energetics(swimmer: Swimmer, fluid: FluidModel | None, traj, period: float) 
     start pose) towed along u = U / |U|, and the rotational analogue R_rot |Omega|^2 / P with A_rr."""
     t, power = traj.t, np.asarray(traj.extra["power"], float)
     duration = float(t[-1] - t[0])
-    mean_power = float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)) / duration) if duration > 0 else 0.0
-    Q0 = lie.quat_to_matrix(traj.quaternion[0])
-    velocity = Q0.T @ (traj.position[-1] - traj.position[0]) / duration
-    turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[0]), traj.quaternion[-1])
-    rotation = lie.rotation_vector(turn) / duration
+    average = mean_power(t, power)
+    moved = lie.net_move(traj.position, traj.quaternion)
+    velocity, rotation = moved[:3] / duration, moved[3:] / duration
     A = frozen_resistance(swimmer, fluid, traj.shape, traj.position[0], traj.quaternion[0])
 
     def efficiency(rate, block):
         norm = float(np.linalg.norm(rate))
-        if norm == 0.0 or not mean_power > 0:
+        if norm == 0.0 or not average > 0:
             return 0.0, 0.0
         u = rate / norm
         drag = float(u @ block @ u)
-        return drag, drag * norm**2 / mean_power
+        return drag, drag * norm**2 / average
 
     towing, eta = efficiency(velocity, A[:3, :3])
     turning, eta_rot = efficiency(rotation, A[3:, 3:])
     return {
-        "mean_power": mean_power,
-        "energy_per_period": mean_power * period,
+        "mean_power": average,
+        "energy_per_period": average * period,
         "mean_velocity_body": velocity.tolist(),
         "mean_rotation_rate_body": rotation.tolist(),
         "towing_resistance": towing,

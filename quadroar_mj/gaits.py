@@ -164,10 +164,8 @@ def move_and_energy(swimmer: Swimmer, program, component: int, fluid: FluidModel
     t = np.linspace(0.0, program.period, samples)
     traj = analytic.integrate(swimmer, program, t, fluid=fluid)
     power = forces.analytic_loads(swimmer, fluid, traj, program)["power"]
-    Q0 = lie.quat_to_matrix(traj.quaternion[0])
-    turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[0]), traj.quaternion[-1])
-    moved = np.concatenate([Q0.T @ (traj.position[-1] - traj.position[0]), lie.rotation_vector(turn)])
-    energy = float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)))
+    moved = lie.net_move(traj.position, traj.quaternion)
+    energy = forces.mean_power(t, power) * float(t[-1] - t[0])
     return float(moved[component]), energy
 
 

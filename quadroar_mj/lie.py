@@ -256,6 +256,13 @@ def increments(position, quaternion) -> np.ndarray:
     return np.concatenate([body, turn], axis=1)
 
 
+def net_move(position, quaternion) -> np.ndarray:
+    """(6,) the move from the first pose of a path to its last: the translation in the body frame of the
+    first, then the rotation vector of the relative rotation (increments between the two)."""
+    ends = [0, len(position) - 1]
+    return increments(np.asarray(position)[ends], np.asarray(quaternion)[ends])[0]
+
+
 def compose_increments(x0, q0, moves) -> tuple[np.ndarray, np.ndarray]:
     """The poses (N + 1, 3), (N + 1, 4) from (x0, q0) and the moves (N, 6) of ``increments``."""
     moves = np.ascontiguousarray(moves, dtype=float)

@@ -137,9 +137,7 @@ class Problem:
         traj = self.run(program)
         if traj is None:
             return np.full(6, np.nan)
-        Q0 = lie.quat_to_matrix(traj.quaternion[0])
-        turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[0]), traj.quaternion[-1])
-        return np.concatenate([Q0.T @ (traj.position[-1] - traj.position[0]), lie.rotation_vector(turn)])
+        return lie.net_move(traj.position, traj.quaternion)
 
     def measure(self, program, t0: float = 0.0, period: float | None = None) -> dict[str, float]:
         """One period of a stroke (run's): its move along the target (signed), mean power, efficiency. A
@@ -155,11 +153,9 @@ class Problem:
             }
         t = traj.t
         power = forces.analytic_loads(self.swimmer, self.fluid, traj, program)["power"]
-        Q0 = lie.quat_to_matrix(traj.quaternion[0])
-        turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[0]), traj.quaternion[-1])
-        moved = np.concatenate([Q0.T @ (traj.position[-1] - traj.position[0]), lie.rotation_vector(turn)])
+        moved = lie.net_move(traj.position, traj.quaternion)
         move = self.sign * float(moved[self.component])
-        mean_power = float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)) / period)
+        mean_power = forces.mean_power(t, power)
         A = forces.frozen_resistance(self.swimmer, self.fluid, traj.shape, traj.position[0], traj.quaternion[0])
         drag = A[self.component, self.component]  # along (about) the target axis, body components
         efficiency = drag * (move / period) ** 2 / mean_power if mean_power > 0 else 0.0
@@ -355,15 +351,13 @@ def evaluate(problem: Problem, traj, period: float) -> dict[str, float]:
     backend, with its power array): the move along the target per period, the mean power, the
     efficiency along the target, as Problem.measure defines them."""
     periods = (traj.t[-1] - traj.t[0]) / period
-    Q0 = lie.quat_to_matrix(traj.quaternion[0])
-    turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[0]), traj.quaternion[-1])
-    moved = np.concatenate([Q0.T @ (traj.position[-1] - traj.position[0]), lie.rotation_vector(turn)])
+    moved = lie.net_move(traj.position, traj.quaternion)
     move = problem.sign * float(moved[problem.component]) / periods
     power = np.asarray(traj.extra["power"], float)
     t = traj.t
     if traj.extra.get("timestep") is not None and power[0] == 0.0:  # MuJoCo starts from rest: from sample 1
         t, power = t[1:], power[1:]
-    mean_power = float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)) / (t[-1] - t[0]))
+    mean_power = forces.mean_power(t, power)
     A = forces.frozen_resistance(problem.swimmer, problem.fluid, traj.shape, traj.position[0], traj.quaternion[0])
     drag = A[problem.component, problem.component]
     return {
