@@ -376,6 +376,7 @@ LAYERS = [
     {"backends.base", "backends.analytic", "backends.mujoco", "backends.__init__"},
     {"runner", "replay", "optimizer"},
     {
+        "viewing",
         "trajectory_plots",
         "overlays",
         "rendering",
@@ -389,7 +390,19 @@ LAYERS = [
     {"cli.common", "cli.signals"},
     {
         f"cli.{name}"
-        for name in ("run", "render", "plot", "figures", "compare", "optimize", "sweep", "follow", "gallery", "demo")
+        for name in (
+            "run",
+            "render",
+            "view",
+            "plot",
+            "figures",
+            "compare",
+            "optimize",
+            "sweep",
+            "follow",
+            "gallery",
+            "demo",
+        )
     },
     {"cli.__init__", "__main__"},
 ]
