@@ -24,23 +24,14 @@ class Live:
     def __init__(self, scn):
         import mujoco
 
+        from .backends import mujoco as mujoco_backend
         from .mj import stepper
 
         self.mujoco, self.stepper, self.scn = mujoco, stepper, scn
         regime = scn.mujoco.regime
         one_run = type(regime)(**{**_fields(regime), "extrapolate": False, "tolerance": 0.0})
         self.t = scn.sample_times()
-        self.run = stepper.prepare(
-            scn.swimmer,
-            scn.program,
-            self.t,
-            regime=one_run,
-            fluid=scn.fluid(),
-            drag=scn.mujoco.drag,
-            position=scn.position,
-            quaternion=scn.quaternion,
-            scene=scn.scene if scn.has_walls else None,
-        )
+        self.run = mujoco_backend.prepare_one_run(scn, self.t, one_run)
         self.model = self.run.built.model
         self.data = mujoco.MjData(self.model)
         state = stepper.initial_state(self.run.built, scn.program, float(self.t[0]), scn.position, scn.quaternion)

@@ -77,17 +77,7 @@ class MuJoCo(Backend):
                 "(extrapolation and the accuracy control combine whole runs at halved steps)",
                 scn.source,
             )
-        prepared = stepper.prepare(
-            scn.swimmer,
-            scn.program,
-            t,
-            regime=regime,
-            fluid=scn.fluid(),
-            drag=scn.mujoco.drag,
-            position=scn.position,
-            quaternion=scn.quaternion,
-            scene=scn.scene if scn.has_walls else None,
-        )
+        prepared = prepare_one_run(scn, t, regime)
         steps = stepper.stepping(prepared, scn.program, t, position=scn.position, quaternion=scn.quaternion)
         last = 0
         for reached in steps:
@@ -101,6 +91,24 @@ class MuJoCo(Backend):
 
         fluid = session_fluid(swimmer, fluid_model, scene)
         return session.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene)
+
+
+def prepare_one_run(scn: Scenario, t, regime):
+    """One MuJoCo run of a scenario prepared at ``regime``'s step (mj.stepper.prepare with the scenario's
+    swimmer, program, fluid, drag path, start pose and walls): what a stream and the live viewer step."""
+    from ..mj import stepper
+
+    return stepper.prepare(
+        scn.swimmer,
+        scn.program,
+        t,
+        regime=regime,
+        fluid=scn.fluid(),
+        drag=scn.mujoco.drag,
+        position=scn.position,
+        quaternion=scn.quaternion,
+        scene=scn.scene if scn.has_walls else None,
+    )
 
 
 def simulate(
