@@ -111,15 +111,6 @@ def mean_power(t: np.ndarray, power: np.ndarray) -> float:
     return float(0.5 * np.sum((power[1:] + power[:-1]) * np.diff(t)) / duration) if duration > 0 else 0.0
 
 
-def mean_shape(shape: np.ndarray) -> np.ndarray:
-    """The swimmer's mean shape over samples (N, 5): the mean body-link extension, and each disk's mean
-    angle modulo pi (a disk's resistance depends on 2 theta: the circular mean of 2 theta, halved)."""
-    out = np.empty(5)
-    out[0] = shape[:, 0].mean()
-    out[1:] = 0.5 * np.angle(np.exp(2j * shape[:, 1:]).mean(axis=0))
-    return out
-
-
 def body_resistance(swimmer: Swimmer, fluid: FluidModel | None, shape, position, quaternion) -> np.ndarray:
     """The 6x6 resistance (body components, about X_c) of the swimmer frozen at a shape and a pose: the
     fluid's resistance at the disks' poses in the 6x6 system of resistance.py (rates zero)."""

@@ -151,10 +151,15 @@ class Problem:
                 "efficiency": 0.0,
                 "energy_per_period": math.inf,
             }
-        t = traj.t
         power = forces.analytic_loads(self.swimmer, self.fluid, traj, program)["power"]
-        moved = lie.net_move(traj.position, traj.quaternion)
-        move = self.sign * float(moved[self.component])
+        return self.numbers(traj, traj.t, power, period)
+
+    def numbers(self, traj, t: np.ndarray, power: np.ndarray, period: float) -> dict[str, float]:
+        """A stroke's numbers from a run of whole periods and its power at the times t: the move along
+        the target per period (signed), the mean power, the energy per period, and the efficiency along
+        the target, drag (move / period)^2 / power with the drag of the swimmer frozen along its stroke."""
+        periods = (traj.t[-1] - traj.t[0]) / period
+        move = self.sign * float(lie.net_move(traj.position, traj.quaternion)[self.component]) / periods
         mean_power = forces.mean_power(t, power)
         A = forces.frozen_resistance(self.swimmer, self.fluid, traj.shape, traj.position[0], traj.quaternion[0])
         drag = A[self.component, self.component]  # along (about) the target axis, body components
@@ -163,7 +168,7 @@ class Problem:
             "move_per_period": move,
             "mean_power": mean_power,
             "efficiency": float(efficiency),
-            "energy_per_period": mean_power * program.period,
+            "energy_per_period": mean_power * period,
         }
 
     def value(self, measured: dict[str, float]) -> float:
@@ -199,7 +204,8 @@ def _truncate(program: Fourier, harmonics: int) -> Fourier:
 
 def _level(problem: Problem, guesses: list[np.ndarray], like: Fourier, h: int, maxiter: int, cache: dict):
     """SLSQP from each guess at h harmonics (the stroke limits as linear constraints on s at fine samples
-    of the period, which SLSQP holds exactly; the power bound as a constraint); (best x, its value)."""
+    of the period, which SLSQP holds exactly; the power bound as a constraint); (best x, its value),
+    x None if no guess or result is within the bounds."""
     from scipy.optimize import minimize
 
     def measured(x):
@@ -241,7 +247,7 @@ def _level(problem: Problem, guesses: list[np.ndarray], like: Fourier, h: int, m
         for x in (found.x, guess):  # a guess that the search could not better still counts
             if feasible(x) and problem.value(measured(x)) > best_value:
                 best_x, best_value = x, problem.value(measured(x))
-    return best_x, best_value, measured
+    return best_x, best_value
 
 
 def search(
@@ -273,7 +279,7 @@ def search(
         elif restarts > 1:
             spread = 0.2 * max(1e-3, np.abs(own).max())
             guesses += [own + rng.normal(scale=spread, size=own.size) for _ in range(restarts - 1)]
-        x, value, _ = _level(level, guesses, start, h, maxiter, cache)
+        x, value = _level(level, guesses, start, h, maxiter, cache)
         if x is not None and value > best_value:
             best, best_value, best_h = x, value, h
         if progress is not None:
@@ -350,22 +356,11 @@ def evaluate(problem: Problem, traj, period: float) -> dict[str, float]:
     """The objective's numbers from a run of several periods of a stroke (a trajectory of either
     backend, with its power array): the move along the target per period, the mean power, the
     efficiency along the target, as Problem.measure defines them."""
-    periods = (traj.t[-1] - traj.t[0]) / period
-    moved = lie.net_move(traj.position, traj.quaternion)
-    move = problem.sign * float(moved[problem.component]) / periods
     power = np.asarray(traj.extra["power"], float)
     t = traj.t
     if traj.extra.get("timestep") is not None and power[0] == 0.0:  # MuJoCo starts from rest: from sample 1
         t, power = t[1:], power[1:]
-    mean_power = forces.mean_power(t, power)
-    A = forces.frozen_resistance(problem.swimmer, problem.fluid, traj.shape, traj.position[0], traj.quaternion[0])
-    drag = A[problem.component, problem.component]
-    return {
-        "move_per_period": move,
-        "mean_power": mean_power,
-        "efficiency": float(drag * (move / period) ** 2 / mean_power),
-        "energy_per_period": mean_power * period,
-    }
+    return problem.numbers(traj, t, power, period)
 
 
 @dataclasses.dataclass(frozen=True)

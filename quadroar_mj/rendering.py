@@ -170,15 +170,20 @@ class Replay:
         self.tracking = False
         return cam
 
-    def frame(self, i: int) -> np.ndarray:
+    def _place(self, i: int) -> None:
+        """The model at sample i's pose and shape, the tracking camera on it, the renderer's scene made."""
         from .mj import names
 
-        traj, mujoco = self.traj, self.mujoco
+        traj = self.traj
         names.set_pose(self.model, self.data, traj.position[i], traj.quaternion[i], traj.shape[i])
-        mujoco.mj_forward(self.model, self.data)
+        self.mujoco.mj_forward(self.model, self.data)
         if self.tracking:
             self.camera.lookat[:] = traj.position[i]
         self.renderer.update_scene(self.data, camera=self.camera)
+
+    def frame(self, i: int) -> np.ndarray:
+        traj = self.traj
+        self._place(i)
         points = overlays.trail_points(traj.position, i, self.trail)
         if len(points) >= 2:
             overlays.trail(self.renderer.scene, points, self.preset.trail_width)
@@ -195,20 +200,13 @@ class Replay:
     def geom_ids(self, i: int) -> np.ndarray:
         """(H, W) the id of the model geom seen at each pixel of frame i (-1: none, or a decoration): for
         checking what a frame shows (MuJoCo's segmentation rendering, the frame's own camera)."""
-        from .mj import names
-
-        traj, mujoco = self.traj, self.mujoco
-        names.set_pose(self.model, self.data, traj.position[i], traj.quaternion[i], traj.shape[i])
-        mujoco.mj_forward(self.model, self.data)
-        if self.tracking:
-            self.camera.lookat[:] = traj.position[i]
         self.renderer.enable_segmentation_rendering()
         try:
-            self.renderer.update_scene(self.data, camera=self.camera)
+            self._place(i)
             seg = self.renderer.render()
         finally:
             self.renderer.disable_segmentation_rendering()
-        return np.where(seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), seg[..., 0], -1)
+        return np.where(seg[..., 1] == int(self.mujoco.mjtObj.mjOBJ_GEOM), seg[..., 0], -1)
 
     def frames(self) -> Iterator[np.ndarray]:
         for i in range(len(self.traj.t)):

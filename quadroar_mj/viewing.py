@@ -6,6 +6,8 @@ visualisation) work as usual. ``quadroar view SCENARIO``.
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import os
 import sys
 import time
@@ -29,7 +31,7 @@ class Live:
 
         self.mujoco, self.stepper, self.scn = mujoco, stepper, scn
         regime = scn.mujoco.regime
-        one_run = type(regime)(**{**_fields(regime), "extrapolate": False, "tolerance": 0.0})
+        one_run = dataclasses.replace(regime, extrapolate=False, tolerance=0.0)
         self.t = scn.sample_times()
         self.run = mujoco_backend.prepare_one_run(scn, self.t, one_run)
         self.model = self.run.built.model
@@ -68,12 +70,6 @@ class Live:
         return due
 
 
-def _fields(obj) -> dict:
-    import dataclasses
-
-    return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
-
-
 def has_display() -> bool:
     """Whether an interactive window can open: a display on Linux (X or Wayland), always elsewhere."""
     return not sys.platform.startswith("linux") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
@@ -93,7 +89,7 @@ def view(scn, *, speed: float = 1.0, launch: Callable | None = None, frame_rate:
 
         launch = mujoco.viewer.launch_passive
     callback = drag.drag_callback(live.run.built, live.run.fluid)
-    with callback if callback is not None else _nothing():
+    with callback if callback is not None else contextlib.nullcontext():
         handle = launch(live.model, live.data, key_callback=live.key)
         try:
             last = time.perf_counter()
@@ -110,11 +106,3 @@ def view(scn, *, speed: float = 1.0, launch: Callable | None = None, frame_rate:
         finally:
             handle.close()
     return live
-
-
-class _nothing:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False

@@ -86,7 +86,7 @@ def test_set_and_backend_are_refused_on_a_saved_run(tmp_path, capsys):
     for extra in (["--set", "duration.periods=3"], ["--backend", "mujoco"]):
         assert cli.main(["render", str(path), "-o", str(tmp_path / "v.gif"), *extra]) == 2
         err = capsys.readouterr().err
-        assert extra[0] in err and "saved run" in err or "finished run" in err
+        assert extra[0] in err and ("saved run" in err or "finished run" in err)
 
 
 def test_qm_plot_takes_a_trajectory_a_scenario_or_a_path(tmp_path):

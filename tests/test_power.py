@@ -69,12 +69,6 @@ def test_the_frozen_swimmer_resistance_is_the_paper_system():
         np.testing.assert_allclose(A, resistance.grand_resistance(sw, shape)[0], rtol=0, atol=1e-11 * np.abs(A).max())
 
 
-def test_mean_shape_takes_angles_modulo_pi():
-    shape = np.array([[1.0, 0.1, np.pi - 0.1, 0.0, 3.0], [3.0, -0.1, np.pi + 0.1, np.pi, 3.0]])
-    mean = forces.mean_shape(shape)
-    np.testing.assert_allclose(mean, [2.0, 0.0, 0.0, 0.0, 3.0 - np.pi], atol=1e-12)
-
-
 def test_mujoco_power_converges_to_the_analytic_one():
     """MuJoCo's drag at its sampled states dissipates the analytic power to first order in the step (from
     the second sample: MuJoCo starts from rest, so its first sample's drag is zero)."""

@@ -166,6 +166,8 @@ def load_saved(args):
         return None
     if args.set:
         raise UsageError(f"--set: {args.scenario} is a finished run; set keys on its scenario and run it again")
+    if getattr(args, "backend", None) is not None:  # the commands that take --backend
+        raise UsageError(f"--backend: {args.scenario} is a saved run; it is not run again")
     import mujoco  # noqa: F401 (reading a scene imports it: a signal must not land in its C initialisation)
 
     try:

@@ -49,10 +49,6 @@ def main(args) -> int:
             )
     saved = common.load_saved(args)
     if saved is not None:
-        if args.backend is not None:
-            raise common.UsageError(
-                f"--backend: {args.scenario} is a saved run (of {saved[1].metadata.get('backend')})"
-            )
         scn, traj = saved
         backend = traj.metadata.get("backend", "saved")
     else:

@@ -50,8 +50,6 @@ def main(args) -> int:
     backend = args.backend or DEFAULT_BACKEND
     out = common.check_file("-o", args.out, (".mp4", ".gif"))
     saved = common.load_saved(args)
-    if saved is not None and args.backend is not None:
-        raise common.UsageError(f"--backend: {args.scenario} is a saved run (of {saved[1].metadata.get('backend')})")
     scn = saved[0] if saved is not None else common.load(args)
     try:
         t = rendering.frame_times(scn, fps=args.fps, speed=args.speed, max_frames=args.max_frames, names=OPTIONS)
