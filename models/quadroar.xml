@@ -9,14 +9,29 @@
   th_n = 0 puts it in the I-frame plane (normal along x3). Both slides read +s: the front flange moves by
   +s, the rear one by -s, so the frame centre stays put.
 
-  The fluid is not in this file: quadroar_mj.fluid attaches it (free-space drag as velocity-bias
-  actuators on the disk-centre sites D1..D4, whose size is the disk radius). The masses are tiny on
-  purpose: the swimmer lives in the inertia-negligible (Stokes) regime.
+  The fluid: the engine plugin quadroar.lowre (quadroar_mj's native library; `import mujoco` loads it
+  wherever quadroar_mj is installed) gives the disk-centre sites D1..D4, whose size is the disk radius,
+  the paper's free-space disk drag, and matches the disks' inertia to it and to the time step, so that
+  this file swims as it is in any MuJoCo host that has loaded the plugin:
+      python -m mujoco.viewer --mjcf models/quadroar.xml
+  (move the servo sliders D1..D4 and body_slide_*). quadroar_mj itself reads this file without that
+  declaration and attaches each run's own fluid (quadroar_mj.mj.build). The masses written here are tiny
+  on purpose: the swimmer lives in the inertia-negligible (Stokes) regime.
 -->
 <mujoco model="quadroar">
   <compiler angle="radian" autolimits="true"/>
 
   <option timestep="0.1963495408" integrator="implicitfast" gravity="0 0 0" density="0" viscosity="0"/>
+
+  <extension>
+    <plugin plugin="quadroar.lowre">
+      <instance name="fluid">
+        <config key="viscosity" value="1"/>
+        <config key="disks" value="D1 D2 D3 D4"/>
+        <config key="inertia" value="matched"/>
+      </instance>
+    </plugin>
+  </extension>
 
   <default>
     <default class="quadroar">

@@ -12,7 +12,7 @@ from . import checks
 from .checks import ParameterError
 
 #: Drag paths a scenario may ask for (mujoco.drag); mj.build.build knows one more, "none" (rendering).
-DRAGS = ("native", "actuators", "callback")
+DRAGS = ("plugin", "native", "actuators", "callback")
 #: Inertia models (mj/regime.py, match_inertia): light for the implicit actuators, matched for the callbacks.
 INERTIAS = ("light", "matched")
 #: Steps per period in scenes with walls, where extrapolation and the accuracy control are off by default.
@@ -130,7 +130,7 @@ class MujocoSettings:
     scene and the fluid model by ``resolve``)."""
 
     regime: Regime = Regime()
-    drag: str = "native"
+    drag: str = "plugin"
 
     def __post_init__(self):
         checks.choice("mujoco.drag", self.drag, DRAGS)
@@ -142,15 +142,15 @@ def resolve(given: dict, *, walls: bool, fluid: str, coupled: bool, native: bool
     walls, no extrapolation and no accuracy control (contacts are not smooth) and WALL_STEPS_PER_PERIOD
     steps; a coupled fluid on the native callback if it has a compiled full resistance (native), else on
     the Python one. Raises ParameterError naming mujoco.drag for a combination the backend cannot run."""
-    default = "native" if native else "callback"
+    default = "plugin" if native else "callback"
     drag = given.get("drag", default)
     MujocoSettings(drag=drag)  # its value checked before what it is combined with
-    if coupled and drag != default and not (native and drag == "callback"):
+    if coupled and drag != default and not (native and drag in ("native", "callback")):
         raise ParameterError(
             "mujoco.drag",
             f"fluid.model {fluid}: the fluid model couples the disks, which "
             + (
-                "the native or the Python callback applies: mujoco.drag: native or callback"
+                "the engine plugin, the native or the Python callback applies: mujoco.drag: plugin, native or callback"
                 if native
                 else "only the Python callback applies here: mujoco.drag: callback"
             ),
@@ -158,7 +158,7 @@ def resolve(given: dict, *, walls: bool, fluid: str, coupled: bool, native: bool
     if walls and drag == "actuators":
         raise ParameterError(
             "mujoco.drag",
-            f"fluid.model {fluid}: a scene with walls runs on the native or the Python callback drag, not on "
+            f"fluid.model {fluid}: a scene with walls runs on the plugin's or a callback's drag, not on "
             "the actuators: their implicit drag is invisible to MuJoCo's contact solver, which then launches "
             "the swimmer off a wall (and with fluid.model walls their coefficients would be constant)",
         )

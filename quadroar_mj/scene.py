@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import pathlib
+import re
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -116,8 +118,9 @@ class Scene:
 
         return Boundaries(self.walls) if self.has_walls else None
 
-    def mjcf(self) -> str:
-        """The scene as MJCF text (it includes the swimmer's models/quadroar.xml)."""
+    def mjcf(self, folder: str | None = None) -> str:
+        """The scene as MJCF text (it includes the swimmer's models/quadroar.xml); folder: where its
+        included files are named (default: models/, absolute)."""
         if not self.custom:
             return (paths.MODELS / FILES[self.name]).read_text()
         geoms = "\n".join(
@@ -125,8 +128,9 @@ class Scene:
             f'size="{_xyz(w.size)}"/>'
             for k, w in enumerate(self.custom)
         )
-        base = quoteattr(str(paths.MODELS / FILES["free"]))
-        walls = quoteattr(str(paths.MODELS / "walls.xml"))
+        folder = pathlib.Path(str(paths.MODELS) if folder is None else folder)
+        base = quoteattr(str(folder / FILES["free"]))
+        walls = quoteattr(str(folder / "walls.xml"))
         return (
             f'<mujoco model="quadroar custom scene">\n  <include file={base}/>\n  <include file={walls}/>\n'
             f"  <worldbody>\n{geoms}\n  </worldbody>\n</mujoco>\n"
@@ -134,11 +138,9 @@ class Scene:
 
     def spec(self):
         """A fresh mujoco.MjSpec of the scene."""
-        import mujoco
-
         if not self.custom:
-            return mujoco.MjSpec.from_file(str(paths.MODELS / FILES[self.name]))
-        return mujoco.MjSpec.from_string(self.mjcf())
+            return read_spec(paths.MODELS / FILES[self.name])
+        return _parse(self.mjcf(folder=""))
 
     def to_data(self):
         """The scenario value that names this scene (a name, or the walls as a mapping)."""
@@ -162,6 +164,26 @@ def compile_spec(spec):
         mujoco.set_mjcb_passive(previous)
 
 
+_PLUGIN = re.compile(r"\s*<extension>.*?</extension>", re.S)
+
+
+def read_spec(path):
+    """The MjSpec of a model file of models/, read without its fluid plugin declaration (the
+    ``<extension>`` block that declares quadroar.lowre for other MuJoCo hosts): the package attaches the
+    run's own fluid (mj.build), and reads its files without the plugin's library. Included files are
+    read the same way."""
+    return _parse(pathlib.Path(path).read_text(), pathlib.Path(path).parent)
+
+
+def _parse(text: str, folder=paths.MODELS):
+    """An MjSpec of MJCF text whose included files are those of folder (named without their folder),
+    all without their quadroar.lowre declarations."""
+    import mujoco
+
+    files = {f.name: _PLUGIN.sub("", f.read_text()).encode() for f in pathlib.Path(folder).glob("*.xml")}
+    return mujoco.MjSpec.from_string(_PLUGIN.sub("", text), include=files)
+
+
 def _xyz(v) -> str:
     return " ".join(repr(float(x)) for x in v)
 
@@ -169,9 +191,8 @@ def _xyz(v) -> str:
 @functools.cache
 def _named_walls(name: str) -> np.ndarray:
     """The wall rows of a named scene, compiled once per process (they do not depend on the swimmer)."""
-    import mujoco
 
-    walls = walls_of(compile_spec(mujoco.MjSpec.from_file(str(paths.MODELS / FILES[name]))))
+    walls = walls_of(compile_spec(read_spec(paths.MODELS / FILES[name])))
     walls.flags.writeable = False
     return walls
 

@@ -368,7 +368,17 @@ LAYERS = [
     {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},
     {"analytic", "forces", "gaits", "maneuvers", "planner", "extrapolation"},
     {"scene"},
-    {"mj.native", "mj.names", "mj.drag", "mj.regime", "mj.build", "mj.stepper", "mj.accuracy", "mj.session"},
+    {
+        "mj.native",
+        "mj.plugin",
+        "mj.names",
+        "mj.drag",
+        "mj.regime",
+        "mj.build",
+        "mj.stepper",
+        "mj.accuracy",
+        "mj.session",
+    },
     {"mj.run", "mj.__init__"},
     {"scenario.errors", "scenario.overrides"},
     {"scenario.model", "scenario.reader"},  # Scenario.with_overrides reads its data again

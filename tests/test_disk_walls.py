@@ -149,7 +149,7 @@ def test_both_backends_agree_before_contact():
     an = analytic.integrate(
         scn.swimmer, scn.program, t, fluid=scn.fluid(), position=scn.position, quaternion=scn.quaternion
     )
-    assert scn.mujoco.drag == "native"
+    assert scn.mujoco.drag == "plugin"
     mj = mjb.simulate(scn, t)
     size = np.ptp(an.position, axis=0).max()
     assert np.abs(mj.position - an.position).max() < 0.005 * size

@@ -149,7 +149,7 @@ def test_interactions_change_the_continuous_orbit():
 def test_scenarios_with_interactions(tmp_path):
     data = yaml.safe_load((ROOT / "scenarios" / "fig5a_oseen.yaml").read_text())
     scn = scenario.from_dict(data)
-    assert scn.fluid_model == "oseen" and scn.mujoco.drag == "native"
+    assert scn.fluid_model == "oseen" and scn.mujoco.drag == "plugin"
     assert scenario.from_dict({**data, "mujoco": {"drag": "callback"}}).mujoco.drag == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
         scenario.from_dict({**data, "mujoco": {"drag": "actuators"}})

@@ -439,7 +439,7 @@ def test_cli_mujoco_backend(tmp_path, capsys):
     code = cli.main(["run", str(scn), "--backend", "mujoco", "--out", str(out)])
     _, err = capsys.readouterr()
     assert code == 0, err
-    assert "Stokes number" in err and "tracking error" in err and "native drag" in err
+    assert "Stokes number" in err and "tracking error" in err and "plugin drag" in err
     with np.load(out) as z:
         assert z["position"].shape == (121, 3) and z["quaternion"].shape == (121, 4)
         assert z["shape"].shape == (121, 5)

@@ -353,7 +353,7 @@ def test_scenario_keys():
     }
     scn = scenario.from_dict(base)
     assert scn.fluid_model == "stokes" and scn.fluid_resolution is None
-    assert scn.mujoco.drag == "native"  # the compiled full resistance (stokes.coupled_cfunc)
+    assert scn.mujoco.drag == "plugin"  # the compiled full resistance (stokes.coupled_cfunc)
     assert scenario.from_dict({**base, "mujoco": {"drag": "callback"}}).mujoco.drag == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
         scenario.from_dict({**base, "mujoco": {"drag": "actuators"}})
@@ -373,7 +373,7 @@ def test_scenario_keys():
     near = scenario.from_dict({**base, "scene": "wall"})  # near walls: Blake's images, the wall degree
     model = near.fluid()
     assert model.walls is not None and model.pose_dependent and model.degree == stokes.DEFAULT_WALL_DEGREE
-    assert near.mujoco.drag == "native"  # the compiled near-wall resistance (stokes_walls.wall_cfunc)
+    assert near.mujoco.drag == "plugin"  # the compiled near-wall resistance (stokes_walls.wall_cfunc)
     walled = {**base, "scene": "wall"}
     assert scenario.from_dict({**walled, "mujoco": {"drag": "callback"}}).mujoco.drag == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):

@@ -353,7 +353,7 @@ def test_both_backends_agree_with_stokes_near_a_wall():
     t = analytic.sample_times(scn.program, periods=10, samples_per_period=4)
     model = scn.fluid()
     an = analytic.integrate(scn.swimmer, scn.program, t, fluid=model, position=scn.position, quaternion=scn.quaternion)
-    assert scn.mujoco.drag == "native"
+    assert scn.mujoco.drag == "plugin"
     mj = mjb.simulate(scn, t)
     size = np.ptp(an.position, axis=0).max()
     assert np.abs(mj.position - an.position).max() < 0.005 * size

@@ -250,7 +250,7 @@ def geom_clearance(m, d, swimmer_geoms, wall_geoms):
 def test_pushing_head_on_into_a_wall_for_100_periods():
     scn = scenario.load(ROOT / "scenarios" / "wall_headon.yaml")
     regime, drag = scn.mujoco.regime, scn.mujoco.drag
-    assert drag == "native" and not regime.extrapolate
+    assert drag == "plugin" and not regime.extrapolate
     t = analytic.sample_times(scn.program, periods=100, samples_per_period=4)
     traj = mjb.simulate(scn, t, regime=regime, drag=drag)
     assert np.isfinite(traj.position).all() and np.isfinite(traj.quaternion).all()

@@ -50,7 +50,7 @@ class MuJoCo(Backend):
     def prepare(self, scn):
         from ..mj import native
 
-        if scn.mujoco.drag == "native":
+        if scn.mujoco.drag in ("plugin", "native"):
             try:
                 native.library()
             except native.NativeBuildError as err:

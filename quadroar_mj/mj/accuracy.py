@@ -34,7 +34,7 @@ def integrate(
     *,
     regime: settings.Regime = settings.Regime(),
     fluid: fluids.FluidModel | None = None,
-    drag: str = "native",
+    drag: str = "plugin",
     position=(0, 0, 0),
     quaternion=(1, 0, 0, 0),
     progress: Callable[[float], None] | None = None,

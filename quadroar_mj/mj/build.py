@@ -15,8 +15,9 @@ import numpy as np
 from .. import paths
 from ..fluids import FluidModel
 from ..regime import Regime
-from ..scene import Scene, compile_spec, walls_of  # noqa: F401 (walls_of: part of this module's API)
+from ..scene import Scene, compile_spec, read_spec, walls_of  # noqa: F401 (walls_of: part of this module's API)
 from ..swimmer import DISK_NAMES, Swimmer
+from . import plugin
 from .drag import attach_actuators
 from .names import FRAME_GEOMS, SERVOS, SLIDES, shape_qpos
 from .regime import match_inertia
@@ -170,7 +171,7 @@ class Built:
     servo_tau: np.ndarray  # kv / kp per servo: ctrl = q_ref + tau q_ref'
     drag_actuators: tuple[str, ...]
     timestep: float
-    drag: str  # "native", "callback", "actuators" or "none"
+    drag: str  # "plugin", "native", "callback", "actuators" or "none"
     inertia: str  # "light" or "matched"
     wall_geoms: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
     contact_step: float = 0.0  # contact_timeconst's
@@ -198,7 +199,7 @@ class Built:
         object.__setattr__(self, "stepping", (m.opt, solref, rows, timeconst, column, m.dof_armature, dofs, per_dt))
 
 
-DRAG_PATHS = ("native", "callback", "actuators", "none")
+DRAG_PATHS = ("plugin", "native", "callback", "actuators", "none")
 
 
 _compile = compile_spec
@@ -225,7 +226,7 @@ def build(
     *,
     timestep: float,
     regime: Regime = Regime(),
-    drag: str = "native",
+    drag: str = "plugin",
     scene: Scene | str | None = None,
     initial=None,
     contact_step: float | None = None,
@@ -234,7 +235,9 @@ def build(
 ) -> Built:
     """Compile the swimmer for ``sw`` with the fluid attached.
 
-    drag: "native" (fast path: the C callback of drag.NativeDrag, matched inertia), "callback" (the
+    drag: "plugin" (fast path: the model's own engine plugin, quadroar.lowre, applying the fluid that
+    drag.PluginDrag registers; matched inertia), "native" (the same C code as a process-wide mjcb_passive
+    callback, drag.NativeDrag), "callback" (the
     Python reference drag.PassiveDrag, matched inertia), "actuators" (the fluid's principal
     resistances as implicit actuators inside the model, light inertia) or "none".
     scene: a Scene (or a scene's name; lights, cameras, tank and walls) to compile around the swimmer;
@@ -253,7 +256,9 @@ def build(
     inertia = regime.inertia or ("light" if drag in ("actuators", "none") else "matched")
     if isinstance(scene, str):
         scene = Scene(scene)
-    spec = scene.spec() if scene is not None else mujoco.MjSpec.from_file(str(SWIMMER_XML))
+    spec = scene.spec() if scene is not None else read_spec(SWIMMER_XML)
+    if drag == "plugin":  # the run's fluid, which drag.PluginDrag registers (the file's own is read without)
+        plugin.declare_host(spec)
     if not textures:
         _drop_textures(spec)
     _set_geometry(spec, sw, regime)

@@ -1,6 +1,7 @@
-"""Fluid models in MuJoCo: the disks found by name; drag as a Python mjcb_passive callback (the readable
-reference, any fluid model), as a native C callback (the fast path), or as implicit velocity-bias
-actuators (any inertia; what the viewer file uses).
+"""Fluid models in MuJoCo: the disks found by name; drag applied by the model's own engine plugin
+(quadroar.lowre, plugin.py: the default), as a Python mjcb_passive callback (the readable reference, any
+fluid model), as a native C callback (the same C code as the plugin's, process-wide), or as implicit
+velocity-bias actuators (any inertia; what the stand-in viewer file uses).
 
 Disks are the sites whose names match ``DISK_SITES`` (D1, D2, ...), at the disk centres with the site
 frame along the disk's axes (z = normal) and the site size equal to the disk radius; any model that
@@ -133,6 +134,7 @@ def attach_actuators(spec: mujoco.MjSpec, fluid: FluidModel, pattern: str = DISK
 _lock = threading.Lock()
 _python: dict[int, PassiveDrag] = {}
 _native: dict[int, NativeDrag] = {}
+_plugin: dict[int, PluginDrag] = {}  # registered for the engine plugin: no callback installed for them
 _previous = None
 _installed = False
 
@@ -181,7 +183,7 @@ class _Registration:
     def __enter__(self):
         with _lock:
             key = self.model._address
-            if key in _python or key in _native:
+            if key in _python or key in _native or key in _plugin:
                 raise RuntimeError("this model already has a drag callback installed")
             self._register()
             self._table[key] = self
@@ -299,15 +301,29 @@ class NativeDrag(_Registration):
         native.library().qm_unregister(self.model._address)
 
 
+class PluginDrag(NativeDrag):
+    """The fluid applied by the model's own engine plugin (quadroar.lowre with ``model: host``, which
+    build.build declares for mujoco.drag: plugin): the native registry holds it as for NativeDrag, marked
+    for the plugin, and no mjcb_passive callback is installed. Same contract otherwise (any fluid model the
+    native callback takes, rollout threads, several models with different fluids in one process)."""
+
+    _table = _plugin
+
+    def _register(self):
+        super()._register()
+        native.library().qm_mark_plugin(self.model._address, 1)
+
+
 def drag_callback(built, fluid: FluidModel):
     """The context manager that applies the fluid for ``built``'s drag path (None if in the model).
 
     With matched inertia and a pose-dependent fluid, the native callback re-matches the inertia every
     step (the Python path does it in stepper.step_python).
     """
-    if built.drag == "native":
+    if built.drag in ("native", "plugin"):
         follow = fluid.pose_dependent and built.inertia == "matched"
-        return NativeDrag(built.model, fluid, rematch_dt=built.timestep if follow else None)
+        kind = PluginDrag if built.drag == "plugin" else NativeDrag
+        return kind(built.model, fluid, rematch_dt=built.timestep if follow else None)
     if built.drag == "callback":
         return PassiveDrag(built.model, fluid)
     return None

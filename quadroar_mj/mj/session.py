@@ -27,7 +27,7 @@ class Session:
         probe = PiecewiseLinear((0.0, piece), ((0.0,) * 5, (0.0,) * 5), unit=2 * math.pi)
         regime = settings.Regime(steps_per_period=round(steps * probe.period / piece), extrapolate=False, tolerance=0.0)
         bounded = scene is not None and scene.has_walls
-        path = "native" if type(fluid).runs_natively(bounded) else "callback"
+        path = "plugin" if type(fluid).runs_natively(bounded) else "callback"
         self.prepared = prepare(
             sw, probe, np.array([0.0, piece]), regime=regime, fluid=fluid, drag=path, scene=scene if bounded else None
         )

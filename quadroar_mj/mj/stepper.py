@@ -1,8 +1,9 @@
 """MuJoCo runs at one step: the model compiled for a program's sample times, shape servos following the
 program, rollout in chunks, and the records of a run (contact sensors, MuJoCo's warning counters).
 
-Drag paths (build.build, the drag argument): "native" (default, the fast path: the C mjcb_passive callback
-with matched inertia, stepped by mujoco.rollout in chunks), "actuators" (implicit velocity-bias actuators,
+Drag paths (build.build, the drag argument): "plugin" (default, the fast path: the model's own engine
+plugin, quadroar.lowre, with matched inertia, stepped by mujoco.rollout in chunks), "native" (the same C
+code as a process-wide mjcb_passive callback), "actuators" (implicit velocity-bias actuators,
 light inertia, also rollout), and "callback" (the Python reference drag.PassiveDrag, stepped by mj_step
 from Python; it takes any fluid model, coupled ones included).
 """
@@ -75,7 +76,7 @@ def prepare(
     *,
     regime: settings.Regime = settings.Regime(),
     fluid: fluids.FluidModel | None = None,
-    drag: str = "native",
+    drag: str = "plugin",
     refine: int = 1,
     position=(0, 0, 0),
     quaternion=(1, 0, 0, 0),

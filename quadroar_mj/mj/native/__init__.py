@@ -1,5 +1,6 @@
-"""The native drag callback (drag.c): built with the system C compiler against the mujoco wheel's
-headers on first use, cached per source and MuJoCo version, and loaded with ctypes."""
+"""The native library: the drag callback (drag.c) and the engine plugin quadroar.lowre (plugin.c), one
+shared library built with the system C compiler against the mujoco wheel's headers on first use, cached
+per source and MuJoCo version, and loaded with ctypes (which registers the plugin with MuJoCo)."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import mujoco
 
-SOURCE = Path(__file__).with_name("drag.c")
+SOURCES = (Path(__file__).with_name("drag.c"), Path(__file__).with_name("plugin.c"))
 
 
 class NativeBuildError(RuntimeError):
@@ -43,7 +44,9 @@ def cache_dir() -> Path:
 def library() -> ctypes.CDLL:
     """The compiled drag library, built on first use."""
     include, libmujoco = _mujoco_paths()
-    key = hashlib.sha256(SOURCE.read_bytes() + mujoco.__version__.encode() + str(libmujoco).encode())
+    key = hashlib.sha256(
+        b"".join(s.read_bytes() for s in SOURCES) + mujoco.__version__.encode() + str(libmujoco).encode()
+    )
     target = cache_dir() / f"qm_drag_{key.hexdigest()[:16]}.so"
     if not target.is_file():
         cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
@@ -60,7 +63,7 @@ def library() -> ctypes.CDLL:
             "-O2",
             "-shared",
             "-fPIC",
-            str(SOURCE),
+            *map(str, SOURCES),
             f"-I{include}",
             str(libmujoco),
             f"-Wl,-rpath,{libmujoco.parent}",
@@ -73,6 +76,12 @@ def library() -> ctypes.CDLL:
             raise NativeBuildError(f"building the native drag callback failed:\n{' '.join(cmd)}\n{proc.stderr}")
         os.replace(tmp, target)
     lib = ctypes.CDLL(str(target))
+    _declare(lib)
+    return lib
+
+
+def _declare(lib: ctypes.CDLL) -> None:
+    """The C functions' signatures."""
     lib.qm_register.argtypes = [
         ctypes.c_void_p,
         ctypes.c_int,
@@ -104,7 +113,25 @@ def library() -> ctypes.CDLL:
         getattr(lib, name).argtypes = registration
         getattr(lib, name).restype = ctypes.c_int
     lib.qm_max_coupled.restype = ctypes.c_int
-    return lib
+    lib.qm_mark_plugin.argtypes = [ctypes.c_void_p, ctypes.c_int]
+    lib.qm_mark_plugin.restype = ctypes.c_int
+    lib.qm_plugin_bodies.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_int,
+        ctypes.c_int,
+        ctypes.POINTER(ctypes.c_int),
+        ctypes.POINTER(ctypes.c_double),
+    ]
+    lib.qm_plugin_bodies.restype = ctypes.c_int
+    for name in ("qm_carlson_rf", "qm_carlson_rd"):
+        getattr(lib, name).argtypes = [ctypes.c_double] * 3
+        getattr(lib, name).restype = ctypes.c_double
+    lib.qm_ellipsoid_resistance.argtypes = [
+        ctypes.POINTER(ctypes.c_double),
+        ctypes.c_double,
+        ctypes.POINTER(ctypes.c_double),
+    ]
+    lib.qm_ellipsoid_resistance.restype = None
 
 
 if __name__ == "__main__":

@@ -1,4 +1,6 @@
-/* Disk drag as a native mjcb_passive callback (the fast explicit path of quadroar_mj).
+/* Disk drag, native (the fast explicit path of quadroar_mj): the registry of models that quadroar_mj
+   configured from Python, stepped by an mjcb_passive callback (qm_passive) or by the engine plugin of
+   plugin.c, which is compiled into the same library.
 
    Two kinds of registered model:
    - diagonal (free space): for each disk site, its twist in the site frame (axes i1, i2, i3 of the
@@ -46,6 +48,7 @@ typedef struct {
   double mu, dt;
   const double* params; /* owned by the registering Python object, alive while registered */
   int nparams;
+  int plugin; /* stepped by the engine plugin (plugin.c), not by the callback */
 } qm_entry;
 
 static qm_entry qm_registry[QM_MAX_MODELS];
@@ -69,6 +72,7 @@ int qm_register(const mjModel* m, int n, const int* sites, const double* coefs) 
   e->resistance = NULL;
   e->matched = NULL;
   e->coupled = NULL;
+  e->plugin = 0;
   e->ndisk = n;
   for (int k = 0; k < n; k++) {
     e->site[k] = sites[k];
@@ -198,7 +202,22 @@ int qm_unregister(const mjModel* m) {
 
 void qm_set_previous(mjfGeneric f) { qm_previous = f; }
 
-void qm_passive(const mjModel* m, mjData* d) {
+/* Mark registered model m as stepped by the engine plugin (flag 1) or by the callback (0); -1 if m is
+   not registered. */
+int qm_mark_plugin(const mjModel* m, int flag) {
+  for (int i = 0; i < qm_count; i++) {
+    if (qm_registry[i].model == m) {
+      qm_registry[i].plugin = flag;
+      return 0;
+    }
+  }
+  return -1;
+}
+
+/* Apply the drag registered for m (all three kinds) if m is marked for this path (plugin 1: the engine
+   plugin, 0: the callback); returns 0 when it is not. The callback (qm_passive) and the engine plugin
+   (plugin.c) step registered models through it, each only its own: a model is never dragged twice. */
+int qm_apply_registered(const mjModel* m, mjData* d, int plugin) {
   const qm_entry* e = NULL;
   for (int i = 0; i < qm_count; i++) {
     if (qm_registry[i].model == m) {
@@ -206,17 +225,14 @@ void qm_passive(const mjModel* m, mjData* d) {
       break;
     }
   }
-  if (!e) {
-    if (qm_previous) qm_previous(m, d);
-    return;
-  }
+  if (!e || e->plugin != plugin) return 0;
   if (e->coupled) {
     qm_coupled_apply(e, m, d);
-    return;
+    return 1;
   }
   if (e->resistance) {
     qm_general(e, m, d);
-    return;
+    return 1;
   }
   for (int k = 0; k < e->ndisk; k++) {
     int id = e->site[k];
@@ -232,4 +248,10 @@ void qm_passive(const mjModel* m, mjData* d) {
     mju_mulMatVec3(torque, R, local + 3);
     mj_applyFT(m, d, force, torque, d->site_xpos + 3 * id, m->site_bodyid[id], d->qfrc_passive);
   }
+  return 1;
+}
+
+/* The mjcb_passive callback: registered models, else the callback installed before (if native). */
+void qm_passive(const mjModel* m, mjData* d) {
+  if (!qm_apply_registered(m, d, 0) && qm_previous) qm_previous(m, d);
 }
