@@ -14,6 +14,7 @@ nav:
   - Assumptions and limits: assumptions.md
   - Scenario files: scenarios.md
   - Backends: backends.md
+  - MuJoCo plugin: plugin.md
   - Walls and contact: walls.md
   - Stokes flow: stokes.md
   - Strokes: strokes.md

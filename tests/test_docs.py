@@ -16,6 +16,7 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -24,7 +25,7 @@ from quadroar_mj import cli, scenario, sweeps
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 FENCE = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)
-KINDS = {"python", "bash", "yaml", "text"}
+KINDS = {"python", "bash", "yaml", "text", "xml"}
 #: Commands a bash block may hold that this file does not run, and why.
 NOT_RUN = {
     ("python", "-m", "pytest"): "the test suite itself",
@@ -102,7 +103,19 @@ def test_the_code_blocks_run(page, tmp_path, monkeypatch, capsys):
                 _bash(line)
         elif kind == "yaml":
             _yaml(body, page.name)
+        elif kind == "xml":
+            _xml(body, page.name)
     capsys.readouterr()
+
+
+def _xml(body: str, page: str) -> None:
+    """An MJCF block: a whole model that compiles and steps (its plugin registered by `import mujoco`)."""
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(body)
+    data = mujoco.MjData(model)
+    mujoco.mj_step(model, data, 10)
+    assert np.all(np.isfinite(data.qpos)), f"{page}: an MJCF block that does not step"
 
 
 def test_a_failing_command_fails_the_docs_test(tmp_path, monkeypatch):

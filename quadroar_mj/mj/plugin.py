@@ -122,3 +122,7 @@ def ellipsoid_resistance(semi_axes, mu: float) -> np.ndarray:
         out.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
     )
     return out
+
+
+if __name__ == "__main__":  # python -m quadroar_mj.mj.plugin: the library for other hosts' plugin folders
+    print(library_path())
