@@ -371,6 +371,7 @@ LAYERS = [
     {
         "mj.native",
         "mj.plugin",
+        "mj.units",
         "mj.names",
         "mj.drag",
         "mj.regime",

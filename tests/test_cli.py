@@ -559,9 +559,11 @@ def test_ctrl_c_while_the_planner_plans_stops_it_at_once(tmp_path, capsys, monke
 @pytest.mark.parametrize(
     "scenario_text, overrides, key",
     [
-        # issue 30, defect 9: SI lengths at the micro scale gave a MuJoCo swimmer that never moved, exit 0
+        # issue 30, defect 9: SI lengths at the micro scale gave a MuJoCo swimmer that never moved, exit 0;
+        # free scenes are now run in natural units (test_units.py), scenes with walls are refused
         (
-            "geometry: {a: 1.0e-6, b: 5.0e-6, l: 5.0e-6}\nfluid: {mu: 1.0e-3}\n"
+            "geometry: {a: 1.0e-6, b: 5.0e-6, l: 5.0e-6}\nfluid: {mu: 1.0e-3, model: free_space}\n"
+            "scene: {walls: [{point: [0, 0, -3.0e-5], normal: [0, 0, 1]}]}\n"
             "program: {kind: continuous, omega: 62.83185307179586, s0: 1.0e-6, k: 2}\nduration: {periods: 2}\n",
             [],
             "geometry.a",

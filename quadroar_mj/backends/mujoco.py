@@ -14,6 +14,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from .. import fluids
 from .. import regime as settings
 from ..scenario import Scenario, ScenarioError
 from ..trajectory import Trajectory
@@ -126,14 +127,26 @@ def simulate(
     from ..mj import accuracy
 
     regime = scn.mujoco.regime if regime is None else regime
+    units = natural_units(scn)
+    sw, program, fluid, position, run_regime = scn.swimmer, scn.program, scn.fluid(), scn.position, regime
+    if units is not None:
+        sw, program, run_regime = units.swimmer(sw), units.program(program), units.regime(regime)
+        fluid = fluids.make(scn.fluid_model, mu=sw.mu, resolution=scn.fluid_resolution)
+        position, t = np.asarray(position) / units.length, np.asarray(t) / units.time
+        if log is not None:
+            log(
+                f"mujoco: run in natural units (length a = {units.length:.4g}, time T/2pi = {units.time:.4g}, "
+                f"viscosity {units.viscosity:.4g}), where MuJoCo resolves the matched inertia; results in "
+                "the scenario's units"
+            )
     traj = accuracy.integrate(
-        scn.swimmer,
-        scn.program,
+        sw,
+        program,
         t,
-        regime=regime,
-        fluid=scn.fluid(),
+        regime=run_regime,
+        fluid=fluid,
         drag=scn.mujoco.drag if drag is None else drag,
-        position=scn.position,
+        position=position,
         quaternion=scn.quaternion,
         progress=progress,
         log=log,
@@ -141,6 +154,19 @@ def simulate(
         max_steps=math.inf if scn.allow_large else settings.MAX_STEPS,
         workers=workers,
     )
+    if units is not None:
+        traj = units.restore(traj)
     if log is not None:
         accuracy.report(traj, scn.swimmer, regime, log)
     return traj
+
+
+def natural_units(scn: Scenario):
+    """The units a free-space scenario is run in when they are not its own (mj.units: the disk radius,
+    the stroke period / 2 pi, the viscosity), or None: a scene with walls keeps its model files' units."""
+    from ..mj import units
+
+    if scn.has_walls:
+        return None
+    natural = units.Units.natural(scn.swimmer, scn.program.period)
+    return None if natural.identity else natural
