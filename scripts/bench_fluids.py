@@ -42,18 +42,19 @@ def main():
         model = fluid.make(name, mu=sw.mu)
         sec = best(lambda model=model: analytic.integrate(sw, prog, t, fluid=model))
         print(f"  analytic {name:<21} {args.periods / sec:10.1f}   ({base / sec:.4f})")
-    mj_base = best(lambda: mb.integrate(sw, prog, t))  # native callback, its defaults
-    print(f"  mujoco free_space (native)     {args.periods / mj_base:10.0f}")
+    mj_base = best(lambda: mb.integrate(sw, prog, t))  # the engine plugin, its defaults
+    print(f"  mujoco free_space (plugin)     {args.periods / mj_base:10.0f}")
     # the defaults' accuracy control makes three runs (16 to 64 steps a period) when their own estimate meets
     # the tolerance, as it does here (over 50 periods); a tolerance of 1e-3 takes a fourth run (to 128)
     tight = settings.Regime(tolerance=1e-3)
     for name in ("stokes",):
         model = fluid.make(name, mu=sw.mu)
         sec = best(lambda model=model: mb.integrate(sw, prog, t, fluid=model, regime=tight))
-        print(f"  mujoco {name} (native), tol 1e-3 {args.periods / sec:7.1f}   ({mj_base / sec:.4f})")
+        print(f"  mujoco {name} (plugin), tol 1e-3 {args.periods / sec:7.1f}   ({mj_base / sec:.4f})")
     py_free = best(lambda: mb.integrate(sw, prog, t, fluid=fluid.FreeSpace(sw.mu), drag="callback"))
     print(f"  mujoco free_space (callback)   {args.periods / py_free:10.1f}   ({mj_base / py_free:.4f})")
-    for name, drag in (("oseen", "callback"), ("oseen", "native"), ("stokes", "callback"), ("stokes", "native")):
+    pairs = [(name, drag) for name in ("oseen", "stokes") for drag in ("callback", "native", "plugin")]
+    for name, drag in pairs:
         model = fluid.make(name, mu=sw.mu)
         sec = best(lambda model=model, drag=drag: mb.integrate(sw, prog, t, fluid=model, drag=drag))
         label = f"{name} ({drag})"

@@ -24,7 +24,7 @@ from ..swimmer import Swimmer
 from ..trajectory import Trajectory
 from . import drag
 from . import regime as mjregime
-from .stepper import prepare, run_trajectory, walled
+from .stepper import prepare, run_steps, walled
 
 
 def integrate(
@@ -120,9 +120,9 @@ class Refinement:
         if self.log is not None:
             self.log(message(run))
         part = None if self.progress is None else (lambda f, r=refine: self.advance(f, r))
-        self.table.add(
-            run_trajectory(run, self.program, self.t, position=self.position, quaternion=self.quaternion, progress=part)
-        )
+        steps = run_steps(run, self.program, self.t, position=self.position, quaternion=self.quaternion, progress=part)
+        self.table.add(steps.trajectory(loads=False))
+        self.finest = steps
         self.levels.append(round(run.period_steps))
         self.done += refine
 
@@ -132,10 +132,11 @@ class Refinement:
         if self.log is not None:
             steps = ", ".join(str(round(r.period_steps)) for r in runs)
             self.log(f"{runs[0].summary()}; runs at {steps} steps/period, {min(workers, len(runs))} at a time")
-        trajectories = side_by_side(runs, self.program, self.t, self.position, self.quaternion, workers, self.progress)
-        for run, traj in zip(runs, trajectories, strict=True):
-            self.table.add(traj)
+        done = side_by_side(runs, self.program, self.t, self.position, self.quaternion, workers, self.progress)
+        for run, steps in zip(runs, done, strict=True):
+            self.table.add(steps.trajectory(loads=False))
             self.levels.append(round(run.period_steps))
+        self.finest = done[-1]
         self.done, self.shown = self.planned, 1.0
 
     def refine(self, max_steps: float):
@@ -183,7 +184,9 @@ class Refinement:
         """The table's result with the runs' steps per period and, where it has one, the error estimate
         (the loop's last, or, with tolerance 0, the three runs')."""
         result = self.table.result()
-        extra = dict(result.extra, steps_per_period=np.array(self.levels))
+        # the disks' loads of the run whose extra arrays the result keeps, the finest (a fluid evaluation a
+        # sample: computed for that run alone)
+        extra = dict(result.extra, **self.finest.loads(), steps_per_period=np.array(self.levels))
         if self.table.estimated:
             if estimate is None:
                 estimate = self.table.estimate()
@@ -199,8 +202,9 @@ class Cancelled(Exception):
     """Another run of a side-by-side set failed or was interrupted: this one stops at its next chunk."""
 
 
-def side_by_side(runs, program, t, position, quaternion, workers, progress) -> list[Trajectory]:
-    """The runs' trajectories, `workers` at a time, the finest first. Every run's drag callback is
+def side_by_side(runs, program, t, position, quaternion, workers, progress) -> list:
+    """The runs' steps (stepper.run_steps, each run's trajectory and loads), `workers` at a time, the
+    finest first. Every run's drag callback is
     installed here before any run starts and removed after all have ended, so that the native registry
     does not change while a run steps; progress gets the share of the steps done, never backwards. The
     first error (an interrupt raised from progress, a failed run, a signal here) stops the other runs at
@@ -240,7 +244,7 @@ def side_by_side(runs, program, t, position, quaternion, workers, progress) -> l
         with concurrent.futures.ThreadPoolExecutor(min(workers, len(runs))) as pool:
             futures = {
                 run.refine: pool.submit(
-                    run_trajectory,
+                    run_steps,
                     run,
                     program,
                     t,

@@ -214,11 +214,28 @@ def run_trajectory(
 ) -> Trajectory:
     """Step the prepared model through the sample times t and return the sampled trajectory (registered:
     as stepping's)."""
+    return run_steps(
+        run, program, t, position=position, quaternion=quaternion, progress=progress, registered=registered
+    ).trajectory()
+
+
+def run_steps(
+    run: Run,
+    program: Program,
+    t: np.ndarray,
+    *,
+    position=(0, 0, 0),
+    quaternion=(1, 0, 0, 0),
+    progress: Callable[[float], None] | None = None,
+    registered: bool = False,
+) -> stepping:
+    """run_trajectory's steps, all taken: its trajectory with or without the disks' loads, and the loads,
+    are then the caller's to ask for (the accuracy control computes them for the one run it keeps)."""
     steps = stepping(run, program, t, position=position, quaternion=quaternion, registered=registered)
     for done in steps:
         if progress is not None:
             progress(done / (t.size - 1))
-    return steps.trajectory()
+    return steps
 
 
 class stepping:
@@ -306,20 +323,27 @@ class stepping:
         finally:
             build.set_timestep(run.built, self.dt)
 
-    def piece(self, lo: int, hi: int) -> Trajectory:
-        """The samples lo..hi (reached) as a trajectory: position, quaternion and shape, and the disks'
-        loads (drag.sample_loads) where the run has a drag."""
+    def piece(self, lo: int, hi: int, loads: bool = True) -> Trajectory:
+        """The samples lo..hi (reached) as a trajectory: position, quaternion and shape, and (loads) the
+        disks' loads (drag.sample_loads) where the run has a drag."""
         position, quat, shape = pose_and_shape(self.run.built, self.qpos[lo : hi + 1])
-        built = self.run.built
-        extra = {}
-        if built.drag != "none":
-            extra = drag.sample_loads(built.model, self.run.fluid, self.qpos[lo : hi + 1], self.qvel[lo : hi + 1])
+        extra = self.loads(lo, hi) if loads else {}
         return Trajectory(t=self.t[lo : hi + 1], position=position, quaternion=quat, shape=shape, extra=extra)
 
-    def trajectory(self) -> Trajectory:
-        """The whole trajectory with its records (after the iteration has ended)."""
+    def loads(self, lo: int = 0, hi: int | None = None) -> dict:
+        """The disks' loads and the power at the samples lo..hi (default: all), drag.sample_loads: a
+        fluid evaluation a sample; none without a drag."""
+        hi = self.t.size - 1 if hi is None else hi
+        built = self.run.built
+        if built.drag == "none":
+            return {}
+        return drag.sample_loads(built.model, self.run.fluid, self.qpos[lo : hi + 1], self.qvel[lo : hi + 1])
+
+    def trajectory(self, loads: bool = True) -> Trajectory:
+        """The whole trajectory with its records (after the iteration has ended); loads: with the disks'
+        loads (loads())."""
         run = self.run
-        whole = self.piece(0, self.t.size - 1)
+        whole = self.piece(0, self.t.size - 1, loads)
         joints = self.qpos[:, run.built.shape_qpos]
         reference, _ = self.program.shape(self.t)
         extra = {
