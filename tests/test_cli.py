@@ -617,3 +617,45 @@ def test_the_gallery_lists_whole_descriptions_and_the_sweeps(capsys):
     assert "Sweeps (" in out and all(name in out for name in sweeps.gallery())
     for name in scenario_gallery():
         assert name in out
+
+
+def test_the_first_run_says_it_is_compiling_while_it_compiles(monkeypatch):
+    """Issue 30, defect 10: the first-run message came after the wait. It now comes while the kernels
+    compile (numba's compile events), before the run is done; a warm-up without compiles says nothing,
+    however long it takes. No timing is asserted: the fake run waits for the announcement."""
+    import threading
+
+    import numba
+
+    from quadroar_mj.cli import common
+
+    logs: list[str] = []
+    said = threading.Event()
+
+    class Recorder(common.Reporter):
+        def log(self, message):
+            logs.append(message)
+            if "compiling" in message:
+                said.set()
+
+    def compiling(scn, backend, reporter, t=None):
+        @numba.njit  # a new function: compiled here, never cached
+        def f(x):
+            return x + 1
+
+        f(1)
+        assert said.wait(30), "no announcement while compiling"
+        logs.append("run done")
+
+    scn = scenario.load("fig4_k2")
+    monkeypatch.setattr(common, "ANNOUNCE_AFTER", 0.05)
+    monkeypatch.setattr(common, "simulate", compiling)
+    common.warm_up(scn, "analytic", Recorder())
+    assert logs[0] == "analytic: compiling the kernels this run needs (first run only: they are cached on disk)"
+    assert logs[1] == "run done" and re.fullmatch(
+        r"analytic: compiled the kernels in [\d.]+ s \(first run only\)", logs[2]
+    )
+    logs.clear()
+    monkeypatch.setattr(common, "simulate", lambda *a, **k: time.sleep(0.3))  # slow, nothing compiled
+    common.warm_up(scn, "analytic", Recorder())
+    assert logs == []

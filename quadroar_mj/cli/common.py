@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -124,14 +125,45 @@ def simulate(scn: scenario.Scenario, backend: str, reporter: Reporter, *, t: np.
             raise CommandError(str(err)) from None
 
 
+#: Seconds of compiling after which the warm-up says what it is doing (before it is done).
+ANNOUNCE_AFTER = 1.0
+
+
 def warm_up(scn: scenario.Scenario, backend: str, reporter: Reporter) -> None:
     """Run the first samples of a scenario once, untimed, so that the compiled kernels (numba, the native
-    callback) are built before the solver is timed; say so when that took a while (the first run only:
-    both are cached)."""
+    library) are built before the solver is timed. When kernels are compiled (numba's compile events:
+    the first run only, they are cached on disk), say so once they have taken ANNOUNCE_AFTER seconds,
+    while the user waits, and how long they took at the end; a run whose kernels are cached says
+    nothing, however long its first samples take."""
+    from numba.core import event
+
     start = time.perf_counter()
-    with contextlib.suppress(CommandError):  # the timed run reports any failure itself
-        simulate(scn, backend, Reporter(quiet=True), t=scn.sample_times()[:3])
-    if time.perf_counter() - start > 1.0:
+    compiles = [0]
+    announced = threading.Event()
+
+    def announce():
+        if compiles[0] and not announced.is_set():
+            announced.set()
+            reporter.log(f"{backend}: compiling the kernels this run needs (first run only: they are cached on disk)")
+
+    class Compiles(event.Listener):
+        def on_start(self, ev):
+            compiles[0] += 1
+            if time.perf_counter() - start > ANNOUNCE_AFTER:
+                announce()
+
+        def on_end(self, ev):
+            pass
+
+    timer = threading.Timer(ANNOUNCE_AFTER, announce)
+    timer.daemon = True
+    timer.start()
+    try:
+        with event.install_listener("numba:compile", Compiles()), contextlib.suppress(CommandError):
+            simulate(scn, backend, Reporter(quiet=True), t=scn.sample_times()[:3])  # the timed run reports failures
+    finally:
+        timer.cancel()
+    if announced.is_set():
         reporter.log(f"{backend}: compiled the kernels in {time.perf_counter() - start:.1f} s (first run only)")
 
 
