@@ -206,7 +206,8 @@ def metadata(
     if traj is not None and "power" in traj.extra and traj.t.size > 1:
         from . import forces
 
-        out["energetics"] = forces.energetics(scn.swimmer, scn.fluid(), traj, scn.program.period)
+        fluid = get_backend(name).fluid(scn)
+        out["energetics"] = forces.energetics(scn.swimmer, fluid, traj, scn.program.period)
     if traj is not None and "phase" in traj.extra:
         out["phases"] = [{"label": p.label, "kind": p.kind, "t0": p.t0, "t1": p.t1} for p in scn.program.phases]
     if traj is not None and "mujoco_warnings" in traj.extra:

@@ -221,7 +221,8 @@ def test_messages_stay_on_one_line(tmp_path, capsys):
 
 def test_compilation_is_not_counted_as_solver_time(tmp_path, capsys, monkeypatch):
     """The first samples run once, untimed, before the timed run (the kernels compile there, on a first
-    run); a slow warm-up is announced as such."""
+    run); a warm-up that is slow without compiling anything is not announced as a compilation (the
+    announcement itself: test_the_first_run_says_it_is_compiling_while_it_compiles)."""
     calls = []
     real = cli.common.simulate
 
@@ -235,7 +236,7 @@ def test_compilation_is_not_counted_as_solver_time(tmp_path, capsys, monkeypatch
     scn = write(tmp_path, PROGRAM + "duration: {periods: 1}\n")
     code, _, err = run_cli(["run", scn, "--out", tmp_path / "o.npz"], capsys)
     assert code == 0 and calls[0] == 3 and calls[1] is None
-    assert "compiled the kernels" in err and "first run only" in err
+    assert "compiling the kernels" not in err and "compiled the kernels" not in err
     with np.load(tmp_path / "o.npz") as z:
         assert json.loads(str(z["metadata"]))["wall_time_s"] < 1.0
 

@@ -72,6 +72,9 @@ class Backend(abc.ABC):
        caller, the program chosen as it goes (the environments): ``reset(position, quaternion, shape)``,
        ``advance(program, t0, t1)`` -> (position, quaternion, shape, contact), ``close()``.
     8. ``batch``: how many sweep points one task runs together (1: one point a task).
+    9. ``fluid(scn)``: the fluid model the runner evaluates the run's results with (its energetics):
+       the scenario's by default; a backend that compiled the fluid its own way may give that form, so
+       that a first run compiles it once.
     """
 
     name: str
@@ -92,6 +95,10 @@ class Backend(abc.ABC):
     def seconds(self, scn: Scenario, periods: float) -> float | None:
         """The wall-clock time a run of that many periods is expected to take, if the backend can say."""
         return None
+
+    def fluid(self, scn: Scenario) -> fluids.FluidModel:
+        """The fluid model the runner evaluates the run's results with (item 9)."""
+        return scn.fluid()
 
     def prepare(self, scn: Scenario) -> None:  # noqa: B027 (optional hook)
         """Whatever can fail before any work starts (ScenarioError naming the key)."""

@@ -48,6 +48,13 @@ class MuJoCo(Backend):
         regime = scn.mujoco.regime
         return regime.min_wall_steps(periods, settings.threads(scn.mujoco.drag)) / STEPS_PER_SECOND
 
+    def fluid(self, scn):
+        """A coupled fluid on a native drag path through its compiled entry point (mj.drag.CompiledFluid),
+        the one the run itself compiled."""
+        from ..mj import drag
+
+        return drag.compiled(scn.fluid(), scn.mujoco.drag)
+
     def prepare(self, scn):
         from ..mj import native
 

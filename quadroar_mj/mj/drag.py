@@ -314,6 +314,77 @@ class PluginDrag(NativeDrag):
         native.library().qm_mark_plugin(self.model._address, 1)
 
 
+_P = ctypes.POINTER(ctypes.c_double)
+_COUPLED = ctypes.CFUNCTYPE(None, ctypes.c_int, _P, ctypes.c_double, _P, _P, _P, _P, ctypes.c_int, _P, _P)
+
+
+class CompiledFluid(FluidModel):
+    """A coupled fluid model evaluated through its native entry point (native_coupled_kernel, what the
+    plugin and the native callback apply), for the MuJoCo backend's own evaluations: the matched inertia,
+    the Stokes number and the disks' loads. A MuJoCo run then compiles the fluid's kernels once, for the
+    entry point, not a second time for its Python resistance (25 s of a first run near walls). R is
+    assembled from R times unit twists (6N calls) and symmetrised; the wrenches are one call a sample.
+    Everything else is the inner model's."""
+
+    coupled = True
+
+    def __init__(self, inner: FluidModel):
+        address, params = inner.native_coupled_kernel()
+        self.inner, self.name, self.mu, self.pose_dependent = inner, inner.name, inner.mu, inner.pose_dependent
+        self._fn = _COUPLED(address)
+        self._params = np.ascontiguousarray(params, dtype=float)
+
+    def __getattr__(self, name):  # anything not evaluated here is the inner model's
+        return getattr(self.inner, name)
+
+    def native_coupled_kernel(self):
+        return self.inner.native_coupled_kernel()
+
+    def _apply(self, centres, frames, radii, twists):
+        """(R twist (N, 6), R's diagonal blocks (N, 6, 6)) for N disks and their twists (N, 6)."""
+        n = radii.size
+        centres = np.ascontiguousarray(centres, dtype=float)
+        frames = np.ascontiguousarray(frames, dtype=float)
+        twists = np.ascontiguousarray(twists, dtype=float)
+        out, diag = np.empty((n, 6)), np.empty((n, 6, 6))
+        p = [a.ctypes.data_as(_P) for a in (radii, frames, centres, twists, self._params, out, diag)]
+        self._fn(n, p[0], self.mu, p[1], p[2], p[3], p[4], self._params.size, p[5], p[6])
+        return out, diag
+
+    def resistance(self, centres, frames, radii):
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        n = radii.size
+        R = np.empty((6 * n, 6 * n))
+        unit = np.zeros(6 * n)
+        for j in range(6 * n):
+            unit[:] = 0.0
+            unit[j] = 1.0
+            R[:, j] = self._apply(centres, frames, radii, unit.reshape(n, 6))[0].reshape(-1)
+        return 0.5 * (R + R.T)
+
+    def wrenches(self, centres, frames, radii, twists):
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        return -self._apply(centres, frames, radii, np.asarray(twists, dtype=float).reshape(-1, 6))[0]
+
+    def wrenches_many(self, centres, frames, radii, twists):
+        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
+        out = np.empty(np.shape(twists)[:2] + (6,))
+        for i in range(out.shape[0]):
+            out[i] = -self._apply(centres[i], frames[i], radii, twists[i])[0]
+        return out
+
+    def __repr__(self):
+        return f"CompiledFluid({self.inner!r})"
+
+
+def compiled(fluid: FluidModel, drag: str) -> FluidModel:
+    """The fluid a MuJoCo run evaluates from Python: a coupled model on a native drag path through its
+    entry point (CompiledFluid), any other as it is."""
+    if drag in ("plugin", "native") and fluid.coupled and fluid.native_coupled_kernel() is not None:
+        return CompiledFluid(fluid)
+    return fluid
+
+
 def drag_callback(built, fluid: FluidModel):
     """The context manager that applies the fluid for ``built``'s drag path (None if in the model).
 

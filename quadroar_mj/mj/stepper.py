@@ -29,6 +29,7 @@ from ..swimmer import Swimmer
 from ..trajectory import Trajectory
 from . import build, drag, names
 from . import regime as mjregime
+from .drag import compiled as compiled_fluid
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 SERVO_SHAPE = names.SERVO_SHAPE
@@ -88,7 +89,7 @@ def prepare(
     period / steps_per_period; the model's step is that divided by ``refine`` (2 for the fine run of a
     Richardson pair: exactly half the step). Shorter intervals (phase boundaries) get smaller steps.
     """
-    fluid = fluid or fluids.FreeSpace(sw.mu)
+    fluid = compiled_fluid(fluid or fluids.FreeSpace(sw.mu), drag)
     gap = float(np.median(np.diff(t))) if t.size > 1 else program.period
     coarse = gap / max(1, math.ceil(gap / (program.period / regime.steps_per_period) - 1e-9))
     dt = coarse / refine
