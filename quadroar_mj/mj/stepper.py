@@ -203,21 +203,10 @@ def pose_and_shape(built: build.Built, qpos: np.ndarray) -> tuple[np.ndarray, np
     return qpos[:, :3].copy(), quat, shape
 
 
-def run_trajectory(
-    run: Run,
-    program: Program,
-    t: np.ndarray,
-    *,
-    position=(0, 0, 0),
-    quaternion=(1, 0, 0, 0),
-    progress: Callable[[float], None] | None = None,
-    registered: bool = False,
-) -> Trajectory:
-    """Step the prepared model through the sample times t and return the sampled trajectory (registered:
-    as stepping's)."""
-    return run_steps(
-        run, program, t, position=position, quaternion=quaternion, progress=progress, registered=registered
-    ).trajectory()
+def run_trajectory(run: Run, program: Program, t: np.ndarray, **options) -> Trajectory:
+    """Step the prepared model through the sample times t and return the sampled trajectory (options:
+    run_steps's: the start pose, progress, registered)."""
+    return run_steps(run, program, t, **options).trajectory()
 
 
 def run_steps(
