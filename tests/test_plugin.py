@@ -301,3 +301,29 @@ def test_three_sphere_swimmer_swims_at_golestanian_ajdaris_speed_with_interactio
     assert abs(speed / _rpy_reference() - 1) < 5e-4  # measured 3.4e-5; GA itself is 0.9 % below (a / L = 0.01)
     x_off, _, _ = _three_spheres("none", periods=2)
     assert abs(x_off[-1] - x_off[-1 - per]) < 1e-6 * abs(speed) * per * dt  # measured 2.5e-10
+
+
+@pytest.mark.parametrize("name", ["oseen", "stokes", "stokes_walls", "disk_walls"])
+def test_the_backends_compiled_evaluation_is_the_fluid_models(name):
+    """mj.drag.CompiledFluid (a coupled model through its native entry point, what the MuJoCo backend
+    evaluates from Python) against the model's own resistance and wrenches."""
+    walls = np.array([[0.0, 0.0, 1.0, -7.0]])  # the plane x3 = -7, the fluid above
+    model = name.split("_")[0] if name != "disk_walls" else name
+    fluid = fluids.make(model, mu=1.3, walls=walls if name in ("stokes_walls", "disk_walls") else None)
+    compiled = mjdrag.compiled(fluid, "plugin")
+    assert isinstance(compiled, mjdrag.CompiledFluid) and compiled.pose_dependent == fluid.pose_dependent
+    rng = np.random.default_rng(8)
+    centres = np.array([[5.5, 5, 0], [5.5, -5, 0], [-5.5, 5, 0], [-5.5, -5, 0.0]]) + rng.normal(scale=0.3, size=(4, 3))
+    frames = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(4)])
+    frames *= np.sign(np.linalg.det(frames))[:, None, None]
+    radii = np.ones(4)
+    R = fluid.resistance(centres, frames, radii)
+    np.testing.assert_allclose(compiled.resistance(centres, frames, radii), R, rtol=0, atol=1e-12 * np.abs(R).max())
+    twists = rng.normal(size=(3, 4, 6))
+    many = compiled.wrenches_many(np.array([centres] * 3), np.array([frames] * 3), radii, twists)
+    for k in range(3):
+        np.testing.assert_allclose(many[k], -(R @ twists[k].ravel()).reshape(4, 6), atol=1e-12 * np.abs(R).max())
+    assert (
+        mjdrag.compiled(fluid, "callback") is fluid
+        and mjdrag.compiled(fluids.FreeSpace(1.0), "plugin").coupled is False
+    )

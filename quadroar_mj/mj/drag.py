@@ -314,8 +314,8 @@ class PluginDrag(NativeDrag):
         native.library().qm_mark_plugin(self.model._address, 1)
 
 
-_P = ctypes.POINTER(ctypes.c_double)
-_COUPLED = ctypes.CFUNCTYPE(None, ctypes.c_int, _P, ctypes.c_double, _P, _P, _P, _P, ctypes.c_int, _P, _P)
+_V = ctypes.c_void_p
+_COUPLED = ctypes.CFUNCTYPE(None, ctypes.c_int, _V, ctypes.c_double, _V, _V, _V, _V, ctypes.c_int, _V, _V)
 
 
 class CompiledFluid(FluidModel):
@@ -333,6 +333,7 @@ class CompiledFluid(FluidModel):
         self.inner, self.name, self.mu, self.pose_dependent = inner, inner.name, inner.mu, inner.pose_dependent
         self._fn = _COUPLED(address)
         self._params = np.ascontiguousarray(params, dtype=float)
+        self._local = threading.local()  # per thread and disk count: the call's arrays and their addresses
 
     def __getattr__(self, name):  # anything not evaluated here is the inner model's
         return getattr(self.inner, name)
@@ -341,15 +342,19 @@ class CompiledFluid(FluidModel):
         return self.inner.native_coupled_kernel()
 
     def _apply(self, centres, frames, radii, twists):
-        """(R twist (N, 6), R's diagonal blocks (N, 6, 6)) for N disks and their twists (N, 6)."""
+        """(R twist (N, 6), R's diagonal blocks (N, 6, 6)) for N disks and their twists (N, 6). The call's
+        arrays are kept from call to call, one set a thread (their addresses found once: most of a call's
+        cost otherwise), and the results copied out."""
         n = radii.size
-        centres = np.ascontiguousarray(centres, dtype=float)
-        frames = np.ascontiguousarray(frames, dtype=float)
-        twists = np.ascontiguousarray(twists, dtype=float)
-        out, diag = np.empty((n, 6)), np.empty((n, 6, 6))
-        p = [a.ctypes.data_as(_P) for a in (radii, frames, centres, twists, self._params, out, diag)]
-        self._fn(n, p[0], self.mu, p[1], p[2], p[3], p[4], self._params.size, p[5], p[6])
-        return out, diag
+        buffers = self._local.__dict__.setdefault("buffers", {})
+        if n not in buffers:
+            arrays = (np.empty(n), np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 6)), np.empty((n, 6)))
+            diag = np.empty((n, 6, 6))
+            buffers[n] = (*arrays, diag, [a.ctypes.data for a in (*arrays, diag)])
+        r, f, c, w, out, diag, (pr, pf, pc, pw, po, pd) = buffers[n]
+        r[:], f[:], c[:], w[:] = radii, frames, centres, twists
+        self._fn(n, pr, self.mu, pf, pc, pw, self._params.ctypes.data, self._params.size, po, pd)
+        return out.copy(), diag.copy()
 
     def resistance(self, centres, frames, radii):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
