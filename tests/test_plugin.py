@@ -327,3 +327,76 @@ def test_the_backends_compiled_evaluation_is_the_fluid_models(name):
         mjdrag.compiled(fluid, "callback") is fluid
         and mjdrag.compiled(fluids.FreeSpace(1.0), "plugin").coupled is False
     )
+
+
+HOST = r"""
+#include <stdio.h>
+#include <mujoco/mujoco.h>
+/* A MuJoCo host of its own (as simulate is): loads the plugin library by path, then the model. */
+int main(int argc, char** argv) {
+  char error[1000] = "";
+  mj_loadPluginLibrary(argv[1]);
+  mjModel* m = mj_loadXML(argv[2], NULL, error, sizeof(error));
+  if (!m) { printf("error %s\n", error); return 1; }
+  mjData* d = mj_makeData(m);
+  for (int k = 0; k < 320; k++) {
+    double t = d->time, s = 1.6667 * (1 - cos(t)), ds = 1.6667 * sin(t);
+    d->ctrl[0] = d->ctrl[1] = s + 10 * ds;
+    for (int n = 0; n < 4; n++) d->ctrl[2 + n] = (n < 2 ? 0.5 : -0.4982561036372695) * (t + 10);
+    mj_step(m, d);
+  }
+  printf("%d %.17g %.17g %.17g\n", m->nplugin, d->qpos[0], d->qpos[1], d->qpos[2]);
+  mj_deleteData(d);
+  mj_deleteModel(m);
+  return 0;
+}
+"""
+
+
+def test_a_c_host_loads_the_plugin_library_and_the_model_swims(tmp_path):
+    """Hosts other than Python (simulate, a C program): mj_loadPluginLibrary on the path that
+    `python -m quadroar_mj.mj.plugin` prints, then models/quadroar.xml, which swims as in Python."""
+    import shutil
+
+    from quadroar_mj.mj import native
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    printed = subprocess.run(
+        [sys.executable, "-m", "quadroar_mj.mj.plugin"], capture_output=True, text=True, check=True
+    )
+    library = printed.stdout.strip()
+    assert Path(library).is_file()
+    include, libmujoco = native._mujoco_paths()
+    (tmp_path / "host.c").write_text(HOST.replace("#include <stdio.h>", "#include <math.h>\n#include <stdio.h>"))
+    host = tmp_path / "host"
+    subprocess.run(
+        [
+            cc,
+            str(tmp_path / "host.c"),
+            f"-I{include}",
+            str(libmujoco),
+            f"-Wl,-rpath,{libmujoco.parent}",
+            "-lm",
+            "-o",
+            str(host),
+        ],
+        check=True,
+    )
+    out = subprocess.run(
+        [str(host), library, str(ROOT / "models" / "quadroar.xml")], capture_output=True, text=True, check=True
+    )
+    nplugin, *position = out.stdout.split()
+    assert nplugin == "1"
+    # the same steps in Python (the entry point's registration): the same numbers
+    m = mujoco.MjModel.from_xml_path(str(ROOT / "models" / "quadroar.xml"))
+    d = mujoco.MjData(m)
+    for _ in range(320):
+        t = d.time
+        s, ds = 1.6667 * (1 - math.cos(t)), 1.6667 * math.sin(t)
+        d.ctrl[:2] = s + 10 * ds
+        d.ctrl[2:] = [(0.5 if n < 2 else -0.4982561036372695) * (t + 10) for n in range(4)]
+        mujoco.mj_step(m, d)
+    np.testing.assert_allclose([float(x) for x in position], d.qpos[:3], rtol=1e-9, atol=1e-12)
+    assert abs(d.qpos[2]) > 0.5  # it swam (Fig. 5(a)'s stroke, ten periods)
