@@ -75,7 +75,7 @@ def se3_exp(xi, dq, dx):
     dx[2] = vz + c1 * az + c2 * bz
 
 
-@jit.helper
+@jit.kernel
 def _bracket(x, y, out):
     """se(3) Lie bracket [x, y] of twists (v, w): (w_x X v_y - w_y X v_x, w_x X w_y)."""
     out[0] = x[4] * y[2] - x[5] * y[1] - (y[4] * x[2] - y[5] * x[1])
@@ -90,7 +90,7 @@ def _bracket(x, y, out):
 MAGNUS_NODES = np.array([0.5 - math.sqrt(15.0) / 10.0, 0.5, 0.5 + math.sqrt(15.0) / 10.0])
 
 
-@jit.helper
+@jit.kernel
 def magnus6(h, x1, x2, x3, out, work):
     """Sixth-order Magnus increment for dg/dt = g xi(t) from xi at the three Gauss nodes of a step h.
 

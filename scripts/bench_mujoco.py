@@ -50,7 +50,7 @@ def step_rates(sw, fluid, nstep, repeat):
     """Steps per second of each drag path, by a Python mj_step loop and by mujoco.rollout."""
     dt = 2 * math.pi / settings.Regime().steps_per_period
     rows = {}
-    for drag in ("none", "native", "actuators", "callback"):
+    for drag in ("none", "plugin", "native", "actuators", "callback"):
         built = build.build(sw, fluid, timestep=dt, drag=drag)
         m = built.model
         d = mujoco.MjData(m)
@@ -83,7 +83,8 @@ def main():
     print("steps per second (one thread)          mj_step loop     rollout   vs bare (rollout)")
     names = {
         "none": "bare (servos, no drag)",
-        "native": "native C callback (fast path)",
+        "plugin": "engine plugin (the default)",
+        "native": "native C callback",
         "actuators": "implicit drag actuators",
         "callback": "Python mjcb_passive (reference)",
     }
@@ -103,7 +104,7 @@ def main():
         ("default (tolerance 0.01)", {}),
         ("tolerance 1e-4", dict(tolerance=1e-4)),
     ]
-    for drag in ("native", "actuators"):
+    for drag in ("plugin", "actuators"):
         for label, keys in rows:
             regime = settings.Regime(**keys)
             errs = []

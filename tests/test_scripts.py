@@ -34,12 +34,18 @@ def test_every_script_explains_itself(script):
 
 def test_bench_mujoco_runs_small():
     out = run(str(SCRIPTS / "bench_mujoco.py"), "--steps", "2000", "--periods", "5", "--repeat", "1")
-    assert "native C callback" in out and "default (tolerance 0.01)" in out and "periods/s" in out
+    assert "engine plugin" in out and "native C callback" in out and "default (tolerance 0.01)" in out
+    assert "periods/s" in out
 
 
 def test_bench_optimize_runs_small():
     out = run(str(SCRIPTS / "bench_optimize.py"), "--harmonics", "1", "--restarts", "1", "--fluids", "free_space")
     assert "candidates" in out and "free_space" in out
+
+
+def test_bench_cold_runs_small():
+    out = run(str(SCRIPTS / "bench_cold.py"), "fig4_k2", timeout=600)
+    assert "fig4_k2" in out and "slowest cold start" in out
 
 
 def test_bench_walls_runs_small():
