@@ -400,3 +400,46 @@ def test_a_c_host_loads_the_plugin_library_and_the_model_swims(tmp_path):
         mujoco.mj_step(m, d)
     np.testing.assert_allclose([float(x) for x in position], d.qpos[:3], rtol=1e-9, atol=1e-12)
     assert abs(d.qpos[2]) > 0.5  # it swam (Fig. 5(a)'s stroke, ten periods)
+
+
+def _two_spheres(distance, a=(0.3, 0.5)):
+    body = "".join(
+        f"<body pos='{x} 0 0'><freejoint/><geom size='{r}' mass='1'/><site name='S{k}' size='{r}'/></body>"
+        for k, (x, r) in enumerate(((0.0, a[0]), (distance, a[1])))
+    )
+    return _model(body, {"viscosity": "1.5", "spheres": "S0 S1", "interactions": "rpy"})
+
+
+def test_rpy_couples_rotations_as_the_rotlet_and_stays_symmetric():
+    """Sphere 0 turns, sphere 1 is held: to leading order in a / r the force on sphere 1 is its drag in
+    the rotlet of sphere 0's torque, 6 pi mu a1 (T0 x r) / (8 pi mu r^3) with T0 = 8 pi mu a0^3 w (an
+    independent formula); the passive force is a symmetric, positive map of the velocities."""
+    mu, (a0, a1), r = 1.5, (0.3, 0.5), 40.0
+    m = _two_spheres(r)
+    d = mujoco.MjData(m)
+    w = np.array([0.2, -0.7, 1.1])
+    d.qvel[3:6] = w  # the free joint's angular velocity, body frame = world here
+    mujoco.mj_forward(m, d)
+    torque0 = 8 * math.pi * mu * a0**3 * w
+    rotlet = np.cross(torque0, [r, 0, 0]) / (8 * math.pi * mu * r**3)
+    force1 = d.qfrc_passive[6:9]
+    np.testing.assert_allclose(force1, 6 * math.pi * mu * a1 * rotlet, rtol=2e-3, atol=1e-9)
+    assert np.linalg.norm(force1) > 1e-5
+    # the map from the 12 velocities to the 12 generalised forces: symmetric negative definite
+    C = np.empty((12, 12))
+    for k in range(12):
+        d.qvel[:] = 0
+        d.qvel[k] = 1.0
+        mujoco.mj_forward(m, d)
+        C[:, k] = d.qfrc_passive
+    np.testing.assert_allclose(C, C.T, atol=1e-12 * np.abs(C).max())
+    assert np.linalg.eigvalsh(C).max() < 0
+    # overlapping spheres keep their translations coupled and their rotations apart, and stay positive
+    near = _two_spheres(0.6)
+    dn = mujoco.MjData(near)
+    for k in range(12):
+        dn.qvel[:] = 0
+        dn.qvel[k] = 1.0
+        mujoco.mj_forward(near, dn)
+        C[:, k] = dn.qfrc_passive
+    assert np.linalg.eigvalsh(0.5 * (C + C.T)).max() < 0

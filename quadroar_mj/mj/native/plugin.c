@@ -25,9 +25,9 @@
    With no list given, every site named D<digits> is a disk (the Quadroar's convention).
 
    Config keys: viscosity (required unless model is host); disks, spheres, ellipsoids, capsules (site
-   names separated by spaces); interactions: none (default) or rpy, the spheres' translations coupled by
-   the Rotne-Prager-Yamakawa mobility (unequal radii and overlaps: Zuk et al., J. Fluid Mech. 741, R5,
-   2014); inertia: model (default, the masses as written) or matched, each dragged body's mass and
+   names separated by spaces); interactions: none (default) or rpy, the spheres coupled by the
+   Rotne-Prager-Yamakawa mobility, translations and rotations (unequal radii and overlapping
+   translations: Zuk et al., J. Fluid Mech. 741, R5, 2014); inertia: model (default, the masses as written) or matched, each dragged body's mass and
    inertia set at data creation to the step times the mean of its extreme resistances (so that the
    explicit step is stable; quadroar_mj's "matched" inertia); model: free_space (default, the resistances
    above) or host, for models whose fluid quadroar_mj configures from Python (every fluid model, through
@@ -165,40 +165,70 @@ static void qm_rpy_block(double ai, double aj, const double* d, double* out) {
     for (int q = 0; q < 3; q++) out[3 * p + q] = iso * (p == q) + (r > 0 ? dyad * d[p] * d[q] / (r * r) : 0.0);
 }
 
-/* The spheres' forces with RPY interactions: F = -M^-1 U, U their world velocities; applied with their
-   own rotational drag. Returns 0, or -1 when the mobility is not positive definite. */
-static int qm_rpy_apply(const qm_plugin* p, const mjModel* m, mjData* d) {
-  double mu = p->mu;
-  int ns = p->nsphere, dim = 3 * ns;
-  double* M = p->mob;
+/* The grand RPY mobility of the spheres (6 ns)^2 into M, row and column blocks (U, Omega) per sphere:
+   translation-translation as qm_rpy_block; between spheres apart (r > ai + aj) also the rotlet and its
+   transpose, u_i = (tau_j x r) / (8 pi mu r^3) and w_i = (F_j x r) / (8 pi mu r^3), and
+   w_i = (3 rr - I) tau_j / (16 pi mu r^3), r = x_i - x_j; each sphere's own rotation 1 / (8 pi mu a^3).
+   Overlapping spheres keep their translations coupled (Zuk et al.) and their rotations apart. */
+static void qm_rpy_mobility(const qm_plugin* p, const mjModel* m, const mjData* d, double* M) {
+  int ns = p->nsphere, dim = 6 * ns;
+  double mu = p->mu, c = 1.0 / (8.0 * mjPI * mu);
+  memset(M, 0, sizeof(double) * dim * dim);
   for (int i = 0; i < ns; i++) {
     int si = p->site[p->sphere[i]];
     double ai = m->site_size[3 * si];
     for (int j = 0; j < ns; j++) {
       int sj = p->site[p->sphere[j]];
-      double dd[3], block[9];
-      for (int k = 0; k < 3; k++) dd[k] = d->site_xpos[3 * si + k] - d->site_xpos[3 * sj + k];
+      double aj = m->site_size[3 * sj], r[3], tt[9], rr[9] = {0}, tr[9] = {0};
+      for (int k = 0; k < 3; k++) r[k] = d->site_xpos[3 * si + k] - d->site_xpos[3 * sj + k];
       if (i == j) {
-        for (int k = 0; k < 9; k++) block[k] = (k % 4 == 0) ? 1.0 / ai : 0.0;
+        for (int k = 0; k < 9; k++) tt[k] = (k % 4 == 0) ? 1.0 / ai : 0.0;
+        for (int k = 0; k < 9; k++) rr[k] = (k % 4 == 0) ? c / (ai * ai * ai) : 0.0;
       } else {
-        qm_rpy_block(ai, m->site_size[3 * sj], dd, block);
+        qm_rpy_block(ai, aj, r, tt);
+        double dist = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        if (dist > ai + aj) {
+          double c3 = c / (dist * dist * dist);
+          /* -[r]x c3: (tau x r) = -r x tau */
+          tr[1] = c3 * r[2], tr[2] = -c3 * r[1], tr[3] = -c3 * r[2], tr[5] = c3 * r[0], tr[6] = c3 * r[1],
+          tr[7] = -c3 * r[0];
+          for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) rr[3 * a + b] = 0.5 * c3 * (3.0 * r[a] * r[b] / (dist * dist) - (a == b));
+        }
       }
       for (int a = 0; a < 3; a++)
-        for (int b = 0; b < 3; b++) M[(3 * i + a) * dim + 3 * j + b] = block[3 * a + b] / (6.0 * mjPI * mu);
+        for (int b = 0; b < 3; b++) {
+          M[(6 * i + a) * dim + 6 * j + b] = tt[3 * a + b] / (6.0 * mjPI * mu);
+          M[(6 * i + a) * dim + 6 * j + 3 + b] = tr[3 * a + b];     /* u_i from tau_j */
+          M[(6 * i + 3 + a) * dim + 6 * j + b] = tr[3 * a + b];     /* w_i from F_j: the same -[r]x c3 */
+          M[(6 * i + 3 + a) * dim + 6 * j + 3 + b] = rr[3 * a + b];
+        }
     }
+  }
+}
+
+/* The spheres' forces and torques with RPY interactions: (F, tau) = -M^-1 (U, Omega), their world
+   velocities and angular velocities. Returns 0, or -1 when the mobility is not positive definite. */
+static int qm_rpy_apply(const qm_plugin* p, const mjModel* m, mjData* d) {
+  int ns = p->nsphere, dim = 6 * ns;
+  double* M = p->mob;
+  qm_rpy_mobility(p, m, d, M);
+  for (int i = 0; i < ns; i++) {
     double vel[6];
-    mj_objectVelocity(m, d, mjOBJ_SITE, si, vel, 0); /* world: (angular, linear) */
-    for (int k = 0; k < 3; k++) p->rhs[3 * i + k] = vel[3 + k];
+    mj_objectVelocity(m, d, mjOBJ_SITE, p->site[p->sphere[i]], vel, 0); /* world: (angular, linear) */
+    for (int k = 0; k < 3; k++) {
+      p->rhs[6 * i + k] = vel[3 + k];
+      p->rhs[6 * i + 3 + k] = vel[k];
+    }
   }
   if (mju_cholFactor(M, dim, 0.0) != dim) return -1;
   mju_cholSolve(p->rhs, M, p->rhs, dim);
   for (int i = 0; i < ns; i++) {
-    int b = p->sphere[i], si = p->site[b];
-    double vel[6], force[3], torque[3];
-    mj_objectVelocity(m, d, mjOBJ_SITE, si, vel, 0);
+    int si = p->site[p->sphere[i]];
+    double force[3], torque[3];
     for (int k = 0; k < 3; k++) {
-      force[k] = -p->rhs[3 * i + k];
-      torque[k] = -p->coef[6 * b + 3] * vel[k]; /* a sphere's rotation resistance is isotropic */
+      force[k] = -p->rhs[6 * i + k];
+      torque[k] = -p->rhs[6 * i + 3 + k];
     }
     mj_applyFT(m, d, force, torque, d->site_xpos + 3 * si, m->site_bodyid[si], d->qfrc_passive);
   }
@@ -316,7 +346,7 @@ static qm_plugin* qm_configure(const mjModel* m, int instance) {
     if (p->rpy && p->shape[b] == QM_SPHERE) p->sphere[p->nsphere++] = b;
   }
   if (p->nsphere) {
-    int dim = 3 * p->nsphere;
+    int dim = 6 * p->nsphere;
     p->mob = calloc((size_t)dim * dim, sizeof(double));
     p->rhs = calloc(dim, sizeof(double));
     if (!p->mob || !p->rhs) goto fail;
