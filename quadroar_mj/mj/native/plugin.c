@@ -271,6 +271,12 @@ static int qm_add_sites(qm_plugin* p, const mjModel* m, const char* list, int sh
       mju_warning("quadroar.lowre: no site named '%s' (config key %s)", name, qm_shape_keys[shape]);
       return -1;
     }
+    for (int b = 0; b < p->n; b++) {
+      if (p->site[b] == id) {
+        mju_warning("quadroar.lowre: site '%s' is listed twice (config key %s)", name, qm_shape_keys[shape]);
+        return -1;
+      }
+    }
     p->site[p->n] = id;
     p->shape[p->n] = shape;
     p->n++;
