@@ -1,5 +1,5 @@
 """A scenario live in MuJoCo's interactive viewer (its passive mode): the program drives the servos, the
-fluid model is the run's own (the native drag callback), and the swimmer moves at a pace you set.
+fluid model is the run's own (the engine plugin), and the swimmer moves at a pace you set.
 Space pauses and resumes, the right arrow steps once while paused; the viewer's own controls (camera,
 visualisation) work as usual. ``quadroar view SCENARIO``.
 """

@@ -23,6 +23,10 @@ def test_the_wheel_carries_the_native_source_the_models_and_the_scenarios(tmp_pa
     (wheel,) = tmp_path.glob("quadroar_mj-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "quadroar_mj/mj/native/drag.c" in names and "quadroar_mj/mj/native/__init__.py" in names
+    assert "quadroar_mj/mj/native/plugin.c" in names  # the engine plugin, built on first use
+    entry = next(n for n in names if n.endswith(".dist-info/entry_points.txt"))
+    points = zipfile.ZipFile(wheel).read(entry).decode()
+    assert "[mujoco.plugins]" in points and "quadroar_mj.mj.plugin:entry_point" in points
     assert "quadroar_mj/data/wall_table.npz" in names  # disk_walls' table
     for folder, pattern in (("models", "*.xml"), ("scenarios", "*.yaml"), ("scenarios", "sweeps/*.yaml")):
         files = sorted((ROOT / folder).glob(pattern))
