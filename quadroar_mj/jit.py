@@ -93,7 +93,8 @@ RESISTANCE_SIG = numba.types.void(numba.types.float64, numba.types.float64, F64P
 #: centres (n x 3), twists (n x 6: each disk's world velocity and angular velocity), the model's params and
 #: their count; out: the wrench R twist (n x 6, force then torque) and R's diagonal blocks (n x 36, row
 #: major; the matched inertia's), R the full (6n x 6n) world resistance (interacting_wrench,
-#: wrench_from_resistance).
+#: wrench_from_resistance). The entry point of a model that is not pose dependent, whose inertia is never
+#: re-matched, may leave the blocks NaN (stokes in free space: one solve for R twist, no R).
 COUPLED_SIG = numba.types.void(
     numba.types.int32,
     F64P,

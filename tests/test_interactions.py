@@ -299,7 +299,9 @@ TANK = [[1, 0, 0, -18], [-1, 0, 0, -18], [0, 1, 0, -18], [0, -1, 0, -18], [0, 0,
 )
 def test_native_coupled_entry_points_give_r_times_the_twist_and_rs_diagonal_blocks(model, walls):
     """Every coupled model's native entry point (jit.COUPLED_SIG) against the model's own full
-    resistance, at the paper's swimmer in random poses: R twist and R's diagonal blocks, to round-off."""
+    resistance, at the paper's swimmer in random poses: R twist and R's diagonal blocks, to round-off.
+    A model whose inertia is never re-matched (not pose dependent: stokes in free space) computes R twist
+    alone, and its diagonal blocks are NaN (nothing reads them)."""
     from quadroar_mj import fluid as fluids
 
     fl = fluids.make(model, mu=1.3, walls=walls)
@@ -312,6 +314,9 @@ def test_native_coupled_entry_points_give_r_times_the_twist_and_rs_diagonal_bloc
         twist = rng.normal(size=24)
         wrench, diag = _native_coupled(fl, centres, frames, radii, twist)
         assert np.abs(wrench - R @ twist).max() < 1e-12 * np.abs(R @ twist).max()
+        if not fl.pose_dependent and model == "stokes":
+            assert np.isnan(diag).all()
+            continue
         for m in range(4):
             block = R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6]
             assert np.abs(diag[m] - block).max() < 1e-13 * np.abs(block).max()

@@ -170,3 +170,33 @@ def cholesky_solve_gram(A, B, R):
             R[a, b] = acc
             R[b, a] = acc
     return True
+
+
+@jit.kernel(fastmath=jit.FINITE)
+def cholesky_apply_gram(A, B, t, out):
+    """out = B^T A^-1 B t for A symmetric positive definite (destroyed: its lower Cholesky factor), one
+    right-hand side: R t without R (cholesky_solve_gram makes R itself, 24 right-hand sides). False if A
+    is not positive definite."""
+    n, m = B.shape
+    if not cholesky(A):
+        return False
+    z = np.empty(n)
+    for i in range(n):  # L z = B t
+        acc = 0.0
+        for c in range(m):
+            acc += B[i, c] * t[c]
+        row = A[i, :i]
+        for k in range(i):
+            acc -= row[k] * z[k]
+        z[i] = acc / A[i, i]
+    for i in range(n - 1, -1, -1):  # L^T y = z, in place
+        acc = z[i]
+        for k in range(i + 1, n):
+            acc -= A[k, i] * z[k]
+        z[i] = acc / A[i, i]
+    for c in range(m):
+        acc = 0.0
+        for i in range(n):
+            acc += B[i, c] * z[i]
+        out[c] = acc
+    return True

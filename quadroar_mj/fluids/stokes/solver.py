@@ -14,7 +14,7 @@ from ...mobility import wrench_from_resistance
 from ...resistance import disk_frame, twist_from_coupled
 from ...swimmer import FRONT_SIGN, SIDE_SIGN
 from . import discretization
-from .linalg import cholesky, cholesky_solve_gram  # noqa: F401 (cholesky: part of this module's API)
+from .linalg import cholesky, cholesky_apply_gram, cholesky_solve_gram  # noqa: F401 (cholesky: this module's API)
 
 
 @jit.kernel(fastmath=jit.FINITE)
@@ -241,13 +241,9 @@ def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
     return True
 
 
-@jit.native_entry(jit.COUPLED_SIG)
-def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
-    """The native callback's coupled entry point (mj/native/drag.c): the grand resistance R of n disks at
-    xpos with site matrices xmat (row major, columns the disk axes), as the callback takes it
-    (resistance.wrench_from_resistance: wrench = R twist, diag R's diagonal blocks); params:
-    Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
-    p = numba.carray(params, (nparams,))
+@jit.kernel
+def _unpack(p):
+    """(A0, mom, xi, eta, w, P) from the flat array of Solver.native_params."""
     K, Q = int(p[0]), int(p[1])
     M = 3 * K
     o = 2
@@ -257,7 +253,35 @@ def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag
     o += 3 * K
     xi, eta, w = p[o : o + Q], p[o + Q : o + 2 * Q], p[o + 2 * Q : o + 3 * Q]
     o += 3 * Q
-    P = p[o : o + Q * K].reshape((Q, K))
+    return A0, mom, xi, eta, w, p[o : o + Q * K].reshape((Q, K))
+
+
+@jit.native_entry(jit.COUPLED_SIG)
+def coupled_wrench_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """coupled_cfunc's wrench R twist alone, by one solve (linalg.cholesky_apply_gram: B^T A^-1 B twist,
+    without R): the free-space model's entry point, whose disks' inertia is never re-matched, so that
+    nothing reads diag (it is NaN). NaN if the disks overlap."""
+    A0, mom, xi, eta, w, P = _unpack(numba.carray(params, (nparams,)))
+    M = A0.shape[0]
+    A = np.empty((n * M, n * M))
+    B = np.empty((n * M, 6 * n))
+    centres = numba.carray(xpos, (n, 3))
+    frames = numba.carray(xmat, (n, 3, 3))
+    out = numba.carray(wrench, (6 * n,))
+    assemble(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, A, B)
+    if not cholesky_apply_gram(A, B, numba.carray(twist, (6 * n,)), out):
+        out[:] = np.nan
+    numba.carray(diag, (36 * n,))[:] = np.nan
+
+
+@jit.native_entry(jit.COUPLED_SIG)
+def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """The native callback's coupled entry point (mj/native/drag.c): the grand resistance R of n disks at
+    xpos with site matrices xmat (row major, columns the disk axes), as the callback takes it
+    (resistance.wrench_from_resistance: wrench = R twist, diag R's diagonal blocks); params:
+    Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
+    A0, mom, xi, eta, w, P = _unpack(numba.carray(params, (nparams,)))
+    M = A0.shape[0]
     R = np.empty((6 * n, 6 * n))
     A = np.empty((n * M, n * M))
     B = np.empty((n * M, 6 * n))
