@@ -94,14 +94,9 @@ class Stokes(FluidModel):
     def resistance(self, centres, frames, radii):
         return self.solver.resistance(centres, frames, radii)
 
-    def wrenches_many(self, centres, frames, radii, twists):
-        if self.walls is not None:
-            return super().wrenches_many(centres, frames, radii, twists)
-        return self.solver.wrenches_many(centres, frames, radii, twists)
-
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
-        return True  # the compiled resistance, free (solver.coupled_cfunc) and near walls (wall_cfunc)
+        return True  # the compiled resistance, free (solver.coupled_wrench_cfunc) and near walls (wall_cfunc)
 
     def clearance(self, centres, frames, radii):
         return None if self.walls is None else self.boundaries.clearance(centres, frames, radii)

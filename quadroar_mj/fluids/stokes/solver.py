@@ -199,26 +199,6 @@ def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
 
 
 @jit.kernel
-def _wrenches_many(centres, frames, radii, mu, A0, mom, xi, eta, w, P, twists, out):
-    """out (S, N, 6): -R twists at S samples of N disks (centres (S, N, 3), frames (S, N, 3, 3), twists
-    (S, N, 6)). Returns False if the disks overlap at a sample."""
-    S, N = centres.shape[0], centres.shape[1]
-    M = A0.shape[0]
-    A = np.empty((N * M, N * M))
-    B = np.empty((N * M, 6 * N))
-    R = np.empty((6 * N, 6 * N))
-    for k in range(S):
-        if not _resistance(centres[k], frames[k], radii, mu, A0, mom, xi, eta, w, P, A, B, R):
-            return False
-        for r in range(6 * N):
-            acc = 0.0
-            for c in range(6 * N):
-                acc += R[r, c] * twists[k, c // 6, c % 6]
-            out[k, r // 6, r % 6] = -acc
-    return True
-
-
-@jit.kernel
 def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
     """Body twists (M, 6) of the Quadroar for shape states and rates (M, 5): the disks' resistance at their
     body-frame poses (it depends on the shape only), in the one 6x6 system (resistance.py). Returns False
@@ -334,18 +314,6 @@ class Solver:
         if not _resistance(centres, frames, radii, self.mu, *args, A, B, R):
             raise ValueError(_OVERLAP)
         return R
-
-    def wrenches_many(self, centres, frames, radii, twists) -> np.ndarray:
-        """The wrenches -R twist (S, N, 6) on N disks at S samples (FluidModel.wrenches_many), compiled."""
-        centres = np.ascontiguousarray(centres, dtype=float)
-        frames = np.ascontiguousarray(frames, dtype=float)
-        twists = np.ascontiguousarray(twists, dtype=float)
-        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        out = np.empty(twists.shape)
-        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P)
-        if not _wrenches_many(centres, frames, radii, self.mu, *args, twists, out):
-            raise ValueError(_OVERLAP)
-        return out
 
     def native_params(self) -> np.ndarray:
         """The flat array coupled_cfunc reads: K, Q, then the self block, the moments, the rule (xi, eta,
