@@ -366,7 +366,12 @@ def test_a_signal_anywhere_in_the_import_phase_is_honoured(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "signum, status, word", [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")]
+    "signum, status, word",
+    [
+        (signal.SIGTERM, 143, "terminated"),
+        # the slow run: SIGINT here as SIGTERM (the default run's Ctrl-C tests cover 130)
+        pytest.param(signal.SIGINT, 130, "interrupted", marks=pytest.mark.slow),
+    ],
 )
 def test_signals_during_the_run_and_twice_leave_no_output(tmp_path, signum, status, word):
     """Issue 12, defects 14-15: SIGTERM ends with 143 and, like Ctrl-C, leaves nothing behind; a second
@@ -486,7 +491,9 @@ def test_compare_works_where_the_analytic_run_stops_at_a_wall(tmp_path, capsys):
     assert 2 <= table["samples_compared"] == compared < total
 
 
-@pytest.mark.parametrize("signum, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+@pytest.mark.parametrize(
+    "signum, status", [(signal.SIGTERM, 143), pytest.param(signal.SIGINT, 130, marks=pytest.mark.slow)]
+)
 def test_a_signal_while_the_output_is_written_stops_it(tmp_path, signum, status):
     """Issue 30, defect 7: a signal while a large output was written waited for the write (12-16 s) and
     then exited 0 with the output in place. The write is interrupted at once: the documented status, and

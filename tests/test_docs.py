@@ -90,7 +90,15 @@ def _yaml(body: str, page: str) -> None:
         scenario.load(base, {k: v for k, v in data.items() if k != "program"})
 
 
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+#: Pages whose blocks run in the slow run only (the suite's time; their features have tests of their own).
+SLOW_PAGES = {"strokes.md"}
+
+
+@pytest.mark.parametrize(
+    "page",
+    [pytest.param(p, marks=pytest.mark.slow) if p.name in SLOW_PAGES else p for p in PAGES],
+    ids=lambda p: p.name,
+)
 def test_the_code_blocks_run(page, tmp_path, monkeypatch, capsys):
     found = blocks(page)
     monkeypatch.chdir(tmp_path)

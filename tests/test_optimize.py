@@ -61,6 +61,7 @@ def test_speed_at_the_papers_power_within_its_stroke_range():
     assert -1e-9 <= lo and hi <= 2.0 + 1e-9
 
 
+@pytest.mark.slow  # the suite's time: test_the_optimal_stroke_beats_the_paper... keeps the optimiser's cover
 def test_more_harmonics_never_do_worse():
     """The search continues from one harmonic to the next, so each level keeps the best below it."""
     values = [qm.optimize("yaw", harmonics=h, restarts=1, confirm=False).best["efficiency"] for h in (1, 2)]

@@ -266,6 +266,7 @@ def test_sweeps_run_in_a_thread_do_not_need_the_main_thread(tmp_path, client):
     assert result["ds"]["done"].values.all()
 
 
+@pytest.mark.slow  # the suite's time: test_docs runs the same page's blocks as written
 def test_the_docs_python_example_runs(tmp_path, monkeypatch):
     import re
     from pathlib import Path
