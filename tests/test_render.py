@@ -146,6 +146,7 @@ def test_plot_command(tmp_path, capsys):
     assert out.stat().st_size > 10_000
 
 
+@pytest.mark.slow  # the suite's time (9 s): the figures' functions have tests of their own
 def test_figures_command_writes_every_figure(tmp_path, capsys):
     outdir = tmp_path / "figs"
     assert cli.main(["figures", str(outdir), "-q"]) == 0
