@@ -46,7 +46,9 @@ def wrenches(fluid: FluidModel, centres, frames, radii, twists) -> np.ndarray:
     out = np.empty((n, k, 6))
     radii = np.asarray(radii, dtype=float)
     if fluid.coupled:
-        return fluid.wrenches_many(centres, frames, radii, twists)
+        for i in range(n):
+            out[i] = fluid.wrenches(centres[i], frames[i], radii, twists[i])
+        return out
     for lo in range(0, n, CHUNK):
         hi = min(n, lo + CHUNK)
         R = fluid.resistance(centres[lo:hi].reshape(-1, 3), frames[lo:hi].reshape(-1, 3, 3), np.tile(radii, hi - lo))

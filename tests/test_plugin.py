@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from scipy import integrate, special
 
-from quadroar_mj import fluids, scenario
+from quadroar_mj import fluids, forces, scenario
 from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.mj import build, plugin
 from quadroar_mj.mj import drag as mjdrag
@@ -322,7 +322,7 @@ def test_the_backends_compiled_evaluation_is_the_fluid_models(name):
     R = fluid.resistance(centres, frames, radii)
     np.testing.assert_allclose(compiled.resistance(centres, frames, radii), R, rtol=0, atol=1e-12 * np.abs(R).max())
     twists = rng.normal(size=(3, 4, 6))
-    many = compiled.wrenches_many(np.array([centres] * 3), np.array([frames] * 3), radii, twists)
+    many = forces.wrenches(compiled, np.array([centres] * 3), np.array([frames] * 3), radii, twists)
     for k in range(3):
         np.testing.assert_allclose(many[k], -(R @ twists[k].ravel()).reshape(4, 6), atol=1e-12 * np.abs(R).max())
     assert (
@@ -363,8 +363,7 @@ def test_a_c_host_loads_the_plugin_library_and_the_model_swims(tmp_path):
     from quadroar_mj.mj import native
 
     cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
+    assert cc is not None, "no C compiler: the package's native library needs one too"
     printed = subprocess.run(
         [sys.executable, "-m", "quadroar_mj.mj.plugin"], capture_output=True, text=True, check=True
     )

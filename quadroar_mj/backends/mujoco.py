@@ -135,8 +135,10 @@ def simulate(
 
     regime = scn.mujoco.regime if regime is None else regime
     units = natural_units(scn)
-    sw, program, fluid, position, run_regime = scn.swimmer, scn.program, scn.fluid(), scn.position, regime
-    if units is not None:
+    sw, program, position, run_regime = scn.swimmer, scn.program, scn.position, regime
+    if units is None:
+        fluid = scn.fluid()
+    else:
         sw, program, run_regime = units.swimmer(sw), units.program(program), units.regime(regime)
         fluid = fluids.make(scn.fluid_model, mu=sw.mu, resolution=scn.fluid_resolution)
         position, t = np.asarray(position) / units.length, np.asarray(t) / units.time

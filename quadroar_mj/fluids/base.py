@@ -78,14 +78,6 @@ class FluidModel(abc.ABC):
             return -(R @ twists.reshape(-1)).reshape(-1, 6)
         return -np.einsum("nij,nj->ni", R, twists)
 
-    def wrenches_many(self, centres, frames, radii, twists) -> np.ndarray:
-        """wrenches at N samples: centres (N, K, 3), frames (N, K, 3, 3), twists (N, K, 6), radii (K,);
-        returns (N, K, 6). A sample at a time here; a model may compile the loop."""
-        out = np.empty(np.shape(twists)[:2] + (6,))
-        for i in range(out.shape[0]):
-            out[i] = self.wrenches(centres[i], frames[i], radii, twists[i])
-        return out
-
     def clearance(self, centres, frames, radii) -> np.ndarray | None:
         """(N,) distance from each disk's rim to the nearest boundary, negative if it crosses one;
         None for a fluid without boundaries. Solvers without contact stop where it reaches zero."""

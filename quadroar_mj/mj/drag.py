@@ -323,7 +323,8 @@ class CompiledFluid(FluidModel):
     plugin and the native callback apply), for the MuJoCo backend's own evaluations: the matched inertia,
     the Stokes number and the disks' loads. A MuJoCo run then compiles the fluid's kernels once, for the
     entry point, not a second time for its Python resistance (25 s of a first run near walls). R is
-    assembled from R times unit twists (6N calls) and symmetrised; the wrenches are one call a sample.
+    assembled from R times unit twists (6N calls) and symmetrised; the wrenches are one call a sample
+    (forces.wrenches loops over the samples).
     Everything else is the inner model's."""
 
     coupled = True
@@ -342,9 +343,9 @@ class CompiledFluid(FluidModel):
         return self.inner.native_coupled_kernel()
 
     def _apply(self, centres, frames, radii, twists):
-        """(R twist (N, 6), R's diagonal blocks (N, 6, 6)) for N disks and their twists (N, 6). The call's
-        arrays are kept from call to call, one set a thread (their addresses found once: most of a call's
-        cost otherwise), and the results copied out."""
+        """R twist (N, 6) for N disks and their twists (N, 6) (the entry point's diagonal blocks are not
+        read). The call's arrays are kept from call to call, one set a thread (their addresses found once:
+        most of a call's cost otherwise), and the result copied out."""
         n = radii.size
         buffers = self._local.__dict__.setdefault("buffers", {})
         if n not in buffers:
@@ -354,7 +355,7 @@ class CompiledFluid(FluidModel):
         r, f, c, w, out, diag, (pr, pf, pc, pw, po, pd) = buffers[n]
         r[:], f[:], c[:], w[:] = radii, frames, centres, twists
         self._fn(n, pr, self.mu, pf, pc, pw, self._params.ctypes.data, self._params.size, po, pd)
-        return out.copy(), diag.copy()
+        return out.copy()
 
     def resistance(self, centres, frames, radii):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
@@ -364,19 +365,12 @@ class CompiledFluid(FluidModel):
         for j in range(6 * n):
             unit[:] = 0.0
             unit[j] = 1.0
-            R[:, j] = self._apply(centres, frames, radii, unit.reshape(n, 6))[0].reshape(-1)
+            R[:, j] = self._apply(centres, frames, radii, unit.reshape(n, 6)).reshape(-1)
         return 0.5 * (R + R.T)
 
     def wrenches(self, centres, frames, radii, twists):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        return -self._apply(centres, frames, radii, np.asarray(twists, dtype=float).reshape(-1, 6))[0]
-
-    def wrenches_many(self, centres, frames, radii, twists):
-        radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        out = np.empty(np.shape(twists)[:2] + (6,))
-        for i in range(out.shape[0]):
-            out[i] = -self._apply(centres[i], frames[i], radii, twists[i])[0]
-        return out
+        return -self._apply(centres, frames, radii, np.asarray(twists, dtype=float).reshape(-1, 6))
 
     def __repr__(self):
         return f"CompiledFluid({self.inner!r})"
