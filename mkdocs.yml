@@ -16,6 +16,7 @@ nav:
   - Backends: backends.md
   - MuJoCo plugin: plugin.md
   - Walls and contact: walls.md
+  - Thermal noise: thermal.md
   - Stokes flow: stokes.md
   - Strokes: strokes.md
   - Parameter sweeps: sweeps.md

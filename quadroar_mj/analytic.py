@@ -45,7 +45,7 @@ class Settings:
         checks.integer("analytic.steps_per_period", self.steps_per_period)
 
 
-def _step_grid(knots: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def step_grid(knots: np.ndarray, max_step: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Uniform steps inside each knot interval: (step starts, step lengths, record row per step)."""
     gaps = np.diff(knots)
     counts = np.maximum(1, np.ceil(gaps / max_step - 1e-9).astype(np.int64))
@@ -105,7 +105,7 @@ def integrate(
     max_step = program.period / settings.steps_per_period
     twist = None
     bounds = boundaries if boundaries is not None else getattr(fluid, "boundaries", None)
-    if fluid is not None and bounds is None and _shape_only(fluid):
+    if fluid is not None and bounds is None and shape_only(fluid):
         twist = _ShapeTwist(swimmer, fluid)  # the Magnus path below, with this fluid's twist
     elif fluid is not None or bounds is not None:
         fluid = fluid if fluid is not None else FreeSpace(swimmer.mu)
@@ -133,7 +133,7 @@ def integrate(
     per_chunk = max(1, _CHUNK // max(1, steps_per_knot))
     for lo in range(0, knots.size - 1, per_chunk):
         hi = min(lo + per_chunk, knots.size - 1)
-        starts, h, record = _step_grid(knots[lo : hi + 1], max_step)
+        starts, h, record = step_grid(knots[lo : hi + 1], max_step)
         record[record >= 0] += lo
         tn = starts[:, None] + h[:, None] * nodes
         shape, rates = program.shape(tn)
@@ -195,7 +195,7 @@ def clearances(swimmer: Swimmer, traj: Trajectory, boundaries) -> np.ndarray:
 
 
 @jit.kernel
-def _to_body(Q, R, out):
+def to_body(Q, R, out):
     """out = T^T R T for T = diag(Q, Q, ...): a resistance (6k, 6k) from world into body components, one
     3x3 block at a time (loops: numba's @ would need SciPy)."""
     for bi in range(0, R.shape[0], 3):
@@ -225,7 +225,7 @@ def _pose_rates(q, Q, blocks, b, l, shape, rates, dx, dq):
     solved in the one 6x6 system, the twist moved back to the world."""
     body = np.empty((4, 6, 6))
     for n in range(4):
-        _to_body(Q, blocks[n], body[n])
+        to_body(Q, blocks[n], body[n])
     twist = np.empty(6)
     resistance.twist_from_blocks(b, l, shape, rates, body, twist)
     _world_rates(q, twist, dx, dq)
@@ -235,13 +235,13 @@ def _pose_rates(q, Q, blocks, b, l, shape, rates, dx, dq):
 def _pose_rates_coupled(q, Q, R, b, l, shape, rates, dx, dq):
     """_pose_rates for a coupled fluid: R (24, 24) in world components."""
     body = np.empty((24, 24))
-    _to_body(Q, R, body)
+    to_body(Q, R, body)
     twist = np.empty(6)
     resistance.twist_from_coupled(b, l, shape, rates, body, twist)
     _world_rates(q, twist, dx, dq)
 
 
-def _shape_only(fluid: FluidModel) -> bool:
+def shape_only(fluid: FluidModel) -> bool:
     """Whether the fluid's resistance in body components depends on the shape alone: unbounded and not
     pose dependent (frame indifference does the rest), so the twist does too."""
     return not fluid.pose_dependent and getattr(fluid, "walls", None) is None
@@ -307,7 +307,7 @@ def _integrate_in_fluid(swimmer, program, fluid, bounds, knots, max_step, x, q, 
     """Classical Runge-Kutta on (position, quaternion) through the knots; the poses at the knots into pos
     (K, 3) and quat (K, 4), knot by knot (those after a ContactError are left as they were)."""
     rate = PoseTwist(swimmer, fluid)
-    starts, h, record = _step_grid(knots, max_step)
+    starts, h, record = step_grid(knots, max_step)
     pos[0], quat[0] = x, q
     report = max(1, h.size // 100)
     for lo in range(0, h.size, _CHUNK):
@@ -407,7 +407,7 @@ def advance_pieces(swimmer: Swimmer, position, quaternion, shape0, shape1, t0, t
         return x, q, shape1.reshape(0, 5)
     gap = t1 - t0
     slopes = (shape1 - shape0) / gap[:, None]  # as PiecewiseLinear.shape
-    counts = np.maximum(1, np.ceil(gap / max_step - 1e-9).astype(np.int64))  # as _step_grid, per copy
+    counts = np.maximum(1, np.ceil(gap / max_step - 1e-9).astype(np.int64))  # as step_grid, per copy
     k = int(counts.max())
     if (counts != k).any():
         raise ValueError("advance_pieces: the copies' intervals take different numbers of steps")

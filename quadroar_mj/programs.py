@@ -230,3 +230,37 @@ class Fourier:
         samples = 64 * max(1, self.harmonics) + 1
         s, _ = self.shape(np.linspace(0.0, self.period, samples))
         return (float(s[:, 0].min()), float(s[:, 0].max()))
+
+
+@dataclasses.dataclass(frozen=True)
+class Hold:
+    """A swimmer that keeps its shape (s, th_1..th_4) throughout: passive, it moves only under external and
+    thermal forces. unit: the time unit of `duration: {periods: ...}` and of the solver's steps."""
+
+    s: float = 0.0
+    theta: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    unit: float = 1.0
+
+    stroke_key = "program.s"
+
+    def __post_init__(self):
+        object.__setattr__(self, "s", checks.number("program.s", self.s))
+        object.__setattr__(self, "theta", tuple(checks.vector("program.theta", self.theta, 4).tolist()))
+        object.__setattr__(self, "unit", checks.number("program.period", self.unit, positive=True))
+
+    @property
+    def period(self) -> float:
+        return self.unit
+
+    def shape(self, t):
+        t = np.asarray(t, dtype=float)
+        shape = np.empty(t.shape + (5,))
+        shape[..., 0] = self.s
+        shape[..., 1:] = self.theta
+        return shape, np.zeros(t.shape + (5,))
+
+    def breakpoints(self, t0, t1):
+        return np.empty(0)
+
+    def stroke_range(self, t0, t1):
+        return (self.s, self.s)

@@ -40,7 +40,8 @@ def get_backend(name: str) -> Backend:
 
 
 def default_backend(scn: Scenario) -> str:
-    """analytic in free space; in a scene with walls the first backend with contact (MuJoCo)."""
+    """analytic in free space; in a scene with walls the first backend with contact (MuJoCo); analytic
+    for Brownian dynamics."""
     return backends.default_for(scn)
 
 
@@ -97,6 +98,12 @@ def _start(scn: Scenario, backend: str | None, t: np.ndarray | None) -> tuple[st
     name = backend or default_backend(scn)
     impl = backends.get(name)
     check_size(scn, name)
+    if scn.brownian and not impl.brownian:
+        key = "thermal" if scn.thermal is not None else "external"
+        runs = ", ".join(n for n, b in backends.REGISTRY.items() if b.brownian)
+        raise ScenarioError(
+            key, f"the {impl.title} backend does not run Brownian dynamics yet; run it with {runs}", scn.source
+        )
     impl.prepare(scn)
     return name, impl, scn.sample_times() if t is None else np.asarray(t, dtype=float)
 

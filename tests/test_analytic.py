@@ -211,7 +211,7 @@ def test_sixth_order_convergence():
 
 
 def test_steps_end_on_breakpoints():
-    starts, h, record = analytic._step_grid(np.array([0.0, 0.25, 1.0, 1.1]), 0.3)
+    starts, h, record = analytic.step_grid(np.array([0.0, 0.25, 1.0, 1.1]), 0.3)
     np.testing.assert_allclose(np.cumsum(h), [0.25, 0.5, 0.75, 1.0, 1.1])
     np.testing.assert_allclose(starts, [0, 0.25, 0.5, 0.75, 1.0])
     assert list(record) == [1, -1, -1, 2, 3]

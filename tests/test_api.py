@@ -366,7 +366,7 @@ LAYERS = [
     {f"fluids.stokes.{name}" for name in ("discretization", "linalg", "solver", "images", "wall_rules", "near_wall")},
     {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},
     {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},
-    {"analytic", "forces", "gaits", "maneuvers", "planner", "extrapolation"},
+    {"analytic", "forces", "gaits", "maneuvers", "planner", "extrapolation", "brownian"},
     {"scene"},
     {
         "mj.native",
@@ -411,6 +411,7 @@ LAYERS = [
             "optimize",
             "sweep",
             "follow",
+            "scale",
             "gallery",
             "demo",
         )

@@ -13,7 +13,7 @@ from .base import Backend, Event, Outcome, RunError
 from .mujoco import MuJoCo
 
 #: The backends by name, in the order of preference: the default in free space is the first, in a scene
-#: with walls the first that has contact.
+#: with walls the first that has contact, for Brownian dynamics the first that runs it.
 REGISTRY: types.MappingProxyType[str, Backend] = types.MappingProxyType(
     {backend.name: backend for backend in (Analytic(), MuJoCo())}
 )
@@ -30,7 +30,10 @@ def get(name: str) -> Backend:
 
 
 def default_for(scn) -> str:
-    """The first backend in free space; in a scene with walls the first that has contact."""
+    """The first backend in free space; in a scene with walls the first that has contact; for Brownian
+    dynamics (thermal noise, an external force) the first that runs it."""
+    if scn.brownian:
+        return next(name for name, backend in REGISTRY.items() if backend.brownian)
     if scn.has_walls:
         return next(name for name, backend in REGISTRY.items() if backend.contact)
     return NAMES[0]

@@ -11,7 +11,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .. import analytic, fluids, forces
+from .. import analytic, brownian, fluids, forces
 from ..scenario import Scenario
 from ..scene import Scene
 from ..swimmer import Swimmer
@@ -31,10 +31,13 @@ class Analytic(Backend):
     title = "analytic"
     description = "the paper's resistive model solved directly (Magnus or Runge-Kutta), no contact"
     contact = False
+    brownian = True
     bytes_per_sample = BYTES_PER_SAMPLE
     batch = BATCH
 
     def settings(self, scn):
+        if scn.brownian:
+            return {"steps_per_period": scn.analytic.steps_per_period, "method": "brownian (Euler-Maruyama on SE(3))"}
         return {"steps_per_period": scn.analytic.steps_per_period}
 
     def steps(self, scn, periods=None):
@@ -43,9 +46,17 @@ class Analytic(Backend):
         periods = scn.periods if periods is None else periods
         free, bounded = fluids.MODELS[scn.fluid_model].analytic_cost
         cost = bounded if scn.has_walls else free
+        if scn.brownian:  # a step from Python: its own cost, and the drift's two more resistances near walls
+            cost = BROWNIAN_STEP + (3.0 * cost if scn.has_walls else cost)
         return "analytic.steps_per_period", periods * scn.analytic.steps_per_period * cost
 
     def integrate(self, scn, t, *, progress, log):
+        if scn.brownian:
+            run = brownian_run(scn, fluid(scn))
+            traj = run.advance(t, progress)[0]
+            if log is not None and run.rejected[0]:
+                log(f"{run.rejected[0]} steps rejected at a wall (a disk would have crossed it)")
+            return Outcome(_with_loads(scn, traj, fluid(scn)))
         try:
             return Outcome(from_pose(scn, t, scn.position, scn.quaternion, fluid(scn), progress))
         except analytic.ContactError as err:
@@ -56,7 +67,11 @@ class Analytic(Backend):
     def stream(self, scn, t, every) -> Iterator[Trajectory]:
         model = fluid(scn)  # built once for all the pieces
         x, q = scn.position, scn.quaternion
+        run = brownian_run(scn, model) if scn.brownian else None  # its noise goes on from piece to piece
         for lo in range(0, t.size - 1, every):
+            if run is not None:
+                yield _with_loads(scn, run.advance(t[lo : min(lo + every, t.size - 1) + 1])[0], model)
+                continue
             window = t[lo : min(lo + every, t.size - 1) + 1]
             try:
                 piece = from_pose(scn, window, x, q, model)
@@ -67,6 +82,27 @@ class Analytic(Backend):
 
     def session(self, swimmer, fluid_model, scene, *, piece, steps):
         return Session(swimmer, fluid_model, scene)
+
+
+#: What one Brownian step (brownian.py, from Python) costs beyond its fluid's, in paper steps (about 115
+#: us a step for one replica, against 5.7 us).
+BROWNIAN_STEP = 20.0
+
+
+def brownian_run(scn: Scenario, fluid_model) -> brownian.Ensemble:
+    """The scenario's Brownian dynamics (thermal noise and/or an external force), one replica."""
+    return brownian.Ensemble(
+        scn.swimmer,
+        scn.program,
+        positions=scn.position,
+        quaternions=scn.quaternion,
+        seeds=[scn.thermal.seed if scn.thermal is not None else 0],
+        steps_per_period=scn.analytic.steps_per_period,
+        fluid=fluid_model,
+        boundaries=scn.scene.boundaries,
+        external=scn.external,
+        kT=scn.thermal.kT if scn.thermal is not None else 0.0,
+    )
 
 
 def fluid(scn: Scenario):

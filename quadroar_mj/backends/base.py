@@ -53,7 +53,8 @@ class Backend(abc.ABC):
     1. ``name`` (the registry key and the command line's ``--backend`` choice), ``title`` (its name in
        sentences) and ``description`` (one line for help texts); ``contact``: whether it resolves contact
        with walls (the runner's default backend for a scene with walls is the first registered one that
-       does).
+       does); ``brownian``: whether it runs Brownian dynamics (a scenario's ``thermal`` noise and
+       ``external`` force; the default backend for such a scenario is the first that does).
     2. ``settings(scn)``: the numerical settings it runs the scenario with, recorded in the metadata.
     3. ``steps(scn, periods)``: (the scenario key that sets them, the fewest solver steps of the run, or
        of a run of that many periods), and ``bytes_per_sample``: its peak memory per output sample. The
@@ -81,6 +82,7 @@ class Backend(abc.ABC):
     title: str
     description: str
     contact: bool = False
+    brownian: bool = False
     bytes_per_sample: int
     batch: int = 1
 

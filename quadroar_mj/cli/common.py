@@ -172,7 +172,10 @@ def backend(args, scn: scenario.Scenario, reporter: Reporter) -> str:
     if args.backend is not None:
         return args.backend
     name = runner.default_backend(scn)
-    if scn.has_walls:
+    if scn.brownian and scn.has_walls:
+        title = runner.get_backend(name).title
+        reporter.log(f"scene {scn.scene}: the {title} backend (Brownian dynamics; the walls repel the disks)")
+    elif scn.has_walls:
         without = " or ".join(f"--backend {n}" for n, b in runner.BACKENDS.items() if not b.contact)
         title = runner.get_backend(name).title
         reporter.log(f"scene {scn.scene}: the {title} backend (contact); {without} stops at the first contact")

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .. import analytic, checks, fluids, maneuvers, regime
+from .. import analytic, brownian, checks, fluids, maneuvers, regime
 from .. import scene as scenes
 from ..checks import ParameterError
 from ..programs import Program
@@ -38,6 +38,8 @@ class Scenario:
     fluid_resolution: int | None = None
     data: Mapping[str, Any] = dataclasses.field(default_factory=dict, repr=False)
     allow_large: bool = False
+    thermal: brownian.Thermal | None = None
+    external: brownian.External | None = None
 
     def __post_init__(self):
         """The rules of the sections without an object of their own (initial, duration, output, the fluid
@@ -96,6 +98,11 @@ class Scenario:
             )
 
     @property
+    def brownian(self) -> bool:
+        """Whether the run is Brownian dynamics (thermal noise or an external force: brownian.py)."""
+        return self.thermal is not None or self.external is not None
+
+    @property
     def has_walls(self) -> bool:
         return self.scene.has_walls
 
@@ -144,6 +151,8 @@ class Scenario:
             self.fluid_model,
             self.fluid_resolution,
             self.allow_large,
+            self.thermal,
+            self.external,
         )
 
     def __eq__(self, other):

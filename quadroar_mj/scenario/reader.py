@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .. import analytic, checks, fluids, lie, maneuvers, planner, regime
+from .. import analytic, brownian, checks, fluids, lie, maneuvers, planner, regime
 from .. import scene as scenes
 from ..checks import ParameterError
-from ..programs import Continuous, Fourier, PiecewiseLinear, Program
+from ..programs import Continuous, Fourier, Hold, PiecewiseLinear, Program
 from ..swimmer import Swimmer
 from .errors import ScenarioError, check_radians
 from .model import Scenario
@@ -93,7 +93,19 @@ class Section:
         return self._checked(checks.choice, key, value, options)
 
 
-TOP_KEYS = ("geometry", "fluid", "initial", "program", "duration", "output", "scene", "analytic", "mujoco")
+TOP_KEYS = (
+    "geometry",
+    "fluid",
+    "initial",
+    "program",
+    "duration",
+    "output",
+    "scene",
+    "thermal",
+    "external",
+    "analytic",
+    "mujoco",
+)
 #: Scenes by name (models/scene*.xml, scene.NAMES); a scene may also be given in YAML (walls, box).
 SCENE_NAMES = scenes.NAMES
 SCENE_KEYS = ("walls", "box")
@@ -168,11 +180,20 @@ def _maneuvers(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
         raise ScenarioError("program.steps", str(err)) from None
 
 
+def _hold(sec: Section, swimmer: Swimmer, position, quaternion) -> Program:
+    """program (hold): the shape kept throughout (programs.Hold checks the values, the Scenario the stroke)."""
+    if sec.has("theta"):
+        check_radians("program.theta", sec.data["theta"])
+    given = {key: sec.data[key] for key in ("s", "theta") if sec.has(key)}
+    return Hold(**given, **({"unit": sec.data["period"]} if sec.has("period") else {}))
+
+
 #: Program kinds: name -> (allowed keys, parser(section, swimmer, position, quaternion)).
 PROGRAM_KINDS: dict[str, tuple[tuple[str, ...], Callable[..., Program]]] = {
     "continuous": (("kind", "omega", "s0", "nu", "k", "dnu", "theta0"), _continuous),
     "maneuvers": (("kind", "nu_s", "nu_disk", "steps"), _maneuvers),
     "fourier": (("kind", "omega", "s", "theta"), _fourier),
+    "hold": (("kind", "s", "theta", "period"), _hold),
 }
 
 #: Backend sections: name -> allowed keys; the backend reads its own section.
@@ -238,6 +259,12 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
     time = dur.data.get("time", natural_end if not dur.has("periods") else None)
     out = root.section("output", ("samples_per_period", "allow_large"))
 
+    thermal = root.section("thermal", ("kT", "seed"), required=False)
+    if root.has("thermal") and not thermal.has("kT"):
+        raise ScenarioError("thermal.kT", "missing; expected a number (kT, viscosity x length^3 / time)")
+    external = root.section("external", ("force", "offset"))
+    if root.has("external") and not external.has("force"):
+        raise ScenarioError("external.force", "missing; expected a list of 3 numbers (world components)")
     ana = root.section("analytic", BACKEND_KEYS["analytic"])
     settings = analytic.Settings(**ana.data)  # it checks its values (ParameterError naming the key)
     mujoco = _mujoco(root.section("mujoco", BACKEND_KEYS["mujoco"]), scene.has_walls, fluid_model)
@@ -257,6 +284,8 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
         fluid_resolution=resolution,
         data=copy.deepcopy(dict(data)) if copy_data else data,
         allow_large=out.data.get("allow_large", False),
+        thermal=brownian.Thermal(**thermal.data) if root.has("thermal") else None,
+        external=brownian.External(**external.data) if root.has("external") else None,
     )
 
 
