@@ -301,7 +301,7 @@ class Ensemble:
     def __init__(
         self,
         swimmer: Swimmer,
-        program: Program,
+        program: Program | None,
         *,
         positions,
         quaternions,
@@ -310,7 +310,8 @@ class Ensemble:
         **dynamics,
     ):
         self.dyn = Dynamics(swimmer, **dynamics)
-        self.program, self.max_step = program, program.period / steps_per_period
+        #: the program the next advance runs (a session sets it piece by piece)
+        self.program, self.steps_per_period = program, steps_per_period
         self.x = np.array(positions, dtype=float).reshape(-1, 3)
         q = np.array(quaternions, dtype=float).reshape(-1, 4)
         self.q = q / np.linalg.norm(q, axis=1, keepdims=True)
@@ -327,7 +328,7 @@ class Ensemble:
             raise ValueError("sample times must be a non-empty, strictly increasing 1-D array")
         n, dyn, program = self.x.shape[0], self.dyn, self.program
         knots = np.union1d(t, program.breakpoints(t[0], t[-1]))
-        starts, h, record = analytic.step_grid(knots, self.max_step)
+        starts, h, record = analytic.step_grid(knots, program.period / self.steps_per_period)
         row_of = np.full(knots.size, -1)
         row_of[np.isin(knots, t)] = np.arange(t.size)
         pos, quat = np.empty((n, t.size, 3)), np.empty((n, t.size, 4))

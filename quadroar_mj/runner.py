@@ -83,14 +83,17 @@ def session(
     *,
     piece: float,
     steps: int = 4,
+    thermal=None,
 ):
     """A run that a caller advances piece by piece, choosing the program as it goes (the environments):
-    ``reset(position, quaternion, shape)``, then ``advance(program, t0, t1)`` -> (position, quaternion,
-    shape, contact), and ``close()``. piece: the usual length of a piece in time units; steps: MuJoCo's
-    steps in it (one run at that step, no accuracy control). analytic: the solver from the pose, a piece
-    that would cross a wall undone (contact True); mujoco: its own state carried over, contact True
-    while the swimmer is within a wall's contact skin."""
-    return backends.get(backend).session(swimmer, fluid_model, scene, piece=piece, steps=steps)
+    ``reset(position, quaternion, shape, seed=None)``, then ``advance(program, t0, t1)`` -> (position,
+    quaternion, shape, contact), and ``close()``. piece: the usual length of a piece in time units; steps:
+    MuJoCo's steps in it (one run at that step, no accuracy control). analytic: the solver from the pose, a
+    piece that would cross a wall undone (contact True); mujoco: its own state carried over, contact True
+    while the swimmer is within a wall's contact skin. thermal (brownian.Thermal): thermal noise in every
+    piece, its stream going on from piece to piece and started again by reset's seed (the analytic
+    session's walls then repel, and contact is a rejected step)."""
+    return backends.get(backend).session(swimmer, fluid_model, scene, piece=piece, steps=steps, thermal=thermal)
 
 
 def _start(scn: Scenario, backend: str | None, t: np.ndarray | None) -> tuple[str, Backend, np.ndarray]:

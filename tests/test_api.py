@@ -377,6 +377,7 @@ LAYERS = [
         "mj.regime",
         "mj.build",
         "mj.stepper",
+        "mj.thermal",
         "mj.accuracy",
         "mj.session",
     },

@@ -236,9 +236,12 @@ def test_bad_thermal_and_external_keys_are_named(extra, key):
     assert err.value.key == key
 
 
-def test_hold_program_and_backend_choice():
-    """program: hold keeps the shape; its stroke is checked; a Brownian scenario runs on the analytic
-    backend by default, and MuJoCo refuses it naming the key."""
+def test_hold_program_and_backend_choice(monkeypatch):
+    """program: hold keeps the shape; its stroke is checked; a Brownian scenario near walls runs on the
+    analytic backend by default (the first that runs Brownian dynamics) and on MuJoCo when asked; a backend
+    that does not run it refuses it, naming the key."""
+    from quadroar_mj import backends
+
     scn = scenario.loads(
         "program: {kind: hold, s: 1.0, theta: [0.1, 0.2, 0.3, 0.4], period: 2}\nthermal: {kT: 0.01}\n"
         "duration: {periods: 1}\nscene: {walls: [{point: [0, 0, -3], normal: [0, 0, 1]}]}\n"
@@ -246,6 +249,8 @@ def test_hold_program_and_backend_choice():
     shape, rates = scn.program.shape(np.array([0.0, 5.0]))
     assert np.allclose(shape, [1.0, 0.1, 0.2, 0.3, 0.4]) and not rates.any() and scn.program.period == 2.0
     assert runner.default_backend(scn) == "analytic"
+    assert runner.run(scn, "mujoco").t[-1] == 2.0
+    monkeypatch.setattr(backends.REGISTRY["mujoco"], "brownian", False)
     with pytest.raises(scenario.ScenarioError) as err:
         runner.run(scn, "mujoco")
     assert err.value.key == "thermal"
@@ -370,3 +375,117 @@ def test_weak_order_one():
     se = seen.std(ddof=1) / np.sqrt(n)
     assert abs(seen.mean() - scheme) < SIGMAS * se
     assert abs(seen.mean() - brownian.orientation_correlation(M[3:, 3:], kT, axis, [t])[0]) > SIGMAS * se
+
+
+def mujoco_windows(model, *, wall=None, quaternion=(1.0, 0.0, 0.0, 0.0), windows, kT, steps=40):
+    """A held swimmer's thermal run in MuJoCo, one window of `steps` steps a sample: the windows' body
+    increments (N, 6), the run and its scenario."""
+    scene = "" if wall is None else f"scene: {{walls: [{{point: [0, 0, {wall!r}], normal: [0, 0, 1]}}]}}\n"
+    text = (
+        f"program: {{kind: hold, s: {SHAPE[0]}, theta: {list(SHAPE[1:])}}}\nfluid: {{model: {model}}}\n"
+        f"thermal: {{kT: {float(kT)!r}, seed: 11}}\nduration: {{periods: {windows}}}\n"
+        "output: {samples_per_period: 1}\n"
+        f"mujoco: {{steps_per_period: {steps}}}\ninitial: {{quaternion: {[float(c) for c in quaternion]}}}\n{scene}"
+    )
+    scn = scenario.loads(text)
+    traj = runner.run(scn, "mujoco")
+    Q = lie.quat_to_matrix(traj.quaternion)
+    dx = np.einsum("nji,nj->ni", Q[:-1], np.diff(traj.position, axis=0))
+    turn = lie.quat_multiply(lie.quat_conj(traj.quaternion[:-1]), traj.quaternion[1:])
+    return np.hstack([dx, lie.rotation_vector(turn)]), traj, scn
+
+
+def whitened_by_pose(increments, traj, fluid, kT):
+    """Each window's increment whitened by 2 kT M tau at its own start pose (M of the fluid model)."""
+    dyn = brownian.Dynamics(SWIMMER, fluid, kT=kT)
+    z = np.empty_like(increments)
+    for k, inc in enumerate(increments):
+        M = dyn.mobility(traj.position[k], traj.quaternion[k], traj.shape[k])
+        z[k] = np.linalg.solve(np.linalg.cholesky(2.0 * kT * M * traj.t[1]), inc)
+    return z
+
+
+@pytest.mark.parametrize("model", ["free_space", pytest.param("stokes", marks=pytest.mark.slow)])
+def test_mujoco_fluctuation_dissipation_in_free_space(model):
+    """MuJoCo's Langevin forces (2 kT R / dt on the disks) move the swimmer with covariance 2 kT M tau over
+    windows of 40 steps (the matched inertia's velocity relaxes in about 4 steps: 1 % of a window's
+    variance); the control: the same increments against a kT 30 % off."""
+    M = brownian.Dynamics(SWIMMER).mobility(np.zeros(3), IDENTITY, np.array(SHAPE))
+    kT = 0.05 / np.trace(M[3:, 3:])
+    inc, traj, scn = mujoco_windows(model, windows=1000, kT=kT)
+    z = whitened_by_pose(inc, traj, scn.fluid(), kT)
+    assert whitened_deviation(z, np.eye(6)) < SIGMAS
+    assert whitened_deviation(z, 0.7 * np.eye(6)) > SIGMAS
+
+
+@pytest.mark.slow  # 5 fluid evaluations a step from Python (noise, drift, matched inertia): about 30 s
+def test_mujoco_fluctuation_dissipation_near_a_wall():
+    """The same near a wall (disk_walls, the nearest disk half a radius off at the start, outside MuJoCo's
+    contact skin, and staying out of it): each window whitened by the near-wall mobility at its
+    start; the control: the free mobility."""
+    q0 = lie.rpy_to_quat([0.2, 0.1, 0.0])
+    centres, frames = brownian.Dynamics(SWIMMER).pose.disks(np.zeros(3), q0, np.array(SHAPE))
+    wall = float(Boundaries(np.array([[0.0, 0.0, 1.0, 0.0]])).clearance(centres, frames, np.ones(4)).min()) - 0.5
+    inc, traj, scn = mujoco_windows("disk_walls", wall=wall, quaternion=q0, windows=1000, kT=5e-5)
+    gaps = [
+        scn.scene.boundaries.clearance(*brownian.Dynamics(SWIMMER).pose.disks(x, q, s), np.ones(4)).min()
+        for x, q, s in zip(traj.position, traj.quaternion, traj.shape, strict=True)
+    ]
+    assert 0.35 < min(gaps) and max(gaps) < 0.65  # never within the contact skin (0.25 a)
+    assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), 5e-5), np.eye(6)) < SIGMAS
+    assert whitened_deviation(whitened_by_pose(inc, traj, None, 5e-5), np.eye(6)) > SIGMAS
+
+
+def test_mujoco_seed_is_a_run_bit_for_bit():
+    """In MuJoCo too a seed is a run: twice the same, streamed the same, another seed another run; at
+    the micro scale in SI units (a = 1 um, water, 10 Hz, kT at 300 K) the run is the unit run rescaled,
+    in both backends."""
+    kT = brownian.scales(1.0e-6, 1.0e-3, 300.0, 10.0)["kT"]  # 0.414: water at 300 K, a = 1 um, 10 Hz
+    text = (
+        "program: {kind: continuous, omega: 6.283185307179586, s0: 2.5, k: 2}\n"
+        f"thermal: {{kT: {kT!r}, seed: 5}}\nduration: {{periods: 2}}\n"
+    )
+    scn = scenario.loads(text)
+    a, b = runner.run(scn, "mujoco"), runner.run(scn, "mujoco")
+    assert np.array_equal(a.position, b.position) and np.array_equal(a.quaternion, b.quaternion)
+    pieces = list(runner.stream(scn, "mujoco", every=10))  # MuJoCo cuts at its rollout calls: here one
+    assert np.array_equal(np.vstack([pieces[0].position] + [p.position[1:] for p in pieces[1:]]), a.position)
+    assert not np.allclose(runner.run(scn.with_overrides({"thermal.seed": 6}), "mujoco").position, a.position)
+    si = scn.with_overrides(
+        {
+            "geometry": {"a": 1.0e-6, "b": 5.0e-6, "l": 5.0e-6},
+            "fluid.mu": 1.0e-3,
+            "program.omega": 20 * np.pi,
+            "program.s0": 2.5e-6,
+            "thermal.kT": brownian.BOLTZMANN * 300.0,
+        }
+    )
+    for backend in ("mujoco", "analytic"):
+        unit, micro = runner.run(scn, backend), runner.run(si, backend)
+        assert np.allclose(micro.position / 1e-6, unit.position, rtol=0, atol=1e-9), backend
+        assert np.allclose(micro.t * 10.0, unit.t, rtol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["analytic", "mujoco"])
+def test_environments_take_thermal_noise(backend):
+    """PointToPoint with thermal noise: an episode is its reset seed's (the same seed, the same path; another
+    seed, another path), the goals are those without noise, and bad thermal settings are refused."""
+    from quadroar_mj.envs import core, policy
+
+    def path(env, seed):
+        env.reset(seed=seed)
+        planner = policy.ClosedLoop(env)
+        for _ in range(4):
+            env.step(planner(env))
+        return env.goal.copy(), env.position.copy()
+
+    hot = core.PointToPointEnv(action="discrete", backend=backend, thermal={"kT": 0.05})
+    cold = core.PointToPointEnv(action="discrete", backend=backend)
+    goal, first = path(hot, 3)
+    again = path(hot, 3)
+    assert np.array_equal(goal, again[0]) and np.array_equal(first, again[1])
+    assert not np.allclose(path(hot, 4)[1], first)
+    cold_goal, still = path(cold, 3)
+    assert np.array_equal(cold_goal, goal) and not np.allclose(still, first)
+    with pytest.raises(ValueError, match="thermal.kT"):
+        core.PointToPointEnv(action="discrete", backend=backend, thermal={"kT": -1.0})

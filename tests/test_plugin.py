@@ -444,3 +444,12 @@ def test_rpy_couples_rotations_as_the_rotlet_and_stays_symmetric():
         mujoco.mj_forward(near, dn)
         C[:, k] = dn.qfrc_passive
     assert np.linalg.eigvalsh(0.5 * (C + C.T)).max() < 0
+
+
+def test_the_entry_point_loads_whichever_module_imports_mujoco_first():
+    """mujoco's first import runs the plugin entry point; from inside mj.native (a wall scene's first run
+    used to do that) it found that module half initialised and warned. Now no warning, and the plugin is
+    registered."""
+    code = "import quadroar_mj.mj.native, mujoco\nfrom quadroar_mj.mj import plugin\nassert plugin.available()\n"
+    done = subprocess.run([sys.executable, "-W", "always", "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0 and "Failed to load" not in done.stderr, done.stderr

@@ -80,8 +80,8 @@ class Analytic(Backend):
             yield piece
             x, q = piece.position[-1], piece.quaternion[-1]
 
-    def session(self, swimmer, fluid_model, scene, *, piece, steps):
-        return Session(swimmer, fluid_model, scene)
+    def session(self, swimmer, fluid_model, scene, *, piece, steps, thermal=None):
+        return Session(swimmer, fluid_model, scene, thermal)
 
 
 #: What one Brownian step (brownian.py, from Python) costs beyond its fluid's, in paper steps (about 115
@@ -143,18 +143,37 @@ class Session:
     """The analytic solver advanced piece by piece from a pose and a shape (no contact: a piece that
     would take a disk across a wall is undone, and says so)."""
 
-    def __init__(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None = None):
+    def __init__(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None = None, thermal=None):
         self.swimmer = swimmer
         # the solver's own paper model in free space, as fluid() gives a scenario's
         self.fluid = None if fluid_model == "free_space" else session_fluid(swimmer, fluid_model, scene)
         self.boundaries = scene.boundaries if scene is not None else None
+        self.thermal, self.noise = thermal, None
 
-    def reset(self, position, quaternion, shape) -> None:
+    def reset(self, position, quaternion, shape, seed: int | None = None) -> None:
         self.state = (np.array(position, float), np.array(quaternion, float), np.array(shape, float))
+        if self.thermal is not None and (self.noise is None or seed is not None):
+            self.noise = brownian.Ensemble(
+                self.swimmer,
+                None,
+                positions=self.state[0],
+                quaternions=self.state[1],
+                seeds=[self.thermal.seed if seed is None else seed],
+                steps_per_period=analytic.DEFAULT_STEPS_PER_PERIOD,
+                fluid=self.fluid,
+                boundaries=self.boundaries,
+                kT=self.thermal.kT,
+            )
 
     def advance(self, program, t0: float, t1: float):
         """Run the program over [t0, t1] from the state; returns (position, quaternion, shape, contact)."""
         x, q, _ = self.state
+        if self.noise is not None:  # Brownian: the walls repel; contact is a step rejected at one
+            self.noise.program, self.noise.x[0], self.noise.q[0] = program, x, q
+            rejected = int(self.noise.rejected[0])
+            traj = self.noise.advance(np.array([t0, t1]))[0]
+            self.state = (traj.position[-1], traj.quaternion[-1], traj.shape[-1])
+            return (*self.state, bool(self.noise.rejected[0] > rejected))
         try:
             traj = analytic.integrate(
                 self.swimmer,

@@ -69,9 +69,10 @@ class Backend(abc.ABC):
     6. ``stream(scn, t, every)``: the same run in consecutive pieces as they are computed (each starts at
        the sample where the last ended), for long runs stored as they go. A terminal event is a RunError
        there (a stream cannot end early and say so).
-    7. ``session(swimmer, fluid_model, scene, *, piece, steps)``: a run advanced piece by piece by its
-       caller, the program chosen as it goes (the environments): ``reset(position, quaternion, shape)``,
-       ``advance(program, t0, t1)`` -> (position, quaternion, shape, contact), ``close()``.
+    7. ``session(swimmer, fluid_model, scene, *, piece, steps, thermal)``: a run advanced piece by piece by
+       its caller, the program chosen as it goes (the environments): ``reset(position, quaternion, shape,
+       seed=None)``, ``advance(program, t0, t1)`` -> (position, quaternion, shape, contact), ``close()``;
+       thermal (brownian.Thermal or None): noise in every piece, restarted from reset's seed.
     8. ``batch``: how many sweep points one task runs together (1: one point a task).
     9. ``fluid(scn)``: the fluid model the runner evaluates the run's results with (its energetics):
        the scenario's by default; a backend that compiled the fluid its own way may give that form, so
@@ -114,7 +115,9 @@ class Backend(abc.ABC):
         """The run in consecutive pieces of at least `every` samples, as the backend computes them."""
 
     @abc.abstractmethod
-    def session(self, swimmer: Swimmer, fluid_model: str, scene: Scene | None, *, piece: float, steps: int):
+    def session(
+        self, swimmer: Swimmer, fluid_model: str, scene: Scene | None, *, piece: float, steps: int, thermal=None
+    ):
         """A run advanced piece by piece, the program chosen as it goes."""
 
 

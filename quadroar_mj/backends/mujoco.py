@@ -33,6 +33,7 @@ class MuJoCo(Backend):
     title = "MuJoCo"
     description = "MuJoCo with the fluid as a passive force, servos for the shape, contact with walls"
     contact = True
+    brownian = True
     bytes_per_sample = BYTES_PER_SAMPLE
     batch = 1
 
@@ -78,45 +79,73 @@ class MuJoCo(Backend):
         from ..mj import stepper
 
         regime = scn.mujoco.regime
-        if regime.min_runs > 1:
+        if regime.min_runs > 1 and not scn.brownian:  # a Brownian run is one run (thermal_run)
             raise ScenarioError(
                 "mujoco.extrapolate" if regime.extrapolate else "mujoco.tolerance",
                 "a MuJoCo run streams only as one run: set mujoco.extrapolate: false and mujoco.tolerance: 0 "
                 "(extrapolation and the accuracy control combine whole runs at halved steps)",
                 scn.source,
             )
-        prepared = prepare_one_run(scn, t, regime)
-        steps = stepper.stepping(prepared, scn.program, t, position=scn.position, quaternion=scn.quaternion)
+        units = natural_units(scn) if scn.brownian else None  # as thermal_run, so that the pieces are its run
+        prepared = prepare_one_run(scn, t, regime, units)
+        _, program, _, position, times, _ = _in_units(scn, t, regime, units)
+        steps = stepper.stepping(prepared, program, times, position=position, quaternion=scn.quaternion)
+        restore = (lambda piece: piece) if units is None else units.restore
         last = 0
         for reached in steps:
             if reached - last >= every or reached == t.size - 1:
-                yield steps.piece(last, reached)
+                yield restore(steps.piece(last, reached))
                 last = reached
-        check_trajectory(steps.trajectory(), scn, self.name)  # the whole run's warning counters
+        check_trajectory(restore(steps.trajectory()), scn, self.name)  # the whole run's warning counters
 
-    def session(self, swimmer, fluid_model, scene, *, piece, steps):
+    def session(self, swimmer, fluid_model, scene, *, piece, steps, thermal=None):
         from ..mj import session
 
         fluid = session_fluid(swimmer, fluid_model, scene)
-        return session.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene)
+        return session.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene, thermal=thermal)
 
 
-def prepare_one_run(scn: Scenario, t, regime):
+def _in_units(scn: Scenario, t, regime, units):
+    """(swimmer, program, fluid, start position, sample times, regime) of a scenario, in natural units if
+    given (mj.units.Units), else its own."""
+    sw, program, fluid, position, t = scn.swimmer, scn.program, scn.fluid(), scn.position, np.asarray(t)
+    if units is None:
+        return sw, program, fluid, position, t, regime
+    sw = units.swimmer(sw)
+    fluid = fluids.make(scn.fluid_model, mu=sw.mu, resolution=scn.fluid_resolution)
+    position = np.asarray(position) / units.length
+    return sw, units.program(program), fluid, position, t / units.time, units.regime(regime)
+
+
+def prepare_one_run(scn: Scenario, t, regime, units=None):
     """One MuJoCo run of a scenario prepared at ``regime``'s step (mj.stepper.prepare with the scenario's
-    swimmer, program, fluid, drag path, start pose and walls): what a stream and the live viewer step."""
-    from ..mj import stepper
+    swimmer, program, fluid, drag path, start pose and walls): what a stream and the live viewer step. A
+    Brownian scenario's run carries its Langevin forces (mj.thermal), in ``units`` if given (natural
+    units: mj.units.Units)."""
+    from ..mj import stepper, thermal
 
-    return stepper.prepare(
-        scn.swimmer,
-        scn.program,
+    sw, program, fluid, position, t, regime = _in_units(scn, t, regime, units)
+    run = stepper.prepare(
+        sw,
+        program,
         t,
         regime=regime,
-        fluid=scn.fluid(),
+        fluid=fluid,
         drag=scn.mujoco.drag,
-        position=scn.position,
+        position=position,
         quaternion=scn.quaternion,
         scene=scn.scene if scn.has_walls else None,
     )
+    if not scn.brownian:
+        return run
+    heat, push = scn.thermal, scn.external
+    if units is not None:  # kT: viscosity x length^3 / time; a force: viscosity x length^2 / time
+        if heat is not None:
+            heat = dataclasses.replace(heat, kT=heat.kT / units.factor((3, -1, 1)))
+        if push is not None:
+            force = np.asarray(push.force) / units.factor((2, -1, 1))
+            push = dataclasses.replace(push, force=tuple(force), offset=tuple(np.asarray(push.offset) / units.length))
+    return dataclasses.replace(run, thermal=thermal.Langevin(run.built, fluid, sw, heat, push))
 
 
 def simulate(
@@ -134,6 +163,8 @@ def simulate(
     from ..mj import accuracy
 
     regime = scn.mujoco.regime if regime is None else regime
+    if scn.brownian:  # one run at the scenario's step: its noise is its own, so no runs to combine
+        return thermal_run(scn, t, regime, progress)
     units = natural_units(scn)
     sw, program, position, run_regime = scn.swimmer, scn.program, scn.position, regime
     if units is None:
@@ -168,6 +199,20 @@ def simulate(
     if log is not None:
         accuracy.report(traj, scn.swimmer, regime, log)
     return traj
+
+
+def thermal_run(scn: Scenario, t, regime, progress=None) -> Trajectory:
+    """A Brownian run (thermal noise, an external force) in MuJoCo: one run at the regime's step with the
+    Langevin forces of mj.thermal, in natural units where the scenario's are not (kT, the force and its
+    offset rescaled with them)."""
+    from ..mj import stepper
+
+    units = natural_units(scn)
+    run = prepare_one_run(scn, t, regime, units)
+    _, program, _, position, t, _ = _in_units(scn, t, regime, units)
+    steps = stepper.run_steps(run, program, t, position=position, quaternion=scn.quaternion, progress=progress)
+    traj = steps.trajectory()
+    return traj if units is None else units.restore(traj)
 
 
 def natural_units(scn: Scenario):

@@ -39,7 +39,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .. import catalog, fluids, lie, maneuvers, planner, runner, scene
+from .. import brownian, catalog, fluids, lie, maneuvers, planner, runner, scene
 from ..programs import PiecewiseLinear
 from ..swimmer import Swimmer
 from . import task
@@ -81,6 +81,7 @@ class QuadroarEnv(gym.Env, abc.ABC):
         geometry: dict | None = None,
         walls=None,
         stroke: float = STROKE,
+        thermal: dict | None = None,
     ):
         if backend not in runner.BACKENDS:
             raise ValueError(f"backend must be one of {', '.join(runner.BACKENDS)}, got {backend!r}")
@@ -96,7 +97,12 @@ class QuadroarEnv(gym.Env, abc.ABC):
         self.scene = None if self.walls is None else scene.Scene("custom", _walls(self.walls))
         if fluid in fluids.BOUNDED and self.walls is None:
             raise ValueError(f"fluid {fluid} needs walls")
-        self.stepper = runner.session(backend, self.swimmer, fluid, self.scene, piece=STEP, steps=STEPS_PER_STEP)
+        # thermal noise ({"kT": ..., "seed": ...}, kT in the environment's units: a, mu, time 1 / omega): each
+        # episode's noise from the reset's generator
+        self.thermal = None if thermal is None else brownian.Thermal(**thermal)
+        self.stepper = runner.session(
+            backend, self.swimmer, fluid, self.scene, piece=STEP, steps=STEPS_PER_STEP, thermal=self.thermal
+        )
         self.backend, self.fluid_model, self.action_kind = backend, fluid, action
         if not 0 < stroke <= self.swimmer.stroke_max:
             raise ValueError(
@@ -146,7 +152,8 @@ class QuadroarEnv(gym.Env, abc.ABC):
         self.heading = None
         self.planner = planner.Planner(self.swimmer, nu_s=NU_S, nu_disk=NU_DISK, track=False)
         self._new_task(self.np_random)
-        self.stepper.reset(self.position, self.quaternion, self.shape)
+        noise = int(self.np_random.integers(2**63)) if self.thermal is not None else None
+        self.stepper.reset(self.position, self.quaternion, self.shape, seed=noise)
         self.path = [self.position.copy()]
         return self._observation(), self._info(contact=False)
 

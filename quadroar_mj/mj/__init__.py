@@ -16,3 +16,8 @@ The scenes it runs in are ``quadroar_mj.scene``'s; its settings are ``quadroar_m
 no Scenario: the backend does (``backends.mujoco.simulate``), and ``run.integrate`` takes a swimmer, a
 program, a fluid model and sample times.
 """
+
+# mujoco first, before any module here: its import runs its plugin entry points, ours among them
+# (mj.plugin), which build and load this package's native library; were mujoco first imported from inside
+# mj.native, that entry point would find mj.native half initialised and fail with a RuntimeWarning.
+import mujoco  # noqa: E402, F401

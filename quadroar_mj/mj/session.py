@@ -16,6 +16,7 @@ from ..scene import Scene
 from ..swimmer import Swimmer
 from . import build, drag
 from .stepper import ContactLog, controls, initial_state, pose_and_shape, prepare, qpos_of, step_python, substeps
+from .thermal import Langevin
 
 
 class Session:
@@ -23,7 +24,16 @@ class Session:
     from piece to piece), for callers that decide the program as it goes (the environments): built once,
     for pieces of `piece` time units of `steps` MuJoCo steps each (one run, no accuracy control)."""
 
-    def __init__(self, sw: Swimmer, fluid: fluids.FluidModel, *, piece: float, steps: int, scene: Scene | None = None):
+    def __init__(
+        self,
+        sw: Swimmer,
+        fluid: fluids.FluidModel,
+        *,
+        piece: float,
+        steps: int,
+        scene: Scene | None = None,
+        thermal=None,
+    ):
         probe = PiecewiseLinear((0.0, piece), ((0.0,) * 5, (0.0,) * 5), unit=2 * math.pi)
         regime = settings.Regime(steps_per_period=round(steps * probe.period / piece), extrapolate=False, tolerance=0.0)
         bounded = scene is not None and scene.has_walls
@@ -32,7 +42,9 @@ class Session:
             sw, probe, np.array([0.0, piece]), regime=regime, fluid=fluid, drag=path, scene=scene if bounded else None
         )
         self.callback = drag.drag_callback(self.prepared.built, fluid)
-        self.python = self.prepared.built.drag == "callback"
+        # thermal noise: Langevin forces every step (mj.thermal), stepped from Python
+        self.forces = None if thermal is None else Langevin(self.prepared.built, fluid, sw, thermal)
+        self.python = self.prepared.built.drag == "callback" or self.forces is not None
         if self.callback is not None and not self.python:
             self.callback.__enter__()
         m = self.prepared.built.model
@@ -40,8 +52,10 @@ class Session:
         # starts from the inertia it was built with, and from a fresh MjData (no solver warm start)
         self.inertia = (m.body_mass.copy(), m.body_inertia.copy())
 
-    def reset(self, position, quaternion, shape) -> None:
-        """Start again at rest at a pose and a shape."""
+    def reset(self, position, quaternion, shape, seed: int | None = None) -> None:
+        """Start again at rest at a pose and a shape (the noise, if any, from seed)."""
+        if self.forces is not None and seed is not None:
+            self.forces.rng = np.random.default_rng(seed)
         m = self.prepared.built.model
         m.body_mass[:], m.body_inertia[:] = self.inertia
         self.data = mujoco.MjData(m)
@@ -58,7 +72,9 @@ class Session:
         n = int(subs.sum())
         build.set_timestep(self.prepared.built, (t1 - t0) / n)
         if self.python:
-            states, sensors = step_python(m, self.data, self.state, ctrl, self.callback, rematch=self.prepared)
+            states, sensors = step_python(
+                m, self.data, self.state, ctrl, self.callback, rematch=self.prepared, forces=self.forces
+            )
         else:
             states = np.empty((1, n, self.state.size))
             sensors = np.empty((1, n, m.nsensordata))

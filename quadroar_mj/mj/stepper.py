@@ -50,6 +50,8 @@ class Run:
     refine: int  # 2 for the fine run of a Richardson pair
     stokes: float
     notes: tuple[str, ...]
+    #: per-step forces (mj.thermal.Langevin: thermal noise, an external force), stepped from Python
+    thermal: object | None = None
 
     @property
     def period_steps(self) -> float:
@@ -263,7 +265,7 @@ class stepping:
         callback = drag.drag_callback(run.built, run.fluid)
         subs = substeps(run, t)
         dts = np.diff(t) / subs
-        python = run.built.drag == "callback"
+        python = run.built.drag == "callback" or run.thermal is not None
         nstate = state.size
         done = np.concatenate([[0], np.cumsum(subs)])  # steps before each sample
         n_samples = t.size
@@ -288,7 +290,7 @@ class stepping:
                         build.set_timestep(run.built, dts[i])
                         if python:
                             states[0, k : k + n], sensors[0, k : k + n] = step_python(
-                                m, data, state, ctrl[k : k + n], callback, rematch=run
+                                m, data, state, ctrl[k : k + n], callback, rematch=run, forces=run.thermal
                             )
                         else:
                             rollout.rollout(
@@ -389,8 +391,11 @@ class ContactLog:
         return {} if self.adr is None else {"wall_gap": self.gap, "contact_force": self.force}
 
 
-def step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """mj_step from Python under the callback: (states, sensordata) per step, as rollout returns them.
+def step_python(
+    m, data, state, ctrl, callback, rematch: Run | None = None, forces=None
+) -> tuple[np.ndarray, np.ndarray]:
+    """mj_step from Python under the callback: (states, sensordata) per step, as rollout returns them;
+    forces (mj.thermal.Langevin), if given, sets each step's applied forces before it.
 
     For a pose-dependent fluid with matched inertia the disk inertia follows the resistance: after each
     step, from that step's kinematics, for the next one (as the native callback does from inside the
@@ -400,9 +405,11 @@ def step_python(m, data, state, ctrl, callback, rematch: Run | None = None) -> t
     sensors = np.empty((ctrl.shape[0], m.nsensordata))
     follow = rematch is not None and rematch.fluid.pose_dependent and rematch.built.inertia == "matched"
     disks = drag.find_disks(m) if follow else None
-    with callback:
+    with callback if callback is not None else contextlib.nullcontext():
         for k in range(ctrl.shape[0]):
             data.ctrl[:] = ctrl[k]
+            if forces is not None:
+                forces.apply(m, data)
             mujoco.mj_step(m, data)
             mujoco.mj_getState(m, data, out[k], STATE)
             sensors[k] = data.sensordata

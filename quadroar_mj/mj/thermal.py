@@ -1,0 +1,97 @@
+"""Thermal noise in MuJoCo: Langevin forces on the disks, consistent with the drag the plugin applies.
+
+Every step, before it, each disk gets a random wrench with covariance 2 kT R / dt: R is the fluid model's
+grand resistance at the disks (world components, the same model and numbers as the drag), dt the step.
+With matched inertia a step relaxes the disks' velocities to the drag's in about one step, so the swimmer
+moves as the overdamped Euler-Maruyama step does: its pose increments have covariance 2 kT M dt with
+M = (J^T R J)^-1 (brownian.py), the servos absorbing the noise on the shape. Over many steps the displacement
+is that whatever the masses (the velocity's relaxation sums to one), so the long-time diffusion is exact.
+As in the analytic backend the thermal drift kT div M is added where M depends on the pose (near walls), as
+the generalised force A kT div M on the frame (its random finite difference, brownian.Dynamics), and a
+constant external force acts at its body offset. The walls are MuJoCo's contacts, as without noise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from .. import brownian, lie
+from ..fluids import FluidModel
+from ..swimmer import Swimmer
+from . import build, drag
+from .stepper import pose_and_shape
+
+
+class Langevin:
+    """The per-step forces of a thermal MuJoCo run (xfrc_applied, set by ``apply`` before each mj_step)."""
+
+    def __init__(
+        self,
+        built: build.Built,
+        fluid: FluidModel,
+        swimmer: Swimmer,
+        thermal: brownian.Thermal | None,
+        external: brownian.External | None = None,
+        drift: bool = True,
+    ):
+        m = built.model
+        self.built, self.fluid = built, fluid
+        self.disks = drag.find_disks(m)
+        self.bodies = m.site_bodyid[self.disks.site_ids]
+        free = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        self.root = int(m.jnt_bodyid[free[0]])
+        self.kT = thermal.kT if thermal is not None else 0.0
+        self.rng = np.random.default_rng(thermal.seed if thermal is not None else 0)
+        self.external = external
+        self.dyn = brownian.Dynamics(swimmer, fluid, kT=self.kT, drift=drift)
+        self.drifts = drift and self.kT > 0 and not self.dyn.shape_only
+
+    def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Set the step's forces at the current state (its kinematics computed here)."""
+        mujoco.mj_kinematics(m, data)
+        data.xfrc_applied[:] = 0.0
+        n = len(self.disks.names)
+        noise = self.rng.standard_normal(6 * n + 6)
+        if self.kT > 0:
+            self._noise(m, data, noise[: 6 * n])
+        if self.drifts or self.external is not None:
+            x, q, shape = (row[0] for row in pose_and_shape(self.built, np.asarray(data.qpos)[None]))
+            Q = np.asarray(data.xmat[self.root]).reshape(3, 3)  # the frame's attitude
+            body = np.zeros(6)
+            if self.drifts:
+                A, _ = self.dyn.system(x, q, shape, np.zeros(5))
+                body += A @ (self.kT * self.dyn.divergence(x, q, shape, noise[6 * n :]))
+            if self.external is not None:
+                body += self.external.wrench(lie.quat_to_matrix(q))
+            self._add(data, np.array([self.root]), x[None], (Q @ body[:3])[None], (Q @ body[3:])[None])
+
+    def _noise(self, m, data, w) -> None:
+        """Random wrenches with covariance 2 kT R / dt on the disks."""
+        centres = data.site_xpos[self.disks.site_ids].copy()
+        frames = data.site_xmat[self.disks.site_ids].reshape(-1, 3, 3).copy()
+        R = self.fluid.resistance(centres, frames, self.disks.radii)
+        scale = math.sqrt(2.0 * self.kT / m.opt.timestep)
+        if self.fluid.coupled:
+            wrench = scale * (np.linalg.cholesky(R) @ w).reshape(-1, 6)
+        else:
+            wrench = scale * np.einsum("nij,nj->ni", np.linalg.cholesky(R), w.reshape(-1, 6))
+        self._add(data, self.bodies, centres, wrench[:, :3], wrench[:, 3:])
+
+    @staticmethod
+    def _add(data, bodies, points, forces, torques) -> None:
+        """World forces and torques about points (k, 3), added to the bodies' xfrc_applied (about their
+        centres of mass); the bodies distinct."""
+        r, f = points - data.xipos[bodies], forces
+        lever = np.stack(
+            [
+                r[:, 1] * f[:, 2] - r[:, 2] * f[:, 1],
+                r[:, 2] * f[:, 0] - r[:, 0] * f[:, 2],
+                r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0],
+            ],
+            axis=1,
+        )
+        data.xfrc_applied[bodies, :3] += forces
+        data.xfrc_applied[bodies, 3:] += torques + lever
