@@ -34,6 +34,31 @@ def save_figure(fig, stem: Path, formats=("png", "svg")) -> list[Path]:
 COMPONENTS = ("norm", "x", "y", "z", "w")
 
 
+def ensemble(ds):
+    """An ensemble's statistics (sweeps.ensemble): its mean-square displacement with the band of one
+    standard error, and the orientation correlation of the three body axes."""
+    plt = pyplot()
+    t = np.asarray(ds["t"].values)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    msd, se = np.asarray(ds["msd"].values), np.asarray(ds["msd_se"].values)
+    left.plot(t, msd, color="C0")
+    left.fill_between(t, msd - se, msd + se, color="C0", alpha=0.3, lw=0)
+    left.set(xlabel="t", ylabel="mean-square displacement <|X(t) - X(0)|^2>")
+    corr, corr_se = (
+        np.asarray(ds["orientation_correlation"].values),
+        np.asarray(ds["orientation_correlation_se"].values),
+    )
+    for k, name in enumerate(("x1", "x2", "x3")):
+        right.plot(t, corr[:, k], color=f"C{k}", label=name)
+        right.fill_between(t, corr[:, k] - corr_se[:, k], corr[:, k] + corr_se[:, k], color=f"C{k}", alpha=0.25, lw=0)
+    right.set(xlabel="t", ylabel="orientation correlation <u(t) . u(0)>", ylim=(-1.05, 1.05))
+    right.legend(title="body axis")
+    for ax in (left, right):
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"ensemble of {ds.sizes['thermal.seed']} replicas (one standard error shaded)")
+    return fig
+
+
 def atlas(
     ds,
     var: str = "mean_velocity",

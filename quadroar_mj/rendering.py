@@ -293,8 +293,9 @@ def frame_times(scn, *, fps: float, speed: float, max_frames: int = 0, names: di
 
 
 def labels_for(program) -> Callable[[float], str]:
-    """The overlay's second line at time t: the maneuver phase running, or the continuous program."""
-    from . import maneuvers
+    """The overlay's second line at time t: the maneuver phase running, or the program's kind and numbers
+    (continuous, fourier, hold)."""
+    from . import maneuvers, programs
 
     if isinstance(program, maneuvers.ManeuverProgram):
 
@@ -303,6 +304,10 @@ def labels_for(program) -> Callable[[float], str]:
             return f"{phase.label} ({phase.kind})" if phase else "parked"
 
         return labels
+    if isinstance(program, programs.Hold):
+        return lambda time: f"held: s = {program.s:.3g} (passive)"
+    if isinstance(program, programs.Fourier):
+        return lambda time: f"fourier: omega = {program.omega:.3g}, {program.harmonics} harmonics"
     nu = np.array2string(np.asarray(program.nu), precision=4, separator=", ")
     return lambda time: f"continuous: s0 = {program.s0:.3g}, nu = {nu}"
 

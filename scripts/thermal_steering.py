@@ -8,12 +8,13 @@ The environment's units are the disk radius, the viscosity and 1 / omega (a peri
 the scenario's (time 1 / f) over 2 pi. The success rate depends on that kT alone; it falls as the swimmer
 shrinks, and once two sizes in a row reach none, the smaller ones are not run (taken as none, marked "-").
 
-Run: python scripts/thermal_steering.py [--episodes 100] [--figure docs/thermal.png]
+Run: python scripts/thermal_steering.py [--episodes 100] [--figure docs/thermal.png] [--workers 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import math
 import time
 
@@ -24,7 +25,7 @@ import quadroar_mj.envs  # noqa: F401 (registers the ids)
 from quadroar_mj import brownian
 from quadroar_mj.envs import policy
 
-RADII = (10e-9, 30e-9, 100e-9, 300e-9, 1e-6, 3e-6, 10e-6, 100e-6)
+RADII = (10e-9, 30e-9, 100e-9, 150e-9, 200e-9, 300e-9, 500e-9, 700e-9, 1e-6, 3e-6, 10e-6, 100e-6)
 FREQUENCIES = (1.0, 10.0, 100.0)
 WATER, ROOM = 1.0e-3, 300.0
 
@@ -39,23 +40,27 @@ def success_rate(kT: float, episodes: int) -> float:
     return float(np.mean([r["success"] for r in results]))
 
 
-def study(episodes: int) -> list[dict]:
-    rows = []
-    for f in FREQUENCIES:
-        failures = 0
-        for a in sorted(RADII, reverse=True):  # large to small: stop after two sizes with no success
-            numbers = brownian.scales(a, WATER, ROOM, f)
-            kT = numbers["kT"] / (2 * math.pi)
-            start = time.perf_counter()
-            rate = success_rate(kT, episodes) if failures < 2 else None
-            failures = failures + 1 if rate == 0.0 else failures
-            rows.append({"a": a, "f": f, "kT": kT, "success": rate, **numbers})
-            shown = "-" if rate is None else f"{100 * rate:.0f} %"
-            print(
-                f"a = {a:.0e} m, f = {f:g} Hz: kT = {kT:.3g}, success {shown} ({time.perf_counter() - start:.0f} s)",
-                flush=True,
-            )
+def one_frequency(f: float, episodes: int) -> list[dict]:
+    """The rows of one stroke frequency, from the largest swimmer down (none run after two without success)."""
+    rows, failures = [], 0
+    for a in sorted(RADII, reverse=True):
+        numbers = brownian.scales(a, WATER, ROOM, f)
+        kT = numbers["kT"] / (2 * math.pi)
+        start = time.perf_counter()
+        rate = success_rate(kT, episodes) if failures < 2 else None
+        failures = failures + 1 if rate == 0.0 else failures
+        rows.append({"a": a, "f": f, "kT": kT, "success": rate, **numbers})
+        shown = "-" if rate is None else f"{100 * rate:.0f} %"
+        took = time.perf_counter() - start
+        print(f"a = {a:.0e} m, f = {f:g} Hz: kT = {kT:.3g}, success {shown} ({took:.0f} s)", flush=True)
     return rows
+
+
+def study(episodes: int, workers: int) -> list[dict]:
+    """Every frequency's rows, the frequencies on `workers` processes."""
+    with concurrent.futures.ProcessPoolExecutor(workers) as pool:
+        done = pool.map(one_frequency, FREQUENCIES, [episodes] * len(FREQUENCIES))
+        return [row for rows in done for row in rows]
 
 
 def table(rows: list[dict]) -> str:
@@ -100,8 +105,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--figure", default=None, help="write the figure here (.png)")
+    parser.add_argument("--workers", type=int, default=2, help="processes (one frequency each)")
     args = parser.parse_args()
-    rows = study(args.episodes)
+    rows = study(args.episodes, args.workers)
     print(table(rows))
     if args.figure:
         figure(rows, args.figure)

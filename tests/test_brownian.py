@@ -238,8 +238,8 @@ def test_bad_thermal_and_external_keys_are_named(extra, key):
 
 def test_hold_program_and_backend_choice(monkeypatch):
     """program: hold keeps the shape; its stroke is checked; a Brownian scenario near walls runs on the
-    analytic backend by default (the first that runs Brownian dynamics) and on MuJoCo when asked; a backend
-    that does not run it refuses it, naming the key."""
+    analytic backend by default (the first that runs Brownian dynamics), in free space on MuJoCo when
+    asked; a backend that does not run it refuses it, naming the key."""
     from quadroar_mj import backends
 
     scn = scenario.loads(
@@ -249,10 +249,11 @@ def test_hold_program_and_backend_choice(monkeypatch):
     shape, rates = scn.program.shape(np.array([0.0, 5.0]))
     assert np.allclose(shape, [1.0, 0.1, 0.2, 0.3, 0.4]) and not rates.any() and scn.program.period == 2.0
     assert runner.default_backend(scn) == "analytic"
-    assert runner.run(scn, "mujoco").t[-1] == 2.0
+    free = scn.with_overrides({"scene": "free"})
+    assert runner.run(free, "mujoco").t[-1] == 2.0
     monkeypatch.setattr(backends.REGISTRY["mujoco"], "brownian", False)
     with pytest.raises(scenario.ScenarioError) as err:
-        runner.run(scn, "mujoco")
+        runner.run(free, "mujoco")
     assert err.value.key == "thermal"
     with pytest.raises(scenario.ScenarioError) as err:
         scenario.loads("program: {kind: hold, s: 99}\nduration: {periods: 1}\n")
@@ -418,22 +419,23 @@ def test_mujoco_fluctuation_dissipation_in_free_space(model):
     assert whitened_deviation(z, 0.7 * np.eye(6)) > SIGMAS
 
 
-@pytest.mark.slow  # 5 fluid evaluations a step from Python (noise, drift, matched inertia): about 30 s
-def test_mujoco_fluctuation_dissipation_near_a_wall():
-    """The same near a wall (disk_walls, the nearest disk half a radius off at the start, outside MuJoCo's
-    contact skin, and staying out of it): each window whitened by the near-wall mobility at its
-    start; the control: the free mobility."""
-    q0 = lie.rpy_to_quat([0.2, 0.1, 0.0])
-    centres, frames = brownian.Dynamics(SWIMMER).pose.disks(np.zeros(3), q0, np.array(SHAPE))
-    wall = float(Boundaries(np.array([[0.0, 0.0, 1.0, 0.0]])).clearance(centres, frames, np.ones(4)).min()) - 0.5
-    inc, traj, scn = mujoco_windows("disk_walls", wall=wall, quaternion=q0, windows=1000, kT=5e-5)
-    gaps = [
-        scn.scene.boundaries.clearance(*brownian.Dynamics(SWIMMER).pose.disks(x, q, s), np.ones(4)).min()
-        for x, q, s in zip(traj.position, traj.quaternion, traj.shape, strict=True)
-    ]
-    assert 0.35 < min(gaps) and max(gaps) < 0.65  # never within the contact skin (0.25 a)
-    assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), 5e-5), np.eye(6)) < SIGMAS
-    assert whitened_deviation(whitened_by_pose(inc, traj, None, 5e-5), np.eye(6)) > SIGMAS
+def test_mujoco_refuses_thermal_noise_near_walls():
+    """MuJoCo's matched inertia leaves a disk's normal mode in a wall's film nearly undamped: under thermal
+    forces the swimmer is hot at the wall (the gallery's sediment: a mean rim gap of 2.4 a against the
+    analytic backend's 0.68 a), so a thermal run near walls is refused, naming the key, in runs and in
+    sessions; an external force alone (no noise) runs there as the analytic backend does."""
+    from quadroar_mj.mj import session
+
+    scn = scenario.load("sediment")
+    with pytest.raises(scenario.ScenarioError) as err:
+        runner.run(scn, "mujoco")
+    assert err.value.key == "thermal" and "--backend analytic" in err.value.message
+    with pytest.raises(ValueError, match="thermal noise near walls"):
+        session.Session(SWIMMER, scn.fluid(), piece=1.0, steps=4, scene=scn.scene, thermal=scn.thermal)
+    cold = scn.with_overrides({"duration.periods": 2}).data
+    cold = scenario.from_dict({k: v for k, v in cold.items() if k != "thermal"})
+    a, m = runner.run(cold, "analytic"), runner.run(cold, "mujoco")
+    assert np.abs(a.position[-1] - m.position[-1]).max() < 0.01 * np.abs(a.position[-1] - a.position[0]).max()
 
 
 def test_mujoco_seed_is_a_run_bit_for_bit():
@@ -489,3 +491,51 @@ def test_environments_take_thermal_noise(backend):
     assert np.array_equal(cold_goal, goal) and not np.allclose(still, first)
     with pytest.raises(ValueError, match="thermal.kT"):
         core.PointToPointEnv(action="discrete", backend=backend, thermal={"kT": -1.0})
+
+
+def test_ensemble_command_dataset_statistics_and_plot(tmp_path, capsys):
+    """quadroar ensemble: replicas on the sweep engine, one dimension thermal.seed, each replica the run of
+    its seed (bit for bit), the statistics those of the replicas' samples, and quadroar plot draws them; a
+    scenario without thermal noise is refused naming the key."""
+    from quadroar_mj import cli
+    from quadroar_mj.sweeps import ensemble
+
+    path = tmp_path / "hot.yaml"
+    path.write_text(
+        f"program: {{kind: hold, s: {SHAPE[0]}, theta: {list(SHAPE[1:])}}}\nthermal: {{kT: 500.0, seed: 0}}\n"
+        "duration: {periods: 1}\noutput: {samples_per_period: 8}\n"
+    )
+    out = tmp_path / "ens.zarr"
+    assert (
+        cli.main(["ensemble", str(path), "-n", "4", "--first-seed", "3", "-o", str(out), "--workers", "1", "-q"]) == 0
+    )
+    assert "mean velocity" in capsys.readouterr().out
+    ds = ensemble.open_dataset(out)
+    assert list(ds["thermal.seed"].values) == [3, 4, 5, 6]
+    scn = scenario.load(str(path))
+    runs = [runner.run(scn.with_overrides({"thermal.seed": s})) for s in (3, 4, 5, 6)]
+    assert np.array_equal(ds["trajectory_position"].values, np.array([r.position for r in runs]))
+    stats = ensemble.statistics(runs[0].t, np.array([r.position for r in runs]), np.array([r.quaternion for r in runs]))
+    for name, value in stats.items():
+        assert np.allclose(ds[name].values, value, rtol=1e-12, atol=0), name
+    assert stats["orientation_correlation"][-1].min() < 0.99  # the noise turned them
+    assert cli.main(["plot", str(out), "-o", str(tmp_path / "ens.png")]) == 0 and (tmp_path / "ens.png").stat().st_size
+    code = cli.main(["ensemble", "fig4_k2", "-n", "4", "-o", str(tmp_path / "cold.zarr"), "-q"])
+    assert code == 2 and "thermal" in capsys.readouterr().err
+
+
+def test_active_and_thermal_mean_is_the_deterministic_motion():
+    """A swimming Quadroar (the paper's k = 2 gait, four periods) with thermal noise: the replicas' mean
+    displacement equals the noiseless one within its standard error (the noise is a fifth of the motion,
+    the attitude decorrelating by 0.5 % over the run); the control: a motion 10 % shorter is rejected."""
+    program = Continuous.from_k(omega=2 * np.pi, s0=2.5, k=2)
+    t = np.array([0.0, 4.0])
+    cold = analytic.integrate(SWIMMER, program, t).position[-1]
+    M = brownian.Dynamics(SWIMMER).mobility(np.zeros(3), IDENTITY, np.zeros(5))
+    kT = (0.2 * np.linalg.norm(cold)) ** 2 / (2 * np.trace(M[:3, :3]) * t[-1])
+    trajs = ensemble(2000, program, steps=64, kT=kT).advance(t)
+    moves = np.array([tr.position[-1] for tr in trajs])
+    mean, se = moves.mean(axis=0), moves.std(axis=0, ddof=1) / np.sqrt(len(moves))
+    assert kT * np.trace(M[3:, 3:]) * t[-1] < 0.01  # the attitude barely decorrelates
+    assert np.all(np.abs(mean - cold) < SIGMAS * se), (mean, cold, se)
+    assert np.any(np.abs(mean - 0.9 * cold) > SIGMAS * se)

@@ -295,7 +295,7 @@ def test_every_gallery_file_runs_in_both_backends(path, tmp_path, capsys):
     scn = scenario.from_dict(data, str(path))
     # short runs, before any wall is reached (the analytic solver has no contact): two body-link periods
     # of a continuous program, the first few phases of a pulsed one
-    if data["program"]["kind"] == "continuous":
+    if data["program"]["kind"] in ("continuous", "hold"):
         data["duration"] = {"periods": 2}
     else:
         data["duration"] = {
@@ -306,7 +306,9 @@ def test_every_gallery_file_runs_in_both_backends(path, tmp_path, capsys):
     short = tmp_path / path.name
     short.write_text(yaml.safe_dump(data))
     results = {}
-    for backend in ("analytic", "mujoco"):
+    # MuJoCo refuses thermal noise near walls (mj.thermal.NEAR_WALLS): the analytic backend alone there
+    hot_walls = "thermal" in data and scn.has_walls
+    for backend in ("analytic",) if hot_walls else ("analytic", "mujoco"):
         out = tmp_path / f"{backend}.npz"
         code = cli.main(["run", str(short), "--backend", backend, "--out", str(out), "-q"])
         err = capsys.readouterr().err
@@ -314,7 +316,7 @@ def test_every_gallery_file_runs_in_both_backends(path, tmp_path, capsys):
         with np.load(out) as z:
             assert np.isfinite(z["position"]).all() and np.isfinite(z["quaternion"]).all()
             results[backend] = z["position"].copy()
-    if "analytic" in results:
+    if "analytic" in results and "thermal" not in data:  # thermal noise: each backend's own realisation
         size = max(np.ptp(results["analytic"], axis=0).max(), PAPER.a)
         assert np.abs(results["mujoco"] - results["analytic"]).max() < 0.02 * size
 

@@ -244,3 +244,13 @@ def test_signals_during_render_leave_no_file_and_no_ffmpeg(tmp_path, backend, si
     assert sorted(p.name for p in tmp_path.iterdir()) == []
     psutil.wait_procs(children, timeout=10)
     assert not any(c.is_running() and c.status() != psutil.STATUS_ZOMBIE for c in children)
+
+
+def test_every_program_kind_has_an_overlay_label():
+    """The overlay's program line for each kind (a Fourier or held program used to raise AttributeError)."""
+    from quadroar_mj import rendering
+    from quadroar_mj.programs import Continuous, Fourier, Hold
+
+    assert "continuous" in rendering.labels_for(Continuous.from_k(omega=1.0, s0=1.0, k=2))(0.0)
+    assert "fourier" in rendering.labels_for(Fourier(omega=1.0, s_mean=1.0, s_cos=(0.5,)))(0.0)
+    assert "held: s = 0.5" in rendering.labels_for(Hold(s=0.5))(0.0)

@@ -51,3 +51,8 @@ def test_bench_cold_runs_small():
 def test_bench_walls_runs_small():
     out = run(str(SCRIPTS / "bench_walls.py"), "--periods", "5", "--repeat", "1")
     assert "wall_headon" in out and "analytic, wall_slide" in out
+
+
+def test_thermal_steering_runs_small():
+    out = run(str(SCRIPTS / "thermal_steering.py"), "--episodes", "1", timeout=900)
+    assert "| 1 um | 10 Hz |" in out and "| 100 um | 100 Hz |" in out

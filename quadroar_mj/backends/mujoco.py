@@ -57,7 +57,10 @@ class MuJoCo(Backend):
         return drag.compiled(scn.fluid(), scn.mujoco.drag)
 
     def prepare(self, scn):
-        from ..mj import native
+        from ..mj import native, thermal
+
+        if scn.thermal is not None and scn.has_walls:
+            raise ScenarioError("thermal", thermal.NEAR_WALLS, scn.source)
 
         if scn.mujoco.drag in ("plugin", "native"):
             try:

@@ -14,12 +14,28 @@ import threading
 import warnings
 
 from .. import __version__, scenario
-from . import common, compare, demo, figures, follow, gallery, optimize, plot, render, run, scale, signals, sweep, view
+from . import (
+    common,
+    compare,
+    demo,
+    ensemble,
+    figures,
+    follow,
+    gallery,
+    optimize,
+    plot,
+    render,
+    run,
+    scale,
+    signals,
+    sweep,
+    view,
+)
 from .common import EXIT_USAGE, CommandError, UsageError
 from .signals import Interrupt, Terminated
 
 #: The commands, in the order of the help text.
-COMMANDS = (run, render, view, plot, figures, compare, optimize, sweep, follow, scale, gallery, demo)
+COMMANDS = (run, render, view, plot, figures, compare, optimize, sweep, ensemble, follow, scale, gallery, demo)
 
 __all__ = ["main", "build_parser", "COMMANDS", "EXIT_USAGE", "UsageError", "CommandError"]
 

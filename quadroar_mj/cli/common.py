@@ -56,6 +56,9 @@ SAVED._add_action(next(a for a in SCENARIO._actions if a.dest == "set"))  # the 
 
 QUIET = _parent()
 QUIET.add_argument("--quiet", "-q", action="store_true", help="no progress bar or log lines")
+#: sweep and ensemble: the local cluster's size.
+WORKERS = _parent()
+WORKERS.add_argument("--workers", type=int, default=None, help="local worker processes (default: the machine's cores)")
 BACKEND = _parent()
 BACKEND.add_argument(
     "--backend",
@@ -285,3 +288,16 @@ def scenario_dir() -> Path:
     from ..paths import SCENARIOS
 
     return SCENARIOS
+
+
+def store(args) -> Path:
+    """-o of sweep and ensemble: a folder ending in .zarr whose parent exists (a name of its own for a dry
+    run)."""
+    if args.out is None and not args.dry_run:
+        raise UsageError("-o/--out is required (a folder ending in .zarr), unless --dry-run")
+    out = Path(args.out or "dry-run.zarr")
+    if out.suffix != ".zarr":
+        raise UsageError(f"-o {args.out}: expected a folder name ending in .zarr")
+    if not out.parent.is_dir():
+        raise UsageError(f"-o {args.out}: the folder {str(out.parent)!r} does not exist; create it first")
+    return out

@@ -67,7 +67,8 @@ def main(args) -> int:
 
 
 def _sweep(args, out: Path, reporter: common.Reporter) -> int:
-    """plot SWEEP.zarr: maps of a recorded quantity over two of the sweep's axes."""
+    """plot SWEEP.zarr: maps of a recorded quantity over two of the sweep's axes; an ensemble's store
+    (quadroar ensemble): its mean-square displacement and orientation correlation."""
     from .. import plots, sweeps
 
     if args.set:
@@ -80,9 +81,17 @@ def _sweep(args, out: Path, reporter: common.Reporter) -> int:
     except (OSError, ValueError, KeyError) as err:
         raise common.UsageError(f"{args.scenario}: not a sweep's store ({common.one_line(err)})") from None
     try:
-        fig = plots.atlas(
-            ds, var=args.var or "mean_velocity", component=args.component or "norm", x=args.x, y=args.y, over=args.over
-        )
+        if "msd" in ds:  # an ensemble's store (quadroar ensemble): its statistics
+            fig = plots.ensemble(ds)
+        else:
+            fig = plots.atlas(
+                ds,
+                var=args.var or "mean_velocity",
+                component=args.component or "norm",
+                x=args.x,
+                y=args.y,
+                over=args.over,
+            )
     except ValueError as err:
         raise common.UsageError(str(err)) from None
     with common.writing("-o", out):

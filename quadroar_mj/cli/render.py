@@ -47,10 +47,12 @@ def add(sub) -> None:
 
 def main(args) -> int:
     reporter = common.Reporter(args.quiet)
-    backend = args.backend or DEFAULT_BACKEND
     out = common.check_file("-o", args.out, (".mp4", ".gif"))
     saved = common.load_saved(args)
     scn = saved[0] if saved is not None else common.load(args)
+    # Brownian dynamics near walls: the backend that runs it there (runner.default_backend's)
+    near = scn.thermal is not None and scn.has_walls
+    backend = args.backend or (runner.default_backend(scn) if near else DEFAULT_BACKEND)
     try:
         t = rendering.frame_times(scn, fps=args.fps, speed=args.speed, max_frames=args.max_frames, names=OPTIONS)
     except ValueError as err:

@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import os
 import sys
-from pathlib import Path
 
 from . import common
 from .signals import Terminated
 
 
 def add(sub) -> None:
-    cmd = sub.add_parser("sweep", help="run a parameter survey on Dask and write it to Zarr", parents=[common.QUIET])
+    cmd = sub.add_parser(
+        "sweep", help="run a parameter survey on Dask and write it to Zarr", parents=[common.QUIET, common.WORKERS]
+    )
     cmd.add_argument("sweep", help="sweep YAML file, or a gallery sweep's name (scenarios/sweeps/)")
     cmd.add_argument("-o", "--out", help="output store, a folder ending in .zarr (required unless --dry-run)")
-    cmd.add_argument("--workers", type=int, default=None, help="local worker processes (default: the machine's cores)")
     cmd.add_argument(
         "--scheduler", default=None, metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786"
     )
@@ -29,7 +29,7 @@ def main(args) -> int:
     reporter = common.Reporter(args.quiet)
     common.sweep_libraries()
     plan = sweeps.load(sweeps.resolve(args.sweep))
-    out = _store(args)
+    out = common.store(args)
     if args.workers is not None and args.workers < 1:
         raise common.UsageError(f"--workers {args.workers}: expected at least 1")
     workers = args.workers or os.cpu_count() or 1
@@ -63,15 +63,3 @@ def main(args) -> int:
         f"already done, in {report.seconds:.1f} s -> {out}"
     )
     return 0
-
-
-def _store(args) -> Path:
-    """-o: a folder ending in .zarr whose parent exists (a name of its own for a dry run)."""
-    if args.out is None and not args.dry_run:
-        raise common.UsageError("-o/--out is required (a folder ending in .zarr), unless --dry-run")
-    out = Path(args.out or "dry-run.zarr")
-    if out.suffix != ".zarr":
-        raise common.UsageError(f"-o {args.out}: expected a folder name ending in .zarr")
-    if not out.parent.is_dir():
-        raise common.UsageError(f"-o {args.out}: the folder {str(out.parent)!r} does not exist; create it first")
-    return out

@@ -16,7 +16,7 @@ from ..scene import Scene
 from ..swimmer import Swimmer
 from . import build, drag
 from .stepper import ContactLog, controls, initial_state, pose_and_shape, prepare, qpos_of, step_python, substeps
-from .thermal import Langevin
+from .thermal import NEAR_WALLS, Langevin
 
 
 class Session:
@@ -43,6 +43,8 @@ class Session:
         )
         self.callback = drag.drag_callback(self.prepared.built, fluid)
         # thermal noise: Langevin forces every step (mj.thermal), stepped from Python
+        if thermal is not None and bounded:
+            raise ValueError(NEAR_WALLS)
         self.forces = None if thermal is None else Langevin(self.prepared.built, fluid, sw, thermal)
         self.python = self.prepared.built.drag == "callback" or self.forces is not None
         if self.callback is not None and not self.python:

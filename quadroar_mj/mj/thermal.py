@@ -6,9 +6,15 @@ With matched inertia a step relaxes the disks' velocities to the drag's in about
 moves as the overdamped Euler-Maruyama step does: its pose increments have covariance 2 kT M dt with
 M = (J^T R J)^-1 (brownian.py), the servos absorbing the noise on the shape. Over many steps the displacement
 is that whatever the masses (the velocity's relaxation sums to one), so the long-time diffusion is exact.
-As in the analytic backend the thermal drift kT div M is added where M depends on the pose (near walls), as
-the generalised force A kT div M on the frame (its random finite difference, brownian.Dynamics), and a
-constant external force acts at its body offset. The walls are MuJoCo's contacts, as without noise.
+A constant external force acts at its body offset (a generalised force on the frame), with or without
+noise, near walls too.
+
+Not near walls with noise (NEAR_WALLS): there the matched inertia, a scalar per disk matched to the mean of
+its extreme resistances, leaves the stiff normal mode of a disk in a wall's film nearly undamped (a
+step's velocity gain near 2 where the normal resistance dominates). Under white forces that mode rings, and
+the swimmer is hot at the wall. Measured on the gallery's `sediment`: a mean rim gap of 2.4 a against the
+analytic backend's 0.68 a, where its Gibbs-Boltzmann distribution is checked. Short-time increments there
+are right (2 kT M tau at half a radius); the equilibrium is not.
 """
 
 from __future__ import annotations
@@ -24,6 +30,12 @@ from ..swimmer import Swimmer
 from . import build, drag
 from .stepper import pose_and_shape
 
+#: Why a MuJoCo run refuses thermal noise near walls (module docstring).
+NEAR_WALLS = (
+    "MuJoCo's thermal noise near walls is not right yet: its matched inertia leaves a disk's normal mode in "
+    "a wall's film undamped and the swimmer hot at the wall (docs/thermal.md); run it with --backend analytic"
+)
+
 
 class Langevin:
     """The per-step forces of a thermal MuJoCo run (xfrc_applied, set by ``apply`` before each mj_step)."""
@@ -35,7 +47,6 @@ class Langevin:
         swimmer: Swimmer,
         thermal: brownian.Thermal | None,
         external: brownian.External | None = None,
-        drift: bool = True,
     ):
         m = built.model
         self.built, self.fluid = built, fluid
@@ -46,26 +57,19 @@ class Langevin:
         self.kT = thermal.kT if thermal is not None else 0.0
         self.rng = np.random.default_rng(thermal.seed if thermal is not None else 0)
         self.external = external
-        self.dyn = brownian.Dynamics(swimmer, fluid, kT=self.kT, drift=drift)
-        self.drifts = drift and self.kT > 0 and not self.dyn.shape_only
+        if self.kT > 0 and not brownian.Dynamics(swimmer, fluid).shape_only:
+            raise ValueError(NEAR_WALLS)
 
     def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Set the step's forces at the current state (its kinematics computed here)."""
         mujoco.mj_kinematics(m, data)
         data.xfrc_applied[:] = 0.0
-        n = len(self.disks.names)
-        noise = self.rng.standard_normal(6 * n + 6)
         if self.kT > 0:
-            self._noise(m, data, noise[: 6 * n])
-        if self.drifts or self.external is not None:
-            x, q, shape = (row[0] for row in pose_and_shape(self.built, np.asarray(data.qpos)[None]))
+            self._noise(m, data, self.rng.standard_normal(6 * len(self.disks.names)))
+        if self.external is not None:
+            x, q, _ = (row[0] for row in pose_and_shape(self.built, np.asarray(data.qpos)[None]))
             Q = np.asarray(data.xmat[self.root]).reshape(3, 3)  # the frame's attitude
-            body = np.zeros(6)
-            if self.drifts:
-                A, _ = self.dyn.system(x, q, shape, np.zeros(5))
-                body += A @ (self.kT * self.dyn.divergence(x, q, shape, noise[6 * n :]))
-            if self.external is not None:
-                body += self.external.wrench(lie.quat_to_matrix(q))
+            body = self.external.wrench(lie.quat_to_matrix(q))
             self._add(data, np.array([self.root]), x[None], (Q @ body[:3])[None], (Q @ body[3:])[None])
 
     def _noise(self, m, data, w) -> None:
