@@ -522,6 +522,14 @@ def test_ensemble_command_dataset_statistics_and_plot(tmp_path, capsys):
     assert cli.main(["plot", str(out), "-o", str(tmp_path / "ens.png")]) == 0 and (tmp_path / "ens.png").stat().st_size
     code = cli.main(["ensemble", "fig4_k2", "-n", "4", "-o", str(tmp_path / "cold.zarr"), "-q"])
     assert code == 2 and "thermal" in capsys.readouterr().err
+    code = cli.main(["ensemble", "sediment", "-n", "100000", "-o", str(tmp_path / "huge.zarr"), "-q"])
+    err = capsys.readouterr().err
+    assert (
+        code == 2
+        and "replicas:" in err
+        and len(err.strip().splitlines()) == 1
+        and not (tmp_path / "huge.zarr").exists()
+    )
 
 
 def test_active_and_thermal_mean_is_the_deterministic_motion():

@@ -34,6 +34,7 @@ def main(args) -> int:
     if args.first_seed < 0:
         raise common.UsageError(f"--first-seed {args.first_seed}: expected a seed of at least 0")
     scn = common.load(args)  # checked before the cluster starts: exit 2 naming the key
+    ensemble.check(scn, args.replicas, args.backend)
     workers = args.workers or os.cpu_count() or 1
     reporter.log(f"ensemble: {args.replicas} replicas of {args.scenario} on {workers} local worker processes -> {out}")
     try:

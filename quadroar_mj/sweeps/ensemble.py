@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import lie, scenario
+from .. import lie, runner, scenario
 from ..scenario import ScenarioError
 from .execute import sweep
 from .store import open_dataset
@@ -52,6 +52,25 @@ def statistics(t: np.ndarray, position: np.ndarray, quaternion: np.ndarray) -> d
     }
 
 
+def check(scn: scenario.Scenario, replicas, backend: str | None = None) -> None:
+    """Whether an ensemble of the scenario can run: thermal noise, a count of replicas from 2 to
+    MAX_REPLICAS, at most scenario.MAX_SAMPLES samples in all (unless output.allow_large), and one replica
+    within the backend's guards (runner.check_size); ScenarioError naming the key otherwise."""
+    if scn.thermal is None:
+        raise ScenarioError("thermal", "an ensemble needs thermal noise: set thermal.kT", scn.source)
+    if isinstance(replicas, bool) or not isinstance(replicas, int) or not 2 <= replicas <= MAX_REPLICAS:
+        raise ScenarioError("replicas", f"expected an integer from 2 to {MAX_REPLICAS}, got {replicas!r}")
+    samples = replicas * scn.sample_times().size  # the trajectories the store keeps: the run's guard, in all
+    if samples > scenario.MAX_SAMPLES and not scn.allow_large:
+        raise ScenarioError(
+            "replicas",
+            f"{replicas} replicas of {samples // replicas} samples are {samples:.3g} samples in all; at most "
+            f"{scenario.MAX_SAMPLES:.0e}: fewer replicas or samples{scenario.ALLOW}",
+            scn.source,
+        )
+    runner.check_size(scn, backend or runner.default_backend(scn))
+
+
 def run(
     base: str | os.PathLike,
     replicas: int,
@@ -67,10 +86,7 @@ def run(
     engine into the Zarr store `out`, add their statistics, and return the Dataset. ScenarioError naming
     the key for a scenario without thermal noise or a bad count."""
     scn = scenario.load(str(base), dict(overrides or {}))
-    if scn.thermal is None:
-        raise ScenarioError("thermal", "an ensemble needs thermal noise: set thermal.kT", scn.source)
-    if isinstance(replicas, bool) or not isinstance(replicas, int) or not 2 <= replicas <= MAX_REPLICAS:
-        raise ScenarioError("replicas", f"expected an integer from 2 to {MAX_REPLICAS}, got {replicas!r}")
+    check(scn, replicas, backend)
     seeds = list(range(first_seed, first_seed + replicas))
     sweep(
         str(base),
