@@ -17,6 +17,7 @@ nav:
   - MuJoCo plugin: plugin.md
   - Walls and contact: walls.md
   - Thermal noise: thermal.md
+  - The flow it drives: flow.md
   - Stokes flow: stokes.md
   - Strokes: strokes.md
   - Parameter sweeps: sweeps.md

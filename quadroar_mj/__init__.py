@@ -10,6 +10,7 @@ The public API (README, "From Python")::
     traj.save("fig8.npz")                          # .npz or .csv; qm.Trajectory.load reads them back
     qm.render(scn, "fig8.mp4", max_frames=200)     # or a Trajectory; offscreen, .mp4 or .gif
     fig = qm.plot("fig8.npz")                      # a matplotlib figure of a saved run (or a scenario)
+    u = qm.flow(scn, 2.5, points)                  # the fluid velocity (P, 3) at points (P, 3) at t = 2.5
     ds = qm.sweep("fig4_k2", "k2.zarr", axes={"geometry.b": [4, 5, 6]})   # an xarray Dataset (Dask, Zarr)
 
 Names are imported on first use, so that ``import quadroar_mj`` stays cheap (and imports no mujoco).
@@ -32,6 +33,8 @@ _API = {
     "Scene": ("scene", "Scene"),
     "render": ("rendering", "video"),
     "plot": ("trajectory_plots", "plot"),
+    "flow": ("flowfield", "flow"),
+    "flow_snapshot": ("flowfield", "snapshot"),
     "optimize": ("optimizer", "optimize"),
     "sweep": ("sweeps", "sweep"),
     "open_sweep": ("sweeps", "open_dataset"),

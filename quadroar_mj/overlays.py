@@ -1,5 +1,5 @@
 """What a video adds to the MuJoCo scene: the swimmer's trail, each wall's normal, a mark where a disk
-touches a wall, and the tracking camera that keeps every disk in the frame.
+touches a wall, passive tracers in the flow, and the tracking camera that keeps every disk in the frame.
 
 Decorations are geoms appended to the renderer's mjvScene after update_scene (they are drawn, not
 simulated). On Mesa's software renderer every transparent geom has a cost, so there are few of them.
@@ -121,6 +121,37 @@ class WallMarks:
         if self.force[i] > 0:
             text += f", contact force {self.force[i]:.3g}"
         return text
+
+
+#: Tracers seeded above and below the cloud's middle (world x3 at the start): two colours.
+TRACER_RGBA = (np.array([0.95, 0.35, 0.2, 1.0], np.float32), np.array([0.2, 0.6, 1.0, 1.0], np.float32))
+
+
+@dataclasses.dataclass
+class Tracers:
+    """Passive tracers' positions (frames, P, 3), drawn as small spheres coloured by where each started,
+    above or below the cloud's middle (world x3): the mixing of the two shows in the video."""
+
+    positions: np.ndarray
+    a: float
+
+    def __post_init__(self):
+        start = self.positions[0]
+        side = start[:, 2] - np.nanmean(start[:, 2])
+        self.side = (side > 0).astype(int)
+
+    @property
+    def count(self) -> int:
+        return self.positions.shape[1]
+
+    def draw(self, scene, i: int) -> None:
+        import mujoco
+
+        sphere = mujoco.mjtGeom.mjGEOM_SPHERE
+        size = np.full(3, 0.12 * self.a)
+        for p, side in zip(self.positions[min(i, len(self.positions) - 1)], self.side, strict=True):
+            if np.isfinite(p).all() and _add(scene, sphere, size, p, np.eye(3), TRACER_RGBA[side]) is None:
+                return
 
 
 def _frame_along(z: np.ndarray) -> np.ndarray:

@@ -119,6 +119,7 @@ class Replay:
         labels: Callable[[float], str] | None = None,
         period: float = 1.0,
         scene="free",
+        tracers: np.ndarray | None = None,
     ):
         import mujoco
 
@@ -135,7 +136,11 @@ class Replay:
         m.vis.global_.offheight = max(m.vis.global_.offheight, preset.height)
         self.model, self.data = m, mujoco.MjData(m)
         self.traj, self.swimmer, self.preset, self.trail = traj, swimmer, preset, trail
-        self.renderer = mujoco.Renderer(m, preset.height, preset.width, max_geom=2000 + overlays.TRAIL_SEGMENTS + 16)
+        self.tracers = None if tracers is None else overlays.Tracers(np.asarray(tracers, float), swimmer.a)
+        extra = 0 if self.tracers is None else self.tracers.count
+        self.renderer = mujoco.Renderer(
+            m, preset.height, preset.width, max_geom=2000 + overlays.TRAIL_SEGMENTS + 16 + extra
+        )
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = preset.shadows
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = preset.reflections
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = preset.skybox
@@ -189,6 +194,8 @@ class Replay:
             overlays.trail(self.renderer.scene, points, self.preset.trail_width)
         if self.marks is not None:
             self.marks.draw(self.renderer.scene, i, traj.position[i], self.swimmer.a, self.skin)
+        if self.tracers is not None:
+            self.tracers.draw(self.renderer.scene, i)
         image = self.renderer.render()
         lines = [f"t = {traj.t[i] / self.period:8.2f} T"]
         if self.labels is not None:
@@ -355,9 +362,11 @@ def encode(
     trail: str = "recent",
     fps: float = 30.0,
     progress=None,
+    tracers: np.ndarray | None = None,
 ):
     """Render the frames of traj (one per sample) in scn's scene and encode them to path (.mp4 or .gif),
-    atomically, with the trajectory's provenance as the video's comment; returns the frame count."""
+    atomically, with the trajectory's provenance as the video's comment; returns the frame count.
+    tracers: their positions (frames, P, 3) at the frames (tracers.advect), drawn as small spheres."""
     import json
 
     from .trajectory import atomic_output
@@ -374,6 +383,7 @@ def encode(
         labels=labels_for(scn.program),
         period=scn.program.period,
         scene=scn.scene,
+        tracers=tracers,
     )
     keys = ("quadroar_mj", "backend", "backend_settings", "scenario", "scenario_source", "provenance")
     comment = json.dumps({k: traj.metadata.get(k) for k in keys})
@@ -405,10 +415,13 @@ def video(
     max_frames: int = 0,
     progress: Callable[[float], None] | None = None,
     log: Callable[[str], None] | None = None,
+    tracers: int = 0,
 ) -> int:
     """Render a scenario (run in ``backend`` at the frame times) or a trajectory (resampled at them; its
     scenario from its metadata, or ``scenario``) to an .mp4 or .gif video, offscreen; returns the frame
-    count. Works from a process that has already imported mujoco (ensure_gl)."""
+    count. tracers: that many passive tracers about the swimmer, advected by the scenario's flow
+    (tracers.py: the analytic solver's swimmer, whichever backend renders). Works from a process that has
+    already imported mujoco (ensure_gl)."""
     from . import runner
     from .scenario import Scenario, loads
     from .trajectory import Trajectory
@@ -441,7 +454,14 @@ def video(
         trail=trail,
         fps=fps,
         progress=None if progress is None else (lambda k: progress(k / n)),
+        tracers=_tracer_paths(scn, traj.t, tracers) if tracers else None,
     )
+
+
+def _tracer_paths(scn, t, count):
+    from . import tracers
+
+    return tracers.paths(scn, t, count)
 
 
 def ensure_gl(log: Callable[[str], None] | None = None) -> str:

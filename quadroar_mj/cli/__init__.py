@@ -20,6 +20,7 @@ from . import (
     demo,
     ensemble,
     figures,
+    flow,
     follow,
     gallery,
     optimize,
@@ -35,7 +36,7 @@ from .common import EXIT_USAGE, CommandError, UsageError
 from .signals import Interrupt, Terminated
 
 #: The commands, in the order of the help text.
-COMMANDS = (run, render, view, plot, figures, compare, optimize, sweep, ensemble, follow, scale, gallery, demo)
+COMMANDS = (run, render, view, plot, flow, figures, compare, optimize, sweep, ensemble, follow, scale, gallery, demo)
 
 __all__ = ["main", "build_parser", "COMMANDS", "EXIT_USAGE", "UsageError", "CommandError"]
 

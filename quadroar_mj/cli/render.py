@@ -14,6 +14,11 @@ OPTIONS = {"fps": "--fps", "speed": "--speed", "max_frames": "--max-frames"}
 DEFAULT_BACKEND = next(name for name, backend in runner.BACKENDS.items() if backend.contact)
 
 
+#: The most tracers a video draws (tracers.MAX_TRACERS, which a test holds equal: importing the flow's
+#: modules here would slow every command's start).
+MAX_TRACERS = 5000
+
+
 def add(sub) -> None:
     cmd = sub.add_parser(
         "render",
@@ -42,6 +47,13 @@ def add(sub) -> None:
     cmd.add_argument("--fps", type=float, default=30.0, help="video frame rate (default 30)")
     cmd.add_argument("--speed", type=float, default=1.0, help="body-link periods per video second (default 1)")
     cmd.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (default: all)")
+    cmd.add_argument(
+        "--tracers",
+        type=int,
+        default=0,
+        help=f"passive tracers about the swimmer, advected by the scenario's flow (the analytic solver's swimmer; "
+        f"at most {MAX_TRACERS}; default 0)",
+    )
     cmd.set_defaults(func=main)  # not backend=: the option's action is shared with the other commands
 
 
@@ -57,6 +69,10 @@ def main(args) -> int:
         t = rendering.frame_times(scn, fps=args.fps, speed=args.speed, max_frames=args.max_frames, names=OPTIONS)
     except ValueError as err:
         raise common.UsageError(str(err)) from None
+    if not 0 <= args.tracers <= MAX_TRACERS:
+        raise common.UsageError(f"--tracers {args.tracers}: expected from 0 to {MAX_TRACERS}")
+    if args.tracers and scn.external is not None:
+        raise common.UsageError("--tracers: the flow of a swimmer under an external force is not modelled yet")
     try:
         rendering.ensure_gl(log=None if args.quiet else reporter.log)
     except rendering.RenderError as err:
@@ -70,6 +86,15 @@ def main(args) -> int:
             f"{_run_estimate(scn, backend, t)}"
         )
         traj = common.simulate(scn, backend, reporter, t=t)
+    paths = None
+    if args.tracers:
+        from .. import tracers
+
+        with reporter.progress(f"tracers ({args.tracers}, {scn.fluid_model})") as update:
+            try:
+                paths = tracers.paths(scn, traj.t, args.tracers, progress=update)
+            except ValueError as err:
+                raise common.CommandError(f"--tracers: {common.one_line(err)}") from None
     preset = rendering.PRESETS[args.preset]
     start = time.perf_counter()
     with reporter.progress(f"render {out.name}") as update:
@@ -83,6 +108,7 @@ def main(args) -> int:
                 trail=args.trail,
                 fps=args.fps,
                 progress=lambda n: update(n / traj.t.size),
+                tracers=paths,
             )
         except rendering.RenderError as err:
             if Interrupt.requested:  # Ctrl-C from a terminal reaches ffmpeg too, which then fails the write

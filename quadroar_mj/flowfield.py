@@ -1,0 +1,393 @@
+"""The flow the swimmer drives: the fluid velocity anywhere, at any instant, for every fluid model.
+
+Every model's flow is the single layer of a force density on the disks (quadroar_mj.fluids.stokes),
+
+    u(x) = sum_n int_{D_n} G(x, y) f_n(y) dA_y,
+
+with G the Stokeslet in free space and Blake's Green's function of the no-slip walls near them (the
+Stokeslet plus its images, fluids.stokes.images), and on each disk f_n = sum_{alpha, i} c_{n alpha i}
+e_alpha P_i(xi, eta) / sqrt(1 - rho^2), the Stokes model's basis. Where the densities come from:
+
+- ``stokes``: its own Galerkin solution at the instant's poses and twists, c = A^-1 B xi, every
+  interaction included: the velocity meets no slip on every disk to the solver's accuracy.
+- every other model (``free_space``, ``oseen``, ``plane_walls``, ``disk_walls``): each disk carries the
+  density of an isolated disk (exact, degree 1) whose wrench on the fluid is the model's, R xi. Its point
+  force, torque and stresslet are the model's wrench and the isolated disk's first moment; the flow is
+  that of these densities, no slip on each disk to within what the model leaves out (the other disks' flow
+  at it; the walls' reflections for the isolated models), and zero on the walls (Blake's kernel).
+
+The velocity on a disk is exact for the disk's own part (the mapping property of the disk: a density of
+degree d gives a velocity polynomial of degree d on the disk, ``discretization.self_block``'s
+coefficients); everything else is a product rule on each disk (Gauss in v = sqrt(1 - rho^2), trapezoidal
+in the angle), refined as the point nears the disk or its image: seven rules from 48 to 196,608 points,
+each serving the points beyond its REACH. The velocity is within 1e-8 of the largest velocity at every
+point 0.025 a or more from every disk (and its images); nearer, the finest rule's error grows (1e-5 at
+0.0125 a, 1e-3 at 0.001 a), and on the disk it is exact again. Points behind a wall get NaN.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import functools
+import math
+import os
+
+import numpy as np
+
+from . import analytic, jit, resistance, runner
+from .fluids.stokes import discretization, images, near_wall, wall_rules
+from .fluids.stokes.solver import Solver
+from .scenario import Scenario, ScenarioError
+from .trajectory import Trajectory
+
+#: The rules' levels: level L is the product rule of 4 2^L radial x 12 2^L angular points on a disk, and
+#: serves the points at least REACH[L] radii from the disk (the finest, LEVELS - 1, every point nearer).
+#: Measured on the Stokes densities of the swimmer's disks (degrees 2 and 4) against level 9: within 1e-8 of
+#: the largest velocity at each reach (1e-10 to 4e-8 at 6.4, 1.6, 0.8, ..., 0.05 a; tests/test_flow.py).
+REACH = (4.5, 1.3, 0.5, 0.2, 0.1, 0.05, 0.025)
+LEVELS = len(REACH)
+
+
+#: A point within ON_DISK a of a disk's plane, inside its rim, is on the disk: its own part is exact there.
+ON_DISK = 1e-9
+
+
+def level_points(level: int) -> tuple[int, int]:
+    """(radial, angular) of a level's product rule (discretization.disk_rule)."""
+    return 4 << level, 12 << level
+
+
+@functools.cache
+def level_rule(level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The level's rule (xi, eta, w) on the unit disk, cached."""
+    return discretization.disk_rule(*level_points(level))
+
+
+def rule_level(distance: np.ndarray, refine: int = 0) -> np.ndarray:
+    """The level of the rule for points `distance` radii from a disk: the coarsest whose REACH they are
+    within, plus refine (a check's finer rules)."""
+    d = np.asarray(distance, dtype=float)
+    return np.searchsorted(-np.asarray(REACH), -d, side="left").clip(0, LEVELS - 1) + refine
+
+
+def disk_distance(points: np.ndarray, centre, normal, a: float) -> tuple[np.ndarray, np.ndarray]:
+    """(distance (P,) from each point to the disk, the flat set of radius a; height (P,) along its normal)."""
+    d = points - centre
+    h = d @ normal
+    rho = np.linalg.norm(d - h[:, None] * normal, axis=1)
+    out = np.where(rho <= a, np.abs(h), np.hypot(np.maximum(rho - a, 0.0), h))
+    return out, h
+
+
+@jit.kernel(fastmath=jit.REASSOC)
+def _stokeslets(points, X, F, inv8pimu, out):
+    """out (P, 3) += sum_q S(x_p - X_q) F_q, the free-space Stokeslet (1/r + r r^T/r^3) / (8 pi mu)."""
+    for p in range(points.shape[0]):
+        x0, x1, x2 = points[p, 0], points[p, 1], points[p, 2]
+        u0 = u1 = u2 = 0.0
+        for q in range(X.shape[0]):
+            d0, d1, d2 = x0 - X[q, 0], x1 - X[q, 1], x2 - X[q, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            ir = 1.0 / math.sqrt(r2)
+            dot = (d0 * F[q, 0] + d1 * F[q, 1] + d2 * F[q, 2]) * ir * ir
+            u0 += (F[q, 0] + d0 * dot) * ir
+            u1 += (F[q, 1] + d1 * dot) * ir
+            u2 += (F[q, 2] + d2 * dot) * ir
+        out[p, 0] += u0 * inv8pimu
+        out[p, 1] += u1 * inv8pimu
+        out[p, 2] += u2 * inv8pimu
+
+
+@jit.kernel(fastmath=jit.REASSOC)
+def _image_sum(points, X, F, inv8pimu, frames, offsets, out):
+    """out (P, 3) += the walls' image part of the velocity of point forces F_q at X_q (images.image_kernel)."""
+    W = frames.shape[0]
+    S = X.shape[0]
+    Y = np.empty((S, W, 3))
+    for q in range(S):
+        images.wall_coordinates(X[q], frames, offsets, Y[q])
+    Xp = np.empty((W, 3))
+    G = np.empty((3, 3))
+    for p in range(points.shape[0]):
+        images.wall_coordinates(points[p], frames, offsets, Xp)
+        u0 = u1 = u2 = 0.0
+        for q in range(S):
+            images.image_kernel_local(Xp, Y[q], frames, G)
+            u0 += G[0, 0] * F[q, 0] + G[0, 1] * F[q, 1] + G[0, 2] * F[q, 2]
+            u1 += G[1, 0] * F[q, 0] + G[1, 1] * F[q, 1] + G[1, 2] * F[q, 2]
+            u2 += G[2, 0] * F[q, 0] + G[2, 1] * F[q, 1] + G[2, 2] * F[q, 2]
+        out[p, 0] += u0 * inv8pimu
+        out[p, 1] += u1 * inv8pimu
+        out[p, 2] += u2 * inv8pimu
+
+
+@dataclasses.dataclass
+class Disk:
+    """One disk at an instant: centre (3,), axes (3, 3) as columns (i1, i2, i3), radius, its twist (v, w)
+    about the centre (world), and its density's coefficients c (3, K) in its axes, degree d's basis."""
+
+    centre: np.ndarray
+    axes: np.ndarray
+    radius: float
+    twist: np.ndarray
+    coefficients: np.ndarray
+    degree: int
+
+    def point_forces(self, level: int) -> tuple[np.ndarray, np.ndarray]:
+        """(X (Q, 3), F (Q, 3)): the density on the level's rule as point forces a^2 w_q f(y_q)."""
+        xi, eta, w = level_rule(level)
+        return self.points(xi, eta), self.radius**2 * w[:, None] * self.local_density(xi, eta)
+
+    def points(self, xi, eta) -> np.ndarray:
+        return self.centre + self.radius * (np.outer(xi, self.axes[:, 0]) + np.outer(eta, self.axes[:, 1]))
+
+    def local_density(self, xi, eta) -> np.ndarray:
+        """f sqrt(1 - rho^2) at the disk's points (xi, eta) (world components, (Q, 3))."""
+        return (discretization.basis_values(self.degree, xi, eta) @ self.coefficients.T) @ self.axes.T
+
+    def own_velocity(self, xi, eta, mu: float) -> np.ndarray:
+        """The velocity (Q, 3) of the disk's own density (free-space part) at its points, exactly: (a / mu)
+        times the self block's coefficients in the basis."""
+        A0 = discretization.self_block(self.degree)
+        coef = (A0 @ self.coefficients.reshape(-1)).reshape(3, -1)
+        return (self.radius / mu) * (discretization.basis_values(self.degree, xi, eta) @ coef.T) @ self.axes.T
+
+
+@dataclasses.dataclass
+class Snapshot:
+    """The flow at one instant: the disks with their densities, the viscosity, the walls (rows n, offset;
+    None in free space), the fluid model's name, the time and the swimmer's pose. velocity(points) is the
+    flow."""
+
+    disks: list[Disk]
+    mu: float
+    walls: np.ndarray | None
+    model: str
+    time: float = 0.0
+    position: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    quaternion: np.ndarray = dataclasses.field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
+
+    def velocity(self, points, *, refine: int = 0) -> np.ndarray:
+        """The fluid velocity (P, 3) at points (P, 3) (world components); NaN below a wall. refine: every
+        point's rule that many levels finer (each level doubles the points along both directions)."""
+        points = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+        out = np.zeros_like(points)
+        inv8pimu = 1.0 / (8.0 * math.pi * self.mu)
+        frames = offsets = None
+        if self.walls is not None:
+            frames = images.wall_frames(self.walls)
+            offsets = np.ascontiguousarray(self.walls[:, 3])
+        for disk in self.disks:
+            dist, h = disk_distance(points, disk.centre, disk.axes[:, 2], disk.radius)
+            on = (np.abs(h) <= ON_DISK * disk.radius) & (dist <= ON_DISK * disk.radius)
+            if on.any():
+                rel = (points[on] - disk.centre) / disk.radius
+                out[on] += disk.own_velocity(rel @ disk.axes[:, 0], rel @ disk.axes[:, 1], self.mu)
+            _sum_levels(points, ~on, rule_level(dist / disk.radius, refine), disk, _stokeslets, (inv8pimu,), out)
+            if frames is not None:
+                image = np.full(points.shape[0], np.inf)
+                for n, c in _mirrors(disk, self.walls):
+                    image = np.minimum(image, disk_distance(points, c, n, disk.radius)[0])
+                level = rule_level(image / disk.radius, refine)
+                _sum_levels(
+                    points, np.ones(len(points), bool), level, disk, _image_sum, (inv8pimu, frames, offsets), out
+                )
+        if self.walls is not None:
+            n = self.walls[:, :3] / np.linalg.norm(self.walls[:, :3], axis=1)[:, None]
+            height = points @ n.T - self.walls[:, 3] / np.linalg.norm(self.walls[:, :3], axis=1)
+            below = (height < -1e-12 * (1.0 + np.abs(self.walls[:, 3]))).any(axis=1)  # on a wall is in the fluid
+            out[below] = np.nan
+        return out
+
+    def moments(self, origin=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+        """(force (3,), first moment D (3, 3)) of the densities on the fluid: F = sum int f dA and
+        D_jk = sum int f_j (y - origin)_k dA. D's antisymmetric part is the torque (T_i = eps_ijk D_kj),
+        its symmetric traceless part the stresslet."""
+        origin = np.asarray(origin, dtype=float)
+        F, D = np.zeros(3), np.zeros((3, 3))
+        for disk in self.disks:
+            X, f = disk.point_forces(0)  # exact for these polynomial moments
+            F += f.sum(axis=0)
+            D += f.T @ (X - origin)
+        return F, D
+
+    def far_field(self, points, origin=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """The velocity of the densities' force and first moment at `origin` alone, free space: u_i = G_ij F_j
+        - d_k G_ij D_jk, the leading terms far from the swimmer (1/r and 1/r^2)."""
+        F, D = self.moments(origin)
+        r = np.asarray(points, dtype=float).reshape(-1, 3) - np.asarray(origin, dtype=float)
+        R = np.linalg.norm(r, axis=1)[:, None]
+        e = r / R
+        stokeslet = (F + e * (e @ F)[:, None]) / R
+        # d_k G_ij D_jk: (-delta_ij r_k + delta_ik r_j + delta_jk r_i) / r^3 - 3 r_i r_j r_k / r^5
+        Dk = np.einsum("jk,pk->pj", D, e)  # D_jk e_k
+        Dj = np.einsum("jk,pj->pk", D, e)  # e_j D_jk
+        tr = np.trace(D)
+        eDe = np.einsum("pj,jk,pk->p", e, D, e)[:, None]
+        grad = (-Dk + Dj + tr * e - 3.0 * e * eDe) / R**2
+        return (stokeslet - grad) / (8.0 * math.pi * self.mu)
+
+
+def _mirrors(disk: Disk, walls: np.ndarray):
+    """(normal, centre) of the disk's mirror image in each wall."""
+    for row in walls:
+        n = row[:3] / np.linalg.norm(row[:3])
+        normal = disk.axes[:, 2] - 2.0 * (disk.axes[:, 2] @ n) * n
+        yield normal, disk.centre - 2.0 * (disk.centre @ n - row[3]) * n
+
+
+def _sum_levels(points, mask, level, disk: Disk, kernel, args, out) -> None:
+    """out[mask] += the kernel's sum over the disk's point forces, each point on its level's rule; large
+    sets split over the machine's cores (the kernels release the GIL)."""
+    for L in np.unique(level[mask]):
+        pick = np.flatnonzero(mask & (level == L))
+        X, F = (np.ascontiguousarray(v) for v in disk.point_forces(int(L)))
+        P = np.ascontiguousarray(points[pick])
+        part = np.zeros((pick.size, 3))
+        work = pick.size * X.shape[0]
+        chunks = min(_WORKERS, max(1, work // 2_000_000))
+        if chunks == 1:
+            kernel(P, X, F, *args, part)
+        else:
+            cuts = np.linspace(0, pick.size, chunks + 1).astype(int)
+
+            def piece(lo, hi, P=P, X=X, F=F, part=part):
+                kernel(P[lo:hi], X, F, *args, part[lo:hi])
+
+            with concurrent.futures.ThreadPoolExecutor(chunks) as pool:
+                list(pool.map(piece, cuts[:-1], cuts[1:]))
+        out[pick] += part
+
+
+_WORKERS = max(1, min(4, os.cpu_count() or 1))
+
+
+def disk_states(scn: Scenario, position, quaternion, shape, rates):
+    """(centres (4, 3), frames (4, 3, 3), twists (4, 6), wrenches on the fluid (4, 6), R) of the swimmer at a
+    pose and shape state, world components, in the scenario's fluid."""
+    swimmer, fluid = scn.swimmer, scn.fluid()
+    pose = analytic.PoseTwist(swimmer, fluid)
+    x = np.ascontiguousarray(position, dtype=float)
+    q = np.ascontiguousarray(quaternion, dtype=float)
+    shape = np.ascontiguousarray(shape, dtype=float)
+    rates = np.ascontiguousarray(rates, dtype=float)
+    centres, frames = (v.copy() for v in pose.disks(x, q, shape))
+    Q = pose.Q.copy()
+    R = np.ascontiguousarray(fluid.resistance(centres, frames, pose.radii))
+    twist = np.empty(6)
+    if fluid.coupled:
+        body = np.empty_like(R)
+        analytic.to_body(Q, R, body)
+        resistance.twist_from_coupled(swimmer.b, swimmer.l, shape, rates, body, twist)
+    else:
+        body = np.empty_like(R)
+        for n in range(4):
+            analytic.to_body(Q, R[n], body[n])
+        resistance.twist_from_blocks(swimmer.b, swimmer.l, shape, rates, body, twist)
+    local = resistance.disk_twists(swimmer, shape, rates, twist)
+    twists = np.concatenate([local[:, :3] @ Q.T, local[:, 3:] @ Q.T], axis=1)
+    if fluid.coupled:
+        wrenches = (R @ twists.reshape(-1)).reshape(4, 6)
+    else:
+        wrenches = np.einsum("nij,nj->ni", R, twists)
+    return centres, frames, twists, wrenches, R
+
+
+def densities(scn: Scenario, centres, frames, twists, wrenches) -> list[tuple[np.ndarray, int]]:
+    """Each disk's density coefficients (3, K) and degree: the Stokes solution for ``stokes``, the isolated
+    disk's density with the model's wrench for the others (module docstring)."""
+    fluid = scn.fluid()
+    radii = np.full(4, scn.swimmer.a)
+    if fluid.name == "stokes":
+        solver = fluid.solver
+        if fluid.walls is None:
+            A, B = solver.galerkin(centres, frames, radii)
+            degrees = [solver.resolution.degree] * 4
+        else:
+            A, B = solver.galerkin(centres, frames, radii, reduce=False)
+            degrees = [_wall_degree(solver, c, f, a) for c, f, a in zip(centres, frames, radii, strict=True)]
+        c = np.linalg.solve(A, B @ twists.reshape(-1))
+        sizes = [3 * (d + 1) * (d + 2) // 2 for d in degrees]
+        if sum(sizes) != c.size:
+            raise ArithmeticError("the Stokes system's layout does not match the disks' degrees")
+        parts = np.split(c, np.cumsum(sizes)[:-1])
+        return [(p.reshape(3, -1), d) for p, d in zip(parts, degrees, strict=True)]
+    iso = Solver(fluid.mu, discretization.Resolution(1))
+    out = []
+    for n in range(4):
+        A, B = iso.galerkin(centres[n : n + 1], frames[n : n + 1], radii[:1])
+        AB = np.linalg.solve(A, B)
+        c = AB @ np.linalg.solve(B.T @ AB, wrenches[n])
+        out.append((c.reshape(3, -1), 1))
+    return out
+
+
+def _wall_degree(solver: near_wall.WallSolver, centre, frame, a) -> int:
+    """A disk's degree in the near-wall solver's system (wall_galerkin's rule)."""
+    gap, tilted, _, _ = wall_rules.nearest_wall(
+        np.ascontiguousarray(centre), np.ascontiguousarray(frame), float(a), solver.walls
+    )
+    return int(wall_rules.disk_degree(solver.resolution.degree, gap, tilted and solver.graded))
+
+
+def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.0) -> Snapshot:
+    """The flow of the scenario's swimmer at a pose and shape state (shape (5,), rates (5,))."""
+    if scn.external is not None:
+        raise ScenarioError("external", "the flow of a swimmer under an external force is not modelled yet")
+    centres, frames, twists, wrenches, _ = disk_states(scn, position, quaternion, shape, rates)
+    dens = densities(scn, centres, frames, twists, wrenches)
+    disks = [Disk(centres[n], frames[n], scn.swimmer.a, twists[n], c, d) for n, (c, d) in enumerate(dens)]
+    walls = np.array(scn.scene.walls, dtype=float) if scn.has_walls else None
+    return Snapshot(
+        disks,
+        scn.fluid().mu,
+        walls,
+        scn.fluid_model,
+        float(time),
+        np.array(position, dtype=float),
+        np.array(quaternion, dtype=float),
+    )
+
+
+def snapshot(source, t: float, *, scenario: Scenario | None = None) -> Snapshot:
+    """The flow at time t of a scenario (run by the analytic solver to t) or of a trajectory (at its
+    sample t, with the scenario from its metadata or given)."""
+    if isinstance(source, Trajectory):
+        scn = scenario or _scenario_of(source)
+        k = int(np.argmin(np.abs(source.t - t)))
+        if abs(source.t[k] - t) > 1e-9 * scn.program.period:
+            raise ValueError(f"t = {t:g} is not a sample of the trajectory (nearest {source.t[k]:g})")
+        pose = (source.position[k], source.quaternion[k])
+    else:
+        scn = source if isinstance(source, Scenario) else _load(source)
+        if not (math.isfinite(t) and t >= 0.0):
+            raise ValueError(f"t = {t!r}: expected a finite time >= 0")
+        if t > 0.0:
+            traj = runner.run(dataclasses.replace(scn, thermal=None), "analytic", t=np.array([0.0, t]))
+            if traj.t[-1] < t:
+                raise ValueError(f"the swimmer reached a wall at t = {traj.t[-1]:g}, before t = {t:g}")
+            pose = (traj.position[-1], traj.quaternion[-1])
+        else:
+            pose = (scn.position, scn.quaternion)
+    shape, rates = scn.program.shape(np.array([float(t)]))
+    return at_state(scn, *pose, shape[0], rates[0], time=t)
+
+
+def flow(source, t: float, points, *, scenario: Scenario | None = None) -> np.ndarray:
+    """The fluid velocity (P, 3) at points (P, 3) at time t, for a scenario or a trajectory (snapshot)."""
+    return snapshot(source, t, scenario=scenario).velocity(points)
+
+
+def _load(source) -> Scenario:
+    from .scenario import load
+
+    return load(str(source))
+
+
+def _scenario_of(traj: Trajectory) -> Scenario:
+    from .scenario import loads
+
+    if "scenario" not in traj.metadata:
+        raise ValueError("this trajectory has no scenario in its metadata: pass scenario=")
+    return loads(traj.metadata["scenario"], source=traj.metadata.get("scenario_source"))
