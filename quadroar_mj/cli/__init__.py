@@ -24,6 +24,7 @@ from . import (
     follow,
     gallery,
     optimize,
+    orbit,
     plot,
     render,
     run,
@@ -36,7 +37,23 @@ from .common import EXIT_USAGE, CommandError, UsageError
 from .signals import Interrupt, Terminated
 
 #: The commands, in the order of the help text.
-COMMANDS = (run, render, view, plot, flow, figures, compare, optimize, sweep, ensemble, follow, scale, gallery, demo)
+COMMANDS = (
+    run,
+    render,
+    view,
+    plot,
+    flow,
+    orbit,
+    figures,
+    compare,
+    optimize,
+    sweep,
+    ensemble,
+    follow,
+    scale,
+    gallery,
+    demo,
+)
 
 __all__ = ["main", "build_parser", "COMMANDS", "EXIT_USAGE", "UsageError", "CommandError"]
 
