@@ -40,6 +40,7 @@ __all__ = [
     "Stokes",
     "WallModel",
     "check",
+    "check_spacing",
     "make",
 ]
 
@@ -62,6 +63,14 @@ def check(name, resolution=None, *, bounded: bool) -> None:
             takers = " or ".join(n for n, c in MODELS.items() if c.takes_resolution)
             raise ParameterError("fluid.resolution", f"is a setting of fluid.model {takers}, not of {name}")
         cls.check_resolution(resolution)
+
+
+def check_spacing(name, swimmer, stroke: tuple[float, float], resolution=None, *, bounded: bool) -> None:
+    """The model's accuracy for the swimmer's closest disks over a stroke range (lo, hi): the two disks of a
+    flange 2 b apart (key geometry.b), the front and rear ones 2 (l + lo) (geometry.l), in radii
+    (FluidModel.check_spacing; ParameterError naming the key)."""
+    pairs = (("geometry.b", 2.0 * swimmer.b / swimmer.a), ("geometry.l", 2.0 * (swimmer.l + stroke[0]) / swimmer.a))
+    MODELS[name].check_spacing(pairs, resolution, bounded)
 
 
 def make(name: str, *, mu: float, walls=None, resolution: int | None = None) -> FluidModel:

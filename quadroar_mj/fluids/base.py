@@ -65,6 +65,12 @@ class FluidModel(abc.ABC):
     def check_resolution(cls, resolution: int) -> None:
         """The rule of fluid.resolution for a model that takes one (ParameterError naming it)."""
 
+    @classmethod  # noqa: B027 (a hook: only a model whose accuracy depends on the disks' spacing checks it)
+    def check_spacing(cls, pairs, resolution: int | None, bounded: bool) -> None:
+        """Whether the model is accurate for disks this close: pairs, ((key, centre distance in radii), ...)
+        for the swimmer's closest pairs over its run (key: the geometry key that sets each); ParameterError
+        naming the key (or fluid.resolution, if a finer one reaches it) otherwise."""
+
     @abc.abstractmethod
     def resistance(self, centres: np.ndarray, frames: np.ndarray, radii: np.ndarray) -> np.ndarray:
         """R for N disks: centres (N, 3), frames (N, 3, 3) with columns (i1, i2, i3) (i3 the disk

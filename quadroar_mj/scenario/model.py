@@ -77,8 +77,10 @@ class Scenario:
                 f"output.samples_per_period{ALLOW if math.isfinite(count) else ''}",
             )
         key = getattr(self.program, "stroke_key", None)  # a periodic program: its stroke over any period
+        stroke = self.program.stroke_range(0.0, math.inf)
         if key is not None:
-            self.swimmer.check_stroke(key, *self.program.stroke_range(0.0, math.inf))
+            self.swimmer.check_stroke(key, *stroke)
+        fluids.check_spacing(self.fluid_model, self.swimmer, stroke, self.fluid_resolution, bounded=self.has_walls)
         if self.has_walls:
             self._check_start()
 

@@ -37,11 +37,13 @@ the fluid's wrench on the disks is -R times their twists.
 
 from __future__ import annotations
 
+import math
+
 from ... import checks
 from ...checks import ParameterError
 from ...walls import Boundaries
 from ..base import FluidModel
-from . import discretization, near_wall, solver
+from . import discretization, near_wall, solver, wall_rules
 
 
 class Stokes(FluidModel):
@@ -74,6 +76,34 @@ class Stokes(FluidModel):
                 "fluid.resolution",
                 f"expected a polynomial degree from 1 to {discretization.MAX_DEGREE}, got {resolution!r}",
             )
+
+    @classmethod
+    def check_spacing(cls, pairs, resolution, bounded):
+        """The degree that serves two disks far from the walls (the resolution's in free space; its far
+        degree near walls) must reach the closest pair's distance (discretization.NEAR_REACH)."""
+        reach = discretization.NEAR_REACH
+        for key, distance in pairs:
+            if distance >= reach[cls._spacing_degree(resolution, bounded)] - 1e-9:
+                continue
+            top = discretization.MAX_DEGREE
+            enough = [r for r in range(1, top + 1) if reach[cls._spacing_degree(r, bounded)] <= distance + 1e-9]
+            where = f"two disks come within {distance:.3g} a of each other (centre to centre)"
+            if enough:
+                raise ParameterError(
+                    "fluid.resolution",
+                    f"{where}: the Stokes interactions there are within 1e-4 from fluid.resolution {enough[0]} on "
+                    f"(the resolution asked for reaches {reach[cls._spacing_degree(resolution, bounded)]:g} a)",
+                )
+            raise ParameterError(
+                key,
+                f"{where}: no fluid.resolution resolves Stokes interactions that close to 1e-4 (from "
+                f"{min(reach.values()):g} a on; the rule between the disks limits it): move the disks apart",
+            )
+
+    @staticmethod
+    def _spacing_degree(resolution, bounded) -> int:
+        top = resolution or (discretization.DEFAULT_WALL_DEGREE if bounded else discretization.DEFAULT_DEGREE)
+        return wall_rules.disk_degree(top, math.inf) if bounded else top
 
     def __init__(self, mu: float = 1.0, degree: int | None = None, walls=None):
         bounded = walls is not None and len(walls) > 0

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import types
 
 import numpy as np
 
@@ -17,6 +18,15 @@ DEFAULT_DEGREE = 2
 #: The same near no-slip walls (stokes_walls.py), where the film between disk and wall needs more: every
 #: entry of R within 0.3 % of its converged value at rim gaps >= 0.1 a.
 DEFAULT_WALL_DEGREE = 6
+
+
+#: The smallest centre distance between two disks (in radii of equal disks) from which their interaction
+#: part of R is within 1e-4 of its converged value, at each degree with its default rule: the worst over
+#: the rims facing in one plane, one disk turned about the line of their centres (to a right angle) and
+#: both tilted across it, against degree 8 on a product rule of 24 x 96 points (docs/stokes.md). Nearer,
+#: the rule between the disks, not the degree, limits the accuracy: at 2.2 radii every degree on its
+#: default rule stays above 1e-3 (tests/test_stokes_near.py).
+NEAR_REACH = types.MappingProxyType({1: 8.0, 2: 4.0, 3: 3.5, 4: 3.0, 5: 3.0, 6: 2.75, 7: 2.5, 8: 2.5})
 
 
 #: The highest degree offered: past it the monomial-based basis loses the self block its round-off accuracy.
