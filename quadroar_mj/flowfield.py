@@ -81,42 +81,74 @@ def disk_distance(points: np.ndarray, centre, normal, a: float) -> tuple[np.ndar
 
 
 @jit.kernel(fastmath=jit.REASSOC)
-def _stokeslets(points, X, F, inv8pimu, out):
-    """out (P, 3) += sum_q S(x_p - X_q) F_q, the free-space Stokeslet (1/r + r r^T/r^3) / (8 pi mu)."""
-    for p in range(points.shape[0]):
-        x0, x1, x2 = points[p, 0], points[p, 1], points[p, 2]
-        u0 = u1 = u2 = 0.0
-        for q in range(X.shape[0]):
-            d0, d1, d2 = x0 - X[q, 0], x1 - X[q, 1], x2 - X[q, 2]
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
-            ir = 1.0 / math.sqrt(r2)
-            dot = (d0 * F[q, 0] + d1 * F[q, 1] + d2 * F[q, 2]) * ir * ir
-            u0 += (F[q, 0] + d0 * dot) * ir
-            u1 += (F[q, 1] + d1 * dot) * ir
-            u2 += (F[q, 2] + d2 * dot) * ir
-        out[p, 0] += u0 * inv8pimu
-        out[p, 1] += u1 * inv8pimu
-        out[p, 2] += u2 * inv8pimu
-
-
-@jit.kernel(fastmath=jit.REASSOC)
 def _image_sum(points, X, F, inv8pimu, frames, offsets, out):
-    """out (P, 3) += the walls' image part of the velocity of point forces F_q at X_q (images.image_kernel)."""
+    """out (3, P) += the walls' image part of the velocity of point forces F_q at X_q (images.image_kernel),
+    for points (3, P)."""
     W = frames.shape[0]
     S = X.shape[0]
     Y = np.empty((S, W, 3))
     for q in range(S):
         images.wall_coordinates(X[q], frames, offsets, Y[q])
     Xp = np.empty((W, 3))
+    x = np.empty(3)
     G = np.empty((3, 3))
-    for p in range(points.shape[0]):
-        images.wall_coordinates(points[p], frames, offsets, Xp)
+    for p in range(points.shape[1]):
+        x[0], x[1], x[2] = points[0, p], points[1, p], points[2, p]
+        images.wall_coordinates(x, frames, offsets, Xp)
         u0 = u1 = u2 = 0.0
         for q in range(S):
             images.image_kernel_local(Xp, Y[q], frames, G)
             u0 += G[0, 0] * F[q, 0] + G[0, 1] * F[q, 1] + G[0, 2] * F[q, 2]
             u1 += G[1, 0] * F[q, 0] + G[1, 1] * F[q, 1] + G[1, 2] * F[q, 2]
             u2 += G[2, 0] * F[q, 0] + G[2, 1] * F[q, 1] + G[2, 2] * F[q, 2]
+        out[0, p] += u0 * inv8pimu
+        out[1, p] += u1 * inv8pimu
+        out[2, p] += u2 * inv8pimu
+
+
+@jit.kernel(fastmath=jit.REASSOC)
+def _levels(points, centres, normals, radii, reach, refine, out):
+    """out (P, N): each point's rule level for each disk (rule_level), or -1 for a point on the disk."""
+    for p in range(points.shape[0]):
+        for n in range(centres.shape[0]):
+            a = radii[n]
+            d0, d1, d2 = points[p, 0] - centres[n, 0], points[p, 1] - centres[n, 1], points[p, 2] - centres[n, 2]
+            h = d0 * normals[n, 0] + d1 * normals[n, 1] + d2 * normals[n, 2]
+            t0, t1, t2 = d0 - h * normals[n, 0], d1 - h * normals[n, 1], d2 - h * normals[n, 2]
+            rho = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+            dist = abs(h) if rho <= a else math.sqrt((rho - a) ** 2 + h * h)
+            if dist <= ON_DISK * a:
+                out[p, n] = -1
+                continue
+            level = reach.shape[0] - 1
+            for L in range(reach.shape[0]):
+                if dist >= reach[L] * a:
+                    level = L
+                    break
+            out[p, n] = level + refine
+
+
+@jit.kernel(fastmath=jit.REASSOC)
+def _direct(points, levels, begin, X, F, inv8pimu, out):
+    """out (P, 3) += the free-space Stokeslets of every disk's point forces at each point, on the rule of
+    its level: columns begin[n, L] to begin[n, L + 1] of X, F (3, M), in rows so that the sums over them
+    run over contiguous memory (levels -1: the point is on the disk, skipped)."""
+    X0, X1, X2, F0, F1, F2 = X[0], X[1], X[2], F[0], F[1], F[2]
+    for p in range(points.shape[0]):
+        x0, x1, x2 = points[p, 0], points[p, 1], points[p, 2]
+        u0 = u1 = u2 = 0.0
+        for n in range(levels.shape[1]):
+            L = levels[p, n]
+            if L < 0:
+                continue
+            for q in range(begin[n, L], begin[n, L + 1]):
+                d0, d1, d2 = x0 - X0[q], x1 - X1[q], x2 - X2[q]
+                r2 = d0 * d0 + d1 * d1 + d2 * d2
+                ir = 1.0 / math.sqrt(r2)
+                dot = (d0 * F0[q] + d1 * F1[q] + d2 * F2[q]) * ir * ir
+                u0 += (F0[q] + d0 * dot) * ir
+                u1 += (F1[q] + d1 * dot) * ir
+                u2 += (F2[q] + d2 * dot) * ir
         out[p, 0] += u0 * inv8pimu
         out[p, 1] += u1 * inv8pimu
         out[p, 2] += u2 * inv8pimu
@@ -133,11 +165,15 @@ class Disk:
     twist: np.ndarray
     coefficients: np.ndarray
     degree: int
+    cache: dict = dataclasses.field(default_factory=dict, repr=False, compare=False)
 
     def point_forces(self, level: int) -> tuple[np.ndarray, np.ndarray]:
-        """(X (Q, 3), F (Q, 3)): the density on the level's rule as point forces a^2 w_q f(y_q)."""
-        xi, eta, w = level_rule(level)
-        return self.points(xi, eta), self.radius**2 * w[:, None] * self.local_density(xi, eta)
+        """(X (Q, 3), F (Q, 3)): the density on the level's rule as point forces a^2 w_q f(y_q) (cached)."""
+        if level not in self.cache:
+            xi, eta, w = level_rule(level)
+            forces = self.radius**2 * w[:, None] * self.local_density(xi, eta)
+            self.cache[level] = (np.ascontiguousarray(self.points(xi, eta)), np.ascontiguousarray(forces))
+        return self.cache[level]
 
     def points(self, xi, eta) -> np.ndarray:
         return self.centre + self.radius * (np.outer(xi, self.axes[:, 0]) + np.outer(eta, self.axes[:, 1]))
@@ -178,27 +214,57 @@ class Snapshot:
         if self.walls is not None:
             frames = images.wall_frames(self.walls)
             offsets = np.ascontiguousarray(self.walls[:, 3])
-        for disk in self.disks:
-            dist, h = disk_distance(points, disk.centre, disk.axes[:, 2], disk.radius)
-            on = (np.abs(h) <= ON_DISK * disk.radius) & (dist <= ON_DISK * disk.radius)
-            if on.any():
-                rel = (points[on] - disk.centre) / disk.radius
-                out[on] += disk.own_velocity(rel @ disk.axes[:, 0], rel @ disk.axes[:, 1], self.mu)
-            _sum_levels(points, ~on, rule_level(dist / disk.radius, refine), disk, _stokeslets, (inv8pimu,), out)
-            if frames is not None:
-                image = np.full(points.shape[0], np.inf)
-                for n, c in _mirrors(disk, self.walls):
-                    image = np.minimum(image, disk_distance(points, c, n, disk.radius)[0])
-                level = rule_level(image / disk.radius, refine)
-                _sum_levels(
-                    points, np.ones(len(points), bool), level, disk, _image_sum, (inv8pimu, frames, offsets), out
-                )
+        self._direct(points, refine, inv8pimu, out)
+        for disk in self.disks if frames is not None else ():
+            image = np.full(points.shape[0], np.inf)
+            for n, c in _mirrors(disk, self.walls):
+                image = np.minimum(image, disk_distance(points, c, n, disk.radius)[0])
+            level = rule_level(image / disk.radius, refine)
+            every = np.ones(len(points), bool)
+            _sum_levels(points, every, level, disk, _image_sum, (inv8pimu, frames, offsets), out)
         if self.walls is not None:
             n = self.walls[:, :3] / np.linalg.norm(self.walls[:, :3], axis=1)[:, None]
             height = points @ n.T - self.walls[:, 3] / np.linalg.norm(self.walls[:, :3], axis=1)
             below = (height < -1e-12 * (1.0 + np.abs(self.walls[:, 3]))).any(axis=1)  # on a wall is in the fluid
             out[below] = np.nan
         return out
+
+    def _direct(self, points, refine: int, inv8pimu: float, out) -> None:
+        """out += the free-space part of every disk's density: on the disk, its own part exactly; elsewhere
+        each point's rule (one compiled sum over the disks, the points split over the cores)."""
+        centres = np.array([d.centre for d in self.disks])
+        normals = np.array([d.axes[:, 2] for d in self.disks])
+        radii = np.array([d.radius for d in self.disks])
+        levels = np.empty((points.shape[0], len(self.disks)), dtype=np.int64)
+        _levels(points, centres, normals, radii, np.asarray(REACH), refine, levels)
+        parts, begin = [], np.zeros((len(self.disks), LEVELS + refine + 1), dtype=np.int64)
+        count = 0
+        for n, disk in enumerate(self.disks):
+            used = np.bincount(levels[:, n] + 1, minlength=LEVELS + refine + 1)[1:]
+            for L in range(LEVELS + refine):
+                begin[n, L] = count
+                if used[L]:
+                    parts.append(disk.point_forces(L))
+                    count += parts[-1][0].shape[0]
+            begin[n, LEVELS + refine] = count
+        X = np.ascontiguousarray(np.concatenate([p[0] for p in parts]).T) if parts else np.zeros((3, 0))
+        F = np.ascontiguousarray(np.concatenate([p[1] for p in parts]).T) if parts else np.zeros((3, 0))
+        chunks = min(_WORKERS, max(1, points.shape[0] * 4 * len(self.disks) * 48 // 2_000_000))
+        cuts = np.linspace(0, points.shape[0], chunks + 1).astype(int)
+
+        def piece(lo, hi):
+            _direct(points[lo:hi], levels[lo:hi], begin, X, F, inv8pimu, out[lo:hi])
+
+        if chunks == 1:
+            piece(0, points.shape[0])
+        else:
+            with concurrent.futures.ThreadPoolExecutor(chunks) as pool:
+                list(pool.map(piece, cuts[:-1], cuts[1:]))
+        for n, disk in enumerate(self.disks):
+            on = levels[:, n] < 0
+            if on.any():
+                rel = (points[on] - disk.centre) / disk.radius
+                out[on] += disk.own_velocity(rel @ disk.axes[:, 0], rel @ disk.axes[:, 1], self.mu)
 
     def moments(self, origin=(0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
         """(force (3,), first moment D (3, 3)) of the densities on the fluid: F = sum int f dA and
@@ -243,21 +309,23 @@ def _sum_levels(points, mask, level, disk: Disk, kernel, args, out) -> None:
     for L in np.unique(level[mask]):
         pick = np.flatnonzero(mask & (level == L))
         X, F = (np.ascontiguousarray(v) for v in disk.point_forces(int(L)))
-        P = np.ascontiguousarray(points[pick])
-        part = np.zeros((pick.size, 3))
-        work = pick.size * X.shape[0]
-        chunks = min(_WORKERS, max(1, work // 2_000_000))
+        P = np.ascontiguousarray(points[pick].T)
+        part = np.zeros((3, pick.size))
+        chunks = min(_WORKERS, max(1, pick.size * X.shape[0] // 200_000))
         if chunks == 1:
             kernel(P, X, F, *args, part)
         else:
             cuts = np.linspace(0, pick.size, chunks + 1).astype(int)
+            bounds = zip(cuts[:-1], cuts[1:], strict=True)
+            pieces = [(np.ascontiguousarray(P[:, lo:hi]), np.zeros((3, hi - lo))) for lo, hi in bounds]
 
-            def piece(lo, hi, P=P, X=X, F=F, part=part):
-                kernel(P[lo:hi], X, F, *args, part[lo:hi])
+            def piece(job, X=X, F=F):
+                kernel(job[0], X, F, *args, job[1])
 
             with concurrent.futures.ThreadPoolExecutor(chunks) as pool:
-                list(pool.map(piece, cuts[:-1], cuts[1:]))
-        out[pick] += part
+                list(pool.map(piece, pieces))
+            part = np.concatenate([p[1] for p in pieces], axis=1)
+        out[pick] += part.T
 
 
 _WORKERS = max(1, min(4, os.cpu_count() or 1))
