@@ -42,3 +42,20 @@ def native_vs_python():
         return worst
 
     return compare
+
+
+@pytest.fixture
+def reciprocal():
+    """A reciprocal stroke (every shape variable a function of cos(wt) alone: it retraces its path, so the
+    swimmer and the fluid come back every period), as a scenario with overrides: f(overrides=None)."""
+    import quadroar_mj as qm
+
+    text = """
+program:
+  kind: fourier
+  omega: 1.0
+  s: {mean: 1.0, cos: [-1.0]}
+  theta: {mean: [0.3, -0.2, 0.5, 0.1], cos: [[0.4], [0.4], [-0.4], [-0.4]]}
+duration: {periods: 1}
+"""
+    return lambda overrides=None: qm.loads(text, overrides or {})

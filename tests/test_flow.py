@@ -179,22 +179,13 @@ def test_tracers_converge_at_fourth_order():
     assert np.abs(ends[64] - points).max() > 0.05  # they moved
 
 
-def test_a_reciprocal_stroke_brings_the_tracers_back_and_far_ones_barely_move():
+def test_a_reciprocal_stroke_brings_the_tracers_back_and_far_ones_barely_move(reciprocal):
     """Kinematic reversibility: every shape variable a function of cos(wt) alone, so the stroke retraces its
     path and the fluid returns after a period; the fig4_k2 stroke (not reciprocal) does not bring it back.
     A tracer's excursion falls like 1/r^2 (the stresslet) with its distance."""
     from quadroar_mj import tracers
 
-    text = """
-program:
-  kind: fourier
-  omega: 1.0
-  s: {mean: 1.0, cos: [-1.0]}
-  theta: {mean: [0.3, -0.2, 0.5, 0.1], cos: [[0.4], [0.4], [-0.4], [-0.4]]}
-duration: {periods: 1}
-fluid: {model: stokes}
-"""
-    scn = qm.loads(text)
+    scn = reciprocal({"fluid.model": "stokes"})
     points = tracers.cloud(scn, 20, seed=2)
     times = np.array([0.0, 0.5, 1.0]) * scn.program.period
     back = tracers.advect(scn, points, times, steps_per_period=32)

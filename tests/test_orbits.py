@@ -11,16 +11,6 @@ import quadroar_mj as qm
 from quadroar_mj import lie, orbits
 from quadroar_mj.backends import analytic as analytic_backend
 
-RECIPROCAL = """
-program:
-  kind: fourier
-  omega: 1.0
-  s: {mean: 1.0, cos: [-1.0]}
-  theta: {mean: [0.3, -0.2, 0.5, 0.1], cos: [[0.4], [0.4], [-0.4], [-0.4]]}
-duration: {periods: 400}
-output: {samples_per_period: 1}
-"""
-
 
 @pytest.mark.parametrize("model", ["free_space", "stokes"])
 def test_a_moved_start_moves_the_whole_orbit_so_no_exponent_is_positive(model):
@@ -38,11 +28,11 @@ def test_a_moved_start_moves_the_whole_orbit_so_no_exponent_is_positive(model):
     assert lie.rotation_angle(twin.quaternion, moved).max() < 1e-12
 
 
-def test_exponent_of_a_periodic_orbit_falls_like_one_over_t():
+def test_exponent_of_a_periodic_orbit_falls_like_one_over_t(reciprocal):
     """A reciprocal stroke comes back every period (the scallop theorem): periodic, returns after 1. The
     twin's separation is periodic too: delta again at whole periods (lambda = 0 there, to round-off) and the
     same at every half period, so lambda(t) there falls like 1 / t."""
-    scn = qm.loads(RECIPROCAL)
+    scn = reciprocal({"duration.periods": 400, "output.samples_per_period": 1})
     T = scn.program.period
     exp = orbits.lyapunov(scn, 201, every=0.5)
     at = {n: exp.lam[np.argmin(np.abs(exp.t - n * T))] for n in (50, 50.5, 100.5, 200.5)}
