@@ -40,6 +40,7 @@ from .fluids.stokes import discretization, images, near_wall, wall_rules
 from .fluids.stokes.solver import Solver
 from .scenario import Scenario, ScenarioError
 from .trajectory import Trajectory
+from .walls import normalise_walls
 
 #: The rules' levels: level L is the product rule of 4 2^L radial x 12 2^L angular points on a disk, and
 #: serves the points at least REACH[L] radii from the disk (the finest, LEVELS - 1, every point nearer).
@@ -204,6 +205,10 @@ class Snapshot:
     position: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     quaternion: np.ndarray = dataclasses.field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
 
+    def __post_init__(self):
+        if self.walls is not None:
+            self.walls = normalise_walls(self.walls)  # unit normals: heights are n.x - offset
+
     def velocity(self, points, *, refine: int = 0) -> np.ndarray:
         """The fluid velocity (P, 3) at points (P, 3) (world components); NaN below a wall. refine: every
         point's rule that many levels finer (each level doubles the points along both directions)."""
@@ -223,8 +228,7 @@ class Snapshot:
             every = np.ones(len(points), bool)
             _sum_levels(points, every, level, disk, _image_sum, (inv8pimu, frames, offsets), out)
         if self.walls is not None:
-            n = self.walls[:, :3] / np.linalg.norm(self.walls[:, :3], axis=1)[:, None]
-            height = points @ n.T - self.walls[:, 3] / np.linalg.norm(self.walls[:, :3], axis=1)
+            height = points @ self.walls[:, :3].T - self.walls[:, 3]
             below = (height < -1e-12 * (1.0 + np.abs(self.walls[:, 3]))).any(axis=1)  # on a wall is in the fluid
             out[below] = np.nan
         return out
@@ -298,7 +302,7 @@ class Snapshot:
 def _mirrors(disk: Disk, walls: np.ndarray):
     """(normal, centre) of the disk's mirror image in each wall."""
     for row in walls:
-        n = row[:3] / np.linalg.norm(row[:3])
+        n = row[:3]
         normal = disk.axes[:, 2] - 2.0 * (disk.axes[:, 2] @ n) * n
         yield normal, disk.centre - 2.0 * (disk.centre @ n - row[3]) * n
 
@@ -331,10 +335,11 @@ def _sum_levels(points, mask, level, disk: Disk, kernel, args, out) -> None:
 _WORKERS = max(1, min(4, os.cpu_count() or 1))
 
 
-def disk_states(scn: Scenario, position, quaternion, shape, rates):
+def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
     """(centres (4, 3), frames (4, 3, 3), twists (4, 6), wrenches on the fluid (4, 6), R) of the swimmer at a
-    pose and shape state, world components, in the scenario's fluid."""
-    swimmer, fluid = scn.swimmer, scn.fluid()
+    pose and shape state, world components, in the scenario's fluid (or `fluid`, the model it makes)."""
+    swimmer = scn.swimmer
+    fluid = scn.fluid() if fluid is None else fluid
     pose = analytic.PoseTwist(swimmer, fluid)
     x = np.ascontiguousarray(position, dtype=float)
     q = np.ascontiguousarray(quaternion, dtype=float)
@@ -362,10 +367,10 @@ def disk_states(scn: Scenario, position, quaternion, shape, rates):
     return centres, frames, twists, wrenches, R
 
 
-def densities(scn: Scenario, centres, frames, twists, wrenches) -> list[tuple[np.ndarray, int]]:
+def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None) -> list[tuple[np.ndarray, int]]:
     """Each disk's density coefficients (3, K) and degree: the Stokes solution for ``stokes``, the isolated
     disk's density with the model's wrench for the others (module docstring)."""
-    fluid = scn.fluid()
+    fluid = scn.fluid() if fluid is None else fluid
     radii = np.full(4, scn.swimmer.a)
     if fluid.name == "stokes":
         solver = fluid.solver
@@ -399,17 +404,19 @@ def _wall_degree(solver: near_wall.WallSolver, centre, frame, a) -> int:
     return int(wall_rules.disk_degree(solver.resolution.degree, gap, tilted and solver.graded))
 
 
-def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.0) -> Snapshot:
-    """The flow of the scenario's swimmer at a pose and shape state (shape (5,), rates (5,))."""
+def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.0, *, fluid=None) -> Snapshot:
+    """The flow of the scenario's swimmer at a pose and shape state (shape (5,), rates (5,)); fluid: the model
+    the scenario makes (scn.fluid()), made once by a caller that takes many instants."""
     if scn.external is not None:
         raise ScenarioError("external", "the flow of a swimmer under an external force is not modelled yet")
-    centres, frames, twists, wrenches, _ = disk_states(scn, position, quaternion, shape, rates)
-    dens = densities(scn, centres, frames, twists, wrenches)
+    fluid = scn.fluid() if fluid is None else fluid
+    centres, frames, twists, wrenches, _ = disk_states(scn, position, quaternion, shape, rates, fluid)
+    dens = densities(scn, centres, frames, twists, wrenches, fluid)
     disks = [Disk(centres[n], frames[n], scn.swimmer.a, twists[n], c, d) for n, (c, d) in enumerate(dens)]
     walls = np.array(scn.scene.walls, dtype=float) if scn.has_walls else None
     return Snapshot(
         disks,
-        scn.fluid().mu,
+        fluid.mu,
         walls,
         scn.fluid_model,
         float(time),

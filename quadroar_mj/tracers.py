@@ -84,13 +84,20 @@ class _Swimmer:
             raise ValueError(f"the swimmer reached a wall at t = {traj.t[-1]:g}: the tracers stop with it")
         self.times, self.traj = traj.t, traj
         self.shape, self.rates = scn.program.shape(traj.t)
+        self.fluid = self.scn.fluid()  # one model for every instant
         self._last: tuple[int, flowfield.Snapshot] | None = None
 
     def velocity(self, t: float, x: np.ndarray) -> np.ndarray:
         k = int(np.argmin(np.abs(self.times - t)))
         if self._last is None or self._last[0] != k:
             snap = flowfield.at_state(
-                self.scn, self.traj.position[k], self.traj.quaternion[k], self.shape[k], self.rates[k], self.times[k]
+                self.scn,
+                self.traj.position[k],
+                self.traj.quaternion[k],
+                self.shape[k],
+                self.rates[k],
+                self.times[k],
+                fluid=self.fluid,
             )
             self._last = (k, snap)
         return self._last[1].velocity(x)
@@ -122,9 +129,8 @@ def cloud(scn: Scenario, count: int, *, half_width: float | None = None, seed: i
         P = scn.position + rng.uniform(-half, half, (2 * count, 3))
         near = np.min([flowfield.disk_distance(P, d.centre, d.axes[:, 2], d.radius)[0] for d in snap.disks], axis=0)
         ok = near > sw.a
-        if snap.walls is not None:
-            n = snap.walls[:, :3] / np.linalg.norm(snap.walls[:, :3], axis=1)[:, None]
-            ok &= (P @ n.T - snap.walls[:, 3] > sw.a).all(axis=1)
+        if snap.walls is not None:  # unit normals (Snapshot)
+            ok &= (P @ snap.walls[:, :3].T - snap.walls[:, 3] > sw.a).all(axis=1)
         keep.append(P[ok])
     return np.concatenate(keep)[:count]
 
