@@ -18,6 +18,7 @@ nav:
   - Walls and contact: walls.md
   - Thermal noise: thermal.md
   - The flow it drives: flow.md
+  - The I-frame's drag: frame.md
   - Orbits: orbits.md
   - Stokes flow: stokes.md
   - Strokes: strokes.md

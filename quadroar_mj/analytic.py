@@ -220,24 +220,24 @@ def _world_rates(q, twist, dx, dq):
 
 
 @jit.kernel
-def _pose_rates(q, Q, blocks, b, l, shape, rates, dx, dq):
+def _pose_rates(q, Q, blocks, b, l, frame, shape, rates, dx, dq):
     """(dX/dt, dq/dt) from the disks' world resistance blocks (4, 6, 6): turned into body components,
     solved in the one 6x6 system, the twist moved back to the world."""
     body = np.empty((4, 6, 6))
     for n in range(4):
         to_body(Q, blocks[n], body[n])
     twist = np.empty(6)
-    resistance.twist_from_blocks(b, l, shape, rates, body, twist)
+    resistance.twist_from_blocks(b, l, frame, shape, rates, body, twist)
     _world_rates(q, twist, dx, dq)
 
 
 @jit.kernel
-def _pose_rates_coupled(q, Q, R, b, l, shape, rates, dx, dq):
+def _pose_rates_coupled(q, Q, R, b, l, frame, shape, rates, dx, dq):
     """_pose_rates for a coupled fluid: R (24, 24) in world components."""
     body = np.empty((24, 24))
     to_body(Q, R, body)
     twist = np.empty(6)
-    resistance.twist_from_coupled(b, l, shape, rates, body, twist)
+    resistance.twist_from_coupled(b, l, frame, shape, rates, body, twist)
     _world_rates(q, twist, dx, dq)
 
 
@@ -264,14 +264,14 @@ class _ShapeTwist:
         if compiled is not None:
             return compiled(self.swimmer, shapes, rates).reshape(lead + (6,))
         out = np.empty((shapes.shape[0], 6))
-        b, l = self.swimmer.b, self.swimmer.l
+        b, l, frame = self.swimmer.b, self.swimmer.l, self.swimmer.frame
         for k in range(shapes.shape[0]):
             centres, frames = self.pose.disks(self.origin, self.identity, shapes[k])
             R = np.ascontiguousarray(self.fluid.resistance(centres, frames, self.pose.radii))
             if self.fluid.coupled:
-                resistance.twist_from_coupled(b, l, shapes[k], rates[k], R, out[k])
+                resistance.twist_from_coupled(b, l, frame, shapes[k], rates[k], R, out[k])
             else:
-                resistance.twist_from_blocks(b, l, shapes[k], rates[k], R, out[k])
+                resistance.twist_from_blocks(b, l, frame, shapes[k], rates[k], R, out[k])
         return out.reshape(lead + (6,))
 
 
@@ -282,6 +282,7 @@ class PoseTwist:
     def __init__(self, swimmer: Swimmer, fluid: FluidModel):
         self.swimmer, self.fluid = swimmer, fluid
         self.radii = np.full(4, swimmer.a)
+        self.frame = swimmer.frame
         self.Q, self.centres, self.frames = np.empty((3, 3)), np.empty((4, 3)), np.empty((4, 3, 3))
 
     def disks(self, x, q, shape):
@@ -296,7 +297,7 @@ class PoseTwist:
         R = np.ascontiguousarray(self.fluid.resistance(centres, frames, self.radii))
         dx, dq = np.empty(3), np.empty(4)
         kernel = _pose_rates_coupled if self.fluid.coupled else _pose_rates
-        kernel(q, self.Q, R, self.swimmer.b, self.swimmer.l, shape, rates, dx, dq)
+        kernel(q, self.Q, R, self.swimmer.b, self.swimmer.l, self.frame, shape, rates, dx, dq)
         return dx, dq
 
 

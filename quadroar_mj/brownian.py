@@ -97,20 +97,20 @@ class External:
 
 
 @jit.kernel
-def _system_blocks(Q, R, b, l, shape, rates, A, f):
+def _system_blocks(Q, R, b, l, frame, shape, rates, A, f):
     """The 6x6 system A xi = f in body components from the disks' world resistance blocks R (4, 6, 6)."""
     body = np.empty((4, 6, 6))
     for n in range(4):
         analytic.to_body(Q, R[n], body[n])
-    resistance.quadroar_system_blocks(b, l, shape, rates, body, A, f, resistance.workspace())
+    resistance.quadroar_system_blocks(b, l, frame, shape, rates, body, A, f, resistance.workspace())
 
 
 @jit.kernel
-def _system_coupled(Q, R, b, l, shape, rates, A, f):
+def _system_coupled(Q, R, b, l, frame, shape, rates, A, f):
     """_system_blocks for a coupled fluid: R (24, 24) in world components."""
     body = np.empty((24, 24))
     analytic.to_body(Q, R, body)
-    resistance.quadroar_system_coupled(b, l, shape, rates, body, A, f, resistance.workspace())
+    resistance.quadroar_system_coupled(b, l, frame, shape, rates, body, A, f, resistance.workspace())
 
 
 @jit.kernel
@@ -217,7 +217,7 @@ class Dynamics:
         R = np.ascontiguousarray(self.fluid.resistance(centres, frames, self.pose.radii))
         A, f = np.empty((6, 6)), np.empty(6)
         kernel = _system_coupled if self.fluid.coupled else _system_blocks
-        kernel(self.pose.Q, R, self.swimmer.b, self.swimmer.l, shape, rates, A, f)
+        kernel(self.pose.Q, R, self.swimmer.b, self.swimmer.l, self.pose.frame, shape, rates, A, f)
         return A, f
 
     def mobility(self, x, q, shape) -> np.ndarray:

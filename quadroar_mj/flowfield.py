@@ -352,12 +352,12 @@ def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
     if fluid.coupled:
         body = np.empty_like(R)
         analytic.to_body(Q, R, body)
-        resistance.twist_from_coupled(swimmer.b, swimmer.l, shape, rates, body, twist)
+        resistance.twist_from_coupled(swimmer.b, swimmer.l, swimmer.frame, shape, rates, body, twist)
     else:
         body = np.empty_like(R)
         for n in range(4):
             analytic.to_body(Q, R[n], body[n])
-        resistance.twist_from_blocks(swimmer.b, swimmer.l, shape, rates, body, twist)
+        resistance.twist_from_blocks(swimmer.b, swimmer.l, swimmer.frame, shape, rates, body, twist)
     local = resistance.disk_twists(swimmer, shape, rates, twist)
     twists = np.concatenate([local[:, :3] @ Q.T, local[:, 3:] @ Q.T], axis=1)
     if fluid.coupled:
@@ -409,6 +409,10 @@ def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.
     the scenario makes (scn.fluid()), made once by a caller that takes many instants."""
     if scn.external is not None:
         raise ScenarioError("external", "the flow of a swimmer under an external force is not modelled yet")
+    if scn.swimmer.frame_radius > 0.0:
+        raise ScenarioError(
+            "geometry.frame_radius", "the flow field has the disks' force densities only: set frame_radius: 0"
+        )
     fluid = scn.fluid() if fluid is None else fluid
     centres, frames, twists, wrenches, _ = disk_states(scn, position, quaternion, shape, rates, fluid)
     dens = densities(scn, centres, frames, twists, wrenches, fluid)

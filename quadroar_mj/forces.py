@@ -60,7 +60,8 @@ def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) ->
     """disk_force and disk_torque (N, 4, 3) of an analytic run, and the power (N,) dissipated in the fluid:
     the fluid's resistance at the disks' world poses, the body twist from the 6x6 system at each sample
     (resistance.twists_from_blocks, or twist_from_coupled), the disks' twists from it
-    (resistance.disk_twists), their wrenches -R xi and the power xi . R xi. In batches of CHUNK samples, so
+    (resistance.disk_twists), their wrenches -R xi and the power xi . R xi (with the frame's,
+    resistance.frame_power; the disks' loads then balance the frame's drag). In batches of CHUNK samples, so
     that the memory beyond the arrays stays bounded."""
     fluid = fluid_of(swimmer, fluid)
     n = traj.t.size
@@ -73,12 +74,12 @@ def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) ->
         centres, frames = analytic.disk_poses(swimmer, piece)
         Q = lie.quat_to_matrix(piece.quaternion)
         if fluid.coupled:
-            body, xi = np.empty((hi - lo, 4, 6)), np.empty((hi - lo, 4, 6))
+            body, xi, twists = np.empty((hi - lo, 4, 6)), np.empty((hi - lo, 4, 6)), np.empty((hi - lo, 6))
             for i in range(hi - lo):
                 T = np.kron(np.eye(8), Q[i])  # diag(Q, Q, ...): world to body, for all four disks' twists
                 Rb = np.ascontiguousarray(T.T @ fluid.resistance(centres[i], frames[i], radii) @ T)
-                twist = np.empty(6)
-                resistance.twist_from_coupled(swimmer.b, swimmer.l, shape[i], rates[i], Rb, twist)
+                twist = twists[i]
+                resistance.twist_from_coupled(swimmer.b, swimmer.l, swimmer.frame, shape[i], rates[i], Rb, twist)
                 xi[i] = resistance.disk_twists(swimmer, shape[i], rates[i], twist)
                 body[i] = -(Rb @ xi[i].reshape(-1)).reshape(4, 6)
         else:
@@ -87,12 +88,12 @@ def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) ->
             Dt = np.swapaxes(D, -1, -2)[:, None]
             Rb = np.ascontiguousarray(Dt @ R.reshape(hi - lo, 4, 6, 6) @ D[:, None])  # D^T R D, disk by disk
             twists = np.empty((hi - lo, 6))
-            resistance.twists_from_blocks(swimmer.b, swimmer.l, shape, rates, Rb, twists)
+            resistance.twists_from_blocks(swimmer.b, swimmer.l, swimmer.frame, shape, rates, Rb, twists)
             xi = resistance.disk_twists(swimmer, shape, rates, twists)
             body = -(Rb @ xi[..., None])[..., 0]
         force[lo:hi] = (Q[:, None] @ body[..., :3, None])[..., 0]
         torque[lo:hi] = (Q[:, None] @ body[..., 3:, None])[..., 0]
-        power[lo:hi] = -(body * xi).sum(axis=(1, 2))
+        power[lo:hi] = -(body * xi).sum(axis=(1, 2)) + resistance.frame_power(swimmer, shape, rates, twists)
     return {"disk_force": force, "disk_torque": torque, "power": power}
 
 
@@ -124,11 +125,15 @@ def body_resistance(swimmer: Swimmer, fluid: FluidModel | None, shape, position,
     if fluid.coupled:
         T = np.kron(np.eye(8), Q)
         Rb = np.ascontiguousarray(T.T @ R @ T)
-        resistance.quadroar_system_coupled(swimmer.b, swimmer.l, s, zero, Rb, A, f, resistance.workspace())
+        resistance.quadroar_system_coupled(
+            swimmer.b, swimmer.l, swimmer.frame, s, zero, Rb, A, f, resistance.workspace()
+        )
     else:
         D = _blockdiag(Q)
         Rb = np.ascontiguousarray(D.T[None] @ R @ D[None])
-        resistance.quadroar_system_blocks(swimmer.b, swimmer.l, s, zero, Rb, A, f, resistance.workspace())
+        resistance.quadroar_system_blocks(
+            swimmer.b, swimmer.l, swimmer.frame, s, zero, Rb, A, f, resistance.workspace()
+        )
     return A
 
 

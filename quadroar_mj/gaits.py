@@ -53,7 +53,7 @@ def connection(swimmer: Swimmer, shape, fluid: FluidModel | None = None) -> np.n
     R = _body_blocks(swimmer, fluid, shape)
     solve = resistance.twist_from_coupled if fluid.coupled else resistance.twist_from_blocks
     for k in range(5):
-        solve(swimmer.b, swimmer.l, shape, np.ascontiguousarray(np.eye(5)[k]), R, out[:, k])
+        solve(swimmer.b, swimmer.l, swimmer.frame, shape, np.ascontiguousarray(np.eye(5)[k]), R, out[:, k])
     return out
 
 
@@ -80,12 +80,16 @@ def dissipation_metric(swimmer: Swimmer, shape, fluid: FluidModel | None = None)
     R = _body_blocks(swimmer, model, shape)
     A = connection(swimmer, shape, fluid)
     xi = np.stack([resistance.disk_twists(swimmer, shape, np.eye(5)[k], A[:, k]).reshape(-1) for k in range(5)])
-    if model.coupled:
-        return xi @ R @ xi.T
-    blocks = np.zeros((24, 24))
-    for n in range(4):
-        blocks[6 * n : 6 * n + 6, 6 * n : 6 * n + 6] = R[n]
-    return xi @ blocks @ xi.T
+    if not model.coupled:
+        blocks = np.zeros((24, 24))
+        for n in range(4):
+            blocks[6 * n : 6 * n + 6, 6 * n : 6 * n + 6] = R[n]
+        R = blocks
+    # the frame's quadratic form by polarisation: P(e_i + e_j) = G_ii + 2 G_ij + G_jj
+    pairs = np.eye(5)[:, None] + np.eye(5)[None]
+    P = resistance.frame_power(swimmer, shape, pairs, np.einsum("ik,mnk->mni", A, pairs))
+    own = np.diag(P) / 4.0
+    return xi @ R @ xi.T + 0.5 * (P - own[:, None] - own[None, :])
 
 
 def small_loop(shape0, i: int, j: int, size: float, omega: float = 1.0) -> Fourier:

@@ -139,6 +139,68 @@ def accumulate_disk(A, f, r, R, u, work):
 
 
 @jit.helper
+def rod_coefficients(mu, radius, length):
+    """(along, across, turn, spin): a straight cylinder's translation resistance along and across its
+    axis, its rotation resistance about a perpendicular axis through its centre and about its own axis
+    (scalars, or numpy arrays of lengths). See rod_resistance."""
+    p = 0.5 * length / radius
+    logp = np.log(p)
+    along = 2.0 * np.pi * mu * length / (logp - 0.207 + 0.980 / p - 0.133 / (p * p))
+    across = 4.0 * np.pi * mu * length / (logp + 0.839 + 0.185 / p + 0.233 / (p * p))
+    turn = np.pi * mu * length**3 / (3.0 * (logp - 0.662 + 0.917 / p - 0.050 / (p * p)))
+    spin = 4.0 * np.pi * mu * radius * radius * length
+    return along, across, turn, spin
+
+
+@jit.helper
+def rod_resistance(mu, radius, length, axis, out):
+    """Fill ``out`` (6, 6) with the resistance of a straight cylinder about its centre, its axis along body
+    axis ``axis`` (0, 1 or 2); a rod about its centre has no translation-rotation coupling.
+
+    Along the axis 2 pi mu L / (ln p + g_par), across it 4 pi mu L / (ln p + g_perp), turning about a
+    perpendicular axis pi mu L^3 / (3 (ln p + g_rot)), with p = L / (2 radius) and the end corrections
+    g of Tirado, Martinez & Garcia de la Torre (J. Chem. Phys. 81, 2047, 1984): slender-body theory's
+    logarithms with finite-length corrections fitted for p from 2 to 30 (docs/frame.md: checked there).
+    Spinning about its own axis: 4 pi mu radius^2 L, the infinite cylinder's, without the end caps."""
+    along, across, turn, spin = rod_coefficients(mu, radius, length)
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = 0.0
+    for i in range(3):
+        out[i, i] = along if i == axis else across
+        out[3 + i, 3 + i] = spin if i == axis else turn
+
+
+@jit.helper
+def accumulate_frame(A, frame, b, l, s, work):
+    """Add the I-frame's own drag to A (6, 6): the body link (length 2 (l + s) along x1, centred on the
+    reference point) and the two flanges (along x2, centred at x1 = +-(l + s), from rim to rim: length
+    2 (b - a); the last radius at each end lies along a diameter of its disk, which turns about it, and
+    is the disk's) as rigid slender rods (rod_resistance), each on its own (no hydrodynamic interaction
+    with the disks or each other).
+
+    frame: (mu, radius, a) (Swimmer.frame); nothing is added at radius 0. The shape's rates drive no net
+    frame wrench: the flanges move at -+s' and +-s' along x1 (equal and opposite forces on one line through
+    the reference point), and the body link's symmetric stretch pulls its two halves equally along its axis;
+    so f is unchanged and the frame only adds resistance. work: scratch (15, 6) from workspace()."""
+    mu, radius = frame[0], frame[1]
+    if radius == 0.0:
+        return
+    R = work[:6]
+    r = work[6, :3]
+    u = work[7]
+    for i in range(6):
+        u[i] = 0.0
+    r[0], r[1], r[2] = 0.0, 0.0, 0.0
+    rod_resistance(mu, radius, 2.0 * (l + s), 0, R)
+    accumulate_disk(A, u, r, R, u, work[8:])  # u = 0: the f it updates (u itself) stays zero
+    rod_resistance(mu, radius, 2.0 * (b - frame[2]), 1, R)
+    for side in (1.0, -1.0):
+        r[0] = side * (l + s)
+        accumulate_disk(A, u, r, R, u, work[8:])
+
+
+@jit.helper
 def solve_spd6(A, f, out):
     """Solve the 6x6 symmetric positive-definite system A x = f by Cholesky (A is overwritten)."""
     n = 6
@@ -189,9 +251,10 @@ def disk_kinematics(n, b, l, shape, rates, r, u):
 
 
 @jit.helper
-def quadroar_system(a, mu, b, l, shape, rates, A, f, work):
+def quadroar_system(a, mu, b, l, frame, shape, rates, A, f, work):
     """Fill A (6, 6) and f (6,) for the Quadroar at shape (s, th_1..th_4) with rates (s', th_1'..th_4').
 
+    frame: (mu, radius, a) of the I-frame's rods (Swimmer.frame; radius 0: the paper's, no frame drag).
     work: scratch (15, 6) from `workspace()`.
     """
     R = work[:6]
@@ -202,10 +265,11 @@ def quadroar_system(a, mu, b, l, shape, rates, A, f, work):
         disk_resistance_block(a, mu, shape[1 + n], R)
         disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R, u, work[8:])
+    accumulate_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.helper
-def quadroar_system_blocks(b, l, shape, rates, R, A, f, work):
+def quadroar_system_blocks(b, l, frame, shape, rates, R, A, f, work):
     """quadroar_system with the four disks' resistance blocks R (4, 6, 6, body components) given: for
     fluids whose resistance depends on more than the shape (walls)."""
     r = work[6, :3]
@@ -214,10 +278,11 @@ def quadroar_system_blocks(b, l, shape, rates, R, A, f, work):
     for n in range(4):
         disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R[n], u, work[8:])
+    accumulate_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.helper
-def quadroar_system_coupled(b, l, shape, rates, R, A, f, work):
+def quadroar_system_coupled(b, l, frame, shape, rates, R, A, f, work):
     """quadroar_system for a fluid that couples the disks: R (24, 24, body components) is the full
     resistance, the wrench on disk m per twist of disk n in rows 6m.., columns 6n.. (hydrodynamic
     interactions)."""
@@ -232,23 +297,24 @@ def quadroar_system_coupled(b, l, shape, rates, R, A, f, work):
         for n in range(4):
             disk_kinematics(n, b, l, shape, rates, rn, un)
             accumulate_pair(A, f, rm, rn, R[6 * m : 6 * m + 6, 6 * n : 6 * n + 6], un, work[8:])
+    accumulate_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.helper
-def twist_from_blocks(b, l, shape, rates, R, out):
+def twist_from_blocks(b, l, frame, shape, rates, R, out):
     """Body twist (V, W) (6,) at one shape state, with the disks' resistance blocks R (4, 6, 6) given."""
     A = np.empty((6, 6))
     f = np.empty(6)
-    quadroar_system_blocks(b, l, shape, rates, R, A, f, workspace())
+    quadroar_system_blocks(b, l, frame, shape, rates, R, A, f, workspace())
     solve_spd6(A, f, out)
 
 
 @jit.helper
-def twist_from_coupled(b, l, shape, rates, R, out):
+def twist_from_coupled(b, l, frame, shape, rates, R, out):
     """Body twist (V, W) (6,) at one shape state, with the full coupled resistance R (24, 24) given."""
     A = np.empty((6, 6))
     f = np.empty(6)
-    quadroar_system_coupled(b, l, shape, rates, R, A, f, workspace())
+    quadroar_system_coupled(b, l, frame, shape, rates, R, A, f, workspace())
     solve_spd6(A, f, out)
 
 
@@ -259,13 +325,13 @@ def workspace():
 
 
 @jit.helper
-def quadroar_twists(a, mu, b, l, shapes, rates, out):
+def quadroar_twists(a, mu, b, l, frame, shapes, rates, out):
     """Body twists (V, W) for many shape states: shapes, rates (M, 5) -> out (M, 6), body components."""
     A = np.empty((6, 6))
     f = np.empty(6)
     work = workspace()
     for m in range(shapes.shape[0]):
-        quadroar_system(a, mu, b, l, shapes[m], rates[m], A, f, work)
+        quadroar_system(a, mu, b, l, frame, shapes[m], rates[m], A, f, work)
         solve_spd6(A, f, out[m])
 
 
@@ -292,7 +358,7 @@ def grand_resistance(swimmer: Swimmer, shape, rates=None) -> tuple[np.ndarray, n
     rates = np.zeros(5) if rates is None else np.ascontiguousarray(rates, dtype=float).reshape(5)
     A = np.empty((6, 6))
     f = np.empty(6)
-    quadroar_system(swimmer.a, swimmer.mu, swimmer.b, swimmer.l, shape, rates, A, f, workspace())
+    quadroar_system(swimmer.a, swimmer.mu, swimmer.b, swimmer.l, swimmer.frame, shape, rates, A, f, workspace())
     return A, f
 
 
@@ -304,7 +370,7 @@ def body_twist(swimmer: Swimmer, shape, rates) -> np.ndarray:
     s2 = np.ascontiguousarray(np.broadcast_to(shape, lead + (5,)).reshape(-1, 5))
     r2 = np.ascontiguousarray(np.broadcast_to(rates, lead + (5,)).reshape(-1, 5))
     out = np.empty((s2.shape[0], 6))
-    quadroar_twists(swimmer.a, swimmer.mu, swimmer.b, swimmer.l, s2, r2, out)
+    quadroar_twists(swimmer.a, swimmer.mu, swimmer.b, swimmer.l, swimmer.frame, s2, r2, out)
     return out.reshape(lead + (6,))
 
 
@@ -326,19 +392,46 @@ def disk_twists(swimmer: Swimmer, shape, rates, twist) -> np.ndarray:
 
 
 @jit.kernel
-def twists_from_blocks(b, l, shapes, rates, R, out):
+def twists_from_blocks(b, l, frame, shapes, rates, R, out):
     """Body twists (M, 6) for M shape states (M, 5) with rates (M, 5) and the disks' body-frame resistance
     blocks R (M, 4, 6, 6): twist_from_blocks at each."""
     for m in range(shapes.shape[0]):
-        twist_from_blocks(b, l, shapes[m], rates[m], R[m], out[m])
+        twist_from_blocks(b, l, frame, shapes[m], rates[m], R[m], out[m])
 
 
 def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
-    """Power dissipated in the fluid, sum over disks of (v_n, w_n) . R_n (v_n, w_n); never negative."""
-    total = 0.0
+    """Power dissipated in the fluid, sum over disks of (v_n, w_n) . R_n (v_n, w_n), and the frame's
+    (frame_power); never negative."""
+    total = float(frame_power(swimmer, shape, rates, twist))
     for n, xi in enumerate(disk_twists(swimmer, shape, rates, twist)):
         total += xi @ disk_tensors(swimmer, shape[1 + n]) @ xi
     return float(total)
+
+
+def frame_power(swimmer: Swimmer, shape, rates, twist) -> np.ndarray:
+    """The power (...,) the I-frame's rods dissipate (accumulate_frame's model) at shape states (..., 5)
+    with rates (..., 5) and body twists (..., 6): the body link's rigid motion and its stretch (each point
+    at x1 = x moving at x s' / (l + s) along the link: along s'^2 / 3), each flange's rigid motion
+    (V + W x c_+- +- s' i1, W) through its rod resistance. Zero for frame_radius 0."""
+    shape, rates, twist = (np.asarray(x, dtype=float) for x in (shape, rates, twist))
+    lead = np.broadcast_shapes(shape.shape[:-1], rates.shape[:-1], twist.shape[:-1])
+    if swimmer.frame_radius == 0.0:
+        return np.zeros(lead)
+    half = swimmer.l + shape[..., 0]
+    V, W, ds = twist[..., :3], twist[..., 3:], rates[..., 0]
+    mu, radius = swimmer.mu, swimmer.frame_radius
+    along, across, turn, spin = rod_coefficients(mu, radius, 2.0 * half)
+    power = along * (V[..., 0] ** 2 + ds**2 / 3.0) + across * (V[..., 1] ** 2 + V[..., 2] ** 2)
+    power = power + spin * W[..., 0] ** 2 + turn * (W[..., 1] ** 2 + W[..., 2] ** 2)
+    along, across, turn, spin = rod_coefficients(mu, radius, 2.0 * (swimmer.b - swimmer.a))
+    for side in (1.0, -1.0):
+        c = np.zeros(lead + (3,))
+        c[..., 0] = side * half
+        v = V + np.cross(W, c)
+        v[..., 0] += side * ds
+        power = power + along * v[..., 1] ** 2 + across * (v[..., 0] ** 2 + v[..., 2] ** 2)
+        power = power + spin * W[..., 1] ** 2 + turn * (W[..., 0] ** 2 + W[..., 2] ** 2)
+    return power
 
 
 #: Names that moved out of this module, kept for one release (with a DeprecationWarning).

@@ -20,6 +20,9 @@ DISK_NAMES = ("D1", "D2", "D3", "D4")
 SCALE_RANGE = (1e-30, 1e30)
 #: The largest b/a and l/a: the disks' interactions and the MuJoCo model stay well conditioned below it.
 MAX_ASPECT = 1e6
+#: The I-frame's links are slender rods: each link's length over its diameter is at least this (the rod
+#: resistance's end corrections are fitted for aspect ratios from 2 to 30 and tend to slender-body theory).
+MIN_FRAME_ASPECT = 5.0
 
 
 def _positive(key: str, value: float) -> float:
@@ -40,7 +43,10 @@ class Swimmer:
 
     a: disk radius; b: distance from the body-link axis to each disk centre along x2;
     l: half length of the body link at s = 0 (disk centres at x1 = +-(l + s));
-    mu: dynamic viscosity; stroke_min/stroke_max: the range the linear actuator may reach.
+    mu: dynamic viscosity; stroke_min/stroke_max: the range the linear actuator may reach;
+    frame_radius: the radius of the I-frame's rods (the body link, and the two flanges from rim to rim),
+    whose drag the solvers add to the disks' (resistance.accumulate_frame); 0, the default, is the
+    paper's frame of negligible cross section.
     The defaults are the paper's model b/a = l/a = 5 in a fluid of unit viscosity.
     """
 
@@ -50,6 +56,7 @@ class Swimmer:
     mu: float = 1.0
     stroke_min: float | None = None
     stroke_max: float | None = None
+    frame_radius: float = 0.0
 
     def __post_init__(self):
         for key in ("a", "b", "l", "mu"):
@@ -92,6 +99,28 @@ class Swimmer:
             )
         object.__setattr__(self, "stroke_min", smin)
         object.__setattr__(self, "stroke_max", smax)
+        self._check_frame()
+
+    def _check_frame(self) -> None:
+        key, value = "geometry.frame_radius", self.frame_radius
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+            raise ParameterError(key, f"expected a finite number >= 0, got {value!r}")
+        value = float(value)
+        if value >= self.a:
+            raise ParameterError(key, f"{value:g} must be smaller than the disk radius a = {self.a:g}")
+        shortest = min(self.b - self.a, self.l + self.stroke_min)  # half the shortest link (a flange, the body link)
+        if value > 0.0 and shortest / value < MIN_FRAME_ASPECT:
+            raise ParameterError(
+                key,
+                f"{value:g} makes a link only {shortest / value:.3g} diameters long; the frame's rods are "
+                f"slender: at most {shortest / MIN_FRAME_ASPECT:g} (min(b - a, l + stroke_min) / {MIN_FRAME_ASPECT:g})",
+            )
+        object.__setattr__(self, "frame_radius", value)
+
+    @property
+    def frame(self) -> np.ndarray:
+        """(mu, frame_radius, a): the I-frame's drag parameters as the compiled kernels take them."""
+        return np.array([self.mu, self.frame_radius, self.a])
 
     def check_stroke(self, key: str, s_low: float, s_high: float) -> None:
         """Raise ParameterError if a program drives s outside [stroke_min, stroke_max]."""

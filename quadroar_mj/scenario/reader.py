@@ -221,7 +221,7 @@ def _from_dict(data: Any, source: str | None, copy_data: bool = True) -> Scenari
     """The reader: it checks the keys (unknown, missing, which go together) and hands the values to the
     objects that check them (Swimmer, Scene, the programs, analytic.Settings, regime.Regime, Scenario)."""
     root = Section(data, "", TOP_KEYS)
-    geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max"))
+    geo = root.section("geometry", ("a", "b", "l", "stroke_min", "stroke_max", "frame_radius"))
     fluid = root.section("fluid", ("mu", "model", "resolution"))
     scene = _scene(root)
     # near walls the default is the cheap disk-correct wall model (its table of the Stokes model)

@@ -199,7 +199,7 @@ def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
 
 
 @jit.kernel
-def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
+def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, out):
     """Body twists (M, 6) of the Quadroar for shape states and rates (M, 5): the disks' resistance at their
     body-frame poses (it depends on the shape only), in the one 6x6 system (resistance.py). Returns False
     if the disks overlap."""
@@ -217,7 +217,7 @@ def _swimmer_twists(a, b, l, mu, shapes, rates, A0, mom, xi, eta, w, P, out):
             disk_frame(shapes[k, 1 + n], frames[n])
         if not _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
             return False
-        twist_from_coupled(b, l, shapes[k], rates[k], R, out[k])
+        twist_from_coupled(b, l, frame, shapes[k], rates[k], R, out[k])
     return True
 
 
@@ -332,7 +332,7 @@ class Solver:
         sw = swimmer
 
         def part(lo, hi):
-            return _swimmer_twists(sw.a, sw.b, sw.l, self.mu, shapes[lo:hi], rates[lo:hi], *args, out[lo:hi])
+            return _swimmer_twists(sw.a, sw.b, sw.l, self.mu, sw.frame, shapes[lo:hi], rates[lo:hi], *args, out[lo:hi])
 
         cuts = np.linspace(0, shapes.shape[0], max(1, min(workers, shapes.shape[0] // 16)) + 1).astype(int)
         if cuts.size == 2:
