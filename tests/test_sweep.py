@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import quadroar_mj as qm
-from quadroar_mj import cli, plots, sweeps
+from quadroar_mj import cli, orbits, plots, sweeps
 
 pytest.importorskip("dask.distributed")
 pytest.importorskip("xarray")
@@ -323,3 +323,21 @@ def test_an_existing_scheduler_by_address(tmp_path, capsys, client):
     assert code == 0 and f"the scheduler at {address}" in err, err
     assert qm.open_sweep(tmp_path / "s.zarr")["done"].values.all()
     assert len(client.scheduler_info()["workers"]) == 2  # the cluster is left as it was
+
+
+def test_the_lyapunov_exponent_and_the_orbit_type_as_sweep_variables(tmp_path, client):
+    """record: {orbit: true} adds each point's exponent per period and its orbit's type, the same as
+    orbits.lyapunov and orbits.classify give for that point's scenario; without it they are not there."""
+    nus = [[0.5, 0.5, -0.49825, -0.49825], [0.5, 0.5, -0.5, -0.5]]  # Fig. 5(a)'s rosette, the k = 2 drift
+    common = {"duration.periods": 400, "output.samples_per_period": 1}
+    ds = qm.sweep("fig5a", tmp_path / "o.zarr", axes={"program.nu": nus}, overrides=common, orbit=True, client=client)
+    assert (ds["error"].values == "").all()
+    assert list(ds["orbit"].values) == ["quasi-periodic", "drifting"]
+    for i, nu in enumerate(nus):
+        scn = qm.load("fig5a", {**common, "program.nu": nu})
+        exponent = orbits.lyapunov(scn, 400)
+        assert float(ds["lyapunov"].values[i]) == exponent.value * scn.program.period
+        assert orbits.classify(scn, qm.run(scn), exponent).kind == ds["orbit"].values[i]
+    assert 0 < ds["lyapunov"].values.max() < 1e-2  # zero in free space, falling like ln(t) / t
+    plain = qm.sweep("fig5a", tmp_path / "p.zarr", axes={"program.nu": nus[:1]}, overrides=common, client=client)
+    assert "lyapunov" not in plain and "orbit" not in plain

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import analytic, forces, lie, runner, scenario
+from .. import analytic, forces, lie, orbits, runner, scenario
 from ..scenario import ScenarioError
-from .spec import ERROR_WIDTH, QUANTITIES, Sweep, from_dict, load, resolve
+from .spec import ERROR_WIDTH, ORBIT_QUANTITIES, QUANTITIES, Sweep, from_dict, load, resolve
 from .store import fresh, open_dataset, open_store
 
 #: glibc's heap trim threshold in the workers of the local cluster (bytes; Cluster).
@@ -44,6 +44,15 @@ def measure(scn: scenario.Scenario, traj, wall_time: float) -> dict[str, np.ndar
     return out
 
 
+def measure_orbit(scn: scenario.Scenario, traj, backend: str) -> dict[str, np.ndarray]:
+    """ORBIT_QUANTITIES of one run: the largest Lyapunov exponent per period over the run's duration
+    (orbits.lyapunov, in the sweep's backend) and the orbit's type from it and the run's return map."""
+    T = scn.program.period
+    exponent = orbits.lyapunov(scn, float(traj.t[-1] - traj.t[0]) / T, backend=backend)
+    orbit = orbits.classify(scn, traj, exponent)
+    return {"lyapunov": np.array(orbit.exponent), "orbit": np.array(orbit.kind)}
+
+
 def min_wall_gap(scn: scenario.Scenario, traj) -> float:
     """The smallest distance between a disk's rim and a wall along the trajectory (inf without walls)."""
     if not scn.has_walls:
@@ -58,7 +67,10 @@ def run_point(sweep: Sweep, index: int) -> tuple[dict[str, np.ndarray], Any, str
         scn = sweep.scenario(index)
         start = time.perf_counter()
         traj = runner.run(scn, sweep.backend, with_metadata=False)
-        return measure(scn, traj, time.perf_counter() - start), traj, ""
+        values = measure(scn, traj, time.perf_counter() - start)
+        if sweep.orbit:
+            values.update(measure_orbit(scn, traj, sweep.backend or runner.default_backend(scn)))
+        return values, traj, ""
     except (ScenarioError, runner.RunError, ArithmeticError, ValueError, np.linalg.LinAlgError) as err:
         return {}, None, " ".join(str(err).split())[:ERROR_WIDTH]
 
@@ -72,6 +84,7 @@ def task(sweep: Sweep, block: tuple[slice, ...], store: str) -> list[tuple[int, 
 
     group = zarr.open_group(store, mode="r+")
     names = [*QUANTITIES, "error"] + (["trajectory_position", "trajectory_quaternion"] if sweep.trajectories else [])
+    names += list(ORBIT_QUANTITIES) if sweep.orbit else []
     handles = {name: group[name] for name in [*names, "done"]}  # each array's metadata read once
     done = handles["done"][block]
     if done.any():  # resuming: keep the block's finished points
@@ -227,6 +240,7 @@ def sweep(
     backend: str | None = None,
     derived: Mapping[str, Callable[[dict], Any]] | None = None,
     trajectories: bool = False,
+    orbit: bool = False,
     workers: int | None = None,
     scheduler: str | None = None,
     client=None,
@@ -237,13 +251,14 @@ def sweep(
     name; or, with axes, the base scenario (a gallery name or a path) of a sweep given here: axes (key ->
     values, {linspace: ...}, {zip: ...}, {random: ...}, as in a file; numpy arrays welcome), overrides
     (the file's set), derived (key -> function of the point's axis values, e.g. program.nu from a free
-    axis eps)."""
+    axis eps); trajectories, orbit: the sweep file's record."""
     if axes is None:
         if overrides or derived or backend:
             raise ValueError("overrides, derived and backend go with axes; a sweep file has its own")
         plan = load(resolve(spec))
     else:
-        data = {"base": str(spec), "axes": scenario.plain(dict(axes)), "record": {"trajectories": trajectories}}
+        record = {"trajectories": trajectories, "orbit": orbit}
+        data = {"base": str(spec), "axes": scenario.plain(dict(axes)), "record": record}
         if overrides:
             data["set"] = scenario.plain(dict(overrides))
         if backend:

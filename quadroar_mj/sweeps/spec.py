@@ -12,7 +12,7 @@ A sweep file (docs/sweeps.md)::
       #  fluid.model: [free_space, stokes]
       #  spacing: {zip: {geometry.b: [4, 6], geometry.l: [4, 6]}}          # keys that vary together
       #  draw: {random: {seed: 1, count: 8, keys: {program.s0: {uniform: [1, 2]}}}}
-    record: {trajectories: false}
+    record: {trajectories: false, orbit: false}   # orbit: each point's Lyapunov exponent and orbit type
 
 One dimension per axis, named by its scenario key (or by the axis name for zip and random axes). The grid
 is their outer product. From Python, ``derived`` adds keys computed from the point (the detuning eps of
@@ -58,7 +58,14 @@ QUANTITIES = {
 SWEEP_KEYS = ("base", "backend", "set", "axes", "record")
 
 
-RECORD_KEYS = ("trajectories",)
+RECORD_KEYS = ("trajectories", "orbit")
+
+
+#: What ``record: {orbit: true}`` adds per point: the largest Lyapunov exponent per period of the run's
+#: orbit (orbits.lyapunov, over the run's duration) and the orbit's type (orbits.classify) as a string.
+ORBIT_QUANTITIES = ("lyapunov", "orbit")
+#: The longest orbit type ("quasi-periodic").
+ORBIT_WIDTH = 16
 
 
 #: The longest error message kept per point.
@@ -120,6 +127,7 @@ class Sweep:
     source: str | None = None
     base_data: Mapping[str, Any] = dataclasses.field(default=None, repr=False, compare=False)  # parsed once
     base_path: str | None = None
+    orbit: bool = False  # record each point's Lyapunov exponent and orbit type (ORBIT_QUANTITIES)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -288,6 +296,7 @@ def from_dict(data: Any, source: str | None = None, text: str = "", derived=None
         dict(derived or {}),
         text,
         source,
+        orbit=record.boolean("orbit", False),
     )
     if sweep.size > MAX_POINTS:
         raise SweepError("axes", f"{sweep.size:,} points; at most {MAX_POINTS:,}", source)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import provenance, runner, scenario
-from .spec import ERROR_WIDTH, QUANTITIES, Sweep, SweepError
+from .spec import ERROR_WIDTH, ORBIT_WIDTH, QUANTITIES, Sweep, SweepError
 
 
 def fresh(array, block: tuple[slice, ...]) -> np.ndarray:
@@ -37,6 +37,9 @@ def template(sweep: Sweep, samples: int | None, chunk: tuple[int, ...]):
         variables[name] = (dims + trailing, da.full(shape + sizes, np.nan, chunks=ones + sizes))
     variables["error"] = (dims, da.full(shape, "", chunks=ones, dtype=f"<U{ERROR_WIDTH}"))
     variables["done"] = (dims, da.zeros(shape, chunks=ones, dtype=bool))
+    if sweep.orbit:
+        variables["lyapunov"] = (dims, da.full(shape, np.nan, chunks=ones))
+        variables["orbit"] = (dims, da.full(shape, "", chunks=ones, dtype=f"<U{ORBIT_WIDTH}"))
     if samples:
         for name, width in (("trajectory_position", 3), ("trajectory_quaternion", 4)):
             variables[name] = (
@@ -73,7 +76,7 @@ def describe(sweep: Sweep) -> dict:
             a.name: {"keys": list(a.keys), "values": scenario.plain([list(v) for v in a.values])} for a in sweep.axes
         },
         "derived": sorted(sweep.derived),
-        "record": {"trajectories": sweep.trajectories},
+        "record": {"trajectories": sweep.trajectories, "orbit": sweep.orbit},
     }
 
 
