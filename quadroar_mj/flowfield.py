@@ -19,7 +19,7 @@ e_alpha P_i(xi, eta) / sqrt(1 - rho^2), the Stokes model's basis. Where the dens
 The velocity on a disk is exact for the disk's own part (the mapping property of the disk: a density of
 degree d gives a velocity polynomial of degree d on the disk, ``discretization.self_block``'s
 coefficients); everything else is a product rule on each disk (Gauss in v = sqrt(1 - rho^2), trapezoidal
-in the angle), refined as the point nears the disk or its image: seven rules from 48 to 196,608 points,
+in the angle), refined as the point nears the disk or its image: eight rules from 16 to 196,608 points,
 each serving the points beyond its REACH. The velocity is within 1e-8 of the largest velocity at every
 point 0.025 a or more from every disk (and its images); nearer, the finest rule's error grows (1e-5 at
 0.0125 a, 1e-3 at 0.001 a), and on the disk it is exact again. Points behind a wall get NaN.
@@ -42,12 +42,16 @@ from .scenario import Scenario, ScenarioError
 from .trajectory import Trajectory
 from .walls import normalise_walls
 
-#: The rules' levels: level L is the product rule of 4 2^L radial x 12 2^L angular points on a disk, and
-#: serves the points at least REACH[L] radii from the disk (the finest, LEVELS - 1, every point nearer).
-#: Measured on the Stokes densities of the swimmer's disks (degrees 2 and 4) against level 9: within 1e-8 of
-#: the largest velocity at each reach (1e-10 to 4e-8 at 6.4, 1.6, 0.8, ..., 0.05 a; tests/test_flow.py).
-REACH = (4.5, 1.3, 0.5, 0.2, 0.1, 0.05, 0.025)
+#: The rules' levels: level 0 is the product rule of 2 radial x 8 angular points on a disk, level L >= 1 that
+#: of 4 2^(L-1) x 12 2^(L-1), and each serves the points at least REACH[L] radii from the disk (the finest,
+#: LEVELS - 1, every point nearer). Measured on the Stokes densities of the swimmer's disks (degrees 2 and 4)
+#: against a rule of 64 x 192: within 1e-8 of the largest velocity at each reach (level 0: 3.6e-9 at 8 a,
+#: 2.7e-8 at 6 a; level 1: 1.7e-10 at 4.5 a; the finer ones 1e-10 to 4e-8 at 1.6, 0.8, ..., 0.05 a;
+#: tests/test_flow.py). Level 0 is a third of level 1's points, for the far points that most tracers are.
+REACH = (8.0, 4.5, 1.3, 0.5, 0.2, 0.1, 0.05, 0.025)
 LEVELS = len(REACH)
+#: The coarsest level whose rule integrates the densities' force and first moment exactly (moments).
+MOMENT_LEVEL = 1
 
 
 #: A point within ON_DISK a of a disk's plane, inside its rim, is on the disk: its own part is exact there.
@@ -56,7 +60,7 @@ ON_DISK = 1e-9
 
 def level_points(level: int) -> tuple[int, int]:
     """(radial, angular) of a level's product rule (discretization.disk_rule)."""
-    return 4 << level, 12 << level
+    return (2, 8) if level == 0 else (4 << (level - 1), 12 << (level - 1))
 
 
 @functools.cache
@@ -211,7 +215,7 @@ class Snapshot:
 
     def velocity(self, points, *, refine: int = 0) -> np.ndarray:
         """The fluid velocity (P, 3) at points (P, 3) (world components); NaN below a wall. refine: every
-        point's rule that many levels finer (each level doubles the points along both directions)."""
+        point's rule that many levels finer (from level 1 on, each doubles the points in both directions)."""
         points = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
         out = np.zeros_like(points)
         inv8pimu = 1.0 / (8.0 * math.pi * self.mu)
@@ -262,8 +266,7 @@ class Snapshot:
         if chunks == 1:
             piece(0, points.shape[0])
         else:
-            with concurrent.futures.ThreadPoolExecutor(chunks) as pool:
-                list(pool.map(piece, cuts[:-1], cuts[1:]))
+            list(_pool().map(piece, cuts[:-1], cuts[1:]))
         for n, disk in enumerate(self.disks):
             on = levels[:, n] < 0
             if on.any():
@@ -277,7 +280,7 @@ class Snapshot:
         origin = np.asarray(origin, dtype=float)
         F, D = np.zeros(3), np.zeros((3, 3))
         for disk in self.disks:
-            X, f = disk.point_forces(0)  # exact for these polynomial moments
+            X, f = disk.point_forces(MOMENT_LEVEL)  # exact for these polynomial moments
             F += f.sum(axis=0)
             D += f.T @ (X - origin)
         return F, D
@@ -326,13 +329,19 @@ def _sum_levels(points, mask, level, disk: Disk, kernel, args, out) -> None:
             def piece(job, X=X, F=F):
                 kernel(job[0], X, F, *args, job[1])
 
-            with concurrent.futures.ThreadPoolExecutor(chunks) as pool:
-                list(pool.map(piece, pieces))
+            list(_pool().map(piece, pieces))
             part = np.concatenate([p[1] for p in pieces], axis=1)
         out[pick] += part.T
 
 
 _WORKERS = max(1, min(4, os.cpu_count() or 1))
+
+
+@functools.cache
+def _pool() -> concurrent.futures.ThreadPoolExecutor:
+    """The threads the compiled sums share (they release the GIL), started once: a tracer run asks for
+    thousands of fields, and starting threads for each took half of a 10,000-point field's time."""
+    return concurrent.futures.ThreadPoolExecutor(_WORKERS, thread_name_prefix="quadroar-flow")
 
 
 def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):

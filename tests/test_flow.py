@@ -96,6 +96,11 @@ def test_field_is_divergence_free_and_its_rules_converge():
     for h in (0.2, 0.05, 0.025):
         P = disk.centre + np.array([[0, 0, 0], [0.5, 0.2, 0], [-0.3, 0.9, 0]]) @ disk.axes.T + h * n
         assert np.abs(snap.velocity(P) - snap.velocity(P, refine=2)).max() < 1e-8 * top
+    # far from every disk, the coarsest rule (16 points) against the next (48): the tracers' common case
+    far = centre + rng.normal(size=(300, 3)) * 12.0
+    dist = np.min([flowfield.disk_distance(far, d.centre, d.axes[:, 2], d.radius)[0] for d in snap.disks], axis=0)
+    far = far[dist >= flowfield.REACH[0]]
+    assert len(far) > 100 and np.abs(snap.velocity(far) - snap.velocity(far, refine=1)).max() < 1e-8 * top
     p0 = disk.centre + 0.5 * disk.axes[:, 0]
     u = [snap.velocity((p0 + h * n)[None])[0] for h in (0.0, 0.025, 0.05, 0.1)]
     coarse, finer = np.abs(2 * u[2] - u[3] - u[0]).max(), np.abs(2 * u[1] - u[2] - u[0]).max()
