@@ -3,7 +3,9 @@
 Every kernel is compiled with ``cache=True`` (on disk, so that a second process starts fast), ``nogil=True``
 (the analytic solver's batches and MuJoCo's runs at halved steps go side by side on threads) and numpy's
 error model (a division by zero gives inf or nan, which the runner's finiteness check then reports, instead
-of raising inside a kernel, which numba cannot unwind cheaply).
+of raising inside a kernel, which numba cannot unwind cheaply). Importing this module drops the cached
+kernels beside the sources when any kernel module changed since they were compiled (refresh_cache): numba
+itself checks only each kernel's own file.
 
 Floating-point freedoms (``fastmath``), three levels, each kernel at the lowest that it needs:
 
@@ -27,9 +29,56 @@ kernel's definition, as its arithmetic is: changing one changes the paths to rou
 from __future__ import annotations
 
 import functools
+import hashlib
+import os
+import re
 from collections.abc import Callable
+from pathlib import Path
 
 import numba
+
+#: The package's sources, and the file beside numba's in-tree cache (each module's __pycache__) that records
+#: which sources the cached kernels were compiled from (refresh_cache).
+PACKAGE = Path(__file__).resolve().parent
+CACHE_MARK = "numba-sources.sha256"
+_KERNEL_SOURCE = re.compile(r"@jit\.|jit\.(kernel|helper|entry)|native_entry|import numba")
+
+
+def sources_digest(root: Path = PACKAGE) -> str:
+    """A digest of the modules under root that define or call compiled kernels (their text)."""
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        text = path.read_bytes()
+        if _KERNEL_SOURCE.search(text.decode("utf-8", "replace")):
+            h.update(str(path.relative_to(root)).encode() + b"\0" + text)
+    return h.hexdigest()
+
+
+def refresh_cache(root: Path = PACKAGE) -> bool:
+    """Drop numba's cached kernels beside the sources if any kernel module changed since they were compiled;
+    returns whether it did. numba checks a cached kernel against its own module's file only, so a kernel
+    that inlines a helper from another module (resistance.py's into the solvers') would keep the old helper
+    after that module alone changed (numba issue 1833, a documented limitation): a silent wrong result in a
+    checkout that is pulled or edited. A fresh install has new files everywhere and loses nothing. Read-only
+    trees are left alone."""
+    mark = root / "__pycache__" / CACHE_MARK
+    digest = sources_digest(root)
+    try:
+        if mark.is_file() and mark.read_text().strip() == digest:
+            return False
+        for cached in [*root.rglob("__pycache__/*.nbi"), *root.rglob("__pycache__/*.nbc")]:
+            cached.unlink(missing_ok=True)
+        mark.parent.mkdir(parents=True, exist_ok=True)
+        tmp = mark.with_name(f"{CACHE_MARK}.{os.getpid()}.tmp")
+        tmp.write_text(digest + "\n")
+        tmp.replace(mark)
+    except OSError:
+        return False
+    return True
+
+
+refresh_cache()
+
 
 EXACT: frozenset[str] = frozenset()
 REASSOC: frozenset[str] = frozenset({"contract", "reassoc", "nsz", "arcp"})

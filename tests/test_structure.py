@@ -111,3 +111,34 @@ def test_modules_and_functions_stay_small():
         for key, size in table.items():
             assert key in sizes, f"{key} is within the limit now: take it off the list"
             assert sizes[key] <= size, f"{key} grew from {size} to {sizes[key]} lines; it may only shrink"
+
+
+def test_cached_kernels_are_dropped_when_any_kernel_module_changes(tmp_path):
+    """numba checks a cached kernel against its own file only; jit.refresh_cache drops every cached kernel
+    of the tree when a module that defines or calls kernels changed (not for other modules), once."""
+    from quadroar_mj import jit
+
+    (tmp_path / "kernels.py").write_text("from . import jit\n\n@jit.kernel\ndef f(x):\n    return x\n")
+    (tmp_path / "words.py").write_text("TEXT = 'no kernels here'\n")
+    (tmp_path / "sub" / "__pycache__").mkdir(parents=True)
+    cached = [
+        tmp_path / "sub" / "__pycache__" / "m.f-1.py311.nbi",
+        tmp_path / "sub" / "__pycache__" / "m.f-1.py311.1.nbc",
+    ]
+
+    def compile_():
+        for path in cached:
+            path.write_bytes(b"x")
+
+    compile_()
+    assert jit.refresh_cache(tmp_path) and not any(p.exists() for p in cached)  # no mark yet: dropped
+    compile_()
+    assert not jit.refresh_cache(tmp_path) and all(p.exists() for p in cached)  # unchanged: kept
+    (tmp_path / "words.py").write_text("TEXT = 'still none'\n")
+    assert not jit.refresh_cache(tmp_path) and all(p.exists() for p in cached)
+    (tmp_path / "kernels.py").write_text("from . import jit\n\n@jit.kernel\ndef f(x):\n    return 2 * x\n")
+    assert jit.refresh_cache(tmp_path) and not any(p.exists() for p in cached)  # a kernel changed: dropped
+    compile_()
+    assert not jit.refresh_cache(tmp_path) and all(p.exists() for p in cached)
+    # the package's own mark is the digest of its sources as they are now (it was refreshed on import)
+    assert (jit.PACKAGE / "__pycache__" / jit.CACHE_MARK).read_text().strip() == jit.sources_digest()
