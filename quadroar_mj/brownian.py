@@ -40,6 +40,7 @@ import numpy as np
 
 from . import analytic, checks, jit, lie, resistance
 from .fluids import FluidModel, FreeSpace
+from .mobility import centre_of_mobility, moved, orientation_correlation  # noqa: F401 (this module's API too)
 from .programs import Program
 from .swimmer import Swimmer
 from .trajectory import Trajectory
@@ -51,6 +52,8 @@ RFD_DELTA = 1e-4
 #: Noise numbers drawn per step and replica: six for the thermal forces, six for the drift's difference
 #: (always drawn, so that a seed gives the same forces with and without the drift).
 DRAWS = 12
+#: Steps of the shared run drawn and advanced at a time (its noise: CHUNK x replicas x DRAWS numbers).
+CHUNK = 4096
 
 
 @dataclasses.dataclass(frozen=True)
@@ -128,25 +131,39 @@ def _compose(x, q, xi):
 
 
 @jit.kernel
-def _shared_steps(x, q, M, S, drive, force, offset, h, c, noise):
-    """One step of N replicas that share their body mobility M (a shape-only fluid without walls), in
-    place: h xi = h M (drive + F_ext) + c S w, with S = L^-T and the external force (world, at the body
-    offset) turned into each replica's body components; x (N, 3), q (N, 4), noise (N, >= 6)."""
+def _shared_run(x, q, M, S, drive, force, offset, h, c, noise, rows, pos, quat):
+    """Steps k = 0, 1, ... of N replicas that share their body mobility M[k] (a shape-only fluid without
+    walls), in place: h xi = h M (drive + F_ext) + c S w, with S = L^-T and the external force (world, at
+    the body offset) turned into each replica's body components; x (N, 3), q (N, 4), noise (K, N, >= 6).
+    After step k the poses are recorded in pos (N, T, 3), quat (N, T, 4) at row rows[k] (if >= 0)."""
     conj, fb, wrench, xi = np.empty(4), np.empty(3), np.empty(6), np.empty(6)
-    for r in range(x.shape[0]):
-        conj[0] = q[r, 0]
-        conj[1:] = -q[r, 1:]
-        lie.quat_rotate(conj, force, fb)
-        wrench[:3] = drive[:3] + fb
-        wrench[3] = drive[3] + offset[1] * fb[2] - offset[2] * fb[1]
-        wrench[4] = drive[4] + offset[2] * fb[0] - offset[0] * fb[2]
-        wrench[5] = drive[5] + offset[0] * fb[1] - offset[1] * fb[0]
-        for i in range(6):
-            acc = 0.0
-            for j in range(6):
-                acc += h * M[i, j] * wrench[j] + c * S[i, j] * noise[r, j]
-            xi[i] = acc
-        _compose(x[r], q[r], xi)
+    for k in range(M.shape[0]):
+        for r in range(x.shape[0]):
+            conj[0] = q[r, 0]
+            conj[1:] = -q[r, 1:]
+            lie.quat_rotate(conj, force, fb)
+            wrench[:3] = drive[k, :3] + fb
+            wrench[3] = drive[k, 3] + offset[1] * fb[2] - offset[2] * fb[1]
+            wrench[4] = drive[k, 4] + offset[2] * fb[0] - offset[0] * fb[2]
+            wrench[5] = drive[k, 5] + offset[0] * fb[1] - offset[1] * fb[0]
+            for i in range(6):
+                acc = 0.0
+                for j in range(6):
+                    acc += h[k] * M[k, i, j] * wrench[j] + c[k] * S[k, i, j] * noise[k, r, j]
+                xi[i] = acc
+            _compose(x[r], q[r], xi)
+            if rows[k] >= 0:
+                pos[r, rows[k]] = x[r]
+                quat[r, rows[k]] = q[r]
+
+
+@jit.kernel
+def _systems_blocks(R, b, l, frame, shapes, rates, A, f):
+    """A (K, 6, 6), f (K, 6): the 6x6 system at K shape states from the disks' blocks R (K, 4, 6, 6), the
+    swimmer at the origin unturned (body components are the world's)."""
+    work = resistance.workspace()
+    for k in range(shapes.shape[0]):
+        resistance.quadroar_system_blocks(b, l, frame, shapes[k], rates[k], R[k], A[k], f[k], work)
 
 
 @jit.kernel
@@ -218,6 +235,22 @@ class Dynamics:
         A, f = np.empty((6, 6)), np.empty(6)
         kernel = _system_coupled if self.fluid.coupled else _system_blocks
         kernel(self.pose.Q, R, self.swimmer.b, self.swimmer.l, self.pose.frame, shape, rates, A, f)
+        return A, f
+
+    def systems(self, shapes, rates) -> tuple[np.ndarray, np.ndarray]:
+        """(A (K, 6, 6), f (K, 6)) at K shape states with the swimmer at the origin, unturned: a shape-only
+        fluid's body system (the same numbers as system at each), the disks' resistance in one call."""
+        K, sw = shapes.shape[0], self.swimmer
+        frozen = Trajectory(np.arange(K, dtype=float), np.zeros((K, 3)), np.tile([1.0, 0, 0, 0], (K, 1)), shapes)
+        centres, frames = analytic.disk_poses(sw, frozen)
+        A, f = np.empty((K, 6, 6)), np.empty((K, 6))
+        if self.fluid.coupled:
+            for k in range(K):
+                A[k], f[k] = self.system(np.zeros(3), frozen.quaternion[k], shapes[k], rates[k])
+            return A, f
+        R = self.fluid.resistance(centres.reshape(-1, 3), frames.reshape(-1, 3, 3), np.full(4 * K, sw.a))
+        R = np.ascontiguousarray(R.reshape(K, 4, 6, 6))
+        _systems_blocks(R, sw.b, sw.l, self.pose.frame, np.ascontiguousarray(shapes), np.ascontiguousarray(rates), A, f)
         return A, f
 
     def mobility(self, x, q, shape) -> np.ndarray:
@@ -335,14 +368,15 @@ class Ensemble:
         pos[:, 0], quat[:, 0] = self.x, self.q
         mid_shapes, mid_rates = program.shape(starts + 0.5 * h)
         end_shapes, _ = program.shape(starts + h)
-        origin, identity = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
+        systems = dyn.systems(mid_shapes, mid_rates) if dyn.shape_only else None
+        rows = np.where(record >= 0, row_of[np.maximum(record, 0)], -1)
+        if systems is not None and dyn.boundaries is None:  # one compiled run over the steps
+            self._shared_run(systems, h, rows, pos, quat, progress)
         report = max(1, h.size // 100)
-        for k in range(h.size):
+        for k in range(h.size if systems is None or dyn.boundaries is not None else 0):
             shape, rates = mid_shapes[k], mid_rates[k]
-            shared = dyn.system(origin, identity, shape, rates) if dyn.shape_only else None
-            if shared is not None and dyn.boundaries is None:
-                self._shared_step(shared, h[k])
-            for r in range(n if shared is None or dyn.boundaries is not None else 0):
+            shared = (systems[0][k], systems[1][k]) if systems is not None else None
+            for r in range(n):
                 noise = self.rngs[r].standard_normal(DRAWS)
                 xi = dyn.increment(self.x[r], self.q[r], shape, rates, h[k], noise, shared)
                 xr, qr = self.x[r].copy(), self.q[r].copy()
@@ -353,22 +387,28 @@ class Ensemble:
                         self.rejected[r] += 1
                         continue
                 self.x[r], self.q[r] = xr, qr
-            j = row_of[record[k]] if record[k] >= 0 else -1
-            if j >= 0:
-                pos[:, j], quat[:, j] = self.x, self.q
+            if rows[k] >= 0:
+                pos[:, rows[k]], quat[:, rows[k]] = self.x, self.q
             if progress is not None and (k + 1) % report == 0:
                 progress((k + 1) / h.size)
         shape, _ = program.shape(t)
         return [Trajectory(t=t, position=pos[r], quaternion=quat[r], shape=shape) for r in range(n)]
 
-    def _shared_step(self, system, h: float) -> None:
-        """One step of every replica in a shape-only fluid without walls (their mobility is the same)."""
-        A, f = system
-        M, S = np.linalg.inv(A), np.linalg.inv(np.linalg.cholesky(A).T)
-        noise = np.stack([rng.standard_normal(DRAWS) for rng in self.rngs])
+    def _shared_run(self, systems, h, rows, pos, quat, progress) -> None:
+        """Every step of every replica in a shape-only fluid without walls (they share the mobility at each
+        step), compiled, in chunks of steps; each replica's noise drawn from its own stream in step order."""
+        A, f = systems
+        M, S = np.linalg.inv(A), np.linalg.inv(np.swapaxes(np.linalg.cholesky(A), -1, -2))
         ext = self.dyn.external or External((0.0, 0.0, 0.0))
-        c = math.sqrt(2.0 * self.dyn.kT * h)
-        _shared_steps(self.x, self.q, M, S, f, np.array(ext.force), np.array(ext.offset), h, c, noise)
+        force, offset = np.array(ext.force, dtype=float), np.array(ext.offset, dtype=float)
+        c = np.sqrt(2.0 * self.dyn.kT * h)
+        for lo in range(0, h.size, CHUNK):
+            hi = min(h.size, lo + CHUNK)
+            noise = np.stack([rng.standard_normal((hi - lo, DRAWS)) for rng in self.rngs], axis=1)
+            _shared_run(self.x, self.q, M[lo:hi], S[lo:hi], f[lo:hi], force, offset, h[lo:hi], c[lo:hi],
+                        noise, rows[lo:hi], pos, quat)  # fmt: skip
+            if progress is not None:
+                progress(hi / h.size)
 
 
 def equilibrium_pool(dyn: Dynamics, shape, m: int, rng: np.random.Generator):
@@ -402,33 +442,6 @@ def equilibrium(dyn: Dynamics, shape, n: int, rng: np.random.Generator, pool: in
     x, q, w = equilibrium_pool(dyn, shape, pool * n, rng)
     pick = rng.choice(w.size, size=n, p=w)
     return x[pick], q[pick]
-
-
-def centre_of_mobility(M: np.ndarray) -> np.ndarray:
-    """The point (body components, from the reference point) about which the translation-rotation
-    coupling of the mobility M (6, 6) is symmetric: r = -(tr(M_rr) I - M_rr)^-1 eps : M_tr."""
-    coupling, rot = M[:3, 3:], M[3:, 3:]
-    axial = np.array(
-        [coupling[1, 2] - coupling[2, 1], coupling[2, 0] - coupling[0, 2], coupling[0, 1] - coupling[1, 0]]
-    )
-    return -np.linalg.solve(np.trace(rot) * np.eye(3) - rot, axial)
-
-
-def moved(M: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """The mobility about the point r (body components) instead of the reference point: T M T^T with the
-    point's velocity v + w x r (generalised forces about r)."""
-    T = np.eye(6)
-    T[:3, 3:] = -np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-    return T @ M @ T.T
-
-
-def orientation_correlation(M_rr: np.ndarray, kT: float, axis, times) -> np.ndarray:
-    """<u(t) . u(0)> of a body-fixed unit vector u (body components) for a free rigid body with the
-    rotational mobility M_rr: sum_i (u . e_i)^2 exp(-kT (tr M_rr - m_i) t) over M_rr's eigenpairs."""
-    values, vectors = np.linalg.eigh(M_rr)
-    weights = (np.asarray(axis, float) @ vectors) ** 2
-    rates = kT * (values.sum() - values)
-    return np.exp(-np.outer(np.asarray(times, float), rates)) @ weights
 
 
 #: Boltzmann's constant (J / K, exact since 2019).

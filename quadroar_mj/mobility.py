@@ -1,6 +1,8 @@
 """The coupled models' linear algebra, written once: 3x3 inverses and eigenvalues aside, the grand
 mobility of interacting disks inverted by sweeping its 3x3 blocks (interacting_resistance), the wrench it
-gives without forming R (interacting_wrench), and the wrench of a resistance given in full."""
+gives without forming R (interacting_wrench), and the wrench of a resistance given in full; and a rigid
+body's mobility: its centre, the mobility about another point, its orientation's correlation under
+thermal noise."""
 
 from __future__ import annotations
 
@@ -236,3 +238,33 @@ def wrench_from_resistance(R, twist, wrench, diag):
         for i in range(6):
             for j in range(6):
                 diag[m, i, j] = R[6 * m + i, 6 * m + j]
+
+
+# --- a rigid body's mobility: its centre, moved, and the orientation's correlation (thermal noise)
+
+
+def centre_of_mobility(M: np.ndarray) -> np.ndarray:
+    """The point (body components, from the reference point) about which the translation-rotation
+    coupling of the mobility M (6, 6) is symmetric: r = -(tr(M_rr) I - M_rr)^-1 eps : M_tr."""
+    coupling, rot = M[:3, 3:], M[3:, 3:]
+    axial = np.array(
+        [coupling[1, 2] - coupling[2, 1], coupling[2, 0] - coupling[0, 2], coupling[0, 1] - coupling[1, 0]]
+    )
+    return -np.linalg.solve(np.trace(rot) * np.eye(3) - rot, axial)
+
+
+def moved(M: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """The mobility about the point r (body components) instead of the reference point: T M T^T with the
+    point's velocity v + w x r (generalised forces about r)."""
+    T = np.eye(6)
+    T[:3, 3:] = -np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    return T @ M @ T.T
+
+
+def orientation_correlation(M_rr: np.ndarray, kT: float, axis, times) -> np.ndarray:
+    """<u(t) . u(0)> of a body-fixed unit vector u (body components) for a free rigid body with the
+    rotational mobility M_rr: sum_i (u . e_i)^2 exp(-kT (tr M_rr - m_i) t) over M_rr's eigenpairs."""
+    values, vectors = np.linalg.eigh(M_rr)
+    weights = (np.asarray(axis, float) @ vectors) ** 2
+    rates = kT * (values.sum() - values)
+    return np.exp(-np.outer(np.asarray(times, float), rates)) @ weights

@@ -53,6 +53,16 @@ def test_bench_walls_runs_small():
     assert "wall_headon" in out and "analytic, wall_slide" in out
 
 
+def test_bench_thermal_runs_small():
+    out = run(str(SCRIPTS / "bench_thermal.py"), "--replicas", "4", "--wall-replicas", "2", "--periods", "2")
+    assert "1. one run" in out and "2. 4 replicas" in out and "3. 2 replicas" in out
+
+
+def test_frame_drag_runs_small(tmp_path):
+    out = run(str(SCRIPTS / "frame_drag.py"), str(tmp_path / "f.png"), "--fluids", "free_space", "--radii", "2")
+    assert "transverse" in out and (tmp_path / "f.png").is_file()
+
+
 def test_thermal_steering_runs_small():
     out = run(str(SCRIPTS / "thermal_steering.py"), "--episodes", "1", timeout=900)
     assert "| 1 um | 10 Hz |" in out and "| 100 um | 100 Hz |" in out

@@ -44,10 +44,13 @@ class Analytic(Backend):
         """The run's steps counted at the cost of its fluid model's step (FluidModel.analytic_cost: the
         Runge-Kutta path near walls, Stokes solves), in steps of the paper's model."""
         periods = scn.periods if periods is None else periods
-        free, bounded = fluids.MODELS[scn.fluid_model].analytic_cost
+        model = fluids.MODELS[scn.fluid_model]
+        free, bounded = model.analytic_cost
         cost = bounded if scn.has_walls else free
-        if scn.brownian:  # a step from Python: its own cost, and the drift's two more resistances near walls
-            cost = BROWNIAN_STEP + (3.0 * cost if scn.has_walls else cost)
+        if scn.brownian and (scn.has_walls or model.coupled):  # steps from Python (near walls: the drift's two
+            cost = BROWNIAN_STEP + (3.0 * cost if scn.has_walls else cost)  # more resistances)
+        elif scn.brownian:  # compiled over the steps: 1.7 deterministic steps a step (scripts/bench_thermal.py)
+            cost = 2.0 * cost
         return "analytic.steps_per_period", periods * scn.analytic.steps_per_period * cost
 
     def integrate(self, scn, t, *, progress, log):
@@ -84,8 +87,8 @@ class Analytic(Backend):
         return Session(swimmer, fluid_model, scene, thermal)
 
 
-#: What one Brownian step (brownian.py, from Python) costs beyond its fluid's, in paper steps (about 115
-#: us a step for one replica, against 5.7 us).
+#: What one Brownian step from Python (brownian.py: near walls, or in a coupled fluid) costs beyond its
+#: fluid's, in paper steps (about 115 us a step for one replica, against 5.7 us).
 BROWNIAN_STEP = 20.0
 
 
