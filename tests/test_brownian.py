@@ -419,6 +419,30 @@ def test_mujoco_fluctuation_dissipation_in_free_space(model):
     assert whitened_deviation(z, 0.7 * np.eye(6)) > SIGMAS
 
 
+@pytest.mark.slow
+def test_mujoco_long_time_diffusion_in_free_space():
+    """MuJoCo's passive swimmer over 3000 windows of one time unit (a rotational time of about two): the
+    centre of mobility's mean-square displacement a window is 2 kT tr(M_tt) tau about it, and each body
+    axis's correlation over a window u(t + tau) . u(t) follows the rotational mobility's eigenvalues, within
+    5 standard errors of the windows' scatter (fixed seed; a false alarm below 1e-6 per check). The time
+    step leaves a bias in the displacement: -3.7 %, -1.5 %, -0.6 % at 40, 80, 160 steps a window (2.5, 1.0,
+    0.4 standard errors), so 80. Control: a kT 30 % off is rejected by 20 standard errors."""
+    M = brownian.Dynamics(SWIMMER).mobility(np.zeros(3), IDENTITY, np.array(SHAPE))
+    kT = 0.5 / np.trace(M[3:, 3:])
+    _, traj, _ = mujoco_windows("free_space", windows=3000, kT=kT, steps=80)
+    tau, Q = traj.t[1], lie.quat_to_matrix(traj.quaternion)
+    r = brownian.centre_of_mobility(M)
+    centre = traj.position + np.einsum("tij,j->ti", Q, r)
+    square = (np.diff(centre, axis=0) ** 2).sum(axis=1)
+    mean, se = square.mean(), square.std(ddof=1) / np.sqrt(square.size)
+    theory = 2.0 * kT * np.trace(brownian.moved(M, r)[:3, :3]) * tau
+    assert abs(mean - theory) < SIGMAS * se and abs(mean - 0.7 * theory) > SIGMAS * se
+    for axis in np.eye(3):
+        seen = ((Q[1:] @ axis) * (Q[:-1] @ axis)).sum(axis=1)
+        expected = brownian.orientation_correlation(M[3:, 3:], kT, axis, [tau])[0]
+        assert abs(seen.mean() - expected) < SIGMAS * seen.std(ddof=1) / np.sqrt(seen.size)
+
+
 def test_mujoco_refuses_thermal_noise_near_walls():
     """MuJoCo's matched inertia leaves a disk's normal mode in a wall's film nearly undamped: under thermal
     forces the swimmer is hot at the wall (the gallery's sediment: a mean rim gap of 2.4 a against the
