@@ -24,7 +24,7 @@ import math
 import mujoco
 import numpy as np
 
-from .. import brownian, lie
+from .. import brownian, jit, lie
 from ..fluids import FluidModel
 from ..swimmer import Swimmer
 from . import build, drag
@@ -59,6 +59,10 @@ class Langevin:
         self.external = external
         if self.kT > 0 and not brownian.Dynamics(swimmer, fluid).shape_only:
             raise ValueError(NEAR_WALLS)
+        principal = [fluid.principal_resistance(r) for r in self.disks.radii]
+        #: sqrt of each disk's principal resistances (N, 6), if the model is that simple: R = T diag(p) T^T
+        #: in the disk's axes T, so T sqrt(p) w has covariance R (the noise in one compiled loop)
+        self.sqrt_principal = None if any(x is None for x in principal) else np.sqrt(np.array(principal, float))
 
     def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Set the step's forces at the current state (its kinematics computed here)."""
@@ -74,10 +78,16 @@ class Langevin:
 
     def _noise(self, m, data, w) -> None:
         """Random wrenches with covariance 2 kT R / dt on the disks."""
-        centres = data.site_xpos[self.disks.site_ids].copy()
-        frames = data.site_xmat[self.disks.site_ids].reshape(-1, 3, 3).copy()
-        R = self.fluid.resistance(centres, frames, self.disks.radii)
+        centres = data.site_xpos[self.disks.site_ids]
+        frames = data.site_xmat[self.disks.site_ids].reshape(-1, 3, 3)
         scale = math.sqrt(2.0 * self.kT / m.opt.timestep)
+        out = np.empty((len(self.bodies), 6))
+        if self.sqrt_principal is not None:
+            root = self.sqrt_principal
+            _isolated_noise(centres, frames, data.xipos[self.bodies], root, scale, w.reshape(-1, 6), out)
+            data.xfrc_applied[self.bodies] += out
+            return
+        R = self.fluid.resistance(centres, frames, self.disks.radii)
         if self.fluid.coupled:
             wrench = scale * (np.linalg.cholesky(R) @ w).reshape(-1, 6)
         else:
@@ -99,3 +109,23 @@ class Langevin:
         )
         data.xfrc_applied[bodies, :3] += forces
         data.xfrc_applied[bodies, 3:] += torques + lever
+
+
+@jit.kernel
+def _isolated_noise(points, frames, com, root, scale, w, out):
+    """out (N, 6): world force and torque about each body's centre of mass com (N, 3) of the random wrench
+    scale T_n (root_n * w_n) on disk n at points[n], T_n = diag(frames[n], frames[n]) (its axes as columns):
+    covariance scale^2 T diag(root^2) T^T, the disk's resistance times 2 kT / dt."""
+    for n in range(points.shape[0]):
+        for i in range(3):
+            f = 0.0
+            t = 0.0
+            for j in range(3):
+                f += frames[n, i, j] * root[n, j] * w[n, j]
+                t += frames[n, i, j] * root[n, 3 + j] * w[n, 3 + j]
+            out[n, i] = scale * f
+            out[n, 3 + i] = scale * t
+        r0, r1, r2 = points[n, 0] - com[n, 0], points[n, 1] - com[n, 1], points[n, 2] - com[n, 2]
+        out[n, 3] += r1 * out[n, 2] - r2 * out[n, 1]
+        out[n, 4] += r2 * out[n, 0] - r0 * out[n, 2]
+        out[n, 5] += r0 * out[n, 1] - r1 * out[n, 0]
