@@ -425,7 +425,7 @@ def test_mujoco_long_time_diffusion_in_free_space():
     centre of mobility's mean-square displacement a window is 2 kT tr(M_tt) tau about it, and each body
     axis's correlation over a window u(t + tau) . u(t) follows the rotational mobility's eigenvalues, within
     5 standard errors of the windows' scatter (fixed seed; a false alarm below 1e-6 per check). The time
-    step leaves a bias in the displacement: -3.7 %, -1.5 %, -0.6 % at 40, 80, 160 steps a window (2.5, 1.0,
+    step leaves a bias in the displacement: -5.3 %, -1.8 %, +0.6 % at 40, 80, 160 steps a window (3.7, 1.3,
     0.4 standard errors), so 80. Control: a kT 30 % off is rejected by 20 standard errors."""
     M = brownian.Dynamics(SWIMMER).mobility(np.zeros(3), IDENTITY, np.array(SHAPE))
     kT = 0.5 / np.trace(M[3:, 3:])
