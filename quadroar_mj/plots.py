@@ -93,6 +93,13 @@ def atlas(
             data = data.sel({trailing[0]: component})
         else:
             raise ValueError(f"--component: expected norm or one of {', '.join(map(str, data[trailing[0]].values))}")
+    categories = None
+    if data.dtype.kind == "U":  # a category per point (the orbit's type): drawn as its index, labelled
+        categories = sorted({str(v) for v in np.ravel(data.values)} - {""})
+        if over is not None:
+            raise ValueError(f"--over: {var} is a category per point; it has no ratio")
+        codes = {c: float(i) for i, c in enumerate(categories)}
+        data = data.copy(data=np.vectorize(lambda c: codes.get(str(c), np.nan), otypes=[float])(data.values))
     if over is not None:
         axis, _, value = over.partition("=")
         if axis not in dims or axis in (x, y):
@@ -113,13 +120,16 @@ def atlas(
     for ax, v, grid in zip(axes[0], values, grids, strict=True):
         grid = grid.transpose(y, x)
         (xs, xlabel), (ys, ylabel) = _sweep_axis(ds, x, dims), _sweep_axis(ds, y, dims)
-        mesh = ax.pcolormesh(xs, ys, grid.values, shading="auto", vmin=lo, vmax=hi)
+        cmap = None if categories is None else plt.get_cmap("viridis", max(1, len(categories)))
+        mesh = ax.pcolormesh(xs, ys, grid.values, shading="auto", vmin=lo, vmax=hi, cmap=cmap)
         ax.set_xlabel(xlabel), ax.set_ylabel(ylabel)
         ax.set_title(f"{panels} = {v}" if panels else var)
     label = var if not trailing else f"{var} ({component})"
     if over is not None:
         label += f" / its value at {over}"
-    fig.colorbar(mesh, ax=list(axes[0]), label=label)
+    bar = fig.colorbar(mesh, ax=list(axes[0]), label=label)
+    if categories is not None:
+        bar.set_ticks(range(len(categories)), labels=categories)
     return fig
 
 

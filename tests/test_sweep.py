@@ -341,3 +341,29 @@ def test_the_lyapunov_exponent_and_the_orbit_type_as_sweep_variables(tmp_path, c
     assert 0 < ds["lyapunov"].values.max() < 1e-2  # zero in free space, falling like ln(t) / t
     plain = qm.sweep("fig5a", tmp_path / "p.zarr", axes={"program.nu": nus[:1]}, overrides=common, client=client)
     assert "lyapunov" not in plain and "orbit" not in plain
+
+
+def test_a_map_of_the_orbit_types():
+    """The orbit's type is a category per point: the map draws its index with the categories on the colour
+    bar (empty strings, failed points, blank), and refuses a ratio of categories."""
+    import json
+
+    import xarray as xr
+
+    kinds = np.array([["drifting", "quasi-periodic"], ["", "drifting"]])
+    ds = xr.Dataset(
+        {"orbit": (("program.s0", "program.omega"), kinds)},
+        coords={"program.s0": [1.0, 2.0], "program.omega": [1.0, 2.0]},
+        attrs={
+            "axes": json.dumps(
+                [{"name": "program.s0", "keys": ["program.s0"]}, {"name": "program.omega", "keys": ["program.omega"]}]
+            )
+        },
+    )
+    fig = plots.atlas(ds, var="orbit")
+    bar = fig.axes[-1]
+    assert [t.get_text() for t in bar.get_yticklabels()] == ["drifting", "quasi-periodic"]
+    mesh = fig.axes[0].collections[0].get_array()
+    assert np.ma.getmaskarray(mesh).sum() + np.isnan(np.ma.filled(mesh, np.nan)).sum() >= 1  # the failed point
+    with pytest.raises(ValueError, match="category"):
+        plots.atlas(ds, var="orbit", over="program.s0=1.0")
