@@ -171,7 +171,7 @@ def rod_resistance(mu, radius, length, axis, out):
         out[3 + i, 3 + i] = spin if i == axis else turn
 
 
-@jit.helper
+@jit.kernel
 def accumulate_frame(A, frame, b, l, s, work):
     """Add the I-frame's own drag to A (6, 6): the body link (length 2 (l + s) along x1, centred on the
     reference point) and the two flanges (along x2, centred at x1 = +-(l + s), from rim to rim: length
@@ -182,7 +182,9 @@ def accumulate_frame(A, frame, b, l, s, work):
     frame: (mu, radius, a) (Swimmer.frame); nothing is added at radius 0. The shape's rates drive no net
     frame wrench: the flanges move at -+s' and +-s' along x1 (equal and opposite forces on one line through
     the reference point), and the body link's symmetric stretch pulls its two halves equally along its axis;
-    so f is unchanged and the frame only adds resistance. work: scratch (15, 6) from workspace()."""
+    so f is unchanged and the frame only adds resistance. work: scratch (15, 6) from workspace().
+    A kernel of its own, not inlined: inlined into every 6x6 kernel it tripled their compile time (4.4 s to
+    14.3 s for quadroar_twists); the callers test the radius first."""
     mu, radius = frame[0], frame[1]
     if radius == 0.0:
         return
@@ -191,13 +193,11 @@ def accumulate_frame(A, frame, b, l, s, work):
     u = work[7]
     for i in range(6):
         u[i] = 0.0
-    r[0], r[1], r[2] = 0.0, 0.0, 0.0
-    rod_resistance(mu, radius, 2.0 * (l + s), 0, R)
-    accumulate_disk(A, u, r, R, u, work[8:])  # u = 0: the f it updates (u itself) stays zero
-    rod_resistance(mu, radius, 2.0 * (b - frame[2]), 1, R)
-    for side in (1.0, -1.0):
-        r[0] = side * (l + s)
-        accumulate_disk(A, u, r, R, u, work[8:])
+    r[1], r[2] = 0.0, 0.0
+    for rod in range(3):  # the body link, then the flanges at +(l + s) and -(l + s)
+        r[0] = 0.0 if rod == 0 else (l + s if rod == 1 else -(l + s))
+        rod_resistance(mu, radius, 2.0 * (l + s) if rod == 0 else 2.0 * (b - frame[2]), min(rod, 1), R)
+        accumulate_disk(A, u, r, R, u, work[8:])  # u = 0: the f it updates (u itself) stays zero
 
 
 @jit.helper
@@ -265,7 +265,8 @@ def quadroar_system(a, mu, b, l, frame, shape, rates, A, f, work):
         disk_resistance_block(a, mu, shape[1 + n], R)
         disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R, u, work[8:])
-    accumulate_frame(A, frame, b, l, shape[0], work)
+    if frame[1] != 0.0:
+        accumulate_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.helper
@@ -278,7 +279,8 @@ def quadroar_system_blocks(b, l, frame, shape, rates, R, A, f, work):
     for n in range(4):
         disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R[n], u, work[8:])
-    accumulate_frame(A, frame, b, l, shape[0], work)
+    if frame[1] != 0.0:
+        accumulate_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.helper
@@ -297,7 +299,8 @@ def quadroar_system_coupled(b, l, frame, shape, rates, R, A, f, work):
         for n in range(4):
             disk_kinematics(n, b, l, shape, rates, rn, un)
             accumulate_pair(A, f, rm, rn, R[6 * m : 6 * m + 6, 6 * n : 6 * n + 6], un, work[8:])
-    accumulate_frame(A, frame, b, l, shape[0], work)
+    if frame[1] != 0.0:
+        accumulate_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.helper
