@@ -411,30 +411,45 @@ def dissipation(swimmer: Swimmer, shape, rates, twist) -> float:
     return float(total)
 
 
+@jit.kernel
+def _frame_powers(frame, b, l, shapes, rates, twists, out):
+    """out (M,): frame_power at M shape states (M, 5), rates (M, 5) and body twists (M, 6)."""
+    A = np.empty((6, 6))
+    work = workspace()
+    mu, radius, a = frame[0], frame[1], frame[2]
+    across_flange = rod_coefficients(mu, radius, 2.0 * (b - a))[1]
+    for m in range(shapes.shape[0]):
+        for i in range(6):
+            for j in range(6):
+                A[i, j] = 0.0
+        accumulate_frame(A, frame, b, l, shapes[m, 0], work)
+        along_link = rod_coefficients(mu, radius, 2.0 * (l + shapes[m, 0]))[0]
+        acc = 0.0
+        for i in range(6):
+            for j in range(6):
+                acc += twists[m, i] * A[i, j] * twists[m, j]
+        ds = rates[m, 0]
+        out[m] = acc + (along_link / 3.0 + 2.0 * across_flange) * ds * ds
+
+
 def frame_power(swimmer: Swimmer, shape, rates, twist) -> np.ndarray:
     """The power (...,) the I-frame's rods dissipate (accumulate_frame's model) at shape states (..., 5)
-    with rates (..., 5) and body twists (..., 6): the body link's rigid motion and its stretch (each point
-    at x1 = x moving at x s' / (l + s) along the link: along s'^2 / 3), each flange's rigid motion
-    (V + W x c_+- +- s' i1, W) through its rod resistance. Zero for frame_radius 0."""
+    with rates (..., 5) and body twists (..., 6); zero for frame_radius 0. Each rod moves rigidly with the
+    body, J xi, plus the shape's own motion u: the flanges at +-s' across their axis, the body link's
+    stretch (its point at x1 = x moving at x s' / (l + s) along it). The cross terms J^T R u are the
+    frame's net wrench from the rates, zero (accumulate_frame), so the power is xi . A_frame xi plus
+    s'^2 (2 across_flange + along_link / 3)."""
     shape, rates, twist = (np.asarray(x, dtype=float) for x in (shape, rates, twist))
     lead = np.broadcast_shapes(shape.shape[:-1], rates.shape[:-1], twist.shape[:-1])
     if swimmer.frame_radius == 0.0:
         return np.zeros(lead)
-    half = swimmer.l + shape[..., 0]
-    V, W, ds = twist[..., :3], twist[..., 3:], rates[..., 0]
-    mu, radius = swimmer.mu, swimmer.frame_radius
-    along, across, turn, spin = rod_coefficients(mu, radius, 2.0 * half)
-    power = along * (V[..., 0] ** 2 + ds**2 / 3.0) + across * (V[..., 1] ** 2 + V[..., 2] ** 2)
-    power = power + spin * W[..., 0] ** 2 + turn * (W[..., 1] ** 2 + W[..., 2] ** 2)
-    along, across, turn, spin = rod_coefficients(mu, radius, 2.0 * (swimmer.b - swimmer.a))
-    for side in (1.0, -1.0):
-        c = np.zeros(lead + (3,))
-        c[..., 0] = side * half
-        v = V + np.cross(W, c)
-        v[..., 0] += side * ds
-        power = power + along * v[..., 1] ** 2 + across * (v[..., 0] ** 2 + v[..., 2] ** 2)
-        power = power + spin * W[..., 1] ** 2 + turn * (W[..., 0] ** 2 + W[..., 2] ** 2)
-    return power
+    flat = [
+        np.ascontiguousarray(np.broadcast_to(x, lead + x.shape[-1:]).reshape(-1, x.shape[-1]))
+        for x in (shape, rates, twist)
+    ]
+    out = np.empty(flat[0].shape[0])
+    _frame_powers(swimmer.frame, swimmer.b, swimmer.l, *flat, out)
+    return out.reshape(lead)
 
 
 #: Names that moved out of this module, kept for one release (with a DeprecationWarning).

@@ -124,6 +124,21 @@ def test_the_frames_power_is_its_resistance_and_the_metric_holds_it():
     A, _ = resistance.grand_resistance(sw, shape)
     A0, _ = resistance.grand_resistance(Swimmer(), shape)
     assert resistance.frame_power(sw, shape, np.zeros(5), twist) == pytest.approx(twist @ (A - A0) @ twist, rel=1e-12)
+    # with the shape moving: each rod's own twist (the flanges at +-s' across their axis) through its
+    # resistance, and the body link's stretch (x s' / (l + s) along it: along s'^2 / 3), rod by rod
+    rates = np.array([0.7, 0.2, -0.1, 0.3, 0.5])
+    half = sw.l + shape[0]
+    expected = 0.0
+    for centre, length, axis, slide in (
+        (0.0, 2 * half, 0, 0.0),
+        (half, 2 * (sw.b - sw.a), 1, 1.0),
+        (-half, 2 * (sw.b - sw.a), 1, -1.0),
+    ):
+        block = np.empty((6, 6))
+        resistance.rod_resistance(sw.mu, sw.frame_radius, length, axis, block)
+        xi = np.concatenate([twist[:3] + np.cross(twist[3:], [centre, 0.0, 0.0]) + [slide * rates[0], 0, 0], twist[3:]])
+        expected += xi @ block @ xi + (block[0, 0] * rates[0] ** 2 / 3.0 if axis == 0 else 0.0)
+    assert resistance.frame_power(sw, shape, rates, twist) == pytest.approx(expected, rel=1e-12)
     scn = qm.load("fig4_k2", overrides={"geometry.frame_radius": 0.05, "duration.periods": 1})
     scn = scn.with_overrides({"output.samples_per_period": 6})
     traj = qm.run(scn)
