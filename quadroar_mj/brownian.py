@@ -241,13 +241,14 @@ class Dynamics:
         """(A (K, 6, 6), f (K, 6)) at K shape states with the swimmer at the origin, unturned: a shape-only
         fluid's body system (the same numbers as system at each), the disks' resistance in one call."""
         K, sw = shapes.shape[0], self.swimmer
-        frozen = Trajectory(np.arange(K, dtype=float), np.zeros((K, 3)), np.tile([1.0, 0, 0, 0], (K, 1)), shapes)
-        centres, frames = analytic.disk_poses(sw, frozen)
         A, f = np.empty((K, 6, 6)), np.empty((K, 6))
         if self.fluid.coupled:
+            identity = np.array([1.0, 0.0, 0.0, 0.0])
             for k in range(K):
-                A[k], f[k] = self.system(np.zeros(3), frozen.quaternion[k], shapes[k], rates[k])
+                A[k], f[k] = self.system(np.zeros(3), identity, shapes[k], rates[k])
             return A, f
+        frozen = Trajectory(np.arange(K, dtype=float), np.zeros((K, 3)), np.tile([1.0, 0, 0, 0], (K, 1)), shapes)
+        centres, frames = analytic.disk_poses(sw, frozen)
         R = self.fluid.resistance(centres.reshape(-1, 3), frames.reshape(-1, 3, 3), np.full(4 * K, sw.a))
         R = np.ascontiguousarray(R.reshape(K, 4, 6, 6))
         _systems_blocks(R, sw.b, sw.l, self.pose.frame, np.ascontiguousarray(shapes), np.ascontiguousarray(rates), A, f)
@@ -367,13 +368,22 @@ class Ensemble:
         pos, quat = np.empty((n, t.size, 3)), np.empty((n, t.size, 4))
         pos[:, 0], quat[:, 0] = self.x, self.q
         mid_shapes, mid_rates = program.shape(starts + 0.5 * h)
-        end_shapes, _ = program.shape(starts + h)
         systems = dyn.systems(mid_shapes, mid_rates) if dyn.shape_only else None
         rows = np.where(record >= 0, row_of[np.maximum(record, 0)], -1)
         if systems is not None and dyn.boundaries is None:  # one compiled run over the steps
             self._shared_run(systems, h, rows, pos, quat, progress)
+        else:
+            end_shapes, _ = program.shape(starts + h)  # where a step's disks are checked against the walls
+            self._stepped_run(systems, mid_shapes, mid_rates, end_shapes, h, rows, pos, quat, progress)
+        shape, _ = program.shape(t)
+        return [Trajectory(t=t, position=pos[r], quaternion=quat[r], shape=shape) for r in range(n)]
+
+    def _stepped_run(self, systems, mid_shapes, mid_rates, end_shapes, h, rows, pos, quat, progress) -> None:
+        """Every step from Python, replica by replica (a pose-dependent fluid, or walls to reject steps at);
+        systems: the shape-only fluid's body systems of every step, or None."""
+        dyn, n = self.dyn, self.x.shape[0]
         report = max(1, h.size // 100)
-        for k in range(h.size if systems is None or dyn.boundaries is not None else 0):
+        for k in range(h.size):
             shape, rates = mid_shapes[k], mid_rates[k]
             shared = (systems[0][k], systems[1][k]) if systems is not None else None
             for r in range(n):
@@ -391,8 +401,6 @@ class Ensemble:
                 pos[:, rows[k]], quat[:, rows[k]] = self.x, self.q
             if progress is not None and (k + 1) % report == 0:
                 progress((k + 1) / h.size)
-        shape, _ = program.shape(t)
-        return [Trajectory(t=t, position=pos[r], quaternion=quat[r], shape=shape) for r in range(n)]
 
     def _shared_run(self, systems, h, rows, pos, quat, progress) -> None:
         """Every step of every replica in a shape-only fluid without walls (they share the mobility at each

@@ -81,9 +81,8 @@ class Langevin:
         centres = data.site_xpos[self.disks.site_ids]
         frames = data.site_xmat[self.disks.site_ids].reshape(-1, 3, 3)
         scale = math.sqrt(2.0 * self.kT / m.opt.timestep)
-        out = np.empty((len(self.bodies), 6))
         if self.sqrt_principal is not None:
-            root = self.sqrt_principal
+            root, out = self.sqrt_principal, np.empty((len(self.bodies), 6))
             _isolated_noise(centres, frames, data.xipos[self.bodies], root, scale, w.reshape(-1, 6), out)
             data.xfrc_applied[self.bodies] += out
             return
