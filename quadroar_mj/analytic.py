@@ -155,7 +155,8 @@ def _disk_poses(x, q, b, l, shape, Q, centres, frames):
         e[:] = 0.0
         e[j] = 1.0
         lie.quat_rotate(q, e, col)
-        Q[:, j] = col
+        for i in range(3):
+            Q[i, j] = col[i]
     r, u, zero = np.zeros(3), np.zeros(6), np.zeros(5)
     body = np.empty((3, 3))
     for n in range(4):
@@ -214,7 +215,8 @@ def _world_rates(q, twist, dx, dq):
     """(dX/dt, dq/dt) of a body twist (V, W) at attitude q."""
     lie.quat_rotate(q, twist[:3], dx)
     w = np.zeros(4)
-    w[1:] = twist[3:]
+    for i in range(3):
+        w[1 + i] = twist[3 + i]
     lie.quat_mul(q, w, dq)
     dq *= 0.5
 
@@ -389,8 +391,10 @@ def _compose_each(x, q, h, twists):
     pos, quat = np.empty((1, 3)), np.empty((1, 4))
     for n in range(x.shape[0]):
         lie.compose_magnus(x[n], q[n], h[n], twists[n], record, pos, quat)
-        x[n] = pos[0]
-        q[n] = quat[0]
+        for i in range(3):
+            x[n, i] = pos[0, i]
+        for i in range(4):
+            q[n, i] = quat[0, i]
 
 
 def advance_pieces(swimmer: Swimmer, position, quaternion, shape0, shape1, t0, t1, max_step: float):

@@ -140,9 +140,11 @@ def _shared_run(x, q, M, S, drive, force, offset, h, c, noise, rows, pos, quat):
     for k in range(M.shape[0]):
         for r in range(x.shape[0]):
             conj[0] = q[r, 0]
-            conj[1:] = -q[r, 1:]
+            for i in range(1, 4):
+                conj[i] = -q[r, i]
             lie.quat_rotate(conj, force, fb)
-            wrench[:3] = drive[k, :3] + fb
+            for i in range(3):
+                wrench[i] = drive[k, i] + fb[i]
             wrench[3] = drive[k, 3] + offset[1] * fb[2] - offset[2] * fb[1]
             wrench[4] = drive[k, 4] + offset[2] * fb[0] - offset[0] * fb[2]
             wrench[5] = drive[k, 5] + offset[0] * fb[1] - offset[1] * fb[0]
@@ -153,8 +155,10 @@ def _shared_run(x, q, M, S, drive, force, offset, h, c, noise, rows, pos, quat):
                 xi[i] = acc
             _compose(x[r], q[r], xi)
             if rows[k] >= 0:
-                pos[r, rows[k]] = x[r]
-                quat[r, rows[k]] = q[r]
+                for i in range(3):
+                    pos[r, rows[k], i] = x[r, i]
+                for i in range(4):
+                    quat[r, rows[k], i] = q[r, i]
 
 
 @jit.kernel

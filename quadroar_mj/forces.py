@@ -59,7 +59,8 @@ def wrenches(fluid: FluidModel, centres, frames, radii, twists) -> np.ndarray:
 def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) -> dict[str, np.ndarray]:
     """disk_force and disk_torque (N, 4, 3) of an analytic run, and the power (N,) dissipated in the fluid:
     the fluid's resistance at the disks' world poses, the body twist from the 6x6 system at each sample
-    (resistance.twists_from_blocks, or twist_from_coupled), the disks' twists from it
+    (resistance.twists_from_blocks, or twist_from_coupled; a shape-only fluid's own compiled twists,
+    swimmer_twists, where it has them), the disks' twists from it
     (resistance.disk_twists), their wrenches -R xi and the power xi . R xi (with the frame's,
     resistance.frame_power; the disks' loads then balance the frame's drag). In batches of CHUNK samples, so
     that the memory beyond the arrays stays bounded."""
@@ -88,7 +89,11 @@ def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) ->
             Dt = np.swapaxes(D, -1, -2)[:, None]
             Rb = np.ascontiguousarray(Dt @ R.reshape(hi - lo, 4, 6, 6) @ D[:, None])  # D^T R D, disk by disk
             twists = np.empty((hi - lo, 6))
-            resistance.twists_from_blocks(swimmer.b, swimmer.l, swimmer.frame, shape, rates, Rb, twists)
+            compiled = getattr(fluid, "swimmer_twists", None) if analytic.shape_only(fluid) else None
+            if compiled is not None:  # the integrator's own kernel: nothing more to compile
+                twists = compiled(swimmer, shape, rates)
+            else:
+                resistance.twists_from_blocks(swimmer.b, swimmer.l, swimmer.frame, shape, rates, Rb, twists)
             xi = resistance.disk_twists(swimmer, shape, rates, twists)
             body = -(Rb @ xi[..., None])[..., 0]
         force[lo:hi] = (Q[:, None] @ body[..., :3, None])[..., 0]

@@ -148,8 +148,10 @@ def compose_magnus(x0, q0, h, node_twists, record, pos_out, quat_out):
             q[i] = qn[i] / norm
         j = record[k]
         if j >= 0:
-            pos_out[j, :] = x
-            quat_out[j, :] = q
+            for i in range(3):
+                pos_out[j, i] = x[i]
+            for i in range(4):
+                quat_out[j, i] = q[i]
     return x, q
 
 
@@ -275,8 +277,10 @@ def compose_increments(x0, q0, moves) -> tuple[np.ndarray, np.ndarray]:
 
 @jit.helper
 def _compose_moves(x0, q0, moves, turns, x, q):
-    x[0, :] = x0
-    q[0, :] = q0
+    for i in range(3):
+        x[0, i] = x0[i]
+    for i in range(4):
+        q[0, i] = q0[i]
     v = np.empty(3)
     w = np.empty(3)
     qn = np.empty(4)

@@ -269,7 +269,7 @@ def quadroar_system(a, mu, b, l, frame, shape, rates, A, f, work):
         accumulate_frame(A, frame, b, l, shape[0], work)
 
 
-@jit.helper
+@jit.kernel
 def quadroar_system_blocks(b, l, frame, shape, rates, R, A, f, work):
     """quadroar_system with the four disks' resistance blocks R (4, 6, 6, body components) given: for
     fluids whose resistance depends on more than the shape (walls)."""
@@ -283,7 +283,7 @@ def quadroar_system_blocks(b, l, frame, shape, rates, R, A, f, work):
         accumulate_frame(A, frame, b, l, shape[0], work)
 
 
-@jit.helper
+@jit.kernel
 def quadroar_system_coupled(b, l, frame, shape, rates, R, A, f, work):
     """quadroar_system for a fluid that couples the disks: R (24, 24, body components) is the full
     resistance, the wrench on disk m per twist of disk n in rows 6m.., columns 6n.. (hydrodynamic
@@ -365,15 +365,18 @@ def grand_resistance(swimmer: Swimmer, shape, rates=None) -> tuple[np.ndarray, n
     return A, f
 
 
-def body_twist(swimmer: Swimmer, shape, rates) -> np.ndarray:
-    """Body twist (V, W) for shape states (..., 5) and their rates (..., 5); returns (..., 6)."""
+def body_twist(swimmer: Swimmer, shape, rates, mu: float | None = None) -> np.ndarray:
+    """Body twist (V, W) for shape states (..., 5) and their rates (..., 5); returns (..., 6). mu: the
+    fluid's viscosity (default the swimmer's). The arrays reach the kernel as broadcast views (read-only)
+    whatever the input, so one compiled signature serves every caller."""
     shape = np.asarray(shape, dtype=float)
     rates = np.asarray(rates, dtype=float)
     lead = np.broadcast_shapes(shape.shape[:-1], rates.shape[:-1])
     s2 = np.ascontiguousarray(np.broadcast_to(shape, lead + (5,)).reshape(-1, 5))
     r2 = np.ascontiguousarray(np.broadcast_to(rates, lead + (5,)).reshape(-1, 5))
     out = np.empty((s2.shape[0], 6))
-    quadroar_twists(swimmer.a, swimmer.mu, swimmer.b, swimmer.l, swimmer.frame, s2, r2, out)
+    mu = swimmer.mu if mu is None else float(mu)
+    quadroar_twists(swimmer.a, mu, swimmer.b, swimmer.l, swimmer.frame, s2, r2, out)
     return out.reshape(lead + (6,))
 
 

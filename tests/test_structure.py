@@ -142,3 +142,39 @@ def test_cached_kernels_are_dropped_when_any_kernel_module_changes(tmp_path):
     assert not jit.refresh_cache(tmp_path) and all(p.exists() for p in cached)
     # the package's own mark is the digest of its sources as they are now (it was refreshed on import)
     assert (jit.PACKAGE / "__pycache__" / jit.CACHE_MARK).read_text().strip() == jit.sources_digest()
+
+
+def _is_scalar_constant(node: ast.expr) -> bool:
+    """0.0, -1, np.nan, math.inf: a value numba broadcasts into a slice without a shape check."""
+    if isinstance(node, ast.UnaryOp):
+        node = node.operand
+    return isinstance(node, ast.Constant) or ast.unparse(node) in ("np.nan", "np.inf", "math.nan", "math.inf")
+
+
+def _slice_copies(tree: ast.Module) -> list[str]:
+    """Array copies into slices inside kernels (``a[:, j] = b``, ``a[1:] = b[3:]``): numba compiles a
+    formatted shape-mismatch message for each, about 5 s of string code in every fresh process. A slice
+    filled with a constant (``a[:] = 0.0``, ``np.nan``) compiles no message and is allowed."""
+    out = []
+    for fn in ast.walk(tree):
+        if not (isinstance(fn, ast.FunctionDef) and _is_kernel(fn)):
+            continue
+        for node in ast.walk(fn):
+            if not isinstance(node, ast.Assign) or _is_scalar_constant(node.value):
+                continue
+            for target in node.targets:
+                if isinstance(target, ast.Subscript) and any(isinstance(n, ast.Slice) for n in ast.walk(target)):
+                    out.append(f"{fn.name}:{node.lineno}: {ast.unparse(node)}")
+    return out
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=_name)
+def test_kernels_copy_arrays_by_loops_not_into_slices(path):
+    """A first run compiles every kernel it touches: the kernels keep out the code that costs most to
+    compile and does no work (docs/architecture.md)."""
+    assert not _slice_copies(_tree(path)), f"{_name(path)}: write these copies as loops"
+
+
+def test_the_check_finds_a_slice_copy_in_a_kernel():
+    source = "@jit.kernel\ndef f(a, b):\n    a[:] = -np.inf\n    a[1:] = b[3:]\n\ndef g(a, b):\n    a[1:] = b\n"
+    assert _slice_copies(ast.parse(source)) == ["f:4: a[1:] = b[3:]"]

@@ -93,7 +93,9 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
         return True
     out[:] = 0.0
     for i in range(n):
-        out[6 * i : 6 * i + 6, 6 * i : 6 * i + 6] = blocks[i]
+        for r in range(6):
+            for c in range(6):
+                out[6 * i + r, 6 * i + c] = blocks[i, r, c]
     return False
 
 

@@ -33,5 +33,11 @@ class FreeSpace(FluidModel):
     def principal_resistance(self, radius):
         return resistance.disk_principal_resistance(float(radius), self.mu)
 
+    def swimmer_twists(self, swimmer, shapes, rates):
+        """The Quadroar's body twists (M, 6) at shape states and rates (M, 5) in this fluid: the paper's
+        closed-form system (resistance.body_twist, the analytic solver's own kernel), at this
+        fluid's viscosity."""
+        return resistance.body_twist(swimmer, shapes, rates, mu=self.mu)
+
     def __repr__(self):
         return f"FreeSpace(mu={self.mu!r})"

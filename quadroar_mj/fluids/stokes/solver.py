@@ -188,7 +188,9 @@ def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
         for n in range(m + 1, N):
             blk = A[m * M : (m + 1) * M, n * M : (n + 1) * M]
             _pair_block(X[m], X[n], Wp[m], Wp[n], frames[m], frames[n], inv8pimu, blk)
-            A[n * M : (n + 1) * M, m * M : (m + 1) * M] = blk.T  # the single layer is symmetric
+            for i in range(M):  # the single layer is symmetric
+                for j in range(M):
+                    A[n * M + i, m * M + j] = blk[j, i]
 
 
 @jit.kernel
