@@ -101,7 +101,7 @@ def _spd_inverse3(A, out, P, B):
     return True
 
 
-@jit.helper
+@jit.kernel(fastmath=jit.REASSOC)
 def _schur(own, T, K, E, Sinv, P, B):
     """The parts interacting_resistance assembles R from (its docstring): K (N, 3, 3), E (N, 3, 3) and
     Sinv (3N, 3N) = S^-1; T destroyed; P (3, 3) and B (N, 3, 3) scratch. False if M is not positive

@@ -16,7 +16,7 @@ from .stokes.images import image_kernel_local, wall_coordinates
 from .wall_table import SCRATCH, disk_resistance_table, disk_table, parameters
 
 
-@jit.helper
+@jit.kernel(fastmath=jit.REASSOC)
 def _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, local):
     """coupled_resistance's grand mobility, as resistance.interacting_resistance takes it: blocks (N, 6, 6)
     each disk's table resistance, T (3N, 3N, zeros on entry) the capped couplings between the disks'

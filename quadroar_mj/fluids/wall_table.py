@@ -249,7 +249,7 @@ def _turned(c0, c1, c2, c02, x, y, sign):
     return c0 * xx + c1 * yy, c0 * yy + c1 * xx, (c0 - c1) * xy, c2, sign * c02 * x, sign * c02 * y
 
 
-@jit.helper
+@jit.kernel(fastmath=jit.REASSOC)
 def disk_table(a, mu, frame, centre, params, out, scratch):
     """disk_resistance_table with the caller's scratch (SCRATCH numbers), for callers that fill many.
 
