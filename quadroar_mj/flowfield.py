@@ -35,7 +35,7 @@ import os
 
 import numpy as np
 
-from . import analytic, jit, resistance, runner
+from . import forces, jit, runner
 from .fluids.stokes import discretization, images, near_wall, wall_rules
 from .fluids.stokes.solver import Solver
 from .scenario import Scenario, ScenarioError
@@ -67,13 +67,6 @@ def level_points(level: int) -> tuple[int, int]:
 def level_rule(level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The level's rule (xi, eta, w) on the unit disk, cached."""
     return discretization.disk_rule(*level_points(level))
-
-
-def rule_level(distance: np.ndarray, refine: int = 0) -> np.ndarray:
-    """The level of the rule for points `distance` radii from a disk: the coarsest whose REACH they are
-    within, plus refine (a check's finer rules)."""
-    d = np.asarray(distance, dtype=float)
-    return np.searchsorted(-np.asarray(REACH), -d, side="left").clip(0, LEVELS - 1) + refine
 
 
 def disk_distance(points: np.ndarray, centre, normal, a: float) -> tuple[np.ndarray, np.ndarray]:
@@ -113,7 +106,9 @@ def _image_sum(points, X, F, inv8pimu, frames, offsets, out):
 
 @jit.kernel(fastmath=jit.REASSOC)
 def _levels(points, centres, normals, radii, reach, refine, out):
-    """out (P, N): each point's rule level for each disk (rule_level), or -1 for a point on the disk."""
+    """out (P, N): each point's rule level for each disk: the coarsest level whose REACH (radii from the
+    disk) the point is within, plus refine (a check's finer rules); -1 for a point on the disk (ON_DISK).
+    The one rule of levels, for the disks and their images in the walls alike."""
     for p in range(points.shape[0]):
         for n in range(centres.shape[0]):
             a = radii[n]
@@ -225,10 +220,10 @@ class Snapshot:
             offsets = np.ascontiguousarray(self.walls[:, 3])
         self._direct(points, refine, inv8pimu, out)
         for disk in self.disks if frames is not None else ():
-            image = np.full(points.shape[0], np.inf)
-            for n, c in _mirrors(disk, self.walls):
-                image = np.minimum(image, disk_distance(points, c, n, disk.radius)[0])
-            level = rule_level(image / disk.radius, refine)
+            normals, centres = (np.array(v) for v in zip(*_mirrors(disk, self.walls), strict=True))
+            levels = np.empty((points.shape[0], len(centres)), dtype=np.int64)
+            _levels(points, centres, normals, np.full(len(centres), disk.radius), np.asarray(REACH), refine, levels)
+            level = levels.max(axis=1).clip(refine)  # the nearest image's (on one: a point below the wall, NaN)
             every = np.ones(len(points), bool)
             _sum_levels(points, every, level, disk, _image_sum, (inv8pimu, frames, offsets), out)
         if self.walls is not None:
@@ -257,7 +252,8 @@ class Snapshot:
             begin[n, LEVELS + refine] = count
         X = np.ascontiguousarray(np.concatenate([p[0] for p in parts]).T) if parts else np.zeros((3, 0))
         F = np.ascontiguousarray(np.concatenate([p[1] for p in parts]).T) if parts else np.zeros((3, 0))
-        chunks = min(_WORKERS, max(1, points.shape[0] * 4 * len(self.disks) * 48 // 2_000_000))
+        sizes = np.array([r * a for r, a in map(level_points, range(LEVELS + refine))])
+        chunks = _chunks(int(sizes[levels[levels >= 0]].sum()))  # the (point, point force) pairs
         cuts = np.linspace(0, points.shape[0], chunks + 1).astype(int)
 
         def piece(lo, hi):
@@ -318,7 +314,7 @@ def _sum_levels(points, mask, level, disk: Disk, kernel, args, out) -> None:
         X, F = (np.ascontiguousarray(v) for v in disk.point_forces(int(L)))
         P = np.ascontiguousarray(points[pick].T)
         part = np.zeros((3, pick.size))
-        chunks = min(_WORKERS, max(1, pick.size * X.shape[0] // 200_000))
+        chunks = _chunks(pick.size * X.shape[0])
         if chunks == 1:
             kernel(P, X, F, *args, part)
         else:
@@ -335,6 +331,13 @@ def _sum_levels(points, mask, level, disk: Disk, kernel, args, out) -> None:
 
 
 _WORKERS = max(1, min(4, os.cpu_count() or 1))
+#: The (point, point force) pairs a thread sums at least: fewer, and starting it costs more than it saves.
+PAIRS_PER_THREAD = 200_000
+
+
+def _chunks(pairs: int) -> int:
+    """How many threads share a sum over this many (point, point force) pairs."""
+    return min(_WORKERS, max(1, pairs // PAIRS_PER_THREAD))
 
 
 @functools.cache
@@ -346,34 +349,13 @@ def _pool() -> concurrent.futures.ThreadPoolExecutor:
 
 def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
     """(centres (4, 3), frames (4, 3, 3), twists (4, 6), wrenches on the fluid (4, 6), R) of the swimmer at a
-    pose and shape state, world components, in the scenario's fluid (or `fluid`, the model it makes)."""
-    swimmer = scn.swimmer
+    pose and shape state, world components, in the scenario's fluid (or `fluid`, the model it makes): the
+    runs' own loads at one state (forces.state_loads)."""
     fluid = scn.fluid() if fluid is None else fluid
-    pose = analytic.PoseTwist(swimmer, fluid)
-    x = np.ascontiguousarray(position, dtype=float)
-    q = np.ascontiguousarray(quaternion, dtype=float)
-    shape = np.ascontiguousarray(shape, dtype=float)
-    rates = np.ascontiguousarray(rates, dtype=float)
-    centres, frames = (v.copy() for v in pose.disks(x, q, shape))
-    Q = pose.Q.copy()
-    R = np.ascontiguousarray(fluid.resistance(centres, frames, pose.radii))
-    twist = np.empty(6)
-    if fluid.coupled:
-        body = np.empty_like(R)
-        analytic.to_body(Q, R, body)
-        resistance.twist_from_coupled(swimmer.b, swimmer.l, swimmer.frame, shape, rates, body, twist)
-    else:
-        body = np.empty_like(R)
-        for n in range(4):
-            analytic.to_body(Q, R[n], body[n])
-        resistance.twist_from_blocks(swimmer.b, swimmer.l, swimmer.frame, shape, rates, body, twist)
-    local = resistance.disk_twists(swimmer, shape, rates, twist)
-    twists = np.concatenate([local[:, :3] @ Q.T, local[:, 3:] @ Q.T], axis=1)
-    if fluid.coupled:
-        wrenches = (R @ twists.reshape(-1)).reshape(4, 6)
-    else:
-        wrenches = np.einsum("nij,nj->ni", R, twists)
-    return centres, frames, twists, wrenches, R
+    loads = forces.state_loads(scn.swimmer, fluid, position, quaternion, shape, rates)
+    Q = loads["Q"][0]
+    turn = lambda v: np.concatenate([v[:, :3] @ Q.T, v[:, 3:] @ Q.T], axis=1)  # noqa: E731 (body to world)
+    return loads["centres"][0], loads["frames"][0], turn(loads["xi"][0]), -turn(loads["wrench"][0]), loads["R"][0]
 
 
 def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None) -> list[tuple[np.ndarray, int]]:

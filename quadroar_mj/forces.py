@@ -56,49 +56,67 @@ def wrenches(fluid: FluidModel, centres, frames, radii, twists) -> np.ndarray:
     return out
 
 
+class StateLoads(dict):
+    """What state_loads returns (a dict): centres (N, 4, 3), frames (N, 4, 3, 3) and R (the fluid's
+    resistance, world components: (N, 4, 6, 6) blocks, or (N, 24, 24) for a coupled fluid) of the disks;
+    Q (N, 3, 3) the attitudes; twist (N, 6) the body twist; xi (N, 4, 6) the disks' twists and wrench
+    (N, 4, 6) the fluid's wrenches on them, both in body components."""
+
+
+def state_loads(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape, rates) -> StateLoads:
+    """The swimmer at N states, poses (N, 3), (N, 4) and shape states (N, 5) with rates (N, 5): the fluid's
+    resistance at the disks' world poses, the body twist from the 6x6 system (resistance.twists_from_blocks,
+    or twist_from_coupled; a shape-only fluid's own compiled twists, swimmer_twists, where it has them), the
+    disks' twists from it (resistance.disk_twists) and their wrenches -R xi. The one path from a state to
+    the disks' loads: the runs' loads and the flow field's disk states both take it."""
+    position, quaternion = np.atleast_2d(position), np.atleast_2d(quaternion)
+    shape, rates = (np.ascontiguousarray(np.atleast_2d(a), dtype=float) for a in (shape, rates))
+    n = shape.shape[0]
+    radii = np.full(4, swimmer.a)
+    poses = Trajectory(np.zeros(n), position, quaternion, shape)  # (disk_poses reads no times)
+    centres, frames = analytic.disk_poses(swimmer, poses)
+    Q = lie.quat_to_matrix(quaternion)
+    if fluid.coupled:
+        R = np.empty((n, 24, 24))
+        body, xi, twists = np.empty((n, 4, 6)), np.empty((n, 4, 6)), np.empty((n, 6))
+        for i in range(n):
+            R[i] = fluid.resistance(centres[i], frames[i], radii)
+            T = np.kron(np.eye(8), Q[i])  # diag(Q, Q, ...): world to body, for all four disks' twists
+            Rb = np.ascontiguousarray(T.T @ R[i] @ T)
+            resistance.twist_from_coupled(swimmer.b, swimmer.l, swimmer.frame, shape[i], rates[i], Rb, twists[i])
+            xi[i] = resistance.disk_twists(swimmer, shape[i], rates[i], twists[i])
+            body[i] = -(Rb @ xi[i].reshape(-1)).reshape(4, 6)
+    else:
+        R = fluid.resistance(centres.reshape(-1, 3), frames.reshape(-1, 3, 3), np.tile(radii, n)).reshape(n, 4, 6, 6)
+        D = _blockdiag(Q)
+        Rb = np.ascontiguousarray(np.swapaxes(D, -1, -2)[:, None] @ R @ D[:, None])  # D^T R D, disk by disk
+        compiled = getattr(fluid, "swimmer_twists", None) if analytic.shape_only(fluid) else None
+        if compiled is not None:  # the integrator's own kernel: nothing more to compile
+            twists = compiled(swimmer, shape, rates)
+        else:
+            twists = np.empty((n, 6))
+            resistance.twists_from_blocks(swimmer.b, swimmer.l, swimmer.frame, shape, rates, Rb, twists)
+        xi = resistance.disk_twists(swimmer, shape, rates, twists)
+        body = -(Rb @ xi[..., None])[..., 0]
+    return StateLoads(centres=centres, frames=frames, R=R, Q=Q, twist=twists, xi=xi, wrench=body)
+
+
 def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) -> dict[str, np.ndarray]:
     """disk_force and disk_torque (N, 4, 3) of an analytic run, and the power (N,) dissipated in the fluid:
-    the fluid's resistance at the disks' world poses, the body twist from the 6x6 system at each sample
-    (resistance.twists_from_blocks, or twist_from_coupled; a shape-only fluid's own compiled twists,
-    swimmer_twists, where it has them), the disks' twists from it
-    (resistance.disk_twists), their wrenches -R xi and the power xi . R xi (with the frame's,
-    resistance.frame_power; the disks' loads then balance the frame's drag). In batches of CHUNK samples, so
-    that the memory beyond the arrays stays bounded."""
+    the disks' wrenches at each sample's pose and shape state (state_loads), turned into world components,
+    and the power xi . R xi (with the frame's, resistance.frame_power; the disks' loads then balance the
+    frame's drag). In batches of CHUNK samples, so that the memory beyond the arrays stays bounded."""
     fluid = fluid_of(swimmer, fluid)
     n = traj.t.size
     force, torque, power = np.empty((n, 4, 3)), np.empty((n, 4, 3)), np.empty(n)
-    radii = np.full(4, swimmer.a)
     for lo in range(0, n, CHUNK):
         hi = min(n, lo + CHUNK)
-        piece = Trajectory(traj.t[lo:hi], traj.position[lo:hi], traj.quaternion[lo:hi], traj.shape[lo:hi])
-        shape, rates = (np.ascontiguousarray(a, dtype=float) for a in program.shape(piece.t))
-        centres, frames = analytic.disk_poses(swimmer, piece)
-        Q = lie.quat_to_matrix(piece.quaternion)
-        if fluid.coupled:
-            body, xi, twists = np.empty((hi - lo, 4, 6)), np.empty((hi - lo, 4, 6)), np.empty((hi - lo, 6))
-            for i in range(hi - lo):
-                T = np.kron(np.eye(8), Q[i])  # diag(Q, Q, ...): world to body, for all four disks' twists
-                Rb = np.ascontiguousarray(T.T @ fluid.resistance(centres[i], frames[i], radii) @ T)
-                twist = twists[i]
-                resistance.twist_from_coupled(swimmer.b, swimmer.l, swimmer.frame, shape[i], rates[i], Rb, twist)
-                xi[i] = resistance.disk_twists(swimmer, shape[i], rates[i], twist)
-                body[i] = -(Rb @ xi[i].reshape(-1)).reshape(4, 6)
-        else:
-            R = fluid.resistance(centres.reshape(-1, 3), frames.reshape(-1, 3, 3), np.tile(radii, hi - lo))
-            D = _blockdiag(Q)
-            Dt = np.swapaxes(D, -1, -2)[:, None]
-            Rb = np.ascontiguousarray(Dt @ R.reshape(hi - lo, 4, 6, 6) @ D[:, None])  # D^T R D, disk by disk
-            twists = np.empty((hi - lo, 6))
-            compiled = getattr(fluid, "swimmer_twists", None) if analytic.shape_only(fluid) else None
-            if compiled is not None:  # the integrator's own kernel: nothing more to compile
-                twists = compiled(swimmer, shape, rates)
-            else:
-                resistance.twists_from_blocks(swimmer.b, swimmer.l, swimmer.frame, shape, rates, Rb, twists)
-            xi = resistance.disk_twists(swimmer, shape, rates, twists)
-            body = -(Rb @ xi[..., None])[..., 0]
+        shape, rates = program.shape(traj.t[lo:hi])
+        loads = state_loads(swimmer, fluid, traj.position[lo:hi], traj.quaternion[lo:hi], shape, rates)
+        Q, body, xi = loads["Q"], loads["wrench"], loads["xi"]
         force[lo:hi] = (Q[:, None] @ body[..., :3, None])[..., 0]
         torque[lo:hi] = (Q[:, None] @ body[..., 3:, None])[..., 0]
-        power[lo:hi] = -(body * xi).sum(axis=(1, 2)) + resistance.frame_power(swimmer, shape, rates, twists)
+        power[lo:hi] = -(body * xi).sum(axis=(1, 2)) + resistance.frame_power(swimmer, shape, rates, loads["twist"])
     return {"disk_force": force, "disk_torque": torque, "power": power}
 
 

@@ -4,7 +4,8 @@ solve of the same instant in the same process.
 Run: python scripts/bench_flow.py [--repeat 3] [--tracers 10000] [--periods 2]
 Prints the time of a 200 x 200 field in a plane through the swimmer (Stokes flow, free space and beside a
 wall), of its snapshot (the densities), and of the tracers over --periods periods, with the rate that
-gives for 100 periods. Each time is the best of --repeat after a warm-up.
+gives for 100 periods. Each time is the best of --repeat after a warm-up (the tracers: one run after a
+short warm-up).
 """
 
 from __future__ import annotations
@@ -58,6 +59,7 @@ def main():
     scn = scenario.load("fig4_k2", {"fluid.model": "stokes"})
     points = tracers.cloud(scn, args.tracers, seed=0)
     times = np.array([0.0, args.periods * scn.program.period])
+    tracers.advect(scn, points[:100], times[:2] / 8, steps_per_period=args.steps)  # warm-up: compiled kernels
     spent = timeit.timeit(lambda: tracers.advect(scn, points, times, steps_per_period=args.steps), number=1)
     print(
         f"tracers: {args.tracers} over {args.periods:g} periods at {args.steps} steps a period in {spent:.1f} s: "
