@@ -24,7 +24,7 @@ CODE = """
 import sys
 from quadroar_mj import runner, scenario
 scn = scenario.load(sys.argv[1])
-backend = sys.argv[2] if len(sys.argv) > 2 and sys.argv[2] else ("mujoco" if scn.has_walls else "analytic")
+backend = sys.argv[2] if len(sys.argv) > 2 and sys.argv[2] else runner.default_backend(scn)
 runner.run(scn, backend, t=scn.sample_times()[:3])
 print(backend)
 """
