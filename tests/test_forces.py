@@ -62,6 +62,34 @@ def test_batched_disk_twists_equal_one_at_a_time():
         assert one.shape == (4, 6)
 
 
+def test_free_space_loads_twists_are_the_generic_blocks_path_at_the_fluids_viscosity():
+    """The free-space loads take their twists from the integrator's kernel (FreeSpace.swimmer_twists).
+    They equal the general path, the fluid's own blocks at the disks' world poses turned to the body and
+    solved in the 6x6 system (resistance.twists_from_blocks), to round-off: at random poses, with the
+    frame's rods, and at a viscosity other than the swimmer's. The swimmer's own viscosity gives other
+    twists, so the check can fail."""
+    from quadroar_mj.fluids import FreeSpace
+
+    scn = scenario.load("fig5a", {"duration.periods": 1, "geometry.frame_radius": 0.05})
+    sw, fluid = scn.swimmer, FreeSpace(2.5 * scn.swimmer.mu)
+    t = scn.sample_times()[::7]
+    shapes, rates = (np.ascontiguousarray(a) for a in scn.program.shape(t))
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(t.size, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    loads = forces.state_loads(sw, fluid, rng.normal(size=(t.size, 3)), q, shapes, rates)
+    Q, R = loads["Q"], loads["R"]
+    D = np.zeros((t.size, 6, 6))
+    D[:, :3, :3], D[:, 3:, 3:] = Q, Q
+    Rb = np.ascontiguousarray(np.swapaxes(D, -1, -2)[:, None] @ R @ D[:, None])
+    generic = np.empty((t.size, 6))
+    resistance.twists_from_blocks(sw.b, sw.l, sw.frame, shapes, rates, Rb, generic)
+    scale = np.abs(generic).max()
+    np.testing.assert_allclose(loads["twist"], generic, rtol=0, atol=1e-12 * scale)
+    other = resistance.body_twist(sw, shapes, rates)  # the swimmer's viscosity: the frame's share differs
+    assert np.abs(other - generic).max() > 1e-3 * scale
+
+
 def test_loads_in_chunks_equal_one_batch(monkeypatch):
     scn = scenario.load("fig4_k2", {"duration.periods": 1, "fluid.model": "oseen"})
     traj = runner.run(scn, "analytic")
