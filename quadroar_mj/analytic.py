@@ -178,12 +178,17 @@ def _disk_poses_many(x, q, b, l, shape, centres, frames):
 
 def disk_poses(swimmer: Swimmer, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """The disks' world centres (N, 4, 3) and frames (N, 4, 3, 3) along a trajectory."""
-    n = traj.t.size
+    return disk_poses_at(swimmer, traj.position, traj.quaternion, traj.shape)
+
+
+def disk_poses_at(swimmer: Swimmer, position, quaternion, shape) -> tuple[np.ndarray, np.ndarray]:
+    """The disks' world centres (N, 4, 3) and frames (N, 4, 3, 3) at N poses (N, 3), (N, 4) and shape
+    states (N, 5)."""
+    as_c = lambda a: np.ascontiguousarray(np.atleast_2d(a), dtype=float)  # noqa: E731
+    position, quaternion, shape = as_c(position), as_c(quaternion), as_c(shape)
+    n = shape.shape[0]
     centres, frames = np.empty((n, 4, 3)), np.empty((n, 4, 3, 3))
-    as_c = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
-    _disk_poses_many(
-        as_c(traj.position), as_c(traj.quaternion), swimmer.b, swimmer.l, as_c(traj.shape), centres, frames
-    )
+    _disk_poses_many(position, quaternion, swimmer.b, swimmer.l, shape, centres, frames)
     return centres, frames
 
 

@@ -18,7 +18,6 @@ import numpy as np
 from . import analytic, lie, resistance
 from .fluids import FluidModel, FreeSpace
 from .swimmer import Swimmer
-from .trajectory import Trajectory
 
 #: Samples per batch of the per-disk models' resistance (bounds the memory: 36 doubles a disk a sample).
 CHUNK = 4096
@@ -73,8 +72,7 @@ def state_loads(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape
     shape, rates = (np.ascontiguousarray(np.atleast_2d(a), dtype=float) for a in (shape, rates))
     n = shape.shape[0]
     radii = np.full(4, swimmer.a)
-    poses = Trajectory(np.zeros(n), position, quaternion, shape)  # (disk_poses reads no times)
-    centres, frames = analytic.disk_poses(swimmer, poses)
+    centres, frames = analytic.disk_poses_at(swimmer, position, quaternion, shape)
     Q = lie.quat_to_matrix(quaternion)
     if fluid.coupled:
         R = np.empty((n, 24, 24))
@@ -139,12 +137,11 @@ def body_resistance(swimmer: Swimmer, fluid: FluidModel | None, shape, position,
     """The 6x6 resistance (body components, about X_c) of the swimmer frozen at a shape and a pose: the
     fluid's resistance at the disks' poses in the 6x6 system of resistance.py (rates zero)."""
     fluid = fluid_of(swimmer, fluid)
-    frozen = Trajectory(np.zeros(1), np.atleast_2d(position), np.atleast_2d(quaternion), np.atleast_2d(shape))
-    centres, frames = analytic.disk_poses(swimmer, frozen)
-    Q = lie.quat_to_matrix(frozen.quaternion[0])
+    centres, frames = analytic.disk_poses_at(swimmer, position, quaternion, shape)
+    Q = lie.quat_to_matrix(np.asarray(quaternion, dtype=float).reshape(4))
     R = fluid.resistance(centres[0], frames[0], np.full(4, swimmer.a))
     A, f, zero = np.empty((6, 6)), np.empty(6), np.zeros(5)
-    s = np.ascontiguousarray(frozen.shape[0], dtype=float)
+    s = np.ascontiguousarray(shape, dtype=float).reshape(5)
     if fluid.coupled:
         T = np.kron(np.eye(8), Q)
         Rb = np.ascontiguousarray(T.T @ R @ T)
