@@ -251,8 +251,7 @@ class Dynamics:
             for k in range(K):
                 A[k], f[k] = self.system(np.zeros(3), identity, shapes[k], rates[k])
             return A, f
-        frozen = Trajectory(np.arange(K, dtype=float), np.zeros((K, 3)), np.tile([1.0, 0, 0, 0], (K, 1)), shapes)
-        centres, frames = analytic.disk_poses(sw, frozen)
+        centres, frames = analytic.disk_poses_at(sw, np.zeros((K, 3)), np.tile([1.0, 0, 0, 0], (K, 1)), shapes)
         R = self.fluid.resistance(centres.reshape(-1, 3), frames.reshape(-1, 3, 3), np.full(4 * K, sw.a))
         R = np.ascontiguousarray(R.reshape(K, 4, 6, 6))
         _systems_blocks(R, sw.b, sw.l, self.pose.frame, np.ascontiguousarray(shapes), np.ascontiguousarray(rates), A, f)

@@ -353,9 +353,9 @@ def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
     runs' own loads at one state (forces.state_loads)."""
     fluid = scn.fluid() if fluid is None else fluid
     loads = forces.state_loads(scn.swimmer, fluid, position, quaternion, shape, rates)
-    Q = loads["Q"][0]
+    Q = loads.Q[0]
     turn = lambda v: np.concatenate([v[:, :3] @ Q.T, v[:, 3:] @ Q.T], axis=1)  # noqa: E731 (body to world)
-    return loads["centres"][0], loads["frames"][0], turn(loads["xi"][0]), -turn(loads["wrench"][0]), loads["R"][0]
+    return loads.centres[0], loads.frames[0], turn(loads.xi[0]), -turn(loads.wrench[0]), loads.R[0]
 
 
 def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None) -> list[tuple[np.ndarray, int]]:

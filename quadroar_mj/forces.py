@@ -13,6 +13,8 @@ model's own resistance (FluidModel.resistance, the one source of the drag) at th
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from . import analytic, lie, resistance
@@ -55,11 +57,20 @@ def wrenches(fluid: FluidModel, centres, frames, radii, twists) -> np.ndarray:
     return out
 
 
-class StateLoads(dict):
-    """What state_loads returns (a dict): centres (N, 4, 3), frames (N, 4, 3, 3) and R (the fluid's
-    resistance, world components: (N, 4, 6, 6) blocks, or (N, 24, 24) for a coupled fluid) of the disks;
-    Q (N, 3, 3) the attitudes; twist (N, 6) the body twist; xi (N, 4, 6) the disks' twists and wrench
-    (N, 4, 6) the fluid's wrenches on them, both in body components."""
+@dataclasses.dataclass(frozen=True)
+class StateLoads:
+    """What state_loads returns: centres (N, 4, 3), frames (N, 4, 3, 3) and R (the fluid's resistance,
+    world components: (N, 4, 6, 6) blocks, or (N, 24, 24) for a coupled fluid) of the disks; Q (N, 3, 3)
+    the attitudes; twist (N, 6) the body twist; xi (N, 4, 6) the disks' twists and wrench (N, 4, 6) the
+    fluid's wrenches on them, both in body components."""
+
+    centres: np.ndarray
+    frames: np.ndarray
+    R: np.ndarray
+    Q: np.ndarray
+    twist: np.ndarray
+    xi: np.ndarray
+    wrench: np.ndarray
 
 
 def state_loads(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape, rates) -> StateLoads:
@@ -111,10 +122,10 @@ def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program) ->
         hi = min(n, lo + CHUNK)
         shape, rates = program.shape(traj.t[lo:hi])
         loads = state_loads(swimmer, fluid, traj.position[lo:hi], traj.quaternion[lo:hi], shape, rates)
-        Q, body, xi = loads["Q"], loads["wrench"], loads["xi"]
+        Q, body, xi = loads.Q, loads.wrench, loads.xi
         force[lo:hi] = (Q[:, None] @ body[..., :3, None])[..., 0]
         torque[lo:hi] = (Q[:, None] @ body[..., 3:, None])[..., 0]
-        power[lo:hi] = -(body * xi).sum(axis=(1, 2)) + resistance.frame_power(swimmer, shape, rates, loads["twist"])
+        power[lo:hi] = -(body * xi).sum(axis=(1, 2)) + resistance.frame_power(swimmer, shape, rates, loads.twist)
     return {"disk_force": force, "disk_torque": torque, "power": power}
 
 

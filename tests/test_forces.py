@@ -78,14 +78,14 @@ def test_free_space_loads_twists_are_the_generic_blocks_path_at_the_fluids_visco
     q = rng.normal(size=(t.size, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     loads = forces.state_loads(sw, fluid, rng.normal(size=(t.size, 3)), q, shapes, rates)
-    Q, R = loads["Q"], loads["R"]
+    Q, R = loads.Q, loads.R
     D = np.zeros((t.size, 6, 6))
     D[:, :3, :3], D[:, 3:, 3:] = Q, Q
     Rb = np.ascontiguousarray(np.swapaxes(D, -1, -2)[:, None] @ R @ D[:, None])
     generic = np.empty((t.size, 6))
     resistance.twists_from_blocks(sw.b, sw.l, sw.frame, shapes, rates, Rb, generic)
     scale = np.abs(generic).max()
-    np.testing.assert_allclose(loads["twist"], generic, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(loads.twist, generic, rtol=0, atol=1e-12 * scale)
     other = resistance.body_twist(sw, shapes, rates)  # the swimmer's viscosity: the frame's share differs
     assert np.abs(other - generic).max() > 1e-3 * scale
 
