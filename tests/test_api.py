@@ -375,6 +375,7 @@ LAYERS = [
         "mj.plugin",
         "mj.units",
         "mj.names",
+        "mj.frame",
         "mj.drag",
         "mj.regime",
         "mj.build",

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from quadroar_mj import analytic, brownian, fluids, lie, runner, scenario
+from quadroar_mj.mj import thermal
 from quadroar_mj.programs import Continuous, Hold
 from quadroar_mj.swimmer import Swimmer
 from quadroar_mj.walls import Boundaries
@@ -378,11 +379,12 @@ def test_weak_order_one():
     assert abs(seen.mean() - brownian.orientation_correlation(M[3:, 3:], kT, axis, [t])[0]) > SIGMAS * se
 
 
-def mujoco_windows(model, *, wall=None, quaternion=(1.0, 0.0, 0.0, 0.0), windows, kT, steps=40):
+def mujoco_windows(model, *, wall=None, quaternion=(1.0, 0.0, 0.0, 0.0), windows, kT, steps=40, frame=0.0):
     """A held swimmer's thermal run in MuJoCo, one window of `steps` steps a sample: the windows' body
-    increments (N, 6), the run and its scenario."""
+    increments (N, 6), the run and its scenario. frame: geometry.frame_radius."""
     scene = "" if wall is None else f"scene: {{walls: [{{point: [0, 0, {wall!r}], normal: [0, 0, 1]}}]}}\n"
     text = (
+        f"geometry: {{frame_radius: {float(frame)!r}}}\n"
         f"program: {{kind: hold, s: {SHAPE[0]}, theta: {list(SHAPE[1:])}}}\nfluid: {{model: {model}}}\n"
         f"thermal: {{kT: {float(kT)!r}, seed: 11}}\nduration: {{periods: {windows}}}\n"
         "output: {samples_per_period: 1}\n"
@@ -396,9 +398,9 @@ def mujoco_windows(model, *, wall=None, quaternion=(1.0, 0.0, 0.0, 0.0), windows
     return np.hstack([dx, lie.rotation_vector(turn)]), traj, scn
 
 
-def whitened_by_pose(increments, traj, fluid, kT):
+def whitened_by_pose(increments, traj, fluid, kT, swimmer=SWIMMER):
     """Each window's increment whitened by 2 kT M tau at its own start pose (M of the fluid model)."""
-    dyn = brownian.Dynamics(SWIMMER, fluid, kT=kT)
+    dyn = brownian.Dynamics(swimmer, fluid, kT=kT)
     z = np.empty_like(increments)
     for k, inc in enumerate(increments):
         M = dyn.mobility(traj.position[k], traj.quaternion[k], traj.shape[k])
@@ -417,6 +419,25 @@ def test_mujoco_fluctuation_dissipation_in_free_space(model):
     z = whitened_by_pose(inc, traj, scn.fluid(), kT)
     assert whitened_deviation(z, np.eye(6)) < SIGMAS
     assert whitened_deviation(z, 0.7 * np.eye(6)) > SIGMAS
+
+
+def test_mujoco_fluctuation_dissipation_with_the_frame(monkeypatch):
+    """With the frame's rods (frame_radius 0.2: they carry 63 % of the held swimmer's translational drag)
+    MuJoCo's Langevin forces, on the disks and on each rod (2 kT R_rod / dt), move it with the framed
+    swimmer's covariance 2 kT M tau, the frame in M (the analytic backend's mobility): 1.8 standard errors
+    over 600 windows. Controls, each 11 standard errors off: the frameless mobility, and the run without
+    the rods' own noise (their drag without its fluctuations: too cold)."""
+    framed = Swimmer(frame_radius=0.2)
+    M = brownian.Dynamics(framed).mobility(np.zeros(3), IDENTITY, np.array(SHAPE))
+    kT = 0.05 / np.trace(M[3:, 3:])
+    inc, traj, scn = mujoco_windows("free_space", windows=600, kT=kT, frame=0.2)
+    assert scn.swimmer.frame_radius == 0.2
+    z = whitened_by_pose(inc, traj, scn.fluid(), kT, framed)
+    assert whitened_deviation(z, np.eye(6)) < SIGMAS
+    assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), kT), np.eye(6)) > SIGMAS
+    monkeypatch.setattr(thermal.Langevin, "_rod_noise", lambda self, m, data, w: None)
+    cold, traj, _ = mujoco_windows("free_space", windows=600, kT=kT, frame=0.2)
+    assert whitened_deviation(whitened_by_pose(cold, traj, scn.fluid(), kT, framed), np.eye(6)) > SIGMAS
 
 
 @pytest.mark.slow

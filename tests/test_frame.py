@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import quadroar_mj as qm
-from quadroar_mj import cli, fluids, forces, gaits, resistance
+from quadroar_mj import fluids, forces, gaits, resistance
 from quadroar_mj.fluids import fidelity
 from quadroar_mj.scenario import ScenarioError
 from quadroar_mj.swimmer import Swimmer
@@ -205,12 +205,9 @@ def test_bad_frame_radii_are_one_line_errors(tmp_path, capsys, value, words):
     assert len(str(err.value).splitlines()) == 1
 
 
-def test_mujoco_and_the_flow_field_refuse_a_frame_naming_the_key(tmp_path, capsys):
-    scn = tmp_path / "s.yaml"
-    scn.write_text(qm.load("fig4_k2", overrides={"geometry.frame_radius": 0.05, "duration.periods": 1}).to_yaml())
-    code = cli.main(["run", str(scn), "--backend", "mujoco", "--out", str(tmp_path / "o.npz")])
-    err = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(err) == 1 and "geometry.frame_radius" in err[0] and not (tmp_path / "o.npz").exists()
+def test_the_flow_field_refuses_a_frame_naming_the_key(tmp_path):
+    """The flow field has the disks' force densities only (MuJoCo takes the frame: test_mujoco_frame.py)."""
+    scn = qm.load("fig4_k2", overrides={"geometry.frame_radius": 0.05, "duration.periods": 1})
     with pytest.raises(ScenarioError) as caught:
-        qm.flow(qm.load(str(scn)), 0.0, np.zeros((1, 3)))
+        qm.flow(scn, 0.0, np.zeros((1, 3)))
     assert caught.value.key == "geometry.frame_radius"

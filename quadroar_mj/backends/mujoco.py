@@ -59,7 +59,7 @@ class MuJoCo(Backend):
     def prepare(self, scn):
         from ..mj import native, thermal
 
-        check_frame(scn.swimmer, scn.source)
+        check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
         if scn.thermal is not None and scn.has_walls:
             raise ScenarioError("thermal", thermal.NEAR_WALLS, scn.source)
 
@@ -105,22 +105,17 @@ class MuJoCo(Backend):
     def session(self, swimmer, fluid_model, scene, *, piece, steps, thermal=None):
         from ..mj import session
 
-        check_frame(swimmer)
         fluid = session_fluid(swimmer, fluid_model, scene)
         return session.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene, thermal=thermal)
 
 
-#: Why the MuJoCo backend refuses a frame of finite radius.
-NO_FRAME = (
-    "the frame's drag (frame_radius > 0) is in the analytic backend only: MuJoCo's fluid acts on the disks; "
-    "run --backend analytic, or set geometry.frame_radius: 0"
-)
+def check_frame(swimmer, drag_path: str, source=None) -> None:
+    """Raise ScenarioError (key mujoco.drag) for a frame of finite radius on the actuator drag path, which
+    cannot carry its drag (mj.build.NO_FRAME_ACTUATORS)."""
+    if swimmer.frame_radius > 0.0 and drag_path == "actuators":
+        from ..mj.build import NO_FRAME_ACTUATORS
 
-
-def check_frame(swimmer, source=None) -> None:
-    """Raise ScenarioError (key geometry.frame_radius) for a swimmer whose frame has a drag."""
-    if swimmer.frame_radius > 0.0:
-        raise ScenarioError("geometry.frame_radius", NO_FRAME, source)
+        raise ScenarioError("mujoco.drag", NO_FRAME_ACTUATORS, source)
 
 
 def _in_units(scn: Scenario, t, regime, units):

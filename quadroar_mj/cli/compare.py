@@ -67,9 +67,15 @@ def main(args) -> int:
         f"{'extrapolated' if free.regime.extrapolate else 'not extrapolated'}, "
         f"mujoco.tolerance {free.regime.tolerance:g}):"
     )
+    framed = scn.swimmer.frame_radius > 0.0  # the closed forms are the frameless swimmer's: MuJoCo against analytic
+    if framed:
+        print(
+            f"(with the frame's drag, frame_radius {scn.swimmer.frame_radius:g}, the closed forms are the paper's "
+            "frameless swimmer's: MuJoCo's error is against the analytic rates)"
+        )
     print(f"{'rate':<{width}}  {'closed form':>14} {'analytic':>14} {'mujoco':>14} {'mujoco err':>11}")
     for key, (c, a, m) in cmp.rates.items():
-        print(f"{key:<{width}}  {c:14.9f} {a:14.9f} {m:14.9f} {abs(m / c - 1):10.2e}")
+        print(f"{key:<{width}}  {c:14.9f} {a:14.9f} {m:14.9f} {abs(m / (a if framed else c) - 1):10.2e}")
     estimate = table["mujoco_error_estimate_over_size"]
     attitude = table["mujoco_attitude_error_estimate_rad"]
     print(

@@ -17,7 +17,7 @@ from ..fluids import FluidModel
 from ..regime import Regime
 from ..scene import Scene, compile_spec, read_spec, walls_of  # noqa: F401 (walls_of: part of this module's API)
 from ..swimmer import DISK_NAMES, Swimmer
-from . import plugin
+from . import frame, plugin
 from .drag import attach_actuators
 from .names import FRAME_GEOMS, SERVOS, SLIDES, shape_qpos
 from .regime import match_inertia
@@ -176,6 +176,7 @@ class Built:
     wall_geoms: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, dtype=int))
     contact_step: float = 0.0  # contact_timeconst's
     wall_pairs: bool = False  # the wall contacts are the model's contact pairs (_wall_pairs), not its search's
+    rods: frame.Rods | None = None  # the frame's rods (frame_radius > 0), dragged on every explicit path
     # what set_timestep writes, found once (it runs around every rollout call): the model's option struct,
     # the solref rows of its wall contacts (the pairs' or the wall geoms') and their time constants as given
     # in the scene, its servo armature array (a view), the servo dofs (in address order) and their armature
@@ -200,6 +201,14 @@ class Built:
 
 
 DRAG_PATHS = ("plugin", "native", "callback", "actuators", "none")
+
+
+#: Why the actuator drag path refuses a frame of finite radius (the body link's resistance changes with
+#: its length, which a fixed actuator bias cannot follow).
+NO_FRAME_ACTUATORS = (
+    "the frame's drag (frame_radius > 0) needs an explicit drag path: set mujoco.drag to plugin, native or "
+    "callback, or geometry.frame_radius: 0"
+)
 
 
 _compile = compile_spec
@@ -254,6 +263,8 @@ def build(
     if drag not in DRAG_PATHS:
         raise ValueError(f"drag must be one of {', '.join(DRAG_PATHS)}, got {drag!r}")
     inertia = regime.inertia or ("light" if drag in ("actuators", "none") else "matched")
+    if sw.frame_radius > 0.0 and drag == "actuators":
+        raise ValueError(NO_FRAME_ACTUATORS)
     if isinstance(scene, str):
         scene = Scene(scene)
     spec = scene.spec() if scene is not None else read_spec(SWIMMER_XML)
@@ -274,8 +285,9 @@ def build(
     if inertia == "matched":
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     model = _compile(spec)
+    rods = frame.find_rods(model, sw) if drag != "none" else None
     if inertia == "matched":
-        match_inertia(model, fluid, timestep, initial)
+        match_inertia(model, fluid, timestep, initial, rods)
     servo_ids = np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in SERVOS])
     tau = np.array([gains[n][1] / gains[n][0] for n in SERVOS])
     walls = np.array([g for g in range(model.ngeom) if model.geom(g).name.startswith("wall")], dtype=int)
@@ -292,6 +304,7 @@ def build(
         walls,
         contact_step or timestep,
         wall_pairs,
+        rods,
     )
     set_timestep(built, timestep)
     return built

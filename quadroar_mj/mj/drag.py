@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from ..fluids import FluidModel
-from . import native
+from . import frame, native
 
 DISK_SITES = r"^D\d+$"
 #: Order of the per-disk drag actuators: forces along the site axes x, y, z, then torques about them.
@@ -53,22 +53,17 @@ def find_disks(model: mujoco.MjModel, pattern: str = DISK_SITES) -> Disks:
 
 def disk_state(model: mujoco.MjModel, data: mujoco.MjData, disks: Disks):
     """(centres (N, 3), frames (N, 3, 3), twists (N, 6)) in world components; twists are (v, w)."""
-    centres = data.site_xpos[disks.site_ids].copy()
-    frames = data.site_xmat[disks.site_ids].reshape(-1, 3, 3).copy()
-    twists = np.empty((disks.site_ids.size, 6))
-    res = np.empty(6)
-    for n, sid in enumerate(disks.site_ids):
-        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_SITE, int(sid), res, 0)
-        twists[n, :3] = res[3:]  # MuJoCo orders (rotation, translation)
-        twists[n, 3:] = res[:3]
-    return centres, frames, twists
+    return frame.site_state(model, data, disks.site_ids)
 
 
-def sample_loads(model: mujoco.MjModel, fluid: FluidModel, qpos: np.ndarray, qvel: np.ndarray) -> dict:
+def sample_loads(
+    model: mujoco.MjModel, fluid: FluidModel, qpos: np.ndarray, qvel: np.ndarray, rods: frame.Rods | None = None
+) -> dict:
     """disk_force and disk_torque (N, K, 3), world components, about each disk's centre: the fluid's
     wrenches (forces.wrenches) on the disks at the states (qpos, qvel) of N samples, what the drag
     callback applies in the step that starts there; and the power (N,) that drag dissipates,
-    -sum of wrench . twist. In batches of forces.CHUNK samples."""
+    -sum of wrench . twist, with the frame's rods' (frame.power) if given. In batches of forces.CHUNK
+    samples."""
     from .. import forces
 
     disks = find_disks(model)
@@ -84,9 +79,12 @@ def sample_loads(model: mujoco.MjModel, fluid: FluidModel, qpos: np.ndarray, qve
             mujoco.mj_comPos(model, data)
             mujoco.mj_comVel(model, data)
             centres[i - lo], frames[i - lo], twists[i - lo] = disk_state(model, data, disks)
+            if rods is not None:
+                power[i] = frame.power(model, data, rods)
         w = forces.wrenches(fluid, centres, frames, disks.radii, twists)
         force[lo:hi], torque[lo:hi] = w[..., :3], w[..., 3:]
-        power[lo:hi] = -(w * twists).sum(axis=(1, 2))
+        disks_power = -(w * twists).sum(axis=(1, 2))
+        power[lo:hi] = disks_power if rods is None else power[lo:hi] + disks_power
     return {"disk_force": force, "disk_torque": torque, "power": power}
 
 
@@ -213,18 +211,23 @@ class PassiveDrag(_Registration):
     previous callback when the last drag callback exits. The force is explicit: the model needs
     inertia matched to the drag (model.Regime(inertia="matched")) or a tiny step to be stable.
     Don't compile models inside the block: MuJoCo raises while a Python callback is installed.
+    rods: the frame's rods (frame.find_rods), dragged too.
     """
 
     _table = _python
 
-    def __init__(self, model: mujoco.MjModel, fluid: FluidModel, pattern: str = DISK_SITES):
-        self.model, self.fluid = model, fluid
+    def __init__(
+        self, model: mujoco.MjModel, fluid: FluidModel, pattern: str = DISK_SITES, rods: frame.Rods | None = None
+    ):
+        self.model, self.fluid, self.rods = model, fluid, rods
         self.disks = find_disks(model, pattern)
 
     def apply(self, model, data):
         centres, frames, twists = disk_state(model, data, self.disks)
         wrenches = self.fluid.wrenches(centres, frames, self.disks.radii, twists)
         apply_wrenches(model, data, self.disks, centres, wrenches, data.qfrc_passive)
+        if self.rods is not None:
+            frame.apply(model, data, self.rods, data.qfrc_passive)
 
 
 class NativeDrag(_Registration):
@@ -234,15 +237,21 @@ class NativeDrag(_Registration):
     that offer a compiled per-disk resistance (``native_kernel``, walls). rematch_dt: re-match the disk
     bodies' inertia to the resistance every step, for that step (pose-dependent fluids with matched
     inertia; the model is written into). Same contract as PassiveDrag: per model, restores what was
-    there before; works inside mujoco.rollout, whose threads call it without the GIL.
+    there before; works inside mujoco.rollout, whose threads call it without the GIL. rods: the frame's
+    rods (frame.find_rods), dragged by the same C code.
     """
 
     _table = _native
 
     def __init__(
-        self, model: mujoco.MjModel, fluid: FluidModel, pattern: str = DISK_SITES, rematch_dt: float | None = None
+        self,
+        model: mujoco.MjModel,
+        fluid: FluidModel,
+        pattern: str = DISK_SITES,
+        rematch_dt: float | None = None,
+        rods: frame.Rods | None = None,
     ):
-        self.model, self.fluid = model, fluid
+        self.model, self.fluid, self.rods = model, fluid, rods
         self.disks = find_disks(model, pattern)
         self.sites = np.ascontiguousarray(self.disks.site_ids, dtype=np.int32)
         self.rematch_dt = rematch_dt
@@ -296,6 +305,8 @@ class NativeDrag(_Registration):
             )
         if code != 0:
             raise RuntimeError("the native drag registry is full, or the fluid's parameters do not fit")
+        if self.rods is not None:
+            frame.register(self.model, self.rods, lib)
 
     def _unregister(self):
         native.library().qm_unregister(self.model._address)
@@ -388,12 +399,13 @@ def drag_callback(built, fluid: FluidModel):
     """The context manager that applies the fluid for ``built``'s drag path (None if in the model).
 
     With matched inertia and a pose-dependent fluid, the native callback re-matches the inertia every
-    step (the Python path does it in stepper.step_python).
+    step (the Python path does it in stepper.step_python). The frame's rods (built.rods) are dragged on
+    every path.
     """
     if built.drag in ("native", "plugin"):
         follow = fluid.pose_dependent and built.inertia == "matched"
         kind = PluginDrag if built.drag == "plugin" else NativeDrag
-        return kind(built.model, fluid, rematch_dt=built.timestep if follow else None)
+        return kind(built.model, fluid, rematch_dt=built.timestep if follow else None, rods=built.rods)
     if built.drag == "callback":
-        return PassiveDrag(built.model, fluid)
+        return PassiveDrag(built.model, fluid, rods=built.rods)
     return None

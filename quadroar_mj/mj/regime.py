@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from ..fluids import FluidModel
-from . import drag
+from . import drag, frame
 from .names import set_pose
 
 ST_WARN = 1e-3
@@ -110,7 +110,9 @@ def rematch_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> N
     model.body_inertia[bodies] = inertias[:, None]
 
 
-def match_inertia(model: mujoco.MjModel, fluid: FluidModel, timestep: float, initial=None) -> None:
+def match_inertia(
+    model: mujoco.MjModel, fluid: FluidModel, timestep: float, initial=None, rods: frame.Rods | None = None
+) -> None:
     """Give each disk body mass and inertia proportional to its drag; everything else almost none.
 
     The drag is the fluid's resistance at the initial pose (position, quaternion, shape (5,); default
@@ -118,6 +120,9 @@ def match_inertia(model: mujoco.MjModel, fluid: FluidModel, timestep: float, ini
     inertia = eps x that of the rotational ones, so that lambda dt stays within [1/1.2, 1.2] for the
     free-space disk (edgewise/broadside = 2/3). A pose-dependent fluid stays stable while its resistance
     stays below about 1.6 times the one it was matched to, or if rematch_inertia follows it.
+    rods: the frame's rods, whose bodies get inertia matched to their own drag (frame.match_rods; the
+    body link's at its length there: from 2 (l + stroke_min) to 2 (l + stroke_max) its across resistance
+    changes by less than its length does, and the disks, matched exactly, carry most of every mode).
     Set on the compiled model (then mj_setConst), so that building costs one compile.
     """
     data = mujoco.MjData(model)
@@ -133,11 +138,17 @@ def match_inertia(model: mujoco.MjModel, fluid: FluidModel, timestep: float, ini
     bodies = model.site_bodyid[disks.site_ids]
     model.body_mass[bodies] = masses
     model.body_inertia[bodies] = inertias[:, None]
+    if rods is not None:
+        floor = FRAME_SHARE * lightest
+        frame.match_rods(model, rods, data.qpos, MATCH * timestep, (floor, floor * a2))
     mujoco.mj_setConst(model, data)
 
 
-def drag_matrix(model: mujoco.MjModel, data: mujoco.MjData, fluid: FluidModel) -> np.ndarray:
-    """The fluid's damping in joint space, C = sum_n J_n^T R_n J_n (nv, nv), at data's configuration."""
+def drag_matrix(
+    model: mujoco.MjModel, data: mujoco.MjData, fluid: FluidModel, rods: frame.Rods | None = None
+) -> np.ndarray:
+    """The fluid's damping in joint space, C = sum_n J_n^T R_n J_n (nv, nv), at data's configuration, the
+    frame's rods' included if given."""
     disks = drag.find_disks(model)
     centres, frames, _ = drag.disk_state(model, data, disks)
     R = fluid.resistance(centres, frames, disks.radii)
@@ -146,7 +157,14 @@ def drag_matrix(model: mujoco.MjModel, data: mujoco.MjData, fluid: FluidModel) -
         mujoco.mj_jacSite(model, data, J[6 * n : 6 * n + 3], J[6 * n + 3 : 6 * n + 6], int(sid))
     if not fluid.coupled:
         R = _block_diag(R)
-    return J.T @ R @ J
+    C = J.T @ R @ J
+    if rods is not None:
+        _, rod_frames, _ = frame.site_state(model, data, rods.site_ids)
+        J = np.zeros((6, model.nv))
+        for sid, Rk in zip(rods.site_ids, frame.resistances(rod_frames, rods.principal(data.qpos)), strict=True):
+            mujoco.mj_jacSite(model, data, J[:3], J[3:], int(sid))
+            C += J.T @ Rk @ J
+    return C
 
 
 def _block_diag(blocks: np.ndarray) -> np.ndarray:
@@ -167,11 +185,13 @@ def servo_damping_matrix(model: mujoco.MjModel) -> np.ndarray:
     return D
 
 
-def stokes_number(model: mujoco.MjModel, fluid: FluidModel, period: float, qpos=None) -> float:
+def stokes_number(
+    model: mujoco.MjModel, fluid: FluidModel, period: float, qpos=None, rods: frame.Rods | None = None
+) -> float:
     """Slowest inertial relaxation time over the period: max eig(C^-1 M) / T at qpos (default home).
 
-    C is the fluid's damping plus the servos' (the frame's own links feel no drag: its motion relative
-    to the flanges is damped by the slide servos).
+    C is the fluid's damping (the frame's rods' too, if given) plus the servos' (the frame's motion
+    relative to the flanges is damped by the slide servos).
     """
     data = mujoco.MjData(model)
     if qpos is not None:
@@ -179,7 +199,7 @@ def stokes_number(model: mujoco.MjModel, fluid: FluidModel, period: float, qpos=
     mujoco.mj_forward(model, data)
     M = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, M)
-    C = drag_matrix(model, data, fluid) + servo_damping_matrix(model)
+    C = drag_matrix(model, data, fluid, rods) + servo_damping_matrix(model)
     relax = np.linalg.eigvals(np.linalg.solve(C, M)).real.max()
     return float(relax / period)
 

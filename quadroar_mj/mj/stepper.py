@@ -111,7 +111,7 @@ def prepare(
             textures=False,  # a simulation's model is never rendered (rendering.Replay builds its own)
         )
         check_scale(built, sw)
-        stokes = mjregime.stokes_number(built.model, fluid, program.period)
+        stokes = mjregime.stokes_number(built.model, fluid, program.period, rods=built.rods)
         _, rates = program.shape(0.5 * (t[1:] + t[:-1]) if t.size > 1 else t)
         turn = float(np.abs(rates[..., 1:]).max()) * dt
         # the farthest a rim point moves in one step relative to the frame centre: flange plus rim speed
@@ -329,7 +329,9 @@ class stepping:
         built = self.run.built
         if built.drag == "none":
             return {}
-        return drag.sample_loads(built.model, self.run.fluid, self.qpos[lo : hi + 1], self.qvel[lo : hi + 1])
+        return drag.sample_loads(
+            built.model, self.run.fluid, self.qpos[lo : hi + 1], self.qvel[lo : hi + 1], built.rods
+        )
 
     def trajectory(self, loads: bool = True) -> Trajectory:
         """The whole trajectory with its records (after the iteration has ended); loads: with the disks'

@@ -1,7 +1,8 @@
 """Thermal noise in MuJoCo: Langevin forces on the disks, consistent with the drag the plugin applies.
 
 Every step, before it, each disk gets a random wrench with covariance 2 kT R / dt: R is the fluid model's
-grand resistance at the disks (world components, the same model and numbers as the drag), dt the step.
+grand resistance at the disks (world components, the same model and numbers as the drag), dt the step;
+each of the frame's rods (frame_radius > 0, frame.py) gets one with its own resistance.
 With matched inertia a step relaxes the disks' velocities to the drag's in about one step, so the swimmer
 moves as the overdamped Euler-Maruyama step does: its pose increments have covariance 2 kT M dt with
 M = (J^T R J)^-1 (brownian.py), the servos absorbing the noise on the shape. Over many steps the displacement
@@ -63,6 +64,7 @@ class Langevin:
         #: sqrt of each disk's principal resistances (N, 6), if the model is that simple: R = T diag(p) T^T
         #: in the disk's axes T, so T sqrt(p) w has covariance R (the noise in one compiled loop)
         self.sqrt_principal = None if any(x is None for x in principal) else np.sqrt(np.array(principal, float))
+        self.rods = built.rods  # the frame's rods: their own noise, 2 kT R_rod / dt each (frame.py)
 
     def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Set the step's forces at the current state (its kinematics computed here)."""
@@ -70,6 +72,8 @@ class Langevin:
         data.xfrc_applied[:] = 0.0
         if self.kT > 0:
             self._noise(m, data, self.rng.standard_normal(6 * len(self.disks.names)))
+            if self.rods is not None:
+                self._rod_noise(m, data, self.rng.standard_normal((len(self.rods.names), 6)))
         if self.external is not None:
             x, q, _ = (row[0] for row in pose_and_shape(self.built, np.asarray(data.qpos)[None]))
             Q = np.asarray(data.xmat[self.root]).reshape(3, 3)  # the frame's attitude
@@ -92,6 +96,18 @@ class Langevin:
         else:
             wrench = scale * np.einsum("nij,nj->ni", np.linalg.cholesky(R), w.reshape(-1, 6))
         self._add(data, self.bodies, centres, wrench[:, :3], wrench[:, 3:])
+
+    def _rod_noise(self, m, data, w) -> None:
+        """Random wrenches with covariance 2 kT R_rod / dt on the frame's rods (each rod's drag is its own,
+        diagonal in its site's axes, like a free-space disk's)."""
+        rods = self.rods
+        scale = math.sqrt(2.0 * self.kT / m.opt.timestep)
+        out = np.empty((len(rods.names), 6))
+        centres = data.site_xpos[rods.site_ids]
+        frames = data.site_xmat[rods.site_ids].reshape(-1, 3, 3)
+        root = np.sqrt(rods.principal(data.qpos))
+        _isolated_noise(centres, frames, data.xipos[rods.body_ids], root, scale, w, out)
+        data.xfrc_applied[rods.body_ids] += out
 
     @staticmethod
     def _add(data, bodies, points, forces, torques) -> None:

@@ -80,6 +80,7 @@ class Units:
             b=sw.b / L,
             l=sw.l / L,
             mu=sw.mu / self.viscosity,
+            frame_radius=sw.frame_radius / L,
             stroke_min=scaled(sw.stroke_min),
             stroke_max=scaled(sw.stroke_max),
         )

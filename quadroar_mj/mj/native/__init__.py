@@ -113,6 +113,20 @@ def _declare(lib: ctypes.CDLL) -> None:
         getattr(lib, name).argtypes = registration
         getattr(lib, name).restype = ctypes.c_int
     lib.qm_max_coupled.restype = ctypes.c_int
+    lib.qm_max_rods.restype = ctypes.c_int
+    # (model, n, sites, axes, base lengths, qpos addresses (2 n), radius, mu, coefficient function)
+    lib.qm_register_rods.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_int,
+        ctypes.POINTER(ctypes.c_int),
+        ctypes.POINTER(ctypes.c_int),
+        ctypes.POINTER(ctypes.c_double),
+        ctypes.POINTER(ctypes.c_int),
+        ctypes.c_double,
+        ctypes.c_double,
+        ctypes.c_void_p,
+    ]
+    lib.qm_register_rods.restype = ctypes.c_int
     lib.qm_mark_plugin.argtypes = [ctypes.c_void_p, ctypes.c_int]
     lib.qm_mark_plugin.restype = ctypes.c_int
     lib.qm_plugin_bodies.argtypes = [

@@ -16,6 +16,11 @@
      twists, gives R times the twists, R the full (6n, 6n) world resistance, and R's diagonal 6x6
      blocks (for the matched inertia), without R itself where the model can (quadroar_mj.resistance:
      interacting_wrench); the wrenches are minus the products.
+   Any registered model may also carry rods (qm_register_rods: the Quadroar's I-frame, mj/frame.py):
+   straight slender cylinders at sites, each moving rigidly with its site's body, their principal
+   resistances (along, across, turn, spin) from a function of the rod's length (a numba cfunc compiled
+   from quadroar_mj.resistance.rod_coefficients), the length a base plus up to two joints' positions (the
+   body link stretches with the slides). They are added to the disks' drag on every path.
    Models that are not registered are handed to the callback that was installed before, if it was a
    native one. Registration happens from Python under a lock; stepping reads the registry only (and a
    rematching model writes its own bodies' inertia), so rollout threads may step different models. */
@@ -26,6 +31,7 @@
 #define QM_MAX_MODELS 256
 #define QM_MAX_DISKS 64
 #define QM_MAX_COUPLED 16
+#define QM_MAX_RODS 8
 
 typedef void (*qm_resistance_fn)(double a, double mu, const double* xmat, const double* xpos,
                                  const double* params, int nparams, double* out);
@@ -33,6 +39,7 @@ typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
 typedef void (*qm_coupled_fn)(int n, const double* radii, double mu, const double* xmat, const double* xpos,
                               const double* twist, const double* params, int nparams, double* wrench,
                               double* diag);
+typedef void (*qm_rod_fn)(double mu, double radius, double length, double* out);
 
 typedef struct {
   const mjModel* model;
@@ -49,6 +56,11 @@ typedef struct {
   const double* params; /* owned by the registering Python object, alive while registered */
   int nparams;
   int plugin; /* stepped by the engine plugin (plugin.c), not by the callback */
+  /* rods: site, axis (0, 1, 2 of the site frame), base length, up to two qpos addresses (-1: none) */
+  int nrod;
+  int rod_site[QM_MAX_RODS], rod_axis[QM_MAX_RODS], rod_qpos[QM_MAX_RODS][2];
+  double rod_base[QM_MAX_RODS], rod_radius, rod_mu;
+  qm_rod_fn rod;
 } qm_entry;
 
 static qm_entry qm_registry[QM_MAX_MODELS];
@@ -73,6 +85,8 @@ int qm_register(const mjModel* m, int n, const int* sites, const double* coefs) 
   e->matched = NULL;
   e->coupled = NULL;
   e->plugin = 0;
+  e->nrod = 0;
+  e->rod = NULL;
   e->ndisk = n;
   for (int k = 0; k < n; k++) {
     e->site[k] = sites[k];
@@ -188,6 +202,54 @@ static void qm_general(const qm_entry* e, const mjModel* m, mjData* d) {
   }
 }
 
+int qm_max_rods(void) { return QM_MAX_RODS; }
+
+/* Give registered model m rods (n,): sites, axes (the rod's axis in its site frame), base lengths, qpos
+   (2 n addresses, -1 for none; the length is the base plus those positions), the rods' radius, the
+   viscosity and the function giving (along, across, turn, spin) for a length. Returns 0, or -1 when m is
+   not registered or the rods do not fit. */
+int qm_register_rods(const mjModel* m, int n, const int* sites, const int* axes, const double* base,
+                     const int* qpos, double radius, double mu, qm_rod_fn fn) {
+  qm_entry* e = NULL;
+  for (int i = 0; i < qm_count; i++)
+    if (qm_registry[i].model == m) e = &qm_registry[i];
+  if (!e || n < 0 || n > QM_MAX_RODS || !fn) return -1;
+  for (int k = 0; k < n; k++) {
+    if (axes[k] < 0 || axes[k] > 2) return -1;
+    e->rod_site[k] = sites[k];
+    e->rod_axis[k] = axes[k];
+    e->rod_base[k] = base[k];
+    e->rod_qpos[k][0] = qpos[2 * k];
+    e->rod_qpos[k][1] = qpos[2 * k + 1];
+  }
+  e->rod_radius = radius;
+  e->rod_mu = mu;
+  e->rod = fn;
+  e->nrod = n;
+  return 0;
+}
+
+/* The rods' drag: in each rod's site frame, minus its principal resistances times the site's twist. */
+static void qm_rods_apply(const qm_entry* e, const mjModel* m, mjData* d) {
+  for (int k = 0; k < e->nrod; k++) {
+    int id = e->rod_site[k], axis = e->rod_axis[k];
+    double length = e->rod_base[k], c[4];
+    for (int j = 0; j < 2; j++)
+      if (e->rod_qpos[k][j] >= 0) length += d->qpos[e->rod_qpos[k][j]];
+    e->rod(e->rod_mu, e->rod_radius, length, c);
+    mjtNum vel[6], local[6], force[3], torque[3];
+    mj_objectVelocity(m, d, mjOBJ_SITE, id, vel, 1); /* local: (angular, linear) in the site frame */
+    for (int j = 0; j < 3; j++) {
+      local[j] = -(j == axis ? c[0] : c[1]) * vel[3 + j];
+      local[3 + j] = -(j == axis ? c[3] : c[2]) * vel[j];
+    }
+    const mjtNum* R = d->site_xmat + 9 * id;
+    mju_mulMatVec3(force, R, local);
+    mju_mulMatVec3(torque, R, local + 3);
+    mj_applyFT(m, d, force, torque, d->site_xpos + 3 * id, m->site_bodyid[id], d->qfrc_passive);
+  }
+}
+
 /* Remove model m; returns how many models stay registered. */
 int qm_unregister(const mjModel* m) {
   for (int i = 0; i < qm_count; i++) {
@@ -226,6 +288,7 @@ int qm_apply_registered(const mjModel* m, mjData* d, int plugin) {
     }
   }
   if (!e || e->plugin != plugin) return 0;
+  if (e->nrod) qm_rods_apply(e, m, d);
   if (e->coupled) {
     qm_coupled_apply(e, m, d);
     return 1;
