@@ -15,6 +15,9 @@ e_alpha P_i(xi, eta) / sqrt(1 - rho^2), the Stokes model's basis. Where the dens
   force, torque and stresslet are the model's wrench and the isolated disk's first moment; the flow is
   that of these densities, no slip on each disk to within what the model leaves out (the other disks' flow
   at it; the walls' reflections for the isolated models), and zero on the walls (Blake's kernel).
+- the I-frame (geometry.frame_radius > 0, every model): each rod a line of Stokeslets with the frame
+  model's resistive density (frame_flow.py), the rods' wrench on the fluid; resolved from about two node
+  spacings off each axis.
 
 The velocity on a disk is exact for the disk's own part (the mapping property of the disk: a density of
 degree d gives a velocity polynomial of degree d on the disk, ``discretization.self_block``'s
@@ -35,7 +38,7 @@ import os
 
 import numpy as np
 
-from . import forces, jit, runner
+from . import forces, frame_flow, jit, runner
 from .fluids.stokes import discretization, images, near_wall, wall_rules
 from .fluids.stokes.solver import Solver
 from .scenario import Scenario, ScenarioError
@@ -203,6 +206,8 @@ class Snapshot:
     time: float = 0.0
     position: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     quaternion: np.ndarray = dataclasses.field(default_factory=lambda: np.array([1.0, 0.0, 0.0, 0.0]))
+    #: the frame's rods and their forces on the fluid (frame_flow.frame_flow; None without a frame)
+    frame: frame_flow.FrameFlow | None = None
 
     def __post_init__(self):
         if self.walls is not None:
@@ -219,6 +224,10 @@ class Snapshot:
             frames = images.wall_frames(self.walls)
             offsets = np.ascontiguousarray(self.walls[:, 3])
         self._direct(points, refine, inv8pimu, out)
+        if self.frame is not None and frames is not None:  # the rods' images, each point on its rule
+            level = self.frame.fine_points(points, self.walls).astype(np.int64)
+            every = np.ones(len(points), bool)
+            _sum_levels(points, every, level, self.frame, _image_sum, (inv8pimu, frames, offsets), out)
         for disk in self.disks if frames is not None else ():
             normals, centres = (np.array(v) for v in zip(*_mirrors(disk, self.walls), strict=True))
             levels = np.empty((points.shape[0], len(centres)), dtype=np.int64)
@@ -235,25 +244,32 @@ class Snapshot:
     def _direct(self, points, refine: int, inv8pimu: float, out) -> None:
         """out += the free-space part of every disk's density: on the disk, its own part exactly; elsewhere
         each point's rule (one compiled sum over the disks, the points split over the cores)."""
-        centres = np.array([d.centre for d in self.disks])
-        normals = np.array([d.axes[:, 2] for d in self.disks])
-        radii = np.array([d.radius for d in self.disks])
+        centres = np.array([d.centre for d in self.disks]).reshape(-1, 3)
+        normals = np.array([d.axes[:, 2] for d in self.disks]).reshape(-1, 3)
+        radii = np.array([d.radius for d in self.disks], dtype=float)
         levels = np.empty((points.shape[0], len(self.disks)), dtype=np.int64)
         _levels(points, centres, normals, radii, np.asarray(REACH), refine, levels)
-        parts, begin = [], np.zeros((len(self.disks), LEVELS + refine + 1), dtype=np.int64)
+        sizes = np.array([r * a for r, a in map(level_points, range(LEVELS + refine))])
+        pairs = int(sizes[levels[levels >= 0]].sum())  # the (point, point force) pairs
+        groups = list(self.disks)
+        if self.frame is not None:  # the rods: one more group, its levels its coarse and fine rules
+            fine = self.frame.fine_points(points).astype(np.int64)
+            levels = np.concatenate([levels, fine[:, None]], axis=1)
+            groups.append(self.frame)
+            pairs += int(np.where(fine, self.frame.fine[0].shape[0], self.frame.coarse[0].shape[0]).sum())
+        parts, begin = [], np.zeros((len(groups), LEVELS + refine + 1), dtype=np.int64)
         count = 0
-        for n, disk in enumerate(self.disks):
+        for n, group in enumerate(groups):
             used = np.bincount(levels[:, n] + 1, minlength=LEVELS + refine + 1)[1:]
             for L in range(LEVELS + refine):
                 begin[n, L] = count
                 if used[L]:
-                    parts.append(disk.point_forces(L))
+                    parts.append(group.point_forces(L))
                     count += parts[-1][0].shape[0]
             begin[n, LEVELS + refine] = count
         X = np.ascontiguousarray(np.concatenate([p[0] for p in parts]).T) if parts else np.zeros((3, 0))
         F = np.ascontiguousarray(np.concatenate([p[1] for p in parts]).T) if parts else np.zeros((3, 0))
-        sizes = np.array([r * a for r, a in map(level_points, range(LEVELS + refine))])
-        chunks = _chunks(int(sizes[levels[levels >= 0]].sum()))  # the (point, point force) pairs
+        chunks = _chunks(pairs)
         cuts = np.linspace(0, points.shape[0], chunks + 1).astype(int)
 
         def piece(lo, hi):
@@ -275,8 +291,8 @@ class Snapshot:
         its symmetric traceless part the stresslet."""
         origin = np.asarray(origin, dtype=float)
         F, D = np.zeros(3), np.zeros((3, 3))
-        for disk in self.disks:
-            X, f = disk.point_forces(MOMENT_LEVEL)  # exact for these polynomial moments
+        parts = [disk.point_forces(MOMENT_LEVEL) for disk in self.disks]  # exact for these polynomial moments
+        for X, f in parts + ([self.frame.coarse] if self.frame is not None else []):
             F += f.sum(axis=0)
             D += f.T @ (X - origin)
         return F, D
@@ -348,14 +364,14 @@ def _pool() -> concurrent.futures.ThreadPoolExecutor:
 
 
 def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
-    """(centres (4, 3), frames (4, 3, 3), twists (4, 6), wrenches on the fluid (4, 6), R) of the swimmer at a
-    pose and shape state, world components, in the scenario's fluid (or `fluid`, the model it makes): the
-    runs' own loads at one state (forces.state_loads)."""
+    """(centres (4, 3), frames (4, 3, 3), twists (4, 6), wrenches on the fluid (4, 6), R, the body twist (6,)
+    in body components) of the swimmer at a pose and shape state, world components, in the scenario's fluid
+    (or `fluid`, the model it makes): the runs' own loads at one state (forces.state_loads)."""
     fluid = scn.fluid() if fluid is None else fluid
     loads = forces.state_loads(scn.swimmer, fluid, position, quaternion, shape, rates)
     Q = loads.Q[0]
     turn = lambda v: np.concatenate([v[:, :3] @ Q.T, v[:, 3:] @ Q.T], axis=1)  # noqa: E731 (body to world)
-    return loads.centres[0], loads.frames[0], turn(loads.xi[0]), -turn(loads.wrench[0]), loads.R[0]
+    return loads.centres[0], loads.frames[0], turn(loads.xi[0]), -turn(loads.wrench[0]), loads.R[0], loads.twist[0]
 
 
 def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None) -> list[tuple[np.ndarray, int]]:
@@ -400,12 +416,8 @@ def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.
     the scenario makes (scn.fluid()), made once by a caller that takes many instants."""
     if scn.external is not None:
         raise ScenarioError("external", "the flow of a swimmer under an external force is not modelled yet")
-    if scn.swimmer.frame_radius > 0.0:
-        raise ScenarioError(
-            "geometry.frame_radius", "the flow field has the disks' force densities only: set frame_radius: 0"
-        )
     fluid = scn.fluid() if fluid is None else fluid
-    centres, frames, twists, wrenches, _ = disk_states(scn, position, quaternion, shape, rates, fluid)
+    centres, frames, twists, wrenches, _, body = disk_states(scn, position, quaternion, shape, rates, fluid)
     dens = densities(scn, centres, frames, twists, wrenches, fluid)
     disks = [Disk(centres[n], frames[n], scn.swimmer.a, twists[n], c, d) for n, (c, d) in enumerate(dens)]
     walls = np.array(scn.scene.walls, dtype=float) if scn.has_walls else None
@@ -417,6 +429,7 @@ def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.
         float(time),
         np.array(position, dtype=float),
         np.array(quaternion, dtype=float),
+        frame_flow.frame_flow(scn.swimmer, position, quaternion, shape, rates, body),
     )
 
 

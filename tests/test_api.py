@@ -399,6 +399,7 @@ LAYERS = [
         "fluids.fidelity",
         "plots",
         "flowfield",
+        "frame_flow",
         "flowfield_plots",
         "tracers",
         "orbits",

@@ -203,11 +203,3 @@ def test_bad_frame_radii_are_one_line_errors(tmp_path, capsys, value, words):
         qm.load("fig4_k2", overrides={"geometry.frame_radius": value, "geometry.l": 4.0})
     assert err.value.key == "geometry.frame_radius" and words in str(err.value)
     assert len(str(err.value).splitlines()) == 1
-
-
-def test_the_flow_field_refuses_a_frame_naming_the_key(tmp_path):
-    """The flow field has the disks' force densities only (MuJoCo takes the frame: test_mujoco_frame.py)."""
-    scn = qm.load("fig4_k2", overrides={"geometry.frame_radius": 0.05, "duration.periods": 1})
-    with pytest.raises(ScenarioError) as caught:
-        qm.flow(scn, 0.0, np.zeros((1, 3)))
-    assert caught.value.key == "geometry.frame_radius"
