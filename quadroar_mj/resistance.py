@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
+from numba.extending import overload
 
 from . import compat, jit
 from .swimmer import FRONT_SIGN, SIDE_SIGN, Swimmer
@@ -184,7 +186,8 @@ def accumulate_frame(A, frame, b, l, s, work):
     the reference point), and the body link's symmetric stretch pulls its two halves equally along its axis;
     so f is unchanged and the frame only adds resistance. work: scratch (15, 6) from workspace().
     A kernel of its own, not inlined: inlined into every 6x6 kernel it tripled their compile time (4.4 s to
-    14.3 s for quadroar_twists); the callers test the radius first."""
+    14.3 s for quadroar_twists); the callers reach it through add_frame, so that a frameless swimmer's
+    kernels do not compile it at all."""
     mu, radius = frame[0], frame[1]
     if radius == 0.0:
         return
@@ -198,6 +201,21 @@ def accumulate_frame(A, frame, b, l, s, work):
         r[0] = 0.0 if rod == 0 else (l + s if rod == 1 else -(l + s))
         rod_resistance(mu, radius, 2.0 * (l + s) if rod == 0 else 2.0 * (b - frame[2]), min(rod, 1), R)
         accumulate_disk(A, u, r, R, u, work[8:])  # u = 0: the f it updates (u itself) stays zero
+
+
+def add_frame(A, frame, b, l, s, work):
+    """accumulate_frame for a frame (mu, radius, a), nothing for None (Swimmer.frame of the paper's
+    frameless swimmer). The choice is made when a kernel is compiled (the overload below), so that the
+    kernels of a frameless swimmer never compile the frame's code: 2.9 s of every frameless first run."""
+    if frame is not None:
+        accumulate_frame(A, frame, b, l, s, work)
+
+
+@overload(add_frame, jit_options={"nogil": True, "error_model": "numpy"})
+def _add_frame_compiled(A, frame, b, l, s, work):
+    if isinstance(frame, numba.types.NoneType):
+        return lambda A, frame, b, l, s, work: None
+    return lambda A, frame, b, l, s, work: accumulate_frame(A, frame, b, l, s, work)
 
 
 @jit.helper
@@ -254,7 +272,7 @@ def disk_kinematics(n, b, l, shape, rates, r, u):
 def quadroar_system(a, mu, b, l, frame, shape, rates, A, f, work):
     """Fill A (6, 6) and f (6,) for the Quadroar at shape (s, th_1..th_4) with rates (s', th_1'..th_4').
 
-    frame: (mu, radius, a) of the I-frame's rods (Swimmer.frame; radius 0: the paper's, no frame drag).
+    frame: (mu, radius, a) of the I-frame's rods (Swimmer.frame), or None: the paper's, no frame drag.
     work: scratch (15, 6) from `workspace()`.
     """
     R = work[:6]
@@ -265,8 +283,7 @@ def quadroar_system(a, mu, b, l, frame, shape, rates, A, f, work):
         disk_resistance_block(a, mu, shape[1 + n], R)
         disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R, u, work[8:])
-    if frame[1] != 0.0:
-        accumulate_frame(A, frame, b, l, shape[0], work)
+    add_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.kernel
@@ -279,8 +296,7 @@ def quadroar_system_blocks(b, l, frame, shape, rates, R, A, f, work):
     for n in range(4):
         disk_kinematics(n, b, l, shape, rates, r, u)
         accumulate_disk(A, f, r, R[n], u, work[8:])
-    if frame[1] != 0.0:
-        accumulate_frame(A, frame, b, l, shape[0], work)
+    add_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.kernel
@@ -299,8 +315,7 @@ def quadroar_system_coupled(b, l, frame, shape, rates, R, A, f, work):
         for n in range(4):
             disk_kinematics(n, b, l, shape, rates, rn, un)
             accumulate_pair(A, f, rm, rn, R[6 * m : 6 * m + 6, 6 * n : 6 * n + 6], un, work[8:])
-    if frame[1] != 0.0:
-        accumulate_frame(A, frame, b, l, shape[0], work)
+    add_frame(A, frame, b, l, shape[0], work)
 
 
 @jit.helper

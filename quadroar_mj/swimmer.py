@@ -118,9 +118,11 @@ class Swimmer:
         object.__setattr__(self, "frame_radius", value)
 
     @property
-    def frame(self) -> np.ndarray:
-        """(mu, frame_radius, a): the I-frame's drag parameters as the compiled kernels take them."""
-        return np.array([self.mu, self.frame_radius, self.a])
+    def frame(self) -> np.ndarray | None:
+        """(mu, frame_radius, a): the I-frame's drag parameters as the compiled kernels take them; None for
+        frame_radius 0 (the paper's frame), for which the kernels compile without the frame's code
+        (resistance.add_frame)."""
+        return np.array([self.mu, self.frame_radius, self.a]) if self.frame_radius > 0.0 else None
 
     def check_stroke(self, key: str, s_low: float, s_high: float) -> None:
         """Raise ParameterError if a program drives s outside [stroke_min, stroke_max]."""
