@@ -35,6 +35,14 @@ def _blockdiag(Q: np.ndarray) -> np.ndarray:
     return D
 
 
+def _coupled_to_body(R: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """T^T R T for T = diag(Q, Q, ...): a coupled resistance (24, 24) from world into body components, 3x3
+    block by block (analytic.to_body is the same inside the compiled integrator)."""
+    k = R.shape[0] // 3
+    blocks = R.reshape(k, 3, k, 3)
+    return np.ascontiguousarray(np.einsum("ki,akbm,mj->aibj", Q, blocks, Q).reshape(R.shape))
+
+
 def fluid_of(swimmer: Swimmer, fluid: FluidModel | None) -> FluidModel:
     """The fluid model of a run: the paper's isolated disks (FreeSpace) where a backend says None."""
     return FreeSpace(swimmer.mu) if fluid is None else fluid
@@ -90,8 +98,7 @@ def state_loads(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape
         body, xi, twists = np.empty((n, 4, 6)), np.empty((n, 4, 6)), np.empty((n, 6))
         for i in range(n):
             R[i] = fluid.resistance(centres[i], frames[i], radii)
-            T = np.kron(np.eye(8), Q[i])  # diag(Q, Q, ...): world to body, for all four disks' twists
-            Rb = np.ascontiguousarray(T.T @ R[i] @ T)
+            Rb = _coupled_to_body(R[i], Q[i])
             resistance.twist_from_coupled(swimmer.b, swimmer.l, swimmer.frame, shape[i], rates[i], Rb, twists[i])
             xi[i] = resistance.disk_twists(swimmer, shape[i], rates[i], twists[i])
             body[i] = -(Rb @ xi[i].reshape(-1)).reshape(4, 6)
@@ -154,8 +161,7 @@ def body_resistance(swimmer: Swimmer, fluid: FluidModel | None, shape, position,
     A, f, zero = np.empty((6, 6)), np.empty(6), np.zeros(5)
     s = np.ascontiguousarray(shape, dtype=float).reshape(5)
     if fluid.coupled:
-        T = np.kron(np.eye(8), Q)
-        Rb = np.ascontiguousarray(T.T @ R @ T)
+        Rb = _coupled_to_body(R, Q)
         resistance.quadroar_system_coupled(
             swimmer.b, swimmer.l, swimmer.frame, s, zero, Rb, A, f, resistance.workspace()
         )
