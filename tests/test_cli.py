@@ -489,6 +489,12 @@ def test_compare_works_where_the_analytic_run_stops_at_a_wall(tmp_path, capsys):
     assert table["analytic_stopped"]["reason"] == "a disk reaches a wall"
     compared, total = map(int, re.search(r"\((\d+) of (\d+) samples\)", out).groups())
     assert 2 <= table["samples_compared"] == compared < total
+    # the energetics over the same samples: MuJoCo's own run went on pressed against the wall, where over its
+    # whole span wall_headon's mean power was 38 % above the analytic one and its efficiency 12 times below
+    assert f"(over the {compared} samples compared)" in out
+    energy = table["energetics"]
+    power = energy["mujoco"]["mean_power"] / energy["analytic"]["mean_power"]
+    assert abs(power - 1) < 0.05, energy
 
 
 @pytest.mark.parametrize(

@@ -94,8 +94,10 @@ def main(args) -> int:
         )
     energy = table["energetics"]
     if all(energy.values()):
+        span = "" if an.t.size == mj.t.size else f" (over the {table['samples_compared']} samples compared)"
         print(
-            "mean power dissipated: analytic {:.6g}, mujoco {:.6g}; Lighthill efficiency {:.4g} and {:.4g}".format(
+            f"mean power dissipated{span}: "
+            "analytic {:.6g}, mujoco {:.6g}; Lighthill efficiency {:.4g} and {:.4g}".format(
                 energy["analytic"]["mean_power"],
                 energy["mujoco"]["mean_power"],
                 energy["analytic"]["lighthill_efficiency"],
@@ -104,6 +106,29 @@ def main(args) -> int:
         )
     print(f"wrote {outdir / (name + '_compare')}.png/.svg/.json")
     return 0
+
+
+def _energetics_compared(scn, an, mj, n: int) -> dict:
+    """Each run's energetics over the n samples compared: the runs' own (runner's) when both have n, else
+    recomputed on the first n (the analytic run stopped at a wall, where MuJoCo's went on pressed against it:
+    over their own spans the two would average different stretches of the stroke)."""
+    from .. import backends, forces
+    from ..trajectory import Trajectory
+
+    out = {}
+    for name, run in (("analytic", an), ("mujoco", mj)):
+        if run.t.size == n or "power" not in run.extra or n < 2:
+            out[name] = run.metadata.get("energetics") if run.t.size == n else None
+            continue
+        head = Trajectory(
+            t=run.t[:n],
+            position=run.position[:n],
+            quaternion=run.quaternion[:n],
+            shape=run.shape[:n],
+            extra={"power": np.asarray(run.extra["power"])[:n]},
+        )
+        out[name] = forces.energetics(scn.swimmer, backends.get(name).fluid(scn), head, scn.program.period)
+    return out
 
 
 def _free_space_settings(scn):
@@ -199,7 +224,7 @@ def comparison(scn, an, mj, source: str):
         "mujoco_tolerance": regime.tolerance,
         "mujoco_steps_per_period": [int(n) for n in mj.extra["steps_per_period"]],
         "rates": {k: {"closed_form": v[0], "analytic": v[1], "mujoco": v[2]} for k, v in cmp.rates.items()},
-        "energetics": {name: run.metadata.get("energetics") for name, run in (("analytic", an), ("mujoco", mj))},
+        "energetics": _energetics_compared(scn, an, mj, n),
         "stroke_for_rates": stroke,
     }
     return cmp, table
