@@ -58,24 +58,7 @@ def main(args) -> int:
         plots.save_figure(fig, outdir / f"{name}_compare")
         with atomic_output(outdir / f"{name}_compare.json") as tmp:
             tmp.write_text(json.dumps(table, indent=2))
-    width = max(map(len, cmp.rates))
-    free = _free_space_settings(scn)
-    print(
-        f"the paper's closed-form rates (isolated disks in free space, stroke {table['stroke_for_rates']:g}) "
-        f"against both backends in free space, MuJoCo with the settings this scenario's keys give there "
-        f"({free.drag}, from {free.regime.steps_per_period} steps/period, "
-        f"{'extrapolated' if free.regime.extrapolate else 'not extrapolated'}, "
-        f"mujoco.tolerance {free.regime.tolerance:g}):"
-    )
-    framed = scn.swimmer.frame_radius > 0.0  # the closed forms are the frameless swimmer's: MuJoCo against analytic
-    if framed:
-        print(
-            f"(with the frame's drag, frame_radius {scn.swimmer.frame_radius:g}, the closed forms are the paper's "
-            "frameless swimmer's: MuJoCo's error is against the analytic rates)"
-        )
-    print(f"{'rate':<{width}}  {'closed form':>14} {'analytic':>14} {'mujoco':>14} {'mujoco err':>11}")
-    for key, (c, a, m) in cmp.rates.items():
-        print(f"{key:<{width}}  {c:14.9f} {a:14.9f} {m:14.9f} {abs(m / (a if framed else c) - 1):10.2e}")
+    _print_rates(scn, cmp, table)
     estimate = table["mujoco_error_estimate_over_size"]
     attitude = table["mujoco_attitude_error_estimate_rad"]
     print(
@@ -106,6 +89,28 @@ def main(args) -> int:
         )
     print(f"wrote {outdir / (name + '_compare')}.png/.svg/.json")
     return 0
+
+
+def _print_rates(scn, cmp, table) -> None:
+    """The table of the paper's closed-form rates against both backends' measured ones."""
+    width = max(map(len, cmp.rates))
+    free = _free_space_settings(scn)
+    print(
+        f"the paper's closed-form rates (isolated disks in free space, stroke {table['stroke_for_rates']:g}) "
+        f"against both backends in free space, MuJoCo with the settings this scenario's keys give there "
+        f"({free.drag}, from {free.regime.steps_per_period} steps/period, "
+        f"{'extrapolated' if free.regime.extrapolate else 'not extrapolated'}, "
+        f"mujoco.tolerance {free.regime.tolerance:g}):"
+    )
+    framed = scn.swimmer.frame_radius > 0.0  # the closed forms are the frameless swimmer's: MuJoCo against analytic
+    if framed:
+        print(
+            f"(with the frame's drag, frame_radius {scn.swimmer.frame_radius:g}, the closed forms are the paper's "
+            "frameless swimmer's: MuJoCo's error is against the analytic rates)"
+        )
+    print(f"{'rate':<{width}}  {'closed form':>14} {'analytic':>14} {'mujoco':>14} {'mujoco err':>11}")
+    for key, (c, a, m) in cmp.rates.items():
+        print(f"{key:<{width}}  {c:14.9f} {a:14.9f} {m:14.9f} {abs(m / (a if framed else c) - 1):10.2e}")
 
 
 def _energetics_compared(scn, an, mj, n: int) -> dict:
