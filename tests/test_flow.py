@@ -73,6 +73,18 @@ def test_near_a_wall_no_slip_on_the_disks_and_on_the_wall():
     assert np.isnan(default.velocity(on_wall - 0.5 * n)).all()
 
 
+def divergence(snap, P, h: float = 1e-4):
+    """(the field's divergence at points P by central differences of step h, the largest gradient entry)."""
+    div, grad = np.zeros(len(P)), 0.0
+    for k in range(3):
+        step = np.zeros(3)
+        step[k] = h
+        dk = (snap.velocity(P + step) - snap.velocity(P - step)) / (2 * h)
+        div += dk[:, k]
+        grad = max(grad, np.abs(dk).max())
+    return div, grad
+
+
 def test_field_is_divergence_free_and_its_rules_converge():
     snap = _at_start("fig4_k2", **{"fluid.model": "stokes"})
     rng = np.random.default_rng(1)
@@ -80,13 +92,7 @@ def test_field_is_divergence_free_and_its_rules_converge():
     P = centre + rng.uniform(-8, 8, (400, 3))
     dist = np.min([flowfield.disk_distance(P, d.centre, d.axes[:, 2], d.radius)[0] for d in snap.disks], axis=0)
     P = P[dist > 0.3][:40]
-    div, grad, e = np.zeros(len(P)), 0.0, 1e-4
-    for k in range(3):
-        step = np.zeros(3)
-        step[k] = e
-        dk = (snap.velocity(P + step) - snap.velocity(P - step)) / (2 * e)
-        div += dk[:, k]
-        grad = max(grad, np.abs(dk).max())
+    div, grad = divergence(snap, P)
     assert np.abs(div).max() < 1e-6 * grad  # measured 1.3e-8: the differences' round-off
     # near a disk: each rule against rules refined twice over (16 times the points), and the limit onto the
     # disk: the quadrature's field off the disk extrapolates to the exact own part on it, to O(h^2)

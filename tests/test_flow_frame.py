@@ -9,6 +9,7 @@ import dataclasses
 import itertools
 
 import numpy as np
+from test_flow import divergence
 
 import quadroar_mj as qm
 from quadroar_mj import cli, flowfield, frame_flow
@@ -101,13 +102,7 @@ def test_with_the_frame_the_field_is_divergence_free_and_vanishes_on_a_wall():
     )
     dist = np.min([flowfield.disk_distance(P, d.centre, d.axes[:, 2], d.radius)[0] for d in snap.disks], axis=0)
     P = P[(dist > 0.3) & (dist_rods > 0.6) & near][:30]
-    div, grad, h = np.zeros(len(P)), 0.0, 1e-4
-    for k in range(3):
-        step = np.zeros(3)
-        step[k] = h
-        dk = (snap.velocity(P + step) - snap.velocity(P - step)) / (2 * h)
-        div += dk[:, k]
-        grad = max(grad, np.abs(dk).max())
+    div, grad = divergence(snap, P)
     assert len(P) > 10 and np.abs(div).max() < 1e-6 * grad
     wall = _at_start("wall_stokes")
     n, offset = wall.walls[0, :3], wall.walls[0, 3]
