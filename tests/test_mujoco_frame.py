@@ -58,6 +58,14 @@ def test_the_rods_wrench_on_the_swimmer_is_the_analytic_frames():
     np.testing.assert_allclose(body, expected, rtol=1e-12, atol=1e-12 * np.abs(expected).max())
     thicker = -frame_matrix(Swimmer(frame_radius=0.2, mu=SWIMMER.mu)) @ xi
     assert np.abs(body - thicker).max() > 0.1 * np.abs(expected).max()
+    # the power (vectorised over samples in the loads) is minus the wrench times the twist, plus the link's
+    # stretch, along L'^2 / 12 with L' the two slides' rates
+    along = built.rods.coefficients(data.qpos)[0, 0]
+    stretch = along * (2 * 0.8) ** 2 / 12
+    _, _, twists = frame.site_state(m, data, built.rods.site_ids)
+    rigid = -(w * twists).sum()
+    assert abs(frame.power(m, data, built.rods) - (rigid + stretch)) < 1e-12 * (rigid + stretch)
+    assert stretch > 1e-3 * rigid
 
 
 @pytest.mark.parametrize("path", ["native", "plugin"])

@@ -69,10 +69,12 @@ def sample_loads(
     disks = find_disks(model)
     data = mujoco.MjData(model)
     n, k = qpos.shape[0], disks.site_ids.size
+    kr = 0 if rods is None else len(rods.names)
     force, torque, power = np.empty((n, k, 3)), np.empty((n, k, 3)), np.empty(n)
     for lo in range(0, n, forces.CHUNK):
         hi = min(n, lo + forces.CHUNK)
         centres, frames, twists = np.empty((hi - lo, k, 3)), np.empty((hi - lo, k, 3, 3)), np.empty((hi - lo, k, 6))
+        rod_frames, rod_twists = np.empty((hi - lo, kr, 3, 3)), np.empty((hi - lo, kr, 6))
         for i in range(lo, hi):
             data.qpos[:], data.qvel[:] = qpos[i], qvel[i]
             mujoco.mj_kinematics(model, data)
@@ -80,11 +82,12 @@ def sample_loads(
             mujoco.mj_comVel(model, data)
             centres[i - lo], frames[i - lo], twists[i - lo] = disk_state(model, data, disks)
             if rods is not None:
-                power[i] = frame.power(model, data, rods)
+                _, rod_frames[i - lo], rod_twists[i - lo] = frame.site_state(model, data, rods.site_ids)
         w = forces.wrenches(fluid, centres, frames, disks.radii, twists)
         force[lo:hi], torque[lo:hi] = w[..., :3], w[..., 3:]
-        disks_power = -(w * twists).sum(axis=(1, 2))
-        power[lo:hi] = disks_power if rods is None else power[lo:hi] + disks_power
+        power[lo:hi] = -(w * twists).sum(axis=(1, 2))
+        if rods is not None:
+            power[lo:hi] += frame.powers(rods, rod_frames, rod_twists, qpos[lo:hi], qvel[lo:hi])
     return {"disk_force": force, "disk_torque": torque, "power": power}
 
 

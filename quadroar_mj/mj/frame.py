@@ -52,27 +52,30 @@ class Rods:
     mu: float
 
     def lengths(self, qpos) -> np.ndarray:
-        """Each rod's length (K,) at the configuration qpos."""
-        q = np.append(np.asarray(qpos, dtype=float), 0.0)  # address -1 reads the appended zero
-        return self.base + q[self.qpos].sum(axis=1)
+        """Each rod's length (..., K) at configurations qpos (..., nq)."""
+        return self.base + _padded(qpos)[..., self.qpos].sum(axis=-1)
 
     def rates(self, qvel) -> np.ndarray:
-        """Each rod's rate of stretch L' (K,) at the joint velocities qvel."""
-        v = np.append(np.asarray(qvel, dtype=float), 0.0)
-        return v[self.dofs].sum(axis=1)
+        """Each rod's rate of stretch L' (..., K) at joint velocities qvel (..., nv)."""
+        return _padded(qvel)[..., self.dofs].sum(axis=-1)
 
     def coefficients(self, qpos) -> np.ndarray:
-        """(K, 4): each rod's (along, across, turn, spin) at qpos (resistance.rod_coefficients)."""
-        return np.stack(resistance.rod_coefficients.py_func(self.mu, self.radius, self.lengths(qpos)), axis=1)
+        """(..., K, 4): each rod's (along, across, turn, spin) at qpos (resistance.rod_coefficients)."""
+        return np.stack(resistance.rod_coefficients.py_func(self.mu, self.radius, self.lengths(qpos)), axis=-1)
 
     def principal(self, qpos) -> np.ndarray:
-        """(K, 6): each rod's resistances along and about its site's axes x, y, z (force, then torque)."""
+        """(..., K, 6): each rod's resistances along and about its site's axes x, y, z (force, then torque)."""
         c = self.coefficients(qpos)
-        out = np.empty((len(self.names), 6))
-        on_axis = np.arange(3)[None, :] == self.axes[:, None]
-        out[:, :3] = np.where(on_axis, c[:, :1], c[:, 1:2])
-        out[:, 3:] = np.where(on_axis, c[:, 3:4], c[:, 2:3])
-        return out
+        on_axis = np.arange(3) == self.axes[:, None]  # (K, 3)
+        return np.concatenate(
+            [np.where(on_axis, c[..., :1], c[..., 1:2]), np.where(on_axis, c[..., 3:4], c[..., 2:3])], axis=-1
+        )
+
+
+def _padded(x) -> np.ndarray:
+    """x (..., n) with a zero appended along its last axis: the address -1 reads it."""
+    x = np.asarray(x, dtype=float)
+    return np.concatenate([x, np.zeros(x.shape[:-1] + (1,))], axis=-1)
 
 
 def find_rods(model: mujoco.MjModel, swimmer: Swimmer) -> Rods | None:
@@ -141,11 +144,23 @@ def apply(model: mujoco.MjModel, data: mujoco.MjData, rods: Rods, target: np.nda
 
 
 def power(model: mujoco.MjModel, data: mujoco.MjData, rods: Rods) -> float:
-    """The power the rods dissipate at data's state (kinematics and velocities computed): each rod's
-    twist . R twist, plus the stretch's along L'^2 / 12."""
-    _, w, twists = wrenches(model, data, rods)
-    stretch = rods.coefficients(data.qpos)[:, 0] * rods.rates(data.qvel) ** 2 / 12.0
-    return float(-(w * twists).sum() + stretch.sum())
+    """The power the rods dissipate at data's state (kinematics and velocities computed): powers at one
+    sample."""
+    _, frames, twists = site_state(model, data, rods.site_ids)
+    return float(powers(rods, frames[None], twists[None], data.qpos[None], data.qvel[None])[0])
+
+
+def powers(rods: Rods, frames, twists, qpos, qvel) -> np.ndarray:
+    """(N,): the power the rods dissipate at N samples, from their sites' frames (N, K, 3, 3) and twists
+    (N, K, 6) (world, site_state's) and the joints' qpos (N, nq) and qvel (N, nv): each rod's twist in its
+    site's axes through its principal resistances, plus the stretch's along L'^2 / 12."""
+    local = np.concatenate(
+        [np.einsum("nkji,nkj->nki", frames, twists[..., :3]), np.einsum("nkji,nkj->nki", frames, twists[..., 3:])],
+        axis=-1,
+    )
+    rigid = (rods.principal(qpos) * local**2).sum(axis=(1, 2))
+    stretch = (rods.coefficients(qpos)[..., 0] * rods.rates(qvel) ** 2).sum(axis=-1) / 12.0
+    return rigid + stretch
 
 
 def match_rods(model: mujoco.MjModel, rods: Rods, qpos, timestep: float, floor: tuple[float, float]) -> None:
