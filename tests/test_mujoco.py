@@ -463,3 +463,17 @@ def test_native_callback_builds_from_source(tmp_path):
     assert proc.returncode == 0, proc.stderr
     built = Path(proc.stdout.strip())
     assert built.parent == tmp_path / "quadroar_mj" and built.is_file()
+
+
+@pytest.mark.parametrize("path", ["plugin", "callback"])
+def test_light_inertia_on_an_explicit_drag_path_is_refused_naming_the_key(tmp_path, capsys, path):
+    """Light masses against an explicit drag need tens of thousands of steps a period: before, the run went
+    bad (mjWARN_BADQACC) after every refinement and said "check the scales". Now one line naming
+    mujoco.inertia, exit 2, nothing written; on the implicit actuator path light inertia still runs."""
+    out = tmp_path / "o.npz"
+    sets = ["--set", "mujoco.inertia=light", "--set", f"mujoco.drag={path}", "--set", "duration.periods=1"]
+    code = cli.main(["run", "fig4_k2", "--backend", "mujoco", *sets, "-o", str(out), "-q"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "mujoco.inertia" in err[0] and not out.exists(), err
+    sets[3] = "mujoco.drag=actuators"
+    assert cli.main(["run", "fig4_k2", "--backend", "mujoco", *sets, "-o", str(out), "-q"]) == 0 and out.exists()

@@ -60,6 +60,8 @@ class MuJoCo(Backend):
         from ..mj import native, thermal
 
         check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
+        if scn.mujoco.regime.inertia == "light" and scn.mujoco.drag in ("plugin", "native", "callback"):
+            raise ScenarioError("mujoco.inertia", LIGHT_EXPLICIT.format(drag=scn.mujoco.drag), scn.source)
         if scn.thermal is not None and scn.has_walls:
             raise ScenarioError("thermal", thermal.NEAR_WALLS, scn.source)
 
@@ -107,6 +109,16 @@ class MuJoCo(Backend):
 
         fluid = session_fluid(swimmer, fluid_model, scene)
         return session.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene, thermal=thermal)
+
+
+#: Why light inertia is refused on an explicit drag path: the disks' light masses (mujoco.disk_mass, 1e-3)
+#: against an explicit drag of order 16 mu a need a step below 2 m / c, some 50,000 a period, where MuJoCo
+#: stops at max_steps_per_period (the run went bad with mjWARN_BADQACC after every refinement).
+LIGHT_EXPLICIT = (
+    "light with mujoco.drag: {drag} (an explicit drag) is unstable at every step MuJoCo takes: the light "
+    "masses need tens of thousands of steps a period; use mujoco.inertia: matched (the default there), or "
+    "mujoco.drag: actuators (the implicit drag that light inertia is for)"
+)
 
 
 def check_frame(swimmer, drag_path: str, source=None) -> None:
