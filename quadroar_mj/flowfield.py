@@ -16,8 +16,8 @@ e_alpha P_i(xi, eta) / sqrt(1 - rho^2), the Stokes model's basis. Where the dens
   that of these densities, no slip on each disk to within what the model leaves out (the other disks' flow
   at it; the walls' reflections for the isolated models), and zero on the walls (Blake's kernel).
 - the I-frame (geometry.frame_radius > 0, every model): each rod a line of Stokeslets with the frame
-  model's resistive density (frame_flow.py), the rods' wrench on the fluid; resolved from about two node
-  spacings off each axis.
+  model's resistive density (frame_flow.py), the rods' wrench on the fluid; within 1e-6 of the converged
+  line from four node spacings off each axis.
 
 The velocity on a disk is exact for the disk's own part (the mapping property of the disk: a density of
 degree d gives a velocity polynomial of degree d on the disk, ``discretization.self_block``'s

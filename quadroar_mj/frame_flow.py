@@ -17,8 +17,8 @@ its force and torque are the rod's:
 The rod's twist is the body's rigid motion at its centre, plus the flange's stroke +-s' along x1 and the
 link's stretch L' = 2 s'. The point forces are the rod's wrench on the fluid, R u (minus its drag), so the
 disks' and the rods' flows together are force- and torque-free for a free swimmer. The line is slender-body
-theory's leading order: the flow is resolved from about two node spacings off each axis, and on the rod
-itself it is the rod's velocity only to that theory's O(1 / ln(L / r)).
+theory's leading order: the field is within 1e-6 of the converged line from four node spacings off each
+axis (5e-4 at two), and on the rod itself it is the rod's velocity only to that theory's O(1 / ln(L / r)).
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ from .swimmer import Swimmer
 MIN_NODES, MAX_NODES = 16, 256
 
 
-def rods(swimmer: Swimmer, shape, rates) -> list[tuple[np.ndarray, np.ndarray, float, float]]:
-    """The frame's rods in body components at a shape state (5,) and its rates (5,): (centre (3,), axis
-    (3,), length, the centre's own velocity along x1 from the shape: the flange's stroke) for the body
-    link and the front and rear flanges, and the link's stretch rate L' = 2 s' as the last entry."""
+def rods(swimmer: Swimmer, shape, rates) -> list[tuple[np.ndarray, np.ndarray, float, float, float]]:
+    """The frame's rods in body components at a shape state (5,) and its rates (5,), the body link and the
+    front and rear flanges: (centre (3,), axis (3,), length, the centre's own velocity along x1 from the
+    shape (the flange's stroke), the rate of stretch L' (2 s' for the link, 0 for the flanges))."""
     s, ds = float(shape[0]), float(rates[0])
     e1, e2 = np.eye(3)[0], np.eye(3)[1]
     flange = 2.0 * (swimmer.b - swimmer.a)
@@ -80,7 +80,7 @@ class FrameFlow:
 
 
 #: Points at least this many rod lengths from a rod take its coarse rule (MIN_NODES Gauss-Legendre nodes:
-#: within 1e-9 of the fine rule there; tests/test_flow.py).
+#: within 1e-9 of the fine rule there; tests/test_flow_frame.py).
 COARSE_REACH = 0.5
 
 
@@ -93,14 +93,14 @@ def frame_flow(swimmer: Swimmer, position, quaternion, shape, rates, twist) -> F
     x0 = np.asarray(position, dtype=float)
     V, W = np.asarray(twist[:3], dtype=float), np.asarray(twist[3:], dtype=float)
     parts = {"coarse": ([], []), "fine": ([], [])}
-    for centre, e, length, stroke, stretch in rods(swimmer, shape, rates):
+    geometry = rods(swimmer, shape, rates)
+    for centre, e, length, stroke, stretch in geometry:
         v = V + np.cross(W, centre) + stroke * np.eye(3)[0]
         fine = int(min(MAX_NODES, max(MIN_NODES, math.ceil(length / swimmer.frame_radius))))
         for name, n in (("coarse", MIN_NODES), ("fine", fine)):
             X, F = rod_forces(swimmer, centre, e, length, v, W, stretch, n)
             parts[name][0].append(x0 + X @ Q.T)
             parts[name][1].append(F @ Q.T)
-    geometry = rods(swimmer, shape, rates)
     return FrameFlow(
         x0 + np.array([g[0] for g in geometry]) @ Q.T,
         np.array([g[1] for g in geometry]) @ Q.T,

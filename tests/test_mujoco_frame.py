@@ -62,9 +62,10 @@ def test_the_rods_wrench_on_the_swimmer_is_the_analytic_frames():
     # stretch, along L'^2 / 12 with L' the two slides' rates
     along = built.rods.coefficients(data.qpos)[0, 0]
     stretch = along * (2 * 0.8) ** 2 / 12
-    _, _, twists = frame.site_state(m, data, built.rods.site_ids)
+    _, frames, twists = frame.site_state(m, data, built.rods.site_ids)
     rigid = -(w * twists).sum()
-    assert abs(frame.power(m, data, built.rods) - (rigid + stretch)) < 1e-12 * (rigid + stretch)
+    power = frame.powers(built.rods, frames[None], twists[None], data.qpos[None], data.qvel[None])[0]
+    assert abs(power - (rigid + stretch)) < 1e-12 * (rigid + stretch)
     assert stretch > 1e-3 * rigid
 
 

@@ -62,7 +62,7 @@ def sample_loads(
     """disk_force and disk_torque (N, K, 3), world components, about each disk's centre: the fluid's
     wrenches (forces.wrenches) on the disks at the states (qpos, qvel) of N samples, what the drag
     callback applies in the step that starts there; and the power (N,) that drag dissipates,
-    -sum of wrench . twist, with the frame's rods' (frame.power) if given. In batches of forces.CHUNK
+    -sum of wrench . twist, with the frame's rods' (frame.powers) if given. In batches of forces.CHUNK
     samples."""
     from .. import forces
 

@@ -16,7 +16,7 @@ with rod_cfunc compiled from the same rod_coefficients), the Python reference ca
 ``wrenches``. Summed over the swimmer this is the analytic backend's frame: the flanges' motion at -+s'
 and the link's stretch drive no net wrench (the servos take them), so the swimmer moves as there. The
 link's stretch, which no rigid body carries, still dissipates along L'^2 / 12 (a velocity linear along
-the link): ``power`` adds it, so that a MuJoCo run's power is the analytic backend's.
+the link): ``powers`` adds it, so that a MuJoCo run's power is the analytic backend's.
 """
 
 from __future__ import annotations
@@ -141,13 +141,6 @@ def apply(model: mujoco.MjModel, data: mujoco.MjData, rods: Rods, target: np.nda
     centres, w, _ = wrenches(model, data, rods)
     for k in range(len(rods.names)):
         mujoco.mj_applyFT(model, data, w[k, :3], w[k, 3:], centres[k], int(rods.body_ids[k]), target)
-
-
-def power(model: mujoco.MjModel, data: mujoco.MjData, rods: Rods) -> float:
-    """The power the rods dissipate at data's state (kinematics and velocities computed): powers at one
-    sample."""
-    _, frames, twists = site_state(model, data, rods.site_ids)
-    return float(powers(rods, frames[None], twists[None], data.qpos[None], data.qvel[None])[0])
 
 
 def powers(rods: Rods, frames, twists, qpos, qvel) -> np.ndarray:

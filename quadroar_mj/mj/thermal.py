@@ -82,14 +82,12 @@ class Langevin:
 
     def _noise(self, m, data, w) -> None:
         """Random wrenches with covariance 2 kT R / dt on the disks."""
+        if self.sqrt_principal is not None:
+            self._principal_noise(m, data, self.disks.site_ids, self.bodies, self.sqrt_principal, w.reshape(-1, 6))
+            return
         centres = data.site_xpos[self.disks.site_ids]
         frames = data.site_xmat[self.disks.site_ids].reshape(-1, 3, 3)
         scale = math.sqrt(2.0 * self.kT / m.opt.timestep)
-        if self.sqrt_principal is not None:
-            root, out = self.sqrt_principal, np.empty((len(self.bodies), 6))
-            _isolated_noise(centres, frames, data.xipos[self.bodies], root, scale, w.reshape(-1, 6), out)
-            data.xfrc_applied[self.bodies] += out
-            return
         R = self.fluid.resistance(centres, frames, self.disks.radii)
         if self.fluid.coupled:
             wrench = scale * (np.linalg.cholesky(R) @ w).reshape(-1, 6)
@@ -101,13 +99,16 @@ class Langevin:
         """Random wrenches with covariance 2 kT R_rod / dt on the frame's rods (each rod's drag is its own,
         diagonal in its site's axes, like a free-space disk's)."""
         rods = self.rods
+        self._principal_noise(m, data, rods.site_ids, rods.body_ids, np.sqrt(rods.principal(data.qpos)), w)
+
+    def _principal_noise(self, m, data, sites, bodies, root, w) -> None:
+        """Random wrenches with covariance 2 kT R / dt on bodies whose resistance is diagonal in their sites'
+        axes, R = T diag(root^2) T^T (disks of the isolated model, the frame's rods): one compiled loop."""
         scale = math.sqrt(2.0 * self.kT / m.opt.timestep)
-        out = np.empty((len(rods.names), 6))
-        centres = data.site_xpos[rods.site_ids]
-        frames = data.site_xmat[rods.site_ids].reshape(-1, 3, 3)
-        root = np.sqrt(rods.principal(data.qpos))
-        _isolated_noise(centres, frames, data.xipos[rods.body_ids], root, scale, w, out)
-        data.xfrc_applied[rods.body_ids] += out
+        out = np.empty((len(bodies), 6))
+        frames = data.site_xmat[sites].reshape(-1, 3, 3)
+        _isolated_noise(data.site_xpos[sites], frames, data.xipos[bodies], root, scale, w, out)
+        data.xfrc_applied[bodies] += out
 
     @staticmethod
     def _add(data, bodies, points, forces, torques) -> None:
