@@ -72,6 +72,14 @@ def level_rule(level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return discretization.disk_rule(*level_points(level))
 
 
+@functools.cache
+def _level_basis(degree: int, level: int) -> np.ndarray:
+    """(Q, K): the level's weights times degree's basis at its points, cached: a tracer run asks every disk
+    of thousands of snapshots for its point forces, and the basis was most of that."""
+    xi, eta, w = level_rule(level)
+    return w[:, None] * discretization.basis_values(degree, xi, eta)
+
+
 def disk_distance(points: np.ndarray, centre, normal, a: float) -> tuple[np.ndarray, np.ndarray]:
     """(distance (P,) from each point to the disk, the flat set of radius a; height (P,) along its normal)."""
     d = points - centre
@@ -144,7 +152,8 @@ def _direct(points, levels, begin, X, F, inv8pimu, out):
             L = levels[p, n]
             if L < 0:
                 continue
-            for q in range(begin[n, L], begin[n, L + 1]):
+            # unsigned bounds: numba then drops its negative-index wrap from the loop (26 % of its time)
+            for q in range(np.uint64(begin[n, L]), np.uint64(begin[n, L + 1])):
                 d0, d1, d2 = x0 - X0[q], x1 - X1[q], x2 - X2[q]
                 r2 = d0 * d0 + d1 * d1 + d2 * d2
                 ir = 1.0 / math.sqrt(r2)
@@ -173,17 +182,13 @@ class Disk:
     def point_forces(self, level: int) -> tuple[np.ndarray, np.ndarray]:
         """(X (Q, 3), F (Q, 3)): the density on the level's rule as point forces a^2 w_q f(y_q) (cached)."""
         if level not in self.cache:
-            xi, eta, w = level_rule(level)
-            forces = self.radius**2 * w[:, None] * self.local_density(xi, eta)
+            xi, eta, _ = level_rule(level)
+            forces = self.radius**2 * (_level_basis(self.degree, level) @ self.coefficients.T) @ self.axes.T
             self.cache[level] = (np.ascontiguousarray(self.points(xi, eta)), np.ascontiguousarray(forces))
         return self.cache[level]
 
     def points(self, xi, eta) -> np.ndarray:
         return self.centre + self.radius * (np.outer(xi, self.axes[:, 0]) + np.outer(eta, self.axes[:, 1]))
-
-    def local_density(self, xi, eta) -> np.ndarray:
-        """f sqrt(1 - rho^2) at the disk's points (xi, eta) (world components, (Q, 3))."""
-        return (discretization.basis_values(self.degree, xi, eta) @ self.coefficients.T) @ self.axes.T
 
     def own_velocity(self, xi, eta, mu: float) -> np.ndarray:
         """The velocity (Q, 3) of the disk's own density (free-space part) at its points, exactly: (a / mu)
@@ -250,17 +255,19 @@ class Snapshot:
         levels = np.empty((points.shape[0], len(self.disks)), dtype=np.int64)
         _levels(points, centres, normals, radii, np.asarray(REACH), refine, levels)
         sizes = np.array([r * a for r, a in map(level_points, range(LEVELS + refine))])
-        pairs = int(sizes[levels[levels >= 0]].sum())  # the (point, point force) pairs
         groups = list(self.disks)
         if self.frame is not None:  # the rods: one more group, its levels its coarse and fine rules
             fine = self.frame.fine_points(points).astype(np.int64)
             levels = np.concatenate([levels, fine[:, None]], axis=1)
             groups.append(self.frame)
-            pairs += int(np.where(fine, self.frame.fine[0].shape[0], self.frame.coarse[0].shape[0]).sum())
         parts, begin = [], np.zeros((len(groups), LEVELS + refine + 1), dtype=np.int64)
-        count = 0
+        count = pairs = 0  # pairs: the (point, point force) pairs
         for n, group in enumerate(groups):
             used = np.bincount(levels[:, n] + 1, minlength=LEVELS + refine + 1)[1:]
+            if n < len(self.disks):
+                pairs += int(used @ sizes)
+            else:  # the rods: level 0 their coarse rule, 1 the fine
+                pairs += int(used[0] * group.coarse[0].shape[0] + used[1] * group.fine[0].shape[0])
             for L in range(LEVELS + refine):
                 begin[n, L] = count
                 if used[L]:
