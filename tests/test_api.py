@@ -381,6 +381,7 @@ LAYERS = [
         "mj.build",
         "mj.stepper",
         "mj.thermal",
+        "mj.overdamped",
         "mj.accuracy",
         "mj.session",
     },

@@ -464,25 +464,6 @@ def test_mujoco_long_time_diffusion_in_free_space():
         assert abs(seen.mean() - expected) < SIGMAS * seen.std(ddof=1) / np.sqrt(seen.size)
 
 
-def test_mujoco_refuses_thermal_noise_near_walls():
-    """MuJoCo's matched inertia leaves a disk's normal mode in a wall's film nearly undamped: under thermal
-    forces the swimmer is hot at the wall (the gallery's sediment: a mean rim gap of 2.4 a against the
-    analytic backend's 0.68 a), so a thermal run near walls is refused, naming the key, in runs and in
-    sessions; an external force alone (no noise) runs there as the analytic backend does."""
-    from quadroar_mj.mj import session
-
-    scn = scenario.load("sediment")
-    with pytest.raises(scenario.ScenarioError) as err:
-        runner.run(scn, "mujoco")
-    assert err.value.key == "thermal" and "--backend analytic" in err.value.message
-    with pytest.raises(ValueError, match="thermal noise near walls"):
-        session.Session(SWIMMER, scn.fluid(), piece=1.0, steps=4, scene=scn.scene, thermal=scn.thermal)
-    cold = scn.with_overrides({"duration.periods": 2}).data
-    cold = scenario.from_dict({k: v for k, v in cold.items() if k != "thermal"})
-    a, m = runner.run(cold, "analytic"), runner.run(cold, "mujoco")
-    assert np.abs(a.position[-1] - m.position[-1]).max() < 0.01 * np.abs(a.position[-1] - a.position[0]).max()
-
-
 def test_mujoco_seed_is_a_run_bit_for_bit():
     """In MuJoCo too a seed is a run: twice the same, streamed the same, another seed another run; at
     the micro scale in SI units (a = 1 um, water, 10 Hz, kT at 300 K) the run is the unit run rescaled,

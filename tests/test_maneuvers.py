@@ -306,9 +306,7 @@ def test_every_gallery_file_runs_in_both_backends(path, tmp_path, capsys):
     short = tmp_path / path.name
     short.write_text(yaml.safe_dump(data))
     results = {}
-    # MuJoCo refuses thermal noise near walls (mj.thermal.NEAR_WALLS): the analytic backend alone there
-    hot_walls = "thermal" in data and scn.has_walls
-    for backend in ("analytic",) if hot_walls else ("analytic", "mujoco"):
+    for backend in ("analytic", "mujoco"):
         out = tmp_path / f"{backend}.npz"
         code = cli.main(["run", str(short), "--backend", backend, "--out", str(out), "-q"])
         err = capsys.readouterr().err

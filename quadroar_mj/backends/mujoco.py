@@ -57,13 +57,13 @@ class MuJoCo(Backend):
         return drag.compiled(scn.fluid(), scn.mujoco.drag)
 
     def prepare(self, scn):
-        from ..mj import native, thermal
+        from ..mj import native, overdamped
 
         check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
         if scn.mujoco.regime.inertia == "light" and scn.mujoco.drag in ("plugin", "native", "callback"):
             raise ScenarioError("mujoco.inertia", LIGHT_EXPLICIT.format(drag=scn.mujoco.drag), scn.source)
-        if scn.thermal is not None and scn.has_walls:
-            raise ScenarioError("thermal", thermal.NEAR_WALLS, scn.source)
+        if scn.thermal is not None and scn.has_walls and scn.swimmer.frame_radius > 0:
+            raise ScenarioError("geometry.frame_radius", overdamped.NO_FRAME, scn.source)
 
         if scn.mujoco.drag in ("plugin", "native"):
             try:
@@ -147,16 +147,18 @@ def prepare_one_run(scn: Scenario, t, regime, units=None):
     swimmer, program, fluid, drag path, start pose and walls): what a stream and the live viewer step. A
     Brownian scenario's run carries its Langevin forces (mj.thermal), in ``units`` if given (natural
     units: mj.units.Units)."""
-    from ..mj import stepper, thermal
+    from ..mj import overdamped, stepper, thermal
 
     sw, program, fluid, position, t, regime = _in_units(scn, t, regime, units)
+    # thermal noise near walls: the overdamped step, which drags the disks itself (mj.overdamped)
+    near = scn.thermal is not None and scn.thermal.kT > 0 and overdamped.needs(fluid, sw)
     run = stepper.prepare(
         sw,
         program,
         t,
         regime=regime,
         fluid=fluid,
-        drag=scn.mujoco.drag,
+        drag="none" if near else scn.mujoco.drag,
         position=position,
         quaternion=scn.quaternion,
         scene=scn.scene if scn.has_walls else None,
@@ -170,7 +172,8 @@ def prepare_one_run(scn: Scenario, t, regime, units=None):
         if push is not None:
             force = np.asarray(push.force) / units.factor((2, -1, 1))
             push = dataclasses.replace(push, force=tuple(force), offset=tuple(np.asarray(push.offset) / units.length))
-    return dataclasses.replace(run, thermal=thermal.Langevin(run.built, fluid, sw, heat, push))
+    forces = overdamped.Overdamped if near else thermal.Langevin
+    return dataclasses.replace(run, thermal=forces(run.built, fluid, sw, heat, push))
 
 
 def simulate(

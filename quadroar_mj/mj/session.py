@@ -14,9 +14,9 @@ from ..programs import PiecewiseLinear, Program
 from ..regime import DRAGS, MAX_STEPS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)
 from ..scene import Scene
 from ..swimmer import Swimmer
-from . import build, drag
+from . import build, drag, overdamped
 from .stepper import ContactLog, controls, initial_state, pose_and_shape, prepare, qpos_of, step_python, substeps
-from .thermal import NEAR_WALLS, Langevin
+from .thermal import Langevin
 
 
 class Session:
@@ -33,19 +33,22 @@ class Session:
         steps: int,
         scene: Scene | None = None,
         thermal=None,
+        external=None,
     ):
         probe = PiecewiseLinear((0.0, piece), ((0.0,) * 5, (0.0,) * 5), unit=2 * math.pi)
         regime = settings.Regime(steps_per_period=round(steps * probe.period / piece), extrapolate=False, tolerance=0.0)
         bounded = scene is not None and scene.has_walls
-        path = "plugin" if type(fluid).runs_natively(bounded) else "callback"
+        # thermal noise near walls: the overdamped step, which drags the disks itself (mj.overdamped)
+        near = thermal is not None and thermal.kT > 0 and overdamped.needs(fluid, sw)
+        path = "none" if near else "plugin" if type(fluid).runs_natively(bounded) else "callback"
         self.prepared = prepare(
             sw, probe, np.array([0.0, piece]), regime=regime, fluid=fluid, drag=path, scene=scene if bounded else None
         )
         self.callback = drag.drag_callback(self.prepared.built, fluid)
         # thermal noise: Langevin forces every step (mj.thermal), stepped from Python
-        if thermal is not None and bounded:
-            raise ValueError(NEAR_WALLS)
-        self.forces = None if thermal is None else Langevin(self.prepared.built, fluid, sw, thermal)
+        forces = overdamped.Overdamped if near else Langevin
+        brownian = thermal is not None or external is not None
+        self.forces = forces(self.prepared.built, fluid, sw, thermal, external) if brownian else None
         self.python = self.prepared.built.drag == "callback" or self.forces is not None
         if self.callback is not None and not self.python:
             self.callback.__enter__()

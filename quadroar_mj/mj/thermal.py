@@ -11,11 +11,10 @@ A constant external force acts at its body offset (a generalised force on the fr
 noise, near walls too.
 
 Not near walls with noise (NEAR_WALLS): there the matched inertia, a scalar per disk matched to the mean of
-its extreme resistances, leaves the stiff normal mode of a disk in a wall's film nearly undamped (a
-step's velocity gain near 2 where the normal resistance dominates). Under white forces that mode rings, and
-the swimmer is hot at the wall. Measured on the gallery's `sediment`: a mean rim gap of 2.4 a against the
-analytic backend's 0.68 a, where its Gibbs-Boltzmann distribution is checked. Short-time increments there
-are right (2 kT M tau at half a radius); the equilibrium is not.
+its extreme resistances and re-matched every step, leaves the stiff normal mode of a disk in a wall's film
+nearly undamped, and a mass that follows the pose has no equilibrium of its own: the swimmer is hot at the
+wall (docs/thermal.md). Thermal runs near walls take overdamped.Overdamped, this class's subclass, which
+drags the disks itself, implicitly, with the thermal drift.
 """
 
 from __future__ import annotations
@@ -31,10 +30,10 @@ from ..swimmer import Swimmer
 from . import build, drag
 from .stepper import pose_and_shape
 
-#: Why a MuJoCo run refuses thermal noise near walls (module docstring).
+#: Why Langevin refuses thermal noise near walls (module docstring).
 NEAR_WALLS = (
-    "MuJoCo's thermal noise near walls is not right yet: its matched inertia leaves a disk's normal mode in "
-    "a wall's film undamped and the swimmer hot at the wall (docs/thermal.md); run it with --backend analytic"
+    "Langevin's explicit drag is not right near walls (its matched inertia leaves a disk's normal mode in a "
+    "wall's film undamped, docs/thermal.md): near walls a thermal run takes mj.overdamped.Overdamped"
 )
 
 
@@ -48,7 +47,10 @@ class Langevin:
         swimmer: Swimmer,
         thermal: brownian.Thermal | None,
         external: brownian.External | None = None,
+        *,
+        near_walls: bool = False,
     ):
+        """near_walls: the caller (overdamped.Overdamped) takes the pose-dependent drag on itself."""
         m = built.model
         self.built, self.fluid = built, fluid
         self.disks = drag.find_disks(m)
@@ -58,7 +60,7 @@ class Langevin:
         self.kT = thermal.kT if thermal is not None else 0.0
         self.rng = np.random.default_rng(thermal.seed if thermal is not None else 0)
         self.external = external
-        if self.kT > 0 and not brownian.Dynamics(swimmer, fluid).shape_only:
+        if self.kT > 0 and not near_walls and not brownian.Dynamics(swimmer, fluid).shape_only:
             raise ValueError(NEAR_WALLS)
         principal = [fluid.principal_resistance(r) for r in self.disks.radii]
         #: sqrt of each disk's principal resistances (N, 6), if the model is that simple: R = T diag(p) T^T
@@ -75,10 +77,14 @@ class Langevin:
             if self.rods is not None:
                 self._rod_noise(m, data, self.rng.standard_normal((len(self.rods.names), 6)))
         if self.external is not None:
-            x, q, _ = (row[0] for row in pose_and_shape(self.built, np.asarray(data.qpos)[None]))
-            Q = np.asarray(data.xmat[self.root]).reshape(3, 3)  # the frame's attitude
-            body = self.external.wrench(lie.quat_to_matrix(q))
-            self._add(data, np.array([self.root]), x[None], (Q @ body[:3])[None], (Q @ body[3:])[None])
+            self._external(m, data)
+
+    def _external(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """The constant external force at its body offset, added to xfrc_applied (data's kinematics)."""
+        x, q, _ = (row[0] for row in pose_and_shape(self.built, np.asarray(data.qpos)[None]))
+        Q = np.asarray(data.xmat[self.root]).reshape(3, 3)  # the frame's attitude
+        body = self.external.wrench(lie.quat_to_matrix(q))
+        self._add(data, np.array([self.root]), x[None], (Q @ body[:3])[None], (Q @ body[3:])[None])
 
     def _noise(self, m, data, w) -> None:
         """Random wrenches with covariance 2 kT R / dt on the disks."""

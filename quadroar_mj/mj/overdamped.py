@@ -1,0 +1,146 @@
+"""Thermal noise in MuJoCo near walls: an overdamped step, implicit in the drag, with the thermal drift.
+
+Near a wall the resistance depends on the pose, and thermal.Langevin's explicit drag on matched masses
+fails there (docs/thermal.md): a disk's stiff normal mode in a wall's film rings, and a mass re-matched
+every step has no equilibrium of its own. This step does not use matched masses. The model is built with
+no drag of its own (light inertia, Euler's integrator), and every step the forces applied make MuJoCo's
+explicit step the implicit one of the fluid's drag:
+
+    v' = v + dt A^-1 (f - R v + F) + u,    A = M + dt (D + R),
+
+M the model's (light) mass matrix, D the servos' damping, R = J^T R_fluid J the fluid's resistance in
+the joints' velocities (J the disks' site Jacobians), f MuJoCo's own forces (servos, external force),
+F Langevin forces of covariance 2 kT R / dt and u the thermal drift. MuJoCo then adds its contact forces
+on top, so the walls stay MuJoCo's: hard, through their contact skin. With M << dt R this is the
+overdamped Euler-Maruyama step of the analytic backend (brownian.py), in MuJoCo's coordinates: the free
+joint's world velocity and body angular velocity, the shape held by its stiff servos.
+
+The drift u = kT div M_pose, M_pose = R_pose^-1 the mobility of the pose with the shape held (the pose
+block of R), is a random finite difference along MuJoCo's own generators (world translations and body
+rotations, both divergence free for dx dQ, as brownian.py's), so that exp(-U / kT) is stationary:
+
+    u ~ kT (M_pose(q + d S w / 2) - M_pose(q - d S w / 2)) S^-1 w / d,    w ~ N(0, I_6),
+
+S = diag(a, a, a, 1, 1, 1), d = brownian.RFD_DELTA; the displaced poses by mj_integratePos.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from .. import brownian
+from ..fluids import FluidModel
+from ..swimmer import Swimmer
+from . import build
+from .thermal import Langevin
+
+#: Why a near-wall thermal run refuses the frame's rods (they would need their own implicit drag here).
+NO_FRAME = (
+    "MuJoCo's thermal noise near walls does not drag the frame's rods yet: set geometry.frame_radius: 0, "
+    "or run it with --backend analytic"
+)
+
+
+class Overdamped(Langevin):
+    """The per-step forces of a thermal MuJoCo run near walls (module docstring): qfrc_applied, set by
+    ``apply`` before each mj_step (the external force, if any, in it). The model must have no drag of
+    its own (build.build(..., drag="none")); the step's integrator is set to Euler here."""
+
+    def __init__(self, built: build.Built, fluid: FluidModel, swimmer: Swimmer, thermal, external=None, *, drift=True):
+        if swimmer.frame_radius > 0.0:
+            raise ValueError(NO_FRAME)
+        if built.drag != "none":
+            raise ValueError(f"an overdamped run drags the disks itself: build it with drag 'none', not {built.drag!r}")
+        super().__init__(built, fluid, swimmer, thermal, external, near_walls=True)
+        m = built.model
+        m.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+        self.drift = drift
+        free = int(m.jnt_dofadr[m.body_jntadr[self.root]])
+        self.pose = np.arange(free, free + 6)
+        self.scale = np.array([swimmer.a] * 3 + [1.0] * 3)  # S: a length for the translations
+        self.damping = np.diag(_servo_damping(m))
+        self.scratch = mujoco.MjData(m)
+        self.jac = np.empty((6 * len(self.disks.names), m.nv))
+
+    def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
+        """Set qfrc_applied for the step: the implicit drag, the external force, the noise and the drift."""
+        data.qfrc_applied[:] = 0.0
+        data.xfrc_applied[:] = 0.0
+        mujoco.mj_forward(m, data)
+        R, J, disk = self._resistance(m, data)
+        force = np.array(data.qfrc_smooth) - R @ data.qvel
+        if self.external is not None:  # its force at its body offset from the reference point (the root's origin)
+            Q = np.asarray(data.xmat[self.root]).reshape(3, 3)
+            point = data.xpos[self.root] + Q @ np.asarray(self.external.offset, dtype=float)
+            push = np.asarray(self.external.force, dtype=float)
+            mujoco.mj_applyFT(m, data, push, np.zeros(3), point, self.root, force)
+        if self.kT > 0:
+            w = self.rng.standard_normal(disk.shape[0])
+            force += math.sqrt(2.0 * self.kT / m.opt.timestep) * (J.T @ (np.linalg.cholesky(disk) @ w))
+        dt = m.opt.timestep
+        mass = np.empty((m.nv, m.nv))
+        mujoco.mj_fullM(m, data, mass)
+        dv = dt * np.linalg.solve(mass + dt * (self.damping + R), force)
+        if self.drift and self.kT > 0:
+            dv[self.pose] += self._drift(m, data)  # v' carries it: the drag removes v's
+        data.qfrc_applied[:] = mass @ dv / dt - data.qfrc_smooth
+
+    def _resistance(self, m, data):
+        """(R (nv, nv) the fluid's resistance in the joints' velocities, J (6N, nv) the disks' site Jacobians,
+        the disks' grand resistance (6N, 6N), world components) at data's kinematics."""
+        ids = self.disks.site_ids
+        J = self.jac
+        for k, site in enumerate(ids):
+            mujoco.mj_jacSite(m, data, J[6 * k : 6 * k + 3], J[6 * k + 3 : 6 * k + 6], int(site))
+        centres = np.array(data.site_xpos[ids])
+        frames = np.array(data.site_xmat[ids]).reshape(-1, 3, 3)
+        disk = self.fluid.resistance(centres, frames, self.disks.radii)
+        if not self.fluid.coupled:  # (N, 6, 6) blocks
+            n = disk.shape[0]
+            full = np.zeros((6 * n, 6 * n))
+            for k in range(n):
+                full[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = disk[k]
+            disk = full
+        return J.T @ disk @ J, J.copy(), disk
+
+    def _pose_mobility(self, m, qpos) -> np.ndarray:
+        """M_pose (6, 6) at joint positions qpos: the inverse of the fluid's resistance's pose block."""
+        d = self.scratch
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        R = self._resistance(m, d)[0]
+        return np.linalg.inv(R[np.ix_(self.pose, self.pose)])
+
+    def _drift(self, m, data) -> np.ndarray:
+        """kT div M_pose by a random finite difference (module docstring), in the pose's velocities."""
+        w = self.rng.standard_normal(6)
+        delta = brownian.RFD_DELTA
+        ends = []
+        for sign in (1.0, -1.0):
+            qpos = np.array(data.qpos)
+            dq = np.zeros(m.nv)
+            dq[self.pose] = sign * 0.5 * delta * self.scale * w
+            mujoco.mj_integratePos(m, qpos, dq, 1.0)
+            ends.append(self._pose_mobility(m, qpos))
+        return self.kT * (ends[0] - ends[1]) @ (w / self.scale) / delta
+
+
+def _servo_damping(m: mujoco.MjModel) -> np.ndarray:
+    """(nv,) the damping the servos and the joints put on each velocity: kv gear^2 of each position
+    servo (biasprm = (0, -kp, -kv)) on its joint's dof, plus the dofs' own damping."""
+    out = np.array(m.dof_damping, dtype=float)
+    for i in range(m.nu):
+        if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT:
+            dof = int(m.jnt_dofadr[m.actuator_trnid[i, 0]])
+            out[dof] += -m.actuator_biasprm[i, 2] * m.actuator_gear[i, 0] ** 2
+    return out
+
+
+def needs(fluid: FluidModel, swimmer: Swimmer) -> bool:
+    """Whether a thermal MuJoCo run of this fluid needs the overdamped step (the pose-dependent mobility
+    near walls) rather than thermal.Langevin."""
+    return not brownian.Dynamics(swimmer, fluid).shape_only

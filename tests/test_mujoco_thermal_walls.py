@@ -1,0 +1,111 @@
+"""Thermal noise in MuJoCo near walls (mj/overdamped.py): fluctuation-dissipation beside a wall, the
+Gibbs-Boltzmann distribution of a swimmer pushed onto one, and the backend's keys.
+
+Statistical tests use fixed seeds (none is flaky) and bounds of 5 standard errors (SIGMAS): the false-alarm
+rate of one bound for a fresh seed is 6e-7 (Gaussian), about 2e-5 for a test's 8-21 bounds together. Each
+has a negative control that the same statistic rejects.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from test_brownian import (
+    FREE,
+    SHAPE,
+    SIGMAS,
+    SWIMMER,
+    height_tilt_scores,
+    mujoco_windows,
+    whitened_by_pose,
+    whitened_deviation,
+)
+
+from quadroar_mj import brownian, fluids, lie, runner, scenario
+from quadroar_mj.mj import overdamped, session
+from quadroar_mj.mj.regime import RegimeWarning
+from quadroar_mj.programs import Hold
+from quadroar_mj.scene import Scene, Wall
+from quadroar_mj.walls import Boundaries
+
+#: The held swimmer's start attitude beside the wall (tilted, so that one disk is nearest).
+TILTED = lie.rpy_to_quat([0.2, 0.1, 0.0])
+
+
+@pytest.mark.parametrize(("model", "windows"), [("disk_walls", 1000), ("stokes", 600)])
+def test_mujoco_fluctuation_dissipation_near_a_wall(model, windows):
+    """Beside a wall (the nearest disk half a radius off: outside the 0.25 a contact skin) MuJoCo's
+    overdamped step moves the held swimmer with covariance 2 kT M tau over windows of four steps, M the
+    near-wall mobility at each window's start (disk_walls: 2.1 standard errors over 1000 windows; stokes:
+    2.3 over 600). Control: the same increments against the mobility without the wall (10 standard
+    errors)."""
+    centres, frames = brownian.Dynamics(SWIMMER).pose.disks(np.zeros(3), TILTED, np.array(SHAPE))
+    lowest = Boundaries(np.array([[0.0, 0.0, 1.0, 0.0]])).clearance(centres, frames, np.ones(4)).min()
+    wall = float(lowest - 0.5)
+    walls = np.array([[0.0, 0.0, 1.0, wall]])
+    assert abs(Boundaries(walls).clearance(centres, frames, np.ones(4)).min() - 0.5) < 1e-12
+    fluid = fluids.make(model, mu=1.0, walls=walls, resolution=None)
+    M = brownian.Dynamics(SWIMMER, fluid).mobility(np.zeros(3), TILTED, np.array(SHAPE))
+    kT = 0.01**2 / (2.0 * M[2, 2] * 2.0 * np.pi)  # a normal step of 0.01 a a window (one period)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RegimeWarning)  # four steps a period: for these windows
+        inc, traj, scn = mujoco_windows(model, wall=wall, quaternion=TILTED, windows=windows, kT=kT, steps=4)
+    assert traj.position[:, 2].max() - traj.position[:, 2].min() < 0.5  # it stays beside the wall
+    assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), kT), np.eye(6)) < SIGMAS
+    free = fluids.make(FREE[model], mu=1.0, walls=None, resolution=None)
+    assert whitened_deviation(whitened_by_pose(inc, traj, free, kT), np.eye(6)) > SIGMAS
+
+
+def test_mujoco_gibbs_boltzmann_near_a_wall(monkeypatch):
+    """The analytic backend's test in MuJoCo: a held, bottom-heavy swimmer pushed onto a wall (disk_walls,
+    kT / F = a), started from exp(-U / kT) (no disk across the wall), stays in it after 100 time units of
+    64 overdamped steps; MuJoCo's contacts keep it off the wall. The histograms of height and tilt are
+    within 5 standard errors of an independent weighted sample of the distribution (2.3 at most, over 300
+    replicas). Control: without the thermal drift the swimmer piles up at the wall (the lowest height bin
+    7.0 standard errors over)."""
+    walls = np.array([[0.0, 0.0, 1.0, 0.0]])
+    fluid = fluids.make("disk_walls", mu=1.0, walls=walls, resolution=None)
+    external = brownian.External((0, 0, -1.0), (0, 0, -1.0))
+    dyn = brownian.Dynamics(SWIMMER, kT=1.0, fluid=fluid, boundaries=Boundaries(walls), external=external)
+    replicas = 300
+    x0, q0 = brownian.equilibrium(dyn, np.zeros(5), replicas, np.random.default_rng(1), pool=20)
+    reference = brownian.equilibrium_pool(dyn, np.zeros(5), 40000, np.random.default_rng(2))
+    scene = Scene("custom", (Wall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)),))
+    # built for pieces of 6.25 time units of 4 steps: 64 steps over the 100 time units
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RegimeWarning)  # four steps a 2 pi: for an overdamped step
+        run = session.Session(
+            SWIMMER, fluid, piece=6.25, steps=4, scene=scene, thermal=brownian.Thermal(1.0), external=external
+        )
+    assert isinstance(run.forces, overdamped.Overdamped)
+    scores = {}
+    for drift in (True, False):
+        run.forces.drift = drift
+        ends = []
+        for r in range(replicas):
+            run.reset(x0[r], q0[r], np.zeros(5), seed=r)
+            ends.append(run.advance(Hold(unit=100.0), 0.0, 100.0)[:2])
+        x, q = (np.array(v) for v in zip(*ends, strict=True))
+        scores[drift] = height_tilt_scores(x, q, reference)
+    assert scores[True].max() < SIGMAS, scores[True]
+    assert scores[False][0] > SIGMAS, scores[False]
+
+
+def test_mujoco_thermal_runs_near_walls():
+    """The gallery's sediment runs in MuJoCo (the overdamped step) and its seed is its run, bit for bit;
+    the frame's rods are refused there in one line naming geometry.frame_radius; an external force alone
+    (no noise) still runs on the fluid's own drag, as the analytic backend does."""
+    scn = scenario.load("sediment", {"duration.periods": 4})
+    a, b = runner.run(scn, "mujoco"), runner.run(scn, "mujoco")
+    assert np.array_equal(a.position, b.position) and np.array_equal(a.quaternion, b.quaternion)
+    assert not np.allclose(runner.run(scn.with_overrides({"thermal.seed": 9}), "mujoco").position, a.position)
+    assert np.isfinite(a.position).all() and a.position[:, 2].min() > -6.0  # above the dish's bottom
+    with pytest.raises(scenario.ScenarioError) as err:
+        runner.run(scn.with_overrides({"geometry.frame_radius": 0.1}), "mujoco")
+    assert err.value.key == "geometry.frame_radius" and "--backend analytic" in err.value.message
+    cold = scn.with_overrides({"duration.periods": 2}).data
+    cold = scenario.from_dict({k: v for k, v in cold.items() if k != "thermal"})
+    x, y = runner.run(cold, "analytic"), runner.run(cold, "mujoco")
+    assert np.abs(x.position[-1] - y.position[-1]).max() < 0.01 * np.abs(x.position[-1] - x.position[0]).max()
