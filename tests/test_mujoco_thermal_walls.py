@@ -28,34 +28,43 @@ from quadroar_mj.mj import overdamped, session
 from quadroar_mj.mj.regime import RegimeWarning
 from quadroar_mj.programs import Hold
 from quadroar_mj.scene import Scene, Wall
+from quadroar_mj.swimmer import Swimmer
 from quadroar_mj.walls import Boundaries
 
 #: The held swimmer's start attitude beside the wall (tilted, so that one disk is nearest).
 TILTED = lie.rpy_to_quat([0.2, 0.1, 0.0])
 
 
-@pytest.mark.parametrize(("model", "windows"), [("disk_walls", 1000), ("stokes", 600)])
-def test_mujoco_fluctuation_dissipation_near_a_wall(model, windows):
+@pytest.mark.parametrize(
+    ("model", "windows", "frame"), [("disk_walls", 1000, 0.0), ("stokes", 600, 0.0), ("disk_walls", 1000, 0.2)]
+)
+def test_mujoco_fluctuation_dissipation_near_a_wall(model, windows, frame):
     """Beside a wall (the nearest disk half a radius off: outside the 0.25 a contact skin) MuJoCo's
     overdamped step moves the held swimmer with covariance 2 kT M tau over windows of four steps, M the
-    near-wall mobility at each window's start (disk_walls: 2.1 standard errors over 1000 windows; stokes:
-    2.3 over 600). Control: the same increments against the mobility without the wall (10 standard
-    errors)."""
+    near-wall mobility at each window's start: disk_walls 2.1 standard errors over 1000 windows, stokes 2.3
+    over 600, and disk_walls with the frame's rods (frame_radius 0.2, M the framed swimmer's) 2.7.
+    Controls: the mobility without the wall (10 standard errors off), and for the framed swimmer the
+    frameless one (14)."""
+    swimmer = Swimmer(frame_radius=frame)
     centres, frames = brownian.Dynamics(SWIMMER).pose.disks(np.zeros(3), TILTED, np.array(SHAPE))
     lowest = Boundaries(np.array([[0.0, 0.0, 1.0, 0.0]])).clearance(centres, frames, np.ones(4)).min()
     wall = float(lowest - 0.5)
     walls = np.array([[0.0, 0.0, 1.0, wall]])
     assert abs(Boundaries(walls).clearance(centres, frames, np.ones(4)).min() - 0.5) < 1e-12
     fluid = fluids.make(model, mu=1.0, walls=walls, resolution=None)
-    M = brownian.Dynamics(SWIMMER, fluid).mobility(np.zeros(3), TILTED, np.array(SHAPE))
+    M = brownian.Dynamics(swimmer, fluid).mobility(np.zeros(3), TILTED, np.array(SHAPE))
     kT = 0.01**2 / (2.0 * M[2, 2] * 2.0 * np.pi)  # a normal step of 0.01 a a window (one period)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RegimeWarning)  # four steps a period: for these windows
-        inc, traj, scn = mujoco_windows(model, wall=wall, quaternion=TILTED, windows=windows, kT=kT, steps=4)
+        inc, traj, scn = mujoco_windows(
+            model, wall=wall, quaternion=TILTED, windows=windows, kT=kT, steps=4, frame=frame
+        )
     assert traj.position[:, 2].max() - traj.position[:, 2].min() < 0.5  # it stays beside the wall
-    assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), kT), np.eye(6)) < SIGMAS
+    assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), kT, swimmer), np.eye(6)) < SIGMAS
     free = fluids.make(FREE[model], mu=1.0, walls=None, resolution=None)
-    assert whitened_deviation(whitened_by_pose(inc, traj, free, kT), np.eye(6)) > SIGMAS
+    assert whitened_deviation(whitened_by_pose(inc, traj, free, kT, swimmer), np.eye(6)) > SIGMAS
+    if frame > 0:
+        assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), kT), np.eye(6)) > SIGMAS
 
 
 def test_mujoco_gibbs_boltzmann_near_a_wall(monkeypatch):
@@ -94,17 +103,18 @@ def test_mujoco_gibbs_boltzmann_near_a_wall(monkeypatch):
 
 
 def test_mujoco_thermal_runs_near_walls():
-    """The gallery's sediment runs in MuJoCo (the overdamped step) and its seed is its run, bit for bit;
-    the frame's rods are refused there in one line naming geometry.frame_radius; an external force alone
-    (no noise) still runs on the fluid's own drag, as the analytic backend does."""
+    """The gallery's sediment runs in MuJoCo (the overdamped step) and its seed is its run, bit for bit,
+    with the loads of every run (the fluid's, at its states), the frame's rods included; an external force
+    alone (no noise) still runs on the fluid's own drag, as the analytic backend does."""
     scn = scenario.load("sediment", {"duration.periods": 4})
     a, b = runner.run(scn, "mujoco"), runner.run(scn, "mujoco")
     assert np.array_equal(a.position, b.position) and np.array_equal(a.quaternion, b.quaternion)
     assert not np.allclose(runner.run(scn.with_overrides({"thermal.seed": 9}), "mujoco").position, a.position)
     assert np.isfinite(a.position).all() and a.position[:, 2].min() > -6.0  # above the dish's bottom
-    with pytest.raises(scenario.ScenarioError) as err:
-        runner.run(scn.with_overrides({"geometry.frame_radius": 0.1}), "mujoco")
-    assert err.value.key == "geometry.frame_radius" and "--backend analytic" in err.value.message
+    framed = runner.run(scn.with_overrides({"geometry.frame_radius": 0.1}), "mujoco")
+    for run in (a, framed):
+        assert np.isfinite(run.extra["power"]).all() and run.extra["disk_force"].shape == (a.t.size, 4, 3)
+    assert not np.allclose(framed.position, a.position)
     cold = scn.with_overrides({"duration.periods": 2}).data
     cold = scenario.from_dict({k: v for k, v in cold.items() if k != "thermal"})
     x, y = runner.run(cold, "analytic"), runner.run(cold, "mujoco")

@@ -57,13 +57,11 @@ class MuJoCo(Backend):
         return drag.compiled(scn.fluid(), scn.mujoco.drag)
 
     def prepare(self, scn):
-        from ..mj import native, overdamped
+        from ..mj import native
 
         check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
         if scn.mujoco.regime.inertia == "light" and scn.mujoco.drag in ("plugin", "native", "callback"):
             raise ScenarioError("mujoco.inertia", LIGHT_EXPLICIT.format(drag=scn.mujoco.drag), scn.source)
-        if scn.thermal is not None and scn.has_walls and scn.swimmer.frame_radius > 0:
-            raise ScenarioError("geometry.frame_radius", overdamped.NO_FRAME, scn.source)
 
         if scn.mujoco.drag in ("plugin", "native"):
             try:

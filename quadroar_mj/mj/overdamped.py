@@ -34,14 +34,8 @@ import numpy as np
 from .. import brownian
 from ..fluids import FluidModel
 from ..swimmer import Swimmer
-from . import build
+from . import build, frame
 from .thermal import Langevin
-
-#: Why a near-wall thermal run refuses the frame's rods (they would need their own implicit drag here).
-NO_FRAME = (
-    "MuJoCo's thermal noise near walls does not drag the frame's rods yet: set geometry.frame_radius: 0, "
-    "or run it with --backend analytic"
-)
 
 
 class Overdamped(Langevin):
@@ -49,9 +43,10 @@ class Overdamped(Langevin):
     ``apply`` before each mj_step (the external force, if any, in it). The model must have no drag of
     its own (build.build(..., drag="none")); the step's integrator is set to Euler here."""
 
+    #: it applies the fluid's drag itself: a run's loads are the fluid's at its states (stepper)
+    drags = True
+
     def __init__(self, built: build.Built, fluid: FluidModel, swimmer: Swimmer, thermal, external=None, *, drift=True):
-        if swimmer.frame_radius > 0.0:
-            raise ValueError(NO_FRAME)
         if built.drag != "none":
             raise ValueError(f"an overdamped run drags the disks itself: build it with drag 'none', not {built.drag!r}")
         super().__init__(built, fluid, swimmer, thermal, external, near_walls=True)
@@ -63,7 +58,10 @@ class Overdamped(Langevin):
         self.scale = np.array([swimmer.a] * 3 + [1.0] * 3)  # S: a length for the translations
         self.damping = np.diag(_servo_damping(m))
         self.scratch = mujoco.MjData(m)
-        self.jac = np.empty((6 * len(self.disks.names), m.nv))
+        self.rods = frame.find_rods(m, swimmer)  # the frame's rods, None at radius 0
+        sites = [self.disks.site_ids] + ([] if self.rods is None else [self.rods.site_ids])
+        self.sites = np.concatenate(sites)
+        self.jac = np.empty((6 * self.sites.size, m.nv))
 
     def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Set qfrc_applied for the step: the implicit drag, the external force, the noise and the drift."""
@@ -89,22 +87,30 @@ class Overdamped(Langevin):
         data.qfrc_applied[:] = mass @ dv / dt - data.qfrc_smooth
 
     def _resistance(self, m, data):
-        """(R (nv, nv) the fluid's resistance in the joints' velocities, J (6N, nv) the disks' site Jacobians,
-        the disks' grand resistance (6N, 6N), world components) at data's kinematics."""
-        ids = self.disks.site_ids
+        """(R (nv, nv) the fluid's resistance in the joints' velocities, J (6S, nv) the site Jacobians of
+        the disks and the frame's rods, their grand resistance (6S, 6S), world components) at data's
+        kinematics. The rods keep their own free-space resistance (frame.py), as in every MuJoCo run."""
         J = self.jac
-        for k, site in enumerate(ids):
+        for k, site in enumerate(self.sites):
             mujoco.mj_jacSite(m, data, J[6 * k : 6 * k + 3], J[6 * k + 3 : 6 * k + 6], int(site))
+        ids = self.disks.site_ids
         centres = np.array(data.site_xpos[ids])
         frames = np.array(data.site_xmat[ids]).reshape(-1, 3, 3)
         disk = self.fluid.resistance(centres, frames, self.disks.radii)
-        if not self.fluid.coupled:  # (N, 6, 6) blocks
-            n = disk.shape[0]
-            full = np.zeros((6 * n, 6 * n))
-            for k in range(n):
-                full[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = disk[k]
-            disk = full
-        return J.T @ disk @ J, J.copy(), disk
+        full = np.zeros((J.shape[0], J.shape[0]))
+        blocks, start = [], 0  # the 6x6 blocks on the diagonal after the coupled part, from start
+        if self.fluid.coupled:
+            start = 6 * len(ids)
+            full[:start, :start] = disk
+        else:  # (N, 6, 6) blocks
+            blocks.extend(disk)
+        rods = self.rods
+        if rods is not None:
+            rod_frames = np.array(data.site_xmat[rods.site_ids]).reshape(-1, 3, 3)
+            blocks.extend(frame.resistances(rod_frames, rods.principal(data.qpos)))
+        for k, block in enumerate(blocks):
+            full[start + 6 * k : start + 6 * k + 6, start + 6 * k : start + 6 * k + 6] = block
+        return J.T @ full @ J, J.copy(), full
 
     def _pose_mobility(self, m, qpos) -> np.ndarray:
         """M_pose (6, 6) at joint positions qpos: the inverse of the fluid's resistance's pose block."""

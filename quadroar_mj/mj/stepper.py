@@ -326,12 +326,13 @@ class stepping:
         """The disks' loads and the power at the samples lo..hi (default: all), drag.sample_loads: a
         fluid evaluation a sample; none without a drag."""
         hi = self.t.size - 1 if hi is None else hi
-        built = self.run.built
+        built, forces = self.run.built, self.run.thermal
+        rods = built.rods
         if built.drag == "none":
-            return {}
-        return drag.sample_loads(
-            built.model, self.run.fluid, self.qpos[lo : hi + 1], self.qvel[lo : hi + 1], built.rods
-        )
+            if not getattr(forces, "drags", False):
+                return {}
+            rods = forces.rods  # the forces drag the disks and the rods themselves (mj.overdamped)
+        return drag.sample_loads(built.model, self.run.fluid, self.qpos[lo : hi + 1], self.qvel[lo : hi + 1], rods)
 
     def trajectory(self, loads: bool = True) -> Trajectory:
         """The whole trajectory with its records (after the iteration has ended); loads: with the disks'
