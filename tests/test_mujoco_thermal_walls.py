@@ -119,3 +119,20 @@ def test_mujoco_thermal_runs_near_walls():
     cold = scenario.from_dict({k: v for k, v in cold.items() if k != "thermal"})
     x, y = runner.run(cold, "analytic"), runner.run(cold, "mujoco")
     assert np.abs(x.position[-1] - y.position[-1]).max() < 0.01 * np.abs(x.position[-1] - x.position[0]).max()
+
+
+def test_mujoco_overdamped_step_converges_to_the_analytic_path():
+    """Without noise (kT 1e-14) the overdamped step is a first-order integrator of the deterministic
+    swimmer: on wall_slide (disk_walls, the near disks half a radius from the wall) over two periods its
+    path is 7.3e-4 of the excursion from the analytic backend's at 32 steps a period and 3.9e-4 at 64,
+    the error halving with the step (2.0e-4 at 128, 1.0e-4 at 256)."""
+    base = scenario.load("wall_slide", {"duration.periods": 2})
+    ref = runner.run(base, "analytic")
+    size = np.abs(ref.position - ref.position[0]).max()
+    errors = []
+    for steps in (32, 64):
+        scn = base.with_overrides({"thermal": {"kT": 1e-14, "seed": 1}, "mujoco.steps_per_period": steps})
+        run = runner.run(scn, "mujoco")
+        assert run.t.size == ref.t.size
+        errors.append(np.abs(run.position - ref.position).max() / size)
+    assert errors[1] < 1e-3 and 1.6 < errors[0] / errors[1] < 2.4, errors
