@@ -36,15 +36,22 @@ TILTED = lie.rpy_to_quat([0.2, 0.1, 0.0])
 
 
 @pytest.mark.parametrize(
-    ("model", "windows", "frame"), [("disk_walls", 1000, 0.0), ("stokes", 600, 0.0), ("disk_walls", 1000, 0.2)]
+    ("model", "windows", "frame", "steps"),
+    [
+        ("disk_walls", 1000, 0.0, 4),
+        ("stokes", 600, 0.0, 4),
+        ("disk_walls", 1000, 0.2, 4),
+        ("free_space", 1000, 0.0, 40),
+    ],
 )
-def test_mujoco_fluctuation_dissipation_near_a_wall(model, windows, frame):
+def test_mujoco_fluctuation_dissipation_near_a_wall(model, windows, frame, steps):
     """Beside a wall (the nearest disk half a radius off: outside the 0.25 a contact skin) MuJoCo's
     overdamped step moves the held swimmer with covariance 2 kT M tau over windows of four steps, M the
     near-wall mobility at each window's start: disk_walls 2.1 standard errors over 1000 windows, stokes 2.3
     over 600, and disk_walls with the frame's rods (frame_radius 0.2, M the framed swimmer's) 2.7.
     Controls: the mobility without the wall (10 standard errors off), and for the framed swimmer the
-    frameless one (14)."""
+    frameless one (14). free_space, whose mobility ignores the wall, keeps thermal.Langevin's explicit
+    step beside it (windows of 40 steps, as in free space): 2.7 standard errors, and a kT 30 % off 9.3."""
     swimmer = Swimmer(frame_radius=frame)
     centres, frames = brownian.Dynamics(SWIMMER).pose.disks(np.zeros(3), TILTED, np.array(SHAPE))
     lowest = Boundaries(np.array([[0.0, 0.0, 1.0, 0.0]])).clearance(centres, frames, np.ones(4)).min()
@@ -57,10 +64,13 @@ def test_mujoco_fluctuation_dissipation_near_a_wall(model, windows, frame):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RegimeWarning)  # four steps a period: for these windows
         inc, traj, scn = mujoco_windows(
-            model, wall=wall, quaternion=TILTED, windows=windows, kT=kT, steps=4, frame=frame
+            model, wall=wall, quaternion=TILTED, windows=windows, kT=kT, steps=steps, frame=frame
         )
     assert traj.position[:, 2].max() - traj.position[:, 2].min() < 0.5  # it stays beside the wall
     assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), kT, swimmer), np.eye(6)) < SIGMAS
+    if model == "free_space":
+        assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), 0.7 * kT, swimmer), np.eye(6)) > SIGMAS
+        return
     free = fluids.make(FREE[model], mu=1.0, walls=None, resolution=None)
     assert whitened_deviation(whitened_by_pose(inc, traj, free, kT, swimmer), np.eye(6)) > SIGMAS
     if frame > 0:
