@@ -38,7 +38,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from . import analytic, checks, jit, lie, resistance
+from . import analytic, checks, jit, lie, mobility, resistance
 from .fluids import FluidModel, FreeSpace
 from .mobility import centre_of_mobility, moved, orientation_correlation  # noqa: F401 (this module's API too)
 from .programs import Program
@@ -269,8 +269,10 @@ class Dynamics:
         minus = (np.array(x, float), np.array(q, float))
         _compose(*plus, 0.5 * step)
         _compose(*minus, -0.5 * step)
-        dM = self.mobility(*plus, shape) - self.mobility(*minus, shape)
-        return dM @ (v / self.scale) / RFD_DELTA
+        out = np.empty(6)
+        ends = [self.system(*end, shape, np.zeros(5))[0] for end in (plus, minus)]
+        mobility.mobility_difference(*ends, (v / self.scale) / RFD_DELTA, out)
+        return out
 
     def forces(self, x, q, Q) -> np.ndarray:
         """The external force and the walls' repulsion (body components) at the pose whose disks
@@ -320,12 +322,10 @@ class Dynamics:
         Q = self.pose.Q if shared is None else lie.quat_to_matrix(q)
         if shared is not None and self.boundaries is not None:
             self.pose.disks(x, q, shape)
-        L = np.linalg.cholesky(A)
-        xi = h * np.linalg.solve(A, f + self.forces(x, q, Q))
-        if self.kT > 0:
-            xi += math.sqrt(2.0 * self.kT * h) * np.linalg.solve(L.T, noise[:6])
-            if self.drift and not self.shape_only:
-                xi += h * self.kT * self.divergence(x, q, shape, noise[6:])
+        xi = np.empty(6)
+        mobility.em_increment(A, f + self.forces(x, q, Q), noise[:6], h, math.sqrt(2.0 * self.kT * h), xi)
+        if self.kT > 0 and self.drift and not self.shape_only:
+            xi += h * self.kT * self.divergence(x, q, shape, noise[6:])
         return xi
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import jit
+from .resistance import solve_spd6
 
 
 @jit.helper
@@ -268,3 +269,32 @@ def orientation_correlation(M_rr: np.ndarray, kT: float, axis, times) -> np.ndar
     weights = (np.asarray(axis, float) @ vectors) ** 2
     rates = kT * (values.sum() - values)
     return np.exp(-np.outer(np.asarray(times, float), rates)) @ weights
+
+
+@jit.kernel
+def em_increment(A, rhs, noise, h, c, out):
+    """out (6,) = h A^-1 rhs + c L^-T noise, A = L L^T the 6x6 body resistance (not modified): an
+    Euler-Maruyama step's drift and thermal parts (brownian.Dynamics.increment), c = sqrt(2 kT h), so that
+    the thermal part has covariance 2 kT h A^-1. One compiled call for numpy's three (a tenth of a
+    near-wall step's time went to their overheads)."""
+    L = A.copy()
+    drive = np.empty(6)
+    solve_spd6(L, rhs, drive)  # L: A's Cholesky factor below its diagonal
+    for i in range(5, -1, -1):  # L^T y = noise
+        acc = noise[i]
+        for k in range(i + 1, 6):
+            acc -= L[k, i] * out[k]
+        out[i] = acc / L[i, i]
+    for i in range(6):
+        out[i] = h * drive[i] + c * out[i]
+
+
+@jit.kernel
+def mobility_difference(plus, minus, u, out):
+    """out (6,) = (plus^-1 - minus^-1) u for two 6x6 body resistances (not modified): the random finite
+    difference of the mobility applied to its direction (brownian.Dynamics.divergence)."""
+    a, b = np.empty(6), np.empty(6)
+    solve_spd6(plus.copy(), u, a)
+    solve_spd6(minus.copy(), u, b)
+    for i in range(6):
+        out[i] = a[i] - b[i]

@@ -8,7 +8,9 @@ Prints three measurements against issue 27's targets:
 2. an ensemble of --replicas replicas x --periods periods in free space (`quadroar ensemble`'s engine,
    --workers processes, the cluster's start and the store included): within 60 s for 1000 x 100;
 3. the same with `disk_walls` beside a wall (the gallery's `sediment`, a swimmer holding its shape under
-   its weight), --wall-replicas replicas, and what that gives for 1000 at the same rate: within 10 minutes.
+   its weight), --wall-replicas replicas, and what that gives for 1000 at the same rate: within 10 minutes;
+4. one run of sediment over --periods periods in MuJoCo (the overdamped step near walls, mj/overdamped.py)
+   against the analytic backend's (best of 3 each).
 """
 
 from __future__ import annotations
@@ -75,6 +77,14 @@ def main():
     print(
         f"3. {args.wall_replicas} replicas x {args.periods:g} periods, disk_walls beside a wall (sediment): "
         f"{t_wall:.1f} s; 1000 at that rate: {scaled / 60:.1f} min (the target: 10 min)"
+    )
+
+    near = scenario.load("sediment", wall)
+    t_analytic = best_of(lambda: runner.run(near, "analytic", with_metadata=False))
+    t_mujoco = best_of(lambda: runner.run(near, "mujoco", with_metadata=False))
+    print(
+        f"4. one sediment run of {args.periods:g} periods: MuJoCo (the overdamped step) {t_mujoco:.2f} s, analytic "
+        f"{t_analytic:.2f} s: {t_mujoco / t_analytic:.1f}x"
     )
 
 

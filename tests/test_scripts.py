@@ -55,7 +55,7 @@ def test_bench_walls_runs_small():
 
 def test_bench_thermal_runs_small():
     out = run(str(SCRIPTS / "bench_thermal.py"), "--replicas", "4", "--wall-replicas", "2", "--periods", "2")
-    assert "1. one run" in out and "2. 4 replicas" in out and "3. 2 replicas" in out
+    assert "1. one run" in out and "2. 4 replicas" in out and "3. 2 replicas" in out and "4. one sediment" in out
 
 
 def test_frame_drag_runs_small(tmp_path):
