@@ -31,7 +31,7 @@ import math
 import mujoco
 import numpy as np
 
-from .. import brownian
+from .. import brownian, mobility
 from ..fluids import FluidModel
 from ..swimmer import Swimmer
 from . import build, frame
@@ -112,14 +112,13 @@ class Overdamped(Langevin):
             full[start + 6 * k : start + 6 * k + 6, start + 6 * k : start + 6 * k + 6] = block
         return J.T @ full @ J, J.copy(), full
 
-    def _pose_mobility(self, m, qpos) -> np.ndarray:
-        """M_pose (6, 6) at joint positions qpos: the inverse of the fluid's resistance's pose block."""
+    def _pose_resistance(self, m, qpos) -> np.ndarray:
+        """R_pose (6, 6) at joint positions qpos: the fluid's resistance's pose block (M_pose's inverse)."""
         d = self.scratch
         d.qpos[:] = qpos
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
-        R = self._resistance(m, d)[0]
-        return np.linalg.inv(R[np.ix_(self.pose, self.pose)])
+        return np.ascontiguousarray(self._resistance(m, d)[0][np.ix_(self.pose, self.pose)])
 
     def _drift(self, m, data) -> np.ndarray:
         """kT div M_pose by a random finite difference (module docstring), in the pose's velocities."""
@@ -131,8 +130,10 @@ class Overdamped(Langevin):
             dq = np.zeros(m.nv)
             dq[self.pose] = sign * 0.5 * delta * self.scale * w
             mujoco.mj_integratePos(m, qpos, dq, 1.0)
-            ends.append(self._pose_mobility(m, qpos))
-        return self.kT * (ends[0] - ends[1]) @ (w / self.scale) / delta
+            ends.append(self._pose_resistance(m, qpos))
+        out = np.empty(6)
+        mobility.mobility_difference(*ends, w / self.scale / delta, out)  # (M+ - M-) S^-1 w / d
+        return self.kT * out
 
 
 def _servo_damping(m: mujoco.MjModel) -> np.ndarray:
