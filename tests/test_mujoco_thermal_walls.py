@@ -146,3 +146,22 @@ def test_mujoco_overdamped_step_converges_to_the_analytic_path():
         assert run.t.size == ref.t.size
         errors.append(np.abs(run.position - ref.position).max() / size)
     assert errors[1] < 1e-3 and 1.6 < errors[0] / errors[1] < 2.4, errors
+
+
+def test_near_wall_environment_takes_thermal_noise_in_mujoco():
+    """NearWall in MuJoCo with thermal noise (the overdamped step in its session): an episode is its reset
+    seed's, bit for bit, another seed another path, and the noise moves it off the noiseless path."""
+    from quadroar_mj.envs import core
+
+    def path(env, seed):
+        env.reset(seed=seed)
+        for action in (0, 1, 2):
+            env.step(action)
+        return env.position.copy()
+
+    hot = core.NearWallEnv(action="discrete", backend="mujoco", thermal={"kT": 0.05})
+    assert isinstance(hot.stepper.forces, overdamped.Overdamped)
+    first = path(hot, 3)
+    assert np.array_equal(first, path(hot, 3)) and not np.allclose(path(hot, 4), first)
+    cold = core.NearWallEnv(action="discrete", backend="mujoco")
+    assert not np.allclose(path(cold, 3), first)
