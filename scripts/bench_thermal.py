@@ -34,6 +34,13 @@ def best_of(fn, repeat: int = 3) -> float:
     return min(out)
 
 
+def timed_runs(*runs) -> tuple[float, ...]:
+    """The best of 3 seconds of each (scenario, backend) run."""
+    return tuple(
+        best_of(lambda scn=scn, backend=backend: runner.run(scn, backend, with_metadata=False)) for scn, backend in runs
+    )
+
+
 def timed_ensemble(base: str, replicas: int, overrides: dict, workers: int) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
@@ -55,8 +62,7 @@ def main():
     thermal = {**free, "thermal.kT": 0.01, "thermal.seed": 0}
     plain_run = scenario.load("fig4_k2", free)
     noisy_run = scenario.load("fig4_k2", thermal)
-    t_plain = best_of(lambda: runner.run(plain_run, "analytic", with_metadata=False))
-    t_noisy = best_of(lambda: runner.run(noisy_run, "analytic", with_metadata=False))
+    t_plain, t_noisy = timed_runs((plain_run, "analytic"), (noisy_run, "analytic"))
     print(
         f"1. one run of {args.periods:g} periods, free space: thermal {t_noisy:.3f} s, deterministic "
         f"{t_plain:.3f} s: {t_noisy / t_plain:.2f}x (the target: at most 2x)"
@@ -80,8 +86,7 @@ def main():
     )
 
     near = scenario.load("sediment", wall)
-    t_analytic = best_of(lambda: runner.run(near, "analytic", with_metadata=False))
-    t_mujoco = best_of(lambda: runner.run(near, "mujoco", with_metadata=False))
+    t_analytic, t_mujoco = timed_runs((near, "analytic"), (near, "mujoco"))
     print(
         f"4. one sediment run of {args.periods:g} periods: MuJoCo (the overdamped step) {t_mujoco:.2f} s, analytic "
         f"{t_analytic:.2f} s: {t_mujoco / t_analytic:.1f}x"
