@@ -114,8 +114,9 @@ def test_mujoco_gibbs_boltzmann_near_a_wall(monkeypatch):
 
 def test_mujoco_thermal_runs_near_walls():
     """The gallery's sediment runs in MuJoCo (the overdamped step) and its seed is its run, bit for bit,
-    with the loads of every run (the fluid's, at its states), the frame's rods included; an external force
-    alone (no noise) still runs on the fluid's own drag, as the analytic backend does."""
+    with the loads of every run (the fluid's, at its states), the frame's rods included, whatever
+    mujoco.drag says; matched inertia is refused there, naming mujoco.inertia. An external force alone (no
+    noise) still runs on the fluid's own drag, as the analytic backend does."""
     scn = scenario.load("sediment", {"duration.periods": 4})
     a, b = runner.run(scn, "mujoco"), runner.run(scn, "mujoco")
     assert np.array_equal(a.position, b.position) and np.array_equal(a.quaternion, b.quaternion)
@@ -125,6 +126,12 @@ def test_mujoco_thermal_runs_near_walls():
     for run in (a, framed):
         assert np.isfinite(run.extra["power"]).all() and run.extra["disk_force"].shape == (a.t.size, 4, 3)
     assert not np.allclose(framed.position, a.position)
+    # the overdamped step drags the disks itself, on light masses, whatever mujoco.drag says
+    with pytest.raises(scenario.ScenarioError) as err:
+        runner.run(scn.with_overrides({"mujoco.inertia": "matched"}), "mujoco")
+    assert err.value.key == "mujoco.inertia" and "overdamped" in err.value.message
+    light = runner.run(scn.with_overrides({"mujoco.inertia": "light", "mujoco.drag": "callback"}), "mujoco")
+    assert np.array_equal(light.position, a.position)
     cold = scn.with_overrides({"duration.periods": 2}).data
     cold = scenario.from_dict({k: v for k, v in cold.items() if k != "thermal"})
     x, y = runner.run(cold, "analytic"), runner.run(cold, "mujoco")

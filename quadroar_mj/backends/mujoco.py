@@ -59,6 +59,10 @@ class MuJoCo(Backend):
     def prepare(self, scn):
         from ..mj import native
 
+        if overdamped_run(scn, scn.fluid()):  # thermal noise near walls: drag "none", light masses
+            if scn.mujoco.regime.inertia == "matched":
+                raise ScenarioError("mujoco.inertia", MATCHED_OVERDAMPED, scn.source)
+            return
         check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
         if scn.mujoco.regime.inertia == "light" and scn.mujoco.drag in ("plugin", "native", "callback"):
             raise ScenarioError("mujoco.inertia", LIGHT_EXPLICIT.format(drag=scn.mujoco.drag), scn.source)
@@ -112,6 +116,22 @@ class MuJoCo(Backend):
 #: Why light inertia is refused on an explicit drag path: the disks' light masses (mujoco.disk_mass, 1e-3)
 #: against an explicit drag of order 16 mu a need a step below 2 m / c, some 50,000 a period, where MuJoCo
 #: stops at max_steps_per_period (the run went bad with mjWARN_BADQACC after every refinement).
+#: Why a thermal run near walls refuses matched inertia (mj/overdamped.py).
+MATCHED_OVERDAMPED = (
+    "matched inertia with thermal noise near walls: MuJoCo's overdamped step there (mj/overdamped.py) needs "
+    "masses light against the drag; leave mujoco.inertia unset (light there)"
+)
+
+
+def overdamped_run(scn: Scenario, fluid) -> bool:
+    """Whether a MuJoCo run of the scenario takes the overdamped step (mj.overdamped): thermal noise where
+    the fluid's mobility depends on the pose (near walls). It then drags the disks itself, whatever
+    mujoco.drag says."""
+    from ..mj import overdamped
+
+    return scn.thermal is not None and scn.thermal.kT > 0 and overdamped.needs(fluid, scn.swimmer)
+
+
 LIGHT_EXPLICIT = (
     "light with mujoco.drag: {drag} (an explicit drag) is unstable at every step MuJoCo takes: the light "
     "masses need tens of thousands of steps a period; use mujoco.inertia: matched (the default there), or "
@@ -148,8 +168,7 @@ def prepare_one_run(scn: Scenario, t, regime, units=None):
     from ..mj import overdamped, stepper, thermal
 
     sw, program, fluid, position, t, regime = _in_units(scn, t, regime, units)
-    # thermal noise near walls: the overdamped step, which drags the disks itself (mj.overdamped)
-    near = scn.thermal is not None and scn.thermal.kT > 0 and overdamped.needs(fluid, sw)
+    near = overdamped_run(scn, fluid)  # thermal noise near walls: the overdamped step drags the disks
     run = stepper.prepare(
         sw,
         program,
