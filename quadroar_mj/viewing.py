@@ -50,6 +50,8 @@ class Live:
         now = float(self.data.time)
         ctrl = self.stepper.controls(self.run, self.scn.program, np.array([now, now + self.dt]), np.array([1]))
         self.data.ctrl[:] = ctrl[0]
+        if self.run.thermal is not None:  # thermal noise, an external force (mj.thermal, mj.overdamped)
+            self.run.thermal.apply(self.model, self.data)
         self.mujoco.mj_step(self.model, self.data)
 
     def key(self, keycode: int) -> None:

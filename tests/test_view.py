@@ -76,3 +76,19 @@ def test_view_without_a_display_is_one_line(monkeypatch, capsys):
     assert cli.main(["view", "fig4_k2"]) == 2
     err = capsys.readouterr().err.strip()
     assert "needs a display" in err and "\n" not in err
+
+
+def test_the_live_model_carries_thermal_noise_near_walls():
+    """A thermal scenario near a wall (sediment) in the viewer: each step gets the run's own forces (here
+    MuJoCo's overdamped step, which drags the disks itself), so the live swimmer follows the MuJoCo
+    backend's run of the same seed."""
+    scn = qm.load("sediment", overrides={"duration.periods": 1})
+    live = viewing.Live(scn)
+    t = live.t[:3]
+    for _ in range(round((t[-1] - t[0]) / live.dt)):
+        live.step()
+    position, _, _ = stepper.pose_and_shape(live.run.built, live.data.qpos[None].copy())
+    reference = qm.run(scn, backend="mujoco")
+    moved = np.abs(reference.position[2] - reference.position[0]).max()
+    assert moved > 1e-2
+    np.testing.assert_allclose(position[0], reference.position[2], rtol=0, atol=1e-9 * moved)
