@@ -163,8 +163,8 @@ def _in_units(scn: Scenario, t, regime, units):
 def prepare_one_run(scn: Scenario, t, regime, units=None):
     """One MuJoCo run of a scenario prepared at ``regime``'s step (mj.stepper.prepare with the scenario's
     swimmer, program, fluid, drag path, start pose and walls): what a stream and the live viewer step. A
-    Brownian scenario's run carries its Langevin forces (mj.thermal), in ``units`` if given (natural
-    units: mj.units.Units)."""
+    Brownian scenario's run carries its forces (mj.thermal; near walls mj.overdamped), in ``units`` if
+    given (natural units: mj.units.Units)."""
     from ..mj import overdamped, stepper, thermal
 
     sw, program, fluid, position, t, regime = _in_units(scn, t, regime, units)
@@ -248,8 +248,8 @@ def simulate(
 
 def thermal_run(scn: Scenario, t, regime, progress=None) -> Trajectory:
     """A Brownian run (thermal noise, an external force) in MuJoCo: one run at the regime's step with the
-    Langevin forces of mj.thermal, in natural units where the scenario's are not (kT, the force and its
-    offset rescaled with them)."""
+    Langevin forces of mj.thermal (near walls mj.overdamped's step), in natural units where the scenario's
+    are not (kT, the force and its offset rescaled with them)."""
     from ..mj import stepper
 
     units = natural_units(scn)
