@@ -54,7 +54,7 @@ class Overdamped(Langevin):
         m.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
         self.drift = drift
         free = int(m.jnt_dofadr[m.body_jntadr[self.root]])
-        self.pose = np.arange(free, free + 6)
+        self.pose = slice(free, free + 6)
         self.scale = np.array([swimmer.a] * 3 + [1.0] * 3)  # S: a length for the translations
         self.damping = np.diag(_servo_damping(m))
         self.scratch = mujoco.MjData(m)
@@ -62,13 +62,15 @@ class Overdamped(Langevin):
         sites = [self.disks.site_ids] + ([] if self.rods is None else [self.rods.site_ids])
         self.sites = np.concatenate(sites)
         self.jac = np.empty((6 * self.sites.size, m.nv))
+        self.full = np.zeros((6 * self.sites.size, 6 * self.sites.size))  # the grand resistance's buffer
 
     def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Set qfrc_applied for the step: the implicit drag, the external force, the noise and the drift."""
         data.qfrc_applied[:] = 0.0
         data.xfrc_applied[:] = 0.0
         mujoco.mj_forward(m, data)
-        R, J, disk = self._resistance(m, data)
+        R, disk = self._resistance(m, data)
+        J = self.jac.copy()
         force = np.array(data.qfrc_smooth) - R @ data.qvel
         if self.external is not None:  # its force at its body offset from the reference point (the root's origin)
             Q = np.asarray(data.xmat[self.root]).reshape(3, 3)
@@ -86,31 +88,31 @@ class Overdamped(Langevin):
             dv[self.pose] += self._drift(m, data)  # v' carries it: the drag removes v's
         data.qfrc_applied[:] = mass @ dv / dt - data.qfrc_smooth
 
-    def _resistance(self, m, data):
-        """(R (nv, nv) the fluid's resistance in the joints' velocities, J (6S, nv) the site Jacobians of
-        the disks and the frame's rods, their grand resistance (6S, 6S), world components) at data's
-        kinematics. The rods keep their own free-space resistance (frame.py), as in every MuJoCo run."""
+    def _resistance(self, m, data, columns=slice(None)):
+        """(R the fluid's resistance in the joints' velocities (their columns: all, or the pose's), the grand
+        resistance (6S, 6S) of the disks and the frame's rods, world components) at data's kinematics; the
+        sites' Jacobians (6S, nv) left in self.jac. The rods keep their own free-space resistance
+        (frame.py), as in every MuJoCo run."""
         J = self.jac
         for k, site in enumerate(self.sites):
             mujoco.mj_jacSite(m, data, J[6 * k : 6 * k + 3], J[6 * k + 3 : 6 * k + 6], int(site))
         ids = self.disks.site_ids
-        centres = np.array(data.site_xpos[ids])
-        frames = np.array(data.site_xmat[ids]).reshape(-1, 3, 3)
-        disk = self.fluid.resistance(centres, frames, self.disks.radii)
-        full = np.zeros((J.shape[0], J.shape[0]))
-        blocks, start = [], 0  # the 6x6 blocks on the diagonal after the coupled part, from start
+        disk = self.fluid.resistance(data.site_xpos[ids], data.site_xmat[ids].reshape(-1, 3, 3), self.disks.radii)
+        full = self.full
+        n = 6 * len(ids)
         if self.fluid.coupled:
-            start = 6 * len(ids)
-            full[:start, :start] = disk
-        else:  # (N, 6, 6) blocks
-            blocks.extend(disk)
+            full[:n, :n] = disk
+        else:  # (N, 6, 6) blocks on the diagonal, zeros between them
+            full[:n, :n] = 0.0
+            for k in range(len(ids)):
+                full[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = disk[k]
         rods = self.rods
-        if rods is not None:
-            rod_frames = np.array(data.site_xmat[rods.site_ids]).reshape(-1, 3, 3)
-            blocks.extend(frame.resistances(rod_frames, rods.principal(data.qpos)))
-        for k, block in enumerate(blocks):
-            full[start + 6 * k : start + 6 * k + 6, start + 6 * k : start + 6 * k + 6] = block
-        return J.T @ full @ J, J.copy(), full
+        if rods is not None:  # their blocks after the disks' (nothing couples them)
+            frames = data.site_xmat[rods.site_ids].reshape(-1, 3, 3)
+            for k, block in enumerate(frame.resistances(frames, rods.principal(data.qpos))):
+                full[n + 6 * k : n + 6 * k + 6, n + 6 * k : n + 6 * k + 6] = block
+        Jc = J[:, columns]
+        return Jc.T @ full @ Jc, full.copy()
 
     def _pose_resistance(self, m, qpos) -> np.ndarray:
         """R_pose (6, 6) at joint positions qpos: the fluid's resistance's pose block (M_pose's inverse)."""
@@ -118,7 +120,7 @@ class Overdamped(Langevin):
         d.qpos[:] = qpos
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
-        return np.ascontiguousarray(self._resistance(m, d)[0][np.ix_(self.pose, self.pose)])
+        return np.ascontiguousarray(self._resistance(m, d, self.pose)[0])
 
     def _drift(self, m, data) -> np.ndarray:
         """kT div M_pose by a random finite difference (module docstring), in the pose's velocities."""
