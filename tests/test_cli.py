@@ -497,6 +497,23 @@ def test_compare_works_where_the_analytic_run_stops_at_a_wall(tmp_path, capsys):
     assert abs(power - 1) < 0.05, energy
 
 
+def test_compare_refuses_thermal_noise_and_takes_an_external_force(tmp_path, capsys):
+    """compare on a thermal scenario raised a KeyError traceback (MuJoCo's Brownian run is one run, with no
+    steps_per_period); each backend's noise is its own realisation, so it is refused in one line naming
+    thermal. An external force alone is deterministic: compared, with MuJoCo's one step reported."""
+    data = yaml.safe_load((ROOT / "scenarios" / "sediment.yaml").read_text())
+    data["duration"] = {"periods": 2}
+    path = write(tmp_path, data, "sediment.yaml")
+    code, out, err = run_cli(["compare", path, "-o", tmp_path / "noisy", "-q"], capsys)
+    assert code == 2 and err.count("\n") == 1 and "thermal:" in err, err
+    data["thermal"]["kT"] = 0.0
+    path = write(tmp_path, data, "pushed.yaml")
+    code, out, err = run_cli(["compare", path, "-o", tmp_path / "pushed", "-q"], capsys)
+    assert code == 0, err
+    table = json.loads((tmp_path / "pushed" / "pushed_compare.json").read_text())
+    assert table["mujoco_steps_per_period"] == [64] and table["max_position_error_over_size"] < 1e-2
+
+
 @pytest.mark.parametrize(
     "signum, status", [(signal.SIGTERM, 143), pytest.param(signal.SIGINT, 130, marks=pytest.mark.slow)]
 )

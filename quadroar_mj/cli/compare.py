@@ -24,6 +24,18 @@ def add(sub) -> None:
     cmd.set_defaults(func=main)
 
 
+#: Why compare refuses thermal noise: each backend's run is its own realisation of the noise.
+NOISY = (
+    "thermal: compare puts both backends on one deterministic path, and thermal noise gives each its own "
+    "realisation; set thermal.kT: 0, or compare ensembles (quadroar ensemble SCENARIO --backend ...)"
+)
+
+
+def _check_deterministic(scn, source) -> None:
+    if scn.thermal is not None and scn.thermal.kT > 0:
+        raise common.UsageError(f"{source}: {NOISY}")
+
+
 def main(args) -> int:
     from .. import plots
 
@@ -32,6 +44,7 @@ def main(args) -> int:
     saved = common.load_saved(args)
     if saved is not None:  # the saved run beside the other backend's, at its samples
         scn, first = saved
+        _check_deterministic(scn, args.scenario)
         done = first.metadata.get("backend")
         if done not in ("analytic", "mujoco"):
             raise common.UsageError(f"{args.scenario}: a run of backend {done!r}; compare takes analytic or mujoco")
@@ -40,6 +53,7 @@ def main(args) -> int:
         reporter.log(f"compare: the saved {done} run of {args.scenario} beside a new run of the other backend")
     else:
         scn = common.load(args)
+        _check_deterministic(scn, args.scenario)
         an = common.simulate(scn, "analytic", reporter)
         mj = common.simulate(scn, "mujoco", reporter)
     if "step_error" not in mj.extra:  # no accuracy control (contact): a stated estimate from a halved step
@@ -227,7 +241,8 @@ def comparison(scn, an, mj, source: str):
         ),
         "mujoco_error_estimate_kind": kind if "step_error" in mj.extra else None,
         "mujoco_tolerance": regime.tolerance,
-        "mujoco_steps_per_period": [int(n) for n in mj.extra["steps_per_period"]],
+        # a Brownian run (an external force) is one run at the regime's step
+        "mujoco_steps_per_period": [int(n) for n in mj.extra.get("steps_per_period", [regime.steps_per_period])],
         "rates": {k: {"closed_form": v[0], "analytic": v[1], "mujoco": v[2]} for k, v in cmp.rates.items()},
         "energetics": _energetics_compared(scn, an, mj, n),
         "stroke_for_rates": stroke,
