@@ -172,3 +172,19 @@ def test_near_wall_environment_takes_thermal_noise_in_mujoco():
     assert np.array_equal(first, path(hot, 3)) and not np.allclose(path(hot, 4), first)
     cold = core.NearWallEnv(action="discrete", backend="mujoco")
     assert not np.allclose(path(cold, 3), first)
+
+
+def test_the_loads_of_a_pushed_swimmer_agree_between_the_backends():
+    """An external force's motion is in the analytic backend's loads: on sediment without noise (kT 0) the
+    disks' fluid forces balance the weight to 1e-12 of it, and the power the fluid dissipates is MuJoCo's
+    sample by sample within 1e-3 (measured 2e-4; MuJoCo starts at rest, so its first sample's power is 0).
+    They were the free swimmer's loads: no net force, and a power of 0."""
+    from quadroar_mj import forces
+
+    scn = scenario.load("sediment", {"duration.periods": 2, "thermal.kT": 0.0})
+    a, m = runner.run(scn, "analytic"), runner.run(scn, "mujoco")
+    weight = np.array(scn.external.force)
+    net, _ = forces.net(a, scn.swimmer)
+    assert np.abs(net + weight).max() < 1e-12 * np.abs(weight).max()
+    assert a.extra["power"].min() > 0.5 and a.t.size == m.t.size
+    assert np.abs(m.extra["power"][1:] / a.extra["power"][1:] - 1).max() < 1e-3

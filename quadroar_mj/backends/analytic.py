@@ -136,10 +136,10 @@ def from_pose(scn: Scenario, t, position, quaternion, fluid_model, progress=None
 
 
 def _with_loads(scn: Scenario, traj: Trajectory, fluid_model) -> Trajectory:
-    """The trajectory with each disk's fluid force and torque (forces.analytic_loads)."""
-    return dataclasses.replace(
-        traj, extra={**traj.extra, **forces.analytic_loads(scn.swimmer, fluid_model, traj, scn.program)}
-    )
+    """The trajectory with each disk's fluid force and torque (forces.analytic_loads, with the external
+    force's motion)."""
+    loads = forces.analytic_loads(scn.swimmer, fluid_model, traj, scn.program, scn.external)
+    return dataclasses.replace(traj, extra={**traj.extra, **loads})
 
 
 class Session:
