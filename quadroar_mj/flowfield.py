@@ -41,7 +41,7 @@ import numpy as np
 from . import forces, frame_flow, jit, runner
 from .fluids.stokes import discretization, images, near_wall, wall_rules
 from .fluids.stokes.solver import Solver
-from .scenario import Scenario, ScenarioError
+from .scenario import Scenario
 from .trajectory import Trajectory
 from .walls import normalise_walls
 
@@ -373,9 +373,12 @@ def _pool() -> concurrent.futures.ThreadPoolExecutor:
 def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
     """(centres (4, 3), frames (4, 3, 3), twists (4, 6), wrenches on the fluid (4, 6), R, the body twist (6,)
     in body components) of the swimmer at a pose and shape state, world components, in the scenario's fluid
-    (or `fluid`, the model it makes): the runs' own loads at one state (forces.state_loads)."""
+    (or `fluid`, the model it makes): the runs' own loads at one state (forces.state_loads), an external
+    force's motion included (the flow of a pushed swimmer carries its force)."""
     fluid = scn.fluid() if fluid is None else fluid
-    loads = forces.state_loads(scn.swimmer, fluid, position, quaternion, shape, rates)
+    pose = (np.atleast_2d(position), np.atleast_2d(quaternion), np.atleast_2d(shape))
+    pushed = None if scn.external is None else forces.pushed_twists(scn.swimmer, fluid, *pose, scn.external)
+    loads = forces.state_loads(scn.swimmer, fluid, position, quaternion, shape, rates, pushed)
     Q = loads.Q[0]
     turn = lambda v: np.concatenate([v[:, :3] @ Q.T, v[:, 3:] @ Q.T], axis=1)  # noqa: E731 (body to world)
     return loads.centres[0], loads.frames[0], turn(loads.xi[0]), -turn(loads.wrench[0]), loads.R[0], loads.twist[0]
@@ -421,8 +424,6 @@ def _wall_degree(solver: near_wall.WallSolver, centre, frame, a) -> int:
 def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.0, *, fluid=None) -> Snapshot:
     """The flow of the scenario's swimmer at a pose and shape state (shape (5,), rates (5,)); fluid: the model
     the scenario makes (scn.fluid()), made once by a caller that takes many instants."""
-    if scn.external is not None:
-        raise ScenarioError("external", "the flow of a swimmer under an external force is not modelled yet")
     fluid = scn.fluid() if fluid is None else fluid
     centres, frames, twists, wrenches, _, body = disk_states(scn, position, quaternion, shape, rates, fluid)
     dens = densities(scn, centres, frames, twists, wrenches, fluid)

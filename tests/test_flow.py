@@ -10,7 +10,6 @@ import pytest
 
 import quadroar_mj as qm
 from quadroar_mj import cli, flowfield
-from quadroar_mj.scenario import ScenarioError
 
 T = 0.3  # an instant of fig4_k2's stroke with every disk moving
 
@@ -154,8 +153,31 @@ def test_flow_of_a_scenario_and_of_its_trajectory_agree():
     assert np.allclose(qm.flow(traj, t, points), qm.flow(scn, t, points), rtol=1e-6, atol=1e-12)
     with pytest.raises(ValueError, match="not a sample"):
         qm.flow(traj, t + 1e-3, points)
-    with pytest.raises(ScenarioError, match="external"):
-        qm.flow(qm.load("sediment"), 0.0, points)
+
+
+def test_the_flow_of_a_pushed_swimmer_is_its_force_stokeslet_far_away():
+    """A held swimmer under an external force (at a body offset) pushes the fluid with exactly that force
+    and its torque (the disks' loads of its motion M F), and its flow falls onto the force's Stokeslet: 5.6e-3,
+    3.2e-4 and 3.3e-5 off at r = 1e2, 1e3, 1e4 (the force dipole next, falling faster by r). Control: the
+    free swimmer's flow (no push) is 1e3 times weaker there, and no Stokeslet."""
+    text = "program: {kind: hold}\nduration: {periods: 1}\nfluid: {model: stokes}\n"
+    push = np.array([0.3, -0.2, -1.0])
+    pushed = qm.loads(text + f"external: {{force: {push.tolist()}, offset: [0, 0, -1.0]}}\n")
+    snap = flowfield.snapshot(pushed, 0.0)
+    F, D = snap.moments()
+    torque = np.array([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
+    assert np.abs(F - push).max() < 1e-12 and np.abs(torque - np.cross([0, 0, -1.0], push)).max() < 1e-12
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(20, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    errors = []
+    for r in (1e2, 1e3, 1e4):
+        u = snap.velocity(r * d)
+        stokeslet = (push + (d @ push)[:, None] * d) / (8.0 * np.pi * r)
+        errors.append(np.abs(u - stokeslet).max() / np.abs(stokeslet).max())
+    assert errors[-1] < 1e-4 and errors[0] > errors[1] > errors[2], errors
+    free = flowfield.snapshot(qm.loads(text), 0.0).velocity(1e4 * d)
+    assert np.abs(free).max() < 1e-3 * np.abs(stokeslet).max()
 
 
 def test_flow_command_draws_and_refuses_bad_input(tmp_path, capsys):
@@ -171,9 +193,8 @@ def test_flow_command_draws_and_refuses_bad_input(tmp_path, capsys):
         code = cli.main(["flow", "fig4_k2", *bad, "-o", str(tmp_path / "bad.png"), "-q"])
         err = capsys.readouterr().err
         assert code == 2 and key in err and len(err.strip().splitlines()) == 1, err
-    code = cli.main(["flow", "sediment", "-o", str(tmp_path / "bad.png"), "-q"])
-    err = capsys.readouterr().err
-    assert code == 2 and "external" in err and not (tmp_path / "bad.png").exists()
+    # a swimmer under an external force (the gallery's sediment, beside a wall) has its flow too
+    assert cli.main(["flow", "sediment", "--grid", "40", "-o", str(tmp_path / "pushed.png"), "-q"]) == 0
 
 
 def test_tracers_converge_at_fourth_order():
