@@ -49,7 +49,7 @@ def test_mujoco_fluctuation_dissipation_near_a_wall(model, windows, frame, steps
     overdamped step moves the held swimmer with covariance 2 kT M tau over windows of four steps, M the
     near-wall mobility at each window's start: disk_walls 2.1 standard errors over 1000 windows, stokes 2.3
     over 600, and disk_walls with the frame's rods (frame_radius 0.2, M the framed swimmer's) 2.7.
-    Controls: the mobility without the wall (10 standard errors off), and for the framed swimmer the
+    Controls: the mobility without the wall (8.9-9.9 standard errors off), and for the framed swimmer the
     frameless one (14). free_space, whose mobility ignores the wall, keeps thermal.Langevin's explicit
     step beside it (windows of 40 steps, as in free space): 2.7 standard errors, and a kT 30 % off 9.3."""
     swimmer = Swimmer(frame_radius=frame)
