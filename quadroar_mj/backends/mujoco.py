@@ -113,9 +113,6 @@ class MuJoCo(Backend):
         return session.Session(swimmer, fluid, piece=piece, steps=steps, scene=scene, thermal=thermal)
 
 
-#: Why light inertia is refused on an explicit drag path: the disks' light masses (mujoco.disk_mass, 1e-3)
-#: against an explicit drag of order 16 mu a need a step below 2 m / c, some 50,000 a period, where MuJoCo
-#: stops at max_steps_per_period (the run went bad with mjWARN_BADQACC after every refinement).
 #: Why a thermal run near walls refuses matched inertia (mj/overdamped.py).
 MATCHED_OVERDAMPED = (
     "matched inertia with thermal noise near walls: MuJoCo's overdamped step there (mj/overdamped.py) needs "
@@ -124,14 +121,16 @@ MATCHED_OVERDAMPED = (
 
 
 def overdamped_run(scn: Scenario, fluid) -> bool:
-    """Whether a MuJoCo run of the scenario takes the overdamped step (mj.overdamped): thermal noise where
-    the fluid's mobility depends on the pose (near walls). It then drags the disks itself, whatever
-    mujoco.drag says."""
+    """Whether a MuJoCo run of the scenario takes the overdamped step (mj.overdamped.needs). It then drags
+    the disks itself, whatever mujoco.drag says."""
     from ..mj import overdamped
 
-    return scn.thermal is not None and scn.thermal.kT > 0 and overdamped.needs(fluid, scn.swimmer)
+    return overdamped.needs(fluid, scn.swimmer, scn.thermal)
 
 
+#: Why light inertia is refused on an explicit drag path: the disks' light masses (mujoco.disk_mass, 1e-3)
+#: against an explicit drag of order 16 mu a need a step below 2 m / c, some 50,000 a period, where MuJoCo
+#: stops at max_steps_per_period (the run went bad with mjWARN_BADQACC after every refinement).
 LIGHT_EXPLICIT = (
     "light with mujoco.drag: {drag} (an explicit drag) is unstable at every step MuJoCo takes: the light "
     "masses need tens of thousands of steps a period; use mujoco.inertia: matched (the default there), or "

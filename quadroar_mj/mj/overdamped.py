@@ -35,6 +35,7 @@ from .. import brownian, mobility
 from ..fluids import FluidModel
 from ..swimmer import Swimmer
 from . import build, frame
+from .regime import servo_damping_matrix
 from .thermal import Langevin
 
 
@@ -56,7 +57,7 @@ class Overdamped(Langevin):
         free = int(m.jnt_dofadr[m.body_jntadr[self.root]])
         self.pose = slice(free, free + 6)
         self.scale = np.array([swimmer.a] * 3 + [1.0] * 3)  # S: a length for the translations
-        self.damping = np.diag(_servo_damping(m))
+        self.damping = servo_damping_matrix(m) + np.diag(m.dof_damping)  # D: the servos' kv, the joints' own
         self.scratch = mujoco.MjData(m)
         self.rods = frame.find_rods(m, swimmer)  # the frame's rods, None at radius 0
         sites = [self.disks.site_ids] + ([] if self.rods is None else [self.rods.site_ids])
@@ -72,11 +73,8 @@ class Overdamped(Langevin):
         R, disk = self._resistance(m, data)
         J = self.jac.copy()
         force = np.array(data.qfrc_smooth) - R @ data.qvel
-        if self.external is not None:  # its force at its body offset from the reference point (the root's origin)
-            Q = np.asarray(data.xmat[self.root]).reshape(3, 3)
-            point = data.xpos[self.root] + Q @ np.asarray(self.external.offset, dtype=float)
-            push = np.asarray(self.external.force, dtype=float)
-            mujoco.mj_applyFT(m, data, push, np.zeros(3), point, self.root, force)
+        if self.external is not None:
+            self.push(m, data, force)
         if self.kT > 0:
             w = self.rng.standard_normal(disk.shape[0])
             force += math.sqrt(2.0 * self.kT / m.opt.timestep) * (J.T @ (np.linalg.cholesky(disk) @ w))
@@ -138,18 +136,8 @@ class Overdamped(Langevin):
         return self.kT * out
 
 
-def _servo_damping(m: mujoco.MjModel) -> np.ndarray:
-    """(nv,) the damping the servos and the joints put on each velocity: kv gear^2 of each position
-    servo (biasprm = (0, -kp, -kv)) on its joint's dof, plus the dofs' own damping."""
-    out = np.array(m.dof_damping, dtype=float)
-    for i in range(m.nu):
-        if m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT:
-            dof = int(m.jnt_dofadr[m.actuator_trnid[i, 0]])
-            out[dof] += -m.actuator_biasprm[i, 2] * m.actuator_gear[i, 0] ** 2
-    return out
-
-
-def needs(fluid: FluidModel, swimmer: Swimmer) -> bool:
-    """Whether a thermal MuJoCo run of this fluid needs the overdamped step (the pose-dependent mobility
-    near walls) rather than thermal.Langevin."""
-    return not brownian.Dynamics(swimmer, fluid).shape_only
+def needs(fluid: FluidModel, swimmer: Swimmer, thermal) -> bool:
+    """Whether a MuJoCo run with this thermal setting (brownian.Thermal or None) needs the overdamped step
+    rather than thermal.Langevin: thermal noise where the fluid's mobility depends on the pose (near
+    walls)."""
+    return thermal is not None and thermal.kT > 0 and not brownian.Dynamics(swimmer, fluid).shape_only

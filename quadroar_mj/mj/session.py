@@ -39,7 +39,7 @@ class Session:
         regime = settings.Regime(steps_per_period=round(steps * probe.period / piece), extrapolate=False, tolerance=0.0)
         bounded = scene is not None and scene.has_walls
         # thermal noise near walls: the overdamped step, which drags the disks itself (mj.overdamped)
-        near = thermal is not None and thermal.kT > 0 and overdamped.needs(fluid, sw)
+        near = overdamped.needs(fluid, sw, thermal)
         path = "none" if near else "plugin" if type(fluid).runs_natively(bounded) else "callback"
         self.prepared = prepare(
             sw, probe, np.array([0.0, piece]), regime=regime, fluid=fluid, drag=path, scene=scene if bounded else None

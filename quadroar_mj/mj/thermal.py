@@ -24,11 +24,10 @@ import math
 import mujoco
 import numpy as np
 
-from .. import brownian, jit, lie
+from .. import brownian, jit
 from ..fluids import FluidModel
 from ..swimmer import Swimmer
 from . import build, drag
-from .stepper import pose_and_shape
 
 #: Why Langevin refuses thermal noise near walls (module docstring).
 NEAR_WALLS = (
@@ -38,7 +37,8 @@ NEAR_WALLS = (
 
 
 class Langevin:
-    """The per-step forces of a thermal MuJoCo run (xfrc_applied, set by ``apply`` before each mj_step)."""
+    """The per-step forces of a thermal MuJoCo run (xfrc_applied: the noise; qfrc_applied: the external force;
+    set by ``apply`` before each mj_step)."""
 
     def __init__(
         self,
@@ -72,19 +72,22 @@ class Langevin:
         """Set the step's forces at the current state (its kinematics computed here)."""
         mujoco.mj_kinematics(m, data)
         data.xfrc_applied[:] = 0.0
+        data.qfrc_applied[:] = 0.0
         if self.kT > 0:
             self._noise(m, data, self.rng.standard_normal(6 * len(self.disks.names)))
             if self.rods is not None:
                 self._rod_noise(m, data, self.rng.standard_normal((len(self.rods.names), 6)))
         if self.external is not None:
-            self._external(m, data)
+            mujoco.mj_comPos(m, data)  # the Jacobian mj_applyFT takes
+            self.push(m, data, data.qfrc_applied)
 
-    def _external(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
-        """The constant external force at its body offset, added to xfrc_applied (data's kinematics)."""
-        x, q, _ = (row[0] for row in pose_and_shape(self.built, np.asarray(data.qpos)[None]))
+    def push(self, m: mujoco.MjModel, data: mujoco.MjData, target: np.ndarray) -> None:
+        """Add the constant external force, at its body offset from the reference point (the root body's
+        origin), to the generalised force ``target`` (data's kinematics and com positions computed)."""
         Q = np.asarray(data.xmat[self.root]).reshape(3, 3)  # the frame's attitude
-        body = self.external.wrench(lie.quat_to_matrix(q))
-        self._add(data, np.array([self.root]), x[None], (Q @ body[:3])[None], (Q @ body[3:])[None])
+        point = data.xpos[self.root] + Q @ np.asarray(self.external.offset, dtype=float)
+        force = np.asarray(self.external.force, dtype=float)
+        mujoco.mj_applyFT(m, data, force, np.zeros(3), point, self.root, target)
 
     def _noise(self, m, data, w) -> None:
         """Random wrenches with covariance 2 kT R / dt on the disks."""
