@@ -6,6 +6,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -339,30 +340,113 @@ def test_ctrl_c_leaves_no_output(tmp_path, delay):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
 
 
+def _signal_after_imports(cmd, signum, count, stall=3.0):
+    """Run cmd under ``python -X importtime``, which reports each import on stderr as it completes, and send
+    signum once `count` imports have completed after the command line's own first one (the handlers of
+    __main__ are in place by then), or after `stall` seconds without an import. The signal lands at a given
+    point of the import phase, however fast the machine is; a fixed delay landed in Python's own start-up
+    (before any project code: a KeyboardInterrupt in site.py) when the machine was busy."""
+    proc = subprocess.Popen(
+        [sys.executable, "-X", "importtime", *cmd], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(proc.stderr), daemon=True)
+    reader.start()
+    seen, last, armed, after = 0, time.monotonic(), None, 0
+    while proc.poll() is None:
+        if len(lines) > seen:
+            seen, last = len(lines), time.monotonic()
+            if armed is None:
+                # the line of `import signal` in __main__: the next import is the command line's first
+                armed = next((i for i, line in enumerate(lines) if line.rstrip().endswith("| signal")), None)
+            after = seen - armed - 1 if armed is not None else 0
+        if after >= count or (armed is not None and time.monotonic() - last > stall):
+            break
+        time.sleep(0.002)
+    proc.send_signal(signum)
+    proc.wait(timeout=60)
+    reader.join(timeout=10)
+    err = "".join(line for line in lines if not line.startswith("import time:"))
+    return proc.returncode, after, err.strip()
+
+
 def test_a_signal_anywhere_in_the_import_phase_is_honoured(tmp_path):
     """A Ctrl-C or SIGTERM while numpy, numba and mujoco import used to land, now and then, inside a ctypes
     callback (swallowed: the run went on to exit 0) or a C module's start (death by SIGINT, -2). __main__
-    now notes it and the command line handles it first: every delay gives the documented status."""
+    now notes it and the command line handles it first: at every point of the import phase (the ~800
+    imports after __main__'s handlers, counted as they complete, and the run once they stall) the signal
+    gives the documented status."""
     long = variant("duration.periods", 1_000_000)
     long["output"]["samples_per_period"] = 1
     scn = write(tmp_path, long)
+    cmd = ["-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")]
     outcomes = []
-    for k, delay in enumerate(np.linspace(0.1, 0.9, 9)):
+    points = [1, 40, 120, 200, 300, 400, 500, 650]
+    for k, count in enumerate([*points, 10_000]):
         signum = signal.SIGINT if k % 2 == 0 else signal.SIGTERM
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        time.sleep(delay)
-        proc.send_signal(signum)
-        _, err = proc.communicate(timeout=60)
-        outcomes.append((round(delay, 2), proc.returncode, err.strip()))
+        outcomes.append(_signal_after_imports(cmd, signum, count))
     expected = [130 if k % 2 == 0 else 143 for k in range(9)]
-    assert [o[1] for o in outcomes] == expected, outcomes
+    assert [o[0] for o in outcomes] == expected, outcomes
     assert all("no output written" in o[2] and "Traceback" not in o[2] for o in outcomes), outcomes
+    # each signal came at (or, lines arriving in batches, just after) its point; the last after every import
+    assert all(c <= o[1] < c + 100 for c, o in zip(points, outcomes[:-1], strict=True)), outcomes
+    assert outcomes[-2][1] < outcomes[-1][1] < 10_000, outcomes
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
+
+
+def test_a_signal_stops_the_wait_for_a_worker_that_cannot_be_interrupted():
+    """Interrupt.waiting: the run's worker stuck where no signal handler can run (as a compile is, seconds
+    in LLVM), the waiting thread raises at the signal, the worker still busy; the worker's own errors come
+    through as they are."""
+    from quadroar_mj.cli.signals import Interrupt
+
+    release, started = threading.Event(), threading.Event()
+
+    def stuck():
+        started.set()
+        release.wait(60)
+        return "done"
+
+    previous = signal.signal(signal.SIGINT, Interrupt.handler)
+    Interrupt.reset()
+    try:
+        timer = threading.Timer(0.2, lambda: started.wait(10) and os.kill(os.getpid(), signal.SIGINT))
+        timer.start()
+        with pytest.raises(KeyboardInterrupt):
+            Interrupt.waiting(stuck)
+        assert not release.is_set() and started.is_set()  # the worker had not finished: the wait was stopped
+        release.set()
+        Interrupt.reset()
+        assert Interrupt.waiting(stuck) == "done"
+        with pytest.raises(ZeroDivisionError):
+            Interrupt.waiting(lambda: 1 / 0)
+    finally:
+        release.set()
+        signal.signal(signal.SIGINT, previous)
+        Interrupt.reset()
+
+
+@pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_while_the_kernels_compile_is_honoured(tmp_path, signum, status):
+    """Issue 30: on a fresh install (an empty kernel cache, here NUMBA_CACHE_DIR) the first run compiles for
+    seconds, most of it in LLVM, where no signal handler runs: a Ctrl-C waited for the compile to end (9 s).
+    The run is on a worker thread now, so the signal ends the command while the compile goes on (the
+    mechanism: the test above): the documented status, one line, no output, no traceback from the compile
+    that the process abandons."""
+    long = variant("duration.periods", 1_000_000)
+    long["output"]["samples_per_period"] = 1
+    scn = write(tmp_path, long)
+    cache = tmp_path / "kernels"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    cmd = [sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    first = proc.stderr.readline()  # the warm-up says it compiles once it has for a second
+    assert "compiling the kernels" in first, first
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, first + err
+    assert err.strip().endswith("no output written") and "Traceback" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kernels", "s.yaml"]
 
 
 @pytest.mark.parametrize(

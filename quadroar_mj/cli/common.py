@@ -120,10 +120,12 @@ class Reporter:
 
 
 def simulate(scn: scenario.Scenario, backend: str, reporter: Reporter, *, t: np.ndarray | None = None) -> Trajectory:
-    """runner.run with the reporter's progress bar and log lines; a failed run is a CommandError."""
+    """runner.run with the reporter's progress bar and log lines; a failed run is a CommandError. It runs
+    on a worker thread (Interrupt.waiting), so that a signal stops it at once, while it compiles too."""
     with reporter.progress(f"{backend} {Path(scn.source).name if scn.source else ''}".strip()) as update:
         try:
-            return runner.run(scn, backend, t=t, progress=update, log=None if reporter.quiet else reporter.log)
+            log = None if reporter.quiet else reporter.log
+            return Interrupt.waiting(runner.run, scn, backend, t=t, progress=update, log=log)
         except runner.RunError as err:
             raise CommandError(str(err)) from None
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import threading
 
 
 class Terminated(BaseException):
@@ -55,6 +56,31 @@ class Interrupt:
     def reraise(cls):
         """The interrupt that was asked for, raised (again: it may be unwinding already)."""
         cls.raise_now(cls.signum)
+
+    @classmethod
+    def waiting(cls, fn, *args, poll: float = 0.05, **kwargs):
+        """fn(*args, **kwargs) on a worker thread while this one waits for it, turning a signal into
+        KeyboardInterrupt or Terminated within `poll` seconds. A run's first work is compiling kernels
+        (numba's passes, then seconds of LLVM in C with no progress update: 9 s to honour a Ctrl-C on a
+        fresh install); while it compiles there is no safe point in the thread that compiles, but the
+        waiting thread is one. The worker is a daemon: an interrupted command returns its exit status while
+        the worker's compile is abandoned with the process. fn's own exceptions are raised here."""
+        out: dict = {}
+
+        def work():
+            try:
+                out["value"] = fn(*args, **kwargs)
+            except BaseException as err:  # noqa: BLE001 (raised again on the waiting thread)
+                out["error"] = err
+
+        worker = threading.Thread(target=work, name="quadroar-run", daemon=True)
+        worker.start()
+        while worker.is_alive():
+            worker.join(poll)
+            cls.check()
+        if "error" in out:
+            raise out["error"]
+        return out["value"]
 
     @classmethod
     def raise_now(cls, signum):
