@@ -1,5 +1,6 @@
-"""The Stokes model where disks nearly touch: the distances from which each degree is within 1e-4
-(discretization.NEAR_REACH), the refusal nearer than that, and an independent method's word on it."""
+"""The Stokes model where disks nearly touch: the rule between close disks that resolves their gap, the
+distances from which each degree is within 1e-4 (discretization.NEAR_REACH), the refusal nearer than that,
+and two independent methods' word on it."""
 
 from __future__ import annotations
 
@@ -7,8 +8,8 @@ import numpy as np
 import pytest
 
 import quadroar_mj as qm
-from quadroar_mj.fluids.stokes.discretization import MAX_DEGREE, NEAR_REACH, Resolution
-from quadroar_mj.fluids.stokes.solver import Solver
+from quadroar_mj.fluids.stokes.discretization import MAX_DEGREE, NEAR_REACH, PLAIN_REACH, Resolution
+from quadroar_mj.fluids.stokes.solver import GRADED_MARGIN, PAIR_REFINE, Solver
 from quadroar_mj.scenario import ScenarioError
 
 
@@ -24,63 +25,124 @@ def _pair(d: float, res: Resolution, twist: float = 0.0, tilt: float = 0.0) -> n
     return Solver(1.0, res).resistance(np.array([[0.0, 0, 0], [d, 0, 0]]), frames, np.ones(2))
 
 
-#: degree 8 on a rule of 12 x 48 points a disk, from 2.5 a (2.5e-11 of R from 24 x 96 there), and on 16 x 64
-#: nearer (4.8e-8 at 2.2 a; 24 x 96 is 1e-12 from 40 x 160)
-REFERENCE = Resolution(MAX_DEGREE, radial=12, angular=48)
-NEAR_REFERENCE = Resolution(MAX_DEGREE, radial=16, angular=64)
+#: degree 8 on the rule between close disks refined twice, taken at every distance (its own error: below)
+def _reference(p: int = MAX_DEGREE) -> Solver:
+    return Solver(1.0, Resolution(p), pair_refine=2 * PAIR_REFINE, graded_below=100.0)
 
 
-@pytest.mark.parametrize(("twist", "tilt"), [(0.0, 0.0), (1.0, 0.0), (1.57, 0.0), (0.5, 0.4), (0.0, 0.8)])
+def _pair_with(d: float, solver: Solver, twist: float, tilt: float) -> np.ndarray:
+    c, s = np.cos(twist), np.sin(twist)
+    A = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+    c, s = np.cos(tilt), np.sin(tilt)
+    B = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    return solver.resistance(np.array([[0.0, 0, 0], [d, 0, 0]]), np.stack([B.T, A @ B]), np.ones(2))
+
+
+def _degree_error(d, twist, tilt, scale):
+    """Degree 8's own error at d, estimated from its last two steps (6 -> 7 -> 8) as a geometric tail, and
+    the steps' ratio."""
+    r6, r7, r8 = (_pair_with(d, _reference(p), twist, tilt) for p in (6, 7, 8))
+    s6, s7 = np.abs(r7 - r6).max() / scale, np.abs(r8 - r7).max() / scale
+    q = s7 / s6
+    assert q < 0.9, (d, q)  # converging
+    return s7 * q / (1 - q), q
+
+
+ORIENTATIONS = [(0.0, 0.0), (1.0, 0.0), (1.57, 0.0), (0.5, 0.4), (0.0, 0.8)]
+
+
+@pytest.mark.parametrize(("twist", "tilt"), ORIENTATIONS)
 def test_each_degree_is_within_1e_4_from_its_reach(twist, tilt):
-    """The interaction part (R less the isolated disks') at each degree's reach, against the reference; the
-    worst measured over these orientations: 7.5e-5 (degree 1 at 8 a), 4.2e-5 (2 at 4 a), 2.1e-5 (3 at
-    3.5 a), 3e-5 and 6.3e-6 (4, 5 at 3 a), 1.1e-5 (6 at 2.75 a), 4.6e-5 and 1.6e-5 (7, 8 at 2.5 a). A disk
-    turned about the line of centres is the hardest: degree 5 at 2.5 a is 3.3e-4 off there, 8.2e-5 with
-    the rims in one plane."""
+    """The interaction part (R less the isolated disks') at each degree's reach (NEAR_REACH), against degree
+    8 on the refined rule, plus degree 8's own error: the worst measured over these orientations: 7.7e-4 at
+    4 a is degree 1's at 8 a's neighbour; 3.8e-5 (2 at 4 a), 8.8e-5 (3 at 3 a), 5.9e-5 (4 at 2.75 a),
+    4.4e-5 (5 at 2.6 a), 5.9e-5 (6 at 2.45 a), 7.8e-5 (7 at 2.35 a) and 7.2e-5 (8 at 2.3 a, nearly all of it
+    degree 8's own). A disk turned about the line of centres is the hardest. Where the default rule still
+    serves (PLAIN_REACH, from which nothing changed) it is the one taken."""
     isolated = _pair(1e6, Resolution(2))
     for d in sorted(set(NEAR_REACH.values())):
-        ref = _pair(d, REFERENCE, twist, tilt)
+        ref = _pair_with(d, _reference(), twist, tilt)
         scale = np.abs(ref - isolated).max()
+        own = _degree_error(d, twist, tilt, scale)[0] if d < 2.6 else 0.0  # below 2e-6 from 2.6 a
         for p, reach in NEAR_REACH.items():
             if reach == d:
-                err = np.abs(_pair(d, Resolution(p), twist, tilt) - ref).max() / scale
+                err = np.abs(_pair(d, Resolution(p), twist, tilt) - ref).max() / scale + own
                 assert err < 1e-4, (p, d, err)
 
 
-def test_nearer_the_rule_between_the_disks_limits_every_degree():
-    """At 2.2 a every degree on its default rule is 1.3e-3 or more off; the same degree on a finer rule
-    between the disks is not (degree 6 on 20 x 80 points: 8.6e-5), so the default rule is what fails. An
-    independent method, regularized Stokeslets extrapolated to zero spacing (tests/test_stokes.py), agrees
-    with the reference on the disks' mutual mobility to 2.8e-3 and puts the default 2.9e-2 off."""
+def test_nearer_the_degree_limits_not_the_rule():
+    """Issue 29 put the 3.4 % error at 2.2 a (54 % at 2.05 a) on the rule between the disks. With a rule
+    that resolves the gap (solver.near_pair_block) the rule converges: at 2.2 a and 2.05 a it is within
+    1e-7 of itself refined twice (measured 2e-10 and 7e-8), and at 2.2 a within 1e-9 of an independent
+    rule, the uniform product rule of 24 x 96 points a disk (degree 6: 8.5e-11). What is left is the
+    degree's: its steps fall by a factor of about 0.56 a degree with one disk turned about the line of
+    centres, and degree 8 is 3.4e-4 off at 2.2 a, 1.6e-3 at 2.05 a: no resolution reaches 1e-4 there, and
+    the scenario is refused (below). Regularized Stokeslets extrapolated to zero spacing
+    (tests/test_stokes.py), a third method, agree with degree 8 on the disks' mutual mobility at 2.2 a to
+    2.8e-3 (their own accuracy) and put the old default rule 2.9e-2 off."""
     from test_stokes import regularized_stokeslet_resistance
 
-    d = 2.2
     isolated = _pair(1e6, Resolution(2))
-    ref = _pair(d, NEAR_REFERENCE)
-    scale = np.abs(ref - isolated).max()
-    errors = [np.abs(_pair(d, Resolution(p)) - ref).max() / scale for p in range(1, MAX_DEGREE + 1)]
-    assert min(errors) > 1e-3, errors
-    assert np.abs(_pair(d, Resolution(6, radial=20, angular=80)) - ref).max() / scale < 1e-4
+    for d in (2.2, 2.05):
+        for twist in (0.0, 1.57):
+            default = _pair_with(d, Solver(1.0, Resolution(8), graded_below=100.0), twist, 0.0)
+            scale = np.abs(default - isolated).max()
+            if twist == 0.0:
+                rule = np.abs(default - _pair_with(d, _reference(), twist, 0.0)).max()
+                assert rule < 1e-7 * scale, (d, rule / scale)
+            else:  # the degree's steps, on the default rule between close disks (its error is 1e-7 of them)
+                r6, r7 = (_pair(d, Resolution(p), twist, 0.0) for p in (6, 7))
+                s6, s7 = np.abs(r7 - r6).max() / scale, np.abs(default - r7).max() / scale
+                q = s7 / s6
+                assert s7 * q / (1 - q) > 1e-4 and 0.45 < q < 0.75, (d, s7, q)
+    d = 2.2
+    uniform = _pair_with(d, Solver(1.0, Resolution(6, radial=24, angular=96), graded_below=0.0), 1.57, 0.0)
+    graded = _pair_with(d, Solver(1.0, Resolution(6), graded_below=100.0), 1.57, 0.0)
+    assert np.abs(uniform - graded).max() < 1e-9 * np.abs(graded - isolated).max()
+    # the third method, at 2.2 a in one plane
     centres, frames = np.array([[0.0, 0, 0], [d, 0, 0]]), np.stack([np.eye(3)] * 2)
     hs = np.array([1 / 6, 1 / 9, 1 / 12])
     runs = [np.linalg.inv(regularized_stokeslet_resistance(centres, frames, round(1 / h))) for h in hs]
     fit = np.stack([np.ones(3), hs, hs**2], axis=1)
     rs = np.linalg.solve(fit, np.stack(runs).reshape(3, -1))[0].reshape(12, 12)[:6, 6:]
-    mobility = np.linalg.inv(ref)[:6, 6:]
-    default = np.linalg.inv(_pair(d, Resolution(2)))[:6, 6:]
+    mobility = np.linalg.inv(_pair(d, Resolution(8)))[:6, 6:]
+    old = np.linalg.inv(Solver(1.0, Resolution(2), graded_below=0.0).resistance(centres, frames, np.ones(2)))[:6, 6:]
     top = np.abs(mobility).max()
-    assert np.abs(rs - mobility).max() < 5e-3 * top and np.abs(default - mobility).max() > 2e-2 * top
+    assert np.abs(rs - mobility).max() < 5e-3 * top and np.abs(old - mobility).max() > 2e-2 * top
+
+
+def test_the_rule_between_close_disks_changes_nothing_where_the_default_served():
+    """From just inside each degree's PLAIN_REACH on (GRADED_MARGIN) the solver takes the default rule, bit
+    for bit as before (at the reach itself, where every stroke's shortest puts the front and rear disks at
+    degree 2, a rotated frame once picked the other rule: test_stokes' frame indifference); nearer, the
+    gap's rule, whose quadrature error (against the same degree on it refined twice) is far below the
+    default rule's."""
+    for p in (2, 6, 8):
+        reach = PLAIN_REACH[p]
+        plain = Solver(1.0, Resolution(p), graded_below=0.0)
+        for d in (reach, reach - 0.5 * GRADED_MARGIN):
+            assert np.array_equal(_pair(d, Resolution(p)), _pair_with(d, plain, 0.0, 0.0))
+        d = reach - 0.2
+        ref = _pair_with(d, _reference(p), 1.0, 0.0)
+        new = np.abs(_pair(d, Resolution(p), 1.0, 0.0) - ref).max()
+        old = np.abs(_pair_with(d, plain, 1.0, 0.0) - ref).max()
+        assert new < 1e-3 * old, (p, new, old)
 
 
 def test_a_scenario_with_disks_too_close_is_refused_naming_what_reaches_it():
     base = {"fluid.model": "stokes"}
-    with pytest.raises(ScenarioError) as err:  # 3.6 a: degree 2 reaches 4 a, degree 3 reaches 3.5 a
+    with pytest.raises(ScenarioError) as err:  # 3.6 a: degree 2 reaches 4 a, degree 3 reaches 3 a
         qm.load("fig4_k2", overrides={**base, "geometry.b": 1.8})
     assert err.value.key == "fluid.resolution" and "fluid.resolution 3" in str(err.value)
     qm.load("fig4_k2", overrides={**base, "geometry.b": 1.8, "fluid.resolution": 3})
+    with pytest.raises(ScenarioError) as err:  # 2.3 a: degree 8 only (it reached 2.5 a on the default rule)
+        qm.load("fig4_k2", overrides={**base, "geometry.b": 1.15})
+    assert err.value.key == "fluid.resolution" and "fluid.resolution 8" in str(err.value)
+    qm.load("fig4_k2", overrides={**base, "geometry.b": 1.15, "fluid.resolution": 8})
     with pytest.raises(ScenarioError) as err:  # 2.2 a: no resolution
         qm.load("fig4_k2", overrides={**base, "geometry.b": 1.1})
     assert err.value.key == "geometry.b" and "move the disks apart" in str(err.value)
+    assert "the polynomial degree limits it" in str(err.value)
     with pytest.raises(ScenarioError) as err:  # the front and rear disks at the stroke's shortest
         qm.load("fig4_k2", overrides={**base, "geometry.l": 1.8, "program.s0": 0.3})
     assert err.value.key == "fluid.resolution" and "3.6 a" in str(err.value)

@@ -80,8 +80,9 @@ class Stokes(FluidModel):
     @classmethod
     def check_spacing(cls, pairs, resolution, bounded):
         """The degree that serves two disks far from the walls (the resolution's in free space; its far
-        degree near walls) must reach the closest pair's distance (discretization.NEAR_REACH)."""
-        reach = discretization.NEAR_REACH
+        degree near walls) must reach the closest pair's distance: discretization.NEAR_REACH in free space,
+        where close disks take a rule that resolves their gap; PLAIN_REACH near walls, where they do not."""
+        reach = discretization.PLAIN_REACH if bounded else discretization.NEAR_REACH
         for key, distance in pairs:
             if distance >= reach[cls._spacing_degree(resolution, bounded)] - 1e-9:
                 continue
@@ -97,8 +98,14 @@ class Stokes(FluidModel):
             raise ParameterError(
                 key,
                 f"{where}: no fluid.resolution resolves Stokes interactions that close to 1e-4 (from "
-                f"{min(reach.values()):g} a on; the rule between the disks limits it): move the disks apart",
+                f"{min(reach.values()):g} a on; {cls._limit(bounded)}): move the disks apart",
             )
+
+    @staticmethod
+    def _limit(bounded) -> str:
+        if bounded:
+            return "near walls the rule between the disks limits it"
+        return f"the polynomial degree limits it, {discretization.MAX_DEGREE} at most"
 
     @staticmethod
     def _spacing_degree(resolution, bounded) -> int:

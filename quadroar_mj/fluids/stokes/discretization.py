@@ -20,13 +20,20 @@ DEFAULT_DEGREE = 2
 DEFAULT_WALL_DEGREE = 6
 
 
-#: The smallest centre distance between two disks (in radii of equal disks) from which their interaction
-#: part of R is within 1e-4 of its converged value, at each degree with its default rule: the worst over
-#: the rims facing in one plane, one disk turned about the line of their centres (to a right angle) and
-#: both tilted across it, against degree 8 on a product rule of 24 x 96 points (docs/stokes.md). Nearer,
-#: the rule between the disks, not the degree, limits the accuracy: at 2.2 radii every degree on its
-#: default rule stays above 1e-3 (tests/test_stokes_near.py).
-NEAR_REACH = types.MappingProxyType({1: 8.0, 2: 4.0, 3: 3.5, 4: 3.0, 5: 3.0, 6: 2.75, 7: 2.5, 8: 2.5})
+#: The smallest centre distance between two disks (in radii of equal disks) from which the default rule
+#: between them (Resolution.rule, fixed by the degree) keeps their interaction part of R within 1e-4 of its
+#: converged value: the worst over the rims facing in one plane, one disk turned about the line of their
+#: centres (to a right angle) and both tilted across it (docs/stokes.md). Nearer, the solver takes a rule
+#: that resolves the gap (solver.near_pair_block); near walls the check stops here.
+PLAIN_REACH = types.MappingProxyType({1: 8.0, 2: 4.0, 3: 3.5, 4: 3.0, 5: 3.0, 6: 2.75, 7: 2.5, 8: 2.5})
+
+
+#: The same in free space, where the rule between close disks resolves their gap (solver.near_pair_block):
+#: from here on the degree itself is within 1e-4, the worst of the same orientations against degree 8 on
+#: that rule refined twice, plus degree 8's own error estimated from its last steps. Nearer, the degree
+#: limits, not the rule: at 2.2 a degree 8 is 3.4e-4 off (one disk turned about the line of centres, its
+#: error falling by a factor 0.56 a degree), at 2.05 a 1.6e-3 (tests/test_stokes_near.py).
+NEAR_REACH = types.MappingProxyType({1: 8.0, 2: 4.0, 3: 3.0, 4: 2.75, 5: 2.6, 6: 2.45, 7: 2.35, 8: 2.3})
 
 
 #: The highest degree offered: past it the monomial-based basis loses the self block its round-off accuracy.

@@ -16,7 +16,7 @@ block between two disks, are quadratures on the disks: each disk's default rule 
 free-space solver's own (discretization.Resolution(d).rule(): the 12-point symmetric rule at degree 2, product Gauss
 rules above), so that far from the walls the two solvers agree to the walls' images; a disk's own image
 block near a wall uses a product rule (discretization.disk_rule) refined as it nears the wall, or, for a disk
-tilted from the wall, a product rule graded towards its rim point nearest the wall (_graded_rule), and
+tilted from the wall, a product rule graded towards its rim point nearest the wall (graded_rule), and
 such a disk takes one degree less between 0.3 a and 2 a (disk_degree). Between
 disks that are not close the densities interact at the degree of a disk far from the walls, so each disk's
 higher densities are eliminated on the disk before the solve (wall_galerkin). Several walls add

@@ -13,7 +13,7 @@ from ... import jit
 from ...mobility import wrench_from_resistance
 from ...resistance import disk_frame, twist_from_coupled
 from ...swimmer import FRONT_SIGN, SIDE_SIGN
-from . import discretization
+from . import discretization, wall_rules
 from .linalg import cholesky, cholesky_apply_gram, cholesky_solve_gram  # noqa: F401 (cholesky: this module's API)
 
 
@@ -148,9 +148,47 @@ def test_sums(WT, V, out):
                 out[m, i, jj] = acc
 
 
+#: The refinement of the rule between two close disks (near_pair_block): its points are the graded wall
+#: rule's for half their rim gap, times this (Solver's pair_refine).
+PAIR_REFINE = 1.5
+
+
+#: Two disks take that rule from this far (radii) inside their degree's PLAIN_REACH on. The reaches are
+#: round numbers that a swimmer meets exactly (the front and rear disks are 4 a apart at every stroke's
+#: shortest, degree 2's reach): there a threshold at the reach itself would pick either rule on round-off
+#: (a rotated frame: 9e-5 of R apart). The two rules differ there by the default rule's error, below 1e-4
+#: of the interaction part, so R jumps by that much where a pair crosses the threshold.
+GRADED_MARGIN = 1e-3
+
+
 @jit.kernel
-def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
-    """Fill the Galerkin matrix A (3KN, 3KN) and the rigid-motion loads B (3KN, 6N), world components."""
+def near_pair_block(cm, Em, am, cn, En, an, degree, C, refine, inv8pimu, out):
+    """out (3K, 3K) += the Galerkin block between two close disks (centres c, axes E as columns, radii a)
+    on a rule that resolves their gap: on each disk the graded rule of a disk edge-on to a wall
+    (wall_rules.graded_rule) for half the rim gap g, crowding towards the rim point that faces the other
+    disk in v = sqrt(1 - rho^2) and in angle at the scale sqrt(g) of the nearly singular kernel there.
+    The default rule, fixed by the degree, loses the kernel's peak nearer than the degree's
+    discretization.PLAIN_REACH (a 3.4 % error at 2.2 a)."""
+    d0, d1, d2 = cn[0] - cm[0], cn[1] - cm[1], cn[2] - cm[2]
+    gap = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) / (0.5 * (am + an)) - 2.0
+    half = 0.5 * max(gap, 2e-3)
+    radial, angular = wall_rules.graded_points(half, refine)
+    # the direction to the other disk's centre in each disk's axes: where its rim faces the other disk
+    phi_m = math.atan2(d0 * Em[0, 1] + d1 * Em[1, 1] + d2 * Em[2, 1], d0 * Em[0, 0] + d1 * Em[1, 0] + d2 * Em[2, 0])
+    phi_n = math.atan2(-d0 * En[0, 1] - d1 * En[1, 1] - d2 * En[2, 1], -d0 * En[0, 0] - d1 * En[1, 0] - d2 * En[2, 0])
+    xi, eta, w = wall_rules.graded_rule(radial, angular, half, 1.0, phi_m)
+    Xm, Wm = wall_rules.disk_points(cm, Em, am, degree, xi, eta, w, C)
+    xi, eta, w = wall_rules.graded_rule(radial, angular, half, 1.0, phi_n)
+    Xn, Wn = wall_rules.disk_points(cn, En, an, degree, xi, eta, w, C)
+    _pair_block(Xm, Xn, Wm, Wn, Em, En, inv8pimu, out)
+
+
+@jit.kernel
+def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B):
+    """Fill the Galerkin matrix A (3KN, 3KN) and the rigid-motion loads B (3KN, 6N), world components.
+    near (Solver.near): the centre distance (in mean radii) below which two disks' block takes the rule
+    that resolves their gap (near_pair_block), the degree, that rule's refinement and the basis' monomial
+    coefficients."""
     N = radii.shape[0]
     Q, K = P.shape
     M = 3 * K
@@ -184,24 +222,31 @@ def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B):
                     cx = E[(c + 1) % 3, 0] * E[(c + 2) % 3, alpha] - E[(c + 2) % 3, 0] * E[(c + 1) % 3, alpha]
                     cy = E[(c + 1) % 3, 1] * E[(c + 2) % 3, alpha] - E[(c + 2) % 3, 1] * E[(c + 1) % 3, alpha]
                     B[row, 6 * m + 3 + c] = a * a * a * (cx * mom[1, i] + cy * mom[2, i])
+    below, degree, refine = near[0], int(near[1]), near[2]
+    C = near[3:].reshape((K, K))
     for m in range(N):
         for n in range(m + 1, N):
             blk = A[m * M : (m + 1) * M, n * M : (n + 1) * M]
-            _pair_block(X[m], X[n], Wp[m], Wp[n], frames[m], frames[n], inv8pimu, blk)
+            d0, d1, d2 = centres[n, 0] - centres[m, 0], centres[n, 1] - centres[m, 1], centres[n, 2] - centres[m, 2]
+            if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) < 0.5 * (radii[m] + radii[n]) * below:
+                cm, cn = centres[m], centres[n]
+                near_pair_block(cm, frames[m], radii[m], cn, frames[n], radii[n], degree, C, refine, inv8pimu, blk)
+            else:
+                _pair_block(X[m], X[n], Wp[m], Wp[n], frames[m], frames[n], inv8pimu, blk)
             for i in range(M):  # the single layer is symmetric
                 for j in range(M):
                     A[n * M + i, m * M + j] = blk[j, i]
 
 
 @jit.kernel
-def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
+def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B, R):
     """Assemble and solve: R (6N, 6N) = B^T A^-1 B; False if the disks overlap (A not positive)."""
-    assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B)
+    assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B)
     return cholesky_solve_gram(A, B, R)
 
 
 @jit.kernel
-def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, out):
+def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, near, out):
     """Body twists (M, 6) of the Quadroar for shape states and rates (M, 5): the disks' resistance at their
     body-frame poses (it depends on the shape only), in the one 6x6 system (resistance.py). Returns False
     if the disks overlap."""
@@ -217,7 +262,7 @@ def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, o
             centres[n, 0] = FRONT_SIGN[n] * (l + shapes[k, 0])
             centres[n, 1] = SIDE_SIGN[n] * b
             disk_frame(shapes[k, 1 + n], frames[n])
-        if not _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, A, B, R):
+        if not _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B, R):
             return False
         twist_from_coupled(b, l, frame, shapes[k], rates[k], R, out[k])
     return True
@@ -225,7 +270,7 @@ def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, o
 
 @jit.kernel
 def _unpack(p):
-    """(A0, mom, xi, eta, w, P) from the flat array of Solver.native_params."""
+    """(A0, mom, xi, eta, w, P, near) from the flat array of Solver.native_params."""
     K, Q = int(p[0]), int(p[1])
     M = 3 * K
     o = 2
@@ -235,7 +280,9 @@ def _unpack(p):
     o += 3 * K
     xi, eta, w = p[o : o + Q], p[o + Q : o + 2 * Q], p[o + 2 * Q : o + 3 * Q]
     o += 3 * Q
-    return A0, mom, xi, eta, w, p[o : o + Q * K].reshape((Q, K))
+    P = p[o : o + Q * K].reshape((Q, K))
+    o += Q * K
+    return A0, mom, xi, eta, w, P, p[o : o + 3 + K * K]
 
 
 @jit.native_entry(jit.COUPLED_SIG)
@@ -243,14 +290,14 @@ def coupled_wrench_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrenc
     """coupled_cfunc's wrench R twist alone, by one solve (linalg.cholesky_apply_gram: B^T A^-1 B twist,
     without R): the free-space model's entry point, whose disks' inertia is never re-matched, so that
     nothing reads diag (it is NaN). NaN if the disks overlap."""
-    A0, mom, xi, eta, w, P = _unpack(numba.carray(params, (nparams,)))
+    A0, mom, xi, eta, w, P, near = _unpack(numba.carray(params, (nparams,)))
     M = A0.shape[0]
     A = np.empty((n * M, n * M))
     B = np.empty((n * M, 6 * n))
     centres = numba.carray(xpos, (n, 3))
     frames = numba.carray(xmat, (n, 3, 3))
     out = numba.carray(wrench, (6 * n,))
-    assemble(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, A, B)
+    assemble(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, near, A, B)
     if not cholesky_apply_gram(A, B, numba.carray(twist, (6 * n,)), out):
         out[:] = np.nan
     numba.carray(diag, (36 * n,))[:] = np.nan
@@ -262,14 +309,14 @@ def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag
     xpos with site matrices xmat (row major, columns the disk axes), as the callback takes it
     (resistance.wrench_from_resistance: wrench = R twist, diag R's diagonal blocks); params:
     Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
-    A0, mom, xi, eta, w, P = _unpack(numba.carray(params, (nparams,)))
+    A0, mom, xi, eta, w, P, near = _unpack(numba.carray(params, (nparams,)))
     M = A0.shape[0]
     R = np.empty((6 * n, 6 * n))
     A = np.empty((n * M, n * M))
     B = np.empty((n * M, 6 * n))
     centres = numba.carray(xpos, (n, 3))
     frames = numba.carray(xmat, (n, 3, 3))
-    if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, A, B, R):
+    if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, near, A, B, R):
         R[:] = np.nan
     wrench_from_resistance(
         R, numba.carray(twist, (6 * n,)), numba.carray(wrench, (6 * n,)), numba.carray(diag, (n, 6, 6))
@@ -279,7 +326,17 @@ def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag
 class Solver:
     """The grand resistance of disks in unbounded Stokes flow at one resolution (stokes.py docstring)."""
 
-    def __init__(self, mu: float = 1.0, resolution: discretization.Resolution = discretization.Resolution()):
+    def __init__(
+        self,
+        mu: float = 1.0,
+        resolution: discretization.Resolution = discretization.Resolution(),
+        *,
+        pair_refine: float = PAIR_REFINE,
+        graded_below: float | None = None,
+    ):
+        """pair_refine: the refinement of the rule between close disks; graded_below: the centre distance
+        (in mean radii) below which two disks take it, by default where their degree's default rule stops
+        serving (discretization.PLAIN_REACH, less GRADED_MARGIN; 0: never, the default rule everywhere)."""
         if not mu > 0:
             raise ValueError(f"viscosity must be positive, got {mu!r}")
         self.mu = float(mu)
@@ -289,6 +346,9 @@ class Solver:
         self._mom = discretization.moments(p)
         self._xi, self._eta, self._w = resolution.rule()
         self._P = discretization.basis_values(p, self._xi, self._eta)
+        below = discretization.PLAIN_REACH[p] - GRADED_MARGIN if graded_below is None else float(graded_below)
+        #: the rule between close disks (assemble's near): where it starts, the degree, its refinement, the basis
+        self.near = np.concatenate([[below, p, float(pair_refine)], discretization.basis(p).ravel()])
 
     @property
     def unknowns_per_disk(self) -> int:
@@ -305,23 +365,24 @@ class Solver:
     def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
         """(A, B): the Galerkin matrix and the rigid-motion loads (see the module docstring)."""
         centres, frames, radii, A, B = self._inputs(centres, frames, radii)
-        assemble(centres, frames, radii, self.mu, self._A0, self._mom, self._xi, self._eta, self._w, self._P, A, B)
+        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
+        assemble(centres, frames, radii, self.mu, *args, A, B)
         return A, B
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
         """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
         centres, frames, radii, A, B = self._inputs(centres, frames, radii)
         R = np.empty((B.shape[1], B.shape[1]))
-        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P)
+        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
         if not _resistance(centres, frames, radii, self.mu, *args, A, B, R):
             raise ValueError(_OVERLAP)
         return R
 
     def native_params(self) -> np.ndarray:
         """The flat array coupled_cfunc reads: K, Q, then the self block, the moments, the rule (xi, eta,
-        w) and the basis at its points."""
+        w), the basis at its points and the close disks' rule (near)."""
         K, Q = self._P.shape[1], self._P.shape[0]
-        parts = [[K, Q], self._A0.ravel(), self._mom.ravel(), self._xi, self._eta, self._w, self._P.ravel()]
+        parts = [[K, Q], self._A0.ravel(), self._mom.ravel(), self._xi, self._eta, self._w, self._P.ravel(), self.near]
         return np.ascontiguousarray(np.concatenate(parts), dtype=float)
 
     def swimmer_twists(self, swimmer, shapes: np.ndarray, rates: np.ndarray, *, workers: int = 2) -> np.ndarray:
@@ -330,7 +391,7 @@ class Solver:
         shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
         rates = np.ascontiguousarray(rates, dtype=float).reshape(-1, 5)
         out = np.empty((shapes.shape[0], 6))
-        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P)
+        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
         sw = swimmer
 
         def part(lo, hi):

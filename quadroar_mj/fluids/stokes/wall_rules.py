@@ -115,14 +115,14 @@ def product_rule(radial, angular):
     return xi, eta, w
 
 
-#: A disk's own image block takes the graded rule (_graded_rule) when its normal is tilted by at least
+#: A disk's own image block takes the graded rule (graded_rule) when its normal is tilted by at least
 #: GRADED_TILT (radians) from the nearest wall's, every other wall is at least MIDDLE radii off, and the
 #: graded rule has fewer points than the uniform one (refined_rule): below about 0.4 a.
 GRADED_TILT = 0.8
 
 
 @jit.kernel
-def _graded_points(gap, refine):
+def graded_points(gap, refine):
     """(radial, angular) of the graded rule at a rim gap (radii): 3 x 16 from 0.3 a, 4 x 20 from 0.2 a, then
     the radial points growing like 3 log2(0.2 a / gap) and the angular ones four times as many (10 x 40 at
     0.05 a); times refine."""
@@ -134,7 +134,7 @@ def _graded_points(gap, refine):
 
 
 @jit.kernel
-def _graded_rule(radial, angular, gap, sin_tilt, phi0):
+def graded_rule(radial, angular, gap, sin_tilt, phi0):
     """A product rule on the unit disk (xi, eta, w) crowding towards the rim point nearest the wall (at
     angle phi0 in the disk's axes) of a disk tilted by asin(sin_tilt) from the wall: there the disk's height
     above the wall is gap + sin_tilt (v^2 + dphi^2) / 2 to leading order (v^2 = 1 - rho^2), so the image
@@ -169,12 +169,12 @@ def _graded_rule(radial, angular, gap, sin_tilt, phi0):
 def own_rule(gap, radial, angular, refine, tilted, sin_tilt, phi0):
     """The rule of a disk's own image block at its rim gap (radii) to the nearest wall: the uniform product
     rule refined near the walls (refined_rule), or, for a tilted disk (nearest_wall: tilted, sin_tilt, phi0), the
-    graded one (_graded_rule) where it has fewer points."""
+    graded one (graded_rule) where it has fewer points."""
     rad, ang = refined_rule(radial, angular, gap, refine)
     if tilted:
-        gr, ga = _graded_points(gap, refine)
+        gr, ga = graded_points(gap, refine)
         if gr * ga < rad * ang:
-            return _graded_rule(gr, ga, gap, sin_tilt, phi0)
+            return graded_rule(gr, ga, gap, sin_tilt, phi0)
     return product_rule(rad, ang)
 
 
