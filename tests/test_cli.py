@@ -590,6 +590,7 @@ def test_compare_refuses_thermal_noise_and_takes_an_external_force(tmp_path, cap
     path = write(tmp_path, data, "sediment.yaml")
     code, out, err = run_cli(["compare", path, "-o", tmp_path / "noisy", "-q"], capsys)
     assert code == 2 and err.count("\n") == 1 and "thermal:" in err, err
+    assert not (tmp_path / "noisy").exists()  # a refused scenario leaves no empty output folder
     data["thermal"]["kT"] = 0.0
     path = write(tmp_path, data, "pushed.yaml")
     code, out, err = run_cli(["compare", path, "-o", tmp_path / "pushed", "-q"], capsys)

@@ -258,14 +258,16 @@ def writing(option: str, path):
         raise UsageError(f"{option} {path}: cannot be written: {err.strerror or err}") from None
 
 
-def check_folder(option: str, path: str) -> Path:
-    """An output folder, made if missing (its parent must exist)."""
+def check_folder(option: str, path: str, *, make: bool = True) -> Path:
+    """An output folder, made if missing (its parent must exist); make=False: checked only, for a command
+    that makes it when it writes (so that a refused input leaves no empty folder behind)."""
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise UsageError(f"{option} {path}: exists and is not a folder")
     if not out.parent.is_dir():
         raise UsageError(f"{option} {path}: the folder {str(out.parent)!r} does not exist; create it first")
-    out.mkdir(exist_ok=True)
+    if make:
+        out.mkdir(exist_ok=True)
     return out
 
 

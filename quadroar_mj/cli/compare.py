@@ -40,7 +40,7 @@ def main(args) -> int:
     from .. import plots
 
     reporter = common.Reporter(args.quiet)
-    outdir = common.check_folder("-o", args.out)
+    outdir = common.check_folder("-o", args.out, make=False)
     saved = common.load_saved(args)
     if saved is not None:  # the saved run beside the other backend's, at its samples
         scn, first = saved
@@ -68,6 +68,7 @@ def main(args) -> int:
     name = Path(args.scenario).stem
     regime, drag = scn.mujoco.regime, scn.mujoco.drag
     with common.writing("-o", outdir):
+        outdir.mkdir(exist_ok=True)
         fig = plots.compare_plot(cmp, f"{name}: MuJoCo ({drag}) vs analytic")
         plots.save_figure(fig, outdir / f"{name}_compare")
         with atomic_output(outdir / f"{name}_compare.json") as tmp:
