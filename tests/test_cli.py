@@ -320,22 +320,17 @@ def test_subprocess_error_has_no_traceback(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
-@pytest.mark.parametrize("delay", [0.5, 4.0], ids=["while importing", "while computing"])
-def test_ctrl_c_leaves_no_output(tmp_path, delay):
+@pytest.mark.parametrize("imports", [100, 10_000], ids=["while importing", "while computing"])
+def test_ctrl_c_leaves_no_output(tmp_path, imports):
+    """Ctrl-C 100 imports into the command line's import phase, or once the imports have stalled (the run
+    computing): exit 130 and nothing left. (A fixed delay of 0.5 s could land in Python's own start-up on
+    a busy machine, before any project code.)"""
     long = variant("duration.periods", 1_000_000)
     long["output"]["samples_per_period"] = 1
     scn = write(tmp_path, long)
-    out = tmp_path / "o.npz"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "quadroar_mj", "run", str(scn), "--out", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    time.sleep(delay)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    cmd = ["-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")]
+    status, _, err = _signal_after_imports(cmd, signal.SIGINT, imports)
+    assert status == 130, err
     assert "interrupted" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
 
