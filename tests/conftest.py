@@ -14,7 +14,8 @@ import pytest  # noqa: E402
 @pytest.fixture
 def native_vs_python():
     """The largest difference between the native and the Python drag callbacks' passive forces over
-    random joint velocities at one pose, relative to the forces: f(fluid, position, shape, scene=None)."""
+    random joint velocities at one pose, relative to the forces: f(fluid, position, shape, scene=None,
+    swimmer=None (the default Swimmer))."""
     import mujoco
     import numpy as np
 
@@ -22,8 +23,8 @@ def native_vs_python():
     from quadroar_mj.mj import drag as mjfluid
     from quadroar_mj.swimmer import Swimmer
 
-    def compare(fluid, position, shape, scene=None, samples=4):
-        m = build.build(Swimmer(), fluid, timestep=0.05, drag="native", scene=scene).model
+    def compare(fluid, position, shape, scene=None, samples=4, swimmer=None):
+        m = build.build(swimmer or Swimmer(), fluid, timestep=0.05, drag="native", scene=scene).model
         rng = np.random.default_rng(3)
         worst = 0.0
         for _ in range(samples):

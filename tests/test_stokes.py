@@ -399,6 +399,10 @@ def test_native_coupled_forces_equal_the_python_ones(native_vs_python):
 
     shape = [0.5, 0.3, -0.4, 1.2, -1.1]
     assert native_vs_python(fluid.Stokes(0.8), [1.0, 0.3, -0.7], shape) < 1e-12
+    # a flange's disks 2.3 a apart: the rule between close disks (solver.near_pair_block) through the
+    # native parameters too
+    close = Swimmer(b=1.15, l=3.0)
+    assert native_vs_python(fluid.Stokes(0.8, 8), [1.0, 0.3, -0.7], [0.2, 0.3, -0.4, 1.2, -1.1], swimmer=close) < 1e-12
     assert native_vs_python(fluid.Oseen(0.8), [1.0, 0.3, -0.7], shape) < 1e-12
     wall = Scene("wall")
     near = fluid.make("stokes", mu=0.8, walls=wall.walls)
