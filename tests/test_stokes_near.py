@@ -129,6 +129,30 @@ def test_the_rule_between_close_disks_changes_nothing_where_the_default_served()
         assert new < 1e-3 * old, (p, new, old)
 
 
+def test_the_rule_between_close_disks_is_frame_indifferent():
+    """The gap's rule is oriented by each disk's direction to the other, so R of two close disks in any
+    orientation, in a rotated and shifted frame, is the rotated R to round-off (measured 3.6e-15), face to
+    face (no direction in either disk's plane) included."""
+    from quadroar_mj import lie
+
+    def rot(v):
+        return lie.quat_to_matrix(lie.rpy_to_quat(np.asarray(v)))
+
+    rng = np.random.default_rng(1)
+    solver = Solver(1.0, Resolution(4))
+    for k in range(20):
+        d = rng.uniform(2.1, 2.7)
+        frames = np.stack([rot(rng.uniform(-np.pi, np.pi, 3)), rot(rng.uniform(-np.pi, np.pi, 3))])
+        if k == 0:
+            frames = np.stack([rot([0.0, np.pi / 2, 0.0])] * 2)
+        centres = np.array([[0.0, 0, 0], [d, 0, 0]])
+        R0 = solver.resistance(centres, frames, np.ones(2))
+        Q, x = rot(rng.uniform(-np.pi, np.pi, 3)), rng.normal(size=3)
+        R1 = solver.resistance(centres @ Q.T + x, np.einsum("ij,njk->nik", Q, frames), np.ones(2))
+        T = np.kron(np.eye(4), Q)
+        assert np.abs(T.T @ R1 @ T - R0).max() < 1e-13 * np.abs(R0).max(), (k, d)
+
+
 def test_a_scenario_with_disks_too_close_is_refused_naming_what_reaches_it():
     base = {"fluid.model": "stokes"}
     with pytest.raises(ScenarioError) as err:  # 3.6 a: degree 2 reaches 4 a, degree 3 reaches 3 a
