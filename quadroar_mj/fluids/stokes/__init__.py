@@ -25,7 +25,8 @@ points in polar coordinates about each point, where the substitution r + L' = (L
 both the 1/r singularity and the rim's square root out, and fitted by the basis (the fit's residual is
 round-off, which `self_block` checks). The blocks between disks are product Gauss rules on each disk
 (t = arcsin rho Gauss-Legendre, the angle trapezoidal), which converge geometrically for disks that do not
-touch.
+touch; two close disks (nearer than the degree's discretization.PLAIN_REACH) take a rule graded towards
+their facing rims instead, which resolves the gap between them (solver.near_pair_block).
 
 Conventions are fluids.base's: world components, disk n's twist (v, w) about its centre in entries 6n..6n+5,
 the fluid's wrench on the disks is -R times their twists.

@@ -349,6 +349,7 @@ class Solver:
         below = discretization.PLAIN_REACH[p] - GRADED_MARGIN if graded_below is None else float(graded_below)
         #: the rule between close disks (assemble's near): where it starts, the degree, its refinement, the basis
         self.near = np.concatenate([[below, p, float(pair_refine)], discretization.basis(p).ravel()])
+        self._args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
 
     @property
     def unknowns_per_disk(self) -> int:
@@ -365,16 +366,14 @@ class Solver:
     def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
         """(A, B): the Galerkin matrix and the rigid-motion loads (see the module docstring)."""
         centres, frames, radii, A, B = self._inputs(centres, frames, radii)
-        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
-        assemble(centres, frames, radii, self.mu, *args, A, B)
+        assemble(centres, frames, radii, self.mu, *self._args, A, B)
         return A, B
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
         """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
         centres, frames, radii, A, B = self._inputs(centres, frames, radii)
         R = np.empty((B.shape[1], B.shape[1]))
-        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
-        if not _resistance(centres, frames, radii, self.mu, *args, A, B, R):
+        if not _resistance(centres, frames, radii, self.mu, *self._args, A, B, R):
             raise ValueError(_OVERLAP)
         return R
 
@@ -391,7 +390,7 @@ class Solver:
         shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
         rates = np.ascontiguousarray(rates, dtype=float).reshape(-1, 5)
         out = np.empty((shapes.shape[0], 6))
-        args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
+        args = self._args
         sw = swimmer
 
         def part(lo, hi):
