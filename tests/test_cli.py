@@ -444,6 +444,15 @@ def test_a_signal_while_the_kernels_compile_is_honoured(tmp_path, signum, status
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kernels", "s.yaml"]
 
 
+def test_a_signal_stops_a_command_that_reports_no_progress(tmp_path):
+    """quadroar orbit (a Lyapunov exponent: two runs with no progress updates) took a Ctrl-C only at its
+    end: 19 s later, with exit status 0 and its result printed. Its work is on a worker thread now
+    (Interrupt.waiting), as flow's field, render's tracers and follow's loop are: 130, and no result."""
+    cmd = ["-m", "quadroar_mj", "orbit", "fig5a", "--periods", "200000"]
+    status, _, err = _signal_after_imports(cmd, signal.SIGINT, 10_000)
+    assert status == 130 and err.endswith("interrupted; no output written") and "Traceback" not in err, err
+
+
 @pytest.mark.parametrize(
     "signum, status, word",
     [

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 from . import common
+from .signals import Interrupt
 
 #: The grid's side is at most this many points (a 200 x 200 field of the Stokes model takes under a second).
 MAX_GRID = 1000
@@ -61,7 +62,7 @@ def main(args) -> int:
     extent = args.extent if args.extent is not None else 3.0 * (sw.l + sw.a)
     reporter.log(f"flow: {args.scenario} at t = {args.time:g} ({scn.fluid_model})")
     try:
-        snap = flowfield.snapshot(scn, args.time)
+        snap = Interrupt.waiting(flowfield.snapshot, scn, args.time)  # a signal stops it at once
     except runner.RunError as err:
         raise common.CommandError(common.one_line(err)) from None
     except ValueError as err:

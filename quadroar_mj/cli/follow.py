@@ -48,7 +48,8 @@ def main(args) -> int:
     backend = common.backend(args, scn, reporter)
     sw = scn.swimmer
     start = time.perf_counter()
-    result = policy.follow(
+    result = Interrupt.waiting(  # on a worker thread: it reports no progress, and a signal must stop it at once
+        policy.follow,
         targets,
         tolerance=tolerances,
         backend=backend,

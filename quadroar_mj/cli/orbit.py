@@ -7,6 +7,7 @@ import dataclasses
 import math
 
 from . import common
+from .signals import Interrupt
 
 
 def add(sub) -> None:
@@ -38,11 +39,15 @@ def main(args) -> int:
     if not 4 <= periods <= 1e6:
         raise common.UsageError(f"--periods {periods:g}: expected from 4 to 1e6 periods")
     reporter.log(f"orbit: {args.scenario}, {periods:g} periods ({args.backend}, {scn.fluid_model})")
-    try:
+
+    def measure():
         exponent = orbits.lyapunov(scn, periods, delta=args.delta, every=args.every, backend=args.backend)
         run = dataclasses.replace(scn, duration_periods=float(periods), duration_time=None, samples_per_period=1)
         traj = runner.run(run, args.backend, with_metadata=False)
-        orbit = orbits.classify(scn, traj, exponent)
+        return exponent, orbits.classify(scn, traj, exponent)
+
+    try:  # on a worker thread: the runs report no progress, and a signal must still stop them at once
+        exponent, orbit = Interrupt.waiting(measure)
     except runner.RunError as err:
         raise common.CommandError(common.one_line(err)) from None
     except ValueError as err:

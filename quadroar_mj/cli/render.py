@@ -92,7 +92,7 @@ def main(args) -> int:
 
         with reporter.progress(f"tracers ({args.tracers}, {scn.fluid_model})") as update:
             try:
-                paths = tracers.paths(scn, traj.t, args.tracers, progress=update)
+                paths = Interrupt.waiting(tracers.paths, scn, traj.t, args.tracers, progress=update)
             except ValueError as err:
                 raise common.CommandError(f"--tracers: {common.one_line(err)}") from None
     preset = rendering.PRESETS[args.preset]
