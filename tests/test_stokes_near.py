@@ -73,7 +73,8 @@ def test_each_degree_is_within_1e_4_from_its_reach(twist, tilt):
 def test_nearer_the_degree_limits_not_the_rule():
     """Issue 29 put the 3.4 % error at 2.2 a (54 % at 2.05 a) on the rule between the disks. With a rule
     that resolves the gap (solver.near_pair_block) the rule converges: at 2.2 a and 2.05 a it is within
-    1e-7 of itself refined twice (measured 2e-10 and 7e-8), and at 2.2 a within 1e-9 of an independent
+    1e-7 of itself refined twice with the rims in one plane (measured 2e-10 and 7e-8; 1.1e-9 and
+    1.2e-7 with one disk turned), and at 2.2 a within 1e-9 of an independent
     rule, the uniform product rule of 24 x 96 points a disk (degree 6: 8.5e-11). What is left is the
     degree's: its steps fall by a factor of about 0.56 a degree with one disk turned about the line of
     centres, and degree 8 is 3.4e-4 off at 2.2 a, 1.6e-3 at 2.05 a: no resolution reaches 1e-4 there, and
