@@ -362,7 +362,7 @@ def test_scenario_keys():
     assert fine.fluid().degree == 5
     for bad, key in [
         ({"fluid": {"model": "stokes", "resolution": 0}}, "fluid.resolution"),
-        ({"fluid": {"model": "stokes", "resolution": 9}}, "fluid.resolution"),
+        ({"fluid": {"model": "stokes", "resolution": 12}}, "fluid.resolution"),
         ({"fluid": {"model": "stokes", "resolution": 2.5}}, "fluid.resolution"),
         ({"fluid": {"model": "oseen", "resolution": 3}}, "fluid.resolution"),
     ]:

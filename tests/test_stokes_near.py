@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import quadroar_mj as qm
-from quadroar_mj.fluids.stokes.discretization import MAX_DEGREE, NEAR_REACH, PLAIN_REACH, Resolution
+from quadroar_mj.fluids.stokes.discretization import NEAR_REACH, PLAIN_REACH, Resolution
 from quadroar_mj.fluids.stokes.solver import GRADED_MARGIN, PAIR_REFINE, Solver
 from quadroar_mj.scenario import ScenarioError
 
@@ -25,8 +25,8 @@ def _pair(d: float, res: Resolution, twist: float = 0.0, tilt: float = 0.0) -> n
     return Solver(1.0, res).resistance(np.array([[0.0, 0, 0], [d, 0, 0]]), frames, np.ones(2))
 
 
-#: degree 8 on the rule between close disks refined twice, taken at every distance (its own error: below)
-def _reference(p: int = MAX_DEGREE) -> Solver:
+#: degree p on the rule between close disks refined twice, taken at every distance (its own error: below)
+def _reference(p: int = 8) -> Solver:
     return Solver(1.0, Resolution(p), pair_refine=2 * PAIR_REFINE, graded_below=100.0)
 
 
@@ -38,10 +38,10 @@ def _pair_with(d: float, solver: Solver, twist: float, tilt: float) -> np.ndarra
     return solver.resistance(np.array([[0.0, 0, 0], [d, 0, 0]]), np.stack([B.T, A @ B]), np.ones(2))
 
 
-def _degree_error(d, twist, tilt, scale):
-    """Degree 8's own error at d, estimated from its last two steps (6 -> 7 -> 8) as a geometric tail, and
-    the steps' ratio."""
-    r6, r7, r8 = (_pair_with(d, _reference(p), twist, tilt) for p in (6, 7, 8))
+def _degree_error(d, twist, tilt, scale, top=8):
+    """Degree top's own error at d, estimated from its last two steps (top - 2 -> top - 1 -> top) as a
+    geometric tail, and the steps' ratio."""
+    r6, r7, r8 = (_pair_with(d, _reference(p), twist, tilt) for p in (top - 2, top - 1, top))
     s6, s7 = np.abs(r7 - r6).max() / scale, np.abs(r8 - r7).max() / scale
     q = s7 / s6
     assert q < 0.9, (d, q)  # converging
@@ -65,7 +65,25 @@ def test_each_degree_is_within_1e_4_from_its_reach(twist, tilt):
         scale = np.abs(ref - isolated).max()
         own = _degree_error(d, twist, tilt, scale)[0] if d < 2.6 else 0.0  # below 2e-6 from 2.6 a
         for p, reach in NEAR_REACH.items():
-            if reach == d:
+            if reach == d and p <= 8:
+                err = np.abs(_pair(d, Resolution(p), twist, tilt) - ref).max() / scale + own
+                assert err < 1e-4, (p, d, err)
+
+
+@pytest.mark.parametrize(("twist", "tilt"), [(0.0, 0.0), (1.57, 0.0), (0.5, 0.4)])
+def test_degrees_9_to_11_reach_2_2_a(twist, tilt):
+    """Past degree 8 (the Legendre-product basis, LEGENDRE_FROM) the reach goes on: 9 and 10 from 2.25 a,
+    11 from 2.2 a, against degree 11 on the refined rule plus its own error from its last steps. The worst
+    over five orientations (docs/stokes.md): 9.3e-5 and 5.2e-5 at 2.25 a, 8.2e-5 at 2.2 a, nearly all of
+    it degree 11's own tail with one disk turned about the line of centres (its steps falling by 0.6)."""
+    assert {p: NEAR_REACH[p] for p in (9, 10, 11)} == {9: 2.25, 10: 2.25, 11: 2.2}
+    isolated = _pair(1e6, Resolution(2))
+    for d in (2.25, 2.2):
+        ref = _pair_with(d, _reference(11), twist, tilt)
+        scale = np.abs(ref - isolated).max()
+        own = _degree_error(d, twist, tilt, scale, top=11)[0]
+        for p in (9, 10, 11):
+            if NEAR_REACH[p] <= d:
                 err = np.abs(_pair(d, Resolution(p), twist, tilt) - ref).max() / scale + own
                 assert err < 1e-4, (p, d, err)
 
@@ -77,10 +95,10 @@ def test_nearer_the_degree_limits_not_the_rule():
     1.2e-7 with one disk turned), and at 2.2 a within 1e-9 of an independent
     rule, the uniform product rule of 24 x 96 points a disk (degree 6: 8.5e-11). What is left is the
     degree's: its steps fall by a factor of about 0.56 a degree with one disk turned about the line of
-    centres, and degree 8 is 3.4e-4 off at 2.2 a, 1.6e-3 at 2.05 a: no resolution reaches 1e-4 there, and
-    the scenario is refused (below). Regularized Stokeslets extrapolated to zero spacing
-    (tests/test_stokes.py), a third method, agree with degree 8 on the disks' mutual mobility at 2.2 a to
-    2.8e-3 (their own accuracy) and put the old default rule 2.9e-2 off."""
+    centres, and degree 8 is 3.4e-4 off at 2.2 a, 1.6e-3 at 2.05 a. At 2.2 a degree 11 reaches 1e-4 (the
+    test above); at 2.05 a no degree does, and the scenario is refused (below). Regularized Stokeslets
+    extrapolated to zero spacing (tests/test_stokes.py), a third method, agree with degree 8 on the disks'
+    mutual mobility at 2.2 a to 2.8e-3 (their own accuracy) and put the old default rule 2.9e-2 off."""
     from test_stokes import regularized_stokeslet_resistance
 
     isolated = _pair(1e6, Resolution(2))
@@ -96,6 +114,11 @@ def test_nearer_the_degree_limits_not_the_rule():
                 s6, s7 = np.abs(r7 - r6).max() / scale, np.abs(default - r7).max() / scale
                 q = s7 / s6
                 assert s7 * q / (1 - q) > 1e-4 and 0.45 < q < 0.75, (d, s7, q)
+    # at 2.05 a even degree 11's steps fall by only 0.8: its own error is estimated at 3e-3
+    r9, r10, r11 = (_pair(2.05, Resolution(p), 1.57, 0.0) for p in (9, 10, 11))
+    scale = np.abs(r11 - isolated).max()
+    s9, s10 = np.abs(r10 - r9).max() / scale, np.abs(r11 - r10).max() / scale
+    assert s10 * (s10 / s9) / (1 - s10 / s9) > 1e-3, (s9, s10)
     d = 2.2
     uniform = _pair_with(d, Solver(1.0, Resolution(6, radial=24, angular=96), graded_below=0.0), 1.57, 0.0)
     graded = _pair_with(d, Solver(1.0, Resolution(6), graded_below=100.0), 1.57, 0.0)
@@ -164,10 +187,14 @@ def test_a_scenario_with_disks_too_close_is_refused_naming_what_reaches_it():
         qm.load("fig4_k2", overrides={**base, "geometry.b": 1.15})
     assert err.value.key == "fluid.resolution" and "fluid.resolution 8" in str(err.value)
     qm.load("fig4_k2", overrides={**base, "geometry.b": 1.15, "fluid.resolution": 8})
-    with pytest.raises(ScenarioError) as err:  # 2.2 a: no resolution
+    with pytest.raises(ScenarioError) as err:  # 2.2 a (issue 29's b/a = 1.1): degree 11 only
         qm.load("fig4_k2", overrides={**base, "geometry.b": 1.1})
+    assert err.value.key == "fluid.resolution" and "fluid.resolution 11" in str(err.value)
+    qm.load("fig4_k2", overrides={**base, "geometry.b": 1.1, "fluid.resolution": 11})
+    with pytest.raises(ScenarioError) as err:  # 2.1 a: no resolution
+        qm.load("fig4_k2", overrides={**base, "geometry.b": 1.05})
     assert err.value.key == "geometry.b" and "move the disks apart" in str(err.value)
-    assert "the polynomial degree limits it" in str(err.value)
+    assert "the polynomial degree limits it, 11 at most" in str(err.value)
     with pytest.raises(ScenarioError) as err:  # the front and rear disks at the stroke's shortest
         qm.load("fig4_k2", overrides={**base, "geometry.l": 1.8, "program.s0": 0.3})
     assert err.value.key == "fluid.resolution" and "3.6 a" in str(err.value)

@@ -80,7 +80,7 @@ def convergence_table(
 ) -> np.ndarray:
     """(spacings, degrees): the largest error of the Stokes R at each degree over `shapes` random shapes
     (the first at the shortest stroke), relative to the largest interaction entry, against degree 8."""
-    fine = stokes_solver.Solver(1.0, discretization.Resolution(discretization.MAX_DEGREE, 10, 24))
+    fine = stokes_solver.Solver(1.0, discretization.Resolution(8, 10, 24))
     out = np.empty((len(spacings), len(degrees)))
     for i, ba in enumerate(spacings):
         sw = Swimmer(a=1.0, b=float(ba), l=float(ba))

@@ -25,19 +25,25 @@ DEFAULT_WALL_DEGREE = 6
 #: converged value: the worst over the rims facing in one plane, one disk turned about the line of their
 #: centres (to a right angle) and both tilted across it (docs/stokes.md). Nearer, the solver takes a rule
 #: that resolves the gap (solver.near_pair_block); near walls the check stops here.
-PLAIN_REACH = types.MappingProxyType({1: 8.0, 2: 4.0, 3: 3.5, 4: 3.0, 5: 3.0, 6: 2.75, 7: 2.5, 8: 2.5})
+PLAIN_REACH = types.MappingProxyType(
+    {1: 8.0, 2: 4.0, 3: 3.5, 4: 3.0, 5: 3.0, 6: 2.75, 7: 2.5, 8: 2.5, 9: 3.0, 10: 3.0, 11: 3.0}
+)
 
 
 #: The same in free space, where the rule between close disks resolves their gap (solver.near_pair_block):
-#: from here on the degree itself is within 1e-4, the worst of the same orientations against degree 8 on
-#: that rule refined twice, plus degree 8's own error estimated from its last steps. Nearer, the degree
-#: limits, not the rule: at 2.2 a degree 8 is 3.4e-4 off (one disk turned about the line of centres, its
-#: error falling by a factor 0.56 a degree), at 2.05 a 1.6e-3 (tests/test_stokes_near.py).
-NEAR_REACH = types.MappingProxyType({1: 8.0, 2: 4.0, 3: 3.0, 4: 2.75, 5: 2.6, 6: 2.45, 7: 2.35, 8: 2.3})
+#: from here on the degree itself is within 1e-4, the worst of the same orientations against degree 8 (for
+#: degrees up to 8) or 11 on that rule refined twice, plus that degree's own error estimated from its last
+#: steps. Nearer, the degree limits, not the rule: with one disk turned about the line of centres the error
+#: falls by only about 0.6 a degree; degree 8 is 3.4e-4 off at 2.2 a, degree 11 8.2e-5; at 2.05 a even
+#: degree 11 is about 3e-3 off (tests/test_stokes_near.py).
+NEAR_REACH = types.MappingProxyType(
+    {1: 8.0, 2: 4.0, 3: 3.0, 4: 2.75, 5: 2.6, 6: 2.45, 7: 2.35, 8: 2.3, 9: 2.25, 10: 2.25, 11: 2.2}
+)
 
 
-#: The highest degree offered: past it the monomial-based basis loses the self block its round-off accuracy.
-MAX_DEGREE = 8
+#: The highest degree offered: past it the self block's fit (interior points, 1e-12 checks) loses its
+#: round-off accuracy (an asymmetry of 1.2e-12 at 12 on the Legendre basis).
+MAX_DEGREE = 11
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,7 +89,25 @@ def _monomials(degree: int) -> list[tuple[int, int]]:
     return [(i, d - i) for d in range(degree + 1) for i in range(d, -1, -1)]
 
 
+#: From this degree on the basis is built from products of Legendre polynomials L_i(xi) L_j(eta) (the same
+#: span as the monomials), orthonormalised twice: the monomials' Gram matrix is too ill-conditioned there
+#: for the self block's 1e-12 checks (an asymmetry of 2e-12 at degree 9, 3.5e-10 at 12). Below it the
+#: monomials stay, so that every result there is unchanged.
+LEGENDRE_FROM = 9
+
+
+def _legendre(degree: int, x: np.ndarray) -> list[np.ndarray]:
+    out = [np.ones_like(x), x]
+    for k in range(1, degree):
+        out.append(((2 * k + 1) * x * out[k] - k * out[k - 1]) / (k + 1))
+    return out[: degree + 1]
+
+
 def _monomial_values(degree: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The basis' building blocks at (x, y): monomials x^i y^j, or from LEGENDRE_FROM on L_i(x) L_j(y)."""
+    if degree >= LEGENDRE_FROM:
+        lx, ly = _legendre(degree, x), _legendre(degree, y)
+        return np.stack([lx[i] * ly[j] for i, j in _monomials(degree)], axis=-1)
     return np.stack([x**i * y**j for i, j in _monomials(degree)], axis=-1)
 
 
@@ -141,12 +165,17 @@ def _fine_rule(degree: int):
 
 @functools.cache
 def basis(degree: int) -> np.ndarray:
-    """Coefficients C (monomials, K) of the orthonormal basis: P = monomials(xi, eta) @ C, with
+    """Coefficients C (monomials, K) of the orthonormal basis: P = monomials(xi, eta) @ C (Legendre
+    products from LEGENDRE_FROM on), with
     int P_i P_j (1 - rho^2)^-1/2 dA = delta_ij; P_0 = (2 pi)^-1/2 and degree d spans degree <= d."""
     x, y, w = _fine_rule(degree)
     V = _monomial_values(degree, x, y)
     L = np.linalg.cholesky(V.T @ (w[:, None] * V))
-    return np.linalg.inv(L).T
+    C = np.linalg.inv(L).T
+    if degree >= LEGENDRE_FROM:  # once more: orthonormal to round-off (3e-15 at degree 8 this way, not 2.4e-11)
+        P = V @ C
+        C = C @ np.linalg.inv(np.linalg.cholesky(P.T @ (w[:, None] * P))).T
+    return C
 
 
 @functools.cache

@@ -24,6 +24,10 @@ TILTED_FROM = 0.3
 _FAR_DEGREE = discretization.DEFAULT_DEGREE
 
 
+#: discretization.LEGENDRE_FROM, a constant of the compiled code (disk_points).
+_LEGENDRE_FROM = discretization.LEGENDRE_FROM
+
+
 @jit.kernel
 def disk_degree(top, gap, tilted=False):
     """The density's degree on a disk `gap` radii from the nearest wall, at resolution `top`: top within
@@ -181,7 +185,8 @@ def own_rule(gap, radial, angular, refine, tilted, sin_tilt, phi0):
 @jit.kernel
 def disk_points(centre, E, a, degree, rxi, reta, rw, C):
     """A disk's rule (points rxi, reta, weights rw on the unit disk) in world points X (Q, 3) and the
-    weighted basis a^2 w P (Q, K) of a degree (C: monomials to the orthonormal basis, discretization.basis)."""
+    weighted basis a^2 w P (Q, K) of a degree (C: monomials, or Legendre products, to the orthonormal basis,
+    discretization.basis)."""
     K = C.shape[1]
     Q = rw.shape[0]
     X = np.empty((Q, 3))
@@ -192,9 +197,15 @@ def disk_points(centre, E, a, degree, rxi, reta, rw, C):
     for q in range(Q):
         xi, eta = rxi[q], reta[q]
         px[0] = py[0] = 1.0
-        for d in range(1, degree + 1):
-            px[d] = px[d - 1] * xi
-            py[d] = py[d - 1] * eta
+        if degree >= _LEGENDRE_FROM:  # Legendre polynomials (discretization._monomial_values)
+            px[1], py[1] = xi, eta
+            for d in range(1, degree):
+                px[d + 1] = ((2 * d + 1) * xi * px[d] - d * px[d - 1]) / (d + 1)
+                py[d + 1] = ((2 * d + 1) * eta * py[d] - d * py[d - 1]) / (d + 1)
+        else:
+            for d in range(1, degree + 1):
+                px[d] = px[d - 1] * xi
+                py[d] = py[d - 1] * eta
         m = 0
         for d in range(degree + 1):
             for p in range(d, -1, -1):
