@@ -95,7 +95,7 @@ def test_nearer_the_degree_limits_not_the_rule():
     1.2e-7 with one disk turned), and at 2.2 a within 1e-9 of an independent
     rule, the uniform product rule of 24 x 96 points a disk (degree 6: 8.5e-11). What is left is the
     degree's: its steps fall by a factor of about 0.56 a degree with one disk turned about the line of
-    centres, and degree 8 is 3.4e-4 off at 2.2 a, 1.6e-3 at 2.05 a. At 2.2 a degree 11 reaches 1e-4 (the
+    centres, and degree 8 is 3.8e-4 off at 2.2 a, about 6e-3 at 2.05 a. At 2.2 a degree 11 reaches 1e-4 (the
     test above); at 2.05 a no degree does, and the scenario is refused (below). Regularized Stokeslets
     extrapolated to zero spacing (tests/test_stokes.py), a third method, agree with degree 8 on the disks'
     mutual mobility at 2.2 a to 2.8e-3 (their own accuracy) and put the old default rule 2.9e-2 off."""

@@ -34,7 +34,7 @@ PLAIN_REACH = types.MappingProxyType(
 #: from here on the degree itself is within 1e-4, the worst of the same orientations against degree 8 (for
 #: degrees up to 8) or 11 on that rule refined twice, plus that degree's own error estimated from its last
 #: steps. Nearer, the degree limits, not the rule: with one disk turned about the line of centres the error
-#: falls by only about 0.6 a degree; degree 8 is 3.4e-4 off at 2.2 a, degree 11 8.2e-5; at 2.05 a even
+#: falls by only about 0.6 a degree; degree 8 is 3.8e-4 off at 2.2 a, degree 11 8.2e-5; at 2.05 a even
 #: degree 11 is about 3e-3 off (tests/test_stokes_near.py).
 NEAR_REACH = types.MappingProxyType(
     {1: 8.0, 2: 4.0, 3: 3.0, 4: 2.75, 5: 2.6, 6: 2.45, 7: 2.35, 8: 2.3, 9: 2.25, 10: 2.25, 11: 2.2}
