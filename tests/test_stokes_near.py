@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import quadroar_mj as qm
-from quadroar_mj.fluids.stokes.discretization import NEAR_REACH, PLAIN_REACH, Resolution
+from quadroar_mj.fluids.stokes.discretization import LEGENDRE_FROM, NEAR_REACH, PLAIN_REACH, Resolution
 from quadroar_mj.fluids.stokes.solver import GRADED_MARGIN, PAIR_REFINE, Solver
 from quadroar_mj.scenario import ScenarioError
 
@@ -151,6 +151,21 @@ def test_the_rule_between_close_disks_changes_nothing_where_the_default_served()
         new = np.abs(_pair(d, Resolution(p), 1.0, 0.0) - ref).max()
         old = np.abs(_pair_with(d, plain, 1.0, 0.0) - ref).max()
         assert new < 1e-3 * old, (p, new, old)
+
+
+@pytest.mark.parametrize("degree", [8, 9, 11])
+def test_the_compiled_basis_is_the_python_one_on_both_sides_of_legendre_from(degree):
+    """wall_rules.disk_points (compiled: the rule between close disks, the near-wall solver) evaluates the
+    basis as discretization.basis_values does: monomials below LEGENDRE_FROM, Legendre products from it on.
+    A mismatch would pair one basis in the self block with another in the blocks between disks."""
+    from quadroar_mj.fluids.stokes import discretization, wall_rules
+
+    xi, eta, w = wall_rules.graded_rule(7, 28, 0.1, 1.0, 0.3)
+    E = np.eye(3)
+    X, Wp = wall_rules.disk_points(np.zeros(3), E, 1.5, degree, xi, eta, w, discretization.basis(degree))
+    expected = 1.5**2 * w[:, None] * discretization.basis_values(degree, xi, eta)
+    assert np.abs(Wp - expected).max() < 1e-12 * np.abs(expected).max()
+    assert np.allclose(X[:, :2], 1.5 * np.stack([xi, eta], axis=1)) and (degree >= LEGENDRE_FROM) == (degree > 8)
 
 
 def test_the_rule_between_close_disks_is_frame_indifferent():
