@@ -14,15 +14,8 @@ from quadroar_mj.scenario import ScenarioError
 
 
 def _pair(d: float, res: Resolution, twist: float = 0.0, tilt: float = 0.0) -> np.ndarray:
-    """R of two unit disks d apart along x1, rims facing in one plane; the second turned by `twist` about
-    the line of their centres (how a flange's two disks turn on their hinges), both tilted by `tilt`
-    across it, in opposite senses (the front and rear disks on their hinges)."""
-    c, s = np.cos(twist), np.sin(twist)
-    A = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-    c, s = np.cos(tilt), np.sin(tilt)
-    B = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-    frames = np.stack([B.T, A @ B])
-    return Solver(1.0, res).resistance(np.array([[0.0, 0, 0], [d, 0, 0]]), frames, np.ones(2))
+    """R of two unit disks d apart at a resolution (_pair_with, the solver of its defaults)."""
+    return _pair_with(d, Solver(1.0, res), twist, tilt)
 
 
 #: degree p on the rule between close disks refined twice, taken at every distance (its own error: below)
@@ -31,6 +24,9 @@ def _reference(p: int = 8) -> Solver:
 
 
 def _pair_with(d: float, solver: Solver, twist: float, tilt: float) -> np.ndarray:
+    """R of two unit disks d apart along x1, rims facing in one plane; the second turned by `twist` about
+    the line of their centres (how a flange's two disks turn on their hinges), both tilted by `tilt`
+    across it, in opposite senses (the front and rear disks on their hinges)."""
     c, s = np.cos(twist), np.sin(twist)
     A = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
     c, s = np.cos(tilt), np.sin(tilt)
