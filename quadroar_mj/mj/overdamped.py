@@ -70,8 +70,8 @@ class Overdamped(Langevin):
         data.qfrc_applied[:] = 0.0
         data.xfrc_applied[:] = 0.0
         mujoco.mj_forward(m, data)
-        R, disk = self._resistance(m, data)
-        J = self.jac.copy()
+        R, disk = self._resistance(m, data)  # disk and self.jac are buffers: used before _drift refills them
+        J = self.jac
         force = np.array(data.qfrc_smooth) - R @ data.qvel
         if self.external is not None:
             self.push(m, data, force)
@@ -89,8 +89,8 @@ class Overdamped(Langevin):
     def _resistance(self, m, data, columns=slice(None)):
         """(R the fluid's resistance in the joints' velocities (their columns: all, or the pose's), the grand
         resistance (6S, 6S) of the disks and the frame's rods, world components) at data's kinematics; the
-        sites' Jacobians (6S, nv) left in self.jac. The rods keep their own free-space resistance
-        (frame.py), as in every MuJoCo run."""
+        sites' Jacobians (6S, nv) left in self.jac. The grand resistance is self.full, a buffer that the next
+        call refills. The rods keep their own free-space resistance (frame.py), as in every MuJoCo run."""
         J = self.jac
         for k, site in enumerate(self.sites):
             mujoco.mj_jacSite(m, data, J[6 * k : 6 * k + 3], J[6 * k + 3 : 6 * k + 6], int(site))
@@ -110,7 +110,7 @@ class Overdamped(Langevin):
             for k, block in enumerate(frame.resistances(frames, rods.principal(data.qpos))):
                 full[n + 6 * k : n + 6 * k + 6, n + 6 * k : n + 6 * k + 6] = block
         Jc = J[:, columns]
-        return Jc.T @ full @ Jc, full.copy()
+        return Jc.T @ full @ Jc, full
 
     def _pose_resistance(self, m, qpos) -> np.ndarray:
         """R_pose (6, 6) at joint positions qpos: the fluid's resistance's pose block (M_pose's inverse)."""
