@@ -40,6 +40,7 @@ import numpy as np
 
 from . import forces, frame_flow, jit, runner
 from .fluids.stokes import discretization, images, near_wall, wall_rules
+from .fluids.stokes import rods as stokes_rods
 from .fluids.stokes.solver import Solver
 from .scenario import Scenario
 from .trajectory import Trajectory
@@ -384,9 +385,12 @@ def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
     return loads.centres[0], loads.frames[0], turn(loads.xi[0]), -turn(loads.wrench[0]), loads.R[0], loads.twist[0]
 
 
-def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None) -> list[tuple[np.ndarray, int]]:
-    """Each disk's density coefficients (3, K) and degree: the Stokes solution for ``stokes``, the isolated
-    disk's density with the model's wrench for the others (module docstring)."""
+def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None):
+    """(each disk's density coefficients (3, K) and degree, the frame's rods' modes): the Stokes solution
+    for ``stokes``, the isolated disk's density with the model's wrench for the others (module
+    docstring). The rods' modes (3, 2, 3), each rod's force and first moment on the fluid (world
+    components; frame_flow.rods' order), are the Stokes solution's where it couples the frame with the
+    disks (fluids/stokes/rods.py), else None (the rods' resistive densities)."""
     fluid = scn.fluid() if fluid is None else fluid
     radii = np.full(4, scn.swimmer.a)
     if fluid.name == "stokes":
@@ -399,10 +403,14 @@ def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None) -> l
             degrees = [_wall_degree(solver, c, f, a) for c, f, a in zip(centres, frames, radii, strict=True)]
         c = np.linalg.solve(A, B @ twists.reshape(-1))
         sizes = [3 * (d + 1) * (d + 2) // 2 for d in degrees]
+        modes = None
+        if c.size == sum(sizes) + stokes_rods.UNKNOWNS:  # the rods' (F, N) last, as (rod, component, mode)
+            modes = c[sum(sizes) :].reshape(3, 3, 2).transpose(0, 2, 1)[list(stokes_rods.LINK_FIRST)]
+            c = c[: sum(sizes)]
         if sum(sizes) != c.size:
             raise ArithmeticError("the Stokes system's layout does not match the disks' degrees")
         parts = np.split(c, np.cumsum(sizes)[:-1])
-        return [(p.reshape(3, -1), d) for p, d in zip(parts, degrees, strict=True)]
+        return [(p.reshape(3, -1), d) for p, d in zip(parts, degrees, strict=True)], modes
     iso = Solver(fluid.mu, discretization.Resolution(1))
     out = []
     for n in range(4):
@@ -410,7 +418,7 @@ def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None) -> l
         AB = np.linalg.solve(A, B)
         c = AB @ np.linalg.solve(B.T @ AB, wrenches[n])
         out.append((c.reshape(3, -1), 1))
-    return out
+    return out, None
 
 
 def _wall_degree(solver: near_wall.WallSolver, centre, frame, a) -> int:
@@ -426,7 +434,7 @@ def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.
     the scenario makes (scn.fluid()), made once by a caller that takes many instants."""
     fluid = scn.fluid() if fluid is None else fluid
     centres, frames, twists, wrenches, _, body = disk_states(scn, position, quaternion, shape, rates, fluid)
-    dens = densities(scn, centres, frames, twists, wrenches, fluid)
+    dens, modes = densities(scn, centres, frames, twists, wrenches, fluid)
     disks = [Disk(centres[n], frames[n], scn.swimmer.a, twists[n], c, d) for n, (c, d) in enumerate(dens)]
     walls = np.array(scn.scene.walls, dtype=float) if scn.has_walls else None
     return Snapshot(
@@ -437,7 +445,7 @@ def at_state(scn: Scenario, position, quaternion, shape, rates, time: float = 0.
         float(time),
         np.array(position, dtype=float),
         np.array(quaternion, dtype=float),
-        frame_flow.frame_flow(scn.swimmer, position, quaternion, shape, rates, body),
+        frame_flow.frame_flow(scn.swimmer, position, quaternion, shape, rates, body, modes),
     )
 
 

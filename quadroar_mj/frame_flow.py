@@ -84,9 +84,11 @@ class FrameFlow:
 COARSE_REACH = 0.5
 
 
-def frame_flow(swimmer: Swimmer, position, quaternion, shape, rates, twist) -> FrameFlow | None:
+def frame_flow(swimmer: Swimmer, position, quaternion, shape, rates, twist, modes=None) -> FrameFlow | None:
     """The frame's rods and their forces on the fluid (module docstring) for the swimmer at a pose, shape
-    state and body twist (V, W) (body components); None for frame_radius 0."""
+    state and body twist (V, W) (body components); None for frame_radius 0. modes (3, 2, 3): each rod's
+    force and first moment on the fluid (world components, rods' order) where the fluid solved them
+    (stokes, coupled with the disks: fluids/stokes/rods.py), in place of the resistive ones."""
     if swimmer.frame_radius == 0.0:
         return None
     Q = lie.quat_to_matrix(np.asarray(quaternion, dtype=float))
@@ -94,11 +96,12 @@ def frame_flow(swimmer: Swimmer, position, quaternion, shape, rates, twist) -> F
     V, W = np.asarray(twist[:3], dtype=float), np.asarray(twist[3:], dtype=float)
     parts = {"coarse": ([], []), "fine": ([], [])}
     geometry = rods(swimmer, shape, rates)
-    for centre, e, length, stroke, stretch in geometry:
+    for k, (centre, e, length, stroke, stretch) in enumerate(geometry):
         v = V + np.cross(W, centre) + stroke * np.eye(3)[0]
         fine = int(min(MAX_NODES, max(MIN_NODES, math.ceil(length / swimmer.frame_radius))))
+        solved = None if modes is None else np.asarray(modes[k]) @ Q  # body components
         for name, n in (("coarse", MIN_NODES), ("fine", fine)):
-            X, F = rod_forces(swimmer, centre, e, length, v, W, stretch, n)
+            X, F = rod_forces(swimmer, centre, e, length, v, W, stretch, n, solved)
             parts[name][0].append(x0 + X @ Q.T)
             parts[name][1].append(F @ Q.T)
     return FrameFlow(
@@ -109,16 +112,21 @@ def frame_flow(swimmer: Swimmer, position, quaternion, shape, rates, twist) -> F
     )
 
 
-def rod_forces(swimmer: Swimmer, centre, e, length, v, W, stretch, n) -> tuple[np.ndarray, np.ndarray]:
+def rod_forces(swimmer: Swimmer, centre, e, length, v, W, stretch, n, modes=None) -> tuple[np.ndarray, np.ndarray]:
     """(X, F): one rod's forces on the fluid on n Gauss-Legendre nodes and the spin's surface forces, for a
-    rod at centre with axis e and length, moving at v (its centre) and turning at W, stretching at L'."""
+    rod at centre with axis e and length, moving at v (its centre) and turning at W, stretching at L'.
+    modes (2, 3): the rod's force F and first moment N on the fluid where the fluid solved them (the
+    density F / L + 12 sigma N / L^3 then replaces the resistive one; the spin's stays)."""
     along, across, turn, spin = resistance.rod_coefficients.py_func(swimmer.mu, swimmer.frame_radius, length)
     g, wg = np.polynomial.legendre.leggauss(n)
     sigma, w = 0.5 * length * g, 0.5 * length * wg
     ve = (v @ e) * e
-    per_length = (along * ve + across * (v - ve)) / length
-    turning = (12.0 * turn / length**3) * np.cross(W - (W @ e) * e, e)  # times sigma
-    stretching = (along / length) * (stretch / length) * e  # times sigma
+    if modes is None:
+        per_length = (along * ve + across * (v - ve)) / length
+        turning = (12.0 * turn / length**3) * np.cross(W - (W @ e) * e, e)  # times sigma
+        stretching = (along / length) * (stretch / length) * e  # times sigma
+    else:
+        per_length, turning, stretching = modes[0] / length, 12.0 * modes[1] / length**3, 0.0
     nodes = centre[None, :] + sigma[:, None] * e[None, :]
     X = [nodes]
     F = [w[:, None] * (per_length[None, :] + sigma[:, None] * (turning + stretching)[None, :])]

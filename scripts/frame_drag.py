@@ -24,12 +24,14 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def ratios(model_name: str, radii: np.ndarray) -> dict[str, np.ndarray]:
-    """Each quantity's net motion at each radius over the same at radius 0."""
-    model = None if model_name == "free_space" else fluids.make(model_name, mu=1.0)
+    """Each quantity's net motion at each radius over the same at radius 0 (in stokes the rods coupled
+    with the disks: the model is made with each swimmer)."""
+    swimmers = [Swimmer(), *(Swimmer(frame_radius=r) for r in radii)]
+    models = [None if model_name == "free_space" else fluids.make(model_name, mu=1.0, swimmer=s) for s in swimmers]
     out = {}
     for quantity in fidelity.QUANTITIES:
-        paper = fidelity.net_motion(Swimmer(), quantity, model)
-        out[quantity] = np.array([fidelity.net_motion(Swimmer(frame_radius=r), quantity, model) for r in radii]) / paper
+        motion = np.array([fidelity.net_motion(s, quantity, m) for s, m in zip(swimmers, models, strict=True)])
+        out[quantity] = motion[1:] / motion[0]
     return out
 
 
@@ -59,7 +61,7 @@ def main():
             ax.plot(radii, row[1:], marker="o", ms=3, label=quantity)
         ax.set_xscale("log")
         ax.set_xlabel("frame rod radius / a")
-        ax.set_title(f"{name}" + (" (the paper's model)" if name == "free_space" else " (rods uncoupled)"))
+        ax.set_title(f"{name}" + (" (the paper's model)" if name == "free_space" else " (rods coupled with the disks)"))
         ax.grid(True, which="both", alpha=0.3)
         ax.set_ylim(0, 1)
     axes[0, 0].set_ylabel("net motion per cycle / frameless")

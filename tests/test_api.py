@@ -365,7 +365,10 @@ LAYERS = [
     },
     {"paper", "catalog", "resistance", "mobility", "walls"},
     {"fluids.base", "fluids.free_space", "fluids.plane_walls", "fluids.oseen"},
-    {f"fluids.stokes.{name}" for name in ("discretization", "linalg", "solver", "images", "wall_rules", "near_wall")},
+    {
+        f"fluids.stokes.{name}"
+        for name in ("discretization", "linalg", "rods", "solver", "images", "wall_rules", "near_wall")
+    },
     {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},
     {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},
     {"analytic", "forces", "gaits", "maneuvers", "planner", "extrapolation", "brownian"},

@@ -177,14 +177,17 @@ def test_a_thicker_frame_slows_every_maneuver_and_the_limit_is_logarithmic():
 
 
 def test_the_stokes_model_takes_the_frame_too():
-    """The frame adds to the Stokes model's coupled system in the same 6x6 equations (its rods uncoupled
-    from the disks: stated in docs/frame.md): the k = 2 step shrinks by the same kind of factor."""
-    model = fluids.make("stokes", mu=1.0)
+    """The frame adds to the Stokes model's coupled system in the same 6x6 equations (its rods coupled with
+    the disks: test_frame_stokes.py): the k = 2 step shrinks by the same kind of factor as in the paper's
+    model (measured 0.433 against 0.442). A model made without the swimmer's frame refuses it."""
+    models = {r: fluids.make("stokes", mu=1.0, swimmer=Swimmer(frame_radius=r)) for r in (0.0, 0.05)}
     cases = (("none", 0.0), ("thin", 0.05))
-    step = {m: fidelity.net_motion(Swimmer(frame_radius=r), "k = 2 step", model) for m, r in cases}
+    step = {m: fidelity.net_motion(Swimmer(frame_radius=r), "k = 2 step", models[r]) for m, r in cases}
     paper = {m: fidelity.net_motion(Swimmer(frame_radius=r), "k = 2 step", None) for m, r in cases}
     assert 0.3 < step["thin"] / step["none"] < 0.9
     assert step["thin"] / step["none"] == pytest.approx(paper["thin"] / paper["none"], rel=0.1)
+    with pytest.raises(ValueError, match="frame_radius"):
+        fidelity.net_motion(Swimmer(frame_radius=0.05), "k = 2 step", models[0.0])
 
 
 @pytest.mark.parametrize(

@@ -124,7 +124,7 @@ class Backend(abc.ABC):
 def session_fluid(swimmer: Swimmer, fluid_model: str, scene: Scene | None) -> fluids.FluidModel:
     """A session's fluid model, with its scene's walls (as Scenario.fluid makes a scenario's)."""
     walls = scene.walls if scene is not None and scene.has_walls else None
-    return fluids.make(fluid_model, mu=swimmer.mu, walls=walls)
+    return fluids.make(fluid_model, mu=swimmer.mu, walls=walls, swimmer=swimmer)
 
 
 def check_trajectory(traj: Trajectory, scn: Scenario, name: str) -> None:

@@ -64,6 +64,8 @@ class MuJoCo(Backend):
                 raise ScenarioError("mujoco.inertia", MATCHED_OVERDAMPED, scn.source)
             return
         check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
+        if scn.thermal is not None and scn.thermal.kT > 0 and scn.fluid().couples_frame:
+            raise ScenarioError("geometry.frame_radius", THERMAL_COUPLED_FRAME, scn.source)
         if scn.mujoco.regime.inertia == "light" and scn.mujoco.drag in ("plugin", "native", "callback"):
             raise ScenarioError("mujoco.inertia", LIGHT_EXPLICIT.format(drag=scn.mujoco.drag), scn.source)
 
@@ -138,6 +140,15 @@ LIGHT_EXPLICIT = (
 )
 
 
+#: Why MuJoCo refuses thermal noise where stokes couples the frame with the disks: its noise is drawn on
+#: each disk from the disks' resistance and on each rod from its own, and with the coupling the disks'
+#: part (less the rods' resistive part) is not positive definite for thick frames.
+THERMAL_COUPLED_FRAME = (
+    "MuJoCo's thermal noise with stokes and the frame's rods coupled with the disks is not built (the noise "
+    "is drawn per body); run it with --backend analytic, or set geometry.frame_radius: 0"
+)
+
+
 def check_frame(swimmer, drag_path: str, source=None) -> None:
     """Raise ScenarioError (key mujoco.drag) for a frame of finite radius on the actuator drag path, which
     cannot carry its drag (mj.build.NO_FRAME_ACTUATORS)."""
@@ -154,7 +165,7 @@ def _in_units(scn: Scenario, t, regime, units):
     if units is None:
         return sw, program, fluid, position, t, regime
     sw = units.swimmer(sw)
-    fluid = fluids.make(scn.fluid_model, mu=sw.mu, resolution=scn.fluid_resolution)
+    fluid = fluids.make(scn.fluid_model, mu=sw.mu, resolution=scn.fluid_resolution, swimmer=sw)
     position = np.asarray(position) / units.length
     return sw, units.program(program), fluid, position, t / units.time, units.regime(regime)
 
@@ -215,7 +226,7 @@ def simulate(
         fluid = scn.fluid()
     else:
         sw, program, run_regime = units.swimmer(sw), units.program(program), units.regime(regime)
-        fluid = fluids.make(scn.fluid_model, mu=sw.mu, resolution=scn.fluid_resolution)
+        fluid = fluids.make(scn.fluid_model, mu=sw.mu, resolution=scn.fluid_resolution, swimmer=sw)
         position, t = np.asarray(position) / units.length, np.asarray(t) / units.time
         if log is not None:
             log(

@@ -73,9 +73,10 @@ def check_spacing(name, swimmer, stroke: tuple[float, float], resolution=None, *
     MODELS[name].check_spacing(pairs, resolution, bounded)
 
 
-def make(name: str, *, mu: float, walls=None, resolution: int | None = None) -> FluidModel:
+def make(name: str, *, mu: float, walls=None, resolution: int | None = None, swimmer=None) -> FluidModel:
     """The fluid model a scenario's ``fluid.model`` names (walls: the scene's planes, rows n1, n2, n3,
-    offset; resolution: the model's own, its default if None). The rules are check's."""
+    offset; resolution: the model's own, its default if None; swimmer: the one it will move, whose frame
+    stokes couples with the disks in free space: geometry.frame_radius > 0). The rules are check's."""
     bounded = walls is not None and len(walls) > 0
     check(name, resolution, bounded=bounded)
-    return MODELS[name].from_settings(mu, walls if bounded else None, resolution)
+    return MODELS[name].from_settings(mu, walls if bounded else None, resolution, swimmer)

@@ -12,7 +12,8 @@ velocities). A model sees every disk together, so models that couple the disks t
   paper's free space by solving the 6x6 system at the current pose in every stage of a Runge-Kutta step
   (analytic.integrate(fluid=...)).
 - ``applies`` (Bounds): in free space and near walls, near walls only, or in unbounded fluid only;
-  ``from_settings(mu, walls, resolution)`` makes it from a scenario's fluid section, ``takes_resolution``
+  ``from_settings(mu, walls, resolution, swimmer)`` makes it from a scenario's fluid section (and the
+  swimmer, whose frame a model that couples the disks may couple in too), ``takes_resolution``
   and ``check_resolution`` say what fluid.resolution means for it. The registry (``fluids.MODELS``) and
   its checks and messages are built from these.
 - ``clearance`` (models with boundaries): each disk's distance to them, where solvers without contact
@@ -53,12 +54,18 @@ class FluidModel(abc.ABC):
     #: space (the Magnus path): (in free space, near walls), measured (scripts/bench_analytic.py's
     #: machine: 5.7 us a paper step). The size guard counts a run's steps at these costs.
     analytic_cost: tuple[float, float] = (1.0, 17.0)
+    #: Whether the model couples the swimmer's frame with the disks (stokes in free space with a frame):
+    #: its resistance is then the disks' with the coupling, less the rods' resistive part, which is not
+    #: positive definite on its own for thick frames (only with that part added back).
+    couples_frame: bool = False
 
     @classmethod
-    def from_settings(cls, mu: float, walls=None, resolution: int | None = None) -> FluidModel:
+    def from_settings(cls, mu: float, walls=None, resolution: int | None = None, swimmer=None) -> FluidModel:
         """The model a scenario's fluid section makes: viscosity mu, the scene's walls (rows n1, n2, n3,
-        offset; None in free space) and fluid.resolution (None: the model's default). The default takes
-        the viscosity alone: a model that needs more overrides it."""
+        offset; None in free space), fluid.resolution (None: the model's default) and the swimmer it will
+        move (only stokes couples its frame's rods, geometry.frame_radius > 0, with the disks; the others
+        leave the rods to resistance.accumulate_frame). The default takes the viscosity alone: a model
+        that needs more overrides it."""
         return cls(mu)
 
     @classmethod  # noqa: B027 (a hook: only the models that take a resolution check one)

@@ -15,7 +15,7 @@ class FreeSpace(FluidModel):
     name = "free_space"
 
     @classmethod
-    def from_settings(cls, mu, walls=None, resolution=None):
+    def from_settings(cls, mu, walls=None, resolution=None, swimmer=None):
         return cls(mu)  # a scene's walls bound the swimmer but leave this drag as it is
 
     def __init__(self, mu: float = 1.0):

@@ -117,7 +117,7 @@ class WallModel(FluidModel):
         self.walls = self.boundaries.walls
 
     @classmethod
-    def from_settings(cls, mu, walls=None, resolution=None):
+    def from_settings(cls, mu, walls=None, resolution=None, swimmer=None):
         return cls(mu, walls)
 
     def fill(self, centres, frames, radii, params, out):

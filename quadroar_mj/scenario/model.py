@@ -126,7 +126,13 @@ class Scenario:
     def fluid(self) -> fluids.FluidModel:
         """The fluid model (fluid.model), with the scene's walls."""
         walls = self.scene.walls if self.has_walls else None
-        return fluids.make(self.fluid_model, mu=self.swimmer.mu, walls=walls, resolution=self.fluid_resolution)
+        return fluids.make(
+            self.fluid_model,
+            mu=self.swimmer.mu,
+            walls=walls,
+            resolution=self.fluid_resolution,
+            swimmer=self.swimmer,
+        )
 
     def to_yaml(self) -> str:
         """The scenario as YAML text that loads back to an equal scenario (loads(scn.to_yaml()) == scn)."""

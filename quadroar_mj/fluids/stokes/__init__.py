@@ -66,8 +66,8 @@ class Stokes(FluidModel):
     takes_resolution = True
 
     @classmethod
-    def from_settings(cls, mu, walls=None, resolution=None):
-        return cls(mu, resolution, walls)
+    def from_settings(cls, mu, walls=None, resolution=None, swimmer=None):
+        return cls(mu, resolution, walls, swimmer)
 
     @classmethod
     def check_resolution(cls, resolution: int) -> None:
@@ -113,7 +113,12 @@ class Stokes(FluidModel):
         top = resolution or (discretization.DEFAULT_WALL_DEGREE if bounded else discretization.DEFAULT_DEGREE)
         return wall_rules.disk_degree(top, math.inf) if bounded else top
 
-    def __init__(self, mu: float = 1.0, degree: int | None = None, walls=None):
+    def __init__(self, mu: float = 1.0, degree: int | None = None, walls=None, swimmer=None):
+        """swimmer: the one the model will move; in free space its frame's rods (geometry.frame_radius > 0)
+        are coupled with the disks (solver.Solver, rods.py); near walls they are not (the rods' resistive
+        drag alone, resistance.accumulate_frame)."""
+        frame_radius = 0.0 if swimmer is None else swimmer.frame_radius
+        flange = None if swimmer is None else (2.0 * swimmer.b, swimmer.a)
         bounded = walls is not None and len(walls) > 0
         if degree is None:
             degree = discretization.DEFAULT_WALL_DEGREE if bounded else discretization.DEFAULT_DEGREE
@@ -125,8 +130,10 @@ class Stokes(FluidModel):
             self.boundaries = Boundaries(self.walls)
             self.pose_dependent = True
         else:
-            self.solver = solver.Solver(mu, resolution)
+            self.solver = solver.Solver(mu, resolution, frame_radius=frame_radius, flange=flange)
             self.walls = None
+        self.frame_radius = float(frame_radius)
+        self.couples_frame = self.walls is None and self.frame_radius > 0.0
         self.mu = self.solver.mu
 
     def resistance(self, centres, frames, radii):
@@ -150,8 +157,14 @@ class Stokes(FluidModel):
         solver's path in unbounded fluid (the same numbers as resistance() in the 6x6 system)."""
         if self.walls is not None:
             raise ValueError("near walls the twist depends on the pose: use resistance() at the pose")
+        if swimmer.frame_radius != self.frame_radius:
+            raise ValueError(
+                f"the swimmer's frame_radius {swimmer.frame_radius!r} is not this model's, {self.frame_radius!r}: "
+                "make the model with the swimmer (fluids.make(..., swimmer=...))"
+            )
         return self.solver.swimmer_twists(swimmer, shapes, rates)
 
     def __repr__(self):
         walls = "" if self.walls is None else f", walls={self.walls.tolist()!r}"
-        return f"Stokes(mu={self.mu!r}, degree={self.degree!r}{walls})"
+        frame = f", frame_radius={self.frame_radius!r}" if self.frame_radius else ""
+        return f"Stokes(mu={self.mu!r}, degree={self.degree!r}{walls}{frame})"

@@ -13,7 +13,7 @@ from ... import jit
 from ...mobility import wrench_from_resistance
 from ...resistance import disk_frame, twist_from_coupled
 from ...swimmer import FRONT_SIGN, SIDE_SIGN
-from . import discretization, wall_rules
+from . import discretization, rods, wall_rules
 from .linalg import cholesky, cholesky_apply_gram, cholesky_solve_gram  # noqa: F401 (cholesky: this module's API)
 
 
@@ -185,10 +185,11 @@ def near_pair_block(cm, Em, am, cn, En, an, degree, C, refine, inv8pimu, out):
 
 @jit.kernel
 def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B):
-    """Fill the Galerkin matrix A (3KN, 3KN) and the rigid-motion loads B (3KN, 6N), world components.
+    """Fill the Galerkin matrix A (3KN + e, 3KN + e) and the rigid-motion loads B (3KN + e, 6N), world
+    components; e = rods.extra(near, N), the I-frame's rods' unknowns (rods.add_rods), after the disks'.
     near (Solver.near): the centre distance (in mean radii) below which two disks' block takes the rule
-    that resolves their gap (near_pair_block), the degree, that rule's refinement and the basis' monomial
-    coefficients."""
+    that resolves their gap (near_pair_block), the degree, that rule's refinement, the rods' radius (0: no
+    rods) and their rule's refinement, and the basis' monomial coefficients."""
     N = radii.shape[0]
     Q, K = P.shape
     M = 3 * K
@@ -223,7 +224,7 @@ def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B):
                     cy = E[(c + 1) % 3, 1] * E[(c + 2) % 3, alpha] - E[(c + 2) % 3, 1] * E[(c + 1) % 3, alpha]
                     B[row, 6 * m + 3 + c] = a * a * a * (cx * mom[1, i] + cy * mom[2, i])
     below, degree, refine = near[0], int(near[1]), near[2]
-    C = near[3:].reshape((K, K))
+    C = near[rods.HEAD : rods.HEAD + K * K].reshape((K, K))
     for m in range(N):
         for n in range(m + 1, N):
             blk = A[m * M : (m + 1) * M, n * M : (n + 1) * M]
@@ -236,13 +237,20 @@ def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B):
             for i in range(M):  # the single layer is symmetric
                 for j in range(M):
                     A[n * M + i, m * M + j] = blk[j, i]
+    if rods.extra(near, N):
+        rods.add_rods(centres, frames, radii, mu, X, Wp, degree, C, near, A, B)
 
 
 @jit.kernel
 def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B, R):
-    """Assemble and solve: R (6N, 6N) = B^T A^-1 B; False if the disks overlap (A not positive)."""
+    """Assemble and solve: R (6N, 6N) = B^T A^-1 B, less the rods' resistive part where there are rods
+    (rods.uncouple); False if the disks overlap (A not positive)."""
     assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B)
-    return cholesky_solve_gram(A, B, R)
+    if not cholesky_solve_gram(A, B, R):
+        return False
+    if rods.extra(near, radii.shape[0]):
+        rods.uncouple(centres, radii, mu, near[3], R)
+    return True
 
 
 @jit.kernel
@@ -250,12 +258,12 @@ def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, n
     """Body twists (M, 6) of the Quadroar for shape states and rates (M, 5): the disks' resistance at their
     body-frame poses (it depends on the shape only), in the one 6x6 system (resistance.py). Returns False
     if the disks overlap."""
-    M = A0.shape[0]
+    M = 4 * A0.shape[0] + rods.extra(near, 4)
     centres = np.zeros((4, 3))
     frames = np.empty((4, 3, 3))
     radii = np.full(4, a)
-    A = np.empty((4 * M, 4 * M))
-    B = np.empty((4 * M, 24))
+    A = np.empty((M, M))
+    B = np.empty((M, 24))
     R = np.empty((24, 24))
     for k in range(shapes.shape[0]):
         for n in range(4):
@@ -282,7 +290,7 @@ def _unpack(p):
     o += 3 * Q
     P = p[o : o + Q * K].reshape((Q, K))
     o += Q * K
-    return A0, mom, xi, eta, w, P, p[o : o + 3 + K * K]
+    return A0, mom, xi, eta, w, P, p[o : o + rods.HEAD + K * K + 36 * K]
 
 
 @jit.native_entry(jit.COUPLED_SIG)
@@ -291,15 +299,18 @@ def coupled_wrench_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrenc
     without R): the free-space model's entry point, whose disks' inertia is never re-matched, so that
     nothing reads diag (it is NaN). NaN if the disks overlap."""
     A0, mom, xi, eta, w, P, near = _unpack(numba.carray(params, (nparams,)))
-    M = A0.shape[0]
-    A = np.empty((n * M, n * M))
-    B = np.empty((n * M, 6 * n))
+    M = n * A0.shape[0] + rods.extra(near, n)
+    A = np.empty((M, M))
+    B = np.empty((M, 6 * n))
     centres = numba.carray(xpos, (n, 3))
     frames = numba.carray(xmat, (n, 3, 3))
     out = numba.carray(wrench, (6 * n,))
-    assemble(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, near, A, B)
-    if not cholesky_apply_gram(A, B, numba.carray(twist, (6 * n,)), out):
+    r, xi6 = numba.carray(radii, (n,)), numba.carray(twist, (6 * n,))
+    assemble(centres, frames, r, mu, A0, mom, xi, eta, w, P, near, A, B)
+    if not cholesky_apply_gram(A, B, xi6, out):
         out[:] = np.nan
+    elif rods.extra(near, n):
+        rods.uncouple_apply(centres, r, mu, near[3], xi6, out)
     numba.carray(diag, (36 * n,))[:] = np.nan
 
 
@@ -310,10 +321,10 @@ def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag
     (resistance.wrench_from_resistance: wrench = R twist, diag R's diagonal blocks); params:
     Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
     A0, mom, xi, eta, w, P, near = _unpack(numba.carray(params, (nparams,)))
-    M = A0.shape[0]
+    M = n * A0.shape[0] + rods.extra(near, n)
     R = np.empty((6 * n, 6 * n))
-    A = np.empty((n * M, n * M))
-    B = np.empty((n * M, 6 * n))
+    A = np.empty((M, M))
+    B = np.empty((M, 6 * n))
     centres = numba.carray(xpos, (n, 3))
     frames = numba.carray(xmat, (n, 3, 3))
     if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, near, A, B, R):
@@ -333,12 +344,22 @@ class Solver:
         *,
         pair_refine: float = PAIR_REFINE,
         graded_below: float | None = None,
+        frame_radius: float = 0.0,
+        rod_refine: float = 1.0,
+        flange: tuple[float, float] | None = None,
     ):
         """pair_refine: the refinement of the rule between close disks; graded_below: the centre distance
         (in mean radii) below which two disks take it, by default where their degree's default rule stops
-        serving (discretization.PLAIN_REACH, less GRADED_MARGIN; 0: never, the default rule everywhere)."""
+        serving (discretization.PLAIN_REACH, less GRADED_MARGIN; 0: never, the default rule everywhere).
+        frame_radius: the I-frame's rods' radius (geometry.frame_radius), whose hydrodynamic interactions
+        with the disks and each other then enter a Quadroar's resistance (rods.py; 0: none, the disks
+        alone); rod_refine: the refinement of the rods' rules; flange: (2 b, a) of the swimmer, whose blocks
+        between a flange's rod and its own disks, the same at every hinge angle, are then computed once
+        (rods.own_block) rather than at every configuration (a Quadroar state at radius 0.05: 11 ms -> 1.2 ms)."""
         if not mu > 0:
             raise ValueError(f"viscosity must be positive, got {mu!r}")
+        if not frame_radius >= 0:
+            raise ValueError(f"the frame's radius must be zero or positive, got {frame_radius!r}")
         self.mu = float(mu)
         self.resolution = resolution
         p = resolution.degree
@@ -348,7 +369,15 @@ class Solver:
         self._P = discretization.basis_values(p, self._xi, self._eta)
         below = discretization.PLAIN_REACH[p] - GRADED_MARGIN if graded_below is None else float(graded_below)
         #: the rule between close disks (assemble's near): where it starts, the degree, its refinement, the basis
-        self.near = np.concatenate([[below, p, float(pair_refine)], discretization.basis(p).ravel()])
+        self.frame_radius = float(frame_radius)
+        C = discretization.basis(p)
+        own = np.zeros((2, 3 * C.shape[1], 6))
+        D, a = (0.0, 0.0) if flange is None or frame_radius == 0.0 else (float(flange[0]), float(flange[1]))
+        if D > 0.0:
+            for k, side in enumerate((-1, 1)):
+                rods.own_block(a, D, side, frame_radius, p, C, pair_refine, rod_refine, self.mu, own[k])
+        rules = [below, p, float(pair_refine), self.frame_radius, float(rod_refine), D, a]
+        self.near = np.concatenate([rules, C.ravel(), own.ravel()])
         self._args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
 
     @property
@@ -360,17 +389,21 @@ class Solver:
         centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
         frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
-        n, M = radii.size, self.unknowns_per_disk
-        return centres, frames, radii, np.empty((n * M, n * M)), np.empty((n * M, 6 * n))
+        n = radii.size
+        M = n * self.unknowns_per_disk + rods.extra(self.near, n)
+        return centres, frames, radii, np.empty((M, M)), np.empty((M, 6 * n))
 
     def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
-        """(A, B): the Galerkin matrix and the rigid-motion loads (see the module docstring)."""
+        """(A, B): the Galerkin matrix and the rigid-motion loads (see the module docstring), with the
+        frame's rods' rows last for the four disks of a Quadroar with a frame (rods.add_rods)."""
         centres, frames, radii, A, B = self._inputs(centres, frames, radii)
         assemble(centres, frames, radii, self.mu, *self._args, A, B)
         return A, B
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
-        """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
+        """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists.
+        With a frame (four disks in the swimmer's order): the disks' resistance with the frame's rods coupled
+        in, less the rods' resistive part that the caller adds (rods.uncouple)."""
         centres, frames, radii, A, B = self._inputs(centres, frames, radii)
         R = np.empty((B.shape[1], B.shape[1]))
         if not _resistance(centres, frames, radii, self.mu, *self._args, A, B, R):

@@ -1,0 +1,371 @@
+"""The I-frame's rods in the free-space Galerkin system (geometry.frame_radius > 0): each link a line of
+regularized Stokeslets whose force and first moment are unknowns, coupled with the disks' densities
+(docs/frame.md, "Coupled with the disks in stokes").
+
+Each rod (the front flange, the rear one, the body link: quadroar_rods) carries a linear force density,
+f(s) = F / L + 12 s N / L^3 along it (s from -L/2 to L/2), whose six unknowns (F, N) are tested against
+the rod's mean velocity U0 and its velocity's gradient U1 along it: the slender-body Galerkin equations of
+the two lowest Legendre modes. Their self block is the rod's own mobility in the resistive model that
+every fluid uses (resistance.rod_coefficients: along, across and turning, and the link's stretch,
+along L^2 / 12), so that with the cross blocks left out the system is exactly the disks' and the frame's
+resistive rods side by side. The cross blocks, rod to disk and rod to rod, are the Stokeslet regularized at
+the rod's radius (Cortez, Fauci & Medovikov 2005): S_e(d) = ((r^2 + 2 e^2) I + d d^T) / (r^2 + e^2)^(3/2),
+on the rod's graded rule (rod_rule) against each disk's rule (graded towards the rod where it comes
+near). The rods touch: the link ends at the flanges' midpoints and the flanges at the disks' rims.
+
+The rods' motion is a function of the disks' translations (a flange's mean velocity is its two disks',
+its gradient their difference over their distance; the link's are the flanges'), so their Galerkin rows
+load the disks' twists (loads), and the system's B^T A^-1 B is a 24 x 24 resistance of the disks with
+the frame, coupled, within it. The solver hands out that resistance less the rods' resistive part
+(uncouple), which every caller adds on its own (resistance.accumulate_frame, mj/frame.py): so every
+caller keeps its frame, and gets the frame's hydrodynamic interactions through the disks' resistance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ... import jit
+from ...resistance import rod_coefficients
+from . import wall_rules
+
+#: Unknowns of the three rods: each one's force F and first moment N, world components.
+UNKNOWNS = 18
+#: The rod's rule: panels graded geometrically by this ratio towards both its ends and its middle (where
+#: the link meets a flange), down to the rod's radius; Gauss-Legendre nodes a panel, times the refinement.
+GRADE = 0.25
+PANEL_NODES = 6
+#: A disk takes the rule graded towards a rod nearer than this (radii) to its rim; the default rule beyond.
+GRADED_WITHIN = 2.0
+#: ... and the rule is graded for a gap of at least this (radii)
+RIM_SCALE = 0.05
+
+#: The rules' parameters' layout (solver.Solver.near): below, degree, refine (the close disks' rule),
+#: the rods' radius (0: no rods), their rule's refinement, the flange's disks' centre distance D and
+#: radius a for which the blocks between a flange and its own disks are cached (0: none), then the basis'
+#: coefficients (K * K) and those blocks (2, 3K, 6: own_block at side -1, +1).
+HEAD = 7
+
+#: The disks of each rod (the front flange 0-1, the rear one 2-3, the link between the flanges' midpoints).
+FLANGES = ((0, 1), (2, 3))
+#: This module's rods in frame_flow.rods' order (the link, the front flange, the rear one).
+LINK_FIRST = (2, 0, 1)
+
+
+@jit.kernel
+def extra(near, n):
+    """The rods' unknowns in a system of n disks with the rules' parameters near (solver.Solver.near):
+    UNKNOWNS for the four disks of a Quadroar with a frame (near[3], its rods' radius, > 0), else 0."""
+    return UNKNOWNS if near[3] > 0.0 and n == 4 else 0
+
+
+@jit.kernel
+def quadroar_rods(centres, radii, rc, rt, rl, coef):
+    """The I-frame's three rods from the four disks' centres (the swimmer's order: resistance.disk_kinematics):
+    centres rc (3, 3), unit axes rt (3, 3), lengths rl (3,), and coef (3, 2, 4): the rod's mean velocity
+    U0 = sum_n coef[r, 0, n] v_n and its gradient along it U1 = sum_n coef[r, 1, n] v_n, from the disks'
+    translations v_n. A flange runs from rim to rim along its disks' common diameter; the link from the
+    rear flange's midpoint to the front one's."""
+    coef[:] = 0.0
+    for r in range(2):
+        p, q = FLANGES[r]
+        D = 0.0
+        for c in range(3):
+            rc[r, c] = 0.5 * (centres[p, c] + centres[q, c])
+            D += (centres[p, c] - centres[q, c]) ** 2
+        D = math.sqrt(D)
+        for c in range(3):
+            rt[r, c] = (centres[p, c] - centres[q, c]) / D
+        rl[r] = D - radii[p] - radii[q]
+        coef[r, 0, p] = coef[r, 0, q] = 0.5
+        coef[r, 1, p], coef[r, 1, q] = 1.0 / D, -1.0 / D
+    D = 0.0
+    for c in range(3):
+        rc[2, c] = 0.5 * (rc[0, c] + rc[1, c])
+        D += (rc[0, c] - rc[1, c]) ** 2
+    D = math.sqrt(D)
+    for c in range(3):
+        rt[2, c] = (rc[0, c] - rc[1, c]) / D
+    rl[2] = D
+    for n in range(4):
+        coef[2, 0, n] = 0.25
+        coef[2, 1, n] = (0.5 if n < 2 else -0.5) / D
+
+
+@jit.kernel
+def rod_rule(length, eps, refine):
+    """(s, w): the rod's rule on [-L/2, L/2], composite Gauss-Legendre on panels graded geometrically
+    (GRADE) towards both ends and the middle until the smallest is at most the radius eps, where the
+    regularized kernel varies fastest (at the junctions); ceil(PANEL_NODES refine) nodes a panel."""
+    H = 0.5 * length
+    levels = max(1, math.ceil(math.log(eps / (0.5 * H)) / math.log(GRADE)))
+    breaks = np.empty(2 * levels + 3)  # 0, then up to H/2 geometrically, then down to H from H/2
+    breaks[0] = 0.0
+    for k in range(levels):
+        breaks[1 + k] = 0.5 * H * GRADE ** (levels - k)
+    breaks[levels + 1] = 0.5 * H
+    for k in range(levels):
+        breaks[levels + 2 + k] = H - 0.5 * H * GRADE ** (k + 1)
+    breaks[2 * levels + 2] = H
+    g = math.ceil(PANEL_NODES * refine)
+    u, wu = wall_rules.gauss_legendre(g)
+    panels = 2 * levels + 2
+    s = np.empty(2 * panels * g)
+    w = np.empty(2 * panels * g)
+    i = 0
+    for side in (1.0, -1.0):
+        for p in range(panels):
+            lo, hi = breaks[p], breaks[p + 1]
+            for j in range(g):
+                s[i] = side * (0.5 * (lo + hi) + 0.5 * (hi - lo) * u[j])
+                w[i] = 0.5 * (hi - lo) * wu[j]
+                i += 1
+    return s, w
+
+
+@jit.kernel
+def _rod_points(centre, axis, length, eps, refine):
+    """The rod's nodes Y (S, 3) and its weighted modes Wr (S, 2): w 1/L and w 12 s / L^3."""
+    s, w = rod_rule(length, eps, refine)
+    S = s.shape[0]
+    Y = np.empty((S, 3))
+    Wr = np.empty((S, 2))
+    for i in range(S):
+        for c in range(3):
+            Y[i, c] = centre[c] + s[i] * axis[c]
+        Wr[i, 0] = w[i] / length
+        Wr[i, 1] = 12.0 * s[i] * w[i] / length**3
+    return Y, Wr
+
+
+@jit.kernel(fastmath=jit.FINITE)
+def line_block(X, Wm, Em, Y, Wr, eps, inv8pimu, out):
+    """out (3K, 6) += the Galerkin block between a body's density (points X (Q, 3), weighted basis
+    Wm (Q, K), axes Em (3, 3) as columns) and a rod's (nodes Y (S, 3), weighted modes Wr (S, 2), world
+    axes) through the Stokeslet regularized at eps: out_(a K + j),(2 b + k) = sum_qi Wm_qj e_a . S_e(X_q -
+    Y_i) e_b Wr_ik. A rod's own points and modes as (X, Wm) with Em the identity give the block between
+    two rods, in the rods' layout (2 b + k)."""
+    Q, K = Wm.shape
+    S = Y.shape[0]
+    e2 = eps * eps
+    T = np.empty((3, 3, 2))
+    for q in range(Q):
+        T[:] = 0.0
+        x0, x1, x2 = X[q, 0], X[q, 1], X[q, 2]
+        for i in range(S):
+            d0, d1, d2 = x0 - Y[i, 0], x1 - Y[i, 1], x2 - Y[i, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            h = 1.0 / ((r2 + e2) * math.sqrt(r2 + e2))
+            iso = (r2 + 2.0 * e2) * h
+            w0, w1 = Wr[i, 0], Wr[i, 1]
+            k00, k01, k02 = iso + d0 * d0 * h, d0 * d1 * h, d0 * d2 * h
+            k11, k12, k22 = iso + d1 * d1 * h, d1 * d2 * h, iso + d2 * d2 * h
+            T[0, 0, 0] += k00 * w0
+            T[0, 0, 1] += k00 * w1
+            T[0, 1, 0] += k01 * w0
+            T[0, 1, 1] += k01 * w1
+            T[0, 2, 0] += k02 * w0
+            T[0, 2, 1] += k02 * w1
+            T[1, 1, 0] += k11 * w0
+            T[1, 1, 1] += k11 * w1
+            T[1, 2, 0] += k12 * w0
+            T[1, 2, 1] += k12 * w1
+            T[2, 2, 0] += k22 * w0
+            T[2, 2, 1] += k22 * w1
+        for k in range(2):  # the kernel is symmetric
+            T[1, 0, k], T[2, 0, k], T[2, 1, k] = T[0, 1, k], T[0, 2, k], T[1, 2, k]
+        for a in range(3):
+            for b in range(3):
+                for k in range(2):
+                    val = (Em[0, a] * T[0, b, k] + Em[1, a] * T[1, b, k] + Em[2, a] * T[2, b, k]) * inv8pimu
+                    for j in range(K):
+                        out[a * K + j, 2 * b + k] += Wm[q, j] * val
+
+
+@jit.kernel
+def rod_resistances(mu, radius, length, axis, out):
+    """out (2, 3, 3): the rod's resistive model in its two modes, F = out[0] U0 (along and across) and
+    N = out[1] U1 (turning across, the stretch along: along L^2 / 12, its along resistance spread as
+    the velocity s U1 . t)."""
+    along, across, turn, _ = rod_coefficients(mu, radius, length)
+    for i in range(3):
+        for j in range(3):
+            tt = axis[i] * axis[j]
+            eye = 1.0 if i == j else 0.0
+            out[0, i, j] = along * tt + across * (eye - tt)
+            out[1, i, j] = along * length * length / 12.0 * tt + turn * (eye - tt)
+
+
+@jit.kernel
+def _self_block(mu, radius, length, axis, out):
+    """out (6, 6) = the rod's mobility in its modes (the inverse of rod_resistances), the rods' layout."""
+    along, across, turn, _ = rod_coefficients(mu, radius, length)
+    stretch = along * length * length / 12.0
+    for i in range(3):
+        for j in range(3):
+            tt = axis[i] * axis[j]
+            eye = 1.0 if i == j else 0.0
+            out[2 * i, 2 * j] = tt / along + (eye - tt) / across
+            out[2 * i + 1, 2 * j + 1] = tt / stretch + (eye - tt) / turn
+            out[2 * i, 2 * j + 1] = out[2 * i + 1, 2 * j] = 0.0
+
+
+@jit.kernel
+def _nearest(centre, E, a, Y):
+    """(distance, angle): the rod node Y nearest to a disk (centre, axes E, radius a), its distance to the
+    disk and the angle in the disk's axes of its direction from the centre (where the rim faces it)."""
+    best, phi = math.inf, 0.0
+    for i in range(Y.shape[0]):
+        p0, p1, p2 = Y[i, 0] - centre[0], Y[i, 1] - centre[1], Y[i, 2] - centre[2]
+        x = p0 * E[0, 0] + p1 * E[1, 0] + p2 * E[2, 0]
+        y = p0 * E[0, 1] + p1 * E[1, 1] + p2 * E[2, 1]
+        z = p0 * E[0, 2] + p1 * E[1, 2] + p2 * E[2, 2]
+        rho = math.sqrt(x * x + y * y)
+        d = abs(z) if rho <= a else math.sqrt((rho - a) ** 2 + z * z)
+        if d < best:
+            best, phi = d, math.atan2(y, x)
+    return best, phi
+
+
+@jit.kernel
+def _graded_block(centre, E, a, degree, C, disk_refine, Y, Wr, eps, inv8pimu, out):
+    """line_block with the disk on the rule graded towards the rod's nearest node (wall_rules.graded_rule,
+    for a gap of at least RIM_SCALE; the default rule beyond GRADED_WITHIN); False if the rod is so far
+    that the default rule serves (nothing added)."""
+    gap, phi = _nearest(centre, E, a, Y)
+    if gap >= GRADED_WITHIN * a:
+        return False
+    g = max(gap / a, RIM_SCALE)
+    radial, angular = wall_rules.graded_points(g, disk_refine)
+    xi, eta, w = wall_rules.graded_rule(radial, angular, g, 1.0, phi)
+    Xn, Wn = wall_rules.disk_points(centre, E, a, degree, xi, eta, w, C)
+    line_block(Xn, Wn, E, Y, Wr, eps, inv8pimu, out)
+    return True
+
+
+@jit.kernel
+def own_block(a, D, side, eps, degree, C, disk_refine, rod_refine, mu, out):
+    """out (3K, 6) = the block between a disk and its own flange's rod in the disk's axes (centre 0): the
+    rod runs along the disk's i2 from its rim, its centre at side D / 2 i2 (side -1: the disk on the
+    flange's + side). The disk turns about that axis, so the block is the same at every hinge angle: the
+    solver caches it (Solver's flange) and turns the rod's components into the world (add_rods)."""
+    out[:] = 0.0
+    rc = np.zeros(3)
+    rc[1] = 0.5 * side * D
+    t = np.zeros(3)
+    t[1] = 1.0
+    Y, Wr = _rod_points(rc, t, D - 2.0 * a, eps, rod_refine)
+    inv8pimu = 1.0 / (8.0 * math.pi * mu)
+    if not _graded_block(np.zeros(3), np.eye(3), a, degree, C, disk_refine, Y, Wr, eps, inv8pimu, out):
+        raise ValueError("a flange's own disk is nearer its rod than GRADED_WITHIN")
+
+
+@jit.kernel
+def _cached(near, D, a, t, E):
+    """Whether near holds the own blocks for a flange of disks D apart, of radius a, along t, for a disk
+    of axes E whose i2 is t."""
+    if near[5] == 0.0 or abs(D - near[5]) > 1e-9 * D or a != near[6]:
+        return False
+    return t[0] * E[0, 1] + t[1] * E[1, 1] + t[2] * E[2, 1] > 1.0 - 1e-12
+
+
+@jit.kernel
+def _mirror(A, i0, j0, m, n):
+    """A[j0 + j, i0 + i] = A[i0 + i, j0 + j] for the block m x n at (i0, j0): the system is symmetric."""
+    for i in range(m):
+        for j in range(n):
+            A[j0 + j, i0 + i] = A[i0 + i, j0 + j]
+
+
+@jit.kernel
+def add_rods(centres, frames, radii, mu, X, Wp, degree, C, near, A, B):
+    """Fill the rods' rows and columns of A (3KN + 18) and B (3KN + 18, 24), after the disks' (X, Wp: each
+    disk's default rule, solver.assemble): the rods' self blocks, their blocks with the disks and with each
+    other, and their rows of B (loads). near: Solver.near (HEAD's layout: the rods' radius and their
+    rule's refinement, the disks' graded rules' refinement, the cached own blocks)."""
+    eps, refine, disk_refine = near[3], near[4], near[2]
+    N = radii.shape[0]
+    K = Wp.shape[2]
+    M = 3 * K
+    o = HEAD + K * K
+    own = near[o : o + 2 * M * 6].reshape((2, M, 6))
+    base = N * M
+    inv8pimu = 1.0 / (8.0 * math.pi * mu)
+    rc, rt, rl = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    coef = np.empty((3, 2, 4))
+    quadroar_rods(centres, radii, rc, rt, rl, coef)
+    eye = np.eye(3)
+    nodes = [_rod_points(rc[r], rt[r], rl[r], eps, refine) for r in range(3)]
+    for r in range(3):
+        rows = base + 6 * r
+        Y, Wr = nodes[r]
+        _self_block(mu, eps, rl[r], rt[r], A[rows : rows + 6, rows : rows + 6])
+        for s in range(r):  # the rods with each other
+            cols = base + 6 * s
+            blk = A[rows : rows + 6, cols : cols + 6]
+            Ys, Ws = nodes[s]
+            line_block(Y, Wr, eye, Ys, Ws, eps, inv8pimu, blk)
+            _mirror(A, rows, cols, 6, 6)
+        for n in range(N):  # the disks with the rod
+            blk = A[n * M : (n + 1) * M, rows : rows + 6]
+            E = frames[n]
+            side = -1 if r < 2 and n == FLANGES[r][0] else (1 if r < 2 and n == FLANGES[r][1] else 0)
+            if side != 0 and _cached(near, rl[r] + 2.0 * radii[n], radii[n], rt[r], E):
+                cache = own[(side + 1) // 2]  # the rod's components in the disk's axes, turned into the world
+                for b in range(3):
+                    for k in range(2):
+                        for i in range(M):
+                            blk[i, 2 * b + k] += (
+                                cache[i, k] * E[b, 0] + cache[i, 2 + k] * E[b, 1] + cache[i, 4 + k] * E[b, 2]
+                            )
+            elif not _graded_block(centres[n], E, radii[n], degree, C, disk_refine, Y, Wr, eps, inv8pimu, blk):
+                line_block(X[n], Wp[n], E, Y, Wr, eps, inv8pimu, blk)
+            _mirror(A, n * M, rows, M, 6)
+        for b in range(3):  # the rod's modes load the disks' translations
+            for k in range(2):
+                for n in range(4):
+                    B[rows + 2 * b + k, 6 * n + b] = coef[r, k, n]
+
+
+@jit.kernel
+def uncouple(centres, radii, mu, eps, R):
+    """R (24, 24) -= the rods' resistive part, sum over rods of L^T R_rod L (rod_resistances through their
+    loads, quadroar_rods): what every caller adds as the frame of its own (resistance.accumulate_frame)."""
+    rc, rt, rl = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    coef = np.empty((3, 2, 4))
+    quadroar_rods(centres, radii, rc, rt, rl, coef)
+    Rr = np.empty((2, 3, 3))
+    for r in range(3):
+        rod_resistances(mu, eps, rl[r], rt[r], Rr)
+        for k in range(2):
+            for m in range(4):
+                for n in range(4):
+                    f = coef[r, k, m] * coef[r, k, n]
+                    if f == 0.0:
+                        continue
+                    for i in range(3):
+                        for j in range(3):
+                            R[6 * m + i, 6 * n + j] -= f * Rr[k, i, j]
+
+
+@jit.kernel
+def uncouple_apply(centres, radii, mu, eps, twist, out):
+    """out (24,) -= the rods' resistive part times the disks' twists (24,): uncouple's matrix, applied."""
+    rc, rt, rl = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    coef = np.empty((3, 2, 4))
+    quadroar_rods(centres, radii, rc, rt, rl, coef)
+    Rr = np.empty((2, 3, 3))
+    U = np.empty(3)
+    for r in range(3):
+        rod_resistances(mu, eps, rl[r], rt[r], Rr)
+        for k in range(2):
+            for i in range(3):
+                U[i] = 0.0
+                for n in range(4):
+                    U[i] += coef[r, k, n] * twist[6 * n + i]
+            for m in range(4):
+                f = coef[r, k, m]
+                for i in range(3):
+                    out[6 * m + i] -= f * (Rr[k, i, 0] * U[0] + Rr[k, i, 1] * U[1] + Rr[k, i, 2] * U[2])

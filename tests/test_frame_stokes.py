@@ -1,0 +1,207 @@
+"""The I-frame's rods coupled with the disks in Stokes flow (fluids/stokes/rods.py): the system's algebra
+against the disks and the resistive rods side by side, its symmetry and frame indifference, the cached
+blocks against the computed ones, the rules' and the degree's convergence, and an independent solution of
+the whole swimmer, disks and rods, by regularized Stokeslets on their surfaces."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_frame import cylinder_points
+from test_stokes import ring_points
+
+from quadroar_mj import fluids, lie, resistance
+from quadroar_mj.fluids.stokes import discretization, rods, solver
+from quadroar_mj.swimmer import FRONT_SIGN, Swimmer
+
+SHAPE = np.array([1.3, 0.4, -0.5, 0.9, 0.2])
+RATES = np.array([0.7, 0.5, 0.5, -0.5, -0.5])
+
+
+def disks(sw: Swimmer, shape=SHAPE):
+    """Body-frame centres, frames and radii of the swimmer's disks."""
+    frames = np.empty((4, 3, 3))
+    for n in range(4):
+        resistance.disk_frame(shape[1 + n], frames[n])
+    return sw.disk_positions(shape[0]), frames, np.full(4, sw.a)
+
+
+def coupled(sw: Swimmer, **kw) -> solver.Solver:
+    return solver.Solver(sw.mu, frame_radius=sw.frame_radius, flange=(2 * sw.b, sw.a), **kw)
+
+
+def test_without_its_cross_blocks_the_system_is_the_disks_and_the_resistive_rods():
+    """With the rods' blocks with the disks and with each other left out, B^T A^-1 B less the rods'
+    resistive part (rods.uncouple) is the frameless disks' resistance to round-off (measured 8e-16): the
+    rods' self blocks, loads and the part taken out are one model, the resistive one every caller adds.
+    With the blocks in, the disks' resistance changes by half of its size (the rods' shielding)."""
+    sw = Swimmer(frame_radius=0.05)
+    c, F, one = disks(sw)
+    A, B = coupled(sw).galerkin(c, F, one)
+    n = A.shape[0] - rods.UNKNOWNS
+    bare = A.copy()
+    bare[:n, n:], bare[n:, :n] = 0.0, 0.0
+    for r in range(3):
+        for s in range(3):
+            if r != s:
+                bare[n + 6 * r : n + 6 * r + 6, n + 6 * s : n + 6 * s + 6] = 0.0
+    R = B.T @ np.linalg.solve(bare, B)
+    rods.uncouple(c, one, 1.0, sw.frame_radius, R)
+    R0 = solver.Solver(1.0).resistance(c, F, one)
+    assert np.abs(R - R0).max() < 1e-13 * np.abs(R0).max()
+    assert np.abs(coupled(sw).resistance(c, F, one) - R0).max() > 0.2 * np.abs(R0).max()
+
+
+def test_the_coupled_frame_is_symmetric_positive_and_frame_indifferent():
+    """The disks' resistance with the frame coupled in is symmetric; with the rods' own part added back
+    (the 6x6 system) the swimmer's is positive definite; turned and moved, it turns with the disks
+    (measured 2.6e-15)."""
+    sw = Swimmer(frame_radius=0.05)
+    c, F, one = disks(sw)
+    S = coupled(sw)
+    R = S.resistance(c, F, one)
+    assert np.array_equal(R, R.T)
+    A, f = np.empty((6, 6)), np.empty(6)
+    resistance.quadroar_system_coupled(sw.b, sw.l, sw.frame, SHAPE, np.zeros(5), R, A, f, resistance.workspace())
+    assert np.linalg.eigvalsh(0.5 * (A + A.T)).min() > 0
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        Q = lie.quat_to_matrix(lie.rpy_to_quat(rng.uniform(-3, 3, 3)))
+        Rw = S.resistance(c @ Q.T + rng.normal(size=3) * 3, Q[None] @ F, one)
+        T = np.kron(np.eye(8), Q)
+        assert np.abs(T.T @ Rw @ T - R).max() < 1e-13 * np.abs(R).max()
+
+
+def test_the_cached_blocks_of_a_flange_and_its_disks_are_the_computed_ones():
+    """A flange's rod and its own disks: the block cached in the disks' axes (rods.own_block) and turned into
+    the world is the one computed at each configuration, to round-off, at every hinge angle (3e-16); for a
+    swimmer of another b the cache does not apply and the solver computes it."""
+    sw = Swimmer(frame_radius=0.05)
+    rng = np.random.default_rng(4)
+    computed, cached, other = (
+        solver.Solver(1.0, frame_radius=0.05),
+        coupled(sw),
+        coupled(Swimmer(b=4.0, frame_radius=0.05)),
+    )
+    for _ in range(3):
+        c, F, one = disks(sw, np.array([rng.uniform(-1, 4), *rng.uniform(-np.pi, np.pi, 4)]))
+        R = computed.resistance(c, F, one)
+        assert np.abs(cached.resistance(c, F, one) - R).max() < 1e-13 * np.abs(R).max()
+        assert np.array_equal(other.resistance(c, F, one), R)
+
+
+@pytest.mark.parametrize("radius", [0.01, 0.2])
+def test_the_rods_rules_and_the_degree_converge(radius):
+    """The coupling (R with the frame less R without) against itself on rules refined twice (the rods') and
+    1.5 times more (the disks' graded towards the rods): within 3e-4 of its size (measured 5e-5 at radius
+    0.01, where the disks' rule is graded for a gap of RIM_SCALE and not for the rod's radius, and 2.5e-8
+    at 0.2). Against degree 8, the default degree 2 is within 4e-3 (measured 2.0e-3 and 2.5e-3, degree 4
+    7e-4 and 6e-4): the rod meets the rim,
+    so the degree converges algebraically (its steps fall by 0.4-0.7), not geometrically."""
+    sw = Swimmer(frame_radius=radius)
+    c, F, one = disks(sw)
+    part = {}
+    for key, kw in {"default": {}, "refined": {"rod_refine": 2.0, "pair_refine": 3.0}}.items():
+        part[key] = coupled(sw, **kw).resistance(c, F, one) - solver.Solver(1.0).resistance(c, F, one)
+    size = np.abs(part["refined"]).max()
+    assert np.abs(part["default"] - part["refined"]).max() < 3e-4 * size
+    steps = []
+    for p in (2, 4, 8):
+        res = discretization.Resolution(p)
+        R = coupled(sw, resolution=res).resistance(c, F, one) - solver.Solver(1.0, res).resistance(c, F, one)
+        steps.append(R)
+    assert np.abs(steps[0] - steps[2]).max() < 4e-3 * size
+    assert np.abs(steps[1] - steps[2]).max() < 0.5 * np.abs(steps[0] - steps[2]).max()
+
+
+def _stokeslets(X, U, h):
+    """Regularized Stokeslets (blob 0.3 h) at points X moving at U with the swimmer's body twist: (A, f) of
+    the rigid-motion system A xi = f (f from the points' own velocities U) and the rigid resistance A."""
+    n, eps2 = len(X), (0.3 * h) ** 2
+    d = X[:, None, :] - X[None, :, :]
+    r2 = (d**2).sum(-1)[..., None, None]
+    S = ((r2 + 2 * eps2) * np.eye(3) + d[..., :, None] * d[..., None, :]) / (8 * np.pi * (r2 + eps2) ** 1.5)
+    S = S.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n)
+    rigid = np.zeros((3 * n, 6))
+    for i, x in enumerate(X):
+        rigid[3 * i : 3 * i + 3, :3] = np.eye(3)
+        rigid[3 * i : 3 * i + 3, 3:] = -np.array([[0, -x[2], x[1]], [x[2], 0, -x[0]], [-x[1], x[0], 0]])
+    sol = np.linalg.solve(S, np.concatenate([rigid, U.reshape(-1, 1)], axis=1))
+    return rigid.T @ sol[:, :6], -rigid.T @ sol[:, 6]
+
+
+def _swimmer_points(sw: Swimmer, h: float, frame: bool):
+    """Points about h apart on the four disks and (frame) the rods' closed cylinders, and their own
+    velocities at SHAPE with RATES (the hinges, the slide, the link's stretch)."""
+    c, F, _ = disks(sw)
+    loc, _ = ring_points(round(1 / h))
+    X, U = [], []
+    for n in range(4):
+        P = c[n] + loc[:, :1] * F[n][:, 0] + loc[:, 1:] * F[n][:, 1]
+        X.append(P)
+        U.append(FRONT_SIGN[n] * RATES[0] * np.eye(3)[0] + np.cross(RATES[1 + n] * np.eye(3)[1], P - c[n]))
+    if frame:
+        half = sw.l + SHAPE[0]
+        P = cylinder_points(2 * half, sw.frame_radius, h)
+        X.append(P)
+        U.append(P[:, :1] * (RATES[0] / half) * np.eye(3)[0])
+        for sign in (1.0, -1.0):
+            P = cylinder_points(2 * (sw.b - sw.a), sw.frame_radius, h)[:, [1, 0, 2]] + [sign * half, 0.0, 0.0]
+            X.append(P)
+            U.append(np.tile(sign * RATES[0] * np.eye(3)[0], (len(P), 1)))
+    return np.concatenate(X), np.concatenate(U)
+
+
+def test_regularized_stokeslets_of_the_whole_swimmer_confirm_the_coupled_frame():
+    """An independent solution of the actual geometry: the four disks and the three rods (closed cylinders
+    of radius 0.2 at b = l = 5) covered with regularized Stokeslets 1/6 apart (1882 points), every point
+    moving with its body. Two quantities, each as frame against frameless from the same method:
+    - the rigid swimmer's added resistance (the 6x6 diagonal with the frame less without): the coupled
+      rods within 8 % of the Stokeslets (measured 4.3 %; the Stokeslets move by 2.5 % as their spacing
+      falls to 1/8), the resistive rods, uncoupled, 105 % off: they ignore that the disks shield them;
+    - the swimming twist at one shape state and its rates: its sideways velocity V2 grows threefold with
+      the frame in both (Stokeslets 3.07, coupled 2.90); the uncoupled rods say it falls to 0.35.
+    Control: the uncoupled rods, as today's model was, fail both."""
+    sw = Swimmer(frame_radius=0.2)
+    h = 1 / 6
+    A, f = _stokeslets(*_swimmer_points(sw, h, True), h)
+    A0, f0 = _stokeslets(*_swimmer_points(sw, h, False), h)
+    theirs = np.diag(A - A0)
+    c, F, one = disks(sw)
+    R0 = solver.Solver(1.0).resistance(c, F, one)
+    uncoupled = fluids.make("stokes", mu=1.0)
+    uncoupled.frame_radius = sw.frame_radius  # the resistive rods in Stokes flow, as before the coupling
+    added = {}
+    for name, R in (("coupled", coupled(sw).resistance(c, F, one)), ("uncoupled", R0)):
+        six, rhs = np.empty((6, 6)), np.empty(6)
+        resistance.quadroar_system_coupled(
+            sw.b, sw.l, sw.frame, SHAPE, np.zeros(5), R, six, rhs, resistance.workspace()
+        )
+        bare = np.empty((6, 6))
+        resistance.quadroar_system_coupled(sw.b, sw.l, None, SHAPE, np.zeros(5), R0, bare, rhs, resistance.workspace())
+        added[name] = np.abs(np.diag(six - bare) - theirs).max() / np.abs(theirs).max()
+    assert added["coupled"] < 0.08 and added["uncoupled"] > 0.5, added
+    ratio = np.linalg.solve(A, f)[1] / np.linalg.solve(A0, f0)[1]
+    frameless = fluids.make("stokes", mu=1.0).swimmer_twists(Swimmer(), SHAPE[None], RATES[None])[0, 1]
+    ours = fluids.make("stokes", mu=1.0, swimmer=sw).swimmer_twists(sw, SHAPE[None], RATES[None])[0, 1] / frameless
+    old = uncoupled.swimmer_twists(sw, SHAPE[None], RATES[None])[0, 1] / frameless
+    assert ratio > 2.5 and abs(ours / ratio - 1) < 0.1 and old < 0.5, (ratio, ours, old)
+
+
+def test_mujoco_refuses_thermal_noise_where_the_frame_is_coupled(tmp_path, capsys):
+    """MuJoCo draws thermal noise per body, from the disks' resistance and each rod's own; with the frame
+    coupled in, the disks' part alone is not positive definite for thick frames (its smallest eigenvalue
+    -2.9 at radius 0.2, b = l = 5), so MuJoCo refuses, in one line naming the key, and writes nothing.
+    The analytic backend, whose noise comes from the whole 6x6 system, runs it."""
+    from quadroar_mj import cli
+
+    sw = Swimmer(frame_radius=0.2)
+    c, F, one = disks(sw)
+    assert np.linalg.eigvalsh(coupled(sw).resistance(c, F, one)).min() < 0
+    out = tmp_path / "run.npz"
+    args = ["run", "fig5a_stokes", "--set", "geometry.frame_radius=0.1", "--set", "thermal.kT=0.01"]
+    args += ["--set", "duration.periods=0.5", "-o", str(out)]
+    assert cli.main([*args, "--backend", "mujoco"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "geometry.frame_radius" in err and len(err.splitlines()) == 1 and not out.exists()
+    assert cli.main([*args, "--backend", "analytic"]) == 0 and out.exists()
