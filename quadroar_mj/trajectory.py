@@ -6,6 +6,7 @@ import contextlib
 import dataclasses
 import json
 import os
+import signal
 import tempfile
 from pathlib import Path
 
@@ -89,20 +90,32 @@ def atomic_output(path: str | os.PathLike):
     is ever left under the final name.
     """
     path = Path(path)
-    # the temporary name keeps the suffix (encoders, ffmpeg and matplotlib, pick the format from it) and
-    # is short, so that any name the file system takes has a temporary one it takes too
-    fd, tmp = tempfile.mkstemp(prefix=".part-", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; the output gets the usual permissions
+    tmp = None
+    # Ctrl-C and SIGTERM are held while the temporary file is made and named, so that one cannot land
+    # between its making and the cleanup below (the suite's SIGTERM test once left a .part file): held, it is
+    # delivered on release, inside the try, where the file is removed
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
     try:
+        # the temporary name keeps the suffix (encoders, ffmpeg and matplotlib, pick the format from it) and
+        # is short, so that any name the file system takes has a temporary one it takes too
+        fd, tmp = tempfile.mkstemp(prefix=".part-", suffix=path.suffix, dir=path.parent)
+        os.close(fd)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; the output gets the usual permissions
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
         yield Path(tmp)
         os.replace(tmp, path)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
         raise
+
+
+#: The signals atomic_output holds while it makes its temporary file.
+_HELD = {signal.SIGINT, signal.SIGTERM}
 
 
 def check_writable(path: str | os.PathLike) -> None:

@@ -629,6 +629,23 @@ def test_a_signal_while_the_output_is_written_stops_it(tmp_path, signum, status)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
 
 
+def test_a_signal_as_the_temporary_output_is_made_leaves_nothing(tmp_path, monkeypatch):
+    """The signal that test_a_signal_while_the_output_is_written_stops_it sends as soon as the temporary file
+    appears once landed between its making and the cleanup (the handler raises at once while an output is
+    written), and left it. atomic_output now holds the signals until the file is named inside its cleanup;
+    an interrupt raised there (here at the chmod) removes it. On the old code the .part file stays."""
+    from quadroar_mj import trajectory
+
+    def interrupted(*args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(trajectory.os, "chmod", interrupted)
+    with pytest.raises(KeyboardInterrupt), trajectory.atomic_output(tmp_path / "o.csv"):
+        pass
+    assert list(tmp_path.iterdir()) == []
+    assert signal.pthread_sigmask(signal.SIG_BLOCK, set()) == set()  # the signals are let go again
+
+
 def test_an_output_the_file_system_refuses_is_one_line(tmp_path):
     """Issue 30, defect 5: a write beyond the file-size limit (or on a full disk) was an OSError traceback,
     exit 1. It is one line naming the option and the reason, exit 2, and nothing left."""
