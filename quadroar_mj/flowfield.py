@@ -377,9 +377,7 @@ def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
     (or `fluid`, the model it makes): the runs' own loads at one state (forces.state_loads), an external
     force's motion included (the flow of a pushed swimmer carries its force)."""
     fluid = scn.fluid() if fluid is None else fluid
-    pose = (np.atleast_2d(position), np.atleast_2d(quaternion), np.atleast_2d(shape))
-    pushed = None if scn.external is None else forces.pushed_twists(scn.swimmer, fluid, *pose, scn.external)
-    loads = forces.state_loads(scn.swimmer, fluid, position, quaternion, shape, rates, pushed)
+    loads = forces.state_loads(scn.swimmer, fluid, position, quaternion, shape, rates, scn.external)
     Q = loads.Q[0]
     turn = lambda v: np.concatenate([v[:, :3] @ Q.T, v[:, 3:] @ Q.T], axis=1)  # noqa: E731 (body to world)
     return loads.centres[0], loads.frames[0], turn(loads.xi[0]), -turn(loads.wrench[0]), loads.R[0], loads.twist[0]

@@ -81,13 +81,14 @@ class StateLoads:
     wrench: np.ndarray
 
 
-def state_loads(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape, rates, pushed=None) -> StateLoads:
+def state_loads(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape, rates, external=None) -> StateLoads:
     """The swimmer at N states, poses (N, 3), (N, 4) and shape states (N, 5) with rates (N, 5): the fluid's
     resistance at the disks' world poses, the body twist from the 6x6 system (resistance.twists_from_blocks,
     or twist_from_coupled; a shape-only fluid's own compiled twists, swimmer_twists, where it has them), the
     disks' twists from it (resistance.disk_twists) and their wrenches -R xi. The one path from a state to
-    the disks' loads: the runs' loads and the flow field's disk states both take it. pushed: (N, 6) body
-    twists added to the shape's (an external force's motion, M F: pushed_twists)."""
+    the disks' loads: the runs' loads and the flow field's disk states both take it. external
+    (brownian.External): its motion M F, the 6x6 system's mobility times the force's body wrench, is added
+    to the shape's twists (from the same resistance: pushed)."""
     position, quaternion = np.atleast_2d(position), np.atleast_2d(quaternion)
     shape, rates = (np.ascontiguousarray(np.atleast_2d(a), dtype=float) for a in (shape, rates))
     n = shape.shape[0]
@@ -101,8 +102,8 @@ def state_loads(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape
             R[i] = fluid.resistance(centres[i], frames[i], radii)
             Rb = _coupled_to_body(R[i], Q[i])
             resistance.twist_from_coupled(swimmer.b, swimmer.l, swimmer.frame, shape[i], rates[i], Rb, twists[i])
-            if pushed is not None:
-                twists[i] += pushed[i]
+            if external is not None:
+                twists[i] += pushed(swimmer, resistance.quadroar_system_coupled, shape[i], Rb, Q[i], external)
             xi[i] = resistance.disk_twists(swimmer, shape[i], rates[i], twists[i])
             body[i] = -(Rb @ xi[i].reshape(-1)).reshape(4, 6)
     else:
@@ -115,23 +116,22 @@ def state_loads(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape
         else:
             twists = np.empty((n, 6))
             resistance.twists_from_blocks(swimmer.b, swimmer.l, swimmer.frame, shape, rates, Rb, twists)
-        if pushed is not None:
-            twists = twists + pushed
+        if external is not None:
+            twists = twists + np.array(
+                [pushed(swimmer, resistance.quadroar_system_blocks, shape[i], Rb[i], Q[i], external) for i in range(n)]
+            )
         xi = resistance.disk_twists(swimmer, shape, rates, twists)
         body = -(Rb @ xi[..., None])[..., 0]
     return StateLoads(centres=centres, frames=frames, R=R, Q=Q, twist=twists, xi=xi, wrench=body)
 
 
-def pushed_twists(swimmer: Swimmer, fluid: FluidModel, position, quaternion, shape, external) -> np.ndarray:
-    """(N, 6) the body twists M F that an external force (brownian.External) adds at N states: the 6x6
-    system's mobility (brownian.Dynamics.system) times the force's body wrench."""
-    from .brownian import Dynamics
-
-    dyn, rest = Dynamics(swimmer, fluid), np.zeros(5)
-    out = np.empty((len(shape), 6))
-    for i, (x, q, s) in enumerate(zip(position, quaternion, shape, strict=True)):
-        out[i] = np.linalg.solve(dyn.system(x, q, s, rest)[0], external.wrench(lie.quat_to_matrix(q)))
-    return out
+def pushed(swimmer: Swimmer, system, shape, Rb, Q, external) -> np.ndarray:
+    """(6,) the body twist M F that an external force (brownian.External) adds at one state: the 6x6
+    system's mobility times the force's body wrench at attitude Q, the system assembled by ``system``
+    (resistance.quadroar_system_coupled or quadroar_system_blocks) from the disks' body resistance Rb."""
+    A, f = np.empty((6, 6)), np.empty(6)
+    system(swimmer.b, swimmer.l, swimmer.frame, shape, np.zeros(5), Rb, A, f, resistance.workspace())
+    return np.linalg.solve(A, external.wrench(Q))
 
 
 def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program, external=None) -> dict[str, np.ndarray]:
@@ -148,8 +148,7 @@ def analytic_loads(swimmer: Swimmer, fluid: FluidModel | None, traj, program, ex
         hi = min(n, lo + CHUNK)
         shape, rates = program.shape(traj.t[lo:hi])
         pose = (traj.position[lo:hi], traj.quaternion[lo:hi])
-        pushed = None if external is None else pushed_twists(swimmer, fluid, *pose, shape, external)
-        loads = state_loads(swimmer, fluid, *pose, shape, rates, pushed)
+        loads = state_loads(swimmer, fluid, *pose, shape, rates, external)
         Q, body, xi = loads.Q, loads.wrench, loads.xi
         force[lo:hi] = (Q[:, None] @ body[..., :3, None])[..., 0]
         torque[lo:hi] = (Q[:, None] @ body[..., 3:, None])[..., 0]
