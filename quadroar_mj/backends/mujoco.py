@@ -57,6 +57,7 @@ class MuJoCo(Backend):
         return drag.compiled(scn.fluid(), scn.mujoco.drag)
 
     def prepare(self, scn):
+        from ..brownian import noisy
         from ..mj import native
 
         if overdamped_run(scn, scn.fluid()):  # thermal noise near walls: drag "none", light masses
@@ -64,7 +65,7 @@ class MuJoCo(Backend):
                 raise ScenarioError("mujoco.inertia", MATCHED_OVERDAMPED, scn.source)
             return
         check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
-        if scn.thermal is not None and scn.thermal.kT > 0 and scn.fluid().couples_frame:
+        if noisy(scn.thermal) and scn.fluid().couples_frame:
             raise ScenarioError("geometry.frame_radius", THERMAL_COUPLED_FRAME, scn.source)
         if scn.mujoco.regime.inertia == "light" and scn.mujoco.drag in ("plugin", "native", "callback"):
             raise ScenarioError("mujoco.inertia", LIGHT_EXPLICIT.format(drag=scn.mujoco.drag), scn.source)

@@ -32,7 +32,9 @@ NOISY = (
 
 
 def _check_deterministic(scn, source) -> None:
-    if scn.thermal is not None and scn.thermal.kT > 0:
+    from ..brownian import noisy
+
+    if noisy(scn.thermal):
         raise common.UsageError(f"{source}: {NOISY}")
 
 
