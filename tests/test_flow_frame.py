@@ -12,7 +12,7 @@ import numpy as np
 from test_flow import divergence
 
 import quadroar_mj as qm
-from quadroar_mj import cli, flowfield, frame_flow
+from quadroar_mj import cli, flowfield, fluids, frame_flow
 from quadroar_mj.swimmer import Swimmer
 
 T = 0.3
@@ -116,3 +116,31 @@ def test_the_flow_command_draws_a_framed_swimmer(tmp_path, capsys):
     code = cli.main(["flow", "fig4_k2", "--set", "geometry.frame_radius=0.1", "--time", "0.3", "-o", str(out)])
     assert code == 0, capsys.readouterr().err
     assert out.stat().st_size > 10_000
+
+
+def test_with_the_coupled_frame_the_disks_nearly_meet_no_slip():
+    """In stokes the rods' forces are solved with the disks' (fluids/stokes/rods.py), so the disks' no-slip
+    holds with the rods' flow in it: at disk points 0.5 a or more from where a flange meets the rim, the
+    slip is 6.6e-3 of the largest disk speed (degree 2; 3.2e-3 at degree 6). The resistive rods' flow added
+    to the frameless disks' slips by 5.6e-2 there. What is left is the kernel: the solver's rods are
+    Stokeslets regularized at their radius, the flow's a line of plain ones, which differ by (r / d)^2."""
+    from test_flow import _disk_points
+
+    def slip(snap):
+        top = max(np.linalg.norm(d.twist[:3]) + np.linalg.norm(d.twist[3:]) * d.radius for d in snap.disks)
+        worst = 0.0
+        for k, disk in enumerate(snap.disks):
+            P = _disk_points(disk, 400, k)
+            rim = disk.points(np.array([0.0]), np.array([-1.0 if k in (0, 2) else 1.0]))[0]  # the flange's end
+            P = P[np.linalg.norm(P - rim, axis=1) > 0.5]
+            rigid = disk.twist[:3] + np.cross(disk.twist[3:], P - disk.centre)
+            worst = max(worst, np.abs(snap.velocity(P) - rigid).max())
+        return worst / top
+
+    coupled = slip(_at_start("fig4_k2", **{"fluid.model": "stokes", "geometry.frame_radius": 0.05}))
+    scn = qm.load("fig4_k2", overrides={"fluid.model": "stokes", "geometry.frame_radius": 0.05})
+    resistive = fluids.make("stokes", mu=1.0)
+    resistive.frame_radius = 0.05  # the rods' resistive flow on the frameless disks', as before the coupling
+    shape, rates = scn.program.shape(np.array([T]))
+    old = slip(flowfield.at_state(scn, scn.position, scn.quaternion, shape[0], rates[0], fluid=resistive))
+    assert coupled < 1e-2 and old > 5 * coupled, (coupled, old)
