@@ -141,10 +141,12 @@ def _levels(points, centres, normals, radii, reach, refine, out):
 
 
 @jit.kernel(fastmath=jit.REASSOC)
-def _direct(points, levels, begin, X, F, inv8pimu, out):
+def _direct(points, levels, begin, X, F, blobs, inv8pimu, out):
     """out (P, 3) += the free-space Stokeslets of every disk's point forces at each point, on the rule of
     its level: columns begin[n, L] to begin[n, L + 1] of X, F (3, M), in rows so that the sums over them
-    run over contiguous memory (levels -1: the point is on the disk, skipped)."""
+    run over contiguous memory (levels -1: the point is on the disk, skipped). blobs (groups,): each
+    group's regularization e^2 (0: the plain Stokeslet; the coupled frame's rods: their radius squared,
+    the kernel the solver took for them, fluids/stokes/rods.line_block)."""
     X0, X1, X2, F0, F1, F2 = X[0], X[1], X[2], F[0], F[1], F[2]
     for p in range(points.shape[0]):
         x0, x1, x2 = points[p, 0], points[p, 1], points[p, 2]
@@ -153,15 +155,24 @@ def _direct(points, levels, begin, X, F, inv8pimu, out):
             L = levels[p, n]
             if L < 0:
                 continue
+            e2 = blobs[n]
             # unsigned bounds: numba then drops its negative-index wrap from the loop (26 % of its time)
             for q in range(np.uint64(begin[n, L]), np.uint64(begin[n, L + 1])):
                 d0, d1, d2 = x0 - X0[q], x1 - X1[q], x2 - X2[q]
                 r2 = d0 * d0 + d1 * d1 + d2 * d2
-                ir = 1.0 / math.sqrt(r2)
-                dot = (d0 * F0[q] + d1 * F1[q] + d2 * F2[q]) * ir * ir
-                u0 += (F0[q] + d0 * dot) * ir
-                u1 += (F1[q] + d1 * dot) * ir
-                u2 += (F2[q] + d2 * dot) * ir
+                if e2 == 0.0:
+                    ir = 1.0 / math.sqrt(r2)
+                    dot = (d0 * F0[q] + d1 * F1[q] + d2 * F2[q]) * ir * ir
+                    u0 += (F0[q] + d0 * dot) * ir
+                    u1 += (F1[q] + d1 * dot) * ir
+                    u2 += (F2[q] + d2 * dot) * ir
+                else:  # ((r^2 + 2 e^2) F + (d . F) d) / (r^2 + e^2)^(3/2)
+                    h = 1.0 / ((r2 + e2) * math.sqrt(r2 + e2))
+                    iso = (r2 + 2.0 * e2) * h
+                    dot = (d0 * F0[q] + d1 * F1[q] + d2 * F2[q]) * h
+                    u0 += F0[q] * iso + d0 * dot
+                    u1 += F1[q] * iso + d1 * dot
+                    u2 += F2[q] * iso + d2 * dot
         out[p, 0] += u0 * inv8pimu
         out[p, 1] += u1 * inv8pimu
         out[p, 2] += u2 * inv8pimu
@@ -280,8 +291,12 @@ class Snapshot:
         chunks = _chunks(pairs)
         cuts = np.linspace(0, points.shape[0], chunks + 1).astype(int)
 
+        blobs = np.zeros(len(groups))
+        if self.frame is not None:
+            blobs[-1] = self.frame.blob**2
+
         def piece(lo, hi):
-            _direct(points[lo:hi], levels[lo:hi], begin, X, F, inv8pimu, out[lo:hi])
+            _direct(points[lo:hi], levels[lo:hi], begin, X, F, blobs, inv8pimu, out[lo:hi])
 
         if chunks == 1:
             piece(0, points.shape[0])

@@ -60,6 +60,9 @@ class FrameFlow:
     lengths: np.ndarray
     coarse: tuple[np.ndarray, np.ndarray]
     fine: tuple[np.ndarray, np.ndarray]
+    #: the Stokeslets' regularization: the rods' radius where the fluid solved their forces with that kernel
+    #: (stokes, coupled: fluids/stokes/rods.py), else 0 (the plain line of the resistive density)
+    blob: float = 0.0
 
     def fine_points(self, points, walls=None) -> np.ndarray:
         """(P,) bool: the points nearer than COARSE_REACH rod lengths to a rod's axis segment, or (walls:
@@ -109,6 +112,7 @@ def frame_flow(swimmer: Swimmer, position, quaternion, shape, rates, twist, mode
         np.array([g[1] for g in geometry]) @ Q.T,
         np.array([g[2] for g in geometry]),
         *((np.concatenate(X), np.concatenate(F)) for X, F in parts.values()),
+        0.0 if modes is None else swimmer.frame_radius,
     )
 
 

@@ -122,8 +122,9 @@ def test_with_the_coupled_frame_the_disks_nearly_meet_no_slip():
     """In stokes the rods' forces are solved with the disks' (fluids/stokes/rods.py), so the disks' no-slip
     holds with the rods' flow in it: at disk points 0.5 a or more from where a flange meets the rim, the
     slip is 6.6e-3 of the largest disk speed (degree 2; 3.2e-3 at degree 6). The resistive rods' flow added
-    to the frameless disks' slips by 5.6e-2 there. What is left is the kernel: the solver's rods are
-    Stokeslets regularized at their radius, the flow's a line of plain ones, which differ by (r / d)^2."""
+    to the frameless disks' slips by 5.6e-2 there. What is left is the degree's (5.2e-3 at degree 4): a
+    rod's force ends at the rim, which the disks' polynomial densities cancel only slowly. The flow's rods
+    are the solver's, Stokeslets regularized at their radius (frame_flow.FrameFlow.blob)."""
     from test_flow import _disk_points
 
     def slip(snap):
