@@ -69,11 +69,6 @@ class Thermal:
         object.__setattr__(self, "seed", checks.integer("thermal.seed", self.seed, minimum=0))
 
 
-def noisy(thermal: Thermal | None) -> bool:
-    """Whether a thermal setting (a scenario's, or None) draws any noise: kT > 0."""
-    return thermal is not None and thermal.kT > 0
-
-
 @dataclasses.dataclass(frozen=True)
 class External:
     """external: a constant world-frame force (weight less buoyancy) acting at a body-frame offset from

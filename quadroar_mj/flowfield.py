@@ -290,10 +290,7 @@ class Snapshot:
         F = np.ascontiguousarray(np.concatenate([p[1] for p in parts]).T) if parts else np.zeros((3, 0))
         chunks = _chunks(pairs)
         cuts = np.linspace(0, points.shape[0], chunks + 1).astype(int)
-
-        blobs = np.zeros(len(groups))
-        if self.frame is not None:
-            blobs[-1] = self.frame.blob**2
+        blobs = np.array([0.0] * len(self.disks) + ([self.frame.blob**2] if self.frame is not None else []))
 
         def piece(lo, hi):
             _direct(points[lo:hi], levels[lo:hi], begin, X, F, blobs, inv8pimu, out[lo:hi])
@@ -399,11 +396,9 @@ def disk_states(scn: Scenario, position, quaternion, shape, rates, fluid=None):
 
 
 def densities(scn: Scenario, centres, frames, twists, wrenches, fluid=None):
-    """(each disk's density coefficients (3, K) and degree, the frame's rods' modes): the Stokes solution
-    for ``stokes``, the isolated disk's density with the model's wrench for the others (module
-    docstring). The rods' modes (3, 2, 3), each rod's force and first moment on the fluid (world
-    components; frame_flow.rods' order), are the Stokes solution's where it couples the frame with the
-    disks (fluids/stokes/rods.py), else None (the rods' resistive densities)."""
+    """(each disk's density coefficients (3, K) and degree, the rods' modes): the Stokes solution for
+    ``stokes``, the isolated disk's density with the model's wrench for the others (module docstring);
+    the rods' force and first moment (3, 2, 3) where stokes couples them (frame_flow.frame_flow's modes)."""
     fluid = scn.fluid() if fluid is None else fluid
     radii = np.full(4, scn.swimmer.a)
     if fluid.name == "stokes":

@@ -57,7 +57,6 @@ class MuJoCo(Backend):
         return drag.compiled(scn.fluid(), scn.mujoco.drag)
 
     def prepare(self, scn):
-        from ..brownian import noisy
         from ..mj import native
 
         if overdamped_run(scn, scn.fluid()):  # thermal noise near walls: drag "none", light masses
@@ -65,7 +64,7 @@ class MuJoCo(Backend):
                 raise ScenarioError("mujoco.inertia", MATCHED_OVERDAMPED, scn.source)
             return
         check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
-        if noisy(scn.thermal) and scn.fluid().couples_frame:
+        if scn.noisy and scn.fluid().couples_frame:
             raise ScenarioError("geometry.frame_radius", THERMAL_COUPLED_FRAME, scn.source)
         if scn.mujoco.regime.inertia == "light" and scn.mujoco.drag in ("plugin", "native", "callback"):
             raise ScenarioError("mujoco.inertia", LIGHT_EXPLICIT.format(drag=scn.mujoco.drag), scn.source)

@@ -32,9 +32,7 @@ NOISY = (
 
 
 def _check_deterministic(scn, source) -> None:
-    from ..brownian import noisy
-
-    if noisy(scn.thermal):
+    if scn.noisy:
         raise common.UsageError(f"{source}: {NOISY}")
 
 

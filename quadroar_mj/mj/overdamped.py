@@ -140,4 +140,4 @@ def needs(fluid: FluidModel, swimmer: Swimmer, thermal) -> bool:
     """Whether a MuJoCo run with this thermal setting (brownian.Thermal or None) needs the overdamped step
     rather than thermal.Langevin: thermal noise where the fluid's mobility depends on the pose (near
     walls)."""
-    return brownian.noisy(thermal) and not brownian.Dynamics(swimmer, fluid).shape_only
+    return thermal is not None and thermal.kT > 0 and not brownian.Dynamics(swimmer, fluid).shape_only

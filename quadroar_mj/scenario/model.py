@@ -105,6 +105,11 @@ class Scenario:
         return self.thermal is not None or self.external is not None
 
     @property
+    def noisy(self) -> bool:
+        """Whether the run draws thermal noise (thermal.kT > 0)."""
+        return self.thermal is not None and self.thermal.kT > 0
+
+    @property
     def has_walls(self) -> bool:
         return self.scene.has_walls
 
