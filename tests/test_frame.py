@@ -57,10 +57,10 @@ def cylinder_points(L, r, h):
     return np.concatenate([side, *[np.asarray(c) for c in caps]])
 
 
-def stokeslet_resistance(L, r, h, blob=0.3):
-    """The cylinder's 6x6 resistance about its centre (mu = 1) from regularized Stokeslets (Cortez, Fauci
-    & Medovikov 2005, blob blob * h) at its surface points: the forces that move every point rigidly."""
-    X = cylinder_points(L, r, h)
+def stokeslet_system(X, U, h, blob=0.3):
+    """Regularized Stokeslets (Cortez, Fauci & Medovikov 2005, blob blob * h; mu = 1) at points X (n, 3)
+    of one body moving rigidly about the origin, plus the points' own velocities U (n, 3): (A, f) of its
+    6x6 system A xi = f, A the body's resistance and f the wrench the own velocities drive."""
     n, eps2 = len(X), (blob * h) ** 2
     d = X[:, None, :] - X[None, :, :]
     r2 = (d**2).sum(-1)[..., None, None]
@@ -70,7 +70,15 @@ def stokeslet_resistance(L, r, h, blob=0.3):
     for i, x in enumerate(X):
         rigid[3 * i : 3 * i + 3, :3] = np.eye(3)
         rigid[3 * i : 3 * i + 3, 3:] = -np.array([[0, -x[2], x[1]], [x[2], 0, -x[0]], [-x[1], x[0], 0]])
-    return rigid.T @ np.linalg.solve(S, rigid)
+    sol = np.linalg.solve(S, np.concatenate([rigid, np.reshape(U, (-1, 1))], axis=1))
+    return rigid.T @ sol[:, :6], -rigid.T @ sol[:, 6]
+
+
+def stokeslet_resistance(L, r, h, blob=0.3):
+    """The cylinder's 6x6 resistance about its centre from regularized Stokeslets at its surface points:
+    the forces that move every point rigidly."""
+    X = cylinder_points(L, r, h)
+    return stokeslet_system(X, np.zeros_like(X), h, blob)[0]
 
 
 def test_a_rod_matches_an_independent_solution_of_the_cylinders_stokes_problem():

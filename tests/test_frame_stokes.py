@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_frame import cylinder_points
+from test_frame import cylinder_points, stokeslet_system
 from test_stokes import ring_points
 
 from quadroar_mj import fluids, lie, resistance
@@ -114,22 +114,6 @@ def test_the_rods_rules_and_the_degree_converge(radius):
     assert np.abs(steps[1] - steps[2]).max() < 0.5 * np.abs(steps[0] - steps[2]).max()
 
 
-def _stokeslets(X, U, h):
-    """Regularized Stokeslets (blob 0.3 h) at points X moving at U with the swimmer's body twist: (A, f) of
-    the rigid-motion system A xi = f (f from the points' own velocities U) and the rigid resistance A."""
-    n, eps2 = len(X), (0.3 * h) ** 2
-    d = X[:, None, :] - X[None, :, :]
-    r2 = (d**2).sum(-1)[..., None, None]
-    S = ((r2 + 2 * eps2) * np.eye(3) + d[..., :, None] * d[..., None, :]) / (8 * np.pi * (r2 + eps2) ** 1.5)
-    S = S.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n)
-    rigid = np.zeros((3 * n, 6))
-    for i, x in enumerate(X):
-        rigid[3 * i : 3 * i + 3, :3] = np.eye(3)
-        rigid[3 * i : 3 * i + 3, 3:] = -np.array([[0, -x[2], x[1]], [x[2], 0, -x[0]], [-x[1], x[0], 0]])
-    sol = np.linalg.solve(S, np.concatenate([rigid, U.reshape(-1, 1)], axis=1))
-    return rigid.T @ sol[:, :6], -rigid.T @ sol[:, 6]
-
-
 def _swimmer_points(sw: Swimmer, h: float, frame: bool):
     """Points about h apart on the four disks and (frame) the rods' closed cylinders, and their own
     velocities at SHAPE with RATES (the hinges, the slide, the link's stretch)."""
@@ -164,8 +148,8 @@ def test_regularized_stokeslets_of_the_whole_swimmer_confirm_the_coupled_frame()
     Control: the uncoupled rods, as today's model was, fail both."""
     sw = Swimmer(frame_radius=0.2)
     h = 1 / 6
-    A, f = _stokeslets(*_swimmer_points(sw, h, True), h)
-    A0, f0 = _stokeslets(*_swimmer_points(sw, h, False), h)
+    A, f = stokeslet_system(*_swimmer_points(sw, h, True), h)
+    A0, f0 = stokeslet_system(*_swimmer_points(sw, h, False), h)
     theirs = np.diag(A - A0)
     c, F, one = disks(sw)
     R0 = solver.Solver(1.0).resistance(c, F, one)

@@ -140,6 +140,11 @@ def _rod_points(centre, axis, length, eps, refine):
     return Y, Wr
 
 
+#: The upper triangle of a symmetric 3 x 3, row by row (line_block's kernel entries).
+_ROW = (0, 0, 0, 1, 1, 2)
+_COL = (0, 1, 2, 1, 2, 2)
+
+
 @jit.kernel(fastmath=jit.FINITE)
 def line_block(X, Wm, Em, Y, Wr, eps, inv8pimu, out):
     """out (3K, 6) += the Galerkin block between a body's density (points X (Q, 3), weighted basis
@@ -151,6 +156,7 @@ def line_block(X, Wm, Em, Y, Wr, eps, inv8pimu, out):
     S = Y.shape[0]
     e2 = eps * eps
     T = np.empty((3, 3, 2))
+    ker = np.empty(6)
     for q in range(Q):
         T[:] = 0.0
         x0, x1, x2 = X[q, 0], X[q, 1], X[q, 2]
@@ -159,21 +165,11 @@ def line_block(X, Wm, Em, Y, Wr, eps, inv8pimu, out):
             r2 = d0 * d0 + d1 * d1 + d2 * d2
             h = 1.0 / ((r2 + e2) * math.sqrt(r2 + e2))
             iso = (r2 + 2.0 * e2) * h
-            w0, w1 = Wr[i, 0], Wr[i, 1]
-            k00, k01, k02 = iso + d0 * d0 * h, d0 * d1 * h, d0 * d2 * h
-            k11, k12, k22 = iso + d1 * d1 * h, d1 * d2 * h, iso + d2 * d2 * h
-            T[0, 0, 0] += k00 * w0
-            T[0, 0, 1] += k00 * w1
-            T[0, 1, 0] += k01 * w0
-            T[0, 1, 1] += k01 * w1
-            T[0, 2, 0] += k02 * w0
-            T[0, 2, 1] += k02 * w1
-            T[1, 1, 0] += k11 * w0
-            T[1, 1, 1] += k11 * w1
-            T[1, 2, 0] += k12 * w0
-            T[1, 2, 1] += k12 * w1
-            T[2, 2, 0] += k22 * w0
-            T[2, 2, 1] += k22 * w1
+            ker[0], ker[1], ker[2] = iso + d0 * d0 * h, d0 * d1 * h, d0 * d2 * h
+            ker[3], ker[4], ker[5] = iso + d1 * d1 * h, d1 * d2 * h, iso + d2 * d2 * h
+            for m in range(6):  # the kernel's upper triangle, row by row
+                T[_ROW[m], _COL[m], 0] += ker[m] * Wr[i, 0]
+                T[_ROW[m], _COL[m], 1] += ker[m] * Wr[i, 1]
         for k in range(2):  # the kernel is symmetric
             T[1, 0, k], T[2, 0, k], T[2, 1, k] = T[0, 1, k], T[0, 2, k], T[1, 2, k]
         for a in range(3):
