@@ -441,6 +441,25 @@ def test_mujoco_fluctuation_dissipation_with_the_frame(monkeypatch):
 
 
 @pytest.mark.slow
+def test_mujoco_fluctuation_dissipation_with_the_frame_coupled_in_stokes():
+    """In stokes the frame's rods are coupled with the disks: the disks' noise carries the rods' resistive
+    part and the rods keep only their spin's (mj.thermal.noise_resistance, rod_roots). Over 600 windows the
+    held swimmer moves with the coupled framed swimmer's covariance 2 kT M tau (the analytic backend's
+    mobility, the same fluid). Control: the mobility with the rods resistive and uncoupled (the frame's
+    drag three times too large) is rejected."""
+    framed = Swimmer(frame_radius=0.2)
+    fluid = fluids.make("stokes", mu=1.0, swimmer=framed)
+    M = brownian.Dynamics(framed, fluid).mobility(np.zeros(3), IDENTITY, np.array(SHAPE))
+    kT = 0.05 / np.trace(M[3:, 3:])
+    inc, traj, scn = mujoco_windows("stokes", windows=600, kT=kT, frame=0.2)
+    assert scn.fluid().couples_frame
+    assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), kT, framed), np.eye(6)) < SIGMAS
+    resistive = fluids.make("stokes", mu=1.0)
+    resistive.frame_radius = 0.2  # the rods' resistive drag on the frameless disks', as before the coupling
+    assert whitened_deviation(whitened_by_pose(inc, traj, resistive, kT, framed), np.eye(6)) > SIGMAS
+
+
+@pytest.mark.slow
 def test_mujoco_long_time_diffusion_in_free_space():
     """MuJoCo's passive swimmer over 3000 windows of one time unit (a rotational time of about two): the
     centre of mobility's mean-square displacement a window is 2 kT tr(M_tt) tau about it, and each body

@@ -172,20 +172,42 @@ def test_regularized_stokeslets_of_the_whole_swimmer_confirm_the_coupled_frame()
     assert ratio > 2.5 and abs(ours / ratio - 1) < 0.1 and old < 0.5, (ratio, ours, old)
 
 
-def test_mujoco_refuses_thermal_noise_where_the_frame_is_coupled(tmp_path, capsys):
-    """MuJoCo draws thermal noise per body, from the disks' resistance and each rod's own; with the frame
-    coupled in, the disks' part alone is not positive definite for thick frames (its smallest eigenvalue
-    -2.9 at radius 0.2, b = l = 5), so MuJoCo refuses, in one line naming the key, and writes nothing.
-    The analytic backend, whose noise comes from the whole 6x6 system, runs it."""
-    from quadroar_mj import cli
+def test_mujocos_noise_with_the_coupled_frame_is_the_swimmers_resistance():
+    """MuJoCo draws thermal noise per body. With the frame coupled in, the disks' resistance less the rods'
+    resistive part is not positive definite on its own for thick frames (its smallest eigenvalue -2.9 at
+    radius 0.2), so the disks take it with that part added back (mj.thermal.noise_resistance) and the rods
+    keep only their spin's noise (rod_roots). Through the swimmer's rigid motions the two together are the
+    analytic 6x6 resistance, the frame's spin included, to round-off: the noise on the pose is the
+    fluctuation-dissipation one. Control: the disks' noise resistance with the rods' whole resistance on
+    top (as the rods' noise would add it) counts the frame's drag twice."""
+    from quadroar_mj.mj import frame, thermal
 
     sw = Swimmer(frame_radius=0.2)
     c, F, one = disks(sw)
-    assert np.linalg.eigvalsh(coupled(sw).resistance(c, F, one)).min() < 0
-    out = tmp_path / "run.npz"
-    args = ["run", "fig5a_stokes", "--set", "geometry.frame_radius=0.1", "--set", "thermal.kT=0.01"]
-    args += ["--set", "duration.periods=0.5", "-o", str(out)]
-    assert cli.main([*args, "--backend", "mujoco"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "geometry.frame_radius" in err and len(err.splitlines()) == 1 and not out.exists()
-    assert cli.main([*args, "--backend", "analytic"]) == 0 and out.exists()
+    fluid = fluids.make("stokes", mu=1.0, swimmer=sw)
+    assert np.linalg.eigvalsh(fluid.resistance(c, F, one)).min() < 0
+    R = thermal.noise_resistance(fluid, c, F, one)
+    assert np.linalg.eigvalsh(R).min() > 0
+    lengths = np.array([2 * (sw.l + SHAPE[0]), 2 * (sw.b - sw.a), 2 * (sw.b - sw.a)])
+    axes, none = np.array([0, 1, 1]), np.full((3, 2), -1)
+    rods = frame.Rods(("link", "front", "rear"), np.arange(3), np.arange(3), axes, lengths, none, none, 0.2, 1.0)
+    whole, spins = (thermal.rod_roots(rods, np.zeros(8), coupled) ** 2 for coupled in (False, True))
+    on_axis = np.zeros((3, 6), dtype=bool)
+    on_axis[np.arange(3), 3 + axes] = True
+    assert np.array_equal(spins, np.where(on_axis, whole, 0.0)) and np.all(whole > 0)
+    J = np.zeros((24, 6))  # the disks' twists from the body twist (V, W), the shape still
+    for n in range(4):
+        x, y, z = c[n]
+        J[6 * n : 6 * n + 3] = np.hstack([np.eye(3), -np.array([[0, -z, y], [z, 0, -x], [-y, x, 0]])])
+        J[6 * n + 3 : 6 * n + 6, 3:] = np.eye(3)
+    noise = J.T @ R @ J
+    for k in range(3):
+        noise[3 + axes[k], 3 + axes[k]] += spins[k, 3 + axes[k]]
+    A, twice, f = np.empty((6, 6)), np.empty((6, 6)), np.empty(6)
+    work = resistance.workspace()
+    resistance.quadroar_system_coupled(
+        sw.b, sw.l, sw.frame, SHAPE, np.zeros(5), fluid.resistance(c, F, one), A, f, work
+    )
+    assert np.abs(noise - A).max() < 1e-12 * np.abs(A).max()
+    resistance.quadroar_system_coupled(sw.b, sw.l, sw.frame, SHAPE, np.zeros(5), R, twice, f, work)
+    assert np.abs(twice - A).max() > 0.1 * np.abs(A).max()

@@ -64,8 +64,6 @@ class MuJoCo(Backend):
                 raise ScenarioError("mujoco.inertia", MATCHED_OVERDAMPED, scn.source)
             return
         check_frame(scn.swimmer, scn.mujoco.drag, scn.source)
-        if scn.noisy and scn.fluid().couples_frame:
-            raise ScenarioError("geometry.frame_radius", THERMAL_COUPLED_FRAME, scn.source)
         if scn.mujoco.regime.inertia == "light" and scn.mujoco.drag in ("plugin", "native", "callback"):
             raise ScenarioError("mujoco.inertia", LIGHT_EXPLICIT.format(drag=scn.mujoco.drag), scn.source)
 
@@ -137,15 +135,6 @@ LIGHT_EXPLICIT = (
     "light with mujoco.drag: {drag} (an explicit drag) is unstable at every step MuJoCo takes: the light "
     "masses need tens of thousands of steps a period; use mujoco.inertia: matched (the default there), or "
     "mujoco.drag: actuators (the implicit drag that light inertia is for)"
-)
-
-
-#: Why MuJoCo refuses thermal noise where stokes couples the frame with the disks: its noise is drawn on
-#: each disk from the disks' resistance and on each rod from its own, and with the coupling the disks'
-#: part (less the rods' resistive part) is not positive definite for thick frames.
-THERMAL_COUPLED_FRAME = (
-    "MuJoCo's thermal noise with stokes and the frame's rods coupled with the disks is not built (the noise "
-    "is drawn per body); run it with --backend analytic, or set geometry.frame_radius: 0"
 )
 
 

@@ -2,7 +2,9 @@
 
 Every step, before it, each disk gets a random wrench with covariance 2 kT R / dt: R is the fluid model's
 grand resistance at the disks (world components, the same model and numbers as the drag), dt the step;
-each of the frame's rods (frame_radius > 0, frame.py) gets one with its own resistance.
+each of the frame's rods (frame_radius > 0, frame.py) gets one with its own resistance. Where the fluid
+couples the rods with the disks (stokes in free space), the rods' resistance but for their spin is part of
+the disks' (fluids/stokes/rods.py) and their noise is drawn there too (noise_resistance, rod_roots).
 With matched inertia a step relaxes the disks' velocities to the drag's in about one step, so the swimmer
 moves as the overdamped Euler-Maruyama step does: its pose increments have covariance 2 kT M dt with
 M = (J^T R J)^-1 (brownian.py), the servos absorbing the noise on the shape. Over many steps the displacement
@@ -27,7 +29,7 @@ import numpy as np
 from .. import brownian, jit
 from ..fluids import FluidModel
 from ..swimmer import Swimmer
-from . import build, drag
+from . import build, drag, frame
 
 #: Why Langevin refuses thermal noise near walls (module docstring).
 NEAR_WALLS = (
@@ -67,6 +69,7 @@ class Langevin:
         #: in the disk's axes T, so T sqrt(p) w has covariance R (the noise in one compiled loop)
         self.sqrt_principal = None if any(x is None for x in principal) else np.sqrt(np.array(principal, float))
         self.rods = built.rods  # the frame's rods: their own noise, 2 kT R_rod / dt each (frame.py)
+        self.couples_frame = fluid.couples_frame
 
     def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Set the step's forces at the current state (its kinematics computed here)."""
@@ -97,7 +100,7 @@ class Langevin:
         centres = data.site_xpos[self.disks.site_ids]
         frames = data.site_xmat[self.disks.site_ids].reshape(-1, 3, 3)
         scale = math.sqrt(2.0 * self.kT / m.opt.timestep)
-        R = self.fluid.resistance(centres, frames, self.disks.radii)
+        R = noise_resistance(self.fluid, centres, frames, self.disks.radii)
         if self.fluid.coupled:
             wrench = scale * (np.linalg.cholesky(R) @ w).reshape(-1, 6)
         else:
@@ -108,7 +111,7 @@ class Langevin:
         """Random wrenches with covariance 2 kT R_rod / dt on the frame's rods (each rod's drag is its own,
         diagonal in its site's axes, like a free-space disk's)."""
         rods = self.rods
-        self._principal_noise(m, data, rods.site_ids, rods.body_ids, np.sqrt(rods.principal(data.qpos)), w)
+        self._principal_noise(m, data, rods.site_ids, rods.body_ids, rod_roots(rods, data.qpos, self.couples_frame), w)
 
     def _principal_noise(self, m, data, sites, bodies, root, w) -> None:
         """Random wrenches with covariance 2 kT R / dt on bodies whose resistance is diagonal in their sites'
@@ -134,6 +137,33 @@ class Langevin:
         )
         data.xfrc_applied[bodies, :3] += forces
         data.xfrc_applied[bodies, 3:] += torques + lever
+
+
+def noise_resistance(fluid: FluidModel, centres, frames, radii) -> np.ndarray:
+    """The resistance whose noise the disks get (world components): the fluid's; where it couples the
+    frame with the disks (stokes in free space), with the rods' resistive part added back (their
+    resistance through the disks' translations, rods.uncouple's): the disks' part alone is not positive
+    definite for thick frames, and with it added the disks carry the rods' noise but for their spin."""
+    R = fluid.resistance(centres, frames, radii)
+    if fluid.couples_frame:
+        from ..fluids.stokes import rods
+
+        part = np.zeros_like(R)
+        rods.uncouple(np.ascontiguousarray(centres), np.ascontiguousarray(radii), fluid.mu, fluid.frame_radius, part)
+        R = R - part
+    return R
+
+
+def rod_roots(rods: frame.Rods, qpos, couples_frame: bool) -> np.ndarray:
+    """The square roots (K, 6) of the rods' principal resistances that their own noise takes: all of them,
+    or where the fluid couples the frame with the disks only the spin about each rod's axis (the rest is
+    in the disks' noise: noise_resistance)."""
+    roots = np.sqrt(rods.principal(qpos))
+    if couples_frame:
+        spin = np.zeros_like(roots, dtype=bool)
+        spin[np.arange(len(rods.axes)), 3 + rods.axes] = True
+        roots = np.where(spin, roots, 0.0)
+    return roots
 
 
 @jit.kernel

@@ -150,7 +150,8 @@ class Stokes(FluidModel):
         if self.walls is not None:
             return near_wall.wall_cfunc().address, self.solver.native_params()
         # in free space the disks' inertia is never re-matched (pose_dependent is False): R twist alone
-        return solver.coupled_wrench_cfunc().address, self.solver.native_params()
+        entry = solver.coupled_wrench_rods_cfunc if self.couples_frame else solver.coupled_wrench_cfunc
+        return entry().address, self.solver.native_params()
 
     def swimmer_twists(self, swimmer, shapes, rates):
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic

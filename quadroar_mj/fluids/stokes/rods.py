@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
+from numba.extending import overload
 
 from ... import jit
 from ...resistance import rod_coefficients
@@ -42,11 +44,13 @@ GRADED_WITHIN = 2.0
 #: ... and the rule is graded for a gap of at least this (radii)
 RIM_SCALE = 0.05
 
-#: The rules' parameters' layout (solver.Solver.near): below, degree, refine (the close disks' rule),
-#: the rods' radius (0: no rods), their rule's refinement, the flange's disks' centre distance D and
-#: radius a for which the blocks between a flange and its own disks are cached (0: none), then the basis'
-#: coefficients (K * K) and those blocks (2, 3K, 6: own_block at side -1, +1).
-HEAD = 7
+#: The rods' parameters' layout (solver.Solver.rod, None without rods): their radius, their rule's
+#: refinement, the disks' graded rules' refinement, the flange's disks' centre distance D and radius a for
+#: which the blocks between a flange and its own disks are cached (0: none), then those blocks (2, 3K, 6:
+#: own_block at side -1, +1).
+HEAD = 5
+#: numba's options for the dispatchers below (the kernels' own).
+_OPTIONS = {"nogil": True, "error_model": "numpy"}
 
 #: The disks of each rod (the front flange 0-1, the rear one 2-3, the link between the flanges' midpoints).
 FLANGES = ((0, 1), (2, 3))
@@ -54,11 +58,77 @@ FLANGES = ((0, 1), (2, 3))
 LINK_FIRST = (2, 0, 1)
 
 
-@jit.kernel
-def extra(near, n):
-    """The rods' unknowns in a system of n disks with the rules' parameters near (solver.Solver.near):
-    UNKNOWNS for the four disks of a Quadroar with a frame (near[3], its rods' radius, > 0), else 0."""
-    return UNKNOWNS if near[3] > 0.0 and n == 4 else 0
+def unknowns(rod, n):
+    """The rods' unknowns in a system of n disks: UNKNOWNS for the four disks of a Quadroar with rods (rod:
+    Solver.rod), 0 without (rod None). couple, uncouple_maybe and uncouple_apply_maybe choose as this does,
+    when a kernel is compiled (the overloads below), so that a frameless solver's kernels never compile the
+    rods' code: 13 s of every first Stokes run (18 s against 31 s)."""
+    return UNKNOWNS if rod is not None and n == 4 else 0
+
+
+def couple(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B):
+    """add_rods, for four disks with rods (unknowns)."""
+    if unknowns(rod, radii.shape[0]):
+        add_rods(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B)
+
+
+def uncouple_maybe(centres, radii, mu, rod, R):
+    """uncouple, for four disks with rods."""
+    if unknowns(rod, radii.shape[0]):
+        uncouple(centres, radii, mu, rod[0], R)
+
+
+def uncouple_apply_maybe(centres, radii, mu, rod, twist, out):
+    """uncouple_apply, for four disks with rods."""
+    if unknowns(rod, radii.shape[0]):
+        uncouple_apply(centres, radii, mu, rod[0], twist, out)
+
+
+def _none(rod) -> bool:
+    return isinstance(rod, numba.types.NoneType)
+
+
+@overload(unknowns, jit_options=_OPTIONS)
+def _unknowns(rod, n):
+    if _none(rod):
+        return lambda rod, n: 0
+    return lambda rod, n: UNKNOWNS if n == 4 else 0
+
+
+@overload(couple, jit_options=_OPTIONS)
+def _couple(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B):
+    if _none(rod):
+        return lambda centres, frames, radii, mu, X, Wp, degree, C, rod, A, B: None
+
+    def impl(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B):
+        if radii.shape[0] == 4:
+            add_rods(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B)
+
+    return impl
+
+
+@overload(uncouple_maybe, jit_options=_OPTIONS)
+def _uncouple_maybe(centres, radii, mu, rod, R):
+    if _none(rod):
+        return lambda centres, radii, mu, rod, R: None
+
+    def impl(centres, radii, mu, rod, R):
+        if radii.shape[0] == 4:
+            uncouple(centres, radii, mu, rod[0], R)
+
+    return impl
+
+
+@overload(uncouple_apply_maybe, jit_options=_OPTIONS)
+def _uncouple_apply_maybe(centres, radii, mu, rod, twist, out):
+    if _none(rod):
+        return lambda centres, radii, mu, rod, twist, out: None
+
+    def impl(centres, radii, mu, rod, twist, out):
+        if radii.shape[0] == 4:
+            uncouple_apply(centres, radii, mu, rod[0], twist, out)
+
+    return impl
 
 
 @jit.kernel
@@ -259,10 +329,10 @@ def own_block(a, D, side, eps, degree, C, disk_refine, rod_refine, mu, out):
 
 
 @jit.kernel
-def _cached(near, D, a, t, E):
-    """Whether near holds the own blocks for a flange of disks D apart, of radius a, along t, for a disk
+def _cached(rod, D, a, t, E):
+    """Whether rod holds the own blocks for a flange of disks D apart, of radius a, along t, for a disk
     of axes E whose i2 is t."""
-    if near[5] == 0.0 or abs(D - near[5]) > 1e-9 * D or a != near[6]:
+    if rod[3] == 0.0 or abs(D - rod[3]) > 1e-9 * D or a != rod[4]:
         return False
     return t[0] * E[0, 1] + t[1] * E[1, 1] + t[2] * E[2, 1] > 1.0 - 1e-12
 
@@ -276,17 +346,15 @@ def _mirror(A, i0, j0, m, n):
 
 
 @jit.kernel
-def add_rods(centres, frames, radii, mu, X, Wp, degree, C, near, A, B):
+def add_rods(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B):
     """Fill the rods' rows and columns of A (3KN + 18) and B (3KN + 18, 24), after the disks' (X, Wp: each
     disk's default rule, solver.assemble): the rods' self blocks, their blocks with the disks and with each
-    other, and their rows of B (loads). near: Solver.near (HEAD's layout: the rods' radius and their
-    rule's refinement, the disks' graded rules' refinement, the cached own blocks)."""
-    eps, refine, disk_refine = near[3], near[4], near[2]
+    other, and their rows of B (loads). rod: Solver.rod (HEAD's layout)."""
+    eps, refine, disk_refine = rod[0], rod[1], rod[2]
     N = radii.shape[0]
     K = Wp.shape[2]
     M = 3 * K
-    o = HEAD + K * K
-    own = near[o : o + 2 * M * 6].reshape((2, M, 6))
+    own = rod[HEAD : HEAD + 2 * M * 6].reshape((2, M, 6))
     base = N * M
     inv8pimu = 1.0 / (8.0 * math.pi * mu)
     rc, rt, rl = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
@@ -308,7 +376,7 @@ def add_rods(centres, frames, radii, mu, X, Wp, degree, C, near, A, B):
             blk = A[n * M : (n + 1) * M, rows : rows + 6]
             E = frames[n]
             side = -1 if r < 2 and n == FLANGES[r][0] else (1 if r < 2 and n == FLANGES[r][1] else 0)
-            if side != 0 and _cached(near, rl[r] + 2.0 * radii[n], radii[n], rt[r], E):
+            if side != 0 and _cached(rod, rl[r] + 2.0 * radii[n], radii[n], rt[r], E):
                 cache = own[(side + 1) // 2]  # the rod's components in the disk's axes, turned into the world
                 for b in range(3):
                     for k in range(2):

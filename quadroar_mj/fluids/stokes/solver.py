@@ -184,12 +184,12 @@ def near_pair_block(cm, Em, am, cn, En, an, degree, C, refine, inv8pimu, out):
 
 
 @jit.kernel
-def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B):
+def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, rod, A, B):
     """Fill the Galerkin matrix A (3KN + e, 3KN + e) and the rigid-motion loads B (3KN + e, 6N), world
-    components; e = rods.extra(near, N), the I-frame's rods' unknowns (rods.add_rods), after the disks'.
-    near (Solver.near): the centre distance (in mean radii) below which two disks' block takes the rule
-    that resolves their gap (near_pair_block), the degree, that rule's refinement, the rods' radius (0: no
-    rods) and their rule's refinement, and the basis' monomial coefficients."""
+    components; e = rods.unknowns(rod, N), the I-frame's rods' (rods.add_rods; rod: Solver.rod, None
+    without rods), after the disks'. near (Solver.near): the centre distance (in mean radii) below which
+    two disks' block takes the rule that resolves their gap (near_pair_block), the degree, that rule's
+    refinement and the basis' monomial coefficients."""
     N = radii.shape[0]
     Q, K = P.shape
     M = 3 * K
@@ -224,7 +224,7 @@ def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B):
                     cy = E[(c + 1) % 3, 1] * E[(c + 2) % 3, alpha] - E[(c + 2) % 3, 1] * E[(c + 1) % 3, alpha]
                     B[row, 6 * m + 3 + c] = a * a * a * (cx * mom[1, i] + cy * mom[2, i])
     below, degree, refine = near[0], int(near[1]), near[2]
-    C = near[rods.HEAD : rods.HEAD + K * K].reshape((K, K))
+    C = near[3:].reshape((K, K))
     for m in range(N):
         for n in range(m + 1, N):
             blk = A[m * M : (m + 1) * M, n * M : (n + 1) * M]
@@ -237,28 +237,26 @@ def assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B):
             for i in range(M):  # the single layer is symmetric
                 for j in range(M):
                     A[n * M + i, m * M + j] = blk[j, i]
-    if rods.extra(near, N):
-        rods.add_rods(centres, frames, radii, mu, X, Wp, degree, C, near, A, B)
+    rods.couple(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B)
 
 
 @jit.kernel
-def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B, R):
+def _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, rod, A, B, R):
     """Assemble and solve: R (6N, 6N) = B^T A^-1 B, less the rods' resistive part where there are rods
     (rods.uncouple); False if the disks overlap (A not positive)."""
-    assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B)
+    assemble(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, rod, A, B)
     if not cholesky_solve_gram(A, B, R):
         return False
-    if rods.extra(near, radii.shape[0]):
-        rods.uncouple(centres, radii, mu, near[3], R)
+    rods.uncouple_maybe(centres, radii, mu, rod, R)
     return True
 
 
 @jit.kernel
-def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, near, out):
+def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, near, rod, out):
     """Body twists (M, 6) of the Quadroar for shape states and rates (M, 5): the disks' resistance at their
     body-frame poses (it depends on the shape only), in the one 6x6 system (resistance.py). Returns False
     if the disks overlap."""
-    M = 4 * A0.shape[0] + rods.extra(near, 4)
+    M = 4 * A0.shape[0] + rods.unknowns(rod, 4)
     centres = np.zeros((4, 3))
     frames = np.empty((4, 3, 3))
     radii = np.full(4, a)
@@ -270,7 +268,7 @@ def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, n
             centres[n, 0] = FRONT_SIGN[n] * (l + shapes[k, 0])
             centres[n, 1] = SIDE_SIGN[n] * b
             disk_frame(shapes[k, 1 + n], frames[n])
-        if not _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, A, B, R):
+        if not _resistance(centres, frames, radii, mu, A0, mom, xi, eta, w, P, near, rod, A, B, R):
             return False
         twist_from_coupled(b, l, frame, shapes[k], rates[k], R, out[k])
     return True
@@ -278,7 +276,7 @@ def _swimmer_twists(a, b, l, mu, frame, shapes, rates, A0, mom, xi, eta, w, P, n
 
 @jit.kernel
 def _unpack(p):
-    """(A0, mom, xi, eta, w, P, near) from the flat array of Solver.native_params."""
+    """(A0, mom, xi, eta, w, P, near, the rods' parameters after them) from Solver.native_params' array."""
     K, Q = int(p[0]), int(p[1])
     M = 3 * K
     o = 2
@@ -290,7 +288,26 @@ def _unpack(p):
     o += 3 * Q
     P = p[o : o + Q * K].reshape((Q, K))
     o += Q * K
-    return A0, mom, xi, eta, w, P, p[o : o + rods.HEAD + K * K + 36 * K]
+    return A0, mom, xi, eta, w, P, p[o : o + 3 + K * K], p[o + 3 + K * K :]
+
+
+@jit.kernel
+def _apply(n, radii, mu, xmat, xpos, twist, p, rod, wrench, diag):
+    """The free-space entry points' work (rod: the rods' parameters, or None for a frameless solver)."""
+    A0, mom, xi, eta, w, P, near, _ = _unpack(p)
+    M = n * A0.shape[0] + rods.unknowns(rod, n)
+    A = np.empty((M, M))
+    B = np.empty((M, 6 * n))
+    centres = numba.carray(xpos, (n, 3))
+    frames = numba.carray(xmat, (n, 3, 3))
+    out = numba.carray(wrench, (6 * n,))
+    r, xi6 = numba.carray(radii, (n,)), numba.carray(twist, (6 * n,))
+    assemble(centres, frames, r, mu, A0, mom, xi, eta, w, P, near, rod, A, B)
+    if not cholesky_apply_gram(A, B, xi6, out):
+        out[:] = np.nan
+    else:
+        rods.uncouple_apply_maybe(centres, r, mu, rod, xi6, out)
+    numba.carray(diag, (36 * n,))[:] = np.nan
 
 
 @jit.native_entry(jit.COUPLED_SIG)
@@ -298,20 +315,16 @@ def coupled_wrench_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrenc
     """coupled_cfunc's wrench R twist alone, by one solve (linalg.cholesky_apply_gram: B^T A^-1 B twist,
     without R): the free-space model's entry point, whose disks' inertia is never re-matched, so that
     nothing reads diag (it is NaN). NaN if the disks overlap."""
-    A0, mom, xi, eta, w, P, near = _unpack(numba.carray(params, (nparams,)))
-    M = n * A0.shape[0] + rods.extra(near, n)
-    A = np.empty((M, M))
-    B = np.empty((M, 6 * n))
-    centres = numba.carray(xpos, (n, 3))
-    frames = numba.carray(xmat, (n, 3, 3))
-    out = numba.carray(wrench, (6 * n,))
-    r, xi6 = numba.carray(radii, (n,)), numba.carray(twist, (6 * n,))
-    assemble(centres, frames, r, mu, A0, mom, xi, eta, w, P, near, A, B)
-    if not cholesky_apply_gram(A, B, xi6, out):
-        out[:] = np.nan
-    elif rods.extra(near, n):
-        rods.uncouple_apply(centres, r, mu, near[3], xi6, out)
-    numba.carray(diag, (36 * n,))[:] = np.nan
+    _apply(n, radii, mu, xmat, xpos, twist, numba.carray(params, (nparams,)), None, wrench, diag)
+
+
+@jit.native_entry(jit.COUPLED_SIG)
+def coupled_wrench_rods_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """coupled_wrench_cfunc with the frame's rods coupled in (rods.py): their parameters after the
+    disks' in params (Solver.native_params); a kernel of its own, so that a frameless model's first run
+    does not compile the rods."""
+    p = numba.carray(params, (nparams,))
+    _apply(n, radii, mu, xmat, xpos, twist, p, _unpack(p)[7], wrench, diag)
 
 
 @jit.native_entry(jit.COUPLED_SIG)
@@ -320,14 +333,14 @@ def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag
     xpos with site matrices xmat (row major, columns the disk axes), as the callback takes it
     (resistance.wrench_from_resistance: wrench = R twist, diag R's diagonal blocks); params:
     Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
-    A0, mom, xi, eta, w, P, near = _unpack(numba.carray(params, (nparams,)))
-    M = n * A0.shape[0] + rods.extra(near, n)
+    A0, mom, xi, eta, w, P, near, _ = _unpack(numba.carray(params, (nparams,)))
+    M = n * A0.shape[0]  # a frameless solver's (rods: coupled_wrench_rods_cfunc)
     R = np.empty((6 * n, 6 * n))
     A = np.empty((M, M))
     B = np.empty((M, 6 * n))
     centres = numba.carray(xpos, (n, 3))
     frames = numba.carray(xmat, (n, 3, 3))
-    if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, near, A, B, R):
+    if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, near, None, A, B, R):
         R[:] = np.nan
     wrench_from_resistance(
         R, numba.carray(twist, (6 * n,)), numba.carray(wrench, (6 * n,)), numba.carray(diag, (n, 6, 6))
@@ -368,17 +381,20 @@ class Solver:
         self._xi, self._eta, self._w = resolution.rule()
         self._P = discretization.basis_values(p, self._xi, self._eta)
         below = discretization.PLAIN_REACH[p] - GRADED_MARGIN if graded_below is None else float(graded_below)
-        #: the rule between close disks (assemble's near): where it starts, the degree, its refinement, the basis
         self.frame_radius = float(frame_radius)
         C = discretization.basis(p)
         own = np.zeros((2, 3 * C.shape[1], 6))
-        D, a = (0.0, 0.0) if flange is None or frame_radius == 0.0 else (float(flange[0]), float(flange[1]))
-        if D > 0.0:
+        D, a = (0.0, 0.0) if flange is None else (float(flange[0]), float(flange[1]))
+        if D > 0.0 and frame_radius > 0.0:
             for k, side in enumerate((-1, 1)):
                 rods.own_block(a, D, side, frame_radius, p, C, pair_refine, rod_refine, self.mu, own[k])
-        rules = [below, p, float(pair_refine), self.frame_radius, float(rod_refine), D, a]
-        self.near = np.concatenate([rules, C.ravel(), own.ravel()])
-        self._args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near)
+        #: the rule between close disks (assemble's near): where it starts, the degree, its refinement, the basis
+        self.near = np.concatenate([[below, p, float(pair_refine)], C.ravel()])
+        #: the frame's rods (rods.HEAD's layout), None without
+        self.rod = None
+        if self.frame_radius > 0.0:
+            self.rod = np.concatenate([[self.frame_radius, float(rod_refine), float(pair_refine), D, a], own.ravel()])
+        self._args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near, self.rod)
 
     @property
     def unknowns_per_disk(self) -> int:
@@ -390,7 +406,7 @@ class Solver:
         frames = np.ascontiguousarray(frames, dtype=float).reshape(-1, 3, 3)
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
         n = radii.size
-        M = n * self.unknowns_per_disk + rods.extra(self.near, n)
+        M = n * self.unknowns_per_disk + (rods.UNKNOWNS if self.rod is not None and n == 4 else 0)
         return centres, frames, radii, np.empty((M, M)), np.empty((M, 6 * n))
 
     def galerkin(self, centres, frames, radii) -> tuple[np.ndarray, np.ndarray]:
@@ -412,9 +428,11 @@ class Solver:
 
     def native_params(self) -> np.ndarray:
         """The flat array coupled_cfunc reads: K, Q, then the self block, the moments, the rule (xi, eta,
-        w), the basis at its points and the close disks' rule (near)."""
+        w), the basis at its points and the close disks' rule (near); then the rods' (rod), if any
+        (coupled_wrench_rods_cfunc reads them)."""
         K, Q = self._P.shape[1], self._P.shape[0]
         parts = [[K, Q], self._A0.ravel(), self._mom.ravel(), self._xi, self._eta, self._w, self._P.ravel(), self.near]
+        parts += [] if self.rod is None else [self.rod]
         return np.ascontiguousarray(np.concatenate(parts), dtype=float)
 
     def swimmer_twists(self, swimmer, shapes: np.ndarray, rates: np.ndarray, *, workers: int = 2) -> np.ndarray:
