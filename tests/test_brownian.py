@@ -445,8 +445,8 @@ def test_mujoco_fluctuation_dissipation_with_the_frame_coupled_in_stokes():
     """In stokes the frame's rods are coupled with the disks: the disks' noise carries the rods' resistive
     part and the rods keep only their spin's (mj.thermal.noise_resistance, rod_roots). Over 600 windows the
     held swimmer moves with the coupled framed swimmer's covariance 2 kT M tau (the analytic backend's
-    mobility, the same fluid). Control: the mobility with the rods resistive and uncoupled (the frame's
-    drag three times too large) is rejected."""
+    mobility, the same fluid): 1.9 standard errors. Control: the mobility with the rods resistive and
+    uncoupled (the frame's drag three times too large) is 13 standard errors off."""
     framed = Swimmer(frame_radius=0.2)
     fluid = fluids.make("stokes", mu=1.0, swimmer=framed)
     M = brownian.Dynamics(framed, fluid).mobility(np.zeros(3), IDENTITY, np.array(SHAPE))
