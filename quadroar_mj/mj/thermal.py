@@ -69,7 +69,6 @@ class Langevin:
         #: in the disk's axes T, so T sqrt(p) w has covariance R (the noise in one compiled loop)
         self.sqrt_principal = None if any(x is None for x in principal) else np.sqrt(np.array(principal, float))
         self.rods = built.rods  # the frame's rods: their own noise, 2 kT R_rod / dt each (frame.py)
-        self.couples_frame = fluid.couples_frame
 
     def apply(self, m: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Set the step's forces at the current state (its kinematics computed here)."""
@@ -111,7 +110,9 @@ class Langevin:
         """Random wrenches with covariance 2 kT R_rod / dt on the frame's rods (each rod's drag is its own,
         diagonal in its site's axes, like a free-space disk's)."""
         rods = self.rods
-        self._principal_noise(m, data, rods.site_ids, rods.body_ids, rod_roots(rods, data.qpos, self.couples_frame), w)
+        self._principal_noise(
+            m, data, rods.site_ids, rods.body_ids, rod_roots(rods, data.qpos, self.fluid.couples_frame), w
+        )
 
     def _principal_noise(self, m, data, sites, bodies, root, w) -> None:
         """Random wrenches with covariance 2 kT R / dt on bodies whose resistance is diagonal in their sites'

@@ -60,9 +60,9 @@ LINK_FIRST = (2, 0, 1)
 
 def unknowns(rod, n):
     """The rods' unknowns in a system of n disks: UNKNOWNS for the four disks of a Quadroar with rods (rod:
-    Solver.rod), 0 without (rod None). couple, uncouple_maybe and uncouple_apply_maybe choose as this does,
-    when a kernel is compiled (the overloads below), so that a frameless solver's kernels never compile the
-    rods' code: 13 s of every first Stokes run (18 s against 31 s)."""
+    Solver.rod), 0 without (rod None). couple and uncouple_maybe choose as this does, when a kernel is
+    compiled (the overloads below), so that a frameless solver's kernels never compile the rods' code: 13 s
+    of every first Stokes run (18 s against 31 s)."""
     return UNKNOWNS if rod is not None and n == 4 else 0
 
 
@@ -76,12 +76,6 @@ def uncouple_maybe(centres, radii, mu, rod, R):
     """uncouple, for four disks with rods."""
     if unknowns(rod, radii.shape[0]):
         uncouple(centres, radii, mu, rod[0], R)
-
-
-def uncouple_apply_maybe(centres, radii, mu, rod, twist, out):
-    """uncouple_apply, for four disks with rods."""
-    if unknowns(rod, radii.shape[0]):
-        uncouple_apply(centres, radii, mu, rod[0], twist, out)
 
 
 def _none(rod) -> bool:
@@ -115,18 +109,6 @@ def _uncouple_maybe(centres, radii, mu, rod, R):
     def impl(centres, radii, mu, rod, R):
         if radii.shape[0] == 4:
             uncouple(centres, radii, mu, rod[0], R)
-
-    return impl
-
-
-@overload(uncouple_apply_maybe, jit_options=_OPTIONS)
-def _uncouple_apply_maybe(centres, radii, mu, rod, twist, out):
-    if _none(rod):
-        return lambda centres, radii, mu, rod, twist, out: None
-
-    def impl(centres, radii, mu, rod, twist, out):
-        if radii.shape[0] == 4:
-            uncouple_apply(centres, radii, mu, rod[0], twist, out)
 
     return impl
 
@@ -251,31 +233,31 @@ def line_block(X, Wm, Em, Y, Wr, eps, inv8pimu, out):
 
 
 @jit.kernel
-def rod_resistances(mu, radius, length, axis, out):
+def rod_resistances(mu, radius, length, axis, out, inverse=False):
     """out (2, 3, 3): the rod's resistive model in its two modes, F = out[0] U0 (along and across) and
     N = out[1] U1 (turning across, the stretch along: along L^2 / 12, its along resistance spread as
-    the velocity s U1 . t)."""
+    the velocity s U1 . t); inverse: their inverses, the rod's mobility in its modes."""
     along, across, turn, _ = rod_coefficients(mu, radius, length)
-    for i in range(3):
-        for j in range(3):
-            tt = axis[i] * axis[j]
-            eye = 1.0 if i == j else 0.0
-            out[0, i, j] = along * tt + across * (eye - tt)
-            out[1, i, j] = along * length * length / 12.0 * tt + turn * (eye - tt)
+    par = (along, along * length * length / 12.0)
+    perp = (across, turn)
+    for k in range(2):
+        p, q = (1.0 / par[k], 1.0 / perp[k]) if inverse else (par[k], perp[k])
+        for i in range(3):
+            for j in range(3):
+                tt = axis[i] * axis[j]
+                out[k, i, j] = p * tt + q * ((1.0 if i == j else 0.0) - tt)
 
 
 @jit.kernel
 def _self_block(mu, radius, length, axis, out):
-    """out (6, 6) = the rod's mobility in its modes (the inverse of rod_resistances), the rods' layout."""
-    along, across, turn, _ = rod_coefficients(mu, radius, length)
-    stretch = along * length * length / 12.0
+    """out (6, 6) = the rod's mobility in its modes (rod_resistances inverted), the rods' layout (2 b + k)."""
+    mob = np.empty((2, 3, 3))
+    rod_resistances(mu, radius, length, axis, mob, True)
     for i in range(3):
         for j in range(3):
-            tt = axis[i] * axis[j]
-            eye = 1.0 if i == j else 0.0
-            out[2 * i, 2 * j] = tt / along + (eye - tt) / across
-            out[2 * i + 1, 2 * j + 1] = tt / stretch + (eye - tt) / turn
-            out[2 * i, 2 * j + 1] = out[2 * i + 1, 2 * j] = 0.0
+            for k in range(2):
+                out[2 * i + k, 2 * j + k] = mob[k, i, j]
+                out[2 * i + k, 2 * j + 1 - k] = 0.0
 
 
 @jit.kernel
@@ -412,24 +394,3 @@ def uncouple(centres, radii, mu, eps, R):
                     for i in range(3):
                         for j in range(3):
                             R[6 * m + i, 6 * n + j] -= f * Rr[k, i, j]
-
-
-@jit.kernel
-def uncouple_apply(centres, radii, mu, eps, twist, out):
-    """out (24,) -= the rods' resistive part times the disks' twists (24,): uncouple's matrix, applied."""
-    rc, rt, rl = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
-    coef = np.empty((3, 2, 4))
-    quadroar_rods(centres, radii, rc, rt, rl, coef)
-    Rr = np.empty((2, 3, 3))
-    U = np.empty(3)
-    for r in range(3):
-        rod_resistances(mu, eps, rl[r], rt[r], Rr)
-        for k in range(2):
-            for i in range(3):
-                U[i] = 0.0
-                for n in range(4):
-                    U[i] += coef[r, k, n] * twist[6 * n + i]
-            for m in range(4):
-                f = coef[r, k, m]
-                for i in range(3):
-                    out[6 * m + i] -= f * (Rr[k, i, 0] * U[0] + Rr[k, i, 1] * U[1] + Rr[k, i, 2] * U[2])

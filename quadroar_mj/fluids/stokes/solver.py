@@ -305,8 +305,10 @@ def _apply(n, radii, mu, xmat, xpos, twist, p, rod, wrench, diag):
     assemble(centres, frames, r, mu, A0, mom, xi, eta, w, P, near, rod, A, B)
     if not cholesky_apply_gram(A, B, xi6, out):
         out[:] = np.nan
-    else:
-        rods.uncouple_apply_maybe(centres, r, mu, rod, xi6, out)
+    elif rods.unknowns(rod, n):  # less the rods' resistive part, applied (24 x 24, beside the solve: nothing)
+        part = np.zeros((6 * n, 6 * n))
+        rods.uncouple_maybe(centres, r, mu, rod, part)
+        out += part @ xi6
     numba.carray(diag, (36 * n,))[:] = np.nan
 
 
