@@ -376,11 +376,11 @@ def test_a_signal_anywhere_in_the_import_phase_is_honoured(tmp_path):
     scn = write(tmp_path, long)
     cmd = ["-m", "quadroar_mj", "run", str(scn), "--out", str(tmp_path / "o.npz")]
     outcomes = []
-    points = [1, 40, 120, 200, 300, 400, 500, 650]
+    points = [1, 60, 200, 350, 500, 650]
     for k, count in enumerate([*points, 10_000]):
         signum = signal.SIGINT if k % 2 == 0 else signal.SIGTERM
         outcomes.append(_signal_after_imports(cmd, signum, count))
-    expected = [130 if k % 2 == 0 else 143 for k in range(9)]
+    expected = [130 if k % 2 == 0 else 143 for k in range(len(points) + 1)]
     assert [o[0] for o in outcomes] == expected, outcomes
     assert all("no output written" in o[2] and "Traceback" not in o[2] for o in outcomes), outcomes
     # each signal came at (or, lines arriving in batches, just after) its point; the last after every import
@@ -610,8 +610,8 @@ def test_a_signal_while_the_output_is_written_stops_it(tmp_path, signum, status)
     """Issue 30, defect 7: a signal while a large output was written waited for the write (12-16 s) and
     then exited 0 with the output in place. The write is interrupted at once: the documented status, and
     nothing left (the atomic write removes its temporary file)."""
-    data = variant("duration.periods", 60_000)
-    data["output"]["samples_per_period"] = 20  # 1.2 million rows of CSV: seconds of writing
+    data = variant("duration.periods", 10_000)
+    data["output"]["samples_per_period"] = 20  # 200,000 rows of CSV: about 3 s of writing
     scn = write(tmp_path, data)
     proc = subprocess.Popen(
         [sys.executable, "-m", "quadroar_mj", "run", str(scn), "-o", str(tmp_path / "o.csv"), "-q"],

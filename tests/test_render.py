@@ -221,6 +221,8 @@ def test_signals_during_render_leave_no_file_and_no_ffmpeg(tmp_path, backend, si
             "20000",
             "--set",
             "duration.periods=800",
+            "--set",
+            "mujoco.tolerance=0.1",  # fewer MuJoCo runs before the frames: what is tested is the render
         ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

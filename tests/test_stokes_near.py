@@ -45,9 +45,16 @@ def _degree_error(d, twist, tilt, scale, top=8):
 
 
 ORIENTATIONS = [(0.0, 0.0), (1.0, 0.0), (1.57, 0.0), (0.5, 0.4), (0.0, 0.8)]
+#: the orientations the default run takes: a disk turned about the line of centres (the hardest) and one
+#: turned and tilted; the others run with -m slow (the suite's time: each is 10-20 s)
+DEFAULT_RUN = {(1.57, 0.0), (0.5, 0.4)}
 
 
-@pytest.mark.parametrize(("twist", "tilt"), ORIENTATIONS)
+def orientations(chosen=ORIENTATIONS, default=DEFAULT_RUN):
+    return [o if o in default else pytest.param(*o, marks=pytest.mark.slow) for o in chosen]
+
+
+@pytest.mark.parametrize(("twist", "tilt"), orientations())
 def test_each_degree_is_within_1e_4_from_its_reach(twist, tilt):
     """The interaction part (R less the isolated disks') at each degree's reach (NEAR_REACH), against degree
     8 on the refined rule, plus degree 8's own error: the worst measured over these orientations: 7.7e-4 at
@@ -66,7 +73,7 @@ def test_each_degree_is_within_1e_4_from_its_reach(twist, tilt):
                 assert err < 1e-4, (p, d, err)
 
 
-@pytest.mark.parametrize(("twist", "tilt"), [(0.0, 0.0), (1.57, 0.0), (0.5, 0.4)])
+@pytest.mark.parametrize(("twist", "tilt"), orientations([(0.0, 0.0), (1.57, 0.0), (0.5, 0.4)], {(1.57, 0.0)}))
 def test_degrees_9_to_11_reach_2_2_a(twist, tilt):
     """Past degree 8 (the Legendre-product basis, LEGENDRE_FROM) the reach goes on: 9 and 10 from 2.25 a,
     11 from 2.2 a, against degree 11 on the refined rule plus its own error from its last steps. The worst

@@ -282,9 +282,11 @@ def test_the_docs_python_example_runs(tmp_path, monkeypatch):
     assert turn[0].max() < 1e-12 and (turn[1:] > 0).all()  # eps = 0 does not turn; a detuned orbit does
 
 
-def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_path, capsys, monkeypatch):
+def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_path, capsys, monkeypatch, client):
     """Ctrl-C after the first task: exit 130, the store keeps what was done; --resume completes it, and
-    the Dataset equals that of a sweep never interrupted (but for the wall times)."""
+    the Dataset equals that of a sweep never interrupted (but for the wall times). The interrupted sweep
+    runs on its own local cluster (closed with it, so that no task of it writes later); the resumed and
+    the whole one on the module's (a cluster's start costs seconds)."""
     path = tmp_path / "s.yaml"
     path.write_text(
         "base: fig4_k2\nbackend: mujoco\nset: {duration.periods: 2}\naxes: {program.s0: {linspace: [0.5, 2.5, 6]}}\n"
@@ -306,9 +308,10 @@ def test_resume_after_an_interrupted_sweep_gives_the_uninterrupted_dataset(tmp_p
     partial = qm.open_sweep(out)["done"].values
     assert 1 <= partial.sum() < 6  # the tasks running when it stopped finish and write their points
     monkeypatch.setattr(cli.Interrupt, "check", staticmethod(real))
-    assert cli.main(["sweep", str(path), "-o", str(out), "--workers", "2", "--resume", "-q"]) == 0
+    shared = ["--scheduler", client.scheduler.address, "-q"]
+    assert cli.main(["sweep", str(path), "-o", str(out), "--resume", *shared]) == 0
     whole = tmp_path / "whole.zarr"
-    assert cli.main(["sweep", str(path), "-o", str(whole), "--workers", "2", "-q"]) == 0
+    assert cli.main(["sweep", str(path), "-o", str(whole), *shared]) == 0
     a, b = qm.open_sweep(out).load(), qm.open_sweep(whole).load()
     assert a.drop_vars("wall_time").equals(b.drop_vars("wall_time"))
 

@@ -108,7 +108,11 @@ def _monomial_values(degree: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     if degree >= LEGENDRE_FROM:
         lx, ly = _legendre(degree, x), _legendre(degree, y)
         return np.stack([lx[i] * ly[j] for i, j in _monomials(degree)], axis=-1)
-    return np.stack([x**i * y**j for i, j in _monomials(degree)], axis=-1)
+    xs, ys = [np.ones_like(x)], [np.ones_like(y)]
+    for _ in range(degree):  # the powers by products: numpy's x**i is a pow() call per element
+        xs.append(xs[-1] * x)
+        ys.append(ys[-1] * y)
+    return np.stack([xs[i] * ys[j] for i, j in _monomials(degree)], axis=-1)
 
 
 def disk_rule(radial: int, angular: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -226,20 +230,25 @@ def self_block(degree: int) -> np.ndarray:
     rr = 0.4 * (rr + 1.0)
     ang = np.arange(2 * degree + 3) * (2.0 * np.pi / (2 * degree + 3))
     X = np.array([(r * math.cos(p), r * math.sin(p)) for r in rr for p in ang])
-    U = np.empty((X.shape[0], 3, 3, K))
-    for k, x in enumerate(X):
+    # the polar integrals of the building blocks (monomials or Legendre products), a few fit points at a
+    # time (the arrays stay near 10 MB); the basis' coefficients are applied once, after the sums
+    G = np.empty((X.shape[0], n_theta, K))
+    chunk = max(1, 2**20 // (n_theta * g.size * K))
+    for start in range(0, X.shape[0], chunk):
+        x = X[start : start + chunk, None, :]  # (c, 1, 2)
         # along direction theta from x the disk ends at r = L; (1 - |y|^2) = (L - r)(r + L')
-        xr = e @ x
-        root = np.sqrt(xr**2 + 1.0 - x @ x)
+        xr = np.einsum("ctd,td->ct", np.broadcast_to(x, (x.shape[0], n_theta, 2)), e)
+        root = np.sqrt(xr**2 + 1.0 - (x[:, :, 0] ** 2 + x[:, :, 1] ** 2))
         L, Lp = root - xr, root + xr
         g0 = np.arcsin(np.sqrt(Lp / (L + Lp)))
-        span = (np.pi / 2.0 - g0)[:, None]
-        gam = g0[:, None] + 0.5 * (g[None, :] + 1.0) * span
-        r = (L + Lp)[:, None] * np.sin(gam) ** 2 - Lp[:, None]
-        Pj = basis_values(degree, x[0] + r * e[:, :1], x[1] + r * e[:, 1:])
+        span = (np.pi / 2.0 - g0)[..., None]
+        gam = g0[..., None] + 0.5 * (g + 1.0) * span
+        r = (L + Lp)[..., None] * np.sin(gam) ** 2 - Lp[..., None]  # (c, t, g)
+        V = _monomial_values(degree, x[:, :, :1] + r * e[:, :1], x[:, :, 1:] + r * e[:, 1:])
         # dA / r = dr dtheta, and dr / sqrt((L - r)(r + L')) = 2 dgamma
-        G = np.einsum("tg,tgk->tk", wg[None, :] * span, Pj) * (2.0 * np.pi / n_theta)
-        U[k] = np.einsum("tab,tk->abk", Mdir, G) / (8.0 * np.pi)
+        G[start : start + chunk] = np.einsum("ctg,ctgk->ctk", wg * span, V)
+    G = (G @ basis(degree)) * (2.0 * np.pi / n_theta)
+    U = np.einsum("tab,xtk->xabk", Mdir, G) / (8.0 * np.pi)
     P = basis_values(degree, X[:, 0], X[:, 1])
     flat = U.reshape(X.shape[0], -1)
     coef = np.linalg.lstsq(P, flat, rcond=None)[0]
