@@ -258,7 +258,10 @@ def test_interacting_wrench_is_r_times_the_twist_with_rs_diagonal_blocks(n, seed
 
 def _native_coupled(fluid, centres, frames, radii, twist):
     """A coupled model's native entry point (fluid.native_coupled_kernel) called as drag.c calls it."""
-    address, params = fluid.native_coupled_kernel()
+    from quadroar_mj.mj import native
+
+    entry_point, params = fluid.native_coupled_kernel()
+    address = native.address(entry_point)
     params = np.ascontiguousarray(params, dtype=float)
     ptr = ctypes.POINTER(ctypes.c_double)
     entry = ctypes.CFUNCTYPE(None, ctypes.c_int, ptr, ctypes.c_double, ptr, ptr, ptr, ptr, ctypes.c_int, ptr, ptr)(

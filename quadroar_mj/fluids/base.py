@@ -112,8 +112,9 @@ class FluidModel(abc.ABC):
         return not cls.coupled
 
     def native_coupled_kernel(self):
-        """For a coupled model: (cfunc address, params) of the compiled entry point of the native
-        callback's coupled path (mj/native/drag.c: qm_coupled_fn, resistance.COUPLED_SIG: given the disks'
-        poses and twists, R times the twists and R's diagonal blocks, R the full resistance), or None (then
-        only the Python callback applies it)."""
+        """For a coupled model: (entry, params) of the compiled entry point of the native callback's
+        coupled path (mj/native/drag.c: qm_coupled_fn, resistance.COUPLED_SIG: given the disks' poses and
+        twists, R times the twists and R's diagonal blocks, R the full resistance), entry a cfunc's address
+        or the name of a function of the native library (mj.native.address), or None (then only the
+        Python callback applies it)."""
         return None

@@ -9,7 +9,7 @@ import numba
 import numpy as np
 
 from .. import jit
-from ..mobility import interacting_resistance, interacting_wrench, torque_free_resistance, wrench_from_resistance
+from ..mobility import interacting_resistance, torque_free_resistance
 from ..walls import sym3_largest, sym3_spread
 from .plane_walls import WallModel
 from .stokes.images import image_kernel_local, wall_coordinates
@@ -20,7 +20,7 @@ from .wall_table import SCRATCH, disk_resistance_table, disk_table, parameters
 def _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, local):
     """coupled_resistance's grand mobility, as resistance.interacting_resistance takes it: blocks (N, 6, 6)
     each disk's table resistance, T (3N, 3N, zeros on entry) the capped couplings between the disks'
-    translations. Scratch (the caller's: coupled_wrench allocates little a step): m33 (at least 3, 3, 3),
+    translations. Scratch (the caller's): m33 (at least 3, 3, 3),
     flat (walls + 2N + SCRATCH numbers), local (N, walls, 3)."""
     n = radii.shape[0]
     nw = int(params[0])
@@ -99,46 +99,6 @@ def coupled_resistance(radii, mu, frames, centres, params, out):
     return False
 
 
-@jit.kernel(fastmath=jit.REASSOC)
-def coupled_wrench(radii, mu, frames, centres, twist, params, wrench, diag):
-    """What the native callback needs of coupled_resistance's R, without forming it
-    (resistance.interacting_wrench): wrench (6N,) = R twist, twist (6N,) each disk's (velocity, angular
-    velocity) in world components, and diag (N, 6, 6) R's diagonal blocks; uncoupled where coupled_resistance
-    is (it returns False then)."""
-    n, nw = radii.shape[0], int(params[0])
-    # a few allocations a step, shared by the mobility and the solve (the mobility is done when the solve
-    # begins): arrays of the shapes used, as views of one buffer need reshapes, which cost more
-    blocks = np.empty((n, 6, 6))
-    TS = np.empty((2, 3 * n, 3 * n))  # the couplings T, then the solve's S^-1
-    T = TS[0]
-    T[:] = 0.0
-    m33 = np.empty((3 * n + 3, 3, 3))
-    flat = np.empty(nw + 3 * n + SCRATCH)
-    _coupled_mobility(radii, mu, frames, centres, params, blocks, T, m33, flat, np.empty((n, nw, 3)))
-    if interacting_wrench(blocks, T, twist, wrench, diag, TS[1], m33, flat[: 3 * n]):
-        return True
-    for i in range(n):  # uncoupled: each disk's own block
-        wrench_from_resistance(blocks[i], twist[6 * i : 6 * i + 6], wrench[6 * i : 6 * i + 6], diag[i : i + 1])
-    return False
-
-
-@jit.native_entry(jit.COUPLED_SIG)
-def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
-    """The native callback's coupled entry point (mj/native/drag.c): coupled_wrench of n disks at xpos
-    with site matrices xmat (row major, columns the disk axes) and twists twist (n x 6); params:
-    `parameters` of the walls."""
-    coupled_wrench(
-        numba.carray(radii, (n,)),
-        mu,
-        numba.carray(xmat, (n, 3, 3)),
-        numba.carray(xpos, (n, 3)),
-        numba.carray(twist, (6 * n,)),
-        numba.carray(params, (nparams,)),
-        numba.carray(wrench, (6 * n,)),
-        numba.carray(diag, (n, 6, 6)),
-    )
-
-
 @jit.native_entry(jit.RESISTANCE_SIG)
 def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
     """out (36, row major) = disk_resistance_table for a disk at xpos with site matrix xmat (row major,
@@ -151,6 +111,14 @@ def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
         numba.carray(params, (nparams,)),
         numba.carray(out, (6, 6)),
     )
+
+
+#: The native library's entry point for the model (mj/native/disk_walls.c), and the most walls it takes
+#: (its DW_MAX_WALLS: its buffers are fixed).
+NATIVE_ENTRY = "qm_disk_walls_coupled"
+
+
+NATIVE_MAX_WALLS = 64
 
 
 class DiskWalls(WallModel):
@@ -176,7 +144,12 @@ class DiskWalls(WallModel):
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
-        return True  # coupled_cfunc
+        return True  # in C: mj/native/disk_walls.c
 
     def native_coupled_kernel(self):
-        return coupled_cfunc().address, self.params
+        """The C entry point, by its name in the native library (mj/native/disk_walls.c: coupled_resistance's
+        R times the twists and its diagonal blocks, line for line in IEEE arithmetic), so that a MuJoCo run
+        near walls compiles no kernel for its steps; None past the walls it takes."""
+        if int(self.params[0]) > NATIVE_MAX_WALLS:
+            return None
+        return NATIVE_ENTRY, self.params

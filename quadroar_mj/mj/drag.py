@@ -292,7 +292,8 @@ class NativeDrag(_Registration):
             # one (each disk's resistance) register alike; the C side keeps a pointer to the params, which this
             # object keeps alive
             register = lib.qm_register_coupled if self.coupled is not None else lib.qm_register_general
-            address, params = self.coupled if self.coupled is not None else self.kernel
+            entry, params = self.coupled if self.coupled is not None else self.kernel
+            address = native.address(entry)
             self._params = np.ascontiguousarray(params, dtype=float)
             code = register(
                 self.model._address,
@@ -344,7 +345,8 @@ class CompiledFluid(FluidModel):
     coupled = True
 
     def __init__(self, inner: FluidModel):
-        address, params = inner.native_coupled_kernel()
+        entry, params = inner.native_coupled_kernel()
+        address = native.address(entry)
         self.inner, self.name, self.mu, self.pose_dependent = inner, inner.name, inner.mu, inner.pose_dependent
         self._fn = _COUPLED(address)
         self._params = np.ascontiguousarray(params, dtype=float)

@@ -1,6 +1,7 @@
-"""The native library: the drag callback (drag.c) and the engine plugin quadroar.lowre (plugin.c), one
-shared library built with the system C compiler against the mujoco wheel's headers on first use, cached
-per source and MuJoCo version, and loaded with ctypes (which registers the plugin with MuJoCo)."""
+"""The native library: the drag callback (drag.c), the engine plugin quadroar.lowre (plugin.c) and the
+disk_walls fluid model's entry point (disk_walls.c), one shared library built with the system C compiler
+against the mujoco wheel's headers on first use, cached per source and MuJoCo version, and loaded with
+ctypes (which registers the plugin with MuJoCo)."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from pathlib import Path
 
 import mujoco
 
-SOURCES = (Path(__file__).with_name("drag.c"), Path(__file__).with_name("plugin.c"))
+SOURCES = tuple(Path(__file__).with_name(name) for name in ("drag.c", "plugin.c", "disk_walls.c"))
 
 
 class NativeBuildError(RuntimeError):
@@ -146,6 +147,28 @@ def _declare(lib: ctypes.CDLL) -> None:
         ctypes.POINTER(ctypes.c_double),
     ]
     lib.qm_ellipsoid_resistance.restype = None
+    # disk_walls.c: (n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag) -> coupled (1), not (0)
+    lib.qm_disk_walls_wrench.argtypes = [
+        ctypes.c_int,
+        ctypes.c_void_p,
+        ctypes.c_double,
+        *[ctypes.c_void_p] * 4,
+        ctypes.c_int,
+        ctypes.c_void_p,
+        ctypes.c_void_p,
+    ]
+    lib.qm_disk_walls_wrench.restype = ctypes.c_int
+    # (a, mu, xmat, xpos, params, out)
+    lib.qm_disk_walls_table.argtypes = [ctypes.c_double, ctypes.c_double, *[ctypes.c_void_p] * 4]
+    lib.qm_disk_walls_table.restype = None
+
+
+def address(entry) -> int:
+    """The address of a native entry point: a compiled function's (an int, as numba's cfuncs give), or
+    the function of that name in this library (a str, as fluids.disk_walls.NATIVE_ENTRY)."""
+    if isinstance(entry, str):
+        return ctypes.cast(getattr(library(), entry), ctypes.c_void_p).value
+    return int(entry)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,155 @@
+"""disk_walls in C (quadroar_mj/mj/native/disk_walls.c), the entry point MuJoCo's runs near walls step
+with, against the compiled Python model the analytic backend uses (fluids.disk_walls.coupled_resistance,
+wall_table.disk_resistance_table_many): the same wrenches, diagonal blocks and per-disk table resistances
+to round-off, at random geometries, in and beyond the table and below its floor, near many walls, and on
+the uncoupled fallback."""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+
+from quadroar_mj import scenario
+from quadroar_mj.fluids import DiskWalls, disk_walls, wall_table
+from quadroar_mj.mj import native
+from quadroar_mj.walls import rim_gaps_many
+
+#: measured: 2.3e-15 (wrench and blocks) and 1.7e-15 (tables) over the random geometries
+ROUND_OFF = 1e-13
+
+
+def _rotation(rng) -> np.ndarray:
+    q = rng.normal(size=4)
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _c_wrench(radii, mu, frames, centres, twist, params):
+    n = radii.size
+    wrench, diag = np.empty(6 * n), np.empty((n, 6, 6))
+    args = (radii, np.ascontiguousarray(frames), np.ascontiguousarray(centres), twist, params)
+    radii_p, frames_p, centres_p, twist_p, params_p = (a.ctypes.data for a in args)
+    code = native.library().qm_disk_walls_wrench(
+        n, radii_p, mu, frames_p, centres_p, twist_p, params_p, params.size, wrench.ctypes.data, diag.ctypes.data
+    )
+    return code, wrench, diag
+
+
+def _c_table(a, mu, frame, centre, params):
+    out = np.empty((6, 6))
+    frame, centre = np.ascontiguousarray(frame), np.ascontiguousarray(centre)
+    native.library().qm_disk_walls_table(
+        a, mu, frame.ctypes.data, centre.ctypes.data, params.ctypes.data, out.ctypes.data
+    )
+    return out
+
+
+def _check(radii, mu, frames, centres, walls, rng):
+    """C against Python at one geometry: returns whether the disks were coupled."""
+    params = wall_table.parameters(walls)
+    n = radii.size
+    R = np.empty((6 * n, 6 * n))
+    coupled = disk_walls.coupled_resistance(radii, mu, frames, centres, params, R)
+    twist = rng.normal(size=6 * n)
+    code, wrench, diag = _c_wrench(radii, mu, frames, centres, twist, params)
+    assert code == int(coupled)
+    expected = R @ twist
+    assert np.abs(wrench - expected).max() < ROUND_OFF * np.abs(expected).max()
+    for m in range(n):
+        block = R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6]
+        assert np.abs(diag[m] - block).max() < ROUND_OFF * np.abs(block).max()
+        table = np.empty((1, 6, 6))
+        wall_table.disk_resistance_table_many(
+            radii[m : m + 1], mu, frames[m : m + 1], centres[m : m + 1], params, table
+        )
+        assert (
+            np.abs(_c_table(radii[m], mu, frames[m], centres[m], params) - table[0]).max()
+            < ROUND_OFF * np.abs(table).max()
+        )
+    return coupled
+
+
+def test_random_geometries_near_one_to_three_walls():
+    """Disks (one to four, radii 0.5-1.5) at random poses, spread from overlapping to 40 radii apart,
+    near one to three walls at random; the geometries where a disk crosses a wall are skipped."""
+    rng = np.random.default_rng(0)
+    checked = 0
+    for _ in range(400):
+        walls = []
+        for _ in range(rng.integers(1, 4)):
+            normal = rng.normal(size=3)
+            walls.append([*(normal / np.linalg.norm(normal)), -rng.uniform(0.0, 3.0)])
+        walls = np.array(walls)
+        n = int(rng.integers(1, 5))
+        frames = np.array([_rotation(rng) for _ in range(n)])
+        centres = rng.normal(size=(n, 3)) * rng.choice([0.5, 2.0, 8.0, 40.0])
+        radii = rng.uniform(0.5, 1.5, n)
+        gaps = np.empty(n)
+        rim_gaps_many(radii, frames, centres, walls, gaps)
+        if (gaps > 0).all():
+            _check(radii, rng.uniform(0.5, 2.0), frames, centres, walls, rng)
+            checked += 1
+    assert checked >= 80
+
+
+@pytest.mark.parametrize("gap", [0.01, 0.05, 0.3, 2.0, 19.9, 20.0, 25.0, 400.0])
+@pytest.mark.parametrize("tilt", [0.0, 0.7, np.pi / 2])
+def test_every_part_of_the_table_below_within_and_beyond(gap, tilt):
+    """One disk, and two side by side, at rim gaps below the table's floor (0.05), within it, at its top
+    (20) and beyond it (the leading orders' continuation), flat, tilted and edge-on."""
+    rng = np.random.default_rng(1)
+    c, s = np.cos(tilt), np.sin(tilt)
+    frame = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    height = gap + s  # the rim's lowest point at the gap
+    walls = np.array([[0.0, 0.0, 1.0, 0.0]])
+    one = np.array([[0.3, -0.2, height]])
+    _check(np.ones(1), 1.0, frame[None], one, walls, rng)
+    two = np.array([[0.0, 0.0, height], [2.5, 0.4, height]])
+    assert _check(np.ones(2), 1.0, np.stack([frame, frame]), two, walls, rng)
+
+
+def test_the_quadroar_in_the_tank():
+    """The gallery's tank (its six walls, a closed box) with the Quadroar's four disks at its start."""
+    from quadroar_mj import analytic
+
+    scn = scenario.load("tank")
+    fluid = scn.fluid()
+    assert isinstance(fluid, DiskWalls) and len(fluid.walls) == 6
+    centres, frames = analytic.disk_poses_at(scn.swimmer, scn.position, scn.quaternion, scn.program.shape(0.0)[0])
+    radii = np.full(4, scn.swimmer.a)
+    assert _check(radii, fluid.mu, frames[0], centres[0], fluid.walls, np.random.default_rng(2))
+    entry, params = fluid.native_coupled_kernel()  # what MuJoCo registers: the C entry point
+    assert native.address(entry) == ctypes.cast(native.library().qm_disk_walls_coupled, ctypes.c_void_p).value
+    assert params is fluid.params
+
+
+def test_the_uncoupled_fallback_is_the_same():
+    """Where the grand mobility is not positive definite (here a negative viscosity: every block negative)
+    both leave the disks uncoupled, each with its own block."""
+    rng = np.random.default_rng(4)
+    frames = np.stack([np.eye(3)] * 3)
+    centres = np.array([[0.0, 0.0, 1.5], [3.0, 0.0, 1.5], [0.0, 3.0, 2.5]])
+    assert not _check(np.ones(3), -1.0, frames, centres, np.array([[0.0, 0.0, 1.0, 0.0]]), rng)
+
+
+def test_too_many_disks_or_walls_are_refused():
+    """The C entry point takes up to 16 disks and 64 walls (its fixed buffers); it returns -1 past
+    either, and the model offers no native kernel past the walls (the Python callback then)."""
+    walls = np.tile([[0.0, 0.0, 1.0, 0.0]], (disk_walls.NATIVE_MAX_WALLS + 1, 1))
+    params = wall_table.parameters(walls)
+    frames = np.stack([np.eye(3)] * 17)
+    centres = np.column_stack([3.0 * np.arange(17), np.zeros(17), np.full(17, 2.0)])
+    twist = np.zeros(6 * 17)
+    assert _c_wrench(np.ones(1), 1.0, frames[:1], centres[:1], twist[:6], params)[0] == -1
+    few = wall_table.parameters(walls[:1])
+    assert _c_wrench(np.ones(17), 1.0, frames, centres, twist, few)[0] == -1
+    assert DiskWalls(1.0, walls).native_coupled_kernel() is None
+    assert DiskWalls(1.0, walls[:1]).native_coupled_kernel() is not None
