@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import ctypes
 
+import mujoco
 import numpy as np
 import pytest
 
-from quadroar_mj import scenario
+from quadroar_mj import paths, scenario
 from quadroar_mj.fluids import DiskWalls, disk_walls, wall_table
+from quadroar_mj.mj import drag as mjdrag
 from quadroar_mj.mj import native
 from quadroar_mj.walls import rim_gaps_many
 
@@ -153,3 +155,78 @@ def test_too_many_disks_or_walls_are_refused():
     assert _c_wrench(np.ones(17), 1.0, frames, centres, twist, few)[0] == -1
     assert DiskWalls(1.0, walls).native_coupled_kernel() is None
     assert DiskWalls(1.0, walls[:1]).native_coupled_kernel() is not None
+
+
+def _quadroar_xml(config: dict) -> mujoco.MjModel:
+    """models/quadroar.xml with its plugin instance configured so (`import mujoco` registered the plugin)."""
+    spec = mujoco.MjSpec.from_file(str(paths.MODELS / "quadroar.xml"))
+    spec.plugins[0].config = config
+    return spec.compile()
+
+
+def test_the_plugin_declares_disk_walls_for_any_host():
+    """model: disk_walls in the MJCF (the walls in its config, the table compiled into the library): the
+    plugin's passive forces at a pose near a wall, over random joint velocities, equal those of the
+    package's own registration of DiskWalls (model: host) to round-off."""
+    probe = _quadroar_xml({"model": "host"})
+    data = mujoco.MjData(probe)
+    mujoco.mj_forward(probe, data)
+    disks = [mujoco.mj_name2id(probe, mujoco.mjtObj.mjOBJ_SITE, f"D{k}") for k in range(1, 5)]
+    floor = data.site_xpos[disks, 2].min() - 1.6  # the lowest disk's rim 0.6 radii above it at most
+    walls = np.array([[0.0, 0.0, 1.0, floor], [0.3, -1.0, 0.1, -9.0]])
+    text = " ".join(f"{v:.17g}" for v in walls.ravel())
+    declared = _quadroar_xml({"viscosity": "1.5", "model": "disk_walls", "walls": text})
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        qvel = rng.normal(size=probe.nv)
+        forces = []
+        for model, registered in ((declared, None), (probe, DiskWalls(1.5, walls))):
+            d = mujoco.MjData(model)
+            d.qvel[:] = qvel
+            if registered is None:
+                mujoco.mj_forward(model, d)
+            else:
+                with mjdrag.PluginDrag(model, registered):
+                    mujoco.mj_forward(model, d)
+            forces.append(d.qfrc_passive.copy())
+        assert np.abs(forces[0]).max() > 0
+        assert np.abs(forces[0] - forces[1]).max() < 1e-12 * np.abs(forces[1]).max()
+
+
+@pytest.mark.parametrize(
+    ("config", "says"),
+    [
+        ({"model": "disk_walls"}, "walls must be 4 numbers"),
+        ({"model": "disk_walls", "walls": "0 0 1"}, "walls must be 4 numbers"),
+        ({"model": "disk_walls", "walls": "0 0 one 0"}, "walls must be 4 finite numbers"),
+        ({"model": "disk_walls", "walls": "0 0 0 1"}, "zero normal"),
+        ({"walls": "0 0 1 0"}, "walls needs model disk_walls"),
+        ({"model": "disk_wall", "walls": "0 0 1 0"}, "model must be free_space, host or disk_walls"),
+        ({"model": "disk_walls", "walls": "0 0 1 -5", "spheres": "D1"}, "drags disks only"),
+    ],
+)
+def test_a_bad_disk_walls_declaration_names_its_key(config, says):
+    """MuJoCo refuses the model (the plugin's init fails), with the plugin's warning naming the key."""
+    with pytest.raises(ValueError) as err:
+        _quadroar_xml({"viscosity": "1", **config})
+    assert "quadroar.lowre" in str(err.value) and says in str(err.value), err.value
+
+
+def test_quadroar_xml_swims_beside_a_declared_wall():
+    """models/quadroar.xml with model: disk_walls and a wall below it, stepped in plain MuJoCo under its
+    servos (their default stroke): it swims, and not along the free-space path."""
+    paths_ = {}
+    for name, config in (
+        ("free", {"viscosity": "1", "inertia": "matched"}),
+        ("wall", {"viscosity": "1", "inertia": "matched", "model": "disk_walls", "walls": "0 0 1 -3"}),
+    ):
+        model = _quadroar_xml(config)
+        d = mujoco.MjData(model)
+        start = d.qpos[:3].copy()
+        for _ in range(400):
+            d.ctrl[:] = 0.5 * np.sin(0.5 * d.time + np.arange(model.nu))
+            mujoco.mj_step(model, d)
+        assert np.isfinite(d.qpos).all()
+        paths_[name] = d.qpos[:3] - start
+    assert np.linalg.norm(paths_["wall"]) > 1e-3
+    assert np.linalg.norm(paths_["wall"] - paths_["free"]) > 1e-3 * np.linalg.norm(paths_["free"])

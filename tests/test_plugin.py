@@ -121,7 +121,7 @@ def test_the_force_is_minus_the_resistance_times_the_twist_in_the_sites_axes():
         ({"viscosity": "-1"}, "viscosity must be a positive number"),
         ({"viscosity": "1", "interactions": "oseen"}, "interactions must be none or rpy, got 'oseen'"),
         ({"viscosity": "1", "disks": "D1", "spheres": "D1"}, "site 'D1' is listed twice (config key spheres)"),
-        ({"viscosity": "1", "model": "stokes"}, "model must be free_space or host, got 'stokes'"),
+        ({"viscosity": "1", "model": "stokes"}, "model must be free_space, host or disk_walls, got 'stokes'"),
     ],
 )
 def test_a_bad_configuration_is_refused_and_says_why(config, message):

@@ -36,7 +36,7 @@ import numpy as np
 
 NAME = "quadroar.lowre"
 #: The configuration keys the plugin reads (native/plugin.c, qm_attributes).
-KEYS = ("viscosity", "disks", "spheres", "ellipsoids", "capsules", "interactions", "inertia", "model")
+KEYS = ("viscosity", "disks", "spheres", "ellipsoids", "capsules", "interactions", "inertia", "model", "walls")
 SHAPES = ("disks", "spheres", "ellipsoids", "capsules")
 
 

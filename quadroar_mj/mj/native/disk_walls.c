@@ -244,19 +244,43 @@ static void dw_sym3_spread(const double* A, int s, double* q, double* p, double*
   *p = sqrt((d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * *p1) / 6.0);
 }
 
+/* walls._sym3_angle: the eigenvalues of a symmetric 3x3 (row stride s) are q + 2 p cos(phi + 2 pi k / 3);
+   returns 1 (p and phi not computed) where it is diagonal to round-off. */
+static int dw_sym3_angle(const double* A, int s, double* q, double* p, double* phi) {
+  double p1;
+  dw_sym3_spread(A, s, q, p, &p1);
+  if (p1 <= 1e-30 * (*q * *q + 1e-300)) return 1;
+  double b00 = A[0] - *q, b11 = A[s + 1] - *q, b22 = A[2 * s + 2] - *q, b01 = A[1], b02 = A[2], b12 = A[s + 2];
+  double det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);
+  double r = 0.5 * det / (*p * *p * *p);
+  r = r < -1.0 ? -1.0 : (r > 1.0 ? 1.0 : r);
+  *phi = acos(r) / 3.0;
+  return 0;
+}
+
 /* walls.sym3_largest: the largest eigenvalue of a symmetric 3x3 (closed form, Smith 1961). */
 static double dw_sym3_largest(const double* A) {
-  double q, p, p1;
-  dw_sym3_spread(A, 3, &q, &p, &p1);
-  if (p1 <= 1e-30 * (q * q + 1e-300)) {
-    double m = A[0] > A[4] ? A[0] : A[4];
-    return m > A[8] ? m : A[8];
+  double q, p, phi;
+  if (dw_sym3_angle(A, 3, &q, &p, &phi)) return fmax(A[0], fmax(A[4], A[8]));
+  return q + 2.0 * p * cos(phi);
+}
+
+/* walls.sym3_extremes_mean: the mean of the smallest and the largest eigenvalue (row stride s). */
+static double dw_sym3_extremes_mean(const double* A, int s) {
+  double q, p, phi;
+  if (dw_sym3_angle(A, s, &q, &p, &phi)) {
+    double d0 = A[0], d1 = A[s + 1], d2 = A[2 * s + 2];
+    return 0.5 * (fmin(d0, fmin(d1, d2)) + fmax(d0, fmax(d1, d2)));
   }
-  double b00 = A[0] - q, b11 = A[4] - q, b22 = A[8] - q, b01 = A[1], b02 = A[2], b12 = A[5];
-  double det = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);
-  double r = 0.5 * det / (p * p * p);
-  r = r < -1.0 ? -1.0 : (r > 1.0 ? 1.0 : r);
-  return q + 2.0 * p * cos(acos(r) / 3.0);
+  return q + p * cos(phi + DW_PI / 3.0);
+}
+
+/* walls.matched_mass, drag.c's qm_matched_fn: out = (mass, inertia) matched to a disk's 6x6 resistance R
+   (row major) for the step dt, dt times the mean of the extreme eigenvalues of its translational and of
+   its rotational block (mj/regime.py, "matched" inertia). */
+void qm_matched_mass(const double* R, double dt, double* out) {
+  out[0] = dt * dw_sym3_extremes_mean(R, 6);
+  out[1] = dt * dw_sym3_extremes_mean(R + 21, 6);
 }
 
 /* mobility.torque_free_resistance: out = R_tt - R_tr R_rr^-1 R_rt of a 6x6 R. */

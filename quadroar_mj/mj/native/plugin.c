@@ -30,8 +30,11 @@
    translations: Zuk et al., J. Fluid Mech. 741, R5, 2014); inertia: model (default, the masses as written) or matched, each dragged body's mass and
    inertia set at data creation to the step times the mean of its extreme resistances (so that the
    explicit step is stable; quadroar_mj's "matched" inertia); model: free_space (default, the resistances
-   above) or host, for models whose fluid quadroar_mj configures from Python (every fluid model, through
-   the registry of drag.c): with host, a model that is not registered gets no drag.
+   above), disk_walls (the disks near the plane walls of the walls key, four numbers a wall, n1 n2 n3
+   offset, the plane n.x = offset with the fluid on n.x > offset: quadroar_mj's disk_walls model, in C,
+   disk_walls.c; with inertia matched the disks' inertia is re-matched every step), or host, for models
+   whose fluid quadroar_mj configures from Python (every fluid model, through the registry of drag.c):
+   with host, a model that is not registered gets no drag.
 
    The force is explicit (MuJoCo does not differentiate plugin forces): bodies need inertia matched to
    their drag, or steps much shorter than mass / resistance. */
@@ -45,12 +48,22 @@
 #include <mujoco/mujoco.h>
 
 int qm_apply_registered(const mjModel* m, mjData* d, int plugin); /* drag.c */
+int qm_disk_walls_wrench(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                         const double* twist, const double* params, int nparams, double* wrench,
+                         double* diag);                            /* disk_walls.c */
+void qm_matched_mass(const double* R, double dt, double* out);    /* disk_walls.c */
+extern const double qm_wall_table_head[4];                        /* the generated table's source */
+extern const int qm_wall_table_size;
+extern const double qm_wall_table[];
+
+#define QM_DW_MAX 16 /* disks of a disk_walls instance: disk_walls.c's DW_MAX */
+#define QM_DW_MAX_WALLS 64
 
 enum { QM_DISK, QM_SPHERE, QM_ELLIPSOID, QM_CAPSULE, QM_NSHAPE };
 static const char* const qm_shape_keys[QM_NSHAPE] = {"disks", "spheres", "ellipsoids", "capsules"};
 
-static const char* const qm_attributes[] = {"viscosity", "disks", "spheres", "ellipsoids",
-                                            "capsules", "interactions", "inertia", "model"};
+static const char* const qm_attributes[] = {"viscosity", "disks", "spheres", "ellipsoids", "capsules",
+                                            "interactions", "inertia", "model", "walls"};
 
 typedef struct {
   int n;         /* dragged bodies (sites) */
@@ -64,6 +77,10 @@ typedef struct {
   int* sphere;    /* (nsphere): indices into site */
   double* mob;    /* (3 nsphere)^2 scratch: the mobility, then its Cholesky factor */
   double* rhs;    /* (3 nsphere) scratch */
+  int walls;      /* model="disk_walls": the disks near the walls of params */
+  int matched;    /* inertia="matched" (with disk_walls: re-matched every step) */
+  double* params; /* disk_walls' parameters: wall_table.parameters of the walls, the table compiled in */
+  int nparams;
 } qm_plugin;
 
 /* ---- Carlson's symmetric elliptic integrals (B. C. Carlson, Numer. Algorithms 10, 1995), by the
@@ -292,6 +309,7 @@ static void qm_free(qm_plugin* p) {
   free(p->sphere);
   free(p->mob);
   free(p->rhs);
+  free(p->params);
   free(p);
 }
 
@@ -303,17 +321,132 @@ static int qm_config_is(const mjModel* m, int instance, const char* key, const c
   return -1;
 }
 
+/* The model key: 0 free_space (default), 1 host, 2 disk_walls; -1 (and a warning) for anything else. */
+static int qm_model_kind(const mjModel* m, int instance) {
+  const char* text = mj_getPluginConfig(m, instance, "model");
+  if (!text || !*text || !strcmp(text, "free_space")) return 0;
+  if (!strcmp(text, "host")) return 1;
+  if (!strcmp(text, "disk_walls")) return 2;
+  mju_warning("quadroar.lowre: config key model must be free_space, host or disk_walls, got '%s'", text);
+  return -1;
+}
+
+/* disk_walls' parameters (wall_table.parameters) from the walls key: four numbers a wall, (n, offset),
+   the plane n.x = offset with the fluid on n.x > offset; the normals made unit, each wall's frame
+   (t1, t2, n as columns, stokes.images.wall_frames), then the compiled-in table. 0, or -1 (and a warning
+   naming the key). */
+static int qm_wall_params(qm_plugin* p, const mjModel* m, int instance) {
+  const char* text = mj_getPluginConfig(m, instance, "walls");
+  double walls[4 * QM_DW_MAX_WALLS];
+  int count = 0;
+  const char* c = text;
+  while (c && *c) {
+    char* end = NULL;
+    while (*c && isspace((unsigned char)*c)) c++;
+    if (!*c) break;
+    double v = strtod(c, &end);
+    if (end == c || !isfinite(v) || count == 4 * QM_DW_MAX_WALLS) {
+      mju_warning("quadroar.lowre: config key walls must be 4 finite numbers a wall (n1 n2 n3 offset), "
+                  "at most %d walls", QM_DW_MAX_WALLS);
+      return -1;
+    }
+    walls[count++] = v;
+    c = end;
+  }
+  if (count == 0 || count % 4) {
+    mju_warning("quadroar.lowre: config key walls must be 4 numbers a wall (n1 n2 n3 offset), got %d numbers", count);
+    return -1;
+  }
+  int nw = count / 4;
+  p->nparams = 5 + 13 * nw + qm_wall_table_size;
+  p->params = calloc(p->nparams, sizeof(double));
+  if (!p->params) return -1;
+  double* q = p->params;
+  q[0] = nw;
+  for (int k = 0; k < 4; k++) q[1 + k] = qm_wall_table_head[k];
+  for (int w = 0; w < nw; w++) {
+    double* n = walls + 4 * w;
+    double norm = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(norm > 0)) {
+      mju_warning("quadroar.lowre: config key walls: wall %d has a zero normal", w + 1);
+      return -1;
+    }
+    for (int k = 0; k < 4; k++) q[5 + 4 * w + k] = n[k] / norm;
+    const double* u = q + 5 + 4 * w;
+    double e[3] = {0.0, 0.0, 0.0}, t[3], b[3];
+    e[fabs(u[0]) < 0.9 ? 0 : 1] = 1.0;
+    t[0] = u[1] * e[2] - u[2] * e[1];
+    t[1] = u[2] * e[0] - u[0] * e[2];
+    t[2] = u[0] * e[1] - u[1] * e[0];
+    double tn = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    for (int k = 0; k < 3; k++) t[k] /= tn;
+    b[0] = u[1] * t[2] - u[2] * t[1];
+    b[1] = u[2] * t[0] - u[0] * t[2];
+    b[2] = u[0] * t[1] - u[1] * t[0];
+    double* Q = q + 5 + 4 * nw + 9 * w; /* row major, columns (t, n x t, n) */
+    for (int r = 0; r < 3; r++) {
+      Q[3 * r] = t[r];
+      Q[3 * r + 1] = b[r];
+      Q[3 * r + 2] = u[r];
+    }
+  }
+  memcpy(q + 5 + 13 * nw, qm_wall_table, qm_wall_table_size * sizeof(double));
+  return 0;
+}
+
+/* model disk_walls: the disks' wrenches from disk_walls.c, their inertia re-matched every step (matched). */
+static void qm_walls_apply(const qm_plugin* p, const mjModel* m, mjData* d) {
+  int n = p->n;
+  double xmat[9 * QM_DW_MAX], xpos[3 * QM_DW_MAX], twist[6 * QM_DW_MAX], radii[QM_DW_MAX];
+  double wrench[6 * QM_DW_MAX], diag[36 * QM_DW_MAX];
+  for (int k = 0; k < n; k++) {
+    int id = p->site[k];
+    mjtNum vel[6];
+    memcpy(xmat + 9 * k, d->site_xmat + 9 * id, 9 * sizeof(double));
+    memcpy(xpos + 3 * k, d->site_xpos + 3 * id, 3 * sizeof(double));
+    radii[k] = m->site_size[3 * id];
+    mj_objectVelocity(m, d, mjOBJ_SITE, id, vel, 0); /* world: (angular, linear) */
+    for (int j = 0; j < 3; j++) {
+      twist[6 * k + j] = vel[3 + j];
+      twist[6 * k + 3 + j] = vel[j];
+    }
+  }
+  qm_disk_walls_wrench(n, radii, p->mu, xmat, xpos, twist, p->params, p->nparams, wrench, diag);
+  for (int k = 0; k < n; k++) {
+    int id = p->site[k], body = m->site_bodyid[id];
+    double f[6];
+    for (int i = 0; i < 6; i++) f[i] = -wrench[6 * k + i];
+    mj_applyFT(m, d, f, f + 3, d->site_xpos + 3 * id, body, d->qfrc_passive);
+    if (p->matched) {
+      double mi[2];
+      qm_matched_mass(diag + 36 * k, m->opt.timestep, mi);
+      mjModel* mm = (mjModel*)m; /* the model's own disk bodies, for the next step */
+      mm->body_mass[body] = mi[0];
+      mm->body_inertia[3 * body] = mm->body_inertia[3 * body + 1] = mm->body_inertia[3 * body + 2] = mi[1];
+    }
+  }
+}
+
 /* The configuration of one instance, or NULL (after a warning that says why). */
 static qm_plugin* qm_configure(const mjModel* m, int instance) {
   qm_plugin* p = calloc(1, sizeof(qm_plugin));
   int any = 0;
   if (!p) return NULL;
-  p->host = qm_config_is(m, instance, "model", "host", "free_space");
+  int kind = qm_model_kind(m, instance);
+  p->host = kind == 1;
+  p->walls = kind == 2;
   p->rpy = qm_config_is(m, instance, "interactions", "rpy", "none");
   int matched = qm_config_is(m, instance, "inertia", "matched", "model");
+  p->matched = matched == 1;
   double mu = qm_viscosity(m, instance);
-  if (p->host < 0 || p->rpy < 0 || matched < 0) goto fail;
+  if (kind < 0 || p->rpy < 0 || matched < 0) goto fail;
   if (p->host) return p; /* quadroar_mj's registry applies the fluid */
+  const char* walls = mj_getPluginConfig(m, instance, "walls");
+  if (!p->walls && walls && *walls) {
+    mju_warning("quadroar.lowre: config key walls needs model disk_walls");
+    goto fail;
+  }
+  if (p->walls && qm_wall_params(p, m, instance) != 0) goto fail;
   p->mu = mu;
   if (isnan(mu)) {
     mju_warning("quadroar.lowre: config key viscosity must be a positive number");
@@ -334,6 +467,19 @@ static qm_plugin* qm_configure(const mjModel* m, int instance) {
       if (qm_is_disk_name(mj_id2name(m, mjOBJ_SITE, i))) {
         p->site[p->n] = i;
         p->shape[p->n++] = QM_DISK;
+      }
+    }
+  }
+  if (p->walls) {
+    if (p->n > QM_DW_MAX) {
+      mju_warning("quadroar.lowre: model disk_walls takes at most %d disks, got %d", QM_DW_MAX, p->n);
+      goto fail;
+    }
+    for (int b = 0; b < p->n; b++) {
+      if (p->shape[b] != QM_DISK) {
+        mju_warning("quadroar.lowre: model disk_walls drags disks only (site '%s', config key %s)",
+                    mj_id2name(m, mjOBJ_SITE, p->site[b]), qm_shape_keys[p->shape[b]]);
+        goto fail;
       }
     }
   }
@@ -399,6 +545,10 @@ static void qm_compute(const mjModel* m, mjData* d, int instance, int capability
   const qm_plugin* p = (const qm_plugin*)d->plugin_data[instance];
   if (!(capability & mjPLUGIN_PASSIVE) || !p) return;
   if (qm_apply_registered(m, d, 1) || p->host) return;
+  if (p->walls) {
+    qm_walls_apply(p, m, d);
+    return;
+  }
   for (int b = 0; b < p->n; b++) {
     if (p->rpy && p->shape[b] == QM_SPHERE) continue;
     int id = p->site[b];
