@@ -131,6 +131,7 @@ def test_the_quadroar_in_the_tank():
     entry, params = fluid.native_coupled_kernel()  # what MuJoCo registers: the C entry point
     assert native.address(entry) == ctypes.cast(native.library().qm_disk_walls_coupled, ctypes.c_void_p).value
     assert params is fluid.params
+    assert native.WALL_TABLE == wall_table.FILE  # the table the library was built from, and keyed on
 
 
 def test_the_uncoupled_fallback_is_the_same():

@@ -16,9 +16,13 @@ import tempfile
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 SOURCES = tuple(Path(__file__).with_name(name) for name in ("drag.c", "plugin.c", "disk_walls.c"))
+
+#: disk_walls' table (fluids.wall_table.FILE), compiled into the library as C (_wall_table_source): its
+#: bytes are part of the library's cache key, so that loading a built library imports no fluid model
+#: (`import mujoco` loads it through the plugin's entry point).
+WALL_TABLE = Path(__file__).resolve().parents[2] / "data" / "wall_table.npz"
 
 
 class NativeBuildError(RuntimeError):
@@ -46,9 +50,8 @@ def cache_dir() -> Path:
 def library() -> ctypes.CDLL:
     """The compiled drag library, built on first use."""
     include, libmujoco = _mujoco_paths()
-    table = _wall_table_source().encode()
     key = hashlib.sha256(
-        b"".join(s.read_bytes() for s in SOURCES) + table + mujoco.__version__.encode() + str(libmujoco).encode()
+        b"".join(s.read_bytes() for s in (*SOURCES, WALL_TABLE)) + mujoco.__version__.encode() + str(libmujoco).encode()
     )
     target = cache_dir() / f"qm_drag_{key.hexdigest()[:16]}.so"
     if not target.is_file():
@@ -62,8 +65,8 @@ def library() -> ctypes.CDLL:
         fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
         os.close(fd)
         fd, table_c = tempfile.mkstemp(suffix=".c", dir=target.parent)
-        with os.fdopen(fd, "wb") as out:
-            out.write(table)
+        with os.fdopen(fd, "w") as out:
+            out.write(_wall_table_source())
         cmd = [
             cc,
             "-O2",
@@ -93,6 +96,8 @@ def _wall_table_source() -> str:
     out after its walls), compiled into the library so that the plugin's model disk_walls works in any
     host: qm_wall_table_head (table gaps, table tilts, log of the first gap, its step) and qm_wall_table
     (the twelve features at each node)."""
+    import numpy as np
+
     from ...fluids import wall_table
 
     head = wall_table.parameters(np.zeros((0, 4)))
