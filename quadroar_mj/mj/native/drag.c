@@ -143,12 +143,16 @@ int qm_register_coupled(const mjModel* m, int n, const int* sites, const double*
   return 0;
 }
 
-static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d) {
-  int n = e->ndisk;
+/* One step of the coupled path for n disk sites (at most QM_MAX_COUPLED) of radii (n): their poses and
+   world twists gathered, fn's wrenches applied with the minus sign at the sites, and with matched (may
+   be NULL) each disk's inertia re-matched to its diagonal block for the step dt. The registry's coupled
+   models and the plugin's own disk_walls (plugin.c) step through it. */
+void qm_coupled_step(const mjModel* m, mjData* d, int n, const int* sites, const double* radii, double mu,
+                     qm_coupled_fn fn, const double* params, int nparams, qm_matched_fn matched, double dt) {
   double xmat[9 * QM_MAX_COUPLED], xpos[3 * QM_MAX_COUPLED], twist[6 * QM_MAX_COUPLED];
   double wrench[6 * QM_MAX_COUPLED], diag[36 * QM_MAX_COUPLED];
   for (int k = 0; k < n; k++) {
-    int id = e->site[k];
+    int id = sites[k];
     mjtNum vel[6];
     memcpy(xmat + 9 * k, d->site_xmat + 9 * id, 9 * sizeof(double));
     memcpy(xpos + 3 * k, d->site_xpos + 3 * id, 3 * sizeof(double));
@@ -158,21 +162,25 @@ static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d) {
       twist[6 * k + 3 + j] = vel[j];
     }
   }
-  e->coupled(n, e->radius, e->mu, xmat, xpos, twist, e->params, e->nparams, wrench, diag);
+  fn(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag);
   for (int k = 0; k < n; k++) {
-    int id = e->site[k];
+    int id = sites[k];
     double f[6];
     for (int i = 0; i < 6; i++) f[i] = -wrench[6 * k + i];
     int body = m->site_bodyid[id];
     mj_applyFT(m, d, f, f + 3, d->site_xpos + 3 * id, body, d->qfrc_passive);
-    if (e->matched) {
+    if (matched) {
       double mi[2];
-      e->matched(diag + 36 * k, e->dt, mi);
-      mjModel* mm = (mjModel*)m; /* the registered model's own disk bodies, for the next step */
+      matched(diag + 36 * k, dt, mi);
+      mjModel* mm = (mjModel*)m; /* the model's own disk bodies, for the next step */
       mm->body_mass[body] = mi[0];
       mm->body_inertia[3 * body] = mm->body_inertia[3 * body + 1] = mm->body_inertia[3 * body + 2] = mi[1];
     }
   }
+}
+
+static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d) {
+  qm_coupled_step(m, d, e->ndisk, e->site, e->radius, e->mu, e->coupled, e->params, e->nparams, e->matched, e->dt);
 }
 
 static void qm_general(const qm_entry* e, const mjModel* m, mjData* d) {

@@ -48,9 +48,16 @@
 #include <mujoco/mujoco.h>
 
 int qm_apply_registered(const mjModel* m, mjData* d, int plugin); /* drag.c */
-int qm_disk_walls_wrench(int n, const double* radii, double mu, const double* xmat, const double* xpos,
-                         const double* twist, const double* params, int nparams, double* wrench,
-                         double* diag);                            /* disk_walls.c */
+typedef void (*qm_coupled_fn)(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                              const double* twist, const double* params, int nparams, double* wrench,
+                              double* diag);
+typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
+void qm_coupled_step(const mjModel* m, mjData* d, int n, const int* sites, const double* radii, double mu,
+                     qm_coupled_fn fn, const double* params, int nparams, qm_matched_fn matched,
+                     double dt);                                   /* drag.c */
+void qm_disk_walls_coupled(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                           const double* twist, const double* params, int nparams, double* wrench,
+                           double* diag);                          /* disk_walls.c */
 void qm_matched_mass(const double* R, double dt, double* out);    /* disk_walls.c */
 extern const double qm_wall_table_head[4];                        /* the generated table's source */
 extern const int qm_wall_table_size;
@@ -81,6 +88,7 @@ typedef struct {
   int matched;    /* inertia="matched" (with disk_walls: re-matched every step) */
   double* params; /* disk_walls' parameters: wall_table.parameters of the walls, the table compiled in */
   int nparams;
+  double* radius; /* (n) disk_walls' disk radii: the sites' size[0] */
 } qm_plugin;
 
 /* ---- Carlson's symmetric elliptic integrals (B. C. Carlson, Numer. Algorithms 10, 1995), by the
@@ -310,6 +318,7 @@ static void qm_free(qm_plugin* p) {
   free(p->mob);
   free(p->rhs);
   free(p->params);
+  free(p->radius);
   free(p);
 }
 
@@ -396,35 +405,8 @@ static int qm_wall_params(qm_plugin* p, const mjModel* m, int instance) {
 
 /* model disk_walls: the disks' wrenches from disk_walls.c, their inertia re-matched every step (matched). */
 static void qm_walls_apply(const qm_plugin* p, const mjModel* m, mjData* d) {
-  int n = p->n;
-  double xmat[9 * QM_DW_MAX], xpos[3 * QM_DW_MAX], twist[6 * QM_DW_MAX], radii[QM_DW_MAX];
-  double wrench[6 * QM_DW_MAX], diag[36 * QM_DW_MAX];
-  for (int k = 0; k < n; k++) {
-    int id = p->site[k];
-    mjtNum vel[6];
-    memcpy(xmat + 9 * k, d->site_xmat + 9 * id, 9 * sizeof(double));
-    memcpy(xpos + 3 * k, d->site_xpos + 3 * id, 3 * sizeof(double));
-    radii[k] = m->site_size[3 * id];
-    mj_objectVelocity(m, d, mjOBJ_SITE, id, vel, 0); /* world: (angular, linear) */
-    for (int j = 0; j < 3; j++) {
-      twist[6 * k + j] = vel[3 + j];
-      twist[6 * k + 3 + j] = vel[j];
-    }
-  }
-  qm_disk_walls_wrench(n, radii, p->mu, xmat, xpos, twist, p->params, p->nparams, wrench, diag);
-  for (int k = 0; k < n; k++) {
-    int id = p->site[k], body = m->site_bodyid[id];
-    double f[6];
-    for (int i = 0; i < 6; i++) f[i] = -wrench[6 * k + i];
-    mj_applyFT(m, d, f, f + 3, d->site_xpos + 3 * id, body, d->qfrc_passive);
-    if (p->matched) {
-      double mi[2];
-      qm_matched_mass(diag + 36 * k, m->opt.timestep, mi);
-      mjModel* mm = (mjModel*)m; /* the model's own disk bodies, for the next step */
-      mm->body_mass[body] = mi[0];
-      mm->body_inertia[3 * body] = mm->body_inertia[3 * body + 1] = mm->body_inertia[3 * body + 2] = mi[1];
-    }
-  }
+  qm_coupled_step(m, d, p->n, p->site, p->radius, p->mu, qm_disk_walls_coupled, p->params, p->nparams,
+                  p->matched ? qm_matched_mass : NULL, m->opt.timestep);
 }
 
 /* The configuration of one instance, or NULL (after a warning that says why). */
@@ -475,7 +457,10 @@ static qm_plugin* qm_configure(const mjModel* m, int instance) {
       mju_warning("quadroar.lowre: model disk_walls takes at most %d disks, got %d", QM_DW_MAX, p->n);
       goto fail;
     }
+    p->radius = calloc(p->n + 1, sizeof(double));
+    if (!p->radius) goto fail;
     for (int b = 0; b < p->n; b++) {
+      p->radius[b] = m->site_size[3 * p->site[b]];
       if (p->shape[b] != QM_DISK) {
         mju_warning("quadroar.lowre: model disk_walls drags disks only (site '%s', config key %s)",
                     mj_id2name(m, mjOBJ_SITE, p->site[b]), qm_shape_keys[p->shape[b]]);
