@@ -24,6 +24,7 @@ def errors(scn, mj):
     return position, lie.rotation_angle(mj.quaternion, an.quaternion).max()
 
 
+@pytest.mark.slow  # 20-30 s (2010 periods, four runs); the tolerance control is tested on fig8 below by default
 def test_fig5a_at_its_defaults_meets_the_tolerance_by_its_own_estimate():
     """The README's Fig. 5(a), 2010 periods, at the defaults: within 1 % of the orbit's size in position
     and 0.01 rad in attitude, and the estimate neither misses the error nor cries wolf (measured: error

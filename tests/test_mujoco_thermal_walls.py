@@ -77,6 +77,7 @@ def test_mujoco_fluctuation_dissipation_near_a_wall(model, windows, frame, steps
         assert whitened_deviation(whitened_by_pose(inc, traj, scn.fluid(), kT), np.eye(6)) > SIGMAS
 
 
+@pytest.mark.slow  # 20-25 s; the analytic backend's own test and MuJoCo's fluctuation-dissipation tests run by default
 def test_mujoco_gibbs_boltzmann_near_a_wall(monkeypatch):
     """The analytic backend's test in MuJoCo: a held, bottom-heavy swimmer pushed onto a wall (disk_walls,
     kT / F = a), started from exp(-U / kT) (no disk across the wall), stays in it after 100 time units of

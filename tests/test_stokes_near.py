@@ -99,7 +99,8 @@ def test_nearer_the_degree_limits_not_the_rule():
     rule, the uniform product rule of 24 x 96 points a disk (degree 6: 8.5e-11). What is left is the
     degree's: its steps fall by a factor of about 0.56 a degree with one disk turned about the line of
     centres, and degree 8 is 3.8e-4 off at 2.2 a, about 6e-3 at 2.05 a. At 2.2 a degree 11 reaches 1e-4 (the
-    test above); at 2.05 a no degree does, and the scenario is refused (below). Regularized Stokeslets
+    test above); at 2.05 a no degree does (test_at_2_05_a_even_degree_11_is_far_from_1e_4, slow), and the
+    scenario is refused (below). Regularized Stokeslets
     extrapolated to zero spacing (tests/test_stokes.py), a third method, agree with degree 8 on the disks'
     mutual mobility at 2.2 a to 2.8e-3 (their own accuracy) and put the old default rule 2.9e-2 off."""
     from test_stokes import regularized_stokeslet_resistance
@@ -117,11 +118,6 @@ def test_nearer_the_degree_limits_not_the_rule():
                 s6, s7 = np.abs(r7 - r6).max() / scale, np.abs(default - r7).max() / scale
                 q = s7 / s6
                 assert s7 * q / (1 - q) > 1e-4 and 0.45 < q < 0.75, (d, s7, q)
-    # at 2.05 a even degree 11's steps fall by only 0.8: its own error is estimated at 3e-3
-    r9, r10, r11 = (_pair(2.05, Resolution(p), 1.57, 0.0) for p in (9, 10, 11))
-    scale = np.abs(r11 - isolated).max()
-    s9, s10 = np.abs(r10 - r9).max() / scale, np.abs(r11 - r10).max() / scale
-    assert s10 * (s10 / s9) / (1 - s10 / s9) > 1e-3, (s9, s10)
     d = 2.2
     uniform = _pair_with(d, Solver(1.0, Resolution(6, radial=24, angular=96), graded_below=0.0), 1.57, 0.0)
     graded = _pair_with(d, Solver(1.0, Resolution(6), graded_below=100.0), 1.57, 0.0)
@@ -136,6 +132,17 @@ def test_nearer_the_degree_limits_not_the_rule():
     old = np.linalg.inv(Solver(1.0, Resolution(2), graded_below=0.0).resistance(centres, frames, np.ones(2)))[:6, 6:]
     top = np.abs(mobility).max()
     assert np.abs(rs - mobility).max() < 5e-3 * top and np.abs(old - mobility).max() > 2e-2 * top
+
+
+@pytest.mark.slow  # 12 s: degrees 9-11 at 2.05 a
+def test_at_2_05_a_even_degree_11_is_far_from_1e_4():
+    """The refusal nearer than 2.2 a (below) rests on this: at 2.05 a with one disk turned about the line
+    of centres, even degree 11's steps fall by only 0.8 a degree, and its own error is estimated at 3e-3."""
+    isolated = _pair(1e6, Resolution(2))
+    r9, r10, r11 = (_pair(2.05, Resolution(p), 1.57, 0.0) for p in (9, 10, 11))
+    scale = np.abs(r11 - isolated).max()
+    s9, s10 = np.abs(r10 - r9).max() / scale, np.abs(r11 - r10).max() / scale
+    assert s10 * (s10 / s9) / (1 - s10 / s9) > 1e-3, (s9, s10)
 
 
 def test_the_rule_between_close_disks_changes_nothing_where_the_default_served():
