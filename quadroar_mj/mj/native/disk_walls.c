@@ -2,8 +2,9 @@
    disks near plane walls (qm_coupled_fn of drag.c), so that a MuJoCo run near walls needs no numba
    kernel compiled for its steps.
 
-   It computes what quadroar_mj.fluids.disk_walls.coupled_wrench computes (that module's docstring and
-   wall_table.py's give the model), line for line, in IEEE arithmetic:
+   It computes R times the disks' twists and R's diagonal blocks, R the resistance that
+   quadroar_mj.fluids.disk_walls.coupled_resistance gives the analytic backend (that module's docstring
+   and wall_table.py's give the model), line for line, in IEEE arithmetic:
    - each disk's resistance near each wall from the table (wall_table.disk_table: free space plus, per
      wall, the tabulated correction in the wall's canonical frame, interpolated by cubic Lagrange in the
      rim gap's logarithm and the tilt coordinate, continued beyond the table by its leading orders and
@@ -479,10 +480,12 @@ static int dw_interacting_wrench(int n, const double* own, double* T, const doub
   return 1;
 }
 
-/* The coupled entry point (drag.c's qm_coupled_fn): disk_walls.coupled_wrench of n disks (at most 16) at
+/* The coupled entry point (drag.c's qm_coupled_fn): R twist and R's diagonal blocks (disk_walls.
+   coupled_resistance's R, not formed) of n disks (at most 16) at
    xpos with site matrices xmat and twists (velocity, angular velocity; world components); params:
    wall_table.parameters of the walls. Returns 1 where the disks were coupled, 0 where the grand mobility
-   was not positive definite and each disk got its own block. */
+   was not positive definite and each disk got its own block, -1 (nothing written) past 16 disks or 64
+   walls, which every caller refuses first. */
 int qm_disk_walls_wrench(int n, const double* radii, double mu, const double* xmat, const double* xpos,
                          const double* twist, const double* params, int nparams, double* wrench, double* diag) {
   double blocks[36 * DW_MAX], T[9 * DW_MAX * DW_MAX];
