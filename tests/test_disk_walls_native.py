@@ -231,3 +231,29 @@ def test_quadroar_xml_swims_beside_a_declared_wall():
         paths_[name] = d.qpos[:3] - start
     assert np.linalg.norm(paths_["wall"]) > 1e-3
     assert np.linalg.norm(paths_["wall"] - paths_["free"]) > 1e-3 * np.linalg.norm(paths_["free"])
+
+
+def test_the_plugins_matched_inertia_is_the_packages():
+    """qm_matched_mass (the plugin's disk_walls re-matching, C) against walls.matched_mass (the package's
+    own runs, numba): the same closed form, on random resistances and on axisymmetric ones (a double
+    eigenvalue, where the closed form keeps half its digits: both keep the same ones)."""
+    from quadroar_mj import walls
+
+    lib = native.library()
+    rng = np.random.default_rng(6)
+    for k in range(200):
+        if k % 2:
+            B = rng.normal(size=(6, 6))
+            R = B @ B.T + 0.01 * np.eye(6)
+        else:  # a free disk's tensors turned at random, plus a little coupling
+            Q = _rotation(rng)
+            R = np.zeros((6, 6))
+            R[:3, :3] = Q @ np.diag([32 / 3, 32 / 3, 16.0]) @ Q.T
+            R[3:, 3:] = (32 / 3) * np.eye(3)
+            R[:3, 3:] = 1e-3 * rng.normal(size=(3, 3))
+            R[3:, :3] = R[:3, 3:].T
+        R = np.ascontiguousarray(0.5 * (R + R.T))
+        out = np.empty(2)
+        lib.qm_matched_mass(R.ctypes.data, 0.05, out.ctypes.data)
+        expected = walls.matched_mass(R, 0.05)
+        assert np.abs(out - expected).max() < 1e-13 * max(abs(expected[0]), abs(expected[1]))

@@ -190,6 +190,9 @@ def _declare(lib: ctypes.CDLL) -> None:
     # (a, mu, xmat, xpos, params, out)
     lib.qm_disk_walls_table.argtypes = [ctypes.c_double, ctypes.c_double, *[ctypes.c_void_p] * 4]
     lib.qm_disk_walls_table.restype = None
+    # (R, dt, out): the matched (mass, inertia) of a 6x6 resistance, the plugin's disk_walls re-matching
+    lib.qm_matched_mass.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
+    lib.qm_matched_mass.restype = None
 
 
 def address(entry) -> int:
