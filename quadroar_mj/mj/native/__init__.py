@@ -167,6 +167,12 @@ def _declare(lib: ctypes.CDLL) -> None:
         ctypes.POINTER(ctypes.c_double),
     ]
     lib.qm_plugin_bodies.restype = ctypes.c_int
+    _declare_models(lib)
+
+
+def _declare_models(lib: ctypes.CDLL) -> None:
+    """The signatures of the models' own C functions: the plugin's shapes, disk_walls and the matched
+    inertia."""
     for name in ("qm_carlson_rf", "qm_carlson_rd"):
         getattr(lib, name).argtypes = [ctypes.c_double] * 3
         getattr(lib, name).restype = ctypes.c_double
