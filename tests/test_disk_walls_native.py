@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from quadroar_mj import paths, scenario
+from quadroar_mj import lie, paths, scenario
 from quadroar_mj.fluids import DiskWalls, disk_walls, wall_table
 from quadroar_mj.mj import drag as mjdrag
 from quadroar_mj.mj import native
@@ -24,14 +24,7 @@ ROUND_OFF = 1e-13
 
 def _rotation(rng) -> np.ndarray:
     q = rng.normal(size=4)
-    w, x, y, z = q / np.linalg.norm(q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    return lie.quat_to_matrix(q / np.linalg.norm(q))
 
 
 def _c_wrench(radii, mu, frames, centres, twist, params):

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from quadroar_mj import paths
+from quadroar_mj.mj import native
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -24,6 +25,8 @@ def test_the_wheel_carries_the_native_source_the_models_and_the_scenarios(tmp_pa
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "quadroar_mj/mj/native/drag.c" in names and "quadroar_mj/mj/native/__init__.py" in names
     assert "quadroar_mj/mj/native/plugin.c" in names  # the engine plugin, built on first use
+    for source in (*native.SOURCES, native.HEADER):  # every file the library is built from
+        assert f"quadroar_mj/mj/native/{source.name}" in names
     entry = next(n for n in names if n.endswith(".dist-info/entry_points.txt"))
     points = zipfile.ZipFile(wheel).read(entry).decode()
     assert "[mujoco.plugins]" in points and "quadroar_mj.mj.plugin:entry_point" in points

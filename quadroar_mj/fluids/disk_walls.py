@@ -114,7 +114,7 @@ def resistance_cfunc(a, mu, xmat, xpos, params, nparams, out):
 
 
 #: The native library's entry point for the model (mj/native/disk_walls.c), and the most walls it takes
-#: (its DW_MAX_WALLS: its buffers are fixed).
+#: (mj/native/qm.h's QM_MAX_WALLS: its buffers are fixed).
 NATIVE_ENTRY = "qm_disk_walls_coupled"
 
 

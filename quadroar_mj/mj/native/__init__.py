@@ -19,6 +19,9 @@ import mujoco
 
 SOURCES = tuple(Path(__file__).with_name(name) for name in ("drag.c", "plugin.c", "disk_walls.c"))
 
+#: The header they share (their limits, signatures and calls into each other), part of the cache key.
+HEADER = Path(__file__).with_name("qm.h")
+
 #: disk_walls' table (fluids.wall_table.FILE), compiled into the library as C (_wall_table_source): its
 #: bytes are part of the library's cache key, so that loading a built library imports no fluid model
 #: (`import mujoco` loads it through the plugin's entry point).
@@ -51,7 +54,9 @@ def library() -> ctypes.CDLL:
     """The compiled drag library, built on first use."""
     include, libmujoco = _mujoco_paths()
     key = hashlib.sha256(
-        b"".join(s.read_bytes() for s in (*SOURCES, WALL_TABLE)) + mujoco.__version__.encode() + str(libmujoco).encode()
+        b"".join(s.read_bytes() for s in (*SOURCES, HEADER, WALL_TABLE))
+        + mujoco.__version__.encode()
+        + str(libmujoco).encode()
     )
     target = cache_dir() / f"qm_drag_{key.hexdigest()[:16]}.so"
     if not target.is_file():

@@ -22,8 +22,8 @@
 #include <math.h>
 #include <string.h>
 
-#define DW_MAX 16           /* disks: drag.c's QM_MAX_COUPLED */
-#define DW_MAX_WALLS 64     /* walls (qm_disk_walls_wrench refuses more) */
+#include "qm.h"
+
 #define DW_NF 12            /* features a table node (wall_table._KEEP) */
 #define DW_GAP_FLOOR 0.05   /* wall_table.GAP_FLOOR: the table's first gap (radii) */
 #define DW_GAP_TOP 20.0     /* wall_table._GAP_TOP: its last */
@@ -315,7 +315,7 @@ static void dw_mobility(int n, const double* radii, double mu, const double* xma
                         const double* params, double* blocks, double* T) {
   int nw = (int)params[0], m3 = 3 * n;
   const double* wframes = params + 5 + 4 * nw;
-  double soft[DW_MAX], low[DW_MAX], loc[DW_MAX][3 * DW_MAX_WALLS], q, p, p1;
+  double soft[QM_MAX_COUPLED], low[QM_MAX_COUPLED], loc[QM_MAX_COUPLED][3 * QM_MAX_WALLS], q, p, p1;
   for (int i = 0; i < n; i++) {
     dw_disk_table(radii[i], mu, xmat + 9 * i, xpos + 3 * i, params, blocks + 36 * i);
     dw_sym3_spread(blocks + 36 * i, 6, &q, &p, &p1);
@@ -380,7 +380,7 @@ static void dw_mobility(int n, const double* radii, double mu, const double* xma
    untouched) at the first pivot block that is not positive definite. */
 static int dw_spd_inverse3(int n, double* A, double* out) {
   int m3 = 3 * n;
-  double P[9], B[DW_MAX][9];
+  double P[9], B[QM_MAX_COUPLED][9];
 #define AB(i, j) (A + (3 * (i)) * m3 + 3 * (j))
   for (int k = 0; k < n; k++) {
     double* Akk = AB(k, k);
@@ -447,7 +447,7 @@ static void dw_diagonal_block(const double* S, int s, const double* K, const dou
 static int dw_interacting_wrench(int n, const double* own, double* T, const double* twist, double* wrench,
                                  double* diag) {
   int m3 = 3 * n;
-  double K[DW_MAX][9], E[DW_MAX][9], P[9], Sinv[9 * DW_MAX * DW_MAX], y[3 * DW_MAX];
+  double K[QM_MAX_COUPLED][9], E[QM_MAX_COUPLED][9], P[9], Sinv[9 * QM_MAX_COUPLED * QM_MAX_COUPLED], y[3 * QM_MAX_COUPLED];
   for (int m = 0; m < n; m++) { /* mobility._schur */
     const double* R = own + 36 * m;
     dw_inverse3(R, 6, P);
@@ -488,9 +488,9 @@ static int dw_interacting_wrench(int n, const double* own, double* T, const doub
    walls, which every caller refuses first. */
 int qm_disk_walls_wrench(int n, const double* radii, double mu, const double* xmat, const double* xpos,
                          const double* twist, const double* params, int nparams, double* wrench, double* diag) {
-  double blocks[36 * DW_MAX], T[9 * DW_MAX * DW_MAX];
+  double blocks[36 * QM_MAX_COUPLED], T[9 * QM_MAX_COUPLED * QM_MAX_COUPLED];
   (void)nparams;
-  if (n < 1 || n > DW_MAX || (int)params[0] > DW_MAX_WALLS) return -1;
+  if (n < 1 || n > QM_MAX_COUPLED || (int)params[0] > QM_MAX_WALLS) return -1;
   memset(T, 0, 9 * n * n * sizeof(double));
   dw_mobility(n, radii, mu, xmat, xpos, params, blocks, T);
   if (dw_interacting_wrench(n, blocks, T, twist, wrench, diag)) return 1;

@@ -28,17 +28,14 @@
 #include <string.h>
 #include <mujoco/mujoco.h>
 
+#include "qm.h"
+
 #define QM_MAX_MODELS 256
 #define QM_MAX_DISKS 64
-#define QM_MAX_COUPLED 16
 #define QM_MAX_RODS 8
 
 typedef void (*qm_resistance_fn)(double a, double mu, const double* xmat, const double* xpos,
                                  const double* params, int nparams, double* out);
-typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
-typedef void (*qm_coupled_fn)(int n, const double* radii, double mu, const double* xmat, const double* xpos,
-                              const double* twist, const double* params, int nparams, double* wrench,
-                              double* diag);
 typedef void (*qm_rod_fn)(double mu, double radius, double length, double* out);
 
 typedef struct {

@@ -47,24 +47,7 @@
 
 #include <mujoco/mujoco.h>
 
-int qm_apply_registered(const mjModel* m, mjData* d, int plugin); /* drag.c */
-typedef void (*qm_coupled_fn)(int n, const double* radii, double mu, const double* xmat, const double* xpos,
-                              const double* twist, const double* params, int nparams, double* wrench,
-                              double* diag);
-typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
-void qm_coupled_step(const mjModel* m, mjData* d, int n, const int* sites, const double* radii, double mu,
-                     qm_coupled_fn fn, const double* params, int nparams, qm_matched_fn matched,
-                     double dt);                                   /* drag.c */
-void qm_disk_walls_coupled(int n, const double* radii, double mu, const double* xmat, const double* xpos,
-                           const double* twist, const double* params, int nparams, double* wrench,
-                           double* diag);                          /* disk_walls.c */
-void qm_matched_mass(const double* R, double dt, double* out);    /* disk_walls.c */
-extern const double qm_wall_table_head[4];                        /* the generated table's source */
-extern const int qm_wall_table_size;
-extern const double qm_wall_table[];
-
-#define QM_DW_MAX 16 /* disks of a disk_walls instance: disk_walls.c's DW_MAX */
-#define QM_DW_MAX_WALLS 64
+#include "qm.h"
 
 enum { QM_DISK, QM_SPHERE, QM_ELLIPSOID, QM_CAPSULE, QM_NSHAPE };
 static const char* const qm_shape_keys[QM_NSHAPE] = {"disks", "spheres", "ellipsoids", "capsules"};
@@ -346,7 +329,7 @@ static int qm_model_kind(const mjModel* m, int instance) {
    naming the key). */
 static int qm_wall_params(qm_plugin* p, const mjModel* m, int instance) {
   const char* text = mj_getPluginConfig(m, instance, "walls");
-  double walls[4 * QM_DW_MAX_WALLS];
+  double walls[4 * QM_MAX_WALLS];
   int count = 0;
   const char* c = text;
   while (c && *c) {
@@ -354,9 +337,9 @@ static int qm_wall_params(qm_plugin* p, const mjModel* m, int instance) {
     while (*c && isspace((unsigned char)*c)) c++;
     if (!*c) break;
     double v = strtod(c, &end);
-    if (end == c || !isfinite(v) || count == 4 * QM_DW_MAX_WALLS) {
+    if (end == c || !isfinite(v) || count == 4 * QM_MAX_WALLS) {
       mju_warning("quadroar.lowre: config key walls must be 4 finite numbers a wall (n1 n2 n3 offset), "
-                  "at most %d walls", QM_DW_MAX_WALLS);
+                  "at most %d walls", QM_MAX_WALLS);
       return -1;
     }
     walls[count++] = v;
@@ -453,8 +436,8 @@ static qm_plugin* qm_configure(const mjModel* m, int instance) {
     }
   }
   if (p->walls) {
-    if (p->n > QM_DW_MAX) {
-      mju_warning("quadroar.lowre: model disk_walls takes at most %d disks, got %d", QM_DW_MAX, p->n);
+    if (p->n > QM_MAX_COUPLED) {
+      mju_warning("quadroar.lowre: model disk_walls takes at most %d disks, got %d", QM_MAX_COUPLED, p->n);
       goto fail;
     }
     p->radius = calloc(p->n + 1, sizeof(double));
