@@ -353,7 +353,7 @@ def test_scenario_keys():
     }
     scn = scenario.from_dict(base)
     assert scn.fluid_model == "stokes" and scn.fluid_resolution is None
-    assert scn.mujoco.drag == "plugin"  # the compiled full resistance (stokes.coupled_cfunc)
+    assert scn.mujoco.drag == "plugin"  # the compiled entry point (stokes.solver.coupled_wrench_cfunc)
     assert scenario.from_dict({**base, "mujoco": {"drag": "callback"}}).mujoco.drag == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
         scenario.from_dict({**base, "mujoco": {"drag": "actuators"}})
@@ -391,7 +391,7 @@ def _disk_poses(x, shape):
 
 def test_native_coupled_forces_equal_the_python_ones(native_vs_python):
     """The native callback's coupled path (native/drag.c) applies the same forces as the Python reference,
-    to round-off: the Stokes model in free space (stokes.coupled_cfunc, measured 3e-16) and near a wall
+    to round-off: the Stokes model in free space (stokes.solver.coupled_wrench_cfunc, measured 3e-16) and near a wall
     (stokes_walls.wall_cfunc; disks 0.3 a to 3 a from it, each at its own degree), and Oseen
     (oseen.oseen_cfunc); a coupled model without a compiled kernel is refused there."""
     from quadroar_mj.mj import build

@@ -32,7 +32,7 @@ Conventions are fluids.base's: world components, disk n's twist (v, w) about its
 the fluid's wrench on the disks is -R times their twists.
 
 - ``discretization``: the densities' basis, quadrature rules, moments, the exact self block;
-- ``solver``: free space (Solver, coupled_cfunc);
+- ``solver``: free space (Solver, coupled_wrench_cfunc);
 - ``images``, ``wall_rules``, ``near_wall``: near no-slip walls (Blake's images, each disk's rule, WallSolver).
 """
 

@@ -363,7 +363,7 @@ def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
 
 @jit.native_entry(jit.COUPLED_SIG)
 def wall_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
-    """The native callback's coupled entry point near walls (as solver.coupled_cfunc): params from
+    """The native callback's coupled entry point near walls (as solver.coupled_wrench_cfunc): params from
     WallSolver.native_params; NaN if a disk touches a wall or the solve fails (MuJoCo flags the state)."""
     R = np.empty((6 * n, 6 * n))
     p = numba.carray(params, (nparams,))

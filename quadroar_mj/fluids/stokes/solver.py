@@ -10,7 +10,6 @@ import numba
 import numpy as np
 
 from ... import jit
-from ...mobility import wrench_from_resistance
 from ...resistance import disk_frame, twist_from_coupled
 from ...swimmer import FRONT_SIGN, SIDE_SIGN
 from . import discretization, rods, wall_rules
@@ -314,9 +313,11 @@ def _apply(n, radii, mu, xmat, xpos, twist, p, rod, wrench, diag):
 
 @jit.native_entry(jit.COUPLED_SIG)
 def coupled_wrench_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
-    """coupled_cfunc's wrench R twist alone, by one solve (linalg.cholesky_apply_gram: B^T A^-1 B twist,
-    without R): the free-space model's entry point, whose disks' inertia is never re-matched, so that
-    nothing reads diag (it is NaN). NaN if the disks overlap."""
+    """The free-space model's entry point for the native callback and the plugin (mj/native/drag.c): the
+    wrench R twist of n disks at xpos with site matrices xmat (row major, columns the disk axes), by one
+    solve (linalg.cholesky_apply_gram: B^T A^-1 B twist, without R); params: Solver.native_params. The
+    disks' inertia is never re-matched in free space, so nothing reads diag (it is NaN). NaN if the
+    disks overlap (MuJoCo then flags the bad state)."""
     _apply(n, radii, mu, xmat, xpos, twist, numba.carray(params, (nparams,)), None, wrench, diag)
 
 
@@ -327,26 +328,6 @@ def coupled_wrench_rods_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, 
     does not compile the rods."""
     p = numba.carray(params, (nparams,))
     _apply(n, radii, mu, xmat, xpos, twist, p, _unpack(p)[7], wrench, diag)
-
-
-@jit.native_entry(jit.COUPLED_SIG)
-def coupled_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
-    """The native callback's coupled entry point (mj/native/drag.c): the grand resistance R of n disks at
-    xpos with site matrices xmat (row major, columns the disk axes), as the callback takes it
-    (resistance.wrench_from_resistance: wrench = R twist, diag R's diagonal blocks); params:
-    Solver.native_params. NaN if the disks overlap (MuJoCo then flags the bad state)."""
-    A0, mom, xi, eta, w, P, near, _ = _unpack(numba.carray(params, (nparams,)))
-    M = n * A0.shape[0]  # a frameless solver's (rods: coupled_wrench_rods_cfunc)
-    R = np.empty((6 * n, 6 * n))
-    A = np.empty((M, M))
-    B = np.empty((M, 6 * n))
-    centres = numba.carray(xpos, (n, 3))
-    frames = numba.carray(xmat, (n, 3, 3))
-    if not _resistance(centres, frames, numba.carray(radii, (n,)), mu, A0, mom, xi, eta, w, P, near, None, A, B, R):
-        R[:] = np.nan
-    wrench_from_resistance(
-        R, numba.carray(twist, (6 * n,)), numba.carray(wrench, (6 * n,)), numba.carray(diag, (n, 6, 6))
-    )
 
 
 class Solver:
@@ -429,7 +410,7 @@ class Solver:
         return R
 
     def native_params(self) -> np.ndarray:
-        """The flat array coupled_cfunc reads: K, Q, then the self block, the moments, the rule (xi, eta,
+        """The flat array coupled_wrench_cfunc reads: K, Q, then the self block, the moments, the rule (xi, eta,
         w), the basis at its points and the close disks' rule (near); then the rods' (rod), if any
         (coupled_wrench_rods_cfunc reads them)."""
         K, Q = self._P.shape[1], self._P.shape[0]
