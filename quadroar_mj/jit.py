@@ -160,7 +160,3 @@ COUPLED_SIG = numba.types.void(
 
 #: A rod's principal resistances (qm_rod_fn): mu, radius, length; out (4): along, across, turn, spin.
 ROD_SIG = numba.types.void(numba.types.float64, numba.types.float64, numba.types.float64, F64P)
-
-
-#: The inertia re-match (qm_matched_fn): a disk's 6x6 resistance, the step, out: (mass, inertia).
-MATCHED_SIG = numba.types.void(F64P, numba.types.float64, F64P)

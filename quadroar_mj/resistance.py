@@ -481,7 +481,6 @@ MOVED = {
     "native_entry": "quadroar_mj.jit",
     "RESISTANCE_SIG": "quadroar_mj.jit",
     "COUPLED_SIG": "quadroar_mj.jit",
-    "MATCHED_SIG": "quadroar_mj.jit",
     "oseen_resistance": "quadroar_mj.fluids.oseen",
     "oseen_cfunc": "quadroar_mj.fluids.oseen",
 }

@@ -1,13 +1,13 @@
 """Plane walls as the geometry every model and backend shares: the walls (rows n1, n2, n3, offset, the
 plane n.x = offset with the fluid on n.x > offset), each disk's rim gap to them (Boundaries), and the
-closed-form 3x3 eigenvalues and matched mass that the near-wall models and MuJoCo's inertia share.
+closed-form 3x3 eigenvalues of the near-wall models' caps (MuJoCo's matched inertia, mj/regime.py, takes
+the same closed form in C).
 The sphere-factor wall model is fluids/plane_walls.py."""
 
 from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from . import compat, jit
@@ -94,7 +94,7 @@ def _sym3_angle(A):
     k = 0 the largest, k = 1 the smallest (Smith 1961); diagonal: A is diagonal to round-off (then its
     diagonal entries are the eigenvalues and p, phi are not computed). Near a double eigenvalue phi is
     ill-conditioned and the eigenvalues keep about half the digits (8e-9 of the largest, measured; a test):
-    enough for the cap and the matched inertia, which use them."""
+    enough for the cap, which uses them (and for the matched inertia, whose C has the same closed form)."""
     q, p, p1 = sym3_spread(A)
     if p1 <= 1e-30 * (q * q + 1e-300):
         return q, 0.0, 0.0, True
@@ -115,39 +115,13 @@ def sym3_largest(A):
     return q + 2.0 * p * math.cos(phi)
 
 
-@jit.helper
-def sym3_extremes_mean(A):
-    """The mean of the smallest and largest eigenvalue of the symmetric 3x3 matrix A: q + p cos(phi + pi/3),
-    their two cosines (_sym3_angle) summed into one."""
-    q, p, phi, diagonal = _sym3_angle(A)
-    if diagonal:
-        d0, d1, d2 = A[0, 0], A[1, 1], A[2, 2]
-        return 0.5 * (min(d0, d1, d2) + max(d0, d1, d2))
-    return q + p * math.cos(phi + math.pi / 3.0)
-
-
-@jit.helper
-def matched_mass(R, dt):
-    """(mass, inertia) matching a disk's 6x6 resistance R: dt x the mean of the extreme eigenvalues of
-    its translational and of its rotational block (mj/regime.py, "matched" inertia)."""
-    return dt * sym3_extremes_mean(R[:3, :3]), dt * sym3_extremes_mean(R[3:, 3:])
-
-
-@jit.native_entry(jit.MATCHED_SIG)
-def matched_cfunc(R, dt, out):
-    """out[0], out[1] = matched_mass of the 6x6 (row major) resistance R."""
-    mass, inertia = matched_mass(numba.carray(R, (6, 6)), dt)
-    o = numba.carray(out, (2,))
-    o[0] = mass
-    o[1] = inertia
-
-
 #: Names that moved out of this module, kept for one release (with a DeprecationWarning).
 MOVED = {
     "wall_factors": "quadroar_mj.fluids.plane_walls",
     "disk_resistance_walls": "quadroar_mj.fluids.plane_walls",
     "disk_resistance_walls_many": "quadroar_mj.fluids.plane_walls",
     "resistance_cfunc": "quadroar_mj.fluids.plane_walls",
+    "matched_mass": "quadroar_mj.mj.regime",
 }
 
 __getattr__ = compat.moved(__name__, MOVED)

@@ -226,27 +226,60 @@ def test_quadroar_xml_swims_beside_a_declared_wall():
     assert np.linalg.norm(paths_["wall"] - paths_["free"]) > 1e-3 * np.linalg.norm(paths_["free"])
 
 
-def test_the_plugins_matched_inertia_is_the_packages():
-    """qm_matched_mass (the plugin's disk_walls re-matching, C) against walls.matched_mass (the package's
-    own runs, numba): the same closed form, on random resistances and on axisymmetric ones (a double
-    eigenvalue, where the closed form keeps half its digits: both keep the same ones)."""
-    from quadroar_mj import walls
-
-    lib = native.library()
-    rng = np.random.default_rng(6)
-    for k in range(200):
+def _matched_cases(rng, count: int):
+    """Symmetric positive 6x6 resistances: random ones, and a free disk's tensors turned at random with a
+    little coupling (axisymmetric blocks: a double eigenvalue, where the closed form keeps half its
+    digits); each with whether it is axisymmetric."""
+    for k in range(count):
         if k % 2:
             B = rng.normal(size=(6, 6))
-            R = B @ B.T + 0.01 * np.eye(6)
-        else:  # a free disk's tensors turned at random, plus a little coupling
+            R, double = B @ B.T + 0.01 * np.eye(6), False
+        else:
             Q = _rotation(rng)
             R = np.zeros((6, 6))
             R[:3, :3] = Q @ np.diag([32 / 3, 32 / 3, 16.0]) @ Q.T
             R[3:, 3:] = (32 / 3) * np.eye(3)
             R[:3, 3:] = 1e-3 * rng.normal(size=(3, 3))
             R[3:, :3] = R[:3, 3:].T
-        R = np.ascontiguousarray(0.5 * (R + R.T))
+            double = True
+        yield np.ascontiguousarray(0.5 * (R + R.T)), double
+
+
+def _eig_matched(R, dt):
+    """The matched (mass, inertia) from numpy's eigenvalues: dt x the mean of each block's extremes."""
+    return np.array([dt * np.linalg.eigvalsh(R[k : k + 3, k : k + 3])[[0, -1]].mean() for k in (0, 3)])
+
+
+def test_the_matched_inertia_is_the_extreme_eigenvalues_mean():
+    """qm_matched_mass (C: the one matched inertia, which regime.matched_mass, the native callback and the
+    plugin all call) against numpy's eigenvalues: to 1e-12 on random resistances, to 1e-7 on axisymmetric
+    ones (the closed form's angle is ill-conditioned at a double eigenvalue: it keeps about half the
+    digits, measured 8e-9, which a stability heuristic needs no more than). regime.matched_mass returns
+    the C's numbers bit for bit."""
+    from quadroar_mj.mj import regime
+
+    lib = native.library()
+    for R, double in _matched_cases(np.random.default_rng(6), 200):
         out = np.empty(2)
         lib.qm_matched_mass(R.ctypes.data, 0.05, out.ctypes.data)
-        expected = walls.matched_mass(R, 0.05)
-        assert np.abs(out - expected).max() < 1e-13 * max(abs(expected[0]), abs(expected[1]))
+        expected = _eig_matched(R, 0.05)
+        assert np.abs(out - expected).max() < (1e-7 if double else 1e-12) * np.abs(expected).max()
+        assert regime.matched_mass(R, 0.05) == (out[0], out[1])
+
+
+def test_the_matched_inertia_without_a_c_compiler_is_numpys(monkeypatch):
+    """Where the native library cannot be built, regime.matched_mass takes numpy's eigenvalues, and gives
+    the C's matched inertia to its half digits at a double eigenvalue."""
+    from quadroar_mj.mj import regime
+
+    cases = list(_matched_cases(np.random.default_rng(7), 20))
+    c_side = [regime.matched_mass(R, 0.05) for R, _ in cases]
+
+    def unbuildable():
+        raise native.NativeBuildError("no C compiler (cc/gcc) found")
+
+    monkeypatch.setattr(native, "library", unbuildable)
+    for (R, double), c in zip(cases, c_side, strict=True):
+        fallback = np.array(regime.matched_mass(R, 0.05))
+        assert np.array_equal(fallback, _eig_matched(R, 0.05))
+        assert np.abs(fallback - c).max() < (1e-7 if double else 1e-12) * np.abs(fallback).max()

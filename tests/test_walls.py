@@ -608,8 +608,8 @@ def test_random_strokes_in_the_tank_stay_out_of_the_walls(steps, rpy, position, 
 @settings(max_examples=60, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), diagonal=st.booleans())
 def test_the_closed_form_eigenvalues_are_numpys(seed, diagonal):
-    """sym3_largest and sym3_extremes_mean (the cap of disk_walls and the matched inertia use them every
-    step) against numpy's eigenvalues, on symmetric matrices, diagonal ones included."""
+    """sym3_largest (the cap of disk_walls uses it every step) against numpy's eigenvalues, on symmetric
+    matrices, diagonal ones included."""
     rng = np.random.default_rng(seed)
     if diagonal:
         A = np.diag(rng.uniform(0.1, 10.0, 3))
@@ -619,7 +619,6 @@ def test_the_closed_form_eigenvalues_are_numpys(seed, diagonal):
     ev = np.linalg.eigvalsh(A)
     scale = np.abs(ev).max()
     assert abs(walls.sym3_largest(A) - ev[-1]) < 1e-12 * scale
-    assert abs(walls.sym3_extremes_mean(A) - 0.5 * (ev[0] + ev[-1])) < 1e-12 * scale
 
 
 @settings(max_examples=60, deadline=None)
@@ -627,7 +626,7 @@ def test_the_closed_form_eigenvalues_are_numpys(seed, diagonal):
 def test_the_closed_form_eigenvalues_near_a_double_one(seed, double_below):
     """An axisymmetric block (two equal eigenvalues, as a free disk's translational resistance) turned at
     random: the closed form's angle is ill-conditioned there and it keeps about half the digits (measured
-    8e-9 of the largest eigenvalue at worst), which the cap and the matched inertia need no more than."""
+    8e-9 of the largest eigenvalue at worst), which the cap needs no more than."""
     rng = np.random.default_rng(seed)
     a, b = rng.uniform(0.1, 10.0, 2)
     Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
@@ -636,4 +635,3 @@ def test_the_closed_form_eigenvalues_near_a_double_one(seed, double_below):
     ev = np.linalg.eigvalsh(A)
     scale = np.abs(ev).max()
     assert abs(walls.sym3_largest(A) - ev[-1]) < 1e-7 * scale
-    assert abs(walls.sym3_extremes_mean(A) - 0.5 * (ev[0] + ev[-1])) < 1e-7 * scale

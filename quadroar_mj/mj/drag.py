@@ -24,6 +24,8 @@ from . import frame, native
 DISK_SITES = r"^D\d+$"
 #: Order of the per-disk drag actuators: forces along the site axes x, y, z, then torques about them.
 DRAG_AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
+#: The native library's inertia re-match (qm_matched_fn; regime.matched_mass calls the same function).
+MATCHED_ENTRY = "qm_matched_mass"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -284,8 +286,6 @@ class NativeDrag(_Registration):
                 self.model._address, self.sites.size, sites, self.coefs.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
             )
         else:
-            from .. import walls
-
             if self.coupled is not None and self.sites.size > lib.qm_max_coupled():
                 raise ValueError(f"the native coupled drag handles at most {lib.qm_max_coupled()} disks per model")
             # the coupled path (all disks at once: R times their twists, R's diagonal blocks) and the general
@@ -304,7 +304,7 @@ class NativeDrag(_Registration):
                 address,
                 self._params.ctypes.data_as(ctypes.POINTER(ctypes.c_double)),
                 self._params.size,
-                walls.matched_cfunc().address if self.rematch_dt else None,
+                native.address(MATCHED_ENTRY) if self.rematch_dt else None,
                 self.rematch_dt or 0.0,
             )
         if code != 0:

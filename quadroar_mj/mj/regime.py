@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from ..fluids import FluidModel
-from . import drag, frame
+from . import drag, frame, native
 from .names import set_pose
 
 ST_WARN = 1e-3
@@ -88,16 +88,32 @@ MATCH = 1.0
 FRAME_SHARE = 0.05
 
 
+def matched_mass(R, dt: float) -> tuple[float, float]:
+    """(mass, inertia) matching a disk's 6x6 resistance R: dt x the mean of the extreme eigenvalues of its
+    translational and of its rotational block. One implementation, the native library's qm_matched_mass
+    (closed-form eigenvalues, Smith 1961), which the native callback and the plugin also call every step
+    when they re-match, so that every drag path matches the same inertia to the last bit. Without a C
+    compiler (the native library cannot be built), numpy's eigenvalues: the same to 1e-8 (the closed
+    form keeps about half its digits at the double eigenvalue of an axisymmetric block)."""
+    R = np.ascontiguousarray(R, dtype=float).reshape(6, 6)
+    try:
+        lib = native.library()
+    except native.NativeBuildError:
+        ends = [np.linalg.eigvalsh(R[k : k + 3, k : k + 3])[[0, -1]].mean() for k in (0, 3)]
+        return dt * float(ends[0]), dt * float(ends[1])
+    out = np.empty(2)
+    lib.qm_matched_mass(R.ctypes.data, float(dt), out.ctypes.data)
+    return float(out[0]), float(out[1])
+
+
 def matched_inertia(model, data, fluid: FluidModel, timestep: float, disks) -> tuple[np.ndarray, np.ndarray]:
     """Per disk, (mass, inertia) matched to the fluid's resistance at data's pose (see match_inertia)."""
-    from ..walls import matched_mass
-
     centres, frames, _ = drag.disk_state(model, data, disks)
     R = fluid.resistance(centres, frames, disks.radii)
     masses, inertias = np.empty(len(disks.names)), np.empty(len(disks.names))
     for n in range(len(disks.names)):
         block = R[6 * n : 6 * n + 6, 6 * n : 6 * n + 6] if fluid.coupled else R[n]
-        masses[n], inertias[n] = matched_mass(np.ascontiguousarray(block), MATCH * timestep)
+        masses[n], inertias[n] = matched_mass(block, MATCH * timestep)
     return masses, inertias
 
 

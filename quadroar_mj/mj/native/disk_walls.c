@@ -266,7 +266,8 @@ static double dw_sym3_largest(const double* A) {
   return q + 2.0 * p * cos(phi);
 }
 
-/* walls.sym3_extremes_mean: the mean of the smallest and the largest eigenvalue (row stride s). */
+/* The mean of the smallest and the largest eigenvalue (row stride s), walls.sym3_largest's closed form
+   with its two cosines summed into one: q + p cos(phi + pi/3). */
 static double dw_sym3_extremes_mean(const double* A, int s) {
   double q, p, phi;
   if (dw_sym3_angle(A, s, &q, &p, &phi)) {
@@ -276,9 +277,9 @@ static double dw_sym3_extremes_mean(const double* A, int s) {
   return q + p * cos(phi + DW_PI / 3.0);
 }
 
-/* walls.matched_mass, drag.c's qm_matched_fn: out = (mass, inertia) matched to a disk's 6x6 resistance R
-   (row major) for the step dt, dt times the mean of the extreme eigenvalues of its translational and of
-   its rotational block (mj/regime.py, "matched" inertia). */
+/* drag.c's qm_matched_fn, and mj/regime.py's matched_mass (its one implementation): out = (mass,
+   inertia) matched to a disk's 6x6 resistance R (row major) for the step dt, dt times the mean of the
+   extreme eigenvalues of its translational and of its rotational block ("matched" inertia). */
 void qm_matched_mass(const double* R, double dt, double* out) {
   out[0] = dt * dw_sym3_extremes_mean(R, 6);
   out[1] = dt * dw_sym3_extremes_mean(R + 21, 6);
