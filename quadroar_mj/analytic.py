@@ -168,12 +168,21 @@ def _disk_poses(x, q, b, l, shape, Q, centres, frames):
                 frames[n, i, j] = Q[i, 0] * body[0, j] + Q[i, 1] * body[1, j] + Q[i, 2] * body[2, j]
 
 
-@jit.kernel
-def _disk_poses_many(x, q, b, l, shape, centres, frames):
-    """_disk_poses at each of M poses x (M, 3), q (M, 4) and shapes (M, 5)."""
-    Q = np.empty((3, 3))
-    for k in range(x.shape[0]):
-        _disk_poses(x[k], q[k], b, l, shape[k], Q, centres[k], frames[k])
+def _attitude_matrices(q) -> np.ndarray:
+    """Q (M, 3, 3) of unit quaternions q (M, 4), column j = lie.quat_rotate(q, e_j): the same arithmetic as
+    _disk_poses's, vectorised (so that the two give the same numbers)."""
+    w, x, y, z = (q[:, k] for k in range(4))
+    Q = np.empty((q.shape[0], 3, 3))
+    for j in range(3):
+        v = np.zeros(3)
+        v[j] = 1.0
+        cx = y * v[2] - z * v[1]
+        cy = z * v[0] - x * v[2]
+        cz = x * v[1] - y * v[0]
+        Q[:, 0, j] = v[0] + 2.0 * (w * cx + y * cz - z * cy)
+        Q[:, 1, j] = v[1] + 2.0 * (w * cy + z * cx - x * cz)
+        Q[:, 2, j] = v[2] + 2.0 * (w * cz + x * cy - y * cx)
+    return Q
 
 
 def disk_poses(swimmer: Swimmer, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
@@ -183,12 +192,19 @@ def disk_poses(swimmer: Swimmer, traj: Trajectory) -> tuple[np.ndarray, np.ndarr
 
 def disk_poses_at(swimmer: Swimmer, position, quaternion, shape) -> tuple[np.ndarray, np.ndarray]:
     """The disks' world centres (N, 4, 3) and frames (N, 4, 3, 3) at N poses (N, 3), (N, 4) and shape
-    states (N, 5)."""
+    states (N, 5). numpy, in _disk_poses's arithmetic operation for operation (a test holds them to
+    round-off): the runs' post-processing (clearances, energetics, overlays) compiles nothing for it,
+    2 s of every first run."""
     as_c = lambda a: np.ascontiguousarray(np.atleast_2d(a), dtype=float)  # noqa: E731
     position, quaternion, shape = as_c(position), as_c(quaternion), as_c(shape)
-    n = shape.shape[0]
-    centres, frames = np.empty((n, 4, 3)), np.empty((n, 4, 3, 3))
-    _disk_poses_many(position, quaternion, swimmer.b, swimmer.l, shape, centres, frames)
+    Q = _attitude_matrices(quaternion)[:, None]  # (N, 1, 3, 3), over the disks
+    r = swimmer.disk_positions(shape[:, 0])  # (N, 4, 3), body components (resistance.disk_kinematics)
+    centres = position[:, None, :] + Q[..., 0] * r[..., 0:1] + Q[..., 1] * r[..., 1:2] + Q[..., 2] * r[..., 2:3]
+    c, s = np.cos(shape[:, 1:]), np.sin(shape[:, 1:])  # resistance.disk_frame's axes, (N, 4)
+    zero, one = np.zeros_like(c), np.ones_like(c)
+    body = np.stack([np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)], -2)
+    frames = Q[..., :, 0:1] * body[..., 0:1, :] + Q[..., :, 1:2] * body[..., 1:2, :]
+    frames = frames + Q[..., :, 2:3] * body[..., 2:3, :]  # the same order of the sums as _disk_poses's
     return centres, frames
 
 

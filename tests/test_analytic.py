@@ -257,3 +257,34 @@ def test_advance_pieces_is_integrate_over_each_copys_piece():
     assert np.abs(x - x0).max() > 1e-3  # the copies moved
     with pytest.raises(ValueError, match="different numbers of steps"):
         analytic.advance_pieces(sw, x0[:2], q0[:2], s0[:2], s1[:2], t0[:2], t0[:2] + [step, 3 * step], 2 * np.pi / 16)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_disk_poses_of_a_trajectory_are_the_steppers(seed):
+    """analytic.disk_poses_at (numpy, the post-processing's) against _disk_poses (compiled, the coupled
+    fluids' steps) to round-off, and both against the geometry itself: each centre is X + Q r_n with Q
+    from lie.quat_to_matrix (another formula) and r_n = swimmer.disk_positions, and each frame is Q times
+    the rotation by theta_n about x2 (i3 = Q (sin th, 0, cos th), the normal)."""
+    rng = np.random.default_rng(seed)
+    sw = Swimmer(b=float(rng.uniform(2.5, 6.0)), l=float(rng.uniform(3.0, 8.0)))
+    n = 7
+    x = rng.normal(size=(n, 3)) * 10.0
+    q = rng.normal(size=(n, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    shape = rng.uniform(-1.5, 1.5, (n, 5))
+    centres, frames = analytic.disk_poses_at(sw, x, q, shape)
+    Q, c1, f1 = np.empty((3, 3)), np.empty((4, 3)), np.empty((4, 3, 3))
+    for k in range(n):
+        analytic._disk_poses(x[k], q[k], sw.b, sw.l, shape[k], Q, c1, f1)
+        assert np.abs(c1 - centres[k]).max() <= 1e-15 * 20.0
+        assert np.abs(f1 - frames[k]).max() <= 1e-15
+    R = lie.quat_to_matrix(q)
+    expected = x[:, None] + np.einsum("nij,nkj->nki", R, sw.disk_positions(shape[:, 0]))
+    assert np.abs(centres - expected).max() < 1e-13
+    th = shape[:, 1:]
+    normal = np.stack([np.sin(th), np.zeros_like(th), np.cos(th)], -1)
+    assert np.abs(frames[..., 2] - np.einsum("nij,nkj->nki", R, normal)).max() < 1e-14
+    assert np.abs(frames[..., 1] - R[:, None, :, 1]).max() < 1e-14  # the hinge axis is the body's x2
+    eye = np.einsum("nkji,nkjl->nkil", frames, frames)
+    assert np.abs(eye - np.eye(3)).max() < 1e-14
