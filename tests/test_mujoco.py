@@ -463,6 +463,31 @@ def test_native_callback_builds_from_source(tmp_path):
     assert proc.returncode == 0, proc.stderr
     built = Path(proc.stdout.strip())
     assert built.parent == tmp_path / "quadroar_mj" and built.is_file()
+    assert list(built.parent.iterdir()) == [built]  # the objects and the table's C went with their folder
+
+
+def test_a_failed_native_build_names_the_step_and_leaves_nothing(tmp_path, monkeypatch):
+    """The sources compile side by side (one compiler process each); one that fails raises NativeBuildError
+    with its command and the compiler's message, and the cache holds no library, object or folder after."""
+    from quadroar_mj.mj import native
+
+    cc = tmp_path / "cc"
+    cc.write_text(
+        '#!/bin/sh\ncase "$*" in *disk_walls.c*) echo "disk_walls.c:1: error: made to fail" >&2; exit 1;; esac\n'
+        'exec gcc "$@"\n'
+    )
+    cc.chmod(0o755)
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("CC", str(cc))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(cache))
+    native.library.cache_clear()
+    try:
+        with pytest.raises(native.NativeBuildError, match="made to fail") as err:
+            native.library()
+    finally:
+        native.library.cache_clear()
+    assert "disk_walls.c" in str(err.value).splitlines()[1]
+    assert list((cache / "quadroar_mj").iterdir()) == []
 
 
 @pytest.mark.parametrize("path", ["plugin", "callback"])
