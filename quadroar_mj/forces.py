@@ -179,7 +179,7 @@ def body_resistance(swimmer: Swimmer, fluid: FluidModel | None, shape, position,
     Q = lie.quat_to_matrix(np.asarray(quaternion, dtype=float).reshape(4))
     R = fluid.resistance(centres[0], frames[0], np.full(4, swimmer.a))
     A, f, zero = np.empty((6, 6)), np.empty(6), np.zeros(5)
-    s = np.ascontiguousarray(shape, dtype=float).reshape(5)
+    s = np.array(shape, dtype=float).reshape(5)  # a writable copy: quadroar_twists's types (one compile)
     if fluid.coupled:
         Rb = _coupled_to_body(R, Q)
         resistance.quadroar_system_coupled(

@@ -344,12 +344,24 @@ def workspace():
 
 @jit.helper
 def quadroar_twists(a, mu, b, l, frame, shapes, rates, out):
-    """Body twists (V, W) for many shape states: shapes, rates (M, 5) -> out (M, 6), body components."""
+    """Body twists (V, W) for many shape states: shapes, rates (M, 5) -> out (M, 6), body components.
+    The disks' blocks (their free-space tensors turned by theta_n) go through quadroar_system_blocks, a
+    kernel of its own that the energetics' frozen resistance calls too (forces.body_resistance, with the
+    same argument types: the shape and the rates copied into buffers of this kernel's), so that a first run
+    compiles the 6x6 system once for both: 2 s of every first run. The same arithmetic as quadroar_system's
+    (the blocks filled first, then summed in the same order)."""
     A = np.empty((6, 6))
     f = np.empty(6)
     work = workspace()
+    R = np.empty((4, 6, 6))
+    shape, rate = np.empty(5), np.empty(5)
     for m in range(shapes.shape[0]):
-        quadroar_system(a, mu, b, l, frame, shapes[m], rates[m], A, f, work)
+        for k in range(5):
+            shape[k] = shapes[m, k]
+            rate[k] = rates[m, k]
+        for n in range(4):
+            disk_resistance_block(a, mu, shape[1 + n], R[n])
+        quadroar_system_blocks(b, l, frame, shape, rate, R, A, f, work)
         solve_spd6(A, f, out[m])
 
 
