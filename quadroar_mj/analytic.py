@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from . import checks, jit, lie, resistance
+from . import checks, jit, lie, resistance, warm
 from .fluids import FluidModel, FreeSpace
 from .programs import Program
 from .swimmer import Swimmer
@@ -131,6 +131,7 @@ def integrate(
     # Chunks of knot intervals keep the step and node arrays small however long the run.
     steps_per_knot = math.ceil((knots[-1] - knots[0]) / max(1, knots.size - 1) / max_step)
     per_chunk = max(1, _CHUNK // max(1, steps_per_knot))
+    warm.start(_warm_names(swimmer, twist))  # a first run: a helper compiles what the twists do not need
     for lo in range(0, knots.size - 1, per_chunk):
         hi = min(lo + per_chunk, knots.size - 1)
         starts, h, record = step_grid(knots[lo : hi + 1], max_step)
@@ -138,6 +139,7 @@ def integrate(
         tn = starts[:, None] + h[:, None] * nodes
         shape, rates = program.shape(tn)
         twists = resistance.body_twist(swimmer, shape, rates) if twist is None else twist(shape, rates)
+        warm.wait("magnus")
         x, q = lie.compose_magnus(x, q, h, twists, record, pos_knots, quat_knots)
         if progress is not None:
             progress(hi / (knots.size - 1))
@@ -264,6 +266,17 @@ def _pose_rates_coupled(q, Q, R, b, l, frame, shape, rates, dx, dq):
     _world_rates(q, twist, dx, dq)
 
 
+def _warm_names(swimmer: Swimmer, twist) -> list[str]:
+    """The kernels (warm.KERNELS) that the Magnus path needs after its twists: the composition, and for
+    a coupled shape-only fluid of a frameless swimmer its 6x6 system (the twists compile the fluid's
+    resistance first: oseen's takes 10 s)."""
+    names = ["magnus"]
+    coupled = isinstance(twist, _ShapeTwist) and twist.fluid.coupled
+    if coupled and swimmer.frame is None and getattr(twist.fluid, "swimmer_twists", None) is None:
+        names.insert(0, "coupled_twist")
+    return names
+
+
 def shape_only(fluid: FluidModel) -> bool:
     """Whether the fluid's resistance in body components depends on the shape alone: unbounded and not
     pose dependent (frame indifference does the rest), so the twist does too."""
@@ -292,6 +305,7 @@ class _ShapeTwist:
             centres, frames = self.pose.disks(self.origin, self.identity, shapes[k])
             R = np.ascontiguousarray(self.fluid.resistance(centres, frames, self.pose.radii))
             if self.fluid.coupled:
+                warm.wait("coupled_twist")
                 resistance.twist_from_coupled(b, l, frame, shapes[k], rates[k], R, out[k])
             else:
                 resistance.twist_from_blocks(b, l, frame, shapes[k], rates[k], R, out[k])

@@ -363,7 +363,7 @@ LAYERS = [
         "trajectory",
         "__init__",
     },
-    {"paper", "catalog", "resistance", "mobility", "walls"},
+    {"paper", "catalog", "resistance", "mobility", "walls", "warm"},
     {"fluids.base", "fluids.free_space", "fluids.plane_walls", "fluids.oseen"},
     {
         f"fluids.stokes.{name}"

@@ -1,0 +1,154 @@
+"""Kernels compiled side by side on a first run: a helper process compiles the kernels a run needs next
+while this one compiles the ones it needs first, on the machine's other core.
+
+A first run (an empty kernel cache) compiles its kernels one after another, though most are independent:
+the paper's Magnus composition (lie.compose_magnus, 3.5 s) waits for the twists (resistance.body_twist,
+3.5-5 s) or for a coupled fluid's resistance (oseen: 10 s) only because one process compiles them in turn.
+``start`` launches ``python -m quadroar_mj.warm NAME...``, which compiles the named kernels into numba's
+on-disk cache (each with the argument types the package calls it with) and prints each name when it is
+cached; ``wait`` blocks until the helper has printed a name, so that the run then loads that kernel from
+the cache instead of compiling it a second time.
+
+Nothing happens when the kernels are cached (every run but the first), in a helper itself, or with
+QUADROAR_NO_WARM=1 in the environment. A helper that fails or is slow costs nothing but its core: the run
+compiles what it has not found (``wait`` gives up after WAIT_LIMIT seconds). A helper still compiling
+when this process exits is stopped then.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import select
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+#: The environment variable that turns the helper off (set in the helper itself).
+DISABLE = "QUADROAR_NO_WARM"
+
+#: The longest ``wait`` blocks for one kernel, in seconds.
+WAIT_LIMIT = 60.0
+
+
+def magnus_args() -> tuple:
+    """lie.compose_magnus's arguments with the types analytic.integrate passes: the start (3,) and
+    (4,), the steps (K,), the twists at the nodes (K, 3, 6), the record rows (K,) int64 and the outputs."""
+    record = np.array([0, 1], dtype=np.int64)
+    return (np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]), np.full(2, 0.1), np.zeros((2, 3, 6)), record,
+            np.empty((2, 3)), np.empty((2, 4)))  # fmt: skip
+
+
+def _magnus():
+    from . import lie
+
+    return lie.compose_magnus, magnus_args()
+
+
+def coupled_twist_args() -> tuple:
+    """resistance.twist_from_coupled's arguments with the types a coupled shape-only fluid's twists pass
+    (analytic._ShapeTwist, a frameless swimmer): b, l, no frame, the shape and rates (5,), the coupled
+    resistance (24, 24) (here the identity, whose 6x6 system is positive definite) and the twist (6,)."""
+    return 5.0, 5.0, None, np.zeros(5), np.zeros(5), np.eye(24), np.zeros(6)
+
+
+def _coupled_twist():
+    from . import resistance
+
+    return resistance.twist_from_coupled, coupled_twist_args()
+
+
+#: name -> () -> (the kernel, its arguments); the helper calls kernel(*arguments).
+KERNELS: dict[str, Callable[[], tuple]] = {"magnus": _magnus, "coupled_twist": _coupled_twist}
+
+_helper: subprocess.Popen | None = None
+_ready: set[str] = set()
+#: The process that started the helper (a forked child neither waits for it nor stops it), and the lock
+#: that keeps threads (the analytic solver's batches) to one helper and one reader of its output.
+_owner = 0
+_lock = threading.Lock()
+
+
+def cached(kernel) -> bool:
+    """Whether the kernel (a numba dispatcher) is compiled in this process or has an entry in numba's
+    cache; True where numba's cache cannot be read (then no helper is started)."""
+    if kernel.signatures:
+        return True
+    try:
+        return bool(kernel._cache._cache_file._load_index())
+    except Exception:  # numba's cache internals differ: do not warm
+        return True
+
+
+def start(names) -> bool:
+    """Launch the helper for those of the named kernels (KERNELS) that are not cached; whether it did."""
+    global _helper, _owner
+    with _lock:
+        if _helper is not None or os.environ.get(DISABLE):
+            return False
+        todo = [name for name in names if not cached(KERNELS[name]()[0])]
+        if not todo:
+            return False
+        _helper = subprocess.Popen(
+            [sys.executable, "-m", __name__, *todo],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            env=dict(os.environ, **{DISABLE: "1"}),
+        )
+        _owner = os.getpid()
+        atexit.register(stop)
+        return True
+
+
+def wait(name: str) -> None:
+    """Block until the helper has cached the named kernel, has ended, or WAIT_LIMIT seconds have passed;
+    at once if there is no helper."""
+    if _helper is None or name in _ready:
+        return
+    with _lock:
+        helper = _helper
+        if helper is None or _owner != os.getpid() or helper.stdout is None:
+            return
+        deadline = time.monotonic() + WAIT_LIMIT
+        while name not in _ready:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([helper.stdout], [], [], left)[0]:
+                return
+            line = helper.stdout.readline()
+            if not line:  # the helper ended
+                return
+            _ready.add(line.decode().strip())
+
+
+def stop() -> None:
+    """Stop the helper if it still runs (at exit)."""
+    global _helper
+    with _lock:
+        helper, _helper = _helper, None
+        if helper is not None and _owner == os.getpid():
+            if helper.poll() is None:
+                helper.kill()
+                helper.wait()
+            if helper.stdout is not None:
+                helper.stdout.close()
+
+
+def main(argv: list[str]) -> int:
+    unknown = [name for name in argv if name not in KERNELS]
+    if unknown or not argv:
+        print(f"usage: python -m {__name__} NAME... (names: {', '.join(KERNELS)}); unknown: {unknown}", file=sys.stderr)
+        return 2
+    for name in argv:
+        kernel, args = KERNELS[name]()
+        kernel(*args)
+        print(name, flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

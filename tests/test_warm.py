@@ -1,0 +1,72 @@
+"""The first run's helper process (quadroar_mj.warm): it compiles exactly the kernels the run calls, with
+the run's argument types (else the run would compile them again), and it never holds a run up."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numba
+import numpy as np
+import pytest
+
+from quadroar_mj import analytic, lie, resistance, warm
+from quadroar_mj.fluids import make
+from quadroar_mj.programs import Continuous
+from quadroar_mj.swimmer import Swimmer
+
+
+def _types(args) -> tuple:
+    return tuple(numba.typeof(a) for a in args)
+
+
+def test_the_helpers_kernels_have_the_runs_argument_types():
+    """After an analytic run on the Magnus path (the paper's fluid, and oseen's coupled twists), the
+    signature each warmer compiles is one the run compiled or loaded: the helper's cache entry is the
+    run's. Negative control: record rows as int32 are another signature, which the check tells apart."""
+    sw = Swimmer()
+    program = Continuous(omega=1.0, s0=2.0, nu=(0.5, 0.47, -0.52, -0.49))
+    t = np.linspace(0.0, 2.0, 5)
+    analytic.integrate(sw, program, t)
+    analytic.integrate(sw, program, t, fluid=make("oseen", mu=sw.mu, swimmer=sw))
+    assert _types(warm.magnus_args()) in lie.compose_magnus.signatures
+    assert _types(warm.coupled_twist_args()) in resistance.twist_from_coupled.signatures
+    wrong = list(warm.magnus_args())
+    wrong[4] = wrong[4].astype(np.int32)
+    assert _types(wrong) not in lie.compose_magnus.signatures
+
+
+def test_the_helper_compiles_prints_and_refuses_unknown_names():
+    done = subprocess.run([sys.executable, "-m", "quadroar_mj.warm", "magnus"], capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout.split() == ["magnus"], done.stderr
+    bad = subprocess.run([sys.executable, "-m", "quadroar_mj.warm", "nope"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "nope" in bad.stderr and "magnus" in bad.stderr and not bad.stdout
+
+
+def test_start_and_wait(monkeypatch):
+    """No helper where the kernels are cached or warming is off, and wait then returns at once; with a
+    kernel taken for uncached, one helper, which wait follows to the kernel's name, and stop ends."""
+    monkeypatch.setattr(warm, "_helper", None)
+    monkeypatch.setattr(warm, "_ready", set())
+    lie.compose_magnus(*warm.magnus_args())  # compiled or loaded here: cached
+    assert warm.cached(lie.compose_magnus) and not warm.start(["magnus"])
+    warm.wait("magnus")  # no helper: at once
+    monkeypatch.setattr(warm, "cached", lambda kernel: False)
+    monkeypatch.setenv(warm.DISABLE, "1")
+    assert not warm.start(["magnus"])
+    monkeypatch.delenv(warm.DISABLE)
+    try:
+        assert warm.start(["magnus"]) and not warm.start(["magnus"])  # one helper a process
+        helper = warm._helper
+        warm.wait("magnus")
+        assert "magnus" in warm._ready and helper.wait(timeout=60) == 0
+    finally:
+        warm.stop()
+    assert warm._helper is None
+
+
+@pytest.mark.parametrize("name", sorted(warm.KERNELS))
+def test_each_warmer_runs_in_process(name):
+    kernel, args = warm.KERNELS[name]()
+    kernel(*args)
+    assert _types(args) in kernel.signatures
