@@ -267,14 +267,15 @@ def _pose_rates_coupled(q, Q, R, b, l, frame, shape, rates, dx, dq):
 
 
 def _warm_names(swimmer: Swimmer, twist) -> list[str]:
-    """The kernels (warm.KERNELS) that the Magnus path needs after its twists: the composition, and for
-    a coupled shape-only fluid of a frameless swimmer its 6x6 system (the twists compile the fluid's
-    resistance first: oseen's takes 10 s)."""
-    names = ["magnus"]
-    coupled = isinstance(twist, _ShapeTwist) and twist.fluid.coupled
-    if coupled and swimmer.frame is None and getattr(twist.fluid, "swimmer_twists", None) is None:
-        names.insert(0, "coupled_twist")
-    return names
+    """The kernels (warm.KERNELS) that the Magnus path needs besides the first it compiles, in the order
+    it needs them: the fluid's own (FluidModel.warm_kernels), for a coupled fluid of a frameless swimmer
+    the 6x6 system (the twists compile the fluid's resistance first: oseen's takes 10 s), then the
+    composition."""
+    fluid = twist.fluid if isinstance(twist, _ShapeTwist) else None
+    names = list(getattr(fluid, "warm_kernels", ()))
+    if fluid is not None and fluid.coupled and swimmer.frame is None:
+        names.append("coupled_twist")
+    return [*names, "magnus"]
 
 
 def shape_only(fluid: FluidModel) -> bool:

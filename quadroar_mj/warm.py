@@ -1,18 +1,22 @@
 """Kernels compiled side by side on a first run: a helper process compiles the kernels a run needs next
 while this one compiles the ones it needs first, on the machine's other core.
 
-A first run (an empty kernel cache) compiles its kernels one after another, though most are independent:
-the paper's Magnus composition (lie.compose_magnus, 3.5 s) waits for the twists (resistance.body_twist,
-3.5-5 s) or for a coupled fluid's resistance (oseen: 10 s) only because one process compiles them in turn.
-``start`` launches ``python -m quadroar_mj.warm NAME...``, which compiles the named kernels into numba's
-on-disk cache (each with the argument types the package calls it with) and prints each name when it is
-cached; ``wait`` blocks until the helper has printed a name, so that the run then loads that kernel from
-the cache instead of compiling it a second time.
+A first run (an empty kernel cache) compiled its kernels one after another, though most are independent:
+the paper's Magnus composition (lie.compose_magnus, 3.5 s) waited for the twists (resistance.body_twist,
+3.5-5 s) or for a coupled fluid's resistance (oseen's: 10 s), and the Stokes model's Cholesky solve
+(5 s) for its quadratures, only because one process compiled them in turn. ``start`` launches
+``python -m quadroar_mj.warm NAME...``, which compiles the named kernels (KERNELS: each with the argument
+types the package calls it with) into numba's on-disk cache and prints each name once it is cached;
+``wait`` blocks until the helper has printed a name, so that the run then loads that kernel from the cache
+instead of compiling it a second time. A kernel that the run reaches inside another kernel (the Stokes
+twists call the Cholesky solve and the 6x6 system) is found in the cache if the helper is done by then.
 
-Nothing happens when the kernels are cached (every run but the first), in a helper itself, or with
-QUADROAR_NO_WARM=1 in the environment. A helper that fails or is slow costs nothing but its core: the run
-compiles what it has not found (``wait`` gives up after WAIT_LIMIT seconds). A helper still compiling
-when this process exits is stopped then.
+analytic.integrate starts the helper on its Magnus path (analytic._warm_names picks the kernels: the
+fluid's own, FluidModel.warm_kernels; a coupled fluid's 6x6 twist; the composition). Nothing happens when
+the kernels are cached (every run but the first), in a helper itself, or with QUADROAR_NO_WARM=1 in the
+environment. A helper that fails or is slow costs nothing but its core: the run compiles what it has not
+found (``wait`` gives up after WAIT_LIMIT seconds). A helper still compiling when this process exits is
+stopped then.
 """
 
 from __future__ import annotations
@@ -62,8 +66,24 @@ def _coupled_twist():
     return resistance.twist_from_coupled, coupled_twist_args()
 
 
+def cholesky_gram_args() -> tuple:
+    """fluids.stokes.linalg.cholesky_solve_gram's arguments with the Stokes solver's types: A (n, n)
+    (here the identity), B (n, m) and R (m, m), all C-contiguous."""
+    return np.eye(6), np.ones((6, 2)), np.empty((2, 2))
+
+
+def _cholesky_gram():
+    from .fluids.stokes import linalg
+
+    return linalg.cholesky_solve_gram, cholesky_gram_args()
+
+
 #: name -> () -> (the kernel, its arguments); the helper calls kernel(*arguments).
-KERNELS: dict[str, Callable[[], tuple]] = {"magnus": _magnus, "coupled_twist": _coupled_twist}
+KERNELS: dict[str, Callable[[], tuple]] = {
+    "magnus": _magnus,
+    "coupled_twist": _coupled_twist,
+    "cholesky_gram": _cholesky_gram,
+}
 
 _helper: subprocess.Popen | None = None
 _ready: set[str] = set()

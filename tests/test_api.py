@@ -363,7 +363,7 @@ LAYERS = [
         "trajectory",
         "__init__",
     },
-    {"paper", "catalog", "resistance", "mobility", "walls", "warm"},
+    {"paper", "catalog", "resistance", "mobility", "walls"},
     {"fluids.base", "fluids.free_space", "fluids.plane_walls", "fluids.oseen"},
     {
         f"fluids.stokes.{name}"
@@ -371,7 +371,7 @@ LAYERS = [
     },
     {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},
     {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},
-    {"analytic", "forces", "gaits", "maneuvers", "planner", "extrapolation", "brownian"},
+    {"analytic", "forces", "gaits", "maneuvers", "planner", "extrapolation", "brownian", "warm"},
     {"scene"},
     {
         "mj.native",

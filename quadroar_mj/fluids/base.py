@@ -58,6 +58,10 @@ class FluidModel(abc.ABC):
     #: its resistance is then the disks' with the coupling, less the rods' resistive part, which is not
     #: positive definite on its own for thick frames (only with that part added back).
     couples_frame: bool = False
+    #: Kernels (names in quadroar_mj.warm.KERNELS) that the model's first twists compile and that a
+    #: helper process can compile beside them on a first run (their argument types do not depend on the
+    #: run's): the Stokes model's Cholesky solve.
+    warm_kernels: tuple[str, ...] = ()
 
     @classmethod
     def from_settings(cls, mu: float, walls=None, resolution: int | None = None, swimmer=None) -> FluidModel:

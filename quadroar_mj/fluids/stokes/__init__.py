@@ -61,6 +61,7 @@ class Stokes(FluidModel):
     """
 
     name = "stokes"
+    warm_kernels = ("cholesky_gram",)
     analytic_cost = (25.0, 170.0)  # near walls at the default degree (6): one resistance is ~160 us
     coupled = True
     takes_resolution = True
