@@ -131,7 +131,8 @@ def integrate(
     # Chunks of knot intervals keep the step and node arrays small however long the run.
     steps_per_knot = math.ceil((knots[-1] - knots[0]) / max(1, knots.size - 1) / max_step)
     per_chunk = max(1, _CHUNK // max(1, steps_per_knot))
-    warm.start(_warm_names(swimmer, twist))  # a first run: a helper compiles what the twists do not need
+    # a first run: a helper compiles what comes after the twists while they compile here
+    warm.start(_warm_names(swimmer, twist), beside=resistance.quadroar_twists if twist is None else None)
     for lo in range(0, knots.size - 1, per_chunk):
         hi = min(lo + per_chunk, knots.size - 1)
         starts, h, record = step_grid(knots[lo : hi + 1], max_step)

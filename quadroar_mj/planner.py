@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import analytic, catalog, checks, lie, resistance
+from . import analytic, catalog, checks, lie, resistance, warm
 from .checks import ParameterError
 from .maneuvers import (
     HALF_PI,
@@ -284,6 +284,8 @@ def build(
             f"expected a non-empty list of steps, each a mapping with maneuver: {', '.join(MANEUVERS)}, "
             "or waypoints: [[x, y, z], ...]",
         )
+    # a first run: the Magnus composition compiles in a helper while the first twists compile here
+    warm.start(["magnus"], beside=resistance.quadroar_twists)
     made, cycles = [], 0
     for i, item in enumerate(steps):
         try:

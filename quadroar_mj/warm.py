@@ -104,11 +104,14 @@ def cached(kernel) -> bool:
         return True
 
 
-def start(names) -> bool:
-    """Launch the helper for those of the named kernels (KERNELS) that are not cached; whether it did."""
+def start(names, beside=None) -> bool:
+    """Launch the helper for those of the named kernels (KERNELS) that are not cached; whether it did.
+    beside: the kernel the caller compiles next, if known: only while it is not cached does the helper
+    have anything to go beside (else the run would wait for the helper to compile what it would compile
+    sooner itself)."""
     global _helper, _owner
     with _lock:
-        if _helper is not None or os.environ.get(DISABLE):
+        if _helper is not None or os.environ.get(DISABLE) or (beside is not None and cached(beside)):
             return False
         todo = [name for name in names if not cached(KERNELS[name]()[0])]
         if not todo:

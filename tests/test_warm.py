@@ -51,6 +51,8 @@ def test_start_and_wait(monkeypatch):
     lie.compose_magnus(*warm.magnus_args())  # compiled or loaded here: cached
     assert warm.cached(lie.compose_magnus) and not warm.start(["magnus"])
     warm.wait("magnus")  # no helper: at once
+    monkeypatch.setattr(warm, "cached", lambda kernel: kernel is lie.compose_magnus)  # the one beside: cached
+    assert not warm.start(["magnus"], beside=lie.compose_magnus)  # nothing to go beside
     monkeypatch.setattr(warm, "cached", lambda kernel: False)
     monkeypatch.setenv(warm.DISABLE, "1")
     assert not warm.start(["magnus"])
