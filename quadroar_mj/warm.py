@@ -3,20 +3,22 @@ while this one compiles the ones it needs first, on the machine's other core.
 
 A first run (an empty kernel cache) compiled its kernels one after another, though most are independent:
 the paper's Magnus composition (lie.compose_magnus, 3.5 s) waited for the twists (resistance.body_twist,
-3.5-5 s) or for a coupled fluid's resistance (oseen's: 10 s), and the Stokes model's Cholesky solve
-(5 s) for its quadratures, only because one process compiled them in turn. ``start`` launches
-``python -m quadroar_mj.warm NAME...``, which compiles the named kernels (KERNELS: each with the argument
-types the package calls it with) into numba's on-disk cache and prints each name once it is cached;
-``wait`` blocks until the helper has printed a name, so that the run then loads that kernel from the cache
-instead of compiling it a second time. A kernel that the run reaches inside another kernel (the Stokes
-twists call the Cholesky solve and the 6x6 system) is found in the cache if the helper is done by then.
+3.5-5 s) or for a coupled fluid's resistance (oseen's: 10 s), the Stokes model's Cholesky solve (5 s)
+for its quadratures and disk_walls's Schur complement (11 s) for its table (14 s), only because one
+process compiled them in turn. ``start`` launches ``python -m quadroar_mj.warm NAME...``, which
+compiles the named kernels (KERNELS: each with the argument types the package calls it with) into numba's
+on-disk cache and prints each name once it is cached; ``wait`` blocks until the helper has printed a
+name, so that the run then loads that kernel from the cache instead of compiling it a second time. A
+kernel that the run reaches inside another kernel (the Stokes twists call the Cholesky solve and the 6x6
+system) is found in the cache if the helper is done by then.
 
 analytic.integrate starts the helper on its Magnus path (analytic._warm_names picks the kernels: the
-fluid's own, FluidModel.warm_kernels; a coupled fluid's 6x6 twist; the composition). Nothing happens when
-the kernels are cached (every run but the first), in a helper itself, or with QUADROAR_NO_WARM=1 in the
-environment. A helper that fails or is slow costs nothing but its core: the run compiles what it has not
-found (``wait`` gives up after WAIT_LIMIT seconds). A helper still compiling when this process exits is
-stopped then.
+fluid's own, FluidModel.warm_kernels; a coupled fluid's 6x6 twist; the composition), the planner at its
+start, and the analytic backend for a pose-dependent coupled fluid (its Runge-Kutta and Brownian paths).
+Nothing happens when the kernels are cached (every run but the first), in a helper itself, or with
+QUADROAR_NO_WARM=1 in the environment. A helper that fails or is slow costs nothing but its core: the run
+compiles what it has not found (``wait`` gives up after WAIT_LIMIT seconds). A helper still compiling when
+this process exits is stopped then.
 """
 
 from __future__ import annotations
@@ -78,11 +80,24 @@ def _cholesky_gram():
     return linalg.cholesky_solve_gram, cholesky_gram_args()
 
 
+def interacting_resistance_args() -> tuple:
+    """mobility.interacting_resistance's arguments with the coupled models' types: each disk's own
+    resistance (N, 6, 6) (here the identity), the couplings (3N, 3N) (none) and the result (6N, 6N)."""
+    return np.stack([np.eye(6)] * 4), np.zeros((12, 12)), np.empty((24, 24))
+
+
+def _interacting_resistance():
+    from . import mobility
+
+    return mobility.interacting_resistance, interacting_resistance_args()
+
+
 #: name -> () -> (the kernel, its arguments); the helper calls kernel(*arguments).
 KERNELS: dict[str, Callable[[], tuple]] = {
     "magnus": _magnus,
     "coupled_twist": _coupled_twist,
     "cholesky_gram": _cholesky_gram,
+    "interacting_resistance": _interacting_resistance,
 }
 
 _helper: subprocess.Popen | None = None

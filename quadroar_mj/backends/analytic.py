@@ -11,7 +11,7 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from .. import analytic, brownian, fluids, forces
+from .. import analytic, brownian, fluids, forces, warm
 from ..scenario import Scenario
 from ..scene import Scene
 from ..swimmer import Swimmer
@@ -54,6 +54,10 @@ class Analytic(Backend):
         return "analytic.steps_per_period", periods * scn.analytic.steps_per_period * cost
 
     def integrate(self, scn, t, *, progress, log):
+        model = fluid(scn)
+        if model is not None and model.coupled and not analytic.shape_only(model):  # (Magnus: its own helper)
+            frameless = ["coupled_twist"] if scn.swimmer.frame is None else []
+            warm.start([*model.warm_kernels, *frameless])  # a first run: beside the fluid's first kernels
         if scn.brownian:
             run = brownian_run(scn, fluid(scn))
             traj = run.advance(t, progress)[0]

@@ -130,6 +130,7 @@ class DiskWalls(WallModel):
     they would rival the disks' own mobilities). Coupled and pose dependent."""
 
     name = "disk_walls"
+    warm_kernels = ("interacting_resistance",)  # compiled beside the table's kernels on a first run
     analytic_cost = (23.0, 23.0)
     coupled = True
 
