@@ -126,11 +126,15 @@ def start(names, beside=None) -> bool:
     sooner itself)."""
     global _helper, _owner
     with _lock:
-        if _helper is not None or os.environ.get(DISABLE) or (beside is not None and cached(beside)):
+        if not names or os.environ.get(DISABLE) or (beside is not None and cached(beside)):
             return False
+        if _helper is not None and (_owner != os.getpid() or _helper.poll() is None):
+            return False  # one helper at a time (another once the last has ended: the planner's, say)
         todo = [name for name in names if not cached(KERNELS[name]()[0])]
         if not todo:
             return False
+        if _helper is not None and _helper.stdout is not None:
+            _helper.stdout.close()
         _helper = subprocess.Popen(
             [sys.executable, "-m", __name__, *todo],
             stdin=subprocess.DEVNULL,

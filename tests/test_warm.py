@@ -46,6 +46,7 @@ def test_the_helper_compiles_prints_and_refuses_unknown_names():
 def test_start_and_wait(monkeypatch):
     """No helper where the kernels are cached or warming is off, and wait then returns at once; with a
     kernel taken for uncached, one helper, which wait follows to the kernel's name, and stop ends."""
+    monkeypatch.delenv(warm.DISABLE, raising=False)  # (conftest turns the helpers off for the suite)
     monkeypatch.setattr(warm, "_helper", None)
     monkeypatch.setattr(warm, "_ready", set())
     lie.compose_magnus(*warm.magnus_args())  # compiled or loaded here: cached
@@ -62,6 +63,8 @@ def test_start_and_wait(monkeypatch):
         helper = warm._helper
         warm.wait("magnus")
         assert "magnus" in warm._ready and helper.wait(timeout=60) == 0
+        assert warm.start(["magnus"]) and warm._helper is not helper  # another once the last has ended
+        warm.wait("magnus")
     finally:
         warm.stop()
     assert warm._helper is None

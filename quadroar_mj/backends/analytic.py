@@ -55,7 +55,8 @@ class Analytic(Backend):
 
     def integrate(self, scn, t, *, progress, log):
         model = fluid(scn)
-        if model is not None and model.coupled and not analytic.shape_only(model):  # (Magnus: its own helper)
+        off_magnus = scn.brownian or scn.has_walls or (model is not None and not analytic.shape_only(model))
+        if model is not None and model.coupled and off_magnus:  # (the Magnus path starts its own helper)
             frameless = ["coupled_twist"] if scn.swimmer.frame is None else []
             warm.start([*model.warm_kernels, *frameless])  # a first run: beside the fluid's first kernels
         if scn.brownian:
