@@ -4,8 +4,8 @@ helper processes (quadroar_mj.warm).
 MUJOCO_GL is read when mujoco first creates a GL context, so it is set before any test imports mujoco.
 The helpers compile kernels beside a first run on a core it leaves idle; the suite's workers (-n 2)
 already fill the cores, so helpers can only compete with them (the cold suite took 9:47 with them on,
-8:53 when only the composition had one: two runs on a noisy machine). tests/test_warm.py turns them on where it tests them; the
-subprocesses the tests start inherit the setting.
+8:53 when only the composition had one: two runs on a noisy machine). tests/test_warm.py turns them on
+where it tests them; the subprocesses the tests start inherit the setting.
 """
 
 import os

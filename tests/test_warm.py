@@ -3,8 +3,11 @@ the run's argument types (else the run would compile them again), and it never h
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import numba
 import numpy as np
@@ -75,3 +78,41 @@ def test_each_warmer_runs_in_process(name):
     kernel, args = warm.KERNELS[name]()
     kernel(*args)
     assert _types(args) in kernel.signatures
+
+
+def _is_helper(process) -> bool:
+    import psutil
+
+    try:
+        return "quadroar_mj.warm" in " ".join(process.cmdline())
+    except psutil.Error:  # gone, or a zombie, between the listing and the look
+        return False
+
+
+@pytest.mark.parametrize("signum, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_during_a_first_run_leaves_no_helper_and_no_output(tmp_path, signum, code):
+    """A first run (its own empty kernel cache, helpers on) signalled while its helper compiles: the
+    command exits 130 (SIGINT) or 143 (SIGTERM), writes nothing, and the helper is gone with it (no orphan
+    compiling on). How soon is not asserted: that depends on the machine's load. Negative control, by
+    hand: without warm.stop at exit the helper outlives the command by the seconds its compile takes, and
+    this fails."""
+    import psutil
+
+    env = {k: v for k, v in os.environ.items() if k != warm.DISABLE}
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba")
+    out = tmp_path / "o.npz"
+    cmd = [sys.executable, "-m", "quadroar_mj", "run", "fig4_k2", "--out", str(out), "-q"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    helper = None
+    deadline = time.monotonic() + 120
+    while helper is None and proc.poll() is None and time.monotonic() < deadline:
+        helper = next((k for k in psutil.Process(proc.pid).children() if _is_helper(k)), None)
+        time.sleep(0.02)
+    assert helper is not None, "the first run started no helper"
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, (proc.returncode, err)
+    # gone when the command is (stopped at exit), not later once its compile ends and its output breaks
+    psutil.wait_procs([helper], timeout=0.5)
+    assert not helper.is_running() or helper.status() == psutil.STATUS_ZOMBIE
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["numba"]
