@@ -12,8 +12,8 @@ name, so that the run then loads that kernel from the cache instead of compiling
 kernel that the run reaches inside another kernel (the Stokes twists call the Cholesky solve and the 6x6
 system) is found in the cache if the helper is done by then.
 
-analytic.integrate starts the helper on its Magnus path (analytic._warm_names picks the kernels: the
-fluid's own, FluidModel.warm_kernels; a coupled fluid's 6x6 twist; the composition), the planner at its
+analytic.integrate starts the helper on its Magnus path (analytic.warm_kernels picks the kernels: the
+fluid's own, FluidModel.warm_kernels; a coupled fluid's 6x6 twist; then the composition), the planner at its
 start, and the analytic backend for a pose-dependent coupled fluid (its Runge-Kutta and Brownian paths).
 Nothing happens when the kernels are cached (every run but the first), in a helper itself, or with
 QUADROAR_NO_WARM=1 in the environment. A helper that fails or is slow costs nothing but its core: the run
@@ -24,6 +24,7 @@ this process exits is stopped then.
 from __future__ import annotations
 
 import atexit
+import importlib
 import os
 import select
 import subprocess
@@ -49,23 +50,11 @@ def magnus_args() -> tuple:
             np.empty((2, 3)), np.empty((2, 4)))  # fmt: skip
 
 
-def _magnus():
-    from . import lie
-
-    return lie.compose_magnus, magnus_args()
-
-
 def coupled_twist_args() -> tuple:
     """resistance.twist_from_coupled's arguments with the types a coupled shape-only fluid's twists pass
     (analytic._ShapeTwist, a frameless swimmer): b, l, no frame, the shape and rates (5,), the coupled
     resistance (24, 24) (here the identity, whose 6x6 system is positive definite) and the twist (6,)."""
     return 5.0, 5.0, None, np.zeros(5), np.zeros(5), np.eye(24), np.zeros(6)
-
-
-def _coupled_twist():
-    from . import resistance
-
-    return resistance.twist_from_coupled, coupled_twist_args()
 
 
 def cholesky_gram_args() -> tuple:
@@ -74,34 +63,31 @@ def cholesky_gram_args() -> tuple:
     return np.eye(6), np.ones((6, 2)), np.empty((2, 2))
 
 
-def _cholesky_gram():
-    from .fluids.stokes import linalg
-
-    return linalg.cholesky_solve_gram, cholesky_gram_args()
-
-
 def interacting_resistance_args() -> tuple:
     """mobility.interacting_resistance's arguments with the coupled models' types: each disk's own
     resistance (N, 6, 6) (here the identity), the couplings (3N, 3N) (none) and the result (6N, 6N)."""
     return np.stack([np.eye(6)] * 4), np.zeros((12, 12)), np.empty((24, 24))
 
 
-def _interacting_resistance():
-    from . import mobility
-
-    return mobility.interacting_resistance, interacting_resistance_args()
-
-
-#: name -> () -> (the kernel, its arguments); the helper calls kernel(*arguments).
-KERNELS: dict[str, Callable[[], tuple]] = {
-    "magnus": _magnus,
-    "coupled_twist": _coupled_twist,
-    "cholesky_gram": _cholesky_gram,
-    "interacting_resistance": _interacting_resistance,
+#: name -> (the kernel's module in the package, its name there, its arguments); the helper calls it with
+#: them. The modules are imported only when a kernel is asked for.
+KERNELS: dict[str, tuple[str, str, Callable[[], tuple]]] = {
+    "magnus": ("lie", "compose_magnus", magnus_args),
+    "coupled_twist": ("resistance", "twist_from_coupled", coupled_twist_args),
+    "cholesky_gram": ("fluids.stokes.linalg", "cholesky_solve_gram", cholesky_gram_args),
+    "interacting_resistance": ("mobility", "interacting_resistance", interacting_resistance_args),
 }
 
+
+def kernel(name: str):
+    """The named kernel (KERNELS), a numba dispatcher."""
+    module, attribute, _ = KERNELS[name]
+    return getattr(importlib.import_module(f"{__package__}.{module}"), attribute)
+
+
 _helper: subprocess.Popen | None = None
-_ready: set[str] = set()
+_asked: set[str] = set()  # what the helper was started for
+_ready: set[str] = set()  # what it has cached
 #: The process that started the helper (a forked child neither waits for it nor stops it), and the lock
 #: that keeps threads (the analytic solver's batches) to one helper and one reader of its output.
 _owner = 0
@@ -130,7 +116,7 @@ def start(names, beside=None) -> bool:
             return False
         if _helper is not None and (_owner != os.getpid() or _helper.poll() is None):
             return False  # one helper at a time (another once the last has ended: the planner's, say)
-        todo = [name for name in names if not cached(KERNELS[name]()[0])]
+        todo = [name for name in names if not cached(kernel(name))]
         if not todo:
             return False
         if _helper is not None and _helper.stdout is not None:
@@ -143,14 +129,14 @@ def start(names, beside=None) -> bool:
             env=dict(os.environ, **{DISABLE: "1"}),
         )
         _owner = os.getpid()
-        atexit.register(stop)
+        _asked.update(todo)
         return True
 
 
 def wait(name: str) -> None:
     """Block until the helper has cached the named kernel, has ended, or WAIT_LIMIT seconds have passed;
-    at once if there is no helper."""
-    if _helper is None or name in _ready:
+    at once if no helper was started for that kernel."""
+    if _helper is None or name in _ready or name not in _asked:
         return
     with _lock:
         helper = _helper
@@ -186,10 +172,12 @@ def main(argv: list[str]) -> int:
         print(f"usage: python -m {__name__} NAME... (names: {', '.join(KERNELS)}); unknown: {unknown}", file=sys.stderr)
         return 2
     for name in argv:
-        kernel, args = KERNELS[name]()
-        kernel(*args)
+        kernel(name)(*KERNELS[name][2]())
         print(name, flush=True)
     return 0
+
+
+atexit.register(stop)
 
 
 if __name__ == "__main__":

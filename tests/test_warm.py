@@ -48,10 +48,12 @@ def test_the_helper_compiles_prints_and_refuses_unknown_names():
 
 def test_start_and_wait(monkeypatch):
     """No helper where the kernels are cached or warming is off, and wait then returns at once; with a
-    kernel taken for uncached, one helper, which wait follows to the kernel's name, and stop ends."""
+    kernel taken for uncached, one helper, which wait follows to the kernel's name (and not for a kernel
+    the helper was not asked for), and stop ends."""
     monkeypatch.delenv(warm.DISABLE, raising=False)  # (conftest turns the helpers off for the suite)
     monkeypatch.setattr(warm, "_helper", None)
     monkeypatch.setattr(warm, "_ready", set())
+    monkeypatch.setattr(warm, "_asked", set())
     lie.compose_magnus(*warm.magnus_args())  # compiled or loaded here: cached
     assert warm.cached(lie.compose_magnus) and not warm.start(["magnus"])
     warm.wait("magnus")  # no helper: at once
@@ -64,6 +66,8 @@ def test_start_and_wait(monkeypatch):
     try:
         assert warm.start(["magnus"]) and not warm.start(["magnus"])  # one helper a process
         helper = warm._helper
+        warm.wait("coupled_twist")  # not asked of this helper: at once, its output left unread
+        assert not warm._ready
         warm.wait("magnus")
         assert "magnus" in warm._ready and helper.wait(timeout=60) == 0
         assert warm.start(["magnus"]) and warm._helper is not helper  # another once the last has ended
@@ -75,7 +79,7 @@ def test_start_and_wait(monkeypatch):
 
 @pytest.mark.parametrize("name", sorted(warm.KERNELS))
 def test_each_warmer_runs_in_process(name):
-    kernel, args = warm.KERNELS[name]()
+    kernel, args = warm.kernel(name), warm.KERNELS[name][2]()
     kernel(*args)
     assert _types(args) in kernel.signatures
 
