@@ -132,7 +132,8 @@ def integrate(
     steps_per_knot = math.ceil((knots[-1] - knots[0]) / max(1, knots.size - 1) / max_step)
     per_chunk = max(1, _CHUNK // max(1, steps_per_knot))
     # a first run: a helper compiles what comes after the twists while they compile here
-    warm.start(_warm_names(swimmer, twist), beside=resistance.quadroar_twists if twist is None else None)
+    shaped = twist.fluid if isinstance(twist, _ShapeTwist) else None
+    warm.start([*warm_kernels(swimmer, shaped), "magnus"], beside=None if twist else resistance.quadroar_twists)
     for lo in range(0, knots.size - 1, per_chunk):
         hi = min(lo + per_chunk, knots.size - 1)
         starts, h, record = step_grid(knots[lo : hi + 1], max_step)
@@ -267,16 +268,15 @@ def _pose_rates_coupled(q, Q, R, b, l, frame, shape, rates, dx, dq):
     _world_rates(q, twist, dx, dq)
 
 
-def _warm_names(swimmer: Swimmer, twist) -> list[str]:
-    """The kernels (warm.KERNELS) that the Magnus path needs besides the first it compiles, in the order
-    it needs them: the fluid's own (FluidModel.warm_kernels), for a coupled fluid of a frameless swimmer
-    the 6x6 system (the twists compile the fluid's resistance first: oseen's takes 10 s), then the
-    composition."""
-    fluid = twist.fluid if isinstance(twist, _ShapeTwist) else None
-    names = list(getattr(fluid, "warm_kernels", ()))
-    if fluid is not None and fluid.coupled and swimmer.frame is None:
-        names.append("coupled_twist")
-    return [*names, "magnus"]
+def warm_kernels(swimmer: Swimmer, fluid: FluidModel | None) -> list[str]:
+    """The kernels (warm.KERNELS) that a fluid's first twists reach after its own first ones, in the order
+    they reach them: the model's (FluidModel.warm_kernels), then for a coupled fluid of a frameless
+    swimmer the 6x6 twist (its resistance compiles first: oseen's takes 10 s). The Magnus path adds the
+    composition; the analytic backend starts them for its other paths."""
+    if fluid is None:
+        return []
+    coupled = ["coupled_twist"] if fluid.coupled and swimmer.frame is None else []
+    return [*fluid.warm_kernels, *coupled]
 
 
 def shape_only(fluid: FluidModel) -> bool:

@@ -54,19 +54,17 @@ class Analytic(Backend):
         return "analytic.steps_per_period", periods * scn.analytic.steps_per_period * cost
 
     def integrate(self, scn, t, *, progress, log):
-        model = fluid(scn)
-        off_magnus = scn.brownian or scn.has_walls or (model is not None and not analytic.shape_only(model))
-        if model is not None and model.coupled and off_magnus:  # (the Magnus path starts its own helper)
-            frameless = ["coupled_twist"] if scn.swimmer.frame is None else []
-            warm.start([*model.warm_kernels, *frameless])  # a first run: beside the fluid's first kernels
+        model = fluid(scn)  # built once for the run and its loads
+        if scn.brownian or scn.has_walls or (model is not None and not analytic.shape_only(model)):
+            warm.start(analytic.warm_kernels(scn.swimmer, model))  # (the Magnus path starts its own helper)
         if scn.brownian:
-            run = brownian_run(scn, fluid(scn))
+            run = brownian_run(scn, model)
             traj = run.advance(t, progress)[0]
             if log is not None and run.rejected[0]:
                 log(f"{run.rejected[0]} steps rejected at a wall (a disk would have crossed it)")
-            return Outcome(_with_loads(scn, traj, fluid(scn)))
+            return Outcome(_with_loads(scn, traj, model))
         try:
-            return Outcome(from_pose(scn, t, scn.position, scn.quaternion, fluid(scn), progress))
+            return Outcome(from_pose(scn, t, scn.position, scn.quaternion, model, progress))
         except analytic.ContactError as err:
             if err.trajectory is None or err.trajectory.t.size < 2:
                 raise RunError(f"{scn.source or 'scenario'}: {err} ({contact_hint()})") from None
