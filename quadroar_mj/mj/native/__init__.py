@@ -85,12 +85,15 @@ def _build(target: Path, include: Path, libmujoco: Path) -> None:
             [cc, "-O2", "-fPIC", "-c", str(s), f"-I{include}", "-o", str(o)]
             for s, o in zip(sources, objects, strict=True)
         ]
+
+        def compile_(cmd):
+            return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
         compilers: list[subprocess.Popen] = []
         try:
-            for k, cmd in enumerate(steps):
-                if sources[k] == table_c:
-                    table_c.write_text(_wall_table_source())
-                compilers.append(subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+            compilers.extend(compile_(cmd) for cmd in steps[:-1])  # the sources, while the table is written
+            table_c.write_text(_wall_table_source())
+            compilers.append(compile_(steps[-1]))
             errors = [proc.communicate()[1] for proc in compilers]
         finally:
             for proc in compilers:
