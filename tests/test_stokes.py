@@ -373,7 +373,7 @@ def test_scenario_keys():
     near = scenario.from_dict({**base, "scene": "wall"})  # near walls: Blake's images, the wall degree
     model = near.fluid()
     assert model.walls is not None and model.pose_dependent and model.degree == stokes.DEFAULT_WALL_DEGREE
-    assert near.mujoco.drag == "plugin"  # the compiled near-wall resistance (stokes_walls.wall_cfunc)
+    assert near.mujoco.drag == "plugin"  # the near-wall resistance in C (mj/native/stokes_walls.c)
     walled = {**base, "scene": "wall"}
     assert scenario.from_dict({**walled, "mujoco": {"drag": "callback"}}).mujoco.drag == "callback"
     with pytest.raises(scenario.ScenarioError, match="mujoco.drag"):
@@ -392,7 +392,7 @@ def _disk_poses(x, shape):
 def test_native_coupled_forces_equal_the_python_ones(native_vs_python):
     """The native callback's coupled path (native/drag.c) applies the same forces as the Python reference,
     to round-off: the Stokes model in free space (stokes.solver.coupled_wrench_cfunc, measured 3e-16) and near a wall
-    (stokes_walls.wall_cfunc; disks 0.3 a to 3 a from it, each at its own degree), and Oseen
+    (in C, mj/native/stokes_walls.c; disks 0.3 a to 3 a from it, each at its own degree), and Oseen
     (oseen.oseen_cfunc); a coupled model without a compiled kernel is refused there."""
     from quadroar_mj.mj import build
     from quadroar_mj.mj import drag as mjfluid

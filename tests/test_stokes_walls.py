@@ -346,7 +346,7 @@ def test_the_swimmer_parallel_to_a_wall_drifts_toward_it(height):
 
 def test_both_backends_agree_with_stokes_near_a_wall():
     """The swimmer lying parallel to the wall X1 = 15, three radii from it, direct strokes: MuJoCo (the
-    native callback, stokes_walls.wall_cfunc) against the analytic solver over 10 periods, within 0.5 % of
+    native callback, mj/native/stokes_walls.c) against the analytic solver over 10 periods, within 0.5 % of
     the path (before any contact: the disks stay 2.7 a or more from the wall)."""
     data = yaml.safe_load((paths.SCENARIOS / "wall_stokes.yaml").read_text())
     scn = scenario.from_dict(data)

@@ -46,6 +46,10 @@ from ...walls import Boundaries
 from ..base import FluidModel
 from . import discretization, near_wall, solver, wall_rules
 
+#: The near-wall model's entry point in the native library (mj/native/stokes_walls.c: near_wall.wall_resistance
+#: in C, tests/test_stokes_walls_native.py), by name, as fluids.disk_walls.NATIVE_ENTRY.
+NEAR_WALL_ENTRY = "qm_stokes_walls_coupled"
+
 
 class Stokes(FluidModel):
     """Disks in Stokes flow, solved to a chosen accuracy (solver.py): the single layer of the thin rigid
@@ -142,14 +146,16 @@ class Stokes(FluidModel):
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
-        return True  # the compiled resistance, free (solver.coupled_wrench_cfunc) and near walls (wall_cfunc)
+        return (
+            True  # the compiled resistance, free (solver.coupled_wrench_cfunc), and near walls in C (NEAR_WALL_ENTRY)
+        )
 
     def clearance(self, centres, frames, radii):
         return None if self.walls is None else self.boundaries.clearance(centres, frames, radii)
 
     def native_coupled_kernel(self):
-        if self.walls is not None:
-            return near_wall.wall_cfunc().address, self.solver.native_params()
+        if self.walls is not None:  # in C (mj/native/stokes_walls.c): a first run compiles no kernel for it
+            return NEAR_WALL_ENTRY, self.solver.native_params()
         # in free space the disks' inertia is never re-matched (pose_dependent is False): R twist alone
         entry = solver.coupled_wrench_rods_cfunc if self.couples_frame else solver.coupled_wrench_cfunc
         return entry().address, self.solver.native_params()

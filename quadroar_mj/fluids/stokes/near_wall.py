@@ -1,15 +1,14 @@
 """The Stokes model near no-slip walls: the solver (WallSolver) and its compiled path (wall_galerkin,
-wall_resistance, wall_cfunc), with the image kernels of images.py and the rules of wall_rules.py."""
+wall_resistance), with the image kernels of images.py and the rules of wall_rules.py. MuJoCo's native
+callback and engine plugin step the same solver in C (mj/native/stokes_walls.c, to round-off)."""
 
 from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from ... import jit
-from ...mobility import wrench_from_resistance
 from ...walls import normalise_walls, rim_gaps_many
 from . import discretization, images, solver, wall_rules
 
@@ -35,8 +34,9 @@ class WallSolver:
     TILTED_FROM to MIDDLE, where its error stays below a flat disk's at the same gap. graded=False: the
     uniform rule and the gap's degree at every tilt (the reference; wall_table's solver).
 
-    The assembly and the solve are compiled end to end (wall_resistance, from the flat ``params``), the
-    same code for the analytic solver and for MuJoCo's native callback (wall_cfunc).
+    The assembly and the solve are compiled end to end (wall_resistance, from the flat ``params``) for the
+    analytic solver; MuJoCo's native callback runs them in C from the same ``params``
+    (mj/native/stokes_walls.c, fluids.stokes.NEAR_WALL_ENTRY), so that its first run compiles no kernel.
     """
 
     def __init__(
@@ -112,7 +112,7 @@ class WallSolver:
         return R
 
     def native_params(self) -> np.ndarray:
-        """The flat array wall_cfunc reads (the same as wall_resistance's)."""
+        """The flat array the C entry point reads (the same as wall_resistance's)."""
         return self.params
 
 
@@ -359,19 +359,3 @@ def _rigid_loads(E: np.ndarray, a: float, mom: np.ndarray) -> np.ndarray:
                 out[row, i] = a * a * mom[0, m] * E[i, alpha]
                 out[row, 3 + i] = a**3 * (mom[1, m] * c0[i] + mom[2, m] * c1[i])
     return out
-
-
-@jit.native_entry(jit.COUPLED_SIG)
-def wall_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
-    """The native callback's coupled entry point near walls (as solver.coupled_wrench_cfunc): params from
-    WallSolver.native_params; NaN if a disk touches a wall or the solve fails (MuJoCo flags the state)."""
-    R = np.empty((6 * n, 6 * n))
-    p = numba.carray(params, (nparams,))
-    status = wall_resistance(
-        numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3)), numba.carray(radii, (n,)), mu, p, R
-    )
-    if status != _OK:
-        R[:] = np.nan
-    wrench_from_resistance(
-        R, numba.carray(twist, (6 * n,)), numba.carray(wrench, (6 * n,)), numba.carray(diag, (n, 6, 6))
-    )

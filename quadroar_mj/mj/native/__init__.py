@@ -1,5 +1,6 @@
 """The native library: the drag callback (drag.c), the engine plugin quadroar.lowre (plugin.c) and the
-disk_walls fluid model's entry point (disk_walls.c), one shared library built with the system C compiler
+entry points of the disk_walls fluid model (disk_walls.c) and of the Stokes model near walls
+(stokes_walls.c), one shared library built with the system C compiler
 against the mujoco wheel's headers on first use, cached per source and MuJoCo version, and loaded with
 ctypes (which registers the plugin with MuJoCo)."""
 
@@ -17,7 +18,21 @@ from pathlib import Path
 
 import mujoco
 
-SOURCES = tuple(Path(__file__).with_name(name) for name in ("drag.c", "plugin.c", "disk_walls.c"))
+SOURCES = tuple(Path(__file__).with_name(name) for name in ("drag.c", "plugin.c", "disk_walls.c", "stokes_walls.c"))
+
+#: Each source's optimisation flags. The Stokes solver near walls takes the freedoms of the numba kernels it
+#: repeats (jit.FINITE: reassociated, vectorised sums of finite numbers), at compile time only: the library
+#: is linked without -ffast-math, so loading it changes no floating-point mode of the process.
+FLAGS = {
+    "stokes_walls.c": [
+        "-O3",
+        "-fno-math-errno",
+        "-fno-trapping-math",
+        "-fno-signed-zeros",
+        "-fassociative-math",
+        "-ffinite-math-only",
+    ],
+}
 
 #: The header they share (their limits, signatures and calls into each other), part of the cache key.
 HEADER = Path(__file__).with_name("qm.h")
@@ -82,7 +97,7 @@ def _build(target: Path, include: Path, libmujoco: Path) -> None:
         sources = [*SOURCES, table_c]
         objects = [Path(tmp) / f"{k}_{source.stem}.o" for k, source in enumerate(sources)]
         steps = [
-            [cc, "-O2", "-fPIC", "-c", str(s), f"-I{include}", "-o", str(o)]
+            [cc, *FLAGS.get(s.name, ["-O2"]), "-fPIC", "-c", str(s), f"-I{include}", "-o", str(o)]
             for s, o in zip(sources, objects, strict=True)
         ]
 
@@ -213,9 +228,21 @@ def _declare_models(lib: ctypes.CDLL) -> None:
         ctypes.c_void_p,
     ]
     lib.qm_disk_walls_wrench.restype = ctypes.c_int
+    lib.qm_stokes_walls_coupled.argtypes = lib.qm_disk_walls_wrench.argtypes  # the same, void
+    lib.qm_stokes_walls_coupled.restype = None
     # (a, mu, xmat, xpos, params, out)
     lib.qm_disk_walls_table.argtypes = [ctypes.c_double, ctypes.c_double, *[ctypes.c_void_p] * 4]
     lib.qm_disk_walls_table.restype = None
+    # stokes_walls.c: (n, radii, mu, xmat, xpos, params, nparams, R) -> near_wall's status, -1 past 16 disks
+    lib.qm_stokes_walls_resistance.argtypes = [
+        ctypes.c_int,
+        ctypes.c_void_p,
+        ctypes.c_double,
+        *[ctypes.c_void_p] * 3,
+        ctypes.c_int,
+        ctypes.c_void_p,
+    ]
+    lib.qm_stokes_walls_resistance.restype = ctypes.c_int
     # (R, dt, out): the matched (mass, inertia) of a 6x6 resistance, the plugin's disk_walls re-matching
     lib.qm_matched_mass.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
     lib.qm_matched_mass.restype = None

@@ -104,8 +104,9 @@ static void dw_turned(double c0, double c1, double c2, double c02, double x, dou
   d[5] = sign * c02 * y;
 }
 
-/* walls.rim_gap: the centre's height above the wall less the disk's extent along its normal. */
-static double dw_rim_gap(double a, const double* F, const double* centre, const double* wall) {
+/* walls.rim_gap: the centre's height above the wall less the disk's extent along its normal (stokes_walls.c
+   calls it too). */
+double qm_rim_gap(double a, const double* F, const double* centre, const double* wall) {
   double h = wall[0] * centre[0] + wall[1] * centre[1] + wall[2] * centre[2] - wall[3];
   double c = wall[0] * F[2] + wall[1] * F[5] + wall[2] * F[8];
   double s = 1.0 - c * c;
@@ -132,7 +133,7 @@ static void dw_disk_table(double a, double mu, const double* F, const double* ce
   for (int w = 0; w < nw; w++) {
     const double* wall = params + 5 + 4 * w;
     double n0 = wall[0], n1 = wall[1], n2 = wall[2];
-    double gap = dw_rim_gap(a, F, centre, wall) / a;
+    double gap = qm_rim_gap(a, F, centre, wall) / a;
     double v0 = n0 * F[0] + n1 * F[3] + n2 * F[6]; /* the wall normal in the disk's axes */
     double v1 = n0 * F[1] + n1 * F[4] + n2 * F[7];
     double c = n0 * i30 + n1 * i31 + n2 * i32;

@@ -1,4 +1,4 @@
-/* What the native library's three files share (drag.c, plugin.c, disk_walls.c): the coupled path's limits,
+/* What the native library's files share (drag.c, plugin.c, disk_walls.c, stokes_walls.c): the coupled path's limits,
    the entry points' signatures, and the functions one file calls in another. */
 
 #ifndef QM_H
@@ -26,6 +26,13 @@ void qm_disk_walls_coupled(int n, const double* radii, double mu, const double* 
                            const double* twist, const double* params, int nparams, double* wrench,
                            double* diag);
 void qm_matched_mass(const double* R, double dt, double* out);
+/* the rim gap of a disk (radius a, site matrix F, centre) above a wall (n, offset): walls.rim_gap */
+double qm_rim_gap(double a, const double* F, const double* centre, const double* wall);
+
+/* stokes_walls.c */
+void qm_stokes_walls_coupled(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                             const double* twist, const double* params, int nparams, double* wrench,
+                             double* diag);
 
 /* the table's generated source (mj/native/__init__.py: _wall_table_source) */
 extern const double qm_wall_table_head[4];

@@ -1,0 +1,784 @@
+/* fluid.model stokes near plane walls in C: the native callback's and the engine plugin's coupled entry
+   point (qm_coupled_fn of drag.c) for disks above no-slip walls, so that a MuJoCo run near walls in
+   Stokes flow compiles no kernel for its steps (numba took 30-40 s for this path's first run, against
+   well under a second of C compiler).
+
+   It is quadroar_mj.fluids.stokes.near_wall.wall_resistance (the analytic backend's path; that module's
+   and images.py's and wall_rules.py's docstrings give the model), step for step:
+   - each disk's degree from its rim gap and tilt to the nearest wall (wall_rules.disk_degree,
+     nearest_wall), its points and weighted basis on its degree's default rule (wall_rules.disk_points);
+   - its own block: the free-space self block (exact, from params) plus the walls' images on a rule
+     refined near the walls, or graded towards the rim point nearest a wall for a tilted disk
+     (wall_rules.own_rule, images.own_image_block), its densities above the far degree eliminated when no
+     other disk is close (near_wall._eliminate);
+   - the blocks between disks, the Stokeslet and the images together (images.image_block), at the full
+     degrees between close disks and at the far degree otherwise;
+   - R = B^T A^-1 B by one Cholesky factor with the unloaded densities first (linalg.cholesky_solve_gram).
+   params is WallSolver.native_params (near_wall._pack's layout). The arithmetic is the kernels' with
+   reassociated sums (the file is compiled with the fast-math flags of the numba kernels' FINITE level,
+   mj/native/__init__.py), so R agrees with the compiled Python to round-off, not bit for bit;
+   tests/test_stokes_walls_native.py holds the two together and checks the constants below against the
+   Python ones. */
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "qm.h"
+
+#define SW_HEAD 4                 /* near_wall._HEAD */
+#define SW_ROW 7                  /* near_wall._ROW */
+#define SW_CLOSE 2.5              /* near_wall.CLOSE */
+#define SW_FAR_DEGREE 2           /* discretization.DEFAULT_DEGREE */
+#define SW_LEGENDRE_FROM 9        /* discretization.LEGENDRE_FROM */
+#define SW_FILM 0.15              /* wall_rules.FILM */
+#define SW_NEAR 0.4               /* wall_rules.NEAR */
+#define SW_MIDDLE 2.0             /* wall_rules.MIDDLE */
+#define SW_TILTED_FROM 0.3        /* wall_rules.TILTED_FROM */
+#define SW_GRADED_TILT 0.8        /* wall_rules.GRADED_TILT */
+
+/* The hot loops also in a version for AVX2 and FMA (x86-64-v3), chosen when the library is loaded, as numba
+   compiles for the host's own instructions; elsewhere the compiler's default. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+#define SW_HOT __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define SW_HOT
+#endif
+
+enum { SW_OK = 0, SW_TOUCH = 1, SW_INDEFINITE = 2, SW_NOMEM = 3 };
+
+static int imin(int a, int b) { return a < b ? a : b; }
+static int imax(int a, int b) { return a > b ? a : b; }
+
+/* wall_rules.disk_degree */
+static int sw_disk_degree(int top, double gap, int tilted) {
+  if (gap < SW_FILM) return top;
+  int far = imin(top, imax(SW_FAR_DEGREE, top - 4));
+  if (gap >= SW_MIDDLE) return far;
+  int d = gap < SW_NEAR ? imin(top, imax(4, top - 1)) : imin(top, imax(4, top - 2));
+  if (tilted && gap >= SW_TILTED_FROM) return imax(far, d - 1);
+  return d;
+}
+
+/* wall_rules.nearest_wall: the rim gap (radii) to the nearest wall; tilted, the tilt's sine and phi0 */
+static double sw_nearest_wall(const double* c, const double* E, double a, const double* walls, int W,
+                              int* tilted, double* sin_tilt, double* phi0) {
+  int nearest = 0;
+  double best = INFINITY, second = INFINITY;
+  for (int w = 0; w < W; w++) {
+    double g = qm_rim_gap(a, E, c, walls + 4 * w) / a;
+    if (g < best) {
+      second = best;
+      best = g;
+      nearest = w;
+    } else if (g < second) {
+      second = g;
+    }
+  }
+  const double* n = walls + 4 * nearest;
+  double ct = n[0] * E[2] + n[1] * E[5] + n[2] * E[8];
+  *sin_tilt = sqrt(fmax(0.0, 1.0 - ct * ct));
+  double d0 = n[0] * E[0] + n[1] * E[3] + n[2] * E[6];
+  double d1 = n[0] * E[1] + n[1] * E[4] + n[2] * E[7];
+  *tilted = *sin_tilt >= sin(SW_GRADED_TILT) && second >= SW_MIDDLE;
+  *phi0 = atan2(-d1, -d0);
+  return best;
+}
+
+/* wall_rules.refined_rule */
+static void sw_refined_rule(int radial, int angular, double gap, double refine, int* rad, int* ang) {
+  double g = fmin(fmax(gap, 1e-3), 1.0);
+  double film = 1.0 + 0.5 * fmin(1.0, fmax(0.0, log(0.1 / g) / log(5.0)));
+  double scale = refine * film / g;
+  *rad = imax(radial, (int)ceil(1.5 * scale));
+  *ang = imax(angular, 2 * (int)ceil(3.0 * scale));
+}
+
+/* wall_rules.gauss_legendre: n nodes ascending, weights */
+static void sw_gauss_legendre(int n, double* x, double* w) {
+  for (int i = 0; i < (n + 1) / 2; i++) {
+    double z = cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 1.0;
+    for (int it = 0; it < 100; it++) {
+      double p1 = 1.0, p0 = 0.0;
+      for (int j = 1; j <= n; j++) {
+        double p = ((2.0 * j - 1.0) * z * p1 - (j - 1.0) * p0) / j;
+        p0 = p1;
+        p1 = p;
+      }
+      dp = n * (z * p1 - p0) / (z * z - 1.0);
+      double step = p1 / dp;
+      z -= step;
+      if (fabs(step) < 1e-16) break;
+    }
+    x[i] = -z;
+    x[n - 1 - i] = z;
+    w[i] = w[n - 1 - i] = 2.0 / ((1.0 - z * z) * dp * dp);
+  }
+}
+
+/* A rule on the unit disk: Q points (xi, eta) and weights w, owned. */
+typedef struct {
+  int Q;
+  double *xi, *eta, *w;
+} sw_rule;
+
+static int sw_rule_alloc(sw_rule* r, int Q) {
+  r->Q = Q;
+  r->xi = malloc(3 * (size_t)Q * sizeof(double));
+  r->eta = r->xi + Q;
+  r->w = r->xi + 2 * Q;
+  return r->xi != NULL;
+}
+
+/* wall_rules.product_rule */
+static int sw_product_rule(int radial, int angular, sw_rule* r) {
+  double* v = malloc(4 * (size_t)radial * sizeof(double));
+  if (!v || !sw_rule_alloc(r, radial * angular)) {
+    free(v);
+    return 0;
+  }
+  double* wv = v + 2 * radial;
+  sw_gauss_legendre(2 * radial, v, wv);
+  int q = 0;
+  for (int i = radial; i < 2 * radial; i++) {
+    double rho = sqrt(1.0 - v[i] * v[i]);
+    for (int j = 0; j < angular; j++) {
+      double phi = (j + 0.5) * (2.0 * M_PI / angular);
+      r->xi[q] = rho * cos(phi);
+      r->eta[q] = rho * sin(phi);
+      r->w[q] = wv[i] * (2.0 * M_PI / angular);
+      q++;
+    }
+  }
+  free(v);
+  return 1;
+}
+
+/* wall_rules.graded_points */
+static void sw_graded_points(double gap, double refine, int* radial, int* angular) {
+  if (gap >= 0.3) {
+    *radial = (int)ceil(refine * 3.0);
+    *angular = (int)ceil(refine * 16.0);
+    return;
+  }
+  double rd = gap >= 0.2 ? 4.0 : 4.0 + 3.0 * log2(0.2 / fmax(gap, 1e-3));
+  *radial = (int)ceil(refine * rd);
+  *angular = imax((int)ceil(refine * 20.0), 4 * *radial);
+}
+
+/* wall_rules.graded_rule */
+static int sw_graded_rule(int radial, int angular, double gap, double sin_tilt, double phi0, sw_rule* r) {
+  double b = sqrt(2.0 * fmax(gap, 1e-3) / sin_tilt), lam = fmin(b, 1.0), mu = asinh(1.0 / b);
+  double* u = malloc(4 * (size_t)radial * sizeof(double));
+  if (!u || !sw_rule_alloc(r, radial * angular)) {
+    free(u);
+    return 0;
+  }
+  double* wu = u + 2 * radial;
+  sw_gauss_legendre(2 * radial, u, wu);
+  double dt = 2.0 * M_PI / angular;
+  int q = 0;
+  for (int i = radial; i < 2 * radial; i++) {
+    double v = b * sinh(mu * u[i]), wv = wu[i] * b * mu * cosh(mu * u[i]);
+    double rho = sqrt(fmax(0.0, 1.0 - v * v));
+    for (int j = 0; j < angular; j++) {
+      double t = (j + 0.5) * dt - M_PI, c = cos(0.5 * t), sn = sin(0.5 * t);
+      double phi = phi0 + 2.0 * atan2(lam * sn, c);
+      r->xi[q] = rho * cos(phi);
+      r->eta[q] = rho * sin(phi);
+      r->w[q] = wv * dt * lam / (c * c + lam * lam * sn * sn);
+      q++;
+    }
+  }
+  free(u);
+  return 1;
+}
+
+/* wall_rules.own_rule */
+static int sw_own_rule(double gap, int radial, int angular, double refine, int tilted, double sin_tilt,
+                       double phi0, sw_rule* r) {
+  int rad, ang;
+  sw_refined_rule(radial, angular, gap, refine, &rad, &ang);
+  if (tilted) {
+    int gr, ga;
+    sw_graded_points(gap, refine, &gr, &ga);
+    if (gr * ga < rad * ang) return sw_graded_rule(gr, ga, gap, sin_tilt, phi0, r);
+  }
+  return sw_product_rule(rad, ang, r);
+}
+
+/* One degree's data in params (near_wall._unpack). */
+typedef struct {
+  int K, Q, radial, angular;
+  const double *C, *A0, *mom, *rule; /* K x K, 3K x 3K, 3 x K, 3 x Q */
+} sw_degree;
+
+static sw_degree sw_unpack(const double* p, int d) {
+  sw_degree g;
+  const double* row = p + SW_HEAD + SW_ROW * (d - 1);
+  g.K = (d + 1) * (d + 2) / 2;
+  g.C = p + (long)row[0];
+  g.A0 = p + (long)row[1];
+  g.mom = p + (long)row[2];
+  g.rule = p + (long)row[3];
+  g.Q = (int)row[4];
+  g.radial = (int)row[5];
+  g.angular = (int)row[6];
+  return g;
+}
+
+/* A disk's points X (Q x 3) and weighted basis Wp (Q x K) on a rule (wall_rules.disk_points). */
+typedef struct {
+  int Q, K;
+  double *X, *Wp;
+} sw_points;
+
+static int sw_disk_points(const double* centre, const double* E, double a, int degree, const double* rxi,
+                          const double* reta, const double* rw, int Q, const double* C, int K, sw_points* out) {
+  double px[32], py[32], mono[600];
+  if (degree > 30 || K > 600) return 0;
+  out->Q = Q;
+  out->K = K;
+  out->X = malloc((size_t)Q * (3 + K) * sizeof(double));
+  if (!out->X) return 0;
+  out->Wp = out->X + 3 * (size_t)Q;
+  memset(out->Wp, 0, (size_t)Q * K * sizeof(double));
+  for (int q = 0; q < Q; q++) {
+    double xi = rxi[q], eta = reta[q];
+    px[0] = py[0] = 1.0;
+    if (degree >= SW_LEGENDRE_FROM) {
+      px[1] = xi;
+      py[1] = eta;
+      for (int d = 1; d < degree; d++) {
+        px[d + 1] = ((2 * d + 1) * xi * px[d] - d * px[d - 1]) / (d + 1);
+        py[d + 1] = ((2 * d + 1) * eta * py[d] - d * py[d - 1]) / (d + 1);
+      }
+    } else {
+      for (int d = 1; d <= degree; d++) {
+        px[d] = px[d - 1] * xi;
+        py[d] = py[d - 1] * eta;
+      }
+    }
+    int m = 0;
+    for (int d = 0; d <= degree; d++)
+      for (int pp = d; pp >= 0; pp--) mono[m++] = px[pp] * py[d - pp];
+    double wq = a * a * rw[q], *W = out->Wp + (size_t)q * K;
+    for (int mm = 0; mm < K; mm++) {
+      double f = wq * mono[mm];
+      for (int k = 0; k < K; k++) W[k] += f * C[mm * K + k];
+    }
+    for (int c = 0; c < 3; c++) out->X[3 * q + c] = centre[c] + a * (xi * E[3 * c] + eta * E[3 * c + 1]);
+  }
+  return 1;
+}
+
+/* images._image_entries: g00, g01, g11, g02, g12, g20, g21, g22 of the image kernel, times 8 pi mu */
+static inline void sw_image_entries(double R0, double R1, double R2, double h, double* restrict g, size_t stride) {
+  double rr = R0 * R0 + R1 * R1 + R2 * R2, iR = 1.0 / sqrt(rr), iR3 = iR / rr, iR5 = iR3 / rr;
+  double h2 = 2.0 * h, c3 = 3.0 * iR5 * (R2 - h), d0 = h * iR3 - R2 * iR3;
+  g[0] = -(iR + R0 * R0 * iR3) + h2 * (d0 + c3 * R0 * R0);
+  g[stride] = -(R0 * R1 * iR3) + h2 * (c3 * R0 * R1);
+  g[2 * stride] = -(iR + R1 * R1 * iR3) + h2 * (d0 + c3 * R1 * R1);
+  g[3 * stride] = -(R0 * R2 * iR3) - h2 * (c3 * R0 * R2 - R0 * iR3);
+  g[4 * stride] = -(R1 * R2 * iR3) - h2 * (c3 * R1 * R2 - R1 * iR3);
+  g[5 * stride] = -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3);
+  g[6 * stride] = -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3);
+  g[7 * stride] = -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2);
+}
+
+/* out[j] = sum_s g[s] w[j * ld + s] for j < nj: four rows of w a pass over g (solver.kernel_moments' blocking:
+   five loads for four products, not two for one). */
+static inline void sw_dots(const double* g, const double* w, size_t ld, int len, int nj, double* out, size_t ostride) {
+  int j = 0;
+  for (; j + 4 <= nj; j += 4) {
+    const double *w0 = w + j * ld, *w1 = w0 + ld, *w2 = w1 + ld, *w3 = w2 + ld;
+    double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+    for (int s = 0; s < len; s++) {
+      double gs = g[s];
+      a0 += gs * w0[s];
+      a1 += gs * w1[s];
+      a2 += gs * w2[s];
+      a3 += gs * w3[s];
+    }
+    out[j * ostride] = a0;
+    out[(j + 1) * ostride] = a1;
+    out[(j + 2) * ostride] = a2;
+    out[(j + 3) * ostride] = a3;
+  }
+  for (; j < nj; j++) {
+    const double* wj = w + j * ld;
+    double acc = 0.0;
+    for (int s = 0; s < len; s++) acc += g[s] * wj[s];
+    out[j * ostride] = acc;
+  }
+}
+
+/* solver.test_sums: L[m][i][j] = sum_q WT[i][q] V[m][j][q], WT (K x Q), V (M x Kn x Q) */
+SW_HOT static void sw_test_sums(int M, int K, int Kn, int Q, const double* WT, const double* V, double* L) {
+  for (int m = 0; m < M; m++)
+    for (int i = 0; i < K; i++) sw_dots(WT + (size_t)i * Q, V + (size_t)m * Kn * Q, Q, Q, Kn, L + ((size_t)m * K + i) * Kn, 1);
+}
+
+/* images._to_disk_axes: out (3K x 3Kn, row stride ld) += Am^T Hw An / (8 pi mu), Hw rows (c, i), columns (d, j) */
+SW_HOT static void sw_to_disk_axes(int K, int Kn, const double* Hw, const double* Am, const double* An, double inv8pimu,
+                            double* U, double* out, int ld) {
+  int n3 = 3 * Kn;
+  for (int a = 0; a < 3; a++)
+    for (int i = 0; i < K; i++)
+      for (int dj = 0; dj < n3; dj++)
+        U[(a * K + i) * n3 + dj] = Am[a] * Hw[i * n3 + dj] + Am[3 + a] * Hw[(K + i) * n3 + dj] +
+                                   Am[6 + a] * Hw[(2 * K + i) * n3 + dj];
+  for (int a = 0; a < 3; a++)
+    for (int i = 0; i < K; i++) {
+      const double* u = U + (a * K + i) * n3;
+      for (int b = 0; b < 3; b++)
+        for (int j = 0; j < Kn; j++) {
+          double val = An[b] * u[j] + An[3 + b] * u[Kn + j] + An[6 + b] * u[2 * Kn + j];
+          out[(size_t)(a * K + i) * ld + b * Kn + j] += val * inv8pimu;
+        }
+    }
+}
+
+/* A point set in a wall's frame (coordinates along t1, t2 and the height above the wall), component-major
+   (3 x Q), and a disk's axes there (Am, 3 x 3: the wall frame's rows of E). */
+static void sw_to_wall(const double* F, double offset, const double* X, int Q, const double* E, double* Xl,
+                       double* Am) {
+  for (int c = 0; c < 3; c++) {
+    for (int q = 0; q < Q; q++)
+      Xl[c * Q + q] = F[c] * X[3 * q] + F[3 + c] * X[3 * q + 1] + F[6 + c] * X[3 * q + 2];
+    for (int a = 0; a < 3; a++) Am[3 * c + a] = F[c] * E[a] + F[3 + c] * E[3 + a] + F[6 + c] * E[6 + a];
+  }
+  for (int q = 0; q < Q; q++) Xl[2 * Q + q] -= offset;
+}
+
+/* images.image_block: out (3K x 3Kn, row stride ld) += the walls' image part between two point sets, and
+   the free-space Stokeslet too with free (written in the first wall's frame). */
+SW_HOT static int sw_image_block(const sw_points* Pm, const sw_points* Pn, const double* Em, const double* En,
+                          double inv8pimu, const double* frames, const double* offsets, int W, double* out,
+                          int ld, int free_) {
+  int Q = Pm->Q, K = Pm->K, S = Pn->Q, Kn = Pn->K;
+  size_t need = 3 * (size_t)Q + 3 * (size_t)S + (size_t)Kn * S + (size_t)K * Q + 9 * (size_t)S +
+                9 * (size_t)Kn * Q + 9 * (size_t)K * Kn + 9 * (size_t)K * Kn + 9 * (size_t)K * Kn;
+  double* buf = malloc(need * sizeof(double));
+  if (!buf) return 0;
+  double *Xl = buf, *Yl = Xl + 3 * Q, *WnT = Yl + 3 * S, *WmT = WnT + (size_t)Kn * S, *g = WmT + (size_t)K * Q;
+  double *V = g + 9 * S, *L = V + 9 * (size_t)Kn * Q, *Hw = L + 9 * (size_t)K * Kn, *U = Hw + 9 * (size_t)K * Kn;
+  double Am[9], An[9];
+  for (int s = 0; s < S; s++)
+    for (int j = 0; j < Kn; j++) WnT[(size_t)j * S + s] = Pn->Wp[(size_t)s * Kn + j];
+  for (int q = 0; q < Q; q++)
+    for (int i = 0; i < K; i++) WmT[(size_t)i * Q + q] = Pm->Wp[(size_t)q * K + i];
+  for (int k = 0; k < W; k++) {
+    const double* F = frames + 9 * k;
+    sw_to_wall(F, offsets[k], Pm->X, Q, Em, Xl, Am);
+    sw_to_wall(F, offsets[k], Pn->X, S, En, Yl, An);
+    const double *restrict y0 = Yl, *restrict y1 = Yl + S, *restrict y2 = Yl + 2 * S;
+    double* restrict gg = g;
+    for (int q = 0; q < Q; q++) {
+      double x0 = Xl[q], x1 = Xl[Q + q], x2 = Xl[2 * Q + q];
+      for (int s = 0; s < S; s++) { /* vectorised over s, as in sw_own_image_block */
+        double e[8], h = y2[s], R0 = x0 - y0[s], R1 = x1 - y1[s], R2 = x2 + h;
+        sw_image_entries(R0, R1, R2, h, e, 1);
+        double g00 = e[0], g01 = e[1], g10 = e[1], g11 = e[2], g02 = e[3], g12 = e[4], g20 = e[5], g21 = e[6],
+               g22 = e[7];
+        if (free_ && k == 0) { /* the Stokeslet delta_ij / r + r_i r_j / r^3, r = x - y */
+          double r2 = x2 - h, ir = 1.0 / sqrt(R0 * R0 + R1 * R1 + r2 * r2), ir3 = ir * ir * ir;
+          g00 += ir + R0 * R0 * ir3;
+          g11 += ir + R1 * R1 * ir3;
+          g22 += ir + r2 * r2 * ir3;
+          g01 += R0 * R1 * ir3;
+          g10 += R0 * R1 * ir3;
+          g02 += R0 * r2 * ir3;
+          g20 += R0 * r2 * ir3;
+          g12 += R1 * r2 * ir3;
+          g21 += R1 * r2 * ir3;
+        }
+        gg[s] = g00;
+        gg[S + s] = g01;
+        gg[2 * S + s] = g02;
+        gg[3 * S + s] = g10;
+        gg[4 * S + s] = g11;
+        gg[5 * S + s] = g12;
+        gg[6 * S + s] = g20;
+        gg[7 * S + s] = g21;
+        gg[8 * S + s] = g22;
+      }
+      /* solver.kernel_moments: V[m][j][q] = sum_s g[m][s] WnT[j][s] */
+      for (int m = 0; m < 9; m++) sw_dots(g + (size_t)m * S, WnT, S, S, Kn, V + (size_t)m * Kn * Q + q, Q);
+    }
+    sw_test_sums(9, K, Kn, Q, WmT, V, L);
+    for (int c = 0; c < 3; c++)
+      for (int d = 0; d < 3; d++)
+        for (int i = 0; i < K; i++)
+          for (int j = 0; j < Kn; j++) Hw[(c * K + i) * 3 * Kn + d * Kn + j] = L[((3 * c + d) * K + i) * Kn + j];
+    sw_to_disk_axes(K, Kn, Hw, Am, An, inv8pimu, U, out, ld);
+  }
+  free(buf);
+  return 1;
+}
+
+/* images.own_image_block: out (3K x 3K) += a disk's own image block, half the point pairs by reciprocity. */
+SW_HOT static int sw_own_image_block(const sw_points* P, const double* E, double inv8pimu, const double* frames,
+                              const double* offsets, int W, double* out) {
+  static const int which[9] = {0, 1, 3, 1, 2, 4, 5, 6, 7};
+  int Q = P->Q, K = P->K;
+  size_t need = 3 * (size_t)Q + (size_t)K * Q + 8 * (size_t)Q + 8 * (size_t)K * Q + 8 * (size_t)K * K +
+                18 * (size_t)K * K;
+  double* buf = malloc(need * sizeof(double));
+  if (!buf) return 0;
+  double *Xl = buf, *WT = Xl + 3 * Q, *g = WT + (size_t)K * Q, *V = g + 8 * Q, *L = V + 8 * (size_t)K * Q;
+  double *Hw = L + 8 * (size_t)K * K, *U = Hw + 9 * (size_t)K * K;
+  double Am[9];
+  for (int q = 0; q < Q; q++)
+    for (int i = 0; i < K; i++) WT[(size_t)i * Q + q] = P->Wp[(size_t)q * K + i];
+  for (int k = 0; k < W; k++) {
+    sw_to_wall(frames + 9 * k, offsets[k], P->X, Q, E, Xl, Am);
+    const double *restrict y0 = Xl, *restrict y1 = Xl + Q, *restrict y2 = Xl + 2 * Q;
+    double* restrict gg = g;
+    for (int q = 0; q < Q; q++) {
+      double x0 = y0[q], x1 = y1[q], x2 = y2[q];
+      for (int s = 0; s <= q; s++) { /* vectorised over s (restrict: the kernel's rows do not alias the points) */
+        double h = y2[s];
+        sw_image_entries(x0 - y0[s], x1 - y1[s], x2 + h, h, gg + s, Q);
+      }
+      for (int m = 0; m < 8; m++) {
+        double* gm = g + (size_t)m * Q;
+        gm[q] *= 0.5;
+        sw_dots(gm, WT, Q, q + 1, K, V + (size_t)m * K * Q + q, Q);
+      }
+    }
+    sw_test_sums(8, K, K, Q, WT, V, L);
+    for (int c = 0; c < 3; c++)
+      for (int d = 0; d < 3; d++) {
+        int m = which[3 * c + d], mt = which[3 * d + c];
+        for (int i = 0; i < K; i++)
+          for (int j = 0; j < K; j++)
+            Hw[(c * K + i) * 3 * K + d * K + j] = L[(m * K + i) * K + j] + L[(mt * K + j) * K + i];
+      }
+    sw_to_disk_axes(K, K, Hw, Am, Am, inv8pimu, U, out, 3 * K);
+  }
+  free(buf);
+  return 1;
+}
+
+/* L (n x n, row stride ld, lower part read) becomes its lower Cholesky factor; 0 if not positive definite. */
+SW_HOT static int sw_cholesky(double* L, int n, int ld) {
+  for (int j = 0; j < n; j++) {
+    double* rj = L + (size_t)j * ld;
+    double d = rj[j];
+    for (int k = 0; k < j; k++) d -= rj[k] * rj[k];
+    if (!(d > 0.0)) return 0;
+    d = sqrt(d);
+    rj[j] = d;
+    double inv = 1.0 / d;
+    for (int i = j + 1; i < n; i++) {
+      double* ri = L + (size_t)i * ld;
+      double acc = ri[j];
+      for (int k = 0; k < j; k++) acc -= ri[k] * rj[k];
+      ri[j] = acc * inv;
+    }
+  }
+  return 1;
+}
+
+/* near_wall._rigid_loads: out (3K x 6) */
+static void sw_rigid_loads(const double* E, double a, const double* mom, int K, double* out) {
+  for (int alpha = 0; alpha < 3; alpha++) {
+    double c0[3], c1[3];
+    for (int i = 0; i < 3; i++) {
+      int j = (i + 1) % 3, k = (i + 2) % 3;
+      c0[i] = E[3 * j] * E[3 * k + alpha] - E[3 * k] * E[3 * j + alpha];
+      c1[i] = E[3 * j + 1] * E[3 * k + alpha] - E[3 * k + 1] * E[3 * j + alpha];
+    }
+    for (int m = 0; m < K; m++) {
+      double* row = out + 6 * (alpha * K + m);
+      for (int i = 0; i < 3; i++) {
+        row[i] = a * a * mom[m] * E[3 * i + alpha];
+        row[3 + i] = a * a * a * (mom[K + m] * c0[i] + mom[2 * K + m] * c1[i]);
+      }
+    }
+  }
+}
+
+/* near_wall._eliminate: M (3K x 3K) reduced to its low densities (i < Kl, nl = 3 Kl), S (nl x nl) the
+   Schur complement, from one Cholesky factor ordered high densities first; 0 if not positive definite. */
+static int sw_eliminate(const double* M, int nl, int K, int Kl, double* S) {
+  int n = 3 * K, nh = n - nl;
+  int* order = malloc((size_t)n * sizeof(int));
+  double* L = malloc((size_t)n * n * sizeof(double));
+  int ok = order && L;
+  if (ok) {
+    for (int al = 0; al < 3; al++)
+      for (int i = 0; i < K; i++) order[i < Kl ? al * Kl + i : nl + al * (K - Kl) + i - Kl] = al * K + i;
+    for (int r = 0; r < n; r++) {
+      int rr = order[(r + nl) % n];
+      for (int c = 0; c <= r; c++) L[(size_t)r * n + c] = M[(size_t)rr * n + order[(c + nl) % n]];
+    }
+    ok = sw_cholesky(L, n, n);
+  }
+  if (ok)
+    for (int a = 0; a < nl; a++) {
+      const double* ra = L + (size_t)(nh + a) * n + nh;
+      for (int b = 0; b <= a; b++) {
+        const double* rb = L + (size_t)(nh + b) * n + nh;
+        double acc = 0.0;
+        for (int k = 0; k <= b; k++) acc += ra[k] * rb[k];
+        S[a * nl + b] = S[b * nl + a] = acc;
+      }
+    }
+  free(order);
+  free(L);
+  return ok;
+}
+
+/* linalg.cholesky_solve_gram: R (m x m) = B^T A^-1 B, A (n x n, lower part read) symmetric positive
+   definite, B (n x m); the unloaded rows (zero in B) ordered first, where Y = L^-1 B vanishes. */
+SW_HOT static int sw_solve_gram(const double* A, const double* B, int n, int m, double* R) {
+  int* order = malloc((size_t)(n + m) * sizeof(int));
+  double* L = malloc((size_t)n * n * sizeof(double));
+  double* Y = calloc((size_t)m * n, sizeof(double));
+  int ok = order && L && Y;
+  if (!ok) goto done;
+  int h = 0;
+  for (int i = 0; i < n; i++) {
+    int loaded = 0;
+    for (int c = 0; c < m && !loaded; c++) loaded = B[(size_t)i * m + c] != 0.0;
+    if (!loaded) h++;
+  }
+  int lo = 0, hi = h;
+  for (int i = 0; i < n; i++) {
+    int loaded = 0;
+    for (int c = 0; c < m && !loaded; c++) loaded = B[(size_t)i * m + c] != 0.0;
+    order[loaded ? hi++ : lo++] = i;
+  }
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j <= i; j++) {
+      int a = order[i], b = order[j];
+      L[(size_t)i * n + j] = a >= b ? A[(size_t)a * n + b] : A[(size_t)b * n + a];
+    }
+  ok = sw_cholesky(L, n, n);
+  if (!ok) goto done;
+  int* first = order + n; /* each column's first loaded row: Y is zero above it */
+  for (int c = 0; c < m; c++) {
+    first[c] = n;
+    for (int i = h; i < n; i++)
+      if (B[(size_t)order[i] * m + c] != 0.0) {
+        first[c] = i;
+        break;
+      }
+    double* y = Y + (size_t)c * n;
+    for (int i = first[c]; i < n; i++) {
+      const double* row = L + (size_t)i * n;
+      double acc = B[(size_t)order[i] * m + c];
+      for (int k = first[c]; k < i; k++) acc -= row[k] * y[k];
+      y[i] = acc / row[i];
+    }
+  }
+  for (int a = 0; a < m; a++)
+    for (int b = a; b < m; b++) {
+      int from = first[a] > first[b] ? first[a] : first[b];
+      const double *ya = Y + (size_t)a * n, *yb = Y + (size_t)b * n;
+      double acc = 0.0;
+      for (int k = from; k < n; k++) acc += ya[k] * yb[k];
+      R[a * m + b] = R[b * m + a] = acc;
+    }
+done:
+  free(order);
+  free(L);
+  free(Y);
+  return ok;
+}
+
+/* One disk's part of the assembly. */
+typedef struct {
+  int degree, K, N, start; /* degree, basis size, size in the system (its lower densities, eliminated), row */
+  double gap, sin_tilt, phi0;
+  int tilted, lone;
+  sw_points full, far;
+} sw_disk;
+
+/* near_wall.wall_galerkin with reduce, into A (total x total, lower and upper) and B (total x 6n). */
+static int sw_assemble(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                       const double* p, sw_disk* disks, double** A_out, double** B_out, int* total_out) {
+  int W = (int)p[0], top = (int)p[2], graded = p[3] != 0.0;
+  double refine = p[1];
+  int o = SW_HEAD + SW_ROW * top;
+  const double *walls = p + o, *wframes = p + o + 4 * W, *offsets = p + o + 13 * W;
+  int far = sw_disk_degree(top, INFINITY, 0), Kf = (far + 1) * (far + 2) / 2;
+  for (int k = 0; k < n; k++) {
+    sw_disk* D = disks + k;
+    double gap = INFINITY;
+    for (int w = 0; w < W; w++) gap = fmin(gap, qm_rim_gap(radii[k], xmat + 9 * k, xpos + 3 * k, walls + 4 * w));
+    if (!(gap > 0.0)) return SW_TOUCH;
+    int tilted;
+    sw_nearest_wall(xpos + 3 * k, xmat + 9 * k, radii[k], walls, W, &tilted, &D->sin_tilt, &D->phi0);
+    D->gap = gap / radii[k];
+    D->tilted = tilted && graded;
+    D->degree = sw_disk_degree(top, D->gap, D->tilted);
+    D->K = (D->degree + 1) * (D->degree + 2) / 2;
+    D->lone = 1;
+  }
+  for (int k = 0; k < n; k++)
+    for (int m = k + 1; m < n; m++) {
+      const double *ck = xpos + 3 * k, *cm = xpos + 3 * m;
+      double dist = sqrt((ck[0] - cm[0]) * (ck[0] - cm[0]) + (ck[1] - cm[1]) * (ck[1] - cm[1]) +
+                         (ck[2] - cm[2]) * (ck[2] - cm[2]));
+      if (dist < SW_CLOSE * (radii[k] + radii[m])) disks[k].lone = disks[m].lone = 0;
+    }
+  int total = 0;
+  for (int k = 0; k < n; k++) {
+    sw_disk* D = disks + k;
+    D->N = D->lone && D->degree > far ? Kf : D->K;
+    D->start = total;
+    total += 3 * D->N;
+  }
+  *total_out = total;
+  double* A = calloc((size_t)total * total, sizeof(double));
+  double* B = calloc((size_t)total * 6 * n, sizeof(double));
+  *A_out = A;
+  *B_out = B;
+  if (!A || !B) return SW_NOMEM;
+  for (int k = 0; k < n; k++) { /* each disk's points on its degree's default rule, and on the far degree's */
+    sw_disk* D = disks + k;
+    sw_degree g = sw_unpack(p, D->degree);
+    if (!sw_disk_points(xpos + 3 * k, xmat + 9 * k, radii[k], D->degree, g.rule, g.rule + g.Q, g.rule + 2 * g.Q,
+                        g.Q, g.C, g.K, &D->full))
+      return SW_NOMEM;
+    if (D->degree > far) {
+      sw_degree f = sw_unpack(p, far);
+      if (!sw_disk_points(xpos + 3 * k, xmat + 9 * k, radii[k], far, f.rule, f.rule + f.Q, f.rule + 2 * f.Q, f.Q,
+                          f.C, f.K, &D->far))
+        return SW_NOMEM;
+    }
+  }
+  double inv8pimu = 1.0 / (8.0 * M_PI * mu);
+  for (int k = 0; k < n; k++) { /* the own blocks */
+    sw_disk* D = disks + k;
+    const double* E = xmat + 9 * k;
+    double a = radii[k];
+    sw_degree g = sw_unpack(p, D->degree);
+    int K = g.K, n3 = 3 * K, rad, ang;
+    sw_refined_rule(g.radial, g.angular, D->gap, refine, &rad, &ang);
+    sw_points own = D->full, refined = {0, 0, NULL, NULL};
+    if (rad != g.radial || ang != g.angular) {
+      sw_rule r = {0, NULL, NULL, NULL};
+      int ok = sw_own_rule(D->gap, g.radial, g.angular, refine, D->tilted, D->sin_tilt, D->phi0, &r) &&
+               sw_disk_points(xpos + 3 * k, E, a, D->degree, r.xi, r.eta, r.w, r.Q, g.C, K, &refined);
+      free(r.xi);
+      if (!ok) return SW_NOMEM;
+      own = refined;
+    }
+    double* blk = calloc((size_t)n3 * n3 * 2 + 18 * (size_t)K, sizeof(double));
+    if (!blk) {
+      free(refined.X);
+      return SW_NOMEM;
+    }
+    double *M = blk + (size_t)n3 * n3, *loads = M + (size_t)n3 * n3;
+    int ok = sw_own_image_block(&own, E, inv8pimu, wframes, offsets, W, blk);
+    free(refined.X);
+    if (!ok) {
+      free(blk);
+      return SW_NOMEM;
+    }
+    double scale = a * a * a / mu;
+    for (int i = 0; i < n3; i++)
+      for (int j = 0; j < n3; j++)
+        M[i * n3 + j] = scale * 0.5 * (g.A0[i * n3 + j] + g.A0[j * n3 + i]) + 0.5 * (blk[i * n3 + j] + blk[j * n3 + i]);
+    sw_rigid_loads(E, a, g.mom, K, loads);
+    int N = D->N, lo = D->start;
+    const double* Ms = M;
+    if (N < K) { /* the higher densities eliminated: the lower ones' rows (alpha, i < N) */
+      if (!sw_eliminate(M, 3 * N, K, N, blk)) {
+        free(blk);
+        return SW_INDEFINITE;
+      }
+      Ms = blk;
+    }
+    for (int al = 0; al < 3; al++)
+      for (int i = 0; i < N; i++) {
+        for (int be = 0; be < 3; be++)
+          for (int j = 0; j < N; j++)
+            A[(size_t)(lo + al * N + i) * total + lo + be * N + j] = Ms[(al * N + i) * 3 * N + be * N + j];
+        for (int j = 0; j < 6; j++) B[(size_t)(lo + al * N + i) * 6 * n + 6 * k + j] = loads[(al * K + i) * 6 + j];
+      }
+    free(blk);
+  }
+  for (int k = 0; k < n; k++) /* the blocks between disks */
+    for (int m = k + 1; m < n; m++) {
+      sw_disk *Dk = disks + k, *Dm = disks + m;
+      const double *ck = xpos + 3 * k, *cm = xpos + 3 * m;
+      double dist = sqrt((ck[0] - cm[0]) * (ck[0] - cm[0]) + (ck[1] - cm[1]) * (ck[1] - cm[1]) +
+                         (ck[2] - cm[2]) * (ck[2] - cm[2]));
+      int close = dist < SW_CLOSE * (radii[k] + radii[m]);
+      const sw_points *Pk = close || Dk->degree <= far ? &Dk->full : &Dk->far;
+      const sw_points *Pm = close || Dm->degree <= far ? &Dm->full : &Dm->far;
+      int Kk = Pk->K, Km = Pm->K, swap = Pk->Q > Pm->Q;
+      double* blk = calloc(9 * (size_t)Kk * Km, sizeof(double));
+      if (!blk) return SW_NOMEM;
+      int ok = swap ? sw_image_block(Pm, Pk, xmat + 9 * m, xmat + 9 * k, inv8pimu, wframes, offsets, W, blk, 3 * Kk, 1)
+                    : sw_image_block(Pk, Pm, xmat + 9 * k, xmat + 9 * m, inv8pimu, wframes, offsets, W, blk, 3 * Km, 1);
+      if (!ok) {
+        free(blk);
+        return SW_NOMEM;
+      }
+      for (int al = 0; al < 3; al++)
+        for (int i = 0; i < Kk; i++) {
+          int r = Dk->start + al * Dk->N + i;
+          for (int be = 0; be < 3; be++) {
+            int c = Dm->start + be * Dm->N;
+            for (int j = 0; j < Km; j++) {
+              double v = swap ? blk[(be * Km + j) * 3 * Kk + al * Kk + i] : blk[(al * Kk + i) * 3 * Km + be * Km + j];
+              A[(size_t)r * total + c + j] = v;
+              A[(size_t)(c + j) * total + r] = v;
+            }
+          }
+        }
+      free(blk);
+    }
+  return SW_OK;
+}
+
+/* R (6n x 6n, row major) of n disks (at most QM_MAX_COUPLED) above the walls in params
+   (WallSolver.native_params); returns 0 (near_wall._OK), 1 (a disk touches or crosses a wall), 2 (the
+   Galerkin matrix is not positive definite), 3 (out of memory) or -1 (too many disks), R untouched unless 0. */
+int qm_stokes_walls_resistance(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                               const double* params, int nparams, double* R) {
+  sw_disk disks[QM_MAX_COUPLED];
+  double *A = NULL, *B = NULL;
+  int total = 0;
+  (void)nparams;
+  if (n < 1 || n > QM_MAX_COUPLED) return -1;
+  memset(disks, 0, sizeof(disks));
+  int status = sw_assemble(n, radii, mu, xmat, xpos, params, disks, &A, &B, &total);
+  if (status == SW_OK && !sw_solve_gram(A, B, total, 6 * n, R)) status = SW_INDEFINITE;
+  for (int k = 0; k < n; k++) {
+    free(disks[k].full.X);
+    free(disks[k].far.X);
+  }
+  free(A);
+  free(B);
+  return status;
+}
+
+/* The coupled entry point (drag.c's qm_coupled_fn): R twist and R's diagonal 6x6 blocks (near_wall.wall_cfunc's
+   outputs before it), NaN where qm_stokes_walls_resistance fails (MuJoCo then flags the bad state). */
+void qm_stokes_walls_coupled(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                             const double* twist, const double* params, int nparams, double* wrench, double* diag) {
+  int m = 6 * n;
+  double* R = n >= 1 && n <= QM_MAX_COUPLED ? malloc((size_t)m * m * sizeof(double)) : NULL;
+  if (!R || qm_stokes_walls_resistance(n, radii, mu, xmat, xpos, params, nparams, R) != SW_OK) {
+    for (int i = 0; i < m; i++) wrench[i] = NAN;
+    for (int i = 0; i < 36 * n; i++) diag[i] = NAN;
+    free(R);
+    return;
+  }
+  for (int i = 0; i < m; i++) {
+    double acc = 0.0;
+    for (int j = 0; j < m; j++) acc += R[i * m + j] * twist[j];
+    wrench[i] = acc;
+  }
+  for (int k = 0; k < n; k++)
+    for (int i = 0; i < 6; i++)
+      for (int j = 0; j < 6; j++) diag[36 * k + 6 * i + j] = R[(6 * k + i) * m + 6 * k + j];
+  free(R);
+}
