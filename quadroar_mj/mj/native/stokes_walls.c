@@ -130,15 +130,23 @@ static int sw_rule_alloc(sw_rule* r, int Q) {
   return r->xi != NULL;
 }
 
-/* wall_rules.product_rule */
-static int sw_product_rule(int radial, int angular, sw_rule* r) {
+/* A product rule's start: r allocated for radial x angular points, and the 2 radial-point Gauss-Legendre
+   rule (nodes, then weights, owned by the caller); NULL, nothing allocated, without memory. */
+static double* sw_product_start(int radial, int angular, sw_rule* r) {
   double* v = malloc(4 * (size_t)radial * sizeof(double));
   if (!v || !sw_rule_alloc(r, radial * angular)) {
     free(v);
-    return 0;
+    return NULL;
   }
+  sw_gauss_legendre(2 * radial, v, v + 2 * radial);
+  return v;
+}
+
+/* wall_rules.product_rule */
+static int sw_product_rule(int radial, int angular, sw_rule* r) {
+  double* v = sw_product_start(radial, angular, r);
+  if (!v) return 0;
   double* wv = v + 2 * radial;
-  sw_gauss_legendre(2 * radial, v, wv);
   int q = 0;
   for (int i = radial; i < 2 * radial; i++) {
     double rho = sqrt(1.0 - v[i] * v[i]);
@@ -169,13 +177,9 @@ static void sw_graded_points(double gap, double refine, int* radial, int* angula
 /* wall_rules.graded_rule */
 static int sw_graded_rule(int radial, int angular, double gap, double sin_tilt, double phi0, sw_rule* r) {
   double b = sqrt(2.0 * fmax(gap, 1e-3) / sin_tilt), lam = fmin(b, 1.0), mu = asinh(1.0 / b);
-  double* u = malloc(4 * (size_t)radial * sizeof(double));
-  if (!u || !sw_rule_alloc(r, radial * angular)) {
-    free(u);
-    return 0;
-  }
+  double* u = sw_product_start(radial, angular, r);
+  if (!u) return 0;
   double* wu = u + 2 * radial;
-  sw_gauss_legendre(2 * radial, u, wu);
   double dt = 2.0 * M_PI / angular;
   int q = 0;
   for (int i = radial; i < 2 * radial; i++) {
