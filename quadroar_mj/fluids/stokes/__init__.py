@@ -146,9 +146,8 @@ class Stokes(FluidModel):
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
-        return (
-            True  # the compiled resistance, free (solver.coupled_wrench_cfunc), and near walls in C (NEAR_WALL_ENTRY)
-        )
+        # free: the compiled resistance (solver.coupled_wrench_cfunc); near walls: C (NEAR_WALL_ENTRY)
+        return True
 
     def clearance(self, centres, frames, radii):
         return None if self.walls is None else self.boundaries.clearance(centres, frames, radii)
