@@ -331,6 +331,28 @@ def test_the_backends_compiled_evaluation_is_the_fluid_models(name):
     )
 
 
+def test_the_compiled_evaluation_takes_r_in_one_call_where_the_model_has_an_entry():
+    """Stokes near walls gives MuJoCo's evaluations R from its C resistance entry, one call instead of 24
+    calls of the coupled entry (the energetics of a wall_slide run: 0.49 s -> 0.21 s): the same R as those
+    24 calls to round-off, and NaN where a disk crosses the wall, as the coupled entry's wrenches are."""
+    fluid = fluids.make("stokes", mu=1.3, walls=np.array([[0.0, 0.0, 1.0, -7.0]]))
+    compiled = mjdrag.compiled(fluid, "plugin")
+    assert fluid.native_resistance_entry() == "qm_stokes_walls_resistance" and compiled._resistance is not None
+    assert fluids.make("stokes", mu=1.3).native_resistance_entry() is None
+    rng = np.random.default_rng(9)
+    centres = np.array([[5.5, 5, -5], [5.5, -5, -4], [-5.5, 5, -5.5], [-5.5, -5, -3.0]])
+    frames = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(4)])
+    frames *= np.sign(np.linalg.det(frames))[:, None, None]
+    radii = np.ones(4)
+    direct = compiled.resistance(centres, frames, radii)
+    compiled._resistance = None  # the general path: R from R times unit twists
+    columns = compiled.resistance(centres, frames, radii)
+    assert np.abs(direct - columns).max() < 1e-12 * np.abs(direct).max()
+    compiled._resistance = mjdrag.compiled(fluid, "plugin")._resistance
+    centres[0, 2] = -7.2  # the first disk's centre below the wall
+    assert np.isnan(compiled.resistance(centres, frames, radii)).all()
+
+
 HOST = r"""
 #include <stdio.h>
 #include <mujoco/mujoco.h>

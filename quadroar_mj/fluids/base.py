@@ -122,3 +122,11 @@ class FluidModel(abc.ABC):
         or the name of a function of the native library (mj.native.address), or None (then only the
         Python callback applies it)."""
         return None
+
+    def native_resistance_entry(self) -> str | None:
+        """For a model with a native coupled entry point: the name of a function of the native library that
+        gives R itself from the same params, ``int f(n, radii, mu, xmat, xpos, params, nparams, R)`` (R
+        (6n, 6n) row major; 0 where it did, anything else where it did not), or None. The MuJoCo backend's
+        own evaluations of R (the energetics, the matched inertia) then take one call, not 6n calls of
+        the coupled entry point (mj.drag.CompiledFluid)."""
+        return None

@@ -331,6 +331,7 @@ class PluginDrag(NativeDrag):
 
 _V = ctypes.c_void_p
 _COUPLED = ctypes.CFUNCTYPE(None, ctypes.c_int, _V, ctypes.c_double, _V, _V, _V, _V, ctypes.c_int, _V, _V)
+_RESISTANCE = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_int, _V, ctypes.c_double, _V, _V, _V, ctypes.c_int, _V)
 
 
 class CompiledFluid(FluidModel):
@@ -338,8 +339,10 @@ class CompiledFluid(FluidModel):
     plugin and the native callback apply), for the MuJoCo backend's own evaluations: the matched inertia,
     the Stokes number and the disks' loads. A MuJoCo run then compiles the fluid's kernels once, for the
     entry point, not a second time for its Python resistance (25 s of a first run near walls). R is
-    assembled from R times unit twists (6N calls) and symmetrised; the wrenches are one call a sample
-    (forces.wrenches loops over the samples).
+    assembled by the model's native resistance entry where it has one (FluidModel.native_resistance_entry:
+    one call; NaN where it fails, as the coupled entry's wrenches are), else from R times unit twists
+    (6N calls) and symmetrised; the wrenches are one call a sample (forces.wrenches loops over the
+    samples).
     Everything else is the inner model's."""
 
     coupled = True
@@ -349,6 +352,8 @@ class CompiledFluid(FluidModel):
         address = native.address(entry)
         self.inner, self.name, self.mu, self.pose_dependent = inner, inner.name, inner.mu, inner.pose_dependent
         self._fn = _COUPLED(address)
+        name = inner.native_resistance_entry()
+        self._resistance = None if name is None else _RESISTANCE(native.address(name))
         self._params = np.ascontiguousarray(params, dtype=float)
         self._local = threading.local()  # per thread and disk count: the call's arrays and their addresses
 
@@ -377,6 +382,14 @@ class CompiledFluid(FluidModel):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
         n = radii.size
         R = np.empty((6 * n, 6 * n))
+        if self._resistance is not None:
+            frames = np.ascontiguousarray(frames, dtype=float)
+            centres = np.ascontiguousarray(centres, dtype=float)
+            p = self._params
+            args = (radii.ctypes.data, self.mu, frames.ctypes.data, centres.ctypes.data, p.ctypes.data, p.size)
+            if self._resistance(n, *args, R.ctypes.data) != 0:
+                R[:] = np.nan
+            return R
         unit = np.zeros(6 * n)
         for j in range(6 * n):
             unit[:] = 0.0

@@ -50,6 +50,9 @@ from . import discretization, near_wall, solver, wall_rules
 #: in C, tests/test_stokes_walls_native.py), by name, as fluids.disk_walls.NATIVE_ENTRY.
 NEAR_WALL_ENTRY = "qm_stokes_walls_coupled"
 
+#: Its R itself (FluidModel.native_resistance_entry), for the MuJoCo backend's own evaluations.
+NEAR_WALL_RESISTANCE = "qm_stokes_walls_resistance"
+
 
 class Stokes(FluidModel):
     """Disks in Stokes flow, solved to a chosen accuracy (solver.py): the single layer of the thin rigid
@@ -158,6 +161,9 @@ class Stokes(FluidModel):
         # in free space the disks' inertia is never re-matched (pose_dependent is False): R twist alone
         entry = solver.coupled_wrench_rods_cfunc if self.couples_frame else solver.coupled_wrench_cfunc
         return entry().address, self.solver.native_params()
+
+    def native_resistance_entry(self):
+        return NEAR_WALL_RESISTANCE if self.walls is not None else None
 
     def swimmer_twists(self, swimmer, shapes, rates):
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic
