@@ -276,18 +276,48 @@ static int sw_disk_points(const double* centre, const double* E, double a, int d
   return 1;
 }
 
-/* images._image_entries: g00, g01, g11, g02, g12, g20, g21, g22 of the image kernel, times 8 pi mu */
-static inline void sw_image_entries(double R0, double R1, double R2, double h, double* restrict g, size_t stride) {
-  double rr = R0 * R0 + R1 * R1 + R2 * R2, iR = 1.0 / sqrt(rr), iR3 = iR / rr, iR5 = iR3 / rr;
-  double h2 = 2.0 * h, c3 = 3.0 * iR5 * (R2 - h), d0 = h * iR3 - R2 * iR3;
-  g[0] = -(iR + R0 * R0 * iR3) + h2 * (d0 + c3 * R0 * R0);
-  g[stride] = -(R0 * R1 * iR3) + h2 * (c3 * R0 * R1);
-  g[2 * stride] = -(iR + R1 * R1 * iR3) + h2 * (d0 + c3 * R1 * R1);
-  g[3 * stride] = -(R0 * R2 * iR3) - h2 * (c3 * R0 * R2 - R0 * iR3);
-  g[4 * stride] = -(R1 * R2 * iR3) - h2 * (c3 * R1 * R2 - R1 * iR3);
-  g[5 * stride] = -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3);
-  g[6 * stride] = -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3);
-  g[7 * stride] = -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2);
+/* images._image_entries, from the point x to the points y (both in one wall's coordinates, y component-major,
+   len of them): the image kernel's eight distinct entries g00, g01, g11, g02, g12, g20, g21, g22 (times
+   8 pi mu) into the rows g0..g7. A loop of its own whose arguments are restrict each, so that it vectorises
+   (with the rows as offsets of one pointer GCC 12 does not). */
+SW_HOT static void sw_image_row(int len, double x0, double x1, double x2, const double* restrict y0,
+                                const double* restrict y1, const double* restrict y2, double* restrict g0,
+                                double* restrict g1, double* restrict g2, double* restrict g3, double* restrict g4,
+                                double* restrict g5, double* restrict g6, double* restrict g7) {
+  for (int s = 0; s < len; s++) {
+    double h = y2[s], R0 = x0 - y0[s], R1 = x1 - y1[s], R2 = x2 + h;
+    double rr = R0 * R0 + R1 * R1 + R2 * R2, iR = 1.0 / sqrt(rr), iR3 = iR / rr, iR5 = iR3 / rr;
+    double h2 = 2.0 * h, c3 = 3.0 * iR5 * (R2 - h), d0 = h * iR3 - R2 * iR3;
+    g0[s] = -(iR + R0 * R0 * iR3) + h2 * (d0 + c3 * R0 * R0);
+    g1[s] = -(R0 * R1 * iR3) + h2 * (c3 * R0 * R1);
+    g2[s] = -(iR + R1 * R1 * iR3) + h2 * (d0 + c3 * R1 * R1);
+    g3[s] = -(R0 * R2 * iR3) - h2 * (c3 * R0 * R2 - R0 * iR3);
+    g4[s] = -(R1 * R2 * iR3) - h2 * (c3 * R1 * R2 - R1 * iR3);
+    g5[s] = -(R2 * R0 * iR3) + h2 * (c3 * R2 * R0 + R0 * iR3);
+    g6[s] = -(R2 * R1 * iR3) + h2 * (c3 * R2 * R1 + R1 * iR3);
+    g7[s] = -(iR + R2 * R2 * iR3) - h2 * (d0 + c3 * R2 * R2);
+  }
+}
+
+/* The free-space Stokeslet delta_ij / r + r_i r_j / r^3 (r = x - y, x and y in one wall's coordinates, y's
+   height h = y2: r_3 = x2 - h) added to the rows of G but G_10 (= G_01), vectorised as sw_image_row. */
+SW_HOT static void sw_stokeslet_row(int len, double x0, double x1, double x2, const double* restrict y0,
+                                    const double* restrict y1, const double* restrict y2, double* restrict g00,
+                                    double* restrict g01, double* restrict g02, double* restrict g11,
+                                    double* restrict g12, double* restrict g20, double* restrict g21,
+                                    double* restrict g22) {
+  for (int s = 0; s < len; s++) {
+    double R0 = x0 - y0[s], R1 = x1 - y1[s], r2 = x2 - y2[s];
+    double ir = 1.0 / sqrt(R0 * R0 + R1 * R1 + r2 * r2), ir3 = ir * ir * ir;
+    g00[s] += ir + R0 * R0 * ir3;
+    g11[s] += ir + R1 * R1 * ir3;
+    g22[s] += ir + r2 * r2 * ir3;
+    g01[s] += R0 * R1 * ir3;
+    g02[s] += R0 * r2 * ir3;
+    g20[s] += R0 * r2 * ir3;
+    g12[s] += R1 * r2 * ir3;
+    g21[s] += R1 * r2 * ir3;
+  }
 }
 
 /* out[j] = sum_s g[s] w[j * ld + s] for j < nj: four rows of w a pass over g (solver.kernel_moments' blocking:
@@ -376,40 +406,18 @@ SW_HOT static int sw_image_block(const sw_points* Pm, const sw_points* Pn, const
     const double* F = frames + 9 * k;
     sw_to_wall(F, offsets[k], Pm->X, Q, Em, Xl, Am);
     sw_to_wall(F, offsets[k], Pn->X, S, En, Yl, An);
-    const double *restrict y0 = Yl, *restrict y1 = Yl + S, *restrict y2 = Yl + 2 * S;
-    double* restrict gg = g;
+    double *g00 = g, *g01 = g + S, *g02 = g + 2 * S, *g11 = g + 4 * S, *g12 = g + 5 * S, *g20 = g + 6 * S;
+    double *g21 = g + 7 * S, *g22 = g + 8 * S;
     for (int q = 0; q < Q; q++) {
       double x0 = Xl[q], x1 = Xl[Q + q], x2 = Xl[2 * Q + q];
-      for (int s = 0; s < S; s++) { /* vectorised over s, as in sw_own_image_block */
-        double e[8], h = y2[s], R0 = x0 - y0[s], R1 = x1 - y1[s], R2 = x2 + h;
-        sw_image_entries(R0, R1, R2, h, e, 1);
-        double g00 = e[0], g01 = e[1], g10 = e[1], g11 = e[2], g02 = e[3], g12 = e[4], g20 = e[5], g21 = e[6],
-               g22 = e[7];
-        if (free_ && k == 0) { /* the Stokeslet delta_ij / r + r_i r_j / r^3, r = x - y */
-          double r2 = x2 - h, ir = 1.0 / sqrt(R0 * R0 + R1 * R1 + r2 * r2), ir3 = ir * ir * ir;
-          g00 += ir + R0 * R0 * ir3;
-          g11 += ir + R1 * R1 * ir3;
-          g22 += ir + r2 * r2 * ir3;
-          g01 += R0 * R1 * ir3;
-          g10 += R0 * R1 * ir3;
-          g02 += R0 * r2 * ir3;
-          g20 += R0 * r2 * ir3;
-          g12 += R1 * r2 * ir3;
-          g21 += R1 * r2 * ir3;
-        }
-        gg[s] = g00;
-        gg[S + s] = g01;
-        gg[2 * S + s] = g02;
-        gg[3 * S + s] = g10;
-        gg[4 * S + s] = g11;
-        gg[5 * S + s] = g12;
-        gg[6 * S + s] = g20;
-        gg[7 * S + s] = g21;
-        gg[8 * S + s] = g22;
-      }
-      /* solver.kernel_moments: V[m][j][q] = sum_s g[m][s] WnT[j][s] */
-      for (int m = 0; m < 9; m++) sw_dots(g + (size_t)m * S, WnT, S, S, Kn, V + (size_t)m * Kn * Q + q, Q);
+      sw_image_row(S, x0, x1, x2, Yl, Yl + S, Yl + 2 * S, g00, g01, g11, g02, g12, g20, g21, g22);
+      if (free_ && k == 0) sw_stokeslet_row(S, x0, x1, x2, Yl, Yl + S, Yl + 2 * S, g00, g01, g02, g11, g12, g20, g21, g22);
+      /* solver.kernel_moments: V[m][j][q] = sum_s g[m][s] WnT[j][s]; G_10 = G_01 in the wall's frame (both the
+         images' and the Stokeslet's), so row 3 is row 1's */
+      for (int m = 0; m < 9; m++)
+        if (m != 3) sw_dots(g + (size_t)m * S, WnT, S, S, Kn, V + (size_t)m * Kn * Q + q, Q);
     }
+    memcpy(V + 3 * (size_t)Kn * Q, V + (size_t)Kn * Q, (size_t)Kn * Q * sizeof(double));
     sw_test_sums(9, K, Kn, Q, WmT, V, L);
     for (int c = 0; c < 3; c++)
       for (int d = 0; d < 3; d++)
@@ -441,10 +449,8 @@ SW_HOT static int sw_own_image_block(const sw_points* P, const double* E, double
     double* restrict gg = g;
     for (int q = 0; q < Q; q++) {
       double x0 = y0[q], x1 = y1[q], x2 = y2[q];
-      for (int s = 0; s <= q; s++) { /* vectorised over s (restrict: the kernel's rows do not alias the points) */
-        double h = y2[s];
-        sw_image_entries(x0 - y0[s], x1 - y1[s], x2 + h, h, gg + s, Q);
-      }
+      sw_image_row(q + 1, x0, x1, x2, y0, y1, y2, gg, gg + Q, gg + 2 * Q, gg + 3 * Q, gg + 4 * Q, gg + 5 * Q,
+                   gg + 6 * Q, gg + 7 * Q);
       for (int m = 0; m < 8; m++) {
         double* gm = g + (size_t)m * Q;
         gm[q] *= 0.5;
@@ -465,22 +471,77 @@ SW_HOT static int sw_own_image_block(const sw_points* P, const double* E, double
   return 1;
 }
 
-/* L (n x n, row stride ld, lower part read) becomes its lower Cholesky factor; 0 if not positive definite. */
-SW_HOT static int sw_cholesky(double* L, int n, int ld) {
-  for (int j = 0; j < n; j++) {
+/* linalg.cholesky: L (n x n, row stride ld, lower part read) becomes its lower Cholesky factor; 0 if not
+   positive definite. Left-looking, two columns (j, j + 1) and four rows at a time: each pass over a row's
+   earlier entries serves eight dot products. */
+SW_HOT static int sw_cholesky(double* restrict L, int n, int ld) {
+  int j = 0;
+  for (; j + 1 < n; j += 2) {
+    double *rj = L + (size_t)j * ld, *rk = rj + ld;
+    double d0 = rj[j], e = rk[j], d1 = rk[j + 1];
+    for (int k = 0; k < j; k++) {
+      d0 -= rj[k] * rj[k];
+      e -= rk[k] * rj[k];
+      d1 -= rk[k] * rk[k];
+    }
+    if (!(d0 > 0.0)) return 0;
+    d0 = sqrt(d0);
+    rj[j] = d0;
+    double inv0 = 1.0 / d0;
+    e *= inv0;
+    rk[j] = e;
+    d1 -= e * e;
+    if (!(d1 > 0.0)) return 0;
+    d1 = sqrt(d1);
+    rk[j + 1] = d1;
+    double inv1 = 1.0 / d1;
+    int i = j + 2;
+    for (; i + 3 < n; i += 4) {
+      double *r0 = L + (size_t)i * ld, *r1 = r0 + ld, *r2 = r1 + ld, *r3 = r2 + ld;
+      double a0 = r0[j], a1 = r1[j], a2 = r2[j], a3 = r3[j];
+      double b0 = r0[j + 1], b1 = r1[j + 1], b2 = r2[j + 1], b3 = r3[j + 1];
+      for (int k = 0; k < j; k++) {
+        double f = rj[k], g = rk[k];
+        a0 -= r0[k] * f;
+        a1 -= r1[k] * f;
+        a2 -= r2[k] * f;
+        a3 -= r3[k] * f;
+        b0 -= r0[k] * g;
+        b1 -= r1[k] * g;
+        b2 -= r2[k] * g;
+        b3 -= r3[k] * g;
+      }
+      a0 *= inv0;
+      a1 *= inv0;
+      a2 *= inv0;
+      a3 *= inv0;
+      r0[j] = a0;
+      r1[j] = a1;
+      r2[j] = a2;
+      r3[j] = a3;
+      r0[j + 1] = (b0 - a0 * e) * inv1;
+      r1[j + 1] = (b1 - a1 * e) * inv1;
+      r2[j + 1] = (b2 - a2 * e) * inv1;
+      r3[j + 1] = (b3 - a3 * e) * inv1;
+    }
+    for (; i < n; i++) {
+      double* row = L + (size_t)i * ld;
+      double a = row[j], b = row[j + 1];
+      for (int k = 0; k < j; k++) {
+        a -= row[k] * rj[k];
+        b -= row[k] * rk[k];
+      }
+      a *= inv0;
+      row[j] = a;
+      row[j + 1] = (b - a * e) * inv1;
+    }
+  }
+  if (j < n) { /* the last column of an odd size */
     double* rj = L + (size_t)j * ld;
     double d = rj[j];
     for (int k = 0; k < j; k++) d -= rj[k] * rj[k];
     if (!(d > 0.0)) return 0;
-    d = sqrt(d);
-    rj[j] = d;
-    double inv = 1.0 / d;
-    for (int i = j + 1; i < n; i++) {
-      double* ri = L + (size_t)i * ld;
-      double acc = ri[j];
-      for (int k = 0; k < j; k++) acc -= ri[k] * rj[k];
-      ri[j] = acc * inv;
-    }
+    rj[j] = sqrt(d);
   }
   return 1;
 }
