@@ -631,6 +631,31 @@ SW_HOT static int sw_solve_gram(const double* A, const double* B, int n, int m, 
         first[c] = i;
         break;
       }
+  }
+  int c = 0;
+  for (; c + 3 < m; c += 4) { /* four right-hand sides at a time share the loads of L's row */
+    int f = first[c];
+    for (int q = 1; q < 4; q++) f = first[c + q] < f ? first[c + q] : f;
+    double *y0 = Y + (size_t)c * n, *y1 = y0 + n, *y2 = y1 + n, *y3 = y2 + n;
+    for (int i = f; i < n; i++) {
+      const double* row = L + (size_t)i * n;
+      const double* b = B + (size_t)order[i] * m + c;
+      double a0 = b[0], a1 = b[1], a2 = b[2], a3 = b[3];
+      for (int k = f; k < i; k++) {
+        double g = row[k];
+        a0 -= g * y0[k];
+        a1 -= g * y1[k];
+        a2 -= g * y2[k];
+        a3 -= g * y3[k];
+      }
+      double inv = 1.0 / row[i];
+      y0[i] = a0 * inv;
+      y1[i] = a1 * inv;
+      y2[i] = a2 * inv;
+      y3[i] = a3 * inv;
+    }
+  }
+  for (; c < m; c++) {
     double* y = Y + (size_t)c * n;
     for (int i = first[c]; i < n; i++) {
       const double* row = L + (size_t)i * n;
