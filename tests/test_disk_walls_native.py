@@ -38,6 +38,18 @@ def _c_wrench(radii, mu, frames, centres, twist, params):
     return code, wrench, diag
 
 
+def _c_resistance(radii, mu, frames, centres, params):
+    """R from the C resistance entry (what the analytic backend and MuJoCo's evaluations call)."""
+    n = radii.size
+    R = np.full((6 * n, 6 * n), np.nan)
+    args = [np.ascontiguousarray(a, dtype=float) for a in (radii, frames, centres)]
+    code = native.library().qm_disk_walls_resistance(
+        n, *(a.ctypes.data for a in args[:1]), mu, *(a.ctypes.data for a in args[1:]), params.ctypes.data,
+        params.size, R.ctypes.data,
+    )  # fmt: skip
+    return code, R
+
+
 def _c_table(a, mu, frame, centre, params):
     out = np.empty((6, 6))
     frame, centre = np.ascontiguousarray(frame), np.ascontiguousarray(centre)
@@ -58,6 +70,8 @@ def _check(radii, mu, frames, centres, walls, rng):
     assert code == int(coupled)
     expected = R @ twist
     assert np.abs(wrench - expected).max() < ROUND_OFF * np.abs(expected).max()
+    code, Rc = _c_resistance(radii, mu, frames, centres, params)  # R itself: coupled, or each disk's own
+    assert code == 0 and np.abs(Rc - R).max() < ROUND_OFF * np.abs(R).max()
     for m in range(n):
         block = R[6 * m : 6 * m + 6, 6 * m : 6 * m + 6]
         assert np.abs(diag[m] - block).max() < ROUND_OFF * np.abs(block).max()
@@ -149,6 +163,13 @@ def test_too_many_disks_or_walls_are_refused():
     assert _c_wrench(np.ones(17), 1.0, frames, centres, twist, few)[0] == -1
     assert DiskWalls(1.0, walls).native_coupled_kernel() is None
     assert DiskWalls(1.0, walls[:1]).native_coupled_kernel() is not None
+    assert _c_resistance(np.ones(1), 1.0, frames[:1], centres[:1], params)[0] == -1
+    assert _c_resistance(np.ones(17), 1.0, frames, centres, few)[0] == -1
+    assert not DiskWalls(1.0, walls).use_native(native.library())  # past the walls: its kernels
+    model = DiskWalls(1.0, walls[:1])
+    assert model.use_native(native.library()) and model.warm_kernels == ()
+    expected = DiskWalls(1.0, walls[:1]).resistance(centres, frames, np.ones(17))  # 17 disks: the kernels
+    np.testing.assert_array_equal(model.resistance(centres, frames, np.ones(17)), expected)
 
 
 def _quadroar_xml(config: dict) -> mujoco.MjModel:

@@ -192,3 +192,30 @@ def test_mujoco_steps_the_c_entry_near_walls():
     np.testing.assert_array_equal(params, model.solver.native_params())
     assert native.address(entry) == ctypes.cast(native.library().qm_stokes_walls_coupled, ctypes.c_void_p).value
     assert not isinstance(stokes.Stokes(mu=1.0).native_coupled_kernel()[0], str)
+
+
+@pytest.mark.parametrize("model", ["stokes", "disk_walls"])
+def test_the_analytic_backend_takes_the_c_resistance(model):
+    """The analytic backend hands the near-wall models the native library (FluidModel.use_native), for its
+    runs and for the runner's energetics, so that its first run near walls compiles no kernel for the
+    resistance: the same path over a period as the compiled Python's, to round-off; and none of the
+    model's kernels for the warm helper."""
+    from quadroar_mj import analytic, backends
+    from quadroar_mj import scenario as scenarios
+    from quadroar_mj.backends import analytic as analytic_backend
+
+    scn = scenarios.load("wall_stokes", {"fluid.model": model, "duration.periods": 1})
+    native_model, compiled = analytic_backend.fluid(scn), scn.fluid()
+    assert native_model._native is not None and compiled._native is None and native_model.warm_kernels == ()
+    assert backends.get("analytic").fluid(scn)._native is not None
+    t = scn.sample_times()
+    paths = [
+        analytic.integrate(
+            scn.swimmer, scn.program, t, fluid=f, position=scn.position, quaternion=scn.quaternion,
+            boundaries=scn.scene.boundaries,
+        )
+        for f in (native_model, compiled)
+    ]  # fmt: skip
+    moved = np.abs(paths[1].position[-1] - paths[1].position[0]).max()
+    assert moved > 0.1 and np.abs(paths[0].position - paths[1].position).max() < 1e-9 * moved
+    assert np.abs(paths[0].quaternion - paths[1].quaternion).max() < 1e-9

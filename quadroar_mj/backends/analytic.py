@@ -12,6 +12,7 @@ from collections.abc import Iterator
 import numpy as np
 
 from .. import analytic, brownian, fluids, forces, warm
+from ..mj import native
 from ..scenario import Scenario
 from ..scene import Scene
 from ..swimmer import Swimmer
@@ -52,6 +53,10 @@ class Analytic(Backend):
         elif scn.brownian:  # compiled over the steps: 1.7 deterministic steps a step (scripts/bench_thermal.py)
             cost = 2.0 * cost
         return "analytic.steps_per_period", periods * scn.analytic.steps_per_period * cost
+
+    def fluid(self, scn):
+        """The run's model (with_native), for the runner's evaluations (the energetics)."""
+        return with_native(scn.fluid())
 
     def integrate(self, scn, t, *, progress, log):
         model = fluid(scn)  # built once for the run and its loads
@@ -112,8 +117,20 @@ def brownian_run(scn: Scenario, fluid_model) -> brownian.Ensemble:
 
 
 def fluid(scn: Scenario):
-    """The solver's own paper model (None) unless the scenario asks for another fluid."""
-    return scn.fluid() if scn.fluid_model != "free_space" else None
+    """The solver's own paper model (None) unless the scenario asks for another fluid (with_native)."""
+    return with_native(scn.fluid()) if scn.fluid_model != "free_space" else None
+
+
+def with_native(model: fluids.FluidModel) -> fluids.FluidModel:
+    """The model, handed the native library where it has its resistance in C (FluidModel.use_native: stokes
+    near walls), as MuJoCo computes it, so that a first run compiles no kernel for it; without a C
+    compiler, as it is (its compiled Python kernels, the same R to round-off)."""
+    if model.native_resistance_entry() is not None:
+        try:
+            model.use_native(native.library())
+        except native.NativeBuildError:
+            pass
+    return model
 
 
 def from_pose(scn: Scenario, t, position, quaternion, fluid_model, progress=None) -> Trajectory:

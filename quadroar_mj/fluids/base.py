@@ -123,6 +123,15 @@ class FluidModel(abc.ABC):
         Python callback applies it)."""
         return None
 
+    def use_native(self, library) -> bool:
+        """Hand the model the native library (a ctypes CDLL: mj.native.library(), which lies in a layer
+        above the fluids): a model that has its resistance in C (native_resistance_entry) then computes
+        resistance() there, with the same refusals, instead of in its compiled Python kernels, and needs
+        none of them compiled. Returns whether the model took it. The analytic backend hands it over, so
+        that its first run near walls compiles no kernel for the resistance; a model made by hand keeps
+        its kernels unless it is handed the library too. Both give R to round-off (1e-12 of R)."""
+        return False
+
     def native_resistance_entry(self) -> str | None:
         """For a model with a native coupled entry point: the name of a function of the native library that
         gives R itself from the same params, ``int f(n, radii, mu, xmat, xpos, params, nparams, R)`` (R

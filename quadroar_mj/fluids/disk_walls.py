@@ -120,6 +120,11 @@ NATIVE_ENTRY = "qm_disk_walls_coupled"
 
 NATIVE_MAX_WALLS = 64
 
+#: R itself in C (qm_disk_walls_resistance: coupled_resistance's, the uncoupled fallback included), for
+#: FluidModel.native_resistance_entry; it takes at most NATIVE_MAX_DISKS disks (mj/native/qm.h).
+NATIVE_RESISTANCE = "qm_disk_walls_resistance"
+NATIVE_MAX_DISKS = 16
+
 
 class DiskWalls(WallModel):
     """Disks near plane walls, cheap and right for disks (wall_table.py, coupled_resistance above): each
@@ -138,10 +143,27 @@ class DiskWalls(WallModel):
         super().__init__(mu, walls)
         self.params = parameters(self.walls)
         self.kernel = coupled_resistance
+        self._native = None  # the C resistance once use_native hands it over
 
     def resistance(self, centres, frames, radii):
-        n = 6 * len(radii)
-        return self.fill(centres, frames, radii, self.params, np.empty((n, n)))
+        n = len(radii)
+        if self._native is None or n > NATIVE_MAX_DISKS:
+            return self.fill(centres, frames, radii, self.params, np.empty((6 * n, 6 * n)))
+        R = np.empty((6 * n, 6 * n))
+        r, f, c = (np.ascontiguousarray(x, dtype=float) for x in (radii, frames, centres))
+        p = self.params
+        self._native(n, r.ctypes.data, self.mu, f.ctypes.data, c.ctypes.data, p.ctypes.data, p.size, R.ctypes.data)
+        return R
+
+    def native_resistance_entry(self):
+        return None if int(self.params[0]) > NATIVE_MAX_WALLS else NATIVE_RESISTANCE
+
+    def use_native(self, library) -> bool:
+        if self.native_resistance_entry() is None:
+            return False
+        self._native = getattr(library, NATIVE_RESISTANCE)
+        self.warm_kernels = ()  # nothing of its own to compile beside a first run
+        return True
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:

@@ -40,6 +40,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ... import checks
 from ...checks import ParameterError
 from ...walls import Boundaries
@@ -141,11 +143,24 @@ class Stokes(FluidModel):
             self.solver = solver.Solver(mu, resolution, frame_radius=frame_radius, flange=flange)
             self.walls = None
         self.frame_radius = float(frame_radius)
+        self._native = None  # near walls, the C resistance once use_native hands it over
         self.couples_frame = self.walls is None and self.frame_radius > 0.0
         self.mu = self.solver.mu
 
     def resistance(self, centres, frames, radii):
-        return self.solver.resistance(centres, frames, radii)
+        if self._native is None:
+            return self.solver.resistance(centres, frames, radii)
+        centres, frames, radii = self.solver._inputs(centres, frames, radii)  # contiguous float64
+        n, p = radii.size, self.solver.params
+        if n > near_wall.NATIVE_MAX_DISKS:
+            return self.solver.resistance(centres, frames, radii)
+        R = np.empty((6 * n, 6 * n))
+        status = self._native(
+            n, radii.ctypes.data, self.mu, frames.ctypes.data, centres.ctypes.data, p.ctypes.data, p.size, R.ctypes.data
+        )
+        if status != 0:
+            raise self.solver.refusal(status, centres, frames, radii)
+        return R
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
@@ -164,6 +179,13 @@ class Stokes(FluidModel):
 
     def native_resistance_entry(self):
         return NEAR_WALL_RESISTANCE if self.walls is not None else None
+
+    def use_native(self, library) -> bool:
+        if self.walls is None:
+            return False
+        self._native = getattr(library, NEAR_WALL_RESISTANCE)
+        self.warm_kernels = ()  # nothing of its own to compile beside a first run
+        return True
 
     def swimmer_twists(self, swimmer, shapes, rates):
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic

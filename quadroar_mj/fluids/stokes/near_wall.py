@@ -16,6 +16,9 @@ from . import discretization, images, solver, wall_rules
 #: any others at the degree of a disk far from the walls (wall_galerkin).
 CLOSE = 2.5
 
+#: The most disks the C entry point takes (mj/native/qm.h, QM_MAX_COUPLED); more go to the kernels here.
+NATIVE_MAX_DISKS = 16
+
 
 class WallSolver:
     """The grand resistance of disks in Stokes flow above no-slip plane walls (module docstring).
@@ -100,16 +103,23 @@ class WallSolver:
         centres, frames, radii = self._inputs(centres, frames, radii)
         R = np.empty((6 * radii.size, 6 * radii.size))
         status = wall_resistance(centres, frames, radii, self.mu, self.params, R)
+        if status != _OK:
+            raise self.refusal(status, centres, frames, radii)
+        return R
+
+    def refusal(self, status: int, centres, frames, radii) -> ValueError:
+        """The error for a failed resistance (wall_resistance's status, or the C entry point's: the same
+        numbers)."""
         if status == _TOUCH:
-            raise ValueError("a disk touches or crosses a wall: the Stokes solution needs a gap")
+            return ValueError("a disk touches or crosses a wall: the Stokes solution needs a gap")
         if status == _INDEFINITE:
             gap = self.gaps(centres, frames, radii).min()
-            raise ValueError(
+            return ValueError(
                 f"the near-wall Galerkin matrix is not positive definite at a rim gap of {gap:.3g}: the image "
                 f"quadrature is too coarse there (refine = {self.refine:g}); raise refine, or keep the disks "
                 "farther from the walls"
             )
-        return R
+        return ValueError(f"the near-wall resistance failed (status {status}: out of memory)")
 
     def native_params(self) -> np.ndarray:
         """The flat array the C entry point reads (the same as wall_resistance's)."""

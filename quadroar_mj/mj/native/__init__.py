@@ -230,19 +230,20 @@ def _declare_models(lib: ctypes.CDLL) -> None:
     lib.qm_disk_walls_wrench.restype = ctypes.c_int
     lib.qm_stokes_walls_coupled.argtypes = lib.qm_disk_walls_wrench.argtypes  # the same, void
     lib.qm_stokes_walls_coupled.restype = None
+    # the models' R itself: (n, radii, mu, xmat, xpos, params, nparams, R) -> 0 where it did
+    for name in ("qm_disk_walls_resistance", "qm_stokes_walls_resistance"):
+        getattr(lib, name).argtypes = [
+            ctypes.c_int,
+            ctypes.c_void_p,
+            ctypes.c_double,
+            *[ctypes.c_void_p] * 3,
+            ctypes.c_int,
+            ctypes.c_void_p,
+        ]
+        getattr(lib, name).restype = ctypes.c_int
     # (a, mu, xmat, xpos, params, out)
     lib.qm_disk_walls_table.argtypes = [ctypes.c_double, ctypes.c_double, *[ctypes.c_void_p] * 4]
     lib.qm_disk_walls_table.restype = None
-    # stokes_walls.c: (n, radii, mu, xmat, xpos, params, nparams, R) -> near_wall's status, -1 past 16 disks
-    lib.qm_stokes_walls_resistance.argtypes = [
-        ctypes.c_int,
-        ctypes.c_void_p,
-        ctypes.c_double,
-        *[ctypes.c_void_p] * 3,
-        ctypes.c_int,
-        ctypes.c_void_p,
-    ]
-    lib.qm_stokes_walls_resistance.restype = ctypes.c_int
     # (R, dt, out): the matched (mass, inertia) of a 6x6 resistance, the plugin's disk_walls re-matching
     lib.qm_matched_mass.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_void_p]
     lib.qm_matched_mass.restype = None

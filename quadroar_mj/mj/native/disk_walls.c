@@ -444,13 +444,12 @@ static void dw_diagonal_block(const double* S, int s, const double* K, const dou
   }
 }
 
-/* mobility.interacting_wrench: wrench = R twist and diag R's diagonal blocks, R the inverse of the grand
-   mobility (own blocks on its diagonal, T between the translations); T destroyed. 0 if not PD. */
-static int dw_interacting_wrench(int n, const double* own, double* T, const double* twist, double* wrench,
-                                 double* diag) {
+/* mobility._schur: K_m, E_m of each disk and Sinv (3n x 3n) = S^-1, the translations' Schur complement of
+   the grand mobility (own blocks on its diagonal, T between the translations); T destroyed. 0 if not PD. */
+static int dw_schur(int n, const double* own, double* T, double (*K)[9], double (*E)[9], double* Sinv) {
   int m3 = 3 * n;
-  double K[QM_MAX_COUPLED][9], E[QM_MAX_COUPLED][9], P[9], Sinv[9 * QM_MAX_COUPLED * QM_MAX_COUPLED], y[3 * QM_MAX_COUPLED];
-  for (int m = 0; m < n; m++) { /* mobility._schur */
+  double P[9];
+  for (int m = 0; m < n; m++) {
     const double* R = own + 36 * m;
     dw_inverse3(R, 6, P);
     for (int i = 0; i < 3; i++)
@@ -462,7 +461,16 @@ static int dw_interacting_wrench(int n, const double* own, double* T, const doub
     for (int i = 0; i < 3; i++)
       for (int j = 0; j < 3; j++) T[(3 * m + i) * m3 + 3 * m + j] = 0.5 * (P[3 * i + j] + P[3 * j + i]);
   }
-  if (!dw_spd_inverse3(n, T, Sinv)) return 0;
+  return dw_spd_inverse3(n, T, Sinv);
+}
+
+/* mobility.interacting_wrench: wrench = R twist and diag R's diagonal blocks, R the inverse of the grand
+   mobility; T destroyed. 0 if not PD. */
+static int dw_interacting_wrench(int n, const double* own, double* T, const double* twist, double* wrench,
+                                 double* diag) {
+  int m3 = 3 * n;
+  double K[QM_MAX_COUPLED][9], E[QM_MAX_COUPLED][9], Sinv[9 * QM_MAX_COUPLED * QM_MAX_COUPLED], y[3 * QM_MAX_COUPLED];
+  if (!dw_schur(n, own, T, K, E, Sinv)) return 0;
   for (int m = 0; m < n; m++) {
     const double* w = twist + 6 * m + 3;
     for (int i = 0; i < 3; i++) y[3 * m + i] = twist[6 * m + i] + (K[m][3 * i] * w[0] + K[m][3 * i + 1] * w[1] + K[m][3 * i + 2] * w[2]);
@@ -480,6 +488,60 @@ static int dw_interacting_wrench(int n, const double* own, double* T, const doub
     dw_diagonal_block(Sinv + (3 * m) * m3 + 3 * m, m3, K[m], E[m], diag + 36 * m);
   }
   return 1;
+}
+
+/* mobility.interacting_resistance: R (6n x 6n, row major) itself, the inverse of the grand mobility; T
+   destroyed. 0 (R untouched) if not PD. */
+static int dw_interacting_resistance(int n, const double* own, double* T, double* R) {
+  int m3 = 3 * n, m6 = 6 * n;
+  double K[QM_MAX_COUPLED][9], E[QM_MAX_COUPLED][9], Sinv[9 * QM_MAX_COUPLED * QM_MAX_COUPLED], D[36], H[9];
+  if (!dw_schur(n, own, T, K, E, Sinv)) return 0;
+  for (int m = 0; m < n; m++) {
+    dw_diagonal_block(Sinv + (3 * m) * m3 + 3 * m, m3, K[m], E[m], D);
+    for (int i = 0; i < 6; i++)
+      for (int j = 0; j < 6; j++) R[(6 * m + i) * m6 + 6 * m + j] = D[6 * i + j];
+    for (int q = m + 1; q < n; q++) {
+      const double *S = Sinv + (3 * m) * m3 + 3 * q, *Kq = K[q], *Km = K[m];
+      for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+          double s = S[i * m3 + j];
+          R[(6 * m + i) * m6 + 6 * q + j] = R[(6 * q + j) * m6 + 6 * m + i] = s;
+          H[3 * i + j] = S[i * m3] * Kq[j] + S[i * m3 + 1] * Kq[3 + j] + S[i * m3 + 2] * Kq[6 + j]; /* (S K)_mq */
+        }
+      for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+          R[(6 * m + i) * m6 + 6 * q + 3 + j] = R[(6 * q + 3 + j) * m6 + 6 * m + i] = H[3 * i + j];
+          /* R_tr's (q, m) block is S_qm K_m = (K_m^T S_mq)^T */
+          double v = Km[i] * S[j] + Km[3 + i] * S[m3 + j] + Km[6 + i] * S[2 * m3 + j];
+          R[(6 * q + j) * m6 + 6 * m + 3 + i] = R[(6 * m + 3 + i) * m6 + 6 * q + j] = v;
+        }
+      for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+          double v = Km[i] * H[j] + Km[3 + i] * H[3 + j] + Km[6 + i] * H[6 + j]; /* (K^T S K)_mq */
+          R[(6 * m + 3 + i) * m6 + 6 * q + 3 + j] = R[(6 * q + 3 + j) * m6 + 6 * m + 3 + i] = v;
+        }
+    }
+  }
+  return 1;
+}
+
+/* coupled_resistance's R (6n x 6n, row major) itself, for the analytic backend and MuJoCo's own evaluations
+   (FluidModel.native_resistance_entry): 0, with R coupled, or with each disk's own block where the grand
+   mobility was not positive definite (as coupled_resistance leaves it); -1 (nothing written) past 16 disks
+   or 64 walls. */
+int qm_disk_walls_resistance(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                             const double* params, int nparams, double* R) {
+  double blocks[36 * QM_MAX_COUPLED], T[9 * QM_MAX_COUPLED * QM_MAX_COUPLED];
+  (void)nparams;
+  if (n < 1 || n > QM_MAX_COUPLED || (int)params[0] > QM_MAX_WALLS) return -1;
+  memset(T, 0, 9 * n * n * sizeof(double));
+  dw_mobility(n, radii, mu, xmat, xpos, params, blocks, T);
+  if (dw_interacting_resistance(n, blocks, T, R)) return 0;
+  memset(R, 0, 36 * n * n * sizeof(double));
+  for (int m = 0; m < n; m++)
+    for (int i = 0; i < 6; i++)
+      for (int j = 0; j < 6; j++) R[(6 * m + i) * 6 * n + 6 * m + j] = blocks[36 * m + 6 * i + j];
+  return 0;
 }
 
 /* The coupled entry point (drag.c's qm_coupled_fn): R twist and R's diagonal blocks (disk_walls.
