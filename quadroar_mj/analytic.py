@@ -26,7 +26,7 @@ import numpy as np
 from . import checks, jit, lie, resistance, warm
 from .fluids import FluidModel, FreeSpace
 from .programs import Program
-from .swimmer import Swimmer
+from .swimmer import Swimmer, disk_frames
 from .trajectory import Trajectory
 
 #: Default steps per actuation period: 6e-8 relative position error on the paper's Fig. 8 orbit.
@@ -204,9 +204,7 @@ def disk_poses_at(swimmer: Swimmer, position, quaternion, shape) -> tuple[np.nda
     Q = _attitude_matrices(quaternion)[:, None]  # (N, 1, 3, 3), over the disks
     r = swimmer.disk_positions(shape[:, 0])  # (N, 4, 3), body components (resistance.disk_kinematics)
     centres = position[:, None, :] + Q[..., 0] * r[..., 0:1] + Q[..., 1] * r[..., 1:2] + Q[..., 2] * r[..., 2:3]
-    c, s = np.cos(shape[:, 1:]), np.sin(shape[:, 1:])  # resistance.disk_frame's axes, (N, 4)
-    zero, one = np.zeros_like(c), np.ones_like(c)
-    body = np.stack([np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)], -2)
+    body = disk_frames(shape[:, 1:])  # (N, 4, 3, 3)
     frames = Q[..., :, 0:1] * body[..., 0:1, :] + Q[..., :, 1:2] * body[..., 1:2, :]
     frames = frames + Q[..., :, 2:3] * body[..., 2:3, :]  # the same order of the sums as _disk_poses's
     return centres, frames
@@ -276,6 +274,8 @@ def warm_kernels(swimmer: Swimmer, fluid: FluidModel | None) -> list[str]:
     if fluid is None:
         return []
     coupled = ["coupled_twist"] if fluid.coupled and swimmer.frame is None else []
+    if "coupled_twists" in fluid.warm_kernels:  # its resistances come in batches (_ShapeTwist)
+        coupled = []
     return [*fluid.warm_kernels, *coupled]
 
 
@@ -283,6 +283,13 @@ def shape_only(fluid: FluidModel) -> bool:
     """Whether the fluid's resistance in body components depends on the shape alone: unbounded and not
     pose dependent (frame indifference does the rest), so the twist does too."""
     return not fluid.pose_dependent and getattr(fluid, "walls", None) is None
+
+
+@jit.kernel
+def twists_from_coupled(b, l, frame, shapes, rates, Rs, out):
+    """resistance.twist_from_coupled at shape states and rates (M, 5), coupled resistances Rs (M, 24, 24)."""
+    for k in range(shapes.shape[0]):
+        resistance.twist_from_coupled(b, l, frame, shapes[k], rates[k], Rs[k], out[k])
 
 
 class _ShapeTwist:
@@ -298,6 +305,13 @@ class _ShapeTwist:
         """Twists (..., 6) for shape states and rates (..., 5)."""
         lead = shapes.shape[:-1]
         shapes, rates = shapes.reshape(-1, 5), rates.reshape(-1, 5)
+        batch = getattr(self.fluid, "swimmer_resistances", None)  # a fluid may offer R at many shapes at once
+        Rs = None if batch is None else batch(self.swimmer, shapes)
+        if Rs is not None:
+            out = np.empty((shapes.shape[0], 6))
+            warm.wait("coupled_twists")
+            twists_from_coupled(self.swimmer.b, self.swimmer.l, self.swimmer.frame, shapes, rates, Rs, out)
+            return out.reshape(lead + (6,))
         compiled = getattr(self.fluid, "swimmer_twists", None)  # a fluid may offer its twists compiled
         if compiled is not None:
             return compiled(self.swimmer, shapes, rates).reshape(lead + (6,))

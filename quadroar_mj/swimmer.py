@@ -146,3 +146,11 @@ class Swimmer:
     def length_scale(self) -> float:
         """The swimmer's size, l + b, used to make position errors relative."""
         return self.l + self.b
+
+
+def disk_frames(theta) -> np.ndarray:
+    """The disks' axes (i1, i2, i3 as columns, body components) at hinge angles theta (...), numpy:
+    (..., 3, 3), the rotation by theta about +x2 (resistance.disk_frame's, which the kernels use)."""
+    c, s = np.cos(theta), np.sin(theta)
+    zero, one = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)], -2)

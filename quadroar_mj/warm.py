@@ -50,6 +50,13 @@ def magnus_args() -> tuple:
             np.empty((2, 3)), np.empty((2, 4)))  # fmt: skip
 
 
+def coupled_twists_args() -> tuple:
+    """analytic.twists_from_coupled's arguments as analytic._ShapeTwist passes them for a fluid's batch of
+    resistances (FluidModel.swimmer_resistances): b, l, no frame, shapes and rates (M, 5), Rs (M, 24, 24),
+    the twists (M, 6)."""
+    return 5.0, 5.0, None, np.zeros((1, 5)), np.zeros((1, 5)), np.eye(24)[None], np.zeros((1, 6))
+
+
 def coupled_twist_args() -> tuple:
     """resistance.twist_from_coupled's arguments with the types a coupled shape-only fluid's twists pass
     (analytic._ShapeTwist, a frameless swimmer): b, l, no frame, the shape and rates (5,), the coupled
@@ -74,6 +81,7 @@ def interacting_resistance_args() -> tuple:
 KERNELS: dict[str, tuple[str, str, Callable[[], tuple]]] = {
     "magnus": ("lie", "compose_magnus", magnus_args),
     "coupled_twist": ("resistance", "twist_from_coupled", coupled_twist_args),
+    "coupled_twists": ("analytic", "twists_from_coupled", coupled_twists_args),
     "cholesky_gram": ("fluids.stokes.linalg", "cholesky_solve_gram", cholesky_gram_args),
     "interacting_resistance": ("mobility", "interacting_resistance", interacting_resistance_args),
 }

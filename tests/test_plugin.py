@@ -338,7 +338,7 @@ def test_the_compiled_evaluation_takes_r_in_one_call_where_the_model_has_an_entr
     fluid = fluids.make("stokes", mu=1.3, walls=np.array([[0.0, 0.0, 1.0, -7.0]]))
     compiled = mjdrag.compiled(fluid, "plugin")
     assert fluid.native_resistance_entry() == "qm_stokes_walls_resistance" and compiled._resistance is not None
-    assert fluids.make("stokes", mu=1.3).native_resistance_entry() is None
+    assert fluids.make("stokes", mu=1.3).native_resistance_entry() == "qm_stokes_free_resistance"
     rng = np.random.default_rng(9)
     centres = np.array([[5.5, 5, -5], [5.5, -5, -4], [-5.5, 5, -5.5], [-5.5, -5, -3.0]])
     frames = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(4)])

@@ -43,11 +43,12 @@ def _tilted(angle: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-def _c_resistance(solver, centres, frames, radii):
+def _c_resistance(solver, centres, frames, radii, entry="qm_stokes_walls_resistance"):
+    """(status, R) from a C resistance entry point with the solver's params."""
     n = radii.size
     R = np.full((6 * n, 6 * n), np.nan)
     args = [np.ascontiguousarray(x, dtype=float) for x in (radii, frames, centres, solver.native_params())]
-    status = native.library().qm_stokes_walls_resistance(
+    status = getattr(native.library(), entry)(
         n, args[0].ctypes.data, solver.mu, args[1].ctypes.data, args[2].ctypes.data, args[3].ctypes.data,
         args[3].size, R.ctypes.data,
     )  # fmt: skip
@@ -219,3 +220,80 @@ def test_the_analytic_backend_takes_the_c_resistance(model):
     moved = np.abs(paths[1].position[-1] - paths[1].position[0]).max()
     assert moved > 0.1 and np.abs(paths[0].position - paths[1].position).max() < 1e-9 * moved
     assert np.abs(paths[0].quaternion - paths[1].quaternion).max() < 1e-9
+
+
+# --- free space (the same file's second half: solver.py's assembly and solve, frameless) ----------------
+
+
+def _c_free(solver, centres, frames, radii):
+    return _c_resistance(solver, centres, frames, radii, "qm_stokes_free_resistance")
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3, 4])
+def test_c_free_resistance_matches_the_compiled_python(degree):
+    """Free space: two to four disks at seeded random poses and radii, some pairs near enough for the rule
+    that resolves their gap (near_pair_block), at degrees 1-4: R to round-off (measured 2.1e-15)."""
+    from quadroar_mj.fluids.stokes import solver as free
+
+    model = free.Solver(1.3, discretization.Resolution(degree))
+    below = model.near[0]
+    rng = np.random.default_rng(degree)
+    near_pairs = 0
+    for k in range(8):
+        n = 2 + k % 3
+        centres = np.array(
+            [[2.4 * m + rng.uniform(0.0, 2.5), rng.uniform(-1, 1), rng.uniform(-1, 1)] for m in range(n)]
+        )
+        frames = np.array([_rotation(rng) for _ in range(n)])
+        radii = rng.uniform(0.85, 1.0, n)
+        try:
+            expected = model.resistance(centres, frames, radii)
+        except ValueError:
+            assert _c_free(model, centres, frames, radii)[0] == 1  # both refuse an overlap
+            continue
+        status, R = _c_free(model, centres, frames, radii)
+        assert status == 0 and np.abs(R - expected).max() < ROUND_OFF * np.abs(expected).max()
+        pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+        near_pairs += sum(
+            np.linalg.norm(centres[i] - centres[j]) < 0.5 * (radii[i] + radii[j]) * below for i, j in pairs
+        )
+    assert near_pairs > 0
+
+
+def test_the_analytic_backend_runs_free_stokes_in_c():
+    """fig5a_stokes in the analytic backend: R at the body-frame poses of a batch of shapes in C
+    (Stokes.swimmer_resistances), the twists in the one 6x6 system; the path equals the compiled Python's
+    to round-off; a framed swimmer (its rods are not in the C) and overlapping disks are refused as before."""
+    from quadroar_mj import analytic, fluids
+    from quadroar_mj import scenario as scenarios
+    from quadroar_mj.backends import analytic as analytic_backend
+    from quadroar_mj.fluids.stokes import solver as free
+
+    scn = scenarios.load("fig5a_stokes", {"duration.periods": 2})
+    model = analytic_backend.fluid(scn)
+    assert model._native_batch is not None and model.warm_kernels == ("coupled_twists",)
+    t = scn.sample_times()
+    ours, theirs = (analytic.integrate(scn.swimmer, scn.program, t, fluid=f) for f in (model, scn.fluid()))
+    moved = np.abs(theirs.position[-1] - theirs.position[0]).max()
+    assert moved > 1.0 and np.abs(ours.position - theirs.position).max() < 1e-12 * moved
+    shapes = scn.program.shape(t[:40])[0]
+    Rs = model.swimmer_resistances(scn.swimmer, shapes)
+    centres, frames = analytic.disk_poses_at(scn.swimmer, np.zeros(3), [1.0, 0, 0, 0], shapes[7])
+    one = scn.fluid().resistance(centres[0], frames[0], np.full(4, scn.swimmer.a))
+    assert np.abs(Rs[7] - one).max() < ROUND_OFF * np.abs(one).max()
+    framed = scenarios.load("fig5a_stokes", {"geometry.frame_radius": 0.05})
+    assert framed.fluid().native_resistance_entry() is None and not framed.fluid().use_native(native.library())
+    free_model = fluids.make("stokes", mu=1.0)
+    assert free_model.use_native(native.library())
+    with pytest.raises(ValueError, match=free.OVERLAP):  # coincident disks: their kernel is infinite
+        free_model.resistance(np.zeros((2, 3)), np.array([np.eye(3)] * 2), np.ones(2))
+    with pytest.raises(ValueError, match=free.OVERLAP):
+        scn.fluid().resistance(np.zeros((2, 3)), np.array([np.eye(3)] * 2), np.ones(2))
+
+
+def test_the_build_flags_are_part_of_the_librarys_key(monkeypatch):
+    """A library built with other flags is another library (a cached one built without the flags' change
+    once kept a finite-math-only build, under which coincident disks came out as non-finite R, unrefused)."""
+    before = native.library_path()
+    monkeypatch.setitem(native.FLAGS, "stokes_walls.c", ["-O2"])
+    assert native.library_path() != before

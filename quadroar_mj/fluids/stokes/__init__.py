@@ -44,6 +44,7 @@ import numpy as np
 
 from ... import checks
 from ...checks import ParameterError
+from ...swimmer import disk_frames
 from ...walls import Boundaries
 from ..base import FluidModel
 from . import discretization, near_wall, solver, wall_rules
@@ -54,6 +55,11 @@ NEAR_WALL_ENTRY = "qm_stokes_walls_coupled"
 
 #: Its R itself (FluidModel.native_resistance_entry), for the MuJoCo backend's own evaluations.
 NEAR_WALL_RESISTANCE = "qm_stokes_walls_resistance"
+
+#: In free space (frameless): R in C (the same file, solver.py's assembly and solve), and R at a batch of
+#: configurations, for the analytic solver's shapes (swimmer_resistances).
+FREE_RESISTANCE = "qm_stokes_free_resistance"
+FREE_RESISTANCES = "qm_stokes_free_resistances"
 
 
 class Stokes(FluidModel):
@@ -143,24 +149,26 @@ class Stokes(FluidModel):
             self.solver = solver.Solver(mu, resolution, frame_radius=frame_radius, flange=flange)
             self.walls = None
         self.frame_radius = float(frame_radius)
-        self._native = None  # near walls, the C resistance once use_native hands it over
+        self._native = self._native_batch = None  # the C resistance once use_native hands it over
         self.couples_frame = self.walls is None and self.frame_radius > 0.0
         self.mu = self.solver.mu
 
     def resistance(self, centres, frames, radii):
         if self._native is None:
             return self.solver.resistance(centres, frames, radii)
-        centres, frames, radii = self.solver._inputs(centres, frames, radii)  # contiguous float64
-        n, p = radii.size, self.solver.params
+        centres, frames, radii = (np.ascontiguousarray(x, dtype=float) for x in (centres, frames, radii))
+        n, p = radii.size, self.solver.native_params()
         if n > near_wall.NATIVE_MAX_DISKS:
             return self.solver.resistance(centres, frames, radii)
         R = np.empty((6 * n, 6 * n))
         status = self._native(
             n, radii.ctypes.data, self.mu, frames.ctypes.data, centres.ctypes.data, p.ctypes.data, p.size, R.ctypes.data
         )
-        if status != 0:
-            raise self.solver.refusal(status, centres, frames, radii)
-        return R
+        if status == 0:
+            return R
+        if self.walls is None:
+            raise ValueError(solver.OVERLAP if status == 1 else f"the Stokes resistance failed (status {status})")
+        raise self.solver.refusal(status, centres, frames, radii)
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
@@ -178,14 +186,43 @@ class Stokes(FluidModel):
         return entry().address, self.solver.native_params()
 
     def native_resistance_entry(self):
-        return NEAR_WALL_RESISTANCE if self.walls is not None else None
+        if self.walls is not None:
+            return NEAR_WALL_RESISTANCE
+        return None if self.couples_frame else FREE_RESISTANCE  # the frame's rods are not in the C
 
     def use_native(self, library) -> bool:
-        if self.walls is None:
+        name = self.native_resistance_entry()
+        if name is None:
             return False
-        self._native = getattr(library, NEAR_WALL_RESISTANCE)
-        self.warm_kernels = ()  # nothing of its own to compile beside a first run
+        self._native = getattr(library, name)
+        if self.walls is None:
+            self._native_batch = getattr(library, FREE_RESISTANCES)
+        # nothing of its own to compile beside a first run but, in free space, the twists from its batches
+        self.warm_kernels = () if self.walls is not None else ("coupled_twists",)
         return True
+
+    def swimmer_resistances(self, swimmer, shapes):
+        """With the native library in free space (use_native): the coupled resistances (M, 24, 24) of the
+        swimmer's disks at their body-frame poses for shape states (M, 5), in C, split over two threads
+        (the calls release the GIL); analytic._ShapeTwist turns them into twists in the one 6x6 system.
+        None without it (then swimmer_twists)."""
+        if self._native_batch is None:
+            return None
+        shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
+        centres = np.ascontiguousarray(swimmer.disk_positions(shapes[:, 0]))  # (M, 4, 3)
+        frames = np.ascontiguousarray(disk_frames(shapes[:, 1:]))  # (M, 4, 3, 3)
+        radii, p = np.full(4, swimmer.a), self.solver.native_params()
+        Rs = np.empty((shapes.shape[0], 24, 24))
+
+        def part(lo, hi):
+            return self._native_batch(
+                hi - lo, 4, radii.ctypes.data, self.mu, frames[lo:hi].ctypes.data, centres[lo:hi].ctypes.data,
+                p.ctypes.data, p.size, Rs[lo:hi].ctypes.data,
+            )  # fmt: skip
+
+        if any(status != 0 for status in solver.split_work(shapes.shape[0], part)):
+            raise ValueError(solver.OVERLAP)
+        return Rs
 
     def swimmer_twists(self, swimmer, shapes, rates):
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic

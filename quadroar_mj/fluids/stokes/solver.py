@@ -378,6 +378,7 @@ class Solver:
         if self.frame_radius > 0.0:
             self.rod = np.concatenate([[self.frame_radius, float(rod_refine), float(pair_refine), D, a], own.ravel()])
         self._args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near, self.rod)
+        self._flat = None  # native_params
 
     @property
     def unknowns_per_disk(self) -> int:
@@ -406,17 +407,19 @@ class Solver:
         centres, frames, radii, A, B = self._inputs(centres, frames, radii)
         R = np.empty((B.shape[1], B.shape[1]))
         if not _resistance(centres, frames, radii, self.mu, *self._args, A, B, R):
-            raise ValueError(_OVERLAP)
+            raise ValueError(OVERLAP)
         return R
 
     def native_params(self) -> np.ndarray:
         """The flat array coupled_wrench_cfunc reads: K, Q, then the self block, the moments, the rule (xi, eta,
         w), the basis at its points and the close disks' rule (near); then the rods' (rod), if any
         (coupled_wrench_rods_cfunc reads them)."""
-        K, Q = self._P.shape[1], self._P.shape[0]
-        parts = [[K, Q], self._A0.ravel(), self._mom.ravel(), self._xi, self._eta, self._w, self._P.ravel(), self.near]
-        parts += [] if self.rod is None else [self.rod]
-        return np.ascontiguousarray(np.concatenate(parts), dtype=float)
+        if self._flat is None:  # once: the C entry points read it at every call
+            K, Q = self._P.shape[1], self._P.shape[0]
+            parts = [[K, Q], self._A0.ravel(), self._mom.ravel(), self._xi, self._eta, self._w, self._P.ravel()]
+            parts += [self.near] + ([] if self.rod is None else [self.rod])
+            self._flat = np.ascontiguousarray(np.concatenate(parts), dtype=float)
+        return self._flat
 
     def swimmer_twists(self, swimmer, shapes: np.ndarray, rates: np.ndarray, *, workers: int = 2) -> np.ndarray:
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled end to end and
@@ -430,15 +433,19 @@ class Solver:
         def part(lo, hi):
             return _swimmer_twists(sw.a, sw.b, sw.l, self.mu, sw.frame, shapes[lo:hi], rates[lo:hi], *args, out[lo:hi])
 
-        cuts = np.linspace(0, shapes.shape[0], max(1, min(workers, shapes.shape[0] // 16)) + 1).astype(int)
-        if cuts.size == 2:
-            ok = [part(0, shapes.shape[0])]
-        else:
-            with concurrent.futures.ThreadPoolExecutor(len(cuts) - 1) as pool:
-                ok = list(pool.map(part, cuts[:-1], cuts[1:]))
-        if not all(ok):
-            raise ValueError(_OVERLAP)
+        if not all(split_work(shapes.shape[0], part, workers)):
+            raise ValueError(OVERLAP)
         return out
 
 
-_OVERLAP = "disks overlap or touch: the Stokes single layer is not positive there"
+def split_work(count: int, part, workers: int = 2) -> list:
+    """part(lo, hi) over [0, count) in up to `workers` pieces of 16 or more on threads (the compiled
+    parts release the GIL); their results in order."""
+    cuts = np.linspace(0, count, max(1, min(workers, count // 16)) + 1).astype(int)
+    if cuts.size == 2:
+        return [part(0, count)]
+    with concurrent.futures.ThreadPoolExecutor(len(cuts) - 1) as pool:
+        return list(pool.map(part, cuts[:-1], cuts[1:]))
+
+
+OVERLAP = "disks overlap or touch: the Stokes single layer is not positive there"

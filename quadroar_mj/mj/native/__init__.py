@@ -20,9 +20,10 @@ import mujoco
 
 SOURCES = tuple(Path(__file__).with_name(name) for name in ("drag.c", "plugin.c", "disk_walls.c", "stokes_walls.c"))
 
-#: Each source's optimisation flags. The Stokes solver near walls takes the freedoms of the numba kernels it
-#: repeats (jit.FINITE: reassociated, vectorised sums of finite numbers), at compile time only: the library
-#: is linked without -ffast-math, so loading it changes no floating-point mode of the process.
+#: Each source's optimisation flags. The Stokes solvers take the freedom that vectorises their sums
+#: (reassociation, as the numba kernels' FINITE level) but not finite-math-only: coincident points give an
+#: infinite kernel, and the Cholesky factor's test must still see the NaN it makes and refuse. At compile
+#: time only: the library is linked without -ffast-math, so loading it changes no floating-point mode.
 FLAGS = {
     "stokes_walls.c": [
         "-O3",
@@ -30,7 +31,6 @@ FLAGS = {
         "-fno-trapping-math",
         "-fno-signed-zeros",
         "-fassociative-math",
-        "-ffinite-math-only",
     ],
 }
 
@@ -64,16 +64,23 @@ def cache_dir() -> Path:
     return Path(base) / "quadroar_mj"
 
 
+def library_path() -> Path:
+    """Where the library for these sources, flags and MuJoCo lives in the cache (built or not)."""
+    _, libmujoco = _mujoco_paths()
+    key = hashlib.sha256(
+        b"".join(s.read_bytes() for s in (*SOURCES, HEADER, WALL_TABLE))
+        + repr(sorted(FLAGS.items())).encode()  # the flags change the code as the sources do
+        + mujoco.__version__.encode()
+        + str(libmujoco).encode()
+    )
+    return cache_dir() / f"qm_drag_{key.hexdigest()[:16]}.so"
+
+
 @functools.lru_cache(maxsize=1)
 def library() -> ctypes.CDLL:
     """The compiled drag library, built on first use."""
     include, libmujoco = _mujoco_paths()
-    key = hashlib.sha256(
-        b"".join(s.read_bytes() for s in (*SOURCES, HEADER, WALL_TABLE))
-        + mujoco.__version__.encode()
-        + str(libmujoco).encode()
-    )
-    target = cache_dir() / f"qm_drag_{key.hexdigest()[:16]}.so"
+    target = library_path()
     if not target.is_file():
         _build(target, include, libmujoco)
     lib = ctypes.CDLL(str(target))
@@ -231,7 +238,7 @@ def _declare_models(lib: ctypes.CDLL) -> None:
     lib.qm_stokes_walls_coupled.argtypes = lib.qm_disk_walls_wrench.argtypes  # the same, void
     lib.qm_stokes_walls_coupled.restype = None
     # the models' R itself: (n, radii, mu, xmat, xpos, params, nparams, R) -> 0 where it did
-    for name in ("qm_disk_walls_resistance", "qm_stokes_walls_resistance"):
+    for name in ("qm_disk_walls_resistance", "qm_stokes_walls_resistance", "qm_stokes_free_resistance"):
         getattr(lib, name).argtypes = [
             ctypes.c_int,
             ctypes.c_void_p,
@@ -241,6 +248,9 @@ def _declare_models(lib: ctypes.CDLL) -> None:
             ctypes.c_void_p,
         ]
         getattr(lib, name).restype = ctypes.c_int
+    # (count, n, radii, mu, xmat (count x n x 9), xpos (count x n x 3), params, nparams, Rs) -> 0 where it did
+    lib.qm_stokes_free_resistances.argtypes = [ctypes.c_int, *lib.qm_stokes_free_resistance.argtypes]
+    lib.qm_stokes_free_resistances.restype = ctypes.c_int
     # (a, mu, xmat, xpos, params, out)
     lib.qm_disk_walls_table.argtypes = [ctypes.c_double, ctypes.c_double, *[ctypes.c_void_p] * 4]
     lib.qm_disk_walls_table.restype = None

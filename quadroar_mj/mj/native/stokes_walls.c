@@ -1,7 +1,9 @@
-/* fluid.model stokes near plane walls in C: the native callback's and the engine plugin's coupled entry
+/* fluid.model stokes in C. Near plane walls: the native callback's and the engine plugin's coupled entry
    point (qm_coupled_fn of drag.c) for disks above no-slip walls, so that a MuJoCo run near walls in
    Stokes flow compiles no kernel for its steps (numba took 30-40 s for this path's first run, against
-   well under a second of C compiler).
+   well under a second of C compiler), and R itself for the analytic backend (qm_stokes_walls_resistance).
+   In free space (the second half of the file): fluids.stokes.solver's assembly and solve for a frameless
+   swimmer, R of one configuration and of a batch (the analytic solver's shapes).
 
    It is quadroar_mj.fluids.stokes.near_wall.wall_resistance (the analytic backend's path; that module's
    and images.py's and wall_rules.py's docstrings give the model), step for step:
@@ -871,4 +873,171 @@ void qm_stokes_walls_coupled(int n, const double* radii, double mu, const double
     for (int i = 0; i < 6; i++)
       for (int j = 0; j < 6; j++) diag[36 * k + 6 * i + j] = R[(6 * k + i) * m + 6 * k + j];
   free(R);
+}
+
+/* --- free space: fluids.stokes.solver's assembly and solve (frameless), from Solver.native_params -------- */
+
+/* The Stokeslet's seven scalar kernels 1/r and d_c d_d / r^3 (d = x - y) from the point x to the points y
+   (component-major, len of them), into k0..k6; restrict arguments, so that it vectorises (sw_image_row). */
+SW_HOT static void sw_stokeslet_kernels(int len, double x0, double x1, double x2, const double* restrict y0,
+                                        const double* restrict y1, const double* restrict y2, double* restrict k0,
+                                        double* restrict k1, double* restrict k2, double* restrict k3,
+                                        double* restrict k4, double* restrict k5, double* restrict k6) {
+  for (int s = 0; s < len; s++) {
+    double d0 = x0 - y0[s], d1 = x1 - y1[s], d2 = x2 - y2[s];
+    double r2 = d0 * d0 + d1 * d1 + d2 * d2, ir = 1.0 / sqrt(r2), ir3 = ir / r2;
+    k0[s] = ir;
+    k1[s] = d0 * d0 * ir3;
+    k2[s] = d0 * d1 * ir3;
+    k3[s] = d0 * d2 * ir3;
+    k4[s] = d1 * d1 * ir3;
+    k5[s] = d1 * d2 * ir3;
+    k6[s] = d2 * d2 * ir3;
+  }
+}
+
+/* solver._pair_block: out (3K x 3Kn, row stride ld) += the Stokeslet's Galerkin block between disk m (points
+   X (Q x 3), weighted basis Wm (Q x K), axes Em) and disk n (Y, Wn, En): the seven scalar kernels 1/r and
+   d_c d_d / r^3 against both bases, turned into the disks' axes once. 0 without memory. */
+static size_t sw_free_pair_scratch(int Q, int K, int S, int Kn) {
+  return (size_t)3 * S + (size_t)Kn * S + (size_t)Q * 7 * S + (size_t)K * 7 * S + 8 * (size_t)K * Kn;
+}
+
+/* scratch: sw_free_pair_scratch doubles, or NULL (then allocated here) */
+SW_HOT static int sw_free_pair_block(const sw_points* Pm, const sw_points* Pn, const double* Em, const double* En,
+                                     double inv8pimu, double* out, int ld, double* scratch) {
+  int Q = Pm->Q, K = Pm->K, S = Pn->Q, Kn = Pn->K, CS = 7 * S;
+  double* buf = scratch ? scratch : malloc(sw_free_pair_scratch(Q, K, S, Kn) * sizeof(double));
+  if (!buf) return 0;
+  double *YT = buf, *WnT = YT + 3 * S, *G = WnT + (size_t)Kn * S, *V = G + (size_t)Q * CS, *H = V + (size_t)K * CS;
+  double* blk = H + 7 * (size_t)K * Kn;
+  for (int s = 0; s < S; s++) {
+    for (int c = 0; c < 3; c++) YT[c * S + s] = Pn->X[3 * s + c];
+    for (int j = 0; j < Kn; j++) WnT[(size_t)j * S + s] = Pn->Wp[(size_t)s * Kn + j];
+  }
+  for (int q = 0; q < Q; q++) {
+    double* g = G + (size_t)q * CS;
+    sw_stokeslet_kernels(S, Pm->X[3 * q], Pm->X[3 * q + 1], Pm->X[3 * q + 2], YT, YT + S, YT + 2 * S, g, g + S,
+                         g + 2 * S, g + 3 * S, g + 4 * S, g + 5 * S, g + 6 * S);
+  }
+  memset(V, 0, (size_t)K * CS * sizeof(double)); /* V = Wm^T G: the test sums first */
+  for (int i = 0; i < K; i++)
+    for (int q = 0; q < Q; q++) {
+      double f = Pm->Wp[(size_t)q * K + i];
+      const double* g = G + (size_t)q * CS;
+      double* v = V + (size_t)i * CS;
+      for (int ks = 0; ks < CS; ks++) v[ks] += f * g[ks];
+    }
+  for (int i = 0; i < K; i++) /* H_k = V_k Wn */
+    for (int k = 0; k < 7; k++) sw_dots(V + (size_t)i * CS + (size_t)k * S, WnT, S, S, Kn, H + (size_t)k * K * Kn + i * Kn, 1);
+  for (int a = 0; a < 3; a++)
+    for (int b = 0; b < 3; b++) {
+      double p0 = Em[a], p1 = Em[3 + a], p2 = Em[6 + a], r0 = En[b], r1 = En[3 + b], r2 = En[6 + b];
+      double c[7] = {(p0 * r0 + p1 * r1 + p2 * r2) * inv8pimu, p0 * r0 * inv8pimu, (p0 * r1 + p1 * r0) * inv8pimu,
+                     (p0 * r2 + p2 * r0) * inv8pimu, p1 * r1 * inv8pimu, (p1 * r2 + p2 * r1) * inv8pimu,
+                     p2 * r2 * inv8pimu};
+      for (int ij = 0; ij < K * Kn; ij++) {
+        double acc = 0.0;
+        for (int k = 0; k < 7; k++) acc += c[k] * H[(size_t)k * K * Kn + ij];
+        blk[ij] = acc;
+      }
+      for (int i = 0; i < K; i++)
+        for (int j = 0; j < Kn; j++) out[(size_t)(a * K + i) * ld + b * Kn + j] += blk[i * Kn + j];
+    }
+  if (!scratch) free(buf);
+  return 1;
+}
+
+/* solver.near_pair_block: the block between two close disks on each disk's rule graded towards the rim point
+   facing the other (wall_rules.graded_rule for half their rim gap), at the degree with basis C (K x K). */
+static int sw_near_pair_block(const double* cm, const double* Em, double am, const double* cn, const double* En,
+                              double an, int degree, const double* C, int K, double refine, double inv8pimu,
+                              double* out, int ld) {
+  double d0 = cn[0] - cm[0], d1 = cn[1] - cm[1], d2 = cn[2] - cm[2];
+  double gap = sqrt(d0 * d0 + d1 * d1 + d2 * d2) / (0.5 * (am + an)) - 2.0, half = 0.5 * fmax(gap, 2e-3);
+  int radial, angular;
+  sw_graded_points(half, refine, &radial, &angular);
+  double phi_m = atan2(d0 * Em[1] + d1 * Em[4] + d2 * Em[7], d0 * Em[0] + d1 * Em[3] + d2 * Em[6]);
+  double phi_n = atan2(-d0 * En[1] - d1 * En[4] - d2 * En[7], -d0 * En[0] - d1 * En[3] - d2 * En[6]);
+  sw_rule rm = {0, NULL, NULL, NULL}, rn = {0, NULL, NULL, NULL};
+  sw_points Pm = {0, 0, NULL, NULL}, Pn = {0, 0, NULL, NULL};
+  int ok = sw_graded_rule(radial, angular, half, 1.0, phi_m, &rm) && sw_graded_rule(radial, angular, half, 1.0, phi_n, &rn) &&
+           sw_disk_points(cm, Em, am, degree, rm.xi, rm.eta, rm.w, rm.Q, C, K, &Pm) &&
+           sw_disk_points(cn, En, an, degree, rn.xi, rn.eta, rn.w, rn.Q, C, K, &Pn) &&
+           sw_free_pair_block(&Pm, &Pn, Em, En, inv8pimu, out, ld, NULL);
+  free(rm.xi);
+  free(rn.xi);
+  free(Pm.X);
+  free(Pn.X);
+  return ok;
+}
+
+/* R (6n x 6n, row major) of n disks in unbounded Stokes flow (solver.Solver.resistance of a frameless
+   solver: its assembly and linalg.cholesky_solve_gram), params Solver.native_params (the rods' part, if
+   any, is not read); returns 0, 1 where the disks overlap (the single layer is not positive), 3 without
+   memory, -1 past QM_MAX_COUPLED disks; R untouched unless 0. */
+int qm_stokes_free_resistance(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                              const double* p, int nparams, double* R) {
+  (void)nparams;
+  if (n < 1 || n > QM_MAX_COUPLED) return -1;
+  int K = (int)p[0], Q = (int)p[1], M = 3 * K, total = n * M, status = SW_OK;
+  const double *A0 = p + 2, *mom = A0 + M * M, *xi = mom + 3 * K, *eta = xi + Q, *w = eta + Q, *P = w + Q;
+  const double* near = P + (size_t)Q * K;
+  double below = near[0], refine = near[2];
+  int degree = (int)near[1];
+  const double* C = near + 3;
+  /* one allocation: A, B, the loads, the disks' points and the pair blocks' scratch */
+  size_t nA = (size_t)total * total, nB = (size_t)total * 6 * n, nL = 18 * (size_t)K, nX = (size_t)Q * (3 + K);
+  double* A = calloc(nA + nB + nL + n * nX + sw_free_pair_scratch(Q, K, Q, K), sizeof(double));
+  if (!A) return SW_NOMEM;
+  double *B = A + nA, *loads = B + nB, *scratch = loads + nL + n * nX;
+  sw_points pts[QM_MAX_COUPLED];
+  for (int m = 0; m < n; m++) { /* each disk's points and weighted basis on the rule */
+    const double *c = xpos + 3 * m, *E = xmat + 9 * m;
+    double a = radii[m];
+    pts[m].Q = Q;
+    pts[m].K = K;
+    pts[m].X = loads + nL + m * nX;
+    pts[m].Wp = pts[m].X + 3 * (size_t)Q;
+    for (int q = 0; q < Q; q++) {
+      for (int k = 0; k < 3; k++) pts[m].X[3 * q + k] = c[k] + a * (xi[q] * E[3 * k] + eta[q] * E[3 * k + 1]);
+      for (int i = 0; i < K; i++) pts[m].Wp[(size_t)q * K + i] = a * a * w[q] * P[(size_t)q * K + i];
+    }
+    double scale = a * a * a / mu; /* the own block, exact, and the rigid-motion loads */
+    for (int i = 0; i < M; i++)
+      for (int j = 0; j < M; j++) A[(size_t)(m * M + i) * total + m * M + j] = scale * A0[i * M + j];
+    sw_rigid_loads(E, a, mom, K, loads);
+    for (int r = 0; r < M; r++)
+      for (int j = 0; j < 6; j++) B[(size_t)(m * M + r) * 6 * n + 6 * m + j] = loads[6 * r + j];
+  }
+  double inv8pimu = 1.0 / (8.0 * M_PI * mu);
+  for (int m = 0; m < n && status == SW_OK; m++)
+    for (int k = m + 1; k < n && status == SW_OK; k++) {
+      const double *cm = xpos + 3 * m, *ck = xpos + 3 * k;
+      double d0 = ck[0] - cm[0], d1 = ck[1] - cm[1], d2 = ck[2] - cm[2];
+      double* blk = A + (size_t)(m * M) * total + k * M;
+      int ok = sqrt(d0 * d0 + d1 * d1 + d2 * d2) < 0.5 * (radii[m] + radii[k]) * below
+                   ? sw_near_pair_block(cm, xmat + 9 * m, radii[m], ck, xmat + 9 * k, radii[k], degree, C, K, refine,
+                                        inv8pimu, blk, total)
+                   : sw_free_pair_block(pts + m, pts + k, xmat + 9 * m, xmat + 9 * k, inv8pimu, blk, total, scratch);
+      if (!ok) status = SW_NOMEM;
+      for (int i = 0; i < M && ok; i++) /* the single layer is symmetric */
+        for (int j = 0; j < M; j++) A[(size_t)(k * M + i) * total + m * M + j] = blk[(size_t)j * total + i];
+    }
+  if (status == SW_OK && !sw_solve_gram(A, B, total, 6 * n, R)) status = 1;
+  free(A);
+  return status;
+}
+
+/* qm_stokes_free_resistance at `count` configurations of n disks each (xmat count x n x 9, xpos count x n x
+   3), into Rs (count x 6n x 6n): the analytic solver's batch of a swimmer's shapes. Returns 0, or the first
+   configuration's failing status. */
+int qm_stokes_free_resistances(int count, int n, const double* radii, double mu, const double* xmat,
+                               const double* xpos, const double* params, int nparams, double* Rs) {
+  for (int k = 0; k < count; k++) {
+    int status = qm_stokes_free_resistance(n, radii, mu, xmat + 9 * (size_t)n * k, xpos + 3 * (size_t)n * k,
+                                           params, nparams, Rs + 36 * (size_t)n * n * k);
+    if (status != SW_OK) return status;
+  }
+  return SW_OK;
 }
