@@ -304,3 +304,29 @@ def test_the_matched_inertia_without_a_c_compiler_is_numpys(monkeypatch):
         fallback = np.array(regime.matched_mass(R, 0.05))
         assert np.array_equal(fallback, _eig_matched(R, 0.05))
         assert np.abs(fallback - c).max() < (1e-7 if double else 1e-12) * np.abs(fallback).max()
+
+
+def test_oseen_in_c_is_the_compiled_pythons():
+    """fluid.model oseen in C (disk_walls.c's last part: the same Schur complement, the Oseen tensor for
+    the couplings): R at seeded random configurations to round-off (measured 6.5e-16), and the same
+    refusal where the disks are too close."""
+    from quadroar_mj import fluids
+    from quadroar_mj.fluids import oseen
+
+    rng = np.random.default_rng(11)
+    refused = 0
+    for k in range(40):
+        n = 2 + k % 4
+        centres, frames = rng.normal(size=(n, 3)) * rng.choice([0.8, 4.0]), np.array([_rotation(rng) for _ in range(n)])
+        radii = rng.uniform(0.5, 1.0, n)
+        python, c = fluids.make("oseen", mu=1.1), fluids.make("oseen", mu=1.1)
+        assert c.use_native(native.library())
+        try:
+            expected = python.resistance(centres, frames, radii)
+        except ValueError:
+            with pytest.raises(ValueError, match=oseen.TOO_CLOSE):
+                c.resistance(centres, frames, radii)
+            refused += 1
+            continue
+        assert np.abs(c.resistance(centres, frames, radii) - expected).max() < ROUND_OFF * np.abs(expected).max()
+    assert refused > 0  # (the analytic backend's path in C: tests/test_stokes_walls_native.py)

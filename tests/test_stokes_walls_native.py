@@ -260,10 +260,27 @@ def test_c_free_resistance_matches_the_compiled_python(degree):
     assert near_pairs > 0
 
 
-def test_the_analytic_backend_runs_free_stokes_in_c():
-    """fig5a_stokes in the analytic backend: R at the body-frame poses of a batch of shapes in C
-    (Stokes.swimmer_resistances), the twists in the one 6x6 system; the path equals the compiled Python's
-    to round-off; a framed swimmer (its rods are not in the C) and overlapping disks are refused as before."""
+@pytest.mark.parametrize("name", ["fig5a_stokes", "fig5a_oseen"])
+def test_the_analytic_backend_runs_free_coupled_models_in_c(name):
+    """fig5a_stokes and fig5a_oseen in the analytic backend: R at the body-frame poses of a batch of
+    shapes in C (swimmer_resistances), the twists in the one 6x6 system (analytic.twists_from_coupled):
+    the path equals the compiled Python's to round-off."""
+    from quadroar_mj import analytic
+    from quadroar_mj import scenario as scenarios
+    from quadroar_mj.backends import analytic as analytic_backend
+
+    scn = scenarios.load(name, {"duration.periods": 2})
+    model = analytic_backend.fluid(scn)
+    assert model._native_batch is not None and model.warm_kernels == ("coupled_twists",)
+    t = scn.sample_times()
+    ours, theirs = (analytic.integrate(scn.swimmer, scn.program, t, fluid=f) for f in (model, scn.fluid()))
+    moved = np.abs(theirs.position[-1] - theirs.position[0]).max()
+    assert moved > 1.0 and np.abs(ours.position - theirs.position).max() < 1e-12 * moved
+
+
+def test_free_stokes_in_c_batches_and_refusals():
+    """A batch's R is the one-configuration R; a framed swimmer (its rods are not in the C) keeps the
+    kernels; coincident disks are refused by both."""
     from quadroar_mj import analytic, fluids
     from quadroar_mj import scenario as scenarios
     from quadroar_mj.backends import analytic as analytic_backend
@@ -271,11 +288,7 @@ def test_the_analytic_backend_runs_free_stokes_in_c():
 
     scn = scenarios.load("fig5a_stokes", {"duration.periods": 2})
     model = analytic_backend.fluid(scn)
-    assert model._native_batch is not None and model.warm_kernels == ("coupled_twists",)
     t = scn.sample_times()
-    ours, theirs = (analytic.integrate(scn.swimmer, scn.program, t, fluid=f) for f in (model, scn.fluid()))
-    moved = np.abs(theirs.position[-1] - theirs.position[0]).max()
-    assert moved > 1.0 and np.abs(ours.position - theirs.position).max() < 1e-12 * moved
     shapes = scn.program.shape(t[:40])[0]
     Rs = model.swimmer_resistances(scn.swimmer, shapes)
     centres, frames = analytic.disk_poses_at(scn.swimmer, np.zeros(3), [1.0, 0, 0, 0], shapes[7])

@@ -27,6 +27,7 @@ Twists are (v, w) about each disk centre, wrenches (F, tau), translation first.
 from __future__ import annotations
 
 import abc
+import concurrent.futures
 import enum
 
 import numpy as np
@@ -139,3 +140,35 @@ class FluidModel(abc.ABC):
         own evaluations of R (the energetics, the matched inertia) then take one call, not 6n calls of
         the coupled entry point (mj.drag.CompiledFluid)."""
         return None
+
+
+def split_work(count: int, part, workers: int = 2) -> list:
+    """part(lo, hi) over [0, count) in up to `workers` pieces of 16 or more on threads (the compiled
+    parts release the GIL); their results in order."""
+    cuts = np.linspace(0, count, max(1, min(workers, count // 16)) + 1).astype(int)
+    if cuts.size == 2:
+        return [part(0, count)]
+    with concurrent.futures.ThreadPoolExecutor(len(cuts) - 1) as pool:
+        return list(pool.map(part, cuts[:-1], cuts[1:]))
+
+
+def native_shape_resistances(batch, swimmer, shapes, mu: float, params: np.ndarray) -> tuple[np.ndarray, bool]:
+    """(Rs (M, 24, 24), whether every one was computed): the coupled resistances of the swimmer's disks at
+    their body-frame poses for shape states (M, 5), from a native batch entry point
+    ``f(count, n, radii, mu, xmat, xpos, params, nparams, Rs) -> 0`` (a model's swimmer_resistances, after
+    use_native), on two threads (ctypes releases the GIL)."""
+    from ..swimmer import disk_frames
+
+    shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
+    centres = np.ascontiguousarray(swimmer.disk_positions(shapes[:, 0]))  # (M, 4, 3)
+    frames = np.ascontiguousarray(disk_frames(shapes[:, 1:]))  # (M, 4, 3, 3)
+    radii = np.full(4, swimmer.a)
+    Rs = np.empty((shapes.shape[0], 24, 24))
+
+    def part(lo, hi):
+        return batch(
+            hi - lo, 4, radii.ctypes.data, mu, frames[lo:hi].ctypes.data, centres[lo:hi].ctypes.data,
+            params.ctypes.data, params.size, Rs[lo:hi].ctypes.data,
+        )  # fmt: skip
+
+    return Rs, all(status == 0 for status in split_work(shapes.shape[0], part))

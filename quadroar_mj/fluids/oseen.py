@@ -10,7 +10,7 @@ import numpy as np
 from .. import jit
 from ..mobility import interacting_resistance, interacting_wrench
 from ..resistance import disk_resistance
-from .base import Bounds, FluidModel
+from .base import Bounds, FluidModel, native_shape_resistances
 from .free_space import FreeSpace
 
 
@@ -59,6 +59,14 @@ def oseen_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
         out[:] = np.nan
 
 
+#: The model in C (mj/native/disk_walls.c, its last part): R of one configuration and of a batch, the
+#: most disks they take (mj/native/qm.h), and the params they are handed (none read).
+NATIVE_RESISTANCE, NATIVE_RESISTANCES, NATIVE_MAX_DISKS = "qm_oseen_resistance", "qm_oseen_resistances", 16
+NATIVE_PARAMS = np.zeros(1)
+
+TOO_CLOSE = "disks too close for the Oseen interactions: their mobility is not positive"
+
+
 class Oseen(FluidModel):
     """Disks in unbounded fluid that feel each other's flow: hydrodynamic interactions to leading order.
 
@@ -82,21 +90,50 @@ class Oseen(FluidModel):
     def __init__(self, mu: float = 1.0):
         self.free = FreeSpace(mu)
         self.mu = self.free.mu
+        self._native = self._native_batch = None  # the C resistance once use_native hands it over
 
     def resistance(self, centres, frames, radii):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
         R = np.empty((6 * radii.size, 6 * radii.size))
         centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
-        if not oseen_resistance(centres, np.ascontiguousarray(frames, dtype=float), radii, self.mu, R):
-            raise ValueError("disks too close for the Oseen interactions: their mobility is not positive")
+        frames = np.ascontiguousarray(frames, dtype=float)
+        if self._native is not None and radii.size <= NATIVE_MAX_DISKS:
+            p = NATIVE_PARAMS
+            ok = self._native(
+                radii.size, radii.ctypes.data, self.mu, frames.ctypes.data, centres.ctypes.data, p.ctypes.data,
+                p.size, R.ctypes.data,
+            ) == 0  # fmt: skip
+        else:
+            ok = oseen_resistance(centres, frames, radii, self.mu, R)
+        if not ok:
+            raise ValueError(TOO_CLOSE)
         return R
+
+    def native_resistance_entry(self):
+        return NATIVE_RESISTANCE
+
+    def use_native(self, library) -> bool:
+        self._native = getattr(library, NATIVE_RESISTANCE)
+        self._native_batch = getattr(library, NATIVE_RESISTANCES)
+        self.warm_kernels = ("coupled_twists",)  # the twists from its batches (analytic._ShapeTwist)
+        return True
+
+    def swimmer_resistances(self, swimmer, shapes):
+        """With the native library (use_native): R (M, 24, 24) at the disks' body-frame poses for shape
+        states (M, 5), in C (fluids.base.native_shape_resistances); None without it."""
+        if self._native_batch is None:
+            return None
+        Rs, ok = native_shape_resistances(self._native_batch, swimmer, shapes, self.mu, NATIVE_PARAMS)
+        if not ok:
+            raise ValueError(TOO_CLOSE)
+        return Rs
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
         return not bounded
 
     def native_coupled_kernel(self):
-        return oseen_cfunc().address, np.zeros(1)
+        return oseen_cfunc().address, NATIVE_PARAMS
 
     def __repr__(self):
         return f"Oseen(mu={self.mu!r})"

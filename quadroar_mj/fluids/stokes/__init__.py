@@ -44,9 +44,8 @@ import numpy as np
 
 from ... import checks
 from ...checks import ParameterError
-from ...swimmer import disk_frames
 from ...walls import Boundaries
-from ..base import FluidModel
+from ..base import FluidModel, native_shape_resistances
 from . import discretization, near_wall, solver, wall_rules
 
 #: The near-wall model's entry point in the native library (mj/native/stokes_walls.c: near_wall.wall_resistance
@@ -208,19 +207,8 @@ class Stokes(FluidModel):
         None without it (then swimmer_twists)."""
         if self._native_batch is None:
             return None
-        shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
-        centres = np.ascontiguousarray(swimmer.disk_positions(shapes[:, 0]))  # (M, 4, 3)
-        frames = np.ascontiguousarray(disk_frames(shapes[:, 1:]))  # (M, 4, 3, 3)
-        radii, p = np.full(4, swimmer.a), self.solver.native_params()
-        Rs = np.empty((shapes.shape[0], 24, 24))
-
-        def part(lo, hi):
-            return self._native_batch(
-                hi - lo, 4, radii.ctypes.data, self.mu, frames[lo:hi].ctypes.data, centres[lo:hi].ctypes.data,
-                p.ctypes.data, p.size, Rs[lo:hi].ctypes.data,
-            )  # fmt: skip
-
-        if any(status != 0 for status in solver.split_work(shapes.shape[0], part)):
+        Rs, ok = native_shape_resistances(self._native_batch, swimmer, shapes, self.mu, self.solver.native_params())
+        if not ok:
             raise ValueError(solver.OVERLAP)
         return Rs
 

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import concurrent.futures
 import math
 
 import numba
@@ -12,6 +11,7 @@ import numpy as np
 from ... import jit
 from ...resistance import disk_frame, twist_from_coupled
 from ...swimmer import FRONT_SIGN, SIDE_SIGN
+from ..base import split_work
 from . import discretization, rods, wall_rules
 from .linalg import cholesky, cholesky_apply_gram, cholesky_solve_gram  # noqa: F401 (cholesky: this module's API)
 
@@ -436,16 +436,6 @@ class Solver:
         if not all(split_work(shapes.shape[0], part, workers)):
             raise ValueError(OVERLAP)
         return out
-
-
-def split_work(count: int, part, workers: int = 2) -> list:
-    """part(lo, hi) over [0, count) in up to `workers` pieces of 16 or more on threads (the compiled
-    parts release the GIL); their results in order."""
-    cuts = np.linspace(0, count, max(1, min(workers, count // 16)) + 1).astype(int)
-    if cuts.size == 2:
-        return [part(0, count)]
-    with concurrent.futures.ThreadPoolExecutor(len(cuts) - 1) as pool:
-        return list(pool.map(part, cuts[:-1], cuts[1:]))
 
 
 OVERLAP = "disks overlap or touch: the Stokes single layer is not positive there"

@@ -1,6 +1,6 @@
 """The native library: the drag callback (drag.c), the engine plugin quadroar.lowre (plugin.c) and the
-entry points of the disk_walls fluid model (disk_walls.c) and of the Stokes model near walls
-(stokes_walls.c), one shared library built with the system C compiler
+coupled fluid models' entry points (disk_walls.c: disk_walls and oseen; stokes_walls.c: stokes near
+walls and, frameless, in free space), one shared library built with the system C compiler
 against the mujoco wheel's headers on first use, cached per source and MuJoCo version, and loaded with
 ctypes (which registers the plugin with MuJoCo)."""
 
@@ -238,7 +238,13 @@ def _declare_models(lib: ctypes.CDLL) -> None:
     lib.qm_stokes_walls_coupled.argtypes = lib.qm_disk_walls_wrench.argtypes  # the same, void
     lib.qm_stokes_walls_coupled.restype = None
     # the models' R itself: (n, radii, mu, xmat, xpos, params, nparams, R) -> 0 where it did
-    for name in ("qm_disk_walls_resistance", "qm_stokes_walls_resistance", "qm_stokes_free_resistance"):
+    single = (
+        "qm_disk_walls_resistance",
+        "qm_stokes_walls_resistance",
+        "qm_stokes_free_resistance",
+        "qm_oseen_resistance",
+    )
+    for name in single:
         getattr(lib, name).argtypes = [
             ctypes.c_int,
             ctypes.c_void_p,
@@ -249,8 +255,9 @@ def _declare_models(lib: ctypes.CDLL) -> None:
         ]
         getattr(lib, name).restype = ctypes.c_int
     # (count, n, radii, mu, xmat (count x n x 9), xpos (count x n x 3), params, nparams, Rs) -> 0 where it did
-    lib.qm_stokes_free_resistances.argtypes = [ctypes.c_int, *lib.qm_stokes_free_resistance.argtypes]
-    lib.qm_stokes_free_resistances.restype = ctypes.c_int
+    for name in ("qm_stokes_free_resistances", "qm_oseen_resistances"):
+        getattr(lib, name).argtypes = [ctypes.c_int, *lib.qm_stokes_free_resistance.argtypes]
+        getattr(lib, name).restype = ctypes.c_int
     # (a, mu, xmat, xpos, params, out)
     lib.qm_disk_walls_table.argtypes = [ctypes.c_double, ctypes.c_double, *[ctypes.c_void_p] * 4]
     lib.qm_disk_walls_table.restype = None

@@ -1,4 +1,4 @@
-/* fluid.model disk_walls in C: the native callback's and the engine plugin's coupled entry point for
+/* fluid.model disk_walls (and, at the end, oseen: the same point-force coupling in free space) in C: the native callback's and the engine plugin's coupled entry point for
    disks near plane walls (qm_coupled_fn of drag.c), so that a MuJoCo run near walls needs no numba
    kernel compiled for its steps.
 
@@ -115,16 +115,22 @@ double qm_rim_gap(double a, const double* F, const double* centre, const double*
 
 /* wall_table.disk_table: out (6x6, row major) the disk's resistance near the walls, world components; F
    its frame (row major, columns the disk axes). */
-static void dw_disk_table(double a, double mu, const double* F, const double* centre, const double* params,
-                          double* out) {
-  double i30 = F[2], i31 = F[5], i32 = F[8];
+/* resistance.disk_resistance: out (6x6, row major) a disk's free-space resistance about its centre, world
+   components, from its normal (F's third column): (32/3) mu a edgewise, 16 mu a broadside, (32/3) mu a^3. */
+static void dw_disk_free(double a, double mu, const double* F, double* out) {
   double edge = mu * (32.0 / 3.0) * a, extra = mu * 16.0 * a - edge, rot = mu * (32.0 / 3.0) * a * a * a;
-  double n3[3] = {i30, i31, i32};
+  double n3[3] = {F[2], F[5], F[8]};
   memset(out, 0, 36 * sizeof(double));
   for (int i = 0; i < 3; i++) {
     for (int j = 0; j < 3; j++) out[6 * i + j] = extra * n3[i] * n3[j] + (i == j ? edge : 0.0);
     out[6 * (3 + i) + 3 + i] = rot;
   }
+}
+
+static void dw_disk_table(double a, double mu, const double* F, const double* centre, const double* params,
+                          double* out) {
+  double i30 = F[2], i31 = F[5], i32 = F[8];
+  dw_disk_free(a, mu, F, out);
   int nw = (int)params[0];
   double t00 = 0, t01 = 0, t11 = 0, t02 = 0, t12 = 0, t22 = 0;
   double w00 = 0, w01 = 0, w11 = 0, w02 = 0, w12 = 0, w22 = 0;
@@ -580,4 +586,43 @@ void qm_disk_walls_coupled(int n, const double* radii, double mu, const double* 
 void qm_disk_walls_table(double a, double mu, const double* xmat, const double* xpos, const double* params,
                          double* out) {
   dw_disk_table(a, mu, xmat, xpos, params, out);
+}
+
+/* --- fluid.model oseen (free space): the disks coupled as point forces by the Oseen tensor ---------------- */
+
+/* oseen.oseen_resistance: R (6n x 6n, row major) = M^-1, the disks' own free-space mobilities on M's
+   diagonal and the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|) between the translations of different
+   disks; 0, 1 where M is not positive definite (disks too close for the first reflection; R untouched), -1
+   past 16 disks. params: none read (the model's native params, one zero). */
+int qm_oseen_resistance(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                        const double* params, int nparams, double* R) {
+  double own[36 * QM_MAX_COUPLED], T[9 * QM_MAX_COUPLED * QM_MAX_COUPLED];
+  (void)params;
+  (void)nparams;
+  if (n < 1 || n > QM_MAX_COUPLED) return -1;
+  int m3 = 3 * n;
+  memset(T, 0, 9 * n * n * sizeof(double));
+  for (int k = 0; k < n; k++) {
+    dw_disk_free(radii[k], mu, xmat + 9 * k, own + 36 * k);
+    for (int j = 0; j < k; j++) {
+      double d[3] = {xpos[3 * k] - xpos[3 * j], xpos[3 * k + 1] - xpos[3 * j + 1], xpos[3 * k + 2] - xpos[3 * j + 2]};
+      double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2], c = 1.0 / (8.0 * M_PI * mu * sqrt(r2));
+      for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++)
+          T[(3 * k + a) * m3 + 3 * j + b] = T[(3 * j + b) * m3 + 3 * k + a] = c * ((a == b ? 1.0 : 0.0) + d[a] * d[b] / r2);
+    }
+  }
+  return dw_interacting_resistance(n, own, T, R) ? 0 : 1;
+}
+
+/* qm_oseen_resistance at `count` configurations of n disks (xmat count x n x 9, xpos count x n x 3) into Rs
+   (count x 6n x 6n); 0, or the first failing configuration's status. */
+int qm_oseen_resistances(int count, int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                         const double* params, int nparams, double* Rs) {
+  for (int k = 0; k < count; k++) {
+    int status = qm_oseen_resistance(n, radii, mu, xmat + 9 * (size_t)n * k, xpos + 3 * (size_t)n * k, params, nparams,
+                                     Rs + 36 * (size_t)n * n * k);
+    if (status != 0) return status;
+  }
+  return 0;
 }
