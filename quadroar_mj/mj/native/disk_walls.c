@@ -1,6 +1,6 @@
-/* fluid.model disk_walls (and, at the end, oseen: the same point-force coupling in free space) in C: the native callback's and the engine plugin's coupled entry point for
-   disks near plane walls (qm_coupled_fn of drag.c), so that a MuJoCo run near walls needs no numba
-   kernel compiled for its steps.
+/* fluid.model disk_walls (and, at the end, oseen: the same point-force coupling in free space) in C: the
+   native callback's and the engine plugin's coupled entry point for disks near plane walls (qm_coupled_fn
+   of drag.c), so that a MuJoCo run near walls needs no numba kernel compiled for its steps.
 
    It computes R times the disks' twists and R's diagonal blocks, R the resistance that
    quadroar_mj.fluids.disk_walls.coupled_resistance gives the analytic backend (that module's docstring
