@@ -4,7 +4,8 @@ Run: python scripts/bench_fluids.py [--periods 50] [--wall-periods 10] [--repeat
 Each time is the best of --repeat runs after a warm-up run (compiled kernels, the Stokes self block); the
 ratios are against the paper's free-space model in the same backend, measured in the same run. MuJoCo's
 first runs go side by side on the machine's cores (mj.run.integrate's workers), except on the Python
-callback.
+callback. The analytic rows take each model as the analytic backend runs it (backends.analytic.with_native:
+oseen, frameless stokes and the near-wall models in the native library's C).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from pathlib import Path
 
 from quadroar_mj import analytic, fluid, scenario
 from quadroar_mj import regime as settings
+from quadroar_mj.backends import analytic as ab
 from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.mj import run as mb
 
@@ -39,7 +41,7 @@ def main():
     base = best(lambda: analytic.integrate(sw, prog, t))
     print(f"  analytic free_space (Magnus)   {args.periods / base:10.0f}")
     for name in ("oseen", "stokes"):
-        model = fluid.make(name, mu=sw.mu)
+        model = ab.with_native(fluid.make(name, mu=sw.mu))  # as the analytic backend runs it: in C
         sec = best(lambda model=model: analytic.integrate(sw, prog, t, fluid=model))
         print(f"  analytic {name:<21} {args.periods / sec:10.1f}   ({base / sec:.4f})")
     mj_base = best(lambda: mb.integrate(sw, prog, t))  # the engine plugin, its defaults
@@ -73,7 +75,7 @@ def main():
             for model in ("walls", "disk_walls", "stokes"):
                 scn = near.with_overrides({"fluid.model": model})  # its drag path resolved for the model
                 if backend == "analytic":
-                    fl = scn.fluid()
+                    fl = ab.fluid(scn)  # as the backend runs it (stokes and disk_walls in C)
                     times[model] = best(
                         lambda fl=fl, near=near, tw=tw, kw=kw: analytic.integrate(
                             near.swimmer, near.program, tw, fluid=fl, **kw

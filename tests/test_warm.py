@@ -15,6 +15,7 @@ import pytest
 
 from quadroar_mj import analytic, lie, resistance, warm
 from quadroar_mj.fluids import make
+from quadroar_mj.mj import native
 from quadroar_mj.programs import Continuous
 from quadroar_mj.swimmer import Swimmer
 
@@ -24,16 +25,21 @@ def _types(args) -> tuple:
 
 
 def test_the_helpers_kernels_have_the_runs_argument_types():
-    """After an analytic run on the Magnus path (the paper's fluid, and oseen's coupled twists), the
-    signature each warmer compiles is one the run compiled or loaded: the helper's cache entry is the
-    run's. Negative control: record rows as int32 are another signature, which the check tells apart."""
+    """After an analytic run on the Magnus path (the paper's fluid, oseen's coupled twists, and oseen in C:
+    its batches' twists), the signature each warmer compiles is one the run compiled or loaded: the
+    helper's cache entry is the run's. Negative control: record rows as int32 are another signature,
+    which the check tells apart."""
     sw = Swimmer()
     program = Continuous(omega=1.0, s0=2.0, nu=(0.5, 0.47, -0.52, -0.49))
     t = np.linspace(0.0, 2.0, 5)
     analytic.integrate(sw, program, t)
     analytic.integrate(sw, program, t, fluid=make("oseen", mu=sw.mu, swimmer=sw))
+    native_oseen = make("oseen", mu=sw.mu, swimmer=sw)
+    assert native_oseen.use_native(native.library())
+    analytic.integrate(sw, program, t, fluid=native_oseen)
     assert _types(warm.magnus_args()) in lie.compose_magnus.signatures
     assert _types(warm.coupled_twist_args()) in resistance.twist_from_coupled.signatures
+    assert _types(warm.coupled_twists_args()) in analytic.twists_from_coupled.signatures
     wrong = list(warm.magnus_args())
     wrong[4] = wrong[4].astype(np.int32)
     assert _types(wrong) not in lie.compose_magnus.signatures

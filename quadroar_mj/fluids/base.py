@@ -29,6 +29,7 @@ from __future__ import annotations
 import abc
 import concurrent.futures
 import enum
+import threading
 
 import numpy as np
 
@@ -172,3 +173,27 @@ def native_shape_resistances(batch, swimmer, shapes, mu: float, params: np.ndarr
         )  # fmt: skip
 
     return Rs, all(status == 0 for status in split_work(shapes.shape[0], part))
+
+
+class NativeResistance:
+    """A C resistance entry point, ``f(n, radii, mu, xmat, xpos, params, nparams, R) -> status``, called
+    with arrays kept from call to call, one set a thread and disk count, their addresses found once: an
+    address costs about a microsecond to look up (ndarray.ctypes), several times a cheap model's own
+    work (disk_walls: 4 us). __call__ returns (status, R), R a new array."""
+
+    def __init__(self, fn, mu: float, params: np.ndarray):
+        self.fn, self.mu = fn, float(mu)
+        self.params = np.ascontiguousarray(params, dtype=float)
+        self._address = self.params.ctypes.data
+        self._local = threading.local()
+
+    def __call__(self, centres, frames, radii) -> tuple[int, np.ndarray]:
+        n = len(radii)
+        buffers = self._local.__dict__.setdefault("buffers", {})
+        if n not in buffers:
+            arrays = (np.empty(n), np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((6 * n, 6 * n)))
+            buffers[n] = (arrays, [a.ctypes.data for a in arrays])
+        (r, f, c, R), (pr, pf, pc, pR) = buffers[n]
+        r[:], f[:], c[:] = radii, frames, centres
+        status = self.fn(n, pr, self.mu, pf, pc, self._address, self.params.size, pR)
+        return status, R.copy()

@@ -11,6 +11,7 @@ import numpy as np
 from .. import jit
 from ..mobility import interacting_resistance, torque_free_resistance
 from ..walls import sym3_largest, sym3_spread
+from .base import NativeResistance
 from .plane_walls import WallModel
 from .stokes.images import image_kernel_local, wall_coordinates
 from .wall_table import SCRATCH, disk_resistance_table, disk_table, parameters
@@ -149,11 +150,7 @@ class DiskWalls(WallModel):
         n = len(radii)
         if self._native is None or n > NATIVE_MAX_DISKS:
             return self.fill(centres, frames, radii, self.params, np.empty((6 * n, 6 * n)))
-        R = np.empty((6 * n, 6 * n))
-        r, f, c = (np.ascontiguousarray(x, dtype=float) for x in (radii, frames, centres))
-        p = self.params
-        self._native(n, r.ctypes.data, self.mu, f.ctypes.data, c.ctypes.data, p.ctypes.data, p.size, R.ctypes.data)
-        return R
+        return self._native(centres, frames, radii)[1]  # 0: coupled, or each disk's own block
 
     def native_resistance_entry(self):
         return None if int(self.params[0]) > NATIVE_MAX_WALLS else NATIVE_RESISTANCE
@@ -161,7 +158,7 @@ class DiskWalls(WallModel):
     def use_native(self, library) -> bool:
         if self.native_resistance_entry() is None:
             return False
-        self._native = getattr(library, NATIVE_RESISTANCE)
+        self._native = NativeResistance(getattr(library, NATIVE_RESISTANCE), self.mu, self.params)
         self.warm_kernels = ()  # nothing of its own to compile beside a first run
         return True
 

@@ -10,7 +10,7 @@ import numpy as np
 from .. import jit
 from ..mobility import interacting_resistance, interacting_wrench
 from ..resistance import disk_resistance
-from .base import Bounds, FluidModel, native_shape_resistances
+from .base import Bounds, FluidModel, NativeResistance, native_shape_resistances
 from .free_space import FreeSpace
 
 
@@ -98,11 +98,8 @@ class Oseen(FluidModel):
         centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
         frames = np.ascontiguousarray(frames, dtype=float)
         if self._native is not None and radii.size <= NATIVE_MAX_DISKS:
-            p = NATIVE_PARAMS
-            ok = self._native(
-                radii.size, radii.ctypes.data, self.mu, frames.ctypes.data, centres.ctypes.data, p.ctypes.data,
-                p.size, R.ctypes.data,
-            ) == 0  # fmt: skip
+            status, R = self._native(centres, frames, radii)
+            ok = status == 0
         else:
             ok = oseen_resistance(centres, frames, radii, self.mu, R)
         if not ok:
@@ -113,7 +110,7 @@ class Oseen(FluidModel):
         return NATIVE_RESISTANCE
 
     def use_native(self, library) -> bool:
-        self._native = getattr(library, NATIVE_RESISTANCE)
+        self._native = NativeResistance(getattr(library, NATIVE_RESISTANCE), self.mu, NATIVE_PARAMS)
         self._native_batch = getattr(library, NATIVE_RESISTANCES)
         self.warm_kernels = ("coupled_twists",)  # the twists from its batches (analytic._ShapeTwist)
         return True

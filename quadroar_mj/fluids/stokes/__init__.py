@@ -45,7 +45,7 @@ import numpy as np
 from ... import checks
 from ...checks import ParameterError
 from ...walls import Boundaries
-from ..base import FluidModel, native_shape_resistances
+from ..base import FluidModel, NativeResistance, native_shape_resistances
 from . import discretization, near_wall, solver, wall_rules
 
 #: The near-wall model's entry point in the native library (mj/native/stokes_walls.c: near_wall.wall_resistance
@@ -155,19 +155,14 @@ class Stokes(FluidModel):
     def resistance(self, centres, frames, radii):
         if self._native is None:
             return self.solver.resistance(centres, frames, radii)
-        centres, frames, radii = (np.ascontiguousarray(x, dtype=float) for x in (centres, frames, radii))
-        n, p = radii.size, self.solver.native_params()
-        if n > near_wall.NATIVE_MAX_DISKS:
+        if len(radii) > near_wall.NATIVE_MAX_DISKS:
             return self.solver.resistance(centres, frames, radii)
-        R = np.empty((6 * n, 6 * n))
-        status = self._native(
-            n, radii.ctypes.data, self.mu, frames.ctypes.data, centres.ctypes.data, p.ctypes.data, p.size, R.ctypes.data
-        )
+        status, R = self._native(centres, frames, radii)
         if status == 0:
             return R
         if self.walls is None:
             raise ValueError(solver.OVERLAP if status == 1 else f"the Stokes resistance failed (status {status})")
-        raise self.solver.refusal(status, centres, frames, radii)
+        raise self.solver.refusal(status, *(np.asarray(x, dtype=float) for x in (centres, frames, radii)))
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:
@@ -193,7 +188,7 @@ class Stokes(FluidModel):
         name = self.native_resistance_entry()
         if name is None:
             return False
-        self._native = getattr(library, name)
+        self._native = NativeResistance(getattr(library, name), self.mu, self.solver.native_params())
         if self.walls is None:
             self._native_batch = getattr(library, FREE_RESISTANCES)
         # nothing of its own to compile beside a first run but, in free space, the twists from its batches
