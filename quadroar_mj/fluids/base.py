@@ -130,8 +130,9 @@ class FluidModel(abc.ABC):
         above the fluids): a model that has its resistance in C (native_resistance_entry) then computes
         resistance() there, with the same refusals, instead of in its compiled Python kernels, and needs
         none of them compiled. Returns whether the model took it. The analytic backend hands it over, so
-        that its first run near walls compiles no kernel for the resistance; a model made by hand keeps
-        its kernels unless it is handed the library too. Both give R to round-off (1e-12 of R)."""
+        that its first run compiles no kernel for the resistance (stokes and disk_walls near walls; oseen
+        and frameless stokes in free space, by batches of shapes: swimmer_resistances); a model made by
+        hand keeps its kernels unless it is handed the library too. Both give R to round-off (1e-12 of R)."""
         return False
 
     def native_resistance_entry(self) -> str | None:
