@@ -16,6 +16,7 @@ import pytest
 
 from quadroar_mj import lie
 from quadroar_mj.fluids import stokes
+from quadroar_mj.fluids.base import NATIVE_MAX_DISKS
 from quadroar_mj.fluids.stokes import discretization, near_wall, wall_rules
 from quadroar_mj.mj import native
 
@@ -151,6 +152,7 @@ def test_c_refuses_as_the_python_does():
     assert np.isnan(wrench).all() and np.isnan(diag).all()  # MuJoCo then flags the state
     many = np.column_stack([3.0 * np.arange(17), np.zeros(17), np.full(17, 2.0)]), np.array([np.eye(3)] * 17)
     assert _c_resistance(solver, *many, np.ones(17))[0] == -1  # past QM_MAX_COUPLED: nothing written
+    assert native.library().qm_max_coupled() == NATIVE_MAX_DISKS == 16  # the models' bound is the C's
 
 
 def test_the_comparison_can_fail():
@@ -271,7 +273,7 @@ def test_the_analytic_backend_runs_free_coupled_models_in_c(name):
 
     scn = scenarios.load(name, {"duration.periods": 2})
     model = analytic_backend.fluid(scn)
-    assert model._native_batch is not None and model.warm_kernels == ("coupled_twists",)
+    assert model._native is not None and model.warm_kernels == ("coupled_twists",)
     t = scn.sample_times()
     ours, theirs = (analytic.integrate(scn.swimmer, scn.program, t, fluid=f) for f in (model, scn.fluid()))
     moved = np.abs(theirs.position[-1] - theirs.position[0]).max()

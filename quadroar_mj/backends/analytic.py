@@ -122,9 +122,9 @@ def fluid(scn: Scenario):
 
 
 def with_native(model: fluids.FluidModel) -> fluids.FluidModel:
-    """The model, handed the native library where it has its resistance in C (FluidModel.use_native: stokes
-    near walls), as MuJoCo computes it, so that a first run compiles no kernel for it; without a C
-    compiler, as it is (its compiled Python kernels, the same R to round-off)."""
+    """The model, handed the native library where it has its resistance in C (FluidModel.use_native: oseen,
+    stokes, disk_walls), so that a first run compiles no kernel for it; without a C compiler, as it is (its
+    compiled Python kernels, the same R to round-off)."""
     if model.native_resistance_entry() is not None:
         try:
             model.use_native(native.library())

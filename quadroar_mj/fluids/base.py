@@ -28,10 +28,13 @@ from __future__ import annotations
 
 import abc
 import concurrent.futures
+import ctypes
 import enum
 import threading
 
 import numpy as np
+
+from ..swimmer import disk_frames
 
 
 class Bounds(enum.Enum):
@@ -154,39 +157,29 @@ def split_work(count: int, part, workers: int = 2) -> list:
         return list(pool.map(part, cuts[:-1], cuts[1:]))
 
 
-def native_shape_resistances(batch, swimmer, shapes, mu: float, params: np.ndarray) -> tuple[np.ndarray, bool]:
-    """(Rs (M, 24, 24), whether every one was computed): the coupled resistances of the swimmer's disks at
-    their body-frame poses for shape states (M, 5), from a native batch entry point
-    ``f(count, n, radii, mu, xmat, xpos, params, nparams, Rs) -> 0`` (a model's swimmer_resistances, after
-    use_native), on two threads (ctypes releases the GIL)."""
-    from ..swimmer import disk_frames
-
-    shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
-    centres = np.ascontiguousarray(swimmer.disk_positions(shapes[:, 0]))  # (M, 4, 3)
-    frames = np.ascontiguousarray(disk_frames(shapes[:, 1:]))  # (M, 4, 3, 3)
-    radii = np.full(4, swimmer.a)
-    Rs = np.empty((shapes.shape[0], 24, 24))
-
-    def part(lo, hi):
-        return batch(
-            hi - lo, 4, radii.ctypes.data, mu, frames[lo:hi].ctypes.data, centres[lo:hi].ctypes.data,
-            params.ctypes.data, params.size, Rs[lo:hi].ctypes.data,
-        )  # fmt: skip
-
-    return Rs, all(status == 0 for status in split_work(shapes.shape[0], part))
+#: The most disks the native library's entry points take (mj/native/qm.h, QM_MAX_COUPLED: their buffers are
+#: fixed); a model with more computes in its compiled Python kernels.
+NATIVE_MAX_DISKS = 16
 
 
 class NativeResistance:
-    """A C resistance entry point, ``f(n, radii, mu, xmat, xpos, params, nparams, R) -> status``, called
-    with arrays kept from call to call, one set a thread and disk count, their addresses found once: an
+    """A model's C resistance entry point (FluidModel.native_resistance_entry) in the native library,
+    ``f(n, radii, mu, xmat, xpos, params, nparams, R) -> status``, with the model's mu and params. A call
+    takes arrays kept from call to call, one set a thread and disk count, their addresses found once: an
     address costs about a microsecond to look up (ndarray.ctypes), several times a cheap model's own
-    work (disk_walls: 4 us). __call__ returns (status, R), R a new array."""
+    work (disk_walls: 4 us). __call__ returns (status, R), R a new array; shapes the same at a batch of a
+    swimmer's shapes."""
 
-    def __init__(self, fn, mu: float, params: np.ndarray):
-        self.fn, self.mu = fn, float(mu)
+    def __init__(self, library, name: str, mu: float, params: np.ndarray):
+        self.library, self.fn, self.mu = library, getattr(library, name), float(mu)
         self.params = np.ascontiguousarray(params, dtype=float)
         self._address = self.params.ctypes.data
         self._local = threading.local()
+
+    @staticmethod
+    def takes(n: int) -> bool:
+        """Whether the C takes n disks (NATIVE_MAX_DISKS)."""
+        return n <= NATIVE_MAX_DISKS
 
     def __call__(self, centres, frames, radii) -> tuple[int, np.ndarray]:
         n = len(radii)
@@ -198,3 +191,22 @@ class NativeResistance:
         r[:], f[:], c[:] = radii, frames, centres
         status = self.fn(n, pr, self.mu, pf, pc, self._address, self.params.size, pR)
         return status, R.copy()
+
+    def shapes(self, swimmer, shapes) -> tuple[np.ndarray, bool]:
+        """(Rs (M, 24, 24), whether every one was computed): R of the swimmer's disks at their body-frame
+        poses for shape states (M, 5) (a model's swimmer_resistances), through the library's batch
+        (qm_resistances), on two threads (ctypes releases the GIL)."""
+        shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
+        centres = np.ascontiguousarray(swimmer.disk_positions(shapes[:, 0]))  # (M, 4, 3)
+        frames = np.ascontiguousarray(disk_frames(shapes[:, 1:]))  # (M, 4, 3, 3)
+        radii = np.full(4, swimmer.a)
+        Rs = np.empty((shapes.shape[0], 24, 24))
+        entry, batch = ctypes.cast(self.fn, ctypes.c_void_p).value, self.library.qm_resistances
+
+        def part(lo, hi):
+            return batch(
+                entry, hi - lo, 4, radii.ctypes.data, self.mu, frames[lo:hi].ctypes.data,
+                centres[lo:hi].ctypes.data, self._address, self.params.size, Rs[lo:hi].ctypes.data,
+            )  # fmt: skip
+
+        return Rs, all(status == 0 for status in split_work(shapes.shape[0], part))

@@ -122,9 +122,8 @@ NATIVE_ENTRY = "qm_disk_walls_coupled"
 NATIVE_MAX_WALLS = 64
 
 #: R itself in C (qm_disk_walls_resistance: coupled_resistance's, the uncoupled fallback included), for
-#: FluidModel.native_resistance_entry; it takes at most NATIVE_MAX_DISKS disks (mj/native/qm.h).
+#: FluidModel.native_resistance_entry.
 NATIVE_RESISTANCE = "qm_disk_walls_resistance"
-NATIVE_MAX_DISKS = 16
 
 
 class DiskWalls(WallModel):
@@ -148,7 +147,7 @@ class DiskWalls(WallModel):
 
     def resistance(self, centres, frames, radii):
         n = len(radii)
-        if self._native is None or n > NATIVE_MAX_DISKS:
+        if self._native is None or not self._native.takes(n):
             return self.fill(centres, frames, radii, self.params, np.empty((6 * n, 6 * n)))
         return self._native(centres, frames, radii)[1]  # 0: coupled, or each disk's own block
 
@@ -158,7 +157,7 @@ class DiskWalls(WallModel):
     def use_native(self, library) -> bool:
         if self.native_resistance_entry() is None:
             return False
-        self._native = NativeResistance(getattr(library, NATIVE_RESISTANCE), self.mu, self.params)
+        self._native = NativeResistance(library, NATIVE_RESISTANCE, self.mu, self.params)
         self.warm_kernels = ()  # nothing of its own to compile beside a first run
         return True
 

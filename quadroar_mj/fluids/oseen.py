@@ -10,7 +10,7 @@ import numpy as np
 from .. import jit
 from ..mobility import interacting_resistance, interacting_wrench
 from ..resistance import disk_resistance
-from .base import Bounds, FluidModel, NativeResistance, native_shape_resistances
+from .base import Bounds, FluidModel, NativeResistance
 from .free_space import FreeSpace
 
 
@@ -59,9 +59,8 @@ def oseen_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
         out[:] = np.nan
 
 
-#: The model in C (mj/native/disk_walls.c, its last part): R of one configuration and of a batch, the
-#: most disks they take (mj/native/qm.h), and the params they are handed (none read).
-NATIVE_RESISTANCE, NATIVE_RESISTANCES, NATIVE_MAX_DISKS = "qm_oseen_resistance", "qm_oseen_resistances", 16
+#: The model in C (mj/native/disk_walls.c, its last part), and the params it is handed (none read).
+NATIVE_RESISTANCE = "qm_oseen_resistance"
 NATIVE_PARAMS = np.zeros(1)
 
 TOO_CLOSE = "disks too close for the Oseen interactions: their mobility is not positive"
@@ -90,14 +89,14 @@ class Oseen(FluidModel):
     def __init__(self, mu: float = 1.0):
         self.free = FreeSpace(mu)
         self.mu = self.free.mu
-        self._native = self._native_batch = None  # the C resistance once use_native hands it over
+        self._native = None  # the C resistance (NativeResistance) once use_native hands it over
 
     def resistance(self, centres, frames, radii):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
         R = np.empty((6 * radii.size, 6 * radii.size))
         centres = np.ascontiguousarray(centres, dtype=float).reshape(-1, 3)
         frames = np.ascontiguousarray(frames, dtype=float)
-        if self._native is not None and radii.size <= NATIVE_MAX_DISKS:
+        if self._native is not None and self._native.takes(radii.size):
             status, R = self._native(centres, frames, radii)
             ok = status == 0
         else:
@@ -110,17 +109,16 @@ class Oseen(FluidModel):
         return NATIVE_RESISTANCE
 
     def use_native(self, library) -> bool:
-        self._native = NativeResistance(getattr(library, NATIVE_RESISTANCE), self.mu, NATIVE_PARAMS)
-        self._native_batch = getattr(library, NATIVE_RESISTANCES)
+        self._native = NativeResistance(library, NATIVE_RESISTANCE, self.mu, NATIVE_PARAMS)
         self.warm_kernels = ("coupled_twists",)  # the twists from its batches (analytic._ShapeTwist)
         return True
 
     def swimmer_resistances(self, swimmer, shapes):
         """With the native library (use_native): R (M, 24, 24) at the disks' body-frame poses for shape
-        states (M, 5), in C (fluids.base.native_shape_resistances); None without it."""
-        if self._native_batch is None:
+        states (M, 5), in C (fluids.base.NativeResistance.shapes); None without it."""
+        if self._native is None:
             return None
-        Rs, ok = native_shape_resistances(self._native_batch, swimmer, shapes, self.mu, NATIVE_PARAMS)
+        Rs, ok = self._native.shapes(swimmer, shapes)
         if not ok:
             raise ValueError(TOO_CLOSE)
         return Rs

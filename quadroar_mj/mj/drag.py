@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from ..fluids import FluidModel
+from ..fluids.base import NativeResistance
 from . import frame, native
 
 DISK_SITES = r"^D\d+$"
@@ -331,7 +332,6 @@ class PluginDrag(NativeDrag):
 
 _V = ctypes.c_void_p
 _COUPLED = ctypes.CFUNCTYPE(None, ctypes.c_int, _V, ctypes.c_double, _V, _V, _V, _V, ctypes.c_int, _V, _V)
-_RESISTANCE = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_int, _V, ctypes.c_double, _V, _V, _V, ctypes.c_int, _V)
 
 
 class CompiledFluid(FluidModel):
@@ -353,7 +353,7 @@ class CompiledFluid(FluidModel):
         self.inner, self.name, self.mu, self.pose_dependent = inner, inner.name, inner.mu, inner.pose_dependent
         self._fn = _COUPLED(address)
         name = inner.native_resistance_entry()
-        self._resistance = None if name is None else _RESISTANCE(native.address(name))
+        self._resistance = None if name is None else NativeResistance(native.library(), name, inner.mu, params)
         self._params = np.ascontiguousarray(params, dtype=float)
         self._local = threading.local()  # per thread and disk count: the call's arrays and their addresses
 
@@ -383,11 +383,8 @@ class CompiledFluid(FluidModel):
         n = radii.size
         R = np.empty((6 * n, 6 * n))
         if self._resistance is not None:
-            frames = np.ascontiguousarray(frames, dtype=float)
-            centres = np.ascontiguousarray(centres, dtype=float)
-            p = self._params
-            args = (radii.ctypes.data, self.mu, frames.ctypes.data, centres.ctypes.data, p.ctypes.data, p.size)
-            if self._resistance(n, *args, R.ctypes.data) != 0:
+            status, R = self._resistance(centres, frames, radii)
+            if status != 0:
                 R[:] = np.nan
             return R
         unit = np.zeros(6 * n)

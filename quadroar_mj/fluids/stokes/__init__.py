@@ -45,7 +45,7 @@ import numpy as np
 from ... import checks
 from ...checks import ParameterError
 from ...walls import Boundaries
-from ..base import FluidModel, NativeResistance, native_shape_resistances
+from ..base import FluidModel, NativeResistance
 from . import discretization, near_wall, solver, wall_rules
 
 #: The near-wall model's entry point in the native library (mj/native/stokes_walls.c: near_wall.wall_resistance
@@ -55,10 +55,9 @@ NEAR_WALL_ENTRY = "qm_stokes_walls_coupled"
 #: Its R itself (FluidModel.native_resistance_entry), for the MuJoCo backend's own evaluations.
 NEAR_WALL_RESISTANCE = "qm_stokes_walls_resistance"
 
-#: In free space (frameless): R in C (the same file, solver.py's assembly and solve), and R at a batch of
-#: configurations, for the analytic solver's shapes (swimmer_resistances).
+#: In free space (frameless): R in C (the same file, solver.py's assembly and solve), also at batches of the
+#: analytic solver's shapes (swimmer_resistances).
 FREE_RESISTANCE = "qm_stokes_free_resistance"
-FREE_RESISTANCES = "qm_stokes_free_resistances"
 
 
 class Stokes(FluidModel):
@@ -148,14 +147,12 @@ class Stokes(FluidModel):
             self.solver = solver.Solver(mu, resolution, frame_radius=frame_radius, flange=flange)
             self.walls = None
         self.frame_radius = float(frame_radius)
-        self._native = self._native_batch = None  # the C resistance once use_native hands it over
+        self._native = None  # the C resistance (NativeResistance) once use_native hands it over
         self.couples_frame = self.walls is None and self.frame_radius > 0.0
         self.mu = self.solver.mu
 
     def resistance(self, centres, frames, radii):
-        if self._native is None:
-            return self.solver.resistance(centres, frames, radii)
-        if len(radii) > near_wall.NATIVE_MAX_DISKS:
+        if self._native is None or not self._native.takes(len(radii)):
             return self.solver.resistance(centres, frames, radii)
         status, R = self._native(centres, frames, radii)
         if status == 0:
@@ -188,9 +185,7 @@ class Stokes(FluidModel):
         name = self.native_resistance_entry()
         if name is None:
             return False
-        self._native = NativeResistance(getattr(library, name), self.mu, self.solver.native_params())
-        if self.walls is None:
-            self._native_batch = getattr(library, FREE_RESISTANCES)
+        self._native = NativeResistance(library, name, self.mu, self.solver.native_params())
         # nothing of its own to compile beside a first run but, in free space, the twists from its batches
         self.warm_kernels = () if self.walls is not None else ("coupled_twists",)
         return True
@@ -200,9 +195,9 @@ class Stokes(FluidModel):
         swimmer's disks at their body-frame poses for shape states (M, 5), in C, split over two threads
         (the calls release the GIL); analytic._ShapeTwist turns them into twists in the one 6x6 system.
         None without it (then swimmer_twists)."""
-        if self._native_batch is None:
+        if self._native is None or self.walls is not None:
             return None
-        Rs, ok = native_shape_resistances(self._native_batch, swimmer, shapes, self.mu, self.solver.native_params())
+        Rs, ok = self._native.shapes(swimmer, shapes)
         if not ok:
             raise ValueError(solver.OVERLAP)
         return Rs

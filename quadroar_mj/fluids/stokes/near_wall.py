@@ -16,9 +16,6 @@ from . import discretization, images, solver, wall_rules
 #: any others at the degree of a disk far from the walls (wall_galerkin).
 CLOSE = 2.5
 
-#: The most disks the C entry point takes (mj/native/qm.h, QM_MAX_COUPLED); more go to the kernels here.
-NATIVE_MAX_DISKS = 16
-
 
 class WallSolver:
     """The grand resistance of disks in Stokes flow above no-slip plane walls (module docstring).

@@ -255,9 +255,9 @@ def _declare_models(lib: ctypes.CDLL) -> None:
         ]
         getattr(lib, name).restype = ctypes.c_int
     # (count, n, radii, mu, xmat (count x n x 9), xpos (count x n x 3), params, nparams, Rs) -> 0 where it did
-    for name in ("qm_stokes_free_resistances", "qm_oseen_resistances"):
-        getattr(lib, name).argtypes = [ctypes.c_int, *lib.qm_stokes_free_resistance.argtypes]
-        getattr(lib, name).restype = ctypes.c_int
+    # (entry, count, n, radii, mu, xmat (count x n x 9), xpos (count x n x 3), params, nparams, Rs): drag.c
+    lib.qm_resistances.argtypes = [ctypes.c_void_p, ctypes.c_int, *lib.qm_stokes_free_resistance.argtypes]
+    lib.qm_resistances.restype = ctypes.c_int
     # (a, mu, xmat, xpos, params, out)
     lib.qm_disk_walls_table.argtypes = [ctypes.c_double, ctypes.c_double, *[ctypes.c_void_p] * 4]
     lib.qm_disk_walls_table.restype = None

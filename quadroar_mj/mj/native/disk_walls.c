@@ -590,7 +590,7 @@ void qm_disk_walls_table(double a, double mu, const double* xmat, const double* 
 
 /* --- fluid.model oseen (free space): the disks coupled as point forces by the Oseen tensor ---------------- */
 
-/* oseen.oseen_resistance: R (6n x 6n, row major) = M^-1, the disks' own free-space mobilities on M's
+/* oseen.oseen_resistance (a qm_resistance_entry): R (6n x 6n, row major) = M^-1, the disks' own free-space mobilities on M's
    diagonal and the Oseen tensor (I + d d^T / |d|^2) / (8 pi mu |d|) between the translations of different
    disks; 0, 1 where M is not positive definite (disks too close for the first reflection; R untouched), -1
    past 16 disks. params: none read (the model's native params, one zero). */
@@ -613,16 +613,4 @@ int qm_oseen_resistance(int n, const double* radii, double mu, const double* xma
     }
   }
   return dw_interacting_resistance(n, own, T, R) ? 0 : 1;
-}
-
-/* qm_oseen_resistance at `count` configurations of n disks (xmat count x n x 9, xpos count x n x 3) into Rs
-   (count x 6n x 6n); 0, or the first failing configuration's status. */
-int qm_oseen_resistances(int count, int n, const double* radii, double mu, const double* xmat, const double* xpos,
-                         const double* params, int nparams, double* Rs) {
-  for (int k = 0; k < count; k++) {
-    int status = qm_oseen_resistance(n, radii, mu, xmat + 9 * (size_t)n * k, xpos + 3 * (size_t)n * k, params, nparams,
-                                     Rs + 36 * (size_t)n * n * k);
-    if (status != 0) return status;
-  }
-  return 0;
 }

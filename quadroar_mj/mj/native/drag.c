@@ -126,6 +126,19 @@ int qm_register_general(const mjModel* m, int n, const int* sites, const double*
 
 int qm_max_coupled(void) { return QM_MAX_COUPLED; }
 
+/* A resistance entry point at `count` configurations of n disks each (xmat count x n x 9, xpos count x n x
+   3), into Rs (count x 6n x 6n): the analytic solver's batch of a swimmer's shapes (fluids.base.
+   NativeResistance.shapes). Returns 0, or the first failing configuration's status. */
+int qm_resistances(qm_resistance_entry fn, int count, int n, const double* radii, double mu, const double* xmat,
+                   const double* xpos, const double* params, int nparams, double* Rs) {
+  for (int k = 0; k < count; k++) {
+    int status = fn(n, radii, mu, xmat + 9 * (size_t)n * k, xpos + 3 * (size_t)n * k, params, nparams,
+                    Rs + 36 * (size_t)n * n * k);
+    if (status != 0) return status;
+  }
+  return 0;
+}
+
 /* Register model m on the coupled path: sites (n,), radii (n,), viscosity, the function giving the
    resistance and its params (not copied, as for the general path); matched (may be NULL) re-matches each
    disk's inertia to its diagonal block every step for the step dt. Returns 0, or -1. */

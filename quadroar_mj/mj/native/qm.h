@@ -13,6 +13,9 @@
 typedef void (*qm_coupled_fn)(int n, const double* radii, double mu, const double* xmat, const double* xpos,
                               const double* twist, const double* params, int nparams, double* wrench,
                               double* diag);
+/* a model's R itself (6n x 6n, row major) from the same params: 0 where it did (FluidModel.native_resistance_entry) */
+typedef int (*qm_resistance_entry)(int n, const double* radii, double mu, const double* xmat, const double* xpos,
+                                   const double* params, int nparams, double* R);
 /* the matched (mass, inertia) of a disk's 6x6 resistance for the step dt */
 typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
 

@@ -3,7 +3,8 @@
    Stokes flow compiles no kernel for its steps (numba took 30-40 s for this path's first run, against
    well under a second of C compiler), and R itself for the analytic backend (qm_stokes_walls_resistance).
    In free space (the second half of the file): fluids.stokes.solver's assembly and solve for a frameless
-   swimmer, R of one configuration and of a batch (the analytic solver's shapes).
+   swimmer, R of one configuration (drag.c's qm_resistances takes it over a batch of the analytic solver's
+   shapes).
 
    It is quadroar_mj.fluids.stokes.near_wall.wall_resistance (the analytic backend's path; that module's
    and images.py's and wall_rules.py's docstrings give the model), step for step:
@@ -1027,17 +1028,4 @@ int qm_stokes_free_resistance(int n, const double* radii, double mu, const doubl
   if (status == SW_OK && !sw_solve_gram(A, B, total, 6 * n, R)) status = 1;
   free(A);
   return status;
-}
-
-/* qm_stokes_free_resistance at `count` configurations of n disks each (xmat count x n x 9, xpos count x n x
-   3), into Rs (count x 6n x 6n): the analytic solver's batch of a swimmer's shapes. Returns 0, or the first
-   configuration's failing status. */
-int qm_stokes_free_resistances(int count, int n, const double* radii, double mu, const double* xmat,
-                               const double* xpos, const double* params, int nparams, double* Rs) {
-  for (int k = 0; k < count; k++) {
-    int status = qm_stokes_free_resistance(n, radii, mu, xmat + 9 * (size_t)n * k, xpos + 3 * (size_t)n * k,
-                                           params, nparams, Rs + 36 * (size_t)n * n * k);
-    if (status != SW_OK) return status;
-  }
-  return SW_OK;
 }
