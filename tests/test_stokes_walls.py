@@ -256,27 +256,34 @@ def test_a_tilted_disk_takes_one_degree_less_where_it_stays_more_accurate_than_a
     """From 0.3 a to 2 a a disk tilted by 0.8 rad or more from the wall takes one degree less (4 to 0.4 a,
     3 beyond): against degree 8 with a 1.5 times finer uniform rule its error stays below the flat disk's
     at the same gap (measured: 1.5e-4 against 3.9e-4 at 0.3 a, 5.4e-4 against 1.5e-3 at 0.4 a, 2.1e-4
-    against 5.2e-4 at 0.5 a, 8e-6 against 1e-5 at a radius)."""
-    solver = stokes_walls.WallSolver(1.0, FLOOR)
+    against 5.2e-4 at 0.5 a, 8e-6 against 1e-5 at a radius). Those are the rule the degrees were set on, the
+    default quadrature (table=False); a lone disk near one wall takes its block from own_table, on a finer
+    rule, where the flat disk's error falls to its degree's (1.3e-4 at 0.3 a): every tilt stays within the
+    stated accuracy there too."""
+    solver = stokes_walls.WallSolver(1.0, FLOOR, table=False)
+    looked_up = stokes_walls.WallSolver(1.0, FLOOR)
     assert [solver.degree(g, tilted=True) for g in (0.2, 0.3, 0.5, 2.5)] == [5, 4, 3, 2]
     assert [solver.degree(g) for g in (0.2, 0.3, 0.5, 2.5)] == [5, 5, 4, 2]
     reference = stokes_walls.WallSolver(1.0, FLOOR, stokes.Resolution(8), refine=1.5, graded=False)
     for gap in (0.3, 0.4, 0.5, 1.0):
-        errors = {}
+        errors, table_errors = {}, []
         for tilt in (0.0, 0.85, 1.2, np.pi / 2):
             E = tilted(tilt)
             centre = np.array([[0.1, -0.2, gap + np.sin(tilt)]])
-            R = solver.resistance(centre, E[None], np.ones(1))
-            errors[tilt] = normalised_error(R, reference.resistance(centre, E[None], np.ones(1)))
+            expected = reference.resistance(centre, E[None], np.ones(1))
+            errors[tilt] = normalised_error(solver.resistance(centre, E[None], np.ones(1)), expected)
+            table_errors.append(normalised_error(looked_up.resistance(centre, E[None], np.ones(1)), expected))
         flat = errors.pop(0.0)
         assert max(errors.values()) < flat < 2.5e-3, (gap, flat, errors)
+        assert max(table_errors) < 2.5e-3, (gap, table_errors)
 
 
 def test_the_higher_densities_eliminated_on_each_disk_leave_r_unchanged():
     """A disk's densities above the far degree couple to its own alone when no disk is close, so they are
     eliminated on the disk (Schur complement): the reduced system (72 unknowns for the swimmer) gives the
-    full system's R (up to 252 unknowns) to round-off; two close disks (b/a = 1.4) keep all theirs."""
-    solver = stokes_walls.WallSolver(1.0, FLOOR)
+    full system's R (up to 252 unknowns) to round-off; two close disks (b/a = 1.4) keep all theirs. On the
+    direct quadrature (table=False): own_table's blocks are this reduction on a finer rule."""
+    solver = stokes_walls.WallSolver(1.0, FLOOR, table=False)
     cases = ((5.0, 0.12, [0, 0, 0, 0, 0]), (5.0, 0.3, [0.8, 0.5, -0.7, 1.2, -0.3]), (1.4, 0.3, [0, 0.2, 0, 0, 0]))
     for ba, gap, shape in cases:
         disks = near_wall_swimmer(ba, gap, shape)

@@ -17,7 +17,7 @@ import pytest
 from quadroar_mj import lie
 from quadroar_mj.fluids import stokes
 from quadroar_mj.fluids.base import NATIVE_MAX_DISKS
-from quadroar_mj.fluids.stokes import discretization, near_wall, wall_rules
+from quadroar_mj.fluids.stokes import discretization, near_wall, own_table, wall_rules
 from quadroar_mj.mj import native
 
 SOURCE = Path(native.__file__).with_name("stokes_walls.c")
@@ -104,9 +104,11 @@ def _geometries():
 CASES = list(_geometries())
 
 
+@pytest.mark.parametrize("table", [True, False], ids=["own table", "direct"])
 @pytest.mark.parametrize("walls, centres, frames, radii, what", CASES, ids=[c[-1] for c in CASES])
-def test_c_resistance_matches_the_compiled_python(walls, centres, frames, radii, what):
-    solver = near_wall.WallSolver(1.7, walls)
+def test_c_resistance_matches_the_compiled_python(walls, centres, frames, radii, what, table):
+    """With and without own_table (a lone disk's own block looked up near one wall, or computed)."""
+    solver = near_wall.WallSolver(1.7, walls, table=table)
     expected = solver.resistance(centres, frames, radii)
     status, R = _c_resistance(solver, centres, frames, radii)
     assert status == 0, what
@@ -180,6 +182,8 @@ def test_c_constants_are_the_python_ones():
         "SW_MIDDLE": wall_rules.MIDDLE,
         "SW_TILTED_FROM": wall_rules.TILTED_FROM,
         "SW_GRADED_TILT": wall_rules.GRADED_TILT,
+        "SW_TABLE_FLOOR": own_table.FLOOR,
+        "SW_TABLE_PATCH": own_table._PATCH,
     }
     assert set(defines) == set(python)
     for name, value in python.items():

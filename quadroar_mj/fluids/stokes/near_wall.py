@@ -10,7 +10,7 @@ import numpy as np
 
 from ... import jit
 from ...walls import normalise_walls, rim_gaps_many
-from . import discretization, images, solver, wall_rules
+from . import discretization, images, own_table, solver, wall_rules
 
 #: Two disks whose centres are nearer than CLOSE times the sum of their radii interact at their full degrees;
 #: any others at the degree of a disk far from the walls (wall_galerkin).
@@ -47,6 +47,7 @@ class WallSolver:
         *,
         refine: float = 1.0,
         graded: bool = True,
+        table: bool = True,
     ):
         if not mu > 0:
             raise ValueError(f"viscosity must be positive, got {mu!r}")
@@ -55,7 +56,13 @@ class WallSolver:
         self.walls = normalise_walls(walls)
         self.refine = float(refine)
         self.graded = bool(graded)
-        self.params = _pack(self.walls, images.wall_frames(self.walls), self.refine, resolution.degree, self.graded)
+        # the lone disks' own blocks from own_table where it serves: one wall, the default settings
+        self.table = bool(table) and len(self.walls) == 1 and self.refine == 1.0 and self.graded
+        self.table = self.table and resolution.degree == own_table.TOP
+        own = own_table.packed() if self.table else None
+        self.params = _pack(
+            self.walls, images.wall_frames(self.walls), self.refine, resolution.degree, self.graded, own
+        )
 
     def degree(self, gap: float, tilted: bool = False) -> int:
         """The density's degree on a disk whose rim is `gap` radii from the nearest wall; tilted: the disk
@@ -125,12 +132,13 @@ class WallSolver:
 
 # --- the compiled path ----------------------------------------------------------------------------------
 # params (flat float64): W, refine, the largest degree pf, graded (1: the graded rule where it serves,
-# own_rule; 0: the uniform one always); for each degree d = 1..pf the offsets of its
-# basis coefficients C (K x K, monomials to the orthonormal basis), self block A0 (3K x 3K), moments
-# (3 x K) and default rule's points (xi, eta, w: 3 x Q, discretization.Resolution(d).rule(), the free-space
-# solver's own), Q, and the product rule (radial, angular) the refined image rules start from: seven
-# numbers; then the walls (W x 4), their frames (W x 3 x 3) and offsets (W); then the degrees' arrays.
-_HEAD = 4
+# own_rule; 0: the uniform one always), the offset of own_table's section (0: none); for each degree
+# d = 1..pf the offsets of its basis coefficients C (K x K, monomials to the orthonormal basis), self block
+# A0 (3K x 3K), moments (3 x K) and default rule's points (xi, eta, w: 3 x Q, discretization.Resolution(d)
+# .rule(), the free-space solver's own), Q, and the product rule (radial, angular) the refined image rules
+# start from: seven numbers; then the walls (W x 4), their frames (W x 3 x 3) and offsets (W); then the
+# degrees' arrays; then own_table.packed(), if the solver takes it.
+_HEAD = 5
 
 
 _ROW = 7
@@ -139,8 +147,8 @@ _ROW = 7
 _OK, _TOUCH, _INDEFINITE = 0, 1, 2
 
 
-def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int, graded: bool = True) -> np.ndarray:
-    head = [float(len(walls)), float(refine), float(top), 1.0 if graded else 0.0]
+def _pack(walls, frames, refine: float, top: int, graded: bool = True, own=None) -> np.ndarray:
+    head = [float(len(walls)), float(refine), float(top), 1.0 if graded else 0.0, 0.0]
     table, data = [], []
     start = _HEAD + _ROW * top + walls.size + frames.size + len(walls)
     for d in range(1, top + 1):
@@ -155,6 +163,9 @@ def _pack(walls: np.ndarray, frames: np.ndarray, refine: float, top: int, graded
         table += [*offsets.tolist(), rule.size // 3, *discretization.default_points(d)]
         data += parts
     flat = np.concatenate([head, table, walls.ravel(), frames.ravel(), walls[:, 3], *data])
+    if own is not None:  # own_table's section last, its offset in the head
+        flat = np.concatenate([flat, own])
+        flat[4] = flat.size - own.size
     return np.ascontiguousarray(flat, dtype=float)
 
 
@@ -246,35 +257,58 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
                 close[k, m] = close[m, k] = True
                 lone[k] = lone[m] = False
     # each disk's basis size in the system: its far-degree densities alone when the others are eliminated
+    # (and a lone disk's reduced own block from own_table where it serves: patch >= 0)
     start = np.zeros(n + 1, dtype=np.int64)
+    toff = int(p[4])
+    table = p[toff:] if toff > 0 else p[:0]
+    patch = np.full(n, -1, dtype=np.int64)
     for k in range(n):
         K = (degrees[k] + 1) * (degrees[k] + 2) // 2
-        start[k + 1] = start[k] + 3 * (Kf if reduce and lone[k] and degrees[k] > far else K)
+        eliminated = reduce and lone[k] and degrees[k] > far
+        start[k + 1] = start[k] + 3 * (Kf if eliminated else K)
+        if eliminated:
+            patch[k] = own_table.serves(table, gaps[k] / radii[k], tilted[k])
     A = np.zeros((start[n], start[n]))
     B = np.zeros((start[n], 6 * n))
     inv8pimu = 1.0 / (8.0 * math.pi * mu)
     # each disk's points and weighted basis on the default rule of its degree (full), and of the degree it
     # has towards disks that are not close (far; the basis is hierarchical, its first functions the lower
-    # degree's, so these are the first columns)
+    # degree's, so these are the first columns); a disk whose own block is the table's needs only the far
     full_points = []
     full_weighted = []
     far_points = []
     far_weighted = []
     for k in range(n):
-        C, _, _, rule, _, _ = _unpack(p, degrees[k])
-        X, Wp = wall_rules.disk_points(centres[k], frames[k], radii[k], degrees[k], rule[0], rule[1], rule[2], C)
+        d = far if patch[k] >= 0 else degrees[k]
+        C, _, _, rule, _, _ = _unpack(p, d)
+        X, Wp = wall_rules.disk_points(centres[k], frames[k], radii[k], d, rule[0], rule[1], rule[2], C)
         full_points.append(X)
         full_weighted.append(Wp)
-        if degrees[k] > far:
+        if d > far:
             C, _, _, rule, _, _ = _unpack(p, far)
             X, Wp = wall_rules.disk_points(centres[k], frames[k], radii[k], far, rule[0], rule[1], rule[2], C)
         far_points.append(X)
         far_weighted.append(Wp)
+    nu = np.empty(3)
     for k in range(n):
         a, E, d = radii[k], frames[k], degrees[k]
+        lo = start[k]
+        if patch[k] >= 0:  # the table's block, and the far degree's loads
+            _, _, mom, _, _, _ = _unpack(p, far)
+            for c in range(3):
+                nu[c] = walls[0, 0] * E[0, c] + walls[0, 1] * E[1, c] + walls[0, 2] * E[2, c]
+            M = np.empty((3 * Kf, 3 * Kf))
+            own_table.block(table, patch[k], gaps[k] / a, nu, M)
+            scale = a**3 / mu
+            loads = _rigid_loads(E, a, mom)
+            for i in range(3 * Kf):
+                for j in range(3 * Kf):
+                    A[lo + i, lo + j] = scale * M[i, j]
+                for j in range(6):
+                    B[lo + i, 6 * k + j] = loads[i, j]
+            continue
         C, A0, mom, _, radial, angular = _unpack(p, d)
         Kk = C.shape[1]
-        lo = start[k]
         # the own block: the free-space part exact (A0), the images on a rule refined near the walls
         rad, ang = wall_rules.refined_rule(radial, angular, gaps[k] / a, refine)
         if rad == radial and ang == angular:

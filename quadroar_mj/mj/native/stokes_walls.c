@@ -13,7 +13,8 @@
    - its own block: the free-space self block (exact, from params) plus the walls' images on a rule
      refined near the walls, or graded towards the rim point nearest a wall for a tilted disk
      (wall_rules.own_rule, images.own_image_block), its densities above the far degree eliminated when no
-     other disk is close (near_wall._eliminate);
+     other disk is close (near_wall._eliminate); or, for such a lone disk near one wall, that reduced block
+     from own_table's packed table where it serves (own_table.block: sw_table_block);
    - the blocks between disks, the Stokeslet and the images together (images.image_block), at the full
      degrees between close disks and at the far degree otherwise;
    - R = B^T A^-1 B by one Cholesky factor with the unloaded densities first (linalg.cholesky_solve_gram).
@@ -29,7 +30,7 @@
 
 #include "qm.h"
 
-#define SW_HEAD 4                 /* near_wall._HEAD */
+#define SW_HEAD 5                 /* near_wall._HEAD */
 #define SW_ROW 7                  /* near_wall._ROW */
 #define SW_CLOSE 2.5              /* near_wall.CLOSE */
 #define SW_FAR_DEGREE 2           /* discretization.DEFAULT_DEGREE */
@@ -39,6 +40,8 @@
 #define SW_MIDDLE 2.0             /* wall_rules.MIDDLE */
 #define SW_TILTED_FROM 0.3        /* wall_rules.TILTED_FROM */
 #define SW_GRADED_TILT 0.8        /* wall_rules.GRADED_TILT */
+#define SW_TABLE_FLOOR 0.1        /* own_table.FLOOR */
+#define SW_TABLE_PATCH 7          /* own_table._PATCH */
 
 /* The hot loops also in a version for AVX2 and FMA (x86-64-v3), chosen when the library is loaded, as numba
    compiles for the host's own instructions; elsewhere the compiler's default. */
@@ -682,9 +685,101 @@ done:
   return ok;
 }
 
+/* own_table.serves: the patch serving a lone disk at rim gap g (radii), tilted as sw_nearest_wall says, or -1 */
+static int sw_table_serves(const double* table, double g, int tilted) {
+  if (!table || !(g >= SW_TABLE_FLOOR && g < SW_MIDDLE)) return -1;
+  int band = 0;
+  if (g >= SW_FILM) band = g < SW_TILTED_FROM ? 1 : (g < SW_NEAR ? 2 : 3);
+  return 2 * band + (tilted ? 1 : 0);
+}
+
+/* own_table._weights: the barycentric weights of n Chebyshev-Lobatto points on [lo, hi] at x */
+static void sw_table_weights(int n, double lo, double hi, double x, double* out) {
+  double t = 2.0 * (x - lo) / (hi - lo) - 1.0, total = 0.0;
+  for (int k = 0; k < n; k++) {
+    double node = cos(M_PI * k / (n - 1));
+    if (t == node) {
+      for (int j = 0; j < n; j++) out[j] = 0.0;
+      out[k] = 1.0;
+      return;
+    }
+    double w = (k % 2 == 0 ? 1.0 : -1.0) * (k == 0 || k == n - 1 ? 0.5 : 1.0) / (t - node);
+    out[k] = w;
+    total += w;
+  }
+  for (int k = 0; k < n; k++) out[k] /= total;
+}
+
+/* own_table.block: out (3K x 3K, K the far degree's 6) = a unit disk's reduced own block (mu = 1) at rim gap
+   g (radii), the wall's normal nu in its axes, from the packed table's patch; P D S D P^T. */
+SW_HOT static void sw_table_block(const double* table, int patch, double g, const double* nu, double* out) {
+  enum { K = 6, N = 18 };
+  int nnz = (int)table[1];
+  const double* rec = table + 2 + 2 * nnz + 2 * K * K + SW_TABLE_PATCH * patch;
+  int ng = (int)rec[4], nt = (int)rec[5];
+  const double* data = table + (long)rec[6];
+  double sin_tilt = sqrt(fmax(0.0, 1.0 - nu[2] * nu[2])), theta = atan2(sin_tilt, fabs(nu[2]));
+  double wg[64], wt[64], vals[N * N], S[N * N], P[N * N], X[N * N];
+  if (ng > 64 || nt > 64 || nnz > N * N) return;
+  sw_table_weights(ng, log(rec[0]), log(rec[1]), log(g), wg);
+  sw_table_weights(nt, rec[2], rec[3], theta, wt);
+  for (int e = 0; e < nnz; e++) vals[e] = 0.0;
+  for (int i = 0; i < ng; i++)
+    for (int j = 0; j < nt; j++) {
+      double w = wg[i] * wt[j];
+      const double* v = data + (size_t)(i * nt + j) * nnz;
+      for (int e = 0; e < nnz; e++) vals[e] += w * v[e];
+    }
+  memset(S, 0, sizeof(S));
+  int mirror = nu[2] < 0.0;
+  for (int e = 0; e < nnz; e++) {
+    int r = (int)table[2 + e], c = (int)table[2 + nnz + e];
+    double v = vals[e];
+    if (mirror && ((r / K == 2) != (c / K == 2))) v = -v;
+    S[r * N + c] = S[c * N + r] = v;
+  }
+  /* the rotation about the normal from the canonical frame (own_table._rotation) */
+  double rho = sqrt(nu[0] * nu[0] + nu[1] * nu[1]), co = 1.0, si = 0.0;
+  if (rho > 0.0) {
+    co = nu[0] / rho;
+    si = nu[1] / rho;
+  }
+  double Pm[K * K] = {0}, T[K * K], Rz[9] = {co, -si, 0.0, si, co, 0.0, 0.0, 0.0, 1.0};
+  Pm[0] = 1.0;
+  Pm[1 * K + 1] = co, Pm[2 * K + 1] = si, Pm[1 * K + 2] = -si, Pm[2 * K + 2] = co;
+  Pm[3 * K + 3] = co * co, Pm[4 * K + 3] = 2.0 * co * si, Pm[5 * K + 3] = si * si;
+  Pm[3 * K + 4] = -co * si, Pm[4 * K + 4] = co * co - si * si, Pm[5 * K + 4] = co * si;
+  Pm[3 * K + 5] = si * si, Pm[4 * K + 5] = -2.0 * co * si, Pm[5 * K + 5] = co * co;
+  const double *C = table + 2 + 2 * nnz, *Ci = C + K * K;
+  for (int i = 0; i < K; i++)
+    for (int j = 0; j < K; j++) {
+      double acc = 0.0;
+      for (int k = 0; k < K; k++)
+        for (int m = 0; m < K; m++) acc += Ci[i * K + k] * Pm[k * K + m] * C[m * K + j];
+      T[i * K + j] = acc;
+    }
+  for (int a = 0; a < 3; a++)
+    for (int b = 0; b < 3; b++)
+      for (int i = 0; i < K; i++)
+        for (int j = 0; j < K; j++) P[(a * K + i) * N + b * K + j] = Rz[3 * a + b] * T[i * K + j];
+  for (int i = 0; i < N; i++) /* X = S P^T */
+    for (int j = 0; j < N; j++) {
+      double acc = 0.0;
+      for (int k = 0; k < N; k++) acc += S[i * N + k] * P[j * N + k];
+      X[i * N + j] = acc;
+    }
+  for (int i = 0; i < N; i++) /* out = P X */
+    for (int j = 0; j < N; j++) {
+      double acc = 0.0;
+      for (int k = 0; k < N; k++) acc += P[i * N + k] * X[k * N + j];
+      out[i * N + j] = acc;
+    }
+}
+
 /* One disk's part of the assembly. */
 typedef struct {
   int degree, K, N, start; /* degree, basis size, size in the system (its lower densities, eliminated), row */
+  int patch;               /* own_table's patch for its own block, or -1 */
   double gap, sin_tilt, phi0;
   int tilted, lone;
   sw_points full, far;
@@ -695,6 +790,7 @@ static int sw_assemble(int n, const double* radii, double mu, const double* xmat
                        const double* p, sw_disk* disks, double** A_out, double** B_out, int* total_out) {
   int W = (int)p[0], top = (int)p[2], graded = p[3] != 0.0;
   double refine = p[1];
+  const double* table = p[4] > 0.0 ? p + (long)p[4] : NULL;
   int o = SW_HEAD + SW_ROW * top;
   const double *walls = p + o, *wframes = p + o + 4 * W, *offsets = p + o + 13 * W;
   int far = sw_disk_degree(top, INFINITY, 0), Kf = (far + 1) * (far + 2) / 2;
@@ -722,6 +818,7 @@ static int sw_assemble(int n, const double* radii, double mu, const double* xmat
   for (int k = 0; k < n; k++) {
     sw_disk* D = disks + k;
     D->N = D->lone && D->degree > far ? Kf : D->K;
+    D->patch = D->N < D->K ? sw_table_serves(table, D->gap, D->tilted) : -1;
     D->start = total;
     total += 3 * D->N;
   }
@@ -733,6 +830,13 @@ static int sw_assemble(int n, const double* radii, double mu, const double* xmat
   if (!A || !B) return SW_NOMEM;
   for (int k = 0; k < n; k++) { /* each disk's points on its degree's default rule, and on the far degree's */
     sw_disk* D = disks + k;
+    if (D->patch >= 0) { /* its own block the table's: the far degree's points alone, for the other disks */
+      sw_degree f = sw_unpack(p, far);
+      if (!sw_disk_points(xpos + 3 * k, xmat + 9 * k, radii[k], far, f.rule, f.rule + f.Q, f.rule + 2 * f.Q, f.Q,
+                          f.C, f.K, &D->far))
+        return SW_NOMEM;
+      continue;
+    }
     sw_degree g = sw_unpack(p, D->degree);
     if (!sw_disk_points(xpos + 3 * k, xmat + 9 * k, radii[k], D->degree, g.rule, g.rule + g.Q, g.rule + 2 * g.Q,
                         g.Q, g.C, g.K, &D->full))
@@ -749,6 +853,18 @@ static int sw_assemble(int n, const double* radii, double mu, const double* xmat
     sw_disk* D = disks + k;
     const double* E = xmat + 9 * k;
     double a = radii[k];
+    if (D->patch >= 0) { /* the table's block and the far degree's loads */
+      double nu[3], M[18 * 18], loads[18 * 6], scale = a * a * a / mu;
+      for (int c = 0; c < 3; c++) nu[c] = walls[0] * E[c] + walls[1] * E[3 + c] + walls[2] * E[6 + c];
+      sw_table_block(table, D->patch, D->gap, nu, M);
+      sw_degree f = sw_unpack(p, far);
+      sw_rigid_loads(E, a, f.mom, Kf, loads);
+      for (int i = 0; i < 3 * Kf; i++) {
+        for (int j = 0; j < 3 * Kf; j++) A[(size_t)(D->start + i) * total + D->start + j] = scale * M[i * 3 * Kf + j];
+        for (int j = 0; j < 6; j++) B[(size_t)(D->start + i) * 6 * n + 6 * k + j] = loads[i * 6 + j];
+      }
+      continue;
+    }
     sw_degree g = sw_unpack(p, D->degree);
     int K = g.K, n3 = 3 * K, rad, ang;
     sw_refined_rule(g.radial, g.angular, D->gap, refine, &rad, &ang);
