@@ -4,6 +4,7 @@ callback and engine plugin step the same solver in C (mj/native/stokes_walls.c, 
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -147,20 +148,31 @@ _ROW = 7
 _OK, _TOUCH, _INDEFINITE = 0, 1, 2
 
 
-def _pack(walls, frames, refine: float, top: int, graded: bool = True, own=None) -> np.ndarray:
-    head = [float(len(walls)), float(refine), float(top), 1.0 if graded else 0.0, 0.0]
-    table, data = [], []
-    start = _HEAD + _ROW * top + walls.size + frames.size + len(walls)
+@functools.cache
+def _degrees(top: int) -> tuple:
+    """Each degree's arrays for params, up to top: (basis, self block, moments, default rule), its rule's
+    size and its product rule's points; made once a resolution (a solver a MuJoCo run otherwise spends a
+    millisecond on its rules)."""
+    out = []
     for d in range(1, top + 1):
         rule = np.concatenate(discretization.Resolution(d).rule())
-        parts = [
+        parts = (
             discretization.basis(d).ravel(),
             discretization.self_block(d).ravel(),
             discretization.moments(d).ravel(),
             rule,
-        ]
+        )
+        out.append((parts, rule.size // 3, discretization.default_points(d)))
+    return tuple(out)
+
+
+def _pack(walls, frames, refine: float, top: int, graded: bool = True, own=None) -> np.ndarray:
+    head = [float(len(walls)), float(refine), float(top), 1.0 if graded else 0.0, 0.0]
+    table, data = [], []
+    start = _HEAD + _ROW * top + walls.size + frames.size + len(walls)
+    for parts, Q, points in _degrees(top):
         offsets = np.cumsum([0] + [p.size for p in parts[:-1]]) + start + sum(x.size for x in data)
-        table += [*offsets.tolist(), rule.size // 3, *discretization.default_points(d)]
+        table += [*offsets.tolist(), Q, *points]
         data += parts
     flat = np.concatenate([head, table, walls.ravel(), frames.ravel(), walls[:, 3], *data])
     if own is not None:  # own_table's section last, its offset in the head

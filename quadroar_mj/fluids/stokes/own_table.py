@@ -218,30 +218,45 @@ def block(table, patch, gap, nu, out):
             v = -v
         S[r, c] = v
         S[c, r] = v
-    # the rotation about the normal from the canonical frame: psi = atan2(nu_1, nu_0)
+    # the rotation about the normal from the canonical frame, psi = atan2(nu_1, nu_0): P S P^T with
+    # P = Rz (x) T, as T S_cd T^T for each 3 x 3 block (c, d), then mixed by Rz (its five entries)
     rho = math.sqrt(nu[0] * nu[0] + nu[1] * nu[1])
     co, si = (nu[0] / rho, nu[1] / rho) if rho > 0.0 else (1.0, 0.0)
-    P = _rotation(table, nnz, K, co, si)
-    X = np.zeros((n, n))  # S P^T
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += S[i, k] * P[j, k]
-            X[i, j] = acc
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += P[i, k] * X[k, j]
-            out[i, j] = acc
+    T = _rotation(table, nnz, K, co, si)
+    Y = np.empty((3, 3, K, K))
+    tmp = np.empty((K, K))
+    for c in range(3):
+        for d in range(3):
+            for i in range(K):
+                for j in range(K):
+                    acc = 0.0
+                    for k in range(K):
+                        acc += T[i, k] * S[c * K + k, d * K + j]
+                    tmp[i, j] = acc
+            for i in range(K):
+                for j in range(K):
+                    acc = 0.0
+                    for k in range(K):
+                        acc += tmp[i, k] * T[j, k]
+                    Y[c, d, i, j] = acc
+    Rz = np.zeros((3, 3))
+    Rz[0, 0], Rz[0, 1], Rz[1, 0], Rz[1, 1], Rz[2, 2] = co, -si, si, co, 1.0
+    for a in range(3):
+        for b in range(3):
+            for i in range(K):
+                for j in range(K):
+                    acc = 0.0
+                    for c in range(3):
+                        for d in range(3):
+                            acc += Rz[a, c] * Rz[b, d] * Y[c, d, i, j]
+                    out[a * K + i, b * K + j] = acc
 
 
 @jit.kernel
 def _rotation(table, nnz, K, co, si):
-    """P (3 K, 3 K) = Rz(psi) (x) C^-1 Pm(psi) C: the far-degree densities' coefficients of axes turned by
-    psi about the normal (cos psi, sin psi = co, si), Pm the monomials' substitution (xi' = Rz(-psi) xi)
-    and C the basis (monomials to the orthonormal functions)."""
+    """T (K, K) = C^-1 Pm(psi) C: the far-degree basis functions' coefficients of axes turned by psi about
+    the normal (cos psi, sin psi = co, si), Pm the monomials' substitution (xi' = Rz(-psi) xi) and C the
+    basis (monomials to the orthonormal functions); the densities' P is Rz(psi) (x) T."""
     Pm = np.zeros((K, K))  # monomials 1, x, y, x^2, xy, y^2 (the far degree, 2)
     Pm[0, 0] = 1.0
     Pm[1, 1], Pm[2, 1], Pm[1, 2], Pm[2, 2] = co, si, -si, co
@@ -259,12 +274,4 @@ def _rotation(table, nnz, K, co, si):
                 for m in range(K):
                     acc += Ci[i, k] * Pm[k, m] * C[m, j]
             T[i, j] = acc
-    Rz = np.zeros((3, 3))
-    Rz[0, 0], Rz[0, 1], Rz[1, 0], Rz[1, 1], Rz[2, 2] = co, -si, si, co, 1.0
-    P = np.empty((3 * K, 3 * K))
-    for a in range(3):
-        for b in range(3):
-            for i in range(K):
-                for j in range(K):
-                    P[a * K + i, b * K + j] = Rz[a, b] * T[i, j]
-    return P
+    return T

@@ -330,6 +330,26 @@ SW_HOT static void sw_stokeslet_row(int len, double x0, double x1, double x2, co
    five loads for four products, not two for one). */
 static inline void sw_dots(const double* g, const double* w, size_t ld, int len, int nj, double* out, size_t ostride) {
   int j = 0;
+  if (nj == 6) {
+    const double *w0 = w, *w1 = w0 + ld, *w2 = w1 + ld, *w3 = w2 + ld, *w4 = w3 + ld, *w5 = w4 + ld;
+    double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0, a4 = 0.0, a5 = 0.0;
+    for (int s = 0; s < len; s++) {
+      double gs = g[s];
+      a0 += gs * w0[s];
+      a1 += gs * w1[s];
+      a2 += gs * w2[s];
+      a3 += gs * w3[s];
+      a4 += gs * w4[s];
+      a5 += gs * w5[s];
+    }
+    out[0] = a0;
+    out[ostride] = a1;
+    out[2 * ostride] = a2;
+    out[3 * ostride] = a3;
+    out[4 * ostride] = a4;
+    out[5 * ostride] = a5;
+    return;
+  }
   for (; j + 4 <= nj; j += 4) {
     const double *w0 = w + j * ld, *w1 = w0 + ld, *w2 = w1 + ld, *w3 = w2 + ld;
     double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
@@ -711,7 +731,7 @@ static void sw_table_weights(int n, double lo, double hi, double x, double* out)
 }
 
 /* own_table.block: out (3K x 3K, K the far degree's 6) = a unit disk's reduced own block (mu = 1) at rim gap
-   g (radii), the wall's normal nu in its axes, from the packed table's patch; P D S D P^T. */
+   g (radii), the wall's normal nu in its axes, from the packed table's patch: P D S D P^T, P = Rz (x) T. */
 SW_HOT static void sw_table_block(const double* table, int patch, double g, const double* nu, double* out) {
   enum { K = 6, N = 18 };
   int nnz = (int)table[1];
@@ -719,7 +739,7 @@ SW_HOT static void sw_table_block(const double* table, int patch, double g, cons
   int ng = (int)rec[4], nt = (int)rec[5];
   const double* data = table + (long)rec[6];
   double sin_tilt = sqrt(fmax(0.0, 1.0 - nu[2] * nu[2])), theta = atan2(sin_tilt, fabs(nu[2]));
-  double wg[64], wt[64], vals[N * N], S[N * N], P[N * N], X[N * N];
+  double wg[64], wt[64], vals[N * N], S[N * N];
   if (ng > 64 || nt > 64 || nnz > N * N) return;
   sw_table_weights(ng, log(rec[0]), log(rec[1]), log(g), wg);
   sw_table_weights(nt, rec[2], rec[3], theta, wt);
@@ -758,22 +778,31 @@ SW_HOT static void sw_table_block(const double* table, int patch, double g, cons
         for (int m = 0; m < K; m++) acc += Ci[i * K + k] * Pm[k * K + m] * C[m * K + j];
       T[i * K + j] = acc;
     }
+  double Y[9 * K * K], tmp[K * K]; /* T S_cd T^T for each 3 x 3 block (c, d), then mixed by Rz */
+  for (int c = 0; c < 3; c++)
+    for (int d = 0; d < 3; d++) {
+      for (int i = 0; i < K; i++)
+        for (int j = 0; j < K; j++) {
+          double acc = 0.0;
+          for (int k = 0; k < K; k++) acc += T[i * K + k] * S[(c * K + k) * N + d * K + j];
+          tmp[i * K + j] = acc;
+        }
+      double* y = Y + (3 * c + d) * K * K;
+      for (int i = 0; i < K; i++)
+        for (int j = 0; j < K; j++) {
+          double acc = 0.0;
+          for (int k = 0; k < K; k++) acc += tmp[i * K + k] * T[j * K + k];
+          y[i * K + j] = acc;
+        }
+    }
   for (int a = 0; a < 3; a++)
     for (int b = 0; b < 3; b++)
-      for (int i = 0; i < K; i++)
-        for (int j = 0; j < K; j++) P[(a * K + i) * N + b * K + j] = Rz[3 * a + b] * T[i * K + j];
-  for (int i = 0; i < N; i++) /* X = S P^T */
-    for (int j = 0; j < N; j++) {
-      double acc = 0.0;
-      for (int k = 0; k < N; k++) acc += S[i * N + k] * P[j * N + k];
-      X[i * N + j] = acc;
-    }
-  for (int i = 0; i < N; i++) /* out = P X */
-    for (int j = 0; j < N; j++) {
-      double acc = 0.0;
-      for (int k = 0; k < N; k++) acc += P[i * N + k] * X[k * N + j];
-      out[i * N + j] = acc;
-    }
+      for (int ij = 0; ij < K * K; ij++) {
+        double acc = 0.0;
+        for (int c = 0; c < 3; c++)
+          for (int d = 0; d < 3; d++) acc += Rz[3 * a + c] * Rz[3 * b + d] * Y[(3 * c + d) * K * K + ij];
+        out[(a * K + ij / K) * N + b * K + ij % K] = acc;
+      }
 }
 
 /* One disk's part of the assembly. */
