@@ -20,8 +20,9 @@ FLOOR = [0.0, 0.0, 1.0, 0.0]
 SIDE = [1.0, 0.0, 0.0, -3.0]
 
 #: The table's interpolation error, of R over the geometric mean of its diagonal entries, measured against
-#: fresh solves on the table's rule: 9e-8 at random points, 3.8e-6 at the worst corner of a patch (a flat
-#: disk at the floor of the table, 0.1 a). The default rule's own error there is 1e-5 to 3e-3.
+#: fresh solves on the table's rule: 1.9e-7 at random points, 3.2e-6 at the worst edge of a patch (the
+#: graded rule's tilt at the floor of the table, 0.1 a). The default rule's own error there is 1e-5 to
+#: 3e-3.
 INTERPOLATION = 1e-5
 
 
@@ -73,7 +74,7 @@ def test_the_table_equals_fresh_solves_anywhere_in_it(solvers):
         fine = solvers["fine"].resistance(*disk)
         worst = max(worst, _rel(solvers["table"].resistance(*disk), fine))
         worst_direct = max(worst_direct, _rel(solvers["direct"].resistance(*disk), fine))
-    assert worst < 1e-6  # measured 9e-8
+    assert worst < 1e-6  # measured 1.9e-7 at most
     assert worst_direct > 10 * worst
 
 

@@ -52,9 +52,10 @@ FLOOR = 0.1
 GAP_EDGES = (FLOOR, wall_rules.FILM, wall_rules.TILTED_FROM, wall_rules.NEAR, wall_rules.MIDDLE)
 TILT_EDGES = (0.0, wall_rules.GRADED_TILT, 0.5 * math.pi)
 
-#: Chebyshev points per patch: in log g for each band of gaps, in theta for each band of tilts.
-GAP_NODES = (6, 8, 6, 12)
-TILT_NODES = (20, 10)
+#: Chebyshev points of each patch (patches()' order: the bands of gaps, each flat then tilted), in log g
+#: and in theta: the fewest that keep R within 1e-7 of fresh solves at random points in the patch (6 x 20
+#: at the flat disk's film edge: 6e-7 there, 3e-6 with 16 tilts).
+NODES = ((6, 20), (6, 8), (8, 20), (8, 8), (6, 16), (6, 8), (12, 14), (10, 8))
 
 #: The patches' record in the packed table: g_lo, g_hi, theta_lo, theta_hi, gap nodes, tilt nodes, data offset.
 _PATCH = 7
@@ -76,11 +77,12 @@ def patches():
     out = []
     for i in range(len(GAP_EDGES) - 1):
         g_lo, g_hi = GAP_EDGES[i], GAP_EDGES[i + 1]
-        gaps = np.exp(chebyshev(GAP_NODES[i], math.log(g_lo), math.log(g_hi)))
         for j in range(len(TILT_EDGES) - 1):
             t_lo, t_hi = TILT_EDGES[j], TILT_EDGES[j + 1]
+            ng, nt = NODES[2 * i + j]
+            gaps = np.exp(chebyshev(ng, math.log(g_lo), math.log(g_hi)))
             degree = wall_rules.disk_degree(TOP, math.sqrt(g_lo * g_hi), j == 1)
-            out.append(((g_lo, g_hi), (t_lo, t_hi), gaps, chebyshev(TILT_NODES[j], t_lo, t_hi), degree))
+            out.append(((g_lo, g_hi), (t_lo, t_hi), gaps, chebyshev(nt, t_lo, t_hi), degree))
     return out
 
 
