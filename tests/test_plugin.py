@@ -475,3 +475,73 @@ def test_the_entry_point_loads_whichever_module_imports_mujoco_first():
     code = "import quadroar_mj.mj.native, mujoco\nfrom quadroar_mj.mj import plugin\nassert plugin.available()\n"
     done = subprocess.run([sys.executable, "-W", "always", "-c", code], capture_output=True, text=True)
     assert done.returncode == 0 and "Failed to load" not in done.stderr, done.stderr
+
+
+@pytest.mark.parametrize(
+    "name, model", [("wall_slide", "stokes"), ("wall_stokes", "disk_walls"), ("fig5a", "oseen"), ("fig5a", "stokes")]
+)
+def test_a_coupled_runs_loads_are_its_steps_own(name, model, monkeypatch):
+    """On the plugin a coupled fluid's steps keep their loads in the host instance's state (build.LOADS a
+    disk and the power) and the run's energetics read them from the recorded states: the same loads as
+    evaluating the fluid at every sample (drag.sample_loads) to round-off, and the same path to the bit."""
+    from quadroar_mj import analytic
+    from quadroar_mj.mj import stepper
+
+    scn = scenario.load(name, {"fluid.model": model})
+    t = analytic.sample_times(scn.program, periods=2, samples_per_period=4)
+    kept = mjb.simulate(scn, t)
+    monkeypatch.setattr(stepper, "load_slot", lambda built: None)  # every sample evaluated
+    evaluated = mjb.simulate(scn, t)
+    np.testing.assert_array_equal(kept.position, evaluated.position)
+    for key in ("disk_force", "disk_torque", "power"):
+        assert kept.extra[key].shape == evaluated.extra[key].shape
+        scale = np.abs(evaluated.extra[key]).max()
+        assert np.abs(kept.extra[key] - evaluated.extra[key]).max() < 1e-12 * scale, key
+
+
+def test_the_loads_state_is_declared_for_coupled_fluids_on_the_plugin_alone():
+    """25 state numbers (four disks' wrenches, the power) for a coupled fluid on mujoco.drag: plugin; none
+    for the paper's fluid, on the native callback, or in the model file's own instance."""
+    from quadroar_mj.mj import stepper
+
+    sw = Swimmer()
+    coupled = build.build(sw, fluids.make("oseen", mu=sw.mu), timestep=0.05, drag="plugin")
+    slot = stepper.load_slot(coupled)
+    assert coupled.model.npluginstate == 25 and slot.stop - slot.start == 25
+    for fluid, path in ((fluids.make("free_space", mu=sw.mu), "plugin"), (fluids.make("oseen", mu=sw.mu), "native")):
+        built = build.build(sw, fluid, timestep=0.05, drag=path)
+        assert built.model.npluginstate == 0 and stepper.load_slot(built) is None
+    if plugin.available():
+        plugin.entry_point()
+        own = mujoco.MjModel.from_xml_path(str(ROOT / "models" / "quadroar.xml"))
+        assert own.npluginstate == 0
+
+
+def test_the_kept_loads_are_those_of_the_state_the_step_starts_from():
+    """The state after step k holds the loads at the state before it: equal to the fluid evaluated there,
+    and (the negative control) 1e-3 or more off the fluid evaluated at the state the step reaches."""
+    from quadroar_mj.mj import stepper
+
+    sw = Swimmer()
+    fluid = fluids.make("oseen", mu=sw.mu)
+    built = build.build(sw, fluid, timestep=0.02, drag="plugin")
+    m, slot = built.model, stepper.load_slot(built)
+    d = mujoco.MjData(m)
+    d.qvel[:] = np.random.default_rng(3).normal(size=m.nv)
+    with mjdrag.PluginDrag(m, mjdrag.compiled(fluid, "plugin"), rematch_dt=0.02):
+        before = np.empty(mujoco.mj_stateSize(m, stepper.STATE))
+        mujoco.mj_getState(m, d, before, stepper.STATE)
+        mujoco.mj_step(m, d)
+        after = np.empty_like(before)
+        mujoco.mj_getState(m, d, after, stepper.STATE)
+    kept = after[slot]
+    loads = [
+        mjdrag.sample_loads(
+            m, mjdrag.compiled(fluid, "plugin"), stepper.qpos_of(m, s)[None], stepper.qvel_of(m, s)[None]
+        )
+        for s in (before, after)
+    ]
+    wrench = [np.concatenate([x["disk_force"][0], x["disk_torque"][0]], axis=1).ravel() for x in loads]
+    np.testing.assert_allclose(kept[:-1], wrench[0], rtol=0, atol=1e-12 * np.abs(wrench[0]).max())
+    assert abs(kept[-1] - loads[0]["power"][0]) < 1e-12 * abs(loads[0]["power"][0])
+    assert np.abs(kept[:-1] - wrench[1]).max() > 1e-3 * np.abs(wrench[0]).max()

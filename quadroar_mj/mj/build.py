@@ -160,6 +160,11 @@ def _set_servos(spec: mujoco.MjSpec, sw: Swimmer, regime: Regime, timestep: floa
     return gains
 
 
+#: The engine plugin's state numbers a disk where a coupled fluid's steps keep their loads (the fluid's
+#: force and torque on it, native/drag.c qm_coupled_step), and one more for the power: mj.stepper.load_slot.
+LOADS = 6
+
+
 @dataclasses.dataclass(frozen=True)
 class Built:
     """A compiled swimmer: the model, what drives it, and the regime numbers."""
@@ -229,6 +234,13 @@ def _explicit_inertia(spec: mujoco.MjSpec) -> None:
         body.ipos = disk_sites.get(body.name, [0, 0, 0])
 
 
+def _declare_host(spec, fluid: FluidModel | None) -> None:
+    """The plugin's host instance; a coupled fluid's steps keep their loads in its state (LOADS numbers a
+    disk, then the power)."""
+    disks = sum(1 for site in spec.sites if site.name in DISK_NAMES)
+    plugin.declare_host(spec, LOADS * disks + 1 if fluid is not None and fluid.coupled else 0)
+
+
 def build(
     sw: Swimmer,
     fluid: FluidModel | None,
@@ -269,7 +281,7 @@ def build(
         scene = Scene(scene)
     spec = scene.spec() if scene is not None else read_spec(SWIMMER_XML)
     if drag == "plugin":  # the run's fluid, which drag.PluginDrag registers (the file's own is read without)
-        plugin.declare_host(spec)
+        _declare_host(spec, fluid)
     if not textures:
         _drop_textures(spec)
     _set_geometry(spec, sw, regime)

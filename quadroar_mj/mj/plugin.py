@@ -36,7 +36,7 @@ import numpy as np
 
 NAME = "quadroar.lowre"
 #: The configuration keys the plugin reads (native/plugin.c, qm_attributes).
-KEYS = ("viscosity", "disks", "spheres", "ellipsoids", "capsules", "interactions", "inertia", "model", "walls")
+KEYS = ("viscosity", "disks", "spheres", "ellipsoids", "capsules", "interactions", "inertia", "model", "walls", "loads")
 SHAPES = ("disks", "spheres", "ellipsoids", "capsules")
 
 
@@ -79,10 +79,11 @@ def declare(spec, config: dict[str, str], name: str = "fluid"):
     return plugin
 
 
-def declare_host(spec):
+def declare_host(spec, loads: int = 0):
     """Declare the host's instance (``model: host``): the fluid that quadroar_mj registers for the
-    compiled model (drag.PluginDrag), and no drag before it does."""
-    return declare(spec, {"model": "host"})
+    compiled model (drag.PluginDrag), and no drag before it does. loads: state numbers for the coupled
+    path to keep each step's loads in (6 per disk and the power; mj.stepper reads them), or none."""
+    return declare(spec, {"model": "host", "loads": str(int(loads))} if loads else {"model": "host"})
 
 
 def bodies(model, data, instance: int = 0) -> tuple[tuple[str, ...], np.ndarray]:

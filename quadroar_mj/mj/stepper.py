@@ -25,7 +25,7 @@ from .. import regime as settings
 from ..programs import Program
 from ..regime import DRAGS, MAX_STEPS, WALL_STEPS_PER_PERIOD  # noqa: F401 (part of this module's API)
 from ..scene import Scene
-from ..swimmer import Swimmer
+from ..swimmer import DISK_NAMES, Swimmer
 from ..trajectory import Trajectory
 from . import build, drag, names
 from . import regime as mjregime
@@ -186,6 +186,19 @@ def initial_state(built: build.Built, program: Program, t0: float, position, qua
     return state
 
 
+def load_slot(built: build.Built) -> slice | None:
+    """Where a run's states (STATE) hold the loads the engine plugin's coupled path keeps of each step
+    (build.LOADS numbers a disk, then the power: native/drag.c qm_coupled_step), or None: a model with its
+    one host instance declared for them (build.build, a coupled fluid on mujoco.drag: plugin)."""
+    m = built.model
+    disks = int(np.sum([m.site(i).name in DISK_NAMES for i in range(m.nsite)]))
+    need = build.LOADS * disks + 1
+    if built.drag != "plugin" or m.nplugin != 1 or disks == 0 or m.plugin_statenum[0] != need:
+        return None
+    start = mujoco.mj_stateSize(m, STATE & (mujoco.mjtState.mjSTATE_PLUGIN - 1)) + int(m.plugin_stateadr[0])
+    return slice(start, start + need)
+
+
 def qpos_of(m: mujoco.MjModel, states: np.ndarray) -> np.ndarray:
     return states[..., 1 : 1 + m.nq]
 
@@ -257,6 +270,9 @@ class stepping:
         self.data = mujoco.MjData(m)
         self.contacts = ContactLog(m, t.size)
         self.dt = m.opt.timestep
+        # the plugin's loads of the step that starts at each sample (its first step), where it keeps them
+        self.slot = load_slot(run.built)
+        self.recorded = None if self.slot is None else np.full((t.size, self.slot.stop - self.slot.start), np.nan)
 
     def __iter__(self):
         run, program, t = self.run, self.program, self.t
@@ -303,8 +319,11 @@ class stepping:
                                 sensordata=sensors[:, k : k + n],
                                 skip_checks=True,
                             )
-                        reached = states[0, k + np.cumsum(subs[i:j]) - 1]
+                        ends = k + np.cumsum(subs[i:j])
+                        reached = states[0, ends - 1]
                         qpos[i + 1 : j + 1], qvel[i + 1 : j + 1] = qpos_of(m, reached), qvel_of(m, reached)
+                        if self.recorded is not None and not python:  # each interval's first step's loads
+                            self.recorded[i:j] = states[0, ends - subs[i:j], self.slot]
                         state = states[0, k + n - 1].copy()
                         k += n
                         i = j
@@ -323,8 +342,8 @@ class stepping:
         return Trajectory(t=self.t[lo : hi + 1], position=position, quaternion=quat, shape=shape, extra=extra)
 
     def loads(self, lo: int = 0, hi: int | None = None) -> dict:
-        """The disks' loads and the power at the samples lo..hi (default: all), drag.sample_loads: a
-        fluid evaluation a sample; none without a drag."""
+        """The disks' loads and the power at the samples lo..hi (default: all): those the plugin's steps
+        kept (_kept), else drag.sample_loads, a fluid evaluation a sample; none without a drag."""
         hi = self.t.size - 1 if hi is None else hi
         built, forces = self.run.built, self.run.thermal
         rods = built.rods
@@ -332,7 +351,26 @@ class stepping:
             if not getattr(forces, "drags", False):
                 return {}
             rods = forces.rods  # the forces drag the disks and the rods themselves (mj.overdamped)
+        kept = self._kept(lo, hi) if rods is None and forces is None else None
+        if kept is not None:
+            return kept
         return drag.sample_loads(built.model, self.run.fluid, self.qpos[lo : hi + 1], self.qvel[lo : hi + 1], rods)
+
+    def _kept(self, lo: int, hi: int) -> dict | None:
+        """The loads at the samples lo..hi from the recorded states (load_slot: those of the step that
+        starts at each sample), the last sample's evaluated (it starts no step); None where the run kept
+        none."""
+        end = min(hi + 1, self.t.size - 1)
+        if self.recorded is None or end <= lo or not np.isfinite(self.recorded[lo:end]).all():
+            return None
+        rows = self.recorded[lo:end]
+        wrench = rows[:, :-1].reshape(end - lo, -1, build.LOADS)
+        out = {"disk_force": wrench[..., :3], "disk_torque": wrench[..., 3:], "power": rows[:, -1]}
+        if end <= hi:
+            m, fluid = self.run.built.model, self.run.fluid
+            last = drag.sample_loads(m, fluid, self.qpos[end : hi + 1], self.qvel[end : hi + 1])
+            out = {key: np.concatenate([value, last[key]]) for key, value in out.items()}
+        return out
 
     def trajectory(self, loads: bool = True) -> Trajectory:
         """The whole trajectory with its records (after the iteration has ended); loads: with the disks'

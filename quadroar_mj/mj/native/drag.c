@@ -156,9 +156,13 @@ int qm_register_coupled(const mjModel* m, int n, const int* sites, const double*
 /* One step of the coupled path for n disk sites (at most QM_MAX_COUPLED) of radii (n): their poses and
    world twists gathered, fn's wrenches applied with the minus sign at the sites, and with matched (may
    be NULL) each disk's inertia re-matched to its diagonal block for the step dt. The registry's coupled
-   models and the plugin's own disk_walls (plugin.c) step through it. */
+   models and the plugin's own disk_walls (plugin.c) step through it. loads (may be NULL; nloads numbers,
+   6n + 1 or more used): the fluid's wrenches on the disks (6n: force, torque, world components, about
+   each centre) and the power they dissipate, the step's own, which the engine plugin keeps as its state
+   (a run's energetics then need no evaluation of their own: mj.stepper). */
 void qm_coupled_step(const mjModel* m, mjData* d, int n, const int* sites, const double* radii, double mu,
-                     qm_coupled_fn fn, const double* params, int nparams, qm_matched_fn matched, double dt) {
+                     qm_coupled_fn fn, const double* params, int nparams, qm_matched_fn matched, double dt,
+                     double* loads, int nloads) {
   double xmat[9 * QM_MAX_COUPLED], xpos[3 * QM_MAX_COUPLED], twist[6 * QM_MAX_COUPLED];
   double wrench[6 * QM_MAX_COUPLED], diag[36 * QM_MAX_COUPLED];
   for (int k = 0; k < n; k++) {
@@ -173,6 +177,14 @@ void qm_coupled_step(const mjModel* m, mjData* d, int n, const int* sites, const
     }
   }
   fn(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag);
+  if (loads && nloads >= 6 * n + 1) {
+    double power = 0.0;
+    for (int i = 0; i < 6 * n; i++) {
+      loads[i] = -wrench[i];
+      power += wrench[i] * twist[i];
+    }
+    loads[6 * n] = power;
+  }
   for (int k = 0; k < n; k++) {
     int id = sites[k];
     double f[6];
@@ -189,8 +201,9 @@ void qm_coupled_step(const mjModel* m, mjData* d, int n, const int* sites, const
   }
 }
 
-static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d) {
-  qm_coupled_step(m, d, e->ndisk, e->site, e->radius, e->mu, e->coupled, e->params, e->nparams, e->matched, e->dt);
+static void qm_coupled_apply(const qm_entry* e, const mjModel* m, mjData* d, double* loads, int nloads) {
+  qm_coupled_step(m, d, e->ndisk, e->site, e->radius, e->mu, e->coupled, e->params, e->nparams, e->matched, e->dt,
+                  loads, nloads);
 }
 
 static void qm_general(const qm_entry* e, const mjModel* m, mjData* d) {
@@ -296,8 +309,9 @@ int qm_mark_plugin(const mjModel* m, int flag) {
 
 /* Apply the drag registered for m (all three kinds) if m is marked for this path (plugin 1: the engine
    plugin, 0: the callback); returns 0 when it is not. The callback (qm_passive) and the engine plugin
-   (plugin.c) step registered models through it, each only its own: a model is never dragged twice. */
-int qm_apply_registered(const mjModel* m, mjData* d, int plugin) {
+   (plugin.c) step registered models through it, each only its own: a model is never dragged twice.
+   loads, nloads: where the coupled path writes the step's loads (qm_coupled_step), or NULL. */
+int qm_apply_registered(const mjModel* m, mjData* d, int plugin, double* loads, int nloads) {
   const qm_entry* e = NULL;
   for (int i = 0; i < qm_count; i++) {
     if (qm_registry[i].model == m) {
@@ -308,7 +322,7 @@ int qm_apply_registered(const mjModel* m, mjData* d, int plugin) {
   if (!e || e->plugin != plugin) return 0;
   if (e->nrod) qm_rods_apply(e, m, d);
   if (e->coupled) {
-    qm_coupled_apply(e, m, d);
+    qm_coupled_apply(e, m, d, loads, nloads);
     return 1;
   }
   if (e->resistance) {
@@ -334,5 +348,5 @@ int qm_apply_registered(const mjModel* m, mjData* d, int plugin) {
 
 /* The mjcb_passive callback: registered models, else the callback installed before (if native). */
 void qm_passive(const mjModel* m, mjData* d) {
-  if (!qm_apply_registered(m, d, 0) && qm_previous) qm_previous(m, d);
+  if (!qm_apply_registered(m, d, 0, NULL, 0) && qm_previous) qm_previous(m, d);
 }

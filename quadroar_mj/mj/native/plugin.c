@@ -53,7 +53,7 @@ enum { QM_DISK, QM_SPHERE, QM_ELLIPSOID, QM_CAPSULE, QM_NSHAPE };
 static const char* const qm_shape_keys[QM_NSHAPE] = {"disks", "spheres", "ellipsoids", "capsules"};
 
 static const char* const qm_attributes[] = {"viscosity", "disks", "spheres", "ellipsoids", "capsules",
-                                            "interactions", "inertia", "model", "walls"};
+                                            "interactions", "inertia", "model", "walls", "loads"};
 
 typedef struct {
   int n;         /* dragged bodies (sites) */
@@ -389,7 +389,7 @@ static int qm_wall_params(qm_plugin* p, const mjModel* m, int instance) {
 /* model disk_walls: the disks' wrenches from disk_walls.c, their inertia re-matched every step (matched). */
 static void qm_walls_apply(const qm_plugin* p, const mjModel* m, mjData* d) {
   qm_coupled_step(m, d, p->n, p->site, p->radius, p->mu, qm_disk_walls_coupled, p->params, p->nparams,
-                  p->matched ? qm_matched_mass : NULL, m->opt.timestep);
+                  p->matched ? qm_matched_mass : NULL, m->opt.timestep, NULL, 0);
 }
 
 /* The configuration of one instance, or NULL (after a warning that says why). */
@@ -493,7 +493,19 @@ fail:
 
 /* ---- the plugin's methods ---- */
 
-static int qm_nstate(const mjModel* m, int instance) { return 0; }
+/* model host: the loads key's count of state numbers, where the registry's coupled path keeps each step's
+   loads (qm_coupled_step; quadroar_mj's build declares 6 n + 1 for a coupled fluid); otherwise none. */
+static int qm_nstate(const mjModel* m, int instance) {
+  const char* text = mj_getPluginConfig(m, instance, "loads");
+  if (qm_model_kind(m, instance) != 1 || !text || !*text) return 0;
+  char* end = NULL;
+  long count = strtol(text, &end, 10);
+  if (*end || count < 0 || count > 6 * QM_MAX_COUPLED + 1) {
+    mju_warning("quadroar.lowre: config key loads must be a count from 0 to %d, got '%s'", 6 * QM_MAX_COUPLED + 1, text);
+    return 0;
+  }
+  return (int)count;
+}
 
 static int qm_init(const mjModel* m, mjData* d, int instance) {
   qm_plugin* p = qm_configure(m, instance);
@@ -512,7 +524,9 @@ static void qm_reset(const mjModel* m, mjtNum* state, void* data, int instance) 
 static void qm_compute(const mjModel* m, mjData* d, int instance, int capability) {
   const qm_plugin* p = (const qm_plugin*)d->plugin_data[instance];
   if (!(capability & mjPLUGIN_PASSIVE) || !p) return;
-  if (qm_apply_registered(m, d, 1) || p->host) return;
+  int nloads = m->plugin_statenum[instance];
+  double* loads = nloads > 0 ? d->plugin_state + m->plugin_stateadr[instance] : NULL;
+  if (qm_apply_registered(m, d, 1, loads, nloads) || p->host) return;
   if (p->walls) {
     qm_walls_apply(p, m, d);
     return;

@@ -20,9 +20,10 @@ typedef int (*qm_resistance_entry)(int n, const double* radii, double mu, const 
 typedef void (*qm_matched_fn)(const double* R, double dt, double* out);
 
 /* drag.c */
-int qm_apply_registered(const mjModel* m, mjData* d, int plugin);
+int qm_apply_registered(const mjModel* m, mjData* d, int plugin, double* loads, int nloads);
 void qm_coupled_step(const mjModel* m, mjData* d, int n, const int* sites, const double* radii, double mu,
-                     qm_coupled_fn fn, const double* params, int nparams, qm_matched_fn matched, double dt);
+                     qm_coupled_fn fn, const double* params, int nparams, qm_matched_fn matched, double dt,
+                     double* loads, int nloads);
 
 /* disk_walls.c */
 void qm_disk_walls_coupled(int n, const double* radii, double mu, const double* xmat, const double* xpos,
