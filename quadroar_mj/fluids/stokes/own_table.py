@@ -16,8 +16,8 @@ The table is the solver's own at each node, on a rule twice as fine (REFINE: the
 to about 1e-6 of R where the default rule is 3e-3 off for a flat disk at 0.1 a, docs/stokes.md), at the
 degree the solver gives that gap and tilt (wall_rules.disk_degree at the default resolution, 6): one patch
 per degree's band of gaps (FILM, TILTED_FROM, NEAR, MIDDLE) and tilts (GRADED_TILT), each a tensor grid of
-Chebyshev points in log g and theta, read by barycentric interpolation (smooth within a patch, where the
-degree is fixed). It serves gaps from FLOOR to MIDDLE a, one wall and the default settings
+Chebyshev-Lobatto points in log g and theta (NODES), read by barycentric interpolation (smooth within a
+patch, where the degree is fixed). It serves gaps from FLOOR to MIDDLE a, one wall and the default settings
 (near_wall.WallSolver packs it then); elsewhere (a corner, the film below FLOOR, a disk with a close
 neighbour, other resolutions) the solver computes the block directly. scripts/make_own_table.py makes
 quadroar_mj/data/own_table.npz; tests/test_own_table.py holds it to fresh solves and to the solver as it is.
@@ -40,7 +40,8 @@ FILE = Path(__file__).resolve().parents[2] / "data" / "own_table.npz"
 #: The resolution the table is made for (the near-wall default) and the far degree its blocks are reduced to.
 TOP = discretization.DEFAULT_WALL_DEGREE
 FAR = wall_rules.disk_degree(TOP, math.inf)
-assert FAR == 2, "_rotation substitutes the monomials of degree 2"
+if FAR != 2:
+    raise ImportError("own_table._rotation substitutes the monomials of degree 2: the far degree changed")
 
 #: The rule's refinement of the table's solves (WallSolver's refine).
 REFINE = 2.0
@@ -52,7 +53,7 @@ FLOOR = 0.1
 GAP_EDGES = (FLOOR, wall_rules.FILM, wall_rules.TILTED_FROM, wall_rules.NEAR, wall_rules.MIDDLE)
 TILT_EDGES = (0.0, wall_rules.GRADED_TILT, 0.5 * math.pi)
 
-#: Chebyshev points of each patch (patches()' order: the bands of gaps, each flat then tilted), in log g
+#: Chebyshev-Lobatto points of each patch (patches()' order: the bands of gaps, each flat then tilted), in log g
 #: and in theta: the fewest that keep R within 1e-7 of fresh solves at random points in the patch (6 x 20
 #: at the flat disk's film edge: 6e-7 there, 3e-6 with 16 tilts).
 NODES = ((6, 20), (6, 8), (8, 20), (8, 8), (6, 16), (6, 8), (12, 14), (10, 8))
@@ -139,8 +140,9 @@ def compute(workers: int = 2, progress=None) -> dict:
 @functools.cache
 def packed() -> np.ndarray:
     """The table as near_wall's params carry it (read once): the patch count, the stored entries' count,
-    their rows and columns, the far degree's basis C and its inverse (K x K each), each patch's record (_PATCH numbers)
-    and the patches' values (gap node, tilt node, entry); offsets relative to the section's start."""
+    their rows and columns, the far degree's basis C and its inverse (K x K each), each patch's record
+    (_PATCH numbers) and the patches' values (gap node, tilt node, entry); offsets relative to the section's
+    start."""
     with np.load(FILE) as z:
         rows, cols, values = z["rows"], z["cols"], z["values"]
     parts = patches()

@@ -327,7 +327,8 @@ SW_HOT static void sw_stokeslet_row(int len, double x0, double x1, double x2, co
 }
 
 /* out[j] = sum_s g[s] w[j * ld + s] for j < nj: four rows of w a pass over g (solver.kernel_moments' blocking:
-   five loads for four products, not two for one). */
+   five loads for four products, not two for one), or all six when there are six (the far degree's basis, in
+   every block between lone disks: a pair block 3.9 -> 3.3 us). */
 static inline void sw_dots(const double* g, const double* w, size_t ld, int len, int nj, double* out, size_t ostride) {
   int j = 0;
   if (nj == 6) {
@@ -732,7 +733,7 @@ static void sw_table_weights(int n, double lo, double hi, double x, double* out)
 
 /* own_table.block: out (3K x 3K, K the far degree's 6) = a unit disk's reduced own block (mu = 1) at rim gap
    g (radii), the wall's normal nu in its axes, from the packed table's patch: P D S D P^T, P = Rz (x) T. */
-SW_HOT static void sw_table_block(const double* table, int patch, double g, const double* nu, double* out) {
+SW_HOT static int sw_table_block(const double* table, int patch, double g, const double* nu, double* out) {
   enum { K = 6, N = 18 };
   int nnz = (int)table[1];
   const double* rec = table + 2 + 2 * nnz + 2 * K * K + SW_TABLE_PATCH * patch;
@@ -740,7 +741,7 @@ SW_HOT static void sw_table_block(const double* table, int patch, double g, cons
   const double* data = table + (long)rec[6];
   double sin_tilt = sqrt(fmax(0.0, 1.0 - nu[2] * nu[2])), theta = atan2(sin_tilt, fabs(nu[2]));
   double wg[64], wt[64], vals[N * N], S[N * N];
-  if (ng > 64 || nt > 64 || nnz > N * N) return;
+  if (ng > 64 || nt > 64 || nnz > N * N) return 0; /* not a table this code reads */
   sw_table_weights(ng, log(rec[0]), log(rec[1]), log(g), wg);
   sw_table_weights(nt, rec[2], rec[3], theta, wt);
   for (int e = 0; e < nnz; e++) vals[e] = 0.0;
@@ -803,6 +804,7 @@ SW_HOT static void sw_table_block(const double* table, int patch, double g, cons
           for (int d = 0; d < 3; d++) acc += Rz[3 * a + c] * Rz[3 * b + d] * Y[(3 * c + d) * K * K + ij];
         out[(a * K + ij / K) * N + b * K + ij % K] = acc;
       }
+  return 1;
 }
 
 /* One disk's part of the assembly. */
@@ -847,7 +849,7 @@ static int sw_assemble(int n, const double* radii, double mu, const double* xmat
   for (int k = 0; k < n; k++) {
     sw_disk* D = disks + k;
     D->N = D->lone && D->degree > far ? Kf : D->K;
-    D->patch = D->N < D->K ? sw_table_serves(table, D->gap, D->tilted) : -1;
+    D->patch = D->N < D->K && Kf == 6 ? sw_table_serves(table, D->gap, D->tilted) : -1; /* the table's K */
     D->start = total;
     total += 3 * D->N;
   }
@@ -885,7 +887,7 @@ static int sw_assemble(int n, const double* radii, double mu, const double* xmat
     if (D->patch >= 0) { /* the table's block and the far degree's loads */
       double nu[3], M[18 * 18], loads[18 * 6], scale = a * a * a / mu;
       for (int c = 0; c < 3; c++) nu[c] = walls[0] * E[c] + walls[1] * E[3 + c] + walls[2] * E[6 + c];
-      sw_table_block(table, D->patch, D->gap, nu, M);
+      if (!sw_table_block(table, D->patch, D->gap, nu, M)) return SW_NOMEM;
       sw_degree f = sw_unpack(p, far);
       sw_rigid_loads(E, a, f.mom, Kf, loads);
       for (int i = 0; i < 3 * Kf; i++) {
