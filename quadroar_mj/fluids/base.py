@@ -192,10 +192,10 @@ class NativeResistance:
         status = self.fn(n, pr, self.mu, pf, pc, self._address, self.params.size, pR)
         return status, R.copy()
 
-    def shapes(self, swimmer, shapes) -> tuple[np.ndarray, bool]:
-        """(Rs (M, 24, 24), whether every one was computed): R of the swimmer's disks at their body-frame
-        poses for shape states (M, 5) (a model's swimmer_resistances), through the library's batch
-        (qm_resistances), on two threads (ctypes releases the GIL)."""
+    def shapes(self, swimmer, shapes, refusal: str) -> np.ndarray:
+        """Rs (M, 24, 24): R of the swimmer's disks at their body-frame poses for shape states (M, 5) (a
+        model's swimmer_resistances), through the library's batch (qm_resistances), on two threads (ctypes
+        releases the GIL); ValueError(refusal) where one is not computed."""
         shapes = np.ascontiguousarray(shapes, dtype=float).reshape(-1, 5)
         centres = np.ascontiguousarray(swimmer.disk_positions(shapes[:, 0]))  # (M, 4, 3)
         frames = np.ascontiguousarray(disk_frames(shapes[:, 1:]))  # (M, 4, 3, 3)
@@ -209,4 +209,6 @@ class NativeResistance:
                 centres[lo:hi].ctypes.data, self._address, self.params.size, Rs[lo:hi].ctypes.data,
             )  # fmt: skip
 
-        return Rs, all(status == 0 for status in split_work(shapes.shape[0], part))
+        if not all(status == 0 for status in split_work(shapes.shape[0], part)):
+            raise ValueError(refusal)
+        return Rs

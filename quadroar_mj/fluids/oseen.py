@@ -116,12 +116,7 @@ class Oseen(FluidModel):
     def swimmer_resistances(self, swimmer, shapes):
         """With the native library (use_native): R (M, 24, 24) at the disks' body-frame poses for shape
         states (M, 5), in C (fluids.base.NativeResistance.shapes); None without it."""
-        if self._native is None:
-            return None
-        Rs, ok = self._native.shapes(swimmer, shapes)
-        if not ok:
-            raise ValueError(TOO_CLOSE)
-        return Rs
+        return None if self._native is None else self._native.shapes(swimmer, shapes, TOO_CLOSE)
 
     @classmethod
     def runs_natively(cls, bounded: bool) -> bool:

@@ -381,12 +381,12 @@ class CompiledFluid(FluidModel):
     def resistance(self, centres, frames, radii):
         radii = np.ascontiguousarray(radii, dtype=float).reshape(-1)
         n = radii.size
-        R = np.empty((6 * n, 6 * n))
         if self._resistance is not None:
             status, R = self._resistance(centres, frames, radii)
             if status != 0:
                 R[:] = np.nan
             return R
+        R = np.empty((6 * n, 6 * n))
         unit = np.zeros(6 * n)
         for j in range(6 * n):
             unit[:] = 0.0

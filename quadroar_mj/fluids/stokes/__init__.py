@@ -197,10 +197,7 @@ class Stokes(FluidModel):
         None without it (then swimmer_twists)."""
         if self._native is None or self.walls is not None:
             return None
-        Rs, ok = self._native.shapes(swimmer, shapes)
-        if not ok:
-            raise ValueError(solver.OVERLAP)
-        return Rs
+        return self._native.shapes(swimmer, shapes, solver.OVERLAP)
 
     def swimmer_twists(self, swimmer, shapes, rates):
         """The Quadroar's body twists (M, 6) at shape states and rates (M, 5), compiled: the analytic

@@ -496,8 +496,8 @@ fail:
 /* model host: the loads key's count of state numbers, where the registry's coupled path keeps each step's
    loads (qm_coupled_step; quadroar_mj's build declares 6 n + 1 for a coupled fluid); otherwise none. */
 static int qm_nstate(const mjModel* m, int instance) {
-  const char* text = mj_getPluginConfig(m, instance, "loads");
-  if (qm_model_kind(m, instance) != 1 || !text || !*text) return 0;
+  const char *text = mj_getPluginConfig(m, instance, "loads"), *kind = mj_getPluginConfig(m, instance, "model");
+  if (!kind || strcmp(kind, "host") || !text || !*text) return 0; /* a bad model key: qm_configure says so */
   char* end = NULL;
   long count = strtol(text, &end, 10);
   if (*end || count < 0 || count > 6 * QM_MAX_COUPLED + 1) {
