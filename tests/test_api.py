@@ -367,7 +367,17 @@ LAYERS = [
     {"fluids.base", "fluids.free_space", "fluids.plane_walls", "fluids.oseen"},
     {
         f"fluids.stokes.{name}"
-        for name in ("discretization", "linalg", "rods", "solver", "images", "wall_rules", "own_table", "near_wall")
+        for name in (
+            "discretization",
+            "linalg",
+            "rod_images",
+            "rods",
+            "solver",
+            "images",
+            "wall_rules",
+            "own_table",
+            "near_wall",
+        )
     },
     {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},
     {"fluids.__init__", "fluid", "stokes", "stokes_walls", "wall_table"},

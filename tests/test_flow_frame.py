@@ -108,7 +108,15 @@ def test_with_the_frame_the_field_is_divergence_free_and_vanishes_on_a_wall():
     n, offset = wall.walls[0, :3], wall.walls[0, 3]
     centre = wall.frame.centres[0]
     on_wall = centre - (centre @ n - offset) * n + rng.uniform(-6, 6, (30, 3)) * (1 - np.abs(n))
-    assert np.abs(wall.velocity(on_wall)).max() < 1e-12 * np.abs(wall.velocity(on_wall + 0.5 * n)).max()
+    scale = np.abs(wall.velocity(on_wall + 0.5 * n)).max()
+    # stokes couples the rods with the disks near walls too, as lines of Stokeslets regularized at their
+    # radius e whose images are Blake's singular ones (fluids/stokes/rod_images.py): the wall's no-slip
+    # is exact for the disks and the plain lines, and the regularization misses it by O((e / 2 h)^2), the
+    # rods h = 3 a above the wall (2.8e-4 at e = 0.1; measured 2.9e-5)
+    plain = dataclasses.replace(wall, frame=dataclasses.replace(wall.frame, blob=0.0))
+    assert np.abs(plain.velocity(on_wall)).max() < 1e-12 * scale
+    h = min(c @ n - offset for c in wall.frame.centres)
+    assert np.abs(wall.velocity(on_wall)).max() < (0.1 / (2 * h)) ** 2 * scale
 
 
 def test_the_flow_command_draws_a_framed_swimmer(tmp_path, capsys):

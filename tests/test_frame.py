@@ -57,15 +57,18 @@ def cylinder_points(L, r, h):
     return np.concatenate([side, *[np.asarray(c) for c in caps]])
 
 
-def stokeslet_system(X, U, h, blob=0.3):
+def stokeslet_system(X, U, h, blob=0.3, images=None):
     """Regularized Stokeslets (Cortez, Fauci & Medovikov 2005, blob blob * h; mu = 1) at points X (n, 3)
     of one body moving rigidly about the origin, plus the points' own velocities U (n, 3): (A, f) of its
-    6x6 system A xi = f, A the body's resistance and f the wrench the own velocities drive."""
+    6x6 system A xi = f, A the body's resistance and f the wrench the own velocities drive. images: a
+    wall's image part of the kernel, images(X) (n, n, 3, 3) times 8 pi mu (test_frame_walls.blake_images)."""
     n, eps2 = len(X), (blob * h) ** 2
     d = X[:, None, :] - X[None, :, :]
     r2 = (d**2).sum(-1)[..., None, None]
-    S = ((r2 + 2 * eps2) * np.eye(3) + d[..., :, None] * d[..., None, :]) / (8 * np.pi * (r2 + eps2) ** 1.5)
-    S = S.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n)
+    S = ((r2 + 2 * eps2) * np.eye(3) + d[..., :, None] * d[..., None, :]) / (r2 + eps2) ** 1.5
+    if images is not None:
+        S = S + images(X)
+    S = (S / (8 * np.pi)).transpose(0, 2, 1, 3).reshape(3 * n, 3 * n)
     rigid = np.zeros((3 * n, 6))
     for i, x in enumerate(X):
         rigid[3 * i : 3 * i + 3, :3] = np.eye(3)

@@ -100,7 +100,7 @@ def test_rod_cfunc_is_rod_coefficients():
         np.testing.assert_allclose(out, resistance.rod_coefficients.py_func(1.7, 0.1, length), rtol=1e-14)
 
 
-@pytest.mark.parametrize("name", ["fig5a", "fig5a_stokes", "wall_slide"], ids=lambda s: s)
+@pytest.mark.parametrize("name", ["fig5a", "fig5a_stokes", "wall_slide", "wall_stokes"], ids=lambda s: s)
 def test_every_drag_path_runs_the_framed_swimmer_alike(name):
     """Free-space (diagonal), coupled (stokes) and near-wall (general) registrations with the rods: the
     plugin and the native callback to the bit, the Python callback to round-off; the frame slows it."""

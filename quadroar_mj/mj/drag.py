@@ -341,9 +341,8 @@ class CompiledFluid(FluidModel):
     entry point, not a second time for its Python resistance (25 s of a first run near walls). R is
     assembled by the model's native resistance entry where it has one (FluidModel.native_resistance_entry:
     one call; NaN where it fails, as the coupled entry's wrenches are), else from R times unit twists
-    (6N calls) and symmetrised; the wrenches are one call a sample (forces.wrenches loops over the
-    samples).
-    Everything else is the inner model's."""
+    (6N calls) and symmetrised, the inner model's refusal raised where they fail; the wrenches are one
+    call a sample (forces.wrenches loops over the samples). Everything else is the inner model's."""
 
     coupled = True
 
@@ -392,6 +391,8 @@ class CompiledFluid(FluidModel):
             unit[:] = 0.0
             unit[j] = 1.0
             R[:, j] = self._apply(centres, frames, radii, unit.reshape(n, 6)).reshape(-1)
+        if not np.isfinite(R).all():  # the entry point failed: the inner model says why (it raises)
+            self.inner.resistance(centres, frames, radii)
         return 0.5 * (R + R.T)
 
     def wrenches(self, centres, frames, radii, twists):

@@ -3,7 +3,7 @@
 Every step, before it, each disk gets a random wrench with covariance 2 kT R / dt: R is the fluid model's
 grand resistance at the disks (world components, the same model and numbers as the drag), dt the step;
 each of the frame's rods (frame_radius > 0, frame.py) gets one with its own resistance. Where the fluid
-couples the rods with the disks (stokes in free space), the rods' resistance but for their spin is part of
+couples the rods with the disks (stokes), the rods' resistance but for their spin is part of
 the disks' (fluids/stokes/rods.py) and their noise is drawn there too (noise_resistance, rod_roots).
 With matched inertia a step relaxes the disks' velocities to the drag's in about one step, so the swimmer
 moves as the overdamped Euler-Maruyama step does: its pose increments have covariance 2 kT M dt with
@@ -142,7 +142,7 @@ class Langevin:
 
 def noise_resistance(fluid: FluidModel, centres, frames, radii) -> np.ndarray:
     """The resistance whose noise the disks get (world components): the fluid's; where it couples the
-    frame with the disks (stokes in free space), with the rods' resistive part added back (their
+    frame with the disks (stokes), with the rods' resistive part added back (their
     resistance through the disks' translations, rods.uncouple's): the disks' part alone is not positive
     definite for thick frames, and with it added the disks carry the rods' noise but for their spin."""
     R = fluid.resistance(centres, frames, radii)

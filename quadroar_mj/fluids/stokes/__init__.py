@@ -128,9 +128,8 @@ class Stokes(FluidModel):
         return wall_rules.disk_degree(top, math.inf) if bounded else top
 
     def __init__(self, mu: float = 1.0, degree: int | None = None, walls=None, swimmer=None):
-        """swimmer: the one the model will move; in free space its frame's rods (geometry.frame_radius > 0)
-        are coupled with the disks (solver.Solver, rods.py); near walls they are not (the rods' resistive
-        drag alone, resistance.accumulate_frame)."""
+        """swimmer: the one the model will move; its frame's rods (geometry.frame_radius > 0) are coupled
+        with the disks (solver.Solver, rods.py), near walls with their images too (near_wall.WallSolver)."""
         frame_radius = 0.0 if swimmer is None else swimmer.frame_radius
         flange = None if swimmer is None else (2.0 * swimmer.b, swimmer.a)
         bounded = walls is not None and len(walls) > 0
@@ -139,7 +138,7 @@ class Stokes(FluidModel):
         self.degree = degree
         resolution = discretization.Resolution(degree)
         if bounded:
-            self.solver = near_wall.WallSolver(mu, walls, resolution)
+            self.solver = near_wall.WallSolver(mu, walls, resolution, frame_radius=frame_radius, flange=flange)
             self.walls = self.solver.walls
             self.boundaries = Boundaries(self.walls)
             self.pose_dependent = True
@@ -148,7 +147,7 @@ class Stokes(FluidModel):
             self.walls = None
         self.frame_radius = float(frame_radius)
         self._native = None  # the C resistance (NativeResistance) once use_native hands it over
-        self.couples_frame = self.walls is None and self.frame_radius > 0.0
+        self.couples_frame = self.frame_radius > 0.0
         self.mu = self.solver.mu
 
     def resistance(self, centres, frames, radii):
@@ -170,6 +169,8 @@ class Stokes(FluidModel):
         return None if self.walls is None else self.boundaries.clearance(centres, frames, radii)
 
     def native_coupled_kernel(self):
+        if self.walls is not None and self.couples_frame:  # the rods near walls: compiled (no C)
+            return near_wall.wall_rods_cfunc().address, self.solver.native_params(rods=True)
         if self.walls is not None:  # in C (mj/native/stokes_walls.c): a first run compiles no kernel for it
             return NEAR_WALL_ENTRY, self.solver.native_params()
         # in free space the disks' inertia is never re-matched (pose_dependent is False): R twist alone
@@ -177,9 +178,9 @@ class Stokes(FluidModel):
         return entry().address, self.solver.native_params()
 
     def native_resistance_entry(self):
-        if self.walls is not None:
-            return NEAR_WALL_RESISTANCE
-        return None if self.couples_frame else FREE_RESISTANCE  # the frame's rods are not in the C
+        if self.couples_frame:  # the frame's rods are not in the C
+            return None
+        return FREE_RESISTANCE if self.walls is None else NEAR_WALL_RESISTANCE
 
     def use_native(self, library) -> bool:
         name = self.native_resistance_entry()

@@ -7,11 +7,12 @@ from __future__ import annotations
 import functools
 import math
 
+import numba
 import numpy as np
 
 from ... import jit
 from ...walls import normalise_walls, rim_gaps_many
-from . import discretization, images, own_table, solver, wall_rules
+from . import discretization, images, own_table, rod_images, rods, solver, wall_rules
 
 #: Two disks whose centres are nearer than CLOSE times the sum of their radii interact at their full degrees;
 #: any others at the degree of a disk far from the walls (wall_galerkin).
@@ -49,9 +50,18 @@ class WallSolver:
         refine: float = 1.0,
         graded: bool = True,
         table: bool = True,
+        frame_radius: float = 0.0,
+        flange: tuple[float, float] | None = None,
+        rod_refine: float = 1.0,
+        pair_refine: float = solver.PAIR_REFINE,
     ):
+        """frame_radius, flange, rod_refine, pair_refine: the I-frame's rods coupled with the disks, as in
+        solver.Solver, with the walls' images in every block of theirs (rods.add_rods_at), at the degree of
+        a disk far from the walls; 0: no rods."""
         if not mu > 0:
             raise ValueError(f"viscosity must be positive, got {mu!r}")
+        if not frame_radius >= 0:
+            raise ValueError(f"the frame's radius must be zero or positive, got {frame_radius!r}")
         self.mu = float(mu)
         self.resolution = resolution
         self.walls = normalise_walls(walls)
@@ -63,6 +73,12 @@ class WallSolver:
         own = own_table.packed() if self.table else None
         self.params = _pack(
             self.walls, images.wall_frames(self.walls), self.refine, resolution.degree, self.graded, own
+        )
+        self.frame_radius = float(frame_radius)
+        far = wall_rules.disk_degree(resolution.degree, math.inf)
+        #: the frame's rods (rods.HEAD's layout, at the far degree), None without
+        self.rod = rods.parameters(
+            self.mu, self.frame_radius, far, discretization.basis(far), flange, float(pair_refine), rod_refine
         )
 
     def degree(self, gap: float, tilted: bool = False) -> int:
@@ -96,18 +112,16 @@ class WallSolver:
         B^T A^-1 B. reduce: a disk's densities above the far degree eliminated where they couple to its own
         alone (wall_galerkin); False: the full system."""
         centres, frames, radii = self._inputs(centres, frames, radii)
-        A, B, status = wall_galerkin(centres, frames, radii, self.mu, self.params, reduce)
-        if status == _TOUCH:
-            raise ValueError("a disk touches or crosses a wall: the Stokes solution needs a gap")
-        if status == _INDEFINITE:
-            raise ValueError("the near-wall Galerkin matrix is not positive definite: raise refine")
+        A, B, status = wall_galerkin(centres, frames, radii, self.mu, self.params, reduce, self.rod)
+        if status != _OK:
+            raise self.refusal(status, centres, frames, radii)
         return A, B
 
     def resistance(self, centres, frames, radii) -> np.ndarray:
         """R (6N, 6N), symmetric positive definite: the wrenches on the disks are -R times their twists."""
         centres, frames, radii = self._inputs(centres, frames, radii)
         R = np.empty((6 * radii.size, 6 * radii.size))
-        status = wall_resistance(centres, frames, radii, self.mu, self.params, R)
+        status = wall_resistance(centres, frames, radii, self.mu, self.params, R, self.rod)
         if status != _OK:
             raise self.refusal(status, centres, frames, radii)
         return R
@@ -117,6 +131,12 @@ class WallSolver:
         numbers)."""
         if status == _TOUCH:
             return ValueError("a disk touches or crosses a wall: the Stokes solution needs a gap")
+        if status == _ROD_TOUCH:
+            return ValueError(
+                f"a rod of the frame comes within {rod_images.CLEARANCE:g} of its radii (geometry.frame_radius "
+                f"{self.frame_radius:g}) of a wall, where its slender-body images no longer hold: keep the frame "
+                "farther from the walls, or make it thinner"
+            )
         if status == _INDEFINITE:
             gap = self.gaps(centres, frames, radii).min()
             return ValueError(
@@ -126,9 +146,14 @@ class WallSolver:
             )
         return ValueError(f"the near-wall resistance failed (status {status}: out of memory)")
 
-    def native_params(self) -> np.ndarray:
-        """The flat array the C entry point reads (the same as wall_resistance's)."""
-        return self.params
+    def native_params(self, rods: bool = False) -> np.ndarray:
+        """The flat array the C entry point reads (the same as wall_resistance's); rods: wall_rods_cfunc's,
+        the size of params, params, then the rods' (rod)."""
+        if not rods:
+            return self.params
+        if self.rod is None:
+            raise ValueError("this solver has no rods (frame_radius 0)")
+        return np.ascontiguousarray(np.concatenate([[self.params.size], self.params, self.rod]))
 
 
 # --- the compiled path ----------------------------------------------------------------------------------
@@ -146,6 +171,9 @@ _ROW = 7
 
 
 _OK, _TOUCH, _INDEFINITE = 0, 1, 2
+#: a rod of the frame comes nearer a wall than rod_images.CLEARANCE of its radii (the numba path alone: the C
+#: has no rods)
+_ROD_TOUCH = 4
 
 
 @functools.cache
@@ -227,9 +255,10 @@ def _eliminate(M, nl, K, Kl):
 
 
 @jit.kernel
-def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
+def wall_galerkin(centres, frames, radii, mu, p, reduce=True, rod=None):
     """(A, B, status) of disks above the walls in params (WallSolver), each disk at its own degree; status
-    _OK, _TOUCH (a disk touches or crosses a wall: A, B empty) or _INDEFINITE.
+    _OK, _TOUCH (a disk touches or crosses a wall: A, B empty), _ROD_TOUCH (a rod of the frame does) or
+    _INDEFINITE. rod: WallSolver.rod (the frame's rods, rods.py: their rows last; None: none).
 
     Between two disks that are not close (CLOSE) the densities interact at the degree of a disk far from
     the walls, so a disk's higher densities couple to its own alone when it has no close neighbour; with
@@ -280,8 +309,8 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
         start[k + 1] = start[k] + 3 * (Kf if eliminated else K)
         if eliminated:
             patch[k] = own_table.serves(table, gaps[k] / radii[k], tilted[k])
-    A = np.zeros((start[n], start[n]))
-    B = np.zeros((start[n], 6 * n))
+    A = np.zeros((start[n] + rods.unknowns(rod, n), start[n] + rods.unknowns(rod, n)))
+    B = np.zeros((A.shape[0], 6 * n))
     inv8pimu = 1.0 / (8.0 * math.pi * mu)
     # each disk's points and weighted basis on the default rule of its degree (full), and of the degree it
     # has towards disks that are not close (far; the basis is hierarchical, its first functions the lower
@@ -378,19 +407,52 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True):
                             v = blk[al * Kk + i, be * Km + j]
                             A[r, c + j] = v
                             A[c + j, r] = v
-    return A, B, _OK
+    # the frame's rods, coupled to every disk's far-degree densities (as disks that are not close are)
+    C = _unpack(p, far)[0]
+    rods.couple_at(centres, frames, radii, mu, far_points, far_weighted, far, C, rod, start, (wframes, offsets), A, B)
+    return A, B, (_OK if rods.clear_maybe(centres, radii, rod, walls) else _ROD_TOUCH)
 
 
 @jit.kernel
-def wall_resistance(centres, frames, radii, mu, p, R):
-    """R (6N, 6N) = B^T A^-1 B near the walls; returns _OK, _TOUCH (a disk touches or crosses a wall) or
+def wall_resistance(centres, frames, radii, mu, p, R, rod=None):
+    """R (6N, 6N) = B^T A^-1 B near the walls, less the rods' resistive part where there are rods
+    (rods.uncouple); returns _OK, _TOUCH (a disk touches or crosses a wall), _ROD_TOUCH (a rod does) or
     _INDEFINITE (the Galerkin matrix is not positive definite)."""
-    A, B, status = wall_galerkin(centres, frames, radii, mu, p)
+    A, B, status = wall_galerkin(centres, frames, radii, mu, p, True, rod)
     if status != _OK:
         return status
     if not solver.cholesky_solve_gram(A, B, R):  # A symmetric as assembled
         return _INDEFINITE
+    rods.uncouple_maybe(centres, radii, mu, rod, R)
     return _OK
+
+
+@jit.native_entry(jit.COUPLED_SIG)
+def wall_rods_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
+    """The near-wall model's entry point with the frame's rods coupled in, for the native callback and the
+    plugin (mj/native/drag.c; the C's qm_stokes_walls_coupled has no rods): R twist and R's diagonal 6x6
+    blocks, from WallSolver.native_params(rods=True); NaN where the resistance fails."""
+    flat = numba.carray(params, (nparams,))
+    size = int(flat[0])
+    p, rod = flat[1 : 1 + size], flat[1 + size :]
+    m = 6 * n
+    R = np.empty((m, m))
+    out, dg = numba.carray(wrench, (m,)), numba.carray(diag, (36 * n,))
+    centres, frames = numba.carray(xpos, (n, 3)).copy(), numba.carray(xmat, (n, 3, 3)).copy()
+    if wall_resistance(centres, frames, numba.carray(radii, (n,)).copy(), mu, p, R, rod) != _OK:
+        out[:] = np.nan
+        dg[:] = np.nan
+        return
+    xi = numba.carray(twist, (m,))
+    for i in range(m):
+        acc = 0.0
+        for j in range(m):
+            acc += R[i, j] * xi[j]
+        out[i] = acc
+    for k in range(n):
+        for i in range(6):
+            for j in range(6):
+                dg[36 * k + 6 * i + j] = R[6 * k + i, 6 * k + j]
 
 
 @jit.kernel

@@ -31,7 +31,7 @@ from numba.extending import overload
 
 from ... import jit
 from ...resistance import rod_coefficients
-from . import wall_rules
+from . import rod_images, wall_rules
 
 #: Unknowns of the three rods: each one's force F and first moment N, world components.
 UNKNOWNS = 18
@@ -72,10 +72,35 @@ def couple(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B):
         add_rods(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B)
 
 
+def couple_at(centres, frames, radii, mu, X, Wp, degree, C, rod, start, walls, A, B):
+    """add_rods_at, for four disks with rods (unknowns)."""
+    if unknowns(rod, radii.shape[0]):
+        add_rods_at(centres, frames, radii, mu, X, Wp, degree, C, rod, start, walls, A, B)
+
+
+def clear_maybe(centres, radii, rod, walls) -> bool:
+    """clear_of_walls, for four disks with rods; True without."""
+    return not unknowns(rod, radii.shape[0]) or clear_of_walls(centres, radii, rod[0], walls)
+
+
 def uncouple_maybe(centres, radii, mu, rod, R):
     """uncouple, for four disks with rods."""
     if unknowns(rod, radii.shape[0]):
         uncouple(centres, radii, mu, rod[0], R)
+
+
+def parameters(mu, frame_radius, degree, C, flange, disk_refine, rod_refine):
+    """The rods' parameters (HEAD's layout) for a solver of that degree and basis C (discretization.basis),
+    with the own blocks of a flange (2 b, a) cached (own_block; None: none cached), or None for
+    frame_radius 0 (no rods)."""
+    if not frame_radius > 0.0:
+        return None
+    own = np.zeros((2, 3 * C.shape[1], 6))
+    D, a = (0.0, 0.0) if flange is None else (float(flange[0]), float(flange[1]))
+    if D > 0.0:
+        for k, side in enumerate((-1, 1)):
+            own_block(a, D, side, frame_radius, degree, C, disk_refine, rod_refine, mu, own[k])
+    return np.concatenate([[frame_radius, float(rod_refine), float(disk_refine), D, a], own.ravel()])
 
 
 def _none(rod) -> bool:
@@ -99,6 +124,25 @@ def _couple(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B):
             add_rods(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B)
 
     return impl
+
+
+@overload(couple_at, jit_options=_OPTIONS)
+def _couple_at(centres, frames, radii, mu, X, Wp, degree, C, rod, start, walls, A, B):
+    if _none(rod):
+        return lambda centres, frames, radii, mu, X, Wp, degree, C, rod, start, walls, A, B: None
+
+    def impl(centres, frames, radii, mu, X, Wp, degree, C, rod, start, walls, A, B):
+        if radii.shape[0] == 4:
+            add_rods_at(centres, frames, radii, mu, X, Wp, degree, C, rod, start, walls, A, B)
+
+    return impl
+
+
+@overload(clear_maybe, jit_options=_OPTIONS)
+def _clear_maybe(centres, radii, rod, walls):
+    if _none(rod):
+        return lambda centres, radii, rod, walls: True
+    return lambda centres, radii, rod, walls: radii.shape[0] != 4 or clear_of_walls(centres, radii, rod[0], walls)
 
 
 @overload(uncouple_maybe, jit_options=_OPTIONS)
@@ -204,7 +248,7 @@ def line_block(X, Wm, Em, Y, Wr, eps, inv8pimu, out):
     axes) through the Stokeslet regularized at eps: out_(a K + j),(2 b + k) = sum_qi Wm_qj e_a . S_e(X_q -
     Y_i) e_b Wr_ik. A rod's own points and modes as (X, Wm) with Em the identity give the block between
     two rods, in the rods' layout (2 b + k)."""
-    Q, K = Wm.shape
+    Q = Wm.shape[0]
     S = Y.shape[0]
     e2 = eps * eps
     T = np.empty((3, 3, 2))
@@ -224,12 +268,7 @@ def line_block(X, Wm, Em, Y, Wr, eps, inv8pimu, out):
                 T[_ROW[m], _COL[m], 1] += ker[m] * Wr[i, 1]
         for k in range(2):  # the kernel is symmetric
             T[1, 0, k], T[2, 0, k], T[2, 1, k] = T[0, 1, k], T[0, 2, k], T[1, 2, k]
-        for a in range(3):
-            for b in range(3):
-                for k in range(2):
-                    val = (Em[0, a] * T[0, b, k] + Em[1, a] * T[1, b, k] + Em[2, a] * T[2, b, k]) * inv8pimu
-                    for j in range(K):
-                        out[a * K + j, 2 * b + k] += Wm[q, j] * val
+        rod_images.spread(T, Em, Wm, q, inv8pimu, out)
 
 
 @jit.kernel
@@ -261,28 +300,11 @@ def _self_block(mu, radius, length, axis, out):
 
 
 @jit.kernel
-def _nearest(centre, E, a, Y):
-    """(distance, angle): the rod node Y nearest to a disk (centre, axes E, radius a), its distance to the
-    disk and the angle in the disk's axes of its direction from the centre (where the rim faces it)."""
-    best, phi = math.inf, 0.0
-    for i in range(Y.shape[0]):
-        p0, p1, p2 = Y[i, 0] - centre[0], Y[i, 1] - centre[1], Y[i, 2] - centre[2]
-        x = p0 * E[0, 0] + p1 * E[1, 0] + p2 * E[2, 0]
-        y = p0 * E[0, 1] + p1 * E[1, 1] + p2 * E[2, 1]
-        z = p0 * E[0, 2] + p1 * E[1, 2] + p2 * E[2, 2]
-        rho = math.sqrt(x * x + y * y)
-        d = abs(z) if rho <= a else math.sqrt((rho - a) ** 2 + z * z)
-        if d < best:
-            best, phi = d, math.atan2(y, x)
-    return best, phi
-
-
-@jit.kernel
 def _graded_block(centre, E, a, degree, C, disk_refine, Y, Wr, eps, inv8pimu, out):
     """line_block with the disk on the rule graded towards the rod's nearest node (wall_rules.graded_rule,
     for a gap of at least RIM_SCALE; the default rule beyond GRADED_WITHIN); False if the rod is so far
     that the default rule serves (nothing added)."""
-    gap, phi = _nearest(centre, E, a, Y)
+    gap, phi = rod_images.nearest(centre, E, a, Y)
     if gap >= GRADED_WITHIN * a:
         return False
     g = max(gap / a, RIM_SCALE)
@@ -332,30 +354,49 @@ def add_rods(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B):
     """Fill the rods' rows and columns of A (3KN + 18) and B (3KN + 18, 24), after the disks' (X, Wp: each
     disk's default rule, solver.assemble): the rods' self blocks, their blocks with the disks and with each
     other, and their rows of B (loads). rod: Solver.rod (HEAD's layout)."""
+    M = 3 * Wp.shape[2]
+    start = np.arange(radii.shape[0] + 1) * M
+    add_rods_at(centres, frames, radii, mu, X, Wp, degree, C, rod, start, (np.zeros((0, 3, 3)), np.zeros(0)), A, B)
+
+
+@jit.kernel
+def add_rods_at(centres, frames, radii, mu, X, Wp, degree, C, rod, start, walls, A, B):
+    """add_rods for a system whose disk n has the rows start[n] + alpha N_n + i (N_n = (start[n + 1] -
+    start[n]) / 3), the rods' after start[N]: the rods couple to each disk's first K densities (those of
+    degree, with the basis C, on the default rule X[n], Wp[n]: arrays or lists), and with walls (frames,
+    offsets: images.py; none in free space) every block has the walls' images too (rod_images.py,
+    near_wall.wall_galerkin)."""
     eps, refine, disk_refine = rod[0], rod[1], rod[2]
     N = radii.shape[0]
-    K = Wp.shape[2]
+    K = (degree + 1) * (degree + 2) // 2
     M = 3 * K
     own = rod[HEAD : HEAD + 2 * M * 6].reshape((2, M, 6))
-    base = N * M
+    base = start[N]
     inv8pimu = 1.0 / (8.0 * math.pi * mu)
     rc, rt, rl = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
     coef = np.empty((3, 2, 4))
     quadroar_rods(centres, radii, rc, rt, rl, coef)
     eye = np.eye(3)
+    wf, wo = walls
     nodes = [_rod_points(rc[r], rt[r], rl[r], eps, refine) for r in range(3)]
+    # for the walls' images, smooth along the rod on the scale of its height above them
+    nodes_a_panel = math.ceil(PANEL_NODES * refine)
+    mirrored = [rod_images.image_points(rc[r], rt[r], rl[r], nodes_a_panel, wf, wo) for r in range(3)]
+    blk = np.empty((M, 6))
     for r in range(3):
         rows = base + 6 * r
         Y, Wr = nodes[r]
+        Yi, Wi = mirrored[r]
         _self_block(mu, eps, rl[r], rt[r], A[rows : rows + 6, rows : rows + 6])
+        rod_images.line_image_block(Yi, Wi, eye, Yi, Wi, wf, wo, inv8pimu, A[rows : rows + 6, rows : rows + 6])
         for s in range(r):  # the rods with each other
             cols = base + 6 * s
-            blk = A[rows : rows + 6, cols : cols + 6]
-            Ys, Ws = nodes[s]
-            line_block(Y, Wr, eye, Ys, Ws, eps, inv8pimu, blk)
+            rr = A[rows : rows + 6, cols : cols + 6]
+            line_block(Y, Wr, eye, nodes[s][0], nodes[s][1], eps, inv8pimu, rr)
+            rod_images.line_image_block(Yi, Wi, eye, mirrored[s][0], mirrored[s][1], wf, wo, inv8pimu, rr)
             _mirror(A, rows, cols, 6, 6)
         for n in range(N):  # the disks with the rod
-            blk = A[n * M : (n + 1) * M, rows : rows + 6]
+            blk[:] = 0.0
             E = frames[n]
             side = -1 if r < 2 and n == FLANGES[r][0] else (1 if r < 2 and n == FLANGES[r][1] else 0)
             if side != 0 and _cached(rod, rl[r] + 2.0 * radii[n], radii[n], rt[r], E):
@@ -368,11 +409,43 @@ def add_rods(centres, frames, radii, mu, X, Wp, degree, C, rod, A, B):
                             )
             elif not _graded_block(centres[n], E, radii[n], degree, C, disk_refine, Y, Wr, eps, inv8pimu, blk):
                 line_block(X[n], Wp[n], E, Y, Wr, eps, inv8pimu, blk)
-            _mirror(A, n * M, rows, M, 6)
+            if wf.shape[0] > 0:
+                rod_images.image_block(
+                    centres[n],
+                    E,
+                    radii[n],
+                    degree,
+                    C,
+                    disk_refine,
+                    X[n],
+                    Wp[n],
+                    Yi,
+                    Wi,
+                    wf,
+                    wo,
+                    inv8pimu,
+                    GRADED_WITHIN,
+                    RIM_SCALE,
+                    blk,
+                )
+            Nn = (start[n + 1] - start[n]) // 3
+            for al in range(3):
+                for j in range(K):
+                    for c in range(6):
+                        A[start[n] + al * Nn + j, rows + c] = blk[al * K + j, c]
+                        A[rows + c, start[n] + al * Nn + j] = blk[al * K + j, c]
         for b in range(3):  # the rod's modes load the disks' translations
             for k in range(2):
                 for n in range(4):
                     B[rows + 2 * b + k, 6 * n + b] = coef[r, k, n]
+
+
+@jit.kernel
+def clear_of_walls(centres, radii, eps, walls):
+    """Whether the rods of radius eps clear the walls (rod_images.clear)."""
+    rc, rt, rl = np.empty((3, 3)), np.empty((3, 3)), np.empty(3)
+    quadroar_rods(centres, radii, rc, rt, rl, np.empty((3, 2, 4)))
+    return rod_images.clear(rc, rt, rl, eps, walls)
 
 
 @jit.kernel

@@ -366,17 +366,10 @@ class Solver:
         below = discretization.PLAIN_REACH[p] - GRADED_MARGIN if graded_below is None else float(graded_below)
         self.frame_radius = float(frame_radius)
         C = discretization.basis(p)
-        own = np.zeros((2, 3 * C.shape[1], 6))
-        D, a = (0.0, 0.0) if flange is None else (float(flange[0]), float(flange[1]))
-        if D > 0.0 and frame_radius > 0.0:
-            for k, side in enumerate((-1, 1)):
-                rods.own_block(a, D, side, frame_radius, p, C, pair_refine, rod_refine, self.mu, own[k])
         #: the rule between close disks (assemble's near): where it starts, the degree, its refinement, the basis
         self.near = np.concatenate([[below, p, float(pair_refine)], C.ravel()])
         #: the frame's rods (rods.HEAD's layout), None without
-        self.rod = None
-        if self.frame_radius > 0.0:
-            self.rod = np.concatenate([[self.frame_radius, float(rod_refine), float(pair_refine), D, a], own.ravel()])
+        self.rod = rods.parameters(self.mu, self.frame_radius, p, C, flange, float(pair_refine), rod_refine)
         self._args = (self._A0, self._mom, self._xi, self._eta, self._w, self._P, self.near, self.rod)
         self._flat = None  # native_params
 
