@@ -158,5 +158,13 @@ COUPLED_SIG = numba.types.void(
 )
 
 
+#: A coupled model's R itself (fluids.base.FluidModel.native_resistance_entry), where it is compiled rather
+#: than in the native library: n disks, radii (n,), mu, site matrices (n x 9), centres (n x 3), the
+#: model's params and their count; out: R (6n x 6n, row major). Returns 0 where it did.
+FULL_RESISTANCE_SIG = numba.types.int32(
+    numba.types.int32, F64P, numba.types.float64, F64P, F64P, F64P, numba.types.int32, F64P
+)
+
+
 #: A rod's principal resistances (qm_rod_fn): mu, radius, length; out (4): along, across, turn, spin.
 ROD_SIG = numba.types.void(numba.types.float64, numba.types.float64, numba.types.float64, F64P)

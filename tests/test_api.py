@@ -377,6 +377,7 @@ LAYERS = [
             "wall_rules",
             "own_table",
             "near_wall",
+            "wall_entries",
         )
     },
     {"fluids.stokes.__init__", "fluids.wall_table", "fluids.disk_walls"},

@@ -17,6 +17,7 @@ import quadroar_mj as qm
 from quadroar_mj import analytic, fluids, lie, resistance
 from quadroar_mj.backends import mujoco as mjb
 from quadroar_mj.fluids.stokes import images, near_wall, rod_images, rods, solver
+from quadroar_mj.mj import drag
 from quadroar_mj.swimmer import Swimmer
 
 
@@ -203,7 +204,7 @@ def test_regularized_stokeslets_with_blakes_images_confirm_the_coupled_frame_nea
 
 def test_both_backends_run_the_coupled_frame_near_a_wall():
     """wall_stokes with frame_radius 0.1 (the rods 3 a off the wall) over two periods, the analytic solver
-    (the compiled WallSolver) against MuJoCo's engine plugin (near_wall.wall_rods_cfunc): what the frame
+    (the compiled WallSolver) against MuJoCo's engine plugin (wall_entries.wall_rods_cfunc): what the frame
     changes in the path agrees within 3 % (measured 1.3 %; the paths themselves 2.9 % apart, 2.0 %
     frameless, MuJoCo's step). Control: the rods resistive near walls, as before this model, change it
     12.6 % differently."""
@@ -223,3 +224,25 @@ def test_both_backends_run_the_coupled_frame_near_a_wall():
     before = path(scn, resistive).position - path(bare).position
     size = np.abs(change).max()
     assert np.abs(mj - change).max() < 0.03 * size and np.abs(before - change).max() > 0.08 * size
+
+
+def test_the_compiled_entry_points_give_the_solvers_resistance():
+    """MuJoCo evaluates the rods near walls through compiled entry points (the near-wall C has no rods):
+    the coupled one (wall_entries.wall_rods_cfunc, what the plugin applies) and R itself
+    (wall_rods_resistance_cfunc, the backend's own evaluations: one call, not 24). Both give the solver's
+    R to round-off, and where the solver refuses (a rod too near the wall) the evaluation raises its line."""
+    sw = Swimmer(frame_radius=0.1)
+    c, F, one = disks(sw, np.array([1.3, 0.0, 0.1, -0.1, 0.05]))
+    fluid = fluids.make("stokes", mu=1.0, walls=[[0.0, 0.0, 1.0, -0.5]], swimmer=sw)
+    assert fluid.couples_frame and fluid.native_resistance_entry() is not None
+    compiled = drag.CompiledFluid(fluid)
+    R = fluid.solver.resistance(c, F, one)
+    assert np.abs(compiled.resistance(c, F, one) - R).max() < 1e-14 * np.abs(R).max()
+    twists = np.random.default_rng(7).normal(size=(4, 6))
+    assert (
+        np.abs(compiled.wrenches(c, F, one, twists) + (R @ twists.ravel()).reshape(4, 6)).max()
+        < 1e-13 * np.abs(R).max()
+    )
+    near = fluids.make("stokes", mu=1.0, walls=[[0.0, 0.0, 1.0, -0.15]], swimmer=sw)
+    with pytest.raises(ValueError, match="geometry.frame_radius 0.1"):
+        drag.CompiledFluid(near).resistance(c, F, one)

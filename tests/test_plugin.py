@@ -334,7 +334,8 @@ def test_the_backends_compiled_evaluation_is_the_fluid_models(name):
 def test_the_compiled_evaluation_takes_r_in_one_call_where_the_model_has_an_entry():
     """Stokes near walls gives MuJoCo's evaluations R from its C resistance entry, one call instead of 24
     calls of the coupled entry (the energetics of a wall_slide run: 0.49 s -> 0.21 s): the same R as those
-    24 calls to round-off, and NaN where a disk crosses the wall, as the coupled entry's wrenches are."""
+    24 calls to round-off; where a disk crosses the wall it raises the model's own line (the coupled
+    entry's wrenches are NaN there)."""
     fluid = fluids.make("stokes", mu=1.3, walls=np.array([[0.0, 0.0, 1.0, -7.0]]))
     compiled = mjdrag.compiled(fluid, "plugin")
     assert fluid.native_resistance_entry() == "qm_stokes_walls_resistance" and compiled._resistance is not None
@@ -350,7 +351,9 @@ def test_the_compiled_evaluation_takes_r_in_one_call_where_the_model_has_an_entr
     assert np.abs(direct - columns).max() < 1e-12 * np.abs(direct).max()
     compiled._resistance = mjdrag.compiled(fluid, "plugin")._resistance
     centres[0, 2] = -7.2  # the first disk's centre below the wall
-    assert np.isnan(compiled.resistance(centres, frames, radii)).all()
+    with pytest.raises(ValueError, match="touches or crosses a wall"):
+        compiled.resistance(centres, frames, radii)
+    assert np.isnan(compiled.wrenches(centres, frames, radii, np.ones((4, 6)))).all()
 
 
 HOST = r"""

@@ -138,10 +138,11 @@ class FluidModel(abc.ABC):
         hand keeps its kernels unless it is handed the library too. Both give R to round-off (1e-12 of R)."""
         return False
 
-    def native_resistance_entry(self) -> str | None:
+    def native_resistance_entry(self):
         """For a model with a native coupled entry point: the name of a function of the native library that
         gives R itself from the same params, ``int f(n, radii, mu, xmat, xpos, params, nparams, R)`` (R
-        (6n, 6n) row major; 0 where it did, anything else where it did not), or None. The MuJoCo backend's
+        (6n, 6n) row major; 0 where it did, anything else where it did not), or that function itself as a
+        ctypes function (a compiled entry point of jit.FULL_RESISTANCE_SIG), or None. The MuJoCo backend's
         own evaluations of R (the energetics, the matched inertia) then take one call, not 6n calls of
         the coupled entry point (mj.drag.CompiledFluid)."""
         return None
@@ -170,8 +171,10 @@ class NativeResistance:
     work (disk_walls: 4 us). __call__ returns (status, R), R a new array; shapes the same at a batch of a
     swimmer's shapes."""
 
-    def __init__(self, library, name: str, mu: float, params: np.ndarray):
-        self.library, self.fn, self.mu = library, getattr(library, name), float(mu)
+    def __init__(self, library, name, mu: float, params: np.ndarray):
+        """name: the entry point's name in library, or the ctypes function itself (native_resistance_entry)."""
+        self.library, self.mu = library, float(mu)
+        self.fn = getattr(library, name) if isinstance(name, str) else name
         self.params = np.ascontiguousarray(params, dtype=float)
         self._address = self.params.ctypes.data
         self._local = threading.local()

@@ -340,9 +340,9 @@ class CompiledFluid(FluidModel):
     the Stokes number and the disks' loads. A MuJoCo run then compiles the fluid's kernels once, for the
     entry point, not a second time for its Python resistance (25 s of a first run near walls). R is
     assembled by the model's native resistance entry where it has one (FluidModel.native_resistance_entry:
-    one call; NaN where it fails, as the coupled entry's wrenches are), else from R times unit twists
-    (6N calls) and symmetrised, the inner model's refusal raised where they fail; the wrenches are one
-    call a sample (forces.wrenches loops over the samples). Everything else is the inner model's."""
+    one call), else from R times unit twists (6N calls) and symmetrised; where they fail the inner model's
+    refusal is raised (its resistance, at that pose). The wrenches are one call a sample (forces.wrenches
+    loops over the samples), NaN where they fail. Everything else is the inner model's."""
 
     coupled = True
 
@@ -382,7 +382,8 @@ class CompiledFluid(FluidModel):
         n = radii.size
         if self._resistance is not None:
             status, R = self._resistance(centres, frames, radii)
-            if status != 0:
+            if status != 0:  # the entry point failed: the inner model says why (it raises)
+                self.inner.resistance(centres, frames, radii)
                 R[:] = np.nan
             return R
         R = np.empty((6 * n, 6 * n))

@@ -46,7 +46,7 @@ from ... import checks
 from ...checks import ParameterError
 from ...walls import Boundaries
 from ..base import FluidModel, NativeResistance
-from . import discretization, near_wall, solver, wall_rules
+from . import discretization, near_wall, solver, wall_entries, wall_rules
 
 #: The near-wall model's entry point in the native library (mj/native/stokes_walls.c: near_wall.wall_resistance
 #: in C, tests/test_stokes_walls_native.py), by name, as fluids.disk_walls.NATIVE_ENTRY.
@@ -170,23 +170,29 @@ class Stokes(FluidModel):
 
     def native_coupled_kernel(self):
         if self.walls is not None and self.couples_frame:  # the rods near walls: compiled (no C)
-            return near_wall.wall_rods_cfunc().address, self.solver.native_params(rods=True)
+            return wall_entries.wall_rods_cfunc().address, self._entry_params()
         if self.walls is not None:  # in C (mj/native/stokes_walls.c): a first run compiles no kernel for it
             return NEAR_WALL_ENTRY, self.solver.native_params()
         # in free space the disks' inertia is never re-matched (pose_dependent is False): R twist alone
         entry = solver.coupled_wrench_rods_cfunc if self.couples_frame else solver.coupled_wrench_cfunc
         return entry().address, self.solver.native_params()
 
+    def _entry_params(self):
+        """The params the entry points read: with the rods near walls, the walls' and the rods' together."""
+        if self.walls is not None and self.couples_frame:
+            return self.solver.native_params(rods=True)
+        return self.solver.native_params()
+
     def native_resistance_entry(self):
-        if self.couples_frame:  # the frame's rods are not in the C
-            return None
+        if self.couples_frame:  # the frame's rods are not in the C: near walls their compiled entry
+            return None if self.walls is None else wall_entries.rods_resistance_entry()
         return FREE_RESISTANCE if self.walls is None else NEAR_WALL_RESISTANCE
 
     def use_native(self, library) -> bool:
         name = self.native_resistance_entry()
         if name is None:
             return False
-        self._native = NativeResistance(library, name, self.mu, self.solver.native_params())
+        self._native = NativeResistance(library, name, self.mu, self._entry_params())
         # nothing of its own to compile beside a first run but, in free space, the twists from its batches
         self.warm_kernels = () if self.walls is not None else ("coupled_twists",)
         return True

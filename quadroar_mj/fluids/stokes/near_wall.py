@@ -7,7 +7,6 @@ from __future__ import annotations
 import functools
 import math
 
-import numba
 import numpy as np
 
 from ... import jit
@@ -80,6 +79,7 @@ class WallSolver:
         self.rod = rods.parameters(
             self.mu, self.frame_radius, far, discretization.basis(far), flange, float(pair_refine), rod_refine
         )
+        self._with_rods = None  # native_params(rods=True)
 
     def degree(self, gap: float, tilted: bool = False) -> int:
         """The density's degree on a disk whose rim is `gap` radii from the nearest wall; tilted: the disk
@@ -153,7 +153,9 @@ class WallSolver:
             return self.params
         if self.rod is None:
             raise ValueError("this solver has no rods (frame_radius 0)")
-        return np.ascontiguousarray(np.concatenate([[self.params.size], self.params, self.rod]))
+        if self._with_rods is None:  # once: the entry points keep its address
+            self._with_rods = np.ascontiguousarray(np.concatenate([[self.params.size], self.params, self.rod]))
+        return self._with_rods
 
 
 # --- the compiled path ----------------------------------------------------------------------------------
@@ -425,34 +427,6 @@ def wall_resistance(centres, frames, radii, mu, p, R, rod=None):
         return _INDEFINITE
     rods.uncouple_maybe(centres, radii, mu, rod, R)
     return _OK
-
-
-@jit.native_entry(jit.COUPLED_SIG)
-def wall_rods_cfunc(n, radii, mu, xmat, xpos, twist, params, nparams, wrench, diag):
-    """The near-wall model's entry point with the frame's rods coupled in, for the native callback and the
-    plugin (mj/native/drag.c; the C's qm_stokes_walls_coupled has no rods): R twist and R's diagonal 6x6
-    blocks, from WallSolver.native_params(rods=True); NaN where the resistance fails."""
-    flat = numba.carray(params, (nparams,))
-    size = int(flat[0])
-    p, rod = flat[1 : 1 + size], flat[1 + size :]
-    m = 6 * n
-    R = np.empty((m, m))
-    out, dg = numba.carray(wrench, (m,)), numba.carray(diag, (36 * n,))
-    centres, frames = numba.carray(xpos, (n, 3)).copy(), numba.carray(xmat, (n, 3, 3)).copy()
-    if wall_resistance(centres, frames, numba.carray(radii, (n,)).copy(), mu, p, R, rod) != _OK:
-        out[:] = np.nan
-        dg[:] = np.nan
-        return
-    xi = numba.carray(twist, (m,))
-    for i in range(m):
-        acc = 0.0
-        for j in range(m):
-            acc += R[i, j] * xi[j]
-        out[i] = acc
-    for k in range(n):
-        for i in range(6):
-            for j in range(6):
-                dg[36 * k + 6 * i + j] = R[6 * k + i, 6 * k + j]
 
 
 @jit.kernel
