@@ -172,20 +172,23 @@ def test_regularized_stokeslets_of_the_whole_swimmer_confirm_the_coupled_frame()
     assert ratio > 2.5 and abs(ours / ratio - 1) < 0.1 and old < 0.5, (ratio, ours, old)
 
 
-def test_mujocos_noise_with_the_coupled_frame_is_the_swimmers_resistance():
+@pytest.mark.parametrize("walls", [None, [[0.0, 0.0, 1.0, -1.2]]], ids=["free", "wall"])
+def test_mujocos_noise_with_the_coupled_frame_is_the_swimmers_resistance(walls):
     """MuJoCo draws thermal noise per body. With the frame coupled in, the disks' resistance less the rods'
-    resistive part is not positive definite on its own for thick frames (its smallest eigenvalue -2.9 at
-    radius 0.2), so the disks take it with that part added back (mj.thermal.noise_resistance) and the rods
-    keep only their spin's noise (rod_roots). Through the swimmer's rigid motions the two together are the
-    analytic 6x6 resistance, the frame's spin included, to round-off: the noise on the pose is the
-    fluctuation-dissipation one. Control: the disks' noise resistance with the rods' whole resistance on
-    top (as the rods' noise would add it) counts the frame's drag twice."""
+    resistive part is not positive definite on its own for thick frames in free space (its smallest
+    eigenvalue -2.9 at radius 0.2; with a wall 1.2 a below the frame it is +10), so the disks take it with
+    that part added back
+    (mj.thermal.noise_resistance) and the rods keep only their spin's noise (rod_roots). Through the
+    swimmer's rigid motions the two together are the analytic 6x6 resistance, the frame's spin included,
+    to round-off, in free space and near the wall: the noise on the pose is the fluctuation-dissipation
+    one. Control: the disks' noise resistance with the rods' whole resistance on top (as the rods' noise
+    would add it) counts the frame's drag twice."""
     from quadroar_mj.mj import frame, thermal
 
     sw = Swimmer(frame_radius=0.2)
     c, F, one = disks(sw)
-    fluid = fluids.make("stokes", mu=1.0, swimmer=sw)
-    assert np.linalg.eigvalsh(fluid.resistance(c, F, one)).min() < 0
+    fluid = fluids.make("stokes", mu=1.0, swimmer=sw, walls=walls)
+    assert fluid.couples_frame and (walls is not None or np.linalg.eigvalsh(fluid.resistance(c, F, one)).min() < 0)
     R = thermal.noise_resistance(fluid, c, F, one)
     assert np.linalg.eigvalsh(R).min() > 0
     lengths = np.array([2 * (sw.l + SHAPE[0]), 2 * (sw.b - sw.a), 2 * (sw.b - sw.a)])
