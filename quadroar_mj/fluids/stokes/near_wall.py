@@ -412,6 +412,8 @@ def wall_galerkin(centres, frames, radii, mu, p, reduce=True, rod=None):
     # the frame's rods, coupled to every disk's far-degree densities (as disks that are not close are)
     C = _unpack(p, far)[0]
     rods.couple_at(centres, frames, radii, mu, far_points, far_weighted, far, C, rod, start, (wframes, offsets), A, B)
+    # the rods' clearance last: numba 0.68 miscompiled this kernel with an early return for it (garbage
+    # sizes, a segfault), with rods and without
     return A, B, (_OK if rods.clear_maybe(centres, radii, rod, walls) else _ROD_TOUCH)
 
 

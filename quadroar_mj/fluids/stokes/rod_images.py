@@ -55,11 +55,18 @@ def image_block(centre, E, a, degree, C, disk_refine, X, Wp, Y, Wr, frames, offs
     if best >= within * a:
         line_image_block(X, Wp, E, Y, Wr, frames, offsets, inv8pimu, out)
         return
-    g = max(best / a, rim)
+    Xn, Wn = graded_disk(centre, E, a, degree, C, disk_refine, max(best / a, rim), phi)
+    line_image_block(Xn, Wn, E, Y, Wr, frames, offsets, inv8pimu, out)
+
+
+@jit.kernel
+def graded_disk(centre, E, a, degree, C, disk_refine, g, phi):
+    """A disk's points and weighted basis (wall_rules.disk_points) on the rule graded towards its rim point
+    at angle phi for a gap of g radii (wall_rules.graded_rule): where a rod, or its mirror image, comes
+    near the disk."""
     radial, angular = wall_rules.graded_points(g, disk_refine)
     xi, eta, w = wall_rules.graded_rule(radial, angular, g, 1.0, phi)
-    Xn, Wn = wall_rules.disk_points(centre, E, a, degree, xi, eta, w, C)
-    line_image_block(Xn, Wn, E, Y, Wr, frames, offsets, inv8pimu, out)
+    return wall_rules.disk_points(centre, E, a, degree, xi, eta, w, C)
 
 
 @jit.kernel(fastmath=jit.FINITE)
@@ -110,9 +117,7 @@ def image_points(centre, axis, length, nodes, frames, offsets):
     at the mirror point); `nodes` Gauss nodes a panel. Without walls, two panels."""
     h = math.inf
     for k in range(frames.shape[0]):
-        n = frames[k, :, 2]
-        up = n[0] * centre[0] + n[1] * centre[1] + n[2] * centre[2] - offsets[k]
-        h = min(h, up - 0.5 * length * abs(n[0] * axis[0] + n[1] * axis[1] + n[2] * axis[2]))
+        h = min(h, axis_height(centre, axis, length, frames[k, :, 2], offsets[k]))
     panels = max(2, math.ceil(length / h)) if h < math.inf else 2
     g = nodes
     u, wu = wall_rules.gauss_legendre(g)
@@ -131,6 +136,14 @@ def image_points(centre, axis, length, nodes, frames, offsets):
     return Y, Wr
 
 
+@jit.kernel(inline=True)
+def axis_height(centre, axis, length, n, offset):
+    """The least height of a straight rod's axis (centre, unit axis, length) above the plane n.x = offset:
+    at one of its ends."""
+    up = n[0] * centre[0] + n[1] * centre[1] + n[2] * centre[2] - offset
+    return up - 0.5 * length * abs(n[0] * axis[0] + n[1] * axis[1] + n[2] * axis[2])
+
+
 #: A rod's axis must stay this many radii above every wall: nearer, the line of force and its images no
 #: longer model a cylinder (the images' own error grows like (e / 2 h)^2, and by 1.5 radii the rod's own
 #: block, its free mobility plus its images', is no longer positive: tests/test_frame_walls.py).
@@ -144,8 +157,6 @@ def clear(rc, rt, rl, eps, walls):
     nearest a plane, at least CLEARANCE eps above each."""
     for w in range(walls.shape[0]):
         for r in range(rc.shape[0]):
-            h = walls[w, 0] * rc[r, 0] + walls[w, 1] * rc[r, 1] + walls[w, 2] * rc[r, 2] - walls[w, 3]
-            reach = 0.5 * rl[r] * abs(walls[w, 0] * rt[r, 0] + walls[w, 1] * rt[r, 1] + walls[w, 2] * rt[r, 2])
-            if not h - reach >= CLEARANCE * eps:
+            if not axis_height(rc[r], rt[r], rl[r], walls[w, :3], walls[w, 3]) >= CLEARANCE * eps:
                 return False
     return True

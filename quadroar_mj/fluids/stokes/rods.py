@@ -307,10 +307,7 @@ def _graded_block(centre, E, a, degree, C, disk_refine, Y, Wr, eps, inv8pimu, ou
     gap, phi = rod_images.nearest(centre, E, a, Y)
     if gap >= GRADED_WITHIN * a:
         return False
-    g = max(gap / a, RIM_SCALE)
-    radial, angular = wall_rules.graded_points(g, disk_refine)
-    xi, eta, w = wall_rules.graded_rule(radial, angular, g, 1.0, phi)
-    Xn, Wn = wall_rules.disk_points(centre, E, a, degree, xi, eta, w, C)
+    Xn, Wn = rod_images.graded_disk(centre, E, a, degree, C, disk_refine, max(gap / a, RIM_SCALE), phi)
     line_block(Xn, Wn, E, Y, Wr, eps, inv8pimu, out)
     return True
 
@@ -381,7 +378,9 @@ def add_rods_at(centres, frames, radii, mu, X, Wp, degree, C, rod, start, walls,
     nodes = [_rod_points(rc[r], rt[r], rl[r], eps, refine) for r in range(3)]
     # for the walls' images, smooth along the rod on the scale of its height above them
     nodes_a_panel = math.ceil(PANEL_NODES * refine)
-    mirrored = [rod_images.image_points(rc[r], rt[r], rl[r], nodes_a_panel, wf, wo) for r in range(3)]
+    mirrored = nodes  # unused without walls (line_image_block adds nothing)
+    if wf.shape[0] > 0:
+        mirrored = [rod_images.image_points(rc[r], rt[r], rl[r], nodes_a_panel, wf, wo) for r in range(3)]
     blk = np.empty((M, 6))
     for r in range(3):
         rows = base + 6 * r

@@ -27,10 +27,8 @@ def _with_rods(n, radii, mu, xmat, xpos, params, nparams, R):
     """wall_resistance into R from the entry points' pointers (params: WallSolver.native_params(rods=True))."""
     flat = numba.carray(params, (nparams,))
     size = int(flat[0])
-    centres, frames = numba.carray(xpos, (n, 3)).copy(), numba.carray(xmat, (n, 3, 3)).copy()
-    return wall_resistance(
-        centres, frames, numba.carray(radii, (n,)).copy(), mu, flat[1 : 1 + size], R, flat[1 + size :]
-    )
+    centres, frames = numba.carray(xpos, (n, 3)), numba.carray(xmat, (n, 3, 3))
+    return wall_resistance(centres, frames, numba.carray(radii, (n,)), mu, flat[1 : 1 + size], R, flat[1 + size :])
 
 
 @functools.cache
